@@ -1,0 +1,7 @@
+add_executable(handey-cli cli/main.cpp)
+target_link_libraries(handey-cli PRIVATE handey::core handey::warnings)
+
+if(HANDEY_BUILD_UI)
+  add_executable(handey gui/main.cpp)
+  target_link_libraries(handey PRIVATE handey::ui handey::warnings)
+endif()

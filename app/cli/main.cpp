@@ -1,0 +1,15 @@
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "core/cli/cli.hpp"
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  try {
+    return handey::runCli(args, std::cout, std::cerr);
+  } catch (const std::exception& e) {
+    std::cerr << "handey-cli: internal error: " << e.what() << "\n";
+    return 3;
+  }
+}

@@ -1,0 +1,20 @@
+# handey_core: everything that plans, perceives and decides. No Qt, no VTK.
+# Third-party libraries are PRIVATE: public headers expose only Eigen and the standard library.
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(assimp REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(fcl REQUIRED)
+find_package(urdfdom REQUIRED)
+find_package(Qhull REQUIRED)
+
+file(GLOB HANDEY_CORE_SOURCES CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cpp)
+
+add_library(handey_core STATIC ${HANDEY_CORE_SOURCES})
+add_library(handey::core ALIAS handey_core)
+target_include_directories(handey_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_link_libraries(handey_core
+  PUBLIC Eigen3::Eigen
+  PRIVATE handey::warnings assimp::assimp nlohmann_json::nlohmann_json fcl
+          urdfdom::urdfdom_model Qhull::qhullcpp Qhull::qhull_r)
+set_target_properties(handey_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

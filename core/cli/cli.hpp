@@ -1,0 +1,14 @@
+#pragma once
+// The command-line twin of the workstation: every command prints JSON to `out` (or --out FILE)
+// and human messages to `err`. Exit codes: 0 success, 1 valid input without a solution,
+// 2 bad input or usage.
+
+#include <ostream>
+#include <string>
+#include <vector>
+
+namespace handey {
+
+int runCli(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+
+}  // namespace handey

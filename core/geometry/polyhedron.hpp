@@ -1,0 +1,126 @@
+#pragma once
+// Polyhedral models of parts, obstacles and links: a welded triangle mesh plus its planar
+// faces (maximal sets of edge-connected coplanar triangles) and the edges between faces.
+//
+// Numbering is deterministic: faces are numbered in the order of their lowest-numbered
+// triangle, triangles keep the order of the mesh file, and edges are numbered by their
+// (lower face, higher face, position along the edge) in ascending order. The same file
+// therefore always gives the same face and edge indices.
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/geometry/pose.hpp"
+
+namespace handey {
+
+/// Triangles whose normals differ by less than this angle, and whose vertices lie within
+/// kCoplanarDistance of the face plane, are grouped into one planar face.
+constexpr double kCoplanarAngle = 1e-3;      // radians (about 0.057 degrees)
+constexpr double kCoplanarDistanceRel = 1e-6;  // times the model's bounding-box diagonal
+/// Vertices closer than this (times the bounding-box diagonal) are welded into one.
+constexpr double kWeldDistanceRel = 1e-7;
+
+/// A closed loop of a face outline, in the model's frame.
+using Loop = std::vector<Eigen::Vector3d>;
+
+/// A planar face of the polyhedron.
+struct Face {
+  int index = -1;
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();    ///< outward unit normal
+  double offset = 0.0;                                 ///< plane: normal . x = offset
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  ///< area centroid
+  double area = 0.0;
+  std::vector<int> triangles;  ///< indices into Polyhedron::triangles()
+  /// outline[0] is the outer boundary, counter-clockwise seen from outside (right-hand rule
+  /// about the normal); the others are holes, clockwise.
+  std::vector<Loop> outline;
+};
+
+/// A boundary between two planar faces (a maximal straight run of shared mesh edges).
+struct Edge {
+  int index = -1;
+  int face_a = -1;  ///< lower face index
+  int face_b = -1;  ///< higher face index
+  Eigen::Vector3d p0 = Eigen::Vector3d::Zero();
+  Eigen::Vector3d p1 = Eigen::Vector3d::Zero();
+  /// Interior angle of the solid at the edge, in (0, 2 pi): pi/2 for a cube edge.
+  double dihedral = 0.0;
+  bool convex = false;  ///< dihedral < pi
+  double length() const { return (p1 - p0).norm(); }
+};
+
+/// An immutable polyhedral model. Cheap to share through std::shared_ptr<const Polyhedron>.
+class Polyhedron {
+ public:
+  Polyhedron() = default;
+
+  /// Builds from raw triangles, welding coincident vertices and dropping degenerate
+  /// triangles. `source` names the origin in error messages (a file path or a shape).
+  static Polyhedron fromTriangles(const std::vector<Eigen::Vector3d>& vertices,
+                                  const std::vector<Eigen::Vector3i>& triangles,
+                                  const std::string& source = "");
+
+  /// Loads any mesh assimp reads (STL, OBJ, PLY, DAE, ...), scaled. Throws InputError naming
+  /// the file when it is missing, unreadable, or has no triangles.
+  static Polyhedron loadMesh(const std::string& path, double scale = 1.0);
+  static Polyhedron loadMesh(const std::string& path, const Eigen::Vector3d& scale);
+
+  /// Axis-aligned box of the given full size, centred on the origin.
+  static Polyhedron box(const Eigen::Vector3d& size);
+  /// Prism: a simple polygon in the xy-plane (counter-clockwise) extruded along +z from
+  /// z = 0 to z = height.
+  static Polyhedron extrudedPolygon(const std::vector<Eigen::Vector2d>& polygon, double height);
+  /// Cylinder about z, centred on the origin, approximated by a prism with `sides` sides.
+  static Polyhedron cylinder(double radius, double length, int sides = 24);
+  /// Sphere approximated by a subdivided icosahedron.
+  static Polyhedron sphere(double radius, int subdivisions = 2);
+
+  const std::string& source() const { return source_; }
+  const std::vector<Eigen::Vector3d>& vertices() const { return vertices_; }
+  const std::vector<Eigen::Vector3i>& triangles() const { return triangles_; }
+  const std::vector<Face>& faces() const { return faces_; }
+  const std::vector<Edge>& edges() const { return edges_; }
+  /// Face index of each triangle.
+  const std::vector<int>& triangleFace() const { return triangle_face_; }
+
+  /// Every mesh edge is shared by exactly two triangles with opposite orientations.
+  bool isClosed() const { return closed_; }
+  /// Enclosed volume (signed-tetrahedra sum; meaningful when closed).
+  double volume() const { return volume_; }
+  /// Centre of mass of the solid at uniform density (meaningful when closed).
+  const Eigen::Vector3d& centerOfMass() const { return center_of_mass_; }
+  double surfaceArea() const { return surface_area_; }
+  const Eigen::AlignedBox3d& bounds() const { return bounds_; }
+
+  /// Convex hull of the vertices (qhull), as a closed polyhedron with its own faces.
+  Polyhedron convexHull() const;
+  /// A copy with every vertex moved by `pose` (faces and edges recomputed).
+  Polyhedron transformed(const Pose& pose) const;
+
+  /// Throws InputError naming `source()` unless the mesh is closed (needed for faces,
+  /// volumes and grasps).
+  void requireClosed(const std::string& what) const;
+
+ private:
+  void build();  // faces, edges, mass properties from vertices_ and triangles_
+
+  std::string source_;
+  std::vector<Eigen::Vector3d> vertices_;
+  std::vector<Eigen::Vector3i> triangles_;
+  std::vector<Face> faces_;
+  std::vector<Edge> edges_;
+  std::vector<int> triangle_face_;
+  bool closed_ = false;
+  double volume_ = 0.0;
+  double surface_area_ = 0.0;
+  Eigen::Vector3d center_of_mass_ = Eigen::Vector3d::Zero();
+  Eigen::AlignedBox3d bounds_;
+};
+
+using PolyhedronPtr = std::shared_ptr<const Polyhedron>;
+
+}  // namespace handey

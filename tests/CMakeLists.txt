@@ -1,0 +1,31 @@
+find_package(GTest REQUIRED)
+include(HandeyTesting)
+
+# Paths every test may use: the bundled models, the external data (tests skip without it),
+# and the command-line program for end-to-end checks of exit codes and JSON.
+add_library(handey_test_support STATIC support/test_support.cpp)
+target_include_directories(handey_test_support PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(handey_test_support PUBLIC handey::core GTest::gtest)
+target_compile_definitions(handey_test_support PUBLIC
+  HANDEY_SHARED_DATA_DIR="${HANDEY_SHARED_DATA_DIR}"
+  HANDEY_MODELS_DIR="${HANDEY_MODELS_DIR}"
+  HANDEY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  HANDEY_CLI_PATH="$<TARGET_FILE:handey-cli>")
+add_dependencies(handey_test_support handey-cli)
+
+# One gtest executable per core module folder: tests/core/<module>/*_test.cpp.
+file(GLOB core_modules LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/core/*)
+foreach(dir ${core_modules})
+  if(IS_DIRECTORY ${dir})
+    get_filename_component(module ${dir} NAME)
+    file(GLOB sources CONFIGURE_DEPENDS ${dir}/*_test.cpp)
+    if(sources)
+      handey_add_test(NAME handey_test_${module} GTEST SOURCES ${sources}
+                      LIBS handey::core LABELS "core")
+    endif()
+  endif()
+endforeach()
+
+if(HANDEY_BUILD_UI AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/ui/CMakeLists.txt)
+  add_subdirectory(ui)
+endif()

@@ -1,0 +1,68 @@
+#include "tests/support/test_support.hpp"
+
+#include <array>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <sys/wait.h>
+
+namespace fs = std::filesystem;
+
+namespace handey::test {
+
+std::string modelPath(const std::string& relative) {
+  return (fs::path(HANDEY_MODELS_DIR) / relative).string();
+}
+
+std::string sharedDataPath(const std::string& relative) {
+  const fs::path p = fs::path(HANDEY_SHARED_DATA_DIR) / relative;
+  std::error_code ec;
+  if (!fs::exists(p, ec)) return "";
+  return fs::canonical(p, ec).string();
+}
+
+namespace {
+struct TempRoot {
+  fs::path path;
+  TempRoot() {
+    std::string tmpl = (fs::temp_directory_path() / "handey-test-XXXXXX").string();
+    if (char* made = ::mkdtemp(tmpl.data())) path = made;
+  }
+  ~TempRoot() {
+    std::error_code ec;
+    if (!path.empty()) fs::remove_all(path, ec);
+  }
+};
+}  // namespace
+
+std::string tempDir() {
+  static TempRoot root;
+  static int counter = 0;
+  const fs::path dir = root.path / ("t" + std::to_string(counter++));
+  fs::create_directories(dir);
+  return dir.string();
+}
+
+CliResult runCli(const std::string& args) {
+  const std::string dir = tempDir();
+  const std::string out_file = dir + "/stdout";
+  const std::string err_file = dir + "/stderr";
+  const std::string command = std::string("'") + HANDEY_CLI_PATH + "' " + args + " >'" +
+                              out_file + "' 2>'" + err_file + "' </dev/null";
+  const int status = std::system(command.c_str());
+  CliResult result;
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  auto slurp = [](const std::string& path) {
+    std::ifstream in(path);
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  };
+  result.out = slurp(out_file);
+  result.err = slurp(err_file);
+  return result;
+}
+
+}  // namespace handey::test

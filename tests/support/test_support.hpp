@@ -1,0 +1,34 @@
+#pragma once
+// Helpers shared by the tests: where the models and external data are, and running the CLI.
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+namespace handey::test {
+
+/// Absolute path of a file under models/.
+std::string modelPath(const std::string& relative);
+/// Absolute path under ../shared/data, or "" when that folder (or the file) is absent.
+std::string sharedDataPath(const std::string& relative);
+/// A fresh empty temporary folder, removed at process exit.
+std::string tempDir();
+
+struct CliResult {
+  int exit_code = -1;
+  std::string out;  ///< standard output
+  std::string err;  ///< standard error
+};
+/// Runs handey-cli with the given arguments (shell-quoted here) and captures its output.
+CliResult runCli(const std::string& args);
+
+}  // namespace handey::test
+
+/// Skips the current test with a clear message when ../shared/data/<relative> is absent;
+/// otherwise stores its absolute path in `var`.
+#define HANDEY_SHARED_DATA_OR_SKIP(var, relative)                                   \
+  const std::string var = ::handey::test::sharedDataPath(relative);                 \
+  if (var.empty()) {                                                                \
+    GTEST_SKIP() << "external data ../shared/data/" << (relative)                   \
+                 << " is absent on this machine; skipping";                        \
+  }
