@@ -10,6 +10,6 @@ int main(int argc, char** argv) {
     return handey::runCli(args, std::cout, std::cerr);
   } catch (const std::exception& e) {
     std::cerr << "handey-cli: internal error: " << e.what() << "\n";
-    return 3;
+    return 2;  // an escaped exception is still reported as bad input, never a crash
   }
 }

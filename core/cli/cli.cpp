@@ -1,1 +1,184 @@
-namespace handey {}
+#include "core/cli/cli.hpp"
+
+#include <cmath>
+#include <iomanip>
+#include <sstream>
+
+#include "core/cli/cli_internal.hpp"
+#include "core/common/atomic_file.hpp"
+#include "core/common/error.hpp"
+
+namespace handey {
+namespace cli {
+
+const std::string& Args::require(const std::string& key) const {
+  auto it = options_.find(key);
+  if (it == options_.end()) throw InputError("", "--" + key, "required option is missing");
+  return it->second;
+}
+
+std::optional<std::string> Args::get(const std::string& key) const {
+  auto it = options_.find(key);
+  if (it == options_.end()) return std::nullopt;
+  return it->second;
+}
+
+Eigen::VectorXd Args::vector(const std::string& key, int size) const {
+  const std::string& text = require(key);
+  std::vector<double> values;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    size_t used = 0;
+    double v = 0.0;
+    try {
+      v = std::stod(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    // Skip trailing blanks so "1, 2" is accepted but "1x" is not.
+    while (used < item.size() && std::isspace(static_cast<unsigned char>(item[used]))) ++used;
+    if (item.empty() || used != item.size()) {
+      throw InputError("", "--" + key, "'" + item + "' is not a number (in '" + text + "')");
+    }
+    if (!std::isfinite(v)) {
+      throw InputError("", "--" + key, "'" + item + "' is not a finite number");
+    }
+    values.push_back(v);
+  }
+  if (!text.empty() && text.back() == ',') {
+    throw InputError("", "--" + key, "trailing comma in '" + text + "'");
+  }
+  if (size >= 0 && static_cast<int>(values.size()) != size) {
+    throw InputError("", "--" + key,
+                     "expected " + std::to_string(size) + " comma-separated numbers, got " +
+                         std::to_string(values.size()) + " ('" + text + "')");
+  }
+  return Eigen::Map<Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
+}
+
+double Args::number(const std::string& key, double fallback) const {
+  if (!has(key)) return fallback;
+  return vector(key, 1)(0);
+}
+
+Pose Args::pose(const std::string& key) const {
+  const Eigen::VectorXd v = vector(key, 6);
+  return poseFromXyzRpy(v.head<3>(), v.tail<3>());
+}
+
+void Args::allow(const std::set<std::string>& option_keys,
+                 const std::set<std::string>& flag_keys) const {
+  for (const auto& [key, value] : options_) {
+    if (!option_keys.count(key) && key != "out") {
+      throw InputError("", "--" + key, "unknown option for '" + command_ + "'");
+    }
+  }
+  for (const auto& key : flags_) {
+    if (!flag_keys.count(key)) {
+      throw InputError("", "--" + key, "unknown flag for '" + command_ + "'");
+    }
+  }
+}
+
+nlohmann::json toJson(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+nlohmann::json toJson(const Eigen::VectorXd& v) {
+  nlohmann::json out = nlohmann::json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) out.push_back(v(i));
+  return out;
+}
+
+nlohmann::json poseToJson(const Pose& pose) {
+  return {{"xyz", toJson(Eigen::Vector3d(pose.translation()))},
+          {"rpy", toJson(rpyFromRotation(pose.linear()))}};
+}
+
+namespace {
+
+void printUsage(std::ostream& err) {
+  err << "usage: handey-cli COMMAND [options] [--out FILE]\n\n"
+         "Prints JSON on standard output (or into --out FILE), messages on standard error.\n"
+         "Exit codes: 0 success, 1 valid input without a solution, 2 bad input or usage.\n\n"
+         "commands:\n";
+  for (const auto& c : commands()) {
+    err << "  " << std::left << std::setw(10) << c.name << " " << c.usage << "\n"
+        << "  " << std::setw(10) << "" << " " << c.summary << "\n";
+  }
+  err << "\nJoint vectors are one argument: --q 0,-1.57,1.57,0,0,0; poses --pose x,y,z,roll,pitch,yaw\n"
+         "(metres, radians, R = Rz(yaw) Ry(pitch) Rx(roll)).\n";
+}
+
+}  // namespace
+}  // namespace cli
+
+int runCli(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
+  using namespace cli;
+  if (argv.empty() || argv[0] == "help" || argv[0] == "--help" || argv[0] == "-h") {
+    printUsage(err);
+    return argv.empty() ? 2 : 0;
+  }
+  const Command* command = nullptr;
+  for (const auto& c : commands()) {
+    if (c.name == argv[0]) command = &c;
+  }
+  if (!command) {
+    err << "handey-cli: unknown command '" << argv[0] << "' (see handey-cli help)\n";
+    return 2;
+  }
+  try {
+    std::map<std::string, std::string> options;
+    std::set<std::string> flags;
+    for (size_t i = 1; i < argv.size(); ++i) {
+      const std::string& word = argv[i];
+      if (word == "--help" || word == "-h") {
+        err << "usage: handey-cli " << command->name << " " << command->usage << "\n"
+            << command->summary << "\n";
+        return 0;
+      }
+      if (word.rfind("--", 0) != 0 || word.size() < 3) {
+        throw InputError("", word, "unexpected argument (options are --key value)");
+      }
+      const std::string key = word.substr(2);
+      if (command->flags.count(key)) {
+        flags.insert(key);
+        continue;
+      }
+      if (i + 1 >= argv.size()) throw InputError("", word, "needs a value");
+      if (options.count(key)) throw InputError("", word, "given twice");
+      options[key] = argv[++i];
+    }
+    Args args(command->name, std::move(options), std::move(flags));
+    args.allow(command->options, command->flags);
+    Outcome outcome = command->run(args, err);
+    const std::string text = outcome.json.dump(2) + "\n";
+    if (auto file = args.get("out")) {
+      writeFileAtomically(*file, text);
+    } else {
+      out << text;
+    }
+    return outcome.exit_code;
+  } catch (const InputError& e) {
+    err << "handey-cli " << command->name << ": " << e.what() << "\n";
+    return 2;
+  } catch (const nlohmann::json::exception& e) {
+    err << "handey-cli " << command->name << ": " << e.what() << "\n";
+    return 2;
+  }
+}
+
+namespace cli {
+
+const std::vector<Command>& commands() {
+  static const std::vector<Command> table = {
+      {"info", "--scene S", "bodies, roles, robot, gripper and range finder of a scene",
+       {"scene"}, {}, runInfo},
+      {"faces", "(--scene S --part NAME | --mesh FILE [--scale s])",
+       "planar faces, edges, volume and centre of mass of a part or a mesh",
+       {"scene", "part", "mesh", "scale"}, {}, runFaces},
+  };
+  return table;
+}
+
+}  // namespace cli
+}  // namespace handey

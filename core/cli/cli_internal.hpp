@@ -1,0 +1,73 @@
+#pragma once
+// Shared plumbing of the handey-cli commands (internal: only core/cli/*.cpp include it).
+
+#include <Eigen/Core>
+#include <functional>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <ostream>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "core/geometry/pose.hpp"
+
+namespace handey::cli {
+
+/// Parsed command line: `handey-cli COMMAND [--key value | --flag]...`.
+class Args {
+ public:
+  Args(std::string command, std::map<std::string, std::string> options,
+       std::set<std::string> flags)
+      : command_(std::move(command)), options_(std::move(options)), flags_(std::move(flags)) {}
+
+  const std::string& command() const { return command_; }
+  bool has(const std::string& key) const { return options_.count(key) > 0; }
+  bool flag(const std::string& key) const { return flags_.count(key) > 0; }
+  /// The value of --key; throws InputError("", "--key", "missing") when absent.
+  const std::string& require(const std::string& key) const;
+  std::optional<std::string> get(const std::string& key) const;
+  /// A comma-separated list of exactly `size` finite numbers (any size when size < 0).
+  Eigen::VectorXd vector(const std::string& key, int size = -1) const;
+  double number(const std::string& key, double fallback) const;
+  /// --pose x,y,z,roll,pitch,yaw.
+  Pose pose(const std::string& key) const;
+  /// Rejects options and flags that the command does not take.
+  void allow(const std::set<std::string>& option_keys,
+             const std::set<std::string>& flag_keys = {}) const;
+
+ private:
+  std::string command_;
+  std::map<std::string, std::string> options_;
+  std::set<std::string> flags_;
+};
+
+/// What a command gives back: the JSON document and the exit code (0 success, 1 no solution).
+struct Outcome {
+  nlohmann::json json;
+  int exit_code = 0;
+};
+
+struct Command {
+  std::string name;
+  std::string usage;    ///< e.g. "--scene S [--part NAME | --mesh FILE]"
+  std::string summary;  ///< one line
+  std::set<std::string> options;
+  std::set<std::string> flags;
+  std::function<Outcome(const Args&, std::ostream& err)> run;
+};
+
+/// Every command, in the order `help` lists them.
+const std::vector<Command>& commands();
+
+// JSON shapes shared by the commands.
+nlohmann::json toJson(const Eigen::Vector3d& v);
+nlohmann::json toJson(const Eigen::VectorXd& v);
+nlohmann::json poseToJson(const Pose& pose);
+
+// The commands (one file each: core/cli/command_<name>.cpp).
+Outcome runInfo(const Args& args, std::ostream& err);
+Outcome runFaces(const Args& args, std::ostream& err);
+
+}  // namespace handey::cli

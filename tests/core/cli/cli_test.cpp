@@ -1,0 +1,163 @@
+// End-to-end checks of handey-cli: exit codes, JSON keys, messages naming file and field.
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "tests/support/test_support.hpp"
+
+namespace handey::test {
+namespace {
+
+using nlohmann::json;
+
+std::string quote(const std::string& s) { return "'" + s + "'"; }
+
+std::string writeText(const std::string& name, const std::string& text) {
+  const std::string path = tempDir() + "/" + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+TEST(Cli, HelpListsCommandsAndUnknownCommandIsUsageError) {
+  const CliResult help = runCli("help");
+  EXPECT_EQ(help.exit_code, 0);
+  EXPECT_NE(help.err.find("faces"), std::string::npos);
+  EXPECT_NE(help.err.find("info"), std::string::npos);
+
+  const CliResult none = runCli("");
+  EXPECT_EQ(none.exit_code, 2);
+
+  const CliResult bad = runCli("frobnicate");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("frobnicate"), std::string::npos);
+}
+
+TEST(Cli, UnknownOptionAndMissingValueAreUsageErrors) {
+  const std::string scene = modelPath("scenes/figure1.scene.json");
+  const CliResult unknown = runCli("info --scene " + quote(scene) + " --colour red");
+  EXPECT_EQ(unknown.exit_code, 2);
+  EXPECT_NE(unknown.err.find("--colour"), std::string::npos);
+  const CliResult missing = runCli("info --scene");
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.err.find("--scene"), std::string::npos);
+}
+
+TEST(Cli, InfoDescribesTheBundledWorkcell) {
+  const CliResult r = runCli("info --scene " + quote(modelPath("scenes/figure1.scene.json")));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  ASSERT_TRUE(j.contains("bodies"));
+  std::set<std::string> roles;
+  for (const auto& b : j["bodies"]) roles.insert(b["role"].get<std::string>());
+  EXPECT_EQ(roles, (std::set<std::string>{"obstacle", "part", "clutter"}));
+  EXPECT_TRUE(j.contains("robot"));
+  EXPECT_TRUE(j.contains("range_finder"));
+  EXPECT_TRUE(j["robot"].contains("tool_link"));
+}
+
+TEST(Cli, FacesOfAMeshFileFollowTheContract) {
+  HANDEY_SHARED_DATA_OR_SKIP(cube, "parts/trimesh/unit_cube.STL");
+  const CliResult r = runCli("faces --mesh " + quote(cube));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  ASSERT_EQ(j["faces"].size(), 6u);
+  for (const auto& f : j["faces"]) {
+    for (const char* key : {"index", "normal", "centroid", "area", "outline"}) {
+      EXPECT_TRUE(f.contains(key)) << key;
+    }
+    EXPECT_NEAR(f["area"].get<double>(), 1.0, 1e-9);
+  }
+  ASSERT_EQ(j["edges"].size(), 12u);
+  for (const auto& e : j["edges"]) {
+    EXPECT_TRUE(e["convex"].get<bool>());
+    EXPECT_NEAR(e["dihedral"].get<double>(), M_PI / 2, 1e-9);
+    EXPECT_EQ(e["faces"].size(), 2u);
+  }
+  EXPECT_NEAR(j["volume"].get<double>(), 1.0, 1e-9);
+  EXPECT_TRUE(j["closed"].get<bool>());
+  EXPECT_EQ(j["center_of_mass"].size(), 3u);
+}
+
+TEST(Cli, FacesOfAPartOfTheScene) {
+  const CliResult r = runCli("faces --scene " + quote(modelPath("scenes/figure1.scene.json")) +
+                             " --part A");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_GE(j["faces"].size(), 8u);
+  EXPECT_TRUE(j["closed"].get<bool>());
+}
+
+TEST(Cli, FacesOutToFileWritesTheSameJson) {
+  const std::string out = tempDir() + "/faces.json";
+  const CliResult r = runCli("faces --scene " + quote(modelPath("scenes/figure1.scene.json")) +
+                             " --part A --out " + quote(out));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(r.out.empty());
+  std::ifstream in(out);
+  const json j = json::parse(in);
+  EXPECT_GE(j["faces"].size(), 8u);
+}
+
+TEST(Cli, UnknownPartIsBadInputNamingIt) {
+  const CliResult r = runCli("faces --scene " + quote(modelPath("scenes/figure1.scene.json")) +
+                             " --part Z");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("'Z'"), std::string::npos) << r.err;
+}
+
+TEST(Cli, MissingMeshFileIsBadInputNamingTheFile) {
+  const std::string missing = tempDir() + "/nothere.stl";
+  const CliResult r = runCli("faces --mesh " + quote(missing));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("nothere.stl"), std::string::npos) << r.err;
+  EXPECT_TRUE(r.out.empty());
+}
+
+TEST(Cli, EmptyMeshFileIsBadInput) {
+  const std::string empty = writeText("empty.stl", "");
+  const CliResult r = runCli("faces --mesh " + quote(empty));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("empty.stl"), std::string::npos) << r.err;
+}
+
+TEST(Cli, OpenMeshIsRefusedWhereFacesAreNeeded) {
+  // A unit square made of two triangles: a surface with a boundary, not a solid.
+  const std::string open = writeText("open.stl",
+                                     "solid open\n"
+                                     "facet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n"
+                                     "vertex 1 1 0\nendloop\nendfacet\n"
+                                     "facet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 1 0\n"
+                                     "vertex 0 1 0\nendloop\nendfacet\nendsolid open\n");
+  const CliResult r = runCli("faces --mesh " + quote(open));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("open.stl"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("not closed"), std::string::npos) << r.err;
+}
+
+TEST(Cli, MalformedSceneIsBadInputNamingTheFile) {
+  const std::string bad = writeText("bad.scene.json", "{\"format\": \"handey-scene/1\",\n  \"bodies\": [}");
+  const CliResult r = runCli("info --scene " + quote(bad));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("bad.scene.json"), std::string::npos) << r.err;
+  EXPECT_TRUE(r.out.empty());
+}
+
+TEST(Cli, NonFiniteScaleIsRefused) {
+  HANDEY_SHARED_DATA_OR_SKIP(cube, "parts/trimesh/unit_cube.STL");
+  const CliResult r = runCli("faces --mesh " + quote(cube) + " --scale nan");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--scale"), std::string::npos) << r.err;
+}
+
+TEST(Cli, OutFileIsNotWrittenOnError) {
+  const std::string out = tempDir() + "/never.json";
+  const CliResult r = runCli("faces --mesh /nonexistent/x.stl --out " + quote(out));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+}  // namespace
+}  // namespace handey::test
