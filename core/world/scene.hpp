@@ -35,9 +35,9 @@ struct Body {
   std::string name;
   BodyRole role = BodyRole::Obstacle;
   Shape shape;
-  Pose pose = Pose::Identity();       ///< body frame in the world
+  Pose pose = Pose::Identity();          ///< body frame in the world
   std::optional<Eigen::Vector3d> color;  ///< RGB in [0, 1], display only
-  PolyhedronPtr geometry;             ///< in the body frame; set by the loader
+  PolyhedronPtr geometry;                ///< in the body frame; set by the loader
 };
 
 /// Axis-aligned box in the world frame.
@@ -52,8 +52,8 @@ struct AxisBox {
 };
 
 struct RobotSpec {
-  std::string urdf;           ///< as written
-  std::string urdf_resolved;  ///< absolute
+  std::string urdf;                             ///< as written
+  std::string urdf_resolved;                    ///< absolute
   std::map<std::string, std::string> packages;  ///< package name -> folder (absolute after load)
   Pose base_pose = Pose::Identity();
   std::string tool_link;
@@ -75,7 +75,7 @@ struct GripperSpec {
   Eigen::Vector3d finger = Eigen::Vector3d(0.02, 0.01, 0.05);
   Eigen::Vector3d cross_piece = Eigen::Vector3d(0.03, 0.12, 0.02);
   Eigen::Vector3d force_sensor = Eigen::Vector3d(0.06, 0.06, 0.03);
-  double grip_depth = 0.025;
+  double grip_depth = 0.025;  ///< scene files: half the finger length when not given
 };
 
 /// The laser range finder: a pinhole depth camera. `pose` is the optical frame in the world
@@ -118,13 +118,18 @@ class Scene {
   const std::vector<Body>& bodies() const { return bodies_; }
   const std::vector<NamedFrame>& frames() const { return frames_; }
 
-  /// Adds a body; throws InputError if the name is empty or taken (by a body or a frame).
+  /// Adds a body; throws InputError if the name is empty or taken (by a body or a frame) or
+  /// the pose is not finite. Builds `geometry` when it is empty (the box, or the mesh loaded).
+  /// The reference is valid until the next addBody/removeBody.
   Body& addBody(Body body);
-  /// Adds a named frame; throws InputError if the name is taken or the parent is unknown.
+  /// Adds a named frame; throws InputError if the name is taken or the parent is unknown
+  /// (the parent may be "world", a body or an earlier frame).
   void addFrame(NamedFrame frame);
+  /// Removes a body, the frames hanging on it, and the grasp if it was held.
   void removeBody(const std::string& name);
 
   const Body* findBody(const std::string& name) const;
+  const NamedFrame* findFrame(const std::string& name) const;
   /// Throws InputError("", "body", "unknown body 'NAME'") when absent.
   const Body& body(const std::string& name) const;
 
@@ -138,8 +143,12 @@ class Scene {
   /// The world pose of the gripper's tool frame; moving it carries the held part along.
   const Pose& toolPose() const { return tool_pose_; }
   void setToolPose(const Pose& tool_world);
-  /// Affixes a part to the gripper: from now on its pose follows the tool.
+  /// Affixes a part to the gripper: from now on its pose follows the tool. Throws InputError
+  /// for a body that is not a part, or while another part is held.
   void affix(const std::string& part);
+  /// Affixes a part with a known pose in the tool frame, keeping the part where it is: the
+  /// tool pose is set to match (restoring a saved state, where the arm's FK is not known here).
+  void affixAt(const std::string& part, const Pose& part_in_tool);
   /// Releases the held part where it is.
   void unfix(const std::string& part);
   const std::optional<std::string>& held() const { return held_; }
@@ -151,6 +160,9 @@ class Scene {
 
  private:
   Body& mutableBody(const std::string& name);
+  /// "world", a body or a frame.
+  bool nameTaken(const std::string& name) const;
+  const Body& affixable(const std::string& part) const;
 
   std::vector<Body> bodies_;
   std::vector<NamedFrame> frames_;
