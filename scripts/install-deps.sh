@@ -10,7 +10,7 @@ packages=(
   nlohmann-json3-dev liburdfdom-dev liburdfdom-headers-dev libtinyxml2-dev
   libopencv-dev libopencv-contrib-dev libompl-dev libyaml-cpp-dev
   libboost-serialization-dev libboost-filesystem-dev libboost-system-dev
-  libboost-program-options-dev
+  libboost-program-options-dev libboost-dev
   # ui: Qt 5 + VTK 9.1 (its CMake config also wants MPI and JsonCpp at configure time)
   qtbase5-dev libvtk9-dev libvtk9-qt-dev libjsoncpp-dev mpi-default-dev
   # tests and benchmarks

@@ -81,19 +81,6 @@ void Args::allow(const std::set<std::string>& option_keys,
   }
 }
 
-nlohmann::json toJson(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
-
-nlohmann::json toJson(const Eigen::VectorXd& v) {
-  nlohmann::json out = nlohmann::json::array();
-  for (Eigen::Index i = 0; i < v.size(); ++i) out.push_back(v(i));
-  return out;
-}
-
-nlohmann::json poseToJson(const Pose& pose) {
-  return {{"xyz", toJson(Eigen::Vector3d(pose.translation()))},
-          {"rpy", toJson(rpyFromRotation(pose.linear()))}};
-}
-
 namespace {
 
 void printUsage(std::ostream& err) {
@@ -151,7 +138,7 @@ int runCli(const std::vector<std::string>& argv, std::ostream& out, std::ostream
     Args args(command->name, std::move(options), std::move(flags));
     args.allow(command->options, command->flags);
     Outcome outcome = command->run(args, err);
-    const std::string text = outcome.json.dump(2) + "\n";
+    const std::string text = formatJson(outcome.json);
     if (auto file = args.get("out")) {
       writeFileAtomically(*file, text);
     } else {
@@ -163,6 +150,10 @@ int runCli(const std::vector<std::string>& argv, std::ostream& out, std::ostream
     return 2;
   } catch (const nlohmann::json::exception& e) {
     err << "handey-cli " << command->name << ": " << e.what() << "\n";
+    return 2;
+  } catch (const std::invalid_argument& e) {
+    // A non-finite number on its way out: a bug, but the user still gets a message, not a crash.
+    err << "handey-cli " << command->name << ": internal error: " << e.what() << "\n";
     return 2;
   }
 }
@@ -176,6 +167,9 @@ const std::vector<Command>& commands() {
       {"faces", "(--scene S --part NAME | --mesh FILE [--scale s])",
        "planar faces, edges, volume and centre of mass of a part or a mesh",
        {"scene", "part", "mesh", "scale"}, {}, runFaces},
+      {"solve", "--scene S --task T [--step K]",
+       "the final location of A from the relations of a task step, with free DOF and conflicts",
+       {"scene", "task", "step"}, {}, runSolve},
   };
   return table;
 }

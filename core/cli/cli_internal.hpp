@@ -4,13 +4,13 @@
 #include <Eigen/Core>
 #include <functional>
 #include <map>
-#include <nlohmann/json.hpp>
 #include <optional>
 #include <ostream>
 #include <set>
 #include <string>
 #include <vector>
 
+#include "core/common/json_internal.hpp"
 #include "core/geometry/pose.hpp"
 
 namespace handey::cli {
@@ -45,7 +45,7 @@ class Args {
 
 /// What a command gives back: the JSON document and the exit code (0 success, 1 no solution).
 struct Outcome {
-  nlohmann::json json;
+  Json json;
   int exit_code = 0;
 };
 
@@ -61,13 +61,9 @@ struct Command {
 /// Every command, in the order `help` lists them.
 const std::vector<Command>& commands();
 
-// JSON shapes shared by the commands.
-nlohmann::json toJson(const Eigen::Vector3d& v);
-nlohmann::json toJson(const Eigen::VectorXd& v);
-nlohmann::json poseToJson(const Pose& pose);
-
 // The commands (one file each: core/cli/command_<name>.cpp).
 Outcome runInfo(const Args& args, std::ostream& err);
 Outcome runFaces(const Args& args, std::ostream& err);
+Outcome runSolve(const Args& args, std::ostream& err);
 
 }  // namespace handey::cli

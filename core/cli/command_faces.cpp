@@ -9,12 +9,12 @@ namespace handey::cli {
 
 namespace {
 
-nlohmann::json facesJson(const Polyhedron& poly) {
-  nlohmann::json faces = nlohmann::json::array();
+Json facesJson(const Polyhedron& poly) {
+  Json faces = Json::array();
   for (const Face& f : poly.faces()) {
-    nlohmann::json loops = nlohmann::json::array();
+    Json loops = Json::array();
     for (const Loop& loop : f.outline) {
-      nlohmann::json points = nlohmann::json::array();
+      Json points = Json::array();
       for (const auto& p : loop) points.push_back(toJson(p));
       loops.push_back(std::move(points));
     }
@@ -26,7 +26,7 @@ nlohmann::json facesJson(const Polyhedron& poly) {
                      {"triangles", f.triangles.size()},
                      {"outline", std::move(loops)}});
   }
-  nlohmann::json edges = nlohmann::json::array();
+  Json edges = Json::array();
   for (const Edge& e : poly.edges()) {
     edges.push_back({{"index", e.index},
                      {"faces", {e.face_a, e.face_b}},

@@ -7,7 +7,7 @@ namespace handey::cli {
 
 namespace {
 
-nlohmann::json boxJson(const AxisBox& box) {
+Json boxJson(const AxisBox& box) {
   return {{"min", toJson(box.min)}, {"max", toJson(box.max)}};
 }
 
@@ -15,15 +15,15 @@ nlohmann::json boxJson(const AxisBox& box) {
 
 Outcome runInfo(const Args& args, std::ostream& err) {
   const Scene scene = loadScene(args.require("scene"));
-  nlohmann::json bodies = nlohmann::json::array();
+  Json bodies = Json::array();
   for (const Body& b : scene.bodies()) {
-    nlohmann::json shape;
+    Json shape;
     if (b.shape.kind == Shape::Kind::Mesh) {
       shape = {{"mesh", b.shape.mesh}, {"scale", b.shape.scale}};
     } else {
       shape = {{"box", toJson(b.shape.box)}};
     }
-    nlohmann::json entry = {{"name", b.name},
+    Json entry = {{"name", b.name},
                             {"role", toString(b.role)},
                             {"shape", shape},
                             {"pose", poseToJson(b.pose)},
@@ -35,7 +35,7 @@ Outcome runInfo(const Args& args, std::ostream& err) {
     }
     bodies.push_back(std::move(entry));
   }
-  nlohmann::json frames = nlohmann::json::array();
+  Json frames = Json::array();
   for (const NamedFrame& f : scene.frames()) {
     frames.push_back({{"name", f.name},
                       {"parent", f.parent},
@@ -43,20 +43,20 @@ Outcome runInfo(const Args& args, std::ostream& err) {
                       {"pose_world", poseToJson(scene.poseOf(f.name))}});
   }
   const RobotSpec& r = scene.robot;
-  nlohmann::json robot = {{"urdf", r.urdf},
+  Json robot = {{"urdf", r.urdf},
                           {"tool_link", r.tool_link},
                           {"base_pose", poseToJson(r.base_pose)},
                           {"home", r.home}};
   if (!r.srdf.empty()) robot["srdf"] = r.srdf;
   const GripperSpec& g = scene.gripper;
-  nlohmann::json gripper = {{"mount_pose", poseToJson(g.mount_pose)},
+  Json gripper = {{"mount_pose", poseToJson(g.mount_pose)},
                             {"opening", {g.opening_min, g.opening_max}},
                             {"finger", toJson(g.finger)},
                             {"cross_piece", toJson(g.cross_piece)},
                             {"force_sensor", toJson(g.force_sensor)},
                             {"grip_depth", g.grip_depth}};
   const RangeFinderSpec& c = scene.range_finder;
-  nlohmann::json range_finder = {{"pose", poseToJson(c.pose)},     {"width", c.width},
+  Json range_finder = {{"pose", poseToJson(c.pose)},     {"width", c.width},
                                  {"height", c.height},             {"fx", c.fx},
                                  {"fy", c.fy},                     {"cx", c.cx},
                                  {"cy", c.cy},                     {"min_range", c.min_range},

@@ -415,6 +415,8 @@ Json toJson(const Eigen::VectorXd& v) {
   return out;
 }
 
+Json toJson(const Eigen::Vector3d& v) { return toJson(Eigen::VectorXd(v)); }
+
 Json toJson(const std::vector<double>& v) {
   return toJson(Eigen::VectorXd(
       Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()))));

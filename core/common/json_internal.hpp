@@ -102,6 +102,7 @@ class JsonCursor {
 
 /// [x, y, z] etc. Throws std::invalid_argument on a non-finite entry: files never hold NaN.
 Json toJson(const Eigen::VectorXd& v);
+Json toJson(const Eigen::Vector3d& v);
 Json toJson(const std::vector<double>& v);
 /// {"xyz", "rpy"} when the roll-pitch-yaw angles reproduce the rotation to 1e-15 (all but
 /// near-gimbal-lock rotations), otherwise {"xyz", "quat_xyzw"}. Numbers are written with the
