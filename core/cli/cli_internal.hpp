@@ -65,5 +65,6 @@ const std::vector<Command>& commands();
 Outcome runInfo(const Args& args, std::ostream& err);
 Outcome runFaces(const Args& args, std::ostream& err);
 Outcome runSolve(const Args& args, std::ostream& err);
+Outcome runFk(const Args& args, std::ostream& err);
 
 }  // namespace handey::cli

@@ -161,3 +161,30 @@ TEST(Cli, OutFileIsNotWrittenOnError) {
 
 }  // namespace
 }  // namespace handey::test
+
+namespace handey::test {
+namespace {
+
+TEST(CliFk, ToolPoseAndLinksFollowTheContract) {
+  const CliResult r = runCli("fk --scene '" + modelPath("scenes/figure1.scene.json") +
+                             "' --q 0,1,-1,0,0.5,0");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  ASSERT_TRUE(j.contains("pose"));
+  EXPECT_EQ(j["pose"]["xyz"].size(), 3u);
+  EXPECT_TRUE(j["links"].contains("tool0") || j["links"].size() >= 6u);
+  EXPECT_TRUE(j["within_limits"].get<bool>());
+}
+
+TEST(CliFk, WrongLengthAndNanJointVectorsAreBadInput) {
+  const std::string scene = "'" + modelPath("scenes/figure1.scene.json") + "'";
+  const CliResult short_q = runCli("fk --scene " + scene + " --q 0,1,-1");
+  EXPECT_EQ(short_q.exit_code, 2);
+  EXPECT_NE(short_q.err.find("--q"), std::string::npos) << short_q.err;
+  const CliResult nan_q = runCli("fk --scene " + scene + " --q 0,1,-1,0,nan,0");
+  EXPECT_EQ(nan_q.exit_code, 2);
+  EXPECT_NE(nan_q.err.find("nan"), std::string::npos) << nan_q.err;
+}
+
+}  // namespace
+}  // namespace handey::test
