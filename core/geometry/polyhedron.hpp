@@ -2,10 +2,10 @@
 // Polyhedral models of parts, obstacles and links: a welded triangle mesh plus its planar
 // faces (maximal sets of edge-connected coplanar triangles) and the edges between faces.
 //
-// Numbering is deterministic: faces are numbered in the order of their lowest-numbered
-// triangle, triangles keep the order of the mesh file, and edges are numbered by their
-// (lower face, higher face, position along the edge) in ascending order. The same file
-// therefore always gives the same face and edge indices.
+// Numbering is deterministic: triangles keep the order of the mesh file (minus the ones
+// welding collapsed), faces are numbered in the order of their lowest-numbered triangle, and
+// edges are numbered by (lower face, higher face, lowest mesh-vertex index on the edge) in
+// ascending order. The same file therefore always gives the same face and edge indices.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -17,9 +17,14 @@
 
 namespace handey {
 
-/// Triangles whose normals differ by less than this angle, and whose vertices lie within
-/// kCoplanarDistance of the face plane, are grouped into one planar face.
-constexpr double kCoplanarAngle = 1e-3;      // radians (about 0.057 degrees)
+/// Coplanarity. A face grows from its largest triangle across shared mesh edges; a triangle
+/// joins it when all three of its vertices lie within kCoplanarDistanceRel x (bounding-box
+/// diagonal) of the face's current plane (area-weighted normal through the area centroid)
+/// and its normal is within kCoplanarAngle of the face normal. The angle test is waived for
+/// triangles thinner than (distance tolerance / kCoplanarAngle): their normals, computed from
+/// rounded coordinates, are unreliable, and their tilt moves no vertex out of the distance
+/// tolerance. A triangle never joins a face whose normal points the other way.
+constexpr double kCoplanarAngle = 1e-3;        // radians (about 0.057 degrees)
 constexpr double kCoplanarDistanceRel = 1e-6;  // times the model's bounding-box diagonal
 /// Vertices closer than this (times the bounding-box diagonal) are welded into one.
 constexpr double kWeldDistanceRel = 1e-7;
@@ -36,11 +41,15 @@ struct Face {
   double area = 0.0;
   std::vector<int> triangles;  ///< indices into Polyhedron::triangles()
   /// outline[0] is the outer boundary, counter-clockwise seen from outside (right-hand rule
-  /// about the normal); the others are holes, clockwise.
+  /// about the normal); the others are holes, clockwise, ordered by their lowest mesh-vertex
+  /// index. Vertices on a straight stretch of the boundary are left out, and every loop starts
+  /// at its lowest-numbered mesh vertex.
   std::vector<Loop> outline;
 };
 
-/// A boundary between two planar faces (a maximal straight run of shared mesh edges).
+/// A boundary between two planar faces (a maximal straight run of shared mesh edges). It runs
+/// from p0 to p1 in the direction face_a's outline traverses it, so face_a lies to its left
+/// seen from outside face_a.
 struct Edge {
   int index = -1;
   int face_a = -1;  ///< lower face index
@@ -58,21 +67,29 @@ class Polyhedron {
  public:
   Polyhedron() = default;
 
-  /// Builds from raw triangles, welding coincident vertices and dropping degenerate
-  /// triangles. `source` names the origin in error messages (a file path or a shape).
+  /// Builds from raw triangles, welding coincident vertices and dropping the triangles welding
+  /// collapses (zero-area triangles with three distinct vertices are kept so that a closed
+  /// mesh stays closed). Unused vertices are dropped; the others keep their order. A closed
+  /// mesh that is inside out is turned outside in. `source` names the origin in error
+  /// messages (a file path or a shape). Throws InputError for an out-of-range index or a
+  /// non-finite vertex.
   static Polyhedron fromTriangles(const std::vector<Eigen::Vector3d>& vertices,
                                   const std::vector<Eigen::Vector3i>& triangles,
                                   const std::string& source = "");
 
-  /// Loads any mesh assimp reads (STL, OBJ, PLY, DAE, ...), scaled. Throws InputError naming
-  /// the file when it is missing, unreadable, or has no triangles.
+  /// Loads any mesh assimp reads (STL, OBJ, PLY, DAE, ...), scaled. All meshes of the file are
+  /// merged with their node transforms (COLLADA unit sizes apply; its up axis is ignored, as
+  /// URDF meshes expect). Throws InputError naming the file when it is missing, empty,
+  /// unreadable, has no triangles, or the scale is zero or not finite.
   static Polyhedron loadMesh(const std::string& path, double scale = 1.0);
   static Polyhedron loadMesh(const std::string& path, const Eigen::Vector3d& scale);
 
   /// Axis-aligned box of the given full size, centred on the origin.
   static Polyhedron box(const Eigen::Vector3d& size);
-  /// Prism: a simple polygon in the xy-plane (counter-clockwise) extruded along +z from
-  /// z = 0 to z = height.
+  /// Prism: a simple polygon in the xy-plane (counter-clockwise; a clockwise one is reversed)
+  /// extruded along +z from z = 0 to z = height. The caps are ear-clipped, so the polygon may
+  /// be non-convex. Throws InputError for fewer than 3 points, a self-intersecting or
+  /// zero-area polygon, or a height that is not positive.
   static Polyhedron extrudedPolygon(const std::vector<Eigen::Vector2d>& polygon, double height);
   /// Cylinder about z, centred on the origin, approximated by a prism with `sides` sides.
   static Polyhedron cylinder(double radius, double length, int sides = 24);
@@ -101,12 +118,27 @@ class Polyhedron {
   /// A copy with every vertex moved by `pose` (faces and edges recomputed).
   Polyhedron transformed(const Pose& pose) const;
 
+  /// Generalised winding number of the surface about `point`: 1 inside a closed outward mesh,
+  /// 0 outside, fractional near open boundaries. Linear in the number of triangles.
+  double windingNumber(const Eigen::Vector3d& point) const;
+  /// The point is inside the solid (|winding number| > 1/2); meaningful when closed.
+  bool contains(const Eigen::Vector3d& point) const;
+  /// Mesh edges used by one triangle only, and edges used by more than two triangles or by two
+  /// with the same orientation.
+  int boundaryEdgeCount() const { return boundary_edge_count_; }
+  int nonManifoldEdgeCount() const { return non_manifold_edge_count_; }
+
   /// Throws InputError naming `source()` unless the mesh is closed (needed for faces,
   /// volumes and grasps).
   void requireClosed(const std::string& what) const;
 
  private:
   void build();  // faces, edges, mass properties from vertices_ and triangles_
+  void computeAdjacency();
+  void computeMassProperties();
+  void extractFaces(double distance_tolerance);
+  void extractEdges(double distance_tolerance);
+  std::vector<Loop> traceOutline(const Face& face, double distance_tolerance) const;
 
   std::string source_;
   std::vector<Eigen::Vector3d> vertices_;
@@ -119,6 +151,9 @@ class Polyhedron {
   double surface_area_ = 0.0;
   Eigen::Vector3d center_of_mass_ = Eigen::Vector3d::Zero();
   Eigen::AlignedBox3d bounds_;
+  std::vector<int> twin_;  // opposite half-edge (3 * triangle + corner), -1 where none
+  int boundary_edge_count_ = 0;
+  int non_manifold_edge_count_ = 0;
 };
 
 using PolyhedronPtr = std::shared_ptr<const Polyhedron>;
