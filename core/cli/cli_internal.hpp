@@ -66,5 +66,6 @@ Outcome runInfo(const Args& args, std::ostream& err);
 Outcome runFaces(const Args& args, std::ostream& err);
 Outcome runSolve(const Args& args, std::ostream& err);
 Outcome runFk(const Args& args, std::ostream& err);
+Outcome runIk(const Args& args, std::ostream& err);
 
 }  // namespace handey::cli
