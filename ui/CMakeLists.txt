@@ -24,3 +24,5 @@ target_include_directories(handey_ui PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(handey_ui PUBLIC handey::core Qt5::Widgets ${VTK_LIBRARIES}
                       PRIVATE handey::warnings)
 vtk_module_autoinit(TARGETS handey_ui MODULES ${VTK_LIBRARIES})
+# The bundled models of the source tree, found when the program runs from elsewhere.
+target_compile_definitions(handey_ui PRIVATE HANDEY_MODELS_DIR="${HANDEY_MODELS_DIR}")

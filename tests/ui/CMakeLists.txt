@@ -1,0 +1,35 @@
+# UI tests. Controllers and the mesh conversion run anywhere (QT_QPA_PLATFORM=offscreen, no
+# OpenGL); the render tests need an X display with OpenGL (the suite runs them under
+# xvfb-run with Mesa) and skip with a message when DISPLAY is unset.
+find_package(Qt5 5.15 REQUIRED COMPONENTS Test)
+
+handey_add_test(NAME handey_test_ui_controllers GTEST
+  SOURCES controllers/workcell_controller_test.cpp controllers/recent_files_test.cpp
+          controllers/message_log_test.cpp
+  LIBS handey::ui Qt5::Test
+  LABELS "ui"
+  ENV "QT_QPA_PLATFORM=offscreen")
+
+handey_add_test(NAME handey_test_ui_mesh GTEST
+  SOURCES render/polydata_test.cpp
+  LIBS handey::ui
+  LABELS "ui")
+
+handey_add_test(NAME handey_test_ui_render GTEST
+  SOURCES render/scene_renderer_test.cpp
+  LIBS handey::ui
+  LABELS "render")
+
+# Runs the real `handey` program (--screenshot, --help, a bad scene).
+handey_add_test(NAME handey_test_ui_app GTEST
+  SOURCES app/handey_app_test.cpp
+  LIBS handey::ui
+  LABELS "render")
+target_compile_definitions(handey_test_ui_app PRIVATE HANDEY_GUI_PATH="$<TARGET_FILE:handey>")
+add_dependencies(handey_test_ui_app handey)
+
+# The main window's wiring (needs an X display: the VTK view makes an OpenGL context).
+handey_add_test(NAME handey_test_ui_window GTEST
+  SOURCES widgets/main_window_test.cpp
+  LIBS handey::ui
+  LABELS "render")

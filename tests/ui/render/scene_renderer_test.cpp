@@ -1,0 +1,173 @@
+// SceneRenderer: one actor per body, per arm link geometry and per gripper box; an
+// off-screen render of the Figure-1 workcell that actually draws them; picking names the
+// body and face under a pixel. Rendering needs an X display (the suite runs under xvfb-run);
+// those tests skip without one.
+
+#include "ui/render/scene_renderer.hpp"
+
+#include <gtest/gtest.h>
+#include <vtkActor.h>
+#include <vtkCamera.h>
+#include <vtkImageData.h>
+#include <vtkMatrix4x4.h>
+#include <vtkPropCollection.h>
+#include <vtkProperty.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <set>
+
+#include "tests/support/test_support.hpp"
+#include "ui/controllers/workcell_controller.hpp"
+#include "ui/render/offscreen_render.hpp"
+
+#define HANDEY_DISPLAY_OR_SKIP()                                                  \
+  if (!std::getenv("DISPLAY") || !*std::getenv("DISPLAY")) {                      \
+    GTEST_SKIP() << "no X display (DISPLAY unset): run under xvfb-run to render"; \
+  }
+
+namespace handey {
+namespace {
+
+constexpr int kWidth = 640;
+constexpr int kHeight = 480;
+
+class SceneRendererTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_TRUE(
+        workcell_.loadScene(QString::fromStdString(test::modelPath("scenes/figure1.scene.json"))));
+    renderer_.setScene(workcell_.scene(), workcell_.arm(), workcell_.configuration());
+    renderer_.setView(StandardView::Home);
+  }
+
+  // World centre of a body's bounding box.
+  Eigen::Vector3d centreOf(const std::string& name) const {
+    const Body& body = workcell_.scene().body(name);
+    return body.pose * body.geometry->bounds().center();
+  }
+
+  static Eigen::Vector3i pixel(vtkImageData* image, const Eigen::Vector2d& at) {
+    const int x = std::clamp(static_cast<int>(std::lround(at.x())), 0, kWidth - 1);
+    const int y = std::clamp(static_cast<int>(std::lround(at.y())), 0, kHeight - 1);
+    const auto* p = static_cast<const unsigned char*>(image->GetScalarPointer(x, y, 0));
+    return {p[0], p[1], p[2]};
+  }
+
+  WorkcellController workcell_;
+  SceneRenderer renderer_;
+};
+
+TEST_F(SceneRendererTest, BuildsAnActorPerBodyArmLinkGeometryAndGripperBox) {
+  const Scene& scene = workcell_.scene();
+  EXPECT_EQ(renderer_.bodyActorCount(), static_cast<int>(scene.bodies().size()));
+  for (const Body& body : scene.bodies()) {
+    vtkActor* actor = renderer_.bodyActor(body.name);
+    ASSERT_NE(actor, nullptr) << body.name;
+    const PropInfo* info = renderer_.infoOf(actor);
+    ASSERT_NE(info, nullptr);
+    EXPECT_EQ(info->kind, PropInfo::Kind::Body);
+    EXPECT_EQ(info->name, body.name);
+    // Clutter is drawn differently from what the planner knows: translucent and hatched.
+    const bool clutter = body.role == BodyRole::Clutter;
+    EXPECT_EQ(actor->GetTexture() != nullptr, clutter) << body.name;
+    EXPECT_EQ(actor->GetProperty()->GetOpacity() < 1.0, clutter) << body.name;
+  }
+  std::size_t visuals = 0;
+  for (const Link& link : workcell_.arm()->links()) visuals += link.visual.size();
+  EXPECT_GT(visuals, 0u);
+  EXPECT_EQ(renderer_.armActors().size(), visuals);
+  EXPECT_EQ(renderer_.gripperActors().size(), 4u);  // force sensor, cross-piece, 2 fingers
+}
+
+TEST_F(SceneRendererTest, GripperSitsOnTheToolLink) {
+  const Pose tool = workcell_.arm()->toolPose(workcell_.configuration());
+  const Pose frame = tool * workcell_.scene().gripper.mount_pose;
+  vtkMatrix4x4* m = renderer_.gripperActors()[0]->GetUserMatrix();
+  ASSERT_NE(m, nullptr);
+  const Eigen::Vector3d centre(m->GetElement(0, 3), m->GetElement(1, 3), m->GetElement(2, 3));
+  const double half = 0.5 * workcell_.scene().gripper.force_sensor.z();
+  EXPECT_NEAR((centre - frame * Eigen::Vector3d(0, 0, half)).norm(), 0.0, 1e-9);
+}
+
+TEST_F(SceneRendererTest, WholeWorkcellIsInsideTheHomeView) {
+  HANDEY_DISPLAY_OR_SKIP();
+  OffscreenRender view(renderer_, kWidth, kHeight);
+  renderer_.setView(StandardView::Home);  // fits the window's aspect ratio
+  view.render();
+  const Eigen::AlignedBox3d box = renderer_.workcellBounds();
+  for (int i = 0; i < 8; ++i) {
+    const Eigen::Vector2d p =
+        renderer_.project(box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(i)));
+    EXPECT_GE(p.x(), -1.0);
+    EXPECT_LE(p.x(), kWidth + 1.0);
+    EXPECT_GE(p.y(), -1.0);
+    EXPECT_LE(p.y(), kHeight + 1.0);
+  }
+}
+
+TEST_F(SceneRendererTest, OffscreenImageShowsPartAAndTheTableOverTheBackground) {
+  HANDEY_DISPLAY_OR_SKIP();
+  OffscreenRender view(renderer_, kWidth, kHeight);
+  vtkSmartPointer<vtkImageData> image = view.render();
+  int dims[3];
+  image->GetDimensions(dims);
+  ASSERT_EQ(dims[0], kWidth);
+  ASSERT_EQ(dims[1], kHeight);
+  const Eigen::Vector2d at_a = renderer_.project(centreOf("A"));
+  const Eigen::Vector2d at_table = renderer_.project(centreOf("table"));
+
+  // The same camera with nothing drawn: the background alone.
+  vtkPropCollection* props = renderer_.renderer()->GetViewProps();
+  props->InitTraversal();
+  while (vtkProp* prop = props->GetNextProp()) prop->VisibilityOff();
+  vtkSmartPointer<vtkImageData> background = view.render();
+
+  for (const auto& [name, at] : {std::pair{"A", at_a}, std::pair{"table", at_table}}) {
+    const Eigen::Vector3i drawn = pixel(image, at);
+    const Eigen::Vector3i empty = pixel(background, at);
+    EXPECT_GT((drawn - empty).cwiseAbs().sum(), 30)
+        << name << " at pixel (" << at.transpose() << "): drawn " << drawn.transpose()
+        << " vs background " << empty.transpose();
+  }
+  // Shaded faces, edges and labels: far more colours than a gradient row.
+  std::set<int> colours;
+  for (int y = 0; y < kHeight; y += 2) {
+    for (int x = 0; x < kWidth; x += 2) {
+      const Eigen::Vector3i c = pixel(image, Eigen::Vector2d(x, y));
+      colours.insert((c[0] << 16) | (c[1] << 8) | c[2]);
+    }
+  }
+  EXPECT_GT(colours.size(), 500u);
+}
+
+TEST_F(SceneRendererTest, PickingAtThePartsProjectedFaceCentroidNamesPartAAndTheFace) {
+  HANDEY_DISPLAY_OR_SKIP();
+  OffscreenRender view(renderer_, kWidth, kHeight);
+  view.render();
+  const Body& a = workcell_.scene().body("A");
+  const Eigen::Vector3d to_camera =
+      Eigen::Map<const Eigen::Vector3d>(renderer_.renderer()->GetActiveCamera()->GetPosition());
+  // The face of A that looks most towards the camera, picked at its projected centroid.
+  int best = -1;
+  double best_dot = 0;
+  for (const Face& face : a.geometry->faces()) {
+    const Eigen::Vector3d centroid = a.pose * face.centroid;
+    const double d = (a.pose.linear() * face.normal).dot((to_camera - centroid).normalized());
+    if (d > best_dot) {
+      best_dot = d;
+      best = face.index;
+    }
+  }
+  ASSERT_GE(best, 0);
+  const Eigen::Vector2d at = renderer_.project(a.pose * a.geometry->faces()[best].centroid);
+  const std::optional<PickHit> hit = renderer_.pick(at.x(), at.y());
+  ASSERT_TRUE(hit.has_value());
+  EXPECT_EQ(hit->info.kind, PropInfo::Kind::Body);
+  EXPECT_EQ(hit->info.name, "A");
+  EXPECT_EQ(hit->face, best);
+}
+
+}  // namespace
+}  // namespace handey

@@ -1,0 +1,56 @@
+#pragma once
+// Holds the workcell the operator works on: the loaded Scene, the arm model read from the
+// scene's URDF and the current arm configuration. Every load error becomes a signal with a
+// message naming the file; nothing throws out of this class into the Qt event loop.
+
+#include <Eigen/Core>
+#include <QObject>
+#include <QString>
+#include <memory>
+
+#include "core/robot/arm_model.hpp"
+#include "core/world/scene.hpp"
+
+namespace handey {
+
+class WorkcellController : public QObject {
+  Q_OBJECT
+
+ public:
+  explicit WorkcellController(QObject* parent = nullptr);
+  ~WorkcellController() override;
+
+  bool hasScene() const { return scene_ != nullptr; }
+  /// The loaded scene; only valid while hasScene().
+  const Scene& scene() const { return *scene_; }
+  /// Null when no scene is loaded or the scene has no robot.
+  ArmModelPtr arm() const { return arm_; }
+  /// Current joint vector (size arm()->dof(), empty without arm).
+  const Eigen::VectorXd& configuration() const { return q_; }
+  /// Path of the loaded scene file ("" if none).
+  const QString& scenePath() const { return scene_path_; }
+
+ public slots:
+  /// Loads a scene file and its robot. On success replaces the current workcell and emits
+  /// sceneLoaded(); on failure keeps the current one, emits errorOccurred() and returns false.
+  bool loadScene(const QString& path);
+  /// Sets the arm configuration; rejects (errorOccurred) a vector of the wrong size, with
+  /// non-finite entries or outside the joint limits.
+  bool setConfiguration(const Eigen::VectorXd& q);
+
+ signals:
+  void sceneLoaded();
+  void configurationChanged();
+  /// A routine progress message for the status bar and the log.
+  void statusChanged(const QString& message);
+  /// A failure the operator must see (status area and log); the state is unchanged.
+  void errorOccurred(const QString& message);
+
+ private:
+  std::unique_ptr<Scene> scene_;
+  ArmModelPtr arm_;
+  Eigen::VectorXd q_;
+  QString scene_path_;
+};
+
+}  // namespace handey

@@ -1,0 +1,69 @@
+#pragma once
+// The operator's main window: the 3-D workcell view in the centre, menus and toolbar for
+// files and views, the log dock and the status area. It only binds the controllers' signals
+// to widgets; the behaviour lives in ui/controllers. Messages reach the status area and the
+// log dock through the MessageLog, which follows the controllers (see MessageLog::follow).
+
+#include <QMainWindow>
+#include <QPointer>
+
+class QAction;
+class QLabel;
+class QMenu;
+class QPlainTextEdit;
+
+namespace handey {
+
+class MessageLog;
+class RecentFiles;
+class WorkcellController;
+class WorkcellTree;
+class WorkcellView;
+struct LogEntry;
+
+class MainWindow : public QMainWindow {
+  Q_OBJECT
+
+ public:
+  struct Options {
+    /// Restore and save the window layout and the recent files (off for --screenshot).
+    bool persist_settings = true;
+  };
+
+  MainWindow(WorkcellController& workcell, MessageLog& log, Options options,
+             QWidget* parent = nullptr);
+  ~MainWindow() override;
+
+  WorkcellView& view() { return *view_; }
+  /// Renders the whole window (menus, docks and the 3-D view) into an image file;
+  /// false (with the reason in the log) when it cannot be written.
+  bool saveScreenshot(const QString& path);
+
+ public slots:
+  void openSceneDialog();
+  void openScene(const QString& path);
+  /// Shows the controller's current workcell (called on sceneLoaded()).
+  void showWorkcell();
+
+ protected:
+  void closeEvent(QCloseEvent* event) override;
+
+ private:
+  void createActions();
+  void createDocks();
+  void rebuildRecentMenu();
+  void appendLog(const LogEntry& entry);
+
+  WorkcellController& workcell_;
+  MessageLog& log_;
+  Options options_;
+  WorkcellView* view_ = nullptr;
+  WorkcellTree* tree_ = nullptr;
+  RecentFiles* recent_ = nullptr;
+  QMenu* recent_menu_ = nullptr;
+  QPlainTextEdit* log_text_ = nullptr;
+  QLabel* status_label_ = nullptr;
+  QLabel* scene_label_ = nullptr;
+};
+
+}  // namespace handey
