@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "core/common/error.hpp"
+#include "core/robot/scene_arm.hpp"
 #include "core/world/scene_file.hpp"
 
 namespace handey {
@@ -47,12 +48,7 @@ bool WorkcellController::loadScene(const QString& path) {
     ArmModelPtr arm;
     Eigen::VectorXd q;
     if (!scene->robot.urdf_resolved.empty()) {
-      UrdfOptions options;
-      options.packages = scene->robot.packages;
-      options.tool_link = scene->robot.tool_link;
-      options.base_pose = scene->robot.base_pose;
-      options.srdf = scene->robot.srdf_resolved;
-      arm = ArmModel::loadUrdf(scene->robot.urdf_resolved, options);
+      arm = loadSceneArm(*scene);
       q = initialConfiguration(*scene, *arm, &warning);
     }
     scene_ = std::move(scene);

@@ -1,0 +1,941 @@
+#include "core/collision/collision_world.hpp"
+
+#include <fcl/geometry/bvh/BVH_model.h>
+#include <fcl/geometry/shape/box.h>
+#include <fcl/geometry/shape/convex.h>
+#include <fcl/math/bv/OBBRSS.h>
+#include <fcl/narrowphase/collision.h>
+#include <fcl/narrowphase/distance.h>
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "core/collision/obb_internal.hpp"
+#include "core/common/error.hpp"
+#include "core/robot/scene_arm.hpp"
+
+namespace handey {
+namespace {
+
+using Bvh = fcl::BVHModel<fcl::OBBRSSd>;
+
+// One FCL shape of a moving object or a body, with the bounding volumes of the broad phase.
+struct Geom {
+  std::shared_ptr<const fcl::CollisionGeometryd> shape;
+  Pose local = Pose::Identity();                            // FCL shape frame in the owner frame
+  Obb obb;                                                  // owner frame
+  Eigen::Vector3d sphere_center = Eigen::Vector3d::Zero();  // owner frame
+  double sphere_radius = 0.0;
+  // FCL tests a convex shape as a solid but a triangle mesh by its surface only: a body lying
+  // entirely inside a closed non-convex mesh needs the point-containment test below.
+  PolyhedronPtr hollow;  // the mesh (in the shape frame) when the shape is a non-convex BVH
+  Eigen::Vector3d probe = Eigen::Vector3d::Zero();  // a surface point, owner frame
+};
+
+// A moving object (a link, a gripper box, a part when held) or a modelled body.
+struct Object {
+  std::string name;
+  std::vector<Geom> geoms;
+  Eigen::Vector3d sphere_center = Eigen::Vector3d::Zero();  // owner frame, encloses the geoms
+  double sphere_radius = -1.0;                              // < 0: no geometry
+  bool empty() const { return geoms.empty(); }
+};
+
+struct StaticBody {
+  Object object;  // owner frame = the body frame
+  Pose pose = Pose::Identity();
+  std::vector<Obb> world_obbs;  // one per geom
+  Eigen::Vector3d world_center = Eigen::Vector3d::Zero();
+  bool part = false;
+};
+
+// A part that can be held: its geometry in the part frame and where its body sits among the
+// static bodies (left out of the environment while held).
+struct PartModel {
+  Object object;
+  int static_index = -1;
+};
+
+std::string number(double value) {
+  std::ostringstream out;
+  out.precision(12);
+  out << value;
+  return out.str();
+}
+
+void finishObject(Object& object) {
+  if (object.geoms.empty()) return;
+  Eigen::AlignedBox3d box;
+  for (const Geom& g : object.geoms) {
+    box.extend(g.sphere_center - Eigen::Vector3d::Constant(g.sphere_radius));
+    box.extend(g.sphere_center + Eigen::Vector3d::Constant(g.sphere_radius));
+  }
+  object.sphere_center = box.center();
+  double r = 0.0;
+  for (const Geom& g : object.geoms) {
+    r = std::max(r, (g.sphere_center - object.sphere_center).norm() + g.sphere_radius);
+  }
+  object.sphere_radius = r;
+}
+
+void setSphere(Geom& g, const std::vector<Eigen::Vector3d>& points_owner) {
+  g.sphere_center = g.obb.center;
+  double r = 0.0;
+  for (const Eigen::Vector3d& p : points_owner) r = std::max(r, (p - g.sphere_center).norm());
+  g.sphere_radius = r;
+}
+
+Geom boxGeom(const Eigen::Vector3d& size, const Pose& local) {
+  Geom g;
+  g.shape = std::make_shared<fcl::Boxd>(size);
+  g.local = local;
+  g.obb.rotation = local.linear();
+  g.obb.center = local.translation();
+  g.obb.half = 0.5 * size;
+  g.sphere_center = g.obb.center;
+  g.sphere_radius = g.obb.half.norm();
+  g.probe = local * g.obb.half;
+  return g;
+}
+
+// A polyhedron whose six planar faces are three pairs of opposite, mutually orthogonal
+// planes is a box: FCL's box is exact for it and far faster than a mesh.
+bool detectBox(const Polyhedron& poly, Eigen::Vector3d& size, Pose& frame) {
+  if (!poly.isClosed() || poly.faces().size() != 6) return false;
+  std::vector<int> used(6, 0);
+  Eigen::Matrix3d axes;
+  Eigen::Vector3d center, full;
+  int found = 0;
+  for (int i = 0; i < 6 && found < 3; ++i) {
+    if (used[i]) continue;
+    const Face& fi = poly.faces()[i];
+    int opposite = -1;
+    for (int j = i + 1; j < 6; ++j) {
+      if (!used[j] && fi.normal.dot(poly.faces()[j].normal) < -1.0 + 1e-9) opposite = j;
+    }
+    if (opposite < 0) return false;
+    used[i] = used[opposite] = 1;
+    const Face& fj = poly.faces()[opposite];
+    // The planes are n.x = d_i and -n.x = d_j, so n.x spans [-d_j, d_i].
+    axes.col(found) = fi.normal;
+    center[found] = 0.5 * (fi.offset - fj.offset);
+    full[found] = fi.offset + fj.offset;
+    ++found;
+  }
+  if (found != 3) return false;
+  for (int a = 0; a < 3; ++a) {
+    for (int b = a + 1; b < 3; ++b) {
+      if (std::abs(axes.col(a).dot(axes.col(b))) > 1e-9) return false;
+    }
+  }
+  if ((full.array() <= 0.0).any()) return false;
+  if (axes.determinant() < 0) axes.col(2) = -axes.col(2), center[2] = -center[2];
+  frame = Pose::Identity();
+  frame.linear() = axes;
+  frame.translation() = axes * center;
+  size = full;
+  return true;
+}
+
+bool isConvex(const Polyhedron& poly) {
+  if (!poly.isClosed() || poly.faces().empty()) return false;
+  const double tolerance = 1e-6 * std::max(poly.bounds().diagonal().norm(), 1e-9);
+  for (const Face& f : poly.faces()) {
+    for (const Eigen::Vector3d& v : poly.vertices()) {
+      if (f.normal.dot(v) > f.offset + tolerance) return false;
+    }
+  }
+  return true;
+}
+
+std::shared_ptr<const fcl::CollisionGeometryd> makeConvex(const Polyhedron& poly) {
+  auto vertices =
+      std::make_shared<std::vector<fcl::Vector3d>>(poly.vertices().begin(), poly.vertices().end());
+  auto faces = std::make_shared<std::vector<int>>();
+  faces->reserve(poly.triangles().size() * 4);
+  for (const Eigen::Vector3i& t : poly.triangles()) {
+    faces->push_back(3);
+    faces->push_back(t[0]);
+    faces->push_back(t[1]);
+    faces->push_back(t[2]);
+  }
+  auto convex =
+      std::make_shared<fcl::Convexd>(vertices, static_cast<int>(poly.triangles().size()), faces);
+  convex->computeLocalAABB();
+  return convex;
+}
+
+std::shared_ptr<const fcl::CollisionGeometryd> makeBvh(const Polyhedron& poly) {
+  auto model = std::make_shared<Bvh>();
+  std::vector<fcl::Triangle> triangles;
+  triangles.reserve(poly.triangles().size());
+  for (const Eigen::Vector3i& t : poly.triangles()) triangles.emplace_back(t[0], t[1], t[2]);
+  model->beginModel(static_cast<int>(triangles.size()), static_cast<int>(poly.vertices().size()));
+  model->addSubModel(poly.vertices(), triangles);
+  model->endModel();
+  model->computeLocalAABB();
+  return model;
+}
+
+// Geometry of a polyhedron placed at `local` in its owner frame: an FCL box when it is one,
+// a convex shape when convex (or when hulls are asked for), a BVH of OBBRSS otherwise.
+Geom polyGeom(const PolyhedronPtr& poly, const Pose& local, bool use_hull) {
+  Eigen::Vector3d size;
+  Pose box_frame;
+  if (detectBox(*poly, size, box_frame)) return boxGeom(size, local * box_frame);
+  Geom g;
+  g.local = local;
+  std::vector<Eigen::Vector3d> points;
+  points.reserve(poly->vertices().size());
+  for (const Eigen::Vector3d& v : poly->vertices()) points.push_back(local * v);
+  if (isConvex(*poly)) {
+    g.shape = makeConvex(*poly);
+  } else if (use_hull) {
+    g.shape = makeConvex(poly->convexHull());
+  } else {
+    g.shape = makeBvh(*poly);
+    if (poly->isClosed()) g.hollow = poly;
+  }
+  g.obb = fitObb(points);
+  setSphere(g, points);
+  g.probe = points.front();
+  return g;
+}
+
+bool geomsCollide(const Geom& a, const Pose& owner_a, const Obb& obb_a, const Geom& b,
+                  const Pose& owner_b, const Obb& obb_b) {
+  if (obbDisjoint(obb_a, obb_b)) return false;
+  const Pose ta = owner_a * a.local;
+  const Pose tb = owner_b * b.local;
+  fcl::CollisionRequestd request;
+  fcl::CollisionResultd result;
+  fcl::collide(a.shape.get(), ta, b.shape.get(), tb, request, result);
+  if (result.isCollision()) return true;
+  // No surface contact: one may still lie wholly inside the other closed mesh. A point of
+  // the inner one must then be inside the outer one's bounding box, which is rarely true.
+  if (b.hollow) {
+    const Eigen::Vector3d p = owner_a * a.probe;
+    if (obbContains(obb_b, p) && b.hollow->contains(tb.inverse() * p)) return true;
+  }
+  if (a.hollow) {
+    const Eigen::Vector3d p = owner_b * b.probe;
+    if (obbContains(obb_a, p) && a.hollow->contains(ta.inverse() * p)) return true;
+  }
+  return false;
+}
+
+double geomsDistance(const Geom& a, const Pose& owner_a, const Geom& b, const Pose& owner_b) {
+  fcl::DistanceRequestd request;
+  fcl::DistanceResultd result;
+  const double d = fcl::distance(a.shape.get(), Pose(owner_a * a.local), b.shape.get(),
+                                 Pose(owner_b * b.local), request, result);
+  return std::max(0.0, d);
+}
+
+double distanceToAxis(const Eigen::Vector3d& p, const Eigen::Vector3d& axis) {
+  return (p - p.dot(axis) * axis).norm();
+}
+
+}  // namespace
+
+struct CollisionWorld::Impl {
+  ArmModelPtr arm;
+  Gripper gripper;
+  CollisionWorldOptions options;
+
+  // Moving objects: the links (index = link index), then the four gripper boxes. A gripper
+  // box's owner frame is the box itself (its pose changes with the opening).
+  std::vector<Object> objects;
+  int link_count = 0;
+  int gripper_first = 0;  // index of the first gripper box in objects
+  std::vector<StaticBody> statics;
+  std::vector<PartModel> parts;
+
+  // Pair tables: self pairs over `objects`; env_enabled[o * statics + s].
+  std::vector<std::pair<int, int>> self_pairs;
+  std::vector<char> env_enabled;
+  std::vector<int> held_partners;  // objects checked against the held part
+  std::vector<CollisionWorld::DisabledPair> disabled;
+  std::vector<std::string> warnings;
+
+  // Lever-arm ingredients (see leverArms()).
+  std::vector<double> own_reach;  // per link: max |p| of its points from its origin
+  std::vector<double> own_axis;   // per joint j: max distance of link j+1's points to axis j
+
+  Impl(ArmModelPtr a, Gripper g, const CollisionWorldOptions& o)
+      : arm(std::move(a)), gripper(std::move(g)), options(o) {}
+
+  int toolLinkObject() const { return link_count - 1; }
+
+  void build(const Scene& scene);
+  void buildStatics(const Scene& scene);
+  void buildPairs();
+  void buildLeverArms();
+  void disable(const std::string& a, const std::string& b, const std::string& reason) {
+    disabled.push_back({a, b, reason});
+  }
+
+  // Per-query state kept per thread so that checks do not allocate.
+  struct Frame {
+    std::vector<Pose> link_poses;
+    std::vector<Pose> owners;            // per object (+ held at the end)
+    std::vector<std::vector<Obb>> obbs;  // per object, per geom, world frame
+    std::vector<char> ignored;           // per static body
+    const Object* held = nullptr;
+    int held_static = -1;
+  };
+
+  void resolveHeld(const std::optional<HeldPart>& held, int& part_index) const;
+  void resolveIgnored(const std::vector<std::string>& names, std::vector<char>& ignored) const;
+  void place(const Eigen::VectorXd& q, double opening, int part_index, const Pose& in_tool,
+             Frame& frame) const;
+  bool checkPlaced(const Frame& frame, bool self, bool environment, bool all_pairs,
+                   CollisionReport& report) const;
+  void clearance(const Frame& frame, const CollisionQuery& query, CollisionReport& report) const;
+  const Object& objectAt(const Frame& frame, int o) const {
+    return o < static_cast<int>(objects.size()) ? objects[o] : *frame.held;
+  }
+  bool objectPairCollides(const Frame& frame, int o1, int o2) const;
+  bool objectStaticCollides(const Frame& frame, int o, int s) const;
+  Eigen::VectorXd leverArms(int part_index, const Pose& in_tool) const;
+  void checkQ(const Eigen::VectorXd& q, const std::string& field) const;
+};
+
+namespace {
+
+Eigen::Vector3d sphereCenterWorld(const Pose& owner, const Object& o) {
+  return owner * o.sphere_center;
+}
+
+bool spheresApart(const Eigen::Vector3d& ca, double ra, const Eigen::Vector3d& cb, double rb) {
+  return (ca - cb).squaredNorm() > (ra + rb) * (ra + rb);
+}
+
+}  // namespace
+
+void CollisionWorld::Impl::checkQ(const Eigen::VectorXd& q, const std::string& field) const {
+  HANDEY_THROW_UNLESS(
+      q.size() == arm->dof(), "", field,
+      "expected " + std::to_string(arm->dof()) + " joint values, got " + std::to_string(q.size()));
+  for (int i = 0; i < q.size(); ++i) {
+    HANDEY_THROW_UNLESS(std::isfinite(q[i]), "", field + "[" + std::to_string(i) + "]",
+                        "joint value is not finite: " + number(q[i]));
+  }
+}
+
+void CollisionWorld::Impl::build(const Scene& scene) {
+  HANDEY_THROW_UNLESS(arm != nullptr, "", "arm", "no arm model given");
+  const auto& links = arm->links();
+  link_count = static_cast<int>(links.size());
+  for (const Link& link : links) {
+    Object object;
+    object.name = link.name;
+    for (const LinkGeometry& lg : link.collision) {
+      if (!lg.shape || lg.shape->triangles().empty()) continue;
+      object.geoms.push_back(polyGeom(lg.shape, lg.origin, options.link_convex_hulls));
+    }
+    finishObject(object);
+    objects.push_back(std::move(object));
+  }
+  gripper_first = static_cast<int>(objects.size());
+  for (int i = 0; i < 4; ++i) {
+    Object object;
+    object.name = Gripper::kBoxNames[static_cast<size_t>(i)];
+    object.geoms.push_back(boxGeom(gripper.boxSize(i), Pose::Identity()));
+    finishObject(object);
+    objects.push_back(std::move(object));
+  }
+  buildStatics(scene);
+  buildPairs();
+  buildLeverArms();
+}
+
+void CollisionWorld::Impl::buildStatics(const Scene& scene) {
+  for (const Body& body : scene.bodies()) {
+    if (body.role == BodyRole::Clutter) continue;  // the planner does not know it exists
+    StaticBody s;
+    s.object.name = body.name;
+    s.pose = body.pose;
+    s.part = body.role == BodyRole::Part;
+    HANDEY_THROW_UNLESS(isFinite(body.pose), scene.source, "bodies." + body.name + ".pose",
+                        "pose is not finite");
+    if (body.shape.kind == Shape::Kind::Box) {
+      HANDEY_THROW_UNLESS((body.shape.box.array() > 0.0).all() && body.shape.box.allFinite(),
+                          scene.source, "bodies." + body.name + ".shape.box",
+                          "box size must be positive");
+      s.object.geoms.push_back(boxGeom(body.shape.box, Pose::Identity()));
+    } else {
+      HANDEY_THROW_UNLESS(body.geometry && !body.geometry->triangles().empty(), scene.source,
+                          "bodies." + body.name + ".shape",
+                          "body '" + body.name + "' has no geometry");
+      s.object.geoms.push_back(polyGeom(body.geometry, Pose::Identity(), false));
+    }
+    finishObject(s.object);
+    for (const Geom& g : s.object.geoms) s.world_obbs.push_back(transformObb(s.pose, g.obb));
+    s.world_center = s.pose * s.object.sphere_center;
+    statics.push_back(std::move(s));
+    if (body.role == BodyRole::Part) {
+      PartModel part;
+      part.object = statics.back().object;
+      part.static_index = static_cast<int>(statics.size()) - 1;
+      parts.push_back(std::move(part));
+    }
+  }
+}
+
+void CollisionWorld::Impl::buildPairs() {
+  const int n_objects = static_cast<int>(objects.size());
+  const int n_statics = static_cast<int>(statics.size());
+  const int dof = arm->dof();
+  const int tool = toolLinkObject();
+
+  // Link pairs named by the model (adjacent links and SRDF pairs); any URDF link merged into
+  // one of ours counts as that link.
+  std::vector<char> model_disabled(static_cast<size_t>(link_count * link_count), 0);
+  for (const auto& [a, b] : arm->disabledPairs()) {
+    int ia = arm->linkIndex(a), ib = arm->linkIndex(b);
+    if (ia < 0 || ib < 0) {
+      for (int k = 0; k < link_count; ++k) {
+        if (arm->links()[k].name == a) ia = k;
+        if (arm->links()[k].name == b) ib = k;
+      }
+    }
+    if (ia < 0 || ib < 0 || ia == ib) continue;
+    model_disabled[ia * link_count + ib] = model_disabled[ib * link_count + ia] = 1;
+  }
+
+  // Configurations that move only joint j (the others at 0), to find pairs touching at every
+  // angle of the single joint between them.
+  const int samples = std::max(2, options.always_touching_samples);
+  auto jointSamples = [&](int j) {
+    std::vector<Eigen::VectorXd> qs;
+    const Joint& joint = arm->joints()[j];
+    for (int k = 0; k < samples; ++k) {
+      Eigen::VectorXd q = Eigen::VectorXd::Zero(dof);
+      q[j] = joint.lower + (joint.upper - joint.lower) * k / (samples - 1);
+      qs.push_back(q);
+    }
+    return qs;
+  };
+  Frame frame;
+  auto touchesAlways = [&](const std::vector<Eigen::VectorXd>& qs,
+                           const std::vector<double>& openings, int o, int s_or_o,
+                           bool with_static) {
+    for (const Eigen::VectorXd& q : qs) {
+      for (double w : openings) {
+        place(q, w, -1, Pose::Identity(), frame);
+        const bool hit = with_static ? objectStaticCollides(frame, o, s_or_o)
+                                     : objectPairCollides(frame, o, s_or_o);
+        if (!hit) return false;
+      }
+    }
+    return true;
+  };
+
+  for (int a = 0; a < n_objects; ++a) {
+    for (int b = a + 1; b < n_objects; ++b) {
+      if (objects[a].empty() || objects[b].empty()) continue;
+      const bool a_link = a < link_count, b_link = b < link_count;
+      const std::string& na = objects[a].name;
+      const std::string& nb = objects[b].name;
+      if (a_link && b_link) {
+        if (b == a + 1) {
+          disable(na, nb, "adjacent links");
+          continue;
+        }
+        if (model_disabled[a * link_count + b]) {
+          disable(na, nb, "disabled by the arm model (SRDF)");
+          continue;
+        }
+      } else if (!a_link && !b_link) {
+        disable(na, nb, "parts of the gripper");
+        continue;
+      } else {
+        const int link = a_link ? a : b;
+        const int box = a_link ? b : a;
+        if (link == tool) {
+          disable(na, nb, "gripper mounted on the tool link");
+          continue;
+        }
+        if (link == tool - 1 && dof >= 1 &&
+            touchesAlways(jointSamples(dof - 1), {gripper.openingMin(), gripper.openingMax()}, box,
+                          link, false)) {
+          disable(na, nb, "touching at every angle of joint " + arm->joints()[dof - 1].name);
+          warnings.push_back("gripper box " + objects[box].name + " touches link " +
+                             objects[link].name +
+                             " at every angle of the last joint; the pair "
+                             "is not checked");
+          continue;
+        }
+      }
+      self_pairs.emplace_back(a, b);
+    }
+  }
+
+  env_enabled.assign(static_cast<size_t>(n_objects) * static_cast<size_t>(n_statics), 1);
+  for (int o = 0; o < n_objects; ++o) {
+    for (int s = 0; s < n_statics; ++s) {
+      const std::string& no = objects[o].name;
+      const std::string& ns = statics[s].object.name;
+      if (objects[o].empty()) {
+        env_enabled[o * n_statics + s] = 0;
+        continue;
+      }
+      if (o == 0) {
+        // The root link never moves: the answer is the same at every configuration.
+        env_enabled[o * n_statics + s] = 0;
+        place(Eigen::VectorXd::Zero(dof), gripper.openingMax(), -1, Pose::Identity(), frame);
+        if (objectStaticCollides(frame, o, s)) {
+          disable(no, ns, "root link touches the body (it never moves)");
+          warnings.push_back("root link " + no + " intersects body " + ns +
+                             "; the pair is not checked");
+        } else {
+          disable(no, ns, "root link does not move");
+        }
+        continue;
+      }
+      if (o == 1 && dof >= 1 &&
+          touchesAlways(jointSamples(0), {gripper.openingMax()}, o, s, true)) {
+        env_enabled[o * n_statics + s] = 0;
+        disable(no, ns, "touching at every angle of joint " + arm->joints()[0].name);
+        warnings.push_back("link " + no + " intersects body " + ns +
+                           " at every angle of the first joint; the pair is not checked");
+      }
+    }
+  }
+
+  // The held part sits between the fingers by definition; everything else is checked.
+  for (int o = 0; o < n_objects; ++o) {
+    if (objects[o].empty()) continue;
+    if (o == gripper_first + Gripper::kFingerLeft || o == gripper_first + Gripper::kFingerRight) {
+      continue;
+    }
+    held_partners.push_back(o);
+  }
+}
+
+void CollisionWorld::Impl::buildLeverArms() {
+  const int dof = arm->dof();
+  own_reach.assign(static_cast<size_t>(link_count), 0.0);
+  own_axis.assign(static_cast<size_t>(dof), 0.0);
+  auto pointsOfLink = [&](int k) {
+    std::vector<Eigen::Vector3d> points;
+    for (const LinkGeometry& lg : arm->links()[k].collision) {
+      if (!lg.shape) continue;
+      for (const Eigen::Vector3d& v : lg.shape->vertices()) points.push_back(lg.origin * v);
+    }
+    if (k == link_count - 1) {
+      // The gripper at both ends of its range: distance to an axis is convex, so the corners
+      // at the extreme openings bound every opening between.
+      const Pose g = arm->toolOffset() * gripper.mountPose();
+      for (double w : {gripper.openingMin(), gripper.openingMax()}) {
+        for (int b = 0; b < 4; ++b) {
+          const Pose box = g * gripper.boxPose(b, w);
+          const Eigen::Vector3d h = 0.5 * gripper.boxSize(b);
+          for (int c = 0; c < 8; ++c) {
+            const Eigen::Vector3d corner((c & 1) ? h.x() : -h.x(), (c & 2) ? h.y() : -h.y(),
+                                         (c & 4) ? h.z() : -h.z());
+            points.push_back(box * corner);
+          }
+        }
+      }
+    }
+    return points;
+  };
+  for (int k = 1; k < link_count; ++k) {
+    const std::vector<Eigen::Vector3d> points = pointsOfLink(k);
+    const Eigen::Vector3d& axis = arm->joints()[k - 1].axis;
+    for (const Eigen::Vector3d& p : points) {
+      own_reach[k] = std::max(own_reach[k], p.norm());
+      own_axis[k - 1] = std::max(own_axis[k - 1], distanceToAxis(p, axis));
+    }
+  }
+}
+
+Eigen::VectorXd CollisionWorld::Impl::leverArms(int part_index, const Pose& in_tool) const {
+  const int dof = arm->dof();
+  const auto& joints = arm->joints();
+  std::vector<double> reach(own_reach);
+  std::vector<double> axis_dist(own_axis);
+  if (part_index >= 0 && dof >= 1) {
+    const Object& part = parts[part_index].object;
+    const Eigen::Vector3d c = arm->toolOffset() * in_tool * part.sphere_center;
+    reach[dof] = std::max(reach[dof], c.norm() + part.sphere_radius);
+    axis_dist[dof - 1] =
+        std::max(axis_dist[dof - 1], distanceToAxis(c, joints[dof - 1].axis) + part.sphere_radius);
+  }
+  // reach[k] bounds |p| (from link k's origin) of every point on links k..end; link k + 1's
+  // origin sits at joints[k].origin.translation() in link k's frame.
+  for (int k = dof - 1; k >= 1; --k) {
+    reach[k] = std::max(reach[k], joints[k].origin.translation().norm() + reach[k + 1]);
+  }
+  Eigen::VectorXd r(dof);
+  for (int j = 0; j < dof; ++j) {
+    double value = axis_dist[j];
+    if (j + 1 < dof) {
+      const Eigen::Vector3d t = joints[j + 1].origin.translation();
+      value = std::max(value, distanceToAxis(t, joints[j].axis) + reach[j + 2]);
+    }
+    r[j] = value;
+  }
+  return r;
+}
+
+void CollisionWorld::Impl::resolveHeld(const std::optional<HeldPart>& held, int& part_index) const {
+  part_index = -1;
+  if (!held) return;
+  for (size_t p = 0; p < parts.size(); ++p) {
+    if (parts[p].object.name == held->name) {
+      part_index = static_cast<int>(p);
+      break;
+    }
+  }
+  HANDEY_THROW_UNLESS(part_index >= 0, "", "held",
+                      "'" + held->name + "' is not a part of the scene");
+  HANDEY_THROW_UNLESS(isFinite(held->in_tool), "", "held.in_tool",
+                      "pose of the held part is not finite");
+}
+
+void CollisionWorld::Impl::resolveIgnored(const std::vector<std::string>& names,
+                                          std::vector<char>& ignored) const {
+  ignored.assign(statics.size(), 0);
+  for (const std::string& name : names) {
+    bool found = false;
+    for (size_t s = 0; s < statics.size(); ++s) {
+      if (statics[s].object.name == name) ignored[s] = 1, found = true;
+    }
+    HANDEY_THROW_UNLESS(found, "", "ignore_bodies", "unknown or unmodelled body '" + name + "'");
+  }
+}
+
+void CollisionWorld::Impl::place(const Eigen::VectorXd& q, double opening, int part_index,
+                                 const Pose& in_tool, Frame& frame) const {
+  arm->linkPoses(q, frame.link_poses);
+  const int n_objects = static_cast<int>(objects.size());
+  frame.owners.resize(objects.size() + 1);
+  frame.obbs.resize(objects.size() + 1);
+  for (int k = 0; k < link_count; ++k) frame.owners[k] = frame.link_poses[k];
+  const Pose tool = frame.link_poses.back() * arm->toolOffset();
+  const Pose g = tool * gripper.mountPose();
+  const double w = gripper.clampOpening(opening);
+  for (int b = 0; b < 4; ++b) frame.owners[gripper_first + b] = g * gripper.boxPose(b, w);
+  frame.held = nullptr;
+  frame.held_static = -1;
+  if (part_index >= 0) {
+    frame.held = &parts[part_index].object;
+    frame.held_static = parts[part_index].static_index;
+    frame.owners[n_objects] = tool * in_tool;
+  }
+  for (int o = 0; o <= n_objects; ++o) {
+    const Object* object = o < n_objects ? &objects[o] : frame.held;
+    std::vector<Obb>& obbs = frame.obbs[o];
+    obbs.clear();
+    if (!object) continue;
+    for (const Geom& geom : object->geoms) obbs.push_back(transformObb(frame.owners[o], geom.obb));
+  }
+}
+
+bool CollisionWorld::Impl::objectPairCollides(const Frame& frame, int o1, int o2) const {
+  const Object& a = objectAt(frame, o1);
+  const Object& b = objectAt(frame, o2);
+  const Pose& pa = frame.owners[o1];
+  const Pose& pb = frame.owners[o2];
+  if (spheresApart(sphereCenterWorld(pa, a), a.sphere_radius, sphereCenterWorld(pb, b),
+                   b.sphere_radius)) {
+    return false;
+  }
+  for (size_t i = 0; i < a.geoms.size(); ++i) {
+    for (size_t j = 0; j < b.geoms.size(); ++j) {
+      if (geomsCollide(a.geoms[i], pa, frame.obbs[o1][i], b.geoms[j], pb, frame.obbs[o2][j])) {
+        return true;
+      }
+    }
+  }
+  return false;
+}
+
+bool CollisionWorld::Impl::objectStaticCollides(const Frame& frame, int o, int s) const {
+  const Object& a = objectAt(frame, o);
+  const StaticBody& body = statics[s];
+  const Pose& pa = frame.owners[o];
+  if (spheresApart(sphereCenterWorld(pa, a), a.sphere_radius, body.world_center,
+                   body.object.sphere_radius)) {
+    return false;
+  }
+  for (size_t i = 0; i < a.geoms.size(); ++i) {
+    for (size_t j = 0; j < body.object.geoms.size(); ++j) {
+      if (geomsCollide(a.geoms[i], pa, frame.obbs[o][i], body.object.geoms[j], body.pose,
+                       body.world_obbs[j])) {
+        return true;
+      }
+    }
+  }
+  return false;
+}
+
+bool CollisionWorld::Impl::checkPlaced(const Frame& frame, bool self, bool environment,
+                                       bool all_pairs, CollisionReport& report) const {
+  const int n_objects = static_cast<int>(objects.size());
+  const int n_statics = static_cast<int>(statics.size());
+  const int held = n_objects;
+  auto hit = [&](int o, const std::string& other) {
+    report.collision = true;
+    report.pairs.emplace_back(objectAt(frame, o).name, other);
+    return !all_pairs;
+  };
+  if (environment) {
+    auto staticUsable = [&](int s) { return !frame.ignored[s] && s != frame.held_static; };
+    // The gripper and held part first: they are where contact usually happens.
+    for (int o = n_objects; o >= 0; --o) {
+      if (o == held && !frame.held) continue;
+      for (int s = 0; s < n_statics; ++s) {
+        if (!staticUsable(s)) continue;
+        if (o != held && !env_enabled[o * n_statics + s]) continue;
+        if (objectStaticCollides(frame, o, s) && hit(o, statics[s].object.name)) return true;
+      }
+    }
+  }
+  if (self) {
+    if (frame.held) {
+      for (int o : held_partners) {
+        if (objectPairCollides(frame, held, o) && hit(held, objects[o].name)) return true;
+      }
+    }
+    for (const auto& [a, b] : self_pairs) {
+      if (objectPairCollides(frame, a, b) && hit(a, objects[b].name)) return true;
+    }
+  }
+  return report.collision;
+}
+
+void CollisionWorld::Impl::clearance(const Frame& frame, const CollisionQuery& query,
+                                     CollisionReport& report) const {
+  const int n_objects = static_cast<int>(objects.size());
+  const int n_statics = static_cast<int>(statics.size());
+  const int held = n_objects;
+  struct Candidate {
+    double bound;
+    int o;      // moving object
+    int other;  // object index, or static index when is_static
+    bool is_static;
+    int gi, gj;
+  };
+  std::vector<Candidate> candidates;
+  const double limit = query.clearance_limit;
+  auto consider = [&](int o, int other, bool is_static) {
+    const Object& a = objectAt(frame, o);
+    const Object& b = is_static ? statics[other].object : objectAt(frame, other);
+    const Pose& pb = is_static ? statics[other].pose : frame.owners[other];
+    const double sphere_gap =
+        (sphereCenterWorld(frame.owners[o], a) - pb * b.sphere_center).norm() - a.sphere_radius -
+        b.sphere_radius;
+    if (sphere_gap >= limit) return;
+    for (size_t i = 0; i < a.geoms.size(); ++i) {
+      for (size_t j = 0; j < b.geoms.size(); ++j) {
+        const Obb& obb_b = is_static ? statics[other].world_obbs[j] : frame.obbs[other][j];
+        const double bound = std::max({0.0, sphere_gap, obbGap(frame.obbs[o][i], obb_b)});
+        if (bound < limit) {
+          candidates.push_back(
+              {bound, o, other, is_static, static_cast<int>(i), static_cast<int>(j)});
+        }
+      }
+    }
+  };
+  if (query.environment) {
+    for (int o = 0; o <= n_objects; ++o) {
+      if (o == held && !frame.held) continue;
+      for (int s = 0; s < n_statics; ++s) {
+        if (frame.ignored[s] || s == frame.held_static) continue;
+        if (o != held && !env_enabled[o * n_statics + s]) continue;
+        consider(o, s, true);
+      }
+    }
+  }
+  if (query.self) {
+    if (frame.held) {
+      for (int o : held_partners) consider(held, o, false);
+    }
+    for (const auto& [a, b] : self_pairs) consider(a, b, false);
+  }
+  std::sort(candidates.begin(), candidates.end(),
+            [](const Candidate& x, const Candidate& y) { return x.bound < y.bound; });
+  double best = limit;
+  for (const Candidate& c : candidates) {
+    if (c.bound >= best) break;  // every later pair is at least this far apart
+    const Object& a = objectAt(frame, c.o);
+    const Geom& ga = a.geoms[c.gi];
+    const Geom& gb =
+        c.is_static ? statics[c.other].object.geoms[c.gj] : objectAt(frame, c.other).geoms[c.gj];
+    const Pose& pb = c.is_static ? statics[c.other].pose : frame.owners[c.other];
+    const double d = geomsDistance(ga, frame.owners[c.o], gb, pb);
+    if (d < best) {
+      best = d;
+      report.closest_pair = {
+          a.name, c.is_static ? statics[c.other].object.name : objectAt(frame, c.other).name};
+    }
+  }
+  report.clearance = best;
+}
+
+// ---------------------------------------------------------------------------------------
+
+CollisionWorld::CollisionWorld(ArmModelPtr arm, Gripper gripper, const Scene& scene,
+                               const CollisionWorldOptions& options)
+    : impl_(std::make_unique<Impl>(std::move(arm), std::move(gripper), options)) {
+  impl_->build(scene);
+}
+
+CollisionWorld::~CollisionWorld() = default;
+CollisionWorld::CollisionWorld(CollisionWorld&&) noexcept = default;
+CollisionWorld& CollisionWorld::operator=(CollisionWorld&&) noexcept = default;
+
+const ArmModel& CollisionWorld::arm() const { return *impl_->arm; }
+const ArmModelPtr& CollisionWorld::armPtr() const { return impl_->arm; }
+const Gripper& CollisionWorld::gripper() const { return impl_->gripper; }
+
+CollisionReport CollisionWorld::check(const Eigen::VectorXd& q, double opening,
+                                      const std::optional<HeldPart>& held,
+                                      const CollisionQuery& query) const {
+  impl_->checkQ(q, "q");
+  thread_local Impl::Frame frame;
+  int part_index = -1;
+  impl_->resolveHeld(held, part_index);
+  impl_->resolveIgnored(query.ignore_bodies, frame.ignored);
+  impl_->place(q, opening, part_index, held ? held->in_tool : Pose::Identity(), frame);
+  CollisionReport report;
+  impl_->checkPlaced(frame, query.self, query.environment, query.all_pairs, report);
+  if (query.want_clearance) {
+    if (report.collision) {
+      report.clearance = 0.0;
+      report.closest_pair = report.pairs.front();
+    } else {
+      impl_->clearance(frame, query, report);
+    }
+  }
+  return report;
+}
+
+SegmentReport CollisionWorld::checkSegment(const Eigen::VectorXd& q_a, const Eigen::VectorXd& q_b,
+                                           double opening, const std::optional<HeldPart>& held,
+                                           const SegmentQuery& query) const {
+  impl_->checkQ(q_a, "q_a");
+  impl_->checkQ(q_b, "q_b");
+  HANDEY_THROW_UNLESS(std::isfinite(query.resolution) && query.resolution > 0.0, "", "resolution",
+                      "must be positive, got " + number(query.resolution));
+  thread_local Impl::Frame frame;
+  int part_index = -1;
+  impl_->resolveHeld(held, part_index);
+  impl_->resolveIgnored(query.ignore_bodies, frame.ignored);
+  const Pose in_tool = held ? held->in_tool : Pose::Identity();
+  gripper().clampOpening(opening);  // throws on NaN before any work
+
+  SegmentReport out;
+  const Eigen::VectorXd dq = q_b - q_a;
+  out.displacement_bound = impl_->leverArms(part_index, in_tool).dot(dq.cwiseAbs());
+  const double wanted = std::ceil(out.displacement_bound / query.resolution);
+  // A bound beyond a million steps means a nonsensical segment; cap so the call returns.
+  const int steps = static_cast<int>(std::clamp(wanted, 1.0, 1e6));
+  out.steps = steps;
+
+  std::vector<char> done(static_cast<size_t>(steps) + 1, 0);
+  auto test = [&](int k, CollisionReport& report) {
+    done[k] = 1;
+    ++out.checked;
+    const Eigen::VectorXd q = q_a + (static_cast<double>(k) / steps) * dq;
+    impl_->place(q, opening, part_index, in_tool, frame);
+    return impl_->checkPlaced(frame, query.self, query.environment, false, report);
+  };
+  int hit = -1;
+  CollisionReport hit_report;
+  auto record = [&](int k) {
+    CollisionReport report;
+    if (!test(k, report)) return false;
+    hit = k;
+    hit_report = std::move(report);
+    return true;
+  };
+  bool stop = false;
+  if (query.check_endpoints) stop = record(0) || record(steps);
+  // Breadth-first bisection: middle, then quarters, then eighths...
+  std::vector<std::pair<int, int>> queue{{0, steps}};
+  for (size_t head = 0; !stop && head < queue.size(); ++head) {
+    const auto [lo, hi] = queue[head];
+    if (hi - lo < 2) continue;
+    const int mid = lo + (hi - lo) / 2;
+    if (record(mid)) break;
+    queue.emplace_back(lo, mid);
+    queue.emplace_back(mid, hi);
+  }
+  if (hit >= 0 && query.earliest) {
+    for (int k = query.check_endpoints ? 0 : 1; k < hit; ++k) {
+      if (done[k]) continue;
+      CollisionReport report;
+      if (test(k, report)) {
+        hit = k;
+        hit_report = std::move(report);
+        break;
+      }
+    }
+  }
+  if (hit >= 0) {
+    out.collision = true;
+    out.t = static_cast<double>(hit) / steps;
+    out.q = q_a + out.t * dq;
+    out.report = std::move(hit_report);
+  }
+  return out;
+}
+
+Eigen::VectorXd CollisionWorld::leverArms(const std::optional<HeldPart>& held) const {
+  int part_index = -1;
+  impl_->resolveHeld(held, part_index);
+  return impl_->leverArms(part_index, held ? held->in_tool : Pose::Identity());
+}
+
+double CollisionWorld::displacementBound(const Eigen::VectorXd& q_a, const Eigen::VectorXd& q_b,
+                                         const std::optional<HeldPart>& held) const {
+  impl_->checkQ(q_a, "q_a");
+  impl_->checkQ(q_b, "q_b");
+  return leverArms(held).dot((q_b - q_a).cwiseAbs());
+}
+
+void CollisionWorld::setBodyPose(const std::string& body, const Pose& pose_world) {
+  HANDEY_THROW_UNLESS(isFinite(pose_world), "", "pose", "pose of '" + body + "' is not finite");
+  for (StaticBody& s : impl_->statics) {
+    if (s.object.name != body) continue;
+    s.pose = pose_world;
+    for (size_t j = 0; j < s.object.geoms.size(); ++j) {
+      s.world_obbs[j] = transformObb(s.pose, s.object.geoms[j].obb);
+    }
+    s.world_center = s.pose * s.object.sphere_center;
+    return;
+  }
+  throw InputError("", "body", "unknown or unmodelled body '" + body + "'");
+}
+
+std::vector<std::string> CollisionWorld::bodyNames() const {
+  std::vector<std::string> names;
+  for (const StaticBody& s : impl_->statics) names.push_back(s.object.name);
+  return names;
+}
+
+const std::vector<CollisionWorld::DisabledPair>& CollisionWorld::disabledPairs() const {
+  return impl_->disabled;
+}
+
+bool CollisionWorld::isDisabled(const std::string& a, const std::string& b) const {
+  for (const DisabledPair& p : impl_->disabled) {
+    if ((p.a == a && p.b == b) || (p.a == b && p.b == a)) return true;
+  }
+  return false;
+}
+
+const std::vector<std::string>& CollisionWorld::warnings() const { return impl_->warnings; }
+
+CollisionWorld makeCollisionWorld(const Scene& scene, const CollisionWorldOptions& options) {
+  return {loadSceneArm(scene), Gripper(scene.gripper), scene, options};
+}
+
+}  // namespace handey
