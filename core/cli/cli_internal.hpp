@@ -67,5 +67,6 @@ Outcome runFaces(const Args& args, std::ostream& err);
 Outcome runSolve(const Args& args, std::ostream& err);
 Outcome runFk(const Args& args, std::ostream& err);
 Outcome runIk(const Args& args, std::ostream& err);
+Outcome runCollide(const Args& args, std::ostream& err);
 
 }  // namespace handey::cli

@@ -140,7 +140,8 @@ class Scene {
   /// Expresses a world pose in another frame ("world", a body or a named frame).
   Pose express(const Pose& pose_world, const std::string& frame) const;
 
-  /// The world pose of the gripper's tool frame; moving it carries the held part along.
+  /// The world pose of the robot's tool link (the frame the gripper is mounted on); moving
+  /// it carries the held part along, so poses "in the tool frame" are in the tool link frame.
   const Pose& toolPose() const { return tool_pose_; }
   void setToolPose(const Pose& tool_world);
   /// Affixes a part to the gripper: from now on its pose follows the tool. Throws InputError

@@ -188,3 +188,79 @@ TEST(CliFk, WrongLengthAndNanJointVectorsAreBadInput) {
 
 }  // namespace
 }  // namespace handey::test
+
+namespace handey::test {
+namespace {
+
+TEST(CliIk, EveryBranchReproducesTheFkPose) {
+  const std::string scene = "'" + modelPath("scenes/figure1.scene.json") + "'";
+  const CliResult fk = runCli("fk --scene " + scene + " --q 0.3,0.6,-2.4,0.2,-0.4,0.5");
+  ASSERT_EQ(fk.exit_code, 0) << fk.err;
+  const nlohmann::json pose = nlohmann::json::parse(fk.out)["pose"];
+  std::string arg;
+  for (const auto& v : pose["xyz"]) arg += std::to_string(v.get<double>()) + ",";
+  for (const auto& v : pose["rpy"]) arg += std::to_string(v.get<double>()) + ",";
+  arg.pop_back();
+  const CliResult ik = runCli("ik --scene " + scene + " --pose " + arg);
+  ASSERT_EQ(ik.exit_code, 0) << ik.err;
+  const nlohmann::json j = nlohmann::json::parse(ik.out);
+  ASSERT_GE(j["solutions"].size(), 1u);
+  bool found = false;
+  for (const auto& q : j["solutions"]) {
+    const std::vector<double> v = q.get<std::vector<double>>();
+    const std::vector<double> want = {0.3, 0.6, -2.4, 0.2, -0.4, 0.5};
+    double diff = 0;
+    for (int i = 0; i < 6; ++i) diff = std::max(diff, std::abs(v[i] - want[i]));
+    found = found || diff < 1e-5;  // the pose went through 6-digit text
+  }
+  EXPECT_TRUE(found);
+}
+
+TEST(CliIk, UnreachablePoseExitsOneAndBadPoseExitsTwo) {
+  const std::string scene = "'" + modelPath("scenes/figure1.scene.json") + "'";
+  const CliResult far = runCli("ik --scene " + scene + " --pose 5,0,0.3,0,0,0");
+  EXPECT_EQ(far.exit_code, 1) << far.err;
+  EXPECT_FALSE(nlohmann::json::parse(far.out)["reason"].get<std::string>().empty());
+  const CliResult bad = runCli("ik --scene " + scene + " --pose 0.5,0,0.3,0,0");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--pose"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace handey::test
+
+namespace handey::test {
+namespace {
+
+TEST(CliCollide, HomeIsFreeAndTheFoldedArmNamesTheTable) {
+  const std::string scene = "'" + modelPath("scenes/figure1.scene.json") + "'";
+  const CliResult home = runCli("collide --scene " + scene);
+  ASSERT_EQ(home.exit_code, 0) << home.err;
+  const nlohmann::json free = nlohmann::json::parse(home.out);
+  EXPECT_FALSE(free["collision"].get<bool>());
+  EXPECT_GT(free["clearance"].get<double>(), 0.0);
+  EXPECT_EQ(free["closest_pair"].size(), 2u);
+
+  const CliResult folded = runCli("collide --scene " + scene + " --q 0,-0.785,-1.5708,0,0,0");
+  ASSERT_EQ(folded.exit_code, 0) << folded.err;
+  const nlohmann::json hit = nlohmann::json::parse(folded.out);
+  EXPECT_TRUE(hit["collision"].get<bool>());
+  bool table = false;
+  for (const auto& p : hit["pairs"]) table = table || p[0] == "table" || p[1] == "table";
+  EXPECT_TRUE(table) << hit["pairs"].dump();
+}
+
+TEST(CliCollide, BadArgumentsAreNamed) {
+  const std::string scene = "'" + modelPath("scenes/figure1.scene.json") + "'";
+  const CliResult not_part = runCli("collide --scene " + scene + " --held table");
+  EXPECT_EQ(not_part.exit_code, 2);
+  EXPECT_NE(not_part.err.find("--held"), std::string::npos);
+  const CliResult wide = runCli("collide --scene " + scene + " --gripper 5");
+  EXPECT_EQ(wide.exit_code, 2);
+  EXPECT_NE(wide.err.find("--gripper"), std::string::npos) << wide.err;
+  const CliResult short_q = runCli("collide --scene " + scene + " --q 0,0");
+  EXPECT_EQ(short_q.exit_code, 2);
+}
+
+}  // namespace
+}  // namespace handey::test
