@@ -6,6 +6,9 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(fcl REQUIRED)
 find_package(urdfdom REQUIRED)
 find_package(Qhull REQUIRED)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(embree 3 REQUIRED)
+find_package(liblzf REQUIRED)
 
 file(GLOB HANDEY_CORE_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cpp)
@@ -16,5 +19,6 @@ target_include_directories(handey_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(handey_core
   PUBLIC Eigen3::Eigen
   PRIVATE handey::warnings assimp::assimp nlohmann_json::nlohmann_json fcl
-          urdfdom::urdfdom_model Qhull::qhullcpp Qhull::qhull_r)
+          urdfdom::urdfdom_model Qhull::qhullcpp Qhull::qhull_r
+          opencv_core opencv_imgproc opencv_imgcodecs embree liblzf::liblzf)
 set_target_properties(handey_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

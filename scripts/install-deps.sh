@@ -8,7 +8,7 @@ packages=(
   # core
   libeigen3-dev libfcl-dev libccd-dev liboctomap-dev libassimp-dev libqhull-dev
   nlohmann-json3-dev liburdfdom-dev liburdfdom-headers-dev libtinyxml2-dev
-  libopencv-dev libopencv-contrib-dev libompl-dev libyaml-cpp-dev
+  libopencv-dev libopencv-contrib-dev libompl-dev libyaml-cpp-dev libembree-dev liblzf-dev
   libboost-serialization-dev libboost-filesystem-dev libboost-system-dev
   libboost-program-options-dev libboost-dev
   # ui: Qt 5 + VTK 9.1 (its CMake config also wants MPI and JsonCpp at configure time)
