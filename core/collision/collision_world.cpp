@@ -12,6 +12,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "core/collision/fcl_internal.hpp"
 #include "core/collision/obb_internal.hpp"
 #include "core/common/error.hpp"
 #include "core/robot/scene_arm.hpp"
@@ -19,7 +20,8 @@
 namespace handey {
 namespace {
 
-using Bvh = fcl::BVHModel<fcl::OBBRSSd>;
+using detail::Bvh;
+using detail::makeBvh;
 
 // One FCL shape of a moving object or a body, with the bounding volumes of the broad phase.
 struct Geom {
@@ -165,18 +167,6 @@ std::shared_ptr<const fcl::CollisionGeometryd> makeConvex(const Polyhedron& poly
       std::make_shared<fcl::Convexd>(vertices, static_cast<int>(poly.triangles().size()), faces);
   convex->computeLocalAABB();
   return convex;
-}
-
-std::shared_ptr<const fcl::CollisionGeometryd> makeBvh(const Polyhedron& poly) {
-  auto model = std::make_shared<Bvh>();
-  std::vector<fcl::Triangle> triangles;
-  triangles.reserve(poly.triangles().size());
-  for (const Eigen::Vector3i& t : poly.triangles()) triangles.emplace_back(t[0], t[1], t[2]);
-  model->beginModel(static_cast<int>(triangles.size()), static_cast<int>(poly.vertices().size()));
-  model->addSubModel(poly.vertices(), triangles);
-  model->endModel();
-  model->computeLocalAABB();
-  return model;
 }
 
 // Geometry of a polyhedron placed at `local` in its owner frame: an FCL box when it is one,

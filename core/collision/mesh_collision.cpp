@@ -12,29 +12,19 @@
 #include <utility>
 #include <vector>
 
+#include "core/collision/fcl_internal.hpp"
 #include "core/common/error.hpp"
 
 namespace handey {
 
-using Bvh = fcl::BVHModel<fcl::OBBRSSd>;
+using detail::Bvh;
+using detail::makeBvh;
 
 struct CollisionMesh::Hierarchy {
   std::shared_ptr<Bvh> model;  // null for a polyhedron without triangles
 };
 
 namespace {
-
-std::shared_ptr<Bvh> makeBvh(const Polyhedron& poly) {
-  if (poly.triangles().empty()) return nullptr;
-  auto model = std::make_shared<Bvh>();
-  std::vector<fcl::Triangle> triangles;
-  triangles.reserve(poly.triangles().size());
-  for (const Eigen::Vector3i& t : poly.triangles()) triangles.emplace_back(t[0], t[1], t[2]);
-  model->beginModel(static_cast<int>(triangles.size()), static_cast<int>(poly.vertices().size()));
-  model->addSubModel(poly.vertices(), triangles);
-  model->endModel();
-  return model;
-}
 
 void requireFinite(const Polyhedron& poly, const Pose& pose) {
   if (!isFinite(pose)) throw InputError(poly.source(), "pose", "pose of the mesh is not finite");
@@ -121,4 +111,20 @@ MeshDistance CollisionMesh::closestPoints(const Pose& pose, const CollisionMesh&
                  other_pose);
 }
 
+namespace detail {
+
+std::shared_ptr<Bvh> makeBvh(const Polyhedron& poly) {
+  if (poly.triangles().empty()) return nullptr;
+  auto model = std::make_shared<Bvh>();
+  std::vector<fcl::Triangle> triangles;
+  triangles.reserve(poly.triangles().size());
+  for (const Eigen::Vector3i& t : poly.triangles()) triangles.emplace_back(t[0], t[1], t[2]);
+  model->beginModel(static_cast<int>(triangles.size()), static_cast<int>(poly.vertices().size()));
+  model->addSubModel(poly.vertices(), triangles);
+  model->endModel();
+  model->computeLocalAABB();
+  return model;
+}
+
+}  // namespace detail
 }  // namespace handey

@@ -1,29 +1,17 @@
 #include "core/collision/penetration.hpp"
 
-#include <fcl/geometry/bvh/BVH_model.h>
 #include <fcl/geometry/shape/sphere.h>
-#include <fcl/math/bv/OBBRSS.h>
 #include <fcl/narrowphase/collision_object.h>
 #include <fcl/narrowphase/distance.h>
 
 #include <algorithm>
 #include <cmath>
 
+#include "core/collision/fcl_internal.hpp"
 #include "core/collision/mesh_collision.hpp"
 
 namespace handey {
 namespace {
-
-std::shared_ptr<fcl::BVHModel<fcl::OBBRSSd>> makeModel(const Polyhedron& poly) {
-  auto model = std::make_shared<fcl::BVHModel<fcl::OBBRSSd>>();
-  std::vector<fcl::Triangle> triangles;
-  triangles.reserve(poly.triangles().size());
-  for (const Eigen::Vector3i& t : poly.triangles()) triangles.emplace_back(t[0], t[1], t[2]);
-  model->beginModel(static_cast<int>(triangles.size()), static_cast<int>(poly.vertices().size()));
-  model->addSubModel(poly.vertices(), triangles);
-  model->endModel();
-  return model;
-}
 
 // Points of `poly`'s surface in its own frame: vertices, points along every mesh edge and
 // the centroid of every triangle.
@@ -47,7 +35,7 @@ double deepestInside(const Polyhedron& from, const Pose& p_from, const Polyhedro
                      const Pose& p_into, double spacing) {
   if (!into.isClosed()) return 0.0;
   const Pose from_in_into = p_into.inverse() * p_from;
-  fcl::CollisionObjectd surface(makeModel(into), Pose::Identity());
+  fcl::CollisionObjectd surface(detail::makeBvh(into), Pose::Identity());
   auto probe_shape = std::make_shared<fcl::Sphered>(1e-9);
   double depth = 0.0;
   for (const Eigen::Vector3d& local : surfaceSamples(from, spacing)) {
