@@ -1,0 +1,646 @@
+#include "core/perception/depth_io.hpp"
+
+#include <liblzf/lzf.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+
+#include "core/common/atomic_file.hpp"
+#include "core/common/error.hpp"
+#include "core/common/json_internal.hpp"
+
+namespace handey {
+namespace {
+
+std::string str(double v) {
+  std::ostringstream out;
+  out.precision(12);
+  out << v;
+  return out.str();
+}
+
+// ------------------------------------------------------------------ camera JSON
+
+struct BopCamera {
+  CameraModel camera;
+  double depth_scale = 1.0;
+};
+
+BopCamera readBopCamera(const std::string& path) {
+  const Json doc = readJsonFile(path);
+  const JsonCursor root(doc, path);
+  root.expectKeys({"cam_K", "depth_scale", "cam_R_w2c", "cam_t_w2c", "width", "height", "min_range",
+                   "max_range"});
+  BopCamera out;
+  CameraModel& c = out.camera;
+
+  const JsonCursor k_cursor = root.require("cam_K");
+  const std::vector<double> k = k_cursor.numbers(9);
+  if (k[1] != 0.0 || k[3] != 0.0 || k[6] != 0.0 || k[7] != 0.0 || k[8] != 1.0) {
+    k_cursor.fail("must be [fx,0,cx, 0,fy,cy, 0,0,1] (no skew, last row 0 0 1), got " +
+                  k_cursor.describe());
+  }
+  if (!(k[0] > 0.0) || !(k[4] > 0.0)) {
+    k_cursor.fail("fx and fy must be > 0, got " + k_cursor.describe());
+  }
+  c.fx = k[0];
+  c.cx = k[2];
+  c.fy = k[4];
+  c.cy = k[5];
+
+  out.depth_scale = root.require("depth_scale").positive();
+
+  const JsonCursor r_cursor = root.require("cam_R_w2c");
+  const std::vector<double> r = r_cursor.numbers(9);
+  Eigen::Matrix3d rot;
+  rot << r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8];
+  const double ortho_err =
+      (rot * rot.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  if (ortho_err > 1e-6 || rot.determinant() < 0.0) {
+    r_cursor.fail("is not a rotation (|R R^T - I| = " + str(ortho_err) +
+                  ", det = " + str(rot.determinant()) + "): " + r_cursor.describe());
+  }
+  const Eigen::Vector3d t_mm = root.require("cam_t_w2c").vec3();
+  Pose w2c = Pose::Identity();
+  w2c.linear() = rot;
+  w2c.translation() = t_mm / 1000.0;
+  c.pose = w2c.inverse();
+
+  for (const char* key : {"width", "height"}) {
+    const JsonCursor cursor = root.require(key);
+    const int value = cursor.integer();
+    if (value <= 0) cursor.fail("must be a positive integer, got " + cursor.describe());
+    (std::string(key) == "width" ? c.width : c.height) = value;
+  }
+  if (auto min_range = root.optional("min_range")) c.min_range = min_range->nonNegative();
+  if (auto max_range = root.optional("max_range")) {
+    c.max_range = max_range->positive();
+    if (c.max_range <= c.min_range) {
+      max_range->fail("must exceed min_range " + str(c.min_range) + ", got " +
+                      max_range->describe());
+    }
+  }
+  return out;
+}
+
+// ------------------------------------------------------------------ PCD
+
+enum class PcdData { kAscii, kBinary, kBinaryCompressed };
+
+struct PcdHeader {
+  std::vector<std::string> fields;
+  std::vector<int> sizes;
+  std::vector<char> types;
+  std::vector<int> counts;
+  int width = -1;
+  int height = 1;
+  long points = -1;
+  double viewpoint[7] = {0, 0, 0, 1, 0, 0, 0};
+  PcdData data = PcdData::kAscii;
+  std::size_t body_offset = 0;  // first byte after the DATA line
+};
+
+std::vector<std::string> tokens(const std::string& line) {
+  std::istringstream in(line);
+  std::vector<std::string> out;
+  std::string t;
+  while (in >> t) out.push_back(t);
+  return out;
+}
+
+long parseLong(const std::string& path, const std::string& field, const std::string& text) {
+  char* end = nullptr;
+  errno = 0;
+  const long v = std::strtol(text.c_str(), &end, 10);
+  if (text.empty() || *end != '\0' || errno != 0) {
+    throw InputError(path, field, "expected an integer, got '" + text + "'");
+  }
+  return v;
+}
+
+double parseDouble(const std::string& path, const std::string& field, const std::string& text) {
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (text.empty() || *end != '\0') {
+    throw InputError(path, field, "expected a number, got '" + text + "'");
+  }
+  return v;
+}
+
+PcdHeader parsePcdHeader(const std::string& path, const std::string& bytes) {
+  PcdHeader h;
+  std::size_t pos = 0;
+  bool have_data = false;
+  bool have_fields = false, have_size = false, have_type = false, have_count = false;
+  while (pos < bytes.size() && !have_data) {
+    std::size_t eol = bytes.find('\n', pos);
+    if (eol == std::string::npos) eol = bytes.size();
+    std::string line = bytes.substr(pos, eol - pos);
+    pos = std::min(eol + 1, bytes.size());
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const std::vector<std::string> tok = tokens(line);
+    if (tok.empty() || tok[0][0] == '#') continue;
+    const std::string& key = tok[0];
+    const std::vector<std::string> args(tok.begin() + 1, tok.end());
+    if (key == "VERSION") {
+    } else if (key == "FIELDS" || key == "COLUMNS") {
+      h.fields = args;
+      have_fields = true;
+    } else if (key == "SIZE") {
+      for (const auto& a : args) {
+        const long s = parseLong(path, "SIZE", a);
+        if (s != 1 && s != 2 && s != 4 && s != 8) {
+          throw InputError(path, "SIZE", "must be 1, 2, 4 or 8, got '" + a + "'");
+        }
+        h.sizes.push_back(static_cast<int>(s));
+      }
+      have_size = true;
+    } else if (key == "TYPE") {
+      for (const auto& a : args) {
+        if (a != "F" && a != "I" && a != "U") {
+          throw InputError(path, "TYPE", "must be F, I or U, got '" + a + "'");
+        }
+        h.types.push_back(a[0]);
+      }
+      have_type = true;
+    } else if (key == "COUNT") {
+      for (const auto& a : args) {
+        const long n = parseLong(path, "COUNT", a);
+        if (n < 1 || n > 1000000) throw InputError(path, "COUNT", "must be >= 1, got '" + a + "'");
+        h.counts.push_back(static_cast<int>(n));
+      }
+      have_count = true;
+    } else if (key == "WIDTH" || key == "HEIGHT" || key == "POINTS") {
+      if (args.size() != 1) throw InputError(path, key, "expected one integer");
+      const long v = parseLong(path, key, args[0]);
+      if (v < 0 || v > 100000000) throw InputError(path, key, "out of range: '" + args[0] + "'");
+      if (key == "WIDTH")
+        h.width = static_cast<int>(v);
+      else if (key == "HEIGHT")
+        h.height = static_cast<int>(v);
+      else
+        h.points = v;
+    } else if (key == "VIEWPOINT") {
+      if (args.size() != 7) throw InputError(path, "VIEWPOINT", "expected 7 numbers");
+      for (int i = 0; i < 7; ++i) h.viewpoint[i] = parseDouble(path, "VIEWPOINT", args[i]);
+    } else if (key == "DATA") {
+      if (args.size() != 1) throw InputError(path, "DATA", "expected one mode");
+      if (args[0] == "ascii")
+        h.data = PcdData::kAscii;
+      else if (args[0] == "binary")
+        h.data = PcdData::kBinary;
+      else if (args[0] == "binary_compressed")
+        h.data = PcdData::kBinaryCompressed;
+      else {
+        throw InputError(path, "DATA",
+                         "unknown mode '" + args[0] + "' (ascii, binary, binary_compressed)");
+      }
+      have_data = true;
+    } else {
+      throw InputError(path, "header", "unknown PCD header line '" + line.substr(0, 60) + "'");
+    }
+  }
+  if (!have_data) throw InputError(path, "DATA", "missing (not a PCD file?)");
+  if (!have_fields || h.fields.empty()) throw InputError(path, "FIELDS", "missing");
+  if (!have_size || h.sizes.size() != h.fields.size()) {
+    throw InputError(path, "SIZE", "missing or not one entry per field");
+  }
+  if (!have_type || h.types.size() != h.fields.size()) {
+    throw InputError(path, "TYPE", "missing or not one entry per field");
+  }
+  if (!have_count) h.counts.assign(h.fields.size(), 1);
+  if (h.counts.size() != h.fields.size()) {
+    throw InputError(path, "COUNT", "not one entry per field");
+  }
+  if (h.width < 0) throw InputError(path, "WIDTH", "missing");
+  if (h.points < 0) h.points = static_cast<long>(h.width) * h.height;
+  if (h.points != static_cast<long>(h.width) * h.height) {
+    throw InputError(path, "POINTS",
+                     std::to_string(h.points) + " != WIDTH x HEIGHT = " +
+                         std::to_string(static_cast<long>(h.width) * h.height));
+  }
+  for (std::size_t i = 0; i < h.fields.size(); ++i) {
+    if (h.types[i] == 'F' && h.sizes[i] != 4 && h.sizes[i] != 8) {
+      throw InputError(path, "SIZE", "field " + h.fields[i] + " of type F must have size 4 or 8");
+    }
+  }
+  h.body_offset = pos;
+  return h;
+}
+
+double decodeValue(const unsigned char* p, char type, int size) {
+  switch (type) {
+    case 'F':
+      if (size == 4) {
+        float f;
+        std::memcpy(&f, p, 4);
+        return f;
+      }
+      {
+        double d;
+        std::memcpy(&d, p, 8);
+        return d;
+      }
+    case 'I':
+      switch (size) {
+        case 1: {
+          int8_t v;
+          std::memcpy(&v, p, 1);
+          return v;
+        }
+        case 2: {
+          int16_t v;
+          std::memcpy(&v, p, 2);
+          return v;
+        }
+        case 4: {
+          int32_t v;
+          std::memcpy(&v, p, 4);
+          return v;
+        }
+        default: {
+          int64_t v;
+          std::memcpy(&v, p, 8);
+          return static_cast<double>(v);
+        }
+      }
+    default:
+      switch (size) {
+        case 1:
+          return *p;
+        case 2: {
+          uint16_t v;
+          std::memcpy(&v, p, 2);
+          return v;
+        }
+        case 4: {
+          uint32_t v;
+          std::memcpy(&v, p, 4);
+          return v;
+        }
+        default: {
+          uint64_t v;
+          std::memcpy(&v, p, 8);
+          return static_cast<double>(v);
+        }
+      }
+  }
+}
+
+struct PcdCloud {
+  PcdHeader header;
+  std::vector<float> x, y, z;  // one per point, NaN when absent
+};
+
+PcdCloud readPcdCloud(const std::string& path) {
+  const std::string bytes = readFile(path);
+  PcdCloud cloud;
+  cloud.header = parsePcdHeader(path, bytes);
+  const PcdHeader& h = cloud.header;
+  const std::size_t n = static_cast<std::size_t>(h.points);
+
+  // Which field (and its first element) holds x, y and z.
+  int xyz_field[3] = {-1, -1, -1};
+  const char* names[3] = {"x", "y", "z"};
+  for (std::size_t f = 0; f < h.fields.size(); ++f) {
+    for (int a = 0; a < 3; ++a) {
+      if (h.fields[f] == names[a]) xyz_field[a] = static_cast<int>(f);
+    }
+  }
+  for (int a = 0; a < 3; ++a) {
+    if (xyz_field[a] < 0)
+      throw InputError(path, "FIELDS", std::string("no field '") + names[a] + "'");
+  }
+  std::vector<std::size_t> offset(h.fields.size());  // byte offset inside a point
+  std::vector<std::size_t> elems_before(h.fields.size());
+  std::size_t point_size = 0, elems_per_point = 0;
+  for (std::size_t f = 0; f < h.fields.size(); ++f) {
+    offset[f] = point_size;
+    elems_before[f] = elems_per_point;
+    point_size += static_cast<std::size_t>(h.sizes[f]) * h.counts[f];
+    elems_per_point += h.counts[f];
+  }
+  // Every point takes at least a byte of the body (LZF expands at most ~90 times), so a
+  // header that claims more points than the file can hold is refused before allocating.
+  const std::size_t body_bytes = bytes.size() - h.body_offset;
+  const double max_points = h.data == PcdData::kBinaryCompressed ? 100.0 * body_bytes + 1024.0
+                                                                 : static_cast<double>(body_bytes);
+  if (static_cast<double>(n) > max_points) {
+    throw InputError(path, "POINTS",
+                     std::to_string(n) + " points cannot fit in a body of " +
+                         std::to_string(body_bytes) + " bytes (truncated file?)");
+  }
+  std::vector<float>* dest[3] = {&cloud.x, &cloud.y, &cloud.z};
+  for (auto* d : dest) d->assign(n, std::numeric_limits<float>::quiet_NaN());
+
+  if (h.data == PcdData::kAscii) {
+    std::istringstream in(bytes.substr(h.body_offset));
+    std::string tok;
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t e = 0; e < elems_per_point; ++e) {
+        if (!(in >> tok)) {
+          throw InputError(path, "DATA",
+                           "truncated ascii body: point " + std::to_string(i) + " of " +
+                               std::to_string(n) + " is incomplete");
+        }
+        for (int a = 0; a < 3; ++a) {
+          if (e == elems_before[xyz_field[a]]) {
+            (*dest[a])[i] = static_cast<float>(parseDouble(path, h.fields[xyz_field[a]], tok));
+          }
+        }
+      }
+    }
+    return cloud;
+  }
+
+  const auto* body = reinterpret_cast<const unsigned char*>(bytes.data()) + h.body_offset;
+  const std::size_t body_size = bytes.size() - h.body_offset;
+  const std::size_t need = n * point_size;
+  if (h.data == PcdData::kBinary) {
+    if (body_size < need) {
+      throw InputError(path, "DATA",
+                       "truncated binary body: " + std::to_string(body_size) + " bytes, " +
+                           std::to_string(need) + " needed for POINTS " + std::to_string(n));
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      for (int a = 0; a < 3; ++a) {
+        const int f = xyz_field[a];
+        (*dest[a])[i] = static_cast<float>(
+            decodeValue(body + i * point_size + offset[f], h.types[f], h.sizes[f]));
+      }
+    }
+    return cloud;
+  }
+
+  // binary_compressed: uint32 compressed size, uint32 uncompressed size, LZF data; the
+  // decompressed block holds each field for all points in turn (structure of arrays).
+  if (body_size < 8) throw InputError(path, "DATA", "truncated binary_compressed body (no sizes)");
+  uint32_t compressed = 0, uncompressed = 0;
+  std::memcpy(&compressed, body, 4);
+  std::memcpy(&uncompressed, body + 4, 4);
+  if (uncompressed != need) {
+    throw InputError(path, "DATA",
+                     "uncompressed size " + std::to_string(uncompressed) +
+                         " != " + std::to_string(need) + " for POINTS " + std::to_string(n));
+  }
+  if (body_size - 8 < compressed) {
+    throw InputError(path, "DATA",
+                     "truncated binary_compressed body: " + std::to_string(body_size - 8) +
+                         " bytes, header says " + std::to_string(compressed));
+  }
+  std::vector<unsigned char> raw(std::max<std::size_t>(need, 1));
+  if (need > 0) {
+    const unsigned int got = lzf_decompress(body + 8, compressed, raw.data(), uncompressed);
+    if (got != uncompressed) {
+      throw InputError(path, "DATA",
+                       "corrupt LZF data: decompressed " + std::to_string(got) + " of " +
+                           std::to_string(uncompressed) + " bytes");
+    }
+  }
+  for (int a = 0; a < 3; ++a) {
+    const int f = xyz_field[a];
+    const std::size_t stride = static_cast<std::size_t>(h.sizes[f]) * h.counts[f];
+    const unsigned char* block = raw.data() + n * offset[f];
+    for (std::size_t i = 0; i < n; ++i) {
+      (*dest[a])[i] = static_cast<float>(decodeValue(block + i * stride, h.types[f], h.sizes[f]));
+    }
+  }
+  return cloud;
+}
+
+Pose viewpointPose(const std::string& path, const double* vp) {
+  Eigen::Quaterniond q(vp[3], vp[4], vp[5], vp[6]);
+  if (!(q.norm() > 1e-12) || !std::isfinite(q.norm())) {
+    throw InputError(path, "VIEWPOINT", "quaternion is zero or not finite");
+  }
+  for (int i = 0; i < 3; ++i) {
+    if (!std::isfinite(vp[i])) throw InputError(path, "VIEWPOINT", "translation not finite");
+  }
+  Pose pose = Pose::Identity();
+  pose.linear() = q.normalized().toRotationMatrix();
+  pose.translation() = Eigen::Vector3d(vp[0], vp[1], vp[2]);
+  return pose;
+}
+
+// Least squares for value = f * a + c over the pairs; false when degenerate.
+bool fitLine(double s_a, double s_aa, double s_v, double s_av, double count, double* f, double* c) {
+  const double det = count * s_aa - s_a * s_a;
+  if (!(std::abs(det) > 1e-12 * std::max(1.0, count * s_aa))) return false;
+  *f = (count * s_av - s_a * s_v) / det;
+  *c = (s_v - *f * s_a) / count;
+  return std::isfinite(*f) && std::isfinite(*c);
+}
+
+}  // namespace
+
+DepthMap readDepthPng(const std::string& png_path, const std::string& camera_json_path) {
+  const BopCamera bop = readBopCamera(camera_json_path);
+  const std::string bytes = readFile(png_path);
+  if (bytes.empty()) throw InputError(png_path, "", "empty file, not a PNG image");
+  const std::vector<uchar> buffer(bytes.begin(), bytes.end());
+  cv::Mat image;
+  try {
+    image = cv::imdecode(buffer, cv::IMREAD_ANYDEPTH | cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {
+    throw InputError(png_path, "", std::string("cannot decode image: ") + e.what());
+  }
+  if (image.empty()) throw InputError(png_path, "", "cannot decode image (not a PNG?)");
+  if (image.channels() != 1) {
+    throw InputError(png_path, "channels",
+                     std::to_string(image.channels()) +
+                         " channels; a depth map is a single-channel 16-bit image");
+  }
+  if (image.depth() != CV_16U) {
+    throw InputError(png_path, "bit depth",
+                     std::string(image.depth() == CV_8U ? "8-bit" : "non-16-bit") +
+                         " image; a depth map is a single-channel 16-bit image");
+  }
+  const CameraModel& cam = bop.camera;
+  if (image.cols != cam.width) {
+    throw InputError(png_path, "width",
+                     "image is " + std::to_string(image.cols) + " pixels wide, " +
+                         camera_json_path + " says width " + std::to_string(cam.width));
+  }
+  if (image.rows != cam.height) {
+    throw InputError(png_path, "height",
+                     "image is " + std::to_string(image.rows) + " pixels high, " +
+                         camera_json_path + " says height " + std::to_string(cam.height));
+  }
+  DepthMap map(cam);
+  const double to_metres = bop.depth_scale / 1000.0;
+  for (int v = 0; v < cam.height; ++v) {
+    const uint16_t* row = image.ptr<uint16_t>(v);
+    for (int u = 0; u < cam.width; ++u) map.at(u, v) = static_cast<float>(row[u] * to_metres);
+  }
+  if (map.validCount() == 0) {
+    throw InputError(png_path, "depth", "has no valid pixels (every value is 0)");
+  }
+  return map;
+}
+
+void writeDepthPng(const DepthMap& map, const std::string& png_path,
+                   const std::string& camera_json_path, double depth_scale) {
+  if (!(depth_scale > 0.0) || !std::isfinite(depth_scale)) {
+    throw InputError(png_path, "depth_scale", "must be > 0, got " + str(depth_scale));
+  }
+  const CameraModel& cam = map.camera();
+  if (cam.width <= 0 || cam.height <= 0 ||
+      map.data().size() != static_cast<std::size_t>(cam.width) * cam.height) {
+    throw InputError(png_path, "width", "depth map has no pixels or a size unlike its camera");
+  }
+  cv::Mat image(cam.height, cam.width, CV_16UC1);
+  const double max_mm = 65535.0 * depth_scale;
+  for (int v = 0; v < cam.height; ++v) {
+    uint16_t* row = image.ptr<uint16_t>(v);
+    for (int u = 0; u < cam.width; ++u) {
+      const double d = map.at(u, v);
+      if (!std::isfinite(d) || d < 0.0) {
+        throw InputError(png_path, "depth",
+                         "pixel (" + std::to_string(u) + ", " + std::to_string(v) + ") is " +
+                             str(d) + "; depths must be finite and >= 0");
+      }
+      const double units = std::round(d * 1000.0 / depth_scale);
+      if (units > 65535.0) {
+        throw InputError(png_path, "depth",
+                         "pixel (" + std::to_string(u) + ", " + std::to_string(v) + ") depth " +
+                             str(d * 1000.0) + " mm exceeds 65535 x depth_scale = " + str(max_mm) +
+                             " mm");
+      }
+      row[u] = static_cast<uint16_t>(units);
+    }
+  }
+  std::vector<uchar> png;
+  if (!cv::imencode(".png", image, png)) {
+    throw InputError(png_path, "", "OpenCV could not encode the PNG");
+  }
+
+  const Pose w2c = cam.pose.inverse();
+  const Eigen::Matrix3d& r = w2c.linear();
+  Json doc;
+  doc["cam_K"] = toJson(std::vector<double>{cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1});
+  doc["depth_scale"] = depth_scale;
+  doc["cam_R_w2c"] = toJson(std::vector<double>{r(0, 0), r(0, 1), r(0, 2), r(1, 0), r(1, 1),
+                                                r(1, 2), r(2, 0), r(2, 1), r(2, 2)});
+  doc["cam_t_w2c"] = toJson(Eigen::Vector3d(w2c.translation() * 1000.0));
+  doc["width"] = cam.width;
+  doc["height"] = cam.height;
+  doc["min_range"] = cam.min_range;
+  doc["max_range"] = cam.max_range;
+  std::string json_text;
+  try {
+    json_text = formatJson(doc);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(camera_json_path, "", std::string("camera not finite: ") + e.what());
+  }
+  writeFileAtomically(png_path, std::string(png.begin(), png.end()));
+  writeFileAtomically(camera_json_path, json_text);
+}
+
+DepthMap readPcd(const std::string& path, const CameraModel* camera_hint) {
+  const PcdCloud cloud = readPcdCloud(path);
+  const PcdHeader& h = cloud.header;
+  if (h.height <= 1) {
+    throw InputError(path, "HEIGHT",
+                     "cloud is unorganized (WIDTH " + std::to_string(h.width) + ", HEIGHT " +
+                         std::to_string(h.height) + "); a depth map needs HEIGHT > 1");
+  }
+  CameraModel cam;
+  if (camera_hint) {
+    cam = *camera_hint;
+    if (cam.width != h.width || cam.height != h.height) {
+      throw InputError(path, "WIDTH",
+                       "cloud is " + std::to_string(h.width) + " x " + std::to_string(h.height) +
+                           ", the camera hint " + std::to_string(cam.width) + " x " +
+                           std::to_string(cam.height));
+    }
+  }
+  cam.width = h.width;
+  cam.height = h.height;
+  const Pose viewpoint = viewpointPose(path, h.viewpoint);  // validated even with a hint
+
+  // Some writers (PCL's own sample captures among them) store the cloud in a frame whose z
+  // points backwards (y up, z towards the viewer). The sign of z is taken from the majority of
+  // points and the signs of x and y from the slopes of the fits below; the optical frame is
+  // then diag(sx, sy, sz) of the cloud's frame, which must be a rotation (not a mirror).
+  long positive_z = 0, negative_z = 0;
+  for (std::size_t i = 0; i < cloud.z.size(); ++i) {
+    if (!std::isfinite(cloud.x[i]) || !std::isfinite(cloud.y[i]) || !std::isfinite(cloud.z[i])) {
+      continue;
+    }
+    if (cloud.z[i] > 0) ++positive_z;
+    if (cloud.z[i] < 0) ++negative_z;
+  }
+  if (positive_z + negative_z == 0) {
+    throw InputError(path, "DATA", "has no valid pixels (every point is NaN or at z = 0)");
+  }
+  const double sz = negative_z > positive_z ? -1.0 : 1.0;
+
+  // Sums for the two independent fits u = fx a + cx (a = x/|z|), v = fy b + cy (b = y/|z|).
+  double n = 0, s_a = 0, s_aa = 0, s_u = 0, s_au = 0, s_b = 0, s_bb = 0, s_v = 0, s_bv = 0;
+  double z_min = std::numeric_limits<double>::infinity(), z_max = 0.0;
+  std::vector<float> depth(cloud.z.size(), 0.0f);
+  for (int v = 0; v < h.height; ++v) {
+    for (int u = 0; u < h.width; ++u) {
+      const std::size_t i = static_cast<std::size_t>(v) * h.width + u;
+      const double x = cloud.x[i], y = cloud.y[i], z = sz * cloud.z[i];
+      if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z) || !(z > 0.0)) continue;
+      depth[i] = static_cast<float>(z);
+      z_min = std::min(z_min, z);
+      z_max = std::max(z_max, z);
+      const double a = x / z, b = y / z;
+      n += 1;
+      s_a += a, s_aa += a * a, s_u += u, s_au += a * u;
+      s_b += b, s_bb += b * b, s_v += v, s_bv += b * v;
+    }
+  }
+  double fx = 0, cx = 0, fy = 0, cy = 0;
+  if (!fitLine(s_a, s_aa, s_u, s_au, n, &fx, &cx) || !fitLine(s_b, s_bb, s_v, s_bv, n, &fy, &cy) ||
+      fx == 0.0 || fy == 0.0) {
+    throw InputError(path, "DATA",
+                     "cannot relate the points to their pixels (too few or degenerate valid "
+                     "points)");
+  }
+  const double sx = fx > 0 ? 1.0 : -1.0, sy = fy > 0 ? 1.0 : -1.0;
+  if (sx * sy * sz < 0) {
+    throw InputError(path, "DATA",
+                     "the points are mirrored relative to their pixel grid (x, y, z signs " +
+                         str(sx) + ", " + str(sy) + ", " + str(sz) + ")");
+  }
+  if (!camera_hint) {
+    // u = fx x/|z| + cx = |fx| (sx x)/|z| + cx: the centre does not change with the sign.
+    cam.fx = std::abs(fx), cam.cx = cx;
+    cam.fy = std::abs(fy), cam.cy = cy;
+    cam.min_range = std::min(cam.min_range, z_min);
+    cam.max_range = std::max(cam.max_range, z_max);
+  }
+  Pose flip = Pose::Identity();
+  flip.linear() = Eigen::Vector3d(sx, sy, sz).asDiagonal();
+  // The hint's pose already is the optical frame in the world; otherwise the file's VIEWPOINT
+  // is the cloud frame, and the optical frame sits in it as the flip.
+  if (!camera_hint) cam.pose = viewpoint * flip;
+  DepthMap map(cam);
+  map.data() = std::move(depth);
+  return map;
+}
+
+std::vector<Eigen::Vector3f> readPcdPoints(const std::string& path) {
+  const PcdCloud cloud = readPcdCloud(path);
+  std::vector<Eigen::Vector3f> points;
+  points.reserve(cloud.x.size());
+  for (std::size_t i = 0; i < cloud.x.size(); ++i) {
+    const Eigen::Vector3f p(cloud.x[i], cloud.y[i], cloud.z[i]);
+    if (p.allFinite()) points.push_back(p);
+  }
+  return points;
+}
+
+}  // namespace handey
