@@ -139,7 +139,8 @@ int runCli(const std::vector<std::string>& argv, std::ostream& out, std::ostream
     args.allow(command->options, command->flags);
     Outcome outcome = command->run(args, err);
     const std::string text = formatJson(outcome.json);
-    if (auto file = args.get("out")) {
+    // A command that writes its own file under --out (render-depth) prints its JSON instead.
+    if (auto file = args.get("out"); file && !command->options.count("out")) {
       writeFileAtomically(*file, text);
     } else {
       out << text;
@@ -176,6 +177,9 @@ const std::vector<Command>& commands() {
       {"collide", "--scene S [--q q1,...,q6] [--gripper W] [--held NAME]",
        "colliding pairs of arm, gripper and held part with the modelled world; clearance",
        {"scene", "q", "gripper", "held"}, {}, runCollide},
+      {"render-depth", "--scene S --out D.png --camera C.json [--seed N] [--noise SIGMA] [--no-clutter]",
+       "simulated range-finder depth map (16-bit PNG, depth in mm x depth_scale) and BOP camera JSON",
+       {"scene", "out", "camera", "seed", "noise"}, {"no-clutter"}, runRenderDepth},
       {"solve", "--scene S --task T [--step K]",
        "the final location of A from the relations of a task step, with free DOF and conflicts",
        {"scene", "task", "step"}, {}, runSolve},

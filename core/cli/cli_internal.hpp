@@ -68,5 +68,6 @@ Outcome runSolve(const Args& args, std::ostream& err);
 Outcome runFk(const Args& args, std::ostream& err);
 Outcome runIk(const Args& args, std::ostream& err);
 Outcome runCollide(const Args& args, std::ostream& err);
+Outcome runRenderDepth(const Args& args, std::ostream& err);
 
 }  // namespace handey::cli

@@ -264,3 +264,30 @@ TEST(CliCollide, BadArgumentsAreNamed) {
 
 }  // namespace
 }  // namespace handey::test
+
+namespace handey::test {
+namespace {
+
+TEST(CliRenderDepth, WritesAPngAndCameraThatReadBack) {
+  const std::string dir = tempDir();
+  const CliResult r = runCli("render-depth --scene '" + modelPath("scenes/figure1.scene.json") +
+                             "' --out '" + dir + "/d.png' --camera '" + dir + "/c.json' --seed 7");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["width"], 640);
+  EXPECT_GT(j["valid_pixels"].get<int>(), 640 * 480 / 2);
+  std::ifstream camera(dir + "/c.json");
+  const nlohmann::json c = nlohmann::json::parse(camera);
+  EXPECT_EQ(c["cam_K"].size(), 9u);
+  EXPECT_TRUE(std::filesystem::exists(dir + "/d.png"));
+}
+
+TEST(CliRenderDepth, MissingCameraPathIsUsageError) {
+  const CliResult r = runCli("render-depth --scene '" + modelPath("scenes/figure1.scene.json") +
+                             "' --out '" + tempDir() + "/d.png'");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--camera"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace handey::test

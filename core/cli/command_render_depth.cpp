@@ -1,0 +1,47 @@
+// handey-cli render-depth: the depth map the scene's range finder sees (simulated by ray
+// casting the whole world, clutter included), as a 16-bit PNG and its BOP camera JSON.
+
+#include <chrono>
+
+#include "core/cli/cli_internal.hpp"
+#include "core/common/error.hpp"
+#include "core/perception/depth_io.hpp"
+#include "core/perception/range_finder_sim.hpp"
+#include "core/world/scene_file.hpp"
+
+namespace handey::cli {
+
+Outcome runRenderDepth(const Args& args, std::ostream& err) {
+  const Scene scene = loadScene(args.require("scene"));
+  const std::string& png = args.require("out");
+  const std::string& camera_json = args.require("camera");
+  RangeSimOptions options;
+  const double seed = args.number("seed", 1.0);
+  if (seed < 0 || seed != static_cast<double>(static_cast<uint64_t>(seed))) {
+    throw InputError("", "--seed", "must be a whole number >= 0");
+  }
+  options.seed = static_cast<uint64_t>(seed);
+  options.noise_sigma = args.number("noise", -1.0);
+  options.include_clutter = !args.flag("no-clutter");
+  const auto start = std::chrono::steady_clock::now();
+  const CameraModel camera = CameraModel::fromRangeFinder(scene.range_finder);
+  const DepthMap map = renderDepth(scene, camera, options);
+  const double ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  writeDepthPng(map, png, camera_json);
+  err << "handey-cli render-depth: " << map.validCount() << " of " << map.width() * map.height()
+      << " pixels with a return, written to " << png << "\n";
+  return {Json{{"depth", png},
+               {"camera", camera_json},
+               {"width", map.width()},
+               {"height", map.height()},
+               {"valid_pixels", map.validCount()},
+               {"seed", options.seed},
+               {"noise_sigma", options.noise_sigma < 0 ? scene.range_finder.noise_sigma
+                                                       : options.noise_sigma},
+               {"clutter", options.include_clutter},
+               {"time_ms", ms}},
+          0};
+}
+
+}  // namespace handey::cli
