@@ -89,8 +89,8 @@ void printUsage(std::ostream& err) {
          "Exit codes: 0 success, 1 valid input without a solution, 2 bad input or usage.\n\n"
          "commands:\n";
   for (const auto& c : commands()) {
-    err << "  " << std::left << std::setw(10) << c.name << " " << c.usage << "\n"
-        << "  " << std::setw(10) << "" << " " << c.summary << "\n";
+    err << "  " << std::left << std::setw(16) << c.name << " " << c.usage << "\n"
+        << "  " << std::setw(16) << "" << " " << c.summary << "\n";
   }
   err << "\nJoint vectors are one argument: --q 0,-1.57,1.57,0,0,0; poses --pose x,y,z,roll,pitch,yaw\n"
          "(metres, radians, R = Rz(yaw) Ry(pitch) Rx(roll)).\n";
@@ -177,9 +177,18 @@ const std::vector<Command>& commands() {
       {"collide", "--scene S [--q q1,...,q6] [--gripper W] [--held NAME]",
        "colliding pairs of arm, gripper and held part with the modelled world; clearance",
        {"scene", "q", "gripper", "held"}, {}, runCollide},
-      {"render-depth", "--scene S --out D.png --camera C.json [--seed N] [--noise SIGMA] [--no-clutter]",
+      {"render-depth",
+       "--scene S --out D.png --camera C.json [--seed N] [--noise SIGMA] [--no-clutter]"
+       " [--nonlinearity K] [--scale-error S]",
        "simulated range-finder depth map (16-bit PNG, depth in mm x depth_scale) and BOP camera JSON",
-       {"scene", "out", "camera", "seed", "noise"}, {"no-clutter"}, runRenderDepth},
+       {"scene", "out", "camera", "seed", "noise", "nonlinearity", "scale-error"}, {"no-clutter"},
+       runRenderDepth},
+      {"calibrate-range", "--input CAL.json",
+       "range non-linearity and scale error from depth maps of known planes (see README)",
+       {"input"}, {}, runCalibrateRange},
+      {"calibrate-sensor", "--scene S --input CAL.json",
+       "range finder pose in the world from a target on the tool seen at several configurations",
+       {"scene", "input"}, {}, runCalibrateSensor},
       {"solve", "--scene S --task T [--step K]",
        "the final location of A from the relations of a task step, with free DOF and conflicts",
        {"scene", "task", "step"}, {}, runSolve},

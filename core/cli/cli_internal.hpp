@@ -69,5 +69,7 @@ Outcome runFk(const Args& args, std::ostream& err);
 Outcome runIk(const Args& args, std::ostream& err);
 Outcome runCollide(const Args& args, std::ostream& err);
 Outcome runRenderDepth(const Args& args, std::ostream& err);
+Outcome runCalibrateRange(const Args& args, std::ostream& err);
+Outcome runCalibrateSensor(const Args& args, std::ostream& err);
 
 }  // namespace handey::cli

@@ -23,6 +23,8 @@ Outcome runRenderDepth(const Args& args, std::ostream& err) {
   options.seed = static_cast<uint64_t>(seed);
   options.noise_sigma = args.number("noise", -1.0);
   options.include_clutter = !args.flag("no-clutter");
+  options.nonlinearity = args.number("nonlinearity", 0.0);
+  options.scale_error = args.number("scale-error", 0.0);
   const auto start = std::chrono::steady_clock::now();
   const CameraModel camera = CameraModel::fromRangeFinder(scene.range_finder);
   const DepthMap map = renderDepth(scene, camera, options);
