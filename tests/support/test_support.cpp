@@ -1,5 +1,7 @@
 #include "tests/support/test_support.hpp"
 
+#include "core/common/error.hpp"
+
 #include <array>
 #include <cstdio>
 #include <cstdlib>
@@ -63,6 +65,19 @@ CliResult runCli(const std::string& args) {
   result.out = slurp(out_file);
   result.err = slurp(err_file);
   return result;
+}
+
+void expectError(const std::function<void()>& action, const std::string& file,
+                 const std::string& field, const std::string& text) {
+  try {
+    action();
+    ADD_FAILURE() << "no InputError thrown (expected one about '" << text << "')";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), file) << e.what();
+    EXPECT_EQ(e.field(), field) << e.what();
+    EXPECT_NE(std::string(e.what()).find(text), std::string::npos)
+        << "message '" << e.what() << "' lacks '" << text << "'";
+  }
 }
 
 }  // namespace handey::test

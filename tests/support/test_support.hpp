@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
 #include <string>
 
 namespace handey::test {
@@ -21,6 +22,11 @@ struct CliResult {
 };
 /// Runs handey-cli with the given arguments (shell-quoted here) and captures its output.
 CliResult runCli(const std::string& args);
+
+/// Runs `action` and expects a handey::InputError naming `file` and `field`, with `text` in
+/// its message.
+void expectError(const std::function<void()>& action, const std::string& file,
+                 const std::string& field, const std::string& text);
 
 }  // namespace handey::test
 

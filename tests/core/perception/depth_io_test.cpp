@@ -34,18 +34,7 @@ std::string readBytes(const std::string& path) {
   return ss.str();
 }
 
-// Runs `action`, expects an InputError naming `file` and `field`, with `text` in what().
-void expectError(const std::function<void()>& action, const std::string& file,
-                 const std::string& field, const std::string& text) {
-  try {
-    action();
-    ADD_FAILURE() << "no InputError thrown (expected one about '" << text << "')";
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.file(), file) << e.what();
-    EXPECT_EQ(e.field(), field) << e.what();
-    EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
-  }
-}
+using test::expectError;
 
 CameraModel smallCamera() {
   CameraModel c;

@@ -8,23 +8,12 @@
 
 #include "core/common/error.hpp"
 #include "core/common/json_internal.hpp"
+#include "tests/support/test_support.hpp"
 
 namespace handey {
 namespace {
 
-// Runs `action`, expects an InputError naming `file` and `field`, with `text` in what().
-void expectError(const std::function<void()>& action, const std::string& file,
-                 const std::string& field, const std::string& text) {
-  try {
-    action();
-    ADD_FAILURE() << "no InputError thrown (expected one about '" << text << "')";
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.file(), file) << e.what();
-    EXPECT_EQ(e.field(), field) << e.what();
-    EXPECT_NE(std::string(e.what()).find(text), std::string::npos)
-        << "message '" << e.what() << "' lacks '" << text << "'";
-  }
-}
+using test::expectError;
 
 TEST(JsonReader, SyntaxErrorGivesLineAndColumn) {
   const std::string text = "{\n  \"a\": 1,\n  \"b\": ]\n}\n";
