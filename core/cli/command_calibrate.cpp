@@ -46,7 +46,7 @@ Outcome runCalibrateRange(const Args& args, std::ostream& err) {
   }
   const RangeCalibration c = calibrateRange(maps, planes);
   err << "handey-cli calibrate-range: rms " << c.rms_before * 1000 << " mm before, "
-      << c.rms_after * 1000 << " mm after, from " << c.samples << " pixels\n";
+      << c.rms_after * 1000 << " mm after, from " << c.samples << " pixels (" << c.outliers << " outliers left out)\n";
   return {Json{{"nonlinearity", c.nonlinearity},
                {"nonlinearity_sigma", c.nonlinearity_sigma},
                {"scale_error", c.scale_error},
@@ -54,7 +54,8 @@ Outcome runCalibrateRange(const Args& args, std::ostream& err) {
                {"mid", c.mid},
                {"rms_before", c.rms_before},
                {"rms_after", c.rms_after},
-               {"samples", c.samples}},
+               {"samples", c.samples},
+               {"outliers", c.outliers}},
           0};
 }
 

@@ -39,10 +39,6 @@ RangeCalibration calibrateRange(const std::vector<DepthMap>& maps,
   RangeCalibration result;
   result.mid = 0.5 * (first.min_range + first.max_range);
 
-  // r_meas = a r + b (r - mid)^2 with a = 1 + s, b = (1 + s) k is linear in (a, b).
-  Eigen::Matrix2d ata = Eigen::Matrix2d::Zero();
-  Eigen::Vector2d atm = Eigen::Vector2d::Zero();
-  double mm = 0.0, sum_before = 0.0;
   std::vector<std::pair<double, double>> samples;  // (true range, measured range)
   for (size_t i = 0; i < maps.size(); ++i) {
     const DepthMap& map = maps[i];
@@ -81,35 +77,74 @@ RangeCalibration calibrateRange(const std::vector<DepthMap>& maps,
         // seen it: such a return is of something else.
         if (!(std::abs(cosine) > 1e-6) || !(range > 0.0)) continue;
         const double measured = depth * length;
-        const double x = range - result.mid;
-        const Eigen::Vector2d row(range, x * x);
-        ata += row * row.transpose();
-        atm += row * measured;
-        mm += measured * measured;
-        sum_before += (measured - range) * (measured - range);
         samples.emplace_back(range, measured);
         ++used;
       }
     }
     HANDEY_THROW_UNLESS(used > 0, "", field, "no valid pixel sees the plane");
   }
-  const int n = static_cast<int>(samples.size());
-  HANDEY_THROW_UNLESS(std::abs(ata.determinant()) > 1e-12 * ata.squaredNorm(), "", kRangeFunction,
-                      "the maps' ranges do not vary enough to fit k and s");
-  const Eigen::Vector2d ab = ata.ldlt().solve(atm);
+  // r_meas = a r + b (r - mid)^2 with a = 1 + s, b = (1 + s) k is linear in (a, b). Pixels
+  // that saw something other than the plane (a fixture, a mixed pixel at its border) are
+  // outliers: refit without those beyond 4 robust sigmas (1.4826 x median absolute
+  // residual) until the set is stable.
+  std::vector<char> inlier(samples.size(), 1);
+  Eigen::Matrix2d ata;
+  Eigen::Vector2d atm, ab;
+  double mm = 0.0;
+  for (int round = 0; round < 5; ++round) {
+    ata.setZero();
+    atm.setZero();
+    mm = 0.0;
+    for (size_t k = 0; k < samples.size(); ++k) {
+      if (!inlier[k]) continue;
+      const auto [range, measured] = samples[k];
+      const double x = range - result.mid;
+      const Eigen::Vector2d row(range, x * x);
+      ata += row * row.transpose();
+      atm += row * measured;
+      mm += measured * measured;
+    }
+    HANDEY_THROW_UNLESS(std::abs(ata.determinant()) > 1e-12 * ata.squaredNorm(), "",
+                        kRangeFunction, "the maps' ranges do not vary enough to fit k and s");
+    ab = ata.ldlt().solve(atm);
+    std::vector<double> residuals(samples.size());
+    std::vector<double> abs_inliers;
+    for (size_t k = 0; k < samples.size(); ++k) {
+      const auto [range, measured] = samples[k];
+      const double x = range - result.mid;
+      residuals[k] = measured - (ab(0) * range + ab(1) * x * x);
+      if (inlier[k]) abs_inliers.push_back(std::abs(residuals[k]));
+    }
+    std::nth_element(abs_inliers.begin(), abs_inliers.begin() + abs_inliers.size() / 2,
+                     abs_inliers.end());
+    const double sigma = 1.4826 * abs_inliers[abs_inliers.size() / 2];
+    const double limit = std::max(4.0 * sigma, 1e-6);
+    bool changed = false;
+    for (size_t k = 0; k < samples.size(); ++k) {
+      const char keep = std::abs(residuals[k]) <= limit ? 1 : 0;
+      changed = changed || keep != inlier[k];
+      inlier[k] = keep;
+    }
+    if (!changed) break;
+  }
   const double a = ab(0), b = ab(1);
   HANDEY_THROW_UNLESS(a > 0.0 && std::isfinite(a) && std::isfinite(b), "", kRangeFunction,
                       "fit gives a non-positive scale " + std::to_string(a));
   result.scale_error = a - 1.0;
   result.nonlinearity = b / a;
-  result.samples = n;
-  result.rms_before = std::sqrt(sum_before / n);
-
-  double sum_after = 0.0;
-  for (const auto& [range, measured] : samples) {
+  int n = 0;
+  double sum_before = 0.0, sum_after = 0.0;
+  for (size_t k = 0; k < samples.size(); ++k) {
+    if (!inlier[k]) continue;
+    const auto [range, measured] = samples[k];
+    sum_before += (measured - range) * (measured - range);
     const double e = result.correct(measured) - range;
     sum_after += e * e;
+    ++n;
   }
+  result.samples = n;
+  result.outliers = static_cast<int>(samples.size()) - n;
+  result.rms_before = std::sqrt(sum_before / n);
   result.rms_after = std::sqrt(sum_after / n);
 
   // Standard errors: covariance of (a, b) is sigma^2 (A^T A)^-1; k = b / a by the delta method.

@@ -19,7 +19,8 @@ struct RangeCalibration {
   double mid = 0;           ///< middle of the range window of the calibration maps (m)
   double rms_before = 0;
   double rms_after = 0;
-  int samples = 0;  ///< pixels used
+  int samples = 0;   ///< pixels used
+  int outliers = 0;  ///< pixels left out of the fit (beyond 4 robust sigmas)
   /// One-sigma standard errors of k and s from the fit's residual variance.
   double nonlinearity_sigma = 0;
   double scale_error_sigma = 0;
@@ -28,7 +29,8 @@ struct RangeCalibration {
   double correct(double measured_range) const;
 };
 
-/// Fits k and s by linear least squares on every valid pixel of maps of known planes
+/// Fits k and s by linear least squares on the valid pixels of maps of known planes, leaving
+/// out the outliers (pixels that saw something else)
 /// (world frame; maps[i] sees planes_world[i]). Throws InputError for fewer than two maps,
 /// a count or image size mismatch, different range windows, a bad plane or a map without
 /// valid pixels.

@@ -104,6 +104,27 @@ TEST(CalibrateRange, RecoversWithinStatisticalToleranceWithNoise) {
   EXPECT_GT(cal.rms_before, 3 * sigma);
 }
 
+TEST(CalibrateRange, LeavesOutPixelsThatSawSomethingElse) {
+  // Blocks standing on the target plane are seen in every map: their pixels are not on the
+  // plane, and a plain least-squares fit would be dragged off by them.
+  SimMesh slab;
+  slab.geometry = std::make_shared<const Polyhedron>(Polyhedron::box(Eigen::Vector3d(10, 10, 0.1)));
+  slab.pose = Pose::Identity();
+  slab.pose.translation() = Eigen::Vector3d(0, 0, -0.05);
+  SimMesh block = slab;
+  block.geometry = std::make_shared<const Polyhedron>(Polyhedron::box(Eigen::Vector3d(0.2, 0.2, 0.1)));
+  block.pose.translation() = Eigen::Vector3d(0.05, 0.02, 0.05);
+  const RangeFinderSim sim({slab, block}, 0.0);
+  const double sigma = 0.0005;
+  const std::vector<DepthMap> maps = calibrationMaps(sim, sigma);
+  const std::vector<Eigen::Hyperplane<double, 3>> planes(maps.size(), targetPlane());
+  const RangeCalibration cal = calibrateRange(maps, planes);
+  EXPECT_GT(cal.outliers, 1000);  // the block's top face in each map
+  EXPECT_NEAR(cal.nonlinearity, kTrueK, 5 * cal.nonlinearity_sigma + 1e-5);
+  EXPECT_NEAR(cal.scale_error, kTrueS, 5 * cal.scale_error_sigma + 1e-5);
+  EXPECT_NEAR(cal.rms_after, sigma, 0.3 * sigma);
+}
+
 TEST(CalibrateRange, CorrectedMapOfPlaneAtNewDistanceMatchesAnalyticDepth) {
   const RangeFinderSim sim = targetSim();
   const std::vector<DepthMap> maps = calibrationMaps(sim, 0.0);
