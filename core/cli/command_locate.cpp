@@ -1,0 +1,156 @@
+// handey-cli locate: finds a part of the scene in a depth map (PNG + BOP camera JSON, or an
+// organized PCD) by hypothesize and verify; prints the pose in the camera (BOP convention:
+// cam_R_m2c row-major, cam_t_m2c in mm) and in the world, its score and the matched edges.
+// Exit 1 when the part is not found (with the best score seen), never an invented pose.
+
+#include <Eigen/Geometry>
+#include <memory>
+
+#include "core/cli/cli_internal.hpp"
+#include "core/common/error.hpp"
+#include "core/perception/depth_io.hpp"
+#include "core/perception/localizer.hpp"
+#include "core/world/scene_file.hpp"
+
+namespace handey::cli {
+namespace {
+
+Json hypothesisJson(const PoseHypothesis& h) {
+  Json rot = Json::array();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) rot.push_back(h.model_in_camera.linear()(r, c));
+  const Eigen::Vector3d t_mm = h.model_in_camera.translation() * 1000.0;
+  return Json{{"cam_R_m2c", rot},
+              {"cam_t_m2c", toJson(t_mm)},
+              {"pose_world", poseToJson(h.model_in_world)},
+              {"score", h.score},
+              {"pixels", Json{{"predicted", h.predicted},
+                              {"explained", h.explained},
+                              {"violated", h.violated},
+                              {"occluded", h.occluded}}}};
+}
+
+// The corners of the search region must project into the image, or the part cannot be seen.
+bool regionInView(const SearchRegion& region, const CameraModel& camera) {
+  const Pose world_to_camera = camera.pose.inverse();
+  int inside = 0;
+  for (int k = 0; k < 9; ++k) {
+    Eigen::Vector3d p;
+    if (k == 8) {
+      p = 0.5 * (region.min + region.max);
+    } else {
+      p = {(k & 1) ? region.max.x() : region.min.x(), (k & 2) ? region.max.y() : region.min.y(),
+           (k & 4) ? region.max.z() : region.min.z()};
+    }
+    const Eigen::Vector3d c = world_to_camera * p;
+    if (c.z() <= 0) continue;
+    const Eigen::Vector2d uv = camera.project(c);
+    if (uv.x() >= 0 && uv.y() >= 0 && uv.x() <= camera.width - 1 && uv.y() <= camera.height - 1)
+      ++inside;
+  }
+  return inside > 0;
+}
+
+}  // namespace
+
+Outcome runLocate(const Args& args, std::ostream& err) {
+  const std::string& scene_path = args.require("scene");
+  const Scene scene = loadScene(scene_path);
+  const std::string& part = args.require("part");
+  const Body* body = scene.findBody(part);
+  if (body == nullptr) throw InputError(scene_path, "--part", "no body named '" + part + "'");
+  if (body->role != BodyRole::Part) {
+    throw InputError(scene_path, "--part", "body '" + part + "' is not a part (role part)");
+  }
+  const bool has_depth = args.has("depth"), has_cloud = args.has("cloud");
+  if (has_depth == has_cloud) {
+    throw InputError("", "--depth", "give either --depth D.png --camera C.json or --cloud X.pcd");
+  }
+  DepthMap map;
+  std::string source;
+  if (has_depth) {
+    source = args.require("depth");
+    map = readDepthPng(source, args.require("camera"));
+  } else {
+    if (args.has("camera")) throw InputError("", "--camera", "goes with --depth, not --cloud");
+    source = args.require("cloud");
+    // The scene's range finder supplies the intrinsics and pose when the cloud has its size.
+    const CameraModel sensor = CameraModel::fromRangeFinder(scene.range_finder);
+    const DepthMap probe = readPcd(source);
+    map = (probe.width() == sensor.width && probe.height() == sensor.height)
+              ? readPcd(source, &sensor)
+              : probe;
+  }
+
+  LocateOptions options;
+  options.noise_sigma = std::max(scene.range_finder.noise_sigma, 5e-4);
+  const double seed = args.number("seed", 1.0);
+  if (seed < 0 || seed != static_cast<double>(static_cast<uint64_t>(seed))) {
+    throw InputError("", "--seed", "must be a whole number >= 0");
+  }
+  options.seed = static_cast<uint64_t>(seed);
+  if (!args.flag("no-region")) {
+    const AxisBox& v = scene.v_area;
+    if (!((v.max - v.min).array() > 0).all()) {
+      throw InputError(scene_path, "v_area",
+                       "the scene has no V-area to search; pass --no-region to search the map");
+    }
+    options.use_region = true;
+    options.region = {v.min, v.max};
+    if (!regionInView(options.region, map.camera())) {
+      throw InputError(source, "v_area",
+                       "part '" + part + "' is out of view: the scene's V-area does not project "
+                       "into the depth map's image");
+    }
+  }
+
+  const Localizer localizer(body->geometry);
+  const LocateReport report = localizer.locate(map, options);
+
+  Json matches = Json::array();
+  for (const SegmentMatch& m : report.best.matches) {
+    const Segment3& s = report.segments[m.segment];
+    matches.push_back(Json{{"segment", m.segment},
+                           {"edge", m.edge},
+                           {"kind", edgeKindName(s.kind)},
+                           {"segment_p0_camera", toJson(s.p0)},
+                           {"segment_p1_camera", toJson(s.p1)},
+                           {"length", s.length()},
+                           {"residual", s.residual}});
+  }
+  Json out = Json::object();
+  out["status"] = report.found ? "found" : "not_found";
+  out["part"] = part;
+  out["source"] = source;
+  if (report.found) {
+    const Json best = hypothesisJson(report.best);
+    for (auto it = best.begin(); it != best.end(); ++it) out[it.key()] = it.value();
+    out["matches"] = matches;
+    Json equivalent = Json::array();
+    for (const PoseHypothesis& h : report.equivalent) equivalent.push_back(hypothesisJson(h));
+    out["equivalent"] = equivalent;
+    Json alternatives = Json::array();
+    for (const PoseHypothesis& h : report.alternatives) alternatives.push_back(hypothesisJson(h));
+    out["alternatives"] = alternatives;
+  } else {
+    out["reason"] = report.reason;
+  }
+  out["best_score_seen"] = report.best_score_seen;
+  out["symmetries"] = static_cast<int>(localizer.symmetries().size());
+  out["segments"] = static_cast<int>(report.segments.size());
+  out["hypotheses"] = Json{{"generated", report.hypotheses_generated},
+                           {"verified", report.hypotheses_verified}};
+  out["timing_ms"] = Json{{"edges", report.time_edges_ms},
+                          {"match", report.time_match_ms},
+                          {"verify", report.time_verify_ms},
+                          {"total", report.time_total_ms}};
+  if (report.found) {
+    err << "handey-cli locate: found " << part << " (score " << report.best.score << ", "
+        << report.best.matches.size() << " matched edges) in " << report.time_total_ms << " ms\n";
+  } else {
+    err << "handey-cli locate: " << part << " not found: " << report.reason << "\n";
+  }
+  return {out, report.found ? 0 : 1};
+}
+
+}  // namespace handey::cli

@@ -1,0 +1,20 @@
+#pragma once
+// The proper rigid symmetries of a polyhedral part: the motions that map it onto itself. A
+// localizer cannot tell these poses apart, so it reports them as equivalent and scores a pose
+// against the truth up to them.
+
+#include <vector>
+
+#include "core/geometry/polyhedron.hpp"
+#include "core/geometry/pose.hpp"
+
+namespace handey {
+
+/// Rigid motions T (in the model's frame, rotations only, no mirrors) with T(model) = model:
+/// every face-edge corner maps onto a corner and every edge onto an edge of the same length
+/// and dihedral, within `relative_tolerance` x the bounding-box diagonal. The identity comes
+/// first; the rest are ordered by rotation angle, then axis. A model without edges (a smooth
+/// mesh) gets the identity alone.
+std::vector<Pose> symmetryTransforms(const Polyhedron& model, double relative_tolerance = 1e-5);
+
+}  // namespace handey

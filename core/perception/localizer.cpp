@@ -1,0 +1,770 @@
+#include "core/perception/localizer.hpp"
+
+#include <Eigen/Geometry>
+#include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <cstdio>
+#include <cstdlib>
+
+#include "core/common/error.hpp"
+#include "core/geometry/symmetry.hpp"
+
+namespace handey {
+
+// The model data the search needs, derived once from the polyhedron.
+struct Localizer::Prepared {
+  struct ModelEdge {
+    Eigen::Vector3d p0, dir;  // unit direction
+    double length = 0.0;
+    Eigen::Vector3d normal_a, normal_b;  // outward normals of the two faces
+    bool convex = true;
+  };
+  // An ordered pair of non-parallel model edges and its invariants.
+  struct EdgePair {
+    int i = -1, j = -1;
+    double angle = 0.0;   // between the lines, in [0, pi/2]
+    double dot = 0.0;     // dir_i . dir_j
+    double distance = 0;  // between the infinite lines
+    Eigen::Vector3d ci, cj;  // closest points on line i and line j
+  };
+  struct Sample {
+    Eigen::Vector3d point;
+    int face = -1;
+    double border = 0.0;  // distance to the face's outline (holes included)
+  };
+  std::vector<ModelEdge> edges;
+  std::vector<EdgePair> pairs;  // sorted by angle
+  // Ordered pairs of parallel, distinct edges: the rotation is pinned by the common direction
+  // and the perpendicular from line i to line j; the position along them is not.
+  struct ParallelPair {
+    int i = -1, j = -1;
+    double distance = 0.0;
+    Eigen::Vector3d perpendicular;  // unit, from line i to line j
+    bool same_direction = true;     // dir_i . dir_j > 0
+  };
+  std::vector<ParallelPair> parallel_pairs;  // sorted by distance
+  std::vector<Sample> samples;
+  std::vector<Eigen::Vector3d> face_normals;
+  std::vector<std::pair<int, int>> edge_faces;  // the two faces of each edge
+  double diameter = 0.0;
+  Eigen::Vector3d center_of_mass = Eigen::Vector3d::Zero();
+};
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+constexpr double kMinPairAngle = 0.26;  // 15 degrees: flatter pairs do not pin the translation
+
+struct LineClosest {
+  Eigen::Vector3d c1, c2;
+  double distance = 0.0;
+};
+// Closest points of two non-parallel infinite lines p + s u.
+LineClosest closestPoints(const Eigen::Vector3d& p1, const Eigen::Vector3d& u1,
+                          const Eigen::Vector3d& p2, const Eigen::Vector3d& u2) {
+  const Eigen::Vector3d w = p1 - p2;
+  const double b = u1.dot(u2), d = u1.dot(w), e = u2.dot(w);
+  const double den = std::max(1.0 - b * b, 1e-12);
+  const double s = (b * e - d) / den, t = (e - b * d) / den;
+  LineClosest out;
+  out.c1 = p1 + s * u1;
+  out.c2 = p2 + t * u2;
+  out.distance = (out.c1 - out.c2).norm();
+  return out;
+}
+
+double segmentDistance(const Segment3& a, const Segment3& b) {
+  // Sampled: exact enough for a pruning bound.
+  double best = std::numeric_limits<double>::infinity();
+  for (int k = 0; k <= 8; ++k) {
+    const Eigen::Vector3d p = a.p0 + (a.p1 - a.p0) * (k / 8.0);
+    const Eigen::Vector3d d = b.p1 - b.p0;
+    const double t = std::clamp((p - b.p0).dot(d) / std::max(d.squaredNorm(), 1e-18), 0.0, 1.0);
+    best = std::min(best, (p - (b.p0 + t * d)).norm());
+  }
+  return best;
+}
+
+Eigen::Matrix3d rotationFromPairs(const Eigen::Vector3d& x1, const Eigen::Vector3d& x2,
+                                  const Eigen::Vector3d& y1, const Eigen::Vector3d& y2) {
+  // Least-squares rotation taking x1 -> y1, x2 -> y2 (and their cross products).
+  Eigen::Matrix3d h = y1 * x1.transpose() + y2 * x2.transpose() +
+                      y1.cross(y2).normalized() * x1.cross(x2).normalized().transpose();
+  Eigen::JacobiSVD<Eigen::Matrix3d> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
+  if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) d(2, 2) = -1.0;
+  return svd.matrixU() * d * svd.matrixV().transpose();
+}
+
+struct Candidate {
+  Pose pose;  // model in camera
+  double support = 0.0;
+  std::vector<SegmentMatch> matches;
+};
+
+}  // namespace
+
+Localizer::Localizer(PolyhedronPtr model) : model_(std::move(model)) {
+  HANDEY_THROW_UNLESS(model_ != nullptr, "", "model", "no part model given");
+  HANDEY_THROW_UNLESS(!model_->triangles().empty(), model_->source(), "model",
+                      "the part model has no triangles");
+  symmetries_ = symmetryTransforms(*model_);
+  auto prepared = std::make_shared<Prepared>();
+  const Polyhedron& m = *model_;
+  prepared->diameter = m.bounds().diagonal().norm();
+  prepared->center_of_mass = m.isClosed() ? m.centerOfMass() : m.bounds().center();
+  for (const Face& f : m.faces()) prepared->face_normals.push_back(f.normal);
+  for (const Edge& e : m.edges()) {
+    Prepared::ModelEdge me;
+    me.p0 = e.p0;
+    me.length = e.length();
+    me.dir = (e.p1 - e.p0) / std::max(me.length, 1e-12);
+    me.normal_a = m.faces()[e.face_a].normal;
+    me.normal_b = m.faces()[e.face_b].normal;
+    me.convex = e.convex;
+    prepared->edges.push_back(me);
+    prepared->edge_faces.push_back({e.face_a, e.face_b});
+  }
+  const auto& edges = prepared->edges;
+  for (size_t i = 0; i < edges.size(); ++i) {
+    for (size_t j = 0; j < edges.size(); ++j) {
+      if (i == j) continue;
+      const double dot = edges[i].dir.dot(edges[j].dir);
+      const double angle = std::acos(std::min(1.0, std::abs(dot)));
+      if (angle < 1e-3) {
+        const Eigen::Vector3d off = edges[j].p0 - edges[i].p0;
+        const Eigen::Vector3d perp = off - off.dot(edges[i].dir) * edges[i].dir;
+        if (perp.norm() > 1e-4 * prepared->diameter) {
+          prepared->parallel_pairs.push_back({static_cast<int>(i), static_cast<int>(j), perp.norm(),
+                                              perp.normalized(), dot > 0});
+        }
+        continue;
+      }
+      if (angle < kMinPairAngle) continue;
+      const LineClosest c = closestPoints(edges[i].p0, edges[i].dir, edges[j].p0, edges[j].dir);
+      prepared->pairs.push_back({static_cast<int>(i), static_cast<int>(j), angle, dot, c.distance,
+                                 c.c1, c.c2});
+    }
+  }
+  std::sort(prepared->parallel_pairs.begin(), prepared->parallel_pairs.end(),
+            [](const Prepared::ParallelPair& a, const Prepared::ParallelPair& b) {
+              return a.distance < b.distance;
+            });
+  std::sort(prepared->pairs.begin(), prepared->pairs.end(),
+            [](const Prepared::EdgePair& a, const Prepared::EdgePair& b) {
+              return a.angle < b.angle;
+            });
+  // Surface samples on a grid in each face, about 4000 over the whole model.
+  const double spacing = std::max(1.5e-3, std::sqrt(m.surfaceArea() / 4000.0));
+  for (const Face& f : m.faces()) {
+    const Eigen::Vector3d n = f.normal;
+    const Eigen::Vector3d e1 = n.unitOrthogonal(), e2 = n.cross(e1);
+    for (int t : f.triangles) {
+      const Eigen::Vector3i tri = m.triangles()[t];
+      Eigen::Vector2d q[3];
+      for (int k = 0; k < 3; ++k) {
+        const Eigen::Vector3d d = m.vertices()[tri[k]] - f.centroid;
+        q[k] = {d.dot(e1), d.dot(e2)};
+      }
+      const Eigen::Vector2d lo = q[0].cwiseMin(q[1]).cwiseMin(q[2]);
+      const Eigen::Vector2d hi = q[0].cwiseMax(q[1]).cwiseMax(q[2]);
+      const double area2 = (q[1] - q[0]).x() * (q[2] - q[0]).y() - (q[1] - q[0]).y() * (q[2] - q[0]).x();
+      if (std::abs(area2) < 1e-18) continue;
+      for (double a = std::ceil(lo.x() / spacing - 0.5) + 0.5; a * spacing <= hi.x(); a += 1.0) {
+        for (double b = std::ceil(lo.y() / spacing - 0.5) + 0.5; b * spacing <= hi.y(); b += 1.0) {
+          const Eigen::Vector2d p(a * spacing, b * spacing);
+          double w[3];
+          for (int k = 0; k < 3; ++k) {
+            const Eigen::Vector2d& s0 = q[(k + 1) % 3];
+            const Eigen::Vector2d& s1 = q[(k + 2) % 3];
+            w[k] = ((s1 - s0).x() * (p - s0).y() - (s1 - s0).y() * (p - s0).x()) / area2;
+          }
+          if (w[0] < 0 || w[1] < 0 || w[2] < 0) continue;
+          const Eigen::Vector3d point = f.centroid + p.x() * e1 + p.y() * e2;
+          double border = std::numeric_limits<double>::infinity();
+          for (const Loop& loop : f.outline) {
+            for (size_t k = 0; k < loop.size(); ++k) {
+              const Eigen::Vector3d& s0 = loop[k];
+              const Eigen::Vector3d& s1 = loop[(k + 1) % loop.size()];
+              const Eigen::Vector3d d = s1 - s0;
+              const double t =
+                  std::clamp((point - s0).dot(d) / std::max(d.squaredNorm(), 1e-18), 0.0, 1.0);
+              border = std::min(border, (point - (s0 + t * d)).norm());
+            }
+          }
+          prepared->samples.push_back({point, f.index, border});
+        }
+      }
+    }
+  }
+  prepared_ = prepared;
+}
+
+namespace {
+
+// Per-hypothesis evaluation against the observed map.
+struct Evaluation {
+  double score = -1.0;
+  int predicted = 0, explained = 0, violated = 0, occluded = 0, missing = 0;
+};
+
+struct Context {
+  const DepthMap& map;
+  const LocateOptions& options;
+  const Localizer::Prepared& model;
+  const std::vector<Segment3>& segments;
+  double depth_tol;
+  double line_tol;
+};
+
+// Samples visible at the pose with their pixel and predicted depth (self-occlusion by a
+// per-pixel z-buffer over the samples' footprint).
+struct Projected {
+  int sample;
+  int pixel;
+  double z;
+};
+
+std::vector<Projected> projectSamples(const Context& ctx, const Pose& pose,
+                                      std::vector<float>& zbuf) {
+  const CameraModel& cam = ctx.map.camera();
+  const int w = cam.width, h = cam.height;
+  std::vector<Projected> out;
+  out.reserve(ctx.model.samples.size() / 2);
+  const Eigen::Matrix3d r = pose.linear();
+  std::vector<char> face_visible(ctx.model.face_normals.size(), 0);
+  // A face is seen when it faces the sensor, away from grazing (the sensor's 80 degrees).
+  const Eigen::Vector3d centre = pose * ctx.model.center_of_mass;
+  for (size_t f = 0; f < ctx.model.face_normals.size(); ++f) {
+    const Eigen::Vector3d n = r * ctx.model.face_normals[f];
+    face_visible[f] = n.dot(centre.normalized()) < -0.17 ? 1 : 0;
+  }
+  int u0 = w, v0 = h, u1 = -1, v1 = -1;
+  for (size_t s = 0; s < ctx.model.samples.size(); ++s) {
+    const auto& smp = ctx.model.samples[s];
+    if (!face_visible[smp.face]) continue;
+    const Eigen::Vector3d p = pose * smp.point;
+    if (p.z() <= 1e-3) continue;
+    const int u = static_cast<int>(std::lround(cam.fx * p.x() / p.z() + cam.cx));
+    const int v = static_cast<int>(std::lround(cam.fy * p.y() / p.z() + cam.cy));
+    if (u < 0 || v < 0 || u >= w || v >= h) continue;
+    out.push_back({static_cast<int>(s), v * w + u, p.z()});
+    u0 = std::min(u0, u);
+    v0 = std::min(v0, v);
+    u1 = std::max(u1, u);
+    v1 = std::max(v1, v);
+  }
+  if (out.empty()) return out;
+  const int bw = u1 - u0 + 1, bh = v1 - v0 + 1;
+  zbuf.assign(static_cast<size_t>(bw) * bh, std::numeric_limits<float>::infinity());
+  auto cell = [&](int pixel) {
+    const int u = pixel % w - u0, v = pixel / w - v0;
+    return static_cast<size_t>(v) * bw + u;
+  };
+  for (const Projected& p : out) {
+    float& z = zbuf[cell(p.pixel)];
+    z = std::min(z, static_cast<float>(p.z));
+  }
+  const double self_tol = 2e-3;
+  out.erase(std::remove_if(out.begin(), out.end(),
+                           [&](const Projected& p) { return p.z > zbuf[cell(p.pixel)] + self_tol; }),
+            out.end());
+  return out;
+}
+
+Evaluation evaluate(const Context& ctx, const Pose& pose, std::vector<float>& zbuf,
+                    std::vector<Projected>* explained_out = nullptr) {
+  Evaluation ev;
+  const std::vector<Projected> proj = projectSamples(ctx, pose, zbuf);
+  const auto& depth = ctx.map.data();
+  // Agreement is graded: a sample counts fully when the observed depth is on the predicted
+  // surface, less as it departs, nothing beyond the fine tolerance (about 2.5 sigma). A
+  // binary count within the coarse tolerance cannot tell a part from its mirror image when
+  // they differ by a few millimetres over a small face.
+  const double fine = 1e-3 + 2.5 * ctx.options.noise_sigma;
+  double agreement = 0.0;
+  for (const Projected& p : proj) {
+    ++ev.predicted;
+    const double d = depth[p.pixel];
+    if (d <= 0.0) {
+      ++ev.missing;
+    } else if (std::abs(d - p.z) <= ctx.depth_tol) {
+      ++ev.explained;
+      const double e = std::abs(d - p.z) / fine;
+      if (e < 1.0) agreement += 1.0 - e * e;
+      if (explained_out) explained_out->push_back(p);
+    } else if (d > p.z) {
+      ++ev.violated;
+    } else {
+      ++ev.occluded;
+    }
+  }
+  if (ev.predicted < 20) return ev;
+  const double denom =
+      std::max<double>(ev.explained + ev.violated + 0.5 * ev.missing, 0.25 * ev.predicted);
+  ev.score = (agreement - 2.0 * ev.violated) / denom;
+  return ev;
+}
+
+// Scene segments that lie on model edges at the pose: matches and supported length.
+// The segment lies along the model edge at the pose (both end points within the line
+// tolerance of the edge, inside its extent); returns the summed distance, or -1.
+double onEdge(const Context& ctx, const Pose& camera_to_model, const Segment3& seg, int edge) {
+  const auto& me = ctx.model.edges[edge];
+  double err = 0.0;
+  for (const Eigen::Vector3d* p : {&seg.p0, &seg.p1}) {
+    const Eigen::Vector3d rel = camera_to_model * *p - me.p0;
+    const double along = rel.dot(me.dir);
+    const double perp = (rel - along * me.dir).norm();
+    if (perp > ctx.line_tol || along < -ctx.line_tol || along > me.length + ctx.line_tol)
+      return -1.0;
+    err += perp;
+  }
+  return err;
+}
+
+// Scene segments that lie on model edges at the pose: matches and supported length.
+double edgeSupport(const Context& ctx, const Pose& pose, std::vector<SegmentMatch>* matches) {
+  const auto& medges = ctx.model.edges;
+  const Pose inverse = pose.inverse();
+  const Eigen::Vector3d view = (pose * ctx.model.center_of_mass).normalized();
+  const double cos_tol = std::cos(ctx.options.angle_tolerance);
+  // Which faces the sensor sees decides which edges can show as creases.
+  thread_local std::vector<char> face_front;
+  face_front.resize(ctx.model.face_normals.size());
+  for (size_t f = 0; f < face_front.size(); ++f)
+    face_front[f] = (pose.linear() * ctx.model.face_normals[f]).dot(view) < 0.0;
+  double support = 0.0;
+  for (size_t s = 0; s < ctx.segments.size(); ++s) {
+    const Segment3& seg = ctx.segments[s];
+    const Eigen::Vector3d d = inverse.linear() * seg.direction();
+    int best = -1;
+    double best_err = std::numeric_limits<double>::infinity();
+    for (size_t e = 0; e < medges.size(); ++e) {
+      const auto& me = medges[e];
+      if (std::abs(me.dir.dot(d)) < cos_tol) continue;
+      const bool fa = face_front[ctx.model.edge_faces[e].first];
+      const bool fb = face_front[ctx.model.edge_faces[e].second];
+      if (!fa && !fb) continue;
+      if (seg.kind == EdgeKind::Crease && !(fa && fb)) continue;
+      const double err = onEdge(ctx, inverse, seg, static_cast<int>(e));
+      if (err >= 0.0 && err < best_err) {
+        best_err = err;
+        best = static_cast<int>(e);
+      }
+    }
+    if (best >= 0) {
+      support += seg.length();
+      if (matches) matches->push_back({static_cast<int>(s), best});
+    }
+  }
+  return support;
+}
+
+// Gauss-Newton point-to-plane refinement on the explained depth samples plus point-to-line
+// terms for the matched segments, Huber-weighted. The rotation is about the model's centre and
+// scaled by its radius so that the six unknowns are comparable; directions the data do not
+// constrain (a face seen alone leaves sliding along it free) are left where they are, not
+// guessed from noise, and each step is bounded.
+Pose refinePose(const Context& ctx, Pose pose, std::vector<float>& zbuf) {
+  const CameraModel& cam = ctx.map.camera();
+  const double huber = std::max(1.5e-3, 2.0 * ctx.options.noise_sigma);
+  const double radius = std::max(1e-3, 0.5 * ctx.model.diameter);
+  using Vector6d = Eigen::Matrix<double, 6, 1>;
+  using Matrix6d = Eigen::Matrix<double, 6, 6>;
+  for (int iter = 0; iter < 10; ++iter) {
+    std::vector<Projected> explained;
+    evaluate(ctx, pose, zbuf, &explained);
+    std::vector<SegmentMatch> matches;
+    edgeSupport(ctx, pose, &matches);
+    const Eigen::Vector3d centre = pose * ctx.model.center_of_mass;
+    const double pixel_size = centre.z() / cam.fx;
+    // Two systems: the depth samples (accurate: many points on faces) and the edges (a pixel
+    // or two of bias and a degree or two of direction error). The surfaces decide every
+    // direction they constrain; the edges only the rest (e.g. sliding along a face seen alone).
+    Matrix6d a_s = Matrix6d::Zero(), a_e = Matrix6d::Zero();
+    Vector6d g_s = Vector6d::Zero(), g_e = Vector6d::Zero();
+    int rows = 0;
+    auto add = [&](Matrix6d& a, Vector6d& g, const Eigen::Vector3d& p, const Eigen::Vector3d& n,
+                   const Eigen::Vector3d& q, double weight) {
+      const double r = n.dot(p - q);
+      const double w = weight * (std::abs(r) <= huber ? 1.0 : huber / std::abs(r));
+      Vector6d j;
+      j << (q - centre).cross(n) / radius, n;
+      a.selfadjointView<Eigen::Lower>().rankUpdate(j, w);
+      g += w * j * r;
+      ++rows;
+    };
+    // Weights are inverse variances: a depth sample has the sensor's noise; an edge point a
+    // pixel or so of bias (about 1.5 mm here) and the points of one segment are far from
+    // independent (its 12 points count as 2).
+    const double sigma_s = std::max(ctx.options.noise_sigma, 5e-4);
+    const double surface_weight = 1.0 / (sigma_s * sigma_s);
+    const auto& depth = ctx.map.data();
+    // Only samples on the predicted surface (fine tolerance) and away from the face borders,
+    // where a pixel mixes two faces or a face and the background.
+    const double fine = 1e-3 + 2.5 * ctx.options.noise_sigma;
+    const double border_margin = 1.5 * pixel_size;
+    for (const Projected& p : explained) {
+      const auto& smp = ctx.model.samples[p.sample];
+      if (smp.border < border_margin) continue;
+      if (std::abs(depth[p.pixel] - p.z) > fine) continue;
+      const int u = p.pixel % cam.width, v = p.pixel / cam.width;
+      const Eigen::Vector3d q = cam.unproject(u, v, depth[p.pixel]);
+      add(a_s, g_s, pose * smp.point, pose.linear() * ctx.model.face_normals[smp.face], q,
+          surface_weight);
+    }
+    // Edge points: across the edge in the image only (normal to the edge and the viewing ray);
+    // the depth of an edge pixel is that of a mixed or grazing return.
+    for (const SegmentMatch& m : matches) {
+      const Segment3& seg = ctx.segments[m.segment];
+      const auto& me = ctx.model.edges[m.edge];
+      const Eigen::Vector3d a0 = pose * me.p0, d = pose.linear() * me.dir;
+      const int n = 12;
+      const double sigma_e = std::max(1.5e-3, seg.residual);
+      const double edge_weight = (2.0 / n) / (sigma_e * sigma_e);
+      for (int k = 0; k < n; ++k) {
+        const Eigen::Vector3d q = seg.p0 + (seg.p1 - seg.p0) * ((k + 0.5) / n);
+        const Eigen::Vector3d closest = a0 + (q - a0).dot(d) * d;
+        const Eigen::Vector3d across = d.cross(q);
+        if (across.norm() < 1e-9) continue;
+        add(a_e, g_e, closest, across.normalized(), q, edge_weight);
+      }
+    }
+    if (rows < 6) break;
+    const Matrix6d full = Matrix6d(a_s.selfadjointView<Eigen::Lower>()) +
+                          Matrix6d(a_e.selfadjointView<Eigen::Lower>());
+    const Vector6d g = g_s + g_e;
+    Eigen::SelfAdjointEigenSolver<Matrix6d> eig(full);
+    const double top = eig.eigenvalues().maxCoeff();
+    if (!(top > 0.0)) break;
+    Vector6d x = Vector6d::Zero();
+    for (int k = 0; k < 6; ++k) {
+      const double lambda = eig.eigenvalues()(k);
+      if (lambda < 1e-7 * top) continue;  // constrained by nothing
+      const Vector6d v = eig.eigenvectors().col(k);
+      x -= v * (v.dot(g) / lambda);
+    }
+    if (!x.allFinite()) break;
+    // At most 1 cm and about 6 degrees per step.
+    const double step = std::max(x.head<3>().norm(), x.tail<3>().norm());
+    if (step > 0.01) x *= 0.01 / step;
+    const Eigen::Vector3d w = x.head<3>() / radius;
+    Eigen::Matrix3d dr = Eigen::Matrix3d::Identity();
+    if (w.norm() > 1e-15) dr = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix();
+    Pose next = Pose::Identity();
+    next.linear() = dr * pose.linear();
+    next.translation() = dr * (pose.translation() - centre) + centre + x.tail<3>();
+    pose = next;
+    if (x.head<3>().norm() < 1e-6 && x.tail<3>().norm() < 1e-6) break;
+  }
+  // Keep the rotation orthonormal after the updates.
+  Eigen::Quaterniond q(pose.linear());
+  pose.linear() = q.normalized().toRotationMatrix();
+  return pose;
+}
+
+bool inRegion(const Context& ctx, const Pose& model_in_camera) {
+  if (!ctx.options.use_region) return true;
+  const Pose world = ctx.map.camera().pose * model_in_camera;
+  const double margin = 0.01;
+  if (!ctx.options.region.contains(world * ctx.model.center_of_mass, margin)) return false;
+  return true;
+}
+
+bool aboveSupport(const Context& ctx, const Polyhedron& model, const Pose& model_in_camera) {
+  if (!ctx.options.use_region) return true;
+  const Pose world = ctx.map.camera().pose * model_in_camera;
+  double lowest = std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector3d& v : model.vertices()) lowest = std::min(lowest, (world * v).z());
+  return lowest >= ctx.options.region.min.z() - 0.01;
+}
+
+}  // namespace
+
+LocateReport Localizer::locate(const DepthMap& map, const LocateOptions& options) const {
+  HANDEY_THROW_UNLESS(!map.data().empty() && map.width() > 0 && map.height() > 0, "", "depth",
+                      "the depth map is empty");
+  HANDEY_THROW_UNLESS(map.validCount() > 0, "", "depth", "the depth map has no valid pixel");
+  const auto t_start = Clock::now();
+  std::vector<Segment3> segments = extractSegments(map, options.edges);
+  const double edges_ms = msSince(t_start);
+  LocateReport report = locate(map, std::move(segments), options);
+  report.time_edges_ms = edges_ms;
+  report.time_total_ms += edges_ms;
+  return report;
+}
+
+LocateReport Localizer::locate(const DepthMap& map, std::vector<Segment3> segments,
+                               const LocateOptions& options) const {
+  const auto t_start = Clock::now();
+  LocateReport report;
+  HANDEY_THROW_UNLESS(!map.data().empty() && map.width() > 0 && map.height() > 0, "", "depth",
+                      "the depth map is empty");
+  HANDEY_THROW_UNLESS(map.validCount() > 0, "", "depth", "the depth map has no valid pixel");
+  const Prepared& model = *prepared_;
+  report.segments = std::move(segments);
+
+  // Only the longest segments take part in forming pairs; all of them vote.
+  const int max_pair_segments = 40;
+  const int n_pair = std::min<int>(max_pair_segments, static_cast<int>(report.segments.size()));
+  Context ctx{map, options, model, report.segments,
+              options.depth_tolerance + 3.0 * options.noise_sigma,
+              options.distance_tolerance};
+
+  const auto t_match = Clock::now();
+  std::vector<Candidate> candidates;
+  const auto& segs = report.segments;
+  const double cos_flat = std::cos(kMinPairAngle);
+  auto consider = [&](const Pose& pose, int a, int edge_a, int b, int edge_b) {
+    ++report.hypotheses_generated;
+    if (!inRegion(ctx, pose)) return;
+    // Both segments must lie on their edges at this pose.
+    const Pose inverse = pose.inverse();
+    if (onEdge(ctx, inverse, segs[a], edge_a) < 0.0 || onEdge(ctx, inverse, segs[b], edge_b) < 0.0)
+      return;
+    if (!aboveSupport(ctx, *model_, pose)) return;
+    std::vector<SegmentMatch> matches;
+    const double support = edgeSupport(ctx, pose, &matches);
+    candidates.push_back({pose, support, std::move(matches)});
+  };
+  for (int a = 0; a < n_pair; ++a) {
+    for (int b = a + 1; b < n_pair; ++b) {
+      const Eigen::Vector3d ua = segs[a].direction(), ub = segs[b].direction();
+      const double dot_s = ua.dot(ub);
+      if (std::abs(dot_s) > cos_flat) continue;
+      if (segmentDistance(segs[a], segs[b]) > model.diameter + options.distance_tolerance) continue;
+      const double angle_s = std::acos(std::min(1.0, std::abs(dot_s)));
+      const LineClosest cs = closestPoints(segs[a].midpoint(), ua, segs[b].midpoint(), ub);
+      auto lo = std::lower_bound(model.pairs.begin(), model.pairs.end(),
+                                 angle_s - options.angle_tolerance,
+                                 [](const Prepared::EdgePair& p, double v) { return p.angle < v; });
+      for (auto it = lo; it != model.pairs.end() && it->angle <= angle_s + options.angle_tolerance;
+           ++it) {
+        if (std::abs(it->distance - cs.distance) > options.distance_tolerance) continue;
+        if (segs[a].length() > model.edges[it->i].length + 2 * options.distance_tolerance ||
+            segs[b].length() > model.edges[it->j].length + 2 * options.distance_tolerance)
+          continue;
+        const Eigen::Vector3d& vi = model.edges[it->i].dir;
+        const Eigen::Vector3d& vj = model.edges[it->j].dir;
+        for (int sa : {1, -1}) {
+          for (int sb : {1, -1}) {
+            // The signs must reproduce the model's signed angle unless it is near 90 degrees.
+            if (std::abs(it->dot) > 0.15 && (sa * sb * dot_s) * it->dot < 0) continue;
+            const Eigen::Matrix3d r = rotationFromPairs(vi, vj, sa * ua, sb * ub);
+            Pose pose = Pose::Identity();
+            pose.linear() = r;
+            pose.translation() = 0.5 * ((cs.c1 - r * it->ci) + (cs.c2 - r * it->cj));
+            consider(pose, a, it->i, b, it->j);
+          }
+        }
+      }
+    }
+  }
+  // Parallel pairs: two scene segments on parallel lines matched to two parallel model edges
+  // at the same distance. The position along the lines comes from aligning an end of one
+  // segment with the matching end of its edge (an end that is not occluded lies on a corner).
+  const double cos_parallel = std::cos(options.angle_tolerance);
+  for (int a = 0; a < n_pair; ++a) {
+    for (int b = 0; b < n_pair; ++b) {
+      if (a == b) continue;
+      const Eigen::Vector3d ua = segs[a].direction();
+      Eigen::Vector3d ub = segs[b].direction();
+      const double dot_s = ua.dot(ub);
+      if (std::abs(dot_s) < cos_parallel) continue;
+      if (dot_s < 0) ub = -ub;
+      const Eigen::Vector3d u = (ua + ub).normalized();
+      const Eigen::Vector3d off = segs[b].midpoint() - segs[a].midpoint();
+      const Eigen::Vector3d perp = off - off.dot(u) * u;
+      const double dist_s = perp.norm();
+      if (dist_s < options.distance_tolerance) continue;
+      if (dist_s > model.diameter + options.distance_tolerance) continue;
+      const Eigen::Vector3d w_s = perp / dist_s;
+      auto lo = std::lower_bound(
+          model.parallel_pairs.begin(), model.parallel_pairs.end(),
+          dist_s - options.distance_tolerance,
+          [](const Prepared::ParallelPair& p, double v) { return p.distance < v; });
+      for (auto it = lo; it != model.parallel_pairs.end() &&
+                         it->distance <= dist_s + options.distance_tolerance;
+           ++it) {
+        const auto& ei = model.edges[it->i];
+        if (segs[a].length() > ei.length + 2 * options.distance_tolerance ||
+            segs[b].length() > model.edges[it->j].length + 2 * options.distance_tolerance)
+          continue;
+        for (int sa : {1, -1}) {
+          const Eigen::Matrix3d r = rotationFromPairs(ei.dir, it->perpendicular, sa * u, w_s);
+          // The position along the lines: an end of segment a or of segment b on the
+          // matching end of its edge (an end that is not occluded lies on a corner).
+          const Eigen::Vector3d dir_c = r * ei.dir;
+          const auto& ej = model.edges[it->j];
+          const Eigen::Vector3d base = segs[a].p0 - r * ei.p0;  // puts line i on line a
+          for (int align = 0; align < 4; ++align) {
+            const Segment3& seg = align < 2 ? segs[a] : segs[b];
+            const auto& edge = align < 2 ? ei : ej;
+            const double s0 = seg.p0.dot(dir_c), s1 = seg.p1.dot(dir_c);
+            const bool low = align % 2 == 0;
+            const Eigen::Vector3d seg_end = (low == (s0 < s1)) ? seg.p0 : seg.p1;
+            // The edge's ends along dir_c (edge j may run the other way).
+            const Eigen::Vector3d far_end = edge.p0 + edge.length * edge.dir;
+            const bool agrees = edge.dir.dot(ei.dir) > 0;
+            const Eigen::Vector3d model_end = (low == agrees) ? edge.p0 : far_end;
+            Pose pose = Pose::Identity();
+            pose.linear() = r;
+            const double shift = (seg_end - (base + r * model_end)).dot(dir_c);
+            pose.translation() = base + shift * dir_c;
+            consider(pose, a, it->i, b, it->j);
+          }
+        }
+      }
+    }
+  }
+  std::stable_sort(candidates.begin(), candidates.end(),
+                   [](const Candidate& x, const Candidate& y) { return x.support > y.support; });
+  // One representative per pose (up to the model's symmetries).
+  std::vector<Candidate> distinct;
+  for (Candidate& c : candidates) {
+    if (static_cast<int>(distinct.size()) >= options.max_verified) break;
+    bool dup = false;
+    for (const Candidate& d : distinct) {
+      const PoseError err = symmetricPoseError(d.pose, c.pose, symmetries_);
+      if (err.translation < 0.004 && err.rotation < 0.04) {
+        dup = true;
+        break;
+      }
+    }
+    if (!dup) distinct.push_back(std::move(c));
+  }
+  report.time_match_ms = msSince(t_match);
+
+  const auto t_verify = Clock::now();
+  std::vector<float> zbuf;
+  struct Scored {
+    Pose pose;
+    Evaluation ev;
+    std::vector<SegmentMatch> matches;
+  };
+  std::vector<Scored> scored;
+  for (const Candidate& c : distinct) {
+    const Evaluation ev = evaluate(ctx, c.pose, zbuf);
+    ++report.hypotheses_verified;
+    scored.push_back({c.pose, ev, c.matches});
+  }
+  std::stable_sort(scored.begin(), scored.end(),
+                   [](const Scored& x, const Scored& y) { return x.ev.score > y.ev.score; });
+  // Refine the most promising and score them again.
+  const int n_refine = std::min<int>(8, static_cast<int>(scored.size()));
+  for (int k = 0; k < n_refine; ++k) {
+    if (!options.refine) break;
+    const Pose refined = refinePose(ctx, scored[k].pose, zbuf);
+    const Evaluation ev = evaluate(ctx, refined, zbuf);
+    if (ev.score >= scored[k].ev.score - 0.02 && inRegion(ctx, refined)) {
+      scored[k].pose = refined;
+      scored[k].ev = ev;
+      scored[k].matches.clear();
+      edgeSupport(ctx, refined, &scored[k].matches);
+    }
+  }
+  std::stable_sort(scored.begin(), scored.begin() + n_refine,
+                   [](const Scored& x, const Scored& y) { return x.ev.score > y.ev.score; });
+  report.time_verify_ms = msSince(t_verify);
+
+  auto toHypothesis = [&](const Scored& s) {
+    PoseHypothesis h;
+    h.model_in_camera = s.pose;
+    h.model_in_world = map.camera().pose * s.pose;
+    h.score = s.ev.score;
+    h.predicted = s.ev.predicted;
+    h.explained = s.ev.explained;
+    h.violated = s.ev.violated;
+    h.occluded = s.ev.occluded;
+    h.matches = s.matches;
+    return h;
+  };
+  if (!scored.empty()) report.best_score_seen = std::max(0.0, scored.front().ev.score);
+  if (scored.empty() || scored.front().ev.score < options.min_score) {
+    report.found = false;
+    if (report.segments.size() < 2) {
+      report.reason = "fewer than two straight edges were found in the depth map";
+    } else if (scored.empty()) {
+      report.reason = "no pair of scene edges is compatible with the model's edges" +
+                      std::string(options.use_region ? " inside the search region" : "");
+    } else {
+      report.reason = "the best hypothesis explains too little of the depth map (score " +
+                      std::to_string(scored.front().ev.score) + " < " +
+                      std::to_string(options.min_score) + ")";
+    }
+  } else {
+    report.found = true;
+    report.best = toHypothesis(scored.front());
+    for (size_t k = 1; k < symmetries_.size(); ++k) {
+      PoseHypothesis h = report.best;
+      h.model_in_camera = report.best.model_in_camera * symmetries_[k];
+      h.model_in_world = map.camera().pose * h.model_in_camera;
+      report.equivalent.push_back(h);
+    }
+    for (int k = 1; k < n_refine; ++k) {
+      if (scored[k].ev.score < scored.front().ev.score - options.ambiguity_margin) continue;
+      const PoseError err = symmetricPoseError(scored.front().pose, scored[k].pose, symmetries_);
+      if (err.translation < 0.005 && err.rotation < 0.05) continue;
+      bool dup = false;
+      for (const PoseHypothesis& alt : report.alternatives) {
+        const PoseError e2 = symmetricPoseError(alt.model_in_camera, scored[k].pose, symmetries_);
+        if (e2.translation < 0.005 && e2.rotation < 0.05) dup = true;
+      }
+      if (!dup) report.alternatives.push_back(toHypothesis(scored[k]));
+    }
+  }
+  report.time_total_ms = msSince(t_start);
+  return report;
+}
+
+PoseHypothesis Localizer::verify(const DepthMap& map, const std::vector<Segment3>& segments,
+                                 const Pose& model_in_camera, const LocateOptions& options) const {
+  Context ctx{map, options, *prepared_, segments,
+              options.depth_tolerance + 3.0 * options.noise_sigma, options.distance_tolerance};
+  std::vector<float> zbuf;
+  const Evaluation ev = evaluate(ctx, model_in_camera, zbuf);
+  PoseHypothesis h;
+  h.model_in_camera = model_in_camera;
+  h.model_in_world = map.camera().pose * model_in_camera;
+  h.score = ev.score;
+  h.predicted = ev.predicted;
+  h.explained = ev.explained;
+  h.violated = ev.violated;
+  h.occluded = ev.occluded;
+  edgeSupport(ctx, model_in_camera, &h.matches);
+  return h;
+}
+
+PoseHypothesis Localizer::refine(const DepthMap& map, const std::vector<Segment3>& segments,
+                                 const Pose& model_in_camera, const LocateOptions& options) const {
+  Context ctx{map, options, *prepared_, segments,
+              options.depth_tolerance + 3.0 * options.noise_sigma, options.distance_tolerance};
+  std::vector<float> zbuf;
+  return verify(map, segments, refinePose(ctx, model_in_camera, zbuf), options);
+}
+
+PoseError symmetricPoseError(const Pose& truth, const Pose& estimate,
+                             const std::vector<Pose>& symmetries) {
+  PoseError best{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+  auto consider = [&](const Pose& candidate) {
+    const Pose delta = truth.inverse() * candidate;
+    const double rot = Eigen::AngleAxisd(delta.linear()).angle();
+    const double trans = (truth.translation() - candidate.translation()).norm();
+    if (rot + trans * 10.0 < best.rotation + best.translation * 10.0) best = {trans, rot};
+  };
+  if (symmetries.empty()) consider(estimate);
+  for (const Pose& s : symmetries) consider(estimate * s);
+  return best;
+}
+
+}  // namespace handey

@@ -1,0 +1,369 @@
+#include "core/perception/localizer.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <fstream>
+#include <memory>
+#include <random>
+#include <string>
+
+#include "core/common/error.hpp"
+#include "core/geometry/symmetry.hpp"
+#include "core/perception/depth_io.hpp"
+#include "core/perception/range_finder_sim.hpp"
+#include "core/world/scene_file.hpp"
+#include "tests/support/test_support.hpp"
+
+namespace handey {
+namespace {
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+Scene figure1() { return loadScene(test::modelPath("scenes/figure1.scene.json")); }
+
+LocateOptions optionsFor(const Scene& scene, double noise) {
+  LocateOptions options;
+  options.noise_sigma = std::max(noise, 5e-4);
+  options.use_region = true;
+  options.region = {scene.v_area.min, scene.v_area.max};
+  return options;
+}
+
+DepthMap render(const Scene& scene, double noise, uint64_t seed) {
+  RangeSimOptions sim;
+  sim.noise_sigma = noise;
+  sim.seed = seed;
+  return renderDepth(scene, CameraModel::fromRangeFinder(scene.range_finder), sim);
+}
+
+Pose yawPose(double x, double y, double yaw) {
+  Pose pose = Pose::Identity();
+  pose.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  pose.translation() = Eigen::Vector3d(x, y, 0.0);
+  return pose;
+}
+
+void addClutterBox(Scene& scene, const std::string& name, const Eigen::Vector3d& size,
+                   const Pose& pose) {
+  Body body;
+  body.name = name;
+  body.role = BodyRole::Clutter;
+  body.shape.kind = Shape::Kind::Box;
+  body.shape.box = size;
+  body.pose = pose;
+  scene.addBody(body);
+}
+
+// Fraction of A's pixels hidden by clutter: A's pixels with and without the clutter.
+double occlusionOfA(const Scene& scene) {
+  const CameraModel camera = CameraModel::fromRangeFinder(scene.range_finder);
+  RangeSimOptions sim;
+  sim.noise_sigma = 0.0;
+  Scene without_a = scene;
+  without_a.removeBody("A");
+  const DepthMap with = renderDepth(scene, camera, sim);
+  const DepthMap without = renderDepth(without_a, camera, sim);
+  sim.include_clutter = false;
+  const DepthMap no_clutter = renderDepth(scene, camera, sim);
+  Scene bare = without_a;
+  const DepthMap bare_map = renderDepth(bare, camera, sim);
+  int a_pixels = 0, a_visible = 0;
+  for (size_t k = 0; k < with.data().size(); ++k) {
+    if (std::abs(no_clutter.data()[k] - bare_map.data()[k]) > 1e-6) ++a_pixels;
+    if (std::abs(with.data()[k] - without.data()[k]) > 1e-6) ++a_visible;
+  }
+  return a_pixels == 0 ? 1.0 : 1.0 - static_cast<double>(a_visible) / a_pixels;
+}
+
+void expectLocated(const Localizer& localizer, const DepthMap& map, const LocateOptions& options,
+                   const Pose& truth, const std::string& what) {
+  const LocateReport report = localizer.locate(map, options);
+  if (std::getenv("HANDEY_DIAG")) {
+    const Pose tc = map.camera().pose.inverse() * truth;
+    const PoseHypothesis t = localizer.verify(map, report.segments, tc, options);
+    const PoseHypothesis r = localizer.refine(map, report.segments, tc, options);
+    const PoseError re = symmetricPoseError(truth, r.model_in_world, localizer.symmetries());
+    std::printf("[%s] segs %zu gen %d ver %d | truth score %.3f (pred %d expl %d viol %d occ %d) "
+                "matches %zu | refined-truth score %.3f err %.4f %.4f | best %.3f found %d "
+                "t=%.1f/%.1f/%.1f/%.1f ms\n",
+                what.c_str(), report.segments.size(), report.hypotheses_generated,
+                report.hypotheses_verified, t.score, t.predicted, t.explained, t.violated,
+                t.occluded, t.matches.size(), r.score, re.translation, re.rotation,
+                report.best_score_seen, report.found, report.time_edges_ms, report.time_match_ms,
+                report.time_verify_ms, report.time_total_ms);
+    const Pose ct = tc.inverse();
+    const Eigen::Vector3d com = localizer.model().centerOfMass();
+    for (size_t k = 0; k < report.segments.size(); ++k) {
+      const Segment3& sg = report.segments[k];
+      const Eigen::Vector3d a = ct * sg.p0, b = ct * sg.p1;
+      if ((0.5 * (a + b) - com).norm() > 0.06) continue;
+      std::printf("   near seg %zu %s len %.3f model-frame (%.3f %.3f %.3f)-(%.3f %.3f %.3f) px %zu res %.4f\n", k,
+                  edgeKindName(sg.kind), sg.length(), a.x(), a.y(), a.z(), b.x(), b.y(), b.z(),
+                  sg.pixels.size(), sg.residual);
+    }
+    for (const SegmentMatch& m : t.matches)
+      std::printf("   seg %d (%s, %.3f m) -> edge %d\n", m.segment,
+                  edgeKindName(report.segments[m.segment].kind),
+                  report.segments[m.segment].length(), m.edge);
+  }
+  ASSERT_TRUE(report.found) << what << ": " << report.reason << " (best score "
+                            << report.best_score_seen << ", " << report.segments.size()
+                            << " segments, " << report.hypotheses_verified << " verified)";
+  const PoseError err =
+      symmetricPoseError(truth, report.best.model_in_world, localizer.symmetries());
+  EXPECT_LT(err.translation, 0.005) << what;
+  EXPECT_LT(err.rotation, 3.0 * kDeg) << what;
+  EXPECT_GE(report.best.score, options.min_score) << what;
+  EXPECT_FALSE(report.best.matches.empty()) << what;
+}
+
+// The segments an ideal edge detector would give: A's model edges with a face towards the
+// sensor, shortened a little as occlusion and pixel sampling do.
+std::vector<Segment3> idealSegments(const Polyhedron& model, const Pose& model_in_camera) {
+  std::vector<Segment3> out;
+  for (const Edge& e : model.edges()) {
+    const Eigen::Vector3d a = model_in_camera * e.p0, b = model_in_camera * e.p1;
+    const Eigen::Vector3d view = (0.5 * (a + b)).normalized();
+    const bool fa = (model_in_camera.linear() * model.faces()[e.face_a].normal).dot(view) < -0.17;
+    const bool fb = (model_in_camera.linear() * model.faces()[e.face_b].normal).dot(view) < -0.17;
+    if (!fa && !fb) continue;
+    Segment3 s;
+    s.p0 = a + 0.1 * (b - a);
+    s.p1 = b - 0.1 * (b - a);
+    s.kind = (fa && fb) ? EdgeKind::Crease : EdgeKind::Jump;
+    if (s.length() > 0.01) out.push_back(s);
+  }
+  return out;
+}
+
+TEST(Localizer, IdealSegmentsGiveTheExactPose) {
+  Scene scene = figure1();
+  for (const char* c : {"clutter_1", "clutter_2", "clutter_3"}) scene.removeBody(c);
+  const Localizer localizer(scene.body("A").geometry);
+  const DepthMap map = render(scene, 0.0, 1);
+  const Pose truth = scene.body("A").pose;
+  const Pose in_camera = map.camera().pose.inverse() * truth;
+  LocateOptions opt0 = optionsFor(scene, 0.0);
+  opt0.refine = std::getenv("NOREFINE") == nullptr;
+  const LocateReport report =
+      localizer.locate(map, idealSegments(localizer.model(), in_camera), opt0);
+  ASSERT_TRUE(report.found) << report.reason << " " << report.hypotheses_generated;
+  const PoseError err = symmetricPoseError(truth, report.best.model_in_world, localizer.symmetries());
+  EXPECT_LT(err.translation, 0.001);
+  EXPECT_LT(err.rotation, 0.5 * kDeg);
+  EXPECT_GT(report.best.score, 0.9);
+  std::printf("ideal: %zu segments, %d generated, %d verified, match %.2f ms verify %.2f ms total %.2f ms, err %.5f m %.4f rad, score %.3f\n",
+              report.segments.size(), report.hypotheses_generated, report.hypotheses_verified,
+              report.time_match_ms, report.time_verify_ms, report.time_total_ms, err.translation, err.rotation, report.best.score);
+}
+
+TEST(Localizer, FindsPartAInTheFigure1Workcell) {
+  const Scene scene = figure1();
+  const Localizer localizer(scene.body("A").geometry);
+  const DepthMap map = render(scene, scene.range_finder.noise_sigma, 1);
+  expectLocated(localizer, map, optionsFor(scene, scene.range_finder.noise_sigma),
+                scene.body("A").pose, "figure 1");
+}
+
+TEST(Localizer, SeededPosesInTheVAreaWithNoise) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> ux(0.42, 0.64), uy(-0.17, 0.17), uyaw(-3.1, 3.1);
+  for (int k = 0; k < 6; ++k) {
+    Scene scene = figure1();
+    for (const char* c : {"clutter_1", "clutter_2", "clutter_3"}) scene.removeBody(c);
+    const Pose truth = yawPose(ux(rng), uy(rng), uyaw(rng));
+    scene.setPose("A", truth);
+    const double noise = 0.0005 + 0.0015 * (k / 5.0);
+    const Localizer localizer(scene.body("A").geometry);
+    expectLocated(localizer, render(scene, noise, 100 + k), optionsFor(scene, noise), truth,
+                  "seeded scene " + std::to_string(k));
+  }
+}
+
+TEST(Localizer, PartlyHiddenByAPlankAbove) {
+  // A plank floating over A hides part of it: the localizer must still find it.
+  Scene scene = figure1();
+  const Pose truth = scene.body("A").pose;
+  const Eigen::Vector3d com = truth * scene.body("A").geometry->centerOfMass();
+  for (int k = 0; k < 3; ++k) {
+    Scene s = scene;
+    Pose plank = yawPose(com.x() + 0.045 - 0.008 * k, com.y(), 0.3);
+    plank.translation().z() = 0.15;
+    addClutterBox(s, "plank", {0.05, 0.3, 0.01}, plank);
+    const double hidden = occlusionOfA(s);
+    EXPECT_GT(hidden, 0.05 + 0.1 * k) << "the plank must hide part of A";
+    const Localizer localizer(s.body("A").geometry);
+    expectLocated(localizer, render(s, 0.001, 3 + k), optionsFor(s, 0.001), truth,
+                  "plank " + std::to_string(k) + " (" + std::to_string(100 * hidden) + " % hidden)");
+  }
+}
+
+TEST(Localizer, SymmetricPartReportsEquivalentPoses) {
+  Scene scene = figure1();
+  for (const char* c : {"clutter_1", "clutter_2", "clutter_3"}) scene.removeBody(c);
+  scene.removeBody("A");
+  Body hex;
+  hex.name = "hex";
+  hex.role = BodyRole::Part;
+  hex.shape.kind = Shape::Kind::Mesh;
+  hex.shape.mesh = test::modelPath("parts/hex_prism.stl");
+  hex.pose = yawPose(0.52, 0.05, 0.2);
+  scene.addBody(hex);
+  const Localizer localizer(scene.body("hex").geometry);
+  ASSERT_EQ(localizer.symmetries().size(), 12u);
+  const DepthMap map = render(scene, 0.001, 5);
+  const LocateReport report = localizer.locate(map, optionsFor(scene, 0.001));
+  ASSERT_TRUE(report.found) << report.reason;
+  EXPECT_EQ(report.equivalent.size(), 11u);
+  for (const PoseHypothesis& h : report.equivalent) {
+    // Every equivalent pose is a different pose of the frame, but the same solid in space.
+    const PoseError plain = symmetricPoseError(scene.body("hex").pose, h.model_in_world, {});
+    const PoseError sym =
+        symmetricPoseError(scene.body("hex").pose, h.model_in_world, localizer.symmetries());
+    EXPECT_GT(plain.rotation + plain.translation, 1e-3);
+    EXPECT_LT(sym.translation, 0.005);
+    EXPECT_LT(sym.rotation, 3.0 * kDeg);
+  }
+}
+
+TEST(Localizer, AbsentPartIsNotFoundWithTheBestScoreSeen) {
+  Scene scene = figure1();
+  const PolyhedronPtr model = scene.body("A").geometry;
+  scene.removeBody("A");
+  const Localizer localizer(model);
+  const LocateReport report = localizer.locate(render(scene, 0.001, 9), optionsFor(scene, 0.001));
+  EXPECT_FALSE(report.found);
+  EXPECT_LT(report.best_score_seen, LocateOptions().min_score);
+  EXPECT_FALSE(report.reason.empty());
+}
+
+TEST(Localizer, RejectsEmptyMapsAndModels) {
+  const Scene scene = figure1();
+  const Localizer localizer(scene.body("A").geometry);
+  DepthMap zero(CameraModel::fromRangeFinder(scene.range_finder));
+  EXPECT_THROW(localizer.locate(zero), InputError);
+  EXPECT_THROW(localizer.locate(DepthMap()), InputError);
+  EXPECT_THROW(Localizer(nullptr), InputError);
+}
+
+TEST(Localizer, PoseErrorIsSymmetryAware) {
+  const std::vector<Pose> sym = symmetryTransforms(Polyhedron::box({0.1, 0.2, 0.3}));
+  Pose truth = yawPose(0.1, 0.2, 0.3);
+  Pose flipped = truth * sym[1];
+  EXPECT_GT(symmetricPoseError(truth, flipped, {}).rotation, 1.0);
+  EXPECT_LT(symmetricPoseError(truth, flipped, sym).rotation, 1e-9);
+  Pose moved = truth;
+  moved.translation().x() += 0.003;
+  EXPECT_NEAR(symmetricPoseError(truth, moved, sym).translation, 0.003, 1e-12);
+}
+
+// ---- handey-cli locate ----
+
+struct Rendered {
+  std::string scene, png, camera;
+};
+
+Rendered renderToFiles(const Scene& scene, const std::string& tag) {
+  const std::string dir = test::tempDir();
+  Rendered r{dir + "/" + tag + ".scene.json", dir + "/" + tag + ".png", dir + "/" + tag + ".json"};
+  saveScene(scene, r.scene);
+  writeDepthPng(render(scene, 0.001, 2), r.png, r.camera);
+  return r;
+}
+
+TEST(LocateCli, PrintsThePoseInCameraAndWorld) {
+  const Scene scene = figure1();
+  const Rendered r = renderToFiles(scene, "fig1");
+  const auto res = test::runCli("locate --scene " + r.scene + " --part A --depth " + r.png +
+                                " --camera " + r.camera);
+  ASSERT_EQ(res.exit_code, 0) << res.err;
+  for (const char* key : {"\"cam_R_m2c\"", "\"cam_t_m2c\"", "\"pose_world\"", "\"score\"",
+                          "\"matches\"", "\"equivalent\"", "\"alternatives\"", "\"timing_ms\""})
+    EXPECT_NE(res.out.find(key), std::string::npos) << key;
+  EXPECT_NE(res.out.find("\"status\": \"found\""), std::string::npos) << res.out;
+}
+
+TEST(LocateCli, AbsentPartExitsOneWithBestScore) {
+  Scene scene = figure1();
+  const Rendered with_a = renderToFiles(scene, "with");
+  scene.removeBody("A");
+  // The depth map of a world without A, searched with the scene that has A's model.
+  const std::string dir = test::tempDir();
+  writeDepthPng(render(scene, 0.001, 2), dir + "/no_a.png", dir + "/no_a.json");
+  const auto res = test::runCli("locate --scene " + with_a.scene + " --part A --depth " + dir +
+                                "/no_a.png --camera " + dir + "/no_a.json");
+  EXPECT_EQ(res.exit_code, 1) << res.err;
+  EXPECT_NE(res.out.find("\"best_score_seen\""), std::string::npos);
+  EXPECT_NE(res.out.find("not_found"), std::string::npos);
+  EXPECT_EQ(res.out.find("cam_R_m2c"), std::string::npos) << "no invented pose";
+}
+
+TEST(LocateCli, BadInputExitsTwo) {
+  const Scene scene = figure1();
+  const Rendered r = renderToFiles(scene, "bad");
+  const std::string dir = test::tempDir();
+  // Unknown part, a non-part body, neither or both inputs.
+  auto run = [&](const std::string& args) { return test::runCli("locate --scene " + r.scene + args); };
+  auto res = run(" --part Z --depth " + r.png + " --camera " + r.camera);
+  EXPECT_EQ(res.exit_code, 2);
+  EXPECT_NE(res.err.find("Z"), std::string::npos);
+  res = run(" --part table --depth " + r.png + " --camera " + r.camera);
+  EXPECT_EQ(res.exit_code, 2);
+  res = run(" --part A");
+  EXPECT_EQ(res.exit_code, 2);
+  // Empty file, all-zero map, wrongly sized image, camera JSON without cam_K.
+  { std::ofstream(dir + "/empty.png"); }
+  res = run(" --part A --depth " + dir + "/empty.png --camera " + r.camera);
+  EXPECT_EQ(res.exit_code, 2);
+  EXPECT_NE(res.err.find("empty.png"), std::string::npos) << res.err;
+  const DepthMap zero(CameraModel::fromRangeFinder(scene.range_finder));
+  writeDepthPng(zero, dir + "/zero.png", dir + "/zero.json");
+  res = run(" --part A --depth " + dir + "/zero.png --camera " + dir + "/zero.json");
+  EXPECT_EQ(res.exit_code, 2);
+  EXPECT_NE(res.err.find("zero.png"), std::string::npos) << res.err;
+  CameraModel small = CameraModel::fromRangeFinder(scene.range_finder);
+  small.width = 320;
+  small.height = 240;
+  DepthMap small_map(small);
+  small_map.at(5, 5) = 1.0f;
+  writeDepthPng(small_map, dir + "/small.png", dir + "/small.json");
+  res = run(" --part A --depth " + dir + "/small.png --camera " + r.camera);
+  EXPECT_EQ(res.exit_code, 2);
+  EXPECT_NE(res.err.find("small.png"), std::string::npos) << res.err;
+  std::string camera_text;
+  {
+    std::ifstream in(r.camera);
+    camera_text.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const auto k = camera_text.find("\"cam_K\"");
+  ASSERT_NE(k, std::string::npos);
+  {
+    std::string broken = camera_text;
+    broken.replace(k, 7, "\"cam_X\"");
+    std::ofstream(dir + "/nok.json") << broken;
+  }
+  res = run(" --part A --depth " + r.png + " --camera " + dir + "/nok.json");
+  EXPECT_EQ(res.exit_code, 2);
+  EXPECT_NE(res.err.find("cam_K"), std::string::npos) << res.err;
+}
+
+TEST(LocateCli, PartOutOfViewExitsTwo) {
+  // The range finder tilted by 45 degrees: it sees the far end of the table, not the V-area.
+  Scene scene = figure1();
+  const Rendered r = renderToFiles(scene, "view");
+  Scene away = scene;
+  Pose up = away.range_finder.pose;
+  up.linear() = up.linear() * Eigen::AngleAxisd(45 * kDeg, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  away.range_finder.pose = up;
+  const std::string dir = test::tempDir();
+  writeDepthPng(render(away, 0.001, 2), dir + "/up.png", dir + "/up.json");
+  const auto res = test::runCli("locate --scene " + r.scene + " --part A --depth " + dir +
+                                "/up.png --camera " + dir + "/up.json");
+  EXPECT_EQ(res.exit_code, 2) << res.out;
+  EXPECT_NE(res.err.find("out of view"), std::string::npos) << res.err;
+}
+
+}  // namespace
+}  // namespace handey
