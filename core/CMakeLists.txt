@@ -6,7 +6,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(fcl REQUIRED)
 find_package(urdfdom REQUIRED)
 find_package(Qhull REQUIRED)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d rgbd surface_matching flann)
 find_package(embree 3 REQUIRED)
 find_package(liblzf REQUIRED)
 
@@ -20,5 +20,6 @@ target_link_libraries(handey_core
   PUBLIC Eigen3::Eigen
   PRIVATE handey::warnings assimp::assimp nlohmann_json::nlohmann_json fcl
           urdfdom::urdfdom_model Qhull::qhullcpp Qhull::qhull_r
-          opencv_core opencv_imgproc opencv_imgcodecs embree liblzf::liblzf)
+          opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d opencv_rgbd
+          opencv_surface_matching opencv_flann embree liblzf::liblzf)
 set_target_properties(handey_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

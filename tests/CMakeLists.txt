@@ -13,12 +13,19 @@ target_compile_definitions(handey_test_support PUBLIC
   HANDEY_CLI_PATH="$<TARGET_FILE:handey-cli>")
 add_dependencies(handey_test_support handey-cli)
 
-# One gtest executable per core module folder: tests/core/<module>/*_test.cpp.
+# One gtest executable per core module folder: tests/core/<module>/*_test.cpp; the checks on
+# the real external data (*_data_test.cpp) get their own executable, labelled data as well.
 file(GLOB core_modules LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/core/*)
 foreach(dir ${core_modules})
   if(IS_DIRECTORY ${dir})
     get_filename_component(module ${dir} NAME)
     file(GLOB sources CONFIGURE_DEPENDS ${dir}/*_test.cpp)
+    file(GLOB data_sources CONFIGURE_DEPENDS ${dir}/*_data_test.cpp)
+    if(data_sources)
+      list(REMOVE_ITEM sources ${data_sources})
+      handey_add_test(NAME handey_test_${module}_data GTEST SOURCES ${data_sources}
+                      LIBS handey::core LABELS "core;data")
+    endif()
     if(sources)
       handey_add_test(NAME handey_test_${module} GTEST SOURCES ${sources}
                       LIBS handey::core LABELS "core")

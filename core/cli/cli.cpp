@@ -192,6 +192,13 @@ const std::vector<Command>& commands() {
       {"solve", "--scene S --task T [--step K]",
        "the final location of A from the relations of a task step, with free DOF and conflicts",
        {"scene", "task", "step"}, {}, runSolve},
+      {"locate",
+       "--scene S --part NAME (--depth D.png --camera C.json | --cloud X.pcd) [--no-region]",
+       "finds the part in a depth map: pose in the camera and the world, score, matched edges",
+       {"scene", "part", "depth", "camera", "cloud", "seed"}, {"no-region"}, runLocate},
+      {"bench", "locate --scene S [--count N] [--ppf-count M] [--seed N]",
+       "localization benchmark on generated scenes, with the OpenCV PPF baseline",
+       {"scene", "count", "ppf-count", "seed", "out"}, {}, runBench},
   };
   return table;
 }

@@ -71,5 +71,7 @@ Outcome runCollide(const Args& args, std::ostream& err);
 Outcome runRenderDepth(const Args& args, std::ostream& err);
 Outcome runCalibrateRange(const Args& args, std::ostream& err);
 Outcome runCalibrateSensor(const Args& args, std::ostream& err);
+Outcome runLocate(const Args& args, std::ostream& err);
+Outcome runBench(const Args& args, std::ostream& err);
 
 }  // namespace handey::cli

@@ -299,9 +299,12 @@ double decodeValue(const unsigned char* p, char type, int size) {
 struct PcdCloud {
   PcdHeader header;
   std::vector<float> x, y, z;  // one per point, NaN when absent
+  std::vector<double> extra;   // the first element of `extra_field` per point, when asked
 };
 
-PcdCloud readPcdCloud(const std::string& path) {
+// Decodes x, y, z and, when `extra_field` is not empty, that field too (whose absence is an
+// error naming it).
+PcdCloud readPcdCloud(const std::string& path, const std::string& extra_field = "") {
   const std::string bytes = readFile(path);
   PcdCloud cloud;
   cloud.header = parsePcdHeader(path, bytes);
@@ -319,6 +322,18 @@ PcdCloud readPcdCloud(const std::string& path) {
   for (int a = 0; a < 3; ++a) {
     if (xyz_field[a] < 0)
       throw InputError(path, "FIELDS", std::string("no field '") + names[a] + "'");
+  }
+  int extra = -1;
+  if (!extra_field.empty()) {
+    for (std::size_t f = 0; f < h.fields.size(); ++f) {
+      if (h.fields[f] == extra_field) extra = static_cast<int>(f);
+    }
+    if (extra < 0) {
+      std::string present;
+      for (const auto& f : h.fields) present += (present.empty() ? "" : " ") + f;
+      throw InputError(path, extra_field,
+                       "no field '" + extra_field + "' in FIELDS (" + present + ")");
+    }
   }
   std::vector<std::size_t> offset(h.fields.size());  // byte offset inside a point
   std::vector<std::size_t> elems_before(h.fields.size());
@@ -341,6 +356,7 @@ PcdCloud readPcdCloud(const std::string& path) {
   }
   std::vector<float>* dest[3] = {&cloud.x, &cloud.y, &cloud.z};
   for (auto* d : dest) d->assign(n, std::numeric_limits<float>::quiet_NaN());
+  if (extra >= 0) cloud.extra.assign(n, std::numeric_limits<double>::quiet_NaN());
 
   if (h.data == PcdData::kAscii) {
     std::istringstream in(bytes.substr(h.body_offset));
@@ -356,6 +372,9 @@ PcdCloud readPcdCloud(const std::string& path) {
           if (e == elems_before[xyz_field[a]]) {
             (*dest[a])[i] = static_cast<float>(parseDouble(path, h.fields[xyz_field[a]], tok));
           }
+        }
+        if (extra >= 0 && e == elems_before[extra]) {
+          cloud.extra[i] = parseDouble(path, h.fields[extra], tok);
         }
       }
     }
@@ -376,6 +395,10 @@ PcdCloud readPcdCloud(const std::string& path) {
         const int f = xyz_field[a];
         (*dest[a])[i] = static_cast<float>(
             decodeValue(body + i * point_size + offset[f], h.types[f], h.sizes[f]));
+      }
+      if (extra >= 0) {
+        cloud.extra[i] =
+            decodeValue(body + i * point_size + offset[extra], h.types[extra], h.sizes[extra]);
       }
     }
     return cloud;
@@ -412,6 +435,13 @@ PcdCloud readPcdCloud(const std::string& path) {
     const unsigned char* block = raw.data() + n * offset[f];
     for (std::size_t i = 0; i < n; ++i) {
       (*dest[a])[i] = static_cast<float>(decodeValue(block + i * stride, h.types[f], h.sizes[f]));
+    }
+  }
+  if (extra >= 0) {
+    const std::size_t stride = static_cast<std::size_t>(h.sizes[extra]) * h.counts[extra];
+    const unsigned char* block = raw.data() + n * offset[extra];
+    for (std::size_t i = 0; i < n; ++i) {
+      cloud.extra[i] = decodeValue(block + i * stride, h.types[extra], h.sizes[extra]);
     }
   }
   return cloud;
@@ -641,6 +671,10 @@ std::vector<Eigen::Vector3f> readPcdPoints(const std::string& path) {
     if (p.allFinite()) points.push_back(p);
   }
   return points;
+}
+
+std::vector<double> readPcdField(const std::string& path, const std::string& field) {
+  return readPcdCloud(path, field).extra;
 }
 
 }  // namespace handey

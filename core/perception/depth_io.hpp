@@ -44,4 +44,9 @@ DepthMap readPcd(const std::string& path, const CameraModel* camera_hint = nullp
 /// All finite points of a PCD, organized or not, in file order.
 std::vector<Eigen::Vector3f> readPcdPoints(const std::string& path);
 
+/// The first element of a named per-point field (e.g. "label") for every point in file order,
+/// NaN points included, so index i matches pixel i of readPcd (row-major). An InputError names
+/// the file and the field when the field is absent.
+std::vector<double> readPcdField(const std::string& path, const std::string& field);
+
 }  // namespace handey

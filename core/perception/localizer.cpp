@@ -515,8 +515,18 @@ LocateReport Localizer::locate(const DepthMap& map, std::vector<Segment3> segmen
   report.segments = std::move(segments);
 
   // Only the longest segments take part in forming pairs; all of them vote.
+  // With a search region, only segments near it (within the model's size) form pairs.
   const int max_pair_segments = 40;
-  const int n_pair = std::min<int>(max_pair_segments, static_cast<int>(report.segments.size()));
+  std::vector<int> pairable;
+  for (int k = 0; k < static_cast<int>(report.segments.size()); ++k) {
+    if (static_cast<int>(pairable.size()) >= max_pair_segments) break;
+    if (options.use_region) {
+      const Eigen::Vector3d mid = map.camera().pose * report.segments[k].midpoint();
+      if (!options.region.contains(mid, 0.5 * model.diameter + 0.01)) continue;
+    }
+    pairable.push_back(k);
+  }
+  const int n_pair = static_cast<int>(pairable.size());
   Context ctx{map, options, model, report.segments,
               options.depth_tolerance + 3.0 * options.noise_sigma,
               options.distance_tolerance};
@@ -537,8 +547,9 @@ LocateReport Localizer::locate(const DepthMap& map, std::vector<Segment3> segmen
     const double support = edgeSupport(ctx, pose, &matches);
     candidates.push_back({pose, support, std::move(matches)});
   };
-  for (int a = 0; a < n_pair; ++a) {
-    for (int b = a + 1; b < n_pair; ++b) {
+  for (int ia = 0; ia < n_pair; ++ia) {
+    for (int ib = ia + 1; ib < n_pair; ++ib) {
+      const int a = pairable[ia], b = pairable[ib];
       const Eigen::Vector3d ua = segs[a].direction(), ub = segs[b].direction();
       const double dot_s = ua.dot(ub);
       if (std::abs(dot_s) > cos_flat) continue;
@@ -574,9 +585,10 @@ LocateReport Localizer::locate(const DepthMap& map, std::vector<Segment3> segmen
   // at the same distance. The position along the lines comes from aligning an end of one
   // segment with the matching end of its edge (an end that is not occluded lies on a corner).
   const double cos_parallel = std::cos(options.angle_tolerance);
-  for (int a = 0; a < n_pair; ++a) {
-    for (int b = 0; b < n_pair; ++b) {
-      if (a == b) continue;
+  for (int ia = 0; ia < n_pair; ++ia) {
+    for (int ib = 0; ib < n_pair; ++ib) {
+      if (ia == ib) continue;
+      const int a = pairable[ia], b = pairable[ib];
       const Eigen::Vector3d ua = segs[a].direction();
       Eigen::Vector3d ub = segs[b].direction();
       const double dot_s = ua.dot(ub);
