@@ -235,7 +235,7 @@ struct Projected {
 };
 
 std::vector<Projected> projectSamples(const Context& ctx, const Pose& pose,
-                                      std::vector<float>& zbuf) {
+                                      std::vector<float>& zbuf, int stride = 1) {
   const CameraModel& cam = ctx.map.camera();
   const int w = cam.width, h = cam.height;
   std::vector<Projected> out;
@@ -249,7 +249,7 @@ std::vector<Projected> projectSamples(const Context& ctx, const Pose& pose,
     face_visible[f] = n.dot(centre.normalized()) < -0.17 ? 1 : 0;
   }
   int u0 = w, v0 = h, u1 = -1, v1 = -1;
-  for (size_t s = 0; s < ctx.model.samples.size(); ++s) {
+  for (size_t s = 0; s < ctx.model.samples.size(); s += static_cast<size_t>(stride)) {
     const auto& smp = ctx.model.samples[s];
     if (!face_visible[smp.face]) continue;
     const Eigen::Vector3d p = pose * smp.point;
@@ -282,9 +282,9 @@ std::vector<Projected> projectSamples(const Context& ctx, const Pose& pose,
 }
 
 Evaluation evaluate(const Context& ctx, const Pose& pose, std::vector<float>& zbuf,
-                    std::vector<Projected>* explained_out = nullptr) {
+                    std::vector<Projected>* explained_out = nullptr, int stride = 1) {
   Evaluation ev;
-  const std::vector<Projected> proj = projectSamples(ctx, pose, zbuf);
+  const std::vector<Projected> proj = projectSamples(ctx, pose, zbuf, stride);
   const auto& depth = ctx.map.data();
   // Agreement is graded: a sample counts fully when the observed depth is on the predicted
   // surface, less as it departs, nothing beyond the fine tolerance (about 2.5 sigma). A
@@ -308,7 +308,7 @@ Evaluation evaluate(const Context& ctx, const Pose& pose, std::vector<float>& zb
       ++ev.occluded;
     }
   }
-  if (ev.predicted < 20) return ev;
+  if (ev.predicted * stride < 20) return ev;
   const double denom =
       std::max<double>(ev.explained + ev.violated + 0.5 * ev.missing, 0.25 * ev.predicted);
   ev.score = (agreement - 2.0 * ev.violated) / denom;
@@ -496,7 +496,12 @@ LocateReport Localizer::locate(const DepthMap& map, const LocateOptions& options
                       "the depth map is empty");
   HANDEY_THROW_UNLESS(map.validCount() > 0, "", "depth", "the depth map has no valid pixel");
   const auto t_start = Clock::now();
-  std::vector<Segment3> segments = extractSegments(map, options.edges);
+  // The edge detector's thresholds follow the sensor's noise (a wider normal window above
+  // 1.5 mm, where the default one sees creases in a flat table).
+  EdgeOptions edge_options = options.edges;
+  edge_options.noise_sigma = std::max(edge_options.noise_sigma, options.noise_sigma);
+  if (edge_options.noise_sigma >= 1.5e-3) edge_options.normal_window = std::max(3, edge_options.normal_window);
+  std::vector<Segment3> segments = extractSegments(map, edge_options);
   const double edges_ms = msSince(t_start);
   LocateReport report = locate(map, std::move(segments), options);
   report.time_edges_ms = edges_ms;
@@ -646,7 +651,10 @@ LocateReport Localizer::locate(const DepthMap& map, std::vector<Segment3> segmen
   for (Candidate& c : candidates) {
     if (static_cast<int>(distinct.size()) >= options.max_verified) break;
     bool dup = false;
+    // The centre of mass is the same under every symmetry: a cheap test first.
+    const Eigen::Vector3d com = c.pose * model.center_of_mass;
     for (const Candidate& d : distinct) {
+      if ((d.pose * model.center_of_mass - com).squaredNorm() > 0.004 * 0.004) continue;
       const PoseError err = symmetricPoseError(d.pose, c.pose, symmetries_);
       if (err.translation < 0.004 && err.rotation < 0.04) {
         dup = true;
@@ -665,11 +673,16 @@ LocateReport Localizer::locate(const DepthMap& map, std::vector<Segment3> segmen
     std::vector<SegmentMatch> matches;
   };
   std::vector<Scored> scored;
+  // A quick pass on a quarter of the samples, then the full score for the best of them.
   for (const Candidate& c : distinct) {
-    const Evaluation ev = evaluate(ctx, c.pose, zbuf);
+    const Evaluation ev = evaluate(ctx, c.pose, zbuf, nullptr, 4);
     ++report.hypotheses_verified;
     scored.push_back({c.pose, ev, c.matches});
   }
+  std::stable_sort(scored.begin(), scored.end(),
+                   [](const Scored& x, const Scored& y) { return x.ev.score > y.ev.score; });
+  if (scored.size() > 32) scored.resize(32);
+  for (Scored& sc : scored) sc.ev = evaluate(ctx, sc.pose, zbuf);
   std::stable_sort(scored.begin(), scored.end(),
                    [](const Scored& x, const Scored& y) { return x.ev.score > y.ev.score; });
   // Refine the most promising and score them again.

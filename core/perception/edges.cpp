@@ -1,0 +1,798 @@
+#include "core/perception/edges.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <string>
+
+#include "core/common/error.hpp"
+
+namespace handey {
+
+const char* edgeKindName(EdgeKind kind) {
+  switch (kind) {
+    case EdgeKind::Jump:
+      return "jump";
+    case EdgeKind::Crease:
+      return "crease";
+    default:
+      return "none";
+  }
+}
+
+namespace {
+
+constexpr const char* kWhere = "EdgeOptions";
+
+void checkOptions(const EdgeOptions& o) {
+  auto positive = [](double x) { return std::isfinite(x) && x > 0.0; };
+  auto nonneg = [](double x) { return std::isfinite(x) && x >= 0.0; };
+  HANDEY_THROW_UNLESS(nonneg(o.jump_absolute), kWhere, "jump_absolute",
+                      "must be finite and >= 0, got " + std::to_string(o.jump_absolute));
+  HANDEY_THROW_UNLESS(nonneg(o.jump_relative), kWhere, "jump_relative",
+                      "must be finite and >= 0, got " + std::to_string(o.jump_relative));
+  HANDEY_THROW_UNLESS(o.jump_absolute + o.jump_relative > 0.0, kWhere, "jump_absolute",
+                      "jump_absolute and jump_relative are both 0");
+  HANDEY_THROW_UNLESS(o.normal_window >= 1 && o.normal_window <= 10, kWhere, "normal_window",
+                      "must be in [1, 10], got " + std::to_string(o.normal_window));
+  HANDEY_THROW_UNLESS(positive(o.crease_angle) && o.crease_angle < 3.14159, kWhere, "crease_angle",
+                      "must be in (0, pi), got " + std::to_string(o.crease_angle));
+  HANDEY_THROW_UNLESS(o.min_support >= 2, kWhere, "min_support",
+                      "must be >= 2, got " + std::to_string(o.min_support));
+  HANDEY_THROW_UNLESS(nonneg(o.min_length), kWhere, "min_length",
+                      "must be finite and >= 0, got " + std::to_string(o.min_length));
+  HANDEY_THROW_UNLESS(positive(o.max_point_distance), kWhere, "max_point_distance",
+                      "must be finite and > 0, got " + std::to_string(o.max_point_distance));
+  HANDEY_THROW_UNLESS(nonneg(o.noise_sigma), kWhere, "noise_sigma",
+                      "must be finite and >= 0, got " + std::to_string(o.noise_sigma));
+  HANDEY_THROW_UNLESS(positive(o.split_tolerance_px), kWhere, "split_tolerance_px",
+                      "must be finite and > 0, got " + std::to_string(o.split_tolerance_px));
+  HANDEY_THROW_UNLESS(nonneg(o.merge_gap_px), kWhere, "merge_gap_px",
+                      "must be finite and >= 0, got " + std::to_string(o.merge_gap_px));
+}
+
+void checkMap(const DepthMap& map) {
+  HANDEY_THROW_UNLESS(
+      map.width() > 0 && map.height() > 0, "depth map", "size",
+      "has no pixels (" + std::to_string(map.width()) + " x " + std::to_string(map.height()) + ")");
+  HANDEY_THROW_UNLESS(map.data().size() == static_cast<size_t>(map.width()) * map.height(),
+                      "depth map", "size",
+                      "holds " + std::to_string(map.data().size()) + " depths for " +
+                          std::to_string(map.width()) + " x " + std::to_string(map.height()));
+  const CameraModel& c = map.camera();
+  HANDEY_THROW_UNLESS(std::isfinite(c.fx) && std::isfinite(c.fy) && c.fx > 0 && c.fy > 0 &&
+                          std::isfinite(c.cx) && std::isfinite(c.cy),
+                      "depth map", "camera", "focal lengths must be positive and finite");
+}
+
+}  // namespace
+
+namespace {
+
+// Working arrays of one edge detection, kept per thread between calls: fresh pages of a
+// dozen megabytes cost more than the detection itself (page faults), so they are reused.
+struct Scratch {
+  std::vector<float> inv, bad, box_h, ramp_h, bad_h, pa, pb, nx, ny, nz, response;
+  std::vector<uint8_t> unclean, best_dir;
+};
+
+Scratch& threadScratch() {
+  thread_local Scratch scratch;
+  return scratch;
+}
+
+void detectInto(const DepthMap& map, const EdgeOptions& options, EdgeMap& edges, Scratch& scratch) {
+  checkMap(map);
+  checkOptions(options);
+  const int width = map.width(), height = map.height();
+  const size_t n = static_cast<size_t>(width) * height;
+  const std::vector<float>& depth = map.data();
+  const CameraModel& cam = map.camera();
+
+  edges.width = width;
+  edges.height = height;
+  edges.kind.assign(n, EdgeKind::None);
+
+  // Inverse depth (0 = no return) and the "bad" mask: no return, or either side of a jump.
+  std::vector<float>& inv = scratch.inv;
+  std::vector<float>& bad = scratch.bad;
+  inv.resize(n);
+  bad.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    if (!std::isfinite(depth[i])) {
+      throw InputError("depth map", "depth",
+                       "not finite at pixel (" + std::to_string(i % width) + ", " +
+                           std::to_string(i / width) + ")");
+    }
+  }
+  for (size_t i = 0; i < n; ++i) {
+    const float z = depth[i];
+    inv[i] = z > 0.0f ? 1.0f / z : 0.0f;
+    bad[i] = z > 0.0f ? 0.0f : 1.0f;
+  }
+  const float jump_abs = static_cast<float>(options.jump_absolute);
+  const float jump_rel = static_cast<float>(options.jump_relative);
+  // Jumps between 4-neighbours; the near pixel is the edge (the far one is background seen
+  // past the outline). A return next to no return is not a jump: returns are lost at grazing
+  // angles on a continuous surface as well as past an outline.
+  for (int v = 0; v < height; ++v) {
+    for (int u = 0; u < width; ++u) {
+      const size_t i = static_cast<size_t>(v) * width + u;
+      const float z = depth[i];
+      if (!(z > 0.0f)) continue;
+      const size_t nbr[2] = {u + 1 < width ? i + 1 : i, v + 1 < height ? i + width : i};
+      for (size_t j : nbr) {
+        if (j == i) continue;
+        const float zj = depth[j];
+        if (!(zj > 0.0f) || std::abs(z - zj) <= jump_abs + jump_rel * std::min(z, zj)) continue;
+        edges.kind[z < zj ? i : j] = EdgeKind::Jump;
+        bad[i] = bad[j] = 1.0f;
+      }
+    }
+  }
+
+  // Planes 1/z = a du + b dv + c over (2r+1)^2 windows (du, dv: pixel offsets from the
+  // centre), and their normals. A plane in space is exactly that in a pinhole image, and depth
+  // is the only noisy coordinate, so this least-squares fit weighs the data as the sensor errs.
+  // Planes and normals are kept as separate arrays so that the loops vectorise (NaN = unknown).
+  // Where a window holds no bad pixel the fit is a pair of separable box and ramp filters;
+  // elsewhere a gated fit (below) keeps only the pixels of the centre's surface, so that no normal
+  // mixes both sides of a jump.
+  const int r = options.normal_window;
+  const int side = 2 * r + 1;
+  float ramp2 = 0.0f;  // sum of k^2 over -r..r
+  for (int k = -r; k <= r; ++k) ramp2 += static_cast<float>(k * k);
+  const float full_count = static_cast<float>(side * side);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::vector<float>& box_h = scratch.box_h;
+  std::vector<float>& ramp_h = scratch.ramp_h;
+  std::vector<float>& bad_h = scratch.bad_h;
+  box_h.assign(n, 0.0f);
+  ramp_h.assign(n, 0.0f);
+  bad_h.assign(n, 0.0f);
+  for (int v = 0; v < height; ++v) {
+    const size_t row = static_cast<size_t>(v) * width;
+    const float* in = inv.data() + row;
+    const float* bd = bad.data() + row;
+    float* bh = box_h.data() + row;
+    float* rh = ramp_h.data() + row;
+    float* dh = bad_h.data() + row;
+    for (int k = -r; k <= r; ++k) {
+      const float fk = static_cast<float>(k);
+      for (int u = r; u < width - r; ++u) {
+        bh[u] += in[u + k];
+        rh[u] += fk * in[u + k];
+        dh[u] += bd[u + k];
+      }
+    }
+  }
+  std::vector<float>& pa = scratch.pa;  // the plane's slopes a, b
+  std::vector<float>& pb = scratch.pb;
+  std::vector<uint8_t>& unclean = scratch.unclean;  // the window holds a bad pixel or leaves
+  pa.assign(n, nan);                                // the image
+  pb.assign(n, nan);
+  unclean.assign(n, 1);
+  std::vector<float>& nx = scratch.nx;
+  std::vector<float>& ny = scratch.ny;
+  std::vector<float>& nz = scratch.nz;
+  nx.assign(n, nan);
+  ny.assign(n, nan);
+  nz.assign(n, nan);
+  std::vector<float> sum_w(width), sum_u(width), sum_v(width), sum_bad(width);
+  const float ka = 1.0f / (static_cast<float>(side) * ramp2), kc = 1.0f / full_count;
+  const float fx = static_cast<float>(cam.fx), fy = static_cast<float>(cam.fy);
+  const float cx = static_cast<float>(cam.cx), cy = static_cast<float>(cam.cy);
+  for (int v = r; v < height - r; ++v) {
+    std::fill(sum_w.begin(), sum_w.end(), 0.0f);
+    std::fill(sum_u.begin(), sum_u.end(), 0.0f);
+    std::fill(sum_v.begin(), sum_v.end(), 0.0f);
+    std::fill(sum_bad.begin(), sum_bad.end(), 0.0f);
+    for (int k = -r; k <= r; ++k) {
+      const size_t row = static_cast<size_t>(v + k) * width;
+      const float fk = static_cast<float>(k);
+      const float* bh = box_h.data() + row;
+      const float* rh = ramp_h.data() + row;
+      const float* dh = bad_h.data() + row;
+      for (int u = r; u < width - r; ++u) {
+        sum_w[u] += bh[u];
+        sum_u[u] += rh[u];
+        sum_v[u] += fk * bh[u];
+        sum_bad[u] += dh[u];
+      }
+    }
+    const size_t row = static_cast<size_t>(v) * width;
+    const float dv = static_cast<float>(v) - cy;
+    for (int u = r; u < width - r; ++u) {
+      const bool ok = sum_bad[u] < 0.5f;
+      const float a = sum_u[u] * ka, b = sum_v[u] * ka, c = sum_w[u] * kc;
+      // Normal towards the sensor: -(a fx, b fy, c - a (u - cx) - b (v - cy)), normalised.
+      const float qx = a * fx, qy = b * fy, qz = c - a * (static_cast<float>(u) - cx) - b * dv;
+      const float s = -1.0f / std::sqrt(qx * qx + qy * qy + qz * qz);
+      if (!ok) continue;
+      pa[row + u] = a;
+      pb[row + u] = b;
+      nx[row + u] = qx * s;
+      ny[row + u] = qy * s;
+      nz[row + u] = qz * s;
+      unclean[row + u] = 0;
+    }
+  }
+  // Gated fits near jumps, missing returns and the image border.
+  const int min_gated = std::max(6, static_cast<int>(0.4 * full_count));
+  for (int v = 0; v < height; ++v) {
+    for (int u = 0; u < width; ++u) {
+      const size_t i = static_cast<size_t>(v) * width + u;
+      if (!unclean[i]) continue;
+      const float zc = depth[i];
+      if (!(zc > 0.0f)) continue;
+      const float gate = jump_abs + jump_rel * zc;
+      double s_n = 0, s_u = 0, s_v = 0, s_uu = 0, s_uv = 0, s_vv = 0, s_w = 0, s_uw = 0, s_vw = 0;
+      for (int dv = -r; dv <= r; ++dv) {
+        const int vv = v + dv;
+        if (vv < 0 || vv >= height) continue;
+        for (int du = -r; du <= r; ++du) {
+          const int uu = u + du;
+          if (uu < 0 || uu >= width) continue;
+          const size_t j = static_cast<size_t>(vv) * width + uu;
+          const float z = depth[j];
+          if (!(z > 0.0f) || std::abs(z - zc) > gate) continue;
+          const double w = inv[j];
+          s_n += 1;
+          s_u += du;
+          s_v += dv;
+          s_uu += du * du;
+          s_uv += du * dv;
+          s_vv += dv * dv;
+          s_w += w;
+          s_uw += du * w;
+          s_vw += dv * w;
+        }
+      }
+      if (s_n < min_gated) continue;
+      Eigen::Matrix3d m;
+      m << s_uu, s_uv, s_u, s_uv, s_vv, s_v, s_u, s_v, s_n;
+      // The pixels must spread in both image directions (a line of pixels fixes no plane).
+      if (!(m.determinant() > 1e-3 * s_n * s_n * s_n)) continue;
+      const Eigen::Vector3d abc = m.inverse() * Eigen::Vector3d(s_uw, s_vw, s_w);
+      const Eigen::Vector3d q(abc[0] * cam.fx, abc[1] * cam.fy,
+                              abc[2] - abc[0] * (u - cam.cx) - abc[1] * (v - cam.cy));
+      if (!(q.norm() > 0.0)) continue;
+      const Eigen::Vector3d nrm = -q.normalized();
+      pa[i] = static_cast<float>(abc[0]);
+      pb[i] = static_cast<float>(abc[1]);
+      nx[i] = static_cast<float>(nrm.x());
+      ny[i] = static_cast<float>(nrm.y());
+      nz[i] = static_cast<float>(nrm.z());
+    }
+  }
+
+  // Creases: the normals of windows on opposite sides of the pixel (offset r, so that the
+  // windows meet at the pixel and neither straddles a crease through it) differ; then
+  // non-maximum suppression across the edge leaves one-pixel-wide ridges.
+  const int s = r;
+  const int dirs[4][2] = {{1, 0}, {0, 1}, {1, 1}, {1, -1}};
+  std::vector<float>& response = scratch.response;
+  std::vector<uint8_t>& best_dir = scratch.best_dir;
+  response.assign(n, 0.0f);
+  best_dir.assign(n, 0);
+  for (int v = s; v < height - s; ++v) {
+    const size_t row = static_cast<size_t>(v) * width;
+    float* best = response.data() + row;
+    for (int d = 0; d < 4; ++d) {
+      const ptrdiff_t off = s * (static_cast<ptrdiff_t>(dirs[d][1]) * width + dirs[d][0]);
+      const float* ax = nx.data() + row - off;
+      const float* ay = ny.data() + row - off;
+      const float* az = nz.data() + row - off;
+      const float* bx = nx.data() + row + off;
+      const float* by = ny.data() + row + off;
+      const float* bz = nz.data() + row + off;
+      for (int u = s; u < width - s; ++u) {
+        const float resp = 1.0f - (ax[u] * bx[u] + ay[u] * by[u] + az[u] * bz[u]);
+        best[u] = resp > best[u] ? resp : best[u];  // NaN (a normal unknown) never wins
+      }
+    }
+  }
+  // Candidates are checked in full: a continuous surface between the two windows (no bad
+  // pixel on the way, and no step in depth larger than the planes' slopes explain: a depth
+  // step below the jump threshold, where an outline meets the surface behind it, is not a
+  // crease).
+  const float min_resp = static_cast<float>(1.0 - std::cos(options.crease_angle));
+  const float step_tol = static_cast<float>(
+      std::max(0.5 * options.jump_absolute, 4.0 * std::sqrt(2.0) * options.noise_sigma));
+  auto continuous = [&](size_t i, int d) {
+    const int du = dirs[d][0], dv = dirs[d][1];
+    const ptrdiff_t step = static_cast<ptrdiff_t>(dv) * width + du;
+    const size_t ia = i - s * step, ib = i + s * step;
+    if (std::isnan(nz[ia]) || std::isnan(nz[ib])) return false;
+    const float slope =
+        std::max(std::abs(pa[ia] * du + pb[ia] * dv), std::abs(pa[ib] * du + pb[ib] * dv));
+    const float tol = slope + step_tol * inv[i] * inv[i];  // in inverse depth
+    for (int k = -s; k < s; ++k) {
+      const size_t q = i + k * step;
+      if (bad[q] != 0.0f || bad[q + step] != 0.0f) return false;
+      if (std::abs(inv[q + step] - inv[q]) > tol) return false;
+    }
+    return true;
+  };
+  for (int v = s; v < height - s; ++v) {
+    for (int u = s; u < width - s; ++u) {
+      const size_t i = static_cast<size_t>(v) * width + u;
+      if (!(response[i] > min_resp)) continue;
+      float best = 0.0f;
+      int best_d = 0;
+      if (bad[i] == 0.0f) {
+        for (int d = 0; d < 4; ++d) {
+          const ptrdiff_t off = s * (static_cast<ptrdiff_t>(dirs[d][1]) * width + dirs[d][0]);
+          const size_t ia = i - off, ib = i + off;
+          const float resp = 1.0f - (nx[ia] * nx[ib] + ny[ia] * ny[ib] + nz[ia] * nz[ib]);
+          if (resp > best && continuous(i, d)) {
+            best = resp;
+            best_d = d;
+          }
+        }
+      }
+      response[i] = best;
+      best_dir[i] = static_cast<uint8_t>(best_d);
+    }
+  }
+  for (int v = s + 1; v < height - s - 1; ++v) {
+    for (int u = s + 1; u < width - s - 1; ++u) {
+      const size_t i = static_cast<size_t>(v) * width + u;
+      const float resp = response[i];
+      if (!(resp > min_resp)) continue;
+      const int d = best_dir[i];
+      const ptrdiff_t step = static_cast<ptrdiff_t>(dirs[d][1]) * width + dirs[d][0];
+      if (resp >= response[i + step] && resp > response[i - step]) edges.kind[i] = EdgeKind::Crease;
+    }
+  }
+  edges.normals.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    edges.normals[i] =
+        std::isnan(nz[i]) ? Eigen::Vector3f::Zero() : Eigen::Vector3f(nx[i], ny[i], nz[i]);
+  }
+}
+
+}  // namespace
+
+EdgeMap detectEdges(const DepthMap& map, const EdgeOptions& options) {
+  EdgeMap edges;
+  detectInto(map, options, edges, threadScratch());
+  return edges;
+}
+
+namespace {
+
+constexpr double kDegree = 3.14159265358979323846 / 180.0;
+constexpr double kMaxCosToRay = 0.98;  // segments within 11.5 degrees of the line of sight
+
+struct Line3 {
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();
+  Eigen::Vector3d dir = Eigen::Vector3d::UnitX();
+  double distance(const Eigen::Vector3d& p) const {
+    const Eigen::Vector3d d = p - point;
+    return (d - d.dot(dir) * dir).norm();
+  }
+};
+
+// Least-squares line (principal direction) through the selected points.
+Line3 principalLine(const std::vector<Eigen::Vector3d>& pts, const std::vector<int>& sel) {
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (int k : sel) mean += pts[k];
+  mean /= static_cast<double>(sel.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (int k : sel) {
+    const Eigen::Vector3d d = pts[k] - mean;
+    cov += d * d.transpose();
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  Line3 line;
+  line.point = mean;
+  line.dir = eig.eigenvectors().col(2).normalized();
+  return line;
+}
+
+struct FitContext {
+  const DepthMap& map;
+  const EdgeOptions& options;
+  double tolerance;  // max_point_distance + 3 sigma
+};
+
+// One chain piece: its pixels in chain order and their points.
+struct Piece {
+  std::vector<int> pixels;
+  std::vector<Eigen::Vector3d> points;
+};
+
+Segment3 makeSegment(const Line3& line, const Piece& piece, const std::vector<int>& sel,
+                     EdgeKind kind) {
+  Segment3 seg;
+  seg.kind = kind;
+  double tmin = std::numeric_limits<double>::infinity(), tmax = -tmin, ss = 0.0;
+  for (int k : sel) {
+    const double t = (piece.points[k] - line.point).dot(line.dir);
+    tmin = std::min(tmin, t);
+    tmax = std::max(tmax, t);
+    const double d = line.distance(piece.points[k]);
+    ss += d * d;
+    seg.pixels.push_back(piece.pixels[k]);
+  }
+  seg.p0 = line.point + tmin * line.dir;
+  seg.p1 = line.point + tmax * line.dir;
+  seg.residual = sel.empty() ? 0.0 : std::sqrt(ss / sel.size());
+  std::sort(seg.pixels.begin(), seg.pixels.end());
+  return seg;
+}
+
+// A straight edge seen in a depth map crosses the lines of sight: a line nearly along them
+// passes close to the points of any cluster of neighbouring pixels whatever their depths
+// (noise, or a scatter of surfaces), so it proves nothing. Its supporting pixels also follow
+// its image: a chain of n pixels spans at least about n / 2 pixels of image.
+bool plausible(const DepthMap& map, const Segment3& seg) {
+  const Eigen::Vector3d ray = seg.midpoint().normalized();
+  const double along = std::abs(ray.dot(seg.direction()));
+  if (!(along < kMaxCosToRay)) return false;
+  const double image_length = (map.camera().project(seg.p1) - map.camera().project(seg.p0)).norm();
+  return image_length >= 0.4 * static_cast<double>(seg.pixels.size());
+}
+
+// Robust line through a piece: the best of a few deterministic two-point candidates, then
+// least squares over the inliers, repeated until the inlier set settles.
+bool robustLine(const Piece& piece, double tol, Line3* line, std::vector<int>* inliers) {
+  const int n = static_cast<int>(piece.points.size());
+  if (n < 2) return false;
+  const int cand[][2] = {
+      {0, n - 1}, {n / 10, n - 1 - n / 10}, {n / 4, n - 1 - n / 4}, {0, n / 2}, {n / 2, n - 1}};
+  int best_count = -1;
+  double best_cost = 0.0;
+  Line3 best;
+  for (const auto& c : cand) {
+    if (c[0] >= c[1]) continue;
+    const Eigen::Vector3d d = piece.points[c[1]] - piece.points[c[0]];
+    if (!(d.norm() > 1e-9)) continue;
+    Line3 l;
+    l.point = piece.points[c[0]];
+    l.dir = d.normalized();
+    int count = 0;
+    double cost = 0.0;
+    for (const auto& p : piece.points) {
+      const double dist = l.distance(p);
+      if (dist < tol) {
+        ++count;
+        cost += dist;
+      }
+    }
+    if (count > best_count || (count == best_count && cost < best_cost)) {
+      best_count = count;
+      best_cost = cost;
+      best = l;
+    }
+  }
+  if (best_count < 2) return false;
+  std::vector<int> sel;
+  for (int iter = 0; iter < 6; ++iter) {
+    std::vector<int> next;
+    for (int k = 0; k < n; ++k) {
+      if (best.distance(piece.points[k]) < tol) next.push_back(k);
+    }
+    if (next.size() < 2) return false;
+    if (next == sel) break;
+    sel = std::move(next);
+    best = principalLine(piece.points, sel);
+  }
+  *line = best;
+  *inliers = sel;
+  return true;
+}
+
+// Fits a piece; inlier runs interrupted by more than a few chain steps are separate
+// segments, and runs of outliers long enough are fitted in turn (a bend in depth).
+void fitPiece(const FitContext& ctx, const Piece& piece, EdgeKind kind, int depth_left,
+              std::vector<Segment3>* out) {
+  constexpr int kMinPieceSize = 5;
+  const int n = static_cast<int>(piece.pixels.size());
+  if (n < kMinPieceSize) return;
+  Line3 line;
+  std::vector<int> inl;
+  if (!robustLine(piece, ctx.tolerance, &line, &inl)) return;
+  std::vector<uint8_t> is_in(n, 0);
+  for (int k : inl) is_in[k] = 1;
+  const int max_gap = std::max(2, static_cast<int>(ctx.options.merge_gap_px));
+  // Inlier runs.
+  std::vector<int> run;
+  auto flushRun = [&]() {
+    if (static_cast<int>(run.size()) >= kMinPieceSize) {
+      Segment3 seg = makeSegment(principalLine(piece.points, run), piece, run, kind);
+      if (plausible(ctx.map, seg)) out->push_back(std::move(seg));
+    }
+    run.clear();
+  };
+  int last = -1000000;
+  for (int k = 0; k < n; ++k) {
+    if (!is_in[k]) continue;
+    if (k - last > max_gap) flushRun();
+    run.push_back(k);
+    last = k;
+  }
+  flushRun();
+  if (depth_left <= 0) return;
+  // Outlier runs.
+  Piece sub;
+  auto flushSub = [&]() {
+    if (static_cast<int>(sub.pixels.size()) >= kMinPieceSize) {
+      fitPiece(ctx, sub, kind, depth_left - 1, out);
+    }
+    sub.pixels.clear();
+    sub.points.clear();
+  };
+  for (int k = 0; k < n; ++k) {
+    if (is_in[k]) {
+      flushSub();
+      continue;
+    }
+    sub.pixels.push_back(piece.pixels[k]);
+    sub.points.push_back(piece.points[k]);
+  }
+  flushSub();
+}
+
+// Douglas-Peucker split of a pixel chain (image coordinates) into straight pieces.
+void splitChain(const std::vector<int>& chain, int width, double eps,
+                std::vector<std::pair<int, int>>* ranges) {
+  std::vector<std::pair<int, int>> stack = {{0, static_cast<int>(chain.size()) - 1}};
+  while (!stack.empty()) {
+    auto [a, b] = stack.back();
+    stack.pop_back();
+    const double ua = chain[a] % width, va = chain[a] / width;
+    const double ub = chain[b] % width, vb = chain[b] / width;
+    const double lu = ub - ua, lv = vb - va, len = std::hypot(lu, lv);
+    double worst = 0.0;
+    int at = -1;
+    for (int k = a + 1; k < b; ++k) {
+      const double du = chain[k] % width - ua, dv = chain[k] / width - va;
+      const double d = len > 1e-9 ? std::abs(du * lv - dv * lu) / len : std::hypot(du, dv);
+      if (d > worst) {
+        worst = d;
+        at = k;
+      }
+    }
+    if (at >= 0 && worst > eps) {
+      // Push the later half first so that pieces come out in chain order.
+      stack.push_back({at, b});
+      stack.push_back({a, at});
+    } else {
+      ranges->push_back({a, b});
+    }
+  }
+}
+
+// Douglas-Peucker split of a piece in space: two edges can project to one image line (the
+// top and the chamfer edges of an end face seen from above) and still bend in depth. The
+// points are smoothed along the chain first (a box of 5), so that depth noise does not split.
+void splitInSpace(const Piece& piece, double eps, std::vector<Piece>* out) {
+  const int n = static_cast<int>(piece.points.size());
+  if (n < 2) return;
+  std::vector<Eigen::Vector3d> smooth(n);
+  for (int k = 0; k < n; ++k) {
+    const int lo = std::max(0, k - 2), hi = std::min(n - 1, k + 2);
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (int j = lo; j <= hi; ++j) sum += piece.points[j];
+    smooth[k] = sum / (hi - lo + 1);
+  }
+  std::vector<std::pair<int, int>> stack = {{0, n - 1}}, ranges;
+  while (!stack.empty()) {
+    auto [a, b] = stack.back();
+    stack.pop_back();
+    Line3 chord;
+    chord.point = smooth[a];
+    const Eigen::Vector3d d = smooth[b] - smooth[a];
+    const bool degenerate = !(d.norm() > 1e-9);
+    if (!degenerate) chord.dir = d.normalized();
+    double worst = 0.0;
+    int at = -1;
+    for (int k = a + 1; k < b; ++k) {
+      const double dist = degenerate ? (smooth[k] - smooth[a]).norm() : chord.distance(smooth[k]);
+      if (dist > worst) {
+        worst = dist;
+        at = k;
+      }
+    }
+    if (at >= 0 && worst > eps) {
+      stack.push_back({at, b});
+      stack.push_back({a, at});
+    } else {
+      ranges.push_back({a, b});
+    }
+  }
+  for (const auto& [a, b] : ranges) {
+    Piece sub;
+    sub.pixels.assign(piece.pixels.begin() + a, piece.pixels.begin() + b + 1);
+    sub.points.assign(piece.points.begin() + a, piece.points.begin() + b + 1);
+    out->push_back(std::move(sub));
+  }
+}
+
+// 8-connected chains of edge pixels of one kind, traced greedily (4-neighbours first) in both
+// directions from the first unvisited pixel in raster order.
+std::vector<std::vector<int>> traceChains(const EdgeMap& edges, EdgeKind kind) {
+  const int width = edges.width, height = edges.height;
+  std::vector<uint8_t> visited(edges.kind.size(), 0);
+  const int order[8][2] = {{1, 0}, {0, 1}, {-1, 0}, {0, -1}, {1, 1}, {-1, 1}, {-1, -1}, {1, -1}};
+  auto next = [&](int i) -> int {
+    const int u = i % width, v = i / width;
+    for (const auto& o : order) {
+      const int uu = u + o[0], vv = v + o[1];
+      if (uu < 0 || vv < 0 || uu >= width || vv >= height) continue;
+      const int j = vv * width + uu;
+      if (!visited[j] && edges.kind[j] == kind) return j;
+    }
+    return -1;
+  };
+  std::vector<std::vector<int>> chains;
+  for (int i = 0; i < static_cast<int>(edges.kind.size()); ++i) {
+    if (edges.kind[i] != kind || visited[i]) continue;
+    std::vector<int> forward = {i};
+    visited[i] = 1;
+    for (int j = next(i); j >= 0; j = next(j)) {
+      visited[j] = 1;
+      forward.push_back(j);
+    }
+    std::vector<int> backward;
+    for (int j = next(i); j >= 0; j = next(j)) {
+      visited[j] = 1;
+      backward.push_back(j);
+    }
+    std::vector<int> chain(backward.rbegin(), backward.rend());
+    chain.insert(chain.end(), forward.begin(), forward.end());
+    chains.push_back(std::move(chain));
+  }
+  return chains;
+}
+
+double pixelGap(const DepthMap& map, const Segment3& a, const Segment3& b) {
+  const CameraModel& c = map.camera();
+  const Eigen::Vector2d a0 = c.project(a.p0), a1 = c.project(a.p1);
+  const Eigen::Vector2d b0 = c.project(b.p0), b1 = c.project(b.p1);
+  // Gap along a's image line between the two intervals (negative when they overlap).
+  const Eigen::Vector2d d = (a1 - a0).normalized();
+  const double ta0 = 0.0, ta1 = (a1 - a0).dot(d);
+  const double tb0 = (b0 - a0).dot(d), tb1 = (b1 - a0).dot(d);
+  const double lo = std::max(ta0, std::min(tb0, tb1)), hi = std::min(ta1, std::max(tb0, tb1));
+  return lo - hi;
+}
+
+// Merges collinear segments of one kind separated by a small gap (or overlapping), when the
+// union still fits one line.
+void mergeCollinear(const FitContext& ctx, std::vector<Segment3>* segs) {
+  const double min_cos = std::cos(5.0 * kDegree);  // directions of pieces to merge
+  const DepthMap& map = ctx.map;
+  const int width = map.width();
+  const double gap = ctx.options.merge_gap_px + 1.0;
+  std::sort(segs->begin(), segs->end(), [](const Segment3& a, const Segment3& b) {
+    if (a.pixels.size() != b.pixels.size()) return a.pixels.size() > b.pixels.size();
+    return a.pixels.front() < b.pixels.front();
+  });
+  // Image bounding boxes of the end points, grown by the gap, to skip most pairs cheaply.
+  struct Box {
+    double u0, v0, u1, v1;
+  };
+  auto boxOf = [&](const Segment3& s) {
+    const Eigen::Vector2d a = map.camera().project(s.p0), b = map.camera().project(s.p1);
+    return Box{std::min(a.x(), b.x()) - gap, std::min(a.y(), b.y()) - gap,
+               std::max(a.x(), b.x()) + gap, std::max(a.y(), b.y()) + gap};
+  };
+  std::vector<Box> boxes;
+  for (const Segment3& s : *segs) boxes.push_back(boxOf(s));
+  std::vector<uint8_t> alive(segs->size(), 1);
+  for (size_t i = 0; i < segs->size(); ++i) {
+    if (!alive[i]) continue;
+    bool grown = true;
+    while (grown) {
+      grown = false;
+      for (size_t j = 0; j < segs->size(); ++j) {
+        if (j == i || !alive[j]) continue;
+        const Box& bi = boxes[i];
+        const Box& bj = boxes[j];
+        if (bi.u1 < bj.u0 || bj.u1 < bi.u0 || bi.v1 < bj.v0 || bj.v1 < bi.v0) continue;
+        Segment3& a = (*segs)[i];
+        const Segment3& b = (*segs)[j];
+        if (a.kind != b.kind) continue;
+        if (std::abs(a.direction().dot(b.direction())) < min_cos) continue;
+        Line3 la;
+        la.point = a.p0;
+        la.dir = a.direction();
+        const double tol = 2.0 * ctx.tolerance;
+        if (la.distance(b.p0) > tol || la.distance(b.p1) > tol) continue;
+        if (pixelGap(map, a, b) > gap || pixelGap(map, b, a) > gap) continue;
+        Piece piece;
+        std::vector<int> all = a.pixels;
+        all.insert(all.end(), b.pixels.begin(), b.pixels.end());
+        std::sort(all.begin(), all.end());
+        all.erase(std::unique(all.begin(), all.end()), all.end());
+        for (int p : all) {
+          piece.pixels.push_back(p);
+          piece.points.push_back(map.pointCamera(p % width, p / width));
+        }
+        std::vector<int> sel(all.size());
+        std::iota(sel.begin(), sel.end(), 0);
+        const Line3 l = principalLine(piece.points, sel);
+        std::vector<int> in_sel;
+        for (int k = 0; k < static_cast<int>(all.size()); ++k) {
+          if (l.distance(piece.points[k]) < ctx.tolerance) in_sel.push_back(k);
+        }
+        if (in_sel.size() < 0.95 * all.size()) continue;
+        Segment3 m = makeSegment(principalLine(piece.points, in_sel), piece, in_sel, a.kind);
+        if (m.residual > 1.5 * std::max(a.residual, b.residual) + 0.25 * ctx.tolerance) continue;
+        if (!plausible(map, m)) continue;
+        a = std::move(m);
+        boxes[i] = boxOf(a);
+        alive[j] = 0;
+        grown = true;
+      }
+    }
+  }
+  std::vector<Segment3> kept;
+  for (size_t i = 0; i < segs->size(); ++i) {
+    if (alive[i]) kept.push_back(std::move((*segs)[i]));
+  }
+  *segs = std::move(kept);
+}
+
+}  // namespace
+
+std::vector<Segment3> fitSegments(const DepthMap& map, const EdgeMap& edges,
+                                  const EdgeOptions& options) {
+  checkMap(map);
+  checkOptions(options);
+  if (edges.width != map.width() || edges.height != map.height() ||
+      edges.kind.size() != map.data().size()) {
+    throw InputError("edge map", "size",
+                     std::to_string(edges.width) + " x " + std::to_string(edges.height) +
+                         " does not match the depth map's " + std::to_string(map.width()) + " x " +
+                         std::to_string(map.height()));
+  }
+  const int width = map.width();
+  FitContext ctx{map, options, options.max_point_distance + 3.0 * options.noise_sigma};
+  std::vector<Segment3> segs;
+  for (EdgeKind kind : {EdgeKind::Jump, EdgeKind::Crease}) {
+    for (const std::vector<int>& chain : traceChains(edges, kind)) {
+      if (chain.size() < 5) continue;
+      std::vector<std::pair<int, int>> ranges;
+      splitChain(chain, width, options.split_tolerance_px, &ranges);
+      for (const auto& [a, b] : ranges) {
+        Piece piece;
+        for (int k = a; k <= b; ++k) {
+          const int p = chain[k];
+          if (!map.valid(p % width, p / width)) continue;
+          piece.pixels.push_back(p);
+          piece.points.push_back(map.pointCamera(p % width, p / width));
+        }
+        std::vector<Piece> pieces;
+        splitInSpace(piece, options.max_point_distance, &pieces);
+        for (const Piece& straight : pieces) fitPiece(ctx, straight, kind, 2, &segs);
+      }
+    }
+  }
+  mergeCollinear(ctx, &segs);
+  std::vector<Segment3> out;
+  for (Segment3& s : segs) {
+    if (static_cast<int>(s.pixels.size()) >= options.min_support &&
+        s.length() >= options.min_length)
+      out.push_back(std::move(s));
+  }
+  std::sort(out.begin(), out.end(), [](const Segment3& a, const Segment3& b) {
+    const double la = a.length(), lb = b.length();
+    if (la != lb) return la > lb;
+    return a.pixels.front() < b.pixels.front();
+  });
+  return out;
+}
+
+std::vector<Segment3> extractSegments(const DepthMap& map, const EdgeOptions& options) {
+  thread_local EdgeMap edges;  // reused, see Scratch
+  detectInto(map, options, edges, threadScratch());
+  return fitSegments(map, edges, options);
+}
+
+}  // namespace handey
