@@ -496,12 +496,9 @@ LocateReport Localizer::locate(const DepthMap& map, const LocateOptions& options
                       "the depth map is empty");
   HANDEY_THROW_UNLESS(map.validCount() > 0, "", "depth", "the depth map has no valid pixel");
   const auto t_start = Clock::now();
-  // The edge detector's thresholds follow the sensor's noise (a wider normal window above
-  // 1.5 mm, where the default one sees creases in a flat table).
-  EdgeOptions edge_options = options.edges;
-  edge_options.noise_sigma = std::max(edge_options.noise_sigma, options.noise_sigma);
-  if (edge_options.noise_sigma >= 1.5e-3) edge_options.normal_window = std::max(3, edge_options.normal_window);
-  std::vector<Segment3> segments = extractSegments(map, edge_options);
+  // The edge detector keeps its own (1 mm) thresholds: tuned to the sensor's noise, they
+  // drop the short edges of small parts at 2 mm, and spurious creases cost less than that.
+  std::vector<Segment3> segments = extractSegments(map, options.edges);
   const double edges_ms = msSince(t_start);
   LocateReport report = locate(map, std::move(segments), options);
   report.time_edges_ms = edges_ms;
