@@ -116,7 +116,20 @@ int runCli(const std::vector<std::string>& argv, std::ostream& out, std::ostream
   try {
     std::map<std::string, std::string> options;
     std::set<std::string> flags;
-    for (size_t i = 1; i < argv.size(); ++i) {
+    size_t first = 1;
+    const bool asks_help = argv.size() >= 2 && (argv[1] == "--help" || argv[1] == "-h");
+    if (!command->subcommands.empty() && !asks_help) {
+      std::string known;
+      for (const auto& sub : command->subcommands) known += (known.empty() ? "" : ", ") + sub;
+      if (argv.size() < 2 || !command->subcommands.count(argv[1])) {
+        throw InputError("", command->name,
+                         "needs one of: " + known + " (e.g. handey-cli " + command->name + " " +
+                             *command->subcommands.begin() + " ...)");
+      }
+      options["subcommand"] = argv[1];
+      first = 2;
+    }
+    for (size_t i = first; i < argv.size(); ++i) {
       const std::string& word = argv[i];
       if (word == "--help" || word == "-h") {
         err << "usage: handey-cli " << command->name << " " << command->usage << "\n"
@@ -198,7 +211,7 @@ const std::vector<Command>& commands() {
        {"scene", "part", "depth", "camera", "cloud", "seed"}, {"no-region"}, runLocate},
       {"bench", "locate --scene S [--count N] [--ppf-count M] [--seed N]",
        "localization benchmark on generated scenes, with the OpenCV PPF baseline",
-       {"scene", "count", "ppf-count", "seed", "out"}, {}, runBench},
+       {"scene", "count", "ppf-count", "seed", "out", "subcommand"}, {}, runBench, {"locate"}},
   };
   return table;
 }

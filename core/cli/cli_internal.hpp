@@ -56,6 +56,9 @@ struct Command {
   std::set<std::string> options;
   std::set<std::string> flags;
   std::function<Outcome(const Args&, std::ostream& err)> run;
+  /// When not empty, the first word after the command must be one of these (`bench locate`);
+  /// the command reads it as the option "subcommand".
+  std::set<std::string> subcommands = {};
 };
 
 /// Every command, in the order `help` lists them.

@@ -1,0 +1,185 @@
+// handey-cli bench locate: the localization benchmark of generated scenes (bundled parts in
+// the V-area, 0-60 % hidden by clutter, noise 0.5-2 mm), our localizer against OpenCV's PPF.
+
+#include <cmath>
+#include <filesystem>
+#include <iomanip>
+#include <sstream>
+
+#include "core/cli/cli_internal.hpp"
+#include "core/common/atomic_file.hpp"
+#include "core/common/error.hpp"
+#include "core/perception/locate_bench.hpp"
+#include "core/world/scene_file.hpp"
+
+namespace handey::cli {
+namespace {
+
+constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+
+int wholeNumber(const Args& args, const std::string& key, int fallback, int max) {
+  const double value = args.number(key, fallback);
+  if (value < 0 || value > max || value != std::floor(value)) {
+    throw InputError("", "--" + key,
+                     "must be a whole number in [0, " + std::to_string(max) + "], got " +
+                         args.get(key).value_or(""));
+  }
+  return static_cast<int>(value);
+}
+
+Json summaryJson(const MethodSummary& s) {
+  Json bands = Json::array();
+  for (const BandSummary& b : s.by_band) {
+    bands.push_back({{"band", occlusionBandName(b.band)},
+                     {"scenes", b.scenes},
+                     {"successes", b.successes},
+                     {"success_rate", b.success_rate}});
+  }
+  return {{"scenes", s.scenes},     {"successes", s.successes}, {"success_rate", s.success_rate},
+          {"by_band", bands},       {"median_ms", s.median_ms}, {"p90_ms", s.p90_ms}};
+}
+
+Json outcomeJson(const MethodOutcome& m) {
+  Json j = {{"found", m.found}, {"success", m.success}, {"score", m.score}, {"time_ms", m.time_ms}};
+  if (m.found) {
+    j["translation_error_mm"] = 1000.0 * m.translation_error;
+    j["rotation_error_deg"] = kRadToDeg * m.rotation_error;
+  }
+  if (!m.reason.empty()) j["reason"] = m.reason;
+  return j;
+}
+
+std::string percent(double rate) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(1) << 100.0 * rate << "%";
+  return s.str();
+}
+
+void printTable(const LocateBenchReport& r, std::ostream& err) {
+  err << "\nlocalization benchmark: " << r.scenes.size() << " scenes (seed "
+      << r.options.generator.seed << "), success = within "
+      << 1000.0 * r.options.max_translation_error << " mm and "
+      << kRadToDeg * r.options.max_rotation_error << " deg\n";
+  err << std::left << std::setw(10) << "band" << std::setw(22) << "ours (ok/scenes)"
+      << "ppf (ok/scenes)\n";
+  for (int b = 0; b < kOcclusionBands; ++b) {
+    const BandSummary& o = r.ours.by_band[b];
+    const BandSummary& p = r.ppf.by_band[b];
+    std::ostringstream ours, ppf;
+    ours << percent(o.success_rate) << " (" << o.successes << "/" << o.scenes << ")";
+    ppf << percent(p.success_rate) << " (" << p.successes << "/" << p.scenes << ")";
+    err << std::setw(10) << occlusionBandName(b) << std::setw(22) << ours.str() << ppf.str()
+        << "\n";
+  }
+  std::ostringstream ours, ppf;
+  ours << percent(r.ours.success_rate) << " (" << r.ours.successes << "/" << r.ours.scenes << ")";
+  ppf << percent(r.ppf.success_rate) << " (" << r.ppf.successes << "/" << r.ppf.scenes << ")";
+  err << std::setw(10) << "all" << std::setw(22) << ours.str() << ppf.str() << "\n";
+  err << std::setw(10) << "median" << std::setw(22) << (std::to_string(r.ours.median_ms) + " ms")
+      << r.ppf.median_ms << " ms\n";
+  err << std::setw(10) << "p90" << std::setw(22) << (std::to_string(r.ours.p90_ms) + " ms")
+      << r.ppf.p90_ms << " ms\n";
+  for (const auto& [part, seconds] : r.ppf_training_s) {
+    err << "PPF training " << part << ": " << seconds << " s\n";
+  }
+  if (!r.ppf_settings.empty()) err << "PPF settings: " << r.ppf_settings << "\n";
+}
+
+}  // namespace
+
+Outcome runBench(const Args& args, std::ostream& err) {
+  const std::string& scene_path = args.require("scene");
+  LocateBenchOptions options;
+  options.count = wholeNumber(args, "count", 200, 100000);
+  options.ppf_count = std::min(wholeNumber(args, "ppf-count", 30, 100000), options.count);
+  const double seed = args.number("seed", 1.0);
+  if (seed < 0 || seed > 9.0e15 || seed != std::floor(seed)) {
+    throw InputError("", "--seed", "must be a whole number >= 0");
+  }
+  options.generator.seed = static_cast<uint64_t>(seed);
+  const Scene base = loadScene(scene_path);
+  // The bundled parts live beside the scenes: <models>/scenes/X.scene.json -> <models>/parts.
+  const std::filesystem::path parts_dir =
+      std::filesystem::path(base.base_dir).parent_path() / "parts";
+  const std::vector<BenchPart> parts = loadBundledParts(parts_dir.string());
+
+  const LocateBenchReport r = runLocateBench(base, parts, options, [&err](const std::string& line) {
+    err << line << "\n";
+  });
+  printTable(r, err);
+
+  Json ppf = summaryJson(r.ppf);
+  Json training = Json::object();
+  for (const auto& [part, seconds] : r.ppf_training_s) training[part] = seconds;
+  ppf["training_s"] = training;
+  Json model_points = Json::object();
+  for (const auto& [part, n] : r.ppf_model_points) model_points[part] = n;
+  ppf["model_points"] = model_points;
+  ppf["settings"] = r.ppf_settings;
+
+  Json per_scene = Json::array();
+  for (const BenchSceneResult& s : r.scenes) {
+    Json clutter = Json::array();
+    for (const BenchClutter& c : s.scene.clutter) {
+      clutter.push_back({{"kind", toString(c.kind)},
+                         {"place", toString(c.place)},
+                         {"size", toJson(c.size)},
+                         {"pose", poseToJson(c.pose)}});
+    }
+    Json j = {{"index", s.scene.index},
+              {"part", s.scene.part_name},
+              {"truth", poseToJson(s.scene.truth)},
+              {"placement", s.scene.placement},
+              {"noise_sigma", s.scene.noise_sigma},
+              {"render_seed", s.scene.render_seed},
+              {"occlusion", s.scene.occlusion.occlusion},
+              {"target_occlusion", s.scene.target_occlusion},
+              {"band", occlusionBandName(occlusionBand(s.scene.occlusion.occlusion))},
+              {"part_pixels", s.scene.occlusion.pixels_alone},
+              {"part_pixels_visible", s.scene.occlusion.pixels_visible},
+              {"clutter", clutter},
+              {"ours", outcomeJson(s.ours)}};
+    if (s.ppf.ran) j["ppf"] = outcomeJson(s.ppf);
+    per_scene.push_back(j);
+  }
+  Json targets = {
+      {"success_rate_to_40", 0.98},
+      {"success_rate_all", 0.90},
+      {"points_above_ppf", 0.20},
+      {"median_ms", 100.0},
+  };
+  const double to40 =
+      (r.ours.by_band[0].successes + r.ours.by_band[1].successes) /
+      std::max(1.0, static_cast<double>(r.ours.by_band[0].scenes + r.ours.by_band[1].scenes));
+  // The comparison with PPF is on the scenes both ran.
+  int both = 0, ours_ok = 0;
+  for (const BenchSceneResult& s : r.scenes) {
+    if (!s.ppf.ran) continue;
+    ++both;
+    ours_ok += s.ours.success ? 1 : 0;
+  }
+  const double ours_on_ppf_scenes = both > 0 ? static_cast<double>(ours_ok) / both : 0.0;
+  Json met = {{"success_rate_to_40", to40 >= 0.98},
+              {"success_rate_all", r.ours.success_rate >= 0.90},
+              {"median_ms", r.ours.scenes > 0 && r.ours.median_ms <= 100.0}};
+  if (both > 0) met["points_above_ppf"] = ours_on_ppf_scenes - r.ppf.success_rate >= 0.20;
+  targets["measured"] = {{"success_rate_to_40", to40},
+                         {"success_rate_all", r.ours.success_rate},
+                         {"ours_on_ppf_scenes", ours_on_ppf_scenes},
+                         {"median_ms", r.ours.median_ms}};
+  targets["met"] = met;
+
+  Json result = {{"scenes", static_cast<int>(r.scenes.size())},
+                 {"seed", options.generator.seed},
+                 {"success", {{"max_translation_mm", 1000.0 * options.max_translation_error},
+                              {"max_rotation_deg", kRadToDeg * options.max_rotation_error}}},
+                 {"generation_s", r.generation_s},
+                 {"ours", summaryJson(r.ours)},
+                 {"ppf", ppf},
+                 {"targets", targets},
+                 {"per_scene", per_scene}};
+  if (auto out = args.get("out")) writeFileAtomically(*out, formatJson(result));
+  return {result, 0};
+}
+
+}  // namespace handey::cli

@@ -1,0 +1,256 @@
+#include "core/perception/locate_bench.hpp"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "core/collision/mesh_collision.hpp"
+#include "core/geometry/symmetry.hpp"
+#include "core/perception/localizer.hpp"
+#include "core/perception/ppf_baseline.hpp"
+#include "core/world/scene_file.hpp"
+#include "tests/support/test_support.hpp"
+
+namespace handey {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+Pose translation(double x, double y, double z) {
+  Pose pose = Pose::Identity();
+  pose.translation() = Eigen::Vector3d(x, y, z);
+  return pose;
+}
+
+// A camera at height h above the origin looking straight down (optical z = -world z).
+CameraModel downCamera(double h, int width = 320, int height = 240, double f = 400.0) {
+  CameraModel camera;
+  camera.width = width;
+  camera.height = height;
+  camera.fx = camera.fy = f;
+  camera.cx = 0.5 * (width - 1);
+  camera.cy = 0.5 * (height - 1);
+  camera.min_range = 0.1;
+  camera.max_range = 3.0;
+  camera.pose = Pose::Identity();
+  camera.pose.linear() = Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()).matrix();
+  camera.pose.translation() = Eigen::Vector3d(0, 0, h);
+  return camera;
+}
+
+PolyhedronPtr boxPtr(double x, double y, double z) {
+  return std::make_shared<Polyhedron>(Polyhedron::box(Eigen::Vector3d(x, y, z)));
+}
+
+class LocateBenchGeneratorTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    base_ = new Scene(loadScene(test::modelPath("scenes/figure1.scene.json")));
+    parts_ = new std::vector<BenchPart>(loadBundledParts(test::modelPath("parts")));
+  }
+  static void TearDownTestSuite() {
+    delete base_;
+    delete parts_;
+  }
+  static Scene* base_;
+  static std::vector<BenchPart>* parts_;
+};
+Scene* LocateBenchGeneratorTest::base_ = nullptr;
+std::vector<BenchPart>* LocateBenchGeneratorTest::parts_ = nullptr;
+
+TEST(LocateBenchPlacements, BoxHasSixRestingOnItsFaces) {
+  const Polyhedron box = Polyhedron::box(Eigen::Vector3d(0.06, 0.04, 0.02));
+  const auto placements = stablePlacements(box);
+  ASSERT_EQ(placements.size(), 6u);
+  for (const StablePlacement& p : placements) {
+    // The face turned down is a face of the box; lift is half the size along it.
+    const Eigen::Vector3d down = p.rotation * p.down;
+    EXPECT_NEAR(down.z(), -1.0, 1e-12);
+    const double half = 0.5 * std::abs(p.down.dot(Eigen::Vector3d(0.06, 0.04, 0.02)));
+    EXPECT_NEAR(p.lift, half, 1e-12);
+  }
+}
+
+TEST(LocateBenchPlacements, ASideThatTipsOverIsNotStable) {
+  // A prism on an obtuse triangle: the centre of mass, (0.07, 0.0033), does not project onto
+  // the short side from (0.1, 0) to (0.11, 0.01), so that side cannot hold it; the caps and the
+  // two long sides can.
+  const std::vector<Eigen::Vector2d> triangle = {{0.0, 0.0}, {0.1, 0.0}, {0.11, 0.01}};
+  const Polyhedron prism = Polyhedron::extrudedPolygon(triangle, 0.02);
+  const auto placements = stablePlacements(prism);
+  EXPECT_EQ(placements.size(), 4u);
+  const Eigen::Vector3d short_side_normal = Eigen::Vector3d(1, -1, 0).normalized();
+  for (const StablePlacement& p : placements) {
+    EXPECT_GT((p.down - short_side_normal).norm(), 1e-6);
+  }
+}
+
+TEST(LocateBenchOcclusion, PlankOverHalfABoxTopHidesHalf) {
+  const CameraModel camera = downCamera(1.0);
+  const SimMesh part{boxPtr(0.1, 0.1, 0.05), translation(0, 0, 0.025), false};
+  const SimMesh table{boxPtr(1.0, 1.0, 0.05), translation(0, 0, -0.025), false};
+  // A plank 0.2 m long resting on the top, its edge on the box's centre line x = 0.
+  const SimMesh plank{boxPtr(0.2, 0.3, 0.01), translation(0.1, 0, 0.0555), true};
+  const OcclusionMeasure half = measureOcclusion(camera, part, {table, plank});
+  EXPECT_GT(half.pixels_alone, 1000);
+  EXPECT_NEAR(half.occlusion, 0.5, 0.02);
+  const OcclusionMeasure none = measureOcclusion(camera, part, {table});
+  EXPECT_EQ(none.pixels_visible, none.pixels_alone);
+  EXPECT_EQ(none.occlusion, 0.0);
+  const SimMesh cover{boxPtr(0.3, 0.3, 0.01), translation(0, 0, 0.0555), true};
+  EXPECT_NEAR(measureOcclusion(camera, part, {table, cover}).occlusion, 1.0, 1e-12);
+  // A non-clutter mesh in front hides the part in both counts: nothing more is "occluded".
+  const SimMesh shelf{boxPtr(0.2, 0.3, 0.01), translation(0.1, 0, 0.0555), false};
+  const OcclusionMeasure fixed = measureOcclusion(camera, part, {table, shelf});
+  EXPECT_EQ(fixed.pixels_alone, half.pixels_visible);
+  EXPECT_EQ(fixed.occlusion, 0.0);
+}
+
+TEST_F(LocateBenchGeneratorTest, DeterministicForASeed) {
+  const LocateBenchGenerator a(*base_, *parts_), b(*base_, *parts_);
+  BenchGeneratorOptions other;
+  other.seed = 2;
+  const LocateBenchGenerator c(*base_, *parts_, other);
+  const auto batch = a.generate(0, 4);
+  for (int i = 0; i < 4; ++i) {
+    const BenchScene again = b.generate(i);
+    EXPECT_TRUE(batch[i].truth.isApprox(again.truth, 0.0)) << i;
+    EXPECT_EQ(batch[i].noise_sigma, again.noise_sigma);
+    EXPECT_EQ(batch[i].render_seed, again.render_seed);
+    EXPECT_EQ(batch[i].occlusion.pixels_visible, again.occlusion.pixels_visible);
+    ASSERT_EQ(batch[i].clutter.size(), again.clutter.size());
+    for (size_t k = 0; k < again.clutter.size(); ++k) {
+      EXPECT_TRUE(batch[i].clutter[k].pose.isApprox(again.clutter[k].pose, 0.0));
+      EXPECT_EQ(batch[i].clutter[k].size, again.clutter[k].size);
+    }
+    EXPECT_FALSE(batch[i].truth.isApprox(c.generate(i).truth, 1e-6)) << i;
+  }
+  // The same depth map, noise included.
+  EXPECT_EQ(a.render(batch[1]).data(), b.render(b.generate(1)).data());
+}
+
+TEST_F(LocateBenchGeneratorTest, PartRestsOnTheTableInsideTheVArea) {
+  const LocateBenchGenerator generator(*base_, *parts_);
+  EXPECT_EQ(generator.tableHeight(), 0.0);
+  for (const BenchScene& s : generator.generate(0, 12)) {
+    const Polyhedron& model = *generator.parts()[s.part].model;
+    double z_min = 1e9;
+    for (const Eigen::Vector3d& v : model.vertices()) {
+      const Eigen::Vector3d w = s.truth * v;
+      z_min = std::min(z_min, w.z());
+      EXPECT_TRUE(generator.vArea().contains(w)) << s.part_name << " vertex " << w.transpose();
+    }
+    EXPECT_NEAR(z_min, generator.tableHeight(), 1e-6) << s.index << " " << s.part_name;
+    EXPECT_GE(s.noise_sigma, 0.0005);
+    EXPECT_LE(s.noise_sigma, 0.002);
+    // Stable: the centre of mass is above the support (inside the hull of the lowest points).
+    const Eigen::Vector3d up = s.truth.linear().transpose() * Eigen::Vector3d::UnitZ();
+    EXPECT_NEAR(up.dot(generator.placements(s.part)[s.placement].down), -1.0, 1e-9);
+  }
+}
+
+TEST_F(LocateBenchGeneratorTest, ClutterDoesNotIntersectThePart) {
+  const LocateBenchGenerator generator(*base_, *parts_);
+  int over = 0;
+  for (const BenchScene& s : generator.generate(0, 12)) {
+    const Polyhedron& model = *generator.parts()[s.part].model;
+    EXPECT_FALSE(s.clutter.empty());
+    for (const BenchClutter& c : s.clutter) {
+      EXPECT_FALSE(meshesCollide(model, s.truth, *c.geometry, c.pose))
+          << "scene " << s.index << " " << toString(c.place) << " " << toString(c.kind);
+      over += c.place == BenchClutter::Place::Over ? 1 : 0;
+    }
+  }
+  EXPECT_GT(over, 0);  // some scenes have a plank or a bar across the part
+}
+
+TEST_F(LocateBenchGeneratorTest, OcclusionBandsAreAllWellRepresented) {
+  const LocateBenchGenerator generator(*base_, *parts_);
+  int per_band[kOcclusionBands] = {0, 0, 0};
+  for (const BenchScene& s : generator.generate(0, 60)) {
+    EXPECT_LE(s.occlusion.occlusion, 0.6) << s.index;
+    EXPECT_GT(s.occlusion.pixels_alone, 0) << s.index;
+    ++per_band[occlusionBand(s.occlusion.occlusion)];
+  }
+  for (int b = 0; b < kOcclusionBands; ++b) {
+    EXPECT_GE(per_band[b], 15) << "band " << occlusionBandName(b);
+  }
+}
+
+TEST(LocateBenchPpf, FindsABoxInANoiseFreeScene) {
+  const PolyhedronPtr box = boxPtr(0.06, 0.04, 0.03);
+  PpfOptions options;
+  options.relative_sampling_step = 0.07;
+  options.relative_distance_step = 0.07;
+  options.model_samples = 5000;
+  const auto start = std::chrono::steady_clock::now();
+  PpfBaseline ppf(box, options);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (seconds > 20.0) GTEST_SKIP() << "PPF training took " << seconds << " s; skipping";
+  EXPECT_GT(ppf.modelPoints(), 50);
+
+  // Seen obliquely, so that the top and two sides show (a lone plane fixes no pose).
+  CameraModel camera = downCamera(0.8, 320, 240, 400.0);
+  const Eigen::Vector3d eye(0.35, 0.25, 0.6), target(0.03, -0.02, 0.0);
+  const Eigen::Vector3d z = (target - eye).normalized();
+  const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ()).normalized();
+  camera.pose.linear() << x, z.cross(x), z;
+  camera.pose.translation() = eye;
+  Pose truth = Pose::Identity();
+  truth.linear() = Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitZ()).matrix();
+  truth.translation() = Eigen::Vector3d(0.03, -0.02, 0.015);
+  const SimMesh table{boxPtr(0.6, 0.6, 0.05), translation(0, 0, -0.025), false};
+  RangeSimOptions sim;
+  sim.noise_sigma = 0.0;
+  const DepthMap map =
+      RangeFinderSim({table, SimMesh{box, truth, false}}).render(camera, sim);
+  SearchRegion region;
+  region.min = Eigen::Vector3d(-0.2, -0.2, 0.0);
+  region.max = Eigen::Vector3d(0.2, 0.2, 0.2);
+  const PpfResult result = ppf.locate(map, &region);
+  ASSERT_TRUE(result.found) << result.reason;
+  // Coarse training (7 % of the diameter, 24-degree angle bins in OpenCV's voting) gives a
+  // coarse pose: found means within 15 mm and 10 degrees here (the benchmark trains finer).
+  const PoseError error = symmetricPoseError(truth, result.model_in_world, symmetryTransforms(*box));
+  EXPECT_LT(error.translation, 0.015);
+  EXPECT_LT(error.rotation, 10.0 * kPi / 180.0);
+  // Not found where the region holds too few points.
+  SearchRegion empty;
+  empty.min = Eigen::Vector3d(1.0, 1.0, 1.0);
+  empty.max = Eigen::Vector3d(1.1, 1.1, 1.1);
+  EXPECT_FALSE(ppf.locate(map, &empty).found);
+}
+
+TEST(LocateBenchCli, PrintsJsonWithTheKeys) {
+  const test::CliResult r = test::runCli("bench locate --scene " +
+                                         test::modelPath("scenes/figure1.scene.json") +
+                                         " --count 3 --ppf-count 0 --seed 3");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j.at("scenes"), 3);
+  for (const char* key : {"success_rate", "by_band", "median_ms", "p90_ms"}) {
+    EXPECT_TRUE(j.at("ours").contains(key)) << key;
+    EXPECT_TRUE(j.at("ppf").contains(key)) << key;
+  }
+  EXPECT_TRUE(j.at("ppf").contains("training_s"));
+  EXPECT_EQ(j.at("ours").at("by_band").size(), 3u);
+  EXPECT_EQ(j.at("ours").at("scenes"), 3);
+  EXPECT_EQ(j.at("ppf").at("scenes"), 0);
+  EXPECT_TRUE(j.contains("targets"));
+  ASSERT_EQ(j.at("per_scene").size(), 3u);
+  EXPECT_TRUE(j.at("per_scene")[0].contains("occlusion"));
+  EXPECT_NE(r.err.find("band"), std::string::npos);  // the table on stderr
+
+  EXPECT_EQ(test::runCli("bench locate --scene " + test::modelPath("scenes/figure1.scene.json") +
+                         " --count -1")
+                .exit_code,
+            2);
+  EXPECT_EQ(test::runCli("bench locate --scene /nonexistent.scene.json --count 1").exit_code, 2);
+}
+
+}  // namespace
+}  // namespace handey
