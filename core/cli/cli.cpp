@@ -209,9 +209,10 @@ const std::vector<Command>& commands() {
        "--scene S --part NAME (--depth D.png --camera C.json | --cloud X.pcd) [--no-region]",
        "finds the part in a depth map: pose in the camera and the world, score, matched edges",
        {"scene", "part", "depth", "camera", "cloud", "seed"}, {"no-region"}, runLocate},
-      {"bench", "locate --scene S [--count N] [--ppf-count M] [--seed N]",
+      {"bench", "locate --scene S [--count N] [--ppf-count M] [--seed N] [--free-pose]",
        "localization benchmark on generated scenes, with the OpenCV PPF baseline",
-       {"scene", "count", "ppf-count", "seed", "out", "subcommand"}, {}, runBench, {"locate"}},
+       {"scene", "count", "ppf-count", "seed", "out", "subcommand"}, {"free-pose"}, runBench,
+       {"locate"}},
   };
   return table;
 }

@@ -97,6 +97,7 @@ Outcome runBench(const Args& args, std::ostream& err) {
     throw InputError("", "--seed", "must be a whole number >= 0");
   }
   options.generator.seed = static_cast<uint64_t>(seed);
+  options.resting_on_support = !args.flag("free-pose");
   const Scene base = loadScene(scene_path);
   // The bundled parts live beside the scenes: <models>/scenes/X.scene.json -> <models>/parts.
   const std::filesystem::path parts_dir =
@@ -176,6 +177,7 @@ Outcome runBench(const Args& args, std::ostream& err) {
                  {"generation_s", r.generation_s},
                  {"ours", summaryJson(r.ours)},
                  {"ppf", ppf},
+                 {"resting_on_support", options.resting_on_support},
                  {"targets", targets},
                  {"per_scene", per_scene}};
   if (auto out = args.get("out")) writeFileAtomically(*out, formatJson(result));

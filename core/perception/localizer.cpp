@@ -11,6 +11,8 @@
 #include <cstdio>
 #include <cstdlib>
 
+#include <opencv2/imgproc.hpp>
+
 #include "core/common/error.hpp"
 #include "core/geometry/symmetry.hpp"
 
@@ -38,6 +40,13 @@ struct Localizer::Prepared {
     double border = 0.0;  // distance to the face's outline (holes included)
   };
   std::vector<ModelEdge> edges;
+  // Points along each model edge (about 40 per model diameter), for checking that the
+  // outline and creases a hypothesis predicts are seen in the map.
+  struct EdgeSample {
+    Eigen::Vector3d point;
+    int edge = -1;
+  };
+  std::vector<EdgeSample> edge_samples;
   std::vector<EdgePair> pairs;  // sorted by angle
   // Ordered pairs of parallel, distinct edges: the rotation is pinned by the common direction
   // and the perpendicular from line i to line j; the position along them is not.
@@ -135,6 +144,16 @@ Localizer::Localizer(PolyhedronPtr model) : model_(std::move(model)) {
     prepared->edge_faces.push_back({e.face_a, e.face_b});
   }
   const auto& edges = prepared->edges;
+  const double edge_spacing = std::max(1.5e-3, prepared->diameter / 40.0);
+  for (size_t e = 0; e < edges.size(); ++e) {
+    const int n = std::max(2, static_cast<int>(edges[e].length / edge_spacing));
+    // Not the very ends: corners are where segments stop short.
+    for (int k = 0; k < n; ++k) {
+      const double t = 0.1 + 0.8 * (k + 0.5) / n;
+      prepared->edge_samples.push_back({edges[e].p0 + t * edges[e].length * edges[e].dir,
+                                        static_cast<int>(e)});
+    }
+  }
   for (size_t i = 0; i < edges.size(); ++i) {
     for (size_t j = 0; j < edges.size(); ++j) {
       if (i == j) continue;
@@ -215,6 +234,7 @@ namespace {
 struct Evaluation {
   double score = -1.0;
   int predicted = 0, explained = 0, violated = 0, occluded = 0, missing = 0;
+  int edge_considered = 0, edge_supported = 0;
 };
 
 struct Context {
@@ -224,7 +244,25 @@ struct Context {
   const std::vector<Segment3>& segments;
   double depth_tol;
   double line_tol;
+  const std::vector<float>* edge_distance = nullptr;  // pixels to the nearest edge pixel
 };
+
+// Distance (pixels) from every pixel to the nearest jump or crease pixel.
+std::vector<float> edgeDistanceField(const EdgeMap& edges) {
+  cv::Mat mask(edges.height, edges.width, CV_8U);
+  for (int v = 0; v < edges.height; ++v) {
+    auto* row = mask.ptr<uint8_t>(v);
+    for (int u = 0; u < edges.width; ++u) row[u] = edges.at(u, v) == EdgeKind::None ? 255 : 0;
+  }
+  cv::Mat dist;
+  cv::distanceTransform(mask, dist, cv::DIST_L2, 3);
+  std::vector<float> out(static_cast<size_t>(edges.width) * edges.height);
+  for (int v = 0; v < edges.height; ++v) {
+    const float* row = dist.ptr<float>(v);
+    std::copy(row, row + edges.width, out.begin() + static_cast<size_t>(v) * edges.width);
+  }
+  return out;
+}
 
 // Samples visible at the pose with their pixel and predicted depth (self-occlusion by a
 // per-pixel z-buffer over the samples' footprint).
@@ -312,6 +350,41 @@ Evaluation evaluate(const Context& ctx, const Pose& pose, std::vector<float>& zb
   const double denom =
       std::max<double>(ev.explained + ev.violated + 0.5 * ev.missing, 0.25 * ev.predicted);
   ev.score = (agreement - 2.0 * ev.violated) / denom;
+  // The outline and creases the pose predicts must be seen as edges in the map wherever
+  // nothing hides them: a part sunk into a bigger box, its top flush with the box's, explains
+  // every depth it predicts but none of its edges.
+  if (ctx.edge_distance != nullptr && !ctx.edge_distance->empty()) {
+    const CameraModel& cam = ctx.map.camera();
+    const Eigen::Vector3d view = (pose * ctx.model.center_of_mass).normalized();
+    thread_local std::vector<char> edge_seen;
+    edge_seen.assign(ctx.model.edges.size(), 0);
+    for (size_t e = 0; e < ctx.model.edges.size(); ++e) {
+      const bool fa = (pose.linear() * ctx.model.edges[e].normal_a).dot(view) < -0.05;
+      const bool fb = (pose.linear() * ctx.model.edges[e].normal_b).dot(view) < -0.05;
+      edge_seen[e] = fa || fb;
+    }
+    const double max_px = 2.5;
+    for (size_t k = 0; k < ctx.model.edge_samples.size(); k += static_cast<size_t>(stride)) {
+      const auto& es = ctx.model.edge_samples[k];
+      if (!edge_seen[es.edge]) continue;
+      const Eigen::Vector3d p = pose * es.point;
+      if (p.z() <= 1e-3) continue;
+      const int u = static_cast<int>(std::lround(cam.fx * p.x() / p.z() + cam.cx));
+      const int v = static_cast<int>(std::lround(cam.fy * p.y() / p.z() + cam.cy));
+      if (u < 0 || v < 0 || u >= cam.width || v >= cam.height) continue;
+      const int pixel = v * cam.width + u;
+      const double d = depth[pixel];
+      if (d > 0.0 && d < p.z() - ctx.depth_tol) continue;  // hidden by something nearer
+      ++ev.edge_considered;
+      if ((*ctx.edge_distance)[pixel] <= max_px) ++ev.edge_supported;
+    }
+    if (ev.edge_considered * stride >= 6) {
+      const double seen = static_cast<double>(ev.edge_supported) / ev.edge_considered;
+      ev.score *= 0.25 + 0.75 * seen;
+    } else {
+      ev.score *= 0.6;  // too little of the outline in view to tell
+    }
+  }
   return ev;
 }
 
@@ -486,7 +559,8 @@ bool aboveSupport(const Context& ctx, const Polyhedron& model, const Pose& model
   const Pose world = ctx.map.camera().pose * model_in_camera;
   double lowest = std::numeric_limits<double>::infinity();
   for (const Eigen::Vector3d& v : model.vertices()) lowest = std::min(lowest, (world * v).z());
-  return lowest >= ctx.options.region.min.z() - 0.01;
+  if (lowest < ctx.options.region.min.z() - 0.01) return false;
+  return !ctx.options.resting_on_support || lowest <= ctx.options.region.min.z() + 0.01;
 }
 
 }  // namespace
@@ -498,9 +572,11 @@ LocateReport Localizer::locate(const DepthMap& map, const LocateOptions& options
   const auto t_start = Clock::now();
   // The edge detector keeps its own (1 mm) thresholds: tuned to the sensor's noise, they
   // drop the short edges of small parts at 2 mm, and spurious creases cost less than that.
-  std::vector<Segment3> segments = extractSegments(map, options.edges);
+  const EdgeMap edges = detectEdges(map, options.edges);
+  std::vector<Segment3> segments = fitSegments(map, edges, options.edges);
+  const std::vector<float> distance = edgeDistanceField(edges);
   const double edges_ms = msSince(t_start);
-  LocateReport report = locate(map, std::move(segments), options);
+  LocateReport report = locateWith(map, std::move(segments), distance, options);
   report.time_edges_ms = edges_ms;
   report.time_total_ms += edges_ms;
   return report;
@@ -508,11 +584,18 @@ LocateReport Localizer::locate(const DepthMap& map, const LocateOptions& options
 
 LocateReport Localizer::locate(const DepthMap& map, std::vector<Segment3> segments,
                                const LocateOptions& options) const {
-  const auto t_start = Clock::now();
-  LocateReport report;
   HANDEY_THROW_UNLESS(!map.data().empty() && map.width() > 0 && map.height() > 0, "", "depth",
                       "the depth map is empty");
   HANDEY_THROW_UNLESS(map.validCount() > 0, "", "depth", "the depth map has no valid pixel");
+  return locateWith(map, std::move(segments), edgeDistanceField(detectEdges(map, options.edges)),
+                    options);
+}
+
+LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> segments,
+                                   const std::vector<float>& edge_distance,
+                                   const LocateOptions& options) const {
+  const auto t_start = Clock::now();
+  LocateReport report;
   const Prepared& model = *prepared_;
   report.segments = std::move(segments);
 
@@ -531,7 +614,7 @@ LocateReport Localizer::locate(const DepthMap& map, std::vector<Segment3> segmen
   const int n_pair = static_cast<int>(pairable.size());
   Context ctx{map, options, model, report.segments,
               options.depth_tolerance + 3.0 * options.noise_sigma,
-              options.distance_tolerance};
+              options.distance_tolerance, &edge_distance};
 
   const auto t_match = Clock::now();
   std::vector<Candidate> candidates;
@@ -688,7 +771,8 @@ LocateReport Localizer::locate(const DepthMap& map, std::vector<Segment3> segmen
     if (!options.refine) break;
     const Pose refined = refinePose(ctx, scored[k].pose, zbuf);
     const Evaluation ev = evaluate(ctx, refined, zbuf);
-    if (ev.score >= scored[k].ev.score - 0.02 && inRegion(ctx, refined)) {
+    if (ev.score >= scored[k].ev.score - 0.02 && inRegion(ctx, refined) &&
+        aboveSupport(ctx, *model_, refined)) {
       scored[k].pose = refined;
       scored[k].ev = ev;
       scored[k].matches.clear();
@@ -751,8 +835,10 @@ LocateReport Localizer::locate(const DepthMap& map, std::vector<Segment3> segmen
 
 PoseHypothesis Localizer::verify(const DepthMap& map, const std::vector<Segment3>& segments,
                                  const Pose& model_in_camera, const LocateOptions& options) const {
+  const std::vector<float> distance = edgeDistanceField(detectEdges(map, options.edges));
   Context ctx{map, options, *prepared_, segments,
-              options.depth_tolerance + 3.0 * options.noise_sigma, options.distance_tolerance};
+              options.depth_tolerance + 3.0 * options.noise_sigma, options.distance_tolerance,
+              &distance};
   std::vector<float> zbuf;
   const Evaluation ev = evaluate(ctx, model_in_camera, zbuf);
   PoseHypothesis h;

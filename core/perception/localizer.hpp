@@ -40,6 +40,10 @@ struct LocateOptions {
   /// hypothesis is kept whose model goes below region.min.z by more than the margin (table).
   bool use_region = false;
   SearchRegion region;
+  /// With use_region: the part lies on the region's floor (region.min.z, the table), its
+  /// lowest point within 1 cm of it, as a part put down in the V-area does. Rules out poses
+  /// floating above the table or sunk into an unmodelled object that happens to look like it.
+  bool resting_on_support = false;
   /// Budget: at most this many hypotheses are verified in full (best pre-scores first).
   int max_verified = 400;
   /// A pose is accepted when its score reaches this (fraction of the predicted pixels that
@@ -115,6 +119,12 @@ class Localizer {
   struct Prepared;
 
  private:
+  // locate() once the segments and the distance of every pixel to the nearest edge pixel
+  // (for checking that a hypothesis's outline is seen) are known.
+  LocateReport locateWith(const DepthMap& map, std::vector<Segment3> segments,
+                          const std::vector<float>& edge_distance,
+                          const LocateOptions& options) const;
+
   PolyhedronPtr model_;
   std::vector<Pose> symmetries_;
   std::shared_ptr<const Prepared> prepared_;

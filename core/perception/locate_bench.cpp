@@ -541,6 +541,7 @@ LocateBenchReport runLocateBench(const Scene& base, const std::vector<BenchPart>
 
   LocateOptions locate_options;
   locate_options.use_region = true;
+  locate_options.resting_on_support = options.resting_on_support;
   locate_options.region.min = generator.vArea().min;
   locate_options.region.max = generator.vArea().max;
 

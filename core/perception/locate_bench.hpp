@@ -174,6 +174,9 @@ struct LocateBenchOptions {
   BenchGeneratorOptions generator;
   double max_translation_error = 0.005;             ///< m
   double max_rotation_error = 3.0 * 3.14159265358979323846 / 180.0;  ///< rad
+  /// Tell our localizer that the part lies on the table (LocateOptions::resting_on_support),
+  /// as every generated part does; false searches free poses in the V-area.
+  bool resting_on_support = true;
 };
 
 struct LocateBenchReport {
