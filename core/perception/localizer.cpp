@@ -15,6 +15,7 @@
 
 #include "core/common/error.hpp"
 #include "core/geometry/symmetry.hpp"
+#include "core/perception/locate_bench.hpp"
 
 namespace handey {
 
@@ -59,6 +60,13 @@ struct Localizer::Prepared {
   std::vector<ParallelPair> parallel_pairs;  // sorted by distance
   std::vector<Sample> samples;
   std::vector<Eigen::Vector3d> face_normals;
+  // The ways the part can lie on the table: rotation of its frame and the height of the frame
+  // above the table (for parts resting on the table, pose = yaw x placement).
+  struct Placement {
+    Eigen::Matrix3d rotation;
+    double lift = 0.0;
+  };
+  std::vector<Placement> placements;
   std::vector<std::pair<int, int>> edge_faces;  // the two faces of each edge
   double diameter = 0.0;
   Eigen::Vector3d center_of_mass = Eigen::Vector3d::Zero();
@@ -223,6 +231,15 @@ Localizer::Localizer(PolyhedronPtr model) : model_(std::move(model)) {
           prepared->samples.push_back({point, f.index, border});
         }
       }
+    }
+  }
+  if (m.isClosed()) {
+    try {
+      for (const StablePlacement& p : stablePlacements(m)) {
+        prepared->placements.push_back({p.rotation, p.lift});
+      }
+    } catch (const InputError&) {
+      // No placements (an open or degenerate model): resting hypotheses are not generated.
     }
   }
   prepared_ = prepared;
@@ -632,6 +649,15 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
     const double support = edgeSupport(ctx, pose, &matches);
     candidates.push_back({pose, support, std::move(matches)});
   };
+  auto considerSingle = [&](const Pose& pose, int a, int edge_a) {
+    ++report.hypotheses_generated;
+    if (!inRegion(ctx, pose)) return;
+    if (onEdge(ctx, pose.inverse(), segs[a], edge_a) < 0.0) return;
+    if (!aboveSupport(ctx, *model_, pose)) return;
+    std::vector<SegmentMatch> matches;
+    const double support = edgeSupport(ctx, pose, &matches);
+    candidates.push_back({pose, support, std::move(matches)});
+  };
   for (int ia = 0; ia < n_pair; ++ia) {
     for (int ib = ia + 1; ib < n_pair; ++ib) {
       const int a = pairable[ia], b = pairable[ib];
@@ -719,6 +745,52 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
             const double shift = (seg_end - (base + r * model_end)).dot(dir_c);
             pose.translation() = base + shift * dir_c;
             consider(pose, a, it->i, b, it->j);
+          }
+        }
+      }
+    }
+  }
+  // A part resting on the table has three degrees of freedom per stable placement: one scene
+  // segment on one of the placed model's horizontal edges, at the right height, pins the yaw
+  // and, with one of its ends on the edge's end, the position. This finds parts whose other
+  // edges are hidden or too short to be fitted.
+  if (options.use_region && options.resting_on_support) {
+    const Pose& camera = map.camera().pose;
+    const Pose world_to_camera = camera.inverse();
+    const double table_z = options.region.min.z();
+    const double height_tol = 0.012;
+    for (const auto& placement : model.placements) {
+      for (size_t e = 0; e < model.edges.size(); ++e) {
+        const auto& me = model.edges[e];
+        const Eigen::Vector3d pa = placement.rotation * me.p0 + Eigen::Vector3d(0, 0, placement.lift);
+        const Eigen::Vector3d pb =
+            placement.rotation * (me.p0 + me.length * me.dir) + Eigen::Vector3d(0, 0, placement.lift);
+        if (std::abs(pa.z() - pb.z()) > 0.004) continue;
+        const double h = 0.5 * (pa.z() + pb.z());
+        const double edge_angle = std::atan2(pb.y() - pa.y(), pb.x() - pa.x());
+        for (int k : pairable) {
+          const Eigen::Vector3d w0 = camera * segs[k].p0, w1 = camera * segs[k].p1;
+          if (std::abs(w0.z() - w1.z()) > height_tol) continue;
+          if (std::abs(0.5 * (w0.z() + w1.z()) - table_z - h) > height_tol) continue;
+          const Eigen::Vector2d sd = (w1 - w0).head<2>();
+          if (sd.norm() > me.length + 2 * options.distance_tolerance) continue;
+          const double seg_angle = std::atan2(sd.y(), sd.x());
+          for (int flip = 0; flip < 2; ++flip) {
+            const double yaw = seg_angle - edge_angle + (flip ? M_PI : 0.0);
+            const Eigen::Matrix3d rz = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+            const Eigen::Vector3d ra = rz * pa, rb = rz * pb;
+            // Without the flip the edge runs from pa to pb along the segment's w0 -> w1.
+            const Eigen::Vector3d& start = flip ? rb : ra;
+            const Eigen::Vector3d& end = flip ? ra : rb;
+            for (int align = 0; align < 2; ++align) {
+              const Eigen::Vector2d txy =
+                  align == 0 ? (w0 - start).head<2>().eval() : (w1 - end).head<2>().eval();
+              Pose world = Pose::Identity();
+              world.linear() = rz * placement.rotation;
+              world.translation() = Eigen::Vector3d(txy.x(), txy.y(), table_z) +
+                                    Eigen::Vector3d(0, 0, placement.lift);
+              considerSingle(world_to_camera * world, k, static_cast<int>(e));
+            }
           }
         }
       }
