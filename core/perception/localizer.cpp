@@ -67,6 +67,8 @@ struct Localizer::Prepared {
     double lift = 0.0;
   };
   std::vector<Placement> placements;
+  // Half turns about the principal axes through the centre of mass (model frame).
+  std::vector<Pose> flips;
   std::vector<std::pair<int, int>> edge_faces;  // the two faces of each edge
   double diameter = 0.0;
   Eigen::Vector3d center_of_mass = Eigen::Vector3d::Zero();
@@ -233,6 +235,20 @@ Localizer::Localizer(PolyhedronPtr model) : model_(std::move(model)) {
       }
     }
   }
+  {
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (const Eigen::Vector3d& v : m.vertices()) {
+      const Eigen::Vector3d d = v - prepared->center_of_mass;
+      cov += d * d.transpose();
+    }
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> pca(cov);
+    for (int k = 0; k < 3; ++k) {
+      Pose flip = Pose::Identity();
+      flip.linear() = Eigen::AngleAxisd(M_PI, pca.eigenvectors().col(k)).toRotationMatrix();
+      flip.translation() = prepared->center_of_mass - flip.linear() * prepared->center_of_mass;
+      prepared->flips.push_back(flip);
+    }
+  }
   if (m.isClosed()) {
     try {
       for (const StablePlacement& p : stablePlacements(m)) {
@@ -262,7 +278,31 @@ struct Context {
   double depth_tol;
   double line_tol;
   const std::vector<float>* edge_distance = nullptr;  // pixels to the nearest edge pixel
+  // With a search region, its floor is the table: height above it = table_normal . p +
+  // table_offset for p in the optical frame. Model surface close to the table is no evidence
+  // (the table explains it as well), and edges on it are not seen (contact, no step).
+  bool has_table = false;
+  Eigen::Vector3d table_normal = Eigen::Vector3d::UnitZ();
+  double table_offset = 0.0;
+  double heightAboveTable(const Eigen::Vector3d& p_camera) const {
+    return table_normal.dot(p_camera) + table_offset;
+  }
 };
+
+Context makeContext(const DepthMap& map, const LocateOptions& options,
+                    const Localizer::Prepared& model, const std::vector<Segment3>& segments,
+                    const std::vector<float>* edge_distance) {
+  Context ctx{map, options, model, segments,
+              options.depth_tolerance + 3.0 * options.noise_sigma, options.distance_tolerance,
+              edge_distance};
+  if (options.use_region) {
+    const Pose& camera = map.camera().pose;  // optical frame in the world
+    ctx.has_table = true;
+    ctx.table_normal = camera.linear().transpose() * Eigen::Vector3d::UnitZ();
+    ctx.table_offset = camera.translation().z() - options.region.min.z();
+  }
+  return ctx;
+}
 
 // Distance (pixels) from every pixel to the nearest jump or crease pixel.
 std::vector<float> edgeDistanceField(const EdgeMap& edges) {
@@ -347,7 +387,12 @@ Evaluation evaluate(const Context& ctx, const Pose& pose, std::vector<float>& zb
   // they differ by a few millimetres over a small face.
   const double fine = 1e-3 + 2.5 * ctx.options.noise_sigma;
   double agreement = 0.0;
+  const double near_table = 2.0 * fine;
   for (const Projected& p : proj) {
+    if (ctx.has_table) {
+      const auto& smp = ctx.model.samples[p.sample];
+      if (ctx.heightAboveTable(pose * smp.point) < near_table) continue;
+    }
     ++ev.predicted;
     const double d = depth[p.pixel];
     if (d <= 0.0) {
@@ -364,8 +409,10 @@ Evaluation evaluate(const Context& ctx, const Pose& pose, std::vector<float>& zb
     }
   }
   if (ev.predicted * stride < 20) return ev;
-  const double denom =
-      std::max<double>(ev.explained + ev.violated + 0.5 * ev.missing, 0.25 * ev.predicted);
+  // Hidden samples count half: a real occluder excuses what it hides, but a hypothesis
+  // tucked under an occluder must not score as well as one that explains what is seen.
+  const double denom = std::max<double>(
+      ev.explained + ev.violated + 0.5 * ev.missing + 0.5 * ev.occluded, 0.25 * ev.predicted);
   ev.score = (agreement - 2.0 * ev.violated) / denom;
   // The outline and creases the pose predicts must be seen as edges in the map wherever
   // nothing hides them: a part sunk into a bigger box, its top flush with the box's, explains
@@ -386,6 +433,7 @@ Evaluation evaluate(const Context& ctx, const Pose& pose, std::vector<float>& zb
       if (!edge_seen[es.edge]) continue;
       const Eigen::Vector3d p = pose * es.point;
       if (p.z() <= 1e-3) continue;
+      if (ctx.has_table && ctx.heightAboveTable(p) < 0.004) continue;  // on the table
       const int u = static_cast<int>(std::lround(cam.fx * p.x() / p.z() + cam.cx));
       const int v = static_cast<int>(std::lround(cam.fy * p.y() / p.z() + cam.cy));
       if (u < 0 || v < 0 || u >= cam.width || v >= cam.height) continue;
@@ -471,9 +519,19 @@ Pose refinePose(const Context& ctx, Pose pose, std::vector<float>& zbuf) {
   const double radius = std::max(1e-3, 0.5 * ctx.model.diameter);
   using Vector6d = Eigen::Matrix<double, 6, 1>;
   using Matrix6d = Eigen::Matrix<double, 6, 6>;
+  // Each step is kept only while it raises the hypothesis's score: the least-squares cost on
+  // the current correspondences is not the score, and near a face border the two disagree.
+  Pose best_pose = pose;
+  double best_score = -std::numeric_limits<double>::infinity();
   for (int iter = 0; iter < 10; ++iter) {
     std::vector<Projected> explained;
-    evaluate(ctx, pose, zbuf, &explained);
+    const Evaluation current = evaluate(ctx, pose, zbuf, &explained);
+    if (current.score > best_score) {
+      best_score = current.score;
+      best_pose = pose;
+    } else if (iter > 0) {
+      break;
+    }
     std::vector<SegmentMatch> matches;
     edgeSupport(ctx, pose, &matches);
     const Eigen::Vector3d centre = pose * ctx.model.center_of_mass;
@@ -557,10 +615,11 @@ Pose refinePose(const Context& ctx, Pose pose, std::vector<float>& zbuf) {
     pose = next;
     if (x.head<3>().norm() < 1e-6 && x.tail<3>().norm() < 1e-6) break;
   }
+  if (evaluate(ctx, pose, zbuf).score > best_score) best_pose = pose;
   // Keep the rotation orthonormal after the updates.
-  Eigen::Quaterniond q(pose.linear());
-  pose.linear() = q.normalized().toRotationMatrix();
-  return pose;
+  Eigen::Quaterniond q(best_pose.linear());
+  best_pose.linear() = q.normalized().toRotationMatrix();
+  return best_pose;
 }
 
 bool inRegion(const Context& ctx, const Pose& model_in_camera) {
@@ -629,9 +688,7 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
     pairable.push_back(k);
   }
   const int n_pair = static_cast<int>(pairable.size());
-  Context ctx{map, options, model, report.segments,
-              options.depth_tolerance + 3.0 * options.noise_sigma,
-              options.distance_tolerance, &edge_distance};
+  const Context ctx = makeContext(map, options, model, report.segments, &edge_distance);
 
   const auto t_match = Clock::now();
   std::vector<Candidate> candidates;
@@ -837,6 +894,29 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
   for (Scored& sc : scored) sc.ev = evaluate(ctx, sc.pose, zbuf);
   std::stable_sort(scored.begin(), scored.end(),
                    [](const Scored& x, const Scored& y) { return x.ev.score > y.ev.score; });
+  // A part that is nearly symmetric (a groove off-centre, a chamfer on one side) looks almost
+  // the same turned half a turn about one of its principal axes: the best hypotheses' twins
+  // are scored too, so that the better explanation of the details wins.
+  {
+    const size_t n_twins = std::min<size_t>(6, scored.size());
+    for (size_t k = 0; k < n_twins; ++k) {
+      for (const Pose& flip : model.flips) {
+        const Pose twin = scored[k].pose * flip;
+        if (!inRegion(ctx, twin) || !aboveSupport(ctx, *model_, twin)) continue;
+        bool dup = false;
+        for (const Scored& other : scored) {
+          const PoseError err = symmetricPoseError(other.pose, twin, symmetries_);
+          if (err.translation < 0.004 && err.rotation < 0.04) dup = true;
+        }
+        if (dup) continue;
+        Scored t{twin, evaluate(ctx, twin, zbuf), {}};
+        edgeSupport(ctx, twin, &t.matches);
+        scored.push_back(std::move(t));
+      }
+    }
+    std::stable_sort(scored.begin(), scored.end(),
+                     [](const Scored& x, const Scored& y) { return x.ev.score > y.ev.score; });
+  }
   // Refine the most promising and score them again.
   const int n_refine = std::min<int>(8, static_cast<int>(scored.size()));
   for (int k = 0; k < n_refine; ++k) {
@@ -908,9 +988,7 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
 PoseHypothesis Localizer::verify(const DepthMap& map, const std::vector<Segment3>& segments,
                                  const Pose& model_in_camera, const LocateOptions& options) const {
   const std::vector<float> distance = edgeDistanceField(detectEdges(map, options.edges));
-  Context ctx{map, options, *prepared_, segments,
-              options.depth_tolerance + 3.0 * options.noise_sigma, options.distance_tolerance,
-              &distance};
+  const Context ctx = makeContext(map, options, *prepared_, segments, &distance);
   std::vector<float> zbuf;
   const Evaluation ev = evaluate(ctx, model_in_camera, zbuf);
   PoseHypothesis h;
@@ -927,8 +1005,7 @@ PoseHypothesis Localizer::verify(const DepthMap& map, const std::vector<Segment3
 
 PoseHypothesis Localizer::refine(const DepthMap& map, const std::vector<Segment3>& segments,
                                  const Pose& model_in_camera, const LocateOptions& options) const {
-  Context ctx{map, options, *prepared_, segments,
-              options.depth_tolerance + 3.0 * options.noise_sigma, options.distance_tolerance};
+  const Context ctx = makeContext(map, options, *prepared_, segments, nullptr);
   std::vector<float> zbuf;
   return verify(map, segments, refinePose(ctx, model_in_camera, zbuf), options);
 }

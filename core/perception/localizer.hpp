@@ -48,7 +48,7 @@ struct LocateOptions {
   int max_verified = 400;
   /// A pose is accepted when its score reaches this (fraction of the predicted pixels that
   /// are explained, minus twice the fraction that violate free space).
-  double min_score = 0.5;
+  double min_score = 0.3;
   /// Hypotheses at distinct poses scoring within this of the best are reported as
   /// alternatives (the map cannot tell them apart).
   double ambiguity_margin = 0.05;
