@@ -8,8 +8,6 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
-#include <cstdio>
-#include <cstdlib>
 
 #include <opencv2/imgproc.hpp>
 
@@ -81,6 +79,7 @@ double msSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
+constexpr double kPi = 3.14159265358979323846;
 constexpr double kMinPairAngle = 0.26;  // 15 degrees: flatter pairs do not pin the translation
 
 struct LineClosest {
@@ -244,7 +243,7 @@ Localizer::Localizer(PolyhedronPtr model) : model_(std::move(model)) {
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> pca(cov);
     for (int k = 0; k < 3; ++k) {
       Pose flip = Pose::Identity();
-      flip.linear() = Eigen::AngleAxisd(M_PI, pca.eigenvectors().col(k)).toRotationMatrix();
+      flip.linear() = Eigen::AngleAxisd(kPi, pca.eigenvectors().col(k)).toRotationMatrix();
       flip.translation() = prepared->center_of_mass - flip.linear() * prepared->center_of_mass;
       prepared->flips.push_back(flip);
     }
@@ -382,10 +381,10 @@ Evaluation evaluate(const Context& ctx, const Pose& pose, std::vector<float>& zb
   const std::vector<Projected> proj = projectSamples(ctx, pose, zbuf, stride);
   const auto& depth = ctx.map.data();
   // Agreement is graded: a sample counts fully when the observed depth is on the predicted
-  // surface, less as it departs, nothing beyond the fine tolerance (about 2.5 sigma). A
+  // surface, less as it departs, nothing beyond the fine tolerance (0.5 mm + 2 sigma). A
   // binary count within the coarse tolerance cannot tell a part from its mirror image when
   // they differ by a few millimetres over a small face.
-  const double fine = 1e-3 + 2.5 * ctx.options.noise_sigma;
+  const double fine = 5e-4 + 2.0 * ctx.options.noise_sigma;
   double agreement = 0.0;
   const double near_table = 2.0 * fine;
   for (const Projected& p : proj) {
@@ -453,7 +452,6 @@ Evaluation evaluate(const Context& ctx, const Pose& pose, std::vector<float>& zb
   return ev;
 }
 
-// Scene segments that lie on model edges at the pose: matches and supported length.
 // The segment lies along the model edge at the pose (both end points within the line
 // tolerance of the edge, inside its extent); returns the summed distance, or -1.
 double onEdge(const Context& ctx, const Pose& camera_to_model, const Segment3& seg, int edge) {
@@ -560,7 +558,7 @@ Pose refinePose(const Context& ctx, Pose pose, std::vector<float>& zbuf) {
     const auto& depth = ctx.map.data();
     // Only samples on the predicted surface (fine tolerance) and away from the face borders,
     // where a pixel mixes two faces or a face and the background.
-    const double fine = 1e-3 + 2.5 * ctx.options.noise_sigma;
+    const double fine = 5e-4 + 2.0 * ctx.options.noise_sigma;
     const double border_margin = 1.5 * pixel_size;
     for (const Projected& p : explained) {
       const auto& smp = ctx.model.samples[p.sample];
@@ -833,7 +831,7 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
           if (sd.norm() > me.length + 2 * options.distance_tolerance) continue;
           const double seg_angle = std::atan2(sd.y(), sd.x());
           for (int flip = 0; flip < 2; ++flip) {
-            const double yaw = seg_angle - edge_angle + (flip ? M_PI : 0.0);
+            const double yaw = seg_angle - edge_angle + (flip ? kPi : 0.0);
             const Eigen::Matrix3d rz = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
             const Eigen::Vector3d ra = rz * pa, rb = rz * pb;
             // Without the flip the edge runs from pa to pb along the segment's w0 -> w1.

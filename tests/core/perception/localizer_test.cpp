@@ -80,34 +80,6 @@ double occlusionOfA(const Scene& scene) {
 void expectLocated(const Localizer& localizer, const DepthMap& map, const LocateOptions& options,
                    const Pose& truth, const std::string& what) {
   const LocateReport report = localizer.locate(map, options);
-  if (std::getenv("HANDEY_DIAG")) {
-    const Pose tc = map.camera().pose.inverse() * truth;
-    const PoseHypothesis t = localizer.verify(map, report.segments, tc, options);
-    const PoseHypothesis r = localizer.refine(map, report.segments, tc, options);
-    const PoseError re = symmetricPoseError(truth, r.model_in_world, localizer.symmetries());
-    std::printf("[%s] segs %zu gen %d ver %d | truth score %.3f (pred %d expl %d viol %d occ %d) "
-                "matches %zu | refined-truth score %.3f err %.4f %.4f | best %.3f found %d "
-                "t=%.1f/%.1f/%.1f/%.1f ms\n",
-                what.c_str(), report.segments.size(), report.hypotheses_generated,
-                report.hypotheses_verified, t.score, t.predicted, t.explained, t.violated,
-                t.occluded, t.matches.size(), r.score, re.translation, re.rotation,
-                report.best_score_seen, report.found, report.time_edges_ms, report.time_match_ms,
-                report.time_verify_ms, report.time_total_ms);
-    const Pose ct = tc.inverse();
-    const Eigen::Vector3d com = localizer.model().centerOfMass();
-    for (size_t k = 0; k < report.segments.size(); ++k) {
-      const Segment3& sg = report.segments[k];
-      const Eigen::Vector3d a = ct * sg.p0, b = ct * sg.p1;
-      if ((0.5 * (a + b) - com).norm() > 0.06) continue;
-      std::printf("   near seg %zu %s len %.3f model-frame (%.3f %.3f %.3f)-(%.3f %.3f %.3f) px %zu res %.4f\n", k,
-                  edgeKindName(sg.kind), sg.length(), a.x(), a.y(), a.z(), b.x(), b.y(), b.z(),
-                  sg.pixels.size(), sg.residual);
-    }
-    for (const SegmentMatch& m : t.matches)
-      std::printf("   seg %d (%s, %.3f m) -> edge %d\n", m.segment,
-                  edgeKindName(report.segments[m.segment].kind),
-                  report.segments[m.segment].length(), m.edge);
-  }
   ASSERT_TRUE(report.found) << what << ": " << report.reason << " (best score "
                             << report.best_score_seen << ", " << report.segments.size()
                             << " segments, " << report.hypotheses_verified << " verified)";
@@ -145,18 +117,13 @@ TEST(Localizer, IdealSegmentsGiveTheExactPose) {
   const DepthMap map = render(scene, 0.0, 1);
   const Pose truth = scene.body("A").pose;
   const Pose in_camera = map.camera().pose.inverse() * truth;
-  LocateOptions opt0 = optionsFor(scene, 0.0);
-  opt0.refine = std::getenv("NOREFINE") == nullptr;
   const LocateReport report =
-      localizer.locate(map, idealSegments(localizer.model(), in_camera), opt0);
+      localizer.locate(map, idealSegments(localizer.model(), in_camera), optionsFor(scene, 0.0));
   ASSERT_TRUE(report.found) << report.reason << " " << report.hypotheses_generated;
   const PoseError err = symmetricPoseError(truth, report.best.model_in_world, localizer.symmetries());
   EXPECT_LT(err.translation, 0.001);
   EXPECT_LT(err.rotation, 0.5 * kDeg);
   EXPECT_GT(report.best.score, 0.9);
-  std::printf("ideal: %zu segments, %d generated, %d verified, match %.2f ms verify %.2f ms total %.2f ms, err %.5f m %.4f rad, score %.3f\n",
-              report.segments.size(), report.hypotheses_generated, report.hypotheses_verified,
-              report.time_match_ms, report.time_verify_ms, report.time_total_ms, err.translation, err.rotation, report.best.score);
 }
 
 TEST(Localizer, FindsPartAInTheFigure1Workcell) {
