@@ -206,9 +206,11 @@ const std::vector<Command>& commands() {
        "the final location of A from the relations of a task step, with free DOF and conflicts",
        {"scene", "task", "step"}, {}, runSolve},
       {"locate",
-       "--scene S --part NAME (--depth D.png --camera C.json | --cloud X.pcd) [--no-region]",
+       "--scene S --part NAME (--depth D.png --camera C.json | --cloud X.pcd) [--no-region]"
+       " [--resting]",
        "finds the part in a depth map: pose in the camera and the world, score, matched edges",
-       {"scene", "part", "depth", "camera", "cloud", "seed"}, {"no-region"}, runLocate},
+       {"scene", "part", "depth", "camera", "cloud", "seed"}, {"no-region", "resting"},
+       runLocate},
       {"bench", "locate --scene S [--count N] [--ppf-count M] [--seed N] [--free-pose]",
        "localization benchmark on generated scenes, with the OpenCV PPF baseline",
        {"scene", "count", "ppf-count", "seed", "out", "subcommand"}, {"free-pose"}, runBench,

@@ -89,6 +89,9 @@ Outcome runLocate(const Args& args, std::ostream& err) {
     throw InputError("", "--seed", "must be a whole number >= 0");
   }
   options.seed = static_cast<uint64_t>(seed);
+  if (args.flag("resting") && args.flag("no-region")) {
+    throw InputError("", "--resting", "needs the V-area (its floor is the table): drop --no-region");
+  }
   if (!args.flag("no-region")) {
     const AxisBox& v = scene.v_area;
     if (!((v.max - v.min).array() > 0).all()) {
@@ -97,6 +100,7 @@ Outcome runLocate(const Args& args, std::ostream& err) {
     }
     options.use_region = true;
     options.region = {v.min, v.max};
+    options.resting_on_support = args.flag("resting");
     if (!regionInView(options.region, map.camera())) {
       throw InputError(source, "v_area",
                        "part '" + part + "' is out of view: the scene's V-area does not project "

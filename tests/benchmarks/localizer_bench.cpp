@@ -31,6 +31,7 @@ void BM_LocatePartAFigure1(benchmark::State& state) {
     benchmark::DoNotOptimize(found);
   }
   state.counters["found"] = found ? 1 : 0;
+  state.counters["score"] = localizer.locate(map, options).best_score_seen;
   state.counters["verified"] = verified;
 }
 BENCHMARK(BM_LocatePartAFigure1)->Unit(benchmark::kMillisecond);
