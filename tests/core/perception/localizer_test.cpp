@@ -250,6 +250,12 @@ TEST(LocateCli, PrintsThePoseInCameraAndWorld) {
                           "\"matches\"", "\"equivalent\"", "\"alternatives\"", "\"timing_ms\""})
     EXPECT_NE(res.out.find(key), std::string::npos) << key;
   EXPECT_NE(res.out.find("\"status\": \"found\""), std::string::npos) << res.out;
+  // The part lies on the table: the resting prior finds it too; it needs the V-area.
+  const std::string inputs = " --part A --depth " + r.png + " --camera " + r.camera;
+  EXPECT_EQ(test::runCli("locate --scene " + r.scene + inputs + " --resting").exit_code, 0);
+  const auto bad = test::runCli("locate --scene " + r.scene + inputs + " --resting --no-region");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--resting"), std::string::npos) << bad.err;
 }
 
 TEST(LocateCli, AbsentPartExitsOneWithBestScore) {
