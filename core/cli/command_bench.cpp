@@ -140,6 +140,7 @@ Outcome runBench(const Args& args, std::ostream& err) {
               {"part_pixels_visible", s.scene.occlusion.pixels_visible},
               {"clutter", clutter},
               {"ours", outcomeJson(s.ours)}};
+    j["ours"]["truth_score"] = s.ours.truth_score;
     if (s.ppf.ran) j["ppf"] = outcomeJson(s.ppf);
     per_scene.push_back(j);
   }

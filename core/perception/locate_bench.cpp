@@ -565,6 +565,9 @@ LocateBenchReport runLocateBench(const Scene& base, const std::vector<BenchPart>
       ours.found = located.found;
       ours.score = located.found ? located.best.score : located.best_score_seen;
       ours.reason = located.reason;
+      ours.truth_score =
+          loc.verify(map, located.segments, map.camera().pose.inverse() * result.scene.truth, o)
+              .score;
       if (located.found) {
         ours.success = withinTolerance(result.scene.truth, located.best.model_in_world,
                                        loc.symmetries(), options, &ours.translation_error,

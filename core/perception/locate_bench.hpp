@@ -144,6 +144,10 @@ struct MethodOutcome {
   double score = 0.0;
   double time_ms = 0.0;
   std::string reason;
+  /// Ours only, for diagnosis: the score the localizer gives the true pose (not timed). A
+  /// failure with truth_score above score is a search failure (the truth was never
+  /// hypothesized); below, a scoring failure (a wrong pose explains the map as well).
+  double truth_score = 0.0;
 };
 
 struct BenchSceneResult {
