@@ -14,7 +14,8 @@ target_compile_definitions(handey_test_support PUBLIC
 add_dependencies(handey_test_support handey-cli)
 
 # One gtest executable per core module folder: tests/core/<module>/*_test.cpp; the checks on
-# the real external data (*_data_test.cpp) get their own executable, labelled data as well.
+# the real external data (*_data_test.cpp) get their own executable, labelled data (one label:
+# gtest_discover_tests cannot pass a list of labels).
 file(GLOB core_modules LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/core/*)
 foreach(dir ${core_modules})
   if(IS_DIRECTORY ${dir})
@@ -24,7 +25,7 @@ foreach(dir ${core_modules})
     if(data_sources)
       list(REMOVE_ITEM sources ${data_sources})
       handey_add_test(NAME handey_test_${module}_data GTEST SOURCES ${data_sources}
-                      LIBS handey::core LABELS "core;data")
+                      LIBS handey::core LABELS "data")
     endif()
     if(sources)
       handey_add_test(NAME handey_test_${module} GTEST SOURCES ${sources}
