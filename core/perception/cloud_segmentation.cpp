@@ -214,12 +214,9 @@ Segmentation segmentObjects(const DepthMap& map, const SupportPlane& plane,
     }
     patch_sums.push_back(sums);
   }
-  // Leftovers (creases, noisy bits) join the patch that reaches them first.
-  {
-    std::deque<int> queue;
-    for (std::size_t i = 0; i < n; ++i) {
-      if (patch[i] >= 0) queue.push_back(static_cast<int>(i));
-    }
+  // Grows patches over the pixels no patch holds yet, each joining the patch of the pixel
+  // that reaches it (breadth first, so the nearest).
+  auto flood = [&](std::deque<int> queue) {
     while (!queue.empty()) {
       const int p = queue.front();
       queue.pop_front();
@@ -234,29 +231,22 @@ Segmentation segmentObjects(const DepthMap& map, const SupportPlane& plane,
         queue.push_back(q);
       }
     }
+  };
+  // Leftovers (creases, noisy bits) join the patch that reaches them first.
+  {
+    std::deque<int> queue;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (patch[i] >= 0) queue.push_back(static_cast<int>(i));
+    }
+    flood(std::move(queue));
   }
   // Leftovers no patch reaches (a small curved object) become patches of their own.
   for (std::size_t s = 0; s < n; ++s) {
     if (!mask[s] || patch[s] >= 0) continue;
-    const int id = static_cast<int>(patch_sums.size());
-    PlaneSums sums;
-    std::deque<int> queue{static_cast<int>(s)};
-    patch[s] = id;
-    while (!queue.empty()) {
-      const int p = queue.front();
-      queue.pop_front();
-      sums.add(pc[p]);
-      const int pu = p % w, pv = p / w;
-      for (int k = 0; k < 4; ++k) {
-        const int qu = pu + du4[k], qv = pv + dv4[k];
-        if (qu < 0 || qu >= w || qv < 0 || qv >= h) continue;
-        const int q = qv * w + qu;
-        if (!mask[q] || patch[q] >= 0 || !continuous(p, q)) continue;
-        patch[q] = id;
-        queue.push_back(q);
-      }
-    }
-    patch_sums.push_back(sums);
+    patch[s] = static_cast<int>(patch_sums.size());
+    patch_sums.emplace_back();
+    patch_sums.back().add(pc[s]);
+    flood(std::deque<int>{static_cast<int>(s)});
   }
   const int np = static_cast<int>(patch_sums.size());
   out.patches = np;
