@@ -80,15 +80,6 @@ Pose toPose(const cv::Matx44d& m) {
   return pose;
 }
 
-cv::Matx44d toMatx(const Pose& pose) {
-  cv::Matx44d m = cv::Matx44d::eye();
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) m(r, c) = pose.linear()(r, c);
-    m(r, 3) = pose.translation()(r);
-  }
-  return m;
-}
-
 struct Cluster {
   Pose pose = Pose::Identity();
   double votes = 0.0;
