@@ -929,8 +929,17 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
       edgeSupport(ctx, refined, &scored[k].matches);
     }
   }
-  std::stable_sort(scored.begin(), scored.begin() + n_refine,
-                   [](const Scored& x, const Scored& y) { return x.ev.score > y.ev.score; });
+  // Among the refined few, more of the map explained breaks near ties: a pose tucked under an
+  // occluder, or turned so that a detail hides, explains fewer pixels for the same ratio.
+  {
+    int most = 1;
+    for (int k = 0; k < n_refine; ++k) most = std::max(most, scored[k].ev.explained);
+    auto rank = [most](const Scored& x) {
+      return x.ev.score * std::sqrt(static_cast<double>(x.ev.explained) / most);
+    };
+    std::stable_sort(scored.begin(), scored.begin() + n_refine,
+                     [&](const Scored& x, const Scored& y) { return rank(x) > rank(y); });
+  }
   report.time_verify_ms = msSince(t_verify);
 
   auto toHypothesis = [&](const Scored& s) {
