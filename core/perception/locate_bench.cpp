@@ -209,21 +209,12 @@ LocateBenchGenerator::LocateBenchGenerator(const Scene& base, std::vector<BenchP
                       "noise", "need 0 <= noise_min <= noise_max");
   HANDEY_THROW_UNLESS(options_.attempts > 0, "", "attempts", "must be positive");
   camera_ = CameraModel::fromRangeFinder(base.range_finder);
-  base_.name = base.name;
-  base_.source = base.source;
-  base_.base_dir = base.base_dir;
-  base_.robot = base.robot;
-  base_.gripper = base.gripper;
-  base_.range_finder = base.range_finder;
-  base_.v_area = base.v_area;
-  base_.regrasp_area = base.regrasp_area;
   // The table: the highest obstacle top under the V-area's centre, not above its floor.
   const Eigen::Vector3d centre = v_area_.center();
   bool found_table = false;
   table_z_ = -std::numeric_limits<double>::infinity();
   for (const Body& body : base.bodies()) {
     if (body.role != BodyRole::Obstacle) continue;
-    base_.addBody(body);
     obstacles_.push_back({body.geometry, body.pose, false});
     const Eigen::AlignedBox3d box = worldBounds(*body.geometry, body.pose);
     if (centre.x() < box.min().x() || centre.x() > box.max().x() || centre.y() < box.min().y() ||

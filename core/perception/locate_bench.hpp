@@ -124,7 +124,6 @@ class LocateBenchGenerator {
   double tableHeight() const { return table_z_; }
 
  private:
-  Scene base_;  // obstacles only
   std::vector<SimMesh> obstacles_;
   std::vector<BenchPart> parts_;
   std::vector<std::vector<StablePlacement>> placements_;
