@@ -58,6 +58,9 @@ struct Localizer::Prepared {
   std::vector<ParallelPair> parallel_pairs;  // sorted by distance
   std::vector<Sample> samples;
   std::vector<Eigen::Vector3d> face_normals;
+  std::vector<Eigen::Vector3d> face_points;  // a point on each face's plane
+  std::vector<std::vector<Eigen::Vector3i>> face_triangles;
+  std::vector<Eigen::Vector3d> vertices;
   // The ways the part can lie on the table: rotation of its frame and the height of the frame
   // above the table (for parts resting on the table, pose = yaw x placement).
   struct Placement {
@@ -140,7 +143,14 @@ Localizer::Localizer(PolyhedronPtr model) : model_(std::move(model)) {
   const Polyhedron& m = *model_;
   prepared->diameter = m.bounds().diagonal().norm();
   prepared->center_of_mass = m.isClosed() ? m.centerOfMass() : m.bounds().center();
-  for (const Face& f : m.faces()) prepared->face_normals.push_back(f.normal);
+  prepared->vertices = m.vertices();
+  for (const Face& f : m.faces()) {
+    prepared->face_normals.push_back(f.normal);
+    prepared->face_points.push_back(f.centroid);
+    std::vector<Eigen::Vector3i> tris;
+    for (int t : f.triangles) tris.push_back(m.triangles()[t]);
+    prepared->face_triangles.push_back(std::move(tris));
+  }
   for (const Edge& e : m.edges()) {
     Prepared::ModelEdge me;
     me.p0 = e.p0;
@@ -241,11 +251,17 @@ Localizer::Localizer(PolyhedronPtr model) : model_(std::move(model)) {
       cov += d * d.transpose();
     }
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> pca(cov);
-    for (int k = 0; k < 3; ++k) {
-      Pose flip = Pose::Identity();
-      flip.linear() = Eigen::AngleAxisd(kPi, pca.eigenvectors().col(k)).toRotationMatrix();
-      flip.translation() = prepared->center_of_mass - flip.linear() * prepared->center_of_mass;
-      prepared->flips.push_back(flip);
+    // About the centre of mass and about the centre of the bounding box: a half turn that
+    // swaps a part's ends keeps its outline in place about the latter.
+    const Eigen::Vector3d box_centre = m.bounds().center();
+    for (const Eigen::Vector3d& c : {prepared->center_of_mass, box_centre}) {
+      for (int k = 0; k < 3; ++k) {
+        Pose flip = Pose::Identity();
+        flip.linear() = Eigen::AngleAxisd(kPi, pca.eigenvectors().col(k)).toRotationMatrix();
+        flip.translation() = c - flip.linear() * c;
+        prepared->flips.push_back(flip);
+      }
+      if ((box_centre - prepared->center_of_mass).norm() < 1e-4) break;
     }
   }
   if (m.isClosed()) {
@@ -265,7 +281,7 @@ namespace {
 // Per-hypothesis evaluation against the observed map.
 struct Evaluation {
   double score = -1.0;
-  int predicted = 0, explained = 0, violated = 0, occluded = 0, missing = 0;
+  int predicted = 0, explained = 0, violated = 0, occluded = 0, missing = 0, continued = 0;
   int edge_considered = 0, edge_supported = 0;
 };
 
@@ -277,6 +293,7 @@ struct Context {
   double depth_tol;
   double line_tol;
   const std::vector<float>* edge_distance = nullptr;  // pixels to the nearest edge pixel
+  double continuation_weight = 2.0;
   // With a search region, its floor is the table: height above it = table_normal . p +
   // table_offset for p in the optical frame. Model surface close to the table is no evidence
   // (the table explains it as well), and edges on it are not seen (contact, no step).
@@ -320,99 +337,192 @@ std::vector<float> edgeDistanceField(const EdgeMap& edges) {
   return out;
 }
 
-// Samples visible at the pose with their pixel and predicted depth (self-occlusion by a
-// per-pixel z-buffer over the samples' footprint).
-struct Projected {
-  int sample;
-  int pixel;
-  double z;
+// The model rendered at a pose: per pixel of a window around its image, the depth of the
+// nearest front face along the pixel's ray and that face (a z-buffer of the model alone).
+// Faces are planar, so the depth is exact: z = c / (n . (x, y, 1)) for the plane n . p = c.
+struct Rendered {
+  int u0 = 0, v0 = 0, w = 0, h = 0;  // window in the image
+  std::vector<float> z;              // infinity where the model is not seen
+  std::vector<int16_t> face;         // -1 where the model is not seen
+  std::vector<Eigen::Vector3d> normal;  // per face, in the optical frame
+  std::vector<double> offset;           // per face: normal . p = offset
+  int at(int u, int v) const { return (v - v0) * w + (u - u0); }
+  bool inside(int u, int v) const { return u >= u0 && v >= v0 && u < u0 + w && v < v0 + h; }
 };
 
-std::vector<Projected> projectSamples(const Context& ctx, const Pose& pose,
-                                      std::vector<float>& zbuf, int stride = 1) {
-  const CameraModel& cam = ctx.map.camera();
-  const int w = cam.width, h = cam.height;
-  std::vector<Projected> out;
-  out.reserve(ctx.model.samples.size() / 2);
-  const Eigen::Matrix3d r = pose.linear();
-  std::vector<char> face_visible(ctx.model.face_normals.size(), 0);
-  // A face is seen when it faces the sensor, away from grazing (the sensor's 80 degrees).
-  const Eigen::Vector3d centre = pose * ctx.model.center_of_mass;
-  for (size_t f = 0; f < ctx.model.face_normals.size(); ++f) {
-    const Eigen::Vector3d n = r * ctx.model.face_normals[f];
-    face_visible[f] = n.dot(centre.normalized()) < -0.17 ? 1 : 0;
-  }
-  int u0 = w, v0 = h, u1 = -1, v1 = -1;
-  for (size_t s = 0; s < ctx.model.samples.size(); s += static_cast<size_t>(stride)) {
-    const auto& smp = ctx.model.samples[s];
-    if (!face_visible[smp.face]) continue;
-    const Eigen::Vector3d p = pose * smp.point;
-    if (p.z() <= 1e-3) continue;
-    const int u = static_cast<int>(std::lround(cam.fx * p.x() / p.z() + cam.cx));
-    const int v = static_cast<int>(std::lround(cam.fy * p.y() / p.z() + cam.cy));
-    if (u < 0 || v < 0 || u >= w || v >= h) continue;
-    out.push_back({static_cast<int>(s), v * w + u, p.z()});
-    u0 = std::min(u0, u);
-    v0 = std::min(v0, v);
-    u1 = std::max(u1, u);
-    v1 = std::max(v1, v);
-  }
-  if (out.empty()) return out;
-  const int bw = u1 - u0 + 1, bh = v1 - v0 + 1;
-  zbuf.assign(static_cast<size_t>(bw) * bh, std::numeric_limits<float>::infinity());
-  auto cell = [&](int pixel) {
-    const int u = pixel % w - u0, v = pixel / w - v0;
-    return static_cast<size_t>(v) * bw + u;
-  };
-  for (const Projected& p : out) {
-    float& z = zbuf[cell(p.pixel)];
-    z = std::min(z, static_cast<float>(p.z));
-  }
-  const double self_tol = 2e-3;
-  out.erase(std::remove_if(out.begin(), out.end(),
-                           [&](const Projected& p) { return p.z > zbuf[cell(p.pixel)] + self_tol; }),
-            out.end());
-  return out;
+// Depth along the ray of pixel (u, v) of the plane n . p = c (infinity when parallel).
+inline double planeDepth(const CameraModel& cam, const Eigen::Vector3d& n, double c, double u,
+                         double v) {
+  const double denom = n.x() * (u - cam.cx) / cam.fx + n.y() * (v - cam.cy) / cam.fy + n.z();
+  return std::abs(denom) < 1e-12 ? std::numeric_limits<double>::infinity() : c / denom;
 }
 
-Evaluation evaluate(const Context& ctx, const Pose& pose, std::vector<float>& zbuf,
+// Renders the model at the pose; `margin` pixels are added around its image (for looking just
+// outside its outline). Returns false when the model is behind the camera or out of view.
+bool renderModel(const Context& ctx, const Pose& pose, Rendered& out, int margin) {
+  const CameraModel& cam = ctx.map.camera();
+  const auto& m = ctx.model;
+  const size_t nv = m.vertices.size();
+  thread_local std::vector<Eigen::Vector2d> uv;
+  uv.resize(nv);
+  double umin = std::numeric_limits<double>::infinity(), vmin = umin, umax = -umin, vmax = -umin;
+  for (size_t k = 0; k < nv; ++k) {
+    const Eigen::Vector3d p = pose * m.vertices[k];
+    if (p.z() <= 1e-3) return false;
+    uv[k] = {cam.fx * p.x() / p.z() + cam.cx, cam.fy * p.y() / p.z() + cam.cy};
+    umin = std::min(umin, uv[k].x());
+    umax = std::max(umax, uv[k].x());
+    vmin = std::min(vmin, uv[k].y());
+    vmax = std::max(vmax, uv[k].y());
+  }
+  out.u0 = std::max(0, static_cast<int>(std::floor(umin)) - margin);
+  out.v0 = std::max(0, static_cast<int>(std::floor(vmin)) - margin);
+  const int u1 = std::min(cam.width - 1, static_cast<int>(std::ceil(umax)) + margin);
+  const int v1 = std::min(cam.height - 1, static_cast<int>(std::ceil(vmax)) + margin);
+  out.w = u1 - out.u0 + 1;
+  out.h = v1 - out.v0 + 1;
+  if (out.w <= 0 || out.h <= 0) {
+    out.w = out.h = 0;
+    return false;
+  }
+  const size_t cells = static_cast<size_t>(out.w) * out.h;
+  out.z.assign(cells, std::numeric_limits<float>::infinity());
+  out.face.assign(cells, -1);
+  const size_t nf = m.face_normals.size();
+  out.normal.resize(nf);
+  out.offset.resize(nf);
+  const Eigen::Matrix3d r = pose.linear();
+  for (size_t f = 0; f < nf; ++f) {
+    out.normal[f] = r * m.face_normals[f];
+    out.offset[f] = out.normal[f].dot(pose * m.face_points[f]);
+    // Back faces (the camera behind the plane) are hidden by the front ones of a closed solid.
+    if (out.offset[f] >= 0.0) continue;
+    for (const Eigen::Vector3i& t : m.face_triangles[f]) {
+      const Eigen::Vector2d& a = uv[t[0]];
+      const Eigen::Vector2d& b = uv[t[1]];
+      const Eigen::Vector2d& c = uv[t[2]];
+      const double area = (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
+      if (std::abs(area) < 1e-12) continue;
+      const double sign = area > 0 ? 1.0 : -1.0;
+      const int tu0 = std::max(out.u0, static_cast<int>(std::ceil(std::min({a.x(), b.x(), c.x()}))));
+      const int tu1 = std::min(u1, static_cast<int>(std::floor(std::max({a.x(), b.x(), c.x()}))));
+      const int tv0 = std::max(out.v0, static_cast<int>(std::ceil(std::min({a.y(), b.y(), c.y()}))));
+      const int tv1 = std::min(v1, static_cast<int>(std::floor(std::max({a.y(), b.y(), c.y()}))));
+      for (int v = tv0; v <= tv1; ++v) {
+        for (int u = tu0; u <= tu1; ++u) {
+          const Eigen::Vector2d q(u, v);
+          const double e0 = sign * ((b - a).x() * (q - a).y() - (b - a).y() * (q - a).x());
+          const double e1 = sign * ((c - b).x() * (q - b).y() - (c - b).y() * (q - b).x());
+          const double e2 = sign * ((a - c).x() * (q - c).y() - (a - c).y() * (q - c).x());
+          if (e0 < 0 || e1 < 0 || e2 < 0) continue;
+          const double z = planeDepth(cam, out.normal[f], out.offset[f], u, v);
+          const int k = out.at(u, v);
+          if (z > 1e-3 && z < out.z[k]) {
+            out.z[k] = static_cast<float>(z);
+            out.face[k] = static_cast<int16_t>(f);
+          }
+        }
+      }
+    }
+  }
+  return true;
+}
+
+// A model pixel whose depth agrees with the map (for refinement): the pixel, the predicted
+// depth, the face, and whether the pixel is inside its face (not on a face border).
+struct Projected {
+  int pixel;
+  double z;
+  int face;
+  bool interior;
+};
+
+struct Scratch {
+  Rendered render;
+};
+
+Evaluation evaluate(const Context& ctx, const Pose& pose, Scratch& scratch,
                     std::vector<Projected>* explained_out = nullptr, int stride = 1) {
   Evaluation ev;
-  const std::vector<Projected> proj = projectSamples(ctx, pose, zbuf, stride);
+  Rendered& rd = scratch.render;
+  const int margin = 3;
+  if (!renderModel(ctx, pose, rd, margin)) return ev;
+  const CameraModel& cam = ctx.map.camera();
   const auto& depth = ctx.map.data();
-  // Agreement is graded: a sample counts fully when the observed depth is on the predicted
-  // surface, less as it departs, nothing beyond the fine tolerance (0.5 mm + 2 sigma). A
-  // binary count within the coarse tolerance cannot tell a part from its mirror image when
-  // they differ by a few millimetres over a small face.
+  // Agreement is graded: a pixel counts fully when the observed depth is on the predicted
+  // surface, less as it departs, nothing beyond the fine tolerance (0.5 mm + 2 sigma).
   const double fine = 5e-4 + 2.0 * ctx.options.noise_sigma;
   double agreement = 0.0;
   const double near_table = 2.0 * fine;
-  for (const Projected& p : proj) {
-    if (ctx.has_table) {
-      const auto& smp = ctx.model.samples[p.sample];
-      if (ctx.heightAboveTable(pose * smp.point) < near_table) continue;
-    }
-    ++ev.predicted;
-    const double d = depth[p.pixel];
-    if (d <= 0.0) {
-      ++ev.missing;
-    } else if (std::abs(d - p.z) <= ctx.depth_tol) {
-      ++ev.explained;
-      const double e = std::abs(d - p.z) / fine;
-      if (e < 1.0) agreement += 1.0 - e * e;
-      if (explained_out) explained_out->push_back(p);
-    } else if (d > p.z) {
-      ++ev.violated;
-    } else {
-      ++ev.occluded;
+  const int pixel_stride = stride >= 4 ? 2 : 1;
+  const int du[4] = {1, -1, 0, 0}, dv[4] = {0, 0, 1, -1};
+  for (int v = rd.v0; v < rd.v0 + rd.h; v += pixel_stride) {
+    for (int u = rd.u0; u < rd.u0 + rd.w; u += pixel_stride) {
+      const int k = rd.at(u, v);
+      const int f = rd.face[k];
+      if (f < 0) continue;
+      const Eigen::Vector3d ray((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
+      const Eigen::Vector3d& n = rd.normal[f];
+      // Beyond the sensor's 80 degrees from the normal there is no return to expect.
+      const double facing = -n.dot(ray) / ray.norm();
+      if (facing < 0.17) continue;
+      const double z = rd.z[k];
+      if (ctx.has_table && ctx.heightAboveTable(ray * z) < near_table) continue;
+      ++ev.predicted;
+      const int pixel = v * cam.width + u;
+      const double d = depth[pixel];
+      if (d <= 0.0) {
+        ++ev.missing;
+      } else if (std::abs(d - z) <= ctx.depth_tol) {
+        ++ev.explained;
+        const double e = std::abs(d - z) / fine;
+        if (e < 1.0) agreement += 1.0 - e * e;
+        if (explained_out) {
+          bool interior = true;
+          for (int j = 0; j < 4 && interior; ++j) {
+            const int uu = u + 2 * du[j], vv = v + 2 * dv[j];
+            interior = rd.inside(uu, vv) && rd.face[rd.at(uu, vv)] == f;
+          }
+          explained_out->push_back({pixel, z, f, interior});
+        }
+      } else if (d > z) {
+        ++ev.violated;
+      } else {
+        ++ev.occluded;
+      }
+      // The outline: where the model ends, a surface the sensor sees continuing the face past
+      // it (two pixels out) says the object there is bigger than the model.
+      if (facing < 0.5) continue;
+      // A face seen edge-on gives no return: past the outline as far as the sensor goes.
+      auto seen = [&](int uu, int vv) {
+        const int g = rd.face[rd.at(uu, vv)];
+        if (g < 0) return false;
+        const Eigen::Vector3d r2((uu - cam.cx) / cam.fx, (vv - cam.cy) / cam.fy, 1.0);
+        return -rd.normal[g].dot(r2) / r2.norm() >= 0.17;
+      };
+      for (int j = 0; j < 4; ++j) {
+        const int u1 = u + du[j], v1 = v + dv[j];
+        if (!rd.inside(u1, v1) || seen(u1, v1)) continue;
+        const int u2 = u + 2 * du[j], v2 = v + 2 * dv[j];
+        if (!rd.inside(u2, v2) || seen(u2, v2)) continue;
+        const double d2 = depth[v2 * cam.width + u2];
+        if (d2 <= 0.0) continue;
+        const double z2 = planeDepth(cam, n, rd.offset[f], u2, v2);
+        if (std::abs(d2 - z2) <= fine) {
+          ++ev.continued;
+          break;
+        }
+      }
     }
   }
+  stride = pixel_stride * pixel_stride;
   if (ev.predicted * stride < 20) return ev;
   // Hidden samples count half: a real occluder excuses what it hides, but a hypothesis
   // tucked under an occluder must not score as well as one that explains what is seen.
   const double denom = std::max<double>(
-      ev.explained + ev.violated + 0.5 * ev.missing + 0.5 * ev.occluded, 0.25 * ev.predicted);
-  ev.score = (agreement - 2.0 * ev.violated) / denom;
+      ev.explained + ev.violated + ev.continued + 0.5 * ev.missing + 0.5 * ev.occluded,
+      0.25 * ev.predicted);
+  ev.score = (agreement - 2.0 * ev.violated - ctx.continuation_weight * ev.continued) / denom;
   // The outline and creases the pose predicts must be seen as edges in the map wherever
   // nothing hides them: a part sunk into a bigger box, its top flush with the box's, explains
   // every depth it predicts but none of its edges.
@@ -511,7 +621,7 @@ double edgeSupport(const Context& ctx, const Pose& pose, std::vector<SegmentMatc
 // scaled by its radius so that the six unknowns are comparable; directions the data do not
 // constrain (a face seen alone leaves sliding along it free) are left where they are, not
 // guessed from noise, and each step is bounded.
-Pose refinePose(const Context& ctx, Pose pose, std::vector<float>& zbuf) {
+Pose refinePose(const Context& ctx, Pose pose, Scratch& zbuf) {
   const CameraModel& cam = ctx.map.camera();
   const double huber = std::max(1.5e-3, 2.0 * ctx.options.noise_sigma);
   const double radius = std::max(1e-3, 0.5 * ctx.model.diameter);
@@ -533,7 +643,6 @@ Pose refinePose(const Context& ctx, Pose pose, std::vector<float>& zbuf) {
     std::vector<SegmentMatch> matches;
     edgeSupport(ctx, pose, &matches);
     const Eigen::Vector3d centre = pose * ctx.model.center_of_mass;
-    const double pixel_size = centre.z() / cam.fx;
     // Two systems: the depth samples (accurate: many points on faces) and the edges (a pixel
     // or two of bias and a degree or two of direction error). The surfaces decide every
     // direction they constrain; the edges only the rest (e.g. sliding along a face seen alone).
@@ -559,14 +668,15 @@ Pose refinePose(const Context& ctx, Pose pose, std::vector<float>& zbuf) {
     // Only samples on the predicted surface (fine tolerance) and away from the face borders,
     // where a pixel mixes two faces or a face and the background.
     const double fine = 5e-4 + 2.0 * ctx.options.noise_sigma;
-    const double border_margin = 1.5 * pixel_size;
-    for (const Projected& p : explained) {
-      const auto& smp = ctx.model.samples[p.sample];
-      if (smp.border < border_margin) continue;
+    // Every other pixel (neighbours share their noise little, but the cost halves).
+    for (size_t k = 0; k < explained.size(); k += 2) {
+      const Projected& p = explained[k];
+      if (!p.interior) continue;
       if (std::abs(depth[p.pixel] - p.z) > fine) continue;
       const int u = p.pixel % cam.width, v = p.pixel / cam.width;
       const Eigen::Vector3d q = cam.unproject(u, v, depth[p.pixel]);
-      add(a_s, g_s, pose * smp.point, pose.linear() * ctx.model.face_normals[smp.face], q,
+      const Eigen::Vector3d predicted = cam.unproject(u, v, p.z);
+      add(a_s, g_s, predicted, pose.linear() * ctx.model.face_normals[p.face], q,
           surface_weight);
     }
     // Edge points: across the edge in the image only (normal to the edge and the viewing ray);
@@ -618,6 +728,45 @@ Pose refinePose(const Context& ctx, Pose pose, std::vector<float>& zbuf) {
   Eigen::Quaterniond q(best_pose.linear());
   best_pose.linear() = q.normalized().toRotationMatrix();
   return best_pose;
+}
+
+// Pattern search on the score itself, after refinePose: the least-squares fit on surfaces and
+// edge segments stops short of what the outline shows (a pixel of the silhouette is a few
+// tenths of a millimetre of slide), and near-twins of a part differ by just that. Steps of
+// 1, 0.5 and 0.25 mm along the optical axes and as many degrees-per-radius about the centre.
+Pose polishPose(const Context& ctx, Pose pose, Scratch& scratch, Evaluation* result) {
+  Evaluation best = evaluate(ctx, pose, scratch);
+  const double radius = std::max(1e-3, 0.5 * ctx.model.diameter);
+  for (double step : {1e-3, 5e-4, 2.5e-4}) {
+    for (int sweep = 0; sweep < 4; ++sweep) {
+      bool improved = false;
+      for (int dim = 0; dim < 6; ++dim) {
+        for (double sign : {1.0, -1.0}) {
+          Pose next = pose;
+          const Eigen::Vector3d axis = Eigen::Vector3d::Unit(dim % 3);
+          if (dim < 3) {
+            next.translation() += sign * step * axis;
+          } else {
+            const Eigen::Vector3d centre = pose * ctx.model.center_of_mass;
+            const Eigen::Matrix3d dr =
+                Eigen::AngleAxisd(sign * step / radius, axis).toRotationMatrix();
+            next.linear() = dr * pose.linear();
+            next.translation() = dr * (pose.translation() - centre) + centre;
+          }
+          const Evaluation ev = evaluate(ctx, next, scratch);
+          if (ev.score > best.score + 1e-6) {
+            best = ev;
+            pose = next;
+            improved = true;
+            break;
+          }
+        }
+      }
+      if (!improved) break;
+    }
+  }
+  if (result) *result = best;
+  return pose;
 }
 
 bool inRegion(const Context& ctx, const Pose& model_in_camera) {
@@ -873,7 +1022,7 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
   report.time_match_ms = msSince(t_match);
 
   const auto t_verify = Clock::now();
-  std::vector<float> zbuf;
+  Scratch zbuf;
   struct Scored {
     Pose pose;
     Evaluation ev;
@@ -919,8 +1068,8 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
   const int n_refine = std::min<int>(8, static_cast<int>(scored.size()));
   for (int k = 0; k < n_refine; ++k) {
     if (!options.refine) break;
-    const Pose refined = refinePose(ctx, scored[k].pose, zbuf);
-    const Evaluation ev = evaluate(ctx, refined, zbuf);
+    Evaluation ev;
+    const Pose refined = polishPose(ctx, refinePose(ctx, scored[k].pose, zbuf), zbuf, &ev);
     if (ev.score >= scored[k].ev.score - 0.02 && inRegion(ctx, refined) &&
         aboveSupport(ctx, *model_, refined)) {
       scored[k].pose = refined;
@@ -929,17 +1078,9 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
       edgeSupport(ctx, refined, &scored[k].matches);
     }
   }
-  // Among the refined few, more of the map explained breaks near ties: a pose tucked under an
-  // occluder, or turned so that a detail hides, explains fewer pixels for the same ratio.
-  {
-    int most = 1;
-    for (int k = 0; k < n_refine; ++k) most = std::max(most, scored[k].ev.explained);
-    auto rank = [most](const Scored& x) {
-      return x.ev.score * std::sqrt(static_cast<double>(x.ev.explained) / most);
-    };
-    std::stable_sort(scored.begin(), scored.begin() + n_refine,
-                     [&](const Scored& x, const Scored& y) { return rank(x) > rank(y); });
-  }
+  // The refined few, best first.
+  std::stable_sort(scored.begin(), scored.begin() + n_refine,
+                   [](const Scored& x, const Scored& y) { return x.ev.score > y.ev.score; });
   report.time_verify_ms = msSince(t_verify);
 
   auto toHypothesis = [&](const Scored& s) {
@@ -996,7 +1137,7 @@ PoseHypothesis Localizer::verify(const DepthMap& map, const std::vector<Segment3
                                  const Pose& model_in_camera, const LocateOptions& options) const {
   const std::vector<float> distance = edgeDistanceField(detectEdges(map, options.edges));
   const Context ctx = makeContext(map, options, *prepared_, segments, &distance);
-  std::vector<float> zbuf;
+  Scratch zbuf;
   const Evaluation ev = evaluate(ctx, model_in_camera, zbuf);
   PoseHypothesis h;
   h.model_in_camera = model_in_camera;
@@ -1013,7 +1154,7 @@ PoseHypothesis Localizer::verify(const DepthMap& map, const std::vector<Segment3
 PoseHypothesis Localizer::refine(const DepthMap& map, const std::vector<Segment3>& segments,
                                  const Pose& model_in_camera, const LocateOptions& options) const {
   const Context ctx = makeContext(map, options, *prepared_, segments, nullptr);
-  std::vector<float> zbuf;
+  Scratch zbuf;
   return verify(map, segments, refinePose(ctx, model_in_camera, zbuf), options);
 }
 
