@@ -733,23 +733,27 @@ Pose refinePose(const Context& ctx, Pose pose, Scratch& zbuf) {
 // Pattern search on the score itself, after refinePose: the least-squares fit on surfaces and
 // edge segments stops short of what the outline shows (a pixel of the silhouette is a few
 // tenths of a millimetre of slide), and near-twins of a part differ by just that. Steps of
-// 1, 0.5 and 0.25 mm along the optical axes and as many degrees-per-radius about the centre.
-Pose polishPose(const Context& ctx, Pose pose, Scratch& scratch, Evaluation* result) {
+// 1, 0.5 and 0.25 mm along the given translation axes and as many degrees-per-radius about
+// the given rotation axes through the centre (optical frame).
+Pose polishPose(const Context& ctx, Pose pose, Scratch& scratch, Evaluation* result,
+                const std::vector<Eigen::Vector3d>& translations,
+                const std::vector<Eigen::Vector3d>& rotations) {
   Evaluation best = evaluate(ctx, pose, scratch);
   const double radius = std::max(1e-3, 0.5 * ctx.model.diameter);
+  const int dims = static_cast<int>(translations.size() + rotations.size());
   for (double step : {1e-3, 5e-4, 2.5e-4}) {
     for (int sweep = 0; sweep < 4; ++sweep) {
       bool improved = false;
-      for (int dim = 0; dim < 6; ++dim) {
+      for (int dim = 0; dim < dims; ++dim) {
         for (double sign : {1.0, -1.0}) {
           Pose next = pose;
-          const Eigen::Vector3d axis = Eigen::Vector3d::Unit(dim % 3);
-          if (dim < 3) {
-            next.translation() += sign * step * axis;
+          const int nt = static_cast<int>(translations.size());
+          if (dim < nt) {
+            next.translation() += sign * step * translations[dim];
           } else {
             const Eigen::Vector3d centre = pose * ctx.model.center_of_mass;
             const Eigen::Matrix3d dr =
-                Eigen::AngleAxisd(sign * step / radius, axis).toRotationMatrix();
+                Eigen::AngleAxisd(sign * step / radius, rotations[dim - nt]).toRotationMatrix();
             next.linear() = dr * pose.linear();
             next.translation() = dr * (pose.translation() - centre) + centre;
           }
@@ -767,6 +771,58 @@ Pose polishPose(const Context& ctx, Pose pose, Scratch& scratch, Evaluation* res
   }
   if (result) *result = best;
   return pose;
+}
+
+// A part resting on the table (options.resting_on_support) in one of its stable placements:
+// the pose snapped onto the nearest placement (yaw and position on the table kept, tilt and
+// height taken from the placement) when it is within 5 degrees of one; false otherwise.
+bool snapToPlacement(const Context& ctx, Pose& model_in_camera) {
+  if (!ctx.options.use_region || !ctx.options.resting_on_support) return false;
+  const Pose& camera = ctx.map.camera().pose;
+  const Pose world = camera * model_in_camera;
+  double best_tilt = 5.0 * kPi / 180.0;
+  int best = -1;
+  for (size_t k = 0; k < ctx.model.placements.size(); ++k) {
+    const Eigen::Matrix3d m = world.linear() * ctx.model.placements[k].rotation.transpose();
+    const double tilt = std::acos(std::clamp(m(2, 2), -1.0, 1.0));
+    if (tilt < best_tilt) {
+      best_tilt = tilt;
+      best = static_cast<int>(k);
+    }
+  }
+  if (best < 0) return false;
+  const auto& placement = ctx.model.placements[best];
+  const Eigen::Matrix3d m = world.linear() * placement.rotation.transpose();
+  const double yaw = std::atan2(m(1, 0) - m(0, 1), m(0, 0) + m(1, 1));
+  Pose snapped = Pose::Identity();
+  snapped.linear() =
+      Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() * placement.rotation;
+  const Eigen::Vector3d com = world * ctx.model.center_of_mass;
+  const Eigen::Vector3d com_offset = snapped.linear() * ctx.model.center_of_mass;
+  snapped.translation() = Eigen::Vector3d(com.x() - com_offset.x(), com.y() - com_offset.y(),
+                                          ctx.options.region.min.z() + placement.lift);
+  model_in_camera = camera.inverse() * snapped;
+  return true;
+}
+
+// Refinement on the depth data, then the pattern search: in the table's plane and about its
+// normal for a part snapped onto a stable placement, in all six directions otherwise.
+Pose refineAndPolish(const Context& ctx, const Pose& start, Scratch& scratch, Evaluation* ev) {
+  Pose pose = refinePose(ctx, start, scratch);
+  const Eigen::Matrix3d to_camera = ctx.map.camera().pose.linear().transpose();
+  Pose snapped = pose;
+  if (snapToPlacement(ctx, snapped)) {
+    const Evaluation free_ev = evaluate(ctx, pose, scratch);
+    const Evaluation snap_ev = evaluate(ctx, snapped, scratch);
+    if (snap_ev.score >= free_ev.score - 0.05) {
+      const std::vector<Eigen::Vector3d> t = {to_camera.col(0), to_camera.col(1)};
+      const std::vector<Eigen::Vector3d> r = {to_camera.col(2)};
+      return polishPose(ctx, snapped, scratch, ev, t, r);
+    }
+  }
+  const std::vector<Eigen::Vector3d> axes = {Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(),
+                                             Eigen::Vector3d::UnitZ()};
+  return polishPose(ctx, pose, scratch, ev, axes, axes);
 }
 
 bool inRegion(const Context& ctx, const Pose& model_in_camera) {
@@ -1069,7 +1125,7 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
   for (int k = 0; k < n_refine; ++k) {
     if (!options.refine) break;
     Evaluation ev;
-    const Pose refined = polishPose(ctx, refinePose(ctx, scored[k].pose, zbuf), zbuf, &ev);
+    const Pose refined = refineAndPolish(ctx, scored[k].pose, zbuf, &ev);
     if (ev.score >= scored[k].ev.score - 0.02 && inRegion(ctx, refined) &&
         aboveSupport(ctx, *model_, refined)) {
       scored[k].pose = refined;
