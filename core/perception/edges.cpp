@@ -49,6 +49,8 @@ void checkOptions(const EdgeOptions& o) {
                       "must be finite and >= 0, got " + std::to_string(o.noise_sigma));
   HANDEY_THROW_UNLESS(positive(o.split_tolerance_px), kWhere, "split_tolerance_px",
                       "must be finite and > 0, got " + std::to_string(o.split_tolerance_px));
+  HANDEY_THROW_UNLESS(o.jump_gap_px >= 0 && o.jump_gap_px <= 1000, kWhere, "jump_gap_px",
+                      "must be in [0, 1000], got " + std::to_string(o.jump_gap_px));
   HANDEY_THROW_UNLESS(nonneg(o.merge_gap_px), kWhere, "merge_gap_px",
                       "must be finite and >= 0, got " + std::to_string(o.merge_gap_px));
 }
@@ -129,6 +131,36 @@ void detectInto(const DepthMap& map, const EdgeOptions& options, EdgeMap& edges,
         if (!(zj > 0.0f) || std::abs(z - zj) <= jump_abs + jump_rel * std::min(z, zj)) continue;
         edges.kind[z < zj ? i : j] = EdgeKind::Jump;
         bad[i] = bad[j] = 1.0f;
+      }
+    }
+  }
+  // Jumps across a short run of missing returns, along rows and columns.
+  if (options.jump_gap_px > 0) {
+    auto across = [&](size_t i, size_t j) {
+      const float z = depth[i], zj = depth[j];
+      if (std::abs(z - zj) <= jump_abs + jump_rel * std::min(z, zj)) return;
+      edges.kind[z < zj ? i : j] = EdgeKind::Jump;
+      bad[i] = bad[j] = 1.0f;
+    };
+    const int gap = options.jump_gap_px;
+    for (int v = 0; v < height; ++v) {
+      for (int u = 0; u + 1 < width; ++u) {
+        const size_t i = static_cast<size_t>(v) * width + u;
+        if (!(depth[i] > 0.0f) || depth[i + 1] > 0.0f) continue;
+        int k = u + 1;
+        while (k < width && k - u - 1 < gap && !(depth[static_cast<size_t>(v) * width + k] > 0.0f)) ++k;
+        if (k < width && depth[static_cast<size_t>(v) * width + k] > 0.0f)
+          across(i, static_cast<size_t>(v) * width + k);
+      }
+    }
+    for (int u = 0; u < width; ++u) {
+      for (int v = 0; v + 1 < height; ++v) {
+        const size_t i = static_cast<size_t>(v) * width + u;
+        if (!(depth[i] > 0.0f) || depth[i + width] > 0.0f) continue;
+        int k = v + 1;
+        while (k < height && k - v - 1 < gap && !(depth[static_cast<size_t>(k) * width + u] > 0.0f)) ++k;
+        if (k < height && depth[static_cast<size_t>(k) * width + u] > 0.0f)
+          across(i, static_cast<size_t>(k) * width + u);
       }
     }
   }

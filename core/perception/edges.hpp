@@ -20,6 +20,10 @@ struct EdgeOptions {
   /// A neighbour pair is a jump when |z1 - z2| > jump_absolute + jump_relative * min(z1, z2).
   double jump_absolute = 0.006;
   double jump_relative = 0.01;
+  /// Returns on either side of a run of at most this many pixels without return (a steep face
+  /// the sensor sees edge-on, a shadow) make a jump too, on the near side, when they differ
+  /// by the jump threshold. 0: only neighbouring returns make jumps.
+  int jump_gap_px = 3;
   /// Half-size (pixels) of the window over which surface normals are fitted. 2 suits 1 mm
   /// noise at about 1 m; use 3 for 2 mm (normal noise grows as sigma / window^2).
   int normal_window = 2;

@@ -4,6 +4,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <algorithm>
+#include <cstdlib>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -282,6 +283,7 @@ namespace {
 struct Evaluation {
   double score = -1.0;
   int predicted = 0, explained = 0, violated = 0, occluded = 0, missing = 0, continued = 0;
+  int outline = 0;  // outline pixels where the map past the outline could be checked
   int edge_considered = 0, edge_supported = 0;
 };
 
@@ -294,6 +296,7 @@ struct Context {
   double line_tol;
   const std::vector<float>* edge_distance = nullptr;  // pixels to the nearest edge pixel
   double continuation_weight = 2.0;
+  double outline_weight = 2.0;
   // With a search region, its floor is the table: height above it = table_normal . p +
   // table_offset for p in the optical frame. Model surface close to the table is no evidence
   // (the table explains it as well), and edges on it are not seen (contact, no step).
@@ -500,6 +503,7 @@ Evaluation evaluate(const Context& ctx, const Pose& pose, Scratch& scratch,
         const Eigen::Vector3d r2((uu - cam.cx) / cam.fx, (vv - cam.cy) / cam.fy, 1.0);
         return -rd.normal[g].dot(r2) / r2.norm() >= 0.17;
       };
+      bool on_outline = false;
       for (int j = 0; j < 4; ++j) {
         const int u1 = u + du[j], v1 = v + dv[j];
         if (!rd.inside(u1, v1) || seen(u1, v1)) continue;
@@ -507,12 +511,14 @@ Evaluation evaluate(const Context& ctx, const Pose& pose, Scratch& scratch,
         if (!rd.inside(u2, v2) || seen(u2, v2)) continue;
         const double d2 = depth[v2 * cam.width + u2];
         if (d2 <= 0.0) continue;
+        on_outline = true;
         const double z2 = planeDepth(cam, n, rd.offset[f], u2, v2);
         if (std::abs(d2 - z2) <= fine) {
           ++ev.continued;
           break;
         }
       }
+      if (on_outline) ++ev.outline;
     }
   }
   stride = pixel_stride * pixel_stride;
@@ -523,6 +529,12 @@ Evaluation evaluate(const Context& ctx, const Pose& pose, Scratch& scratch,
       ev.explained + ev.violated + ev.continued + 0.5 * ev.missing + 0.5 * ev.occluded,
       0.25 * ev.predicted);
   ev.score = (agreement - 2.0 * ev.violated - ctx.continuation_weight * ev.continued) / denom;
+  // Seen along much of the outline, a surface that goes on past it is a bigger object that
+  // the model's pose merely fits into (a part sunk into a box, its face flush with the top).
+  if (ev.outline * stride >= 8) {
+    const double along = static_cast<double>(ev.continued) / ev.outline;
+    ev.score *= std::max(0.0, 1.0 - ctx.outline_weight * along);
+  }
   // The outline and creases the pose predicts must be seen as edges in the map wherever
   // nothing hides them: a part sunk into a bigger box, its top flush with the box's, explains
   // every depth it predicts but none of its edges.
@@ -806,7 +818,7 @@ bool snapToPlacement(const Context& ctx, Pose& model_in_camera) {
 }
 
 // Refinement on the depth data, then the pattern search: in the table's plane and about its
-// normal for a part snapped onto a stable placement, in all six directions otherwise.
+// normal for a part snapped onto a stable placement, in position only otherwise.
 Pose refineAndPolish(const Context& ctx, const Pose& start, Scratch& scratch, Evaluation* ev) {
   Pose pose = refinePose(ctx, start, scratch);
   const Eigen::Matrix3d to_camera = ctx.map.camera().pose.linear().transpose();
@@ -820,9 +832,11 @@ Pose refineAndPolish(const Context& ctx, const Pose& start, Scratch& scratch, Ev
       return polishPose(ctx, snapped, scratch, ev, t, r);
     }
   }
+  // Free: the surfaces fix the rotation well (point-to-plane on every face seen); what they
+  // leave loose is the slide, so only the position is searched.
   const std::vector<Eigen::Vector3d> axes = {Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(),
                                              Eigen::Vector3d::UnitZ()};
-  return polishPose(ctx, pose, scratch, ev, axes, axes);
+  return polishPose(ctx, pose, scratch, ev, axes, {});
 }
 
 bool inRegion(const Context& ctx, const Pose& model_in_camera) {

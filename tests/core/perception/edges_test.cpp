@@ -7,6 +7,7 @@
 #include <iostream>
 #include <memory>
 #include <string>
+#include <set>
 #include <vector>
 
 #include "core/common/error.hpp"
@@ -441,18 +442,23 @@ TEST(EdgesFigure1, PartAOutlineIsFound) {
     options.noise_sigma = 0.001;
     options.seed = seed;
     const std::vector<Segment3> segs = extractSegments(sim.render(camera, options));
-    int on_a = 0, on_a_jump = 0;
+    // Distinct edges of A found (an edge seen as two pieces counts once).
+    std::set<size_t> found, found_jump;
     for (const Segment3& s : segs) {
-      for (const TrueEdge& e : edges) {
+      for (size_t k = 0; k < edges.size(); ++k) {
         // Short edges (2-3 cm at 1.1 m, 1 mm noise) are off in direction by a few degrees
-        // while their end points stay within a few millimetres of the edge.
-        if (onEdge(s, e, 10 * kDeg, 0.005)) {
-          ++on_a;
-          on_a_jump += s.kind == EdgeKind::Jump;
+        // while their end points stay within a few millimetres of the edge; a chain that
+        // turns a corner onto a much shorter edge (the chamfer's end, 5 pixels) may keep up
+        // to 3 pixels (6 mm) of it.
+        if (onEdge(s, edges[k], 10 * kDeg, 0.006)) {
+          found.insert(k);
+          if (s.kind == EdgeKind::Jump) found_jump.insert(k);
           break;
         }
       }
     }
+    const int on_a = static_cast<int>(found.size());
+    const int on_a_jump = static_cast<int>(found_jump.size());
     std::cout << "[ figure 1, seed " << seed << " ] " << segs.size() << " segments, " << on_a
               << " on part A (" << on_a_jump << " jump)\n";
     // Seen from above, A (6 x 4 cm, 4.8 cm high) shows five edges of 3 cm or more: the top
