@@ -35,8 +35,14 @@ Json summaryJson(const MethodSummary& s) {
                      {"successes", b.successes},
                      {"success_rate", b.success_rate}});
   }
-  return {{"scenes", s.scenes},     {"successes", s.successes}, {"success_rate", s.success_rate},
-          {"by_band", bands},       {"median_ms", s.median_ms}, {"p90_ms", s.p90_ms}};
+  return {{"scenes", s.scenes},
+          {"successes", s.successes},
+          {"success_rate", s.success_rate},
+          {"by_band", bands},
+          {"median_ms", s.median_ms},
+          {"p90_ms", s.p90_ms},
+          {"indistinguishable_failures", s.indistinguishable},
+          {"success_or_indistinguishable_rate", s.success_or_indistinguishable_rate}};
 }
 
 Json outcomeJson(const MethodOutcome& m) {
@@ -75,6 +81,10 @@ void printTable(const LocateBenchReport& r, std::ostream& err) {
   ours << percent(r.ours.success_rate) << " (" << r.ours.successes << "/" << r.ours.scenes << ")";
   ppf << percent(r.ppf.success_rate) << " (" << r.ppf.successes << "/" << r.ppf.scenes << ")";
   err << std::setw(10) << "all" << std::setw(22) << ours.str() << ppf.str() << "\n";
+  err << "ours: " << r.ours.indistinguishable
+      << " failures render as the truth does (the map cannot tell them apart); successes plus "
+         "those: "
+      << percent(r.ours.success_or_indistinguishable_rate) << "\n";
   err << std::setw(10) << "median" << std::setw(22) << (std::to_string(r.ours.median_ms) + " ms")
       << r.ppf.median_ms << " ms\n";
   err << std::setw(10) << "p90" << std::setw(22) << (std::to_string(r.ours.p90_ms) + " ms")
@@ -141,6 +151,10 @@ Outcome runBench(const Args& args, std::ostream& err) {
               {"clutter", clutter},
               {"ours", outcomeJson(s.ours)}};
     j["ours"]["truth_score"] = s.ours.truth_score;
+    if (s.ours.view_difference >= 0) {
+      j["ours"]["view_difference_px"] = s.ours.view_difference;
+      j["ours"]["indistinguishable"] = s.ours.indistinguishable;
+    }
     if (s.ppf.ran) j["ppf"] = outcomeJson(s.ppf);
     per_scene.push_back(j);
   }

@@ -248,6 +248,40 @@ DepthMap LocateBenchGenerator::render(const BenchScene& scene) const {
   return RangeFinderSim(meshes(scene), scene.noise_sigma).render(camera_, options);
 }
 
+DepthMap LocateBenchGenerator::renderExact(const BenchScene& scene, const Pose& part_pose) const {
+  BenchScene moved = scene;
+  moved.truth = part_pose;
+  RangeSimOptions options;
+  options.noise_sigma = 0.0;
+  return RangeFinderSim(meshes(moved), 0.0).render(camera_, options);
+}
+
+int viewDifference(const DepthMap& a, const DepthMap& b, int shift, double tolerance) {
+  HANDEY_THROW_UNLESS(a.width() == b.width() && a.height() == b.height(), "", "depth",
+                      "the two depth maps differ in size");
+  const int w = a.width(), h = a.height();
+  auto count = [&](const DepthMap& x, const DepthMap& y) {
+    int n = 0;
+    for (int v = 0; v < h; ++v) {
+      for (int u = 0; u < w; ++u) {
+        const double dx = x.data()[static_cast<size_t>(v) * w + u];
+        bool matched = false;
+        for (int dv = -shift; dv <= shift && !matched; ++dv) {
+          for (int du = -shift; du <= shift && !matched; ++du) {
+            const int uu = u + du, vv = v + dv;
+            if (uu < 0 || vv < 0 || uu >= w || vv >= h) continue;
+            const double dy = y.data()[static_cast<size_t>(vv) * w + uu];
+            matched = (dx > 0.0) == (dy > 0.0) && (dx <= 0.0 || std::abs(dx - dy) <= tolerance);
+          }
+        }
+        if (!matched) ++n;
+      }
+    }
+    return n;
+  };
+  return std::max(count(a, b), count(b, a));
+}
+
 std::vector<BenchScene> LocateBenchGenerator::generate(int first, int count) const {
   std::vector<BenchScene> scenes;
   scenes.reserve(static_cast<size_t>(std::max(0, count)));
@@ -494,10 +528,13 @@ MethodSummary summarize(const std::vector<BenchSceneResult>& results,
     ++summary.scenes;
     ++band.scenes;
     if (m.success) ++summary.successes, ++band.successes;
+    if (!m.success && m.indistinguishable) ++summary.indistinguishable;
     times.push_back(m.time_ms);
   }
   auto rate = [](int ok, int n) { return n > 0 ? static_cast<double>(ok) / n : 0.0; };
   summary.success_rate = rate(summary.successes, summary.scenes);
+  summary.success_or_indistinguishable_rate =
+      rate(summary.successes + summary.indistinguishable, summary.scenes);
   for (BandSummary& band : summary.by_band) band.success_rate = rate(band.successes, band.scenes);
   if (!times.empty()) {
     std::sort(times.begin(), times.end());
@@ -563,6 +600,12 @@ LocateBenchReport runLocateBench(const Scene& base, const std::vector<BenchPart>
         ours.success = withinTolerance(result.scene.truth, located.best.model_in_world,
                                        loc.symmetries(), options, &ours.translation_error,
                                        &ours.rotation_error);
+        if (!ours.success) {
+          ours.view_difference =
+              viewDifference(generator.renderExact(result.scene, result.scene.truth),
+                             generator.renderExact(result.scene, located.best.model_in_world));
+          ours.indistinguishable = ours.view_difference <= options.indistinguishable_pixels;
+        }
       }
     } catch (const std::exception& e) {
       ours.time_ms = ms_since(start);

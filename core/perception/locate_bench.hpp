@@ -116,6 +116,8 @@ class LocateBenchGenerator {
   DepthMap render(const BenchScene& scene) const;
   /// The whole world of the scene as meshes (obstacles, part, clutter flagged).
   std::vector<SimMesh> meshes(const BenchScene& scene) const;
+  /// The noise-free depth map of the scene with the part moved to `part_pose` (world).
+  DepthMap renderExact(const BenchScene& scene, const Pose& part_pose) const;
 
   const std::vector<BenchPart>& parts() const { return parts_; }
   const std::vector<StablePlacement>& placements(int part) const { return placements_[part]; }
@@ -147,6 +149,13 @@ struct MethodOutcome {
   /// failure with truth_score above score is a search failure (the truth was never
   /// hypothesized); below, a scoring failure (a wrong pose explains the map as well).
   double truth_score = 0.0;
+  /// Ours only, for a found pose that is not a success: how many pixels of the noise-free map
+  /// with the part at the truth differ from the map with it at the found pose (the larger of
+  /// both directions; a pixel differs when no pixel within one of it in the other map agrees
+  /// within 3 mm). -1 when not measured. At most LocateBenchOptions::indistinguishable_pixels:
+  /// the map cannot tell the two poses apart (the detail that would is hidden).
+  int view_difference = -1;
+  bool indistinguishable = false;
 };
 
 struct BenchSceneResult {
@@ -169,6 +178,10 @@ struct MethodSummary {
   std::vector<BandSummary> by_band;  ///< kOcclusionBands entries
   double median_ms = 0.0;
   double p90_ms = 0.0;
+  /// Failures whose found pose renders as the truth does (MethodOutcome::indistinguishable),
+  /// and the rate of successes plus those.
+  int indistinguishable = 0;
+  double success_or_indistinguishable_rate = 0.0;
 };
 
 struct LocateBenchOptions {
@@ -180,6 +193,9 @@ struct LocateBenchOptions {
   /// Tell our localizer that the part lies on the table (LocateOptions::resting_on_support),
   /// as every generated part does; false searches free poses in the V-area.
   bool resting_on_support = true;
+  /// A wrong pose whose noise-free map differs from the truth's in at most this many pixels
+  /// (beyond a one-pixel shift) is reported as indistinguishable from it.
+  int indistinguishable_pixels = 2;
 };
 
 struct LocateBenchReport {
@@ -197,6 +213,12 @@ struct LocateBenchReport {
 /// Summary over the scenes' outcomes of one method (ours: pick = &BenchSceneResult::ours).
 MethodSummary summarize(const std::vector<BenchSceneResult>& results,
                         MethodOutcome BenchSceneResult::*pick);
+
+/// Pixels where two depth maps of the same camera disagree beyond a `shift`-pixel shift: a
+/// pixel of one counts when no pixel within `shift` of it in the other has the same validity
+/// and a depth within `tolerance` (m). The larger count of both directions. Throws InputError
+/// for maps of different sizes.
+int viewDifference(const DepthMap& a, const DepthMap& b, int shift = 1, double tolerance = 0.003);
 
 /// Success criterion: within the tolerances of the options, up to the symmetries.
 bool withinTolerance(const Pose& truth, const Pose& estimate, const std::vector<Pose>& symmetries,

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "core/collision/mesh_collision.hpp"
+#include "core/common/error.hpp"
 #include "core/geometry/symmetry.hpp"
 #include "core/perception/localizer.hpp"
 #include "core/perception/ppf_baseline.hpp"
@@ -225,6 +226,45 @@ TEST(LocateBenchPpf, FindsABoxInANoiseFreeScene) {
   EXPECT_FALSE(ppf.locate(map, &empty).found);
 }
 
+// The check that tells a wrong pose the map cannot distinguish from the truth.
+TEST(LocateBenchViewDifference, CountsPixelsBeyondAOnePixelShift) {
+  CameraModel camera;
+  camera.width = 40;
+  camera.height = 30;
+  camera.fx = camera.fy = 50.0;
+  camera.cx = 19.5;
+  camera.cy = 14.5;
+  DepthMap a(camera);
+  for (float& z : a.data()) z = 1.0f;
+  // A 6 x 4 block 5 cm nearer.
+  auto block = [&](int u0, int v0) {
+    DepthMap m = a;
+    for (int v = v0; v < v0 + 4; ++v)
+      for (int u = u0; u < u0 + 6; ++u) m.data()[v * camera.width + u] = 0.95f;
+    return m;
+  };
+  const DepthMap b = block(10, 10);
+  EXPECT_EQ(viewDifference(b, b), 0);
+  EXPECT_EQ(viewDifference(b, block(11, 10)), 0) << "one pixel of shift is tolerated";
+  EXPECT_EQ(viewDifference(b, block(11, 10), 0), 8) << "without the shift, a column each side";
+  // Three pixels of shift: two columns of the block (8) and, where the other block now is,
+  // the 2 x 2 of background whose neighbours are all block (4).
+  EXPECT_EQ(viewDifference(b, block(13, 10)), 12);
+  EXPECT_EQ(viewDifference(a, b), 24);  // the whole block has no match in a
+  // Depth within the tolerance agrees; a missing return agrees only with a missing return.
+  DepthMap c = b;
+  c.data()[0] = 1.002f;
+  EXPECT_EQ(viewDifference(b, c), 0);
+  c.data()[0] = 0.0f;
+  c.data()[1] = 0.0f;
+  c.data()[camera.width] = 0.0f;
+  c.data()[camera.width + 1] = 0.0f;
+  EXPECT_EQ(viewDifference(b, c), 4);  // the 2 x 2 without return has no match in b
+  CameraModel other = camera;
+  other.width = 20;
+  EXPECT_THROW(viewDifference(b, DepthMap(other)), InputError);
+}
+
 TEST(LocateBenchCli, PrintsJsonWithTheKeys) {
   const test::CliResult r = test::runCli("bench locate --scene " +
                                          test::modelPath("scenes/figure1.scene.json") +
@@ -232,7 +272,8 @@ TEST(LocateBenchCli, PrintsJsonWithTheKeys) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j.at("scenes"), 3);
-  for (const char* key : {"success_rate", "by_band", "median_ms", "p90_ms"}) {
+  for (const char* key : {"success_rate", "by_band", "median_ms", "p90_ms",
+                          "indistinguishable_failures", "success_or_indistinguishable_rate"}) {
     EXPECT_TRUE(j.at("ours").contains(key)) << key;
     EXPECT_TRUE(j.at("ppf").contains(key)) << key;
   }
