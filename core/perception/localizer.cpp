@@ -1135,7 +1135,7 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
                      [](const Scored& x, const Scored& y) { return x.ev.score > y.ev.score; });
   }
   // Refine the most promising and score them again.
-  const int n_refine = std::min<int>(8, static_cast<int>(scored.size()));
+  const int n_refine = std::min<int>(12, static_cast<int>(scored.size()));
   for (int k = 0; k < n_refine; ++k) {
     if (!options.refine) break;
     Evaluation ev;
