@@ -1135,7 +1135,7 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
                      [](const Scored& x, const Scored& y) { return x.ev.score > y.ev.score; });
   }
   // Refine the most promising and score them again.
-  const int n_refine = std::min<int>(12, static_cast<int>(scored.size()));
+  int n_refine = std::min<int>(12, static_cast<int>(scored.size()));
   for (int k = 0; k < n_refine; ++k) {
     if (!options.refine) break;
     Evaluation ev;
@@ -1151,6 +1151,35 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
   // The refined few, best first.
   std::stable_sort(scored.begin(), scored.begin() + n_refine,
                    [](const Scored& x, const Scored& y) { return x.ev.score > y.ev.score; });
+  // The half-turn twins of the best, refined and polished as it was: a twin scored as it comes
+  // (a millimetre off) loses to a polished pose even where it explains the details better.
+  if (options.refine && n_refine > 0) {
+    std::vector<Scored> twins;
+    for (const Pose& flip : model.flips) {
+      const Pose start = scored.front().pose * flip;
+      if (!inRegion(ctx, start) || !aboveSupport(ctx, *model_, start)) continue;
+      Evaluation ev;
+      const Pose refined = refineAndPolish(ctx, start, zbuf, &ev);
+      if (!inRegion(ctx, refined) || !aboveSupport(ctx, *model_, refined)) continue;
+      bool dup = false;
+      for (int k = 0; k < n_refine && !dup; ++k) {
+        const PoseError err = symmetricPoseError(scored[k].pose, refined, symmetries_);
+        dup = err.translation < 0.002 && err.rotation < 0.02;
+      }
+      for (const Scored& t : twins) {
+        const PoseError err = symmetricPoseError(t.pose, refined, symmetries_);
+        dup = dup || (err.translation < 0.002 && err.rotation < 0.02);
+      }
+      if (dup) continue;
+      Scored t{refined, ev, {}};
+      edgeSupport(ctx, refined, &t.matches);
+      twins.push_back(std::move(t));
+    }
+    scored.insert(scored.begin() + n_refine, twins.begin(), twins.end());
+    n_refine += static_cast<int>(twins.size());
+    std::stable_sort(scored.begin(), scored.begin() + n_refine,
+                     [](const Scored& x, const Scored& y) { return x.ev.score > y.ev.score; });
+  }
   report.time_verify_ms = msSince(t_verify);
 
   auto toHypothesis = [&](const Scored& s) {
