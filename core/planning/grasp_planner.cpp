@@ -1,0 +1,607 @@
+#include "core/planning/grasp_planner.hpp"
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <memory>
+#include <sstream>
+
+#include "core/collision/mesh_collision.hpp"
+#include "core/collision/obb_internal.hpp"
+#include "core/common/error.hpp"
+#include "core/robot/gripper.hpp"
+
+namespace handey {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+// Faces whose normals are this close to opposite count as parallel: face normals come from
+// grouping triangles within kCoplanarAngle, so a few times that covers rounded mesh files.
+constexpr double kParallelAngle = 3.0 * kCoplanarAngle;
+// The fingers are shrunk by this much on their inner side so that pads resting on the faces
+// do not count as collisions (metres).
+constexpr double kPadClearance = 0.0005;
+// Samples per coarse window of the grasping range: a window is decided at once when an
+// inflated gripper is free at its centre or a shrunk one collides there, else split.
+constexpr int kWindow = 9;
+constexpr int kBoxCount = 4;
+
+std::string number(double value) {
+  std::ostringstream out;
+  out.precision(6);
+  out << value;
+  return out.str();
+}
+
+using Vec2 = Eigen::Vector2d;
+
+double cross2(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
+
+// Orientation of c relative to the line a->b: +1 left, -1 right, 0 on it.
+int orientation(const Vec2& a, const Vec2& b, const Vec2& c) {
+  const double value = cross2(b - a, c - a);
+  if (value > 0.0) return 1;
+  if (value < 0.0) return -1;
+  return 0;
+}
+
+bool onSegment(const Vec2& a, const Vec2& b, const Vec2& p) {
+  return std::min(a.x(), b.x()) <= p.x() && p.x() <= std::max(a.x(), b.x()) &&
+         std::min(a.y(), b.y()) <= p.y() && p.y() <= std::max(a.y(), b.y());
+}
+
+// Closed segments [a, b] and [c, d] share a point (touching counts).
+bool segmentsIntersect(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d) {
+  const int o1 = orientation(a, b, c), o2 = orientation(a, b, d);
+  const int o3 = orientation(c, d, a), o4 = orientation(c, d, b);
+  if (o1 != o2 && o3 != o4) return true;
+  if (o1 == 0 && onSegment(a, b, c)) return true;
+  if (o2 == 0 && onSegment(a, b, d)) return true;
+  if (o3 == 0 && onSegment(c, d, a)) return true;
+  if (o4 == 0 && onSegment(c, d, b)) return true;
+  return false;
+}
+
+// Point inside (or on) a convex counter-clockwise quadrilateral.
+bool inConvexQuad(const std::array<Vec2, 4>& quad, const Vec2& p) {
+  for (int i = 0; i < 4; ++i) {
+    if (orientation(quad[static_cast<size_t>(i)], quad[static_cast<size_t>((i + 1) % 4)], p) < 0) {
+      return false;
+    }
+  }
+  return true;
+}
+
+// Even-odd rule over every loop: inside the outer boundary and outside every hole.
+bool inPolygon(const std::vector<std::vector<Vec2>>& loops, const Vec2& p) {
+  bool inside = false;
+  for (const auto& loop : loops) {
+    const size_t n = loop.size();
+    for (size_t i = 0, j = n - 1; i < n; j = i++) {
+      const Vec2& a = loop[i];
+      const Vec2& b = loop[j];
+      if ((a.y() > p.y()) != (b.y() > p.y())) {
+        const double x = a.x() + (p.y() - a.y()) * (b.x() - a.x()) / (b.y() - a.y());
+        if (p.x() < x) inside = !inside;
+      }
+    }
+  }
+  return inside;
+}
+
+// A face outline in 2-D coordinates of its plane.
+struct FacePlane {
+  Eigen::Vector3d u, v;  // in-plane axes
+  std::vector<std::vector<Vec2>> loops;
+  double beyond = 0.0;  // how far the part's vertices reach outside this face's plane
+};
+
+// The quad lies within the polygon: no boundary segment touches it and its centre is inside
+// (so the whole quad is on one side of the boundary, the inner one). Exact on the given
+// coordinates; the caller shrinks the quad by the model tolerance.
+bool quadInPolygon(const std::vector<std::vector<Vec2>>& loops, const std::array<Vec2, 4>& quad) {
+  for (const auto& loop : loops) {
+    const size_t n = loop.size();
+    for (size_t i = 0, j = n - 1; i < n; j = i++) {
+      if (inConvexQuad(quad, loop[i])) return false;
+      for (int k = 0; k < 4; ++k) {
+        if (segmentsIntersect(loop[j], loop[i], quad[static_cast<size_t>(k)],
+                              quad[static_cast<size_t>((k + 1) % 4)])) {
+          return false;
+        }
+      }
+    }
+  }
+  const Vec2 centre = 0.25 * (quad[0] + quad[1] + quad[2] + quad[3]);
+  return inPolygon(loops, centre);
+}
+
+std::vector<FacePlane> facePlanes(const Polyhedron& part) {
+  std::vector<FacePlane> planes;
+  planes.reserve(part.faces().size());
+  for (const Face& face : part.faces()) {
+    FacePlane plane;
+    const Eigen::Vector3d& n = face.normal;
+    plane.u = n.unitOrthogonal();
+    plane.v = n.cross(plane.u);
+    for (const Loop& loop : face.outline) {
+      std::vector<Vec2> flat;
+      flat.reserve(loop.size());
+      for (const Eigen::Vector3d& p : loop) flat.emplace_back(plane.u.dot(p), plane.v.dot(p));
+      plane.loops.push_back(std::move(flat));
+    }
+    double beyond = -std::numeric_limits<double>::infinity();
+    for (const Eigen::Vector3d& p : part.vertices())
+      beyond = std::max(beyond, n.dot(p) - face.offset);
+    plane.beyond = beyond;
+    planes.push_back(std::move(plane));
+  }
+  return planes;
+}
+
+// A body the gripper is tested against, with a box around it for a cheap first test.
+struct GraspBody {
+  std::string name;
+  std::unique_ptr<CollisionMesh> mesh;
+  Pose pose;
+  Obb box;  // in the world
+  bool is_part = false;
+};
+
+Obb worldObb(const Polyhedron& shape, const Pose& pose) {
+  std::vector<Eigen::Vector3d> points;
+  points.reserve(shape.vertices().size());
+  for (const Eigen::Vector3d& p : shape.vertices()) points.push_back(pose * p);
+  return fitObb(points);
+}
+
+// One gripper box at the grasp's opening.
+struct GripperPiece {
+  Pose pose_in_g;  // centre of the box in G
+  Eigen::Vector3d size;
+  std::unique_ptr<CollisionMesh> exact;
+};
+
+// The boxes grown and shrunk for one window size (null where shrinking leaves nothing).
+struct MarginSet {
+  std::array<std::unique_ptr<CollisionMesh>, 4> inflated, shrunk;
+  std::array<Eigen::Vector3d, 4> inflated_size, shrunk_size;
+};
+
+enum class Level { Exact, Inflated, Shrunk };
+
+class RangeSampler {
+ public:
+  RangeSampler(const GraspRequest& request, const Gripper& gripper, std::vector<GraspBody>* bodies)
+      : request_(request), gripper_(gripper), bodies_(*bodies) {
+    count_ = std::max(1, static_cast<int>(std::ceil(2.0 * kPi / request.range_step - 1e-9)));
+    clearance_ = std::min(kPadClearance, 0.5 * gripper.spec().finger.y());
+  }
+
+  int count() const { return count_; }
+  double thetaAt(int k) const { return -kPi + k * request_.range_step; }
+
+  // Free samples of the grasp's range; `hits` (if given) counts, per body, the samples it
+  // blocks (every body is then tested at every blocked sample).
+  std::vector<char> sample(const Grasp& grasp, const std::vector<FacePlane>& planes,
+                           std::map<std::string, int>* hits) {
+    prepareBoxes(grasp, planes);
+    std::vector<char> free(static_cast<size_t>(count_), 0);
+    for (int start = 0; start < count_; start += kWindow) {
+      decide(grasp, start, std::min(count_, start + kWindow), &free, hits);
+    }
+    return free;
+  }
+
+ private:
+  // Decides samples [start, end): a gripper grown by the sweep of the window is free at its
+  // centre (all free), or one shrunk by it collides there (all blocked), or the centre is
+  // tested alone and the halves on either side are decided the same way.
+  void decide(const Grasp& grasp, int start, int end, std::vector<char>* free,
+              std::map<std::string, int>* hits) {
+    if (start >= end) return;
+    const int centre = (start + end - 1) / 2;
+    if (end - start > 2) {
+      current_ = &margins(centre - start, end - 1 - centre);
+      if (!collides(grasp, thetaAt(centre), Level::Inflated, nullptr)) {
+        for (int k = start; k < end; ++k) (*free)[static_cast<size_t>(k)] = 1;
+        return;
+      }
+      std::map<std::string, int> blocked;
+      if (collides(grasp, thetaAt(centre), Level::Shrunk, hits != nullptr ? &blocked : nullptr)) {
+        for (const auto& [name, n] : blocked) (*hits)[name] += n * (end - start);
+        return;
+      }
+    }
+    std::map<std::string, int> blocked;
+    if (!collides(grasp, thetaAt(centre), Level::Exact, hits != nullptr ? &blocked : nullptr)) {
+      (*free)[static_cast<size_t>(centre)] = 1;
+    }
+    for (const auto& [name, n] : blocked) (*hits)[name] += n;
+    decide(grasp, start, centre, free, hits);
+    decide(grasp, centre + 1, end, free, hits);
+  }
+
+  void prepareBoxes(const Grasp& grasp, const std::vector<FacePlane>& planes) {
+    const double opening = grasp.width;
+    skip_part_[static_cast<size_t>(Gripper::kForceSensor)] = false;
+    skip_part_[static_cast<size_t>(Gripper::kCrossPiece)] = false;
+    // +y of G is the axis, so the left finger rests on the opposite face. A finger cannot
+    // touch the part at any rotation when the part stays behind the face it rests on.
+    skip_part_[static_cast<size_t>(Gripper::kFingerLeft)] =
+        planes[static_cast<size_t>(grasp.opposite_face)].beyond < 0.5 * clearance_;
+    skip_part_[static_cast<size_t>(Gripper::kFingerRight)] =
+        planes[static_cast<size_t>(grasp.face)].beyond < 0.5 * clearance_;
+    for (int i = 0; i < kBoxCount; ++i) {
+      GripperPiece& box = boxes_[static_cast<size_t>(i)];
+      box.pose_in_g = gripper_.boxPose(i, opening);
+      box.size = gripper_.boxSize(i);
+      if (i == Gripper::kFingerLeft || i == Gripper::kFingerRight) {
+        const double side = i == Gripper::kFingerLeft ? 1.0 : -1.0;
+        box.size.y() -= clearance_;
+        box.pose_in_g.translation().y() += side * 0.5 * clearance_;
+      }
+      // Sizes do not depend on the opening, so the meshes are built once.
+      if (!box.exact) {
+        box.exact = std::make_unique<CollisionMesh>(
+            std::make_shared<const Polyhedron>(Polyhedron::box(box.size)));
+      }
+    }
+  }
+
+  // Boxes grown and shrunk for a window reaching `before` samples below its centre and
+  // `after` above: rotation about the y axis through the grip point moves a point at
+  // distance r from it by at most 2 r sin(angle / 2), within the x-z plane of G. Only x and z
+  // of G matter for r, and they do not depend on the opening, so each set is built once.
+  const MarginSet& margins(int before, int after) {
+    const int steps = std::max(before, after);
+    auto found = margin_sets_.find(steps);
+    if (found != margin_sets_.end()) return found->second;
+    MarginSet& set = margin_sets_[steps];
+    const double half_angle = steps * request_.range_step;
+    const double grip_z = gripper_.gripPoint().translation().z();
+    for (size_t i = 0; i < boxes_.size(); ++i) {
+      const GripperPiece& box = boxes_[i];
+      double r_max = 0.0;
+      for (int sx = -1; sx <= 1; sx += 2) {
+        for (int sz = -1; sz <= 1; sz += 2) {
+          const double x = box.pose_in_g.translation().x() + sx * 0.5 * box.size.x();
+          const double z = box.pose_in_g.translation().z() + sz * 0.5 * box.size.z() - grip_z;
+          r_max = std::max(r_max, std::hypot(x, z));
+        }
+      }
+      const double margin = 2.0 * r_max * std::sin(0.5 * half_angle) * (1.0 + 1e-9) + 1e-12;
+      const Eigen::Vector3d grow(2.0 * margin, 0.0, 2.0 * margin);
+      set.inflated_size[i] = box.size + grow;
+      set.inflated[i] = std::make_unique<CollisionMesh>(
+          std::make_shared<const Polyhedron>(Polyhedron::box(set.inflated_size[i])));
+      set.shrunk_size[i] = box.size - grow;
+      if ((set.shrunk_size[i].array() > 0.0).all()) {
+        set.shrunk[i] = std::make_unique<CollisionMesh>(
+            std::make_shared<const Polyhedron>(Polyhedron::box(set.shrunk_size[i])));
+      }
+    }
+    return set;
+  }
+
+  // Whether the gripper at theta touches any body; `blocked` (if given) gets 1 for each
+  // body it touches (all bodies tested), otherwise the first contact answers.
+  bool collides(const Grasp& grasp, double theta, Level level,
+                std::map<std::string, int>* blocked) {
+    const Pose g_world = request_.part_pose * grasp.gripperPose(theta, gripper_.spec());
+    bool any = false;
+    for (const GraspBody& body : bodies_) {
+      for (size_t i = 0; i < boxes_.size(); ++i) {
+        if (body.is_part && skip_part_[i]) continue;
+        const GripperPiece& box = boxes_[i];
+        const CollisionMesh* mesh = box.exact.get();
+        Eigen::Vector3d size = box.size;
+        if (level == Level::Inflated) {
+          mesh = current_->inflated[i].get();
+          size = current_->inflated_size[i];
+        } else if (level == Level::Shrunk) {
+          mesh = current_->shrunk[i].get();
+          size = current_->shrunk_size[i];
+        }
+        if (mesh == nullptr) continue;
+        const Pose box_world = g_world * box.pose_in_g;
+        const Obb obb{box_world.linear(), box_world.translation(), 0.5 * size};
+        if (obbDisjoint(obb, body.box)) continue;
+        if (mesh->collides(box_world, *body.mesh, body.pose)) {
+          any = true;
+          if (blocked == nullptr) return true;
+          (*blocked)[body.name] = 1;
+          break;
+        }
+      }
+    }
+    return any;
+  }
+
+  const GraspRequest& request_;
+  const Gripper& gripper_;
+  std::vector<GraspBody>& bodies_;
+  int count_ = 0;
+  double clearance_ = 0.0;
+  std::array<GripperPiece, kBoxCount> boxes_;
+  std::array<bool, kBoxCount> skip_part_{};
+  std::map<int, MarginSet> margin_sets_;
+  const MarginSet* current_ = nullptr;
+};
+
+std::vector<AngleInterval> intervalsOf(const std::vector<char>& free, double step) {
+  const int n = static_cast<int>(free.size());
+  std::vector<AngleInterval> out;
+  if (std::all_of(free.begin(), free.end(), [](char f) { return f != 0; })) {
+    out.push_back({-kPi, kPi});
+    return out;
+  }
+  for (int k = 0; k < n;) {
+    if (!free[static_cast<size_t>(k)]) {
+      ++k;
+      continue;
+    }
+    int end = k;
+    while (end + 1 < n && free[static_cast<size_t>(end + 1)]) ++end;
+    out.push_back({-kPi + k * step, -kPi + end * step});
+    k = end + 1;
+  }
+  // A run through theta = pi continues the one starting at -pi.
+  if (out.size() >= 2 && free.front() && free.back()) {
+    out.front().lo = out.back().lo;
+    out.front().hi += 2.0 * kPi;
+    out.pop_back();
+    std::rotate(out.begin(), out.end() - 1, out.end());
+  }
+  return out;
+}
+
+void validate(const GraspRequest& request) {
+  HANDEY_THROW_UNLESS(request.part != nullptr, "", "part", "no part given to the grasp planner");
+  request.part->requireClosed("part");
+  HANDEY_THROW_UNLESS(!request.part->faces().empty(), request.part->source(), "part",
+                      "the part has no faces");
+  HANDEY_THROW_UNLESS(isFinite(request.part_pose), request.part->source(), "part_pose",
+                      "pose of the part is not finite");
+  HANDEY_THROW_UNLESS(
+      std::isfinite(request.gripper.opening_max) && request.gripper.opening_max > 0.0, "",
+      "gripper.opening",
+      "opening_max must be positive, got " + number(request.gripper.opening_max));
+  HANDEY_THROW_UNLESS(std::isfinite(request.edge_offset), "", "edge_offset",
+                      "must be finite, got " + number(request.edge_offset));
+  HANDEY_THROW_UNLESS(
+      std::isfinite(request.range_step) && request.range_step > 0.0 && request.range_step <= kPi,
+      "", "range_step", "must lie in (0, pi], got " + number(request.range_step));
+  for (size_t i = 0; i < request.obstacles.size(); ++i) {
+    const GraspObstacle& obstacle = request.obstacles[i];
+    const std::string field = "obstacles[" + std::to_string(i) + "]";
+    HANDEY_THROW_UNLESS(obstacle.shape != nullptr, "", field,
+                        "obstacle '" + obstacle.name + "' has no shape");
+    HANDEY_THROW_UNLESS(isFinite(obstacle.pose), "", field + ".pose",
+                        "pose of obstacle '" + obstacle.name + "' is not finite");
+  }
+}
+
+}  // namespace
+
+const char* toString(GraspRejection reason) {
+  switch (reason) {
+    case GraspRejection::None:
+      return "";
+    case GraspRejection::NoOppositeFace:
+      return "no opposite face";
+    case GraspRejection::NoMutualVisibility:
+      return "no mutual visibility";
+    case GraspRejection::TooWide:
+      return "too wide";
+    case GraspRejection::TooNarrow:
+      return "too narrow";
+    case GraspRejection::RangeEmpty:
+      return "range empty";
+    case GraspRejection::NoIk:
+      return "no IK";
+  }
+  return "";
+}
+
+bool AngleInterval::contains(double theta) const {
+  double t = std::remainder(theta, 2.0 * kPi);  // in [-pi, pi]
+  if (t >= lo && t <= hi) return true;
+  t += 2.0 * kPi;
+  return t >= lo && t <= hi;
+}
+
+Pose Grasp::gripperPose(double theta_about_axis, const GripperSpec& gripper) const {
+  const Eigen::Vector3d y = axis;
+  const Eigen::Vector3d z =
+      std::cos(theta_about_axis) * approach + std::sin(theta_about_axis) * y.cross(approach);
+  Pose pose = Pose::Identity();
+  pose.linear().col(0) = y.cross(z);
+  pose.linear().col(1) = y;
+  pose.linear().col(2) = z;
+  const double grip_z =
+      gripper.force_sensor.z() + gripper.cross_piece.z() + gripper.finger.z() - gripper.grip_depth;
+  const Eigen::Vector3d centre = point + 0.5 * width * axis;
+  pose.translation() = centre - grip_z * z;
+  return pose;
+}
+
+double Grasp::rangeSize() const {
+  double total = 0.0;
+  for (const AngleInterval& interval : range) total += interval.hi - interval.lo;
+  return total;
+}
+
+GraspReport planGrasps(const GraspRequest& request) {
+  const auto t0 = std::chrono::steady_clock::now();
+  validate(request);
+  const Gripper gripper(request.gripper);
+  const GripperSpec& spec = gripper.spec();
+  const Polyhedron& part = *request.part;
+  const double tolerance = 1e-6 * part.bounds().diagonal().norm() + 1e-12;
+  const double offset = request.edge_offset > 0.0 ? request.edge_offset : 0.6 * spec.grip_depth;
+  const double pad_half_width = std::max(0.5 * spec.finger.x() - tolerance, 0.0);
+  const double pad_half_depth = std::max(0.5 * spec.grip_depth - tolerance, 0.0);
+  const std::vector<FacePlane> planes = facePlanes(part);
+  const double cos_parallel = std::cos(kParallelAngle);
+
+  std::vector<GraspBody> bodies;
+  bodies.push_back({request.part_name, std::make_unique<CollisionMesh>(request.part),
+                    request.part_pose, worldObb(part, request.part_pose), true});
+  for (const GraspObstacle& obstacle : request.obstacles) {
+    bodies.push_back({obstacle.name, std::make_unique<CollisionMesh>(obstacle.shape), obstacle.pose,
+                      worldObb(*obstacle.shape, obstacle.pose), false});
+  }
+  RangeSampler sampler(request, gripper, &bodies);
+
+  std::vector<Grasp> valid;
+  std::vector<Grasp> rejected;
+  for (const Edge& edge : part.edges()) {
+    if (!edge.convex || edge.length() <= tolerance) continue;
+    const Eigen::Vector3d along = (edge.p1 - edge.p0).normalized();
+    for (const int face_index : {edge.face_a, edge.face_b}) {
+      const Face& face = part.faces()[static_cast<size_t>(face_index)];
+      const Eigen::Vector3d& n = face.normal;
+      Grasp grasp;
+      grasp.edge = edge.index;
+      grasp.face = face_index;
+      grasp.axis = -n;
+      // face_a lies to the left of p0->p1 seen from outside it; face_b to the right.
+      grasp.approach = (face_index == edge.face_a ? n.cross(along) : along.cross(n)).normalized();
+      grasp.point = 0.5 * (edge.p0 + edge.p1) + offset * grasp.approach;
+      const auto reject = [&](GraspRejection reason, std::string detail) {
+        grasp.reason = reason;
+        grasp.detail = std::move(detail);
+        rejected.push_back(grasp);
+      };
+
+      // The pad: the finger's width across the approach, the grip depth along it.
+      const Eigen::Vector3d across = n.cross(grasp.approach);
+      std::array<Eigen::Vector3d, 4> pad;
+      const double sx[4] = {-1, 1, 1, -1}, sz[4] = {-1, -1, 1, 1};
+      for (size_t k = 0; k < 4; ++k) {
+        pad[k] =
+            grasp.point + sx[k] * pad_half_depth * grasp.approach + sz[k] * pad_half_width * across;
+      }
+      const auto padIn = [&](int index, const std::array<Eigen::Vector3d, 4>& corners) {
+        const FacePlane& plane = planes[static_cast<size_t>(index)];
+        std::array<Vec2, 4> quad;
+        for (size_t k = 0; k < 4; ++k) {
+          quad[k] = Vec2(plane.u.dot(corners[k]), plane.v.dot(corners[k]));
+        }
+        // The corners turn counter-clockwise about n; seen about the opposite normal they
+        // run clockwise, and inConvexQuad wants counter-clockwise.
+        if (cross2(quad[1] - quad[0], quad[2] - quad[1]) < 0.0)
+          std::reverse(quad.begin(), quad.end());
+        return quadInPolygon(plane.loops, quad);
+      };
+
+      // Opposite faces: antiparallel, behind this face, nearest first.
+      std::vector<std::pair<double, int>> opposite;
+      for (const Face& other : part.faces()) {
+        const double cosine = other.normal.dot(n);
+        if (cosine > -cos_parallel) continue;
+        const double depth = (other.normal.dot(grasp.point) - other.offset) / cosine;
+        if (depth > tolerance) opposite.emplace_back(depth, other.index);
+      }
+      std::sort(opposite.begin(), opposite.end());
+      if (opposite.empty()) {
+        reject(GraspRejection::NoOppositeFace,
+               "no face antiparallel to face " + std::to_string(face_index));
+        continue;
+      }
+      if (!padIn(face_index, pad)) {
+        reject(GraspRejection::NoMutualVisibility,
+               "the finger pad leaves face " + std::to_string(face_index));
+        continue;
+      }
+      int found = -1;
+      for (const auto& [depth, index] : opposite) {
+        const Face& other = part.faces()[static_cast<size_t>(index)];
+        std::array<Eigen::Vector3d, 4> projected;
+        const double cosine = other.normal.dot(n);
+        for (size_t k = 0; k < 4; ++k) {
+          projected[k] = pad[k] - ((other.normal.dot(pad[k]) - other.offset) / cosine) * n;
+        }
+        if (padIn(index, projected)) {
+          found = index;
+          grasp.width = depth;
+          break;
+        }
+      }
+      if (found < 0) {
+        reject(GraspRejection::NoMutualVisibility,
+               "the finger pad projected along the normal fits in no opposite face");
+        continue;
+      }
+      grasp.opposite_face = found;
+      if (grasp.width > spec.opening_max) {
+        reject(GraspRejection::TooWide,
+               "width " + number(grasp.width) + " > opening_max " + number(spec.opening_max));
+        continue;
+      }
+      if (grasp.width < spec.opening_min) {
+        reject(GraspRejection::TooNarrow,
+               "width " + number(grasp.width) + " < opening_min " + number(spec.opening_min));
+        continue;
+      }
+
+      std::map<std::string, int> hits;
+      const std::vector<char> free = sampler.sample(grasp, planes, &hits);
+      grasp.range = intervalsOf(free, request.range_step);
+      if (grasp.range.empty()) {
+        std::string worst;
+        int most = -1;
+        for (const auto& [name, n_hits] : hits) {
+          if (n_hits > most) {
+            most = n_hits;
+            worst = name;
+          }
+        }
+        reject(GraspRejection::RangeEmpty, worst);
+        continue;
+      }
+
+      // Most downward approach first; the first reachable one is the grasp's rotation.
+      std::vector<std::pair<double, int>> order;
+      for (int k = 0; k < sampler.count(); ++k) {
+        if (!free[static_cast<size_t>(k)]) continue;
+        const Pose g_world = request.part_pose * grasp.gripperPose(sampler.thetaAt(k), spec);
+        order.emplace_back(g_world.linear().col(2).z(), k);
+      }
+      std::sort(order.begin(), order.end());
+      bool reached = false;
+      for (const auto& [z, k] : order) {
+        const double theta = sampler.thetaAt(k);
+        if (!request.reachable ||
+            request.reachable(request.part_pose * grasp.gripperPose(theta, spec))) {
+          grasp.theta = theta;
+          grasp.approach_z = z;
+          reached = true;
+          break;
+        }
+      }
+      if (!reached) {
+        reject(GraspRejection::NoIk, "no rotation of the grasping range is reachable");
+        continue;
+      }
+      grasp.valid = true;
+      valid.push_back(grasp);
+    }
+  }
+
+  std::stable_sort(valid.begin(), valid.end(),
+                   [](const Grasp& a, const Grasp& b) { return a.approach_z < b.approach_z; });
+  GraspReport report;
+  report.valid_count = static_cast<int>(valid.size());
+  report.grasps = std::move(valid);
+  report.grasps.insert(report.grasps.end(), rejected.begin(), rejected.end());
+  report.time_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return report;
+}
+
+}  // namespace handey

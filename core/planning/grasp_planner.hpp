@@ -1,0 +1,105 @@
+#pragma once
+// The parallel-jaw grasp planner (paper section 4.6.1): two candidate grasps per locally convex
+// edge of a part, each checked for an opposite parallel face with mutual visibility, a
+// non-empty grasping range (rotations about the grasp axis free of collision) and reachability.
+
+#include <Eigen/Core>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "core/geometry/polyhedron.hpp"
+#include "core/geometry/pose.hpp"
+#include "core/world/scene.hpp"
+
+namespace handey {
+
+/// A body the gripper must not touch while grasping (the table, other parts, back-projected
+/// bodies of the assembly).
+struct GraspObstacle {
+  std::string name;
+  PolyhedronPtr shape;
+  Pose pose = Pose::Identity();  ///< in the world
+};
+
+struct GraspRequest {
+  PolyhedronPtr part;                 ///< must be closed
+  std::string part_name = "part";     ///< names the part in rejection details
+  Pose part_pose = Pose::Identity();  ///< in the world
+  GripperSpec gripper;
+  /// Distance of the grasping point from its edge, along the face. Zero or negative: the
+  /// default, 0.6 x gripper.grip_depth, which keeps the finger pad (grip_depth long, centred
+  /// on the grasping point) clear of the edge by a tenth of the grip depth.
+  double edge_offset = 0.0;
+  double range_step = 2.0 * 3.14159265358979323846 / 180.0;  ///< sampling of the range (rad)
+  std::vector<GraspObstacle> obstacles;
+  /// Optional inverse-kinematics test of a pose of the gripper frame G in the world; empty:
+  /// every pose counts as reachable.
+  std::function<bool(const Pose& gripper_in_world)> reachable;
+};
+
+enum class GraspRejection {
+  None,                ///< valid
+  NoOppositeFace,      ///< no face of the part is parallel to this one and facing away from it
+  NoMutualVisibility,  ///< the finger pad does not fit inside this face and an opposite one
+  TooWide,             ///< the faces are farther apart than the gripper opens
+  TooNarrow,           ///< the faces are closer than the gripper's smallest opening
+  RangeEmpty,          ///< every rotation about the axis collides (detail: the body hit most)
+  NoIk,                ///< no rotation of the grasping range is reachable
+};
+
+/// "no opposite face", "no mutual visibility", "too wide", "too narrow", "range empty",
+/// "no IK", "" for None.
+const char* toString(GraspRejection reason);
+
+/// An angular interval [lo, hi] of rotations about the grasp axis (rad). lo is in [-pi, pi);
+/// an interval that wraps past pi has hi > pi. Both ends are free samples.
+struct AngleInterval {
+  double lo = 0.0;
+  double hi = 0.0;
+  bool contains(double theta) const;
+};
+
+/// One candidate grasp, in the part's frame.
+struct Grasp {
+  int edge = -1;
+  int face = -1;                                    ///< the face the grasping point lies on
+  int opposite_face = -1;                           ///< -1 when none was found
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();  ///< grasping point, on `face`
+  Eigen::Vector3d axis = Eigen::Vector3d::Zero();   ///< closing direction: minus face normal
+  /// Unit, along the face, perpendicular to the edge, from the edge into the face: the
+  /// direction the gripper moves in at theta = 0.
+  Eigen::Vector3d approach = Eigen::Vector3d::Zero();
+  double width = 0.0;                ///< distance between the face and the opposite face
+  std::vector<AngleInterval> range;  ///< grasping range (rad about `axis`)
+  /// The rotation chosen in the range: the most downward approach in the world that is
+  /// reachable. Meaningful when valid.
+  double theta = 0.0;
+  /// World z component of the approach at `theta`: -1 is straight down (the best).
+  double approach_z = 0.0;
+  bool valid = false;
+  GraspRejection reason = GraspRejection::None;
+  std::string detail;  ///< e.g. the body that empties the range, the widths compared
+
+  /// Pose of the gripper frame G (z = approach rotated by theta about `axis`, y = `axis`) in
+  /// the part's frame, with the gripper's grip point midway between the two faces under
+  /// `point`.
+  Pose gripperPose(double theta_about_axis, const GripperSpec& gripper) const;
+  /// Total angle of the range (rad).
+  double rangeSize() const;
+};
+
+struct GraspReport {
+  /// All candidates: the valid ones first, sorted by approach_z (most downward first), then
+  /// the rejected ones in edge order.
+  std::vector<Grasp> grasps;
+  int valid_count = 0;
+  double time_ms = 0.0;
+};
+
+/// Plans every candidate grasp of the request. Throws InputError for a part that is missing
+/// or not closed, a bad gripper spec (e.g. opening_max <= 0), a non-finite pose, an obstacle
+/// without a shape, or a non-positive or non-finite range_step.
+GraspReport planGrasps(const GraspRequest& request);
+
+}  // namespace handey
