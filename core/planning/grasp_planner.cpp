@@ -401,6 +401,8 @@ const char* toString(GraspRejection reason) {
       return "too narrow";
     case GraspRejection::RangeEmpty:
       return "range empty";
+    case GraspRejection::BlocksAssembly:
+      return "blocks the assembly";
     case GraspRejection::NoIk:
       return "no IK";
   }
@@ -456,6 +458,19 @@ GraspReport planGrasps(const GraspRequest& request) {
                       worldObb(*obstacle.shape, obstacle.pose), false});
   }
   RangeSampler sampler(request, gripper, &bodies);
+  // Without the bodies of the final assembly: a grasp free among the rest but not among them
+  // is one that blocks the assembly.
+  std::vector<GraspBody> plain_bodies;
+  bool has_assembly = false;
+  plain_bodies.push_back({request.part_name, std::make_unique<CollisionMesh>(request.part),
+                          request.part_pose, worldObb(part, request.part_pose), true});
+  for (const GraspObstacle& obstacle : request.obstacles) {
+    has_assembly |= obstacle.assembly;
+    if (obstacle.assembly) continue;
+    plain_bodies.push_back({obstacle.name, std::make_unique<CollisionMesh>(obstacle.shape),
+                            obstacle.pose, worldObb(*obstacle.shape, obstacle.pose), false});
+  }
+  RangeSampler plain_sampler(request, gripper, &plain_bodies);
 
   std::vector<Grasp> valid;
   std::vector<Grasp> rejected;
@@ -559,6 +574,33 @@ GraspReport planGrasps(const GraspRequest& request) {
           if (n_hits > most) {
             most = n_hits;
             worst = name;
+          }
+        }
+        if (has_assembly) {
+          std::map<std::string, int> plain_hits;
+          const std::vector<char> plain_free = plain_sampler.sample(grasp, planes, &plain_hits);
+          if (std::find(plain_free.begin(), plain_free.end(), 1) != plain_free.end()) {
+            // Free without the assembly: name the assembly body that blocks the most.
+            std::string blocker;
+            int blocks = -1;
+            for (const GraspObstacle& o : request.obstacles) {
+              if (!o.assembly) continue;
+              const auto it = hits.find(o.name);
+              if (it != hits.end() && it->second > blocks) {
+                blocks = it->second;
+                blocker = o.name;
+              }
+            }
+            reject(GraspRejection::BlocksAssembly, blocker);
+            continue;
+          }
+          worst.clear();
+          most = -1;
+          for (const auto& [name, n_hits] : plain_hits) {
+            if (n_hits > most) {
+              most = n_hits;
+              worst = name;
+            }
           }
         }
         reject(GraspRejection::RangeEmpty, worst);

@@ -20,6 +20,9 @@ struct GraspObstacle {
   std::string name;
   PolyhedronPtr shape;
   Pose pose = Pose::Identity();  ///< in the world
+  /// A body of the final assembly carried into the part's current frame (backProject): a
+  /// grasp it blocks is rejected as "blocks the assembly".
+  bool assembly = false;
 };
 
 struct GraspRequest {
@@ -46,10 +49,11 @@ enum class GraspRejection {
   TooNarrow,           ///< the faces are closer than the gripper's smallest opening
   RangeEmpty,          ///< every rotation about the axis collides (detail: the body hit most)
   NoIk,                ///< no rotation of the grasping range is reachable
+  BlocksAssembly,      ///< the range is emptied by a body of the final assembly (detail: which)
 };
 
 /// "no opposite face", "no mutual visibility", "too wide", "too narrow", "range empty",
-/// "no IK", "" for None.
+/// "no IK", "blocks the assembly", "" for None.
 const char* toString(GraspRejection reason);
 
 /// An angular interval [lo, hi] of rotations about the grasp axis (rad). lo is in [-pi, pi);
