@@ -211,6 +211,12 @@ const std::vector<Command>& commands() {
        "finds the part in a depth map: pose in the camera and the world, score, matched edges",
        {"scene", "part", "depth", "camera", "cloud", "seed"}, {"no-region", "resting"},
        runLocate},
+      {"grasps",
+       "--scene S --part NAME [--task T [--step K]] [--depth D.png --camera C.json]"
+       " [--approaches N]",
+       "candidate grasps with validity, reason, grasping range and approach; with a task the "
+       "assembly back-projected; with a depth map the approach paths of the first N valid",
+       {"scene", "part", "task", "step", "depth", "camera", "approaches"}, {}, runGrasps},
       {"bench", "locate --scene S [--count N] [--ppf-count M] [--seed N] [--free-pose]",
        "localization benchmark on generated scenes, with the OpenCV PPF baseline",
        {"scene", "count", "ppf-count", "seed", "out", "subcommand"}, {"free-pose"}, runBench,

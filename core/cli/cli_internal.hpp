@@ -76,5 +76,6 @@ Outcome runCalibrateRange(const Args& args, std::ostream& err);
 Outcome runCalibrateSensor(const Args& args, std::ostream& err);
 Outcome runLocate(const Args& args, std::ostream& err);
 Outcome runBench(const Args& args, std::ostream& err);
+Outcome runGrasps(const Args& args, std::ostream& err);
 
 }  // namespace handey::cli
