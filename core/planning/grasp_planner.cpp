@@ -565,7 +565,35 @@ GraspReport planGrasps(const GraspRequest& request) {
       }
 
       std::map<std::string, int> hits;
-      const std::vector<char> free = sampler.sample(grasp, planes, &hits);
+      std::vector<char> free = sampler.sample(grasp, planes, &hits);
+      // The pad turns with the gripper about the axis: a free rotation counts only where the
+      // turned pad still lies on both faces (mutual visibility at that rotation). Returns how
+      // many free rotations were free before.
+      const Face& opposite_face = part.faces()[static_cast<size_t>(found)];
+      const double opposite_cos = opposite_face.normal.dot(n);
+      const auto keepWherePadFits = [&](std::vector<char>& samples) {
+        int was_free = 0;
+        for (int k = 0; k < sampler.count(); ++k) {
+          if (!samples[static_cast<size_t>(k)]) continue;
+          ++was_free;
+          const Eigen::Matrix3d turn =
+              Eigen::AngleAxisd(sampler.thetaAt(k), grasp.axis).toRotationMatrix();
+          const Eigen::Vector3d a = turn * grasp.approach;
+          const Eigen::Vector3d c = n.cross(a);
+          std::array<Eigen::Vector3d, 4> turned, projected;
+          for (size_t q = 0; q < 4; ++q) {
+            turned[q] = grasp.point + sx[q] * pad_half_depth * a + sz[q] * pad_half_width * c;
+            projected[q] = turned[q] -
+                           ((opposite_face.normal.dot(turned[q]) - opposite_face.offset) /
+                            opposite_cos) * n;
+          }
+          if (!padIn(face_index, turned) || !padIn(found, projected)) {
+            samples[static_cast<size_t>(k)] = 0;
+          }
+        }
+        return was_free;
+      };
+      const int free_before_pad = keepWherePadFits(free);
       grasp.range = intervalsOf(free, request.range_step);
       if (grasp.range.empty()) {
         std::string worst;
@@ -576,9 +604,11 @@ GraspReport planGrasps(const GraspRequest& request) {
             worst = name;
           }
         }
+        int free_without_pad = free_before_pad;
         if (has_assembly) {
           std::map<std::string, int> plain_hits;
-          const std::vector<char> plain_free = plain_sampler.sample(grasp, planes, &plain_hits);
+          std::vector<char> plain_free = plain_sampler.sample(grasp, planes, &plain_hits);
+          free_without_pad = keepWherePadFits(plain_free);
           if (std::find(plain_free.begin(), plain_free.end(), 1) != plain_free.end()) {
             // Free without the assembly: name the assembly body that blocks the most.
             std::string blocker;
@@ -602,6 +632,11 @@ GraspReport planGrasps(const GraspRequest& request) {
               worst = name;
             }
           }
+        }
+        if (free_without_pad > 0) {
+          reject(GraspRejection::NoMutualVisibility,
+                 "at every free rotation the turned finger pad leaves a face");
+          continue;
         }
         reject(GraspRejection::RangeEmpty, worst);
         continue;

@@ -133,6 +133,27 @@ TEST(GraspPlanner, CubeGivesTwoValidGraspsPerEdge) {
   EXPECT_EQ(seen.size(), 24u);  // both faces of every edge
 }
 
+// The pad turns with the gripper: 13 mm from the edge, a pad 30 mm wide and 25 mm deep fits on
+// the face at theta = 0 (12.5 mm of it towards the edge) but not turned a quarter (15 mm).
+TEST(GraspPlanner, RangeKeepsOnlyRotationsWhereTheTurnedPadFits) {
+  GraspRequest request = requestFor(cube(0.04));
+  request.gripper.finger.x() = 0.03;
+  request.edge_offset = 0.013;
+  const GraspReport report = planGrasps(request);
+  ASSERT_EQ(report.valid_count, 24);
+  for (int i = 0; i < report.valid_count; ++i) {
+    const Grasp& g = report.grasps[static_cast<size_t>(i)];
+    auto inRange = [&](double theta) {
+      return std::any_of(g.range.begin(), g.range.end(),
+                         [&](const AngleInterval& a) { return a.contains(theta); });
+    };
+    EXPECT_TRUE(inRange(0.0));
+    EXPECT_FALSE(inRange(M_PI / 2));
+    EXPECT_FALSE(inRange(-M_PI / 2));
+    EXPECT_LT(g.rangeSize(), 2.0 * M_PI - 0.5);
+  }
+}
+
 TEST(GraspPlanner, DefaultOffsetIsSixTenthsOfTheGripDepth) {
   const GraspRequest request = requestFor(cube(0.04));
   const GraspReport report = planGrasps(request);
@@ -187,8 +208,11 @@ TEST(GraspPlanner, RangeMatchesSampleBySampleCheck) {
       const bool in_range = std::any_of(grasp.range.begin(), grasp.range.end(),
                                         [&](const AngleInterval& a) { return a.contains(theta); });
       const bool hit = gripperHitsPart(request, grasp, theta);
-      EXPECT_EQ(in_range, !hit) << "edge " << grasp.edge << " face " << grasp.face << " theta "
-                                << theta;
+      // The range is free of collision; a free rotation may still be left out where the turned
+      // finger pad leaves a face.
+      if (in_range) {
+        EXPECT_FALSE(hit) << "edge " << grasp.edge << " face " << grasp.face << " theta " << theta;
+      }
       (hit ? blocked_samples : free_samples) += 1;
     }
   }
