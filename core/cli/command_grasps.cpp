@@ -99,6 +99,7 @@ Outcome runGrasps(const Args& args, std::ostream& err) {
   }
 
   std::vector<Eigen::Vector3d> points;
+  int assembly_points = 0;
   const bool has_depth = args.has("depth");
   if (has_depth != args.has("camera")) {
     throw InputError("", "--depth", "give both --depth D.png and --camera C.json");
@@ -111,6 +112,18 @@ Outcome runGrasps(const Args& args, std::ostream& err) {
                        "the depth map does not cover part '" + part + "': no approach obstacles");
     }
     points = depthMapPoints(map);
+    // The back-projected bodies are obstacles of the approach too, near the part.
+    Eigen::AlignedBox3d near;
+    for (const Eigen::Vector3d& v : body->geometry->vertices()) near.extend(body->pose * v);
+    const double reach = Gripper(scene.gripper).length() + 0.05;
+    near.min().array() -= reach;
+    near.max().array() += reach;
+    for (const GraspObstacle& o : request.obstacles) {
+      if (!o.assembly) continue;
+      const std::vector<Eigen::Vector3d> extra = surfacePoints(*o.shape, o.pose, 0.002, near);
+      assembly_points += static_cast<int>(extra.size());
+      points.insert(points.end(), extra.begin(), extra.end());
+    }
   }
 
   const GraspReport report = planGrasps(request);
@@ -166,6 +179,9 @@ Outcome runGrasps(const Args& args, std::ostream& err) {
               {"candidates", static_cast<int>(report.grasps.size())},
               {"valid_count", report.valid_count},
               {"back_projected", back_projected},
+              {"approach_obstacle_points",
+               {{"depth", static_cast<int>(points.size()) - assembly_points},
+                {"assembly", assembly_points}}},
               {"grasps", grasps},
               {"time_ms", report.time_ms}};
   return {out, report.valid_count > 0 ? 0 : 1};

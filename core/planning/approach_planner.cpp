@@ -26,6 +26,37 @@ std::vector<Eigen::Vector3d> depthMapPoints(const DepthMap& map, int stride) {
   return out;
 }
 
+std::vector<Eigen::Vector3d> surfacePoints(const Polyhedron& shape, const Pose& pose,
+                                           double spacing, const Eigen::AlignedBox3d& within) {
+  HANDEY_THROW_UNLESS(std::isfinite(spacing) && spacing > 0.0, shape.source(), "spacing",
+                      "must be > 0, got " + std::to_string(spacing));
+  HANDEY_THROW_UNLESS(pose.matrix().allFinite(), shape.source(), "pose", "not finite");
+  std::vector<Eigen::Vector3d> out;
+  for (const Eigen::Vector3i& t : shape.triangles()) {
+    const Eigen::Vector3d a = pose * shape.vertices()[t[0]];
+    const Eigen::Vector3d b = pose * shape.vertices()[t[1]];
+    const Eigen::Vector3d c = pose * shape.vertices()[t[2]];
+    Eigen::AlignedBox3d box(a);
+    box.extend(b);
+    box.extend(c);
+    if (!box.intersects(within)) continue;
+    // A grid over the whole triangle, keeping what falls inside the box (a table's triangle
+    // is metres long: only the part near the grasp matters).
+    const int n = std::max(
+        1, static_cast<int>(std::ceil(std::max((b - a).norm(), (c - a).norm()) / spacing)));
+    HANDEY_THROW_UNLESS(n <= 100000, shape.source(), "spacing",
+                        "too fine for a triangle of the shape (" + std::to_string(n) + " steps)");
+    for (int i = 0; i <= n; ++i) {
+      for (int j = 0; i + j <= n; ++j) {
+        const Eigen::Vector3d p = a + (b - a) * (static_cast<double>(i) / n) +
+                                  (c - a) * (static_cast<double>(j) / n);
+        if (within.contains(p)) out.push_back(p);
+      }
+    }
+  }
+  return out;
+}
+
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;

@@ -9,10 +9,12 @@
 // left by seeded random walks, or reported.
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cstdint>
 #include <string>
 #include <vector>
 
+#include "core/geometry/polyhedron.hpp"
 #include "core/geometry/pose.hpp"
 #include "core/perception/depth_map.hpp"
 #include "core/world/scene.hpp"
@@ -63,6 +65,12 @@ struct ApproachReport {
 
 /// The valid pixels of a depth map as points in the world (every `stride`-th row and column).
 std::vector<Eigen::Vector3d> depthMapPoints(const DepthMap& map, int stride = 1);
+
+/// Points on the surface of a solid placed at `pose` (world), about `spacing` apart, only those
+/// inside `within` (world box): how back-projected bodies of the assembly join the depth
+/// points as approach obstacles. Throws InputError for spacing <= 0 or a non-finite pose.
+std::vector<Eigen::Vector3d> surfacePoints(const Polyhedron& shape, const Pose& pose,
+                                           double spacing, const Eigen::AlignedBox3d& within);
 
 /// Plans the approach. Throws InputError for a non-finite grasp pose or point, a bad gripper
 /// spec, or non-positive step, clearance < 0, influence <= clearance, resolution <= 0.

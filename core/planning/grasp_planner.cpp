@@ -681,4 +681,13 @@ GraspReport planGrasps(const GraspRequest& request) {
   return report;
 }
 
+std::vector<Grasp> graspsToTry(const GraspReport& report, int limit) {
+  std::vector<Grasp> out;
+  for (const Grasp& g : report.grasps) {
+    if (static_cast<int>(out.size()) >= limit) break;
+    if (g.valid) out.push_back(g);
+  }
+  return out;
+}
+
 }  // namespace handey

@@ -106,4 +106,10 @@ struct GraspReport {
 /// without a shape, or a non-positive or non-finite range_step.
 GraspReport planGrasps(const GraspRequest& request);
 
+/// How many grasps the interpreter tries, best first, before it plans a regrasp.
+constexpr int kGraspTries = 5;
+
+/// The grasps to try in order for backtracking: the first `limit` valid ones of the report.
+std::vector<Grasp> graspsToTry(const GraspReport& report, int limit = kGraspTries);
+
 }  // namespace handey

@@ -196,6 +196,23 @@ TEST(ApproachPlanner, ReachesPartAInTheRenderedFigure1Map) {
   EXPECT_GE(exact, rq.clearance - 1e-4) << "exact clearance " << exact;
 }
 
+TEST(ApproachPlanner, SurfacePointsOfABodyInsideABox) {
+  const Polyhedron box = Polyhedron::box({0.1, 0.1, 0.1});
+  Pose pose = Pose::Identity();
+  pose.translation() = Eigen::Vector3d(1.0, 0.0, 0.0);
+  const Eigen::AlignedBox3d all(Eigen::Vector3d(0.9, -0.1, -0.1), Eigen::Vector3d(1.1, 0.1, 0.1));
+  const std::vector<Eigen::Vector3d> pts = surfacePoints(box, pose, 0.005, all);
+  ASSERT_GT(pts.size(), 6u * 20 * 20 / 2);
+  for (const Eigen::Vector3d& p : pts) {
+    const Eigen::Vector3d l = (p - pose.translation()).cwiseAbs();
+    EXPECT_NEAR(l.maxCoeff(), 0.05, 1e-9);  // on the surface
+  }
+  // Only what lies inside the box asked for: the +x half.
+  const Eigen::AlignedBox3d half(Eigen::Vector3d(1.0, -0.1, -0.1), Eigen::Vector3d(1.1, 0.1, 0.1));
+  for (const Eigen::Vector3d& p : surfacePoints(box, pose, 0.005, half)) EXPECT_GE(p.x(), 1.0);
+  EXPECT_THROW(surfacePoints(box, pose, 0.0, all), InputError);
+}
+
 TEST(ApproachPlanner, RejectsBadRequests) {
   ApproachRequest rq = basicRequest();
   rq.grasp.translation().x() = std::nan("");

@@ -154,6 +154,21 @@ TEST(GraspPlanner, RangeKeepsOnlyRotationsWhereTheTurnedPadFits) {
   }
 }
 
+TEST(GraspPlanner, GraspsToTryAreTheFirstValidOnesInOrder) {
+  const GraspReport report = planGrasps(requestFor(cube(0.04)));
+  const std::vector<Grasp> tries = graspsToTry(report);
+  ASSERT_EQ(tries.size(), static_cast<size_t>(kGraspTries));
+  for (size_t k = 0; k < tries.size(); ++k) {
+    EXPECT_TRUE(tries[k].valid);
+    EXPECT_EQ(tries[k].edge, report.grasps[k].edge);
+    EXPECT_EQ(tries[k].face, report.grasps[k].face);
+  }
+  EXPECT_EQ(graspsToTry(report, 100).size(), static_cast<size_t>(report.valid_count));
+  GraspReport none = report;
+  for (Grasp& g : none.grasps) g.valid = false;
+  EXPECT_TRUE(graspsToTry(none).empty());
+}
+
 TEST(GraspPlanner, DefaultOffsetIsSixTenthsOfTheGripDepth) {
   const GraspRequest request = requestFor(cube(0.04));
   const GraspReport report = planGrasps(request);

@@ -108,6 +108,25 @@ TEST(GraspsCli, DepthMapGivesTheApproachOfTheFirstValidGrasps) {
   EXPECT_GE(ok, 2);
 }
 
+TEST(GraspsCli, TaskAndDepthMapTogetherAddTheAssemblyToTheApproachObstacles) {
+  const std::string dir = test::tempDir();
+  ASSERT_EQ(test::runCli("render-depth --scene " + figure1() + " --out " + dir + "/t.png" +
+                         " --camera " + dir + "/t.json")
+                .exit_code,
+            0);
+  const test::CliResult r = test::runCli(
+      "grasps --scene " + figure1() + " --part A --task " +
+      test::modelPath("tasks/figure1.task.json") + " --depth " + dir + "/t.png --camera " + dir +
+      "/t.json --approaches 2");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Json j = Json::parse(r.out);
+  EXPECT_GT(j.at("approach_obstacle_points").at("assembly").get<int>(), 1000);
+  EXPECT_GT(j.at("approach_obstacle_points").at("depth").get<int>(), 100000);
+  int with_path = 0;
+  for (const Json& g : j.at("grasps")) with_path += g.contains("approach_path") ? 1 : 0;
+  EXPECT_EQ(with_path, 2);
+}
+
 TEST(GraspsCli, AnOpenPartExitsTwo) {
   const std::string scene = editedScene("open", [](Json& s, const std::filesystem::path& dir) {
     std::ofstream stl(dir / "parts" / "open.stl");
