@@ -127,6 +127,20 @@ TEST(GraspsCli, TaskAndDepthMapTogetherAddTheAssemblyToTheApproachObstacles) {
   EXPECT_EQ(with_path, 2);
 }
 
+TEST(GraspsCli, APartOutOfReachHasNoGraspAndSaysNoIk) {
+  const std::string scene = editedScene("far", [](Json& s, const std::filesystem::path&) {
+    for (Json& b : s.at("bodies"))
+      if (b.at("name") == "A") b["pose"]["xyz"] = Json::array({3.0, 0.0, 0.0});
+  });
+  const test::CliResult r = test::runCli("grasps --scene " + scene + " --part A");
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  const Json j = Json::parse(r.out);
+  EXPECT_EQ(j.at("status"), "no_grasp");
+  int no_ik = 0;
+  for (const Json& g : j.at("grasps")) no_ik += g.at("reason") == "no IK" ? 1 : 0;
+  EXPECT_GT(no_ik, 0);
+}
+
 TEST(GraspsCli, AnOpenPartExitsTwo) {
   const std::string scene = editedScene("open", [](Json& s, const std::filesystem::path& dir) {
     std::ofstream stl(dir / "parts" / "open.stl");
