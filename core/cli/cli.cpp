@@ -17,6 +17,28 @@ const std::string& Args::require(const std::string& key) const {
   return it->second;
 }
 
+const Body& requirePart(const Scene& scene, const std::string& scene_path,
+                        const std::string& name) {
+  const Body* body = scene.findBody(name);
+  if (body == nullptr) throw InputError(scene_path, "--part", "no body named '" + name + "'");
+  if (body->role != BodyRole::Part) {
+    throw InputError(scene_path, "--part", "body '" + name + "' is not a part (role part)");
+  }
+  return *body;
+}
+
+bool anyInView(const std::vector<Eigen::Vector3d>& world_points, const CameraModel& camera) {
+  const Pose world_to_camera = camera.pose.inverse();
+  for (const Eigen::Vector3d& p : world_points) {
+    const Eigen::Vector3d c = world_to_camera * p;
+    if (c.z() <= 0) continue;
+    const Eigen::Vector2d uv = camera.project(c);
+    if (uv.x() >= 0 && uv.y() >= 0 && uv.x() <= camera.width - 1 && uv.y() <= camera.height - 1)
+      return true;
+  }
+  return false;
+}
+
 std::optional<std::string> Args::get(const std::string& key) const {
   auto it = options_.find(key);
   if (it == options_.end()) return std::nullopt;

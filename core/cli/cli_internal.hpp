@@ -12,6 +12,8 @@
 
 #include "core/common/json_internal.hpp"
 #include "core/geometry/pose.hpp"
+#include "core/perception/depth_map.hpp"
+#include "core/world/scene.hpp"
 
 namespace handey::cli {
 
@@ -63,6 +65,14 @@ struct Command {
 
 /// Every command, in the order `help` lists them.
 const std::vector<Command>& commands();
+
+/// The body `name` of the scene (--part), which must have the role part. Throws InputError
+/// naming the scene file and --part otherwise.
+const Body& requirePart(const Scene& scene, const std::string& scene_path,
+                        const std::string& name);
+
+/// True when some of the world points project into the camera's image, in front of it.
+bool anyInView(const std::vector<Eigen::Vector3d>& world_points, const CameraModel& camera);
 
 // The commands (one file each: core/cli/command_<name>.cpp).
 Outcome runInfo(const Args& args, std::ostream& err);

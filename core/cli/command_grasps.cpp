@@ -20,32 +20,11 @@
 #include "core/world/scene_file.hpp"
 
 namespace handey::cli {
-namespace {
-
-// Some of the part's vertices project into the map's image, in front of the camera.
-bool partInView(const Polyhedron& part, const Pose& pose, const CameraModel& camera) {
-  const Pose to_camera = camera.pose.inverse();
-  for (const Eigen::Vector3d& v : part.vertices()) {
-    const Eigen::Vector3d c = to_camera * (pose * v);
-    if (c.z() <= 0) continue;
-    const Eigen::Vector2d uv = camera.project(c);
-    if (uv.x() >= 0 && uv.y() >= 0 && uv.x() <= camera.width - 1 && uv.y() <= camera.height - 1)
-      return true;
-  }
-  return false;
-}
-
-}  // namespace
-
 Outcome runGrasps(const Args& args, std::ostream& err) {
   const std::string& scene_path = args.require("scene");
   const Scene scene = loadScene(scene_path);
   const std::string& part = args.require("part");
-  const Body* body = scene.findBody(part);
-  if (body == nullptr) throw InputError(scene_path, "--part", "no body named '" + part + "'");
-  if (body->role != BodyRole::Part) {
-    throw InputError(scene_path, "--part", "body '" + part + "' is not a part (role part)");
-  }
+  const Body* body = &requirePart(scene, scene_path, part);
   if (!body->geometry->isClosed()) {
     throw InputError(body->shape.mesh_resolved.empty() ? scene_path : body->shape.mesh_resolved,
                      "part", "the mesh of '" + part + "' is not closed: no inside to grasp");
@@ -107,7 +86,9 @@ Outcome runGrasps(const Args& args, std::ostream& err) {
   if (has_depth) {
     const std::string& source = args.require("depth");
     const DepthMap map = readDepthPng(source, args.require("camera"));
-    if (!partInView(*body->geometry, body->pose, map.camera())) {
+    std::vector<Eigen::Vector3d> corners;
+    for (const Eigen::Vector3d& v : body->geometry->vertices()) corners.push_back(body->pose * v);
+    if (!anyInView(corners, map.camera())) {
       throw InputError(source, "depth",
                        "the depth map does not cover part '" + part + "': no approach obstacles");
     }

@@ -30,25 +30,16 @@ Json hypothesisJson(const PoseHypothesis& h) {
                               {"occluded", h.occluded}}}};
 }
 
-// The corners of the search region must project into the image, or the part cannot be seen.
-bool regionInView(const SearchRegion& region, const CameraModel& camera) {
-  const Pose world_to_camera = camera.pose.inverse();
-  int inside = 0;
-  for (int k = 0; k < 9; ++k) {
-    Eigen::Vector3d p;
-    if (k == 8) {
-      p = 0.5 * (region.min + region.max);
-    } else {
-      p = {(k & 1) ? region.max.x() : region.min.x(), (k & 2) ? region.max.y() : region.min.y(),
-           (k & 4) ? region.max.z() : region.min.z()};
-    }
-    const Eigen::Vector3d c = world_to_camera * p;
-    if (c.z() <= 0) continue;
-    const Eigen::Vector2d uv = camera.project(c);
-    if (uv.x() >= 0 && uv.y() >= 0 && uv.x() <= camera.width - 1 && uv.y() <= camera.height - 1)
-      ++inside;
+// The corners and centre of the search region: one must project into the image, or the part
+// cannot be seen.
+std::vector<Eigen::Vector3d> regionPoints(const SearchRegion& region) {
+  std::vector<Eigen::Vector3d> points{0.5 * (region.min + region.max)};
+  for (int k = 0; k < 8; ++k) {
+    points.emplace_back((k & 1) ? region.max.x() : region.min.x(),
+                        (k & 2) ? region.max.y() : region.min.y(),
+                        (k & 4) ? region.max.z() : region.min.z());
   }
-  return inside > 0;
+  return points;
 }
 
 }  // namespace
@@ -57,11 +48,7 @@ Outcome runLocate(const Args& args, std::ostream& err) {
   const std::string& scene_path = args.require("scene");
   const Scene scene = loadScene(scene_path);
   const std::string& part = args.require("part");
-  const Body* body = scene.findBody(part);
-  if (body == nullptr) throw InputError(scene_path, "--part", "no body named '" + part + "'");
-  if (body->role != BodyRole::Part) {
-    throw InputError(scene_path, "--part", "body '" + part + "' is not a part (role part)");
-  }
+  const Body* body = &requirePart(scene, scene_path, part);
   const bool has_depth = args.has("depth"), has_cloud = args.has("cloud");
   if (has_depth == has_cloud) {
     throw InputError("", "--depth", "give either --depth D.png --camera C.json or --cloud X.pcd");
@@ -101,7 +88,7 @@ Outcome runLocate(const Args& args, std::ostream& err) {
     options.use_region = true;
     options.region = {v.min, v.max};
     options.resting_on_support = args.flag("resting");
-    if (!regionInView(options.region, map.camera())) {
+    if (!anyInView(regionPoints(options.region), map.camera())) {
       throw InputError(source, "v_area",
                        "part '" + part + "' is out of view: the scene's V-area does not project "
                        "into the depth map's image");
