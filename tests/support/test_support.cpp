@@ -80,4 +80,21 @@ void expectError(const std::function<void()>& action, const std::string& file,
   }
 }
 
+Pose translation(double x, double y, double z) {
+  Pose pose = Pose::Identity();
+  pose.translation() = Eigen::Vector3d(x, y, z);
+  return pose;
+}
+
+void addBox(Scene& scene, const std::string& name, BodyRole role, const Eigen::Vector3d& size,
+            const Pose& pose) {
+  Body body;
+  body.name = name;
+  body.role = role;
+  body.shape.kind = Shape::Kind::Box;
+  body.shape.box = size;
+  body.pose = pose;
+  scene.addBody(body);
+}
+
 }  // namespace handey::test

@@ -3,8 +3,12 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Core>
 #include <functional>
 #include <string>
+
+#include "core/geometry/pose.hpp"
+#include "core/world/scene.hpp"
 
 namespace handey::test {
 
@@ -27,6 +31,12 @@ CliResult runCli(const std::string& args);
 /// its message.
 void expectError(const std::function<void()>& action, const std::string& file,
                  const std::string& field, const std::string& text);
+
+/// A pose that only translates.
+Pose translation(double x, double y, double z);
+/// Adds a centred box body of full size `size` at `pose` (world) to the scene.
+void addBox(Scene& scene, const std::string& name, BodyRole role, const Eigen::Vector3d& size,
+            const Pose& pose);
 
 }  // namespace handey::test
 

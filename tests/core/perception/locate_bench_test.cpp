@@ -18,13 +18,9 @@
 namespace handey {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using test::translation;
 
-Pose translation(double x, double y, double z) {
-  Pose pose = Pose::Identity();
-  pose.translation() = Eigen::Vector3d(x, y, z);
-  return pose;
-}
+constexpr double kPi = 3.14159265358979323846;
 
 // A camera at height h above the origin looking straight down (optical z = -world z).
 CameraModel downCamera(double h, int width = 320, int height = 240, double f = 400.0) {

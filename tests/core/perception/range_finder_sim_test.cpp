@@ -12,24 +12,10 @@
 namespace handey {
 namespace {
 
+using test::addBox;
+using test::translation;
+
 constexpr double kPi = 3.14159265358979323846;
-
-void addBox(Scene& scene, const std::string& name, BodyRole role, const Eigen::Vector3d& size,
-            const Pose& pose) {
-  Body body;
-  body.name = name;
-  body.role = role;
-  body.shape.kind = Shape::Kind::Box;
-  body.shape.box = size;
-  body.pose = pose;
-  scene.addBody(body);
-}
-
-Pose translation(double x, double y, double z) {
-  Pose pose = Pose::Identity();
-  pose.translation() = Eigen::Vector3d(x, y, z);
-  return pose;
-}
 
 // A small camera at height h looking straight down (optical z = -world z).
 CameraModel downCamera(double h, int width = 160, int height = 120, double f = 200.0) {

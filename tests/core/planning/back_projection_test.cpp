@@ -11,22 +11,9 @@
 namespace handey {
 namespace {
 
-Pose at(double x, double y, double z) {
-  Pose p = Pose::Identity();
-  p.translation() = Eigen::Vector3d(x, y, z);
-  return p;
-}
+using test::addBox;
 
-void addBox(Scene& scene, const std::string& name, BodyRole role, const Eigen::Vector3d& size,
-            const Pose& pose) {
-  Body body;
-  body.name = name;
-  body.role = role;
-  body.shape.kind = Shape::Kind::Box;
-  body.shape.box = size;
-  body.pose = pose;
-  scene.addBody(body);
-}
+Pose at(double x, double y, double z) { return test::translation(x, y, z); }
 
 // The Figure-1 cell with a 40 mm cube "cube" on the table and a 60 mm block "block"
 // elsewhere, a post beside the block; the goal puts the cube on top of the block, 1 mm from the
