@@ -9,6 +9,8 @@ find_package(Qhull REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d rgbd surface_matching flann)
 find_package(embree 3 REQUIRED)
 find_package(liblzf REQUIRED)
+find_package(ompl REQUIRED)
+find_package(yaml-cpp REQUIRED)
 
 file(GLOB HANDEY_CORE_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cpp)
@@ -21,5 +23,7 @@ target_link_libraries(handey_core
   PRIVATE handey::warnings assimp::assimp nlohmann_json::nlohmann_json fcl
           urdfdom::urdfdom_model Qhull::qhullcpp Qhull::qhull_r
           opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d opencv_rgbd
-          opencv_surface_matching opencv_flann embree liblzf::liblzf)
+          opencv_surface_matching opencv_flann embree liblzf::liblzf
+          ${OMPL_LIBRARIES} yaml-cpp)
+target_include_directories(handey_core SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
 set_target_properties(handey_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

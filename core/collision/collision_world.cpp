@@ -333,7 +333,11 @@ void CollisionWorld::Impl::build(const Scene& scene) {
   for (int i = 0; i < 4; ++i) {
     Object object;
     object.name = Gripper::kBoxNames[static_cast<size_t>(i)];
-    object.geoms.push_back(boxGeom(gripper.boxSize(i), Pose::Identity()));
+    // Without a gripper the boxes stay as empty objects, so indices keep their meaning and
+    // every pair with them is skipped.
+    if (options.with_gripper) {
+      object.geoms.push_back(boxGeom(gripper.boxSize(i), Pose::Identity()));
+    }
     finishObject(object);
     objects.push_back(std::move(object));
   }
@@ -395,6 +399,25 @@ void CollisionWorld::Impl::buildPairs() {
     if (ia < 0 || ib < 0 || ia == ib) continue;
     model_disabled[ia * link_count + ib] = model_disabled[ib * link_count + ia] = 1;
   }
+  // Pairs the caller names: link-link ones join the model's, link-body ones are kept for the
+  // environment table below.
+  std::vector<std::pair<int, int>> option_link_body;  // (link index, static index)
+  auto staticIndex = [&](const std::string& name) {
+    for (int s = 0; s < n_statics; ++s) {
+      if (statics[s].object.name == name) return s;
+    }
+    return -1;
+  };
+  for (const auto& [a, b] : options.disabled_pairs) {
+    const int ia = arm->linkIndex(a), ib = arm->linkIndex(b);
+    if (ia >= 0 && ib >= 0) {
+      if (ia != ib) model_disabled[ia * link_count + ib] = model_disabled[ib * link_count + ia] = 1;
+    } else if (ia >= 0 && staticIndex(b) >= 0) {
+      option_link_body.emplace_back(ia, staticIndex(b));
+    } else if (ib >= 0 && staticIndex(a) >= 0) {
+      option_link_body.emplace_back(ib, staticIndex(a));
+    }
+  }
 
   // Configurations that move only joint j (the others at 0), to find pairs touching at every
   // angle of the single joint between them.
@@ -436,7 +459,7 @@ void CollisionWorld::Impl::buildPairs() {
           continue;
         }
         if (model_disabled[a * link_count + b]) {
-          disable(na, nb, "disabled by the arm model (SRDF)");
+          disable(na, nb, "disabled by the arm model (SRDF) or the caller");
           continue;
         }
       } else if (!a_link && !b_link) {
@@ -494,6 +517,12 @@ void CollisionWorld::Impl::buildPairs() {
                            " at every angle of the first joint; the pair is not checked");
       }
     }
+  }
+
+  for (const auto& [link, body] : option_link_body) {
+    if (!env_enabled[link * n_statics + body]) continue;
+    env_enabled[link * n_statics + body] = 0;
+    disable(objects[link].name, statics[body].object.name, "allowed by the caller");
   }
 
   // The held part sits between the fingers by definition; everything else is checked.

@@ -83,6 +83,13 @@ struct CollisionWorldOptions {
   /// Joint samples used at construction to find pairs that touch whatever the one joint
   /// between them does (a base on its pedestal, a force sensor in its flange).
   int always_touching_samples = 36;
+  /// false: the scene's parallel-jaw gripper is left out (an arm whose URDF carries its own
+  /// hand, e.g. the MotionBenchMaker UR5 with its Robotiq gripper merged into the last link).
+  bool with_gripper = true;
+  /// Extra pairs never checked (either order): two URDF link names (any link merged into one
+  /// of ours counts as that link), or a link and a scene body, as a MoveIt allowed-collision
+  /// matrix states them. Names that are neither are ignored.
+  std::vector<std::pair<std::string, std::string>> disabled_pairs;
 };
 
 class CollisionWorld {

@@ -667,5 +667,36 @@ TEST_F(Ur5, ConvexHullOptionIsConservative) {
   EXPECT_GT(extra, 0);  // the hulls are bigger: they do change some answers
 }
 
+TEST_F(Figure1, WithoutGripperTheJawsNeverCollideAndCallerPairsAreSkipped) {
+  const Eigen::VectorXd q = graspA();
+  // Closed jaws go through A with the gripper...
+  ASSERT_TRUE(world_->check(q, 0.0).collision);
+  // ...and nothing collides without it.
+  CollisionWorldOptions no_gripper;
+  no_gripper.with_gripper = false;
+  const CollisionWorld bare = makeCollisionWorld(scene_, no_gripper);
+  CollisionQuery all;
+  all.all_pairs = true;
+  EXPECT_FALSE(bare.check(q, 0.0, std::nullopt, all).collision);
+
+  // The arm folded into the table: every (link, table) pair the caller allows disappears.
+  Eigen::VectorXd folded(6);
+  folded << 0.0, -0.7853981633974483, -1.5707963267948966, 0.0, 0.0, 0.0;
+  const CollisionReport before = world_->check(folded, 0.08, std::nullopt, all);
+  ASSERT_TRUE(before.collision);
+  CollisionWorldOptions allowed;
+  for (const auto& [a, b] : before.pairs) {
+    if (b == "table" && linkIndexByName(world_->arm(), a) >= 0)
+      allowed.disabled_pairs.push_back({b, a});
+  }
+  ASSERT_FALSE(allowed.disabled_pairs.empty());
+  const CollisionWorld relaxed = makeCollisionWorld(scene_, allowed);
+  for (const auto& [a, b] : relaxed.check(folded, 0.08, std::nullopt, all).pairs) {
+    EXPECT_FALSE(b == "table" && linkIndexByName(world_->arm(), a) >= 0) << a << "/" << b;
+  }
+  EXPECT_TRUE(
+      relaxed.isDisabled(allowed.disabled_pairs[0].first, allowed.disabled_pairs[0].second));
+}
+
 }  // namespace
 }  // namespace handey
