@@ -1,15 +1,14 @@
 #include "core/perception/localizer.hpp"
 
-#include <Eigen/Geometry>
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <Eigen/SVD>
 #include <algorithm>
-#include <cstdlib>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <numeric>
-
 #include <opencv2/imgproc.hpp>
 
 #include "core/common/error.hpp"
@@ -29,9 +28,9 @@ struct Localizer::Prepared {
   // An ordered pair of non-parallel model edges and its invariants.
   struct EdgePair {
     int i = -1, j = -1;
-    double angle = 0.0;   // between the lines, in [0, pi/2]
-    double dot = 0.0;     // dir_i . dir_j
-    double distance = 0;  // between the infinite lines
+    double angle = 0.0;      // between the lines, in [0, pi/2]
+    double dot = 0.0;        // dir_i . dir_j
+    double distance = 0;     // between the infinite lines
     Eigen::Vector3d ci, cj;  // closest points on line i and line j
   };
   struct Sample {
@@ -170,8 +169,8 @@ Localizer::Localizer(PolyhedronPtr model) : model_(std::move(model)) {
     // Not the very ends: corners are where segments stop short.
     for (int k = 0; k < n; ++k) {
       const double t = 0.1 + 0.8 * (k + 0.5) / n;
-      prepared->edge_samples.push_back({edges[e].p0 + t * edges[e].length * edges[e].dir,
-                                        static_cast<int>(e)});
+      prepared->edge_samples.push_back(
+          {edges[e].p0 + t * edges[e].length * edges[e].dir, static_cast<int>(e)});
     }
   }
   for (size_t i = 0; i < edges.size(); ++i) {
@@ -183,25 +182,24 @@ Localizer::Localizer(PolyhedronPtr model) : model_(std::move(model)) {
         const Eigen::Vector3d off = edges[j].p0 - edges[i].p0;
         const Eigen::Vector3d perp = off - off.dot(edges[i].dir) * edges[i].dir;
         if (perp.norm() > 1e-4 * prepared->diameter) {
-          prepared->parallel_pairs.push_back({static_cast<int>(i), static_cast<int>(j), perp.norm(),
-                                              perp.normalized(), dot > 0});
+          prepared->parallel_pairs.push_back(
+              {static_cast<int>(i), static_cast<int>(j), perp.norm(), perp.normalized(), dot > 0});
         }
         continue;
       }
       if (angle < kMinPairAngle) continue;
       const LineClosest c = closestPoints(edges[i].p0, edges[i].dir, edges[j].p0, edges[j].dir);
-      prepared->pairs.push_back({static_cast<int>(i), static_cast<int>(j), angle, dot, c.distance,
-                                 c.c1, c.c2});
+      prepared->pairs.push_back(
+          {static_cast<int>(i), static_cast<int>(j), angle, dot, c.distance, c.c1, c.c2});
     }
   }
   std::sort(prepared->parallel_pairs.begin(), prepared->parallel_pairs.end(),
             [](const Prepared::ParallelPair& a, const Prepared::ParallelPair& b) {
               return a.distance < b.distance;
             });
-  std::sort(prepared->pairs.begin(), prepared->pairs.end(),
-            [](const Prepared::EdgePair& a, const Prepared::EdgePair& b) {
-              return a.angle < b.angle;
-            });
+  std::sort(
+      prepared->pairs.begin(), prepared->pairs.end(),
+      [](const Prepared::EdgePair& a, const Prepared::EdgePair& b) { return a.angle < b.angle; });
   // Surface samples on a grid in each face, about 4000 over the whole model.
   const double spacing = std::max(1.5e-3, std::sqrt(m.surfaceArea() / 4000.0));
   for (const Face& f : m.faces()) {
@@ -216,7 +214,8 @@ Localizer::Localizer(PolyhedronPtr model) : model_(std::move(model)) {
       }
       const Eigen::Vector2d lo = q[0].cwiseMin(q[1]).cwiseMin(q[2]);
       const Eigen::Vector2d hi = q[0].cwiseMax(q[1]).cwiseMax(q[2]);
-      const double area2 = (q[1] - q[0]).x() * (q[2] - q[0]).y() - (q[1] - q[0]).y() * (q[2] - q[0]).x();
+      const double area2 =
+          (q[1] - q[0]).x() * (q[2] - q[0]).y() - (q[1] - q[0]).y() * (q[2] - q[0]).x();
       if (std::abs(area2) < 1e-18) continue;
       for (double a = std::ceil(lo.x() / spacing - 0.5) + 0.5; a * spacing <= hi.x(); a += 1.0) {
         for (double b = std::ceil(lo.y() / spacing - 0.5) + 0.5; b * spacing <= hi.y(); b += 1.0) {
@@ -311,8 +310,12 @@ struct Context {
 Context makeContext(const DepthMap& map, const LocateOptions& options,
                     const Localizer::Prepared& model, const std::vector<Segment3>& segments,
                     const std::vector<float>* edge_distance) {
-  Context ctx{map, options, model, segments,
-              options.depth_tolerance + 3.0 * options.noise_sigma, options.distance_tolerance,
+  Context ctx{map,
+              options,
+              model,
+              segments,
+              options.depth_tolerance + 3.0 * options.noise_sigma,
+              options.distance_tolerance,
               edge_distance};
   if (options.use_region) {
     const Pose& camera = map.camera().pose;  // optical frame in the world
@@ -344,9 +347,9 @@ std::vector<float> edgeDistanceField(const EdgeMap& edges) {
 // nearest front face along the pixel's ray and that face (a z-buffer of the model alone).
 // Faces are planar, so the depth is exact: z = c / (n . (x, y, 1)) for the plane n . p = c.
 struct Rendered {
-  int u0 = 0, v0 = 0, w = 0, h = 0;  // window in the image
-  std::vector<float> z;              // infinity where the model is not seen
-  std::vector<int16_t> face;         // -1 where the model is not seen
+  int u0 = 0, v0 = 0, w = 0, h = 0;     // window in the image
+  std::vector<float> z;                 // infinity where the model is not seen
+  std::vector<int16_t> face;            // -1 where the model is not seen
   std::vector<Eigen::Vector3d> normal;  // per face, in the optical frame
   std::vector<double> offset;           // per face: normal . p = offset
   int at(int u, int v) const { return (v - v0) * w + (u - u0); }
@@ -407,9 +410,11 @@ bool renderModel(const Context& ctx, const Pose& pose, Rendered& out, int margin
       const double area = (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
       if (std::abs(area) < 1e-12) continue;
       const double sign = area > 0 ? 1.0 : -1.0;
-      const int tu0 = std::max(out.u0, static_cast<int>(std::ceil(std::min({a.x(), b.x(), c.x()}))));
+      const int tu0 =
+          std::max(out.u0, static_cast<int>(std::ceil(std::min({a.x(), b.x(), c.x()}))));
       const int tu1 = std::min(u1, static_cast<int>(std::floor(std::max({a.x(), b.x(), c.x()}))));
-      const int tv0 = std::max(out.v0, static_cast<int>(std::ceil(std::min({a.y(), b.y(), c.y()}))));
+      const int tv0 =
+          std::max(out.v0, static_cast<int>(std::ceil(std::min({a.y(), b.y(), c.y()}))));
       const int tv1 = std::min(v1, static_cast<int>(std::floor(std::max({a.y(), b.y(), c.y()}))));
       for (int v = tv0; v <= tv1; ++v) {
         for (int u = tu0; u <= tu1; ++u) {
@@ -470,10 +475,15 @@ Evaluation evaluate(const Context& ctx, const Pose& pose, Scratch& scratch,
       const double facing = -n.dot(ray) / ray.norm();
       if (facing < 0.17) continue;
       const double z = rd.z[k];
-      if (ctx.has_table && ctx.heightAboveTable(ray * z) < near_table) continue;
-      ++ev.predicted;
       const int pixel = v * cam.width + u;
       const double d = depth[pixel];
+      // Near the table the table itself explains the depth whatever the pose: such a pixel
+      // says nothing unless something nearer covers it (the model would be hidden there).
+      if (ctx.has_table && ctx.heightAboveTable(ray * z) < near_table &&
+          (d <= 0.0 || d >= z - ctx.depth_tol)) {
+        continue;
+      }
+      ++ev.predicted;
       if (d <= 0.0) {
         ++ev.missing;
       } else if (std::abs(d - z) <= ctx.depth_tol) {
@@ -688,8 +698,7 @@ Pose refinePose(const Context& ctx, Pose pose, Scratch& zbuf) {
       const int u = p.pixel % cam.width, v = p.pixel / cam.width;
       const Eigen::Vector3d q = cam.unproject(u, v, depth[p.pixel]);
       const Eigen::Vector3d predicted = cam.unproject(u, v, p.z);
-      add(a_s, g_s, predicted, pose.linear() * ctx.model.face_normals[p.face], q,
-          surface_weight);
+      add(a_s, g_s, predicted, pose.linear() * ctx.model.face_normals[p.face], q, surface_weight);
     }
     // Edge points: across the edge in the image only (normal to the edge and the viewing ray);
     // the depth of an edge pixel is that of a mixed or grazing return.
@@ -856,6 +865,23 @@ bool aboveSupport(const Context& ctx, const Polyhedron& model, const Pose& model
   return !ctx.options.resting_on_support || lowest <= ctx.options.region.min.z() + 0.01;
 }
 
+PoseHypothesis toHypothesis(const DepthMap& map, const Pose& pose, const Evaluation& ev) {
+  PoseHypothesis h;
+  h.model_in_camera = pose;
+  h.model_in_world = map.camera().pose * pose;
+  h.score = ev.score;
+  h.predicted = ev.predicted;
+  h.explained = ev.explained;
+  h.violated = ev.violated;
+  h.occluded = ev.occluded;
+  h.missing = ev.missing;
+  h.outline = ev.outline;
+  h.continued = ev.continued;
+  h.edge_considered = ev.edge_considered;
+  h.edge_supported = ev.edge_supported;
+  return h;
+}
+
 }  // namespace
 
 LocateReport Localizer::locate(const DepthMap& map, const LocateOptions& options) const {
@@ -990,8 +1016,8 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
           model.parallel_pairs.begin(), model.parallel_pairs.end(),
           dist_s - options.distance_tolerance,
           [](const Prepared::ParallelPair& p, double v) { return p.distance < v; });
-      for (auto it = lo; it != model.parallel_pairs.end() &&
-                         it->distance <= dist_s + options.distance_tolerance;
+      for (auto it = lo;
+           it != model.parallel_pairs.end() && it->distance <= dist_s + options.distance_tolerance;
            ++it) {
         const auto& ei = model.edges[it->i];
         if (segs[a].length() > ei.length + 2 * options.distance_tolerance ||
@@ -1036,9 +1062,10 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
     for (const auto& placement : model.placements) {
       for (size_t e = 0; e < model.edges.size(); ++e) {
         const auto& me = model.edges[e];
-        const Eigen::Vector3d pa = placement.rotation * me.p0 + Eigen::Vector3d(0, 0, placement.lift);
-        const Eigen::Vector3d pb =
-            placement.rotation * (me.p0 + me.length * me.dir) + Eigen::Vector3d(0, 0, placement.lift);
+        const Eigen::Vector3d pa =
+            placement.rotation * me.p0 + Eigen::Vector3d(0, 0, placement.lift);
+        const Eigen::Vector3d pb = placement.rotation * (me.p0 + me.length * me.dir) +
+                                   Eigen::Vector3d(0, 0, placement.lift);
         if (std::abs(pa.z() - pb.z()) > 0.004) continue;
         const double h = 0.5 * (pa.z() + pb.z());
         const double edge_angle = std::atan2(pb.y() - pa.y(), pb.x() - pa.x());
@@ -1051,7 +1078,8 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
           const double seg_angle = std::atan2(sd.y(), sd.x());
           for (int flip = 0; flip < 2; ++flip) {
             const double yaw = seg_angle - edge_angle + (flip ? kPi : 0.0);
-            const Eigen::Matrix3d rz = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+            const Eigen::Matrix3d rz =
+                Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
             const Eigen::Vector3d ra = rz * pa, rb = rz * pb;
             // Without the flip the edge runs from pa to pb along the segment's w0 -> w1.
             const Eigen::Vector3d& start = flip ? rb : ra;
@@ -1182,15 +1210,8 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
   }
   report.time_verify_ms = msSince(t_verify);
 
-  auto toHypothesis = [&](const Scored& s) {
-    PoseHypothesis h;
-    h.model_in_camera = s.pose;
-    h.model_in_world = map.camera().pose * s.pose;
-    h.score = s.ev.score;
-    h.predicted = s.ev.predicted;
-    h.explained = s.ev.explained;
-    h.violated = s.ev.violated;
-    h.occluded = s.ev.occluded;
+  auto toHypothesisOf = [&](const Scored& s) {
+    PoseHypothesis h = toHypothesis(map, s.pose, s.ev);
     h.matches = s.matches;
     return h;
   };
@@ -1209,7 +1230,7 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
     }
   } else {
     report.found = true;
-    report.best = toHypothesis(scored.front());
+    report.best = toHypothesisOf(scored.front());
     for (size_t k = 1; k < symmetries_.size(); ++k) {
       PoseHypothesis h = report.best;
       h.model_in_camera = report.best.model_in_camera * symmetries_[k];
@@ -1225,7 +1246,7 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
         const PoseError e2 = symmetricPoseError(alt.model_in_camera, scored[k].pose, symmetries_);
         if (e2.translation < 0.005 && e2.rotation < 0.05) dup = true;
       }
-      if (!dup) report.alternatives.push_back(toHypothesis(scored[k]));
+      if (!dup) report.alternatives.push_back(toHypothesisOf(scored[k]));
     }
   }
   report.time_total_ms = msSince(t_start);
@@ -1238,14 +1259,7 @@ PoseHypothesis Localizer::verify(const DepthMap& map, const std::vector<Segment3
   const Context ctx = makeContext(map, options, *prepared_, segments, &distance);
   Scratch zbuf;
   const Evaluation ev = evaluate(ctx, model_in_camera, zbuf);
-  PoseHypothesis h;
-  h.model_in_camera = model_in_camera;
-  h.model_in_world = map.camera().pose * model_in_camera;
-  h.score = ev.score;
-  h.predicted = ev.predicted;
-  h.explained = ev.explained;
-  h.violated = ev.violated;
-  h.occluded = ev.occluded;
+  PoseHypothesis h = toHypothesis(map, model_in_camera, ev);
   edgeSupport(ctx, model_in_camera, &h.matches);
   return h;
 }

@@ -31,8 +31,8 @@ struct SearchRegion {
 struct LocateOptions {
   EdgeOptions edges;
   /// Pairwise constraints between two segments and two model edges.
-  double angle_tolerance = 0.10;     ///< radians
-  double distance_tolerance = 0.008; ///< metres (distance between the two lines)
+  double angle_tolerance = 0.10;      ///< radians
+  double distance_tolerance = 0.008;  ///< metres (distance between the two lines)
   /// A predicted pixel is explained when the observed depth is within this (plus 3 sigma).
   double depth_tolerance = 0.004;
   double noise_sigma = 0.001;  ///< expected depth noise of the sensor (m)
@@ -70,14 +70,20 @@ struct PoseHypothesis {
   int explained = 0;  ///< ... and the observed depth agrees
   int violated = 0;   ///< ... but the sensor saw past the model (free space violated)
   int occluded = 0;   ///< ... and something nearer hides it
+  int missing = 0;    ///< ... and the sensor returned nothing
+  /// Outline pixels where the map just past the model's outline could be read, and those of
+  /// them where the face goes on past it (the object there is bigger than the model).
+  int outline = 0, continued = 0;
+  /// Samples of the model's visible edges in view, and those lying on an edge of the map.
+  int edge_considered = 0, edge_supported = 0;
   std::vector<SegmentMatch> matches;
 };
 
 struct LocateReport {
   bool found = false;
-  PoseHypothesis best;               ///< meaningful when found
-  std::vector<PoseHypothesis> equivalent;   ///< best composed with each model symmetry
-  std::vector<PoseHypothesis> alternatives; ///< other poses scoring as well (ambiguity)
+  PoseHypothesis best;                       ///< meaningful when found
+  std::vector<PoseHypothesis> equivalent;    ///< best composed with each model symmetry
+  std::vector<PoseHypothesis> alternatives;  ///< other poses scoring as well (ambiguity)
   double best_score_seen = 0.0;
   std::vector<Segment3> segments;
   int hypotheses_generated = 0;

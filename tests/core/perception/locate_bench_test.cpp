@@ -203,8 +203,7 @@ TEST(LocateBenchPpf, FindsABoxInANoiseFreeScene) {
   const SimMesh table{boxPtr(0.6, 0.6, 0.05), translation(0, 0, -0.025), false};
   RangeSimOptions sim;
   sim.noise_sigma = 0.0;
-  const DepthMap map =
-      RangeFinderSim({table, SimMesh{box, truth, false}}).render(camera, sim);
+  const DepthMap map = RangeFinderSim({table, SimMesh{box, truth, false}}).render(camera, sim);
   SearchRegion region;
   region.min = Eigen::Vector3d(-0.2, -0.2, 0.0);
   region.max = Eigen::Vector3d(0.2, 0.2, 0.2);
@@ -212,7 +211,8 @@ TEST(LocateBenchPpf, FindsABoxInANoiseFreeScene) {
   ASSERT_TRUE(result.found) << result.reason;
   // Coarse training (7 % of the diameter, 24-degree angle bins in OpenCV's voting) gives a
   // coarse pose: found means within 15 mm and 10 degrees here (the benchmark trains finer).
-  const PoseError error = symmetricPoseError(truth, result.model_in_world, symmetryTransforms(*box));
+  const PoseError error =
+      symmetricPoseError(truth, result.model_in_world, symmetryTransforms(*box));
   EXPECT_LT(error.translation, 0.015);
   EXPECT_LT(error.rotation, 10.0 * kPi / 180.0);
   // Not found where the region holds too few points.
@@ -262,9 +262,9 @@ TEST(LocateBenchViewDifference, CountsPixelsBeyondAOnePixelShift) {
 }
 
 TEST(LocateBenchCli, PrintsJsonWithTheKeys) {
-  const test::CliResult r = test::runCli("bench locate --scene " +
-                                         test::modelPath("scenes/figure1.scene.json") +
-                                         " --count 3 --ppf-count 0 --seed 3");
+  const test::CliResult r =
+      test::runCli("bench locate --scene " + test::modelPath("scenes/figure1.scene.json") +
+                   " --count 3 --ppf-count 0 --seed 3");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j.at("scenes"), 3);
@@ -287,6 +287,31 @@ TEST(LocateBenchCli, PrintsJsonWithTheKeys) {
                 .exit_code,
             2);
   EXPECT_EQ(test::runCli("bench locate --scene /nonexistent.scene.json --count 1").exit_code, 2);
+}
+
+// Two generated scenes where the L-bracket was once "found" standing inside a clutter box,
+// its low flange hidden in the box yet not counted as hidden because it is near the table:
+// near-table pixels that something nearer covers must count as occluded.
+TEST_F(LocateBenchGeneratorTest, APoseWithItsLowPartsUnderClutterDoesNotWin) {
+  const LocateBenchGenerator generator(*base_, *parts_);
+  for (int index : {8, 187}) {
+    const BenchScene s = generator.generate(index);
+    ASSERT_EQ(s.part_name, "l_bracket") << index;
+    const DepthMap map = generator.render(s);
+    const Localizer localizer(parts_->at(static_cast<size_t>(s.part)).model);
+    LocateOptions options;
+    options.use_region = true;
+    options.resting_on_support = true;
+    options.region.min = generator.vArea().min;
+    options.region.max = generator.vArea().max;
+    options.noise_sigma = s.noise_sigma;
+    const LocateReport report = localizer.locate(map, options);
+    ASSERT_TRUE(report.found) << index << ": " << report.reason;
+    const PoseError error =
+        symmetricPoseError(s.truth, report.best.model_in_world, localizer.symmetries());
+    EXPECT_LT(error.translation, 0.005) << index;
+    EXPECT_LT(error.rotation, 3.0 * kPi / 180.0) << index;
+  }
 }
 
 }  // namespace
