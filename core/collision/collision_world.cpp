@@ -9,8 +9,12 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <map>
+#include <mutex>
 #include <sstream>
+#include <tuple>
 
 #include "core/collision/fcl_internal.hpp"
 #include "core/collision/obb_internal.hpp"
@@ -34,6 +38,11 @@ struct Geom {
   // entirely inside a closed non-convex mesh needs the point-containment test below.
   PolyhedronPtr hollow;  // the mesh (in the shape frame) when the shape is a non-convex BVH
   Eigen::Vector3d probe = Eigen::Vector3d::Zero();  // a surface point, owner frame
+  // A convex shape enclosing a non-convex mesh (shape frame), tested first: when it misses
+  // the other shape (or its hull) so does the mesh, which is then never traversed. Its planes
+  // n.x <= d as (n, d) decide cheaply that a point is outside the mesh.
+  std::shared_ptr<const fcl::CollisionGeometryd> hull;
+  std::shared_ptr<const std::vector<Eigen::Vector4d>> hull_planes;
 };
 
 // A moving object (a link, a gripper box, a part when held) or a modelled body.
@@ -169,9 +178,70 @@ std::shared_ptr<const fcl::CollisionGeometryd> makeConvex(const Polyhedron& poly
   return convex;
 }
 
+// The convex hull of a non-convex mesh, pushed out by a margin far above the rounding of the
+// hull and of FCL's GJK so that it surely encloses the mesh (a hull that missed a sliver of
+// the mesh would make the pre-test answer "free" wrongly); false when qhull cannot make one
+// (a flat mesh), and the mesh is then tested without it.
+bool attachHull(const Polyhedron& poly, Geom& g) {
+  Polyhedron hull;
+  try {
+    hull = poly.convexHull();
+  } catch (const InputError&) {
+    return false;
+  }
+  const std::vector<Eigen::Vector3d>& hv = hull.vertices();
+  if (hull.triangles().empty() || hv.size() < 4) return false;
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& v : hv) center += v;
+  center /= static_cast<double>(hv.size());
+  // The planes of the hull's own triangles (exact, unlike fitted planar faces), as distances
+  // from the interior point. Scaling about that point moves each plane out by (scale - 1)
+  // times its distance: the nearest plane sets the scale that moves every one by >= margin.
+  std::vector<Eigen::Vector4d> planes;
+  planes.reserve(hull.triangles().size());
+  double nearest = std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector3i& t : hull.triangles()) {
+    const Eigen::Vector3d n = (hv[t[1]] - hv[t[0]]).cross(hv[t[2]] - hv[t[0]]);
+    if (n.norm() == 0.0) continue;
+    const Eigen::Vector3d unit = n.normalized();
+    const double height = unit.dot(hv[t[0]] - center);
+    nearest = std::min(nearest, height);
+    planes.emplace_back(unit.x(), unit.y(), unit.z(), height);
+  }
+  const double margin = 1e-6 * (1.0 + poly.bounds().diagonal().norm());
+  if (!(nearest > 1e3 * margin)) return false;  // nearly flat: the hull would prune little
+  const double scale = 1.0 + margin / nearest;
+  for (Eigen::Vector4d& plane : planes) {
+    plane[3] = plane.head<3>().dot(center) + scale * plane[3];  // n.x <= d in the shape frame
+  }
+  auto vertices = std::make_shared<std::vector<fcl::Vector3d>>();
+  vertices->reserve(hv.size());
+  for (const Eigen::Vector3d& v : hv) vertices->push_back(center + scale * (v - center));
+  auto faces = std::make_shared<std::vector<int>>();
+  faces->reserve(hull.triangles().size() * 4);
+  for (const Eigen::Vector3i& t : hull.triangles()) {
+    faces->insert(faces->end(), {3, t[0], t[1], t[2]});
+  }
+  auto convex =
+      std::make_shared<fcl::Convexd>(vertices, static_cast<int>(hull.triangles().size()), faces);
+  convex->computeLocalAABB();
+  g.hull = std::move(convex);
+  g.hull_planes = std::make_shared<const std::vector<Eigen::Vector4d>>(std::move(planes));
+  return true;
+}
+
+bool outsideHull(const Geom& g, const Eigen::Vector3d& p_shape) {
+  if (!g.hull_planes) return false;
+  for (const Eigen::Vector4d& plane : *g.hull_planes) {
+    if (plane.head<3>().dot(p_shape) > plane[3]) return true;
+  }
+  return false;
+}
+
 // Geometry of a polyhedron placed at `local` in its owner frame: an FCL box when it is one,
-// a convex shape when convex (or when hulls are asked for), a BVH of OBBRSS otherwise.
-Geom polyGeom(const PolyhedronPtr& poly, const Pose& local, bool use_hull) {
+// a convex shape when convex (or when hulls are asked for), a BVH of OBBRSS otherwise (with
+// its enclosing hull for the pre-test when `hull_pretest`).
+Geom polyGeom(const PolyhedronPtr& poly, const Pose& local, bool use_hull, bool hull_pretest) {
   Eigen::Vector3d size;
   Pose box_frame;
   if (detectBox(*poly, size, box_frame)) return boxGeom(size, local * box_frame);
@@ -187,6 +257,7 @@ Geom polyGeom(const PolyhedronPtr& poly, const Pose& local, bool use_hull) {
   } else {
     g.shape = makeBvh(*poly);
     if (poly->isClosed()) g.hollow = poly;
+    if (hull_pretest) attachHull(*poly, g);
   }
   g.obb = fitObb(points);
   setSphere(g, points);
@@ -194,24 +265,101 @@ Geom polyGeom(const PolyhedronPtr& poly, const Pose& local, bool use_hull) {
   return g;
 }
 
+// Shapes built once per process and shared by every world made with the same polyhedron at
+// the same place (the worlds of one ArmModel: the motion benchmark builds hundreds), since the
+// trees and hulls of a detailed hand are most of a world's construction. They are immutable,
+// so worlds on several threads share them safely. An entry lasts as long as its polyhedron:
+// it is dropped at the first lookup after the polyhedron is gone.
+class GeomCache {
+ public:
+  static GeomCache& instance() {
+    static GeomCache cache;
+    return cache;
+  }
+
+  Geom get(const PolyhedronPtr& poly, const Pose& local, bool use_hull, bool hull_pretest) {
+    Key key{poly.get(), {}, use_hull, hull_pretest};
+    Eigen::Map<Eigen::Matrix<double, 4, 4>>(std::get<1>(key).data()) = local.matrix();
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      for (auto it = entries_.begin(); it != entries_.end();) {
+        it = it->second.source.expired() ? entries_.erase(it) : std::next(it);
+      }
+      const auto it = entries_.find(key);
+      // The same address may hold a new polyhedron after the old one died: compare owners.
+      if (it != entries_.end() && it->second.source.lock() == poly) {
+        Geom g = it->second.geom;
+        if (it->second.hollow) g.hollow = poly;
+        return g;
+      }
+    }
+    Geom g = polyGeom(poly, local, use_hull, hull_pretest);  // outside the lock: it is slow
+    Entry entry{poly, g, g.hollow != nullptr};
+    entry.geom.hollow.reset();  // the entry must not keep its own polyhedron alive
+    const std::lock_guard<std::mutex> lock(mutex_);
+    entries_[key] = std::move(entry);
+    return g;
+  }
+
+ private:
+  using Key = std::tuple<const Polyhedron*, std::array<double, 16>, bool, bool>;
+  struct Entry {
+    std::weak_ptr<const Polyhedron> source;
+    Geom geom;
+    bool hollow = false;
+  };
+  std::mutex mutex_;
+  std::map<Key, Entry> entries_;
+};
+
+Geom sharedPolyGeom(const PolyhedronPtr& poly, const Pose& local, bool use_hull,
+                    bool hull_pretest) {
+  return GeomCache::instance().get(poly, local, use_hull, hull_pretest);
+}
+
+// True when the sphere misses the box (a cheaper rejection than the separating-axis test, and
+// a tight one for big flat bodies such as a table, whose bounding sphere is useless).
+bool sphereMissesObb(const Eigen::Vector3d& center, double radius, const Obb& box) {
+  const Eigen::Vector3d local = box.rotation.transpose() * (center - box.center);
+  const Eigen::Vector3d outside = (local.cwiseAbs() - box.half).cwiseMax(0.0);
+  return outside.squaredNorm() > radius * radius;
+}
+
 bool geomsCollide(const Geom& a, const Pose& owner_a, const Obb& obb_a, const Geom& b,
                   const Pose& owner_b, const Obb& obb_b) {
+  if (sphereMissesObb(owner_a * a.sphere_center, a.sphere_radius, obb_b)) return false;
+  if (sphereMissesObb(owner_b * b.sphere_center, b.sphere_radius, obb_a)) return false;
   if (obbDisjoint(obb_a, obb_b)) return false;
   const Pose ta = owner_a * a.local;
   const Pose tb = owner_b * b.local;
   fcl::CollisionRequestd request;
+  if (a.hull || b.hull) {
+    // Each hull encloses its mesh (and a convex shape is its own hull): apart hulls, apart
+    // shapes, with no mesh traversed and no point-containment test.
+    fcl::CollisionResultd hulls;
+    fcl::collide(a.hull ? a.hull.get() : a.shape.get(), ta, b.hull ? b.hull.get() : b.shape.get(),
+                 tb, request, hulls);
+    if (!hulls.isCollision()) return false;
+  }
   fcl::CollisionResultd result;
   fcl::collide(a.shape.get(), ta, b.shape.get(), tb, request, result);
   if (result.isCollision()) return true;
   // No surface contact: one may still lie wholly inside the other closed mesh. A point of
-  // the inner one must then be inside the outer one's bounding box, which is rarely true.
+  // the inner one must then be inside the outer one's bounding box and hull, which is rarely
+  // true, before the costly winding number.
   if (b.hollow) {
     const Eigen::Vector3d p = owner_a * a.probe;
-    if (obbContains(obb_b, p) && b.hollow->contains(tb.inverse() * p)) return true;
+    if (obbContains(obb_b, p)) {
+      const Eigen::Vector3d local = tb.inverse() * p;
+      if (!outsideHull(b, local) && b.hollow->contains(local)) return true;
+    }
   }
   if (a.hollow) {
     const Eigen::Vector3d p = owner_b * b.probe;
-    if (obbContains(obb_a, p) && a.hollow->contains(ta.inverse() * p)) return true;
+    if (obbContains(obb_a, p)) {
+      const Eigen::Vector3d local = ta.inverse() * p;
+      if (!outsideHull(a, local) && a.hollow->contains(local)) return true;
+    }
   }
   return false;
 }
@@ -324,7 +472,8 @@ void CollisionWorld::Impl::build(const Scene& scene) {
     object.name = link.name;
     for (const LinkGeometry& lg : link.collision) {
       if (!lg.shape || lg.shape->triangles().empty()) continue;
-      object.geoms.push_back(polyGeom(lg.shape, lg.origin, options.link_convex_hulls));
+      object.geoms.push_back(
+          sharedPolyGeom(lg.shape, lg.origin, options.link_convex_hulls, options.hull_pretest));
     }
     finishObject(object);
     objects.push_back(std::move(object));
@@ -364,7 +513,8 @@ void CollisionWorld::Impl::buildStatics(const Scene& scene) {
       HANDEY_THROW_UNLESS(body.geometry && !body.geometry->triangles().empty(), scene.source,
                           "bodies." + body.name + ".shape",
                           "body '" + body.name + "' has no geometry");
-      s.object.geoms.push_back(polyGeom(body.geometry, Pose::Identity(), false));
+      s.object.geoms.push_back(
+          sharedPolyGeom(body.geometry, Pose::Identity(), false, options.hull_pretest));
     }
     finishObject(s.object);
     for (const Geom& g : s.object.geoms) s.world_obbs.push_back(transformObb(s.pose, g.obb));
@@ -679,12 +829,14 @@ bool CollisionWorld::Impl::objectStaticCollides(const Frame& frame, int o, int s
   const Object& a = objectAt(frame, o);
   const StaticBody& body = statics[s];
   const Pose& pa = frame.owners[o];
-  if (spheresApart(sphereCenterWorld(pa, a), a.sphere_radius, body.world_center,
-                   body.object.sphere_radius)) {
+  const Eigen::Vector3d ca = sphereCenterWorld(pa, a);
+  if (spheresApart(ca, a.sphere_radius, body.world_center, body.object.sphere_radius)) {
     return false;
   }
-  for (size_t i = 0; i < a.geoms.size(); ++i) {
-    for (size_t j = 0; j < body.object.geoms.size(); ++j) {
+  for (size_t j = 0; j < body.object.geoms.size(); ++j) {
+    // The object's sphere against each box of the body: tight for big flat bodies.
+    if (sphereMissesObb(ca, a.sphere_radius, body.world_obbs[j])) continue;
+    for (size_t i = 0; i < a.geoms.size(); ++i) {
       if (geomsCollide(a.geoms[i], pa, frame.obbs[o][i], body.object.geoms[j], body.pose,
                        body.world_obbs[j])) {
         return true;
@@ -952,6 +1104,541 @@ bool CollisionWorld::isDisabled(const std::string& a, const std::string& b) cons
 }
 
 const std::vector<std::string>& CollisionWorld::warnings() const { return impl_->warnings; }
+
+// ---- The approximate arm (ProxyArm) ------------------------------------------------------
+
+namespace {
+
+// Slots of a proxy: links 0..last_link (slot == link index), then one per box.
+struct ProxyFrame {
+  std::vector<Pose> link_poses;
+  std::vector<Pose> owners;            // per slot
+  std::vector<std::vector<Obb>> obbs;  // per slot, per geom, world frame
+  std::vector<char> ignored;           // per static body
+};
+
+bool placedCollide(const Object& a, const Pose& pa, const std::vector<Obb>& obbs_a, const Object& b,
+                   const Pose& pb, const std::vector<Obb>& obbs_b) {
+  const Eigen::Vector3d ca = pa * a.sphere_center;
+  if (spheresApart(ca, a.sphere_radius, pb * b.sphere_center, b.sphere_radius)) return false;
+  for (size_t j = 0; j < b.geoms.size(); ++j) {
+    if (sphereMissesObb(ca, a.sphere_radius, obbs_b[j])) continue;
+    for (size_t i = 0; i < a.geoms.size(); ++i) {
+      if (geomsCollide(a.geoms[i], pa, obbs_a[i], b.geoms[j], pb, obbs_b[j])) return true;
+    }
+  }
+  return false;
+}
+
+void appendCorners(const Pose& owner, const Obb& box, std::vector<Eigen::Vector3d>& out) {
+  for (int c = 0; c < 8; ++c) {
+    const Eigen::Vector3d corner((c & 1) ? box.half.x() : -box.half.x(),
+                                 (c & 2) ? box.half.y() : -box.half.y(),
+                                 (c & 4) ? box.half.z() : -box.half.z());
+    out.push_back(owner * (box.center + box.rotation * corner));
+  }
+}
+
+// Samples k = 0..steps of a segment in checkSegment's order (both ends, then breadth-first
+// bisection), stopping at the first collision; with `earliest` the unchecked samples before
+// the hit are then scanned in order. test(k, report) is true on a collision. Returns the
+// colliding sample or -1.
+template <class Test>
+int sampleSegment(int steps, const SegmentQuery& query, SegmentReport& out,
+                  CollisionReport& hit_report, Test&& test) {
+  thread_local std::vector<char> done;
+  thread_local std::vector<std::pair<int, int>> queue;
+  done.assign(static_cast<size_t>(steps) + 1, 0);
+  queue.clear();
+  int hit = -1;
+  auto record = [&](int k) {
+    done[k] = 1;
+    ++out.checked;
+    CollisionReport report;
+    if (!test(k, report)) return false;
+    hit = k;
+    hit_report = std::move(report);
+    return true;
+  };
+  bool stop = false;
+  if (query.check_endpoints) stop = record(0) || record(steps);
+  queue.emplace_back(0, steps);
+  for (size_t head = 0; !stop && head < queue.size(); ++head) {
+    const auto [lo, hi] = queue[head];
+    if (hi - lo < 2) continue;
+    const int mid = lo + (hi - lo) / 2;
+    if (record(mid)) break;
+    queue.emplace_back(lo, mid);
+    queue.emplace_back(mid, hi);
+  }
+  if (hit >= 0 && query.earliest) {
+    for (int k = query.check_endpoints ? 0 : 1; k < hit; ++k) {
+      if (done[k]) continue;
+      if (record(k)) break;
+    }
+  }
+  return hit;
+}
+
+int segmentSteps(double bound, double resolution) {
+  // A bound beyond a million steps means a nonsensical segment; cap so the call returns.
+  return static_cast<int>(std::clamp(std::ceil(bound / resolution), 1.0, 1e6));
+}
+
+}  // namespace
+
+struct ProxyArm::Impl {
+  const void* world = nullptr;  // the CollisionWorld::Impl that made it
+  int last_link = 0;
+  std::vector<ProxyBox> boxes;
+  std::vector<Object> box_objects;
+  std::vector<const Object*> slot_object;
+  std::vector<int> slot_link;    // the link whose frame the slot follows
+  std::vector<Pose> slot_local;  // pose of the slot's owner frame in that link's frame
+  std::vector<std::string> slot_name;
+  std::vector<char> env;         // [slot * statics + s]
+  std::vector<char> static_out;  // per static body: left out (a part a box stands for)
+  std::vector<std::pair<int, int>> self_pairs;  // slots
+  Eigen::VectorXd lever;
+  int slots() const { return static_cast<int>(slot_object.size()); }
+};
+
+ProxyArm::ProxyArm() : impl_(std::make_unique<Impl>()) {}
+ProxyArm::~ProxyArm() = default;
+int ProxyArm::lastLink() const { return impl_->last_link; }
+const std::vector<ProxyBox>& ProxyArm::boxes() const { return impl_->boxes; }
+const Eigen::VectorXd& ProxyArm::leverArms() const { return impl_->lever; }
+std::vector<std::pair<std::string, std::string>> ProxyArm::selfPairs() const {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const auto& [a, b] : impl_->self_pairs) {
+    out.emplace_back(impl_->slot_name[a], impl_->slot_name[b]);
+  }
+  return out;
+}
+
+ProxyArmPtr CollisionWorld::makeProxy(int last_link, const std::vector<ProxyBox>& boxes) const {
+  const Impl& w = *impl_;
+  const int n_objects = static_cast<int>(w.objects.size());
+  const int n_statics = static_cast<int>(w.statics.size());
+  const int dof = w.arm->dof();
+  HANDEY_THROW_UNLESS(last_link >= 0 && last_link < w.link_count, "", "last_link",
+                      "link index out of range [0, " + std::to_string(w.link_count - 1) +
+                          "]: " + std::to_string(last_link));
+  std::shared_ptr<ProxyArm> proxy(new ProxyArm());
+  ProxyArm::Impl& p = *proxy->impl_;
+  p.world = &w;
+  p.last_link = last_link;
+  p.boxes = boxes;
+
+  // What each box stands for: object indices (links, gripper boxes) and part indices.
+  struct Stood {
+    std::vector<int> objects, parts;
+    bool all = false;  // stands_for empty
+  };
+  std::vector<Stood> stood(boxes.size());
+  p.static_out.assign(static_cast<size_t>(n_statics), 0);
+  for (size_t b = 0; b < boxes.size(); ++b) {
+    const ProxyBox& box = boxes[b];
+    const std::string field = "boxes[" + std::to_string(b) + "]";
+    HANDEY_THROW_UNLESS(box.link >= 0 && box.link <= last_link, "", field + ".link",
+                        "link index out of range [0, " + std::to_string(last_link) +
+                            "]: " + std::to_string(box.link));
+    HANDEY_THROW_UNLESS(box.size.allFinite() && (box.size.array() > 0.0).all(), "", field + ".size",
+                        "box size must be positive, got " + number(box.size.x()) + " " +
+                            number(box.size.y()) + " " + number(box.size.z()));
+    HANDEY_THROW_UNLESS(isFinite(box.pose), "", field + ".pose", "pose is not finite");
+    stood[b].all = box.stands_for.empty();
+    for (const std::string& name : box.stands_for) {
+      bool found = false;
+      for (int o = 0; o < n_objects && !found; ++o) {
+        if (w.objects[o].name == name) stood[b].objects.push_back(o), found = true;
+      }
+      for (size_t q = 0; q < w.parts.size() && !found; ++q) {
+        if (w.parts[q].object.name == name) {
+          stood[b].parts.push_back(static_cast<int>(q));
+          p.static_out[w.parts[q].static_index] = 1;
+          found = true;
+        }
+      }
+      HANDEY_THROW_UNLESS(found, "", field + ".stands_for", "unknown moving object '" + name + "'");
+    }
+    Object object;
+    object.name = box.name;
+    object.geoms.push_back(boxGeom(box.size, Pose::Identity()));
+    finishObject(object);
+    p.box_objects.push_back(std::move(object));
+  }
+  for (int k = 0; k <= last_link; ++k) {
+    p.slot_object.push_back(&w.objects[k]);
+    p.slot_link.push_back(k);
+    p.slot_local.push_back(Pose::Identity());
+    p.slot_name.push_back(w.objects[k].name);
+  }
+  for (size_t b = 0; b < boxes.size(); ++b) {
+    p.slot_object.push_back(&p.box_objects[b]);
+    p.slot_link.push_back(boxes[b].link);
+    p.slot_local.push_back(boxes[b].pose);
+    p.slot_name.push_back(boxes[b].name);
+  }
+  const int n_slots = p.slots();
+
+  // The full model's self pairs as a table, the held part's partners as a flag per object.
+  std::vector<char> self_table(static_cast<size_t>(n_objects * n_objects), 0);
+  for (const auto& [a, b] : w.self_pairs)
+    self_table[a * n_objects + b] = self_table[b * n_objects + a] = 1;
+  std::vector<char> held_partner(static_cast<size_t>(n_objects), 0);
+  for (int o : w.held_partners) held_partner[o] = 1;
+  auto checkedAgainstObject = [&](const Stood& s, int other) {
+    for (int o : s.objects) {
+      if (self_table[o * n_objects + other]) return true;
+    }
+    for (size_t q = 0; q < s.parts.size(); ++q) {
+      if (held_partner[other]) return true;
+    }
+    return false;
+  };
+
+  p.env.assign(static_cast<size_t>(n_slots) * static_cast<size_t>(n_statics), 0);
+  for (int k = 0; k <= last_link; ++k) {
+    for (int s = 0; s < n_statics; ++s) p.env[k * n_statics + s] = w.env_enabled[k * n_statics + s];
+  }
+  for (size_t b = 0; b < boxes.size(); ++b) {
+    const int slot = last_link + 1 + static_cast<int>(b);
+    for (int s = 0; s < n_statics; ++s) {
+      bool on = stood[b].all || !stood[b].parts.empty();
+      for (int o : stood[b].objects) on = on || w.env_enabled[o * n_statics + s];
+      p.env[slot * n_statics + s] = on;
+    }
+  }
+
+  for (const auto& [a, b] : w.self_pairs) {
+    if (a <= last_link && b <= last_link) p.self_pairs.emplace_back(a, b);
+  }
+  for (size_t b = 0; b < boxes.size(); ++b) {
+    const int slot = last_link + 1 + static_cast<int>(b);
+    const int own = boxes[b].link;
+    for (int k = 0; k <= last_link; ++k) {
+      if (k == own || w.objects[k].empty()) continue;  // rigidly joined to its own link
+      const bool on = stood[b].all ? std::abs(k - own) >= 2 : checkedAgainstObject(stood[b], k);
+      if (on) p.self_pairs.emplace_back(slot, k);
+    }
+    for (size_t c = 0; c < b; ++c) {
+      if (boxes[c].link == own) continue;
+      bool on = false;
+      if (stood[b].all || stood[c].all) {
+        on = std::abs(boxes[c].link - own) >= 2;
+      } else {
+        for (int o : stood[c].objects) on = on || checkedAgainstObject(stood[b], o);
+        for (size_t q = 0; q < stood[c].parts.size(); ++q) {
+          for (int o : stood[b].objects) on = on || held_partner[o];
+        }
+      }
+      if (on) p.self_pairs.emplace_back(slot, last_link + 1 + static_cast<int>(c));
+    }
+  }
+
+  // Lever arms as in Impl::leverArms, over links 1..last_link and the boxes.
+  const auto& joints = w.arm->joints();
+  std::vector<double> own_reach(static_cast<size_t>(last_link) + 2, 0.0);
+  std::vector<double> own_axis(static_cast<size_t>(std::max(dof, 1)), 0.0);
+  for (int k = 1; k <= last_link; ++k) {
+    own_reach[k] = w.own_reach[k];
+    own_axis[k - 1] = w.own_axis[k - 1];
+  }
+  for (const ProxyBox& box : boxes) {
+    if (box.link == 0) continue;  // the root never moves
+    Obb obb;
+    obb.half = 0.5 * box.size;
+    std::vector<Eigen::Vector3d> corners;
+    appendCorners(box.pose, obb, corners);
+    for (const Eigen::Vector3d& c : corners) {
+      own_reach[box.link] = std::max(own_reach[box.link], c.norm());
+      own_axis[box.link - 1] =
+          std::max(own_axis[box.link - 1], distanceToAxis(c, joints[box.link - 1].axis));
+    }
+  }
+  std::vector<double> reach(static_cast<size_t>(last_link) + 2, 0.0);
+  for (int k = last_link; k >= 1; --k) {
+    reach[k] = own_reach[k];
+    if (k < last_link) {
+      reach[k] = std::max(reach[k], joints[k].origin.translation().norm() + reach[k + 1]);
+    }
+  }
+  p.lever = Eigen::VectorXd::Zero(dof);
+  for (int j = 0; j < last_link; ++j) {
+    double value = own_axis[j];
+    if (j + 1 < last_link) {
+      value = std::max(
+          value, distanceToAxis(joints[j + 1].origin.translation(), joints[j].axis) + reach[j + 2]);
+    }
+    p.lever[j] = value;
+  }
+  return proxy;
+}
+
+CollisionReport CollisionWorld::checkProxy(const Eigen::VectorXd& q, const ProxyArm& proxy,
+                                           const CollisionQuery& query) const {
+  const Impl& w = *impl_;
+  const ProxyArm::Impl& p = *proxy.impl_;
+  HANDEY_THROW_UNLESS(p.world == &w, "", "proxy", "made by another collision world");
+  w.checkQ(q, "q");
+  thread_local ProxyFrame frame;
+  w.resolveIgnored(query.ignore_bodies, frame.ignored);
+  // Poses of the slots: links as they are, boxes on their links.
+  w.arm->linkPoses(q, frame.link_poses);
+  const int n_slots = p.slots();
+  frame.owners.resize(static_cast<size_t>(n_slots));
+  frame.obbs.resize(static_cast<size_t>(n_slots));
+  for (int i = 0; i < n_slots; ++i) {
+    frame.owners[i] =
+        i <= p.last_link ? frame.link_poses[i] : frame.link_poses[p.slot_link[i]] * p.slot_local[i];
+    std::vector<Obb>& obbs = frame.obbs[i];
+    obbs.clear();
+    for (const Geom& g : p.slot_object[i]->geoms)
+      obbs.push_back(transformObb(frame.owners[i], g.obb));
+  }
+  const int n_statics = static_cast<int>(w.statics.size());
+  auto usable = [&](int s) { return !frame.ignored[s] && !p.static_out[s]; };
+  auto collides = [&](int a, int b) {
+    return placedCollide(*p.slot_object[a], frame.owners[a], frame.obbs[a], *p.slot_object[b],
+                         frame.owners[b], frame.obbs[b]);
+  };
+  auto collidesStatic = [&](int a, int s) {
+    const StaticBody& body = w.statics[s];
+    return placedCollide(*p.slot_object[a], frame.owners[a], frame.obbs[a], body.object, body.pose,
+                         body.world_obbs);
+  };
+
+  CollisionReport report;
+  auto hit = [&](const std::string& a, const std::string& b) {
+    report.collision = true;
+    report.pairs.emplace_back(a, b);
+    return !query.all_pairs;
+  };
+  bool done = false;
+  if (query.environment) {
+    // The boxes first: they stand for the hand and the held part, where contact usually is.
+    for (int a = n_slots - 1; a >= 0 && !done; --a) {
+      if (p.slot_object[a]->empty()) continue;
+      for (int s = 0; s < n_statics && !done; ++s) {
+        if (!p.env[a * n_statics + s] || !usable(s)) continue;
+        if (collidesStatic(a, s)) done = hit(p.slot_name[a], w.statics[s].object.name);
+      }
+    }
+  }
+  if (query.self) {
+    for (size_t i = 0; i < p.self_pairs.size() && !done; ++i) {
+      const auto [a, b] = p.self_pairs[i];
+      if (collides(a, b)) done = hit(p.slot_name[a], p.slot_name[b]);
+    }
+  }
+  if (!query.want_clearance) return report;
+  if (report.collision) {
+    report.clearance = 0.0;
+    report.closest_pair = report.pairs.front();
+    return report;
+  }
+  // Clearance: pairs by increasing lower bound (bounding spheres, then boxes), exact distances
+  // until the bound exceeds the best distance found.
+  struct Candidate {
+    double bound;
+    int a, other;
+    bool is_static;
+    int gi, gj;
+  };
+  std::vector<Candidate> candidates;
+  const double limit = query.clearance_limit;
+  auto consider = [&](int a, int other, bool is_static) {
+    const Object& oa = *p.slot_object[a];
+    const Object& ob = is_static ? w.statics[other].object : *p.slot_object[other];
+    if (oa.empty() || ob.empty()) return;
+    const Pose& pb = is_static ? w.statics[other].pose : frame.owners[other];
+    const double sphere_gap = (frame.owners[a] * oa.sphere_center - pb * ob.sphere_center).norm() -
+                              oa.sphere_radius - ob.sphere_radius;
+    if (sphere_gap >= limit) return;
+    for (size_t i = 0; i < oa.geoms.size(); ++i) {
+      for (size_t j = 0; j < ob.geoms.size(); ++j) {
+        const Obb& obb_b = is_static ? w.statics[other].world_obbs[j] : frame.obbs[other][j];
+        const double bound = std::max({0.0, sphere_gap, obbGap(frame.obbs[a][i], obb_b)});
+        if (bound < limit) {
+          candidates.push_back(
+              {bound, a, other, is_static, static_cast<int>(i), static_cast<int>(j)});
+        }
+      }
+    }
+  };
+  if (query.environment) {
+    for (int a = 0; a < n_slots; ++a) {
+      for (int s = 0; s < n_statics; ++s) {
+        if (p.env[a * n_statics + s] && usable(s)) consider(a, s, true);
+      }
+    }
+  }
+  if (query.self) {
+    for (const auto& [a, b] : p.self_pairs) consider(a, b, false);
+  }
+  std::sort(candidates.begin(), candidates.end(),
+            [](const Candidate& x, const Candidate& y) { return x.bound < y.bound; });
+  double best = limit;
+  for (const Candidate& c : candidates) {
+    if (c.bound >= best) break;
+    const Object& oa = *p.slot_object[c.a];
+    const Object& ob = c.is_static ? w.statics[c.other].object : *p.slot_object[c.other];
+    const Pose& pb = c.is_static ? w.statics[c.other].pose : frame.owners[c.other];
+    const double d = geomsDistance(oa.geoms[c.gi], frame.owners[c.a], ob.geoms[c.gj], pb);
+    if (d < best) {
+      best = d;
+      report.closest_pair = {p.slot_name[c.a],
+                             c.is_static ? w.statics[c.other].object.name : p.slot_name[c.other]};
+    }
+  }
+  report.clearance = best;
+  return report;
+}
+
+CollisionReport CollisionWorld::checkProxy(const Eigen::VectorXd& q, int last_link,
+                                           const std::vector<ProxyBox>& boxes,
+                                           const CollisionQuery& query) const {
+  return checkProxy(q, *makeProxy(last_link, boxes), query);
+}
+
+SegmentReport CollisionWorld::checkProxySegment(const Eigen::VectorXd& q_a,
+                                                const Eigen::VectorXd& q_b, const ProxyArm& proxy,
+                                                const SegmentQuery& query) const {
+  const Impl& w = *impl_;
+  HANDEY_THROW_UNLESS(proxy.impl_->world == &w, "", "proxy", "made by another collision world");
+  w.checkQ(q_a, "q_a");
+  w.checkQ(q_b, "q_b");
+  HANDEY_THROW_UNLESS(std::isfinite(query.resolution) && query.resolution > 0.0, "", "resolution",
+                      "must be positive, got " + number(query.resolution));
+  SegmentReport out;
+  const Eigen::VectorXd dq = q_b - q_a;
+  out.displacement_bound = proxy.impl_->lever.dot(dq.cwiseAbs());
+  const int steps = segmentSteps(out.displacement_bound, query.resolution);
+  out.steps = steps;
+  CollisionQuery point;
+  point.self = query.self;
+  point.environment = query.environment;
+  point.ignore_bodies = query.ignore_bodies;
+  thread_local Eigen::VectorXd q;
+  CollisionReport hit_report;
+  const int hit = sampleSegment(steps, query, out, hit_report, [&](int k, CollisionReport& r) {
+    q = q_a + (static_cast<double>(k) / steps) * dq;
+    r = checkProxy(q, proxy, point);
+    return r.collision;
+  });
+  if (hit >= 0) {
+    out.collision = true;
+    out.t = static_cast<double>(hit) / steps;
+    out.q = q_a + out.t * dq;
+    out.report = std::move(hit_report);
+  }
+  return out;
+}
+
+std::vector<std::string> CollisionWorld::distalObjects(int link,
+                                                       const std::optional<HeldPart>& held) const {
+  const Impl& w = *impl_;
+  HANDEY_THROW_UNLESS(link >= 0 && link < w.link_count, "", "link",
+                      "link index out of range: " + std::to_string(link));
+  int part_index = -1;
+  w.resolveHeld(held, part_index);
+  std::vector<std::string> names;
+  for (int o = link + 1; o < static_cast<int>(w.objects.size()); ++o) {
+    if (!w.objects[o].empty()) names.push_back(w.objects[o].name);
+  }
+  if (part_index >= 0) names.push_back(w.parts[part_index].object.name);
+  return names;
+}
+
+void CollisionWorld::distalCorners(const Eigen::VectorXd& q, int link, double opening,
+                                   const std::optional<HeldPart>& held,
+                                   std::vector<Eigen::Vector3d>& out) const {
+  const Impl& w = *impl_;
+  w.checkQ(q, "q");
+  HANDEY_THROW_UNLESS(link >= 0 && link < w.link_count, "", "link",
+                      "link index out of range: " + std::to_string(link));
+  int part_index = -1;
+  w.resolveHeld(held, part_index);
+  const double width = w.gripper.clampOpening(opening);
+  thread_local std::vector<Pose> poses;
+  w.arm->linkPoses(q, poses);
+  const Pose to_link = poses[link].inverse();
+  for (int k = link + 1; k < w.link_count; ++k) {
+    const Pose rel = to_link * poses[k];
+    for (const Geom& g : w.objects[k].geoms) appendCorners(rel, g.obb, out);
+  }
+  const Pose tool = to_link * poses.back() * w.arm->toolOffset();
+  const Pose mount = tool * w.gripper.mountPose();
+  for (int b = 0; b < 4; ++b) {
+    const Object& box = w.objects[w.gripper_first + b];
+    if (box.empty()) continue;
+    const Pose owner = mount * w.gripper.boxPose(b, width);
+    for (const Geom& g : box.geoms) appendCorners(owner, g.obb, out);
+  }
+  if (part_index >= 0) {
+    const Pose owner = tool * held->in_tool;
+    for (const Geom& g : w.parts[part_index].object.geoms) appendCorners(owner, g.obb, out);
+  }
+}
+
+SegmentReport CollisionWorld::checkDistalSelfSegment(const Eigen::VectorXd& q_a,
+                                                     const Eigen::VectorXd& q_b, int link,
+                                                     double opening,
+                                                     const std::optional<HeldPart>& held,
+                                                     const SegmentQuery& query) const {
+  const Impl& w = *impl_;
+  w.checkQ(q_a, "q_a");
+  w.checkQ(q_b, "q_b");
+  HANDEY_THROW_UNLESS(link >= 0 && link < w.link_count, "", "link",
+                      "link index out of range: " + std::to_string(link));
+  HANDEY_THROW_UNLESS(std::isfinite(query.resolution) && query.resolution > 0.0, "", "resolution",
+                      "must be positive, got " + number(query.resolution));
+  int part_index = -1;
+  w.resolveHeld(held, part_index);
+  const Pose in_tool = held ? held->in_tool : Pose::Identity();
+  w.gripper.clampOpening(opening);
+  // Objects whose pose relative to `link` depends only on the joints beyond it.
+  auto distal = [&](int o) { return o >= w.link_count || o >= link; };
+  std::vector<std::pair<int, int>> pairs;
+  for (const auto& [a, b] : w.self_pairs) {
+    if (distal(a) && distal(b)) pairs.emplace_back(a, b);
+  }
+  const int held_object = static_cast<int>(w.objects.size());
+  if (part_index >= 0 && query.self) {
+    for (int o : w.held_partners) {
+      if (distal(o)) pairs.emplace_back(held_object, o);
+    }
+  }
+  if (!query.self) pairs.clear();
+
+  SegmentReport out;
+  const Eigen::VectorXd dq = q_b - q_a;
+  out.displacement_bound = w.leverArms(part_index, in_tool).dot(dq.cwiseAbs());
+  const int steps = segmentSteps(out.displacement_bound, query.resolution);
+  out.steps = steps;
+  thread_local Impl::Frame frame;
+  CollisionReport hit_report;
+  const int hit = sampleSegment(steps, query, out, hit_report, [&](int k, CollisionReport& r) {
+    const Eigen::VectorXd q = q_a + (static_cast<double>(k) / steps) * dq;
+    w.place(q, opening, part_index, in_tool, frame);
+    for (const auto& [a, b] : pairs) {
+      if (w.objectPairCollides(frame, a, b)) {
+        r.collision = true;
+        r.pairs.emplace_back(w.objectAt(frame, a).name, w.objectAt(frame, b).name);
+        return true;
+      }
+    }
+    return false;
+  });
+  if (hit >= 0) {
+    out.collision = true;
+    out.t = static_cast<double>(hit) / steps;
+    out.q = q_a + out.t * dq;
+    out.report = std::move(hit_report);
+  }
+  return out;
+}
 
 CollisionWorld makeCollisionWorld(const Scene& scene, const CollisionWorldOptions& options) {
   return {loadSceneArm(scene), Gripper(scene.gripper), scene, options};
