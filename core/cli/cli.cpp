@@ -27,6 +27,25 @@ const Body& requirePart(const Scene& scene, const std::string& scene_path,
   return *body;
 }
 
+std::optional<HeldPart> heldPart(const Args& args, const Scene& scene, const ArmModel& arm,
+                                 const Eigen::VectorXd& q) {
+  if (auto name = args.get("held")) {
+    const Body* body = scene.findBody(*name);
+    if (!body) throw InputError(scene.source, "--held", "no body named '" + *name + "' in the scene");
+    if (body->role != BodyRole::Part) {
+      throw InputError(scene.source, "--held",
+                       "'" + *name + "' is " + (body->role == BodyRole::Obstacle ? "an " : "") +
+                           toString(body->role) + ", not a part");
+    }
+    // Held where it is now relative to the tool (as if just grasped), unless the scene holds it.
+    const Pose in_tool = scene.held() == *name ? scene.heldInTool()
+                                               : Pose(arm.toolPose(q).inverse() * body->pose);
+    return HeldPart{*name, in_tool};
+  }
+  if (scene.held()) return HeldPart{*scene.held(), scene.heldInTool()};
+  return std::nullopt;
+}
+
 bool anyInView(const std::vector<Eigen::Vector3d>& world_points, const CameraModel& camera) {
   const Pose world_to_camera = camera.pose.inverse();
   for (const Eigen::Vector3d& p : world_points) {
@@ -239,10 +258,21 @@ const std::vector<Command>& commands() {
        "candidate grasps with validity, reason, grasping range and approach; with a task the "
        "assembly back-projected; with a depth map the approach paths of the first N valid",
        {"scene", "part", "task", "step", "depth", "camera", "approaches"}, {}, runGrasps},
-      {"bench", "locate --scene S [--count N] [--ppf-count M] [--seed N] [--free-pose]",
-       "localization benchmark on generated scenes, with the OpenCV PPF baseline",
-       {"scene", "count", "ppf-count", "seed", "out", "subcommand"}, {"free-pose"}, runBench,
-       {"locate"}},
+      {"bench",
+       "locate --scene S [--count N] [--ppf-count M] [--seed N] [--free-pose]\n"
+       "  | motion (--mbm DIR [--per-scenario N] [--scenarios a,b] | --scene S [--count N]"
+       " [--held]) [--planners handey,ompl:RRTConnect] [--time-limit s] [--seed N] [--per-trial]",
+       "localization benchmark on generated scenes, with the OpenCV PPF baseline; gross-motion "
+       "benchmark on the MotionBenchMaker problems or random workcell queries, against OMPL",
+       {"scene", "count", "ppf-count", "seed", "out", "subcommand", "mbm", "per-scenario",
+        "scenarios", "planners", "time-limit"},
+       {"free-pose", "held", "per-trial"}, runBench, {"locate", "motion"}},
+      {"motion",
+       "--scene S --from q1,...,q6 --to q1,...,q6 [--planner handey|ompl:RRTConnect|...]"
+       " [--held NAME] [--gripper W] [--seed N] [--time-limit s] [--no-fallback]",
+       "collision-free joint path between two configurations, timed within the joint limits",
+       {"scene", "from", "to", "planner", "held", "gripper", "seed", "time-limit"},
+       {"no-fallback"}, runMotion},
   };
   return table;
 }

@@ -13,6 +13,7 @@
 #include "core/common/json_internal.hpp"
 #include "core/geometry/pose.hpp"
 #include "core/perception/depth_map.hpp"
+#include "core/collision/collision_world.hpp"
 #include "core/world/scene.hpp"
 
 namespace handey::cli {
@@ -71,6 +72,11 @@ const std::vector<Command>& commands();
 const Body& requirePart(const Scene& scene, const std::string& scene_path,
                         const std::string& name);
 
+/// The part carried (--held NAME: held where it is relative to the tool at q, as if just
+/// grasped, unless the scene says it is held), or the scene's held part, or none.
+std::optional<HeldPart> heldPart(const Args& args, const Scene& scene, const ArmModel& arm,
+                                 const Eigen::VectorXd& q);
+
 /// True when some of the world points project into the camera's image, in front of it.
 bool anyInView(const std::vector<Eigen::Vector3d>& world_points, const CameraModel& camera);
 
@@ -81,6 +87,7 @@ Outcome runSolve(const Args& args, std::ostream& err);
 Outcome runFk(const Args& args, std::ostream& err);
 Outcome runIk(const Args& args, std::ostream& err);
 Outcome runCollide(const Args& args, std::ostream& err);
+Outcome runMotion(const Args& args, std::ostream& err);
 Outcome runRenderDepth(const Args& args, std::ostream& err);
 Outcome runCalibrateRange(const Args& args, std::ostream& err);
 Outcome runCalibrateSensor(const Args& args, std::ostream& err);

@@ -1,6 +1,7 @@
 // handey-cli bench locate: the localization benchmark of generated scenes (bundled parts in
 // the V-area, 0-60 % hidden by clutter, noise 0.5-2 mm), our localizer against OpenCV's PPF.
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
@@ -10,6 +11,8 @@
 #include "core/common/atomic_file.hpp"
 #include "core/common/error.hpp"
 #include "core/perception/locate_bench.hpp"
+#include "core/planning/motion_bench.hpp"
+#include "core/planning/motion_planner.hpp"
 #include "core/world/scene_file.hpp"
 
 namespace handey::cli {
@@ -95,9 +98,9 @@ void printTable(const LocateBenchReport& r, std::ostream& err) {
   if (!r.ppf_settings.empty()) err << "PPF settings: " << r.ppf_settings << "\n";
 }
 
-}  // namespace
+Outcome runBenchMotion(const Args& args, std::ostream& err);
 
-Outcome runBench(const Args& args, std::ostream& err) {
+Outcome runBenchLocate(const Args& args, std::ostream& err) {
   const std::string& scene_path = args.require("scene");
   LocateBenchOptions options;
   options.count = wholeNumber(args, "count", 200, 100000);
@@ -197,6 +200,75 @@ Outcome runBench(const Args& args, std::ostream& err) {
                  {"per_scene", per_scene}};
   if (auto out = args.get("out")) writeFileAtomically(*out, formatJson(result));
   return {result, 0};
+}
+
+Outcome runBenchMotion(const Args& args, std::ostream& err) {
+  MotionBenchOptions options;
+  options.time_limit_s = args.number("time-limit", 1.0);
+  if (!(options.time_limit_s > 0.0) || !std::isfinite(options.time_limit_s)) {
+    throw InputError("", "--time-limit", "must be a positive number of seconds");
+  }
+  const double seed = args.number("seed", 1.0);
+  if (seed < 0 || seed > 9.0e15 || seed != std::floor(seed)) {
+    throw InputError("", "--seed", "must be a whole number >= 0");
+  }
+  options.seed = static_cast<std::uint64_t>(seed);
+  // The planners compared, each through planMotion (same request checks, same final re-check
+  // of the path, same collision world).
+  std::vector<std::string> names{"handey", "ompl:RRTConnect"};
+  if (auto list = args.get("planners")) {
+    names.clear();
+    std::stringstream in(*list);
+    for (std::string name; std::getline(in, name, ',');) {
+      if (name.empty()) continue;
+      const std::vector<std::string> known = motionPlannerNames();
+      if (std::find(known.begin(), known.end(), name) == known.end()) {
+        throw InputError("", "--planners", "unknown planner '" + name + "'");
+      }
+      names.push_back(name);
+    }
+    if (names.empty()) throw InputError("", "--planners", "no planner named");
+  }
+  std::vector<NamedPlanner> planners;
+  for (const std::string& name : names) {
+    planners.push_back({name, [name](const CollisionWorld& world, const MotionRequest& request) {
+                          MotionOptions motion;
+                          motion.planner = name;
+                          return planMotion(world, request, motion).result;
+                        }});
+  }
+  auto progress = [&err](const std::string& line) { err << line << "\n"; };
+  MotionBenchReport report;
+  if (auto mbm = args.get("mbm")) {
+    if (args.has("scene")) throw InputError("", "--scene", "give either --mbm or --scene");
+    options.per_scenario = wholeNumber(args, "per-scenario", 0, 100000);
+    if (auto list = args.get("scenarios")) {
+      std::stringstream in(*list);
+      for (std::string name; std::getline(in, name, ',');) {
+        if (!name.empty()) options.scenarios.push_back(name);
+      }
+    }
+    report = runMbmBench(*mbm, planners, options, progress);
+  } else {
+    const Scene scene = loadScene(args.require("scene"));
+    const CollisionWorld world = makeCollisionWorld(scene);
+    const int count = wholeNumber(args, "count", 100, 100000);
+    const bool held = args.flag("held");
+    const std::vector<MotionRequest> queries =
+        workcellQueries(scene, world, count, options.seed, held);
+    report = runMotionQueries(held ? "workcell_held" : "workcell", world, queries, planners,
+                              options, progress);
+  }
+  err << motionBenchTable(report);
+  return {Json::parse(motionBenchJson(report, args.flag("per-trial"))), 0};
+}
+
+}  // namespace
+
+Outcome runBench(const Args& args, std::ostream& err) {
+  const std::string sub = args.get("subcommand").value_or("locate");
+  if (sub == "motion") return runBenchMotion(args, err);
+  return runBenchLocate(args, err);
 }
 
 }  // namespace handey::cli

@@ -28,20 +28,7 @@ Outcome runCollide(const Args& args, std::ostream& err) {
   const double opening = args.has("gripper")
                              ? world.gripper().validatedOpening(args.number("gripper", 0.0), "--gripper")
                              : world.gripper().clampOpening(scene.state.gripper_opening);
-  std::optional<HeldPart> held;
-  if (auto name = args.get("held")) {
-    const Body* body = scene.findBody(*name);
-    if (!body) throw InputError("", "--held", "no body named '" + *name + "' in the scene");
-    if (body->role != BodyRole::Part) {
-      throw InputError("", "--held", "'" + *name + "' is " + (body->role == BodyRole::Obstacle ? "an " : "") + toString(body->role) + ", not a part");
-    }
-    // Held where it is now relative to the tool (as if just grasped), unless the scene holds it.
-    const Pose in_tool = scene.held() == *name ? scene.heldInTool()
-                                               : Pose(arm.toolPose(q).inverse() * body->pose);
-    held = HeldPart{*name, in_tool};
-  } else if (scene.held()) {
-    held = HeldPart{*scene.held(), scene.heldInTool()};
-  }
+  const std::optional<HeldPart> held = heldPart(args, scene, arm, q);
   CollisionQuery query;
   query.all_pairs = true;
   query.want_clearance = true;
