@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -185,8 +187,8 @@ TEST_F(MotionPlannerTest, BadInputNamesTheField) {
 
 TEST(MotionCli, PrintsThePathItsDurationAndPlanner) {
   const std::string scene = test::modelPath("scenes/figure1.scene.json");
-  const test::CliResult ok =
-      test::runCli("motion --scene " + scene + " --from 0,1.5707963,-1.5707963,0,0,0 --to 1,1.2,-1,0.2,1.2,0.5");
+  const test::CliResult ok = test::runCli(
+      "motion --scene " + scene + " --from 0,1.5707963,-1.5707963,0,0,0 --to 1,1.2,-1,0.2,1.2,0.5");
   ASSERT_EQ(ok.exit_code, 0) << ok.err;
   const nlohmann::json j = nlohmann::json::parse(ok.out);
   EXPECT_EQ(j.at("status"), "solved");
@@ -197,8 +199,8 @@ TEST(MotionCli, PrintsThePathItsDurationAndPlanner) {
   EXPECT_GE(j.at("time_ms").get<double>(), 0.0);
   EXPECT_EQ(j.at("reason"), "");
 
-  const test::CliResult folded = test::runCli("motion --scene " + scene +
-                                              " --from 0,-0.785,-1.57,0,0,0 --to 1,1.2,-1,0.2,1.2,0.5");
+  const test::CliResult folded = test::runCli(
+      "motion --scene " + scene + " --from 0,-0.785,-1.57,0,0,0 --to 1,1.2,-1,0.2,1.2,0.5");
   EXPECT_EQ(folded.exit_code, 1) << folded.err;
   const nlohmann::json f = nlohmann::json::parse(folded.out);
   EXPECT_EQ(f.at("status"), "start_in_collision");
@@ -223,6 +225,28 @@ TEST(MotionCli, BadInputExitsTwoNamingTheOption) {
     EXPECT_EQ(r.exit_code, 2) << c.args << "\n" << r.err;
     EXPECT_NE(r.err.find(c.text), std::string::npos) << c.args << "\n" << r.err;
     EXPECT_TRUE(r.out.empty()) << c.args;
+  }
+}
+
+TEST(MotionCli, BenchMotionRejectsBadInput) {
+  const std::string scene = test::modelPath("scenes/figure1.scene.json");
+  const std::string dir = test::tempDir();
+  // A MotionBenchMaker folder without its robot, whose one scene is not YAML.
+  std::filesystem::create_directories(dir + "/problems/s_ur5");
+  std::ofstream(dir + "/problems/s_ur5/scene0001.yaml") << "world: [unclosed\n";
+  std::ofstream(dir + "/problems/s_ur5/request0001.yaml") << "start_state: {}\n";
+  struct Case {
+    std::string args, text;
+  };
+  for (const Case& c : std::vector<Case>{
+           {"bench motion --mbm " + dir + "/absent", "absent"},
+           {"bench motion --mbm " + dir, "ur5.urdf"},  // the robot is read first
+           {"bench motion --scene " + scene + " --count 2 --planners handey,rrt", "--planners"},
+           {"bench motion --scene " + scene + " --count 2 --time-limit 0", "--time-limit"},
+       }) {
+    const test::CliResult r = test::runCli(c.args);
+    EXPECT_EQ(r.exit_code, 2) << c.args << "\n" << r.err;
+    EXPECT_NE(r.err.find(c.text), std::string::npos) << c.args << "\n" << r.err;
   }
 }
 
