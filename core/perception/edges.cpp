@@ -148,7 +148,8 @@ void detectInto(const DepthMap& map, const EdgeOptions& options, EdgeMap& edges,
         const size_t i = static_cast<size_t>(v) * width + u;
         if (!(depth[i] > 0.0f) || depth[i + 1] > 0.0f) continue;
         int k = u + 1;
-        while (k < width && k - u - 1 < gap && !(depth[static_cast<size_t>(v) * width + k] > 0.0f)) ++k;
+        while (k < width && k - u - 1 < gap && !(depth[static_cast<size_t>(v) * width + k] > 0.0f))
+          ++k;
         if (k < width && depth[static_cast<size_t>(v) * width + k] > 0.0f)
           across(i, static_cast<size_t>(v) * width + k);
       }
@@ -158,7 +159,8 @@ void detectInto(const DepthMap& map, const EdgeOptions& options, EdgeMap& edges,
         const size_t i = static_cast<size_t>(v) * width + u;
         if (!(depth[i] > 0.0f) || depth[i + width] > 0.0f) continue;
         int k = v + 1;
-        while (k < height && k - v - 1 < gap && !(depth[static_cast<size_t>(k) * width + u] > 0.0f)) ++k;
+        while (k < height && k - v - 1 < gap && !(depth[static_cast<size_t>(k) * width + u] > 0.0f))
+          ++k;
         if (k < height && depth[static_cast<size_t>(k) * width + u] > 0.0f)
           across(i, static_cast<size_t>(k) * width + u);
       }
@@ -694,6 +696,18 @@ double pixelGap(const DepthMap& map, const Segment3& a, const Segment3& b) {
   return lo - hi;
 }
 
+// Distance in pixels from the image of p to the image line of segment a.
+double imageOffset(const DepthMap& map, const Segment3& a, const Eigen::Vector3d& p) {
+  const Eigen::Vector2d a0 = map.camera().project(a.p0), a1 = map.camera().project(a.p1);
+  const Eigen::Vector2d d = a1 - a0;
+  const double len = d.norm();
+  const Eigen::Vector2d q = map.camera().project(p) - a0;
+  if (len < 1e-9) return q.norm();
+  return std::abs(d.x() * q.y() - d.y() * q.x()) / len;
+}
+
+constexpr double kMergeOffsetPx = 2.0;
+
 // Merges collinear segments of one kind separated by a small gap (or overlapping), when the
 // union still fits one line.
 void mergeCollinear(const FitContext& ctx, std::vector<Segment3>* segs) {
@@ -736,6 +750,12 @@ void mergeCollinear(const FitContext& ctx, std::vector<Segment3>* segs) {
         la.dir = a.direction();
         const double tol = 2.0 * ctx.tolerance;
         if (la.distance(b.p0) > tol || la.distance(b.p1) > tol) continue;
+        // On one image line too: the two sides of a thin strip are parallel and close in
+        // space (within the noise tolerance) but a few pixels apart; merged, the line would
+        // run across the strip.
+        if (imageOffset(map, a, b.p0) > kMergeOffsetPx ||
+            imageOffset(map, a, b.p1) > kMergeOffsetPx)
+          continue;
         if (pixelGap(map, a, b) > gap || pixelGap(map, b, a) > gap) continue;
         Piece piece;
         std::vector<int> all = a.pixels;

@@ -6,8 +6,8 @@
 #include <cmath>
 #include <iostream>
 #include <memory>
-#include <string>
 #include <set>
+#include <string>
 #include <vector>
 
 #include "core/common/error.hpp"
@@ -319,6 +319,38 @@ TEST(EdgesJump, TheNearSideIsMarked) {
     EXPECT_GT(s.length(), 0.12);
   }
   EXPECT_EQ(jump_segments, 4);
+}
+
+TEST(EdgesJump, TheTwoSidesOfAThinStripAreNotMergedAcrossIt) {
+  // A strip 8 mm wide and 10 cm long seen from 1 m: its two long outlines are parallel and,
+  // with 2 mm noise, within the merge tolerance of each other in space, but 4 pixels apart
+  // in the image. Merged, the line would run across the strip at atan(8 / 100) = 4.6 degrees
+  // (it did for 3 of these 5 seeds).
+  const double yaw = 0.4;
+  for (uint64_t seed : {1, 2, 3, 4, 5}) {
+    const std::vector<SimMesh> meshes = {
+        boxMesh(Eigen::Vector3d(0.1, 0.008, 0.03),
+                poseFromXyzRpy(Eigen::Vector3d(0.02, 0, 0.015), Eigen::Vector3d(0, 0, yaw))),
+        boxMesh(Eigen::Vector3d(6, 6, 0.02), translation(0, 0, -0.01))};
+    RangeSimOptions sim;
+    sim.noise_sigma = 0.002;
+    sim.seed = seed;
+    const CameraModel camera = downCamera(1.0);
+    const DepthMap map = RangeFinderSim(meshes).render(camera, sim);
+    EdgeOptions options;
+    options.noise_sigma = 0.002;
+    options.jump_gap_px = 4;
+    int long_jumps = 0;
+    for (const Segment3& s : extractSegments(map, options)) {
+      if (s.kind != EdgeKind::Jump || s.length() < 0.05) continue;
+      ++long_jumps;
+      const Eigen::Vector3d d = camera.pose.linear() * s.direction();
+      const double angle = std::abs(std::remainder(std::atan2(d.y(), d.x()) - yaw, kPi));
+      EXPECT_LT(angle, 1.5 * kDeg)
+          << "seed " << seed << ": a " << 1000 * s.length() << " mm segment across the strip";
+    }
+    EXPECT_GE(long_jumps, 2) << "seed " << seed << ": both long sides";
+  }
 }
 
 TEST(EdgesJump, NoReturnBesideAReturnIsNoEdge) {
