@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "core/collision/obb_internal.hpp"
 #include "core/common/error.hpp"
 
 namespace handey {
@@ -44,20 +45,6 @@ std::string firstPair(const CollisionReport& report) {
 
 // ---- the wrist box ------------------------------------------------------------------------
 
-// Box of the points in the frame whose axes are the columns of `axes`: (centre, full size).
-void boxInAxes(const std::vector<Eigen::Vector3d>& points, const Eigen::Matrix3d& axes,
-               Eigen::Vector3d& centre, Eigen::Vector3d& size) {
-  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
-  Eigen::Vector3d hi = -lo;
-  for (const Eigen::Vector3d& p : points) {
-    const Eigen::Vector3d local = axes.transpose() * p;
-    lo = lo.cwiseMin(local);
-    hi = hi.cwiseMax(local);
-  }
-  centre = axes * (0.5 * (lo + hi));
-  size = hi - lo;
-}
-
 // The wrist box along a wrist route (wrist joint vectors, straight between them), joints 1-3
 // taken from `q_template` (they do not matter in link 3's frame).
 WristBox boxAlongRoute(const CollisionWorld& world, const Eigen::VectorXd& q_template,
@@ -88,22 +75,10 @@ WristBox boxAlongRoute(const CollisionWorld& world, const Eigen::VectorXd& q_tem
     }
   }
   // The box aligned with link 3's frame, or along the principal axes when that is smaller.
-  Eigen::Vector3d centre, size;
-  Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();
-  boxInAxes(corners, axes, centre, size);
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (const Eigen::Vector3d& p : corners) mean += p;
-  mean /= static_cast<double>(corners.size());
-  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
-  for (const Eigen::Vector3d& p : corners) covariance += (p - mean) * (p - mean).transpose();
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(covariance);
-  if (solver.info() == Eigen::Success) {
-    Eigen::Matrix3d pca = solver.eigenvectors();
-    if (pca.determinant() < 0) pca.col(2) = -pca.col(2);
-    Eigen::Vector3d c2, s2;
-    boxInAxes(corners, pca, c2, s2);
-    if (s2.prod() < size.prod()) axes = pca, centre = c2, size = s2;
-  }
+  const Obb fitted = fitObb(corners);
+  const Eigen::Matrix3d& axes = fitted.rotation;
+  const Eigen::Vector3d& centre = fitted.center;
+  const Eigen::Vector3d size = 2.0 * fitted.half;
   const double grow = out.padding + std::max(0.0, options.wrist_box_margin);
   out.box.name = "wrist_box";
   out.box.link = kBoxLink;
