@@ -1,20 +1,28 @@
 #include "core/collision/collision_world.hpp"
 
+#include <ccd/ccd.h>
 #include <fcl/geometry/bvh/BVH_model.h>
 #include <fcl/geometry/shape/box.h>
 #include <fcl/geometry/shape/convex.h>
 #include <fcl/math/bv/OBBRSS.h>
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/distance.h>
+#include <libqhullcpp/Qhull.h>
+#include <libqhullcpp/QhullFacet.h>
+#include <libqhullcpp/QhullFacetList.h>
+#include <libqhullcpp/QhullVertex.h>
+#include <libqhullcpp/QhullVertexSet.h>
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <exception>
 #include <map>
 #include <mutex>
 #include <sstream>
 #include <tuple>
+#include <utility>
 
 #include "core/collision/fcl_internal.hpp"
 #include "core/collision/obb_internal.hpp"
@@ -27,22 +35,72 @@ namespace {
 using detail::Bvh;
 using detail::makeBvh;
 
+// A convex polytope enclosing some geometry (shape frame), for the pre-tests: its vertices
+// with their neighbours along the hull's edges (the support search walks them), a point
+// inside, and its planes n.x <= d as (n, d).
+struct Hull {
+  std::vector<Eigen::Vector3d> vertices;
+  std::vector<int> first;  // neighbours of vertex v: neighbours[first[v] .. first[v + 1])
+  std::vector<int> neighbours;
+  Eigen::Vector3d interior = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector4d> planes;
+};
+
+// The tree of a whole mesh that is cut into pieces, built on first use: only distances need it
+// (the pieces answer collisions), and building it is a third of a detailed arm's first world.
+// It keeps its own copy of the triangles (the cached shapes must not keep the polyhedron alive).
+class LazyBvh {
+ public:
+  LazyBvh(std::vector<Eigen::Vector3d> vertices, std::vector<Eigen::Vector3i> triangles)
+      : vertices_(std::move(vertices)), triangles_(std::move(triangles)) {}
+  const fcl::CollisionGeometryd* get() const {
+    std::call_once(once_, [this] { bvh_ = makeBvh(vertices_, triangles_); });
+    return bvh_.get();
+  }
+
+ private:
+  std::vector<Eigen::Vector3d> vertices_;
+  std::vector<Eigen::Vector3i> triangles_;
+  mutable std::once_flag once_;
+  mutable std::shared_ptr<const Bvh> bvh_;
+};
+
 // One FCL shape of a moving object or a body, with the bounding volumes of the broad phase.
 struct Geom {
+  // Null for a mesh cut into pieces: its tree is `lazy`'s (see wholeShape()).
   std::shared_ptr<const fcl::CollisionGeometryd> shape;
-  Pose local = Pose::Identity();                            // FCL shape frame in the owner frame
-  Obb obb;                                                  // owner frame
+  std::shared_ptr<const LazyBvh> lazy;
+  bool mesh = false;              // a triangle tree (tested by its surface), not a convex solid
+  Pose local = Pose::Identity();  // FCL shape frame in the owner frame
+  Obb obb;                        // owner frame
   Eigen::Vector3d sphere_center = Eigen::Vector3d::Zero();  // owner frame
   double sphere_radius = 0.0;
   // FCL tests a convex shape as a solid but a triangle mesh by its surface only: a body lying
   // entirely inside a closed non-convex mesh needs the point-containment test below.
   PolyhedronPtr hollow;  // the mesh (in the shape frame) when the shape is a non-convex BVH
   Eigen::Vector3d probe = Eigen::Vector3d::Zero();  // a surface point, owner frame
-  // A convex shape enclosing a non-convex mesh (shape frame), tested first: when it misses
-  // the other shape (or its hull) so does the mesh, which is then never traversed. Its planes
-  // n.x <= d as (n, d) decide cheaply that a point is outside the mesh.
-  std::shared_ptr<const fcl::CollisionGeometryd> hull;
-  std::shared_ptr<const std::vector<Eigen::Vector4d>> hull_planes;
+  // The hull enclosing the shape: for a mesh it is tested first (when it misses the other
+  // shape, or its hull, so does the mesh, which is then never traversed) and its planes decide
+  // cheaply that a point is outside the mesh; for a convex polytope it is the shape itself,
+  // cheaper to search than FCL's. Null for a box, for flat points (no hull) and without
+  // CollisionWorldOptions::hull_pretest.
+  std::shared_ptr<const Hull> hull;
+  // A detailed mesh cut into pieces (struct MeshPiece), so that a near miss is settled by the
+  // hulls of the few pieces close to the other shape instead of a deep traversal of the whole
+  // tree; null for small meshes.
+  std::shared_ptr<const std::vector<struct MeshPiece>> pieces;
+};
+
+// Some triangles of a mesh (shape frame) with their enclosing hull and bounds, and either
+// their own tree (a leaf) or finer pieces. The pieces' triangles are the mesh's, so its surface
+// meets another shape iff a leaf's does.
+struct MeshPiece {
+  std::shared_ptr<const fcl::CollisionGeometryd> bvh;  // leaves only
+  std::shared_ptr<const Hull> hull;                    // null: too flat, never pruned by it
+  Obb obb;
+  Eigen::Vector3d sphere_center = Eigen::Vector3d::Zero();
+  double sphere_radius = 0.0;
+  std::vector<MeshPiece> children;
 };
 
 // A moving object (a link, a gripper box, a part when held) or a modelled body.
@@ -178,61 +236,173 @@ std::shared_ptr<const fcl::CollisionGeometryd> makeConvex(const Polyhedron& poly
   return convex;
 }
 
-// The convex hull of a non-convex mesh, pushed out by a margin far above the rounding of the
-// hull and of FCL's GJK so that it surely encloses the mesh (a hull that missed a sliver of
-// the mesh would make the pre-test answer "free" wrongly); false when qhull cannot make one
-// (a flat mesh), and the mesh is then tested without it.
-bool attachHull(const Polyhedron& poly, Geom& g) {
-  Polyhedron hull;
-  try {
-    hull = poly.convexHull();
-  } catch (const InputError&) {
-    return false;
+// The convex hull of some points (qhull, directly: a Polyhedron would extract faces and edges
+// nobody needs here), pushed out by a margin (1 um) far above the rounding of qhull and the
+// tolerance of the intersection test, so that it surely encloses them (a hull that missed a
+// sliver of the mesh would make the pre-test answer "free" wrongly); null when qhull cannot
+// make one (flat points): the mesh is then tested without it.
+std::shared_ptr<const Hull> enclosingHull(const std::vector<Eigen::Vector3d>& points) {
+  if (points.size() < 4) return nullptr;
+  std::vector<double> coordinates;
+  coordinates.reserve(3 * points.size());
+  Eigen::AlignedBox3d bounds;
+  for (const Eigen::Vector3d& p : points) {
+    coordinates.insert(coordinates.end(), {p.x(), p.y(), p.z()});
+    bounds.extend(p);
   }
-  const std::vector<Eigen::Vector3d>& hv = hull.vertices();
-  if (hull.triangles().empty() || hv.size() < 4) return false;
+  std::vector<Eigen::Vector3d> hv;
+  std::vector<Eigen::Vector3i> triangles;
+  std::ostringstream messages;  // qhull writes its diagnostics here instead of stderr
+  try {
+    orgQhull::Qhull qhull;
+    qhull.setErrorStream(&messages);
+    qhull.setOutputStream(&messages);
+    qhull.runQhull("", 3, static_cast<int>(points.size()), coordinates.data(), "Qt");
+    std::vector<int> index(points.size(), -1);
+    for (const orgQhull::QhullFacet& facet : qhull.facetList()) {
+      if (!facet.isGood()) continue;
+      const orgQhull::QhullVertexSet vertices = facet.vertices();
+      if (vertices.size() != 3) continue;
+      Eigen::Vector3i t;
+      for (int k = 0; k < 3; ++k) {
+        const int id = vertices[k].point().id();
+        if (index[id] < 0) index[id] = static_cast<int>(hv.size()), hv.push_back(points[id]);
+        t[k] = index[id];
+      }
+      const double* plane = facet.hyperplane().coordinates();
+      const Eigen::Vector3d normal(plane[0], plane[1], plane[2]);
+      if ((hv[t[1]] - hv[t[0]]).cross(hv[t[2]] - hv[t[0]]).dot(normal) < 0.0) std::swap(t[1], t[2]);
+      triangles.push_back(t);
+    }
+  } catch (const std::exception&) {
+    return nullptr;  // flat or degenerate points
+  }
+  if (triangles.empty() || hv.size() < 4) return nullptr;
+  auto hull = std::make_shared<Hull>();
   Eigen::Vector3d center = Eigen::Vector3d::Zero();
   for (const Eigen::Vector3d& v : hv) center += v;
   center /= static_cast<double>(hv.size());
   // The planes of the hull's own triangles (exact, unlike fitted planar faces), as distances
   // from the interior point. Scaling about that point moves each plane out by (scale - 1)
   // times its distance: the nearest plane sets the scale that moves every one by >= margin.
-  std::vector<Eigen::Vector4d> planes;
-  planes.reserve(hull.triangles().size());
   double nearest = std::numeric_limits<double>::infinity();
-  for (const Eigen::Vector3i& t : hull.triangles()) {
+  std::vector<std::pair<int, int>> edges;
+  for (const Eigen::Vector3i& t : triangles) {
+    for (int k = 0; k < 3; ++k) {
+      edges.emplace_back(t[k], t[(k + 1) % 3]);
+      edges.emplace_back(t[(k + 1) % 3], t[k]);
+    }
     const Eigen::Vector3d n = (hv[t[1]] - hv[t[0]]).cross(hv[t[2]] - hv[t[0]]);
     if (n.norm() == 0.0) continue;
     const Eigen::Vector3d unit = n.normalized();
     const double height = unit.dot(hv[t[0]] - center);
     nearest = std::min(nearest, height);
-    planes.emplace_back(unit.x(), unit.y(), unit.z(), height);
+    hull->planes.emplace_back(unit.x(), unit.y(), unit.z(), height);
   }
-  const double margin = 1e-6 * (1.0 + poly.bounds().diagonal().norm());
-  if (!(nearest > 1e3 * margin)) return false;  // nearly flat: the hull would prune little
+  // Ten times the tolerance of convexMayMeet: shapes that touch have hulls overlapping by
+  // more than it. Nearly flat points get no hull (the scale would blow it up; their bounding
+  // box is about as tight).
+  const double margin = 1e-6 * (1.0 + bounds.diagonal().norm());
+  if (!(nearest > 100.0 * margin)) return nullptr;
   const double scale = 1.0 + margin / nearest;
-  for (Eigen::Vector4d& plane : planes) {
+  for (Eigen::Vector4d& plane : hull->planes) {
     plane[3] = plane.head<3>().dot(center) + scale * plane[3];  // n.x <= d in the shape frame
   }
-  auto vertices = std::make_shared<std::vector<fcl::Vector3d>>();
-  vertices->reserve(hv.size());
-  for (const Eigen::Vector3d& v : hv) vertices->push_back(center + scale * (v - center));
-  auto faces = std::make_shared<std::vector<int>>();
-  faces->reserve(hull.triangles().size() * 4);
-  for (const Eigen::Vector3i& t : hull.triangles()) {
-    faces->insert(faces->end(), {3, t[0], t[1], t[2]});
+  for (const Eigen::Vector3d& v : hv) hull->vertices.push_back(center + scale * (v - center));
+  hull->interior = center;
+  std::sort(edges.begin(), edges.end());
+  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+  hull->first.assign(hv.size() + 1, 0);
+  for (const auto& [from, to] : edges) ++hull->first[from + 1];
+  for (size_t v = 0; v < hv.size(); ++v) hull->first[v + 1] += hull->first[v];
+  for (const auto& [from, to] : edges) hull->neighbours.push_back(to);  // sorted by `from`
+  return hull;
+}
+
+// Meshes of at least twice kPieceTriangles triangles are cut into at most kMaxPieces pieces
+// of at least kPieceTriangles (the pairs of pieces are all tried: more would cost more in
+// culling than they save in traversal), and those of at least twice kLeafTriangles again into
+// at most kMaxChildren, whose trees are small enough for a near miss to cost little.
+constexpr size_t kPieceTriangles = 96;
+constexpr size_t kMaxPieces = 16;
+constexpr size_t kLeafTriangles = 16;
+constexpr size_t kMaxChildren = 8;
+
+std::vector<MeshPiece> cutIntoPieces(const std::vector<Eigen::Vector3d>& verts,
+                                     const std::vector<Eigen::Vector3i>& tris, size_t min_size,
+                                     size_t max_count, int level);
+
+// One piece from some triangles of a mesh: their own vertices, the triangles renumbered
+// (exactly the mesh's triangles: no welding, nothing dropped).
+MeshPiece makePiece(const std::vector<Eigen::Vector3d>& verts,
+                    const std::vector<Eigen::Vector3i>& tris, int level) {
+  std::vector<Eigen::Vector3d> own;
+  std::vector<Eigen::Vector3i> renumbered;
+  std::map<int, int> index;
+  for (const Eigen::Vector3i& t : tris) {
+    Eigen::Vector3i r;
+    for (int k = 0; k < 3; ++k) {
+      const auto [it, fresh] = index.emplace(t[k], static_cast<int>(own.size()));
+      if (fresh) own.push_back(verts[t[k]]);
+      r[k] = it->second;
+    }
+    renumbered.push_back(r);
   }
-  auto convex =
-      std::make_shared<fcl::Convexd>(vertices, static_cast<int>(hull.triangles().size()), faces);
-  convex->computeLocalAABB();
-  g.hull = std::move(convex);
-  g.hull_planes = std::make_shared<const std::vector<Eigen::Vector4d>>(std::move(planes));
-  return true;
+  MeshPiece m;
+  m.hull = enclosingHull(own);
+  m.obb = fitObb(own);
+  m.sphere_center = m.obb.center;
+  for (const Eigen::Vector3d& v : own) {
+    m.sphere_radius = std::max(m.sphere_radius, (v - m.sphere_center).norm());
+  }
+  if (level == 0 && tris.size() >= 2 * kLeafTriangles) {
+    m.children = cutIntoPieces(own, renumbered, kLeafTriangles, kMaxChildren, level + 1);
+    return m;
+  }
+  m.bvh = makeBvh(own, renumbered);
+  return m;
+}
+
+// Cuts the triangles at the median of their centroids along the longest extent, recursively,
+// into pieces of at least min_size triangles, at most max_count of them.
+std::vector<MeshPiece> cutIntoPieces(const std::vector<Eigen::Vector3d>& verts,
+                                     const std::vector<Eigen::Vector3i>& tris, size_t min_size,
+                                     size_t max_count, int level) {
+  const size_t target = std::max(min_size, (tris.size() + max_count - 1) / max_count);
+  std::vector<Eigen::Vector3d> centroids;
+  centroids.reserve(tris.size());
+  for (const Eigen::Vector3i& t : tris) {
+    centroids.push_back((verts[t[0]] + verts[t[1]] + verts[t[2]]) / 3.0);
+  }
+  std::vector<int> order(tris.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+  std::vector<MeshPiece> pieces;
+  std::vector<std::pair<size_t, size_t>> todo{{0, order.size()}};  // ranges of `order`
+  while (!todo.empty()) {
+    const auto [begin, end] = todo.back();
+    todo.pop_back();
+    if (end - begin <= target) {
+      std::vector<Eigen::Vector3i> piece;
+      for (size_t i = begin; i < end; ++i) piece.push_back(tris[order[i]]);
+      if (!piece.empty()) pieces.push_back(makePiece(verts, piece, level));
+      continue;
+    }
+    Eigen::AlignedBox3d box;
+    for (size_t i = begin; i < end; ++i) box.extend(centroids[order[i]]);
+    Eigen::Index axis = 0;
+    box.diagonal().maxCoeff(&axis);
+    const size_t mid = begin + (end - begin) / 2;
+    std::nth_element(order.begin() + begin, order.begin() + mid, order.begin() + end,
+                     [&](int x, int y) { return centroids[x][axis] < centroids[y][axis]; });
+    todo.emplace_back(begin, mid);
+    todo.emplace_back(mid, end);
+  }
+  return pieces;
 }
 
 bool outsideHull(const Geom& g, const Eigen::Vector3d& p_shape) {
-  if (!g.hull_planes) return false;
-  for (const Eigen::Vector4d& plane : *g.hull_planes) {
+  if (!g.hull) return false;
+  for (const Eigen::Vector4d& plane : g.hull->planes) {
     if (plane.head<3>().dot(p_shape) > plane[3]) return true;
   }
   return false;
@@ -252,12 +422,22 @@ Geom polyGeom(const PolyhedronPtr& poly, const Pose& local, bool use_hull, bool 
   for (const Eigen::Vector3d& v : poly->vertices()) points.push_back(local * v);
   if (isConvex(*poly)) {
     g.shape = makeConvex(*poly);
+    if (hull_pretest) g.hull = enclosingHull(poly->vertices());
   } else if (use_hull) {
-    g.shape = makeConvex(poly->convexHull());
+    const Polyhedron hull = poly->convexHull();
+    g.shape = makeConvex(hull);
+    if (hull_pretest) g.hull = enclosingHull(hull.vertices());
   } else {
-    g.shape = makeBvh(*poly);
+    g.mesh = true;
     if (poly->isClosed()) g.hollow = poly;
-    if (hull_pretest) attachHull(*poly, g);
+    if (hull_pretest) g.hull = enclosingHull(poly->vertices());
+    if (hull_pretest && poly->triangles().size() >= 2 * kPieceTriangles) {
+      g.pieces = std::make_shared<const std::vector<MeshPiece>>(
+          cutIntoPieces(poly->vertices(), poly->triangles(), kPieceTriangles, kMaxPieces, 0));
+      g.lazy = std::make_shared<const LazyBvh>(poly->vertices(), poly->triangles());
+    } else {
+      g.shape = makeBvh(*poly);
+    }
   }
   g.obb = fitObb(points);
   setSphere(g, points);
@@ -317,12 +497,228 @@ Geom sharedPolyGeom(const PolyhedronPtr& poly, const Pose& local, bool use_hull,
   return GeomCache::instance().get(poly, local, use_hull, hull_pretest);
 }
 
+bool spheresApart(const Eigen::Vector3d& ca, double ra, const Eigen::Vector3d& cb, double rb) {
+  return (ca - cb).squaredNorm() > (ra + rb) * (ra + rb);
+}
+
 // True when the sphere misses the box (a cheaper rejection than the separating-axis test, and
 // a tight one for big flat bodies such as a table, whose bounding sphere is useless).
 bool sphereMissesObb(const Eigen::Vector3d& center, double radius, const Obb& box) {
   const Eigen::Vector3d local = box.rotation.transpose() * (center - box.center);
   const Eigen::Vector3d outside = (local.cwiseAbs() - box.half).cwiseMax(0.0);
   return outside.squaredNorm() > radius * radius;
+}
+
+// One side of a convex pre-test: an enclosing hull, or an FCL shape (a box or polytope tests
+// as itself; any other kind, a mesh without hull, cannot prune).
+struct ConvexSide {
+  const Hull* hull = nullptr;
+  const fcl::CollisionGeometryd* shape = nullptr;
+};
+
+// A convex shape placed in the world, for libccd: FCL's own dispatch, traversal node and
+// libccd objects cost more than the test itself on small hulls.
+struct CcdShape {
+  const Hull* hull = nullptr;
+  const fcl::Convexd* convex = nullptr;  // both null: a box of half sizes `half`
+  Eigen::Vector3d half = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();
+  mutable int last = 0;  // the previous support vertex: successive directions are close
+};
+
+bool toCcdShape(const ConvexSide& side, const Pose& pose, CcdShape& out) {
+  Eigen::Vector3d interior = Eigen::Vector3d::Zero();  // MPR needs a point inside
+  if (side.hull) {
+    out.hull = side.hull;
+    interior = side.hull->interior;
+  } else if (side.shape && side.shape->getNodeType() == fcl::GEOM_CONVEX) {
+    out.convex = static_cast<const fcl::Convexd*>(side.shape);
+    interior = out.convex->getInteriorPoint();
+  } else if (side.shape && side.shape->getNodeType() == fcl::GEOM_BOX) {
+    out.half = 0.5 * static_cast<const fcl::Boxd*>(side.shape)->side;
+  } else {
+    return false;
+  }
+  out.rotation = pose.linear();
+  out.translation = pose.translation();
+  out.center = pose * interior;
+  return true;
+}
+
+constexpr size_t kScanVertices = 64;
+
+void ccdSupport(const void* object, const ccd_vec3_t* dir, ccd_vec3_t* out) {
+  const CcdShape& s = *static_cast<const CcdShape*>(object);
+  const Eigen::Vector3d d =
+      s.rotation.transpose() * Eigen::Vector3d(dir->v[0], dir->v[1], dir->v[2]);
+  Eigen::Vector3d p;
+  if (s.hull && s.hull->vertices.size() <= kScanVertices) {
+    // A plain scan: cheaper than a walk (whose branches mispredict) on small hulls.
+    const std::vector<Eigen::Vector3d>& v = s.hull->vertices;
+    size_t best = 0;
+    double best_dot = d.dot(v[0]);
+    for (size_t i = 1; i < v.size(); ++i) {
+      const double dot = d.dot(v[i]);
+      if (dot > best_dot) best = i, best_dot = dot;
+    }
+    p = v[best];
+  } else if (s.hull) {
+    // Uphill along the hull's edges from the previous answer: on a convex polytope a vertex
+    // with no better neighbour is a best one.
+    const Hull& h = *s.hull;
+    int v = s.last;
+    double best = d.dot(h.vertices[v]);
+    for (bool moved = true; moved;) {
+      moved = false;
+      const int from = v;
+      for (int k = h.first[from]; k < h.first[from + 1]; ++k) {
+        const double dot = d.dot(h.vertices[h.neighbours[k]]);
+        if (dot > best) best = dot, v = h.neighbours[k], moved = true;
+      }
+    }
+    s.last = v;
+    p = h.vertices[v];
+  } else if (s.convex) {
+    p = s.convex->findExtremeVertex(d);
+  } else {
+    p = (d.array() >= 0.0).select(s.half, -s.half);
+  }
+  const Eigen::Vector3d w = s.rotation * p + s.translation;
+  out->v[0] = w.x();
+  out->v[1] = w.y();
+  out->v[2] = w.z();
+}
+
+void ccdCenter(const void* object, ccd_vec3_t* center) {
+  const Eigen::Vector3d& c = static_cast<const CcdShape*>(object)->center;
+  center->v[0] = c.x();
+  center->v[1] = c.y();
+  center->v[2] = c.z();
+}
+
+// False only when two convex shapes (solids) are apart: libccd's MPR, as FCL runs it, with a
+// tolerance (1e-7 m) far below the hulls' margin, so that shapes that touch have hulls that
+// overlap by much more than it. True (may meet) when a side cannot be tested so.
+bool convexMayMeet(const ConvexSide& a, const Pose& pa, const ConvexSide& b, const Pose& pb) {
+  CcdShape sa, sb;
+  if (!toCcdShape(a, pa, sa) || !toCcdShape(b, pb, sb)) return true;
+  ccd_t ccd;
+  CCD_INIT(&ccd);
+  ccd.support1 = ccdSupport;
+  ccd.support2 = ccdSupport;
+  ccd.center1 = ccdCenter;
+  ccd.center2 = ccdCenter;
+  ccd.max_iterations = 500;
+  ccd.mpr_tolerance = 1e-7;
+  return ccdMPRIntersect(&sa, &sb, &ccd) != 0;
+}
+
+bool isMesh(const Geom& g) { return g.mesh; }
+
+const fcl::CollisionGeometryd* wholeShape(const Geom& g) {
+  return g.shape ? g.shape.get() : g.lazy->get();
+}
+
+// One piece of a shape in the world for the piece tests: a mesh piece, or the whole shape when
+// it is not cut (its hull is the shape itself when convex).
+struct PlacedPiece {
+  const fcl::CollisionGeometryd* shape = nullptr;  // the exact shape of a leaf
+  ConvexSide hull;                                 // what encloses it
+  const MeshPiece* piece = nullptr;  // null: the whole shape, with `obb` and `center` given
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();
+  double radius = 0.0;
+  Obb obb;
+  bool obb_placed = false;
+};
+
+PlacedPiece placePiece(const MeshPiece& m, const Pose& shape_pose) {
+  PlacedPiece p;
+  p.shape = m.bvh.get();
+  p.hull.hull = m.hull.get();
+  p.piece = &m;
+  p.center = shape_pose * m.sphere_center;
+  p.radius = m.sphere_radius;
+  return p;
+}
+
+void placePieces(const Geom& g, const Pose& shape_pose, const Obb& obb_world,
+                 std::vector<PlacedPiece>& out) {
+  out.clear();
+  if (!g.pieces) {
+    PlacedPiece p;
+    p.shape = g.shape.get();
+    p.hull = {g.hull.get(), isMesh(g) ? nullptr : g.shape.get()};  // a convex shape encloses itself
+    p.center = obb_world.center;
+    p.radius = g.sphere_radius;
+    p.obb = obb_world;
+    p.obb_placed = true;
+    out.push_back(p);
+    return;
+  }
+  for (const MeshPiece& m : *g.pieces) out.push_back(placePiece(m, shape_pose));
+}
+
+// False when the bounds or the hulls of two placed pieces prove them apart.
+bool piecesMayMeet(PlacedPiece& x, const Pose& tx, PlacedPiece& y, const Pose& ty) {
+  if (spheresApart(x.center, x.radius, y.center, y.radius)) return false;
+  if (!x.obb_placed) x.obb = transformObb(tx, x.piece->obb), x.obb_placed = true;
+  if (!y.obb_placed) y.obb = transformObb(ty, y.piece->obb), y.obb_placed = true;
+  if (sphereMissesObb(x.center, x.radius, y.obb) || sphereMissesObb(y.center, y.radius, x.obb) ||
+      obbDisjoint(x.obb, y.obb)) {
+    return false;
+  }
+  return convexMayMeet(x.hull, tx, y.hull, ty);
+}
+
+// Two pieces that may meet: the finer pieces of the bigger one against the other, down to
+// the exact test of two leaves.
+bool placedPiecesMeet(const PlacedPiece& x, const Pose& tx, const PlacedPiece& y, const Pose& ty) {
+  const bool split_x = x.piece && !x.piece->children.empty();
+  const bool split_y = y.piece && !y.piece->children.empty();
+  if (!split_x && !split_y) {
+    fcl::CollisionRequestd request;
+    fcl::CollisionResultd result;
+    fcl::collide(x.shape, tx, y.shape, ty, request, result);
+    return result.isCollision();
+  }
+  if (split_x && (!split_y || x.radius >= y.radius)) {
+    PlacedPiece other = y;
+    for (const MeshPiece& m : x.piece->children) {
+      PlacedPiece c = placePiece(m, tx);
+      if (piecesMayMeet(c, tx, other, ty) && placedPiecesMeet(c, tx, other, ty)) return true;
+    }
+    return false;
+  }
+  PlacedPiece other = x;
+  for (const MeshPiece& m : y.piece->children) {
+    PlacedPiece c = placePiece(m, ty);
+    if (piecesMayMeet(other, tx, c, ty) && placedPiecesMeet(other, tx, c, ty)) return true;
+  }
+  return false;
+}
+
+// Whether the surfaces (the solids, for convex shapes) of two placed shapes meet: the exact FCL
+// test, piece against piece when either is cut, each pair culled first by its spheres, boxes
+// and hulls.
+bool surfacesMeet(const Geom& a, const Pose& ta, const Obb& obb_a, const Geom& b, const Pose& tb,
+                  const Obb& obb_b) {
+  if (!a.pieces && !b.pieces) {
+    fcl::CollisionRequestd request;
+    fcl::CollisionResultd result;
+    fcl::collide(a.shape.get(), ta, b.shape.get(), tb, request, result);
+    return result.isCollision();
+  }
+  thread_local std::vector<PlacedPiece> pa, pb;
+  placePieces(a, ta, obb_a, pa);
+  placePieces(b, tb, obb_b, pb);
+  for (PlacedPiece& x : pa) {
+    for (PlacedPiece& y : pb) {
+      if (piecesMayMeet(x, ta, y, tb) && placedPiecesMeet(x, ta, y, tb)) return true;
+    }
+  }
+  return false;
 }
 
 bool geomsCollide(const Geom& a, const Pose& owner_a, const Obb& obb_a, const Geom& b,
@@ -332,18 +728,13 @@ bool geomsCollide(const Geom& a, const Pose& owner_a, const Obb& obb_a, const Ge
   if (obbDisjoint(obb_a, obb_b)) return false;
   const Pose ta = owner_a * a.local;
   const Pose tb = owner_b * b.local;
-  fcl::CollisionRequestd request;
-  if (a.hull || b.hull) {
-    // Each hull encloses its mesh (and a convex shape is its own hull): apart hulls, apart
-    // shapes, with no mesh traversed and no point-containment test.
-    fcl::CollisionResultd hulls;
-    fcl::collide(a.hull ? a.hull.get() : a.shape.get(), ta, b.hull ? b.hull.get() : b.shape.get(),
-                 tb, request, hulls);
-    if (!hulls.isCollision()) return false;
+  // Each hull encloses its mesh (and a convex shape is its own hull): apart hulls, apart
+  // shapes, with no mesh traversed and no point-containment test.
+  if (((isMesh(a) && a.hull) || (isMesh(b) && b.hull)) &&
+      !convexMayMeet({a.hull.get(), a.shape.get()}, ta, {b.hull.get(), b.shape.get()}, tb)) {
+    return false;
   }
-  fcl::CollisionResultd result;
-  fcl::collide(a.shape.get(), ta, b.shape.get(), tb, request, result);
-  if (result.isCollision()) return true;
+  if (surfacesMeet(a, ta, obb_a, b, tb, obb_b)) return true;
   // No surface contact: one may still lie wholly inside the other closed mesh. A point of
   // the inner one must then be inside the outer one's bounding box and hull, which is rarely
   // true, before the costly winding number.
@@ -367,7 +758,7 @@ bool geomsCollide(const Geom& a, const Pose& owner_a, const Obb& obb_a, const Ge
 double geomsDistance(const Geom& a, const Pose& owner_a, const Geom& b, const Pose& owner_b) {
   fcl::DistanceRequestd request;
   fcl::DistanceResultd result;
-  const double d = fcl::distance(a.shape.get(), Pose(owner_a * a.local), b.shape.get(),
+  const double d = fcl::distance(wholeShape(a), Pose(owner_a * a.local), wholeShape(b),
                                  Pose(owner_b * b.local), request, result);
   return std::max(0.0, d);
 }
@@ -445,10 +836,6 @@ namespace {
 
 Eigen::Vector3d sphereCenterWorld(const Pose& owner, const Object& o) {
   return owner * o.sphere_center;
-}
-
-bool spheresApart(const Eigen::Vector3d& ca, double ra, const Eigen::Vector3d& cb, double rb) {
-  return (ca - cb).squaredNorm() > (ra + rb) * (ra + rb);
 }
 
 }  // namespace

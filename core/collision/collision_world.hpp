@@ -80,9 +80,9 @@ struct CollisionWorldOptions {
   /// Replace non-convex link meshes by their convex hulls: faster, conservative (may report
   /// collisions the exact meshes do not have). Off by default.
   bool link_convex_hulls = false;
-  /// Test the convex hulls of two shapes before their exact meshes (a pair whose hulls are
-  /// apart is free): the same answers, much faster for detailed meshes. false only to compare
-  /// or measure.
+  /// Test the convex hulls of two shapes, then of the pieces of detailed meshes, before their
+  /// exact triangles (a pair whose hulls are apart is free; each hull encloses its mesh): the
+  /// same answers, much faster for detailed meshes. false only to compare or measure.
   bool hull_pretest = true;
   /// Joint samples used at construction to find pairs that touch whatever the one joint
   /// between them does (a base on its pedestal, a force sensor in its flange).

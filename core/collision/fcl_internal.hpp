@@ -15,5 +15,8 @@ using Bvh = fcl::BVHModel<fcl::OBBRSSd>;
 /// The polyhedron's triangles as an FCL bounding-volume hierarchy (with its local AABB);
 /// null for a polyhedron without triangles.
 std::shared_ptr<Bvh> makeBvh(const Polyhedron& poly);
+/// The same from bare vertices and triangles; null without triangles.
+std::shared_ptr<Bvh> makeBvh(const std::vector<Eigen::Vector3d>& vertices,
+                             const std::vector<Eigen::Vector3i>& triangles);
 
 }  // namespace handey::detail

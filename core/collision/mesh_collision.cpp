@@ -113,17 +113,22 @@ MeshDistance CollisionMesh::closestPoints(const Pose& pose, const CollisionMesh&
 
 namespace detail {
 
-std::shared_ptr<Bvh> makeBvh(const Polyhedron& poly) {
-  if (poly.triangles().empty()) return nullptr;
+std::shared_ptr<Bvh> makeBvh(const std::vector<Eigen::Vector3d>& vertices,
+                             const std::vector<Eigen::Vector3i>& triangles) {
+  if (triangles.empty()) return nullptr;
   auto model = std::make_shared<Bvh>();
-  std::vector<fcl::Triangle> triangles;
-  triangles.reserve(poly.triangles().size());
-  for (const Eigen::Vector3i& t : poly.triangles()) triangles.emplace_back(t[0], t[1], t[2]);
-  model->beginModel(static_cast<int>(triangles.size()), static_cast<int>(poly.vertices().size()));
-  model->addSubModel(poly.vertices(), triangles);
+  std::vector<fcl::Triangle> tris;
+  tris.reserve(triangles.size());
+  for (const Eigen::Vector3i& t : triangles) tris.emplace_back(t[0], t[1], t[2]);
+  model->beginModel(static_cast<int>(tris.size()), static_cast<int>(vertices.size()));
+  model->addSubModel(vertices, tris);
   model->endModel();
   model->computeLocalAABB();
   return model;
+}
+
+std::shared_ptr<Bvh> makeBvh(const Polyhedron& poly) {
+  return makeBvh(poly.vertices(), poly.triangles());
 }
 
 }  // namespace detail

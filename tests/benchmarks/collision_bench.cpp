@@ -1,6 +1,8 @@
 // Speed of the collision world: one full check (arm links, gripper, held part A against the
 // modelled Figure-1 workcell, self-collision included), clearance, and segment checks; the
-// bundled PUMA-class arm and the UR5 with its real meshes in the same workcell.
+// bundled PUMA-class arm and the UR5 with its real meshes in the same workcell; the
+// MotionBenchMaker UR5 (Robotiq hand merged into its last link) in one of its problems; and
+// the cost of building a world when one for the same arm model exists already.
 // Run: ./build/tests/benchmarks/handey_collision_bench (figures are medians of repetitions).
 
 #include <benchmark/benchmark.h>
@@ -11,6 +13,7 @@
 #include <random>
 
 #include "core/collision/collision_world.hpp"
+#include "core/planning/mbm_import.hpp"
 #include "core/world/scene_file.hpp"
 
 namespace handey {
@@ -138,6 +141,28 @@ void BM_PumaCheckRandomFree(benchmark::State& state) {
 }
 BENCHMARK(BM_PumaCheckRandomFree)->Repetitions(9)->ReportAggregatesOnly(true);
 
+// 5000 seeded configurations uniform in the joint limits (clipped to [-pi, pi]), A held:
+// colliding ones included, as a sampling planner draws them.
+void BM_PumaCheckRandom(benchmark::State& state) {
+  static const std::vector<Eigen::VectorXd> configs = [] {
+    std::mt19937 rng(kSeed + 1);
+    const ArmModel& arm = puma().world->arm();
+    std::vector<Eigen::VectorXd> qs;
+    for (int k = 0; k < 5000; ++k) {
+      Eigen::VectorXd q(arm.dof());
+      for (int i = 0; i < arm.dof(); ++i) {
+        const double lo = std::max(arm.joints()[i].lower, -M_PI);
+        const double hi = std::min(arm.joints()[i].upper, M_PI);
+        q[i] = std::uniform_real_distribution<double>(lo, hi)(rng);
+      }
+      qs.push_back(q);
+    }
+    return qs;
+  }();
+  runCheck(state, puma(), configs, puma().held);
+}
+BENCHMARK(BM_PumaCheckRandom)->Repetitions(9)->ReportAggregatesOnly(true);
+
 void BM_PumaClearanceRandomFree(benchmark::State& state) {
   CollisionQuery query;
   query.want_clearance = true;
@@ -213,6 +238,145 @@ void BM_Ur5ClearanceRandomFree(benchmark::State& state) {
   runCheck(state, *cell, cell->free_configs, cell->held, query);
 }
 BENCHMARK(BM_Ur5ClearanceRandomFree)->Repetitions(3)->ReportAggregatesOnly(true);
+
+// ---- MotionBenchMaker UR5 (../shared/data/motion/mbm_ur5) ---------------------------------
+
+struct MbmCell {
+  MbmProblem problem;
+  std::unique_ptr<CollisionWorld> world;
+  std::vector<Eigen::VectorXd> configs;       // seeded, uniform in [-pi, pi]^6
+  std::vector<Eigen::VectorXd> free_configs;  // those of them that are free
+};
+
+std::unique_ptr<MbmCell> makeMbm(bool hulls) {
+  const std::string dir = std::string(HANDEY_SHARED_DATA_DIR) + "/motion/mbm_ur5";
+  if (!std::filesystem::exists(dir + "/problems.tar.bz2")) return nullptr;
+  auto c = std::make_unique<MbmCell>();
+  for (const MbmProblemRef& ref : listMbmProblems(dir)) {
+    if (ref.scenario == "table_pick_ur5" && ref.index == 1) c->problem = loadMbmProblem(ref, dir);
+  }
+  c->world = std::make_unique<CollisionWorld>(makeMbmWorld(c->problem));
+  if (hulls) {
+    CollisionWorldOptions options = c->problem.options;
+    options.link_convex_hulls = true;
+    c->world = std::make_unique<CollisionWorld>(
+        c->world->armPtr(), Gripper(c->problem.scene.gripper), c->problem.scene, options);
+  }
+  std::mt19937 rng(kSeed);
+  std::uniform_real_distribution<double> angle(-M_PI, M_PI);
+  for (int k = 0; k < 5000; ++k) {
+    Eigen::VectorXd q(6);
+    for (int j = 0; j < 6; ++j) q[j] = angle(rng);
+    c->configs.push_back(q);
+    if (!c->world->check(q, -1.0).collision) c->free_configs.push_back(q);
+  }
+  return c;
+}
+
+MbmCell* mbm() {
+  static std::unique_ptr<MbmCell> cell = makeMbm(false);
+  return cell.get();
+}
+
+// The same with every non-convex link mesh replaced by its convex hull (conservative).
+MbmCell* mbmHulls() {
+  static std::unique_ptr<MbmCell> cell = makeMbm(true);
+  return cell.get();
+}
+
+#define HANDEY_MBM_OR_SKIP(cell, make)                                            \
+  MbmCell* cell = make();                                                         \
+  if (!cell) {                                                                    \
+    state.SkipWithError("external data ../shared/data/motion/mbm_ur5 is absent"); \
+    return;                                                                       \
+  }
+
+// table_pick_ur5 problem 1, 5000 seeded configurations (about a third collide).
+void BM_MbmCheckRandom(benchmark::State& state) {
+  HANDEY_MBM_OR_SKIP(cell, mbm);
+  size_t i = 0;
+  int collisions = 0;
+  for (auto _ : state) {
+    const CollisionReport r = cell->world->check(cell->configs[i], -1.0);
+    collisions += r.collision;
+    benchmark::DoNotOptimize(r);
+    if (++i == cell->configs.size()) i = 0;
+  }
+  state.counters["colliding"] = static_cast<double>(collisions) / state.iterations();
+}
+BENCHMARK(BM_MbmCheckRandom)->Repetitions(9)->ReportAggregatesOnly(true);
+
+void BM_MbmHullsCheckRandom(benchmark::State& state) {
+  HANDEY_MBM_OR_SKIP(cell, mbmHulls);
+  size_t i = 0;
+  int collisions = 0;
+  for (auto _ : state) {
+    const CollisionReport r = cell->world->check(cell->configs[i], -1.0);
+    collisions += r.collision;
+    benchmark::DoNotOptimize(r);
+    if (++i == cell->configs.size()) i = 0;
+  }
+  state.counters["colliding"] = static_cast<double>(collisions) / state.iterations();
+}
+BENCHMARK(BM_MbmHullsCheckRandom)->Repetitions(9)->ReportAggregatesOnly(true);
+
+void BM_MbmCheckRandomFree(benchmark::State& state) {
+  HANDEY_MBM_OR_SKIP(cell, mbm);
+  size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(cell->world->check(cell->free_configs[i], -1.0));
+    if (++i == cell->free_configs.size()) i = 0;
+  }
+}
+BENCHMARK(BM_MbmCheckRandomFree)->Repetitions(9)->ReportAggregatesOnly(true);
+
+// Free segments of 0.2 rad per joint at 5 mm resolution, as the planners ask them.
+void BM_MbmSegment(benchmark::State& state) {
+  HANDEY_MBM_OR_SKIP(cell, mbm);
+  std::vector<std::pair<Eigen::VectorXd, Eigen::VectorXd>> segments;
+  std::mt19937 rng(kSeed);
+  std::uniform_real_distribution<double> step(-0.2, 0.2);
+  for (size_t k = 0; k < cell->free_configs.size() && segments.size() < 256; ++k) {
+    Eigen::VectorXd q_b = cell->free_configs[k];
+    for (int j = 0; j < 6; ++j) q_b[j] += step(rng);
+    if (!cell->world->checkSegment(cell->free_configs[k], q_b, -1.0).collision) {
+      segments.emplace_back(cell->free_configs[k], q_b);
+    }
+  }
+  size_t i = 0;
+  long checked = 0;
+  for (auto _ : state) {
+    const SegmentReport r = cell->world->checkSegment(segments[i].first, segments[i].second, -1.0);
+    checked += r.checked;
+    benchmark::DoNotOptimize(r);
+    if (++i == segments.size()) i = 0;
+  }
+  state.counters["configs_per_segment"] = static_cast<double>(checked) / state.iterations();
+}
+BENCHMARK(BM_MbmSegment)->Repetitions(5)->ReportAggregatesOnly(true);
+
+// A world for the problem when one for the same (shared) arm model was built before: what
+// the motion benchmark pays for every scenario.
+void BM_MbmWorldBuild(benchmark::State& state) {
+  HANDEY_MBM_OR_SKIP(cell, mbm);
+  for (auto _ : state) benchmark::DoNotOptimize(makeMbmWorld(cell->problem));
+}
+BENCHMARK(BM_MbmWorldBuild)
+    ->Repetitions(3)
+    ->ReportAggregatesOnly(true)
+    ->Unit(benchmark::kMillisecond);
+
+void BM_PumaWorldBuild(benchmark::State& state) {
+  Cell& cell = puma();
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(
+        CollisionWorld(cell.world->armPtr(), cell.world->gripper(), cell.scene));
+  }
+}
+BENCHMARK(BM_PumaWorldBuild)
+    ->Repetitions(3)
+    ->ReportAggregatesOnly(true)
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace handey
