@@ -1176,10 +1176,9 @@ def tf_pose_json(tf):
     return pose_json(tf.p, rpy_from_rot(tf.r))
 
 
-def make_scene(bodies):
-    scene = {
-        "format": "handey-scene/1",
-        "name": "figure1",
+def workcell_fields():
+    """Robot, gripper, range finder and V-area: the same in every bundled scene."""
+    return {
         "robot": {
             "urdf": "../robots/puma560/puma560.urdf",
             "base_pose": pose_json(BASE_POSE.p, (0.0, 0.0, 0.0)),
@@ -1196,6 +1195,14 @@ def make_scene(bodies):
         },
         "range_finder": dict([("pose", tf_pose_json(RF_POSE))] + [(k, v) for k, v in RF.items()]),
         "v_area": {"min": list(V_MIN), "max": list(V_MAX)},
+    }
+
+
+def make_scene(bodies):
+    scene = {
+        "format": "handey-scene/1",
+        "name": "figure1",
+        **workcell_fields(),
         "regrasp_area": {"min": list(REGRASP_MIN), "max": list(REGRASP_MAX)},
         "frames": [{"name": "A_goal", "parent": "B", "pose": pose_json(*A_GOAL_IN_B)}],
         "bodies": [],
@@ -1223,7 +1230,9 @@ def to_json_scene(scene):
                 return compact(v)
             items = []
             for k, x in v.items():
-                if k == "bodies" or k == "frames":
+                if (k == "bodies" or k == "frames") and not x:
+                    items.append('%s  "%s": []' % (pad, k))
+                elif k == "bodies" or k == "frames":
                     inner = ",\n".join(pad + "    " + compact(b) for b in x)
                     items.append('%s  "%s": [\n%s\n%s  ]' % (pad, k, inner, pad))
                 else:
@@ -1454,10 +1463,92 @@ def make_readme(meshes, bodies, rel, report):
     w("| `t_block.stl` | T: 60 x 15 mm bar on a 20 x 30 mm stem, 30 mm deep | %d |" % len(meshes["t_block"].faces))
     w("| `hex_prism.stl` | hexagon 40 mm across flats, 50 mm high | %d |" % len(meshes["hex_prism"].faces))
     w("")
+    w("## The regrasp workcell (`scenes/regrasp.scene.json`)")
+    w("")
+    w("The same arm, gripper, table and areas, with the regrasp area only %s m high, and three" % num(REGRASP_AREA_MAX_Z))
+    w("box parts to put into fixtures (a plate, role part, with two walls along the block's y")
+    w("faces) that take each block lying on its -x face. At the goal only grasps on the block's")
+    w("z faces are free, and those are the faces that touch the table (and face up) at the start.")
+    w("")
+    w("| task | block (x, y, z mm) | what the regrasp planner must find |")
+    w("|---|---|---|")
+    w("| `tasks/regrasp_block_1.task.json` | 40 x 50 x 30 | one regrasp: held by its x or y faces, put down on a side, picked up by its z faces |")
+    w("| `tasks/regrasp_block_2.task.json` | 45 x 65 x 35 | two: `start_wall` keeps the fingers off its y faces at the start and, standing on them, it is too tall for the area, so it goes x -> y (put down flat) -> z (put down on an x face) |")
+    w("| `tasks/regrasp_block_3.task.json` | 45 x 100 x 35 | none exists: too wide across y for the gripper, and too tall on those faces for the area |")
+    w("")
     return "\n".join(lines)
 
 
 # ---------------------------------------------------------------------------------------------
+
+# ---------------------------------------------------------------------------------------------
+# The regrasp workcell: three blocks to put into fixtures that hold them on their side.
+
+# (name, size x, y, z, start x, y). Each fixture (a plate, role part, with walls along the
+# block's y faces) takes its block lying on its -x face: only grasps on the z faces, the ones
+# that touch the table at the start, permit the assembly.
+REGRASP_BLOCKS = [("block_1", (0.04, 0.05, 0.03), (0.45, -0.10)),
+                  ("block_2", (0.045, 0.065, 0.035), (0.58, -0.05)),
+                  ("block_3", (0.045, 0.1, 0.035), (0.50, 0.12))]
+REGRASP_FIXTURE_X = [0.25, 0.42, 0.59]
+REGRASP_FIXTURE_Y = 0.42
+# Low enough that block_2 and block_3 do not fit standing on their y faces.
+REGRASP_AREA_MAX_Z = 0.06
+
+
+def make_regrasp_scene(bodies):
+    def box(name, role, size, xyz, color):
+        return {"name": name, "role": role, "shape": {"box": [round(float(c), 6) for c in size]},
+                "pose": pose_json([round(float(c), 6) for c in xyz], (0.0, 0.0, 0.0)), "color": color}
+
+    out = []
+    for b in bodies:
+        if b["name"] in ("table", "pedestal", "ceiling"):
+            out.append({"name": b["name"], "role": b["role"], "shape": {"box": [float(c) for c in b["shape"]["box"]]},
+                        "pose": pose_json(*b["pose"]), "color": b["color"]})
+    for (name, (sx, sy, sz), (x, y)), fx in zip(REGRASP_BLOCKS, REGRASP_FIXTURE_X):
+        k = name[-1]
+        check(sx < REGRASP_AREA_MAX_Z and sz < REGRASP_AREA_MAX_Z, "%s must fit lying down" % name)
+        out.append(box(name, "part", (sx, sy, sz), (x, y, sz / 2), [0.85, 0.35, 0.2]))
+        out.append(box("fixture_" + k, "part", (0.12, sy + 0.05, 0.02), (fx, REGRASP_FIXTURE_Y, 0.01),
+                       [0.25, 0.55, 0.3]))
+        for sign, side in ((1, "a"), (-1, "b")):
+            out.append(box("fixture_%s_wall_%s" % (k, side), "obstacle", (0.12, 0.01, sx + 0.005),
+                           (fx, REGRASP_FIXTURE_Y + sign * (sy / 2 + 0.001 + 0.005), 0.02 + (sx + 0.005) / 2),
+                           [0.3, 0.45, 0.3]))
+    # A wall beside block_2 at the start: no finger fits between them.
+    (_, (_, sy2, _), (x2, y2)) = REGRASP_BLOCKS[1]
+    out.append(box("start_wall", "obstacle", (0.1, 0.01, 0.06), (x2, y2 + sy2 / 2 + 0.004 + 0.005, 0.03),
+                   [0.45, 0.45, 0.48]))
+    scene = {
+        "format": "handey-scene/1",
+        "name": "regrasp",
+        **workcell_fields(),
+        "regrasp_area": {"min": list(REGRASP_MIN), "max": [REGRASP_MAX[0], REGRASP_MAX[1], REGRASP_AREA_MAX_Z]},
+        "frames": [],
+        "bodies": out,
+    }
+    return to_json_scene(scene)
+
+
+def make_regrasp_tasks():
+    tasks = {}
+    for (name, (sx, sy, sz), _), k in zip(REGRASP_BLOCKS, "123"):
+        relations = [
+            {"type": "against", "a": {"point": [-sx / 2, 0.0, 0.0], "normal": [-1.0, 0.0, 0.0]},
+             "b": {"point": [0.0, 0.0, 0.01], "normal": [0.0, 0.0, 1.0]}},
+            {"type": "parallel", "a": {"point": [0.0, 0.0, sz / 2], "normal": [0.0, 0.0, 1.0]},
+             "b": {"point": [-0.06, 0.0, 0.0], "normal": [-1.0, 0.0, 0.0]}, "sense": "same"}]
+        lines = ['{', '  "format": "handey-task/1",', '  "name": "put %s into fixture_%s",' % (name, k),
+                 '  "steps": [', '    {', '      "place": "%s",' % name, '      "on": "fixture_%s",' % k,
+                 '      "relations": [']
+        lines.append(",\n".join("        " + compact(r) for r in relations))
+        lines += ['      ],',
+                  '      "reference": %s' % compact(pose_json((0.0, 0.0, 0.01 + sx / 2), (0.0, -math.pi / 2, 0.0))),
+                  '    }', '  ]', '}']
+        tasks["tasks/regrasp_%s.task.json" % name] = "\n".join(lines) + "\n"
+    return tasks
+
 
 def generate():
     meshes = {}
@@ -1479,6 +1570,8 @@ def generate():
     by_index, by_point, rel = make_tasks(meshes)
     files["tasks/figure1.task.json"] = by_index
     files["tasks/figure1_points.task.json"] = by_point
+    files["scenes/regrasp.scene.json"] = make_regrasp_scene(bodies)
+    files.update(make_regrasp_tasks())
     files["README.md"] = make_readme(meshes, bodies, rel, report)
     return files
 

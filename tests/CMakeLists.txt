@@ -37,3 +37,9 @@ endforeach()
 if(HANDEY_BUILD_UI AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/ui/CMakeLists.txt)
   add_subdirectory(ui)
 endif()
+
+# The placements data test checks them against a convex hull of its own (qhull called directly).
+if(TARGET handey_test_planning_data)
+  find_package(Qhull REQUIRED)
+  target_link_libraries(handey_test_planning_data PRIVATE Qhull::qhullcpp Qhull::qhull_r)
+endif()

@@ -267,6 +267,12 @@ const std::vector<Command>& commands() {
        {"scene", "count", "ppf-count", "seed", "out", "subcommand", "mbm", "per-scenario",
         "scenarios", "planners", "time-limit"},
        {"free-pose", "held", "per-trial"}, runBench, {"locate", "motion"}},
+      {"placements", "--scene S --part NAME",
+       "stable placements of a part on the table: margins, faces touching, fit in the regrasp area",
+       {"scene", "part"}, {}, runPlacements},
+      {"regrasp", "--scene S --task T [--step K] [--resolution DEG]",
+       "put-downs and pick-ups from a grasp that picks the part up to one that permits step K",
+       {"scene", "task", "step", "resolution"}, {}, runRegrasp},
       {"motion",
        "--scene S --from q1,...,q6 --to q1,...,q6 [--planner handey|ompl:RRTConnect|...]"
        " [--held NAME] [--gripper W] [--seed N] [--time-limit s] [--no-fallback]",

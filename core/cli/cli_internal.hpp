@@ -88,6 +88,8 @@ Outcome runFk(const Args& args, std::ostream& err);
 Outcome runIk(const Args& args, std::ostream& err);
 Outcome runCollide(const Args& args, std::ostream& err);
 Outcome runMotion(const Args& args, std::ostream& err);
+Outcome runPlacements(const Args& args, std::ostream& err);
+Outcome runRegrasp(const Args& args, std::ostream& err);
 Outcome runRenderDepth(const Args& args, std::ostream& err);
 Outcome runCalibrateRange(const Args& args, std::ostream& err);
 Outcome runCalibrateSensor(const Args& args, std::ostream& err);

@@ -478,15 +478,29 @@ GraspReport planGrasps(const GraspRequest& request) {
     if (!edge.convex || edge.length() <= tolerance) continue;
     const Eigen::Vector3d along = (edge.p1 - edge.p0).normalized();
     for (const int face_index : {edge.face_a, edge.face_b}) {
-      const Face& face = part.faces()[static_cast<size_t>(face_index)];
-      const Eigen::Vector3d& n = face.normal;
+     const Face& face = part.faces()[static_cast<size_t>(face_index)];
+     const Eigen::Vector3d& n = face.normal;
+     // face_a lies to the left of p0->p1 seen from outside it; face_b to the right.
+     const Eigen::Vector3d approach =
+         (face_index == edge.face_a ? n.cross(along) : along.cross(n)).normalized();
+     const Eigen::Vector3d middle = 0.5 * (edge.p0 + edge.p1);
+     std::vector<double> offsets = {offset};
+     if (request.centred) {
+       // Halfway across the face from the edge, when that is deeper than the default.
+       double across_face = 0.0;
+       for (const Loop& loop : face.outline) {
+         for (const Eigen::Vector3d& v : loop) across_face = std::max(across_face, approach.dot(v - middle));
+       }
+       if (0.5 * across_face > offset + tolerance) offsets.push_back(0.5 * across_face);
+     }
+     for (const double depth_in_face : offsets) {
       Grasp grasp;
       grasp.edge = edge.index;
       grasp.face = face_index;
       grasp.axis = -n;
-      // face_a lies to the left of p0->p1 seen from outside it; face_b to the right.
-      grasp.approach = (face_index == edge.face_a ? n.cross(along) : along.cross(n)).normalized();
-      grasp.point = 0.5 * (edge.p0 + edge.p1) + offset * grasp.approach;
+      grasp.approach = approach;
+      grasp.centred = depth_in_face != offset;
+      grasp.point = middle + depth_in_face * grasp.approach;
       const auto reject = [&](GraspRejection reason, std::string detail) {
         grasp.reason = reason;
         grasp.detail = std::move(detail);
@@ -667,6 +681,7 @@ GraspReport planGrasps(const GraspRequest& request) {
       }
       grasp.valid = true;
       valid.push_back(grasp);
+     }
     }
   }
 

@@ -35,6 +35,10 @@ struct GraspRequest {
   /// on the grasping point) clear of the edge by a tenth of the grip depth.
   double edge_offset = 0.0;
   double range_step = 2.0 * 3.14159265358979323846 / 180.0;  ///< sampling of the range (rad)
+  /// Also one candidate per edge and face with the grasping point halfway across the face
+  /// from the edge: the pad, far from the edges, fits at more rotations (the regrasp planner
+  /// turns grasps about their axis).
+  bool centred = false;
   std::vector<GraspObstacle> obstacles;
   /// Optional inverse-kinematics test of a pose of the gripper frame G in the world; empty:
   /// every pose counts as reachable.
@@ -68,6 +72,7 @@ struct AngleInterval {
 struct Grasp {
   int edge = -1;
   int face = -1;                                    ///< the face the grasping point lies on
+  bool centred = false;  ///< halfway across the face from the edge (GraspRequest::centred)
   int opposite_face = -1;                           ///< -1 when none was found
   Eigen::Vector3d point = Eigen::Vector3d::Zero();  ///< grasping point, on `face`
   Eigen::Vector3d axis = Eigen::Vector3d::Zero();   ///< closing direction: minus face normal

@@ -1,0 +1,773 @@
+#include "core/planning/regrasp_planner.hpp"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <deque>
+#include <limits>
+#include <set>
+#include <sstream>
+
+#include "core/common/error.hpp"
+#include "core/robot/gripper.hpp"
+
+namespace handey {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kTwoPi = 2.0 * kPi;
+
+double elapsedMs(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since).count();
+}
+
+std::string number(double value) {
+  std::ostringstream out;
+  out.precision(4);
+  out << value;
+  return out.str();
+}
+
+// The grasping range holds theta (a sample, compared with a little slack: the range's ends are
+// samples of the grasp planner, computed another way).
+bool inRange(const Grasp& grasp, double theta) {
+  constexpr double kSlack = 1e-9;
+  return grasp.range.empty() ? false
+                             : std::any_of(grasp.range.begin(), grasp.range.end(),
+                                           [&](const AngleInterval& r) {
+                                             return r.contains(theta) || r.contains(theta + kSlack) ||
+                                                    r.contains(theta - kSlack);
+                                           });
+}
+
+// The middle of the longest circular run of set entries; -1 when none is set.
+int middleOfLongestRun(const std::vector<char>& set) {
+  const int n = static_cast<int>(set.size());
+  if (std::all_of(set.begin(), set.end(), [](char c) { return c != 0; })) return n / 2;
+  int best = -1, best_length = 0;
+  for (int start = 0; start < n; ++start) {
+    if (!set[static_cast<size_t>(start)] || set[static_cast<size_t>((start + n - 1) % n)]) continue;
+    int length = 0;
+    while (length < n && set[static_cast<size_t>((start + length) % n)]) ++length;
+    if (length > best_length) {
+      best_length = length;
+      best = (start + length / 2) % n;
+    }
+  }
+  return best;
+}
+
+// FNV-1a over bytes: a stable digest of the inputs of a graph.
+class Digest {
+ public:
+  void add(const void* data, size_t size) {
+    const auto* bytes = static_cast<const unsigned char*>(data);
+    for (size_t k = 0; k < size; ++k) {
+      hash_ ^= bytes[k];
+      hash_ *= 1099511628211ULL;
+    }
+  }
+  void add(double value) { add(&value, sizeof value); }
+  void add(int value) { add(&value, sizeof value); }
+  void add(const std::string& text) {
+    add(static_cast<int>(text.size()));
+    add(text.data(), text.size());
+  }
+  void add(const Eigen::Vector3d& v) {
+    for (int k = 0; k < 3; ++k) add(v[k]);
+  }
+  void add(const Pose& pose) {
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 4; ++c) add(pose.matrix()(r, c));
+    }
+  }
+  std::string hex() const {
+    std::ostringstream out;
+    out << std::hex << hash_;
+    return out.str();
+  }
+
+ private:
+  uint64_t hash_ = 14695981039346656037ULL;
+};
+
+void validateOptions(const RegraspOptions& options, const std::string& source) {
+  if (!std::isfinite(options.resolution) || !(options.resolution > 0.0)) {
+    throw InputError(source, "resolution",
+                     "must be a positive angle, not " + number(options.resolution));
+  }
+  const double steps = kTwoPi / options.resolution;
+  if (std::abs(steps - std::round(steps)) > 1e-6 || std::round(steps) > 3600) {
+    throw InputError(source, "resolution",
+                     "360 degrees must be a whole number (at most 3600) of steps of " +
+                         number(options.resolution * 180.0 / kPi) + " degrees");
+  }
+  if (!std::isfinite(options.lift) || options.lift < 0.0) {
+    throw InputError(source, "lift", "must be a distance >= 0, not " + number(options.lift));
+  }
+}
+
+const Body& regraspPart(const Scene& scene, const std::string& part) {
+  const Body* body = scene.findBody(part);
+  if (body == nullptr) throw InputError(scene.source, "part", "no body named '" + part + "'");
+  if (body->role != BodyRole::Part || body->geometry == nullptr) {
+    throw InputError(scene.source, "part", "body '" + part + "' is not a part (role part)");
+  }
+  return *body;
+}
+
+std::string meshSource(const Scene& scene, const Body& body) {
+  return body.shape.mesh_resolved.empty() ? scene.source : body.shape.mesh_resolved;
+}
+
+double jointDistance(const IkJoints& a, const IkJoints& b) { return (a - b).norm(); }
+
+// The first IK branch of the tool pose at which the arm holding the part (or, without a held
+// part, the arm and gripper with the part ignored) collides with nothing; `first` is tried
+// before the others (the branch that worked at the previous sample usually works again).
+class ArmTester {
+ public:
+  ArmTester(const CollisionWorld& world, const IkSolver& ik, std::string part,
+            RegraspGraph::Stats* stats)
+      : world_(world), ik_(ik), part_(std::move(part)), stats_(stats) {
+    mount_inverse_ = world.gripper().mountPose().inverse();
+    for (const std::string& name : world.bodyNames()) bodies_.insert(name);
+  }
+
+  // Arm with the held part at `part_world` and the gripper at `gripper_world`.
+  std::optional<IkJoints> holding(const Pose& gripper_world, const Pose& part_world, double opening,
+                                  int* first) const {
+    const Pose tool = gripper_world * mount_inverse_;
+    const HeldPart held{part_, tool.inverse() * part_world};
+    return solve(tool, opening, held, first);
+  }
+
+  // Arm and gripper at `gripper_world`, the part's own body ignored (it rests in the
+  // fingers, where the scene has it or at its goal).
+  std::optional<IkJoints> reaching(const Pose& gripper_world, double opening) const {
+    int first = 0;
+    return solve(gripper_world * mount_inverse_, opening, std::nullopt, &first);
+  }
+
+ private:
+  std::optional<IkJoints> solve(const Pose& tool, double opening,
+                                const std::optional<HeldPart>& held, int* first) const {
+    if (stats_ != nullptr) ++stats_->ik_calls;
+    const IkSolutions solutions = ik_.solve(tool);
+    if (!solutions.ok()) return std::nullopt;
+    const int n = static_cast<int>(solutions.size());
+    CollisionQuery query;
+    if (!held) query.ignore_bodies = {part_};
+    for (int k = 0; k < n; ++k) {
+      const int branch = (*first + k) % n;
+      const IkJoints& q = solutions.solutions[static_cast<size_t>(branch)];
+      if (stats_ != nullptr) ++stats_->collision_checks;
+      const CollisionReport report = world_.check(q, opening, held, query);
+      if (!report.collision) {
+        *first = branch;
+        return q;
+      }
+      // The gripper and the part are where they are on every branch: when one of them hits a
+      // modelled body, so does every other branch.
+      const auto& [moving, other] = report.pairs.front();
+      const bool hand = moving.rfind("gripper/", 0) == 0 || (held && moving == held->name);
+      if (hand && bodies_.count(other)) break;
+    }
+    return std::nullopt;
+  }
+
+  const CollisionWorld& world_;
+  const IkSolver& ik_;
+  std::string part_;
+  RegraspGraph::Stats* stats_;
+  Pose mount_inverse_ = Pose::Identity();
+  std::set<std::string> bodies_;  // the modelled bodies (the environment)
+};
+
+// The opening at which the gripper holds a grasp.
+double holdingOpening(const Gripper& gripper, const Grasp& grasp) {
+  return std::clamp(grasp.width, gripper.openingMin(), gripper.openingMax());
+}
+
+// Lowest point (z in the table frame) of the gripper's boxes held at `gripper_in_table`.
+double lowestGripperPoint(const Gripper& gripper, const Pose& gripper_in_table, double opening) {
+  double lowest = std::numeric_limits<double>::infinity();
+  for (const GripperBox& box : gripper.boxes(opening)) {
+    const Pose pose = gripper_in_table * box.pose;
+    const Eigen::Vector3d half = 0.5 * box.size;
+    const double reach = (pose.linear().row(2).cwiseAbs().transpose().array() * half.array()).sum();
+    lowest = std::min(lowest, pose.translation().z() - reach);
+  }
+  return lowest;
+}
+
+}  // namespace
+
+// ---- The graph ------------------------------------------------------------------------------
+
+const ThetaPhiMap& RegraspGraph::map(int placement, int grasp) const {
+  if (placement < 0 || placement >= static_cast<int>(placements_.size()) || grasp < 0 ||
+      grasp >= static_cast<int>(grasps_.size())) {
+    throw InputError("", "map", "no placement " + std::to_string(placement) + " / grasp " +
+                                    std::to_string(grasp) + " in the regrasp graph");
+  }
+  return maps_[static_cast<size_t>(placement) * grasps_.size() + static_cast<size_t>(grasp)];
+}
+
+double RegraspGraph::thetaAt(int k) const { return -kPi + k * resolution_; }
+double RegraspGraph::phiAt(int k) const { return k * resolution_; }
+
+Pose RegraspGraph::partPose(int placement, int phi) const {
+  return placementPose(placements_.at(static_cast<size_t>(placement)), phiAt(phi), spot_);
+}
+
+std::vector<std::pair<int, int>> RegraspGraph::vertices() const {
+  std::vector<std::pair<int, int>> out;
+  for (const ThetaPhiMap& m : maps_) {
+    if (!m.empty()) out.emplace_back(m.placement, m.grasp);
+  }
+  return out;
+}
+
+std::vector<RegraspGraph::PlacementEdge> RegraspGraph::placementEdges() const {
+  std::vector<PlacementEdge> out;
+  const int np = static_cast<int>(placements_.size());
+  const int ng = static_cast<int>(grasps_.size());
+  for (int a = 0; a < np; ++a) {
+    for (int b = a + 1; b < np; ++b) {
+      for (int g = 0; g < ng; ++g) {
+        if (!map(a, g).empty() && !map(b, g).empty()) {
+          out.push_back({a, b, g});
+          break;
+        }
+      }
+    }
+  }
+  return out;
+}
+
+std::vector<RegraspGraph::GraspEdge> RegraspGraph::graspEdges() const {
+  std::vector<GraspEdge> out;
+  const int np = static_cast<int>(placements_.size());
+  const int ng = static_cast<int>(grasps_.size());
+  for (int a = 0; a < ng; ++a) {
+    for (int b = a + 1; b < ng; ++b) {
+      bool found = false;
+      for (int p = 0; p < np && !found; ++p) {
+        const ThetaPhiMap& ma = map(p, a);
+        const ThetaPhiMap& mb = map(p, b);
+        if (ma.empty() || mb.empty()) continue;
+        for (int k = 0; k < n_phi_; ++k) {
+          if (ma.phiValid(k) && mb.phiValid(k)) {
+            out.push_back({a, b, p, k});
+            found = true;
+            break;
+          }
+        }
+      }
+    }
+  }
+  return out;
+}
+
+std::string regraspFingerprint(const Scene& scene, const std::string& part,
+                               const CollisionWorld& world, const RegraspOptions& options) {
+  const Body& body = regraspPart(scene, part);
+  Digest d;
+  d.add(std::string("handey-regrasp/1"));
+  d.add(part);
+  for (const Eigen::Vector3d& v : body.geometry->vertices()) d.add(v);
+  for (const Eigen::Vector3i& t : body.geometry->triangles()) d.add(t.data(), 3 * sizeof(int));
+  const GripperSpec& g = world.gripper().spec();
+  d.add(g.mount_pose);
+  d.add(g.opening_min);
+  d.add(g.opening_max);
+  d.add(g.finger);
+  d.add(g.cross_piece);
+  d.add(g.force_sensor);
+  d.add(g.grip_depth);
+  const ArmModel& arm = world.arm();
+  d.add(arm.source());
+  for (int k = 0; k < arm.dof(); ++k) {
+    d.add(arm.lowerLimits()[k]);
+    d.add(arm.upperLimits()[k]);
+  }
+  d.add(scene.robot.base_pose);
+  d.add(scene.robot.tool_link);
+  d.add(scene.regrasp_area.min);
+  d.add(scene.regrasp_area.max);
+  for (const Body& b : scene.bodies()) {
+    if (b.name == part || b.role == BodyRole::Clutter) continue;
+    d.add(b.name);
+    d.add(static_cast<int>(b.shape.kind));
+    d.add(b.shape.mesh_resolved);
+    d.add(b.shape.scale);
+    d.add(b.shape.box);
+    d.add(b.pose);
+  }
+  d.add(options.resolution);
+  d.add(options.lift);
+  return d.hex();
+}
+
+RegraspGraphPtr buildRegraspGraph(const Scene& scene, const std::string& part,
+                                  const CollisionWorld& world, const IkSolver& ik,
+                                  const RegraspOptions& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const Body& body = regraspPart(scene, part);
+  validateOptions(options, scene.source);
+  const AxisBox& area = scene.regrasp_area;
+  const Eigen::Vector3d size = area.size();
+  if (!(size.x() > 0.0 && size.y() > 0.0 && size.z() > 0.0) || !size.allFinite()) {
+    throw InputError(scene.source, "regrasp_area",
+                     "the regrasp area is empty (size " + number(size.x()) + " x " +
+                         number(size.y()) + " x " + number(size.z()) +
+                         "): there is nowhere to put the part down");
+  }
+  const std::string source = meshSource(scene, body);
+  auto graph = std::make_shared<RegraspGraph>();
+  graph->part_ = part;
+  graph->fingerprint_ = regraspFingerprint(scene, part, world, options);
+  graph->placements_ = computePlacements(*body.geometry, source);
+  graph->resolution_ = options.resolution;
+  const int n = static_cast<int>(std::lround(kTwoPi / options.resolution));
+  graph->n_theta_ = n;
+  graph->n_phi_ = n;
+  graph->spot_ = regraspSpot(area);
+
+  // Grasps of the free part: the geometric candidates, each with the rotations at which the
+  // gripper misses the part itself.
+  GraspRequest request;
+  request.part = body.geometry;
+  request.part_name = part;
+  request.gripper = world.gripper().spec();
+  request.range_step = std::min(options.resolution, 2.0 * kPi / 180.0);
+  request.centred = true;
+  for (Grasp& g : planGrasps(request).grasps) {
+    if (g.valid && !g.range.empty()) graph->grasps_.push_back(std::move(g));
+  }
+
+  // Which placements fit in the area, at which phi.
+  const Polyhedron hull = body.geometry->convexHull();
+  const Eigen::Vector3d lifted = graph->spot_ + Eigen::Vector3d(0.0, 0.0, options.lift);
+  const int np = static_cast<int>(graph->placements_.size());
+  const int ng = static_cast<int>(graph->grasps_.size());
+  std::vector<std::vector<char>> fits(static_cast<size_t>(np), std::vector<char>(n, 0));
+  graph->use_.resize(static_cast<size_t>(np));
+  for (int i = 0; i < np; ++i) {
+    const Placement& p = graph->placements_[static_cast<size_t>(i)];
+    PlacementUse& use = graph->use_[static_cast<size_t>(i)];
+    if (!p.stable) {
+      use.reason = "unstable: the centre of mass falls " + number(-p.margin) +
+                   " m outside the face it would rest on";
+      continue;
+    }
+    double height = 0.0;
+    fits[static_cast<size_t>(i)] =
+        fittingPhis(p, hull.vertices(), area, graph->spot_, n, options.lift, &height);
+    use.fitting_phis = static_cast<int>(std::count(fits[static_cast<size_t>(i)].begin(),
+                                                   fits[static_cast<size_t>(i)].end(), 1));
+    use.fits = use.fitting_phis > 0;
+    if (!use.fits) {
+      use.reason = height > size.z() ? "does not fit in the regrasp area (height " +
+                                           number(height) + " m > " + number(size.z()) + " m)"
+                                     : "does not fit in the regrasp area at any phi";
+    }
+  }
+
+  // The theta-phi maps.
+  const Gripper& gripper = world.gripper();
+  ArmTester tester(world, ik, part, &graph->stats_);
+  graph->maps_.resize(static_cast<size_t>(np) * static_cast<size_t>(ng));
+  for (int i = 0; i < np; ++i) {
+    const Placement& p = graph->placements_[static_cast<size_t>(i)];
+    for (int j = 0; j < ng; ++j) {
+      const Grasp& grasp = graph->grasps_[static_cast<size_t>(j)];
+      ThetaPhiMap& m = graph->maps_[static_cast<size_t>(i) * ng + static_cast<size_t>(j)];
+      m.placement = i;
+      m.grasp = j;
+      m.n_theta = n;
+      m.n_phi = n;
+      m.cell.assign(static_cast<size_t>(n) * n, -1);
+      m.best_theta.assign(static_cast<size_t>(n), -1);
+      if (!graph->use_[static_cast<size_t>(i)].fits) continue;
+      const double opening = holdingOpening(gripper, grasp);
+      const Pose table_part = p.onTable(0.0);
+      int branch = 0;
+      for (int t = 0; t < n; ++t) {
+        const double theta = graph->thetaAt(t);
+        if (!inRange(grasp, theta)) continue;
+        const Pose in_part = grasp.gripperPose(theta, gripper.spec());
+        // With the part resting on the table the gripper must clear its top by half the lift
+        // (the arm is checked with the part lifted). Turning about the vertical keeps heights:
+        // a gripper too low at phi = 0 is at every phi.
+        if (lowestGripperPoint(gripper, table_part * in_part, opening) < 0.5 * options.lift) {
+          continue;
+        }
+        for (int k = 0; k < n; ++k) {
+          if (!fits[static_cast<size_t>(i)][static_cast<size_t>(k)]) continue;
+          ++graph->stats_.cells;
+          const Pose part_world = placementPose(p, graph->phiAt(k), lifted);
+          const std::optional<IkJoints> q =
+              tester.holding(part_world * in_part, part_world, opening, &branch);
+          if (!q) continue;
+          m.cell[static_cast<size_t>(k) * n + static_cast<size_t>(t)] =
+              static_cast<int>(m.configurations.size());
+          m.configurations.push_back(*q);
+        }
+      }
+      std::vector<char> row(static_cast<size_t>(n));
+      for (int k = 0; k < n; ++k) {
+        for (int t = 0; t < n; ++t) row[static_cast<size_t>(t)] = m.valid(k, t) ? 1 : 0;
+        m.best_theta[static_cast<size_t>(k)] = middleOfLongestRun(row);
+      }
+      graph->stats_.valid_cells += m.validCount();
+    }
+  }
+  graph->stats_.build_ms = elapsedMs(t0);
+  return graph;
+}
+
+// ---- Cache ----------------------------------------------------------------------------------
+
+RegraspGraphPtr RegraspCache::get(const Scene& scene, const std::string& part,
+                                  const CollisionWorld& world, const IkSolver& ik,
+                                  const RegraspOptions& options) {
+  const std::string key = regraspFingerprint(scene, part, world, options);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = graphs_.find(key);
+    if (it != graphs_.end()) return it->second;
+  }
+  RegraspGraphPtr graph = buildRegraspGraph(scene, part, world, ik, options);
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto [it, fresh] = graphs_.emplace(key, std::move(graph));
+  if (fresh) ++builds_;
+  return it->second;
+}
+
+int RegraspCache::builds() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return builds_;
+}
+
+int RegraspCache::size() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return static_cast<int>(graphs_.size());
+}
+
+void RegraspCache::clear() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  graphs_.clear();
+}
+
+// ---- Search ---------------------------------------------------------------------------------
+
+const char* toString(RegraspPlan::Status status) {
+  switch (status) {
+    case RegraspPlan::Status::Direct:
+      return "direct";
+    case RegraspPlan::Status::Found:
+      return "found";
+    case RegraspPlan::Status::Impossible:
+      return "impossible";
+  }
+  return "?";
+}
+
+namespace {
+
+// Per grasp, the rotation at which the arm holds the part at `part_world` (the most downward
+// approach among the collision-free ones), or nothing.
+std::vector<std::optional<GraspChoice>> graspsAt(const RegraspGraph& graph,
+                                                 const CollisionWorld& world, const IkSolver& ik,
+                                                 const Pose& part_world) {
+  const Gripper& gripper = world.gripper();
+  ArmTester tester(world, ik, graph.part(), nullptr);
+  std::vector<std::optional<GraspChoice>> out(graph.grasps().size());
+  for (size_t j = 0; j < graph.grasps().size(); ++j) {
+    const Grasp& grasp = graph.grasps()[j];
+    std::vector<std::pair<double, int>> order;
+    for (int t = 0; t < graph.thetaCount(); ++t) {
+      const double theta = graph.thetaAt(t);
+      if (!inRange(grasp, theta)) continue;
+      const Pose g = part_world * grasp.gripperPose(theta, gripper.spec());
+      order.emplace_back(g.linear().col(2).z(), t);
+    }
+    std::sort(order.begin(), order.end());
+    for (const auto& [z, t] : order) {
+      const double theta = graph.thetaAt(t);
+      const Pose g = part_world * grasp.gripperPose(theta, gripper.spec());
+      if (const std::optional<IkJoints> q = tester.reaching(g, holdingOpening(gripper, grasp))) {
+        out[j] = GraspChoice{static_cast<int>(j), theta, *q};
+        break;
+      }
+    }
+  }
+  return out;
+}
+
+std::string graspList(const std::vector<int>& grasps, const RegraspGraph& graph) {
+  std::ostringstream out;
+  for (size_t k = 0; k < grasps.size(); ++k) {
+    const Grasp& g = graph.grasps()[static_cast<size_t>(grasps[k])];
+    out << (k ? ", " : "") << grasps[k] << " (faces " << g.face << "/" << g.opposite_face << ")";
+  }
+  return out.str();
+}
+
+}  // namespace
+
+RegraspPlan planRegrasp(const RegraspGraph& graph, const CollisionWorld& world, const IkSolver& ik,
+                        const RegraspQuery& query) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (query.start_pose.has_value() == query.in_hand.has_value()) {
+    throw InputError("", "start", "give either the part's resting pose or the grasp in hand");
+  }
+  if (!isFinite(query.goal_pose) || (query.start_pose && !isFinite(*query.start_pose))) {
+    throw InputError("", "pose", "the part's start or goal pose is not finite");
+  }
+  const int ng = static_cast<int>(graph.grasps().size());
+  const int np = static_cast<int>(graph.placements().size());
+  const int nphi = graph.phiCount();
+  RegraspPlan plan;
+
+  // Start: the grasps that pick the part up (or the one in hand); final: those that hold it
+  // at the goal.
+  std::vector<std::optional<GraspChoice>> start(static_cast<size_t>(ng));
+  bool start_has_q = true;
+  if (query.in_hand) {
+    const auto [index, theta] = *query.in_hand;
+    if (index < 0 || index >= ng || !std::isfinite(theta)) {
+      throw InputError("", "in_hand", "grasp " + std::to_string(index) +
+                                          " is not one of the part's " + std::to_string(ng) +
+                                          " grasps");
+    }
+    start[static_cast<size_t>(index)] = GraspChoice{index, theta, IkJoints::Zero()};
+    start_has_q = false;
+  } else {
+    start = graspsAt(graph, world, ik, *query.start_pose);
+  }
+  const std::vector<std::optional<GraspChoice>> at_goal = graspsAt(graph, world, ik, query.goal_pose);
+  for (int j = 0; j < ng; ++j) {
+    if (start[static_cast<size_t>(j)]) plan.start_grasps.push_back(j);
+    if (at_goal[static_cast<size_t>(j)]) plan.final_grasps.push_back(j);
+  }
+  const auto finish = [&](const auto t_search) {
+    plan.search_ms = elapsedMs(t_search);
+    plan.total_ms = elapsedMs(t0);
+    return plan;
+  };
+  const auto t_search = std::chrono::steady_clock::now();
+  if (plan.start_grasps.empty()) {
+    plan.reason = "no grasp picks the part up where it is (of " + std::to_string(ng) +
+                  " grasps, none has a collision-free arm configuration)";
+    return finish(t_search);
+  }
+  if (plan.final_grasps.empty()) {
+    plan.reason = "no grasp holds the part at its goal with a collision-free arm: the assembly "
+                  "blocks all " + std::to_string(ng) + " grasps";
+    return finish(t_search);
+  }
+  // Direct: a grasp in both sets (the one with the least motion between its two
+  // configurations).
+  {
+    double best = std::numeric_limits<double>::infinity();
+    for (int j : plan.start_grasps) {
+      if (!at_goal[static_cast<size_t>(j)]) continue;
+      const double d = start_has_q ? jointDistance(start[static_cast<size_t>(j)]->q,
+                                                   at_goal[static_cast<size_t>(j)]->q)
+                                   : 0.0;
+      if (d < best) {
+        best = d;
+        plan.status = RegraspPlan::Status::Direct;
+        plan.start = *start[static_cast<size_t>(j)];
+        plan.goal = *at_goal[static_cast<size_t>(j)];
+        plan.joint_motion = d;
+      }
+    }
+    if (plan.status == RegraspPlan::Status::Direct) return finish(t_search);
+  }
+
+  // Phi masks: mask[i][j] bit k when grasp j holds the part on placement i at phi k.
+  const int words = (nphi + 63) / 64;
+  std::vector<uint64_t> mask(static_cast<size_t>(np) * ng * words, 0);
+  const auto maskOf = [&](int i, int j) { return &mask[(static_cast<size_t>(i) * ng + j) * words]; };
+  for (int i = 0; i < np; ++i) {
+    for (int j = 0; j < ng; ++j) {
+      const ThetaPhiMap& m = graph.map(i, j);
+      if (m.empty()) continue;
+      uint64_t* bits = maskOf(i, j);
+      for (int k = 0; k < nphi; ++k) {
+        if (m.phiValid(k)) bits[k / 64] |= uint64_t{1} << (k % 64);
+      }
+    }
+  }
+  // Grasp graph: j - k when some placement holds both at one phi. Distances to the finals.
+  std::vector<char> adjacent(static_cast<size_t>(ng) * ng, 0);
+  for (int a = 0; a < ng; ++a) {
+    for (int b = a + 1; b < ng; ++b) {
+      bool joined = false;
+      for (int i = 0; i < np && !joined; ++i) {
+        const uint64_t* ma = maskOf(i, a);
+        const uint64_t* mb = maskOf(i, b);
+        for (int w = 0; w < words; ++w) joined = joined || (ma[w] & mb[w]) != 0;
+      }
+      adjacent[static_cast<size_t>(a) * ng + b] = adjacent[static_cast<size_t>(b) * ng + a] = joined;
+    }
+  }
+  constexpr int kFar = std::numeric_limits<int>::max();
+  std::vector<int> to_final(static_cast<size_t>(ng), kFar);
+  std::deque<int> frontier;
+  for (int j : plan.final_grasps) {
+    to_final[static_cast<size_t>(j)] = 0;
+    frontier.push_back(j);
+  }
+  while (!frontier.empty()) {
+    const int a = frontier.front();
+    frontier.pop_front();
+    for (int b = 0; b < ng; ++b) {
+      if (adjacent[static_cast<size_t>(a) * ng + b] && to_final[static_cast<size_t>(b)] == kFar) {
+        to_final[static_cast<size_t>(b)] = to_final[static_cast<size_t>(a)] + 1;
+        frontier.push_back(b);
+      }
+    }
+  }
+  int regrasps = kFar;
+  for (int j : plan.start_grasps) regrasps = std::min(regrasps, to_final[static_cast<size_t>(j)]);
+  if (regrasps == kFar) {
+    int usable = 0;
+    for (const PlacementUse& u : graph.placementUse()) usable += u.fits ? 1 : 0;
+    plan.reason = "the grasps that pick the part up (" + graspList(plan.start_grasps, graph) +
+                  ") and those that permit the assembly (" + graspList(plan.final_grasps, graph) +
+                  ") are joined by no sequence of put-downs and pick-ups on the " +
+                  std::to_string(usable) + " placements that fit in the regrasp area";
+    return finish(t_search);
+  }
+
+  // Layered search for the least arm motion among the sequences of `regrasps` regrasps. A
+  // state is "holding grasp j, just picked up from placement i at phi k" (layer 0: the start),
+  // at the representative configuration of that map row.
+  struct State {
+    int grasp = -1, placement = -1, phi = -1;
+    double cost = 0.0;
+    int parent = -1;  // index in the previous layer
+    int put_grasp = -1;
+    IkJoints q = IkJoints::Zero();
+    double theta = 0.0;
+    bool has_q = true;
+  };
+  std::vector<std::vector<State>> layers(1);
+  for (int j : plan.start_grasps) {
+    if (to_final[static_cast<size_t>(j)] != regrasps) continue;
+    State s;
+    s.grasp = j;
+    s.q = start[static_cast<size_t>(j)]->q;
+    s.theta = start[static_cast<size_t>(j)]->theta;
+    s.has_q = start_has_q;
+    layers[0].push_back(s);
+  }
+  const auto rep = [&](int i, int j, int k) -> std::pair<const IkJoints*, double> {
+    const ThetaPhiMap& m = graph.map(i, j);
+    const int t = m.best_theta[static_cast<size_t>(k)];
+    return {&m.at(k, t), graph.thetaAt(t)};
+  };
+  for (int r = 1; r <= regrasps; ++r) {
+    const std::vector<State>& previous = layers.back();
+    // Best way to put grasp j down at (i, k): over the previous states holding j.
+    std::vector<double> put_cost(static_cast<size_t>(np) * ng * nphi,
+                                 std::numeric_limits<double>::infinity());
+    std::vector<int> put_from(put_cost.size(), -1);
+    for (size_t s = 0; s < previous.size(); ++s) {
+      const State& st = previous[s];
+      for (int i = 0; i < np; ++i) {
+        const ThetaPhiMap& m = graph.map(i, st.grasp);
+        if (m.empty()) continue;
+        for (int k = 0; k < nphi; ++k) {
+          if (!m.phiValid(k)) continue;
+          const double c = st.cost + (st.has_q ? jointDistance(st.q, *rep(i, st.grasp, k).first) : 0.0);
+          const size_t index = (static_cast<size_t>(i) * ng + st.grasp) * nphi + k;
+          if (c < put_cost[index]) {
+            put_cost[index] = c;
+            put_from[index] = static_cast<int>(s);
+          }
+        }
+      }
+    }
+    std::vector<State> next;
+    std::vector<int> slot(static_cast<size_t>(np) * ng * nphi, -1);
+    for (size_t index = 0; index < put_cost.size(); ++index) {
+      if (put_from[index] < 0) continue;
+      const int k = static_cast<int>(index % nphi);
+      const int j = static_cast<int>((index / nphi) % ng);
+      const int i = static_cast<int>(index / nphi / ng);
+      const IkJoints& q_put = *rep(i, j, k).first;
+      for (int g = 0; g < ng; ++g) {
+        if (g == j || to_final[static_cast<size_t>(g)] != regrasps - r) continue;
+        const ThetaPhiMap& m = graph.map(i, g);
+        if (m.empty() || !m.phiValid(k)) continue;
+        const auto [q_pick, theta] = rep(i, g, k);
+        const double c = put_cost[index] + jointDistance(q_put, *q_pick);
+        const size_t key = (static_cast<size_t>(i) * ng + g) * nphi + k;
+        int& at = slot[key];
+        if (at >= 0 && next[static_cast<size_t>(at)].cost <= c) continue;
+        State s;
+        s.grasp = g;
+        s.placement = i;
+        s.phi = k;
+        s.cost = c;
+        s.parent = put_from[index];
+        s.put_grasp = j;
+        s.q = *q_pick;
+        s.theta = theta;
+        if (at < 0) {
+          at = static_cast<int>(next.size());
+          next.push_back(s);
+        } else {
+          next[static_cast<size_t>(at)] = s;
+        }
+      }
+    }
+    layers.push_back(std::move(next));
+  }
+  // Close with the move to the goal.
+  int best = -1;
+  double best_cost = std::numeric_limits<double>::infinity();
+  const std::vector<State>& last = layers.back();
+  for (size_t s = 0; s < last.size(); ++s) {
+    const State& st = last[s];
+    if (!at_goal[static_cast<size_t>(st.grasp)]) continue;
+    const double c = st.cost + jointDistance(st.q, at_goal[static_cast<size_t>(st.grasp)]->q);
+    if (c < best_cost) {
+      best_cost = c;
+      best = static_cast<int>(s);
+    }
+  }
+  if (best < 0) {  // cannot happen: the distances promise a sequence
+    plan.reason = "internal: no sequence of " + std::to_string(regrasps) + " regrasps";
+    return finish(t_search);
+  }
+  plan.status = RegraspPlan::Status::Found;
+  plan.joint_motion = best_cost;
+  plan.goal = *at_goal[static_cast<size_t>(last[static_cast<size_t>(best)].grasp)];
+  plan.steps.resize(static_cast<size_t>(regrasps));
+  int at = best;
+  for (int r = regrasps; r >= 1; --r) {
+    const State& st = layers[static_cast<size_t>(r)][static_cast<size_t>(at)];
+    RegraspStep& step = plan.steps[static_cast<size_t>(r - 1)];
+    step.placement = st.placement;
+    step.phi = graph.phiAt(st.phi);
+    step.part_world = graph.partPose(st.placement, st.phi);
+    const auto [q_put, theta_put] = rep(st.placement, st.put_grasp, st.phi);
+    step.put_down = GraspChoice{st.put_grasp, theta_put, *q_put};
+    step.pick_up = GraspChoice{st.grasp, st.theta, st.q};
+    at = st.parent;
+  }
+  const State& first = layers[0][static_cast<size_t>(at)];
+  plan.start = GraspChoice{first.grasp, first.theta, first.q};
+  return finish(t_search);
+}
+
+}  // namespace handey
