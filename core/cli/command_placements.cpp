@@ -17,14 +17,16 @@ Outcome runPlacements(const Args& args, std::ostream& err) {
   const Scene scene = loadScene(scene_path);
   const std::string& part = args.require("part");
   const Body& body = requirePart(scene, scene_path, part);
-  const std::string source = body.shape.mesh_resolved.empty() ? scene_path : body.shape.mesh_resolved;
+  const std::string source =
+      body.shape.mesh_resolved.empty() ? scene_path : body.shape.mesh_resolved;
   const std::vector<Placement> placements = computePlacements(*body.geometry, source);
 
   const AxisBox& area = scene.regrasp_area;
   const Eigen::Vector3d spot = regraspSpot(area);
   const Polyhedron hull = body.geometry->convexHull();
   const RegraspOptions defaults;
-  const int samples = static_cast<int>(std::lround(2.0 * 3.14159265358979323846 / defaults.resolution));
+  const int samples =
+      static_cast<int>(std::lround(2.0 * 3.14159265358979323846 / defaults.resolution));
   Json list = Json::array();
   int stable = 0;
   for (const Placement& p : placements) {

@@ -47,8 +47,8 @@ Outcome runRegrasp(const Args& args, std::ostream& err) {
     const double degrees = args.number("resolution", 10.0);
     options.resolution = degrees * 3.14159265358979323846 / 180.0;
     if (!(degrees > 0.0) || !std::isfinite(degrees)) {
-      throw InputError("", "--resolution", "must be a positive number of degrees, got " +
-                                               *args.get("resolution"));
+      throw InputError("", "--resolution",
+                       "must be a positive number of degrees, got " + *args.get("resolution"));
     }
   }
   const SolveReport solved = solveStep(scene, task, step);
@@ -128,8 +128,8 @@ Outcome runRegrasp(const Args& args, std::ostream& err) {
   }
   switch (plan.status) {
     case RegraspPlan::Status::Direct:
-      err << "handey-cli regrasp: no regrasp needed: grasp " << plan.start.grasp
-          << " picks " << part << " up and permits the assembly\n";
+      err << "handey-cli regrasp: no regrasp needed: grasp " << plan.start.grasp << " picks "
+          << part << " up and permits the assembly\n";
       break;
     case RegraspPlan::Status::Found:
       err << "handey-cli regrasp: " << plan.steps.size() << " regrasp(s)\n";

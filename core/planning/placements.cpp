@@ -20,7 +20,8 @@ std::string formatPoint(const Eigen::Vector3d& p) {
 
 // Signed distance of p (in the polygon's plane) from the boundary of a convex polygon that
 // runs counter-clockwise about `normal`: positive inside.
-double insideDistance(const Loop& polygon, const Eigen::Vector3d& normal, const Eigen::Vector3d& p) {
+double insideDistance(const Loop& polygon, const Eigen::Vector3d& normal,
+                      const Eigen::Vector3d& p) {
   double nearest = std::numeric_limits<double>::infinity();
   for (size_t k = 0; k < polygon.size(); ++k) {
     const Eigen::Vector3d& a = polygon[k];
@@ -36,10 +37,11 @@ double insideDistance(const Loop& polygon, const Eigen::Vector3d& normal, const 
 }  // namespace
 
 Pose Placement::onTable(double phi) const {
-  const Eigen::Quaterniond down = Eigen::Quaterniond::FromTwoVectors(normal, -Eigen::Vector3d::UnitZ());
+  const Eigen::Quaterniond down =
+      Eigen::Quaterniond::FromTwoVectors(normal, -Eigen::Vector3d::UnitZ());
   Pose pose = Pose::Identity();
-  pose.linear() = Eigen::AngleAxisd(phi, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
-                  down.toRotationMatrix();
+  pose.linear() =
+      Eigen::AngleAxisd(phi, Eigen::Vector3d::UnitZ()).toRotationMatrix() * down.toRotationMatrix();
   pose.translation() = -(pose.linear() * com_foot);
   return pose;
 }

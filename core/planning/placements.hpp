@@ -15,8 +15,8 @@
 namespace handey {
 
 struct Placement {
-  int index = -1;       ///< position in the list computePlacements returns
-  int hull_face = -1;   ///< the face of the part's convex hull it rests on
+  int index = -1;      ///< position in the list computePlacements returns
+  int hull_face = -1;  ///< the face of the part's convex hull it rests on
   /// Outward unit normal of that face in the part frame: it points down, into the table.
   Eigen::Vector3d normal = Eigen::Vector3d::Zero();
   double offset = 0.0;  ///< the face's plane: normal . x = offset (part frame)

@@ -20,7 +20,8 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr double kTwoPi = 2.0 * kPi;
 
 double elapsedMs(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since).count();
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since)
+      .count();
 }
 
 std::string number(double value) {
@@ -34,12 +35,12 @@ std::string number(double value) {
 // samples of the grasp planner, computed another way).
 bool inRange(const Grasp& grasp, double theta) {
   constexpr double kSlack = 1e-9;
-  return grasp.range.empty() ? false
-                             : std::any_of(grasp.range.begin(), grasp.range.end(),
-                                           [&](const AngleInterval& r) {
-                                             return r.contains(theta) || r.contains(theta + kSlack) ||
-                                                    r.contains(theta - kSlack);
-                                           });
+  return grasp.range.empty()
+             ? false
+             : std::any_of(grasp.range.begin(), grasp.range.end(), [&](const AngleInterval& r) {
+                 return r.contains(theta) || r.contains(theta + kSlack) ||
+                        r.contains(theta - kSlack);
+               });
 }
 
 // The middle of the longest circular run of set entries; -1 when none is set.
@@ -210,8 +211,9 @@ double lowestGripperPoint(const Gripper& gripper, const Pose& gripper_in_table, 
 const ThetaPhiMap& RegraspGraph::map(int placement, int grasp) const {
   if (placement < 0 || placement >= static_cast<int>(placements_.size()) || grasp < 0 ||
       grasp >= static_cast<int>(grasps_.size())) {
-    throw InputError("", "map", "no placement " + std::to_string(placement) + " / grasp " +
-                                    std::to_string(grasp) + " in the regrasp graph");
+    throw InputError("", "map",
+                     "no placement " + std::to_string(placement) + " / grasp " +
+                         std::to_string(grasp) + " in the regrasp graph");
   }
   return maps_[static_cast<size_t>(placement) * grasps_.size() + static_cast<size_t>(grasp)];
 }
@@ -367,8 +369,8 @@ RegraspGraphPtr buildRegraspGraph(const Scene& scene, const std::string& part,
     double height = 0.0;
     fits[static_cast<size_t>(i)] =
         fittingPhis(p, hull.vertices(), area, graph->spot_, n, options.lift, &height);
-    use.fitting_phis = static_cast<int>(std::count(fits[static_cast<size_t>(i)].begin(),
-                                                   fits[static_cast<size_t>(i)].end(), 1));
+    use.fitting_phis = static_cast<int>(
+        std::count(fits[static_cast<size_t>(i)].begin(), fits[static_cast<size_t>(i)].end(), 1));
     use.fits = use.fitting_phis > 0;
     if (!use.fits) {
       use.reason = height > size.z() ? "does not fit in the regrasp area (height " +
@@ -541,16 +543,17 @@ RegraspPlan planRegrasp(const RegraspGraph& graph, const CollisionWorld& world, 
   if (query.in_hand) {
     const auto [index, theta] = *query.in_hand;
     if (index < 0 || index >= ng || !std::isfinite(theta)) {
-      throw InputError("", "in_hand", "grasp " + std::to_string(index) +
-                                          " is not one of the part's " + std::to_string(ng) +
-                                          " grasps");
+      throw InputError("", "in_hand",
+                       "grasp " + std::to_string(index) + " is not one of the part's " +
+                           std::to_string(ng) + " grasps");
     }
     start[static_cast<size_t>(index)] = GraspChoice{index, theta, IkJoints::Zero()};
     start_has_q = false;
   } else {
     start = graspsAt(graph, world, ik, *query.start_pose);
   }
-  const std::vector<std::optional<GraspChoice>> at_goal = graspsAt(graph, world, ik, query.goal_pose);
+  const std::vector<std::optional<GraspChoice>> at_goal =
+      graspsAt(graph, world, ik, query.goal_pose);
   for (int j = 0; j < ng; ++j) {
     if (start[static_cast<size_t>(j)]) plan.start_grasps.push_back(j);
     if (at_goal[static_cast<size_t>(j)]) plan.final_grasps.push_back(j);
@@ -567,8 +570,10 @@ RegraspPlan planRegrasp(const RegraspGraph& graph, const CollisionWorld& world, 
     return finish(t_search);
   }
   if (plan.final_grasps.empty()) {
-    plan.reason = "no grasp holds the part at its goal with a collision-free arm: the assembly "
-                  "blocks all " + std::to_string(ng) + " grasps";
+    plan.reason =
+        "no grasp holds the part at its goal with a collision-free arm: the assembly "
+        "blocks all " +
+        std::to_string(ng) + " grasps";
     return finish(t_search);
   }
   // Direct: a grasp in both sets (the one with the least motion between its two
@@ -594,7 +599,9 @@ RegraspPlan planRegrasp(const RegraspGraph& graph, const CollisionWorld& world, 
   // Phi masks: mask[i][j] bit k when grasp j holds the part on placement i at phi k.
   const int words = (nphi + 63) / 64;
   std::vector<uint64_t> mask(static_cast<size_t>(np) * ng * words, 0);
-  const auto maskOf = [&](int i, int j) { return &mask[(static_cast<size_t>(i) * ng + j) * words]; };
+  const auto maskOf = [&](int i, int j) {
+    return &mask[(static_cast<size_t>(i) * ng + j) * words];
+  };
   for (int i = 0; i < np; ++i) {
     for (int j = 0; j < ng; ++j) {
       const ThetaPhiMap& m = graph.map(i, j);
@@ -615,7 +622,8 @@ RegraspPlan planRegrasp(const RegraspGraph& graph, const CollisionWorld& world, 
         const uint64_t* mb = maskOf(i, b);
         for (int w = 0; w < words; ++w) joined = joined || (ma[w] & mb[w]) != 0;
       }
-      adjacent[static_cast<size_t>(a) * ng + b] = adjacent[static_cast<size_t>(b) * ng + a] = joined;
+      adjacent[static_cast<size_t>(a) * ng + b] = adjacent[static_cast<size_t>(b) * ng + a] =
+          joined;
     }
   }
   constexpr int kFar = std::numeric_limits<int>::max();
@@ -687,7 +695,8 @@ RegraspPlan planRegrasp(const RegraspGraph& graph, const CollisionWorld& world, 
         if (m.empty()) continue;
         for (int k = 0; k < nphi; ++k) {
           if (!m.phiValid(k)) continue;
-          const double c = st.cost + (st.has_q ? jointDistance(st.q, *rep(i, st.grasp, k).first) : 0.0);
+          const double c =
+              st.cost + (st.has_q ? jointDistance(st.q, *rep(i, st.grasp, k).first) : 0.0);
           const size_t index = (static_cast<size_t>(i) * ng + st.grasp) * nphi + k;
           if (c < put_cost[index]) {
             put_cost[index] = c;

@@ -52,7 +52,9 @@ struct ThetaPhiMap {
   /// -1 when no theta is valid at that phi.
   std::vector<int> best_theta;
 
-  bool valid(int phi, int theta) const { return cell[static_cast<size_t>(phi * n_theta + theta)] >= 0; }
+  bool valid(int phi, int theta) const {
+    return cell[static_cast<size_t>(phi * n_theta + theta)] >= 0;
+  }
   bool phiValid(int phi) const { return best_theta[static_cast<size_t>(phi)] >= 0; }
   int validCount() const { return static_cast<int>(configurations.size()); }
   bool empty() const { return configurations.empty(); }
@@ -64,9 +66,9 @@ struct ThetaPhiMap {
 
 /// Why a placement takes no part in regrasping (empty when it does).
 struct PlacementUse {
-  bool fits = false;       ///< the part stays inside the regrasp area at some phi
-  int fitting_phis = 0;    ///< how many phi samples keep it inside
-  std::string reason;      ///< e.g. "does not fit in the regrasp area (height 0.06 > 0.05)"
+  bool fits = false;     ///< the part stays inside the regrasp area at some phi
+  int fitting_phis = 0;  ///< how many phi samples keep it inside
+  std::string reason;    ///< e.g. "does not fit in the regrasp area (height 0.06 > 0.05)"
 };
 
 /// Placements, grasps, the theta-phi map of every pair and the graph they make. Immutable
@@ -83,7 +85,7 @@ class RegraspGraph {
     int phi = -1;            ///< that phi sample
   };
   struct Stats {
-    int64_t cells = 0;       ///< (theta, phi) samples considered
+    int64_t cells = 0;  ///< (theta, phi) samples considered
     int64_t ik_calls = 0;
     int64_t collision_checks = 0;
     int64_t valid_cells = 0;
@@ -207,7 +209,7 @@ struct RegraspPlan {
   /// at the goal with a collision-free arm (they permit the assembly).
   std::vector<int> start_grasps;
   std::vector<int> final_grasps;
-  std::string reason;  ///< why no plan exists (Impossible)
+  std::string reason;      ///< why no plan exists (Impossible)
   double search_ms = 0.0;  ///< the graph search alone
   double total_ms = 0.0;   ///< start and final grasps plus the search
 };

@@ -17,7 +17,9 @@
 namespace handey {
 namespace {
 
-std::string model(const std::string& relative) { return std::string(HANDEY_MODELS_DIR) + "/" + relative; }
+std::string model(const std::string& relative) {
+  return std::string(HANDEY_MODELS_DIR) + "/" + relative;
+}
 
 struct Cell {
   Scene scene;
@@ -32,8 +34,8 @@ Cell& cell(const std::string& name) {
   auto& slot = cells[name];
   if (!slot) {
     slot = std::make_unique<Cell>();
-    slot->scene = loadScene(model(name == "regrasp" ? "scenes/regrasp.scene.json"
-                                                    : "scenes/figure1.scene.json"));
+    slot->scene = loadScene(
+        model(name == "regrasp" ? "scenes/regrasp.scene.json" : "scenes/figure1.scene.json"));
     if (name == "octagon") {
       Body a = slot->scene.body("A");
       slot->scene.removeBody("A");

@@ -1,7 +1,6 @@
 // Placements of a real CAD part against a convex hull computed here, with qhull called
 // directly and the coplanar facets merged, the polygons and margins worked out independently.
 #include <gtest/gtest.h>
-
 #include <libqhullcpp/Qhull.h>
 #include <libqhullcpp/QhullFacet.h>
 #include <libqhullcpp/QhullFacetList.h>
@@ -33,7 +32,8 @@ std::vector<Eigen::Vector2d> hull2d(std::vector<Eigen::Vector2d> p) {
   std::sort(p.begin(), p.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
     return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
   });
-  const auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  const auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a,
+                        const Eigen::Vector2d& b) {
     return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x();
   };
   std::vector<Eigen::Vector2d> h(2 * p.size());
@@ -67,7 +67,8 @@ TEST(PlacementsData, TheAngleBlockAgreesWithAnIndependentHull) {
   }
 
   std::vector<double> coordinates;
-  for (const Eigen::Vector3d& v : part.vertices()) coordinates.insert(coordinates.end(), {v.x(), v.y(), v.z()});
+  for (const Eigen::Vector3d& v : part.vertices())
+    coordinates.insert(coordinates.end(), {v.x(), v.y(), v.z()});
   std::ostringstream messages;
   orgQhull::Qhull qhull;
   qhull.setErrorStream(&messages);
@@ -81,7 +82,8 @@ TEST(PlacementsData, TheAngleBlockAgreesWithAnIndependentHull) {
     const Eigen::Vector3d n(h[0], h[1], h[2]);
     const double offset = -facet.hyperplane().offset();  // qhull: n.x + offset = 0 on the plane
     auto same = std::find_if(planes.begin(), planes.end(), [&](const Plane& p) {
-      return p.normal.dot(n) > std::cos(kCoplanarAngle) && std::abs(p.offset - offset) < 1e-6 * diagonal;
+      return p.normal.dot(n) > std::cos(kCoplanarAngle) &&
+             std::abs(p.offset - offset) < 1e-6 * diagonal;
     });
     if (same == planes.end()) {
       planes.push_back({n, offset, {}});

@@ -79,7 +79,8 @@ TEST(Placements, OnTableRestsTheFaceOnTheTableWithTheCentreOfMassAboveTheSpot) {
       const Pose turned = p.onTable(phi);
       const Pose base = p.onTable(0.0);
       EXPECT_TRUE(turned.linear().isApprox(
-          Eigen::AngleAxisd(phi, Eigen::Vector3d::UnitZ()).toRotationMatrix() * base.linear(), 1e-9));
+          Eigen::AngleAxisd(phi, Eigen::Vector3d::UnitZ()).toRotationMatrix() * base.linear(),
+          1e-9));
     }
   }
 }
@@ -92,7 +93,8 @@ TEST(Placements, ACentreOfMassOutsideTheHullIsAnInconsistentMesh) {
   std::vector<Eigen::Vector3d> vertices = big.vertices();
   std::vector<Eigen::Vector3i> triangles = big.triangles();
   const int base = static_cast<int>(vertices.size());
-  for (const Eigen::Vector3d& v : small.vertices()) vertices.push_back(v + Eigen::Vector3d(3, 0, 0));
+  for (const Eigen::Vector3d& v : small.vertices())
+    vertices.push_back(v + Eigen::Vector3d(3, 0, 0));
   for (const Eigen::Vector3i& t : small.triangles()) {
     triangles.emplace_back(base + t[0], base + t[2], base + t[1]);
   }

@@ -75,7 +75,8 @@ class RegraspTest : public ::testing::Test {
       query.ignore_bodies = {graph.part()};
       r = world_->check(Eigen::VectorXd(choice.q), opening, std::nullopt, query);
     }
-    EXPECT_FALSE(r.collision) << (r.pairs.empty() ? "" : r.pairs[0].first + " / " + r.pairs[0].second);
+    EXPECT_FALSE(r.collision) << (r.pairs.empty() ? ""
+                                                  : r.pairs[0].first + " / " + r.pairs[0].second);
   }
 
   // Faces of the block that touch the table where it starts (normal pointing down).
@@ -203,7 +204,8 @@ TEST_F(RegraspTest, StartingWithThePartInHandFindsTheSameNumberOfRegrasps) {
   EXPECT_EQ(p.steps.size(), 2u);
   EXPECT_EQ(p.start_grasps, std::vector<int>{resting.start.grasp});
   query.in_hand = std::make_pair(1000, 0.0);
-  test::expectError([&] { planRegrasp(*graph, *world_, **ik_, query); }, "", "in_hand", "not one of");
+  test::expectError([&] { planRegrasp(*graph, *world_, **ik_, query); }, "", "in_hand",
+                    "not one of");
 }
 
 TEST_F(RegraspTest, TheMapsHoldExactlyTheSamplesWhereTheArmHoldsThePartFreely) {
@@ -220,13 +222,15 @@ TEST_F(RegraspTest, TheMapsHoldExactlyTheSamplesWhereTheArmHoldsThePartFreely) {
         for (int t = 0; t < m.n_theta; ++t) {
           Pose part = graph->partPose(i, k);
           part.translation().z() += RegraspOptions().lift;
-          const Pose tool = part * grasp.gripperPose(graph->thetaAt(t), scene_->gripper) * mount_inverse;
+          const Pose tool =
+              part * grasp.gripperPose(graph->thetaAt(t), scene_->gripper) * mount_inverse;
           const IkSolutions ik = (*ik_)->solve(tool);
           bool any_free = false;
           const double opening = std::min(grasp.width, scene_->gripper.opening_max);
           for (const IkJoints& q : ik.solutions) {
-            any_free = any_free || !world_->check(Eigen::VectorXd(q), opening,
-                                                  HeldPart{"block_1", tool.inverse() * part})
+            any_free = any_free || !world_
+                                        ->check(Eigen::VectorXd(q), opening,
+                                                HeldPart{"block_1", tool.inverse() * part})
                                         .collision;
           }
           // Outside the grasping range the fingers would cut the part: never valid.
@@ -242,7 +246,8 @@ TEST_F(RegraspTest, TheMapsHoldExactlyTheSamplesWhereTheArmHoldsThePartFreely) {
             // Only the gripper too close to the table top (within half the lift with the part
             // resting on it) is decided without the arm.
             ++checked_invalid;
-            const Pose g = graph->partPose(i, k) * grasp.gripperPose(graph->thetaAt(t), scene_->gripper);
+            const Pose g =
+                graph->partPose(i, k) * grasp.gripperPose(graph->thetaAt(t), scene_->gripper);
             bool dips = false;
             for (const GripperBox& box : world_->gripper().boxes(opening)) {
               for (int c = 0; c < 8; ++c) {
@@ -333,25 +338,25 @@ TEST_F(RegraspTest, BadInputNamesTheField) {
   nan.resolution = std::nan("");
   test::expectError([&] { buildRegraspGraph(*scene_, "block_1", *world_, **ik_, nan); },
                     scene_->source, "resolution", "positive");
-  test::expectError([&] { buildRegraspGraph(*scene_, "nothing", *world_, **ik_); },
-                    scene_->source, "part", "no body named 'nothing'");
-  test::expectError([&] { buildRegraspGraph(*scene_, "table", *world_, **ik_); },
-                    scene_->source, "part", "not a part");
+  test::expectError([&] { buildRegraspGraph(*scene_, "nothing", *world_, **ik_); }, scene_->source,
+                    "part", "no body named 'nothing'");
+  test::expectError([&] { buildRegraspGraph(*scene_, "table", *world_, **ik_); }, scene_->source,
+                    "part", "not a part");
   const RegraspGraphPtr graph = cache_.get(*scene_, "block_1", *world_, **ik_);
   RegraspQuery neither;
   test::expectError([&] { planRegrasp(*graph, *world_, **ik_, neither); }, "", "start", "either");
   RegraspQuery not_finite;
   not_finite.start_pose = scene_->body("block_1").pose;
   not_finite.goal_pose.translation().x() = std::nan("");
-  test::expectError([&] { planRegrasp(*graph, *world_, **ik_, not_finite); }, "", "pose", "not finite");
+  test::expectError([&] { planRegrasp(*graph, *world_, **ik_, not_finite); }, "", "pose",
+                    "not finite");
 }
 
 // ---- The command line -------------------------------------------------------------------
 
 TEST(RegraspCli, PlacementsListsEveryHullFaceWithItsMargin) {
-  const test::CliResult r = test::runCli("placements --scene " +
-                                         test::modelPath("scenes/regrasp.scene.json") +
-                                         " --part block_2");
+  const test::CliResult r = test::runCli(
+      "placements --scene " + test::modelPath("scenes/regrasp.scene.json") + " --part block_2");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["stable_count"], 6);
@@ -388,9 +393,9 @@ TEST(RegraspCli, RegraspPrintsTheSequenceOrWhyThereIsNone) {
   EXPECT_FALSE(n["assembly_grasps"].empty());
   EXPECT_NE(none.err.find("joined by no sequence"), std::string::npos) << none.err;
 
-  const test::CliResult zero = test::runCli("regrasp --scene " + scene + " --task " +
-                                            test::modelPath("tasks/regrasp_block_1.task.json") +
-                                            " --resolution 0");
+  const test::CliResult zero =
+      test::runCli("regrasp --scene " + scene + " --task " +
+                   test::modelPath("tasks/regrasp_block_1.task.json") + " --resolution 0");
   EXPECT_EQ(zero.exit_code, 2);
   EXPECT_NE(zero.err.find("--resolution"), std::string::npos) << zero.err;
 }
