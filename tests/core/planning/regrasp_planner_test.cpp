@@ -416,5 +416,50 @@ TEST(RegraspCli, AnEmptyRegraspAreaIsBadInput) {
   EXPECT_NE(r.err.find("empty_area.scene.json"), std::string::npos) << r.err;
 }
 
+// An STL of two cubes, the smaller inside out: closed, positive volume, and a centre of mass
+// outside both.
+void writeInconsistentStl(const std::string& path) {
+  std::ofstream out(path);
+  out << "solid odd\n";
+  const auto cube = [&](const Eigen::Vector3d& c, double h, bool inverted) {
+    const Polyhedron box = Polyhedron::box(Eigen::Vector3d::Constant(2 * h));
+    for (const Eigen::Vector3i& t : box.triangles()) {
+      const Eigen::Vector3d a = box.vertices()[t[0]] + c;
+      const Eigen::Vector3d b = box.vertices()[t[inverted ? 2 : 1]] + c;
+      const Eigen::Vector3d d = box.vertices()[t[inverted ? 1 : 2]] + c;
+      const Eigen::Vector3d n = (b - a).cross(d - a).normalized();
+      out << "facet normal " << n.x() << " " << n.y() << " " << n.z() << "\nouter loop\n";
+      for (const Eigen::Vector3d& v : {a, b, d}) {
+        out << "vertex " << v.x() << " " << v.y() << " " << v.z() << "\n";
+      }
+      out << "endloop\nendfacet\n";
+    }
+  };
+  cube(Eigen::Vector3d::Zero(), 0.02, false);
+  cube(Eigen::Vector3d(0.12, 0, 0), 0.018, true);
+  out << "endsolid odd\n";
+}
+
+TEST(RegraspCli, APartWhoseCentreOfMassLiesOutsideItsHullIsBadInput) {
+  const std::string dir = test::tempDir();
+  writeInconsistentStl(dir + "/odd.stl");
+  std::ifstream in(test::modelPath("scenes/regrasp.scene.json"));
+  nlohmann::json s = nlohmann::json::parse(in);
+  s["robot"]["urdf"] = test::modelPath("robots/puma560/puma560.urdf");
+  for (auto& body : s["bodies"]) {
+    if (body["name"] == "block_1") body["shape"] = {{"mesh", "odd.stl"}, {"scale", 1}};
+  }
+  const std::string file = dir + "/odd.scene.json";
+  std::ofstream(file) << s.dump(2);
+  const test::CliResult r = test::runCli("placements --scene " + file + " --part block_1");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("odd.stl"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("centre of mass"), std::string::npos) << r.err;
+  const test::CliResult g = test::runCli("regrasp --scene " + file + " --task " +
+                                         test::modelPath("tasks/regrasp_block_1.task.json"));
+  EXPECT_EQ(g.exit_code, 2) << g.err;
+  EXPECT_NE(g.err.find("odd.stl"), std::string::npos) << g.err;
+}
+
 }  // namespace
 }  // namespace handey
