@@ -69,7 +69,19 @@ Outcome runRegrasp(const Args& args, std::ostream& err) {
     throw;
   }
   RegraspQuery query;
-  query.start_pose = scene.body(part).pose;
+  if (scene.held() && *scene.held() == part) {
+    // In hand: the grasp the scene's state holds it with.
+    const Pose gripper_in_part = scene.heldInTool().inverse() * scene.gripper.mount_pose;
+    query.in_hand = matchGrasp(*graph, scene.gripper, gripper_in_part);
+    if (!query.in_hand) {
+      throw InputError(scene_path, "state.held.pose_in_tool",
+                       "'" + part + "' is held in a way none of its " +
+                           std::to_string(graph->grasps().size()) +
+                           " grasps describes (within 2 mm and 2 degrees)");
+    }
+  } else {
+    query.start_pose = scene.body(part).pose;
+  }
   query.goal_pose = solved.pose_world;
   const RegraspPlan plan = planRegrasp(*graph, world, *ik, query);
 
@@ -124,6 +136,8 @@ Outcome runRegrasp(const Args& args, std::ostream& err) {
             {"plan_ms", plan.total_ms}};
   if (plan.status != RegraspPlan::Status::Impossible) {
     j["start_grasp"] = choiceJson(plan.start, *graph);
+    j["start_in_hand"] = query.in_hand.has_value();
+    if (query.in_hand) j["start_grasp"].erase("q");  // the arm is wherever it is
     j["final_grasp"] = choiceJson(plan.goal, *graph);
   }
   switch (plan.status) {

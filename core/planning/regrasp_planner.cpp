@@ -522,6 +522,29 @@ std::string graspList(const std::vector<int>& grasps, const RegraspGraph& graph)
 
 }  // namespace
 
+std::optional<std::pair<int, double>> matchGrasp(const RegraspGraph& graph,
+                                                 const GripperSpec& gripper,
+                                                 const Pose& gripper_in_part) {
+  constexpr double kDistance = 0.002;
+  const double angle = 2.0 * kPi / 180.0;
+  const Eigen::Vector3d z = gripper_in_part.linear().col(2);
+  std::optional<std::pair<int, double>> best;
+  double best_error = std::numeric_limits<double>::infinity();
+  for (size_t j = 0; j < graph.grasps().size(); ++j) {
+    const Grasp& g = graph.grasps()[j];
+    // The rotation about the axis that brings the approach nearest to the gripper's z.
+    const double theta = std::atan2(z.dot(g.axis.cross(g.approach)), z.dot(g.approach));
+    const Pose pose = g.gripperPose(theta, gripper);
+    const double d = (pose.translation() - gripper_in_part.translation()).norm();
+    const double r = rotationDistance(pose, gripper_in_part);
+    if (d <= kDistance && r <= angle && d / kDistance + r / angle < best_error) {
+      best_error = d / kDistance + r / angle;
+      best = std::make_pair(static_cast<int>(j), theta);
+    }
+  }
+  return best;
+}
+
 RegraspPlan planRegrasp(const RegraspGraph& graph, const CollisionWorld& world, const IkSolver& ik,
                         const RegraspQuery& query) {
   const auto t0 = std::chrono::steady_clock::now();

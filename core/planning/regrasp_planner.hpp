@@ -215,12 +215,18 @@ struct RegraspPlan {
 };
 const char* toString(RegraspPlan::Status status);
 
+/// The grasp of the graph (index and theta) that puts the gripper frame G at `gripper_in_part`
+/// (the part's frame), within 2 mm and 2 degrees; nothing when none does.
+std::optional<std::pair<int, double>> matchGrasp(const RegraspGraph& graph,
+                                                 const GripperSpec& gripper,
+                                                 const Pose& gripper_in_part);
+
 /// Plans the regrasps of the graph's part: start and final grasps, then the search for the
 /// fewest regrasps (breadth first over the grasps, two joined when some placement holds both
 /// at one phi) and then the least arm motion (a layered search over placement and phi, each
-/// map row standing for its representative theta, see ThetaPhiMap::best_theta). The world must be the one the graph was
-/// built with (same scene). Throws InputError when the query has neither or both starts, a
-/// non-finite pose, or an in-hand grasp that is not in the graph.
+/// map row standing for its representative theta, see ThetaPhiMap::best_theta). The world must be
+/// the one the graph was built with (same scene). Throws InputError when the query has neither or
+/// both starts, a non-finite pose, or an in-hand grasp that is not in the graph.
 RegraspPlan planRegrasp(const RegraspGraph& graph, const CollisionWorld& world, const IkSolver& ik,
                         const RegraspQuery& query);
 

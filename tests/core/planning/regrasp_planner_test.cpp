@@ -208,6 +208,52 @@ TEST_F(RegraspTest, StartingWithThePartInHandFindsTheSameNumberOfRegrasps) {
                     "not one of");
 }
 
+TEST_F(RegraspTest, ThePartInHandIsRecognisedAmongTheGraspsOnTheCommandLine) {
+  RegraspGraphPtr graph;
+  const RegraspPlan resting = plan("block_2", &graph);
+  ASSERT_EQ(resting.status, RegraspPlan::Status::Found);
+  const Grasp& g = graph->grasps()[static_cast<size_t>(resting.start.grasp)];
+  const Pose in_part = g.gripperPose(resting.start.theta + 0.01, scene_->gripper);
+  const auto match = matchGrasp(*graph, scene_->gripper, in_part);
+  ASSERT_TRUE(match.has_value());
+  EXPECT_EQ(match->first, resting.start.grasp);
+  EXPECT_NEAR(match->second, resting.start.theta + 0.01, 1e-9);
+  // Moved along the edge: no grasp is there.
+  EXPECT_FALSE(matchGrasp(*graph, scene_->gripper, in_part * test::translation(0.01, 0, 0)));
+
+  std::ifstream in(test::modelPath("scenes/regrasp.scene.json"));
+  nlohmann::json s = nlohmann::json::parse(in);
+  s["robot"]["urdf"] = test::modelPath("robots/puma560/puma560.urdf");
+  const Pose in_tool = scene_->gripper.mount_pose * in_part.inverse();
+  const Eigen::Vector3d rpy = rpyFromRotation(in_tool.linear());
+  s["state"] = {
+      {"held",
+       {{"part", "block_2"},
+        {"pose_in_tool",
+         {{"xyz",
+           {in_tool.translation().x(), in_tool.translation().y(), in_tool.translation().z()}},
+          {"rpy", {rpy.x(), rpy.y(), rpy.z()}}}}}}};
+  const std::string dir = test::tempDir();
+  std::ofstream(dir + "/held.scene.json") << s.dump(2);
+  const test::CliResult r = test::runCli("regrasp --scene " + dir + "/held.scene.json --task " +
+                                         test::modelPath("tasks/regrasp_block_2.task.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_TRUE(j["start_in_hand"].get<bool>());
+  EXPECT_EQ(j["start_grasp"]["grasp"], resting.start.grasp);
+  EXPECT_EQ(j["regrasps"], 2);
+  // Held some other way: named as bad input.
+  const Pose odd = scene_->gripper.mount_pose * (in_part * test::translation(0.02, 0, 0)).inverse();
+  s["state"]["held"]["pose_in_tool"]["xyz"] = {odd.translation().x(), odd.translation().y(),
+                                               odd.translation().z()};
+  std::ofstream(dir + "/odd_held.scene.json") << s.dump(2);
+  const test::CliResult bad =
+      test::runCli("regrasp --scene " + dir + "/odd_held.scene.json --task " +
+                   test::modelPath("tasks/regrasp_block_2.task.json"));
+  EXPECT_EQ(bad.exit_code, 2) << bad.err;
+  EXPECT_NE(bad.err.find("state.held.pose_in_tool"), std::string::npos) << bad.err;
+}
+
 TEST_F(RegraspTest, TheMapsHoldExactlyTheSamplesWhereTheArmHoldsThePartFreely) {
   const RegraspGraphPtr graph = cache_.get(*scene_, "block_1", *world_, **ik_);
   ASSERT_EQ(graph->thetaCount(), 36);
