@@ -1472,9 +1472,9 @@ def make_readme(meshes, bodies, rel, report):
     w("")
     w("| task | block (x, y, z mm) | what the regrasp planner must find |")
     w("|---|---|---|")
-    w("| `tasks/regrasp_block_1.task.json` | 40 x 50 x 30 | one regrasp: held by its x or y faces, put down on a side, picked up by its z faces |")
-    w("| `tasks/regrasp_block_2.task.json` | 45 x 65 x 35 | two: `start_wall` keeps the fingers off its y faces at the start and, standing on them, it is too tall for the area, so it goes x -> y (put down flat) -> z (put down on an x face) |")
-    w("| `tasks/regrasp_block_3.task.json` | 45 x 100 x 35 | none exists: too wide across y for the gripper, and too tall on those faces for the area |")
+    w("| `tasks/regrasp_block_1.task.json` | 40 x 50 x 45 | one regrasp: held by its x or y faces, put down on a side, picked up by its z faces |")
+    w("| `tasks/regrasp_block_2.task.json` | 40 x 65 x 45 | two: `start_wall` keeps the fingers off its y faces at the start and, standing on them, it is too tall for the area, so it goes x -> y (put down flat) -> z (put down on an x face) |")
+    w("| `tasks/regrasp_block_3.task.json` | 40 x 100 x 45 | none exists: too wide across y for the gripper, and too tall on those faces for the area |")
     w("")
     return "\n".join(lines)
 
@@ -1487,9 +1487,12 @@ def make_readme(meshes, bodies, rel, report):
 # (name, size x, y, z, start x, y). Each fixture (a plate, role part, with walls along the
 # block's y faces) takes its block lying on its -x face: only grasps on the z faces, the ones
 # that touch the table at the start, permit the assembly.
-REGRASP_BLOCKS = [("block_1", (0.04, 0.05, 0.03), (0.45, -0.10)),
-                  ("block_2", (0.045, 0.065, 0.035), (0.58, -0.05)),
-                  ("block_3", (0.045, 0.1, 0.035), (0.50, 0.12))]
+# 45 mm high on the table: a grasp halfway up a side (one that can turn about its axis) keeps
+# the finger tips 7.5 mm above the table. No two sizes alike: a symmetry of the box would let
+# the localizer take it for turned over.
+REGRASP_BLOCKS = [("block_1", (0.04, 0.05, 0.045), (0.45, -0.10)),
+                  ("block_2", (0.04, 0.065, 0.045), (0.58, -0.05)),
+                  ("block_3", (0.04, 0.1, 0.045), (0.50, 0.12))]
 REGRASP_FIXTURE_X = [0.25, 0.42, 0.59]
 REGRASP_FIXTURE_Y = 0.42
 # Low enough that block_2 and block_3 do not fit standing on their y faces.

@@ -10,6 +10,7 @@
 #include <set>
 #include <sstream>
 
+#include "core/common/digest.hpp"
 #include "core/common/error.hpp"
 #include "core/robot/gripper.hpp"
 
@@ -59,40 +60,6 @@ int middleOfLongestRun(const std::vector<char>& set) {
   }
   return best;
 }
-
-// FNV-1a over bytes: a stable digest of the inputs of a graph.
-class Digest {
- public:
-  void add(const void* data, size_t size) {
-    const auto* bytes = static_cast<const unsigned char*>(data);
-    for (size_t k = 0; k < size; ++k) {
-      hash_ ^= bytes[k];
-      hash_ *= 1099511628211ULL;
-    }
-  }
-  void add(double value) { add(&value, sizeof value); }
-  void add(int value) { add(&value, sizeof value); }
-  void add(const std::string& text) {
-    add(static_cast<int>(text.size()));
-    add(text.data(), text.size());
-  }
-  void add(const Eigen::Vector3d& v) {
-    for (int k = 0; k < 3; ++k) add(v[k]);
-  }
-  void add(const Pose& pose) {
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 4; ++c) add(pose.matrix()(r, c));
-    }
-  }
-  std::string hex() const {
-    std::ostringstream out;
-    out << std::hex << hash_;
-    return out.str();
-  }
-
- private:
-  uint64_t hash_ = 14695981039346656037ULL;
-};
 
 void validateOptions(const RegraspOptions& options, const std::string& source) {
   if (!std::isfinite(options.resolution) || !(options.resolution > 0.0)) {
@@ -311,6 +278,7 @@ std::string regraspFingerprint(const Scene& scene, const std::string& part,
   }
   d.add(options.resolution);
   d.add(options.lift);
+  d.add(options.table_clearance);
   return d.hex();
 }
 
@@ -334,6 +302,7 @@ RegraspGraphPtr buildRegraspGraph(const Scene& scene, const std::string& part,
   graph->fingerprint_ = regraspFingerprint(scene, part, world, options);
   graph->placements_ = computePlacements(*body.geometry, source);
   graph->resolution_ = options.resolution;
+  graph->options_ = options;
   const int n = static_cast<int>(std::lround(kTwoPi / options.resolution));
   graph->n_theta_ = n;
   graph->n_phi_ = n;
@@ -353,6 +322,7 @@ RegraspGraphPtr buildRegraspGraph(const Scene& scene, const std::string& part,
 
   // Which placements fit in the area, at which phi.
   const Polyhedron hull = body.geometry->convexHull();
+  graph->hull_vertices_ = hull.vertices();
   const Eigen::Vector3d lifted = graph->spot_ + Eigen::Vector3d(0.0, 0.0, options.lift);
   const int np = static_cast<int>(graph->placements_.size());
   const int ng = static_cast<int>(graph->grasps_.size());
@@ -402,10 +372,10 @@ RegraspGraphPtr buildRegraspGraph(const Scene& scene, const std::string& part,
         const double theta = graph->thetaAt(t);
         if (!inRange(grasp, theta)) continue;
         const Pose in_part = grasp.gripperPose(theta, gripper.spec());
-        // With the part resting on the table the gripper must clear its top by half the lift
-        // (the arm is checked with the part lifted). Turning about the vertical keeps heights:
-        // a gripper too low at phi = 0 is at every phi.
-        if (lowestGripperPoint(gripper, table_part * in_part, opening) < 0.5 * options.lift) {
+        // With the part resting on the table the gripper must clear its top (the arm is
+        // checked with the part lifted). Turning about the vertical keeps heights: a gripper
+        // too low at phi = 0 is at every phi.
+        if (lowestGripperPoint(gripper, table_part * in_part, opening) < options.table_clearance) {
           continue;
         }
         for (int k = 0; k < n; ++k) {
@@ -481,30 +451,32 @@ const char* toString(RegraspPlan::Status status) {
 
 namespace {
 
-// Per grasp, the rotation at which the arm holds the part at `part_world` (the most downward
-// approach among the collision-free ones), or nothing.
-std::vector<std::optional<GraspChoice>> graspsAt(const RegraspGraph& graph,
-                                                 const CollisionWorld& world, const IkSolver& ik,
-                                                 const Pose& part_world) {
+// Every (grasp, theta sample) at which the arm holds the part at `part_world` with nothing
+// in collision, with the configuration; resting: the gripper also stays resting_clearance
+// above the part's lowest point.
+std::vector<GraspChoice> graspsAt(const RegraspGraph& graph, const CollisionWorld& world,
+                                  const IkSolver& ik, const Pose& part_world,
+                                  std::optional<double> resting_clearance) {
   const Gripper& gripper = world.gripper();
+  double floor = -std::numeric_limits<double>::infinity();
+  if (resting_clearance) {
+    floor = std::numeric_limits<double>::infinity();
+    for (const Eigen::Vector3d& v : graph.hullVertices())
+      floor = std::min(floor, (part_world * v).z());
+    floor += *resting_clearance;
+  }
   ArmTester tester(world, ik, graph.part(), nullptr);
-  std::vector<std::optional<GraspChoice>> out(graph.grasps().size());
+  std::vector<GraspChoice> out;
   for (size_t j = 0; j < graph.grasps().size(); ++j) {
     const Grasp& grasp = graph.grasps()[j];
-    std::vector<std::pair<double, int>> order;
+    const double opening = holdingOpening(gripper, grasp);
     for (int t = 0; t < graph.thetaCount(); ++t) {
       const double theta = graph.thetaAt(t);
       if (!inRange(grasp, theta)) continue;
       const Pose g = part_world * grasp.gripperPose(theta, gripper.spec());
-      order.emplace_back(g.linear().col(2).z(), t);
-    }
-    std::sort(order.begin(), order.end());
-    for (const auto& [z, t] : order) {
-      const double theta = graph.thetaAt(t);
-      const Pose g = part_world * grasp.gripperPose(theta, gripper.spec());
-      if (const std::optional<IkJoints> q = tester.reaching(g, holdingOpening(gripper, grasp))) {
-        out[j] = GraspChoice{static_cast<int>(j), theta, *q};
-        break;
+      if (lowestGripperPoint(gripper, g, opening) < floor) continue;
+      if (const std::optional<IkJoints> q = tester.reaching(g, opening)) {
+        out.push_back(GraspChoice{static_cast<int>(j), theta, *q});
       }
     }
   }
@@ -557,11 +529,15 @@ RegraspPlan planRegrasp(const RegraspGraph& graph, const CollisionWorld& world, 
   const int ng = static_cast<int>(graph.grasps().size());
   const int np = static_cast<int>(graph.placements().size());
   const int nphi = graph.phiCount();
+  const int nt = graph.thetaCount();
   RegraspPlan plan;
-
-  // Start: the grasps that pick the part up (or the one in hand); final: those that hold it
-  // at the goal.
-  std::vector<std::optional<GraspChoice>> start(static_cast<size_t>(ng));
+  // A hand state: grasp j held at theta sample t, numbered j * nt + t. Held, theta cannot
+  // change: a put-down is at the theta the part was picked up with.
+  const auto thetaSample = [&](double theta) {
+    const double turns = (theta + kPi) / graph.resolution();
+    return static_cast<int>(std::lround(turns)) % nt;
+  };
+  std::vector<std::optional<GraspChoice>> start(static_cast<size_t>(ng) * nt);
   bool start_has_q = true;
   if (query.in_hand) {
     const auto [index, theta] = *query.in_hand;
@@ -570,104 +546,126 @@ RegraspPlan planRegrasp(const RegraspGraph& graph, const CollisionWorld& world, 
                        "grasp " + std::to_string(index) + " is not one of the part's " +
                            std::to_string(ng) + " grasps");
     }
-    start[static_cast<size_t>(index)] = GraspChoice{index, theta, IkJoints::Zero()};
+    // The nearest theta sample stands for the grasp in hand.
+    const int t = (thetaSample(theta) + nt) % nt;
+    start[static_cast<size_t>(index * nt + t)] =
+        GraspChoice{index, graph.thetaAt(t), IkJoints::Zero()};
     start_has_q = false;
   } else {
-    start = graspsAt(graph, world, ik, *query.start_pose);
+    for (const GraspChoice& c :
+         graspsAt(graph, world, ik, *query.start_pose, query.start_clearance)) {
+      start[static_cast<size_t>(c.grasp * nt + thetaSample(c.theta))] = c;
+    }
+    for (int j : query.excluded_start_grasps) {
+      if (j < 0 || j >= ng) continue;
+      for (int t = 0; t < nt; ++t) start[static_cast<size_t>(j * nt + t)].reset();
+    }
   }
-  const std::vector<std::optional<GraspChoice>> at_goal =
-      graspsAt(graph, world, ik, query.goal_pose);
+  std::vector<std::optional<GraspChoice>> at_goal(static_cast<size_t>(ng) * nt);
+  for (const GraspChoice& c : graspsAt(graph, world, ik, query.goal_pose, std::nullopt)) {
+    at_goal[static_cast<size_t>(c.grasp * nt + thetaSample(c.theta))] = c;
+  }
   for (int j = 0; j < ng; ++j) {
-    if (start[static_cast<size_t>(j)]) plan.start_grasps.push_back(j);
-    if (at_goal[static_cast<size_t>(j)]) plan.final_grasps.push_back(j);
+    bool s = false, f = false;
+    for (int t = 0; t < nt; ++t) {
+      s = s || start[static_cast<size_t>(j * nt + t)].has_value();
+      f = f || at_goal[static_cast<size_t>(j * nt + t)].has_value();
+    }
+    if (s) plan.start_grasps.push_back(j);
+    if (f) plan.final_grasps.push_back(j);
   }
-  const auto finish = [&](const auto t_search) {
+  const auto t_search = std::chrono::steady_clock::now();
+  const auto finish = [&]() {
     plan.search_ms = elapsedMs(t_search);
     plan.total_ms = elapsedMs(t0);
     return plan;
   };
-  const auto t_search = std::chrono::steady_clock::now();
   if (plan.start_grasps.empty()) {
     plan.reason = "no grasp picks the part up where it is (of " + std::to_string(ng) +
                   " grasps, none has a collision-free arm configuration)";
-    return finish(t_search);
+    return finish();
   }
   if (plan.final_grasps.empty()) {
     plan.reason =
         "no grasp holds the part at its goal with a collision-free arm: the assembly "
         "blocks all " +
         std::to_string(ng) + " grasps";
-    return finish(t_search);
+    return finish();
   }
-  // Direct: a grasp in both sets (the one with the least motion between its two
-  // configurations).
+  const int hands = ng * nt;
+  // Direct: one hand state that picks the part up and assembles it.
   {
     double best = std::numeric_limits<double>::infinity();
-    for (int j : plan.start_grasps) {
-      if (!at_goal[static_cast<size_t>(j)]) continue;
-      const double d = start_has_q ? jointDistance(start[static_cast<size_t>(j)]->q,
-                                                   at_goal[static_cast<size_t>(j)]->q)
+    for (int h = 0; h < hands; ++h) {
+      if (!start[static_cast<size_t>(h)] || !at_goal[static_cast<size_t>(h)]) continue;
+      const double d = start_has_q ? jointDistance(start[static_cast<size_t>(h)]->q,
+                                                   at_goal[static_cast<size_t>(h)]->q)
                                    : 0.0;
       if (d < best) {
         best = d;
         plan.status = RegraspPlan::Status::Direct;
-        plan.start = *start[static_cast<size_t>(j)];
-        plan.goal = *at_goal[static_cast<size_t>(j)];
+        plan.start = *start[static_cast<size_t>(h)];
+        plan.goal = *at_goal[static_cast<size_t>(h)];
         plan.joint_motion = d;
       }
     }
-    if (plan.status == RegraspPlan::Status::Direct) return finish(t_search);
+    if (plan.status == RegraspPlan::Status::Direct) return finish();
   }
 
-  // Phi masks: mask[i][j] bit k when grasp j holds the part on placement i at phi k.
-  const int words = (nphi + 63) / 64;
-  std::vector<uint64_t> mask(static_cast<size_t>(np) * ng * words, 0);
-  const auto maskOf = [&](int i, int j) {
-    return &mask[(static_cast<size_t>(i) * ng + j) * words];
-  };
+  // Where the part may rest: bucket (placement i, phi k) lists the hand states valid there;
+  // and for each hand state, the buckets.
+  const int buckets = np * nphi;
+  std::vector<std::vector<int>> members(static_cast<size_t>(buckets));
+  std::vector<std::vector<int>> where(static_cast<size_t>(hands));
   for (int i = 0; i < np; ++i) {
     for (int j = 0; j < ng; ++j) {
       const ThetaPhiMap& m = graph.map(i, j);
       if (m.empty()) continue;
-      uint64_t* bits = maskOf(i, j);
       for (int k = 0; k < nphi; ++k) {
-        if (m.phiValid(k)) bits[k / 64] |= uint64_t{1} << (k % 64);
+        for (int t = 0; t < nt; ++t) {
+          if (!m.valid(k, t)) continue;
+          members[static_cast<size_t>(i * nphi + k)].push_back(j * nt + t);
+          where[static_cast<size_t>(j * nt + t)].push_back(i * nphi + k);
+        }
       }
     }
   }
-  // Grasp graph: j - k when some placement holds both at one phi. Distances to the finals.
-  std::vector<char> adjacent(static_cast<size_t>(ng) * ng, 0);
-  for (int a = 0; a < ng; ++a) {
-    for (int b = a + 1; b < ng; ++b) {
-      bool joined = false;
-      for (int i = 0; i < np && !joined; ++i) {
-        const uint64_t* ma = maskOf(i, a);
-        const uint64_t* mb = maskOf(i, b);
-        for (int w = 0; w < words; ++w) joined = joined || (ma[w] & mb[w]) != 0;
-      }
-      adjacent[static_cast<size_t>(a) * ng + b] = adjacent[static_cast<size_t>(b) * ng + a] =
-          joined;
-    }
-  }
+  const auto configAt = [&](int bucket, int hand) -> const IkJoints& {
+    return graph.map(bucket / nphi, hand / nt).at(bucket % nphi, hand % nt);
+  };
+  // Regrasps still needed from each hand state to one that assembles (breadth first; a
+  // regrasp joins two hand states valid in one bucket).
   constexpr int kFar = std::numeric_limits<int>::max();
-  std::vector<int> to_final(static_cast<size_t>(ng), kFar);
-  std::deque<int> frontier;
-  for (int j : plan.final_grasps) {
-    to_final[static_cast<size_t>(j)] = 0;
-    frontier.push_back(j);
+  std::vector<int> to_final(static_cast<size_t>(hands), kFar);
+  std::vector<int> frontier;
+  for (int h = 0; h < hands; ++h) {
+    if (at_goal[static_cast<size_t>(h)]) {
+      to_final[static_cast<size_t>(h)] = 0;
+      frontier.push_back(h);
+    }
   }
-  while (!frontier.empty()) {
-    const int a = frontier.front();
-    frontier.pop_front();
-    for (int b = 0; b < ng; ++b) {
-      if (adjacent[static_cast<size_t>(a) * ng + b] && to_final[static_cast<size_t>(b)] == kFar) {
-        to_final[static_cast<size_t>(b)] = to_final[static_cast<size_t>(a)] + 1;
-        frontier.push_back(b);
+  std::vector<char> bucket_done(static_cast<size_t>(buckets), 0);
+  for (int r = 1; !frontier.empty(); ++r) {
+    std::vector<int> next;
+    for (int h : frontier) {
+      for (int b : where[static_cast<size_t>(h)]) {
+        if (bucket_done[static_cast<size_t>(b)]) continue;
+        bucket_done[static_cast<size_t>(b)] = 1;
+        for (int other : members[static_cast<size_t>(b)]) {
+          if (to_final[static_cast<size_t>(other)] == kFar) {
+            to_final[static_cast<size_t>(other)] = r;
+            next.push_back(other);
+          }
+        }
       }
     }
+    frontier = std::move(next);
   }
   int regrasps = kFar;
-  for (int j : plan.start_grasps) regrasps = std::min(regrasps, to_final[static_cast<size_t>(j)]);
+  for (int h = 0; h < hands; ++h) {
+    if (start[static_cast<size_t>(h)])
+      regrasps = std::min(regrasps, to_final[static_cast<size_t>(h)]);
+  }
   if (regrasps == kFar) {
     int usable = 0;
     for (const PlacementUse& u : graph.placementUse()) usable += u.fits ? 1 : 0;
@@ -675,85 +673,64 @@ RegraspPlan planRegrasp(const RegraspGraph& graph, const CollisionWorld& world, 
                   ") and those that permit the assembly (" + graspList(plan.final_grasps, graph) +
                   ") are joined by no sequence of put-downs and pick-ups on the " +
                   std::to_string(usable) + " placements that fit in the regrasp area";
-    return finish(t_search);
+    return finish();
   }
 
-  // Layered search for the least arm motion among the sequences of `regrasps` regrasps. A
-  // state is "holding grasp j, just picked up from placement i at phi k" (layer 0: the start),
-  // at the representative configuration of that map row.
+  // The least arm motion among sequences of `regrasps` regrasps, layer by layer: a state holds
+  // hand h at configuration q (where it was picked up), one per hand state and layer, the
+  // cheapest; into each bucket the cheapest put-down is carried on to the pick-ups there.
   struct State {
-    int grasp = -1, placement = -1, phi = -1;
-    double cost = 0.0;
-    int parent = -1;  // index in the previous layer
-    int put_grasp = -1;
+    int hand = -1;
     IkJoints q = IkJoints::Zero();
-    double theta = 0.0;
     bool has_q = true;
+    double cost = 0.0;
+    int parent = -1;    // state index in the previous layer
+    int bucket = -1;    // where it was picked up (-1 at the start)
+    int put_hand = -1;  // the hand state it was put down with
   };
   std::vector<std::vector<State>> layers(1);
-  for (int j : plan.start_grasps) {
-    if (to_final[static_cast<size_t>(j)] != regrasps) continue;
+  for (int h = 0; h < hands; ++h) {
+    if (!start[static_cast<size_t>(h)] || to_final[static_cast<size_t>(h)] != regrasps) continue;
     State s;
-    s.grasp = j;
-    s.q = start[static_cast<size_t>(j)]->q;
-    s.theta = start[static_cast<size_t>(j)]->theta;
+    s.hand = h;
+    s.q = start[static_cast<size_t>(h)]->q;
     s.has_q = start_has_q;
     layers[0].push_back(s);
   }
-  const auto rep = [&](int i, int j, int k) -> std::pair<const IkJoints*, double> {
-    const ThetaPhiMap& m = graph.map(i, j);
-    const int t = m.best_theta[static_cast<size_t>(k)];
-    return {&m.at(k, t), graph.thetaAt(t)};
-  };
   for (int r = 1; r <= regrasps; ++r) {
     const std::vector<State>& previous = layers.back();
-    // Best way to put grasp j down at (i, k): over the previous states holding j.
-    std::vector<double> put_cost(static_cast<size_t>(np) * ng * nphi,
+    std::vector<double> put_cost(static_cast<size_t>(buckets),
                                  std::numeric_limits<double>::infinity());
-    std::vector<int> put_from(put_cost.size(), -1);
-    for (size_t s = 0; s < previous.size(); ++s) {
-      const State& st = previous[s];
-      for (int i = 0; i < np; ++i) {
-        const ThetaPhiMap& m = graph.map(i, st.grasp);
-        if (m.empty()) continue;
-        for (int k = 0; k < nphi; ++k) {
-          if (!m.phiValid(k)) continue;
-          const double c =
-              st.cost + (st.has_q ? jointDistance(st.q, *rep(i, st.grasp, k).first) : 0.0);
-          const size_t index = (static_cast<size_t>(i) * ng + st.grasp) * nphi + k;
-          if (c < put_cost[index]) {
-            put_cost[index] = c;
-            put_from[index] = static_cast<int>(s);
-          }
+    std::vector<int> put_from(static_cast<size_t>(buckets), -1);
+    for (size_t si = 0; si < previous.size(); ++si) {
+      const State& s = previous[si];
+      for (int b : where[static_cast<size_t>(s.hand)]) {
+        const double c = s.cost + (s.has_q ? jointDistance(s.q, configAt(b, s.hand)) : 0.0);
+        if (c < put_cost[static_cast<size_t>(b)]) {
+          put_cost[static_cast<size_t>(b)] = c;
+          put_from[static_cast<size_t>(b)] = static_cast<int>(si);
         }
       }
     }
     std::vector<State> next;
-    std::vector<int> slot(static_cast<size_t>(np) * ng * nphi, -1);
-    for (size_t index = 0; index < put_cost.size(); ++index) {
-      if (put_from[index] < 0) continue;
-      const int k = static_cast<int>(index % nphi);
-      const int j = static_cast<int>((index / nphi) % ng);
-      const int i = static_cast<int>(index / nphi / ng);
-      const IkJoints& q_put = *rep(i, j, k).first;
-      for (int g = 0; g < ng; ++g) {
-        if (g == j || to_final[static_cast<size_t>(g)] != regrasps - r) continue;
-        const ThetaPhiMap& m = graph.map(i, g);
-        if (m.empty() || !m.phiValid(k)) continue;
-        const auto [q_pick, theta] = rep(i, g, k);
-        const double c = put_cost[index] + jointDistance(q_put, *q_pick);
-        const size_t key = (static_cast<size_t>(i) * ng + g) * nphi + k;
-        int& at = slot[key];
+    std::vector<int> slot(static_cast<size_t>(hands), -1);
+    for (int b = 0; b < buckets; ++b) {
+      if (put_from[static_cast<size_t>(b)] < 0) continue;
+      const State& from = previous[static_cast<size_t>(put_from[static_cast<size_t>(b)])];
+      const IkJoints& q_put = configAt(b, from.hand);
+      for (int h : members[static_cast<size_t>(b)]) {
+        if (h == from.hand || to_final[static_cast<size_t>(h)] != regrasps - r) continue;
+        const IkJoints& q_pick = configAt(b, h);
+        const double c = put_cost[static_cast<size_t>(b)] + jointDistance(q_put, q_pick);
+        int& at = slot[static_cast<size_t>(h)];
         if (at >= 0 && next[static_cast<size_t>(at)].cost <= c) continue;
         State s;
-        s.grasp = g;
-        s.placement = i;
-        s.phi = k;
+        s.hand = h;
+        s.q = q_pick;
         s.cost = c;
-        s.parent = put_from[index];
-        s.put_grasp = j;
-        s.q = *q_pick;
-        s.theta = theta;
+        s.parent = put_from[static_cast<size_t>(b)];
+        s.bucket = b;
+        s.put_hand = from.hand;
         if (at < 0) {
           at = static_cast<int>(next.size());
           next.push_back(s);
@@ -764,42 +741,46 @@ RegraspPlan planRegrasp(const RegraspGraph& graph, const CollisionWorld& world, 
     }
     layers.push_back(std::move(next));
   }
-  // Close with the move to the goal.
   int best = -1;
   double best_cost = std::numeric_limits<double>::infinity();
   const std::vector<State>& last = layers.back();
-  for (size_t s = 0; s < last.size(); ++s) {
-    const State& st = last[s];
-    if (!at_goal[static_cast<size_t>(st.grasp)]) continue;
-    const double c = st.cost + jointDistance(st.q, at_goal[static_cast<size_t>(st.grasp)]->q);
+  for (size_t si = 0; si < last.size(); ++si) {
+    const State& s = last[si];
+    if (!at_goal[static_cast<size_t>(s.hand)]) continue;
+    const double c = s.cost + jointDistance(s.q, at_goal[static_cast<size_t>(s.hand)]->q);
     if (c < best_cost) {
       best_cost = c;
-      best = static_cast<int>(s);
+      best = static_cast<int>(si);
     }
   }
-  if (best < 0) {  // cannot happen: the distances promise a sequence
+  if (best < 0) {
+    // The greedy carry-over lost every sequence the distances promise (cannot happen while
+    // each bucket passes its cheapest put-down on to all its pick-ups).
     plan.reason = "internal: no sequence of " + std::to_string(regrasps) + " regrasps";
-    return finish(t_search);
+    return finish();
   }
   plan.status = RegraspPlan::Status::Found;
   plan.joint_motion = best_cost;
-  plan.goal = *at_goal[static_cast<size_t>(last[static_cast<size_t>(best)].grasp)];
+  plan.goal = *at_goal[static_cast<size_t>(last[static_cast<size_t>(best)].hand)];
   plan.steps.resize(static_cast<size_t>(regrasps));
   int at = best;
   for (int r = regrasps; r >= 1; --r) {
-    const State& st = layers[static_cast<size_t>(r)][static_cast<size_t>(at)];
+    const State& s = layers[static_cast<size_t>(r)][static_cast<size_t>(at)];
     RegraspStep& step = plan.steps[static_cast<size_t>(r - 1)];
-    step.placement = st.placement;
-    step.phi = graph.phiAt(st.phi);
-    step.part_world = graph.partPose(st.placement, st.phi);
-    const auto [q_put, theta_put] = rep(st.placement, st.put_grasp, st.phi);
-    step.put_down = GraspChoice{st.put_grasp, theta_put, *q_put};
-    step.pick_up = GraspChoice{st.grasp, st.theta, st.q};
-    at = st.parent;
+    const int i = s.bucket / nphi, k = s.bucket % nphi;
+    step.placement = i;
+    step.phi = graph.phiAt(k);
+    step.part_world = graph.partPose(i, k);
+    step.put_down = GraspChoice{s.put_hand / nt, graph.thetaAt(s.put_hand % nt),
+                                configAt(s.bucket, s.put_hand)};
+    step.pick_up = GraspChoice{s.hand / nt, graph.thetaAt(s.hand % nt), s.q};
+    at = s.parent;
   }
   const State& first = layers[0][static_cast<size_t>(at)];
-  plan.start = GraspChoice{first.grasp, first.theta, first.q};
-  return finish(t_search);
+  plan.start = start_has_q
+                   ? *start[static_cast<size_t>(first.hand)]
+                   : GraspChoice{first.hand / nt, graph.thetaAt(first.hand % nt), IkJoints::Zero()};
+  return finish();
 }
 
 }  // namespace handey

@@ -30,9 +30,11 @@ struct RegraspOptions {
   double resolution = 10.0 * 3.14159265358979323846 / 180.0;
   /// Height (m) above its resting place at which the arm holds the part in a map: resting
   /// contact is not a collision. The configurations of the maps hold the part there (it is
-  /// put down and picked up from there), and the gripper must clear the table top by half
-  /// the lift with the part resting on it.
+  /// put down and picked up from there).
   double lift = 0.001;
+  /// With the part resting on the table, the gripper must stay this far above the table top
+  /// (m): fingers that graze the table are no grasp.
+  double table_clearance = 0.0005;
 };
 
 /// The valid (theta, phi) samples of one placement-grasp pair and, for each, the arm
@@ -102,6 +104,9 @@ class RegraspGraph {
   int thetaCount() const { return n_theta_; }
   int phiCount() const { return n_phi_; }
   double resolution() const { return resolution_; }
+  const RegraspOptions& options() const { return options_; }
+  /// Vertices of the part's convex hull (part frame).
+  const std::vector<Eigen::Vector3d>& hullVertices() const { return hull_vertices_; }
   double thetaAt(int k) const;  ///< theta of sample k, in [-pi, pi)
   double phiAt(int k) const;    ///< phi of sample k, in [0, 2 pi)
   /// The point of the table top where every placement puts the part's com_foot.
@@ -129,6 +134,8 @@ class RegraspGraph {
   int n_theta_ = 0;
   int n_phi_ = 0;
   double resolution_ = 0.0;
+  RegraspOptions options_;
+  std::vector<Eigen::Vector3d> hull_vertices_;
   Eigen::Vector3d spot_ = Eigen::Vector3d::Zero();
   Stats stats_;
   std::string fingerprint_;
@@ -190,6 +197,12 @@ struct RegraspQuery {
   /// Where the part must go (the relations' solution): a final grasp must hold it there
   /// with a collision-free arm.
   Pose goal_pose = Pose::Identity();
+  /// Grasps not to start with (e.g. their approach failed among the clutter).
+  std::vector<int> excluded_start_grasps;
+  /// Resting at start_pose, the gripper must stay this far above the part's lowest point (m):
+  /// the approach among the depth points keeps 3 mm from every point, the table's included
+  /// (and they are noisy).
+  double start_clearance = 0.006;
 };
 
 struct RegraspPlan {

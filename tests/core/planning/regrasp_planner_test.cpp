@@ -261,7 +261,7 @@ TEST_F(RegraspTest, TheMapsHoldExactlyTheSamplesWhereTheArmHoldsThePartFreely) {
   const Pose mount_inverse = world_->gripper().mountPose().inverse();
   int checked_valid = 0, checked_invalid = 0;
   for (int i = 0; i < static_cast<int>(graph->placements().size()); ++i) {
-    for (int j = 0; j < static_cast<int>(graph->grasps().size()); j += 5) {
+    for (int j = 0; j < static_cast<int>(graph->grasps().size()); ++j) {
       const ThetaPhiMap& m = graph->map(i, j);
       const Grasp& grasp = graph->grasps()[static_cast<size_t>(j)];
       for (int k = 0; k < m.n_phi; k += 7) {
@@ -288,8 +288,10 @@ TEST_F(RegraspTest, TheMapsHoldExactlyTheSamplesWhereTheArmHoldsThePartFreely) {
           if (m.valid(k, t)) {
             ++checked_valid;
             EXPECT_TRUE(any_free && in_range) << i << "/" << j << " phi " << k << " theta " << t;
+          } else if (in_range && !any_free) {
+            ++checked_invalid;  // no IK branch holds it there freely
           } else if (in_range && any_free) {
-            // Only the gripper too close to the table top (within half the lift with the part
+            // Only the gripper too close to the table top (within table_clearance with the part
             // resting on it) is decided without the arm.
             ++checked_invalid;
             const Pose g =
@@ -301,7 +303,7 @@ TEST_F(RegraspTest, TheMapsHoldExactlyTheSamplesWhereTheArmHoldsThePartFreely) {
                                              (c & 2 ? 0.5 : -0.5) * box.size.y(),
                                              (c & 4 ? 0.5 : -0.5) * box.size.z());
                 dips = dips || (g * box.pose * corner).z() <
-                                   scene_->regrasp_area.min.z() + 0.5 * RegraspOptions().lift;
+                                   scene_->regrasp_area.min.z() + RegraspOptions().table_clearance;
               }
             }
             EXPECT_TRUE(dips) << i << "/" << j << " phi " << k << " theta " << t;
