@@ -1198,10 +1198,10 @@ def workcell_fields():
     }
 
 
-def make_scene(bodies):
+def make_scene(bodies, name="figure1"):
     scene = {
         "format": "handey-scene/1",
-        "name": "figure1",
+        "name": name,
         **workcell_fields(),
         "regrasp_area": {"min": list(REGRASP_MIN), "max": list(REGRASP_MAX)},
         "frames": [{"name": "A_goal", "parent": "B", "pose": pose_json(*A_GOAL_IN_B)}],
@@ -1474,6 +1474,7 @@ def make_readme(meshes, bodies, rel, report):
     w("|---|---|---|")
     w("| `tasks/regrasp_block_1.task.json` | 40 x 50 x 45 | one regrasp: held by its x or y faces, put down on a side, picked up by its z faces |")
     w("| `tasks/regrasp_block_2.task.json` | 40 x 65 x 45 | two: `start_wall` keeps the fingers off its y faces at the start and, standing on them, it is too tall for the area, so it goes x -> y (put down flat) -> z (put down on an x face) |")
+    w("| `tasks/regrasp_two_steps.task.json` | block_1, then block_3 | two steps, no regrasp: each put on the tray as it lies, 10 cm apart |")
     w("| `tasks/regrasp_block_3.task.json` | 40 x 100 x 45 | none exists: too wide across y for the gripper, and too tall on those faces for the area |")
     w("")
     return "\n".join(lines)
@@ -1497,9 +1498,12 @@ REGRASP_FIXTURE_X = [0.25, 0.42, 0.59]
 REGRASP_FIXTURE_Y = 0.42
 # Low enough that block_2 and block_3 do not fit standing on their y faces.
 REGRASP_AREA_MAX_Z = 0.06
+REGRASP_TRAY_SIZE = (0.2, 0.12, 0.01)
+REGRASP_TRAY_XYZ = (0.3, 0.22, 0.005)
 
 
-def make_regrasp_scene(bodies):
+def make_regrasp_scene(bodies, starts=None, extra=(), name="regrasp"):
+    """starts: {block name: (x, y, yaw)} overriding REGRASP_BLOCKS; extra: more bodies."""
     def box(name, role, size, xyz, color):
         return {"name": name, "role": role, "shape": {"box": [round(float(c), 6) for c in size]},
                 "pose": pose_json([round(float(c), 6) for c in xyz], (0.0, 0.0, 0.0)), "color": color}
@@ -1509,23 +1513,35 @@ def make_regrasp_scene(bodies):
         if b["name"] in ("table", "pedestal", "ceiling"):
             out.append({"name": b["name"], "role": b["role"], "shape": {"box": [float(c) for c in b["shape"]["box"]]},
                         "pose": pose_json(*b["pose"]), "color": b["color"]})
-    for (name, (sx, sy, sz), (x, y)), fx in zip(REGRASP_BLOCKS, REGRASP_FIXTURE_X):
-        k = name[-1]
-        check(sx < REGRASP_AREA_MAX_Z and sz < REGRASP_AREA_MAX_Z, "%s must fit lying down" % name)
-        out.append(box(name, "part", (sx, sy, sz), (x, y, sz / 2), [0.85, 0.35, 0.2]))
+    starts = starts or {}
+    for (block, (sx, sy, sz), (x, y)), fx in zip(REGRASP_BLOCKS, REGRASP_FIXTURE_X):
+        k = block[-1]
+        check(sx < REGRASP_AREA_MAX_Z and sz < REGRASP_AREA_MAX_Z, "%s must fit lying down" % block)
+        x, y, yaw = starts.get(block, (x, y, 0.0))
+        b = box(block, "part", (sx, sy, sz), (x, y, sz / 2), [0.85, 0.35, 0.2])
+        b["pose"] = pose_json([round(x, 6), round(y, 6), sz / 2], (0.0, 0.0, round(yaw, 6)))
+        out.append(b)
         out.append(box("fixture_" + k, "part", (0.12, sy + 0.05, 0.02), (fx, REGRASP_FIXTURE_Y, 0.01),
                        [0.25, 0.55, 0.3]))
         for sign, side in ((1, "a"), (-1, "b")):
             out.append(box("fixture_%s_wall_%s" % (k, side), "obstacle", (0.12, 0.01, sx + 0.005),
                            (fx, REGRASP_FIXTURE_Y + sign * (sy / 2 + 0.001 + 0.005), 0.02 + (sx + 0.005) / 2),
                            [0.3, 0.45, 0.3]))
-    # A wall beside block_2 at the start: no finger fits between them.
+    # A tray for the two-step task: both blocks are put on it as they lie.
+    out.append(box("tray", "part", REGRASP_TRAY_SIZE, REGRASP_TRAY_XYZ, [0.55, 0.55, 0.6]))
+    # A wall beside block_2 at the start (along its +y face, turning with it): no finger fits
+    # between them.
     (_, (_, sy2, _), (x2, y2)) = REGRASP_BLOCKS[1]
-    out.append(box("start_wall", "obstacle", (0.1, 0.01, 0.06), (x2, y2 + sy2 / 2 + 0.004 + 0.005, 0.03),
-                   [0.45, 0.45, 0.48]))
+    x2, y2, yaw2 = starts.get("block_2", (x2, y2, 0.0))
+    d = sy2 / 2 + 0.004 + 0.005
+    wall = box("start_wall", "obstacle", (0.1, 0.01, 0.06), (0, 0, 0.03), [0.45, 0.45, 0.48])
+    wall["pose"] = pose_json([round(x2 - math.sin(yaw2) * d, 6), round(y2 + math.cos(yaw2) * d, 6), 0.03],
+                             (0.0, 0.0, round(yaw2, 6)))
+    out.append(wall)
+    out.extend(extra)
     scene = {
         "format": "handey-scene/1",
-        "name": "regrasp",
+        "name": name,
         **workcell_fields(),
         "regrasp_area": {"min": list(REGRASP_MIN), "max": [REGRASP_MAX[0], REGRASP_MAX[1], REGRASP_AREA_MAX_Z]},
         "frames": [],
@@ -1550,7 +1566,112 @@ def make_regrasp_tasks():
                   '      "reference": %s' % compact(pose_json((0.0, 0.0, 0.01 + sx / 2), (0.0, -math.pi / 2, 0.0))),
                   '    }', '  ]', '}']
         tasks["tasks/regrasp_%s.task.json" % name] = "\n".join(lines) + "\n"
+    # Two steps: block_1, then block_3, put on the tray as they lie (bottom on its top), their
+    # centres 10 cm apart along it.
+    steps = []
+    for (name, (sx, sy, sz), _), dx in ((REGRASP_BLOCKS[0], -0.05), (REGRASP_BLOCKS[2], 0.05)):
+        top = REGRASP_TRAY_SIZE[2] / 2
+        rel = [{"type": "against", "a": {"point": [0.0, 0.0, -sz / 2], "normal": [0.0, 0.0, -1.0]},
+                "b": {"point": [0.0, 0.0, top], "normal": [0.0, 0.0, 1.0]}},
+               {"type": "parallel", "a": {"point": [sx / 2, 0.0, 0.0], "normal": [1.0, 0.0, 0.0]},
+                "b": {"point": [0.1, 0.0, 0.0], "normal": [1.0, 0.0, 0.0]}, "sense": "same"}]
+        steps.append('    {\n      "place": "%s",\n      "on": "tray",\n      "relations": [\n%s\n      ],\n'
+                     '      "reference": %s\n    }' % (
+                         name, ",\n".join("        " + compact(r) for r in rel),
+                         compact(pose_json((dx, 0.0, top + sz / 2), (0.0, 0.0, 0.0)))))
+    tasks["tasks/regrasp_two_steps.task.json"] = (
+        '{\n  "format": "handey-task/1",\n  "name": "block_1 then block_3 onto the tray",\n'
+        '  "steps": [\n' + ",\n".join(steps) + '\n  ]\n}\n')
     return tasks
+
+
+# ---------------------------------------------------------------------------------------------
+# The planning benchmark (`handey-cli bench plan`): the Figure-1 task with A and the clutter
+# elsewhere in the V-area, the regrasp tasks with the blocks turned and clutter beside them, and
+# the two-step task. Poses drawn from a fixed seed; every layout is checked for overlaps.
+
+BENCH_SEED = 20261215
+
+
+def footprint_apart(a, b, gap):
+    """Discs of radius r at (x, y): apart by gap."""
+    (ax, ay, ar), (bx, by, br) = a, b
+    return math.hypot(ax - bx, ay - by) >= ar + br + gap
+
+
+def draw_layout(rng, discs, fixed, tries=2000):
+    """Centres for the discs (name, radius) inside the V-area, apart from one another and from
+    the fixed discs."""
+    for _ in range(tries):
+        placed = []
+        ok = True
+        for name, r in discs:
+            x = rng.uniform(V_MIN[0] + r + 0.01, V_MAX[0] - r - 0.01)
+            y = rng.uniform(V_MIN[1] + r + 0.01, V_MAX[1] - r - 0.01)
+            d = (x, y, r)
+            if not all(footprint_apart(d, f, 0.03) for f in fixed + [p[1] for p in placed]):
+                ok = False
+                break
+            placed.append((name, d))
+        if ok:
+            return dict((n, (x, y)) for n, (x, y, r) in placed)
+    raise GenError("no layout found for %r" % [n for n, _ in discs])
+
+
+def make_bench(bodies):
+    import random
+    rng = random.Random(BENCH_SEED)
+    files, entries = {}, []
+    a_radius = math.hypot(A_LENGTH, A_RIGHT - A_LEFT) / 2
+    for n in range(12):
+        yaw = round(rng.uniform(-math.pi, math.pi), 4)
+        spots = draw_layout(rng, [("A", a_radius), ("clutter_1", 0.035), ("clutter_2", 0.05),
+                                  ("clutter_3", 0.03)], [])
+        varied = []
+        for b in bodies:
+            b = dict(b)
+            if b["name"] == "A":
+                b["pose"] = (part_pose_from_center(A_CENTER_LOCAL, spots["A"], yaw), (0.0, 0.0, yaw))
+            elif b["name"] in spots:
+                (xyz, rpy) = b["pose"]
+                b["pose"] = ((round(spots[b["name"]][0], 6), round(spots[b["name"]][1], 6), xyz[2]),
+                             (0.0, 0.0, round(rng.uniform(-math.pi, math.pi), 4)))
+            varied.append(b)
+        name = "figure1_%02d" % n
+        files["bench/%s.scene.json" % name] = make_scene(varied, "bench_" + name)
+        entries.append({"name": name, "scene": name + ".scene.json",
+                        "task": "../tasks/figure1.task.json", "regrasps": 0})
+    # The regrasp tasks: block_1 (one regrasp) or block_2 (two), turned, with a clutter box.
+    others = {"block_1": [("block_2", 0.045), ("block_3", 0.055)],
+              "block_2": [("block_1", 0.035), ("block_3", 0.055)]}
+    for n in range(6):
+        block = "block_1" if n % 2 == 0 else "block_2"
+        radius = 0.035 if block == "block_1" else 0.05  # block_2 with its wall
+        spots = draw_layout(rng, [(block, radius), ("box", 0.03)] + others[block], [])
+        starts = {}
+        for b, _ in [(block, radius)] + others[block]:
+            starts[b] = (spots[b][0], spots[b][1], round(rng.uniform(-math.pi / 2, math.pi / 2), 4))
+        clutter = {"name": "clutter_box", "role": "clutter", "shape": {"box": [0.04, 0.04, 0.06]},
+                   "pose": pose_json([round(spots["box"][0], 6), round(spots["box"][1], 6), 0.03],
+                                     (0.0, 0.0, round(rng.uniform(-math.pi, math.pi), 4))),
+                   "color": [0.6, 0.6, 0.25]}
+        name = "regrasp_%02d" % n
+        files["bench/%s.scene.json" % name] = make_regrasp_scene(bodies, starts, [clutter], "bench_" + name)
+        entries.append({"name": name, "scene": name + ".scene.json",
+                        "task": "../tasks/regrasp_%s.task.json" % block,
+                        "regrasps": 1 if block == "block_1" else 2})
+    for n in range(2):
+        spots = draw_layout(rng, [("block_1", 0.035), ("block_3", 0.055), ("block_2", 0.05)], [])
+        starts = dict((b, (spots[b][0], spots[b][1], round(rng.uniform(-0.5, 0.5), 4))) for b in spots)
+        name = "two_steps_%02d" % n
+        files["bench/%s.scene.json" % name] = make_regrasp_scene(bodies, starts, [], "bench_" + name)
+        entries.append({"name": name, "scene": name + ".scene.json",
+                        "task": "../tasks/regrasp_two_steps.task.json", "regrasps": 0})
+    lines = ['{', '  "format": "handey-bench-suite/1",', '  "tasks": [']
+    lines.append(",\n".join("    " + compact(e) for e in entries))
+    lines += ['  ]', '}']
+    files["bench/suite.json"] = "\n".join(lines) + "\n"
+    return files
 
 
 def generate():
@@ -1575,6 +1696,7 @@ def generate():
     files["tasks/figure1_points.task.json"] = by_point
     files["scenes/regrasp.scene.json"] = make_regrasp_scene(bodies)
     files.update(make_regrasp_tasks())
+    files.update(make_bench(bodies))
     files["README.md"] = make_readme(meshes, bodies, rel, report)
     return files
 

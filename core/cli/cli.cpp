@@ -27,19 +27,39 @@ const Body& requirePart(const Scene& scene, const std::string& scene_path,
   return *body;
 }
 
+void requirePlanMatchesScene(const Plan& plan, const Scene& scene, const std::string& plan_path,
+                             const std::string& scene_path) {
+  const auto require = [&](const std::string& part, const std::string& field) {
+    const Body* body = scene.findBody(part);
+    if (body == nullptr || body->role != BodyRole::Part) {
+      throw InputError(plan_path, field,
+                       "'" + part + "' is not a part of " + scene_path +
+                           ": the plan was made for another scene");
+    }
+  };
+  for (size_t k = 0; k < plan.task_steps.size(); ++k) {
+    require(plan.task_steps[k].part, "task_steps[" + std::to_string(k) + "].part");
+  }
+  for (size_t k = 0; k < plan.ops.size(); ++k) {
+    if (!plan.ops[k].part.empty())
+      require(plan.ops[k].part, "steps[" + std::to_string(k) + "].part");
+  }
+}
+
 std::optional<HeldPart> heldPart(const Args& args, const Scene& scene, const ArmModel& arm,
                                  const Eigen::VectorXd& q) {
   if (auto name = args.get("held")) {
     const Body* body = scene.findBody(*name);
-    if (!body) throw InputError(scene.source, "--held", "no body named '" + *name + "' in the scene");
+    if (!body)
+      throw InputError(scene.source, "--held", "no body named '" + *name + "' in the scene");
     if (body->role != BodyRole::Part) {
       throw InputError(scene.source, "--held",
                        "'" + *name + "' is " + (body->role == BodyRole::Obstacle ? "an " : "") +
                            toString(body->role) + ", not a part");
     }
     // Held where it is now relative to the tool (as if just grasped), unless the scene holds it.
-    const Pose in_tool = scene.held() == *name ? scene.heldInTool()
-                                               : Pose(arm.toolPose(q).inverse() * body->pose);
+    const Pose in_tool =
+        scene.held() == *name ? scene.heldInTool() : Pose(arm.toolPose(q).inverse() * body->pose);
     return HeldPart{*name, in_tool};
   }
   if (scene.held()) return HeldPart{*scene.held(), scene.heldInTool()};
@@ -131,9 +151,11 @@ void printUsage(std::ostream& err) {
          "commands:\n";
   for (const auto& c : commands()) {
     err << "  " << std::left << std::setw(16) << c.name << " " << c.usage << "\n"
-        << "  " << std::setw(16) << "" << " " << c.summary << "\n";
+        << "  " << std::setw(16) << ""
+        << " " << c.summary << "\n";
   }
-  err << "\nJoint vectors are one argument: --q 0,-1.57,1.57,0,0,0; poses --pose x,y,z,roll,pitch,yaw\n"
+  err << "\nJoint vectors are one argument: --q 0,-1.57,1.57,0,0,0; poses --pose "
+         "x,y,z,roll,pitch,yaw\n"
          "(metres, radians, R = Rz(yaw) Ry(pitch) Rx(roll)).\n";
 }
 
@@ -217,68 +239,128 @@ namespace cli {
 
 const std::vector<Command>& commands() {
   static const std::vector<Command> table = {
-      {"info", "--scene S", "bodies, roles, robot, gripper and range finder of a scene",
-       {"scene"}, {}, runInfo},
-      {"faces", "(--scene S --part NAME | --mesh FILE [--scale s])",
+      {"info",
+       "--scene S",
+       "bodies, roles, robot, gripper and range finder of a scene",
+       {"scene"},
+       {},
+       runInfo},
+      {"faces",
+       "(--scene S --part NAME | --mesh FILE [--scale s])",
        "planar faces, edges, volume and centre of mass of a part or a mesh",
-       {"scene", "part", "mesh", "scale"}, {}, runFaces},
-      {"fk", "--scene S [--q q1,...,q6]",
+       {"scene", "part", "mesh", "scale"},
+       {},
+       runFaces},
+      {"fk",
+       "--scene S [--q q1,...,q6]",
        "forward kinematics: the tool link's pose and every link's pose in the world",
-       {"scene", "q"}, {}, runFk},
-      {"ik", "--scene S --pose x,y,z,roll,pitch,yaw",
+       {"scene", "q"},
+       {},
+       runFk},
+      {"ik",
+       "--scene S --pose x,y,z,roll,pitch,yaw",
        "inverse kinematics: every branch inside the joint limits for a tool-link pose",
-       {"scene", "pose"}, {}, runIk},
-      {"collide", "--scene S [--q q1,...,q6] [--gripper W] [--held NAME]",
+       {"scene", "pose"},
+       {},
+       runIk},
+      {"collide",
+       "--scene S [--q q1,...,q6] [--gripper W] [--held NAME]",
        "colliding pairs of arm, gripper and held part with the modelled world; clearance",
-       {"scene", "q", "gripper", "held"}, {}, runCollide},
+       {"scene", "q", "gripper", "held"},
+       {},
+       runCollide},
       {"render-depth",
        "--scene S --out D.png --camera C.json [--seed N] [--noise SIGMA] [--no-clutter]"
        " [--nonlinearity K] [--scale-error S]",
-       "simulated range-finder depth map (16-bit PNG, depth in mm x depth_scale) and BOP camera JSON",
-       {"scene", "out", "camera", "seed", "noise", "nonlinearity", "scale-error"}, {"no-clutter"},
+       "simulated range-finder depth map (16-bit PNG, depth in mm x depth_scale) and BOP camera "
+       "JSON",
+       {"scene", "out", "camera", "seed", "noise", "nonlinearity", "scale-error"},
+       {"no-clutter"},
        runRenderDepth},
-      {"calibrate-range", "--input CAL.json",
+      {"calibrate-range",
+       "--input CAL.json",
        "range non-linearity and scale error from depth maps of known planes (see README)",
-       {"input"}, {}, runCalibrateRange},
-      {"calibrate-sensor", "--scene S --input CAL.json",
+       {"input"},
+       {},
+       runCalibrateRange},
+      {"calibrate-sensor",
+       "--scene S --input CAL.json",
        "range finder pose in the world from a target on the tool seen at several configurations",
-       {"scene", "input"}, {}, runCalibrateSensor},
-      {"solve", "--scene S --task T [--step K]",
+       {"scene", "input"},
+       {},
+       runCalibrateSensor},
+      {"solve",
+       "--scene S --task T [--step K]",
        "the final location of A from the relations of a task step, with free DOF and conflicts",
-       {"scene", "task", "step"}, {}, runSolve},
+       {"scene", "task", "step"},
+       {},
+       runSolve},
       {"locate",
        "--scene S --part NAME (--depth D.png --camera C.json | --cloud X.pcd) [--no-region]"
        " [--resting]",
        "finds the part in a depth map: pose in the camera and the world, score, matched edges",
-       {"scene", "part", "depth", "camera", "cloud", "seed"}, {"no-region", "resting"},
+       {"scene", "part", "depth", "camera", "cloud", "seed"},
+       {"no-region", "resting"},
        runLocate},
       {"grasps",
        "--scene S --part NAME [--task T [--step K]] [--depth D.png --camera C.json]"
        " [--approaches N]",
        "candidate grasps with validity, reason, grasping range and approach; with a task the "
        "assembly back-projected; with a depth map the approach paths of the first N valid",
-       {"scene", "part", "task", "step", "depth", "camera", "approaches"}, {}, runGrasps},
+       {"scene", "part", "task", "step", "depth", "camera", "approaches"},
+       {},
+       runGrasps},
       {"bench",
        "locate --scene S [--count N] [--ppf-count M] [--seed N] [--free-pose]\n"
        "  | motion (--mbm DIR [--per-scenario N] [--scenarios a,b] | --scene S [--count N]"
-       " [--held]) [--planners handey,ompl:RRTConnect] [--time-limit s] [--seed N] [--per-trial]",
+       " [--held]) [--planners handey,ompl:RRTConnect] [--time-limit s] [--seed N] [--per-trial]\n"
+       "  | plan [--suite models/bench/suite.json] [--seed N]",
        "localization benchmark on generated scenes, with the OpenCV PPF baseline; gross-motion "
-       "benchmark on the MotionBenchMaker problems or random workcell queries, against OMPL",
+       "benchmark on the MotionBenchMaker problems or random workcell queries, against OMPL; "
+       "the interpreter on the bundled task suite",
        {"scene", "count", "ppf-count", "seed", "out", "subcommand", "mbm", "per-scenario",
-        "scenarios", "planners", "time-limit"},
-       {"free-pose", "held", "per-trial"}, runBench, {"locate", "motion"}},
-      {"placements", "--scene S --part NAME",
+        "scenarios", "planners", "time-limit", "suite"},
+       {"free-pose", "held", "per-trial"},
+       runBench,
+       {"locate", "motion", "plan"}},
+      {"placements",
+       "--scene S --part NAME",
        "stable placements of a part on the table: margins, faces touching, fit in the regrasp area",
-       {"scene", "part"}, {}, runPlacements},
-      {"regrasp", "--scene S --task T [--step K] [--resolution DEG]",
+       {"scene", "part"},
+       {},
+       runPlacements},
+      {"regrasp",
+       "--scene S --task T [--step K] [--resolution DEG]",
        "put-downs and pick-ups from a grasp that picks the part up to one that permits step K",
-       {"scene", "task", "step", "resolution"}, {}, runRegrasp},
+       {"scene", "task", "step", "resolution"},
+       {},
+       runRegrasp},
+      {"plan",
+       "--scene S --task T [--depth D.png --camera C.json] [--seed N]",
+       "the interpreter: a task becomes a plan of sensing, motions and gripper operations",
+       {"scene", "task", "depth", "camera", "seed"},
+       {},
+       runPlan},
+      {"validate",
+       "--scene S --plan P",
+       "re-checks a plan in the scene: collisions, joint limits, continuity, gripper states, "
+       "final poses (exit 1 with the problems)",
+       {"scene", "plan"},
+       {},
+       runValidate},
+      {"execute",
+       "--scene S --plan P --approve [--out RESULT.scene.json]",
+       "runs an approved plan on the simulated robot; --out writes the resulting scene",
+       {"scene", "plan", "out"},
+       {"approve"},
+       runExecute},
       {"motion",
        "--scene S --from q1,...,q6 --to q1,...,q6 [--planner handey|ompl:RRTConnect|...]"
        " [--held NAME] [--gripper W] [--seed N] [--time-limit s] [--no-fallback]",
        "collision-free joint path between two configurations, timed within the joint limits",
        {"scene", "from", "to", "planner", "held", "gripper", "seed", "time-limit"},
-       {"no-fallback"}, runMotion},
+       {"no-fallback"},
+       runMotion},
   };
   return table;
 }

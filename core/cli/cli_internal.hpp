@@ -10,10 +10,11 @@
 #include <string>
 #include <vector>
 
+#include "core/collision/collision_world.hpp"
 #include "core/common/json_internal.hpp"
 #include "core/geometry/pose.hpp"
 #include "core/perception/depth_map.hpp"
-#include "core/collision/collision_world.hpp"
+#include "core/task/plan.hpp"
 #include "core/world/scene.hpp"
 
 namespace handey::cli {
@@ -21,8 +22,7 @@ namespace handey::cli {
 /// Parsed command line: `handey-cli COMMAND [--key value | --flag]...`.
 class Args {
  public:
-  Args(std::string command, std::map<std::string, std::string> options,
-       std::set<std::string> flags)
+  Args(std::string command, std::map<std::string, std::string> options, std::set<std::string> flags)
       : command_(std::move(command)), options_(std::move(options)), flags_(std::move(flags)) {}
 
   const std::string& command() const { return command_; }
@@ -69,14 +69,18 @@ const std::vector<Command>& commands();
 
 /// The body `name` of the scene (--part), which must have the role part. Throws InputError
 /// naming the scene file and --part otherwise.
-const Body& requirePart(const Scene& scene, const std::string& scene_path,
-                        const std::string& name);
+const Body& requirePart(const Scene& scene, const std::string& scene_path, const std::string& name);
 
 /// The part carried (--held NAME: held where it is relative to the tool at q, as if just
 /// grasped, unless the scene says it is held), or the scene's held part, or none.
 std::optional<HeldPart> heldPart(const Args& args, const Scene& scene, const ArmModel& arm,
                                  const Eigen::VectorXd& q);
 
+/// Throws InputError (exit 2) when the plan names a part that is not a part of the scene (a
+/// plan made for another scene). A plan for this scene made before it changed is stale, which
+/// validate and execute report instead (exit 1).
+void requirePlanMatchesScene(const Plan& plan, const Scene& scene, const std::string& plan_path,
+                             const std::string& scene_path);
 /// True when some of the world points project into the camera's image, in front of it.
 bool anyInView(const std::vector<Eigen::Vector3d>& world_points, const CameraModel& camera);
 
@@ -90,6 +94,10 @@ Outcome runCollide(const Args& args, std::ostream& err);
 Outcome runMotion(const Args& args, std::ostream& err);
 Outcome runPlacements(const Args& args, std::ostream& err);
 Outcome runRegrasp(const Args& args, std::ostream& err);
+Outcome runPlan(const Args& args, std::ostream& err);
+Outcome runBenchPlan(const Args& args, std::ostream& err);
+Outcome runValidate(const Args& args, std::ostream& err);
+Outcome runExecute(const Args& args, std::ostream& err);
 Outcome runRenderDepth(const Args& args, std::ostream& err);
 Outcome runCalibrateRange(const Args& args, std::ostream& err);
 Outcome runCalibrateSensor(const Args& args, std::ostream& err);

@@ -268,6 +268,7 @@ Outcome runBenchMotion(const Args& args, std::ostream& err) {
 Outcome runBench(const Args& args, std::ostream& err) {
   const std::string sub = args.get("subcommand").value_or("locate");
   if (sub == "motion") return runBenchMotion(args, err);
+  if (sub == "plan") return runBenchPlan(args, err);
   return runBenchLocate(args, err);
 }
 

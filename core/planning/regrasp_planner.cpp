@@ -12,6 +12,7 @@
 
 #include "core/common/digest.hpp"
 #include "core/common/error.hpp"
+#include "core/world/scene_digest.hpp"
 #include "core/robot/gripper.hpp"
 
 namespace handey {
@@ -249,14 +250,7 @@ std::string regraspFingerprint(const Scene& scene, const std::string& part,
   d.add(part);
   for (const Eigen::Vector3d& v : body.geometry->vertices()) d.add(v);
   for (const Eigen::Vector3i& t : body.geometry->triangles()) d.add(t.data(), 3 * sizeof(int));
-  const GripperSpec& g = world.gripper().spec();
-  d.add(g.mount_pose);
-  d.add(g.opening_min);
-  d.add(g.opening_max);
-  d.add(g.finger);
-  d.add(g.cross_piece);
-  d.add(g.force_sensor);
-  d.add(g.grip_depth);
+  addToDigest(d, world.gripper().spec());
   const ArmModel& arm = world.arm();
   d.add(arm.source());
   for (int k = 0; k < arm.dof(); ++k) {
@@ -269,12 +263,7 @@ std::string regraspFingerprint(const Scene& scene, const std::string& part,
   d.add(scene.regrasp_area.max);
   for (const Body& b : scene.bodies()) {
     if (b.name == part || b.role == BodyRole::Clutter) continue;
-    d.add(b.name);
-    d.add(static_cast<int>(b.shape.kind));
-    d.add(b.shape.mesh_resolved);
-    d.add(b.shape.scale);
-    d.add(b.shape.box);
-    d.add(b.pose);
+    addToDigest(d, b);
   }
   d.add(options.resolution);
   d.add(options.lift);

@@ -19,7 +19,8 @@ SolveReport solveStep(const Scene& scene, const Task& task, int index, bool chec
   }
   if (a->role != BodyRole::Part) {
     throw InputError(task.source, step_field + ".place",
-                     "'" + step.place + "' is " + (a->role == BodyRole::Obstacle ? "an " : "") + toString(a->role) + ", only parts can be placed");
+                     "'" + step.place + "' is " + (a->role == BodyRole::Obstacle ? "an " : "") +
+                         toString(a->role) + ", only parts can be placed");
   }
   const Body* b = scene.findBody(step.on);
   if (!b) {

@@ -10,7 +10,8 @@ constexpr const char* kTaskFormat = "handey-task/1";
 
 Feature readFeature(const JsonCursor& c) {
   Feature f;
-  if (!c.json().is_object()) c.fail("a feature is {\"face\": N} or {\"point\": [x,y,z], \"normal\": [x,y,z]}");
+  if (!c.json().is_object())
+    c.fail("a feature is {\"face\": N} or {\"point\": [x,y,z], \"normal\": [x,y,z]}");
   for (const char* planar_only : {"edge", "vertex", "axis", "cylinder", "sphere"}) {
     if (c.has(planar_only)) {
       c.fail(std::string("'") + planar_only +
@@ -20,7 +21,8 @@ Feature readFeature(const JsonCursor& c) {
   }
   c.expectKeys({"face", "point", "normal"});
   if (c.has("face")) {
-    if (c.has("point") || c.has("normal")) c.fail("give either \"face\" or \"point\" and \"normal\", not both");
+    if (c.has("point") || c.has("normal"))
+      c.fail("give either \"face\" or \"point\" and \"normal\", not both");
     const int index = c.require("face").integer();
     if (index < 0) c.require("face").fail("a face index is 0 or more");
     f.face = index;
@@ -41,12 +43,14 @@ Relation readRelation(const JsonCursor& c, const std::string& file) {
   r.origin = file;
   const JsonCursor type = c.require("type");
   const auto parsed = relationTypeFromString(type.string());
-  if (!parsed) type.fail("unknown relation type '" + type.string() + "' (against, coplanar, parallel)");
+  if (!parsed)
+    type.fail("unknown relation type '" + type.string() + "' (against, coplanar, parallel)");
   r.type = *parsed;
   r.a = readFeature(c.require("a"));
   r.b = readFeature(c.require("b"));
   if (auto offset = c.optional("offset")) {
-    if (r.type == RelationType::Parallel) offset->fail("'offset' applies to against and coplanar only");
+    if (r.type == RelationType::Parallel)
+      offset->fail("'offset' applies to against and coplanar only");
     r.offset = offset->number();
   }
   if (auto sense = c.optional("sense")) {
@@ -60,7 +64,8 @@ Relation readRelation(const JsonCursor& c, const std::string& file) {
 
 Json featureJson(const Feature& f) {
   if (f.face) return Json{{"face", *f.face}};
-  return Json{{"point", toJson(Eigen::VectorXd(f.point))}, {"normal", toJson(Eigen::VectorXd(f.normal))}};
+  return Json{{"point", toJson(Eigen::VectorXd(f.point))},
+              {"normal", toJson(Eigen::VectorXd(f.normal))}};
 }
 
 }  // namespace

@@ -1,0 +1,64 @@
+// handey-cli execute: runs an approved plan on the simulated robot and writes the world it
+// leaves. Without --approve nothing moves (exit 1); a stale plan is refused the same way.
+
+#include "core/cli/cli_internal.hpp"
+#include "core/common/error.hpp"
+#include "core/exec/execute.hpp"
+#include "core/exec/simulated_robot.hpp"
+#include "core/task/plan.hpp"
+#include "core/world/scene_file.hpp"
+
+namespace handey::cli {
+
+Outcome runExecute(const Args& args, std::ostream& err) {
+  const Scene scene = loadScene(args.require("scene"));
+  const std::string& plan_path = args.require("plan");
+  const Plan plan = loadPlan(plan_path);
+  requirePlanMatchesScene(plan, scene, plan_path, args.require("scene"));
+  const auto refused = [&](const std::string& reason) {
+    err << "handey-cli execute: refused: " << reason << "\n";
+    return Outcome{Json{{"status", "refused"},
+                        {"reason", reason},
+                        {"ops_executed", 0},
+                        {"ops", plan.ops.size()}},
+                   1};
+  };
+  if (!args.flag("approve")) {
+    return refused("not approved: review the plan (handey-cli validate) and pass --approve");
+  }
+  Scene world = scene;
+  SimulatedRobot robot(scene);
+  ExecuteOptions options;
+  options.progress = [&err](int index, int count, const PlanOp& op) {
+    err << "  op " << index + 1 << "/" << count << " " << toString(op.kind)
+        << (op.purpose.empty() ? "" : " (" + op.purpose + ")") << "\n";
+  };
+  const ExecutionReport report = execute(plan, approve(plan), world, robot, options);
+  if (report.status == ExecutionReport::Status::Refused) return refused(report.reason);
+
+  Json parts = Json::object();
+  for (const std::string& name : report.parts_moved)
+    parts[name] = poseToJson(world.body(name).pose);
+  Json out = {{"status", toString(report.status)},
+              {"reason", report.reason},
+              {"ops_executed", report.ops_executed},
+              {"ops", plan.ops.size()},
+              {"parts", parts},
+              {"held", world.held() ? Json(*world.held()) : Json(nullptr)},
+              {"time_s", report.time_s},
+              {"depth_maps", report.depth_maps},
+              {"driver", report.driver}};
+  // The world has changed once anything ran, also when an operation failed half-way.
+  if (auto file = args.get("out"); file && report.ops_executed > 0) {
+    saveScene(world, *file);
+    out["scene_out"] = *file;
+  }
+  const bool completed = report.status == ExecutionReport::Status::Completed;
+  err << "handey-cli execute: " << toString(report.status) << ", " << report.ops_executed << " of "
+      << plan.ops.size() << " operations";
+  if (!completed) err << ": " << report.reason;
+  err << "\n";
+  return {out, completed ? 0 : 1};
+}
+
+}  // namespace handey::cli

@@ -1,0 +1,40 @@
+#pragma once
+// The hardware primitives of the paper behind one interface (MOVE-JOINT TO q1..q6, gripper
+// open and close, acquire a depth map), so that a plan executes the same way on a simulated
+// robot and on a real one.
+
+#include <Eigen/Core>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "core/perception/depth_map.hpp"
+
+namespace handey {
+
+/// A primitive the robot could not carry out (a path that does not start where the arm is,
+/// a joint outside its limits, an opening out of range, a hardware fault). Execution stops
+/// and reports it.
+class DriverError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+class RobotDriver {
+ public:
+  virtual ~RobotDriver() = default;
+  /// Names the robot in reports ("simulated puma560").
+  virtual std::string name() const = 0;
+  /// Follows the joint path, waypoint k reached at times[k] seconds after the start (the
+  /// straight joint-space segments between them, as the plan was checked). Throws DriverError.
+  virtual void moveJoints(const std::vector<Eigen::VectorXd>& path,
+                          const std::vector<double>& times) = 0;
+  /// Opens or closes the parallel-jaw gripper to `opening` (m). Throws DriverError.
+  virtual void setGripper(double opening) = 0;
+  /// One depth map from the range finder. Throws DriverError.
+  virtual DepthMap acquireDepth() = 0;
+  virtual Eigen::VectorXd currentJoints() const = 0;
+  virtual double currentOpening() const = 0;
+};
+
+}  // namespace handey

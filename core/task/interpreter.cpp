@@ -1,0 +1,827 @@
+#include "core/task/interpreter.hpp"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <sstream>
+
+#include "core/collision/collision_world.hpp"
+#include "core/collision/penetration.hpp"
+#include "core/common/error.hpp"
+#include "core/perception/localizer.hpp"
+#include "core/perception/range_finder_sim.hpp"
+#include "core/planning/approach_planner.hpp"
+#include "core/planning/back_projection.hpp"
+#include "core/planning/grasp_planner.hpp"
+#include "core/planning/motion_planner.hpp"
+#include "core/planning/time_parameterization.hpp"
+#include "core/robot/gripper.hpp"
+#include "core/robot/ik.hpp"
+#include "core/robot/scene_arm.hpp"
+#include "core/task/plan_validator.hpp"
+#include "core/task/solve_step.hpp"
+
+namespace handey {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using Path = std::vector<Eigen::VectorXd>;
+
+double msSince(Clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
+
+std::string mm(double metres) {
+  std::ostringstream out;
+  out.precision(3);
+  out << metres * 1000.0 << " mm";
+  return out.str();
+}
+
+// Why a candidate failed, to report it and try the next.
+struct Failure {
+  std::string stage;
+  std::string reason;
+};
+
+// Everything a step plans with: the believed world, its collision model, the arm's solvers.
+struct Cell {
+  Scene world;  // the planner's belief: A where it was located
+  CollisionWorld collision;
+  IkSolverPtr ik;
+  Gripper gripper;
+  Eigen::VectorXd vmax, amax;
+  Pose mount_inverse;
+  const InterpreterOptions& options;
+  std::map<std::string, double>& timing;
+  std::uint64_t next_seed;
+
+  Cell(const Scene& scene, const InterpreterOptions& opts, std::map<std::string, double>& t)
+      : world(scene),
+        collision(makeCollisionWorld(scene)),
+        ik(IkSolver::create(collision.armPtr())),
+        gripper(scene.gripper),
+        vmax(velocityLimits(collision.arm())),
+        amax(accelerationLimits(collision.arm())),
+        mount_inverse(scene.gripper.mount_pose.inverse()),
+        options(opts),
+        timing(t),
+        next_seed(opts.seed * 7919 + 17) {}
+
+  const ArmModel& arm() const { return collision.arm(); }
+  Pose toolAt(const Pose& gripper_world) const { return gripper_world * mount_inverse; }
+};
+
+// The IK branch nearest `near` (max joint difference), or nothing.
+std::optional<Eigen::VectorXd> nearestIk(const Cell& c, const Pose& tool,
+                                         const Eigen::VectorXd& near) {
+  const IkSolutions s = c.ik->solve(tool);
+  std::optional<Eigen::VectorXd> best;
+  double best_d = std::numeric_limits<double>::infinity();
+  for (const IkJoints& q : s.solutions) {
+    const double d = (Eigen::VectorXd(q) - near).cwiseAbs().maxCoeff();
+    if (d < best_d) {
+      best_d = d;
+      best = Eigen::VectorXd(q);
+    }
+  }
+  return best;
+}
+
+// The tool moved in a straight line from its pose at q0 to `target`: configurations every
+// 10 mm (and the end) on the branch continued from q0, sampled every 5 mm and 2 degrees with no
+// joint jumping more than 0.2 rad between samples; nothing when IK breaks off.
+std::optional<Path> linePath(const Cell& c, const Eigen::VectorXd& q0, const Pose& target) {
+  const Pose start = c.arm().toolPose(q0);
+  const double distance = (target.translation() - start.translation()).norm();
+  const double angle = rotationDistance(start, target);
+  const int n = std::max(1, static_cast<int>(std::ceil(std::max(distance / 0.005, angle / 0.035))));
+  const Eigen::Quaterniond qa(start.linear()), qb(target.linear());
+  Path path{q0};
+  Eigen::VectorXd q = q0;
+  for (int i = 1; i <= n; ++i) {
+    const double t = static_cast<double>(i) / n;
+    Pose p = Pose::Identity();
+    p.linear() = qa.slerp(t, qb).toRotationMatrix();
+    p.translation() = (1.0 - t) * start.translation() + t * target.translation();
+    const std::optional<Eigen::VectorXd> next = nearestIk(c, p, q);
+    if (!next || (*next - q).cwiseAbs().maxCoeff() > 0.2) return std::nullopt;
+    q = *next;
+    if (i % 2 == 0 || i == n) path.push_back(q);
+  }
+  return path;
+}
+
+std::optional<Eigen::VectorXd> lineEnd(const Cell& c, const Eigen::VectorXd& q0,
+                                       const Pose& target) {
+  const std::optional<Path> path = linePath(c, q0, target);
+  if (!path) return std::nullopt;
+  return path->back();
+}
+
+// Modelled bodies within 2 mm of the part at `pose` (bounding boxes): what it may touch there.
+std::vector<std::string> touching(const Scene& world, const std::string& part, const Pose& pose) {
+  const Body& body = world.body(part);
+  Eigen::AlignedBox3d box;
+  for (const Eigen::Vector3d& v : body.geometry->vertices()) box.extend(pose * v);
+  box.min().array() -= 0.002;
+  box.max().array() += 0.002;
+  std::vector<std::string> out;
+  for (const Body& b : world.bodies()) {
+    if (b.name == part || b.role == BodyRole::Clutter || !b.geometry) continue;
+    Eigen::AlignedBox3d other;
+    for (const Eigen::Vector3d& v : b.geometry->vertices()) other.extend(b.pose * v);
+    if (box.intersects(other)) out.push_back(b.name);
+  }
+  return out;
+}
+
+// A move op with its timing.
+PlanOp moveOp(const Cell& c, int step, const std::string& purpose, Path path,
+              const std::string& planner, double opening, const std::optional<HeldPart>& held,
+              std::vector<std::string> contacts = {}) {
+  PlanOp op;
+  op.kind = PlanOp::Kind::Move;
+  op.task_step = step;
+  op.purpose = purpose;
+  // Repeated waypoints (a sample that did not move) add nothing but a stop.
+  path.erase(std::unique(path.begin(), path.end(),
+                         [](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+                           return (a - b).cwiseAbs().maxCoeff() < 1e-12;
+                         }),
+             path.end());
+  if (path.size() == 1) path.push_back(path.front());
+  const TimedPath timed = parameterizeTrapezoidal(path, c.vmax, c.amax);
+  op.path = std::move(path);
+  op.times = timed.times;
+  op.planner = planner;
+  op.opening = opening;
+  if (held) {
+    op.part = held->name;
+    op.held_in_tool = held->in_tool;
+  }
+  op.contacts = std::move(contacts);
+  return op;
+}
+
+PlanOp simpleOp(PlanOp::Kind kind, int step, const std::string& part = "") {
+  PlanOp op;
+  op.kind = kind;
+  op.task_step = step;
+  op.part = part;
+  return op;
+}
+
+// Checks a path segment by segment; allows the held part to touch `contacts` within
+// kContactReach of the end named by `contact_at_end` (the path's last waypoint) or of its start.
+std::optional<std::string> checkPath(const Cell& c, const Path& path, double opening,
+                                     const std::optional<HeldPart>& held,
+                                     const std::vector<std::string>& ignore = {}) {
+  SegmentQuery query;
+  query.ignore_bodies = ignore;
+  for (size_t k = 0; k + 1 < path.size(); ++k) {
+    const SegmentReport r = c.collision.checkSegment(path[k], path[k + 1], opening, held, query);
+    if (r.collision) {
+      const auto& pair = r.report.pairs.front();
+      return pair.first + " hits " + pair.second;
+    }
+  }
+  return std::nullopt;
+}
+
+// A short straight move (waypoints `path`) one of whose ends touches `contacts` (the last
+// waypoint when contact_at_end): a waypoint is put where the travel from that end reaches
+// kContactReach; the part beyond is checked in full, the part within with the contact bodies
+// left out.
+std::optional<Path> contactMove(const Cell& c, Path path, double opening,
+                                const std::optional<HeldPart>& held,
+                                const std::vector<std::string>& contacts, bool contact_at_end,
+                                std::string* why) {
+  if (contacts.empty()) {
+    if (auto problem = checkPath(c, path, opening, held)) {
+      *why = *problem;
+      return std::nullopt;
+    }
+    return path;
+  }
+  if (!contact_at_end) std::reverse(path.begin(), path.end());
+  // Walk back from the contact end until kContactReach of travel.
+  double travelled = 0.0;
+  size_t k = path.size() - 1;
+  Eigen::VectorXd split = path.front();
+  while (k > 0) {
+    const double step = c.collision.displacementBound(path[k - 1], path[k], held);
+    if (travelled + step >= kContactReach) {
+      const double t = (kContactReach - travelled) / step;  // from path[k] towards path[k - 1]
+      split = path[k] + t * (path[k - 1] - path[k]);
+      break;
+    }
+    travelled += step;
+    --k;
+  }
+  Path far(path.begin(), path.begin() + static_cast<long>(k));
+  far.push_back(split);
+  Path near{split};
+  near.insert(near.end(), path.begin() + static_cast<long>(k), path.end());
+  if (far.size() >= 2) {
+    if (auto problem = checkPath(c, far, opening, held)) {
+      *why = *problem;
+      return std::nullopt;
+    }
+  }
+  if (auto problem = checkPath(c, near, opening, held, contacts)) {
+    *why = *problem;
+    return std::nullopt;
+  }
+  Path out = far.size() >= 2 ? far : Path{};
+  out.insert(out.end(), near.begin() + (far.size() >= 2 ? 1 : 0), near.end());
+  if (!contact_at_end) std::reverse(out.begin(), out.end());
+  return out;
+}
+
+// A gross motion, timed into the Cell's "motion" stage.
+std::optional<Path> gross(Cell& c, const Eigen::VectorXd& from, const Eigen::VectorXd& to,
+                          double opening, const std::optional<HeldPart>& held, std::string* planner,
+                          std::string* why) {
+  const auto t0 = Clock::now();
+  MotionRequest request;
+  request.start = from;
+  request.goal = to;
+  request.opening = opening;
+  request.held = held;
+  request.time_limit_s = c.options.motion_time_limit_s;
+  request.seed = c.next_seed++;
+  const PlannedMotion m = planMotion(c.collision, request);
+  c.timing["motion"] += msSince(t0);
+  if (m.result.status != MotionStatus::Solved) {
+    *why = std::string(toString(m.result.status)) +
+           (m.result.reason.empty() ? "" : ": " + m.result.reason) +
+           (m.result.colliding_pair.first.empty() ? ""
+                                                  : " (" + m.result.colliding_pair.first + " / " +
+                                                        m.result.colliding_pair.second + ")");
+    return std::nullopt;
+  }
+  *planner = m.result.planner;
+  return m.result.path;
+}
+
+// Picking a part up: open, gross motion to where the approach starts, approach, close, affix,
+// lift. The approach is the grasp-plane planner's path among the depth points when given,
+// otherwise straight along the gripper's approach direction.
+struct Pick {
+  std::vector<PlanOp> ops;
+  Eigen::VectorXd q_end;
+  HeldPart held;
+  double opening = 0.0;  // closed on the part
+};
+
+std::optional<Pick> pick(Cell& c, int step, const Eigen::VectorXd& q_start, double opening_now,
+                         const std::string& part, const Pose& part_pose,
+                         const Pose& gripper_in_part, double width,
+                         const std::vector<Eigen::Vector3d>* points, Failure* fail) {
+  const double open = std::min(c.gripper.openingMax(), width + 0.01);
+  const double closed = c.gripper.clampOpening(width);
+  const Pose grasp_world = part_pose * gripper_in_part;
+  // Grip-point frames from where the approach starts to the grasp.
+  std::vector<Pose> approach;
+  if (points != nullptr) {
+    ApproachRequest rq;
+    rq.gripper = c.world.gripper;
+    rq.points = *points;
+    rq.grasp = grasp_world * c.gripper.gripPoint();
+    rq.opening = open;
+    rq.region = c.world.v_area;
+    rq.seed = c.next_seed++;
+    const ApproachReport a = planApproach(rq);
+    if (!a.ok) {
+      *fail = {"approach", a.reason};
+      return std::nullopt;
+    }
+    // Every 10 mm of the planned path, and its ends.
+    Eigen::Vector3d last = a.path.front().translation();
+    approach.push_back(a.path.front());
+    for (size_t k = 1; k + 1 < a.path.size(); ++k) {
+      if ((a.path[k].translation() - last).norm() >= 0.01) {
+        approach.push_back(a.path[k]);
+        last = a.path[k].translation();
+      }
+    }
+    approach.push_back(a.path.back());
+  } else {
+    Pose back = grasp_world * c.gripper.gripPoint();
+    back.translation() -= c.options.pre_distance * back.linear().col(2);
+    approach = {back, grasp_world * c.gripper.gripPoint()};
+  }
+  const Pose grip_inverse = c.gripper.gripPoint().inverse();
+  // Configurations along the approach, backwards from the grasp on each IK branch.
+  const IkSolutions at_grasp = c.ik->solve(c.toolAt(grasp_world));
+  if (!at_grasp.ok()) {
+    *fail = {"grasp", "no IK at the grasp: " + at_grasp.reason};
+    return std::nullopt;
+  }
+  CollisionQuery free_query;
+  std::string last_problem = "every IK branch collides";
+  for (const IkJoints& branch : at_grasp.solutions) {
+    Path joints{Eigen::VectorXd(branch)};
+    bool ok = true;
+    for (int k = static_cast<int>(approach.size()) - 2; k >= 0 && ok; --k) {
+      const std::optional<Eigen::VectorXd> q =
+          lineEnd(c, joints.back(), c.toolAt(approach[static_cast<size_t>(k)] * grip_inverse));
+      if (!q) {
+        ok = false;
+        last_problem = "no continuous IK along the approach";
+        break;
+      }
+      joints.push_back(*q);
+    }
+    if (!ok) continue;
+    std::reverse(joints.begin(), joints.end());
+    if (auto problem = checkPath(c, joints, open, std::nullopt)) {
+      last_problem = "approach: " + *problem;
+      continue;
+    }
+    // Gross motion to the approach's start, opened first.
+    std::string planner, why;
+    const std::optional<Path> to_start =
+        gross(c, q_start, joints.front(), open, std::nullopt, &planner, &why);
+    if (!to_start) {
+      last_problem = "motion to the approach: " + why;
+      continue;
+    }
+    Pick p;
+    if (std::abs(opening_now - open) > 1e-9) {
+      PlanOp o = simpleOp(PlanOp::Kind::Open, step);
+      o.opening = open;
+      p.ops.push_back(o);
+    }
+    p.ops.push_back(moveOp(c, step, "to the approach", *to_start, planner, open, std::nullopt));
+    p.ops.push_back(moveOp(c, step, "approach", joints, "approach", open, std::nullopt));
+    PlanOp close = simpleOp(PlanOp::Kind::Close, step);
+    close.opening = closed;
+    p.ops.push_back(close);
+    const Eigen::VectorXd q_grasp = joints.back();
+    p.held = HeldPart{part, c.arm().toolPose(q_grasp).inverse() * part_pose};
+    PlanOp affix = simpleOp(PlanOp::Kind::Affix, step, part);
+    affix.held_in_tool = p.held.in_tool;
+    p.ops.push_back(affix);
+    // Lift straight up, the part leaving what it rests on.
+    Pose up = c.arm().toolPose(q_grasp);
+    up.translation().z() += c.options.lift;
+    const std::optional<Path> up_path = linePath(c, q_grasp, up);
+    if (!up_path) {
+      last_problem = "no continuous IK lifting the part";
+      continue;
+    }
+    const std::vector<std::string> support = touching(c.world, part, part_pose);
+    std::string lift_why;
+    const std::optional<Path> lift =
+        contactMove(c, *up_path, closed, p.held, support, false, &lift_why);
+    if (!lift) {
+      last_problem = "lift: " + lift_why;
+      continue;
+    }
+    p.ops.push_back(moveOp(c, step, "lift", *lift, "line", closed, p.held, support));
+    p.q_end = up_path->back();
+    p.opening = closed;
+    return p;
+  }
+  *fail = {"grasp", last_problem};
+  return std::nullopt;
+}
+
+// Putting the held part down at `target` (world): gross motion above it, straight down,
+// open, unfix, straight back up.
+struct Place {
+  std::vector<PlanOp> ops;
+  Eigen::VectorXd q_end;
+  double opening = 0.0;
+};
+
+std::optional<Place> place(Cell& c, int step, const Eigen::VectorXd& q_start, const HeldPart& held,
+                           double closed, double open, const Pose& target,
+                           const std::string& purpose, Failure* fail) {
+  const Pose tool_at = target * held.in_tool.inverse();
+  const IkSolutions at = c.ik->solve(tool_at);
+  if (!at.ok()) {
+    *fail = {"place", "no IK " + purpose + ": " + at.reason};
+    return std::nullopt;
+  }
+  const std::vector<std::string> contacts = touching(c.world, held.name, target);
+  CollisionQuery query;
+  query.all_pairs = true;
+  // Free, or touching only where the part is put (the held part against `contacts`).
+  std::string blocked;
+  const auto freeAt = [&](const Eigen::VectorXd& q_at) {
+    const CollisionReport r = c.collision.check(q_at, closed, held, query);
+    for (const auto& [a, b] : r.pairs) {
+      if (a != held.name || std::find(contacts.begin(), contacts.end(), b) == contacts.end()) {
+        blocked = a + " / " + b;
+        return false;
+      }
+    }
+    return true;
+  };
+  std::string last_problem = "every IK branch collides " + purpose;
+  // Branches nearest the start first.
+  std::vector<IkJoints> branches = at.solutions;
+  std::sort(branches.begin(), branches.end(), [&](const IkJoints& a, const IkJoints& b) {
+    return (Eigen::VectorXd(a) - q_start).norm() < (Eigen::VectorXd(b) - q_start).norm();
+  });
+  for (const IkJoints& branch : branches) {
+    const Eigen::VectorXd q_at(branch);
+    if (!freeAt(q_at)) {
+      last_problem = "every IK branch collides " + purpose + " (" + blocked + ")";
+      continue;
+    }
+    Pose above = tool_at;
+    above.translation().z() += c.options.pre_distance;
+    std::optional<Path> up_path = linePath(c, q_at, above);
+    if (!up_path) {
+      last_problem = "no continuous IK above the place " + purpose;
+      continue;
+    }
+    const std::optional<Eigen::VectorXd> q_above = up_path->back();
+    Path down_path(up_path->rbegin(), up_path->rend());
+    std::string why;
+    const std::optional<Path> down = contactMove(c, down_path, closed, held, contacts, true, &why);
+    if (!down) {
+      last_problem = "going down " + purpose + ": " + why;
+      continue;
+    }
+    std::string planner;
+    const std::optional<Path> to_above = gross(c, q_start, *q_above, closed, held, &planner, &why);
+    if (!to_above) {
+      last_problem = "motion " + purpose + ": " + why;
+      continue;
+    }
+    // Back up with the gripper open and the part left in place.
+    const Pose left = c.arm().toolPose(q_at) * held.in_tool;
+    c.collision.setBodyPose(held.name, left);
+    const std::optional<Path> up =
+        checkPath(c, *up_path, open, std::nullopt) ? std::nullopt : up_path;
+    if (!up) {
+      last_problem = "retreat " + purpose + " collides";
+      continue;
+    }
+    Place p;
+    p.ops.push_back(moveOp(c, step, "above " + purpose, *to_above, planner, closed, held));
+    p.ops.push_back(moveOp(c, step, "down " + purpose, *down, "line", closed, held, contacts));
+    PlanOp o = simpleOp(PlanOp::Kind::Open, step);
+    o.opening = open;
+    p.ops.push_back(o);
+    PlanOp unfix = simpleOp(PlanOp::Kind::Unfix, step, held.name);
+    unfix.pose = left;
+    p.ops.push_back(unfix);
+    p.ops.push_back(moveOp(c, step, "retreat", *up, "line", open, std::nullopt));
+    p.q_end = *q_above;
+    p.opening = open;
+    c.world.setPose(held.name, left);
+    return p;
+  }
+  *fail = {"place", last_problem};
+  return std::nullopt;
+}
+
+double opsDuration(const std::vector<PlanOp>& ops) {
+  double d = 0.0;
+  for (const PlanOp& op : ops) {
+    if (op.kind == PlanOp::Kind::Move && !op.times.empty()) d += op.times.back();
+  }
+  return d;
+}
+
+// Smallest clearance (m, capped at 5 cm) over the moves' waypoints.
+double opsClearance(const CollisionWorld& world, const std::vector<PlanOp>& ops) {
+  CollisionQuery q;
+  q.want_clearance = true;
+  q.clearance_limit = 0.05;
+  double least = q.clearance_limit;
+  for (const PlanOp& op : ops) {
+    if (op.kind != PlanOp::Kind::Move || !op.contacts.empty()) continue;
+    std::optional<HeldPart> held;
+    if (!op.part.empty()) held = HeldPart{op.part, op.held_in_tool};
+    for (const Eigen::VectorXd& w : op.path) {
+      least = std::min(least, world.check(w, op.opening, held, q).clearance);
+    }
+  }
+  return least;
+}
+
+}  // namespace
+
+Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& options,
+              const std::string& scene_path, const std::string& task_path) {
+  const auto t_total = Clock::now();
+  if (task.steps.empty()) throw InputError(task.source, "steps", "the task has no steps");
+  for (size_t k = 0; k < task.steps.size(); ++k) {
+    const std::string& part = task.steps[k].place;
+    const Body* body = scene.findBody(part);
+    if (body == nullptr || body->role != BodyRole::Part) {
+      throw InputError(task.source, "steps[" + std::to_string(k) + "].place",
+                       body == nullptr ? "no part named '" + part + "' in the scene"
+                                       : "'" + part + "' is not a part (role part)");
+    }
+  }
+  Plan plan;
+  plan.scene = scene_path;
+  plan.task = task_path;
+  plan.seed = options.seed;
+  plan.scene_fingerprint = sceneFingerprint(scene);
+  std::map<std::string, double> timing;
+  const auto finish = [&](Plan& p) -> Plan {
+    timing["total"] = msSince(t_total);
+    for (const char* stage :
+         {"relations", "sense", "locate", "grasps", "motion", "regrasp", "validate", "total"}) {
+      p.timing_ms.emplace_back(stage, timing[stage]);
+    }
+    return p;
+  };
+  const auto failAt = [&](const std::string& stage, const std::string& reason) {
+    plan.status = Plan::Status::Failed;
+    plan.failed_stage = stage;
+    plan.failure_reason = reason;
+    plan.ops.clear();
+    return finish(plan);
+  };
+  const auto cancelled = [&] { return options.cancel != nullptr && options.cancel->load(); };
+  const auto stage = [&](const std::string& name, int step) {
+    if (options.progress) options.progress(name, step);
+  };
+
+  Scene world = scene;  // the world as each step leaves it
+  const ArmModelPtr arm_model = loadSceneArm(world, false);
+  Eigen::VectorXd q = sceneConfiguration(world, *arm_model);
+  double opening = Gripper(world.gripper).clampOpening(world.state.gripper_opening);
+
+  for (int k = 0; k < static_cast<int>(task.steps.size()); ++k) {
+    const TaskStep& ts = task.steps[static_cast<size_t>(k)];
+    const std::string& part = ts.place;
+    PlannedStep planned;
+    planned.index = k;
+    planned.part = part;
+    planned.on = ts.on;
+
+    // 1. Where A goes.
+    if (cancelled()) return failAt("cancelled", "cancelled before step " + std::to_string(k));
+    stage("relations", k);
+    auto t0 = Clock::now();
+    const SolveReport solved = solveStep(world, task, k);
+    timing["relations"] += msSince(t0);
+    if (solved.status == SolveReport::Status::Inconsistent) {
+      return failAt("relations", "step " + std::to_string(k) + ": " + solved.conflict_reason);
+    }
+    planned.final_pose = solved.pose_world;
+    // The goal itself must be free: A there may touch its neighbours, not overlap them.
+    for (const std::string& other : touching(world, part, planned.final_pose)) {
+      const Body& b = world.body(other);
+      const double depth =
+          penetrationDepth(*world.body(part).geometry, planned.final_pose, *b.geometry, b.pose);
+      if (depth > 0.001) {
+        return failAt("goal", part + " at its goal overlaps " + other + " by " + mm(depth) +
+                                  ": the place is taken");
+      }
+    }
+
+    // 2. A depth map, 3. where A is.
+    if (cancelled()) return failAt("cancelled", "cancelled at step " + std::to_string(k));
+    stage("sense", k);
+    t0 = Clock::now();
+    const CameraModel camera = CameraModel::fromRangeFinder(world.range_finder);
+    DepthMap map(camera);
+    if (k == 0 && options.depth) {
+      map = *options.depth;
+    } else {
+      RangeSimOptions sim;
+      sim.seed = options.seed + static_cast<std::uint64_t>(k);
+      map = renderDepth(world, camera, sim);
+    }
+    timing["sense"] += msSince(t0);
+    stage("locate", k);
+    t0 = Clock::now();
+    const Body& body = world.body(part);
+    LocateOptions locate;
+    locate.noise_sigma = std::max(world.range_finder.noise_sigma, 5e-4);
+    locate.seed = options.seed;
+    locate.use_region = true;
+    locate.region = {world.v_area.min, world.v_area.max};
+    locate.resting_on_support = true;
+    const Localizer localizer(body.geometry);
+    const LocateReport found = localizer.locate(map, locate);
+    timing["locate"] += msSince(t0);
+    if (!found.found) {
+      return failAt("locate", part + " not found in the depth map: " + found.reason);
+    }
+    planned.located_pose = found.best.model_in_world;
+    planned.located_score = found.best.score;
+    PlanOp sense = simpleOp(PlanOp::Kind::Sense, k, part);
+    sense.purpose = "locate " + part;
+    sense.pose = planned.located_pose;
+    sense.score = found.best.score;
+    world.setPose(part, planned.located_pose);
+    world.state.q.assign(q.data(), q.data() + q.size());
+
+    // 4. Grasps that permit the assembly, tried in order.
+    if (cancelled()) return failAt("cancelled", "cancelled at step " + std::to_string(k));
+    stage("grasps", k);
+    t0 = Clock::now();
+    Cell cell(world, options, timing);
+    GraspRequest request;
+    request.part = body.geometry;
+    request.part_name = part;
+    request.part_pose = planned.located_pose;
+    request.gripper = world.gripper;
+    for (const Body& b : world.bodies()) {
+      if (b.name == part || b.role == BodyRole::Clutter || !b.geometry) continue;
+      request.obstacles.push_back({b.name, b.geometry, b.pose, false});
+    }
+    for (GraspObstacle& o : backProject(world, part, planned.final_pose, cell.gripper.length())) {
+      request.obstacles.push_back(std::move(o));
+    }
+    const Pose mount_inverse = cell.mount_inverse;
+    request.reachable = [&](const Pose& g) { return cell.ik->solve(g * mount_inverse).ok(); };
+    const GraspReport grasps = planGrasps(request);
+    timing["grasps"] += msSince(t0);
+    for (const Grasp& g : grasps.grasps) {
+      if (!g.valid) {
+        plan.rejected.push_back(
+            {"grasp",
+             "grasp (edge " + std::to_string(g.edge) + ", face " + std::to_string(g.face) + ")",
+             std::string(toString(g.reason)) + (g.detail.empty() ? "" : " (" + g.detail + ")")});
+      }
+    }
+    const std::vector<Eigen::Vector3d> points = depthMapPoints(map, 2);
+
+    struct Candidate {
+      std::vector<PlanOp> ops;
+      Eigen::VectorXd q_end;
+      double opening = 0.0;
+      int grasp = -1;
+      double theta = 0.0;
+      double duration = 0.0, clearance = 0.0;
+      int regrasps = 0;
+    };
+    std::optional<Candidate> best;
+    const std::vector<Grasp> tries = graspsToTry(grasps, options.grasp_tries);
+    stage("motion", k);
+    for (size_t gi = 0; gi < tries.size(); ++gi) {
+      if (cancelled()) return failAt("cancelled", "cancelled at step " + std::to_string(k));
+      const Grasp& g = tries[gi];
+      const std::string name = "grasp " + std::to_string(gi) + " (edge " + std::to_string(g.edge) +
+                               ", face " + std::to_string(g.face) + ")";
+      cell.collision.setBodyPose(part, planned.located_pose);
+      cell.world.setPose(part, planned.located_pose);
+      Failure fail;
+      const std::optional<Pick> p =
+          pick(cell, k, q, opening, part, planned.located_pose,
+               g.gripperPose(g.theta, world.gripper), g.width, &points, &fail);
+      if (!p) {
+        plan.rejected.push_back({fail.stage, name, fail.reason});
+        continue;
+      }
+      const double open = std::min(cell.gripper.openingMax(), g.width + 0.01);
+      const std::optional<Place> pl = place(cell, k, p->q_end, p->held, p->opening, open,
+                                            planned.final_pose, "at the goal", &fail);
+      if (!pl) {
+        plan.rejected.push_back({fail.stage, name, fail.reason});
+        continue;
+      }
+      Candidate cand;
+      cand.ops = p->ops;
+      cand.ops.insert(cand.ops.end(), pl->ops.begin(), pl->ops.end());
+      cand.q_end = pl->q_end;
+      cand.opening = pl->opening;
+      cand.grasp = static_cast<int>(gi);
+      cand.theta = g.theta;
+      cand.duration = opsDuration(cand.ops);
+      cell.collision.setBodyPose(part, planned.located_pose);
+      cand.clearance = opsClearance(cell.collision, cand.ops);
+      // Cost: duration, then clearance (a millisecond apart counts as equal).
+      if (!best || cand.duration < best->duration - 1e-3 ||
+          (std::abs(cand.duration - best->duration) <= 1e-3 && cand.clearance > best->clearance)) {
+        best = std::move(cand);
+      }
+    }
+
+    // 5. No grasp works: regrasp through the regrasp area.
+    if (!best) {
+      stage("regrasp", k);
+      t0 = Clock::now();
+      RegraspCache local;
+      RegraspCache& cache = options.regrasp_cache != nullptr ? *options.regrasp_cache : local;
+      cell.collision.setBodyPose(part, planned.located_pose);
+      const RegraspGraphPtr graph = cache.get(cell.world, part, cell.collision, *cell.ik);
+      RegraspQuery query;
+      query.start_pose = planned.located_pose;
+      query.goal_pose = planned.final_pose;
+      const auto graspPose = [&](const GraspChoice& choice) {
+        return graph->grasps()[static_cast<size_t>(choice.grasp)].gripperPose(choice.theta,
+                                                                              world.gripper);
+      };
+      const auto widthOf = [&](const GraspChoice& choice) {
+        return graph->grasps()[static_cast<size_t>(choice.grasp)].width;
+      };
+      // The sequence, then the pick among the clutter with its first grasp; when that pick
+      // fails, again without that grasp (a few times).
+      RegraspPlan rp;
+      std::optional<Pick> p;
+      Failure fail;
+      for (int attempt = 0; attempt < 12 && !p; ++attempt) {
+        const auto t_search = Clock::now();
+        rp = planRegrasp(*graph, cell.collision, *cell.ik, query);
+        timing["regrasp"] += msSince(t_search);
+        if (rp.status == RegraspPlan::Status::Impossible) {
+          return failAt("regrasp", (tries.empty() ? std::string("no grasp permits the assembly")
+                                                  : "none of the " + std::to_string(tries.size()) +
+                                                        " grasps tried works") +
+                                       ", and no regrasp sequence exists: " + rp.reason);
+        }
+        p = pick(cell, k, q, opening, part, planned.located_pose, graspPose(rp.start),
+                 widthOf(rp.start), &points, &fail);
+        if (!p) {
+          plan.rejected.push_back({"regrasp", "start grasp " + std::to_string(rp.start.grasp),
+                                   fail.stage + ": " + fail.reason});
+          query.excluded_start_grasps.push_back(rp.start.grasp);
+        }
+      }
+      if (!p) return failAt("regrasp", "picking " + part + " up for the regrasp: " + fail.reason);
+      Candidate cand;
+      cand.regrasps = static_cast<int>(rp.steps.size());
+      cand.ops = p->ops;
+      double open = std::min(cell.gripper.openingMax(), widthOf(rp.start) + 0.01);
+      for (size_t s = 0; s < rp.steps.size(); ++s) {
+        const RegraspStep& rs = rp.steps[s];
+        const std::string where = "in the regrasp area (" + std::to_string(s + 1) + ")";
+        // Released where the maps hold it, `lift` above the table (it drops that much).
+        Pose release = rs.part_world;
+        release.translation().z() += graph->options().lift;
+        const std::optional<Place> down =
+            place(cell, k, p->q_end, p->held, p->opening, open, release, where, &fail);
+        if (!down)
+          return failAt("regrasp", "putting " + part + " down " + where + ": " + fail.reason);
+        cand.ops.insert(cand.ops.end(), down->ops.begin(), down->ops.end());
+        open = std::min(cell.gripper.openingMax(), widthOf(rs.pick_up) + 0.01);
+        p = pick(cell, k, down->q_end, down->opening, part, release, graspPose(rs.pick_up),
+                 widthOf(rs.pick_up), nullptr, &fail);
+        if (!p)
+          return failAt("regrasp", "picking " + part + " up again " + where + ": " + fail.reason);
+        cand.ops.insert(cand.ops.end(), p->ops.begin(), p->ops.end());
+      }
+      const std::optional<Place> fin = place(cell, k, p->q_end, p->held, p->opening, open,
+                                             planned.final_pose, "at the goal", &fail);
+      if (!fin) return failAt("regrasp", "after the regrasp: " + fail.reason);
+      cand.ops.insert(cand.ops.end(), fin->ops.begin(), fin->ops.end());
+      cand.q_end = fin->q_end;
+      cand.opening = fin->opening;
+      cand.grasp = rp.goal.grasp;
+      cand.theta = rp.goal.theta;
+      cand.duration = opsDuration(cand.ops);
+      cand.clearance = opsClearance(cell.collision, cand.ops);
+      best = std::move(cand);
+    }
+
+    planned.grasp = best->grasp;
+    planned.grasp_theta = best->theta;
+    planned.regrasps = best->regrasps;
+    planned.cost_duration = best->duration;
+    planned.cost_clearance = best->clearance;
+    plan.ops.push_back(sense);
+    plan.ops.insert(plan.ops.end(), best->ops.begin(), best->ops.end());
+    plan.task_steps.push_back(planned);
+    // The world the next step starts from: A where it was put, the arm where it stopped.
+    world.setPose(part, planned.final_pose);
+    for (const PlanOp& op : best->ops) {
+      if (op.kind == PlanOp::Kind::Unfix) world.setPose(op.part, op.pose);
+    }
+    q = best->q_end;
+    opening = best->opening;
+    world.state.q.assign(q.data(), q.data() + q.size());
+    world.state.gripper_opening = opening;
+  }
+
+  plan.status = Plan::Status::Ok;
+  for (const PlanOp& op : plan.ops) {
+    if (op.kind != PlanOp::Kind::Move) continue;
+    plan.metrics.duration_s += op.times.back();
+    for (size_t i = 0; i + 1 < op.path.size(); ++i) {
+      plan.metrics.joint_travel += (op.path[i + 1] - op.path[i]).norm();
+    }
+  }
+  // 6. Checked independently before it is returned.
+  stage("validate", static_cast<int>(task.steps.size()) - 1);
+  const auto t_validate = Clock::now();
+  const ValidationReport checked = validatePlan(scene, task, plan);
+  timing["validate"] += msSince(t_validate);
+  if (!checked.ok) {
+    for (const std::string& problem : checked.problems)
+      plan.rejected.push_back({"validate", "plan", problem});
+    const std::string first = checked.problems.front();
+    return failAt("validate", "the plan does not pass validation: " + first);
+  }
+  plan.metrics.min_clearance = checked.min_clearance;
+  return finish(plan);
+}
+
+}  // namespace handey

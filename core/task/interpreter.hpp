@@ -1,0 +1,49 @@
+#pragma once
+// The interpreter (paper section 3, "typical sequence"): each step of a task, PLACE A ON B with
+// relations, becomes robot operations. Where A goes (relations); a depth map and where A is
+// (range finder, localizer); grasps that permit the assembly (back-projection), tried in order:
+// gross motion to the V-area, approach in the grasp plane among unmodelled clutter, close,
+// affix, lift; gross motion above the goal, insert, open, unfix, retreat. When no grasp works,
+// a regrasp through the regrasp area. The result is a Plan (core/task/plan.hpp).
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+
+#include "core/perception/depth_map.hpp"
+#include "core/planning/regrasp_planner.hpp"
+#include "core/task/plan.hpp"
+#include "core/task/task.hpp"
+#include "core/world/scene.hpp"
+
+namespace handey {
+
+struct InterpreterOptions {
+  std::uint64_t seed = 1;  ///< depth-map noise, localization, motion planning
+  /// Grasps tried per step, best first, before a regrasp is planned.
+  int grasp_tries = kGraspTries;
+  /// The depth map of the first step (e.g. a file); without it the range finder is simulated
+  /// on the world as it is (clutter included). Later steps always simulate.
+  std::optional<DepthMap> depth;
+  double motion_time_limit_s = 1.0;  ///< per gross motion
+  double lift = 0.03;                ///< straight up after a pick (m)
+  double pre_distance = 0.05;        ///< above the goal / a put-down, and back along a pick (m)
+  /// Graphs of the regrasp planner, reused across calls; null: a graph per call.
+  RegraspCache* regrasp_cache = nullptr;
+  /// Called when a stage starts ("relations", "sense", "locate", "grasps", "motion",
+  /// "regrasp", "validate") with the task step.
+  std::function<void(const std::string& stage, int step)> progress;
+  /// Set to true (from any thread) to stop: the plan fails at the next stage, "cancelled".
+  const std::atomic<bool>* cancel = nullptr;
+};
+
+/// Plans every step of the task in order, each from the world the previous one leaves. A
+/// plan that cannot be made is a Plan with status Failed, the stage, the reason and every
+/// rejected candidate. `scene_path` and `task_path` are recorded in the plan. Throws
+/// InputError for bad input: a task naming a missing part, an empty task.
+Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& options = {},
+              const std::string& scene_path = "", const std::string& task_path = "");
+
+}  // namespace handey

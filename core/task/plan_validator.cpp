@@ -1,0 +1,587 @@
+#include "core/task/plan_validator.hpp"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <optional>
+
+#include "core/collision/collision_world.hpp"
+#include "core/common/error.hpp"
+#include "core/planning/motion_planner.hpp"
+#include "core/robot/scene_arm.hpp"
+#include "core/task/solve_step.hpp"
+
+namespace handey {
+namespace {
+
+// Continuity of joints (rad), openings and poses in the tool frame (m) between operations.
+constexpr double kJointMatch = 1e-6;
+constexpr double kOpeningMatch = 1e-6;
+constexpr double kInToolMatch = 1e-6;
+// How much wider and narrower than the closing width the fingers are probed at an affix.
+constexpr double kGripProbe = 0.002;
+constexpr double kRangeSlack = 1e-9;
+
+std::string num(double v, int digits = 3) {
+  char text[64];
+  std::snprintf(text, sizeof(text), "%.*f", digits, v);
+  return text;
+}
+
+std::string mm(double metres) { return num(metres * 1000.0, 2) + " mm"; }
+std::string deg(double radians) { return num(radians * 180.0 / M_PI, 3) + " degrees"; }
+
+std::string pairText(const std::pair<std::string, std::string>& p) {
+  return p.first + " / " + p.second;
+}
+
+std::string opLabel(int index, const PlanOp& op) {
+  std::string label = "op " + std::to_string(index) + " (" + toString(op.kind);
+  if (!op.purpose.empty()) label += ", " + op.purpose;
+  return label + ")";
+}
+
+/// "" when the poses agree within the tolerances, otherwise how far apart they are.
+std::string poseMismatch(const Pose& a, const Pose& b, const ValidationOptions& options) {
+  const double dp = (a.translation() - b.translation()).norm();
+  const double da = rotationDistance(a, b);
+  if (dp <= options.position_tolerance && da <= options.angle_tolerance) return "";
+  return mm(dp) + " and " + deg(da) + " apart (tolerance " + mm(options.position_tolerance) + ", " +
+         deg(options.angle_tolerance) + ")";
+}
+
+bool sameInTool(const Pose& a, const Pose& b) {
+  return (a.translation() - b.translation()).norm() <= kInToolMatch &&
+         rotationDistance(a, b) <= kInToolMatch;
+}
+
+bool finiteVector(const Eigen::VectorXd& q) { return q.allFinite(); }
+
+class Validator {
+ public:
+  Validator(const Scene& scene, const Task& task, const Plan& plan,
+            const ValidationOptions& options)
+      : scene_(scene), task_(task), plan_(plan), options_(options), sim_(scene) {
+    if (options.world != nullptr) {
+      world_ = options.world;
+    } else {
+      own_world_.emplace(makeCollisionWorld(scene));
+      world_ = &*own_world_;
+    }
+    const ArmModel& arm = world_->arm();
+    q_ = sceneConfiguration(scene, arm);
+    opening_ = world_->gripper().clampOpening(scene.state.gripper_opening);
+    velocity_ = velocityLimits(arm);
+    const std::vector<std::string> names = world_->bodyNames();
+    modelled_.insert(modelled_.end(), names.begin(), names.end());
+    if (scene.held()) {
+      held_ = HeldPart{*scene.held(), scene.heldInTool()};
+      // The scene holds it closed: moves may carry it, and an open must come before an unfix.
+      gripping_ = true;
+    }
+    sim_.setToolPose(arm.toolPose(q_));
+    report_.min_clearance = options.clearance_limit;
+  }
+
+  ~Validator() {
+    // A borrowed world gets its bodies back where the scene has them.
+    if (own_world_) return;
+    for (const std::string& name : modelled_) {
+      if (const Body* b = scene_.findBody(name)) world_->setBodyPose(name, b->pose);
+    }
+  }
+
+  Validator(const Validator&) = delete;
+  Validator& operator=(const Validator&) = delete;
+
+  ValidationReport run() {
+    if (plan_.status != Plan::Status::Ok) {
+      std::string text = "the plan's status is " + std::string(toString(plan_.status));
+      if (!plan_.failed_stage.empty()) text += " (stage " + plan_.failed_stage + ")";
+      if (!plan_.failure_reason.empty()) text += ": " + plan_.failure_reason;
+      general(text + "; only an ok plan can be executed");
+    }
+    const std::string fingerprint = sceneFingerprint(scene_);
+    if (plan_.scene_fingerprint != fingerprint) {
+      general("stale: the plan was made in another world (scene fingerprint " +
+              shortDigest(plan_.scene_fingerprint) + ", this scene " + shortDigest(fingerprint) +
+              ")");
+    }
+    if (plan_.ops.empty()) general("the plan has no operations");
+
+    const int step_count = static_cast<int>(task_.steps.size());
+    for (size_t i = 0; i < plan_.ops.size(); ++i) {
+      const int index = static_cast<int>(i);
+      const PlanOp& op = plan_.ops[i];
+      if (op.task_step != step_) {
+        if (op.task_step < step_) {
+          problem(index, op,
+                  "belongs to task step " + std::to_string(op.task_step) +
+                      " after operations of step " + std::to_string(step_) +
+                      ": steps must come in order");
+        } else if (op.task_step >= step_count) {
+          problem(index, op,
+                  "belongs to task step " + std::to_string(op.task_step) + " but the task has " +
+                      std::to_string(step_count) + " step(s)");
+        } else {
+          finishStep();
+          for (int skipped = step_ + 1; skipped < op.task_step; ++skipped) {
+            general("task step " + std::to_string(skipped) + " has no operations");
+          }
+          startStep(op.task_step);
+        }
+      }
+      switch (op.kind) {
+        case PlanOp::Kind::Move:
+          checkMove(index, op);
+          break;
+        case PlanOp::Kind::Open:
+        case PlanOp::Kind::Close:
+          checkGripper(index, op);
+          break;
+        case PlanOp::Kind::Affix:
+          checkAffix(index, op);
+          break;
+        case PlanOp::Kind::Unfix:
+          checkUnfix(index, op);
+          break;
+        case PlanOp::Kind::Sense:
+          checkSense(index, op);
+          break;
+      }
+    }
+    finishStep();
+    for (int skipped = step_ + 1; skipped < step_count; ++skipped) {
+      general("task step " + std::to_string(skipped) + " has no operations");
+    }
+    if (held_) general("the plan ends with '" + held_->name + "' still held");
+    report_.ok = report_.problems.empty();
+    return report_;
+  }
+
+ private:
+  static std::string shortDigest(const std::string& digest) {
+    return digest.empty() ? "(none)" : digest.substr(0, 12);
+  }
+
+  void general(const std::string& text) { report_.problems.push_back(text); }
+  void problem(int index, const PlanOp& op, const std::string& text) {
+    report_.problems.push_back(opLabel(index, op) + ": " + text);
+  }
+
+  const ArmModel& arm() const { return world_->arm(); }
+
+  // ---- task steps ----------------------------------------------------------------------
+
+  void startStep(int step) {
+    step_ = step;
+    step_open_ = true;
+    const SolveReport solved = solveStep(sim_, task_, step);
+    if (solved.status == SolveReport::Status::Inconsistent) {
+      general("task step " + std::to_string(step) + ": the relations are inconsistent (" +
+              solved.conflict_reason + "): no final pose to check against");
+      goal_.reset();
+    } else {
+      goal_ = solved.pose_world;
+    }
+  }
+
+  void finishStep() {
+    if (!step_open_) return;
+    step_open_ = false;
+    if (!goal_) return;
+    const std::string& part = task_.steps[static_cast<size_t>(step_)].place;
+    const Body* body = sim_.findBody(part);
+    if (body == nullptr) return;  // solveStep has already refused it
+    const std::string mismatch = poseMismatch(body->pose, *goal_, options_);
+    if (!mismatch.empty()) {
+      general("task step " + std::to_string(step_) + ": '" + part +
+              "' does not end at its final pose from the relations: " + mismatch);
+    }
+  }
+
+  // ---- operations ----------------------------------------------------------------------
+
+  /// A sense op tells where the part was found: the plan that follows is made for it being
+  /// there, so the simulated world puts it there (how well the localizer did is the
+  /// execution's concern, not the plan's consistency).
+  void checkSense(int index, const PlanOp& op) {
+    const Body* body = partName(index, op);
+    if (body == nullptr) return;
+    if (!isFinite(op.pose)) {
+      problem(index, op, "the located pose is not finite");
+      return;
+    }
+    if (held_ && held_->name == op.part) {
+      problem(index, op, "locates '" + op.part + "' while it is held");
+      return;
+    }
+    sim_.setPose(op.part, op.pose);
+    world_->setBodyPose(op.part, op.pose);
+  }
+
+  /// The body an operation names, which must be a part of the scene.
+  const Body* partName(int index, const PlanOp& op) {
+    if (op.part.empty()) {
+      problem(index, op, "names no part");
+      return nullptr;
+    }
+    const Body* body = sim_.findBody(op.part);
+    if (body == nullptr) {
+      problem(index, op, "'" + op.part + "' is not a body of the scene");
+      return nullptr;
+    }
+    if (body->role != BodyRole::Part) {
+      problem(index, op, "'" + op.part + "' is " + toString(body->role) + ", not a part");
+      return nullptr;
+    }
+    return body;
+  }
+
+  void checkGripper(int index, const PlanOp& op) {
+    const Gripper& gripper = world_->gripper();
+    if (!std::isfinite(op.opening) || op.opening < gripper.openingMin() - kRangeSlack ||
+        op.opening > gripper.openingMax() + kRangeSlack) {
+      problem(index, op,
+              "opening " + mm(op.opening) + " is outside the gripper's range [" +
+                  mm(gripper.openingMin()) + ", " + mm(gripper.openingMax()) + "]");
+      return;
+    }
+    opening_ = gripper.clampOpening(op.opening);
+    gripping_ = op.kind == PlanOp::Kind::Close;
+  }
+
+  void checkAffix(int index, const PlanOp& op) {
+    const Body* body = partName(index, op);
+    if (body == nullptr) return;
+    if (held_) {
+      problem(index, op, "the gripper already holds '" + held_->name + "'");
+      return;
+    }
+    if (index == 0 || plan_.ops[static_cast<size_t>(index - 1)].kind != PlanOp::Kind::Close) {
+      problem(index, op,
+              "does not come right after a close: the gripper is not closed on '" + op.part + "'");
+    }
+    const Pose tool = arm().toolPose(q_);
+    const std::string mismatch = poseMismatch(tool * op.held_in_tool, body->pose, options_);
+    if (!mismatch.empty()) {
+      problem(index, op,
+              "held_in_tool does not put '" + op.part +
+                  "' where it is: the tool's pose times held_in_tool and the part are " + mismatch);
+    }
+    checkFingersHold(index, op);
+    held_ = HeldPart{op.part, op.held_in_tool};
+    sim_.affixAt(op.part, op.held_in_tool);
+    sim_.setToolPose(tool);
+  }
+
+  /// The fingers are closed on the part: free of it a little wider, both in it a little narrower.
+  void checkFingersHold(int index, const PlanOp& op) {
+    const auto touching = [&](double opening, bool& left, bool& right) {
+      CollisionQuery query;
+      query.all_pairs = true;
+      const CollisionReport r = world_->check(q_, opening, std::nullopt, query);
+      left = right = false;
+      for (const auto& [a, b] : r.pairs) {
+        const std::string& other = a == op.part ? b : (b == op.part ? a : std::string());
+        if (other == Gripper::kBoxNames[Gripper::kFingerLeft]) left = true;
+        if (other == Gripper::kBoxNames[Gripper::kFingerRight]) right = true;
+      }
+    };
+    bool left = false, right = false;
+    touching(opening_ + kGripProbe, left, right);
+    if (left || right) {
+      problem(index, op,
+              std::string("the ") +
+                  (left && right ? "fingers"
+                   : left        ? "left finger"
+                                 : "right finger") +
+                  " still touch '" + op.part + "' " + mm(kGripProbe) + " wider than the opening " +
+                  mm(opening_) + ": the gripper is closed into the part, not on it");
+    }
+    touching(opening_ - kGripProbe, left, right);
+    if (!left || !right) {
+      const std::string which = !left && !right ? "neither finger touches"
+                                : !left         ? "the left finger does not touch"
+                                                : "the right finger does not touch";
+      problem(index, op,
+              "the gripper is not closed on '" + op.part + "': " + which + " it " + mm(kGripProbe) +
+                  " narrower than the opening " + mm(opening_));
+    }
+  }
+
+  void checkUnfix(int index, const PlanOp& op) {
+    const Body* body = partName(index, op);
+    if (body == nullptr) return;
+    if (!held_ || held_->name != op.part) {
+      problem(index, op,
+              "'" + op.part + "' is not held" +
+                  (held_ ? " (the gripper holds '" + held_->name + "')" : ""));
+      return;
+    }
+    if (gripping_) {
+      problem(index, op, "the gripper has not opened since it closed on '" + op.part + "'");
+    }
+    const Pose where = arm().toolPose(q_) * held_->in_tool;
+    const std::string mismatch = poseMismatch(op.pose, where, options_);
+    if (!mismatch.empty()) {
+      problem(
+          index, op,
+          "the pose it leaves '" + op.part + "' at and where the gripper holds it are " + mismatch);
+    }
+    sim_.unfix(op.part);
+    if (isFinite(op.pose)) {
+      sim_.setPose(op.part, op.pose);
+      world_->setBodyPose(op.part, op.pose);
+    } else {
+      world_->setBodyPose(op.part, where);
+    }
+    held_.reset();
+  }
+
+  void checkMove(int index, const PlanOp& op) {
+    ++report_.moves_checked;
+    const ArmModel& arm = this->arm();
+    const int dof = arm.dof();
+    if (op.path.size() < 2) {
+      problem(index, op,
+              "has " + std::to_string(op.path.size()) + " waypoint(s); a move needs at least 2");
+      if (op.path.size() == 1 && op.path[0].size() == dof && finiteVector(op.path[0])) {
+        moveTo(op.path[0]);
+      }
+      return;
+    }
+    for (size_t k = 0; k < op.path.size(); ++k) {
+      if (op.path[k].size() != dof || !finiteVector(op.path[k])) {
+        problem(index, op,
+                "waypoint " + std::to_string(k) + " does not have " + std::to_string(dof) +
+                    " finite joint values");
+        return;
+      }
+    }
+    checkLimits(index, op);
+    const double jump = (op.path.front() - q_).cwiseAbs().maxCoeff();
+    if (jump > kJointMatch) {
+      Eigen::Index joint = 0;
+      (op.path.front() - q_).cwiseAbs().maxCoeff(&joint);
+      problem(index, op,
+              "does not start where the arm is: joint " + std::to_string(joint + 1) + " is " +
+                  num(jump, 6) + " rad away");
+    }
+    if (std::abs(op.opening - opening_) > kOpeningMatch) {
+      problem(index, op,
+              "says the gripper is at " + mm(op.opening) + " but it is at " + mm(opening_));
+    }
+    if (op.part.empty() && held_) {
+      problem(index, op, "does not name the part it carries, '" + held_->name + "'");
+    } else if (!op.part.empty() && !held_) {
+      problem(index, op, "says it carries '" + op.part + "' but no part is held");
+    } else if (held_ && op.part != held_->name) {
+      problem(index, op,
+              "says it carries '" + op.part + "' but the gripper holds '" + held_->name + "'");
+    } else if (held_ && !sameInTool(op.held_in_tool, held_->in_tool)) {
+      problem(index, op,
+              "carries '" + op.part + "' at another pose in the tool than it was affixed at (" +
+                  mm((op.held_in_tool.translation() - held_->in_tool.translation()).norm()) + ", " +
+                  deg(rotationDistance(op.held_in_tool, held_->in_tool)) + ")");
+    }
+    if (held_ && !gripping_) {
+      problem(index, op, "carries '" + held_->name + "' with the gripper open");
+    }
+    checkTimes(index, op);
+    checkCollisions(index, op);
+    moveTo(op.path.back());
+  }
+
+  void moveTo(const Eigen::VectorXd& q) {
+    q_ = q;
+    sim_.setToolPose(arm().toolPose(q_));
+  }
+
+  void checkLimits(int index, const PlanOp& op) {
+    const ArmModel& arm = this->arm();
+    int outside = 0;
+    std::string first;
+    for (size_t k = 0; k < op.path.size(); ++k) {
+      if (arm.withinLimits(op.path[k], 1e-9)) continue;
+      if (outside++ > 0) continue;
+      for (int j = 0; j < arm.dof(); ++j) {
+        const Joint& joint = arm.joints()[static_cast<size_t>(j)];
+        const double v = op.path[k][j];
+        if (v < joint.lower - 1e-9 || v > joint.upper + 1e-9) {
+          first = "waypoint " + std::to_string(k) + " is outside the joint limits: joint " +
+                  std::to_string(j + 1) + " (" + joint.name + ") = " + num(v, 4) +
+                  " rad, limits [" + num(joint.lower, 4) + ", " + num(joint.upper, 4) + "]";
+          break;
+        }
+      }
+    }
+    if (outside == 0) return;
+    if (outside > 1) first += " (and " + std::to_string(outside - 1) + " more waypoint(s))";
+    problem(index, op, first);
+  }
+
+  void checkTimes(int index, const PlanOp& op) {
+    if (op.times.size() != op.path.size()) {
+      problem(index, op,
+              "has " + std::to_string(op.times.size()) + " time(s) for " +
+                  std::to_string(op.path.size()) + " waypoints");
+      return;
+    }
+    for (size_t k = 0; k < op.times.size(); ++k) {
+      if (!std::isfinite(op.times[k])) {
+        problem(index, op, "time " + std::to_string(k) + " is not finite");
+        return;
+      }
+    }
+    for (size_t k = 0; k + 1 < op.times.size(); ++k) {
+      if (op.times[k + 1] < op.times[k]) {
+        problem(index, op,
+                "times decrease at waypoint " + std::to_string(k + 1) + " (" + num(op.times[k], 4) +
+                    " s, then " + num(op.times[k + 1], 4) + " s)");
+        return;
+      }
+    }
+    for (size_t k = 0; k + 1 < op.path.size(); ++k) {
+      const double dt = op.times[k + 1] - op.times[k];
+      for (int j = 0; j < arm().dof(); ++j) {
+        const double dq = std::abs(op.path[k + 1][j] - op.path[k][j]);
+        const double limit = velocity_[j];
+        if (dq <= limit * dt * (1.0 + 1e-6) + 1e-9) continue;
+        problem(index, op,
+                "segment " + std::to_string(k) + " is too fast: joint " + std::to_string(j + 1) +
+                    " moves " + num(dq, 4) + " rad in " + num(dt, 4) + " s (limit " +
+                    num(limit, 3) + " rad/s)");
+        return;
+      }
+    }
+  }
+
+  bool isContact(const std::pair<std::string, std::string>& pair,
+                 const std::vector<std::string>& contacts) const {
+    if (!held_) return false;
+    const std::string* other = pair.first == held_->name    ? &pair.second
+                               : pair.second == held_->name ? &pair.first
+                                                            : nullptr;
+    return other != nullptr &&
+           std::find(contacts.begin(), contacts.end(), *other) != contacts.end();
+  }
+
+  void checkCollisions(int index, const PlanOp& op) {
+    // Contacts the plan lists that the collision world knows (others are a problem).
+    std::vector<std::string> contacts;
+    for (const std::string& c : op.contacts) {
+      if (std::find(modelled_.begin(), modelled_.end(), c) == modelled_.end()) {
+        problem(index, op, "lists contact '" + c + "', which is not a modelled body");
+      } else if (held_) {
+        contacts.push_back(c);
+      }
+    }
+    const size_t n = op.path.size();
+    std::vector<double> along(n, 0.0);  // cumulative bound on any point's travel (m)
+    for (size_t k = 0; k + 1 < n; ++k) {
+      along[k + 1] = along[k] + world_->displacementBound(op.path[k], op.path[k + 1], held_);
+    }
+    const double total = along.back();
+    const auto in_window = [&](double s) {
+      return s <= kContactReach + 1e-12 || s >= total - kContactReach - 1e-12;
+    };
+
+    SegmentQuery segment_query;
+    segment_query.resolution = options_.resolution;
+    segment_query.earliest = true;
+    int colliding = 0;
+    std::string first;
+    for (size_t k = 0; k + 1 < n; ++k) {
+      ++report_.segments_checked;
+      const bool near_end =
+          !contacts.empty() && (along[k] <= kContactReach || along[k + 1] >= total - kContactReach);
+      std::string hit;
+      if (!near_end) {
+        const SegmentReport r =
+            world_->checkSegment(op.path[k], op.path[k + 1], opening_, held_, segment_query);
+        if (r.collision) {
+          hit = (r.report.pairs.empty() ? std::string("?") : pairText(r.report.pairs.front())) +
+                " at t = " + num(r.t, 2);
+        }
+      } else {
+        hit = sampleNearContacts(op.path[k], op.path[k + 1], along[k], along[k + 1] - along[k],
+                                 contacts, in_window);
+      }
+      if (hit.empty()) continue;
+      if (colliding++ == 0) first = "segment " + std::to_string(k) + " collides: " + hit;
+    }
+    if (colliding > 0) {
+      if (colliding > 1) first += " (and " + std::to_string(colliding - 1) + " more segment(s))";
+      problem(index, op, first);
+    }
+
+    CollisionQuery clearance_query;
+    clearance_query.want_clearance = true;
+    clearance_query.clearance_limit = options_.clearance_limit;
+    for (size_t k = 0; k < n; ++k) {
+      CollisionQuery query = clearance_query;
+      if (in_window(along[k])) query.ignore_bodies = contacts;
+      const CollisionReport r = world_->check(op.path[k], opening_, held_, query);
+      report_.min_clearance = std::min(report_.min_clearance, r.clearance);
+    }
+  }
+
+  /// A segment near a move's end with listed contacts: every sample at the resolution; a
+  /// collision within the contact reach is accepted when each pair is (held part, contact).
+  /// Returns "" when acceptable, else the first offending pair and t.
+  template <typename Window>
+  std::string sampleNearContacts(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double s0,
+                                 double length, const std::vector<std::string>& contacts,
+                                 const Window& in_window) {
+    const int steps = std::max(1, static_cast<int>(std::ceil(length / options_.resolution)));
+    CollisionQuery query;
+    query.all_pairs = true;
+    for (int i = 0; i <= steps; ++i) {
+      const double t = static_cast<double>(i) / steps;
+      const Eigen::VectorXd q = a + t * (b - a);
+      const CollisionReport r = world_->check(q, opening_, held_, query);
+      if (!r.collision) continue;
+      const bool accepted = in_window(s0 + t * length) &&
+                            std::all_of(r.pairs.begin(), r.pairs.end(), [&](const auto& pair) {
+                              return isContact(pair, contacts);
+                            });
+      if (accepted) continue;
+      for (const auto& pair : r.pairs) {
+        if (!isContact(pair, contacts) || !in_window(s0 + t * length)) {
+          return pairText(pair) + " at t = " + num(t, 2);
+        }
+      }
+    }
+    return "";
+  }
+
+  const Scene& scene_;
+  const Task& task_;
+  const Plan& plan_;
+  const ValidationOptions& options_;
+  Scene sim_;  ///< the world as the operations so far leave it
+  std::optional<CollisionWorld> own_world_;
+  CollisionWorld* world_ = nullptr;
+  std::vector<std::string> modelled_;
+  Eigen::VectorXd q_;
+  Eigen::VectorXd velocity_;
+  double opening_ = 0.0;
+  std::optional<HeldPart> held_;
+  bool gripping_ = false;  ///< the last gripper operation was a close
+  int step_ = -1;
+  bool step_open_ = false;
+  std::optional<Pose> goal_;
+  ValidationReport report_;
+};
+
+}  // namespace
+
+ValidationReport validatePlan(const Scene& scene, const Task& task, const Plan& plan,
+                              const ValidationOptions& options) {
+  Validator validator(scene, task, plan, options);
+  return validator.run();
+}
+
+}  // namespace handey

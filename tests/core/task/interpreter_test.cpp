@@ -1,0 +1,286 @@
+#include "core/task/interpreter.hpp"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "core/common/error.hpp"
+#include "core/task/plan.hpp"
+#include "core/task/solve_step.hpp"
+#include "core/world/scene_file.hpp"
+#include "tests/support/test_support.hpp"
+
+namespace handey {
+namespace {
+
+Scene figure1() { return loadScene(test::modelPath("scenes/figure1.scene.json")); }
+Scene regraspCell() { return loadScene(test::modelPath("scenes/regrasp.scene.json")); }
+Task taskFile(const std::string& name) { return loadTask(test::modelPath("tasks/" + name)); }
+
+int count(const Plan& plan, PlanOp::Kind kind) {
+  int n = 0;
+  for (const PlanOp& op : plan.ops) n += op.kind == kind ? 1 : 0;
+  return n;
+}
+
+// Where each part is left (the last unfix of it).
+std::map<std::string, Pose> leftAt(const Plan& plan) {
+  std::map<std::string, Pose> out;
+  for (const PlanOp& op : plan.ops) {
+    if (op.kind == PlanOp::Kind::Unfix) out[op.part] = op.pose;
+  }
+  return out;
+}
+
+void expectNear(const Pose& a, const Pose& b) {
+  EXPECT_LT((a.translation() - b.translation()).norm(), 0.0005);
+  EXPECT_LT(rotationDistance(a, b), 0.05 * M_PI / 180.0);
+}
+
+// Structure every plan must have: moves continue one another, the gripper closes before an
+// affix and opens before an unfix, and no part is held at the end.
+void expectWellFormed(const Plan& plan) {
+  std::optional<Eigen::VectorXd> q;
+  std::string held;
+  PlanOp::Kind previous = PlanOp::Kind::Sense;
+  for (size_t k = 0; k < plan.ops.size(); ++k) {
+    const PlanOp& op = plan.ops[k];
+    switch (op.kind) {
+      case PlanOp::Kind::Move:
+        ASSERT_GE(op.path.size(), 2u) << "op " << k;
+        ASSERT_EQ(op.times.size(), op.path.size()) << "op " << k;
+        if (q) EXPECT_LT((op.path.front() - *q).cwiseAbs().maxCoeff(), 1e-9) << "op " << k;
+        q = op.path.back();
+        EXPECT_EQ(op.part, held) << "op " << k;
+        break;
+      case PlanOp::Kind::Affix:
+        EXPECT_EQ(previous, PlanOp::Kind::Close) << "op " << k;
+        EXPECT_TRUE(held.empty());
+        held = op.part;
+        break;
+      case PlanOp::Kind::Unfix:
+        EXPECT_EQ(previous, PlanOp::Kind::Open) << "op " << k;
+        EXPECT_EQ(op.part, held);
+        held.clear();
+        break;
+      default:
+        break;
+    }
+    previous = op.kind;
+  }
+  EXPECT_TRUE(held.empty());
+}
+
+TEST(Interpreter, TheFigure1TaskPlansAndPutsAInItsPlace) {
+  const Scene scene = figure1();
+  const Task task = taskFile("figure1.task.json");
+  std::vector<std::string> stages;
+  InterpreterOptions options;
+  options.progress = [&](const std::string& stage, int) { stages.push_back(stage); };
+  const Plan plan = planTask(scene, task, options, "figure1.scene.json", "figure1.task.json");
+  ASSERT_EQ(plan.status, Plan::Status::Ok) << plan.failed_stage << ": " << plan.failure_reason;
+  expectWellFormed(plan);
+  ASSERT_EQ(plan.task_steps.size(), 1u);
+  EXPECT_EQ(plan.task_steps[0].regrasps, 0);
+  EXPECT_EQ(plan.ops.front().kind, PlanOp::Kind::Sense);
+  // Found where it is, put where the relations say.
+  expectNear(plan.task_steps[0].located_pose, scene.body("A").pose);
+  const SolveReport solved = solveStep(scene, task, 0);
+  expectNear(leftAt(plan).at("A"), solved.pose_world);
+  EXPECT_EQ(count(plan, PlanOp::Kind::Affix), 1);
+  EXPECT_GT(plan.metrics.duration_s, 0.0);
+  EXPECT_GT(plan.metrics.joint_travel, 0.0);
+  EXPECT_EQ(plan.scene_fingerprint, sceneFingerprint(scene));
+  EXPECT_EQ(stages.front(), "relations");
+  EXPECT_NE(std::find(stages.begin(), stages.end(), "locate"), stages.end());
+  // The chosen grasp's cost is reported.
+  EXPECT_GT(plan.task_steps[0].cost_duration, 0.0);
+}
+
+TEST(Interpreter, APlanFileRoundTrips) {
+  const Plan plan = planTask(figure1(), taskFile("figure1.task.json"));
+  ASSERT_EQ(plan.status, Plan::Status::Ok);
+  const std::string path = test::tempDir() + "/figure1.plan.json";
+  savePlan(plan, path);
+  const Plan back = loadPlan(path);
+  // The same plan (poses to rounding: roll-pitch-yaw angles in the file), the same digest.
+  EXPECT_EQ(planDigest(back), planDigest(plan));
+  ASSERT_EQ(back.ops.size(), plan.ops.size());
+  for (size_t k = 0; k < plan.ops.size(); ++k) {
+    const PlanOp& a = plan.ops[k];
+    const PlanOp& b = back.ops[k];
+    EXPECT_EQ(a.kind, b.kind);
+    EXPECT_EQ(a.purpose, b.purpose);
+    EXPECT_EQ(a.part, b.part);
+    EXPECT_EQ(a.contacts, b.contacts);
+    ASSERT_EQ(a.path.size(), b.path.size());
+    for (size_t i = 0; i < a.path.size(); ++i) EXPECT_EQ(a.path[i], b.path[i]);
+    EXPECT_EQ(a.times, b.times);
+    EXPECT_TRUE(a.held_in_tool.isApprox(b.held_in_tool, 1e-12));
+    EXPECT_TRUE(a.pose.isApprox(b.pose, 1e-12));
+  }
+  EXPECT_EQ(back.metrics.duration_s, plan.metrics.duration_s);
+  EXPECT_EQ(back.scene_fingerprint, plan.scene_fingerprint);
+  // Written again, read again: nothing moves any more.
+  savePlan(back, path);
+  EXPECT_EQ(planToJson(loadPlan(path)), planToJson(back));
+}
+
+TEST(Interpreter, ATaskWhoseOnlyAssemblyGraspsAreUnderThePartRegrasps) {
+  const Scene scene = regraspCell();
+  const Task task = taskFile("regrasp_block_1.task.json");
+  const Plan plan = planTask(scene, task);
+  ASSERT_EQ(plan.status, Plan::Status::Ok) << plan.failed_stage << ": " << plan.failure_reason;
+  expectWellFormed(plan);
+  EXPECT_EQ(plan.task_steps[0].regrasps, 1);
+  EXPECT_EQ(count(plan, PlanOp::Kind::Affix), 2);  // picked up twice
+  expectNear(leftAt(plan).at("block_1"), solveStep(scene, task, 0).pose_world);
+  // The put-down is in the regrasp area.
+  int in_area = 0;
+  for (const PlanOp& op : plan.ops) {
+    if (op.kind == PlanOp::Kind::Unfix && scene.regrasp_area.contains(op.pose.translation()))
+      ++in_area;
+  }
+  EXPECT_EQ(in_area, 1);
+}
+
+TEST(Interpreter, TwoRegraspsWhenOneIsNotEnough) {
+  const Plan plan = planTask(regraspCell(), taskFile("regrasp_block_2.task.json"));
+  ASSERT_EQ(plan.status, Plan::Status::Ok) << plan.failed_stage << ": " << plan.failure_reason;
+  expectWellFormed(plan);
+  EXPECT_EQ(plan.task_steps[0].regrasps, 2);
+  EXPECT_EQ(count(plan, PlanOp::Kind::Affix), 3);
+}
+
+TEST(Interpreter, TwoStepsEachStartFromTheWorldThePreviousLeft) {
+  const Scene scene = regraspCell();
+  const Task task = taskFile("regrasp_two_steps.task.json");
+  const Plan plan = planTask(scene, task);
+  ASSERT_EQ(plan.status, Plan::Status::Ok) << plan.failed_stage << ": " << plan.failure_reason;
+  expectWellFormed(plan);
+  ASSERT_EQ(plan.task_steps.size(), 2u);
+  EXPECT_EQ(count(plan, PlanOp::Kind::Sense), 2);
+  const std::map<std::string, Pose> left = leftAt(plan);
+  expectNear(left.at("block_1"), solveStep(scene, task, 0).pose_world);
+  // Step 1 is solved in the world after step 0 (the tray has not moved, so the same).
+  Scene after = scene;
+  after.setPose("block_1", left.at("block_1"));
+  expectNear(left.at("block_3"), solveStep(after, task, 1).pose_world);
+  // The second step's first move starts where the first step ended.
+  int last_step0 = -1, first_step1 = -1;
+  for (size_t k = 0; k < plan.ops.size(); ++k) {
+    if (plan.ops[k].kind != PlanOp::Kind::Move) continue;
+    if (plan.ops[k].task_step == 0) last_step0 = static_cast<int>(k);
+    if (plan.ops[k].task_step == 1 && first_step1 < 0) first_step1 = static_cast<int>(k);
+  }
+  ASSERT_GE(last_step0, 0);
+  ASSERT_GE(first_step1, 0);
+  EXPECT_LT((plan.ops[static_cast<size_t>(first_step1)].path.front() -
+             plan.ops[static_cast<size_t>(last_step0)].path.back())
+                .norm(),
+            1e-9);
+}
+
+TEST(Interpreter, ABlockedSlotFailsAtTheGoalWithTheBodyNamed) {
+  Scene scene = figure1();
+  const Task task = taskFile("figure1.task.json");
+  const SolveReport solved = solveStep(scene, task, 0);
+  // A box in B's groove, where A must go.
+  test::addBox(scene, "blocker", BodyRole::Obstacle, Eigen::Vector3d(0.02, 0.02, 0.02),
+               solved.pose_world * test::translation(0.03, 0.01, 0.012));
+  const Plan plan = planTask(scene, task);
+  EXPECT_EQ(plan.status, Plan::Status::Failed);
+  EXPECT_EQ(plan.failed_stage, "goal");
+  EXPECT_NE(plan.failure_reason.find("blocker"), std::string::npos) << plan.failure_reason;
+  EXPECT_TRUE(plan.ops.empty());
+}
+
+TEST(Interpreter, AnImpossibleRegraspSaysWhichGraspsPickAndWhichAssemble) {
+  const Plan plan = planTask(regraspCell(), taskFile("regrasp_block_3.task.json"));
+  EXPECT_EQ(plan.status, Plan::Status::Failed);
+  EXPECT_EQ(plan.failed_stage, "regrasp");
+  EXPECT_NE(plan.failure_reason.find("pick the part up"), std::string::npos) << plan.failure_reason;
+  EXPECT_NE(plan.failure_reason.find("permit the assembly"), std::string::npos);
+  // Every grasp that was refused is listed with its reason.
+  bool blocks = false;
+  for (const Rejection& r : plan.rejected) {
+    EXPECT_FALSE(r.reason.empty());
+    blocks = blocks || r.reason.find("blocks the assembly") != std::string::npos;
+  }
+  EXPECT_TRUE(blocks);
+}
+
+TEST(Interpreter, CancellingStopsAtTheNextStage) {
+  std::atomic<bool> cancel{false};
+  InterpreterOptions options;
+  options.cancel = &cancel;
+  options.progress = [&](const std::string& stage, int) {
+    if (stage == "locate") cancel = true;
+  };
+  const Plan plan = planTask(figure1(), taskFile("figure1.task.json"), options);
+  EXPECT_EQ(plan.status, Plan::Status::Failed);
+  EXPECT_EQ(plan.failed_stage, "cancelled");
+}
+
+TEST(Interpreter, ATaskNamingAMissingPartIsBadInput) {
+  Task task = taskFile("figure1.task.json");
+  task.steps[0].place = "Z";
+  test::expectError([&] { planTask(figure1(), task); }, task.source, "steps[0].place",
+                    "no part named 'Z'");
+}
+
+TEST(PlanCli, PlanPrintsThePlanAndFailsWithTheStage) {
+  const std::string out = test::tempDir() + "/p.plan.json";
+  const test::CliResult ok =
+      test::runCli("plan --scene " + test::modelPath("scenes/figure1.scene.json") + " --task " +
+                   test::modelPath("tasks/figure1.task.json") + " --out " + out);
+  ASSERT_EQ(ok.exit_code, 0) << ok.err;
+  const Plan plan = loadPlan(out);
+  EXPECT_EQ(plan.status, Plan::Status::Ok);
+  EXPECT_TRUE(ok.out.empty());  // --out: the plan goes to the file
+  std::ifstream in(out);
+  const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["format"], "handey-plan/1");
+  for (const char* key :
+       {"final_pose", "located_pose", "grasp", "regrasps", "steps", "metrics", "timing_ms"}) {
+    EXPECT_TRUE(j.contains(key)) << key;
+  }
+  const test::CliResult none =
+      test::runCli("plan --scene " + test::modelPath("scenes/regrasp.scene.json") + " --task " +
+                   test::modelPath("tasks/regrasp_block_3.task.json"));
+  EXPECT_EQ(none.exit_code, 1) << none.err;
+  const nlohmann::json f = nlohmann::json::parse(none.out);
+  EXPECT_EQ(f["status"], "failed");
+  EXPECT_EQ(f["failure"]["stage"], "regrasp");
+  EXPECT_FALSE(f["failure"]["rejected"].empty());
+}
+
+TEST(PlanCli, InconsistentRelationsAndTruncatedPlansAreReported) {
+  // A task whose relations cannot hold together: exit 1 at the relations stage.
+  const std::string dir = test::tempDir();
+  Task task = taskFile("figure1.task.json");
+  Relation contra = task.steps[0].relations[2];  // parallel, same sense
+  contra.sense = Sense::Opposite;
+  task.steps[0].relations.push_back(contra);
+  saveTask(task, dir + "/bad.task.json");
+  const test::CliResult r =
+      test::runCli("plan --scene " + test::modelPath("scenes/figure1.scene.json") + " --task " +
+                   dir + "/bad.task.json");
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.out.find("\"relations\""), std::string::npos) << r.out;
+  // A truncated plan file names the file.
+  const std::string text = planToJson(planTask(figure1(), taskFile("figure1.task.json")));
+  try {
+    parsePlan(text.substr(0, text.size() / 2), "cut.plan.json");
+    ADD_FAILURE() << "a truncated plan was read";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), "cut.plan.json");
+    EXPECT_NE(std::string(e.what()).find("cut.plan.json"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace handey
