@@ -1477,6 +1477,13 @@ def make_readme(meshes, bodies, rel, report):
     w("| `tasks/regrasp_two_steps.task.json` | block_1, then block_3 | two steps, no regrasp: each put on the tray as it lies, 10 cm apart |")
     w("| `tasks/regrasp_block_3.task.json` | 40 x 100 x 45 | none exists: too wide across y for the gripper, and too tall on those faces for the area |")
     w("")
+    w("## The planning benchmark (`bench/`)")
+    w("")
+    w("`bench/suite.json` lists 20 tasks for `handey-cli bench plan`, drawn from a fixed seed and")
+    w("checked for overlaps: `figure1_00` to `figure1_11` (the Figure-1 task with A and the clutter")
+    w("elsewhere in the V-area, A turned anywhere), `regrasp_00` to `regrasp_05` (block_1 or block_2")
+    w("turned, with a clutter box; one or two regrasps), `two_steps_00` and `_01`.")
+    w("")
     return "\n".join(lines)
 
 

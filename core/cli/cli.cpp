@@ -1,6 +1,7 @@
 #include "core/cli/cli.hpp"
 
 #include <cmath>
+#include <filesystem>
 #include <iomanip>
 #include <sstream>
 
@@ -25,6 +26,16 @@ const Body& requirePart(const Scene& scene, const std::string& scene_path,
     throw InputError(scene_path, "--part", "body '" + name + "' is not a part (role part)");
   }
   return *body;
+}
+
+std::string planTaskPath(const Plan& plan, const std::string& plan_path) {
+  namespace fs = std::filesystem;
+  if (plan.task.empty()) throw InputError(plan_path, "task", "the plan names no task file");
+  if (fs::exists(plan.task)) return plan.task;
+  const fs::path beside = fs::path(plan_path).parent_path() / plan.task;
+  if (fs::path(plan.task).is_relative() && fs::exists(beside)) return beside.string();
+  throw InputError(plan_path, "task",
+                   "task file '" + plan.task + "' not found (as written, nor beside the plan)");
 }
 
 void requirePlanMatchesScene(const Plan& plan, const Scene& scene, const std::string& plan_path,

@@ -76,6 +76,9 @@ const Body& requirePart(const Scene& scene, const std::string& scene_path, const
 std::optional<HeldPart> heldPart(const Args& args, const Scene& scene, const ArmModel& arm,
                                  const Eigen::VectorXd& q);
 
+/// The plan's task file: as written, else relative to the plan file's folder; InputError
+/// naming the plan and "task" when neither exists.
+std::string planTaskPath(const Plan& plan, const std::string& plan_path);
 /// Throws InputError (exit 2) when the plan names a part that is not a part of the scene (a
 /// plan made for another scene). A plan for this scene made before it changed is stale, which
 /// validate and execute report instead (exit 1).

@@ -117,9 +117,8 @@ Outcome runBenchLocate(const Args& args, std::ostream& err) {
       std::filesystem::path(base.base_dir).parent_path() / "parts";
   const std::vector<BenchPart> parts = loadBundledParts(parts_dir.string());
 
-  const LocateBenchReport r = runLocateBench(base, parts, options, [&err](const std::string& line) {
-    err << line << "\n";
-  });
+  const LocateBenchReport r = runLocateBench(
+      base, parts, options, [&err](const std::string& line) { err << line << "\n"; });
   printTable(r, err);
 
   Json ppf = summaryJson(r.ppf);
@@ -190,8 +189,9 @@ Outcome runBenchLocate(const Args& args, std::ostream& err) {
 
   Json result = {{"scenes", static_cast<int>(r.scenes.size())},
                  {"seed", options.generator.seed},
-                 {"success", {{"max_translation_mm", 1000.0 * options.max_translation_error},
-                              {"max_rotation_deg", kRadToDeg * options.max_rotation_error}}},
+                 {"success",
+                  {{"max_translation_mm", 1000.0 * options.max_translation_error},
+                   {"max_rotation_deg", kRadToDeg * options.max_rotation_error}}},
                  {"generation_s", r.generation_s},
                  {"ours", summaryJson(r.ours)},
                  {"ppf", ppf},

@@ -46,7 +46,8 @@ Outcome runCalibrateRange(const Args& args, std::ostream& err) {
   }
   const RangeCalibration c = calibrateRange(maps, planes);
   err << "handey-cli calibrate-range: rms " << c.rms_before * 1000 << " mm before, "
-      << c.rms_after * 1000 << " mm after, from " << c.samples << " pixels (" << c.outliers << " outliers left out)\n";
+      << c.rms_after * 1000 << " mm after, from " << c.samples << " pixels (" << c.outliers
+      << " outliers left out)\n";
   return {Json{{"nonlinearity", c.nonlinearity},
                {"nonlinearity_sigma", c.nonlinearity_sigma},
                {"scale_error", c.scale_error},
@@ -71,7 +72,8 @@ Outcome runCalibrateSensor(const Args& args, std::ostream& err) {
   for (const JsonCursor& s : root.require("samples").elements()) {
     s.expectKeys({"q", "camera"});
     const std::vector<double> q = s.require("q").numbers(static_cast<size_t>(arm->dof()));
-    in_world.push_back(arm->toolPose(Eigen::Map<const Eigen::VectorXd>(q.data(), arm->dof())) * target);
+    in_world.push_back(arm->toolPose(Eigen::Map<const Eigen::VectorXd>(q.data(), arm->dof())) *
+                       target);
     in_camera.push_back(s.require("camera").vec3());
   }
   const SensorCalibration c = calibrateSensor(in_camera, in_world);

@@ -24,10 +24,12 @@ Outcome runCollide(const Args& args, std::ostream& err) {
   for (const auto& w : world.arm().warnings()) err << "warning: " << w << "\n";
   for (const auto& w : world.warnings()) err << "warning: " << w << "\n";
   const ArmModel& arm = world.arm();
-  const Eigen::VectorXd q = args.has("q") ? args.vector("q", arm.dof()) : sceneConfiguration(scene, arm);
-  const double opening = args.has("gripper")
-                             ? world.gripper().validatedOpening(args.number("gripper", 0.0), "--gripper")
-                             : world.gripper().clampOpening(scene.state.gripper_opening);
+  const Eigen::VectorXd q =
+      args.has("q") ? args.vector("q", arm.dof()) : sceneConfiguration(scene, arm);
+  const double opening =
+      args.has("gripper")
+          ? world.gripper().validatedOpening(args.number("gripper", 0.0), "--gripper")
+          : world.gripper().clampOpening(scene.state.gripper_opening);
   const std::optional<HeldPart> held = heldPart(args, scene, arm, q);
   CollisionQuery query;
   query.all_pairs = true;
@@ -38,14 +40,15 @@ Outcome runCollide(const Args& args, std::ostream& err) {
   err << "handey-cli collide: " << (report.collision ? "collision" : "free");
   if (report.collision) err << " (" << report.pairs.size() << " pair(s))";
   err << "\n";
-  return {Json{{"collision", report.collision},
-               {"pairs", std::move(pairs)},
-               {"clearance", std::isfinite(report.clearance) ? Json(report.clearance) : Json(nullptr)},
-               {"closest_pair", pairJson(report.closest_pair)},
-               {"q", toJson(q)},
-               {"opening", opening},
-               {"held", held ? Json(held->name) : Json(nullptr)}},
-          0};
+  return {
+      Json{{"collision", report.collision},
+           {"pairs", std::move(pairs)},
+           {"clearance", std::isfinite(report.clearance) ? Json(report.clearance) : Json(nullptr)},
+           {"closest_pair", pairJson(report.closest_pair)},
+           {"q", toJson(q)},
+           {"opening", opening},
+           {"held", held ? Json(held->name) : Json(nullptr)}},
+      0};
 }
 
 }  // namespace handey::cli

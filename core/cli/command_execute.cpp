@@ -6,6 +6,8 @@
 #include "core/exec/execute.hpp"
 #include "core/exec/simulated_robot.hpp"
 #include "core/task/plan.hpp"
+#include "core/task/plan_validator.hpp"
+#include "core/task/task.hpp"
 #include "core/world/scene_file.hpp"
 
 namespace handey::cli {
@@ -25,6 +27,13 @@ Outcome runExecute(const Args& args, std::ostream& err) {
   };
   if (!args.flag("approve")) {
     return refused("not approved: review the plan (handey-cli validate) and pass --approve");
+  }
+  // Only a plan that passes validation in this world runs (a stale one is refused below).
+  if (plan.scene_fingerprint == sceneFingerprint(scene)) {
+    const ValidationReport checked =
+        validatePlan(scene, loadTask(planTaskPath(plan, plan_path)), plan);
+    if (!checked.ok)
+      return refused("the plan does not pass validation: " + checked.problems.front());
   }
   Scene world = scene;
   SimulatedRobot robot(scene);

@@ -10,8 +10,8 @@ Outcome runFk(const Args& args, std::ostream& err) {
   const Scene scene = loadScene(args.require("scene"));
   const ArmModelPtr arm = loadSceneArm(scene, /*load_meshes=*/false);
   for (const auto& w : arm->warnings()) err << "warning: " << w << "\n";
-  const Eigen::VectorXd q = args.has("q") ? args.vector("q", arm->dof())
-                                          : sceneConfiguration(scene, *arm);
+  const Eigen::VectorXd q =
+      args.has("q") ? args.vector("q", arm->dof()) : sceneConfiguration(scene, *arm);
   Json links = Json::object();
   const std::vector<Pose> poses = arm->linkPoses(q);
   for (size_t i = 0; i < poses.size(); ++i) links[arm->links()[i].name] = poseToJson(poses[i]);

@@ -142,13 +142,11 @@ Outcome runGrasps(const Args& args, std::ostream& err) {
         const ApproachReport a = planApproach(rq);
         Json path = Json::array();
         for (const Pose& p : a.path) path.push_back(poseToJson(p));
-        j["approach_path"] = {{"ok", a.ok},
-                              {"reason", a.reason},
-                              {"path", path},
-                              {"min_clearance", a.ok ? a.min_clearance : 0.0},
-                              {"escapes", a.escapes},
-                              {"trapped", a.trapped},
-                              {"time_ms", a.time_ms}};
+        j["approach_path"] = {
+            {"ok", a.ok},           {"reason", a.reason},
+            {"path", path},         {"min_clearance", a.ok ? a.min_clearance : 0.0},
+            {"escapes", a.escapes}, {"trapped", a.trapped},
+            {"time_ms", a.time_ms}};
       }
     }
     grasps.push_back(std::move(j));

@@ -77,7 +77,8 @@ Outcome runLocate(const Args& args, std::ostream& err) {
   }
   options.seed = static_cast<uint64_t>(seed);
   if (args.flag("resting") && args.flag("no-region")) {
-    throw InputError("", "--resting", "needs the V-area (its floor is the table): drop --no-region");
+    throw InputError("", "--resting",
+                     "needs the V-area (its floor is the table): drop --no-region");
   }
   if (!args.flag("no-region")) {
     const AxisBox& v = scene.v_area;
@@ -90,8 +91,9 @@ Outcome runLocate(const Args& args, std::ostream& err) {
     options.resting_on_support = args.flag("resting");
     if (!anyInView(regionPoints(options.region), map.camera())) {
       throw InputError(source, "v_area",
-                       "part '" + part + "' is out of view: the scene's V-area does not project "
-                       "into the depth map's image");
+                       "part '" + part +
+                           "' is out of view: the scene's V-area does not project "
+                           "into the depth map's image");
     }
   }
 
@@ -129,8 +131,8 @@ Outcome runLocate(const Args& args, std::ostream& err) {
   out["best_score_seen"] = report.best_score_seen;
   out["symmetries"] = static_cast<int>(localizer.symmetries().size());
   out["segments"] = static_cast<int>(report.segments.size());
-  out["hypotheses"] = Json{{"generated", report.hypotheses_generated},
-                           {"verified", report.hypotheses_verified}};
+  out["hypotheses"] =
+      Json{{"generated", report.hypotheses_generated}, {"verified", report.hypotheses_verified}};
   out["timing_ms"] = Json{{"edges", report.time_edges_ms},
                           {"match", report.time_match_ms},
                           {"verify", report.time_verify_ms},

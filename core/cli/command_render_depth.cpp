@@ -39,8 +39,8 @@ Outcome runRenderDepth(const Args& args, std::ostream& err) {
                {"height", map.height()},
                {"valid_pixels", map.validCount()},
                {"seed", options.seed},
-               {"noise_sigma", options.noise_sigma < 0 ? scene.range_finder.noise_sigma
-                                                       : options.noise_sigma},
+               {"noise_sigma",
+                options.noise_sigma < 0 ? scene.range_finder.noise_sigma : options.noise_sigma},
                {"clutter", options.include_clutter},
                {"time_ms", ms}},
           0};

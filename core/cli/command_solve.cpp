@@ -12,8 +12,8 @@ Json solveReportJson(const SolveReport& report, const TaskStep& step) {
   Json free_dof = Json::array();
   for (const FreeDof& d : report.free_dof) {
     Json j = {{"kind", d.kind == FreeDof::Kind::Translation ? "translation" : "rotation"},
-                        {"axis", toJson(d.axis)},
-                        {"chosen", d.chosen}};
+              {"axis", toJson(d.axis)},
+              {"chosen", d.chosen}};
     if (d.kind == FreeDof::Kind::Rotation) j["point"] = toJson(d.point);
     free_dof.push_back(std::move(j));
   }
@@ -23,8 +23,8 @@ Json solveReportJson(const SolveReport& report, const TaskStep& step) {
     residuals.push_back({{"relation", i},
                          {"angle", report.residuals[i].angle},
                          {"distance", report.residuals[i].distance}});
-    relations.push_back(describe(step.relations[i], step.place, step.on, report.face_a[i],
-                                 report.face_b[i]));
+    relations.push_back(
+        describe(step.relations[i], step.place, step.on, report.face_a[i], report.face_b[i]));
   }
   Json conflicts = Json::array();
   for (int i : report.conflicts) {
@@ -33,17 +33,17 @@ Json solveReportJson(const SolveReport& report, const TaskStep& step) {
   Json alternatives = Json::array();
   for (const Pose& p : report.alternatives) alternatives.push_back(poseToJson(p));
   Json j = {{"status", toString(report.status)},
-                      {"place", step.place},
-                      {"on", step.on},
-                      {"relations", std::move(relations)},
-                      {"pose_rel", poseToJson(report.pose_rel)},
-                      {"pose_world", poseToJson(report.pose_world)},
-                      {"free_dof", std::move(free_dof)},
-                      {"residuals", std::move(residuals)},
-                      {"conflicts", std::move(conflicts)},
-                      {"alternatives", std::move(alternatives)},
-                      {"warnings", report.warnings},
-                      {"time_ms", report.time_ms}};
+            {"place", step.place},
+            {"on", step.on},
+            {"relations", std::move(relations)},
+            {"pose_rel", poseToJson(report.pose_rel)},
+            {"pose_world", poseToJson(report.pose_world)},
+            {"free_dof", std::move(free_dof)},
+            {"residuals", std::move(residuals)},
+            {"conflicts", std::move(conflicts)},
+            {"alternatives", std::move(alternatives)},
+            {"warnings", report.warnings},
+            {"time_ms", report.time_ms}};
   if (!report.conflict_reason.empty()) j["conflict_reason"] = report.conflict_reason;
   return j;
 }

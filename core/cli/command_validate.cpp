@@ -2,8 +2,6 @@
 // the planner (collisions, joint limits, continuity, gripper states, final poses). Exit 0 when
 // it passes, 1 with the problems, 2 for a plan file that cannot be read.
 
-#include <filesystem>
-
 #include "core/cli/cli_internal.hpp"
 #include "core/common/error.hpp"
 #include "core/task/plan.hpp"
@@ -12,28 +10,13 @@
 #include "core/world/scene_file.hpp"
 
 namespace handey::cli {
-namespace {
-
-namespace fs = std::filesystem;
-
-/// The plan's task file: as written, else relative to the plan file's folder.
-std::string taskPath(const Plan& plan, const std::string& plan_path) {
-  if (plan.task.empty()) throw InputError(plan_path, "task", "the plan names no task file");
-  if (fs::exists(plan.task)) return plan.task;
-  const fs::path beside = fs::path(plan_path).parent_path() / plan.task;
-  if (fs::path(plan.task).is_relative() && fs::exists(beside)) return beside.string();
-  throw InputError(plan_path, "task",
-                   "task file '" + plan.task + "' not found (as written, nor beside the plan)");
-}
-
-}  // namespace
 
 Outcome runValidate(const Args& args, std::ostream& err) {
   const Scene scene = loadScene(args.require("scene"));
   const std::string& plan_path = args.require("plan");
   const Plan plan = loadPlan(plan_path);
   requirePlanMatchesScene(plan, scene, plan_path, args.require("scene"));
-  const std::string task_path = taskPath(plan, plan_path);
+  const std::string task_path = planTaskPath(plan, plan_path);
   const Task task = loadTask(task_path);
   const ValidationReport report = validatePlan(scene, task, plan);
   if (report.ok) {

@@ -571,7 +571,10 @@ Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& op
     const SolveReport solved = solveStep(world, task, k);
     timing["relations"] += msSince(t0);
     if (solved.status == SolveReport::Status::Inconsistent) {
-      return failAt("relations", "step " + std::to_string(k) + ": " + solved.conflict_reason);
+      // The operator's statement cannot hold: bad input, not a planning failure.
+      throw InputError(task.source, "steps[" + std::to_string(k) + "].relations",
+                       "the relations of step " + std::to_string(k) +
+                           " are inconsistent: " + solved.conflict_reason);
     }
     planned.final_pose = solved.pose_world;
     // The goal itself must be free: A there may touch its neighbours, not overlap them.

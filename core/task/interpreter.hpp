@@ -42,7 +42,8 @@ struct InterpreterOptions {
 /// Plans every step of the task in order, each from the world the previous one leaves. A
 /// plan that cannot be made is a Plan with status Failed, the stage, the reason and every
 /// rejected candidate. `scene_path` and `task_path` are recorded in the plan. Throws
-/// InputError for bad input: a task naming a missing part, an empty task.
+/// InputError for bad input: a task naming a missing part, an empty task, a step whose
+/// relations are inconsistent (field "steps[K].relations").
 Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& options = {},
               const std::string& scene_path = "", const std::string& task_path = "");
 

@@ -8,7 +8,10 @@
 #include <nlohmann/json.hpp>
 
 #include "core/common/error.hpp"
+#include "core/exec/execute.hpp"
+#include "core/exec/simulated_robot.hpp"
 #include "core/task/plan.hpp"
+#include "core/task/plan_validator.hpp"
 #include "core/task/solve_step.hpp"
 #include "core/world/scene_file.hpp"
 #include "tests/support/test_support.hpp"
@@ -225,6 +228,28 @@ TEST(Interpreter, CancellingStopsAtTheNextStage) {
   EXPECT_EQ(plan.failed_stage, "cancelled");
 }
 
+TEST(Interpreter, TheFigure1PlanExecutesInSimulationAndAEndsInItsPlace) {
+  const Scene scene = figure1();
+  const Task task = taskFile("figure1.task.json");
+  const Plan plan = planTask(scene, task);
+  ASSERT_EQ(plan.status, Plan::Status::Ok);
+  EXPECT_TRUE(validatePlan(scene, task, plan).ok);
+  Scene world = scene;
+  SimulatedRobot robot(scene);
+  const ExecutionReport report = execute(plan, approve(plan), world, robot);
+  ASSERT_EQ(report.status, ExecutionReport::Status::Completed) << report.reason;
+  EXPECT_EQ(report.ops_executed, static_cast<int>(plan.ops.size()));
+  EXPECT_FALSE(world.held().has_value());
+  // A is where the relations put it, up to how well it was located (the robot grips the real
+  // part, the plan was made for the located one).
+  const Pose goal = solveStep(scene, task, 0).pose_world;
+  const Pose& a = robot.world().body("A").pose;  // the simulated truth
+  EXPECT_LT((a.translation() - goal.translation()).norm(), 0.001);
+  EXPECT_LT(rotationDistance(a, goal), 0.5 * M_PI / 180.0);
+  // Executing it again is refused: the world has changed.
+  EXPECT_EQ(execute(plan, approve(plan), world, robot).status, ExecutionReport::Status::Refused);
+}
+
 TEST(Interpreter, ATaskNamingAMissingPartIsBadInput) {
   Task task = taskFile("figure1.task.json");
   task.steps[0].place = "Z";
@@ -269,8 +294,31 @@ TEST(PlanCli, InconsistentRelationsAndTruncatedPlansAreReported) {
   const test::CliResult r =
       test::runCli("plan --scene " + test::modelPath("scenes/figure1.scene.json") + " --task " +
                    dir + "/bad.task.json");
-  EXPECT_EQ(r.exit_code, 1) << r.err;
-  EXPECT_NE(r.out.find("\"relations\""), std::string::npos) << r.out;
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("bad.task.json"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("steps[0].relations"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("inconsistent"), std::string::npos) << r.err;
+  // A task naming a part the scene does not have.
+  Task missing = taskFile("figure1.task.json");
+  missing.steps[0].place = "Z";
+  saveTask(missing, dir + "/missing.task.json");
+  const test::CliResult m =
+      test::runCli("plan --scene " + test::modelPath("scenes/figure1.scene.json") + " --task " +
+                   dir + "/missing.task.json");
+  EXPECT_EQ(m.exit_code, 2) << m.err;
+  EXPECT_NE(m.err.find("steps[0].place"), std::string::npos) << m.err;
+  // A plan validated or executed in a scene it was not made for.
+  const std::string plan_file = dir + "/figure1.plan.json";
+  savePlan(planTask(figure1(), taskFile("figure1.task.json"), {}, "",
+                    test::modelPath("tasks/figure1.task.json")),
+           plan_file);
+  for (const char* command : {"validate", "execute --approve"}) {
+    const test::CliResult other =
+        test::runCli(std::string(command) + " --scene " +
+                     test::modelPath("scenes/regrasp.scene.json") + " --plan " + plan_file);
+    EXPECT_EQ(other.exit_code, 2) << command << ": " << other.err;
+    EXPECT_NE(other.err.find("made for another scene"), std::string::npos) << other.err;
+  }
   // A truncated plan file names the file.
   const std::string text = planToJson(planTask(figure1(), taskFile("figure1.task.json")));
   try {
@@ -280,6 +328,40 @@ TEST(PlanCli, InconsistentRelationsAndTruncatedPlansAreReported) {
     EXPECT_EQ(e.file(), "cut.plan.json");
     EXPECT_NE(std::string(e.what()).find("cut.plan.json"), std::string::npos) << e.what();
   }
+}
+
+TEST(PlanCli, BenchPlanRunsASuiteAndReportsEveryTask) {
+  // Two tasks of the bundled suite: a Figure-1 layout and one that needs two regrasps.
+  const std::string dir = test::tempDir();
+  const std::string bench = test::modelPath("bench");
+  std::ofstream(dir + "/suite.json")
+      << "{\"format\": \"handey-bench-suite/1\", \"tasks\": ["
+      << "{\"name\": \"f\", \"scene\": \"" << bench << "/figure1_03.scene.json\", \"task\": \""
+      << test::modelPath("tasks/figure1.task.json") << "\", \"regrasps\": 0},"
+      << "{\"name\": \"r\", \"scene\": \"" << bench << "/regrasp_01.scene.json\", \"task\": \""
+      << test::modelPath("tasks/regrasp_block_2.task.json") << "\", \"regrasps\": 2}]}";
+  const test::CliResult r = test::runCli("bench plan --suite " + dir + "/suite.json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["tasks"], 2);
+  EXPECT_EQ(j["planned"], 2);
+  EXPECT_EQ(j["valid"], 2);
+  EXPECT_EQ(j["regrasps_as_expected"], 2);
+  EXPECT_EQ(j["results"][1]["regrasps"], 2);
+  EXPECT_TRUE(j["median_stage_ms"].contains("locate"));
+  // The bundled suite lists at least 20 tasks, five or more with regrasps, all present.
+  std::ifstream in(bench + "/suite.json");
+  const nlohmann::json suite = nlohmann::json::parse(in);
+  int regrasp_tasks = 0;
+  for (const auto& t : suite["tasks"]) {
+    regrasp_tasks += t["regrasps"].get<int>() > 0 ? 1 : 0;
+    EXPECT_TRUE(std::ifstream(bench + "/" + t["scene"].get<std::string>()).good()) << t.dump();
+    EXPECT_TRUE(std::ifstream(bench + "/" + t["task"].get<std::string>()).good()) << t.dump();
+  }
+  EXPECT_GE(suite["tasks"].size(), 20u);
+  EXPECT_GE(regrasp_tasks, 5);
+  const test::CliResult missing = test::runCli("bench plan --suite " + dir + "/none.json");
+  EXPECT_EQ(missing.exit_code, 2);
 }
 
 }  // namespace
