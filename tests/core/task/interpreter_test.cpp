@@ -55,7 +55,9 @@ void expectWellFormed(const Plan& plan) {
       case PlanOp::Kind::Move:
         ASSERT_GE(op.path.size(), 2u) << "op " << k;
         ASSERT_EQ(op.times.size(), op.path.size()) << "op " << k;
-        if (q) EXPECT_LT((op.path.front() - *q).cwiseAbs().maxCoeff(), 1e-9) << "op " << k;
+        if (q) {
+          EXPECT_LT((op.path.front() - *q).cwiseAbs().maxCoeff(), 1e-9) << "op " << k;
+        }
         q = op.path.back();
         EXPECT_EQ(op.part, held) << "op " << k;
         break;
