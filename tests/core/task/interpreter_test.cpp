@@ -366,5 +366,38 @@ TEST(PlanCli, BenchPlanRunsASuiteAndReportsEveryTask) {
   EXPECT_EQ(missing.exit_code, 2);
 }
 
+TEST(PlanCli, PlanUsesAGivenDepthMap) {
+  const std::string dir = test::tempDir();
+  const std::string scene = test::modelPath("scenes/figure1.scene.json");
+  ASSERT_EQ(test::runCli("render-depth --scene " + scene + " --out " + dir + "/d.png --camera " +
+                         dir + "/d.json --seed 3")
+                .exit_code,
+            0);
+  const test::CliResult r = test::runCli("plan --scene " + scene + " --task " +
+                                         test::modelPath("tasks/figure1.task.json") + " --depth " +
+                                         dir + "/d.png --camera " + dir + "/d.json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["status"], "ok");
+  // A map without A in it: not found, at the locate stage.
+  Scene empty = loadScene(scene);
+  empty.removeBody("A");
+  saveScene(empty, dir + "/no_a.scene.json");
+  ASSERT_EQ(test::runCli("render-depth --scene " + dir + "/no_a.scene.json --out " + dir +
+                         "/e.png --camera " + dir + "/e.json")
+                .exit_code,
+            0);
+  const test::CliResult none = test::runCli(
+      "plan --scene " + scene + " --task " + test::modelPath("tasks/figure1.task.json") +
+      " --depth " + dir + "/e.png --camera " + dir + "/e.json");
+  EXPECT_EQ(none.exit_code, 1) << none.err;
+  EXPECT_EQ(nlohmann::json::parse(none.out)["failure"]["stage"], "locate");
+  // Half of the pair is a usage error.
+  EXPECT_EQ(test::runCli("plan --scene " + scene + " --task " +
+                         test::modelPath("tasks/figure1.task.json") + " --depth " + dir + "/d.png")
+                .exit_code,
+            2);
+}
+
 }  // namespace
 }  // namespace handey
