@@ -62,10 +62,11 @@ void checkPlannerName(const std::string& planner, const std::string& field) {
 }
 
 MotionResult runPlanner(const CollisionWorld& world, const MotionRequest& request,
-                        const std::string& planner) {
+                        const std::string& planner, double range) {
   if (planner == "handey") return planThreePlusThree(world, request);
   OmplOptions ompl;
   ompl.planner = omplName(planner);
+  ompl.range = range;
   return planOmpl(world, request, ompl);
 }
 
@@ -113,6 +114,8 @@ PlannedMotion planMotion(const CollisionWorld& world, const MotionRequest& reque
   checkJoints(arm, request.goal, "goal");
   checkPlannerName(options.planner, "planner");
   if (!options.fallback.empty()) checkPlannerName(options.fallback, "fallback");
+  HANDEY_THROW_UNLESS(std::isfinite(options.fallback_range) && options.fallback_range >= 0.0, "",
+                      "fallback_range", "must be 0 (OMPL's default) or a positive range");
   HANDEY_THROW_UNLESS(std::isfinite(request.time_limit_s) && request.time_limit_s > 0.0, "",
                       "time_limit", "must be a positive number of seconds");
   HANDEY_THROW_UNLESS(std::isfinite(request.resolution) && request.resolution > 0.0, "",
@@ -143,11 +146,13 @@ PlannedMotion planMotion(const CollisionWorld& world, const MotionRequest& reque
       options.fallback != options.planner) {
     order.push_back(options.fallback);
   }
-  for (const std::string& planner : order) {
+  for (size_t i = 0; i < order.size(); ++i) {
+    const std::string& planner = order[i];
     MotionRequest attempt = request;
     attempt.time_limit_s = request.time_limit_s - secondsSince(t0);
     if (attempt.time_limit_s <= 0.0) break;
-    MotionResult r = runPlanner(world, attempt, planner);
+    // The chosen planner as it is; the fallback with its own range.
+    MotionResult r = runPlanner(world, attempt, planner, i > 0 ? options.fallback_range : 0.0);
     if (r.planner.empty()) r.planner = planner;
     if (r.solved()) {
       // Every path is re-checked here, whoever produced it: the planners' own checks are
