@@ -89,9 +89,10 @@ Eigen::VectorXd accelerationLimits(const ArmModel& arm, const MotionOptions& opt
 }
 
 int firstCollidingSegment(const CollisionWorld& world, const std::vector<Eigen::VectorXd>& path,
-                          const MotionRequest& request, SegmentReport* report) {
+                          const MotionRequest& request, SegmentReport* report,
+                          double resolution) {
   SegmentQuery query;
-  query.resolution = request.resolution;
+  query.resolution = resolution > 0.0 ? resolution : request.resolution;
   query.ignore_bodies = request.ignore_bodies;
   for (size_t k = 0; k + 1 < path.size(); ++k) {
     // Both ends of the first segment, then the far end of each: every configuration once.
@@ -116,6 +117,8 @@ PlannedMotion planMotion(const CollisionWorld& world, const MotionRequest& reque
   if (!options.fallback.empty()) checkPlannerName(options.fallback, "fallback");
   HANDEY_THROW_UNLESS(std::isfinite(options.fallback_range) && options.fallback_range >= 0.0, "",
                       "fallback_range", "must be 0 (OMPL's default) or a positive range");
+  HANDEY_THROW_UNLESS(std::isfinite(options.final_resolution) && options.final_resolution >= 0.0,
+                      "", "final_resolution", "must be 0 (the request's) or a positive distance");
   HANDEY_THROW_UNLESS(std::isfinite(request.time_limit_s) && request.time_limit_s > 0.0, "",
                       "time_limit", "must be a positive number of seconds");
   HANDEY_THROW_UNLESS(std::isfinite(request.resolution) && request.resolution > 0.0, "",
@@ -160,7 +163,11 @@ PlannedMotion planMotion(const CollisionWorld& world, const MotionRequest& reque
       SegmentReport bad;
       const bool ends_match = !r.path.empty() && r.path.front().isApprox(request.start, 1e-9) &&
                               r.path.back().isApprox(request.goal, 1e-9);
-      const int k = ends_match ? firstCollidingSegment(world, r.path, request, &bad) : -2;
+      const double resolution = options.final_resolution > 0.0
+                                    ? std::min(options.final_resolution, request.resolution)
+                                    : request.resolution;
+      const int k =
+          ends_match ? firstCollidingSegment(world, r.path, request, &bad, resolution) : -2;
       if (k != -1) {
         r.status = MotionStatus::NoPath;
         r.reason = k == -2 ? "the planner's path does not join the start to the goal"

@@ -27,6 +27,12 @@ struct MotionOptions {
   /// The fallback's range (OmplOptions::range, radians in joint space); 0: OMPL's default (a
   /// fifth of the joint space's extent, 3.1 rad for a UR5, which makes SBL fail in a cage).
   double fallback_range = 0.25;
+  /// The final re-check of every returned path samples at this Cartesian resolution (metres)
+  /// when it is finer than the request's: a planner's own checks at the request's 5 mm can
+  /// miss a graze of a thin object that a 2 mm check finds (the MotionBenchMaker runner's
+  /// re-check). A path failing it is not returned (the fallback, if any, runs). 0: the
+  /// request's resolution.
+  double final_resolution = 0.002;
   /// URDFs give no acceleration limits: each joint's is this many times its velocity limit
   /// (rad/s^2 per rad/s).
   double acceleration_per_velocity = 2.0;
@@ -56,8 +62,9 @@ Eigen::VectorXd velocityLimits(const ArmModel& arm);
 Eigen::VectorXd accelerationLimits(const ArmModel& arm, const MotionOptions& options = {});
 
 /// The first segment of the path that collides when checked with the full model at
-/// `resolution` (world.checkSegment), or -1 when every segment is free.
+/// `resolution` (world.checkSegment; 0: request.resolution), or -1 when every segment is free.
 int firstCollidingSegment(const CollisionWorld& world, const std::vector<Eigen::VectorXd>& path,
-                          const MotionRequest& request, SegmentReport* report = nullptr);
+                          const MotionRequest& request, SegmentReport* report = nullptr,
+                          double resolution = 0.0);
 
 }  // namespace handey

@@ -105,6 +105,20 @@ TEST_F(MotionPlannerTest, AnObstacleOnTheStraightLineIsAvoided) {
   }
 }
 
+TEST_F(MotionPlannerTest, TheFinalCheckSamplesAtTheResolutionAsked) {
+  blockTheStraightSegment();
+  const CollisionWorld w = world();
+  const MotionRequest r = request(overTableA(), overTableB());
+  const std::vector<Eigen::VectorXd> straight{overTableA(), overTableB()};
+  // At the request's 5 mm the block is found; with one step (both ends, free) it is missed.
+  EXPECT_EQ(firstCollidingSegment(w, straight, r), 0);
+  EXPECT_EQ(firstCollidingSegment(w, straight, r, nullptr, 100.0), -1);
+  SegmentReport bad;
+  EXPECT_EQ(firstCollidingSegment(w, straight, r, &bad, 0.002), 0);
+  EXPECT_TRUE(bad.collision);
+  EXPECT_GE(bad.steps, static_cast<int>(std::ceil(bad.displacement_bound / 0.002)));
+}
+
 TEST_F(MotionPlannerTest, StartOrGoalInCollisionIsNamedWithThePair) {
   // The arm folded into the table.
   const Eigen::VectorXd folded = joints({0.0, -0.7853981633974483, -1.5707963267948966, 0, 0, 0});
@@ -180,6 +194,9 @@ TEST_F(MotionPlannerTest, BadInputNamesTheField) {
   MotionOptions unknown;
   unknown.planner = "ompl:NoSuchPlanner";
   test::expectError(plan(request(home(), away()), unknown), "", "planner", "ompl:RRTConnect");
+  MotionOptions bad_final;
+  bad_final.final_resolution = std::numeric_limits<double>::quiet_NaN();
+  test::expectError(plan(request(home(), away()), bad_final), "", "final_resolution", "positive");
   MotionRequest no_time = request(home(), away());
   no_time.time_limit_s = 0.0;
   test::expectError(plan(no_time), "", "time_limit", "positive");
