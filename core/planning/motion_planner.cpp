@@ -15,6 +15,9 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+// Runs of the fallback after the first whose path failed the final check.
+constexpr int kFallbackRetries = 3;
+
 double secondsSince(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
@@ -150,10 +153,12 @@ PlannedMotion planMotion(const CollisionWorld& world, const MotionRequest& reque
     order.push_back(options.fallback);
   }
   for (size_t i = 0; i < order.size(); ++i) {
-    const std::string& planner = order[i];
+    const std::string planner = order[i];  // a copy: a retry appends to `order`
     MotionRequest attempt = request;
     attempt.time_limit_s = request.time_limit_s - secondsSince(t0);
     if (attempt.time_limit_s <= 0.0) break;
+    // A retry of the fallback samples anew.
+    if (i > 1) attempt.seed = request.seed + static_cast<std::uint64_t>(i - 1);
     // The chosen planner as it is; the fallback with its own range.
     MotionResult r = runPlanner(world, attempt, planner, i > 0 ? options.fallback_range : 0.0);
     if (r.planner.empty()) r.planner = planner;
@@ -175,6 +180,11 @@ PlannedMotion planMotion(const CollisionWorld& world, const MotionRequest& reque
                                  std::to_string(k) + " (" + bad.report.pairs.front().first +
                                  " / " + bad.report.pairs.front().second + ")";
         r.path.clear();
+        // The final check is finer than the planners' own: the fallback, a sampling planner,
+        // tries again with another seed in the time left.
+        if (i > 0 && k >= 0 && i < 1 + static_cast<size_t>(kFallbackRetries)) {
+          order.push_back(planner);
+        }
       }
     }
     out.attempts.push_back(r);

@@ -30,8 +30,9 @@ struct MotionOptions {
   /// The final re-check of every returned path samples at this Cartesian resolution (metres)
   /// when it is finer than the request's: a planner's own checks at the request's 5 mm can
   /// miss a graze of a thin object that a 2 mm check finds (the MotionBenchMaker runner's
-  /// re-check). A path failing it is not returned (the fallback, if any, runs). 0: the
-  /// request's resolution.
+  /// re-check). A path failing it is not returned: the fallback runs, and a fallback path
+  /// failing it makes the fallback run again on another seed (request.seed + 1, + 2, + 3) in
+  /// the time left. 0: the request's resolution.
   double final_resolution = 0.002;
   /// URDFs give no acceleration limits: each joint's is this many times its velocity limit
   /// (rad/s^2 per rad/s).

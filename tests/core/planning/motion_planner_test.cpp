@@ -119,6 +119,33 @@ TEST_F(MotionPlannerTest, TheFinalCheckSamplesAtTheResolutionAsked) {
   EXPECT_GE(bad.steps, static_cast<int>(std::ceil(bad.displacement_bound / 0.002)));
 }
 
+TEST_F(MotionPlannerTest, AFallbackPathFailingTheFinalCheckIsPlannedAgainOnAnotherSeed) {
+  // Planners whose own checks are one step long (only the ends of a motion, both free) join
+  // the two ends through the block; the final check at 5 mm finds it every time.
+  blockTheStraightSegment();
+  const CollisionWorld w = world();
+  MotionRequest r = request(overTableA(), overTableB());
+  r.resolution = 100.0;
+  r.time_limit_s = 30.0;
+  MotionOptions options;
+  options.final_resolution = 0.005;
+  options.fallback = "ompl:RRTConnect";
+  const PlannedMotion m = planMotion(w, r, options);
+  EXPECT_FALSE(m.result.solved());
+  ASSERT_EQ(m.attempts.size(), 5u);  // the 3+3 planner, the fallback and its three retries
+  EXPECT_EQ(m.attempts[0].planner, "handey");
+  for (size_t k = 0; k < m.attempts.size(); ++k) {
+    if (k > 0) EXPECT_EQ(m.attempts[k].planner, "ompl:RRTConnect");
+    EXPECT_NE(m.attempts[k].reason.find("failed the final check"), std::string::npos)
+        << m.attempts[k].reason;
+  }
+  // With the planners checking at the final check's resolution, the path is found and free.
+  r.resolution = 0.005;
+  const PlannedMotion fine = planMotion(w, r, options);
+  ASSERT_TRUE(fine.result.solved()) << fine.result.reason;
+  expectDenselyFree(w, r, fine.result.path);
+}
+
 TEST_F(MotionPlannerTest, StartOrGoalInCollisionIsNamedWithThePair) {
   // The arm folded into the table.
   const Eigen::VectorXd folded = joints({0.0, -0.7853981633974483, -1.5707963267948966, 0, 0, 0});
