@@ -92,8 +92,7 @@ Eigen::VectorXd accelerationLimits(const ArmModel& arm, const MotionOptions& opt
 }
 
 int firstCollidingSegment(const CollisionWorld& world, const std::vector<Eigen::VectorXd>& path,
-                          const MotionRequest& request, SegmentReport* report,
-                          double resolution) {
+                          const MotionRequest& request, SegmentReport* report, double resolution) {
   SegmentQuery query;
   query.resolution = resolution > 0.0 ? resolution : request.resolution;
   query.ignore_bodies = request.ignore_bodies;
