@@ -15,6 +15,9 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+// Runs of the fallback after the first whose path failed the final check.
+constexpr int kFallbackRetries = 3;
+
 double secondsSince(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
@@ -62,10 +65,11 @@ void checkPlannerName(const std::string& planner, const std::string& field) {
 }
 
 MotionResult runPlanner(const CollisionWorld& world, const MotionRequest& request,
-                        const std::string& planner) {
+                        const std::string& planner, double range) {
   if (planner == "handey") return planThreePlusThree(world, request);
   OmplOptions ompl;
   ompl.planner = omplName(planner);
+  ompl.range = range;
   return planOmpl(world, request, ompl);
 }
 
@@ -88,9 +92,9 @@ Eigen::VectorXd accelerationLimits(const ArmModel& arm, const MotionOptions& opt
 }
 
 int firstCollidingSegment(const CollisionWorld& world, const std::vector<Eigen::VectorXd>& path,
-                          const MotionRequest& request, SegmentReport* report) {
+                          const MotionRequest& request, SegmentReport* report, double resolution) {
   SegmentQuery query;
-  query.resolution = request.resolution;
+  query.resolution = resolution > 0.0 ? resolution : request.resolution;
   query.ignore_bodies = request.ignore_bodies;
   for (size_t k = 0; k + 1 < path.size(); ++k) {
     // Both ends of the first segment, then the far end of each: every configuration once.
@@ -113,6 +117,10 @@ PlannedMotion planMotion(const CollisionWorld& world, const MotionRequest& reque
   checkJoints(arm, request.goal, "goal");
   checkPlannerName(options.planner, "planner");
   if (!options.fallback.empty()) checkPlannerName(options.fallback, "fallback");
+  HANDEY_THROW_UNLESS(std::isfinite(options.fallback_range) && options.fallback_range >= 0.0, "",
+                      "fallback_range", "must be 0 (OMPL's default) or a positive range");
+  HANDEY_THROW_UNLESS(std::isfinite(options.final_resolution) && options.final_resolution >= 0.0,
+                      "", "final_resolution", "must be 0 (the request's) or a positive distance");
   HANDEY_THROW_UNLESS(std::isfinite(request.time_limit_s) && request.time_limit_s > 0.0, "",
                       "time_limit", "must be a positive number of seconds");
   HANDEY_THROW_UNLESS(std::isfinite(request.resolution) && request.resolution > 0.0, "",
@@ -143,11 +151,15 @@ PlannedMotion planMotion(const CollisionWorld& world, const MotionRequest& reque
       options.fallback != options.planner) {
     order.push_back(options.fallback);
   }
-  for (const std::string& planner : order) {
+  for (size_t i = 0; i < order.size(); ++i) {
+    const std::string planner = order[i];  // a copy: a retry appends to `order`
     MotionRequest attempt = request;
     attempt.time_limit_s = request.time_limit_s - secondsSince(t0);
     if (attempt.time_limit_s <= 0.0) break;
-    MotionResult r = runPlanner(world, attempt, planner);
+    // A retry of the fallback samples anew.
+    if (i > 1) attempt.seed = request.seed + static_cast<std::uint64_t>(i - 1);
+    // The chosen planner as it is; the fallback with its own range.
+    MotionResult r = runPlanner(world, attempt, planner, i > 0 ? options.fallback_range : 0.0);
     if (r.planner.empty()) r.planner = planner;
     if (r.solved()) {
       // Every path is re-checked here, whoever produced it: the planners' own checks are
@@ -155,7 +167,11 @@ PlannedMotion planMotion(const CollisionWorld& world, const MotionRequest& reque
       SegmentReport bad;
       const bool ends_match = !r.path.empty() && r.path.front().isApprox(request.start, 1e-9) &&
                               r.path.back().isApprox(request.goal, 1e-9);
-      const int k = ends_match ? firstCollidingSegment(world, r.path, request, &bad) : -2;
+      const double resolution = options.final_resolution > 0.0
+                                    ? std::min(options.final_resolution, request.resolution)
+                                    : request.resolution;
+      const int k =
+          ends_match ? firstCollidingSegment(world, r.path, request, &bad, resolution) : -2;
       if (k != -1) {
         r.status = MotionStatus::NoPath;
         r.reason = k == -2 ? "the planner's path does not join the start to the goal"
@@ -163,6 +179,11 @@ PlannedMotion planMotion(const CollisionWorld& world, const MotionRequest& reque
                                  std::to_string(k) + " (" + bad.report.pairs.front().first +
                                  " / " + bad.report.pairs.front().second + ")";
         r.path.clear();
+        // The final check is finer than the planners' own: the fallback, a sampling planner,
+        // tries again with another seed in the time left.
+        if (i > 0 && k >= 0 && i < 1 + static_cast<size_t>(kFallbackRetries)) {
+          order.push_back(planner);
+        }
       }
     }
     out.attempts.push_back(r);

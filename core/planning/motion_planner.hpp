@@ -18,8 +18,22 @@ struct MotionOptions {
   /// "handey" (3+3, the default) or "ompl:NAME" with NAME one of omplPlannerNames().
   std::string planner = "handey";
   /// With "handey": when the 3+3 planner fails (its assumption does not hold, or no path),
-  /// the rest of the time goes to this OMPL planner. Empty: no fallback.
-  std::string fallback = "ompl:RRTConnect";
+  /// the rest of the time goes to this OMPL planner. Empty: no fallback. SBL (bidirectional,
+  /// lazy: a tree's edges are checked only when the trees meet) with a short range finds the
+  /// narrow openings the 3+3 planner's wrist box cannot pass (a cage's slots, shelves) far
+  /// more often than RRTConnect: on the MotionBenchMaker cage problems 100 % against 13 %
+  /// within 1 s (measured, first 30 problems).
+  std::string fallback = "ompl:SBL";
+  /// The fallback's range (OmplOptions::range, radians in joint space); 0: OMPL's default (a
+  /// fifth of the joint space's extent, 3.1 rad for a UR5, which makes SBL fail in a cage).
+  double fallback_range = 0.25;
+  /// The final re-check of every returned path samples at this Cartesian resolution (metres)
+  /// when it is finer than the request's: a planner's own checks at the request's 5 mm can
+  /// miss a graze of a thin object that a 2 mm check finds (the MotionBenchMaker runner's
+  /// re-check). A path failing it is not returned: the fallback runs, and a fallback path
+  /// failing it makes the fallback run again on another seed (request.seed + 1, + 2, + 3) in
+  /// the time left. 0: the request's resolution.
+  double final_resolution = 0.002;
   /// URDFs give no acceleration limits: each joint's is this many times its velocity limit
   /// (rad/s^2 per rad/s).
   double acceleration_per_velocity = 2.0;
@@ -49,8 +63,9 @@ Eigen::VectorXd velocityLimits(const ArmModel& arm);
 Eigen::VectorXd accelerationLimits(const ArmModel& arm, const MotionOptions& options = {});
 
 /// The first segment of the path that collides when checked with the full model at
-/// `resolution` (world.checkSegment), or -1 when every segment is free.
+/// `resolution` (world.checkSegment; 0: request.resolution), or -1 when every segment is free.
 int firstCollidingSegment(const CollisionWorld& world, const std::vector<Eigen::VectorXd>& path,
-                          const MotionRequest& request, SegmentReport* report = nullptr);
+                          const MotionRequest& request, SegmentReport* report = nullptr,
+                          double resolution = 0.0);
 
 }  // namespace handey
