@@ -33,3 +33,16 @@ handey_add_test(NAME handey_test_ui_window GTEST
   SOURCES widgets/main_window_test.cpp
   LIBS handey::ui
   LABELS "render")
+
+# The relation and plan panels' logic (issue 10, points 2 and 4), without a window.
+handey_add_test(NAME handey_test_ui_relations GTEST
+  SOURCES controllers/relation_controller_test.cpp
+  LIBS handey::ui Qt5::Test
+  LABELS "ui"
+  ENV "QT_QPA_PLATFORM=offscreen")
+
+handey_add_test(NAME handey_test_ui_plan GTEST
+  SOURCES controllers/plan_controller_test.cpp
+  LIBS handey::ui Qt5::Test
+  LABELS "ui"
+  ENV "QT_QPA_PLATFORM=offscreen")
