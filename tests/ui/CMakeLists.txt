@@ -46,3 +46,10 @@ handey_add_test(NAME handey_test_ui_plan GTEST
   LIBS handey::ui Qt5::Test
   LABELS "ui"
   ENV "QT_QPA_PLATFORM=offscreen")
+
+# The perception panel's controller (depth in false colour, segments, matched model edges).
+handey_add_test(NAME handey_test_ui_perception GTEST
+  SOURCES controllers/perception_controller_test.cpp
+  LIBS handey::ui Qt5::Test
+  LABELS "ui"
+  ENV "QT_QPA_PLATFORM=offscreen")
