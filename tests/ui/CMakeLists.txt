@@ -49,7 +49,7 @@ handey_add_test(NAME handey_test_ui_plan GTEST
 
 # The perception panel's controller (depth in false colour, segments, matched model edges).
 handey_add_test(NAME handey_test_ui_perception GTEST
-  SOURCES controllers/perception_controller_test.cpp
+  SOURCES controllers/perception_controller_test.cpp widgets/depth_view_test.cpp
   LIBS handey::ui Qt5::Test
   LABELS "ui"
   ENV "QT_QPA_PLATFORM=offscreen")

@@ -3,26 +3,32 @@
 #include <QAction>
 #include <QApplication>
 #include <QCloseEvent>
+#include <QComboBox>
 #include <QDir>
 #include <QDockWidget>
 #include <QFileDialog>
 #include <QFileInfo>
+#include <QHBoxLayout>
 #include <QLabel>
 #include <QMenu>
 #include <QMenuBar>
 #include <QMessageBox>
 #include <QPixmap>
 #include <QPlainTextEdit>
+#include <QPushButton>
 #include <QSaveFile>
 #include <QSettings>
 #include <QStatusBar>
 #include <QStyle>
 #include <QToolBar>
+#include <QVBoxLayout>
 
 #include "ui/controllers/message_log.hpp"
+#include "ui/controllers/perception_controller.hpp"
 #include "ui/controllers/recent_files.hpp"
 #include "ui/controllers/resource_paths.hpp"
 #include "ui/controllers/workcell_controller.hpp"
+#include "ui/widgets/depth_view.hpp"
 #include "ui/widgets/icons.hpp"
 #include "ui/widgets/workcell_tree.hpp"
 #include "ui/widgets/workcell_view.hpp"
@@ -42,8 +48,11 @@ MainWindow::MainWindow(WorkcellController& workcell, MessageLog& log, Options op
   view_->setObjectName("WorkcellView");
   setCentralWidget(view_);
   recent_ = new RecentFiles("recent/scenes", 8, this);
+  perception_ = new PerceptionController(this);
+  log_.follow(perception_);
 
   createDocks();
+  createPerceptionDock();
   createActions();
 
   status_label_ = new QLabel(this);
@@ -92,6 +101,54 @@ void MainWindow::createDocks() {
   addDockWidget(Qt::LeftDockWidgetArea, contents);
   resizeDocks({contents}, {330}, Qt::Horizontal);
   connect(tree_, &WorkcellTree::bodyActivated, view_, &WorkcellView::focusOnBody);
+}
+
+void MainWindow::createPerceptionDock() {
+  auto* dock = new QDockWidget(tr("Perception"), this);
+  dock->setObjectName("PerceptionDock");
+  auto* panel = new QWidget(dock);
+  auto* layout = new QVBoxLayout(panel);
+  depth_view_ = new DepthView(*perception_, panel);
+  depth_view_->setObjectName("DepthView");
+  layout->addWidget(depth_view_, 1);
+  auto* row = new QHBoxLayout;
+  auto* acquire = new QPushButton(tr("Acquire"), panel);
+  acquire->setToolTip(tr("Take a depth map with the scene's range finder (simulated)"));
+  part_box_ = new QComboBox(panel);
+  part_box_->setToolTip(tr("The part to find"));
+  auto* locate = new QPushButton(tr("Locate"), panel);
+  locate->setToolTip(tr("Find the part in the depth map: matched edges green, the others magenta"));
+  row->addWidget(acquire);
+  row->addWidget(part_box_, 1);
+  row->addWidget(locate);
+  layout->addLayout(row);
+  perception_status_ = new QLabel(tr("No depth map"), panel);
+  perception_status_->setObjectName("PerceptionStatus");
+  layout->addWidget(perception_status_);
+  dock->setWidget(panel);
+  addDockWidget(Qt::RightDockWidgetArea, dock);
+  connect(acquire, &QPushButton::clicked, this, [this] {
+    if (workcell_.hasScene() && perception_->acquire(workcell_.scene())) {
+      perception_status_->setText(tr("Depth map %1 x %2, %3 to %4 m")
+                                      .arg(perception_->map().width())
+                                      .arg(perception_->map().height())
+                                      .arg(perception_->minDepth(), 0, 'f', 2)
+                                      .arg(perception_->maxDepth(), 0, 'f', 2));
+    }
+  });
+  connect(locate, &QPushButton::clicked, this, [this] {
+    if (workcell_.hasScene()) perception_->locate(workcell_.scene(), part_box_->currentText());
+  });
+  connect(
+      perception_, &PerceptionController::locateFinished, this, [this](bool found, double score) {
+        perception_status_->setText(found ? tr("Found, score %1; %2 alternative pose(s)")
+                                                .arg(score, 0, 'f', 2)
+                                                .arg(perception_->alternatives().size())
+                                          : tr("Not found: %1").arg(perception_->notFoundReason()));
+      });
+  connect(depth_view_, &DepthView::cursorTextChanged, this, [this](const QString& text) {
+    if (!text.isEmpty()) statusBar()->showMessage(text, 3000);
+  });
 }
 
 void MainWindow::createActions() {
@@ -198,6 +255,10 @@ void MainWindow::showWorkcell() {
           .arg(parts)
           .arg(clutter)
           .arg(workcell_.arm() ? QString::fromStdString(workcell_.arm()->name()) : tr("no robot")));
+  part_box_->clear();
+  for (const Body& body : scene.bodies()) {
+    if (body.role == BodyRole::Part) part_box_->addItem(QString::fromStdString(body.name));
+  }
   if (options_.persist_settings) recent_->add(workcell_.scenePath());
 }
 

@@ -8,13 +8,16 @@
 #include <QPointer>
 
 class QAction;
+class QComboBox;
 class QLabel;
 class QMenu;
 class QPlainTextEdit;
 
 namespace handey {
 
+class DepthView;
 class MessageLog;
+class PerceptionController;
 class RecentFiles;
 class WorkcellController;
 class WorkcellTree;
@@ -35,6 +38,8 @@ class MainWindow : public QMainWindow {
   ~MainWindow() override;
 
   WorkcellView& view() { return *view_; }
+  PerceptionController& perception() { return *perception_; }
+  DepthView& depthView() { return *depth_view_; }
   /// Renders the whole window (menus, docks and the 3-D view) into an image file;
   /// false (with the reason in the log) when it cannot be written.
   bool saveScreenshot(const QString& path);
@@ -51,6 +56,7 @@ class MainWindow : public QMainWindow {
  private:
   void createActions();
   void createDocks();
+  void createPerceptionDock();
   void rebuildRecentMenu();
   void appendLog(const LogEntry& entry);
 
@@ -64,6 +70,10 @@ class MainWindow : public QMainWindow {
   QPlainTextEdit* log_text_ = nullptr;
   QLabel* status_label_ = nullptr;
   QLabel* scene_label_ = nullptr;
+  PerceptionController* perception_ = nullptr;
+  DepthView* depth_view_ = nullptr;
+  QComboBox* part_box_ = nullptr;
+  QLabel* perception_status_ = nullptr;
 };
 
 }  // namespace handey
