@@ -6,18 +6,24 @@ namespace handey {
 
 const char* toString(RelationType type) {
   switch (type) {
-    case RelationType::Against: return "against";
-    case RelationType::Coplanar: return "coplanar";
-    case RelationType::Parallel: return "parallel";
+    case RelationType::Against:
+      return "against";
+    case RelationType::Coplanar:
+      return "coplanar";
+    case RelationType::Parallel:
+      return "parallel";
   }
   return "?";
 }
 
 const char* toString(Sense sense) {
   switch (sense) {
-    case Sense::Same: return "same";
-    case Sense::Opposite: return "opposite";
-    case Sense::Either: return "either";
+    case Sense::Same:
+      return "same";
+    case Sense::Opposite:
+      return "opposite";
+    case Sense::Either:
+      return "either";
   }
   return "?";
 }
@@ -36,8 +42,8 @@ std::optional<Sense> senseFromString(const std::string& text) {
   return std::nullopt;
 }
 
-std::string describe(const Relation& relation, const std::string& part_a,
-                     const std::string& part_b, int face_a, int face_b) {
+std::string describe(const Relation& relation, const std::string& part_a, const std::string& part_b,
+                     int face_a, int face_b) {
   auto feature = [](const Feature& f, int resolved) {
     std::ostringstream ss;
     const int index = f.face ? *f.face : resolved;
@@ -50,7 +56,9 @@ std::string describe(const Relation& relation, const std::string& part_a,
   };
   std::ostringstream ss;
   ss << feature(relation.a, face_a) << " of " << part_a << " " << toString(relation.type)
-     << (relation.type == RelationType::Parallel ? " to " : " ")
+     << (relation.type == RelationType::Parallel   ? " to "
+         : relation.type == RelationType::Coplanar ? " with "
+                                                   : " ")
      << feature(relation.b, face_b) << " of " << part_b;
   if (relation.type == RelationType::Parallel && relation.sense != Sense::Either) {
     ss << " (" << toString(relation.sense) << " sense)";

@@ -1,0 +1,531 @@
+#include "ui/controllers/plan_controller.hpp"
+
+#include <QThread>
+#include <algorithm>
+#include <cmath>
+#include <exception>
+#include <utility>
+
+#include "core/exec/simulated_robot.hpp"
+#include "core/robot/gripper.hpp"
+#include "core/robot/scene_arm.hpp"
+
+namespace handey {
+namespace {
+
+QString qs(const std::string& text) { return QString::fromStdString(text); }
+
+constexpr double kTimeEpsilon = 1e-9;
+constexpr int kFrameIntervalMs = 30;
+
+double opDuration(const PlanOp& op) {
+  return op.kind == PlanOp::Kind::Move && !op.times.empty() ? op.times.back() : 0.0;
+}
+
+// The configuration `elapsed` seconds into a move: straight in joint space between the
+// waypoints the move reaches at times[k], as the plan was checked.
+Eigen::VectorXd interpolate(const PlanOp& move, double elapsed) {
+  const auto& path = move.path;
+  const auto& times = move.times;
+  if (elapsed <= times.front()) return path.front();
+  if (elapsed >= times.back()) return path.back();
+  const auto next = std::upper_bound(times.begin(), times.end(), elapsed);
+  const std::size_t k =
+      static_cast<std::size_t>(next - times.begin());  // times[k-1] <= e < times[k]
+  const double span = times[k] - times[k - 1];
+  const double alpha = span > 0.0 ? (elapsed - times[k - 1]) / span : 1.0;
+  return (1.0 - alpha) * path[k - 1] + alpha * path[k];
+}
+
+}  // namespace
+
+const char* toString(PlanMarker::Kind kind) {
+  switch (kind) {
+    case PlanMarker::Kind::Grasp:
+      return "grasp";
+    case PlanMarker::Kind::RegraspPlacement:
+      return "regrasp placement";
+    case PlanMarker::Kind::Placement:
+      return "placement";
+  }
+  return "?";
+}
+
+struct PlanController::PlanJob {
+  Scene scene;
+  Task task;
+  InterpreterOptions options;
+  std::atomic<bool> cancel{false};
+  std::optional<Plan> plan;
+  ArmModelPtr arm;
+  std::string error;
+};
+
+struct PlanController::ExecJob {
+  Plan plan;
+  Approval approval;
+  Scene world;
+  ArmModelPtr arm;
+  std::atomic<bool> cancel{false};
+  std::optional<ExecutionReport> report;
+  std::string error;
+};
+
+PlanController::PlanController(QObject* parent) : QObject(parent) {
+  qRegisterMetaType<handey::ExecutionReport>("handey::ExecutionReport");
+  qRegisterMetaType<handey::PlanController::State>("handey::PlanController::State");
+  timer_.setInterval(kFrameIntervalMs);
+  connect(&timer_, &QTimer::timeout, this, &PlanController::onTick);
+}
+
+PlanController::~PlanController() {
+  if (thread_) {
+    if (plan_job_) plan_job_->cancel = true;
+    if (exec_job_) exec_job_->cancel = true;
+    thread_->wait();
+    delete thread_;
+  }
+}
+
+void PlanController::setState(State state) {
+  if (state_ == state) return;
+  state_ = state;
+  emit stateChanged(state_);
+}
+
+// --- planning ---
+
+bool PlanController::plan(const Scene& scene, const Task& task) {
+  if (isBusy()) {
+    emit errorOccurred(state_ == State::Planning ? "Cannot plan: planning is already running"
+                                                 : "Cannot plan while the plan is executing");
+    return false;
+  }
+  pause();
+  const bool was_approved = isApproved();
+  plan_.reset();
+  approval_ = {};
+  execution_.reset();
+  markers_.clear();
+  op_start_.clear();
+  duration_ = 0.0;
+  stages_.clear();
+  world_ = scene;
+  world_fingerprint_ = sceneFingerprint(scene);
+  if (was_approved) emit approvalChanged(false);
+
+  auto job = std::make_shared<PlanJob>();
+  job->scene = scene;
+  job->task = task;
+  job->options = options_;
+  job->options.cancel = &job->cancel;
+  // Called in the planning thread; the signal is delivered in this object's thread.
+  job->options.progress = [this](const std::string& stage, int step) {
+    QMetaObject::invokeMethod(
+        this,
+        [this, name = qs(stage), step] {
+          stages_.emplace_back(name, step);
+          emit stageStarted(name, step);
+        },
+        Qt::QueuedConnection);
+  };
+  plan_job_ = job;
+  thread_ = QThread::create([job] {
+    try {
+      job->plan =
+          planTask(job->scene, job->task, job->options, job->scene.source, job->task.source);
+      job->arm = loadSceneArm(job->scene, false);
+    } catch (const std::exception& e) {
+      job->error = e.what();
+    }
+  });
+  connect(thread_, &QThread::finished, this, &PlanController::onPlanningDone);
+  setState(State::Planning);
+  emit statusChanged(QString("Planning %1 step(s) ...").arg(task.steps.size()));
+  thread_->start();
+  return true;
+}
+
+void PlanController::cancel() {
+  if (plan_job_) plan_job_->cancel = true;
+  if (exec_job_) exec_job_->cancel = true;
+}
+
+void PlanController::onPlanningDone() {
+  thread_->wait();
+  thread_->deleteLater();
+  thread_ = nullptr;
+  const std::shared_ptr<PlanJob> job = std::move(plan_job_);
+  if (!job->error.empty() || !job->plan) {
+    // Bad input (a missing part, inconsistent relations): there is no plan to show.
+    const QString reason = qs(job->error.empty() ? "the interpreter returned nothing" : job->error);
+    setState(State::Empty);
+    emit errorOccurred("Cannot plan: " + reason);
+    emit failed("input", reason, {});
+    emit planned(false);
+    return;
+  }
+  plan_ = std::move(*job->plan);
+  arm_ = job->arm;
+  buildTimeline();
+  seek(0.0);
+  setState(State::Planned);
+  if (plan_->status == Plan::Status::Ok) {
+    emit statusChanged(QString("Planned: %1 operations, %2 s of motion")
+                           .arg(plan_->ops.size())
+                           .arg(duration_, 0, 'f', 1));
+    emit planned(true);
+  } else {
+    emit statusChanged(QString("Planning failed at %1: %2")
+                           .arg(qs(plan_->failed_stage), qs(plan_->failure_reason)));
+    emit failed(qs(plan_->failed_stage), qs(plan_->failure_reason), rejectedText());
+    emit planned(false);
+  }
+}
+
+QStringList PlanController::rejectedText() const {
+  QStringList list;
+  if (!plan_) return list;
+  for (const Rejection& r : plan_->rejected) {
+    list << QString("%1 (%2): %3").arg(qs(r.candidate), qs(r.stage), qs(r.reason));
+  }
+  return list;
+}
+
+void PlanController::setWorld(const Scene& scene) {
+  world_ = scene;
+  world_fingerprint_ = sceneFingerprint(scene);
+  emit worldChanged();
+  if (isStale()) emit statusChanged("The world has changed: the plan is stale");
+}
+
+bool PlanController::isApproved() const { return plan_ && !approval_.plan_digest.empty(); }
+
+bool PlanController::isStale() const {
+  return plan_ && world_ && plan_->scene_fingerprint != world_fingerprint_;
+}
+
+// --- playback ---
+
+void PlanController::buildTimeline() {
+  op_start_.clear();
+  markers_.clear();
+  duration_ = 0.0;
+  start_frame_ = PlaybackFrame{};
+  start_held_in_tool_ = Pose::Identity();
+  if (!plan_ || !world_) return;
+  const Scene& world = *world_;
+  // The world before the first operation, as the interpreter starts from it.
+  if (arm_) {
+    try {
+      start_frame_.q = sceneConfiguration(world, *arm_);
+    } catch (const std::exception&) {
+      start_frame_.q = Eigen::VectorXd::Zero(arm_->dof());
+    }
+  }
+  for (const PlanOp& op : plan_->ops) {
+    if (op.kind == PlanOp::Kind::Move && !op.path.empty()) {
+      if (start_frame_.q.size() == 0) start_frame_.q = op.path.front();
+      break;
+    }
+  }
+  start_frame_.opening = Gripper(world.gripper).clampOpening(world.state.gripper_opening);
+  for (const Body& b : world.bodies()) {
+    if (b.role == BodyRole::Part) start_frame_.part_poses[b.name] = b.pose;
+  }
+  if (world.held()) {
+    start_frame_.held = *world.held();
+    start_frame_.held_pose = world.body(*world.held()).pose;
+    start_held_in_tool_ = world.heldInTool();
+  }
+  double t = 0.0;
+  for (const PlanOp& op : plan_->ops) {
+    op_start_.push_back(t);
+    t += opDuration(op);
+  }
+  duration_ = t;
+
+  // The last release of each task step puts the part at its goal; earlier ones are regrasps.
+  std::map<int, int> last_unfix;
+  for (int i = 0; i < static_cast<int>(plan_->ops.size()); ++i) {
+    if (plan_->ops[i].kind == PlanOp::Kind::Unfix) last_unfix[plan_->ops[i].task_step] = i;
+  }
+  for (int i = 0; i < static_cast<int>(plan_->ops.size()); ++i) {
+    const PlanOp& op = plan_->ops[i];
+    if (op.kind != PlanOp::Kind::Affix && op.kind != PlanOp::Kind::Unfix) continue;
+    PlanMarker m;
+    m.time = op_start_[i];
+    m.op = i;
+    m.task_step = op.task_step;
+    m.part = op.part;
+    const QString part = qs(op.part);
+    if (op.kind == PlanOp::Kind::Affix) {
+      m.kind = PlanMarker::Kind::Grasp;
+      const PlaybackFrame f = frameAt(m.time);
+      const auto at = f.part_poses.find(op.part);
+      if (at != f.part_poses.end()) m.pose = at->second;
+      m.label = "grasp " + part;
+    } else {
+      const bool final = last_unfix[op.task_step] == i;
+      m.kind = final ? PlanMarker::Kind::Placement : PlanMarker::Kind::RegraspPlacement;
+      m.pose = op.pose;
+      m.label = final ? part + " placed" : "regrasp placement of " + part;
+    }
+    markers_.push_back(m);
+  }
+}
+
+PlaybackFrame PlanController::frameAt(double t) const {
+  PlaybackFrame f = start_frame_;
+  if (!plan_) return f;
+  t = std::clamp(t, 0.0, duration_);
+  f.time = t;
+  Pose held_in_tool = start_held_in_tool_;
+  for (int i = 0; i < static_cast<int>(plan_->ops.size()); ++i) {
+    if (op_start_[i] > t + kTimeEpsilon) break;
+    const PlanOp& op = plan_->ops[i];
+    f.op = i;
+    bool in_progress = false;
+    switch (op.kind) {
+      case PlanOp::Kind::Sense:
+        f.part_poses[op.part] = op.pose;
+        break;
+      case PlanOp::Kind::Move:
+        if (!op.path.empty()) {
+          const double elapsed = t - op_start_[i];
+          in_progress = elapsed < opDuration(op) - kTimeEpsilon;
+          f.q = in_progress ? interpolate(op, elapsed) : op.path.back();
+        }
+        f.opening = op.opening;
+        break;
+      case PlanOp::Kind::Open:
+      case PlanOp::Kind::Close:
+        f.opening = op.opening;
+        break;
+      case PlanOp::Kind::Affix:
+        f.held = op.part;
+        held_in_tool = op.held_in_tool;
+        break;
+      case PlanOp::Kind::Unfix:
+        f.held.reset();
+        f.part_poses[op.part] = op.pose;
+        break;
+    }
+    if (in_progress) break;
+  }
+  if (arm_ && f.q.size() == arm_->dof()) f.tool = arm_->toolPose(f.q);
+  if (f.held) {
+    f.held_pose = f.tool * held_in_tool;
+    f.part_poses[*f.held] = f.held_pose;
+  }
+  return f;
+}
+
+bool PlanController::seek(double t) {
+  if (!plan_) {
+    emit errorOccurred("Cannot seek: there is no plan");
+    return false;
+  }
+  if (!std::isfinite(t)) {
+    emit errorOccurred("Cannot seek to a time that is not a number");
+    return false;
+  }
+  frame_ = frameAt(t);
+  emit frameChanged(frame_.time);
+  return true;
+}
+
+void PlanController::play() {
+  if (!plan_ || duration_ <= 0.0) {
+    emit errorOccurred("Nothing to play: there is no plan with motion");
+    return;
+  }
+  if (timer_.isActive()) return;
+  if (frame_.time >= duration_ - kTimeEpsilon) seek(0.0);
+  clock_.start();
+  timer_.start();
+  emit playingChanged(true);
+}
+
+void PlanController::pause() {
+  if (!timer_.isActive()) return;
+  timer_.stop();
+  emit playingChanged(false);
+}
+
+void PlanController::onTick() {
+  const double dt = static_cast<double>(clock_.restart()) / 1000.0 * speed_;
+  const double t = std::min(frame_.time + dt, duration_);
+  seek(t);
+  if (t >= duration_) {
+    pause();
+    emit playbackFinished();
+  }
+}
+
+bool PlanController::stepForward() {
+  if (!plan_) {
+    emit errorOccurred("Cannot step: there is no plan");
+    return false;
+  }
+  double next = duration_;
+  for (std::size_t i = 0; i < op_start_.size(); ++i) {
+    for (double b : {op_start_[i], op_start_[i] + opDuration(plan_->ops[i])}) {
+      if (b > frame_.time + kTimeEpsilon) next = std::min(next, b);
+    }
+  }
+  return seek(next);
+}
+
+bool PlanController::stepBackward() {
+  if (!plan_) {
+    emit errorOccurred("Cannot step: there is no plan");
+    return false;
+  }
+  double previous = 0.0;
+  for (std::size_t i = 0; i < op_start_.size(); ++i) {
+    for (double b : {op_start_[i], op_start_[i] + opDuration(plan_->ops[i])}) {
+      if (b < frame_.time - kTimeEpsilon) previous = std::max(previous, b);
+    }
+  }
+  return seek(previous);
+}
+
+bool PlanController::setSpeed(double speed) {
+  if (!std::isfinite(speed) || speed <= 0.0 || speed > 1000.0) {
+    emit errorOccurred(
+        QString("Rejected playback speed %1: it must be above 0 and at most 1000").arg(speed));
+    return false;
+  }
+  speed_ = speed;
+  return true;
+}
+
+// --- approval and execution ---
+
+bool PlanController::approve() {
+  QString why;
+  if (!plan_)
+    why = "there is no plan";
+  else if (isBusy())
+    why = "planning or execution is running";
+  else if (plan_->status != Plan::Status::Ok)
+    why = QString("the plan failed at %1").arg(qs(plan_->failed_stage));
+  else if (isStale())
+    why = "the world has changed since the plan was made: plan again";
+  if (!why.isEmpty()) {
+    emit errorOccurred("Cannot approve: " + why);
+    return false;
+  }
+  approval_ = handey::approve(*plan_);
+  setState(State::Approved);
+  emit approvalChanged(true);
+  emit statusChanged("Plan approved");
+  return true;
+}
+
+bool PlanController::reject() {
+  if (!plan_ || isBusy()) {
+    emit errorOccurred(plan_ ? "Cannot reject while planning or executing"
+                             : "Cannot reject: there is no plan");
+    return false;
+  }
+  const bool was = isApproved();
+  approval_ = {};
+  setState(State::Rejected);
+  if (was) emit approvalChanged(false);
+  emit statusChanged("Plan rejected");
+  return true;
+}
+
+QString PlanController::executeBlocker() const {
+  if (!plan_) return "there is no plan";
+  if (isBusy()) return "planning or execution is running";
+  if (plan_->status != Plan::Status::Ok)
+    return QString("the plan failed at %1: %2")
+        .arg(qs(plan_->failed_stage), qs(plan_->failure_reason));
+  if (state_ == State::Rejected) return "the operator rejected the plan";
+  if (state_ == State::Executed) return "the plan has been executed already";
+  if (!isApproved()) return "the plan is not approved: review it and approve it first";
+  if (isStale()) return "the plan is stale: the world has changed since it was made";
+  return {};
+}
+
+void PlanController::refuse(const QString& reason) {
+  ExecutionReport report;
+  report.status = ExecutionReport::Status::Refused;
+  report.reason = reason.toStdString();
+  execution_ = report;
+  emit errorOccurred("Execution refused: " + reason);
+  emit executed(report);
+}
+
+bool PlanController::execute() {
+  if (const QString why = executeBlocker(); !why.isEmpty()) {
+    refuse(why);
+    return false;
+  }
+  pause();
+  auto job = std::make_shared<ExecJob>();
+  job->plan = *plan_;
+  job->approval = approval_;
+  job->world = *world_;
+  job->arm = arm_;
+  exec_job_ = job;
+  const int count = static_cast<int>(plan_->ops.size());
+  thread_ = QThread::create([job, this, count] {
+    try {
+      SimulatedRobot robot(job->world);
+      ExecuteOptions options;
+      options.arm = job->arm;
+      options.cancel = &job->cancel;
+      options.progress = [this, count](int index, int, const PlanOp&) {
+        QMetaObject::invokeMethod(
+            this, [this, index, count] { emit executionProgress(index, count); },
+            Qt::QueuedConnection);
+      };
+      job->report = handey::execute(job->plan, job->approval, job->world, robot, options);
+    } catch (const std::exception& e) {
+      job->error = e.what();
+    }
+  });
+  connect(thread_, &QThread::finished, this, &PlanController::onExecutionDone);
+  setState(State::Executing);
+  emit statusChanged("Executing on the simulated robot ...");
+  thread_->start();
+  return true;
+}
+
+void PlanController::onExecutionDone() {
+  thread_->wait();
+  thread_->deleteLater();
+  thread_ = nullptr;
+  const std::shared_ptr<ExecJob> job = std::move(exec_job_);
+  ExecutionReport report;
+  if (job->report) {
+    report = *job->report;
+  } else {
+    report.status = ExecutionReport::Status::Failed;
+    report.reason = job->error.empty() ? "the simulated robot could not start" : job->error;
+  }
+  execution_ = report;
+  if (report.ops_executed > 0) {
+    world_ = std::move(job->world);
+    world_fingerprint_ = sceneFingerprint(*world_);
+  }
+  setState(report.status == ExecutionReport::Status::Refused ? State::Approved : State::Executed);
+  if (report.ops_executed > 0) emit worldChanged();
+  if (report.status == ExecutionReport::Status::Completed) {
+    emit statusChanged(QString("Executed %1 operations in %2 s of robot time")
+                           .arg(report.ops_executed)
+                           .arg(report.time_s, 0, 'f', 1));
+  } else {
+    emit errorOccurred(QString("Execution %1 after %2 operation(s): %3")
+                           .arg(toString(report.status))
+                           .arg(report.ops_executed)
+                           .arg(qs(report.reason)));
+  }
+  emit executed(report);
+}
+
+}  // namespace handey

@@ -1,0 +1,208 @@
+#pragma once
+// The plan panel's logic (issue 10, point 4): plans a task in a background thread with
+// progress and cancel, plays the plan back (arm configuration, gripper opening, held part at
+// any time), marks grasps and placements, and executes the plan on the simulated robot only
+// after the operator approved it and while the world is the one it was made in.
+
+#include <Eigen/Core>
+#include <QElapsedTimer>
+#include <QMetaType>
+#include <QObject>
+#include <QString>
+#include <QStringList>
+#include <QTimer>
+#include <atomic>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/exec/execute.hpp"
+#include "core/robot/arm_model.hpp"
+#include "core/task/interpreter.hpp"
+#include "core/task/plan.hpp"
+#include "core/task/task.hpp"
+#include "core/world/scene.hpp"
+
+class QThread;
+
+namespace handey {
+
+/// The state of the workcell at one instant of the plan's playback.
+struct PlaybackFrame {
+  double time = 0.0;                ///< seconds from the plan's start
+  int op = -1;                      ///< the operation in progress (or the last one done), -1: none
+  Eigen::VectorXd q;                ///< arm configuration
+  Pose tool = Pose::Identity();     ///< tool link pose in the world, FK(q)
+  double opening = 0.0;             ///< gripper opening (m)
+  std::optional<std::string> held;  ///< the part in the gripper
+  Pose held_pose = Pose::Identity();  ///< held part in the world: FK(q) * held_in_tool
+  /// World pose of every part, as the plan has moved them so far (located, held, put down).
+  std::map<std::string, Pose> part_poses;
+};
+
+/// An instant of the plan worth marking on the timeline and in the 3-D view.
+struct PlanMarker {
+  enum class Kind {
+    Grasp,             ///< the part is affixed to the gripper (pose: the part where it is taken)
+    RegraspPlacement,  ///< put down in the regrasp area to be taken again (pose: where)
+    Placement,         ///< put down at its goal, the last release of a task step
+  };
+  Kind kind = Kind::Grasp;
+  double time = 0.0;
+  int op = 0;
+  int task_step = 0;
+  std::string part;
+  Pose pose = Pose::Identity();  ///< the part in the world
+  QString label;                 ///< "grasp A", "regrasp placement of A", "A placed"
+};
+const char* toString(PlanMarker::Kind kind);
+
+class PlanController : public QObject {
+  Q_OBJECT
+
+ public:
+  enum class State {
+    Empty,      ///< no plan
+    Planning,   ///< the interpreter is running
+    Planned,    ///< a plan (ok or failed) waits for the operator
+    Approved,   ///< the operator approved the plan as it is
+    Rejected,   ///< the operator rejected it
+    Executing,  ///< the simulated robot runs it
+    Executed,   ///< it ran (see lastExecution())
+  };
+
+  explicit PlanController(QObject* parent = nullptr);
+  /// Cancels a planning or execution still running and waits for it.
+  ~PlanController() override;
+
+  State state() const { return state_; }
+  bool isBusy() const { return state_ == State::Planning || state_ == State::Executing; }
+  bool hasPlan() const { return plan_.has_value(); }
+  /// The last plan made (ok or failed); only valid while hasPlan().
+  const Plan& plan() const { return *plan_; }
+  /// The world plans are made in and executed on (the operator's model); after an execution,
+  /// the world it left.
+  const Scene* world() const { return world_ ? &*world_ : nullptr; }
+  /// The stages the running or last planning reported, in order: (stage, task step).
+  const std::vector<std::pair<QString, int>>& stagesSeen() const { return stages_; }
+  /// Rejected candidates of a failed plan in words: "grasp 7 (grasp): jaw too narrow".
+  QStringList rejectedText() const;
+
+  bool isApproved() const;
+  /// The world has changed since the plan was made (sceneFingerprint differs).
+  bool isStale() const;
+  /// Why execute() would be refused now, "" when it would run.
+  QString executeBlocker() const;
+  bool canExecute() const { return executeBlocker().isEmpty(); }
+  const std::optional<ExecutionReport>& lastExecution() const { return execution_; }
+
+  // --- playback ---
+  /// Total robot time of the plan (s); 0 without a plan.
+  double duration() const { return duration_; }
+  double currentTime() const { return frame_.time; }
+  const PlaybackFrame& frame() const { return frame_; }
+  /// The state at time t (clamped into [0, duration]) without moving the playhead.
+  PlaybackFrame frameAt(double t) const;
+  /// Start time (s) of each operation; a move lasts its path's time, the others an instant.
+  const std::vector<double>& opStartTimes() const { return op_start_; }
+  const std::vector<PlanMarker>& markers() const { return markers_; }
+  bool isPlaying() const { return timer_.isActive(); }
+  double speed() const { return speed_; }
+
+  /// Options passed to the interpreter (progress and cancel are set by the controller).
+  void setOptions(const InterpreterOptions& options) { options_ = options; }
+
+ public slots:
+  /// Plans `task` in `scene` in a background thread; returns at once. Emits stageStarted()
+  /// as the interpreter goes, then planned(true) for an ok plan, or failed() and
+  /// planned(false). Rejected (errorOccurred) while planning or executing.
+  bool plan(const handey::Scene& scene, const handey::Task& task);
+  /// Asks a running planning or execution to stop at its next stage or operation.
+  void cancel();
+  /// Replaces the operator's world (e.g. the workcell changed): a plan made in another world
+  /// is stale from then on and cannot be executed.
+  void setWorld(const handey::Scene& scene);
+
+  /// Puts the playhead at time t (clamped) and emits frameChanged(t).
+  bool seek(double t);
+  void play();
+  void pause();
+  /// To the next / previous operation boundary.
+  bool stepForward();
+  bool stepBackward();
+  /// Playback speed factor (robot seconds per wall-clock second), in (0, 1000].
+  bool setSpeed(double speed);
+
+  /// The operator approves the plan as it is now (bound to its content).
+  bool approve();
+  /// The operator rejects the plan: it cannot be executed.
+  bool reject();
+  /// Runs the approved plan on a simulated robot of the world in a background thread; emits
+  /// executed() when done. A refusal (no plan, failed, not approved, rejected, stale) emits
+  /// errorOccurred and executed() with status Refused and the reason, and moves nothing.
+  bool execute();
+
+ signals:
+  void stateChanged(handey::PlanController::State state);
+  /// A stage of the interpreter began (queued from the planning thread).
+  void stageStarted(const QString& stage, int step);
+  /// Planning is over: ok or not (a failed plan also emits failed()).
+  void planned(bool ok);
+  /// The plan failed at `stage` for `reason`; `rejected` lists every candidate and why.
+  void failed(const QString& stage, const QString& reason, const QStringList& rejected);
+  void frameChanged(double t);
+  void playingChanged(bool playing);
+  /// Playback reached the end.
+  void playbackFinished();
+  void approvalChanged(bool approved);
+  /// An operation was executed (queued from the execution thread).
+  void executionProgress(int index, int count);
+  void executed(const handey::ExecutionReport& report);
+  /// The operator's world changed (an execution moved things, or setWorld()).
+  void worldChanged();
+  void statusChanged(const QString& message);
+  void errorOccurred(const QString& message);
+
+ private:
+  struct PlanJob;
+  struct ExecJob;
+
+  void setState(State state);
+  void onPlanningDone();
+  void onExecutionDone();
+  void buildTimeline();
+  void onTick();
+  void refuse(const QString& reason);
+
+  InterpreterOptions options_;
+  std::optional<Scene> world_;
+  std::string world_fingerprint_;  ///< sceneFingerprint(*world_), kept to test staleness cheaply
+  std::optional<Plan> plan_;
+  ArmModelPtr arm_;  ///< kinematics of the world's arm, for playback
+  Approval approval_;
+  State state_ = State::Empty;
+  std::vector<std::pair<QString, int>> stages_;
+  std::optional<ExecutionReport> execution_;
+
+  QThread* thread_ = nullptr;
+  std::shared_ptr<PlanJob> plan_job_;
+  std::shared_ptr<ExecJob> exec_job_;
+
+  // Playback.
+  PlaybackFrame start_frame_;                   ///< the world before the plan's first operation
+  Pose start_held_in_tool_ = Pose::Identity();  ///< of a part held before the first operation
+  std::vector<double> op_start_;
+  std::vector<PlanMarker> markers_;
+  double duration_ = 0.0;
+  PlaybackFrame frame_;
+  double speed_ = 1.0;
+  QTimer timer_;
+  QElapsedTimer clock_;
+};
+
+}  // namespace handey
+
+Q_DECLARE_METATYPE(handey::ExecutionReport)
+Q_DECLARE_METATYPE(handey::PlanController::State)
