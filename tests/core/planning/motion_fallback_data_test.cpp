@@ -10,28 +10,11 @@
 #include "core/common/error.hpp"
 #include "core/planning/mbm_import.hpp"
 #include "core/planning/motion_planner.hpp"
+#include "tests/support/motion_checks.hpp"
 #include "tests/support/test_support.hpp"
 
 namespace handey {
 namespace {
-
-// Every segment sampled so that no point of the arm moves more than 1 mm between samples.
-void expectDenselyFree(const CollisionWorld& world, const MotionRequest& request,
-                       const std::vector<Eigen::VectorXd>& path) {
-  ASSERT_GE(path.size(), 2u);
-  EXPECT_TRUE(path.front().isApprox(request.start, 1e-9));
-  EXPECT_TRUE(path.back().isApprox(request.goal, 1e-9));
-  for (size_t k = 0; k + 1 < path.size(); ++k) {
-    const double bound = world.displacementBound(path[k], path[k + 1]);
-    const int n = std::max(1, static_cast<int>(std::ceil(bound / 0.001)));
-    for (int i = 0; i <= n; ++i) {
-      const Eigen::VectorXd q = path[k] + (path[k + 1] - path[k]) * (static_cast<double>(i) / n);
-      const CollisionReport r = world.check(q, request.opening);
-      ASSERT_FALSE(r.collision) << "segment " << k << " sample " << i << "/" << n << ": "
-                                << r.pairs.front().first << " / " << r.pairs.front().second;
-    }
-  }
-}
 
 class MotionFallback : public ::testing::Test {
  protected:
@@ -59,7 +42,7 @@ TEST_F(MotionFallback, SblFindsTheWayIntoTheCageWhereTheWristBoxDoesNotPass) {
   EXPECT_NE(m.attempts[0].reason.find("wrist-box model"), std::string::npos)
       << m.attempts[0].reason;
   EXPECT_EQ(m.result.planner, "ompl:SBL");
-  expectDenselyFree(world, request, m.result.path);
+  test::expectDenselyFree(world, request, m.result.path);
   EXPECT_GT(m.duration_s(), 0.0);
 
   // Seeded: the same path again.

@@ -11,6 +11,7 @@
 
 #include "core/common/error.hpp"
 #include "core/world/scene_file.hpp"
+#include "tests/support/motion_checks.hpp"
 #include "tests/support/test_support.hpp"
 
 namespace handey {
@@ -28,25 +29,6 @@ Eigen::VectorXd away() { return joints({1.0, 1.2, -1.0, 0.2, 1.2, 0.5}); }
 // Reaching over the table, the hand 0.51 m above it, at two angles of the first joint.
 Eigen::VectorXd overTableA() { return joints({0.23, 0.6, -2.6, 0, -0.25, -0.27}); }
 Eigen::VectorXd overTableB() { return joints({-0.8, 0.6, -2.6, 0, -0.25, -0.27}); }
-
-// Independent of the planners' own checks: every segment sampled so that no point of the arm,
-// gripper and held part moves more than 1 mm between samples, each sample checked.
-void expectDenselyFree(const CollisionWorld& world, const MotionRequest& request,
-                       const std::vector<Eigen::VectorXd>& path) {
-  ASSERT_GE(path.size(), 2u);
-  EXPECT_TRUE(path.front().isApprox(request.start, 1e-9));
-  EXPECT_TRUE(path.back().isApprox(request.goal, 1e-9));
-  for (size_t k = 0; k + 1 < path.size(); ++k) {
-    const double bound = world.displacementBound(path[k], path[k + 1], request.held);
-    const int n = std::max(1, static_cast<int>(std::ceil(bound / 0.001)));
-    for (int i = 0; i <= n; ++i) {
-      const Eigen::VectorXd q = path[k] + (path[k + 1] - path[k]) * (double(i) / n);
-      const CollisionReport r = world.check(q, request.opening, request.held);
-      ASSERT_FALSE(r.collision) << "segment " << k << " sample " << i << "/" << n << ": "
-                                << r.pairs.front().first << " / " << r.pairs.front().second;
-    }
-  }
-}
 
 class MotionPlannerTest : public ::testing::Test {
  protected:
@@ -77,7 +59,7 @@ TEST_F(MotionPlannerTest, AFreeStraightLineIsOneSegmentTimedWithinTheLimits) {
   ASSERT_TRUE(m.result.solved()) << m.result.reason;
   EXPECT_EQ(m.result.planner, "handey");
   ASSERT_EQ(m.result.path.size(), 2u);
-  expectDenselyFree(w, r, m.result.path);
+  test::expectDenselyFree(w, r, m.result.path);
   // Timed: the slowest joint at its velocity limit cannot be faster than distance / v_max.
   const Eigen::VectorXd v = velocityLimits(w.arm());
   const double lower = ((away() - home()).cwiseAbs().array() / v.array()).maxCoeff();
@@ -99,7 +81,7 @@ TEST_F(MotionPlannerTest, AnObstacleOnTheStraightLineIsAvoided) {
     const PlannedMotion m = planMotion(w, r, options);
     ASSERT_TRUE(m.result.solved()) << planner << ": " << m.result.reason;
     EXPECT_GT(m.result.path.size(), 2u) << planner;
-    expectDenselyFree(w, r, m.result.path);
+    test::expectDenselyFree(w, r, m.result.path);
     EXPECT_GT(m.duration_s(), 0.0);
     EXPECT_EQ(m.timed.times.size(), m.result.path.size());
   }
@@ -143,7 +125,7 @@ TEST_F(MotionPlannerTest, AFallbackPathFailingTheFinalCheckIsPlannedAgainOnAnoth
   r.resolution = 0.005;
   const PlannedMotion fine = planMotion(w, r, options);
   ASSERT_TRUE(fine.result.solved()) << fine.result.reason;
-  expectDenselyFree(w, r, fine.result.path);
+  test::expectDenselyFree(w, r, fine.result.path);
 }
 
 TEST_F(MotionPlannerTest, StartOrGoalInCollisionIsNamedWithThePair) {
@@ -184,7 +166,7 @@ TEST_F(MotionPlannerTest, AHeldPartCanMakeAPossibleMotionImpossible) {
   r.goal = 0.5 * (overTableA() + overTableB());
   const PlannedMotion carried = planMotion(w, r);
   ASSERT_TRUE(carried.result.solved()) << carried.result.reason;
-  expectDenselyFree(w, r, carried.result.path);
+  test::expectDenselyFree(w, r, carried.result.path);
 }
 
 TEST_F(MotionPlannerTest, SeededRunsGiveIdenticalPaths) {

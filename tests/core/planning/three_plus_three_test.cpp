@@ -13,6 +13,7 @@
 
 #include "core/common/error.hpp"
 #include "core/world/scene_file.hpp"
+#include "tests/support/motion_checks.hpp"
 #include "tests/support/test_support.hpp"
 
 namespace handey {
@@ -41,35 +42,6 @@ std::string describe(const MotionResult& result) {
   std::string text = std::string(toString(result.status)) + ": " + result.reason + " |";
   for (const auto& [key, value] : result.stats) text += " " + key + "=" + std::to_string(value);
   return text;
-}
-
-// The independent check: every segment cut so that no point of the arm, gripper or held part
-// moves more than 1 mm between samples (the world's displacement bound), every sample checked
-// with the request's opening, held part and ignored bodies, and inside the joint limits.
-void expectDenselyFree(const CollisionWorld& world, const MotionRequest& request,
-                       const std::vector<Eigen::VectorXd>& path) {
-  ASSERT_GE(path.size(), 2u);
-  EXPECT_EQ(path.front(), request.start);
-  EXPECT_EQ(path.back(), request.goal);
-  CollisionQuery query;
-  query.ignore_bodies = request.ignore_bodies;
-  long samples = 0;
-  for (size_t k = 0; k + 1 < path.size(); ++k) {
-    const Eigen::VectorXd& a = path[k];
-    const Eigen::VectorXd& b = path[k + 1];
-    const double bound = world.displacementBound(a, b, request.held);
-    const int steps = std::max(1, static_cast<int>(std::ceil(bound / 0.001)));
-    for (int i = 0; i <= steps; ++i) {
-      const Eigen::VectorXd q = a + (static_cast<double>(i) / steps) * (b - a);
-      ASSERT_TRUE(world.arm().withinLimits(q, 1e-9)) << "segment " << k;
-      const CollisionReport report = world.check(q, request.opening, request.held, query);
-      ASSERT_FALSE(report.collision)
-          << "segment " << k << " sample " << i << "/" << steps << ": "
-          << report.pairs.front().first << " / " << report.pairs.front().second;
-      ++samples;
-    }
-  }
-  EXPECT_GT(samples, 0);
 }
 
 // Requests of these tests check segments at 1 mm, the resolution of the independent re-check
@@ -106,7 +78,7 @@ TEST(ThreePlusThree, AFreeStraightSegmentIsTheAnswer) {
   EXPECT_EQ(stat(result, "cells_evaluated"), 0.0);
   EXPECT_TRUE(result.reason.empty());
   EXPECT_GE(result.time_ms, 0.0);
-  expectDenselyFree(world, request, result.path);
+  test::expectDenselyFree(world, request, result.path);
 }
 
 // ---- a detour through the 3-D space ----------------------------------------------------
@@ -137,7 +109,7 @@ TEST(ThreePlusThree, APillarInTheWayIsPassedByTheSearchInTheSpaceOfJoints1To3) {
   EXPECT_GT(stat(result, "edges_checked"), 0.0);
   EXPECT_GT(stat(result, "box_x"), 0.05);
   EXPECT_GE(result.path.size(), 3u);
-  expectDenselyFree(world, request, result.path);
+  test::expectDenselyFree(world, request, result.path);
   // The path does go round the pillar: some waypoint lifts the hand or swings it away from
   // the straight sweep, i.e. joints 1-3 leave the straight line between the ends.
   double off_line = 0.0;
@@ -167,7 +139,7 @@ TEST(ThreePlusThree, SeededRunsGiveIdenticalPaths) {
   request.seed = 7;
   const MotionResult other = planThreePlusThree(world, request);
   ASSERT_TRUE(other.solved()) << describe(other);
-  expectDenselyFree(world, request, other.path);
+  test::expectDenselyFree(world, request, other.path);
 }
 
 // ---- the held part -------------------------------------------------------------------------
@@ -197,7 +169,7 @@ TEST(ThreePlusThree, AHeldPartBelowTheFingersForcesTheHandOverAFence) {
   ASSERT_TRUE(carrying.solved()) << describe(carrying);
   EXPECT_EQ(stat(carrying, "grid_used"), 1.0);
   EXPECT_GT(carrying.path.size(), 2u);
-  expectDenselyFree(world, request, carrying.path);
+  test::expectDenselyFree(world, request, carrying.path);
   // The wrist box grew by the part.
   EXPECT_GT(stat(carrying, "box_x") * stat(carrying, "box_y") * stat(carrying, "box_z"), 0.0);
 }
@@ -228,7 +200,7 @@ TEST(ThreePlusThree, AHeldPartThatCannotTurnStraightWithTheWristTakesAWristRound
   const MotionResult result = planThreePlusThree(world, request);
   ASSERT_TRUE(result.solved()) << describe(result);
   EXPECT_GE(stat(result, "wrist_route_pieces"), 2.0);
-  expectDenselyFree(world, request, result.path);
+  test::expectDenselyFree(world, request, result.path);
   // Some waypoint's wrist leaves the straight line between the two wrists.
   const Eigen::Vector3d ws = request.start.tail<3>(), wg = request.goal.tail<3>();
   double off_line = 0.0;
@@ -244,7 +216,7 @@ TEST(ThreePlusThree, AHeldPartThatCannotTurnStraightWithTheWristTakesAWristRound
   const MotionResult bare = planThreePlusThree(world, request);
   ASSERT_TRUE(bare.solved()) << describe(bare);
   EXPECT_EQ(bare.path.size(), 2u);
-  expectDenselyFree(world, request, bare.path);
+  test::expectDenselyFree(world, request, bare.path);
 }
 
 // ---- the assumption failing ------------------------------------------------------------
@@ -291,7 +263,7 @@ TEST(ThreePlusThree, AHandInAPigeonholeIsTakenOutByTheFixedWristSearch) {
   const MotionResult result = planThreePlusThree(world, request);
   ASSERT_TRUE(result.solved()) << describe(result);
   EXPECT_GT(stat(result, "fixed_wrist_expansions"), 0.0);
-  expectDenselyFree(world, request, result.path);
+  test::expectDenselyFree(world, request, result.path);
   // Near the start the wrist keeps its start values: the first waypoint after the start
   // still has them.
   ASSERT_GE(result.path.size(), 3u);
@@ -441,7 +413,7 @@ TEST(ThreePlusThree, IgnoredBodiesAreLeftOutOfEveryCheck) {
   const MotionResult result = planThreePlusThree(world, request);
   ASSERT_TRUE(result.solved()) << describe(result);
   EXPECT_EQ(result.path.size(), 2u);
-  expectDenselyFree(world, request, result.path);
+  test::expectDenselyFree(world, request, result.path);
 }
 
 }  // namespace
