@@ -53,3 +53,10 @@ handey_add_test(NAME handey_test_ui_perception GTEST
   LIBS handey::ui Qt5::Test
   LABELS "ui"
   ENV "QT_QPA_PLATFORM=offscreen")
+
+# The task and plan dock bound to its controllers (plans and executes the Figure-1 task).
+handey_add_test(NAME handey_test_ui_task_panel GTEST
+  SOURCES widgets/task_panel_test.cpp
+  LIBS handey::ui Qt5::Test
+  LABELS "ui"
+  ENV "QT_QPA_PLATFORM=offscreen")

@@ -19,7 +19,7 @@ constexpr int kMargin = 40;  // room for the bar and its labels
 DepthView::DepthView(PerceptionController& perception, QWidget* parent)
     : QWidget(parent), perception_(perception) {
   setMouseTracking(true);
-  setMinimumSize(240, 200);
+  setMinimumSize(160, 120);
   connect(&perception_, &PerceptionController::mapChanged, this, qOverload<>(&QWidget::update));
   connect(&perception_, &PerceptionController::locateFinished, this, qOverload<>(&QWidget::update));
 }

@@ -25,11 +25,14 @@
 
 #include "ui/controllers/message_log.hpp"
 #include "ui/controllers/perception_controller.hpp"
+#include "ui/controllers/plan_controller.hpp"
 #include "ui/controllers/recent_files.hpp"
+#include "ui/controllers/relation_controller.hpp"
 #include "ui/controllers/resource_paths.hpp"
 #include "ui/controllers/workcell_controller.hpp"
 #include "ui/widgets/depth_view.hpp"
 #include "ui/widgets/icons.hpp"
+#include "ui/widgets/task_panel.hpp"
 #include "ui/widgets/workcell_tree.hpp"
 #include "ui/widgets/workcell_view.hpp"
 
@@ -50,8 +53,13 @@ MainWindow::MainWindow(WorkcellController& workcell, MessageLog& log, Options op
   recent_ = new RecentFiles("recent/scenes", 8, this);
   perception_ = new PerceptionController(this);
   log_.follow(perception_);
+  relations_ = new RelationController(this);
+  plans_ = new PlanController(this);
+  log_.follow(relations_);
+  log_.follow(plans_);
 
   createDocks();
+  createTaskDock();
   createPerceptionDock();
   createActions();
 
@@ -127,6 +135,12 @@ void MainWindow::createPerceptionDock() {
   layout->addWidget(perception_status_);
   dock->setWidget(panel);
   addDockWidget(Qt::RightDockWidgetArea, dock);
+  // One column on the right: the task dock and this one as tabs.
+  if (auto* task = findChild<QDockWidget*>("TaskDock")) {
+    tabifyDockWidget(task, dock);
+    task->raise();
+  }
+  resizeDocks({dock}, {340}, Qt::Horizontal);
   connect(acquire, &QPushButton::clicked, this, [this] {
     if (workcell_.hasScene() && perception_->acquire(workcell_.scene())) {
       perception_status_->setText(tr("Depth map %1 x %2, %3 to %4 m")
@@ -149,6 +163,15 @@ void MainWindow::createPerceptionDock() {
   connect(depth_view_, &DepthView::cursorTextChanged, this, [this](const QString& text) {
     if (!text.isEmpty()) statusBar()->showMessage(text, 3000);
   });
+}
+
+void MainWindow::createTaskDock() {
+  auto* dock = new QDockWidget(tr("Task and plan"), this);
+  dock->setObjectName("TaskDock");
+  task_panel_ = new TaskPanel(workcell_, *relations_, *plans_, dock);
+  task_panel_->setObjectName("TaskPanel");
+  dock->setWidget(task_panel_);
+  addDockWidget(Qt::RightDockWidgetArea, dock);
 }
 
 void MainWindow::createActions() {
@@ -255,6 +278,8 @@ void MainWindow::showWorkcell() {
           .arg(parts)
           .arg(clutter)
           .arg(workcell_.arm() ? QString::fromStdString(workcell_.arm()->name()) : tr("no robot")));
+  relations_->setScene(scene);
+  plans_->setWorld(scene);
   part_box_->clear();
   for (const Body& body : scene.bodies()) {
     if (body.role == BodyRole::Part) part_box_->addItem(QString::fromStdString(body.name));

@@ -18,6 +18,9 @@ namespace handey {
 class DepthView;
 class MessageLog;
 class PerceptionController;
+class PlanController;
+class RelationController;
+class TaskPanel;
 class RecentFiles;
 class WorkcellController;
 class WorkcellTree;
@@ -40,6 +43,9 @@ class MainWindow : public QMainWindow {
   WorkcellView& view() { return *view_; }
   PerceptionController& perception() { return *perception_; }
   DepthView& depthView() { return *depth_view_; }
+  RelationController& relations() { return *relations_; }
+  PlanController& plans() { return *plans_; }
+  TaskPanel& taskPanel() { return *task_panel_; }
   /// Renders the whole window (menus, docks and the 3-D view) into an image file;
   /// false (with the reason in the log) when it cannot be written.
   bool saveScreenshot(const QString& path);
@@ -57,6 +63,7 @@ class MainWindow : public QMainWindow {
   void createActions();
   void createDocks();
   void createPerceptionDock();
+  void createTaskDock();
   void rebuildRecentMenu();
   void appendLog(const LogEntry& entry);
 
@@ -72,6 +79,9 @@ class MainWindow : public QMainWindow {
   QLabel* scene_label_ = nullptr;
   PerceptionController* perception_ = nullptr;
   DepthView* depth_view_ = nullptr;
+  RelationController* relations_ = nullptr;
+  PlanController* plans_ = nullptr;
+  TaskPanel* task_panel_ = nullptr;
   QComboBox* part_box_ = nullptr;
   QLabel* perception_status_ = nullptr;
 };
