@@ -11,35 +11,19 @@
 #include "core/collision/mesh_collision.hpp"
 #include "core/common/error.hpp"
 #include "core/world/scene_file.hpp"
+#include "tests/support/arm_configs.hpp"
 #include "tests/support/test_support.hpp"
 
 namespace handey {
 namespace {
 
+using test::graspA;
+using test::homeOf;
+using test::randomWithinLimits;
+
 constexpr unsigned kSeed = 20240611;
 
 Scene figure1() { return loadScene(test::modelPath("scenes/figure1.scene.json")); }
-
-Eigen::VectorXd homeOf(const Scene& scene) {
-  return Eigen::Map<const Eigen::VectorXd>(scene.robot.home.data(),
-                                           static_cast<Eigen::Index>(scene.robot.home.size()));
-}
-
-// The configuration of models/README.md where the gripper, pointing down, straddles part A.
-Eigen::VectorXd graspA() {
-  Eigen::VectorXd q(6);
-  q << 0.230, 0.227, -3.116, 0.000, -0.253, -0.270;
-  return q;
-}
-
-Eigen::VectorXd randomWithinLimits(const ArmModel& arm, std::mt19937& rng) {
-  Eigen::VectorXd q(arm.dof());
-  for (int i = 0; i < arm.dof(); ++i) {
-    std::uniform_real_distribution<double> u(arm.joints()[i].lower, arm.joints()[i].upper);
-    q[i] = u(rng);
-  }
-  return q;
-}
 
 bool hasPair(const CollisionReport& report, const std::string& a, const std::string& b) {
   for (const auto& [x, y] : report.pairs) {
