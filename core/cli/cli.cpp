@@ -8,6 +8,7 @@
 #include "core/cli/cli_internal.hpp"
 #include "core/common/atomic_file.hpp"
 #include "core/common/error.hpp"
+#include "core/world/scene_file.hpp"
 
 namespace handey {
 namespace cli {
@@ -55,6 +56,14 @@ void requirePlanMatchesScene(const Plan& plan, const Scene& scene, const std::st
     if (!plan.ops[k].part.empty())
       require(plan.ops[k].part, "steps[" + std::to_string(k) + "].part");
   }
+}
+
+ScenePlan loadScenePlan(const Args& args) {
+  const std::string& scene_path = args.require("scene");
+  ScenePlan out{loadScene(scene_path), Plan{}, args.require("plan")};
+  out.plan = loadPlan(out.plan_path);
+  requirePlanMatchesScene(out.plan, out.scene, out.plan_path, scene_path);
+  return out;
 }
 
 std::optional<HeldPart> heldPart(const Args& args, const Scene& scene, const ArmModel& arm,

@@ -84,6 +84,14 @@ std::string planTaskPath(const Plan& plan, const std::string& plan_path);
 /// validate and execute report instead (exit 1).
 void requirePlanMatchesScene(const Plan& plan, const Scene& scene, const std::string& plan_path,
                              const std::string& scene_path);
+/// The scene (--scene) and the plan (--plan) of validate and execute, the plan checked to be
+/// made for this scene (requirePlanMatchesScene).
+struct ScenePlan {
+  Scene scene;
+  Plan plan;
+  std::string plan_path;
+};
+ScenePlan loadScenePlan(const Args& args);
 /// True when some of the world points project into the camera's image, in front of it.
 bool anyInView(const std::vector<Eigen::Vector3d>& world_points, const CameraModel& camera);
 

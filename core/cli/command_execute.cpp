@@ -13,10 +13,10 @@
 namespace handey::cli {
 
 Outcome runExecute(const Args& args, std::ostream& err) {
-  const Scene scene = loadScene(args.require("scene"));
-  const std::string& plan_path = args.require("plan");
-  const Plan plan = loadPlan(plan_path);
-  requirePlanMatchesScene(plan, scene, plan_path, args.require("scene"));
+  const ScenePlan loaded = loadScenePlan(args);
+  const Scene& scene = loaded.scene;
+  const Plan& plan = loaded.plan;
+  const std::string& plan_path = loaded.plan_path;
   const auto refused = [&](const std::string& reason) {
     err << "handey-cli execute: refused: " << reason << "\n";
     return Outcome{Json{{"status", "refused"},

@@ -12,10 +12,10 @@
 namespace handey::cli {
 
 Outcome runValidate(const Args& args, std::ostream& err) {
-  const Scene scene = loadScene(args.require("scene"));
-  const std::string& plan_path = args.require("plan");
-  const Plan plan = loadPlan(plan_path);
-  requirePlanMatchesScene(plan, scene, plan_path, args.require("scene"));
+  const ScenePlan loaded = loadScenePlan(args);
+  const Scene& scene = loaded.scene;
+  const Plan& plan = loaded.plan;
+  const std::string& plan_path = loaded.plan_path;
   const std::string task_path = planTaskPath(plan, plan_path);
   const Task task = loadTask(task_path);
   const ValidationReport report = validatePlan(scene, task, plan);

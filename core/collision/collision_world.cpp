@@ -1375,6 +1375,56 @@ CollisionReport CollisionWorld::check(const Eigen::VectorXd& q, double opening,
   return report;
 }
 
+namespace {
+
+// Samples k = 0..steps of a segment in checkSegment's order (both ends, then breadth-first
+// bisection), stopping at the first collision; with `earliest` the unchecked samples before
+// the hit are then scanned in order. test(k, report) is true on a collision. Returns the
+// colliding sample or -1.
+template <class Test>
+int sampleSegment(int steps, const SegmentQuery& query, SegmentReport& out,
+                  CollisionReport& hit_report, Test&& test) {
+  thread_local std::vector<char> done;
+  thread_local std::vector<std::pair<int, int>> queue;
+  done.assign(static_cast<size_t>(steps) + 1, 0);
+  queue.clear();
+  int hit = -1;
+  auto record = [&](int k) {
+    done[k] = 1;
+    ++out.checked;
+    CollisionReport report;
+    if (!test(k, report)) return false;
+    hit = k;
+    hit_report = std::move(report);
+    return true;
+  };
+  bool stop = false;
+  if (query.check_endpoints) stop = record(0) || record(steps);
+  queue.emplace_back(0, steps);
+  for (size_t head = 0; !stop && head < queue.size(); ++head) {
+    const auto [lo, hi] = queue[head];
+    if (hi - lo < 2) continue;
+    const int mid = lo + (hi - lo) / 2;
+    if (record(mid)) break;
+    queue.emplace_back(lo, mid);
+    queue.emplace_back(mid, hi);
+  }
+  if (hit >= 0 && query.earliest) {
+    for (int k = query.check_endpoints ? 0 : 1; k < hit; ++k) {
+      if (done[k]) continue;
+      if (record(k)) break;
+    }
+  }
+  return hit;
+}
+
+int segmentSteps(double bound, double resolution) {
+  // A bound beyond a million steps means a nonsensical segment; cap so the call returns.
+  return static_cast<int>(std::clamp(std::ceil(bound / resolution), 1.0, 1e6));
+}
+
+}  // namespace
+
 SegmentReport CollisionWorld::checkSegment(const Eigen::VectorXd& q_a, const Eigen::VectorXd& q_b,
                                            double opening, const std::optional<HeldPart>& held,
                                            const SegmentQuery& query) const {
@@ -1392,51 +1442,14 @@ SegmentReport CollisionWorld::checkSegment(const Eigen::VectorXd& q_a, const Eig
   SegmentReport out;
   const Eigen::VectorXd dq = q_b - q_a;
   out.displacement_bound = impl_->leverArms(part_index, in_tool).dot(dq.cwiseAbs());
-  const double wanted = std::ceil(out.displacement_bound / query.resolution);
-  // A bound beyond a million steps means a nonsensical segment; cap so the call returns.
-  const int steps = static_cast<int>(std::clamp(wanted, 1.0, 1e6));
+  const int steps = segmentSteps(out.displacement_bound, query.resolution);
   out.steps = steps;
-
-  std::vector<char> done(static_cast<size_t>(steps) + 1, 0);
-  auto test = [&](int k, CollisionReport& report) {
-    done[k] = 1;
-    ++out.checked;
+  CollisionReport hit_report;
+  const int hit = sampleSegment(steps, query, out, hit_report, [&](int k, CollisionReport& r) {
     const Eigen::VectorXd q = q_a + (static_cast<double>(k) / steps) * dq;
     impl_->place(q, opening, part_index, in_tool, frame);
-    return impl_->checkPlaced(frame, query.self, query.environment, false, report);
-  };
-  int hit = -1;
-  CollisionReport hit_report;
-  auto record = [&](int k) {
-    CollisionReport report;
-    if (!test(k, report)) return false;
-    hit = k;
-    hit_report = std::move(report);
-    return true;
-  };
-  bool stop = false;
-  if (query.check_endpoints) stop = record(0) || record(steps);
-  // Breadth-first bisection: middle, then quarters, then eighths...
-  std::vector<std::pair<int, int>> queue{{0, steps}};
-  for (size_t head = 0; !stop && head < queue.size(); ++head) {
-    const auto [lo, hi] = queue[head];
-    if (hi - lo < 2) continue;
-    const int mid = lo + (hi - lo) / 2;
-    if (record(mid)) break;
-    queue.emplace_back(lo, mid);
-    queue.emplace_back(mid, hi);
-  }
-  if (hit >= 0 && query.earliest) {
-    for (int k = query.check_endpoints ? 0 : 1; k < hit; ++k) {
-      if (done[k]) continue;
-      CollisionReport report;
-      if (test(k, report)) {
-        hit = k;
-        hit_report = std::move(report);
-        break;
-      }
-    }
-  }
+    return impl_->checkPlaced(frame, query.self, query.environment, false, r);
+  });
   if (hit >= 0) {
     out.collision = true;
     out.t = static_cast<double>(hit) / steps;
@@ -1524,52 +1537,6 @@ void appendCorners(const Pose& owner, const Obb& box, std::vector<Eigen::Vector3
                                  (c & 4) ? box.half.z() : -box.half.z());
     out.push_back(owner * (box.center + box.rotation * corner));
   }
-}
-
-// Samples k = 0..steps of a segment in checkSegment's order (both ends, then breadth-first
-// bisection), stopping at the first collision; with `earliest` the unchecked samples before
-// the hit are then scanned in order. test(k, report) is true on a collision. Returns the
-// colliding sample or -1.
-template <class Test>
-int sampleSegment(int steps, const SegmentQuery& query, SegmentReport& out,
-                  CollisionReport& hit_report, Test&& test) {
-  thread_local std::vector<char> done;
-  thread_local std::vector<std::pair<int, int>> queue;
-  done.assign(static_cast<size_t>(steps) + 1, 0);
-  queue.clear();
-  int hit = -1;
-  auto record = [&](int k) {
-    done[k] = 1;
-    ++out.checked;
-    CollisionReport report;
-    if (!test(k, report)) return false;
-    hit = k;
-    hit_report = std::move(report);
-    return true;
-  };
-  bool stop = false;
-  if (query.check_endpoints) stop = record(0) || record(steps);
-  queue.emplace_back(0, steps);
-  for (size_t head = 0; !stop && head < queue.size(); ++head) {
-    const auto [lo, hi] = queue[head];
-    if (hi - lo < 2) continue;
-    const int mid = lo + (hi - lo) / 2;
-    if (record(mid)) break;
-    queue.emplace_back(lo, mid);
-    queue.emplace_back(mid, hi);
-  }
-  if (hit >= 0 && query.earliest) {
-    for (int k = query.check_endpoints ? 0 : 1; k < hit; ++k) {
-      if (done[k]) continue;
-      if (record(k)) break;
-    }
-  }
-  return hit;
-}
-
-int segmentSteps(double bound, double resolution) {
-  // A bound beyond a million steps means a nonsensical segment; cap so the call returns.
-  return static_cast<int>(std::clamp(std::ceil(bound / resolution), 1.0, 1e6));
 }
 
 }  // namespace

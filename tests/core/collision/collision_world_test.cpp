@@ -12,6 +12,7 @@
 #include "core/common/error.hpp"
 #include "core/world/scene_file.hpp"
 #include "tests/support/arm_configs.hpp"
+#include "tests/support/name_pairs.hpp"
 #include "tests/support/test_support.hpp"
 
 namespace handey {
@@ -26,10 +27,7 @@ constexpr unsigned kSeed = 20240611;
 Scene figure1() { return loadScene(test::modelPath("scenes/figure1.scene.json")); }
 
 bool hasPair(const CollisionReport& report, const std::string& a, const std::string& b) {
-  for (const auto& [x, y] : report.pairs) {
-    if ((x == a && y == b) || (x == b && y == a)) return true;
-  }
-  return false;
+  return test::hasPair(report.pairs, a, b);
 }
 
 int linkIndexByName(const ArmModel& arm, const std::string& name) {

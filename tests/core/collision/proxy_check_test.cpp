@@ -14,25 +14,19 @@
 #include "core/common/error.hpp"
 #include "core/world/scene_file.hpp"
 #include "tests/support/arm_configs.hpp"
+#include "tests/support/name_pairs.hpp"
 #include "tests/support/test_support.hpp"
 
 namespace handey {
 namespace {
 
 using test::graspA;
+using test::hasPair;
 using test::homeOf;
 using test::randomWithinLimits;
 
 constexpr unsigned kSeed = 20240717;
 constexpr int kWristLink = 3;  // links()[3] carries the box
-
-bool hasPair(const std::vector<std::pair<std::string, std::string>>& pairs, const std::string& a,
-             const std::string& b) {
-  for (const auto& [x, y] : pairs) {
-    if ((x == a && y == b) || (x == b && y == a)) return true;
-  }
-  return false;
-}
 
 // The box in link 3's frame enclosing the distal corners at one configuration.
 ProxyBox enclosingBox(const CollisionWorld& world, const Eigen::VectorXd& q, double opening,
