@@ -5,3 +5,7 @@ if(HANDEY_BUILD_UI)
   add_executable(handey gui/main.cpp)
   target_link_libraries(handey PRIVATE handey::ui handey::warnings)
 endif()
+
+# The robot-controller simulator the workstation's robot link talks to (issue 11).
+add_executable(handey-robotd robotd/main.cpp)
+target_link_libraries(handey-robotd PRIVATE handey::core handey::warnings)

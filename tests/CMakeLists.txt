@@ -10,8 +10,9 @@ target_compile_definitions(handey_test_support PUBLIC
   HANDEY_SHARED_DATA_DIR="${HANDEY_SHARED_DATA_DIR}"
   HANDEY_MODELS_DIR="${HANDEY_MODELS_DIR}"
   HANDEY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  HANDEY_CLI_PATH="$<TARGET_FILE:handey-cli>")
-add_dependencies(handey_test_support handey-cli)
+  HANDEY_CLI_PATH="$<TARGET_FILE:handey-cli>"
+  HANDEY_ROBOTD_PATH="$<TARGET_FILE:handey-robotd>")
+add_dependencies(handey_test_support handey-cli handey-robotd)
 
 # One gtest executable per core module folder: tests/core/<module>/*_test.cpp; the checks on
 # the real external data (*_data_test.cpp) get their own executable, labelled data (one label:

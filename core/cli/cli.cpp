@@ -369,10 +369,14 @@ const std::vector<Command>& commands() {
        {},
        runValidate},
       {"execute",
-       "--scene S --plan P --approve [--out RESULT.scene.json]",
-       "runs an approved plan on the simulated robot; --out writes the resulting scene",
-       {"scene", "plan", "out"},
-       {"approve"},
+       "--scene S --plan P --approve [--robot HOST:PORT [--token-file F] [--time-scale X] "
+       "[--allow-remote]] "
+       "[--out RESULT.scene.json]",
+       "runs an approved plan on the simulated robot, or on a controller over the robot link "
+       "(--robot; token from --token-file or $HANDEY_ROBOT_TOKEN); --out writes the resulting "
+       "scene",
+       {"scene", "plan", "out", "robot", "token-file", "time-scale"},
+       {"approve", "allow-remote"},
        runExecute},
       {"motion",
        "--scene S --from q1,...,q6 --to q1,...,q6 [--planner handey|ompl:RRTConnect|...]"

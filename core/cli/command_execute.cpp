@@ -1,9 +1,14 @@
 // handey-cli execute: runs an approved plan on the simulated robot and writes the world it
 // leaves. Without --approve nothing moves (exit 1); a stale plan is refused the same way.
 
+#include <cstdlib>
+#include <fstream>
+#include <memory>
+
 #include "core/cli/cli_internal.hpp"
 #include "core/common/error.hpp"
 #include "core/exec/execute.hpp"
+#include "core/exec/network_robot.hpp"
 #include "core/exec/simulated_robot.hpp"
 #include "core/task/plan.hpp"
 #include "core/task/plan_validator.hpp"
@@ -36,7 +41,46 @@ Outcome runExecute(const Args& args, std::ostream& err) {
       return refused("the plan does not pass validation: " + checked.problems.front());
   }
   Scene world = scene;
-  SimulatedRobot robot(scene);
+  // --robot HOST:PORT: a controller over the robot link (handey-robotd or a cell's bridge),
+  // else the simulated robot in this process.
+  std::unique_ptr<RobotDriver> robot_owner;
+  if (const auto address = args.get("robot")) {
+    NetworkRobotOptions link;
+    const auto colon = address->rfind(':');
+    if (colon == std::string::npos || colon == 0) {
+      throw InputError("", "--robot", "'" + *address + "' is not HOST:PORT");
+    }
+    link.host = address->substr(0, colon);
+    try {
+      std::size_t used = 0;
+      link.port = std::stoi(address->substr(colon + 1), &used);
+      if (used != address->size() - colon - 1) throw std::invalid_argument("trailing");
+    } catch (const std::exception&) {
+      throw InputError("", "--robot", "'" + *address + "' has no valid port");
+    }
+    if (const auto file = args.get("token-file")) {
+      std::ifstream in(*file);
+      if (!in || !std::getline(in, link.token) || link.token.empty()) {
+        throw InputError(*file, "--token-file", "cannot be read or is empty");
+      }
+    } else if (const char* env = std::getenv("HANDEY_ROBOT_TOKEN")) {
+      link.token = env;
+    } else {
+      throw InputError("", "--token-file",
+                       "the robot link needs the shared token (--token-file or "
+                       "$HANDEY_ROBOT_TOKEN)");
+    }
+    link.motion_time_scale = args.number("time-scale", 1.0);
+    link.allow_remote = args.flag("allow-remote");
+    try {
+      robot_owner = std::make_unique<NetworkRobot>(link);
+    } catch (const DriverError& e) {
+      return refused(e.what());
+    }
+  } else {
+    robot_owner = std::make_unique<SimulatedRobot>(scene);
+  }
+  RobotDriver& robot = *robot_owner;
   ExecuteOptions options;
   options.progress = [&err](int index, int count, const PlanOp& op) {
     err << "  op " << index + 1 << "/" << count << " " << toString(op.kind)

@@ -56,6 +56,10 @@ ExecutionReport execute(const Plan& plan, const Approval& approval, Scene& world
   ExecutionReport report;
   report.driver = driver.name();
   report.reason = refusal(plan, approval, world);
+  if (report.reason.empty() && !driver.stateKnown()) {
+    report.reason = "the robot's state is unknown (" + driver.name() +
+                    " lost the link): reconnect, check the world and approve a new plan";
+  }
   if (!report.reason.empty()) {
     report.status = ExecutionReport::Status::Refused;
     return report;

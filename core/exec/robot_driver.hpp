@@ -35,6 +35,9 @@ class RobotDriver {
   virtual DepthMap acquireDepth() = 0;
   virtual Eigen::VectorXd currentJoints() const = 0;
   virtual double currentOpening() const = 0;
+  /// False once the driver lost track of the robot (a link dropped mid-motion): where the arm
+  /// is and what it holds are unknown until the driver reconnects, and nothing is executed.
+  virtual bool stateKnown() const { return true; }
 };
 
 }  // namespace handey

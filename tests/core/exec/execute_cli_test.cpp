@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "tests/core/task/figure1_hand_plan.hpp"
+#include "tests/support/robotd_process.hpp"
 #include "tests/support/test_support.hpp"
 
 namespace handey::test {
@@ -93,6 +94,33 @@ TEST_F(ExecuteCli, AMalformedPlanIsBadInput) {
       runCli("execute --scene '" + hand_->scene_path + "' --plan '" + path + "' --approve");
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find(path), std::string::npos) << r.err;
+}
+
+TEST_F(ExecuteCli, RunsOnAControllerOverTheRobotLinkWithTheSharedToken) {
+  const std::string token = "cli-test-token-1234";
+  Robotd robotd(token, {"--time-scale", "0"});
+  ASSERT_GT(robotd.port(), 0) << "handey-robotd did not start";
+  const std::string token_file = tempDir() + "/robot.token";
+  std::ofstream(token_file) << token << "\n";
+  const std::string base = "execute --scene '" + hand_->scene_path + "' --plan '" + plan_path_ +
+                           "' --approve --time-scale 0 --robot 127.0.0.1:" +
+                           std::to_string(robotd.port());
+  const CliResult r = runCli(base + " --token-file '" + token_file + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j["status"], "completed");
+  EXPECT_NE(j["driver"].get<std::string>().find("robot link"), std::string::npos) << j["driver"];
+
+  const std::string wrong = tempDir() + "/wrong.token";
+  std::ofstream(wrong) << "not-the-token\n";
+  const CliResult refused = runCli(base + " --token-file '" + wrong + "'");
+  EXPECT_EQ(refused.exit_code, 1) << refused.err;
+  EXPECT_NE(refused.err.find("unauthorized"), std::string::npos) << refused.err;
+
+  const CliResult bad = runCli(base.substr(0, base.rfind(':')) + ":port --token-file '" +
+                               token_file + "'");
+  EXPECT_EQ(bad.exit_code, 2) << bad.err;
+  EXPECT_NE(bad.err.find("--robot"), std::string::npos) << bad.err;
 }
 
 }  // namespace

@@ -1,0 +1,117 @@
+// handey-robotd: a robot-controller simulator that serves the robot link (core/exec/
+// robot_link.hpp) with its own world model (a SimulatedRobot of the scene), so the workstation
+// can be run and tested against a separate process as against a real cell's controller.
+//
+//   handey-robotd --scene S [--port P] [--host H] [--allow-remote] [--time-scale X] [--seed N]
+//                 [--token T | --token-file F]   (else the environment's HANDEY_ROBOT_TOKEN)
+//
+// Prints one JSON line on standard output once it listens ({"listening", "port", "robot"}),
+// then its log on standard error. Stops on SIGINT or SIGTERM. Exit 2 for bad input.
+
+#include <atomic>
+#include <csignal>
+#include <cstdint>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <string>
+
+#include "core/common/error.hpp"
+#include "core/exec/robot_link.hpp"
+#include "core/exec/robot_link_server.hpp"
+#include "core/exec/simulated_robot.hpp"
+#include "core/exec/tcp_line.hpp"
+#include "core/world/scene_file.hpp"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+void onSignal(int) { g_stop.store(true); }
+
+void usage(std::ostream& out) {
+  out << "usage: handey-robotd --scene S [--port P (default 30100, 0: any)] [--host H]\n"
+         "                     [--allow-remote] [--time-scale X (default 1)] [--seed N]\n"
+         "                     [--token T | --token-file F] (else $HANDEY_ROBOT_TOKEN)\n";
+}
+
+double numberOf(const std::map<std::string, std::string>& options, const std::string& key,
+                double fallback) {
+  const auto it = options.find(key);
+  if (it == options.end()) return fallback;
+  std::istringstream in(it->second);
+  double v = 0;
+  if (!(in >> v) || !in.eof()) {
+    throw handey::InputError("", "--" + key, "'" + it->second + "' is not a number");
+  }
+  return v;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::set<std::string> keys = {"scene", "port", "host", "time-scale", "seed", "token",
+                                      "token-file"};
+  std::map<std::string, std::string> options;
+  bool allow_remote = false;
+  try {
+    for (int i = 1; i < argc; ++i) {
+      const std::string word = argv[i];
+      if (word == "--help" || word == "-h") {
+        usage(std::cout);
+        return 0;
+      }
+      if (word == "--allow-remote") {
+        allow_remote = true;
+        continue;
+      }
+      if (word.rfind("--", 0) != 0 || !keys.count(word.substr(2))) {
+        throw handey::InputError("", word, "unknown option (see handey-robotd --help)");
+      }
+      if (i + 1 >= argc) throw handey::InputError("", word, "needs a value");
+      options[word.substr(2)] = argv[++i];
+    }
+    if (!options.count("scene")) throw handey::InputError("", "--scene", "required option is missing");
+    std::string token;
+    if (options.count("token")) {
+      token = options["token"];
+    } else if (options.count("token-file")) {
+      std::ifstream in(options["token-file"]);
+      if (!in || !std::getline(in, token)) {
+        throw handey::InputError(options["token-file"], "--token-file", "cannot be read");
+      }
+    } else if (const char* env = std::getenv("HANDEY_ROBOT_TOKEN")) {
+      token = env;
+    }
+    handey::SimulatedRobotOptions sim;
+    sim.range.seed = static_cast<std::uint64_t>(numberOf(options, "seed", static_cast<double>(sim.range.seed)));
+    handey::SimulatedRobot robot(handey::loadScene(options["scene"]), sim);
+    handey::RobotServerOptions server_options;
+    server_options.host = options.count("host") ? options["host"] : "127.0.0.1";
+    server_options.port = static_cast<int>(numberOf(options, "port", handey::kRobotLinkDefaultPort));
+    server_options.token = token;
+    server_options.allow_remote = allow_remote;
+    server_options.time_scale = numberOf(options, "time-scale", 1.0);
+    server_options.log = [](const std::string& line) { std::cerr << "handey-robotd: " << line << "\n"; };
+    handey::RobotServer server(robot, server_options);
+    std::signal(SIGINT, onSignal);
+    std::signal(SIGTERM, onSignal);
+    std::cout << "{\"listening\": \"" << server_options.host << "\", \"port\": " << server.port()
+              << ", \"robot\": \"" << robot.name() << "\"}" << std::endl;
+    server.serve(g_stop);
+    std::cerr << "handey-robotd: stopped\n";
+    return 0;
+  } catch (const handey::InputError& e) {
+    std::cerr << "handey-robotd: " << e.what() << "\n";
+    return 2;
+  } catch (const handey::LinkError& e) {
+    std::cerr << "handey-robotd: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "handey-robotd: internal error: " << e.what() << "\n";
+    return 2;
+  }
+}

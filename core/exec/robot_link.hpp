@@ -1,0 +1,75 @@
+#pragma once
+// The robot link's line protocol (issue 11, point 5): one JSON object per line over TCP, a
+// request from the workstation and one reply from the robot controller, for the paper's
+// primitives (MOVE-JOINT TO, gripper, acquire a depth map) and a state query. Every request
+// carries the shared token. README "Robot link" documents the messages.
+//
+// Parsing is strict (unknown keys, wrong types, NaN, oversized arrays are refused with the
+// field named) because a malformed line must never move an arm.
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/perception/depth_map.hpp"
+
+namespace handey {
+
+/// The protocol's name and version, sent in every reply to "hello".
+inline constexpr const char* kRobotLinkProtocol = "handey-link/1";
+/// The default TCP port of handey-robotd.
+inline constexpr int kRobotLinkDefaultPort = 30100;
+/// A request line longer than this is refused before it is parsed.
+inline constexpr std::size_t kRobotLinkMaxRequestBytes = std::size_t{1} << 20;
+/// A reply line (a depth map is the largest) longer than this is refused.
+inline constexpr std::size_t kRobotLinkMaxReplyBytes = std::size_t{64} << 20;
+/// At most this many waypoints in one move.
+inline constexpr std::size_t kRobotLinkMaxWaypoints = 100000;
+
+struct LinkRequest {
+  enum class Command {
+    Hello,         ///< opens a session: the reply names the robot and its state
+    State,         ///< joints and opening now
+    MoveJoints,    ///< follow `path` with waypoint k at `times[k]` s; the reply comes at the end
+    Gripper,       ///< open or close to `opening` (m)
+    AcquireDepth,  ///< one depth map of the range finder
+  };
+  long long id = 0;  ///< echoed in the reply
+  std::string token;
+  Command command = Command::State;
+  std::vector<Eigen::VectorXd> path;  ///< MoveJoints
+  std::vector<double> times;          ///< MoveJoints
+  double opening = 0.0;               ///< Gripper
+};
+
+/// "hello", "state", "move_joints", "gripper", "acquire_depth".
+const char* toString(LinkRequest::Command command);
+
+struct LinkReply {
+  long long id = 0;
+  bool ok = false;
+  std::string error;             ///< why not ok
+  std::string robot;             ///< Hello: the robot's name
+  Eigen::VectorXd q;             ///< the joints after the command (every ok reply)
+  double opening = 0.0;          ///< the opening after the command (every ok reply)
+  std::optional<DepthMap> depth;  ///< AcquireDepth
+};
+
+/// One line of text (no newline) for a request / a reply. Throws InputError for a non-finite
+/// number (nothing NaN goes on the wire).
+std::string formatLinkRequest(const LinkRequest& request);
+std::string formatLinkReply(const LinkReply& reply);
+
+/// Parses one line (without its newline). Throws InputError(source, field, message) for
+/// malformed JSON, an unknown command or key, a missing or mistyped field, a non-finite or
+/// out-of-range number, a path whose waypoints differ in size, times that are not one per
+/// waypoint, or a line longer than the limit.
+LinkRequest parseLinkRequest(const std::string& line, const std::string& source = "robot link");
+LinkReply parseLinkReply(const std::string& line, const std::string& source = "robot link");
+
+/// True for an address that names this machine (127.0.0.0/8, ::1, "localhost").
+bool isLoopbackHost(const std::string& host);
+
+}  // namespace handey
