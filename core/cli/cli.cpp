@@ -234,7 +234,12 @@ int runCli(const std::vector<std::string>& argv, std::ostream& out, std::ostream
     Args args(command->name, std::move(options), std::move(flags));
     args.allow(command->options, command->flags);
     Outcome outcome = command->run(args, err);
-    const std::string text = formatJson(outcome.json);
+    std::string text;
+    if (outcome.json_lines) {
+      for (const Json& line : outcome.json) text += line.dump() + "\n";
+    } else {
+      text = formatJson(outcome.json);
+    }
     // A command that writes its own file under --out (render-depth) prints its JSON instead.
     if (auto file = args.get("out"); file && !command->options.count("out")) {
       writeFileAtomically(*file, text);
@@ -378,6 +383,13 @@ const std::vector<Command>& commands() {
        {"scene", "plan", "out", "robot", "token-file", "time-scale"},
        {"approve", "allow-remote"},
        runExecute},
+      {"monitor",
+       "--scene S --task T --teleop LOG.jsonl [--clearance m] [--seed N]",
+       "replays a teleoperation log ({time, q, gripper} a line) through the monitor; prints "
+       "the alarm timeline as JSON lines (raised and cleared, with reasons)",
+       {"scene", "task", "teleop", "clearance", "seed"},
+       {},
+       runMonitor},
       {"motion",
        "--scene S --from q1,...,q6 --to q1,...,q6 [--planner handey|ompl:RRTConnect|...]"
        " [--held NAME] [--gripper W] [--seed N] [--time-limit s] [--no-fallback]",

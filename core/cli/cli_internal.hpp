@@ -50,6 +50,9 @@ class Args {
 struct Outcome {
   Json json;
   int exit_code = 0;
+  /// Print `json` (an array) as JSON lines, one compact element per line (e.g. an alarm
+  /// timeline a program follows line by line).
+  bool json_lines = false;
 };
 
 struct Command {
@@ -109,6 +112,7 @@ Outcome runPlan(const Args& args, std::ostream& err);
 Outcome runBenchPlan(const Args& args, std::ostream& err);
 Outcome runValidate(const Args& args, std::ostream& err);
 Outcome runExecute(const Args& args, std::ostream& err);
+Outcome runMonitor(const Args& args, std::ostream& err);
 Outcome runRenderDepth(const Args& args, std::ostream& err);
 Outcome runCalibrateRange(const Args& args, std::ostream& err);
 Outcome runCalibrateSensor(const Args& args, std::ostream& err);
