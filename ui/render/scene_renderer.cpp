@@ -27,17 +27,10 @@
 
 #include "core/common/error.hpp"
 #include "ui/render/polydata.hpp"
+#include "ui/render/render_helpers.hpp"
 
 namespace handey {
 namespace {
-
-vtkSmartPointer<vtkMatrix4x4> toVtk(const Pose& pose) {
-  auto m = vtkSmartPointer<vtkMatrix4x4>::New();
-  for (int r = 0; r < 4; ++r) {
-    for (int c = 0; c < 4; ++c) m->SetElement(r, c, pose.matrix()(r, c));
-  }
-  return m;
-}
 
 Eigen::Vector3d defaultColor(BodyRole role) {
   switch (role) {
@@ -80,23 +73,6 @@ vtkSmartPointer<vtkTexture> makeHatchTexture() {
   return texture;
 }
 
-// Line segments as poly data: pairs of points.
-vtkSmartPointer<vtkPolyData> linesPolyData(const std::vector<Eigen::Vector3d>& ends) {
-  auto points = vtkSmartPointer<vtkPoints>::New();
-  points->SetDataTypeToDouble();
-  auto lines = vtkSmartPointer<vtkCellArray>::New();
-  for (std::size_t i = 0; i + 1 < ends.size(); i += 2) {
-    const vtkIdType a = points->InsertNextPoint(ends[i].data());
-    const vtkIdType b = points->InsertNextPoint(ends[i + 1].data());
-    const vtkIdType ids[2] = {a, b};
-    lines->InsertNextCell(2, ids);
-  }
-  auto data = vtkSmartPointer<vtkPolyData>::New();
-  data->SetPoints(points);
-  data->SetLines(lines);
-  return data;
-}
-
 // The 12 edges of an axis-aligned box, optionally cut into dashes (the paper draws the
 // V-area as a dotted line on the table).
 std::vector<Eigen::Vector3d> boxEdges(const AxisBox& box, double dash) {
@@ -128,6 +104,32 @@ std::vector<Eigen::Vector3d> boxEdges(const AxisBox& box, double dash) {
   return ends;
 }
 
+}  // namespace
+
+vtkSmartPointer<vtkMatrix4x4> toVtk(const Pose& pose) {
+  auto m = vtkSmartPointer<vtkMatrix4x4>::New();
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) m->SetElement(r, c, pose.matrix()(r, c));
+  }
+  return m;
+}
+
+vtkSmartPointer<vtkPolyData> linesPolyData(const std::vector<Eigen::Vector3d>& ends) {
+  auto points = vtkSmartPointer<vtkPoints>::New();
+  points->SetDataTypeToDouble();
+  auto lines = vtkSmartPointer<vtkCellArray>::New();
+  for (std::size_t i = 0; i + 1 < ends.size(); i += 2) {
+    const vtkIdType a = points->InsertNextPoint(ends[i].data());
+    const vtkIdType b = points->InsertNextPoint(ends[i + 1].data());
+    const vtkIdType ids[2] = {a, b};
+    lines->InsertNextCell(2, ids);
+  }
+  auto data = vtkSmartPointer<vtkPolyData>::New();
+  data->SetPoints(points);
+  data->SetLines(lines);
+  return data;
+}
+
 vtkSmartPointer<vtkActor> lineActor(vtkPolyData* data, const Eigen::Vector3d& color, double width) {
   auto mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
   mapper->SetInputData(data);
@@ -139,8 +141,6 @@ vtkSmartPointer<vtkActor> lineActor(vtkPolyData* data, const Eigen::Vector3d& co
   actor->PickableOff();
   return actor;
 }
-
-}  // namespace
 
 std::optional<StandardView> standardViewFromString(const std::string& name) {
   static const std::map<std::string, StandardView> kNames = {
@@ -155,6 +155,7 @@ std::optional<StandardView> standardViewFromString(const std::string& name) {
 SceneRenderer::SceneRenderer()
     : renderer_(vtkSmartPointer<vtkRenderer>::New()),
       picker_(vtkSmartPointer<vtkCellPicker>::New()),
+      face_picker_(vtkSmartPointer<vtkCellPicker>::New()),
       hatch_(makeHatchTexture()) {
   renderer_->GradientBackgroundOn();
   renderer_->SetBackground(0.32, 0.34, 0.38);   // bottom
@@ -168,6 +169,8 @@ SceneRenderer::SceneRenderer()
   lights->SetKeyLightIntensity(0.85);
   lights->AddLightsToRenderer(renderer_);
   picker_->SetTolerance(0.0005);
+  face_picker_->SetTolerance(0.0005);
+  face_picker_->PickFromListOn();
   bounds_.setEmpty();
   v_area_.setEmpty();
   vtkNew<vtkCallbackCommand> on_start;
@@ -222,6 +225,13 @@ void SceneRenderer::clear() {
   overhead_.clear();
   bounds_.setEmpty();
   v_area_.setEmpty();
+  face_overlays_.clear();
+  ghosts_.clear();
+  arrow_actors_.clear();
+  arrow_props_.clear();
+  markers_.clear();
+  body_poses_.clear();
+  rebuildFacePickList();
 }
 
 vtkActor* SceneRenderer::addSurface(const PolyhedronPtr& geometry, const Eigen::Vector3d& color,
@@ -325,16 +335,11 @@ void SceneRenderer::setScene(const Scene& scene, ArmModelPtr arm, const Eigen::V
   addAnnotations(scene);
   findOverheadBodies();
   addFloor();
+  rebuildFacePickList();
 }
 
 void SceneRenderer::updateBodyPoses(const Scene& scene) {
-  for (const Body& body : scene.bodies()) {
-    auto found = body_actors_.find(body.name);
-    if (found == body_actors_.end()) continue;
-    auto matrix = toVtk(body.pose);
-    found->second->SetUserMatrix(matrix);
-    for (vtkActor* edges : body_edge_actors_[body.name]) edges->SetUserMatrix(matrix);
-  }
+  for (const Body& body : scene.bodies()) setBodyPose(body.name, body.pose);
 }
 
 void SceneRenderer::setArmConfiguration(const Eigen::VectorXd& q, double gripper_opening) {

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "core/relations/relation_solver.hpp"
 #include "core/robot/arm_model.hpp"
 #include "core/robot/gripper.hpp"
 #include "core/world/scene.hpp"
@@ -22,6 +23,7 @@ class vtkActor;
 class vtkCellPicker;
 class vtkObject;
 class vtkProp;
+class vtkTextActor;
 class vtkTexture;
 
 namespace handey {
@@ -52,6 +54,17 @@ struct PickHit {
 
 class SceneRenderer {
  public:
+  /// A face of a body: (body name, index in the body's Polyhedron::faces()).
+  using FaceRef = std::pair<std::string, int>;
+
+  /// A pose of a plan worth marking in the view (drawn as a triad, a pin and a caption).
+  struct Marker {
+    enum class Kind { Grasp, RegraspPlacement, Placement };
+    Kind kind = Kind::Grasp;
+    Pose pose = Pose::Identity();
+    std::string label;
+  };
+
   SceneRenderer();
   ~SceneRenderer();
   SceneRenderer(const SceneRenderer&) = delete;
@@ -68,6 +81,67 @@ class SceneRenderer {
   void setArmConfiguration(const Eigen::VectorXd& q, double gripper_opening);
   /// Moves the body actors to the scene's current poses (e.g. a held part).
   void updateBodyPoses(const Scene& scene);
+  /// Moves one body's actors, its face overlays included (cheap: a transform). Unknown names
+  /// are ignored.
+  void setBodyPose(const std::string& name, const Pose& pose);
+  /// The pose a body is drawn at, nothing for an unknown body.
+  std::optional<Pose> bodyPose(const std::string& name) const;
+  /// The polyhedron a body is drawn with (its faces are the ones picking names), or null.
+  PolyhedronPtr bodyGeometry(const std::string& name) const;
+
+  // --- picking faces ---
+  /// The bodies whose faces pickFace() may name; empty (the default) means every body that
+  /// is not clutter. Clutter is never picked: it is translucent and the planner ignores it.
+  void setPickable(std::vector<std::string> bodies);
+  bool isPickable(const std::string& body) const;
+  /// The planar face of a pickable body under a display position (pixels, origin
+  /// bottom-left). Clutter is looked through; anything else in front (the arm, another body)
+  /// hides what is behind it.
+  std::optional<PickHit> pickFace(double x, double y) const;
+
+  // --- overlays: faces, ghosts, freedom arrows, plan markers (none is pickable) ---
+  /// Draws a set of faces, slightly lifted off their bodies, filled in `color` with a bold
+  /// outline, under a name ("hover", "pick_a", "conflict"...). Replaces that set; faces of
+  /// unknown bodies or out of range are left out. The overlays follow setBodyPose().
+  void setFaceOverlay(const std::string& key, const std::vector<FaceRef>& faces,
+                      const Eigen::Vector3d& color, double opacity = 0.9);
+  void clearFaceOverlay(const std::string& key);
+  /// The faces an overlay shows (those that exist), in order; empty when there is none.
+  std::vector<FaceRef> faceOverlay(const std::string& key) const;
+  /// The overlay's actors, one per face shown.
+  std::vector<vtkActor*> faceOverlayActors(const std::string& key) const;
+  /// The face under the cursor ("hover" overlay); a no-op when it is already the one shown.
+  void highlightFace(const std::string& body, int face);
+  void clearHover();
+  std::optional<FaceRef> hoveredFace() const;
+  /// Faces of conflicting relations ("conflict" overlay, red).
+  void setConflictFaces(const std::vector<FaceRef>& faces);
+
+  /// A translucent copy of a body's geometry at a world pose, its edges drawn too, under a
+  /// name ("goal": A's final place, "located": where perception found it). Ignored for an
+  /// unknown body.
+  void setGhost(const std::string& key, const std::string& body, const Pose& pose,
+                const Eigen::Vector3d& color, double opacity = 0.35);
+  void clearGhost(const std::string& key);
+  /// The ghost's surface actor, or null.
+  vtkActor* ghostActor(const std::string& key) const;
+
+  /// Arrows for the degrees of freedom a solution leaves: a double arrow through `anchor`
+  /// (world) along each free translation, a ring with an arrowhead about each free rotation
+  /// axis. `frame` is the frame the axes are given in (B's pose: FreeDof axes and points are
+  /// in B's frame); `length` sets the glyphs' size (m).
+  void setFreedomArrows(const Pose& frame, const std::vector<FreeDof>& free_dof,
+                        const Eigen::Vector3d& anchor, double length = 0.06);
+  void clearFreedomArrows();
+  /// One actor per free degree of freedom, in the order given.
+  const std::vector<vtkActor*>& freedomArrowActors() const { return arrow_actors_; }
+
+  /// Replaces the plan markers; `size` is the length of a marker's triad (m).
+  void setMarkers(const std::vector<Marker>& markers, double size = 0.04);
+  void clearMarkers();
+  int markerCount() const { return static_cast<int>(markers_.size()); }
+  /// The glyph (triad and pin) actor of marker i, or null.
+  vtkActor* markerActor(int i) const;
 
   /// Points the camera along a standard direction and fits the workcell in view.
   void setView(StandardView view);
@@ -103,6 +177,31 @@ class SceneRenderer {
   // above their underside, so they never hide the table.
   void updateOverheadOpacity();
   static void onStartRender(vtkObject* caller, unsigned long event, void* self, void* data);
+  // Adds an overlay prop (unpickable, removed by clear() or by its owner).
+  void addOverlayProp(vtkProp* prop, const std::string& name);
+  void removeOverlayProp(vtkProp* prop);
+  void rebuildFacePickList();
+
+  struct FaceOverlay {
+    std::vector<FaceRef> faces;
+    std::vector<vtkSmartPointer<vtkActor>> actors;  // parallel to faces
+  };
+  struct Ghost {
+    std::string body;
+    vtkSmartPointer<vtkActor> surface;
+    vtkSmartPointer<vtkActor> edges;
+  };
+  struct MarkerProps {
+    vtkSmartPointer<vtkActor> glyph;
+    vtkSmartPointer<vtkTextActor> caption;
+  };
+  std::map<std::string, FaceOverlay> face_overlays_;
+  std::map<std::string, Ghost> ghosts_;
+  std::vector<vtkActor*> arrow_actors_;
+  std::vector<vtkSmartPointer<vtkActor>> arrow_props_;
+  std::vector<MarkerProps> markers_;
+  std::vector<std::string> pickable_;  // empty: every body that is not clutter
+  std::map<std::string, Pose> body_poses_;
 
   struct Overhead {
     vtkActor* surface = nullptr;
@@ -115,6 +214,7 @@ class SceneRenderer {
 
   vtkSmartPointer<vtkRenderer> renderer_;
   vtkSmartPointer<vtkCellPicker> picker_;
+  vtkSmartPointer<vtkCellPicker> face_picker_;  // pickFace(): a pick list without clutter
   vtkSmartPointer<vtkTexture> hatch_;
   std::map<vtkProp*, PropInfo> info_;
   std::vector<vtkSmartPointer<vtkProp>> props_;  // everything added, for clear()

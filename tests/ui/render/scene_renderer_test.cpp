@@ -169,5 +169,83 @@ TEST_F(SceneRendererTest, PickingAtThePartsProjectedFaceCentroidNamesPartAAndThe
   EXPECT_EQ(hit->face, best);
 }
 
+// pickFace() serves hover and click: clutter (translucent, unknown to the planner) is looked
+// through, a solid body in front hides the face, and only pickable bodies are named.
+TEST_F(SceneRendererTest, PickFaceLooksThroughClutterButNotThroughSolidBodies) {
+  HANDEY_DISPLAY_OR_SKIP();
+  const Body& a = workcell_.scene().body("A");
+  const Eigen::Vector3d eye =
+      Eigen::Map<const Eigen::Vector3d>(renderer_.renderer()->GetActiveCamera()->GetPosition());
+  const Face& top = *std::max_element(
+      a.geometry->faces().begin(), a.geometry->faces().end(), [&](const Face& x, const Face& y) {
+        const auto facing = [&](const Face& f) {
+          return (a.pose.linear() * f.normal).dot((eye - a.pose * f.centroid).normalized());
+        };
+        return facing(x) < facing(y);
+      });
+  const Eigen::Vector3d centroid = a.pose * top.centroid;
+  // A small box on the line of sight, 6 cm in front of the face.
+  Pose veil_pose = Pose::Identity();
+  veil_pose.translation() = centroid + (eye - centroid).normalized() * 0.06;
+  for (const BodyRole role : {BodyRole::Clutter, BodyRole::Obstacle}) {
+    Scene scene = workcell_.scene();
+    test::addBox(scene, "veil", role, Eigen::Vector3d::Constant(0.02), veil_pose);
+    SceneRenderer renderer;
+    renderer.setScene(scene, workcell_.arm(), workcell_.configuration());
+    OffscreenRender view(renderer, kWidth, kHeight);
+    renderer.setView(StandardView::Home);
+    view.render();
+    const Eigen::Vector2d at = renderer.project(centroid);
+    const std::optional<PickHit> any = renderer.pick(at.x(), at.y());
+    ASSERT_TRUE(any.has_value());
+    EXPECT_EQ(any->info.name, "veil");  // the plain pick sees the box first
+    const std::optional<PickHit> face = renderer.pickFace(at.x(), at.y());
+    if (role == BodyRole::Clutter) {
+      ASSERT_TRUE(face.has_value());
+      EXPECT_EQ(face->info.name, "A");
+      EXPECT_EQ(face->face, top.index);
+    } else {
+      ASSERT_TRUE(face.has_value());
+      EXPECT_EQ(face->info.name, "veil");  // an obstacle is solid and pickable
+      renderer.setPickable({"A", "B"});
+      EXPECT_FALSE(renderer.pickFace(at.x(), at.y()).has_value());  // and hides A
+    }
+  }
+}
+
+// Overlays never change the workcell: the face overlay, the ghost, the arrows and the markers
+// are unpickable extra actors, and clear() (a new scene) removes them all.
+TEST_F(SceneRendererTest, OverlaysAreExtraUnpickableActorsThatANewSceneRemoves) {
+  const int before = renderer_.renderer()->GetViewProps()->GetNumberOfItems();
+  renderer_.setFaceOverlay("picks", {{"A", 0}, {"B", 1}, {"nobody", 0}, {"A", 999}},
+                           Eigen::Vector3d(0, 1, 1));
+  EXPECT_EQ(renderer_.faceOverlay("picks"),
+            (std::vector<SceneRenderer::FaceRef>{{"A", 0}, {"B", 1}}));
+  renderer_.setGhost("goal", "A", test::translation(0, 0, 0.1), Eigen::Vector3d(0, 1, 0));
+  renderer_.setGhost("none", "nobody", Pose::Identity(), Eigen::Vector3d(0, 1, 0));
+  EXPECT_EQ(renderer_.ghostActor("none"), nullptr);
+  FreeDof slide;
+  slide.axis = Eigen::Vector3d::UnitX();
+  FreeDof turn;
+  turn.kind = FreeDof::Kind::Rotation;
+  turn.axis = Eigen::Vector3d::UnitZ();
+  renderer_.setFreedomArrows(Pose::Identity(), {slide, turn}, Eigen::Vector3d(0, 0, 0.5));
+  renderer_.setMarkers({{SceneRenderer::Marker::Kind::Grasp, Pose::Identity(), "grasp A"}});
+  // 2 faces + ghost surface and edges + 2 arrows + marker glyph and caption.
+  EXPECT_EQ(renderer_.renderer()->GetViewProps()->GetNumberOfItems(), before + 8);
+  EXPECT_FALSE(renderer_.ghostActor("goal")->GetPickable());
+  EXPECT_EQ(renderer_.freedomArrowActors().size(), 2u);
+  // Replacing a set replaces it; clearing one leaves the others.
+  renderer_.setFaceOverlay("picks", {{"A", 2}}, Eigen::Vector3d(0, 1, 1));
+  EXPECT_EQ(renderer_.renderer()->GetViewProps()->GetNumberOfItems(), before + 7);
+  renderer_.clearGhost("goal");
+  EXPECT_EQ(renderer_.renderer()->GetViewProps()->GetNumberOfItems(), before + 5);
+  renderer_.setScene(workcell_.scene(), workcell_.arm(), workcell_.configuration());
+  EXPECT_EQ(renderer_.renderer()->GetViewProps()->GetNumberOfItems(), before);
+  EXPECT_TRUE(renderer_.faceOverlay("picks").empty());
+  EXPECT_TRUE(renderer_.freedomArrowActors().empty());
+  EXPECT_EQ(renderer_.markerCount(), 0);
+}
+
 }  // namespace
 }  // namespace handey
