@@ -60,3 +60,29 @@ handey_add_test(NAME handey_test_ui_task_panel GTEST
   LIBS handey::ui Qt5::Test
   LABELS "ui"
   ENV "QT_QPA_PLATFORM=offscreen")
+
+# The 3-D view's interaction: hover, click and drag, right click, the relations' ghost,
+# arrows and conflicts, playback, markers (issue 10, points 2 to 4). Needs an X display.
+handey_add_test(NAME handey_test_ui_view GTEST
+  SOURCES widgets/workcell_view_test.cpp
+  LIBS handey::ui Qt5::Test
+  LABELS "render")
+
+# Image regression of the Figure-1 Home view and of the depth view against
+# tests/ui/baselines/*.png (issue 10, point 6; tolerance and HANDEY_UPDATE_BASELINES=1 in
+# the test's header). The 3-D image needs an X display.
+handey_add_test(NAME handey_test_ui_images GTEST
+  SOURCES render/image_regression_test.cpp
+  LIBS handey::ui
+  LABELS "render"
+  ENV "QT_QPA_PLATFORM=offscreen")
+target_compile_definitions(handey_test_ui_images PRIVATE
+  HANDEY_BASELINE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/baselines")
+
+# The operating modes: the controller (mode, checklist) and the Mode dock's pages (issue 10,
+# point 5).
+handey_add_test(NAME handey_test_ui_modes GTEST
+  SOURCES controllers/mode_controller_test.cpp widgets/mode_panel_test.cpp
+  LIBS handey::ui Qt5::Test
+  LABELS "ui"
+  ENV "QT_QPA_PLATFORM=offscreen")

@@ -1,7 +1,9 @@
 #include "ui/controllers/plan_controller.hpp"
 
+#include <QFileInfo>
 #include <QThread>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <exception>
 #include <utility>
@@ -52,6 +54,8 @@ const char* toString(PlanMarker::Kind kind) {
 }
 
 struct PlanController::PlanJob {
+  std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
+  double elapsed_ms = 0.0;
   Scene scene;
   Task task;
   InterpreterOptions options;
@@ -110,6 +114,9 @@ bool PlanController::plan(const Scene& scene, const Task& task) {
   op_start_.clear();
   duration_ = 0.0;
   stages_.clear();
+  stage_start_ms_.clear();
+  planning_ms_ = -1.0;
+  planned_steps_ = static_cast<int>(task.steps.size());
   world_ = scene;
   world_fingerprint_ = sceneFingerprint(scene);
   if (was_approved) emit approvalChanged(false);
@@ -119,12 +126,18 @@ bool PlanController::plan(const Scene& scene, const Task& task) {
   job->task = task;
   job->options = options_;
   job->options.cancel = &job->cancel;
-  // Called in the planning thread; the signal is delivered in this object's thread.
-  job->options.progress = [this](const std::string& stage, int step) {
+  // Called in the planning thread; the signal is delivered in this object's thread. The job
+  // outlives the planning thread, so a raw pointer (not a shared_ptr cycle) is safe here.
+  PlanJob* raw = job.get();
+  job->options.progress = [this, raw](const std::string& stage, int step) {
+    const double at_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - raw->start)
+            .count();
     QMetaObject::invokeMethod(
         this,
-        [this, name = qs(stage), step] {
+        [this, name = qs(stage), step, at_ms] {
           stages_.emplace_back(name, step);
+          stage_start_ms_.push_back(at_ms);
           emit stageStarted(name, step);
         },
         Qt::QueuedConnection);
@@ -134,6 +147,9 @@ bool PlanController::plan(const Scene& scene, const Task& task) {
     try {
       job->plan =
           planTask(job->scene, job->task, job->options, job->scene.source, job->task.source);
+      job->elapsed_ms =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - job->start)
+              .count();
       job->arm = loadSceneArm(job->scene, false);
     } catch (const std::exception& e) {
       job->error = e.what();
@@ -156,6 +172,7 @@ void PlanController::onPlanningDone() {
   thread_->deleteLater();
   thread_ = nullptr;
   const std::shared_ptr<PlanJob> job = std::move(plan_job_);
+  planning_ms_ = job->elapsed_ms;
   if (!job->error.empty() || !job->plan) {
     // Bad input (a missing part, inconsistent relations): there is no plan to show.
     const QString reason = qs(job->error.empty() ? "the interpreter returned nothing" : job->error);
@@ -190,6 +207,85 @@ QStringList PlanController::rejectedText() const {
     list << QString("%1 (%2): %3").arg(qs(r.candidate), qs(r.stage), qs(r.reason));
   }
   return list;
+}
+
+double PlanController::stageTimeMs(int index) const {
+  if (index < 0 || index >= static_cast<int>(stage_start_ms_.size())) return -1.0;
+  const std::size_t i = static_cast<std::size_t>(index);
+  if (i + 1 < stage_start_ms_.size()) return stage_start_ms_[i + 1] - stage_start_ms_[i];
+  return planning_ms_ < 0.0 ? -1.0 : std::max(0.0, planning_ms_ - stage_start_ms_[i]);
+}
+
+QString PlanController::stageOutcome(int index) const {
+  const int count = static_cast<int>(stages_.size());
+  if (index < 0 || index >= count) return {};
+  if (index + 1 < count) return "ok";
+  if (state_ == State::Planning) return "running";
+  // The last stage seen is where a failed planning stopped: bad input, a cancel or a failure.
+  if (!plan_) return "failed";
+  if (plan_->status == Plan::Status::Ok) return "ok";
+  return plan_->failed_stage == "cancelled" ? "cancelled" : "failed";
+}
+
+int PlanController::expectedStageCount() const {
+  int regrasps = 0;
+  for (const auto& [stage, step] : stages_) regrasps += stage == "regrasp";
+  return 5 * std::max(planned_steps_, 1) + 1 + regrasps;
+}
+
+double PlanController::planningProgress() const {
+  if (state_ != State::Planning) return 1.0;
+  // A stage seen has started, not finished: count it as half done.
+  const double done = std::max(0.0, static_cast<double>(stages_.size()) - 0.5);
+  return std::clamp(done / expectedStageCount(), 0.0, 0.99);
+}
+
+QString PlanController::operationText(int op) const {
+  if (!plan_ || op < 0 || op >= static_cast<int>(plan_->ops.size())) return {};
+  const PlanOp& o = plan_->ops[static_cast<std::size_t>(op)];
+  const QString part = qs(o.part);
+  QString text;
+  switch (o.kind) {
+    case PlanOp::Kind::Sense:
+      text = QString("sense: locate %1 in a depth map").arg(part);
+      break;
+    case PlanOp::Kind::Move:
+      text = o.purpose.empty() ? QString("move") : "move (" + qs(o.purpose) + ")";
+      if (!o.part.empty()) text += ", holding " + part;
+      break;
+    case PlanOp::Kind::Open:
+      text = QString("open the gripper to %1 mm").arg(o.opening * 1000.0, 0, 'f', 0);
+      break;
+    case PlanOp::Kind::Close:
+      text = QString("close the gripper to %1 mm").arg(o.opening * 1000.0, 0, 'f', 0);
+      break;
+    case PlanOp::Kind::Affix:
+      text = QString("grip %1").arg(part);
+      break;
+    case PlanOp::Kind::Unfix:
+      text = QString("release %1").arg(part);
+      break;
+  }
+  return QString("%1 of %2 (step %3): %4")
+      .arg(op + 1)
+      .arg(plan_->ops.size())
+      .arg(o.task_step + 1)
+      .arg(text);
+}
+
+bool PlanController::savePlan(const QString& path) {
+  if (!plan_) {
+    emit errorOccurred(QString("Cannot save the plan to %1: there is no plan").arg(path));
+    return false;
+  }
+  try {
+    handey::savePlan(*plan_, QFileInfo(path).absoluteFilePath().toStdString());
+  } catch (const std::exception& e) {
+    emit errorOccurred(QString("Cannot save the plan to %1: %2").arg(path, qs(e.what())));
+    return false;
+  }
+  emit statusChanged(QString("Saved the plan to %1").arg(QFileInfo(path).fileName()));
+  return true;
 }
 
 void PlanController::setWorld(const Scene& scene) {

@@ -89,6 +89,23 @@ class PlanController : public QObject {
   const std::vector<std::pair<QString, int>>& stagesSeen() const { return stages_; }
   /// Rejected candidates of a failed plan in words: "grasp 7 (grasp): jaw too narrow".
   QStringList rejectedText() const;
+  /// Wall-clock time (ms) of stagesSeen()[index], from its start to the next stage's start
+  /// (the last one: to the end of planning); -1 while it runs or for an index out of range.
+  double stageTimeMs(int index) const;
+  /// "ok", "running", "failed" or "cancelled" for stagesSeen()[index] ("" out of range).
+  QString stageOutcome(int index) const;
+  /// Wall-clock time (ms) of the last planning, -1 while it runs or before any.
+  double planningTimeMs() const { return planning_ms_; }
+  /// Stages a planning of the current task is expected to report: five per task step
+  /// (relations, sense, locate, grasps, motion) and validate; a regrasp adds one.
+  int expectedStageCount() const;
+  /// Fraction of the planning done, from the stages seen (1 when not planning).
+  double planningProgress() const;
+  /// Operation `op` of the plan in words: "move to the V-area, holding A"; "" out of range.
+  QString operationText(int op) const;
+  /// Writes the plan (ok or failed) atomically as handey-plan/1; false (errorOccurred naming
+  /// the file) without a plan or when it cannot be written.
+  bool savePlan(const QString& path);
 
   bool isApproved() const;
   /// The world has changed since the plan was made (sceneFingerprint differs).
@@ -184,6 +201,9 @@ class PlanController : public QObject {
   Approval approval_;
   State state_ = State::Empty;
   std::vector<std::pair<QString, int>> stages_;
+  std::vector<double> stage_start_ms_;  ///< per entry of stages_, from the planning's start
+  double planning_ms_ = -1.0;
+  int planned_steps_ = 0;
   std::optional<ExecutionReport> execution_;
 
   QThread* thread_ = nullptr;

@@ -467,6 +467,21 @@ bool RelationController::setRelationFaces(int index, int face_a, int face_b) {
   return editRelation(index, r.type, r.sense, face_a, face_b, r.offset);
 }
 
+bool RelationController::setRelationOffset(int index, double offset) {
+  if (index < 0 || index >= relationCount()) {
+    reject(QString("Cannot edit relation %1: there are %2").arg(index + 1).arg(relationCount()));
+    return false;
+  }
+  const Relation& r = relations()[index];
+  if (r.type == RelationType::Parallel) {
+    reject(QString("Cannot set the offset of relation %1: parallel relations have none")
+               .arg(index + 1));
+    return false;
+  }
+  return editRelation(index, r.type, r.sense, faceOf(r.a, solution_.report.face_a, index),
+                      faceOf(r.b, solution_.report.face_b, index), offset);
+}
+
 bool RelationController::removeRelation(int index) {
   if (index < 0 || index >= relationCount()) {
     reject(QString("Cannot delete relation %1: there are %2").arg(index + 1).arg(relationCount()));

@@ -108,6 +108,8 @@ class RelationController : public QObject {
   bool setRelationType(int index, handey::RelationType type);
   bool setRelationSense(int index, handey::Sense sense);
   bool setRelationFaces(int index, int face_a, int face_b);
+  /// The offset (m) of an against or coplanar relation; rejected for a parallel one.
+  bool setRelationOffset(int index, double offset);
   bool removeRelation(int index);
 
   bool undo();

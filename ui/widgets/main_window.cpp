@@ -1,6 +1,7 @@
 #include "ui/widgets/main_window.hpp"
 
 #include <QAction>
+#include <QActionGroup>
 #include <QApplication>
 #include <QCloseEvent>
 #include <QComboBox>
@@ -18,12 +19,14 @@
 #include <QPushButton>
 #include <QSaveFile>
 #include <QSettings>
+#include <QSignalBlocker>
 #include <QStatusBar>
 #include <QStyle>
 #include <QToolBar>
 #include <QVBoxLayout>
 
 #include "ui/controllers/message_log.hpp"
+#include "ui/controllers/mode_controller.hpp"
 #include "ui/controllers/perception_controller.hpp"
 #include "ui/controllers/plan_controller.hpp"
 #include "ui/controllers/recent_files.hpp"
@@ -32,6 +35,8 @@
 #include "ui/controllers/workcell_controller.hpp"
 #include "ui/widgets/depth_view.hpp"
 #include "ui/widgets/icons.hpp"
+#include "ui/widgets/mode_panel.hpp"
+#include "ui/widgets/relation_actions.hpp"
 #include "ui/widgets/task_panel.hpp"
 #include "ui/widgets/workcell_tree.hpp"
 #include "ui/widgets/workcell_view.hpp"
@@ -40,6 +45,9 @@ namespace handey {
 namespace {
 constexpr const char* kGeometryKey = "main_window/geometry";
 constexpr const char* kStateKey = "main_window/state";
+constexpr const char* kModeKey = "main_window/mode";
+constexpr const char* kTaskFilter = "Handey tasks (*.task.json);;JSON files (*.json)";
+constexpr const char* kPlanFilter = "Handey plans (*.plan.json);;JSON files (*.json)";
 }  // namespace
 
 MainWindow::MainWindow(WorkcellController& workcell, MessageLog& log, Options options,
@@ -57,17 +65,40 @@ MainWindow::MainWindow(WorkcellController& workcell, MessageLog& log, Options op
   plans_ = new PlanController(this);
   log_.follow(relations_);
   log_.follow(plans_);
+  modes_ = new ModeController(this);
+  log_.follow(modes_);
+  if (options_.persist_settings) {
+    const QString saved = QSettings().value(kModeKey).toString();
+    if (const auto mode = operatingModeFromString(saved)) modes_->setMode(*mode);
+  }
 
   createDocks();
   createTaskDock();
   createPerceptionDock();
+  createModeDock();
   createActions();
+  connectView();
 
   status_label_ = new QLabel(this);
   status_label_->setObjectName("StatusArea");
   statusBar()->addWidget(status_label_, 1);
   scene_label_ = new QLabel(this);
   statusBar()->addPermanentWidget(scene_label_);
+  mode_label_ = new QLabel(this);
+  mode_label_->setObjectName("ModeStatus");
+  mode_label_->setToolTip(tr("The operating mode (View > Mode, Ctrl+Alt+1/2/3)"));
+  statusBar()->addPermanentWidget(mode_label_);
+  const auto show_mode = [this](OperatingMode mode) {
+    mode_label_->setText(tr("Mode: %1").arg(modeLabel(mode)));
+    if (options_.persist_settings) QSettings().setValue(kModeKey, toString(mode));
+  };
+  show_mode(modes_->mode());
+  connect(modes_, &ModeController::modeChanged, this, show_mode);
+  for (auto signal : {&RelationController::relationsChanged, &RelationController::historyChanged}) {
+    connect(relations_, signal, this, &MainWindow::updateTitle);
+  }
+  connect(relations_, &RelationController::taskLoaded, this, &MainWindow::updateTitle);
+  connect(relations_, &RelationController::taskSaved, this, &MainWindow::updateTitle);
   for (const LogEntry& entry : log_.entries()) appendLog(entry);
 
   connect(&workcell_, &WorkcellController::sceneLoaded, this, &MainWindow::showWorkcell);
@@ -90,6 +121,80 @@ MainWindow::MainWindow(WorkcellController& workcell, MessageLog& log, Options op
 }
 
 MainWindow::~MainWindow() = default;
+
+void MainWindow::connectView() {
+  // Pointing at faces: the relation controller takes the picks; the same actions as the
+  // toolbar pop up on a right click.
+  connect(view_, &WorkcellView::facePicked, this, [this](const QString& body, int face) {
+    relations_->setPickedFace(body, face);
+  });
+  connect(view_, &WorkcellView::faceContextMenuRequested, this,
+          [this](const QString& body, int face, const QPoint& global) {
+            relations_->setPickedFace(body, face);
+            showRelationMenu(global);
+          });
+  connect(view_, &WorkcellView::faceHovered, this, [this](const QString& body, int face) {
+    if (!body.isEmpty()) {
+      statusBar()->showMessage(
+          tr("Face %1 of %2: click to pick it, right-click for the relations").arg(face).arg(body),
+          3000);
+    }
+  });
+  const auto show_parts = [this] {
+    QStringList pickable;
+    if (!relations_->partA().isEmpty()) pickable << relations_->partA();
+    if (!relations_->partB().isEmpty()) pickable << relations_->partB();
+    view_->setPickableBodies(pickable);
+  };
+  connect(relations_, &RelationController::relationsChanged, this, show_parts);
+  const auto show_picks = [this] {
+    view_->showPicks(relations_->partA(), relations_->pickedFaceA(), relations_->partB(),
+                     relations_->pickedFaceB());
+  };
+  connect(relations_, &RelationController::pickChanged, this, show_picks);
+  // After every change the solver's verdict: A's final place as a ghost, the free degrees of
+  // freedom as arrows, or the conflicting faces in red.
+  connect(relations_, &RelationController::solved, this,
+          [this, show_parts, show_picks](const StepSolution& solution) {
+            show_parts();
+            view_->showSolution(solution, relations_->partA(), relations_->partB(),
+                                relations_->relations());
+            show_picks();
+          });
+  // The plan's playback in the view: arm, gripper opening, every part; grasps, placements
+  // and regrasps marked.
+  connect(plans_, &PlanController::frameChanged, this,
+          [this] { view_->showPlaybackFrame(plans_->frame()); });
+  connect(plans_, &PlanController::planned, this, [this](bool) {
+    if (plans_->hasPlan()) {
+      view_->showPlanMarkers(plans_->markers());
+    } else {
+      view_->clearPlanMarkers();
+    }
+  });
+  connect(plans_, &PlanController::stateChanged, this, [this](PlanController::State state) {
+    if (state == PlanController::State::Planning || state == PlanController::State::Empty)
+      view_->clearPlanMarkers();
+  });
+  // Execution: the robot seen moving, operation by operation.
+  connect(plans_, &PlanController::executionProgress, this, [this](int index, int) {
+    const auto& starts = plans_->opStartTimes();
+    const double end = index + 1 < static_cast<int>(starts.size())
+                           ? starts[static_cast<std::size_t>(index) + 1]
+                           : plans_->duration();
+    const PlaybackFrame frame = plans_->frameAt(end);
+    view_->showPlaybackFrame(frame);
+    if (frame.q.size() > 0) workcell_.setConfiguration(frame.q);
+  });
+  // Perception: where the part was found.
+  connect(perception_, &PerceptionController::locateFinished, this, [this](bool found, double) {
+    if (found) {
+      view_->showLocatedPose(located_part_, perception_->locatedPose());
+    } else {
+      view_->clearLocatedPose();
+    }
+  });
+}
 
 void MainWindow::createDocks() {
   auto* dock = new QDockWidget(tr("Log"), this);
@@ -140,7 +245,7 @@ void MainWindow::createPerceptionDock() {
     tabifyDockWidget(task, dock);
     task->raise();
   }
-  resizeDocks({dock}, {340}, Qt::Horizontal);
+  resizeDocks({dock}, {390}, Qt::Horizontal);
   connect(acquire, &QPushButton::clicked, this, [this] {
     if (workcell_.hasScene() && perception_->acquire(workcell_.scene())) {
       perception_status_->setText(tr("Depth map %1 x %2, %3 to %4 m")
@@ -151,7 +256,9 @@ void MainWindow::createPerceptionDock() {
     }
   });
   connect(locate, &QPushButton::clicked, this, [this] {
-    if (workcell_.hasScene()) perception_->locate(workcell_.scene(), part_box_->currentText());
+    if (!workcell_.hasScene()) return;
+    located_part_ = part_box_->currentText();
+    perception_->locate(workcell_.scene(), located_part_);
   });
   connect(
       perception_, &PerceptionController::locateFinished, this, [this](bool found, double score) {
@@ -179,11 +286,46 @@ void MainWindow::createActions() {
   QAction* open = file->addAction(style()->standardIcon(QStyle::SP_DialogOpenButton),
                                   tr("&Open scene..."), this, &MainWindow::openSceneDialog);
   open->setShortcut(QKeySequence::Open);
-  open->setToolTip(tr("Open a workcell scene file (*.scene.json)"));
+  open->setToolTip(withShortcut(tr("Open a workcell scene file (*.scene.json)"), open->shortcut()));
   recent_menu_ = file->addMenu(tr("Open &recent"));
+  file->addSeparator();
+  QAction* open_task = file->addAction(tr("Open &task..."), this, &MainWindow::openTaskDialog);
+  open_task->setShortcut(QKeySequence("Ctrl+Shift+O"));
+  open_task->setToolTip(
+      withShortcut(tr("Open a task file (*.task.json) for this workcell"), open_task->shortcut()));
+  QAction* save_task = file->addAction(style()->standardIcon(QStyle::SP_DialogSaveButton),
+                                       tr("&Save task"), this, &MainWindow::saveTask);
+  save_task->setShortcut(QKeySequence::Save);
+  save_task->setToolTip(
+      withShortcut(tr("Save the task to its file (the title shows * when it has changed)"),
+                   save_task->shortcut()));
+  QAction* save_task_as = file->addAction(tr("Save task &as..."), this, &MainWindow::saveTaskAs);
+  save_task_as->setShortcut(QKeySequence::SaveAs);
+  save_task_as->setToolTip(
+      withShortcut(tr("Save the task to another file"), save_task_as->shortcut()));
+  QAction* save_plan = file->addAction(tr("Save &plan as..."), this, &MainWindow::savePlanAs);
+  save_plan->setShortcut(QKeySequence("Ctrl+Alt+S"));
+  save_plan->setToolTip(withShortcut(
+      tr("Save the last plan (ok or failed) as a plan file (*.plan.json)"), save_plan->shortcut()));
+  for (QAction* a : {open, open_task, save_task, save_task_as, save_plan}) {
+    a->setStatusTip(a->toolTip());
+  }
   file->addSeparator();
   QAction* quit = file->addAction(tr("&Quit"), this, &QWidget::close);
   quit->setShortcut(QKeySequence::Quit);
+  quit->setToolTip(withShortcut(tr("Quit Handey"), quit->shortcut()));
+
+  RelationActions& rel = task_panel_->actions();
+  QMenu* edit = menuBar()->addMenu(tr("&Edit"));
+  edit->setToolTipsVisible(true);
+  edit->addAction(rel.undo());
+  edit->addAction(rel.redo());
+  edit->addSeparator();
+  edit->addAction(rel.remove());
+  edit->addAction(rel.clearPicks());
+  relation_menu_ = menuBar()->addMenu(tr("&Relation"));
+  relation_menu_->setToolTipsVisible(true);
+  rel.addRelationActions(relation_menu_);
 
   QMenu* view = menuBar()->addMenu(tr("&View"));
   QToolBar* toolbar = addToolBar(tr("View"));
@@ -191,6 +333,7 @@ void MainWindow::createActions() {
   toolbar->setToolButtonStyle(Qt::ToolButtonTextBesideIcon);
   toolbar->setIconSize(QSize(22, 22));
   toolbar->addAction(open);
+  toolbar->addAction(save_task);
   toolbar->addSeparator();
   struct ViewAction {
     QString text;
@@ -225,15 +368,100 @@ void MainWindow::createActions() {
     action->setToolTip(QString("%1 (%2)").arg(v.tip, v.key));
     if (which != StandardView::Back && which != StandardView::Left) toolbar->addAction(action);
   }
+  addToolBarBreak();
+  QToolBar* relation_bar = addToolBar(tr("Relations"));
+  relation_bar->setObjectName("RelationsToolBar");
+  relation_bar->setToolButtonStyle(Qt::ToolButtonTextOnly);
+  for (QAction* a : {rel.against(), rel.parallel(), rel.coplanar(), rel.clearPicks()}) {
+    relation_bar->addAction(a);
+  }
+  relation_bar->addSeparator();
+  relation_bar->addAction(rel.undo());
+  relation_bar->addAction(rel.redo());
   view->addSeparator();
-  for (QDockWidget* dock : findChildren<QDockWidget*>()) view->addAction(dock->toggleViewAction());
-  view->addAction(toolbar->toggleViewAction());
+  createModeActions(view);
+  view->addSeparator();
+  for (QDockWidget* dock : findChildren<QDockWidget*>()) {
+    QAction* toggle = dock->toggleViewAction();
+    toggle->setToolTip(tr("Show or hide the %1 panel").arg(dock->windowTitle()));
+    view->addAction(toggle);
+  }
+  for (QToolBar* bar : findChildren<QToolBar*>()) {
+    QAction* toggle = bar->toggleViewAction();
+    toggle->setToolTip(tr("Show or hide the %1 toolbar").arg(bar->windowTitle()));
+    view->addAction(toggle);
+  }
+  view->setToolTipsVisible(true);
+  file->setToolTipsVisible(true);
 
   QMenu* help = menuBar()->addMenu(tr("&Help"));
+  help->setToolTipsVisible(true);
   help->addAction(tr("&About Handey"), this, [this] {
     QMessageBox::about(this, tr("About Handey"),
                        tr("<b>Handey</b> — a task-level robot programming workstation.<br>"
                           "State what the assembly should look like; Handey plans how."));
+  });
+}
+
+void MainWindow::createModeDock() {
+  auto* dock = new QDockWidget(tr("Mode"), this);
+  dock->setObjectName("ModeDock");
+  mode_panel_ = new ModePanel(*modes_, workcell_, *relations_, *plans_, dock);
+  mode_panel_->setObjectName("ModePanel");
+  dock->setWidget(mode_panel_);
+  addDockWidget(Qt::LeftDockWidgetArea, dock);
+  if (auto* contents = findChild<QDockWidget*>("WorkcellDock")) {
+    splitDockWidget(contents, dock, Qt::Vertical);
+  }
+}
+
+void MainWindow::createModeActions(QMenu* view) {
+  QMenu* mode_menu = view->addMenu(tr("&Mode"));
+  mode_menu->setToolTipsVisible(true);
+  auto* group = new QActionGroup(this);
+  group->setExclusive(true);
+  QToolBar* bar = addToolBar(tr("Mode"));
+  bar->setObjectName("ModeToolBar");
+  bar->addWidget(new QLabel(tr(" Mode "), bar));
+  mode_box_ = new QComboBox(bar);
+  mode_box_->setObjectName("ModeBox");
+  mode_box_->setToolTip(
+      tr("The operating mode: autonomous (Ctrl+Alt+1), partially automatic (Ctrl+Alt+2), "
+         "monitoring (Ctrl+Alt+3)"));
+  bar->addWidget(mode_box_);
+  const struct {
+    OperatingMode mode;
+    const char* key;
+    QString tip;
+  } modes[] = {
+      {OperatingMode::Autonomous, "Ctrl+Alt+1",
+       tr("The system plans the whole task; preview, approve and execute it")},
+      {OperatingMode::PartiallyAutomatic, "Ctrl+Alt+2",
+       tr("The operator guides the arm, the system completes the operation (issue 11)")},
+      {OperatingMode::Monitoring, "Ctrl+Alt+3",
+       tr("The operator teleoperates, the system raises alarms (issue 11)")},
+  };
+  for (const auto& m : modes) {
+    const OperatingMode mode = m.mode;
+    QAction* action =
+        mode_menu->addAction(modeLabel(mode), this, [this, mode] { modes_->setMode(mode); });
+    action->setCheckable(true);
+    action->setChecked(modes_->mode() == mode);
+    action->setShortcut(QKeySequence(m.key));
+    action->setToolTip(withShortcut(m.tip, action->shortcut()));
+    action->setData(static_cast<int>(mode));
+    group->addAction(action);
+    mode_box_->addItem(modeLabel(mode), static_cast<int>(mode));
+    mode_box_->setItemData(mode_box_->count() - 1, action->toolTip(), Qt::ToolTipRole);
+  }
+  mode_box_->setCurrentIndex(mode_box_->findData(static_cast<int>(modes_->mode())));
+  connect(mode_box_, QOverload<int>::of(&QComboBox::activated), this, [this](int index) {
+    modes_->setMode(static_cast<OperatingMode>(mode_box_->itemData(index).toInt()));
+  });
+  connect(modes_, &ModeController::modeChanged, this, [this, group](OperatingMode mode) {
+    for (QAction* a : group->actions()) a->setChecked(a->data().toInt() == static_cast<int>(mode));
+    const QSignalBlocker block(mode_box_);
+    mode_box_->setCurrentIndex(mode_box_->findData(static_cast<int>(mode)));
   });
 }
 
@@ -265,7 +493,6 @@ void MainWindow::showWorkcell() {
   view_->showWorkcell(workcell_);
   tree_->showWorkcell(workcell_);
   const Scene& scene = workcell_.scene();
-  setWindowTitle(QString("Handey — %1").arg(QFileInfo(workcell_.scenePath()).fileName()));
   int parts = 0, clutter = 0;
   for (const Body& body : scene.bodies()) {
     parts += body.role == BodyRole::Part;
@@ -285,6 +512,69 @@ void MainWindow::showWorkcell() {
     if (body.role == BodyRole::Part) part_box_->addItem(QString::fromStdString(body.name));
   }
   if (options_.persist_settings) recent_->add(workcell_.scenePath());
+  updateTitle();
+}
+
+void MainWindow::updateTitle() {
+  QString title = tr("Handey");
+  if (workcell_.hasScene()) title += " — " + QFileInfo(workcell_.scenePath()).fileName();
+  if (relations_->stepCount() > 0) {
+    const QString task = relations_->taskPath().isEmpty()
+                             ? tr("untitled task")
+                             : QFileInfo(relations_->taskPath()).fileName();
+    title += " — " + task + (relations_->isModified() ? "*" : "");
+  }
+  setWindowTitle(title);
+}
+
+void MainWindow::showRelationMenu(const QPoint& global) { relation_menu_->popup(global); }
+
+void MainWindow::openTaskDialog() {
+  const QString start = !relations_->taskPath().isEmpty()
+                            ? QFileInfo(relations_->taskPath()).absolutePath()
+                            : QDir(modelsDir()).absoluteFilePath("tasks");
+  const QString path = QFileDialog::getOpenFileName(this, tr("Open task"), start, tr(kTaskFilter));
+  if (!path.isEmpty()) openTask(path);
+}
+
+bool MainWindow::openTask(const QString& path) { return relations_->loadTask(path); }
+
+bool MainWindow::saveTask() {
+  if (relations_->taskPath().isEmpty()) return saveTaskAs();
+  return saveTaskTo(relations_->taskPath());
+}
+
+bool MainWindow::saveTaskAs() {
+  const QString start = !relations_->taskPath().isEmpty()
+                            ? relations_->taskPath()
+                            : QDir::current().absoluteFilePath("untitled.task.json");
+  const QString path = QFileDialog::getSaveFileName(this, tr("Save task"), start, tr(kTaskFilter));
+  return !path.isEmpty() && saveTaskTo(path);
+}
+
+bool MainWindow::saveTaskTo(const QString& path) { return relations_->saveTask(path); }
+
+bool MainWindow::savePlanAs() {
+  if (!plans_->hasPlan()) {
+    log_.error(tr("Cannot save the plan: there is no plan yet (Plan in the task panel)"));
+    return false;
+  }
+  QString start = plan_path_;
+  if (start.isEmpty()) {
+    const QFileInfo task(relations_->taskPath());
+    start = relations_->taskPath().isEmpty()
+                ? QDir::current().absoluteFilePath("untitled.plan.json")
+                : task.absoluteDir().absoluteFilePath(task.fileName().replace(".task.json", "") +
+                                                      ".plan.json");
+  }
+  const QString path = QFileDialog::getSaveFileName(this, tr("Save plan"), start, tr(kPlanFilter));
+  return !path.isEmpty() && savePlanTo(path);
+}
+
+bool MainWindow::savePlanTo(const QString& path) {
+  if (!plans_->savePlan(path)) return false;
+  plan_path_ = path;
+  return true;
 }
 
 void MainWindow::appendLog(const LogEntry& entry) {

@@ -1,8 +1,9 @@
 #pragma once
-// The operator's main window: the 3-D workcell view in the centre, menus and toolbar for
-// files and views, the log dock and the status area. It only binds the controllers' signals
-// to widgets; the behaviour lives in ui/controllers. Messages reach the status area and the
-// log dock through the MessageLog, which follows the controllers (see MessageLog::follow).
+// The operator's main window: the 3-D workcell view in the centre; menus and toolbars for
+// files, relations, views and the operating mode; the task and plan, perception, mode and log
+// docks; the status area. It only binds the controllers' signals to widgets; the behaviour
+// lives in ui/controllers. Messages reach the status area and the log dock through the
+// MessageLog, which follows the controllers (see MessageLog::follow).
 
 #include <QMainWindow>
 #include <QPointer>
@@ -17,6 +18,8 @@ namespace handey {
 
 class DepthView;
 class MessageLog;
+class ModeController;
+class ModePanel;
 class PerceptionController;
 class PlanController;
 class RelationController;
@@ -46,6 +49,11 @@ class MainWindow : public QMainWindow {
   RelationController& relations() { return *relations_; }
   PlanController& plans() { return *plans_; }
   TaskPanel& taskPanel() { return *task_panel_; }
+  ModeController& modes() { return *modes_; }
+  ModePanel& modePanel() { return *mode_panel_; }
+  /// Against, Parallel, Coplanar and Clear picks: the same actions as the Relation menu, for a
+  /// context menu on a face in the 3-D view (see showRelationMenu).
+  QMenu* relationMenu() { return relation_menu_; }
   /// Renders the whole window (menus, docks and the 3-D view) into an image file;
   /// false (with the reason in the log) when it cannot be written.
   bool saveScreenshot(const QString& path);
@@ -55,15 +63,33 @@ class MainWindow : public QMainWindow {
   void openScene(const QString& path);
   /// Shows the controller's current workcell (called on sceneLoaded()).
   void showWorkcell();
+  /// Pops the relation actions up at a global screen position (a click on a face).
+  void showRelationMenu(const QPoint& global);
+
+  void openTaskDialog();
+  bool openTask(const QString& path);
+  /// To the task's file, or through saveTaskAs() when it has none.
+  bool saveTask();
+  bool saveTaskAs();
+  bool saveTaskTo(const QString& path);
+  bool savePlanAs();
+  /// The last plan as handey-plan/1, written atomically.
+  bool savePlanTo(const QString& path);
 
  protected:
   void closeEvent(QCloseEvent* event) override;
 
  private:
   void createActions();
+  /// Binds the 3-D view to the controllers: face picks, the solver's ghost, playback, markers,
+  /// the located part.
+  void connectView();
   void createDocks();
   void createPerceptionDock();
   void createTaskDock();
+  void createModeDock();
+  void createModeActions(QMenu* view);
+  void updateTitle();
   void rebuildRecentMenu();
   void appendLog(const LogEntry& entry);
 
@@ -83,7 +109,14 @@ class MainWindow : public QMainWindow {
   PlanController* plans_ = nullptr;
   TaskPanel* task_panel_ = nullptr;
   QComboBox* part_box_ = nullptr;
+  QString located_part_;
   QLabel* perception_status_ = nullptr;
+  ModeController* modes_ = nullptr;
+  ModePanel* mode_panel_ = nullptr;
+  QComboBox* mode_box_ = nullptr;
+  QLabel* mode_label_ = nullptr;
+  QMenu* relation_menu_ = nullptr;
+  QString plan_path_;
 };
 
 }  // namespace handey

@@ -1,151 +1,812 @@
 #include "ui/widgets/task_panel.hpp"
 
+#include <QComboBox>
+#include <QDoubleSpinBox>
 #include <QFileDialog>
+#include <QFileInfo>
+#include <QFormLayout>
+#include <QGroupBox>
 #include <QHBoxLayout>
+#include <QHeaderView>
 #include <QLabel>
 #include <QListWidget>
+#include <QMenu>
+#include <QProgressBar>
 #include <QPushButton>
+#include <QScrollArea>
 #include <QSignalBlocker>
-#include <QSlider>
+#include <QSplitter>
+#include <QStyle>
+#include <QTabWidget>
+#include <QTableWidget>
+#include <QToolButton>
 #include <QVBoxLayout>
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <string>
 
 #include "core/exec/execute.hpp"
 #include "ui/controllers/plan_controller.hpp"
 #include "ui/controllers/relation_controller.hpp"
 #include "ui/controllers/workcell_controller.hpp"
+#include "ui/widgets/relation_actions.hpp"
+#include "ui/widgets/timeline_slider.hpp"
 
 namespace handey {
 namespace {
+
 constexpr int kTimelineSteps = 1000;
+constexpr double kSpeeds[] = {0.25, 0.5, 1.0, 2.0, 5.0, 10.0};
+constexpr int kDefaultSpeed = 2;  // 1x
+
+QString none() { return QString::fromUtf8("\u2014"); }
+
+// A long reason cut for a label in a narrow dock; the label's tooltip has it whole.
+QString shortened(const QString& text, int max = 140) {
+  return text.size() <= max ? text : text.left(max - 1).trimmed() + QString::fromUtf8("\u2026");
+}
+
+QColor markerColor(PlanMarker::Kind kind) {
+  switch (kind) {
+    case PlanMarker::Kind::Grasp:
+      return QColor(46, 125, 50);
+    case PlanMarker::Kind::RegraspPlacement:
+      return QColor(239, 108, 0);
+    case PlanMarker::Kind::Placement:
+      return QColor(21, 101, 192);
+  }
+  return Qt::black;
+}
+
+void fillTypes(QComboBox* box) {
+  box->addItem(QObject::tr("against"), static_cast<int>(RelationType::Against));
+  box->addItem(QObject::tr("parallel"), static_cast<int>(RelationType::Parallel));
+  box->addItem(QObject::tr("coplanar"), static_cast<int>(RelationType::Coplanar));
+}
+
+void fillSenses(QComboBox* box) {
+  box->addItem(QObject::tr("either sense"), static_cast<int>(Sense::Either));
+  box->addItem(QObject::tr("same sense"), static_cast<int>(Sense::Same));
+  box->addItem(QObject::tr("opposite sense"), static_cast<int>(Sense::Opposite));
+}
+
+QDoubleSpinBox* offsetSpin(QWidget* parent) {
+  auto* spin = new QDoubleSpinBox(parent);
+  spin->setRange(-200.0, 200.0);
+  spin->setDecimals(1);
+  spin->setSingleStep(0.5);
+  spin->setSuffix(" mm");
+  return spin;
+}
+
+// Combo boxes that may shrink below their longest item: the dock is narrow.
+QComboBox* compactCombo(QWidget* parent) {
+  auto* box = new QComboBox(parent);
+  box->setSizeAdjustPolicy(QComboBox::AdjustToMinimumContentsLengthWithIcon);
+  box->setMinimumContentsLength(4);
+  return box;
+}
+
+void selectData(QComboBox* box, int value) {
+  const QSignalBlocker block(box);
+  box->setCurrentIndex(std::max(0, box->findData(value)));
+}
+
 }  // namespace
 
 TaskPanel::TaskPanel(WorkcellController& workcell, RelationController& relations,
                      PlanController& plans, QWidget* parent)
     : QWidget(parent), workcell_(workcell), relations_(relations), plans_(plans) {
+  actions_ = new RelationActions(relations_, this);
   auto* layout = new QVBoxLayout(this);
-  auto* open = new QPushButton(tr("Open task..."), this);
-  layout->addWidget(open);
-  list_ = new QListWidget(this);
-  list_->setToolTip(tr("The relations of the current step, in words"));
+  layout->setContentsMargins(4, 4, 4, 4);
+  auto* splitter = new QSplitter(Qt::Vertical, this);
+  splitter->setObjectName("TaskPanelSplitter");
+  splitter->setChildrenCollapsible(false);
+  // Each half scrolls rather than making the dock (and the window) taller than the screen.
+  for (QWidget* section : {createTaskSection(), createPlanSection()}) {
+    auto* scroll = new QScrollArea(splitter);
+    scroll->setWidget(section);
+    scroll->setWidgetResizable(true);
+    scroll->setFrameShape(QFrame::NoFrame);
+    splitter->addWidget(scroll);
+  }
+  splitter->setStretchFactor(0, 4);
+  splitter->setStretchFactor(1, 5);
+  layout->addWidget(splitter);
+  connectTask();
+  connectPlan();
+  refillParts();
+  refreshRelations();
+  refreshPicks();
+  refreshStages();
+  refreshPlanResult();
+  refreshPlayback();
+}
+
+QSlider& TaskPanel::timeline() { return *timeline_; }
+
+// --- task section ---
+
+QWidget* TaskPanel::createTaskSection() {
+  auto* box = new QGroupBox(tr("Task"), this);
+  auto* layout = new QVBoxLayout(box);
+
+  auto* parts = new QHBoxLayout;
+  parts->addWidget(new QLabel(tr("Place"), box));
+  part_a_ = compactCombo(box);
+  part_a_->setToolTip(tr("Part A: the part to place (a body of role part)"));
+  parts->addWidget(part_a_, 1);
+  parts->addWidget(new QLabel(tr("on"), box));
+  part_b_ = compactCombo(box);
+  part_b_->setToolTip(tr("Part B: the sub-assembly A goes on (any modelled body)"));
+  parts->addWidget(part_b_, 1);
+  layout->addLayout(parts);
+
+  auto* step_row = new QHBoxLayout;
+  step_label_ = new QLabel(tr("Step"), box);
+  step_box_ = compactCombo(box);
+  step_box_->setToolTip(tr("The step of the task being edited (a task may place several parts)"));
+  step_row->addWidget(step_label_);
+  step_row->addWidget(step_box_, 1);
+  layout->addLayout(step_row);
+
+  auto* picks = new QHBoxLayout;
+  picks_label_ = new QLabel(box);
+  picks_label_->setObjectName("PicksLabel");
+  picks_label_->setToolTip(
+      tr("The faces picked in the 3-D view: click a face of A, then a face of B"));
+  clear_picks_ = new QPushButton(tr("Clear"), box);
+  clear_picks_->setToolTip(actions_->clearPicks()->toolTip());
+  connect(clear_picks_, &QPushButton::clicked, actions_->clearPicks(), &QAction::trigger);
+  picks->addWidget(new QLabel(tr("Picked"), box));
+  picks->addWidget(picks_label_, 1);
+  picks->addWidget(clear_picks_);
+  layout->addLayout(picks);
+
+  auto* add_row = new QHBoxLayout;
+  for (QAction* action : {actions_->against(), actions_->parallel(), actions_->coplanar()}) {
+    auto* button = new QToolButton(box);
+    button->setDefaultAction(action);
+    button->setToolButtonStyle(Qt::ToolButtonTextOnly);
+    add_row->addWidget(button);
+  }
+  add_row->addStretch(1);
+  layout->addLayout(add_row);
+  auto* defaults = new QHBoxLayout;
+  defaults->addWidget(new QLabel(tr("New ones:"), box));
+  default_sense_ = compactCombo(box);
+  fillSenses(default_sense_);
+  default_sense_->setToolTip(tr("The sense a new Parallel relation gets"));
+  default_offset_ = offsetSpin(box);
+  default_offset_->setToolTip(
+      tr("The offset a new Against or Coplanar relation gets: the gap between the planes"));
+  defaults->addWidget(default_sense_, 1);
+  defaults->addWidget(default_offset_, 1);
+  layout->addLayout(defaults);
+
+  list_ = new QListWidget(box);
+  list_->setObjectName("RelationList");
+  list_->setToolTip(
+      tr("The relations of the current step, in words. Right-click to change the "
+         "type, sense or offset, or to delete (Del)"));
+  list_->setContextMenuPolicy(Qt::CustomContextMenu);
+  list_->setSelectionMode(QAbstractItemView::SingleSelection);
+  list_->setWordWrap(true);
+  list_->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
+  list_->setResizeMode(QListView::Adjust);
+  list_->setMinimumHeight(90);
   layout->addWidget(list_, 1);
-  auto* edit_row = new QHBoxLayout;
-  remove_ = new QPushButton(tr("Delete"), this);
-  undo_ = new QPushButton(tr("Undo"), this);
-  redo_ = new QPushButton(tr("Redo"), this);
-  for (QPushButton* b : {remove_, undo_, redo_}) edit_row->addWidget(b);
-  layout->addLayout(edit_row);
-  solve_label_ = new QLabel(tr("No task"), this);
+
+  auto* edit = new QHBoxLayout;
+  edit_type_ = compactCombo(box);
+  fillTypes(edit_type_);
+  edit_type_->setToolTip(tr("The type of the selected relation"));
+  edit_sense_ = compactCombo(box);
+  fillSenses(edit_sense_);
+  edit_sense_->setToolTip(tr("The sense of the selected parallel relation"));
+  edit_offset_ = offsetSpin(box);
+  edit_offset_->setToolTip(tr("The offset of the selected against or coplanar relation"));
+  edit->addWidget(new QLabel(tr("Selected:"), box));
+  edit->addWidget(edit_type_, 1);
+  edit->addWidget(edit_sense_, 1);
+  edit->addWidget(edit_offset_, 1);
+  layout->addLayout(edit);
+
+  auto* history = new QHBoxLayout;
+  auto* open = new QPushButton(tr("Open task..."), box);
+  open->setToolTip(withShortcut(tr("Read a task file (*.task.json) for this workcell"),
+                                QKeySequence("Ctrl+Shift+O")));
+  connect(open, &QPushButton::clicked, this, &TaskPanel::openTaskDialog);
+  history->addWidget(open);
+  history->addStretch(1);
+  for (QAction* action : {actions_->remove(), actions_->undo(), actions_->redo()}) {
+    auto* button = new QToolButton(box);
+    button->setDefaultAction(action);
+    button->setToolButtonStyle(action == actions_->remove() ? Qt::ToolButtonTextOnly
+                                                            : Qt::ToolButtonIconOnly);
+    history->addWidget(button);
+  }
+  layout->addLayout(history);
+
+  solve_label_ = new QLabel(tr("No task"), box);
+  solve_label_->setObjectName("SolveLabel");
   solve_label_->setWordWrap(true);
+  solve_label_->setToolTip(tr("What the solver makes of the relations after every change"));
   layout->addWidget(solve_label_);
+  return box;
+}
+
+void TaskPanel::connectTask() {
+  connect(&workcell_, &WorkcellController::sceneLoaded, this, &TaskPanel::refillParts);
+  const auto choose = [this] {
+    const QString a = part_a_->currentData().toString();
+    const QString b = part_b_->currentData().toString();
+    if (!a.isEmpty() && !b.isEmpty() && (a != relations_.partA() || b != relations_.partB())) {
+      if (!relations_.setParts(a, b)) refreshRelations();  // back to the parts in force
+    }
+  };
+  connect(part_a_, QOverload<int>::of(&QComboBox::activated), this, choose);
+  connect(part_b_, QOverload<int>::of(&QComboBox::activated), this, choose);
+  connect(step_box_, QOverload<int>::of(&QComboBox::activated), this,
+          [this](int index) { relations_.setCurrentStep(index); });
+  connect(default_sense_, QOverload<int>::of(&QComboBox::currentIndexChanged), this, [this] {
+    actions_->setDefaultSense(static_cast<Sense>(default_sense_->currentData().toInt()));
+  });
+  connect(default_offset_, QOverload<double>::of(&QDoubleSpinBox::valueChanged), this,
+          [this](double mm) { actions_->setDefaultOffset(mm / 1000.0); });
+
+  connect(list_, &QListWidget::currentRowChanged, this, [this](int row) {
+    actions_->setSelectedRelation(row);
+    refreshEditRow();
+  });
+  connect(list_, &QWidget::customContextMenuRequested, this, [this](const QPoint& at) {
+    const int row = list_->indexAt(at).row();
+    if (row < 0) return;
+    list_->setCurrentRow(row);
+    QMenu* menu = relationMenu(row, this);
+    menu->setAttribute(Qt::WA_DeleteOnClose);
+    menu->popup(list_->viewport()->mapToGlobal(at));
+  });
+  connect(edit_type_, QOverload<int>::of(&QComboBox::activated), this, [this] {
+    const int row = selectedRelation();
+    if (row >= 0) {
+      relations_.setRelationType(row, static_cast<RelationType>(edit_type_->currentData().toInt()));
+    }
+  });
+  connect(edit_sense_, QOverload<int>::of(&QComboBox::activated), this, [this] {
+    const int row = selectedRelation();
+    if (row >= 0)
+      relations_.setRelationSense(row, static_cast<Sense>(edit_sense_->currentData().toInt()));
+  });
+  // On editingFinished, not on every keystroke: one undo entry per edit.
+  connect(edit_offset_, &QDoubleSpinBox::editingFinished, this, [this] {
+    const int row = selectedRelation();
+    if (row < 0 || relations_.relations()[row].type == RelationType::Parallel) return;
+    const double offset = edit_offset_->value() / 1000.0;
+    if (std::abs(offset - relations_.relations()[row].offset) > 1e-9) {
+      relations_.setRelationOffset(row, offset);
+    }
+  });
+
+  connect(&relations_, &RelationController::relationsChanged, this, &TaskPanel::refreshRelations);
+  connect(&relations_, &RelationController::historyChanged, this, &TaskPanel::refreshButtons);
+  connect(&relations_, &RelationController::pickChanged, this, &TaskPanel::refreshPicks);
+  connect(&relations_, &RelationController::solved, this, [this](const StepSolution& s) {
+    solve_label_->setText(s.summary);
+    solve_label_->setStyleSheet(s.status == StepSolution::Status::Inconsistent ||
+                                        s.status == StepSolution::Status::Error
+                                    ? "color: #c62828;"
+                                    : "");
+    // Descriptions name the faces the solver resolved (point features).
+    refreshRelations();
+  });
+}
+
+QMenu* TaskPanel::relationMenu(int row, QWidget* parent) {
+  auto* menu = new QMenu(parent);
+  if (row < 0 || row >= relations_.relationCount()) {
+    actions_->addRelationActions(menu);
+    return menu;
+  }
+  const Relation& r = relations_.relations()[row];
+  QMenu* type = menu->addMenu(tr("Type"));
+  type->setToolTipsVisible(true);
+  for (RelationType t : {RelationType::Against, RelationType::Parallel, RelationType::Coplanar}) {
+    QAction* a = type->addAction(QString::fromStdString(toString(t)), this,
+                                 [this, row, t] { relations_.setRelationType(row, t); });
+    a->setCheckable(true);
+    a->setChecked(r.type == t);
+  }
+  QMenu* sense = menu->addMenu(tr("Sense"));
+  sense->setEnabled(r.type == RelationType::Parallel);
+  for (Sense s : {Sense::Same, Sense::Opposite, Sense::Either}) {
+    QAction* a = sense->addAction(QString::fromStdString(toString(s)), this,
+                                  [this, row, s] { relations_.setRelationSense(row, s); });
+    a->setCheckable(true);
+    a->setChecked(r.sense == s);
+  }
+  QAction* offset = menu->addAction(tr("Offset..."), this, [this] {
+    edit_offset_->setFocus();
+    edit_offset_->selectAll();
+  });
+  offset->setEnabled(r.type != RelationType::Parallel);
+  offset->setToolTip(tr("Edit the offset in the row below the list"));
+  menu->addSeparator();
+  menu->addAction(tr("Delete"), this, [this, row] { relations_.removeRelation(row); })
+      ->setShortcut(QKeySequence::Delete);
+  return menu;
+}
+
+void TaskPanel::openTaskDialog() {
+  const QString start =
+      relations_.taskPath().isEmpty() ? QString() : QFileInfo(relations_.taskPath()).absolutePath();
+  const QString path = QFileDialog::getOpenFileName(this, tr("Open task"), start,
+                                                    tr("Tasks (*.task.json);;All files (*)"));
+  if (!path.isEmpty()) relations_.loadTask(path);
+}
+
+void TaskPanel::refillParts() {
+  const QSignalBlocker block_a(part_a_);
+  const QSignalBlocker block_b(part_b_);
+  part_a_->clear();
+  part_b_->clear();
+  part_a_->addItem(none(), QString());
+  part_b_->addItem(none(), QString());
+  if (workcell_.hasScene()) {
+    for (const Body& body : workcell_.scene().bodies()) {
+      const QString name = QString::fromStdString(body.name);
+      if (body.role == BodyRole::Part) part_a_->addItem(name, name);
+      if (body.role != BodyRole::Clutter) part_b_->addItem(name, name);
+    }
+  }
+  refreshRelations();
+}
+
+int TaskPanel::selectedRelation() const {
+  const int row = list_->currentRow();
+  return row >= 0 && row < relations_.relationCount() ? row : -1;
+}
+
+void TaskPanel::refreshRelations() {
+  {
+    const QSignalBlocker block_a(part_a_);
+    const QSignalBlocker block_b(part_b_);
+    part_a_->setCurrentIndex(std::max(0, part_a_->findData(relations_.partA())));
+    part_b_->setCurrentIndex(std::max(0, part_b_->findData(relations_.partB())));
+  }
+  {
+    const QSignalBlocker block(step_box_);
+    step_box_->clear();
+    for (int i = 0; i < relations_.stepCount(); ++i) {
+      const TaskStep& s = relations_.task().steps[i];
+      step_box_->addItem(tr("%1 of %2: place %3 on %4")
+                             .arg(i + 1)
+                             .arg(relations_.stepCount())
+                             .arg(QString::fromStdString(s.place), QString::fromStdString(s.on)));
+    }
+    step_box_->setCurrentIndex(relations_.currentStep());
+    step_box_->setVisible(relations_.stepCount() > 1);
+    step_label_->setVisible(relations_.stepCount() > 1);
+  }
+  const int row = list_->currentRow();
+  {
+    const QSignalBlocker block(list_);
+    list_->clear();
+    list_->addItems(relations_.descriptions());
+    for (int i = 0; i < list_->count(); ++i) {
+      QListWidgetItem* item = list_->item(i);
+      item->setText(QString("%1. %2").arg(i + 1).arg(item->text()));
+      const auto& conflicts = relations_.solution().conflicts;
+      if (std::find(conflicts.begin(), conflicts.end(), i) != conflicts.end()) {
+        item->setForeground(QColor(198, 40, 40));
+        item->setToolTip(tr("In conflict: %1").arg(relations_.solution().reason));
+      }
+    }
+    if (row >= 0 && row < list_->count()) list_->setCurrentRow(row);
+  }
+  actions_->setSelectedRelation(selectedRelation());
+  refreshEditRow();
+  refreshPicks();
+  refreshButtons();
+}
+
+void TaskPanel::refreshPicks() {
+  const QString a = relations_.partA().isEmpty() ? QString("A") : relations_.partA();
+  const QString b = relations_.partB().isEmpty() ? QString("B") : relations_.partB();
+  const auto face = [](const std::optional<int>& f) { return f ? tr("face %1").arg(*f) : none(); };
+  picks_label_->setText(
+      QString("%1: %2 \u00b7 %3: %4")
+          .arg(a, face(relations_.pickedFaceA()), b, face(relations_.pickedFaceB())));
+  clear_picks_->setEnabled(relations_.pickedFaceA() || relations_.pickedFaceB());
+}
+
+void TaskPanel::refreshEditRow() {
+  const int row = selectedRelation();
+  const bool has = row >= 0;
+  edit_type_->setEnabled(has);
+  if (!has) {
+    edit_sense_->setEnabled(false);
+    edit_offset_->setEnabled(false);
+    return;
+  }
+  const Relation& r = relations_.relations()[row];
+  selectData(edit_type_, static_cast<int>(r.type));
+  selectData(edit_sense_, static_cast<int>(r.sense));
+  edit_sense_->setEnabled(r.type == RelationType::Parallel);
+  edit_offset_->setEnabled(r.type != RelationType::Parallel);
+  const QSignalBlocker block(edit_offset_);
+  edit_offset_->setValue(r.offset * 1000.0);
+}
+
+// --- plan section ---
+
+QWidget* TaskPanel::createPlanSection() {
+  auto* box = new QGroupBox(tr("Plan"), this);
+  auto* layout = new QVBoxLayout(box);
 
   auto* plan_row = new QHBoxLayout;
-  plan_ = new QPushButton(tr("Plan"), this);
-  cancel_ = new QPushButton(tr("Cancel"), this);
+  plan_ = new QPushButton(tr("Plan"), box);
+  plan_->setShortcut(QKeySequence("Ctrl+R"));
+  plan_->setToolTip(withShortcut(
+      tr("Plan the task in the background: where A goes, where it is, a grasp, the motions"),
+      plan_->shortcut()));
+  cancel_ = new QPushButton(tr("Cancel"), box);
+  cancel_->setToolTip(tr("Stop the planning (or the execution) at its next stage"));
+  progress_ = new QProgressBar(box);
+  progress_->setObjectName("PlanProgress");
+  progress_->setRange(0, 1000);
+  progress_->setValue(0);
+  progress_->setTextVisible(true);
+  progress_->setFormat(tr("Not planned"));
+  progress_->setToolTip(
+      tr("Planning progress: the interpreter's stages seen out of those "
+         "expected for the task's steps"));
   plan_row->addWidget(plan_);
   plan_row->addWidget(cancel_);
   layout->addLayout(plan_row);
-  plan_label_ = new QLabel(this);
+  layout->addWidget(progress_);
+  plan_label_ = new QLabel(box);
+  plan_label_->setObjectName("PlanLabel");
   plan_label_->setWordWrap(true);
   layout->addWidget(plan_label_);
+
+  plan_tabs_ = new QTabWidget(box);
+  plan_tabs_->setObjectName("PlanTabs");
+  stages_ = new QTableWidget(0, 4, plan_tabs_);
+  stages_->setObjectName("StageTable");
+  stages_->setHorizontalHeaderLabels({tr("Stage"), tr("Step"), tr("Time (ms)"), tr("Outcome")});
+  stages_->horizontalHeader()->setStretchLastSection(true);
+  stages_->verticalHeader()->setVisible(false);
+  stages_->verticalHeader()->setDefaultSectionSize(stages_->fontMetrics().height() + 6);
+  stages_->setEditTriggers(QAbstractItemView::NoEditTriggers);
+  stages_->setSelectionBehavior(QAbstractItemView::SelectRows);
+  stages_->setToolTip(
+      tr("The interpreter's stages as they ran: task step, wall-clock time and "
+         "outcome (hover a time for the interpreter's own timing)"));
+  plan_tabs_->addTab(stages_, tr("Stages"));
+  markers_ = new QListWidget(plan_tabs_);
+  markers_->setObjectName("MarkerList");
+  markers_->setToolTip(
+      tr("Grasps, regrasp placements and placements of the plan: click one to "
+         "put the playhead there"));
+  plan_tabs_->addTab(markers_, tr("Markers"));
+  auto* failure = new QWidget(plan_tabs_);
+  auto* failure_layout = new QVBoxLayout(failure);
+  failure_layout->setContentsMargins(2, 2, 2, 2);
+  failure_label_ = new QLabel(tr("No failure"), failure);
+  failure_label_->setObjectName("FailureLabel");
+  failure_label_->setWordWrap(true);
+  failure_layout->addWidget(failure_label_);
+  rejected_ = new QListWidget(failure);
+  rejected_->setObjectName("RejectedList");
+  rejected_->setWordWrap(true);
+  rejected_->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
+  rejected_->setResizeMode(QListView::Adjust);
+  rejected_->setToolTip(tr("Every candidate the planner rejected, and why"));
+  failure_layout->addWidget(rejected_, 1);
+  plan_tabs_->addTab(failure, tr("Rejected"));
+
   auto* play_row = new QHBoxLayout;
-  play_ = new QPushButton(tr("Play"), this);
-  timeline_ = new QSlider(Qt::Horizontal, this);
-  timeline_->setRange(0, kTimelineSteps);
-  timeline_->setToolTip(tr("Scrub through the plan: the arm in the 3-D view follows"));
+  const auto tool = [box](QStyle::StandardPixmap icon, const QString& tip,
+                          const QKeySequence& key) {
+    auto* b = new QToolButton(box);
+    b->setIcon(box->style()->standardIcon(icon));
+    b->setShortcut(key);
+    b->setToolTip(withShortcut(tip, key));
+    b->setAutoRaise(true);
+    return b;
+  };
+  step_back_ = tool(QStyle::SP_MediaSkipBackward, tr("Step back to the previous operation"),
+                    QKeySequence("Ctrl+Left"));
+  play_ = tool(QStyle::SP_MediaPlay, tr("Play or pause the plan in the 3-D view"),
+               QKeySequence("Ctrl+Space"));
+  step_forward_ = tool(QStyle::SP_MediaSkipForward, tr("Step on to the next operation"),
+                       QKeySequence("Ctrl+Right"));
+  speed_ = compactCombo(box);
+  speed_->setMinimumContentsLength(5);
+  for (double s : kSpeeds) speed_->addItem(QString("%1x").arg(s), s);
+  speed_->setCurrentIndex(kDefaultSpeed);
+  speed_->setToolTip(tr("Playback speed: robot seconds per second"));
+  time_label_ = new QLabel(box);
+  time_label_->setObjectName("TimeLabel");
+  time_label_->setToolTip(tr("Playhead / duration of the plan's motion"));
+  play_row->addWidget(step_back_);
   play_row->addWidget(play_);
-  play_row->addWidget(timeline_, 1);
+  play_row->addWidget(step_forward_);
+  play_row->addWidget(speed_);
+  play_row->addStretch(1);
+  play_row->addWidget(time_label_);
   layout->addLayout(play_row);
+  timeline_ = new TimelineSlider(box);
+  timeline_->setObjectName("Timeline");
+  timeline_->setRange(0, kTimelineSteps);
+  timeline_->setToolTip(
+      tr("Scrub through the plan: the arm in the 3-D view follows. Ticks: "
+         "grasps (green), regrasp placements (orange), placements (blue)"));
+  layout->addWidget(timeline_);
+  op_label_ = new QLabel(box);
+  op_label_->setObjectName("OperationLabel");
+  op_label_->setWordWrap(true);
+  op_label_->setToolTip(tr("The operation at the playhead"));
+  layout->addWidget(op_label_);
+
   auto* approve_row = new QHBoxLayout;
-  approve_ = new QPushButton(tr("Approve"), this);
-  reject_ = new QPushButton(tr("Reject"), this);
-  execute_ = new QPushButton(tr("Execute"), this);
+  approve_ = new QPushButton(tr("Approve"), box);
+  approve_->setToolTip(tr("Approve the plan as it is: only an approved plan can be executed"));
+  reject_ = new QPushButton(tr("Reject"), box);
+  reject_->setToolTip(tr("Reject the plan: it cannot be executed"));
+  execute_ = new QPushButton(tr("Execute"), box);
   execute_->setToolTip(tr("Run the approved plan on the simulated robot"));
   for (QPushButton* b : {approve_, reject_, execute_}) approve_row->addWidget(b);
   layout->addLayout(approve_row);
+  blocker_label_ = new QLabel(box);
+  blocker_label_->setObjectName("ExecuteBlocker");
+  blocker_label_->setWordWrap(true);
+  blocker_label_->setStyleSheet("color: #6d6d6d;");
+  layout->addWidget(blocker_label_);
+  // The details last: the controls above stay in sight in a short dock.
+  layout->addWidget(plan_tabs_, 1);
+  return box;
+}
 
-  connect(open, &QPushButton::clicked, this, &TaskPanel::openTaskDialog);
-  connect(remove_, &QPushButton::clicked, this, [this] {
-    if (list_->currentRow() >= 0) relations_.removeRelation(list_->currentRow());
-  });
-  connect(undo_, &QPushButton::clicked, &relations_, &RelationController::undo);
-  connect(redo_, &QPushButton::clicked, &relations_, &RelationController::redo);
-  connect(&relations_, &RelationController::relationsChanged, this, &TaskPanel::refreshRelations);
-  connect(&relations_, &RelationController::historyChanged, this, &TaskPanel::refreshButtons);
-  connect(&relations_, &RelationController::solved, this,
-          [this](const StepSolution& s) { solve_label_->setText(s.summary); });
-
+void TaskPanel::connectPlan() {
   connect(plan_, &QPushButton::clicked, this, [this] {
     if (workcell_.hasScene()) plans_.plan(workcell_.scene(), relations_.toTask());
   });
   connect(cancel_, &QPushButton::clicked, &plans_, &PlanController::cancel);
   connect(&plans_, &PlanController::stageStarted, this, [this](const QString& stage, int step) {
-    plan_label_->setText(tr("Planning: step %1, %2...").arg(step).arg(stage));
+    plan_label_->setText(tr("Planning: step %1, %2...").arg(step + 1).arg(stage));
+    refreshStages();
   });
-  connect(&plans_, &PlanController::planned, this, [this](bool) {
-    plan_label_->setText(tr("Plan: %1 s of motion. Scrub or play it, then approve.")
-                             .arg(plans_.duration(), 0, 'f', 1));
+  connect(&plans_, &PlanController::planned, this, [this](bool ok) {
+    if (ok) {
+      plan_label_->setText(tr("Plan: %1 operations, %2 s of motion. Scrub or play it, then "
+                              "approve.")
+                               .arg(plans_.plan().ops.size())
+                               .arg(plans_.duration(), 0, 'f', 1));
+      plan_label_->setToolTip({});
+    }
+    refreshStages();
+    refreshPlanResult();
+    refreshPlayback();
   });
   connect(&plans_, &PlanController::failed, this,
           [this](const QString& stage, const QString& reason, const QStringList& rejected) {
-            plan_label_->setText(tr("No plan (%1): %2").arg(stage, reason));
-            plan_label_->setToolTip(rejected.join("\n"));
+            // The reason in full is under Rejected (and in the tooltip): it can be long.
+            plan_label_->setText(
+                rejected.isEmpty()
+                    ? tr("No plan (%1): %2").arg(stage, shortened(reason))
+                    : tr("No plan (%1): %2 See the %3 rejected candidate(s) under Rejected.")
+                          .arg(stage, shortened(reason))
+                          .arg(rejected.size()));
+            plan_label_->setToolTip(reason + (rejected.isEmpty() ? QString() : "\n\n") +
+                                    rejected.join("\n"));
           });
-  connect(play_, &QPushButton::clicked, this,
+  connect(step_back_, &QToolButton::clicked, &plans_, &PlanController::stepBackward);
+  connect(step_forward_, &QToolButton::clicked, &plans_, &PlanController::stepForward);
+  connect(play_, &QToolButton::clicked, this,
           [this] { plans_.isPlaying() ? plans_.pause() : plans_.play(); });
-  connect(&plans_, &PlanController::playingChanged, this,
-          [this](bool playing) { play_->setText(playing ? tr("Pause") : tr("Play")); });
+  connect(&plans_, &PlanController::playingChanged, this, [this](bool playing) {
+    play_->setIcon(style()->standardIcon(playing ? QStyle::SP_MediaPause : QStyle::SP_MediaPlay));
+  });
+  connect(speed_, QOverload<int>::of(&QComboBox::currentIndexChanged), this,
+          [this] { plans_.setSpeed(speed_->currentData().toDouble()); });
   connect(timeline_, &QSlider::valueChanged, this, [this](int value) {
     if (plans_.hasPlan()) plans_.seek(plans_.duration() * value / kTimelineSteps);
   });
   connect(&plans_, &PlanController::frameChanged, this, [this](double t) {
     if (plans_.duration() > 0.0) {
       const QSignalBlocker block(timeline_);
-      timeline_->setValue(static_cast<int>(kTimelineSteps * t / plans_.duration()));
+      timeline_->setValue(static_cast<int>(std::lround(kTimelineSteps * t / plans_.duration())));
     }
     if (plans_.frame().q.size() > 0) workcell_.setConfiguration(plans_.frame().q);
+    refreshPlayback();
   });
+  connect(markers_, &QListWidget::itemClicked, this,
+          [this](QListWidgetItem* item) { seekToMarker(markers_->row(item)); });
+  connect(markers_, &QListWidget::itemActivated, this,
+          [this](QListWidgetItem* item) { seekToMarker(markers_->row(item)); });
   connect(approve_, &QPushButton::clicked, &plans_, &PlanController::approve);
   connect(reject_, &QPushButton::clicked, &plans_, &PlanController::reject);
   connect(execute_, &QPushButton::clicked, &plans_, &PlanController::execute);
+  connect(&plans_, &PlanController::executionProgress, this, [this](int index, int count) {
+    progress_->setValue(count > 0 ? kTimelineSteps * (index + 1) / count : 0);
+    progress_->setFormat(tr("Executing %1 of %2").arg(index + 1).arg(count));
+    op_label_->setText(tr("Executing %1").arg(plans_.operationText(index)));
+  });
   connect(&plans_, &PlanController::executed, this, [this](const ExecutionReport& report) {
     plan_label_->setText(tr("Executed: %1 (%2 operations)")
                              .arg(QString::fromStdString(toString(report.status)))
                              .arg(report.ops_executed));
   });
-  connect(&plans_, &PlanController::stateChanged, this, &TaskPanel::refreshButtons);
+  connect(&plans_, &PlanController::stateChanged, this, [this] {
+    if (plans_.state() == PlanController::State::Planning) {
+      refreshStages();
+      refreshPlanResult();
+    }
+    refreshButtons();
+  });
   connect(&plans_, &PlanController::approvalChanged, this, &TaskPanel::refreshButtons);
-  refreshRelations();
+  connect(&plans_, &PlanController::worldChanged, this, &TaskPanel::refreshButtons);
 }
 
-void TaskPanel::openTaskDialog() {
-  const QString path = QFileDialog::getOpenFileName(this, tr("Open task"), QString(),
-                                                    tr("Tasks (*.task.json);;All files (*)"));
-  if (!path.isEmpty()) relations_.loadTask(path);
+void TaskPanel::seekToMarker(int index) {
+  const auto& markers = plans_.markers();
+  if (index < 0 || index >= static_cast<int>(markers.size())) return;
+  plans_.pause();
+  plans_.seek(markers[index].time);
 }
 
-void TaskPanel::refreshRelations() {
-  list_->clear();
-  list_->addItems(relations_.descriptions());
-  refreshButtons();
+void TaskPanel::refreshStages() {
+  const auto& seen = plans_.stagesSeen();
+  const bool planning = plans_.state() == PlanController::State::Planning;
+  std::map<std::string, double> interpreter_ms;
+  if (plans_.hasPlan() && !planning) {
+    for (const auto& [stage, ms] : plans_.plan().timing_ms) interpreter_ms[stage] = ms;
+  }
+  const int rows = static_cast<int>(seen.size());
+  const bool total = !planning && plans_.planningTimeMs() >= 0.0 && rows > 0;
+  stages_->setRowCount(rows + (total ? 1 : 0));
+  const auto set = [this](int row, int column, const QString& text, const QString& tip = {}) {
+    auto* item = new QTableWidgetItem(text);
+    if (column > 0 && column < 3) item->setTextAlignment(Qt::AlignRight | Qt::AlignVCenter);
+    if (!tip.isEmpty()) item->setToolTip(tip);
+    stages_->setItem(row, column, item);
+  };
+  for (int i = 0; i < rows; ++i) {
+    const auto& [stage, step] = seen[i];
+    const double ms = plans_.stageTimeMs(i);
+    const auto found = interpreter_ms.find(stage.toStdString());
+    set(i, 0, stage);
+    set(i, 1, QString::number(step + 1));
+    set(i, 2, ms < 0.0 ? QString("...") : QString::number(ms, 'f', 1),
+        found == interpreter_ms.end() ? QString()
+                                      : tr("The interpreter's time for %1 over all steps: %2 ms")
+                                            .arg(stage)
+                                            .arg(found->second, 0, 'f', 1));
+    const QString outcome = plans_.stageOutcome(i);
+    set(i, 3, outcome);
+    if (outcome == "failed" || outcome == "cancelled") {
+      stages_->item(i, 3)->setForeground(QColor(198, 40, 40));
+      if (plans_.hasPlan()) {
+        stages_->item(i, 3)->setToolTip(QString::fromStdString(plans_.plan().failed_stage + ": " +
+                                                               plans_.plan().failure_reason));
+      }
+    }
+  }
+  if (total) {
+    const auto found = interpreter_ms.find("total");
+    set(rows, 0, tr("total"));
+    set(rows, 1, QString());
+    set(rows, 2, QString::number(plans_.planningTimeMs(), 'f', 1),
+        found == interpreter_ms.end()
+            ? QString()
+            : tr("The interpreter's total: %1 ms").arg(found->second, 0, 'f', 1));
+    set(rows, 3,
+        plans_.hasPlan() ? QString::fromStdString(toString(plans_.plan().status)) : tr("no plan"));
+  }
+  stages_->resizeColumnsToContents();
+  if (rows > 0) stages_->scrollToItem(stages_->item(rows - 1, 0));
+
+  if (planning) {
+    progress_->setValue(static_cast<int>(std::lround(kTimelineSteps * plans_.planningProgress())));
+    progress_->setFormat(
+        rows == 0 ? tr("Starting...")
+                  : tr("%p% · step %1: %2").arg(seen.back().second + 1).arg(seen.back().first));
+  } else if (plans_.hasPlan()) {
+    progress_->setValue(kTimelineSteps);
+    progress_->setFormat(
+        plans_.plan().status == Plan::Status::Ok
+            ? tr("Planned in %1 ms").arg(plans_.planningTimeMs(), 0, 'f', 0)
+            : tr("Failed at %1").arg(QString::fromStdString(plans_.plan().failed_stage)));
+  } else if (plans_.planningTimeMs() >= 0.0) {
+    progress_->setValue(0);
+    progress_->setFormat(tr("No plan"));
+  }
+}
+
+void TaskPanel::refreshPlanResult() {
+  markers_->clear();
+  rejected_->clear();
+  std::vector<TimelineSlider::Tick> ticks;
+  if (!plans_.hasPlan() || plans_.state() == PlanController::State::Planning) {
+    failure_label_->setText(tr("No failure"));
+    plan_tabs_->setTabText(2, tr("Rejected"));
+    timeline_->setTicks({});
+    return;
+  }
+  const Plan& plan = plans_.plan();
+  for (const PlanMarker& m : plans_.markers()) {
+    auto* item =
+        new QListWidgetItem(QString("%1 s  %2").arg(m.time, 6, 'f', 2).arg(m.label), markers_);
+    item->setForeground(markerColor(m.kind));
+    item->setToolTip(tr("%1 at %2 s (operation %3, step %4): click to go there")
+                         .arg(QString::fromStdString(toString(m.kind)))
+                         .arg(m.time, 0, 'f', 2)
+                         .arg(m.op + 1)
+                         .arg(m.task_step + 1));
+    const double duration = plans_.duration();
+    ticks.push_back(
+        {duration > 0.0 ? static_cast<int>(std::lround(kTimelineSteps * m.time / duration)) : 0,
+         markerColor(m.kind), m.label});
+  }
+  timeline_->setTicks(std::move(ticks));
+  const QStringList rejected = plans_.rejectedText();
+  rejected_->addItems(rejected);
+  plan_tabs_->setTabText(
+      2, rejected.isEmpty() ? tr("Rejected") : tr("Rejected (%1)").arg(rejected.size()));
+  if (plan.status == Plan::Status::Ok) {
+    failure_label_->setText(rejected.isEmpty()
+                                ? tr("No failure")
+                                : tr("The plan is ok; candidates rejected on the way:"));
+  } else {
+    failure_label_->setText(tr("<b>Failed at %1:</b> %2")
+                                .arg(QString::fromStdString(plan.failed_stage).toHtmlEscaped(),
+                                     QString::fromStdString(plan.failure_reason).toHtmlEscaped()));
+    plan_tabs_->setCurrentIndex(2);
+  }
+}
+
+void TaskPanel::refreshPlayback() {
+  const bool has = plans_.hasPlan() && !plans_.isBusy();
+  time_label_->setText(
+      has ? tr("%1 / %2 s").arg(plans_.currentTime(), 0, 'f', 2).arg(plans_.duration(), 0, 'f', 2)
+          : tr("— / — s"));
+  if (!plans_.hasPlan()) {
+    op_label_->setText(tr("No plan"));
+  } else if (plans_.plan().ops.empty()) {
+    op_label_->setText(tr("The plan has no operations"));
+  } else {
+    const int op = plans_.frame().op;
+    op_label_->setText(op < 0 ? tr("At the start")
+                              : tr("Operation %1").arg(plans_.operationText(op)));
+  }
 }
 
 void TaskPanel::refreshButtons() {
-  remove_->setEnabled(relations_.relationCount() > 0);
-  undo_->setEnabled(relations_.canUndo());
-  undo_->setToolTip(relations_.undoText());
-  redo_->setEnabled(relations_.canRedo());
-  redo_->setToolTip(relations_.redoText());
   const bool busy = plans_.isBusy();
-  plan_->setEnabled(!busy && relations_.relationCount() > 0);
+  plan_->setEnabled(!busy && relations_.relationCount() > 0 && workcell_.hasScene());
   cancel_->setEnabled(busy);
   const bool has = plans_.hasPlan() && !busy;
-  play_->setEnabled(has);
-  timeline_->setEnabled(has);
-  approve_->setEnabled(has && !plans_.isApproved());
+  const bool motion = has && plans_.duration() > 0.0;
+  for (QWidget* w : {static_cast<QWidget*>(play_), static_cast<QWidget*>(step_back_),
+                     static_cast<QWidget*>(step_forward_), static_cast<QWidget*>(timeline_)}) {
+    w->setEnabled(motion);
+  }
+  approve_->setEnabled(has && plans_.plan().status == Plan::Status::Ok && !plans_.isApproved() &&
+                       !plans_.isStale());
   reject_->setEnabled(has);
-  execute_->setEnabled(!busy && plans_.canExecute());
-  execute_->setToolTip(plans_.canExecute() ? tr("Run the approved plan on the simulated robot")
-                                           : plans_.executeBlocker());
+  const QString blocker = plans_.executeBlocker();
+  execute_->setEnabled(!busy && blocker.isEmpty());
+  execute_->setToolTip(blocker.isEmpty() ? tr("Run the approved plan on the simulated robot")
+                                         : tr("Cannot execute: %1").arg(blocker));
+  blocker_label_->setText(blocker.isEmpty() ? tr("Ready to execute on the simulated robot")
+                                            : tr("Execute: %1").arg(shortened(blocker)));
+  blocker_label_->setToolTip(blocker.isEmpty() ? tr("Execute runs the approved plan")
+                                               : tr("Why Execute is disabled: %1").arg(blocker));
+  refreshPlayback();
 }
 
 }  // namespace handey

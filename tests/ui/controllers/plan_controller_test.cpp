@@ -11,6 +11,7 @@
 #include <QTest>
 #include <algorithm>
 #include <limits>
+#include <vector>
 
 #include "core/robot/scene_arm.hpp"
 #include "core/task/task.hpp"
@@ -418,6 +419,85 @@ TEST_F(PlanControllerTest, AStaleOrRejectedPlanIsRefusedWithTheReason) {
   controller.setWorld(*scene_);
   EXPECT_FALSE(controller.isStale());
   EXPECT_TRUE(controller.canExecute()) << controller.executeBlocker().toStdString();
+}
+
+TEST_F(PlanControllerTest, StagesHaveTimesAndOutcomesAndProgressRisesWithThem) {
+  std::vector<double> progress;
+  QObject::connect(&controller, &PlanController::stageStarted, &controller,
+                   [&] { progress.push_back(controller.planningProgress()); });
+  EXPECT_DOUBLE_EQ(controller.planningProgress(), 1.0);  // not planning
+  QSignalSpy planned(&controller, &PlanController::planned);
+  ASSERT_TRUE(controller.plan(*scene_, *task_));
+  EXPECT_EQ(controller.expectedStageCount(), 6);  // five for the one step, and validate
+  EXPECT_LT(controller.planningProgress(), 0.01);
+  EXPECT_LT(controller.planningTimeMs(), 0.0);
+  ASSERT_TRUE(planned.wait(kWaitMs));
+  ASSERT_EQ(progress.size(), 6u);
+  for (std::size_t i = 1; i < progress.size(); ++i) EXPECT_GT(progress[i], progress[i - 1]);
+  EXPECT_LT(progress.back(), 1.0);
+  const int count = static_cast<int>(controller.stagesSeen().size());
+  double sum = 0.0;
+  for (int i = 0; i < count; ++i) {
+    EXPECT_GE(controller.stageTimeMs(i), 0.0) << i;
+    sum += controller.stageTimeMs(i);
+    EXPECT_EQ(controller.stageOutcome(i), "ok");
+  }
+  EXPECT_GT(controller.planningTimeMs(), 0.0);
+  // The stages run back to back: their times add up to the planning's, bar its start.
+  EXPECT_LE(sum, controller.planningTimeMs() + 1e-9);
+  EXPECT_GT(sum, 0.3 * controller.planningTimeMs());
+  EXPECT_LT(controller.stageTimeMs(count), 0.0);
+  EXPECT_EQ(controller.stageOutcome(count), "");
+}
+
+TEST_F(PlanControllerTest, TheStageUnderWayIsRunningWithNoTimeUntilTheNextBegins) {
+  QSignalSpy planned(&controller, &PlanController::planned);
+  int checked = 0;
+  QObject::connect(&controller, &PlanController::stageStarted, &controller, [&] {
+    const int last = static_cast<int>(controller.stagesSeen().size()) - 1;
+    if (controller.state() != PlanController::State::Planning) return;
+    EXPECT_EQ(controller.stageOutcome(last), "running");
+    EXPECT_LT(controller.stageTimeMs(last), 0.0);
+    if (last > 0) {
+      EXPECT_EQ(controller.stageOutcome(last - 1), "ok");
+    }
+    ++checked;
+  });
+  ASSERT_TRUE(controller.plan(*scene_, *task_));
+  ASSERT_TRUE(planned.wait(kWaitMs));
+  EXPECT_GT(checked, 0);
+}
+
+TEST_F(PlanControllerTest, OperationsReadInWordsAndThePlanIsSavedAsAPlanFile) {
+  EXPECT_FALSE(controller.savePlan(QString::fromStdString(test::tempDir() + "/none.plan.json")));
+  ASSERT_NO_FATAL_FAILURE(planFigure1());
+  const Plan& plan = controller.plan();
+  const int sense = findOp(plan, PlanOp::Kind::Sense);
+  const int affix = findOp(plan, PlanOp::Kind::Affix);
+  const int unfix = findOp(plan, PlanOp::Kind::Unfix);
+  ASSERT_GE(sense, 0);
+  ASSERT_GT(affix, sense);
+  ASSERT_GT(unfix, affix);
+  EXPECT_TRUE(controller.operationText(sense).contains("locate A"));
+  EXPECT_TRUE(controller.operationText(affix).contains("grip A"));
+  EXPECT_TRUE(controller.operationText(unfix).contains("release A"));
+  const int held_move = findOp(plan, PlanOp::Kind::Move, affix);
+  ASSERT_GT(held_move, affix);
+  const QString move = controller.operationText(held_move);
+  EXPECT_TRUE(move.contains("move (" + QString::fromStdString(plan.ops[held_move].purpose)))
+      << move.toStdString();
+  EXPECT_TRUE(move.contains("holding A")) << move.toStdString();
+  EXPECT_TRUE(move.startsWith(QString("%1 of %2").arg(held_move + 1).arg(plan.ops.size())));
+  EXPECT_EQ(controller.operationText(-1), "");
+  EXPECT_EQ(controller.operationText(static_cast<int>(plan.ops.size())), "");
+
+  const std::string path = test::tempDir() + "/figure1.plan.json";
+  QSignalSpy errors(&controller, &PlanController::errorOccurred);
+  ASSERT_TRUE(controller.savePlan(QString::fromStdString(path)));
+  EXPECT_EQ(planDigest(loadPlan(path)), planDigest(plan));
+  EXPECT_FALSE(controller.savePlan(QString::fromStdString(test::tempDir() + "/no/dir/p.json")));
+  ASSERT_EQ(errors.size(), 1);
+  EXPECT_TRUE(errors.last().at(0).toString().contains("no/dir/p.json"));
 }
 
 }  // namespace

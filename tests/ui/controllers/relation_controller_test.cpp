@@ -9,6 +9,7 @@
 #include <QSignalSpy>
 #include <algorithm>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "core/task/solve_step.hpp"
@@ -339,6 +340,27 @@ TEST_F(RelationControllerTest, EditingTypeSenseAndFacesReSolvesAndUndoes) {
   EXPECT_EQ(changed.size(), before);
   EXPECT_EQ(changed.size(), 5);  // two edits, two undos, one edit
   EXPECT_EQ(solved.size(), 5);
+}
+
+TEST_F(RelationControllerTest, TheOffsetOfAnAgainstRelationIsEditedAndUndoneNotOfAParallel) {
+  ASSERT_NO_FATAL_FAILURE(stateFigure1());
+  QSignalSpy solved(&controller, &RelationController::solved);
+  QSignalSpy errors(&controller, &RelationController::errorOccurred);
+  const Pose before = controller.solution().a_world;
+  ASSERT_TRUE(controller.setRelationOffset(0, 0.004));  // A 4 mm off B's face 0
+  EXPECT_DOUBLE_EQ(controller.relations()[0].offset, 0.004);
+  EXPECT_EQ(solved.size(), 1);
+  EXPECT_EQ(controller.solution().status, StepSolution::Status::Ok);
+  EXPECT_NEAR((controller.solution().a_world.translation() - before.translation()).norm(), 0.004,
+              1e-6);
+  EXPECT_TRUE(controller.describe(0).contains("offset 0.004"));
+  EXPECT_FALSE(controller.setRelationOffset(2, 0.001));  // parallel: no offset
+  EXPECT_TRUE(errors.last().at(0).toString().contains("parallel"));
+  EXPECT_FALSE(controller.setRelationOffset(9, 0.001));
+  EXPECT_FALSE(controller.setRelationOffset(0, std::numeric_limits<double>::quiet_NaN()));
+  EXPECT_EQ(errors.size(), 3);
+  ASSERT_TRUE(controller.undo());
+  EXPECT_DOUBLE_EQ(controller.relations()[0].offset, 0.0);
 }
 
 TEST_F(RelationControllerTest, SaveAndLoadRoundTrip) {

@@ -1,6 +1,8 @@
 // MainWindow wiring: a loaded scene reaches the view, the title, the status area, the log
 // and the recent files; a failed load shows in the status area without a dialog and keeps
-// the workcell; the window layout is kept between runs. Needs an X display with OpenGL.
+// the workcell; the window layout is kept between runs; the relation actions in the menus;
+// task and plan files with the modified mark; the mode selector, its dock and its setting;
+// shortcuts in tooltips. Needs an X display with OpenGL.
 
 #include "ui/widgets/main_window.hpp"
 
@@ -9,21 +11,42 @@
 #include <vtkCamera.h>
 #include <vtkRenderer.h>
 
+#include <QAbstractButton>
+#include <QAbstractItemView>
+#include <QAbstractSpinBox>
 #include <QAction>
 #include <QApplication>
+#include <QComboBox>
+#include <QDockWidget>
+#include <QElapsedTimer>
 #include <QLabel>
+#include <QMap>
+#include <QMenu>
 #include <QMouseEvent>
 #include <QPlainTextEdit>
 #include <QSettings>
+#include <QSlider>
+#include <QStackedWidget>
 #include <QSurfaceFormat>
+#include <QTabBar>
+#include <QToolBar>
+#include <QToolButton>
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
 
+#include "core/exec/execute.hpp"
+#include "core/task/plan.hpp"
+#include "core/task/task.hpp"
 #include "tests/support/test_support.hpp"
 #include "ui/controllers/message_log.hpp"
+#include "ui/controllers/mode_controller.hpp"
+#include "ui/controllers/plan_controller.hpp"
 #include "ui/controllers/recent_files.hpp"
+#include "ui/controllers/relation_controller.hpp"
 #include "ui/controllers/workcell_controller.hpp"
+#include "ui/widgets/mode_panel.hpp"
+#include "ui/widgets/task_panel.hpp"
 #include "ui/widgets/workcell_view.hpp"
 
 namespace handey {
@@ -55,6 +78,13 @@ class MainWindowTest : public ::testing::Test {
   }
 
   QLabel* statusArea(MainWindow& window) { return window.findChild<QLabel*>("StatusArea"); }
+
+  static QAction* actionFor(QWidget& window, const QKeySequence& key) {
+    for (QAction* action : window.findChildren<QAction*>()) {
+      if (action->shortcut() == key) return action;
+    }
+    return nullptr;
+  }
 
   const QString figure1_ = QString::fromStdString(test::modelPath("scenes/figure1.scene.json"));
   MessageLog log_;
@@ -161,6 +191,200 @@ TEST_F(MainWindowTest, DraggingWithTheLeftButtonOrbitsTheCamera) {
   const Eigen::Vector3d after = viewDirection(window);
   EXPECT_GT(std::acos(std::clamp(before.dot(after), -1.0, 1.0)), 0.1)
       << "before " << before.transpose() << " after " << after.transpose();
+}
+
+TEST_F(MainWindowTest, RelationActionsFollowThePicksAndUndoFollowsTheController) {
+  MainWindow window(workcell_, log_, {});
+  window.show();
+  ASSERT_TRUE(workcell_.loadScene(figure1_));
+  QApplication::processEvents();
+  QMenu* menu = window.relationMenu();
+  ASSERT_NE(menu, nullptr);
+  QStringList texts;
+  for (QAction* a : menu->actions()) texts << a->text().remove('&');
+  EXPECT_TRUE(texts.contains("Against") && texts.contains("Parallel") && texts.contains("Coplanar"))
+      << texts.join(", ").toStdString();
+  QAction* against = actionFor(window, QKeySequence("A"));
+  ASSERT_NE(against, nullptr);
+  EXPECT_FALSE(against->isEnabled());
+  RelationController& relations = window.relations();
+  ASSERT_TRUE(relations.setParts("A", "B"));
+  ASSERT_TRUE(relations.setPickedFace("A", 0));
+  EXPECT_FALSE(against->isEnabled());
+  ASSERT_TRUE(relations.setPickedFace("B", 0));
+  EXPECT_TRUE(against->isEnabled());
+  against->trigger();
+  ASSERT_EQ(relations.relationCount(), 1);
+  EXPECT_EQ(relations.relations()[0].type, RelationType::Against);
+  EXPECT_TRUE(window.windowTitle().endsWith("*")) << window.windowTitle().toStdString();
+
+  QAction* undo = actionFor(window, QKeySequence::Undo);
+  QAction* redo = actionFor(window, QKeySequence::Redo);
+  ASSERT_NE(undo, nullptr);
+  ASSERT_NE(redo, nullptr);
+  EXPECT_TRUE(undo->isEnabled());
+  EXPECT_TRUE(undo->text().contains(relations.undoText()));
+  EXPECT_FALSE(redo->isEnabled());
+  undo->trigger();
+  EXPECT_EQ(relations.relationCount(), 0);
+  EXPECT_TRUE(redo->isEnabled());
+  redo->trigger();
+  EXPECT_EQ(relations.relationCount(), 1);
+  // The same actions pop up as a context menu (for a click on a face in the 3-D view).
+  window.showRelationMenu(window.mapToGlobal(QPoint(100, 100)));
+  QApplication::processEvents();
+  EXPECT_TRUE(menu->isVisible());
+  menu->close();
+}
+
+TEST_F(MainWindowTest, TaskFilesCarryTheModifiedMarkAndThePlanIsSavedAtomically) {
+  MainWindow window(workcell_, log_, {});
+  window.show();
+  ASSERT_TRUE(workcell_.loadScene(figure1_));
+  ASSERT_TRUE(window.openTask(QString::fromStdString(test::modelPath("tasks/figure1.task.json"))));
+  EXPECT_TRUE(window.windowTitle().contains("figure1.task.json"));
+  EXPECT_FALSE(window.windowTitle().endsWith("*"));
+  ASSERT_TRUE(window.relations().setRelationSense(2, Sense::Either));
+  EXPECT_TRUE(window.windowTitle().endsWith("*"));
+  const QString task_path = QString::fromStdString(test::tempDir() + "/edited.task.json");
+  ASSERT_TRUE(window.saveTaskTo(task_path));
+  EXPECT_TRUE(window.windowTitle().contains("edited.task.json"));
+  EXPECT_FALSE(window.windowTitle().endsWith("*"));
+  EXPECT_EQ(loadTask(task_path.toStdString()).steps[0].relations[2].sense, Sense::Either);
+
+  // No plan yet: refused in the status area, no dialog, no file.
+  const QString plan_path = QString::fromStdString(test::tempDir() + "/figure1.plan.json");
+  EXPECT_FALSE(window.savePlanTo(plan_path));
+  EXPECT_TRUE(statusArea(window)->text().contains("no plan"))
+      << statusArea(window)->text().toStdString();
+  ASSERT_TRUE(window.plans().plan(workcell_.scene(), window.relations().toTask()));
+  QElapsedTimer clock;  // guards against a hang only: planning Figure 1 takes < 1 s
+  clock.start();
+  while (window.plans().isBusy() && clock.elapsed() < 120000) {
+    QApplication::processEvents(QEventLoop::WaitForMoreEvents, 50);
+  }
+  ASSERT_TRUE(window.plans().hasPlan());
+  ASSERT_TRUE(window.savePlanTo(plan_path));
+  const Plan saved = loadPlan(plan_path.toStdString());
+  EXPECT_EQ(saved.status, Plan::Status::Ok);
+  EXPECT_EQ(saved.ops.size(), window.plans().plan().ops.size());
+  // An unwritable place: an error in the status area, the window goes on.
+  EXPECT_FALSE(window.savePlanTo(QString::fromStdString(test::tempDir() + "/no/such/dir/p.json")));
+  EXPECT_TRUE(statusArea(window)->styleSheet().contains("color"));
+}
+
+TEST_F(MainWindowTest, TheModeSelectorSwitchesTheModeDockAndIsKeptBetweenRuns) {
+  {
+    MainWindow window(workcell_, log_, {});
+    window.show();
+    QApplication::processEvents();
+    EXPECT_EQ(window.modes().mode(), OperatingMode::Autonomous);
+    EXPECT_EQ(window.modePanel().pages().currentIndex(), 0);
+    auto* mode_status = window.findChild<QLabel*>("ModeStatus");
+    ASSERT_NE(mode_status, nullptr);
+    EXPECT_TRUE(mode_status->text().contains("Autonomous"));
+
+    QAction* monitoring = actionFor(window, QKeySequence("Ctrl+Alt+3"));
+    ASSERT_NE(monitoring, nullptr);
+    monitoring->trigger();
+    EXPECT_EQ(window.modes().mode(), OperatingMode::Monitoring);
+    EXPECT_EQ(window.modePanel().pages().currentIndex(), 2);
+    EXPECT_TRUE(mode_status->text().contains("Monitoring"));
+    auto* box = window.findChild<QComboBox*>("ModeBox");
+    ASSERT_NE(box, nullptr);
+    EXPECT_EQ(box->currentData().toInt(), static_cast<int>(OperatingMode::Monitoring));
+    EXPECT_TRUE(monitoring->isChecked());
+
+    // The toolbar combo drives the same mode, and the radio actions follow.
+    box->setCurrentIndex(box->findData(static_cast<int>(OperatingMode::PartiallyAutomatic)));
+    emit box->activated(box->currentIndex());
+    EXPECT_EQ(window.modes().mode(), OperatingMode::PartiallyAutomatic);
+    EXPECT_EQ(window.modePanel().pages().currentIndex(), 1);
+    EXPECT_FALSE(monitoring->isChecked());
+    EXPECT_TRUE(actionFor(window, QKeySequence("Ctrl+Alt+2"))->isChecked());
+    window.close();
+  }
+  MainWindow again(workcell_, log_, {});
+  EXPECT_EQ(again.modes().mode(), OperatingMode::PartiallyAutomatic);
+  EXPECT_EQ(again.modePanel().pages().currentIndex(), 1);
+  // --screenshot windows do not take the operator's mode.
+  MainWindow batch(workcell_, log_, {/*persist_settings=*/false});
+  EXPECT_EQ(batch.modes().mode(), OperatingMode::Autonomous);
+}
+
+TEST_F(MainWindowTest, EveryDockAndToolbarIsNamedAndTheirLayoutIsKept) {
+  {
+    MainWindow window(workcell_, log_, {});
+    window.show();
+    QApplication::processEvents();
+    QStringList names;
+    for (QDockWidget* dock : window.findChildren<QDockWidget*>()) names << dock->objectName();
+    for (QToolBar* bar : window.findChildren<QToolBar*>()) names << bar->objectName();
+    for (const char* expected :
+         {"TaskDock", "ModeDock", "LogDock", "RelationsToolBar", "ModeToolBar"}) {
+      EXPECT_TRUE(names.contains(expected)) << expected;
+    }
+    for (const QString& name : names) {
+      EXPECT_FALSE(name.isEmpty());
+      EXPECT_EQ(names.count(name), 1) << name.toStdString();
+    }
+    window.findChild<QDockWidget*>("ModeDock")->hide();
+    window.findChild<QToolBar*>("RelationsToolBar")->hide();
+    window.close();
+  }
+  MainWindow again(workcell_, log_, {});
+  again.show();
+  QApplication::processEvents();
+  EXPECT_TRUE(again.findChild<QDockWidget*>("ModeDock")->isHidden());
+  EXPECT_TRUE(again.findChild<QToolBar*>("RelationsToolBar")->isHidden());
+  EXPECT_FALSE(again.findChild<QDockWidget*>("TaskDock")->isHidden());
+}
+
+TEST_F(MainWindowTest, ShortcutsAreUniqueAndListedInTooltipsAndEveryControlHasATooltip) {
+  MainWindow window(workcell_, log_, {});
+  window.show();
+  ASSERT_TRUE(workcell_.loadScene(figure1_));
+  QApplication::processEvents();
+  QMap<QString, int> uses;
+  for (QAction* action : window.findChildren<QAction*>()) {
+    if (action->shortcut().isEmpty()) continue;
+    const QString key = action->shortcut().toString(QKeySequence::NativeText);
+    ++uses[key];
+    EXPECT_TRUE(action->toolTip().contains(key))
+        << action->text().toStdString() << ": " << action->toolTip().toStdString();
+  }
+  for (QAbstractButton* button : window.findChildren<QAbstractButton*>()) {
+    // A tool button showing an action is counted with the action.
+    auto* tool = qobject_cast<QToolButton*>(button);
+    if (button->shortcut().isEmpty() || (tool && tool->defaultAction())) continue;
+    const QString key = button->shortcut().toString(QKeySequence::NativeText);
+    ++uses[key];
+    EXPECT_TRUE(button->toolTip().contains(key)) << button->toolTip().toStdString();
+  }
+  for (auto it = uses.begin(); it != uses.end(); ++it) {
+    EXPECT_EQ(it.value(), 1) << "shortcut " << it.key().toStdString() << " is ambiguous";
+  }
+  EXPECT_GE(uses.size(), 20);
+
+  QStringList missing;
+  for (QWidget* panel :
+       {static_cast<QWidget*>(&window.taskPanel()), static_cast<QWidget*>(&window.modePanel())}) {
+    for (QWidget* w : panel->findChildren<QWidget*>()) {
+      const bool control = qobject_cast<QAbstractButton*>(w) || qobject_cast<QComboBox*>(w) ||
+                           qobject_cast<QAbstractSpinBox*>(w) || qobject_cast<QSlider*>(w) ||
+                           qobject_cast<QAbstractItemView*>(w);
+      // Qt's own parts (a tab bar's scroll arrows, a combo box's popup list) are not ours.
+      const bool internal =
+          qobject_cast<QTabBar*>(w->parentWidget()) ||
+          qobject_cast<QAbstractItemView*>(w->parentWidget()) ||
+          w->objectName().startsWith("qt_") || qobject_cast<QComboBox*>(w->parentWidget()) ||
+          (w->parentWidget() && w->parentWidget()->inherits("QComboBoxPrivateContainer"));
+      if (control && !internal && w->toolTip().isEmpty()) {
+        missing << QString("%1 '%2'").arg(w->metaObject()->className(), w->objectName());
+      }
+    }
+  }
+  EXPECT_TRUE(missing.isEmpty()) << missing.join(", ").toStdString();
 }
 
 }  // namespace
