@@ -84,6 +84,10 @@ double msSince(Clock::time_point t0) {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kMinPairAngle = 0.26;  // 15 degrees: flatter pairs do not pin the translation
+// Refined poses scoring within this of the best contend with it on the evidence, and one
+// replaces it when it explains the map better by this (pixels, see pixelEvidence).
+constexpr double kContenderMargin = 0.1;
+constexpr double kEvidenceMargin = 3.0;
 
 struct LineClosest {
   Eigen::Vector3d c1, c2;
@@ -762,7 +766,9 @@ Pose polishPose(const Context& ctx, Pose pose, Scratch& scratch, Evaluation* res
   Evaluation best = evaluate(ctx, pose, scratch);
   const double radius = std::max(1e-3, 0.5 * ctx.model.diameter);
   const int dims = static_cast<int>(translations.size() + rotations.size());
-  for (double step : {1e-3, 5e-4, 2.5e-4}) {
+  // From 4 mm (about 8 degrees about a small part's centre) down: the least-squares fit can
+  // stop several degrees off in yaw where few faces are seen and the outline decides.
+  for (double step : {4e-3, 2e-3, 1e-3, 5e-4, 2.5e-4}) {
     for (int sweep = 0; sweep < 4; ++sweep) {
       bool improved = false;
       for (int dim = 0; dim < dims; ++dim) {
@@ -846,6 +852,74 @@ Pose refineAndPolish(const Context& ctx, const Pose& start, Scratch& scratch, Ev
   const std::vector<Eigen::Vector3d> axes = {Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(),
                                              Eigen::Vector3d::UnitZ()};
   return polishPose(ctx, pose, scratch, ev, axes, {});
+}
+
+// What one pixel says for the model at a rendered pose rather than whatever else the scene
+// holds: a depth on the predicted surface counts for it, one beyond it (the sensor saw
+// through the model: free space violated) twice against, no return where a face is seen
+// head-on half against; a nearer depth is neutral (an occluder explains it as well as it
+// explains any depth). Counts, not a graded fit: contenders are refined to a fraction of a
+// millimetre, and a graded fit would rank them by that residue rather than by what they
+// explain.
+double pixelEvidence(const Context& ctx, const Rendered& rd, int u, int v) {
+  if (!rd.inside(u, v)) return 0.0;
+  const int k = rd.at(u, v);
+  const int f = rd.face[k];
+  if (f < 0) return 0.0;
+  const CameraModel& cam = ctx.map.camera();
+  const Eigen::Vector3d ray((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
+  if (-rd.normal[f].dot(ray) / ray.norm() < 0.17) return 0.0;  // no return to expect
+  const double z = rd.z[k];
+  const double d = ctx.map.data()[static_cast<size_t>(v) * cam.width + u];
+  const double fine = 5e-4 + 2.0 * ctx.options.noise_sigma;
+  if (ctx.has_table && ctx.heightAboveTable(ray * z) < 2.0 * fine &&
+      (d <= 0.0 || d >= z - ctx.depth_tol)) {
+    return 0.0;  // the table explains it whatever the pose
+  }
+  if (d <= 0.0) return -0.5;
+  // On the surface within the noise (and a little pose error): tighter than the verification's
+  // tolerance, which lets a twin's few-millimetre differences pass as explained.
+  const double sigma = std::hypot(ctx.options.noise_sigma, 5e-4);
+  if (std::abs(d - z) <= 2.5 * sigma) return 1.0;
+  return d > z + ctx.depth_tol ? -2.0 : 0.0;
+}
+
+// How much better pose a explains the map than pose b (the evidence over the pixels either
+// predicts), and the fraction of the smaller footprint both cover.
+struct Comparison {
+  double evidence = 0.0;
+  double overlap = 0.0;
+};
+Comparison compareEvidence(const Context& ctx, const Pose& a, const Pose& b, Scratch& sa,
+                           Scratch& sb) {
+  Comparison out;
+  const bool ra = renderModel(ctx, a, sa.render, 0);
+  const bool rb = renderModel(ctx, b, sb.render, 0);
+  if (!ra && !rb) return out;
+  const Rendered& x = sa.render;
+  const Rendered& y = sb.render;
+  int u0 = std::numeric_limits<int>::max(), v0 = u0, u1 = -1, v1 = -1;
+  for (const Rendered* r : {&x, &y}) {
+    if (r->w <= 0 || r->h <= 0) continue;
+    u0 = std::min(u0, r->u0);
+    v0 = std::min(v0, r->v0);
+    u1 = std::max(u1, r->u0 + r->w - 1);
+    v1 = std::max(v1, r->v0 + r->h - 1);
+  }
+  int na = 0, nb = 0, both = 0;
+  for (int v = v0; v <= v1; ++v) {
+    for (int u = u0; u <= u1; ++u) {
+      const bool in_a = ra && x.inside(u, v) && x.face[x.at(u, v)] >= 0;
+      const bool in_b = rb && y.inside(u, v) && y.face[y.at(u, v)] >= 0;
+      na += in_a;
+      nb += in_b;
+      both += in_a && in_b;
+      if (in_a) out.evidence += pixelEvidence(ctx, x, u, v);
+      if (in_b) out.evidence -= pixelEvidence(ctx, y, u, v);
+    }
+  }
+  out.overlap = std::min(na, nb) > 0 ? static_cast<double>(both) / std::min(na, nb) : 0.0;
+  return out;
 }
 
 bool inRegion(const Context& ctx, const Pose& model_in_camera) {
@@ -1208,6 +1282,29 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
     std::stable_sort(scored.begin(), scored.begin() + n_refine,
                      [](const Scored& x, const Scored& y) { return x.ev.score > y.ev.score; });
   }
+  // The score is a fraction of what each pose predicts, so that poses of different sizes in
+  // view compare; but of two poses over the same part of the map (a half-turn twin, a pose
+  // slid under an occluder) it favours the one that tucks more of itself out of sight. The
+  // evidence over the pixels either predicts decides between such contenders: the pose that
+  // explains more of the observed points and sees through fewer wins.
+  std::vector<int> evidence_ties;  // indices into scored
+  if (n_refine > 1) {
+    Scratch other;
+    int best = 0;
+    for (int k = 1; k < n_refine; ++k) {
+      if (scored[k].ev.score < scored[best].ev.score - kContenderMargin) continue;
+      const Comparison c = compareEvidence(ctx, scored[k].pose, scored[best].pose, zbuf, other);
+      if (c.overlap >= 0.5 && c.evidence > kEvidenceMargin) best = k;
+    }
+    if (best > 0) std::rotate(scored.begin(), scored.begin() + best, scored.begin() + best + 1);
+    // Contenders the evidence cannot tell from the winner (a twin whose telling detail is
+    // hidden) are reported as alternatives even where their score is lower.
+    for (int k = 1; k < n_refine; ++k) {
+      if (scored[k].ev.score < scored.front().ev.score - kContenderMargin) continue;
+      const Comparison c = compareEvidence(ctx, scored[k].pose, scored.front().pose, zbuf, other);
+      if (c.overlap >= 0.5 && c.evidence >= -kEvidenceMargin) evidence_ties.push_back(k);
+    }
+  }
   report.time_verify_ms = msSince(t_verify);
 
   auto toHypothesisOf = [&](const Scored& s) {
@@ -1238,7 +1335,11 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
       report.equivalent.push_back(h);
     }
     for (int k = 1; k < n_refine; ++k) {
-      if (scored[k].ev.score < scored.front().ev.score - options.ambiguity_margin) continue;
+      const bool tie =
+          std::find(evidence_ties.begin(), evidence_ties.end(), k) != evidence_ties.end();
+      if (!tie && scored[k].ev.score < scored.front().ev.score - options.ambiguity_margin) {
+        continue;
+      }
       const PoseError err = symmetricPoseError(scored.front().pose, scored[k].pose, symmetries_);
       if (err.translation < 0.005 && err.rotation < 0.05) continue;
       bool dup = false;

@@ -83,7 +83,9 @@ struct LocateReport {
   bool found = false;
   PoseHypothesis best;                       ///< meaningful when found
   std::vector<PoseHypothesis> equivalent;    ///< best composed with each model symmetry
-  std::vector<PoseHypothesis> alternatives;  ///< other poses scoring as well (ambiguity)
+  /// Other poses scoring as well (ambiguity), and those over the same part of the map that
+  /// explain it as well as the best (a twin whose telling detail is hidden).
+  std::vector<PoseHypothesis> alternatives;
   double best_score_seen = 0.0;
   std::vector<Segment3> segments;
   int hypotheses_generated = 0;

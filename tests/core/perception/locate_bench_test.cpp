@@ -314,5 +314,61 @@ TEST_F(LocateBenchGeneratorTest, APoseWithItsLowPartsUnderClutterDoesNotWin) {
   }
 }
 
+// Generated scenes (seed 1) that the localizer once got wrong. 37 and 169: a half-turn twin
+// of part A and of the L-bracket scored above the truth because more of the truth lies under
+// an occluder (the score is a fraction of the pixels a pose predicts); of two poses over the
+// same pixels, the one that explains more of them must win. 70: the hexagonal prism's yaw was
+// left 7 degrees off where only its outline tells the yaw.
+TEST_F(LocateBenchGeneratorTest, TwinsAndYawsThatTheOutlineDecides) {
+  const LocateBenchGenerator generator(*base_, *parts_);
+  for (int index : {37, 169, 70}) {
+    const BenchScene s = generator.generate(index);
+    const DepthMap map = generator.render(s);
+    const Localizer localizer(parts_->at(static_cast<size_t>(s.part)).model);
+    LocateOptions options;
+    options.use_region = true;
+    options.resting_on_support = true;
+    options.region.min = generator.vArea().min;
+    options.region.max = generator.vArea().max;
+    options.noise_sigma = s.noise_sigma;
+    const LocateReport report = localizer.locate(map, options);
+    ASSERT_TRUE(report.found) << index << ": " << report.reason;
+    const PoseError error =
+        symmetricPoseError(s.truth, report.best.model_in_world, localizer.symmetries());
+    EXPECT_LT(error.translation, 0.005) << index << " " << s.part_name;
+    EXPECT_LT(error.rotation, 3.0 * kPi / 180.0) << index << " " << s.part_name;
+  }
+}
+
+// Scene 5 (seed 1): part B upside down, the end of its slot hidden; the map cannot tell it
+// from its half-turn twin (their noise-free maps differ in 4 pixels). Whichever wins, the
+// other pose is reported as an alternative.
+TEST_F(LocateBenchGeneratorTest, IndistinguishableTwinIsReportedAsAnAlternative) {
+  const LocateBenchGenerator generator(*base_, *parts_);
+  const BenchScene s = generator.generate(5);
+  ASSERT_EQ(s.part_name, "part_b");
+  const Localizer localizer(parts_->at(static_cast<size_t>(s.part)).model);
+  LocateOptions options;
+  options.use_region = true;
+  options.resting_on_support = true;
+  options.region.min = generator.vArea().min;
+  options.region.max = generator.vArea().max;
+  options.noise_sigma = s.noise_sigma;
+  const LocateReport report = localizer.locate(generator.render(s), options);
+  ASSERT_TRUE(report.found) << report.reason;
+  auto near = [&](const PoseHypothesis& h) {
+    const PoseError e = symmetricPoseError(s.truth, h.model_in_world, localizer.symmetries());
+    return e.translation < 0.005 && e.rotation < 3.0 * kPi / 180.0;
+  };
+  bool truth_reported = near(report.best), twin_reported = !near(report.best);
+  for (const PoseHypothesis& alt : report.alternatives) {
+    truth_reported = truth_reported || near(alt);
+    const PoseError e = symmetricPoseError(s.truth, alt.model_in_world, localizer.symmetries());
+    twin_reported = twin_reported || e.rotation > 170.0 * kPi / 180.0;
+  }
+  EXPECT_TRUE(truth_reported);
+  EXPECT_TRUE(twin_reported);
+}
+
 }  // namespace
 }  // namespace handey
