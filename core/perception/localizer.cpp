@@ -1140,7 +1140,37 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
             placement.rotation * me.p0 + Eigen::Vector3d(0, 0, placement.lift);
         const Eigen::Vector3d pb = placement.rotation * (me.p0 + me.length * me.dir) +
                                    Eigen::Vector3d(0, 0, placement.lift);
-        if (std::abs(pa.z() - pb.z()) > 0.004) continue;
+        if (std::abs(pa.z() - pb.z()) > 0.004) {
+          // An inclined edge (a part tipped onto a slanted face): its slope must match the
+          // segment's, the headings give the yaw, and the heights of the segment's points
+          // tell where along the edge they lie, so one segment whose ends are both hidden
+          // still fixes the pose.
+          const Eigen::Vector3d ed = (pb - pa).normalized();
+          if (std::abs(pb.z() - pa.z()) < 0.01 || ed.head<2>().norm() < 0.2) continue;
+          for (int k : pairable) {
+            for (int flip = 0; flip < 2; ++flip) {
+              const Eigen::Vector3d w0 = camera * (flip ? segs[k].p1 : segs[k].p0);
+              const Eigen::Vector3d w1 = camera * (flip ? segs[k].p0 : segs[k].p1);
+              const Eigen::Vector3d sd = (w1 - w0).normalized();
+              if (std::abs(sd.z() - ed.z()) > std::sin(options.angle_tolerance)) continue;
+              if (sd.head<2>().norm() < 0.2) continue;
+              if ((w1 - w0).norm() > me.length + 2 * options.distance_tolerance) continue;
+              const double yaw = std::atan2(sd.y(), sd.x()) - std::atan2(ed.y(), ed.x());
+              const Eigen::Matrix3d rz =
+                  Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+              const Eigen::Vector3d mid = 0.5 * (w0 + w1);
+              const double t = (mid.z() - table_z - pa.z()) / (pb.z() - pa.z());
+              if (t < 0.0 || t > 1.0) continue;
+              const Eigen::Vector3d on_edge = rz * (pa + t * (pb - pa));
+              Pose world = Pose::Identity();
+              world.linear() = rz * placement.rotation;
+              world.translation() = Eigen::Vector3d(mid.x() - on_edge.x(), mid.y() - on_edge.y(),
+                                                    table_z + placement.lift);
+              considerSingle(world_to_camera * world, k, static_cast<int>(e));
+            }
+          }
+          continue;
+        }
         const double h = 0.5 * (pa.z() + pb.z());
         const double edge_angle = std::atan2(pb.y() - pa.y(), pb.x() - pa.x());
         for (int k : pairable) {

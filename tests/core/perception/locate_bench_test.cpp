@@ -340,13 +340,14 @@ TEST_F(LocateBenchGeneratorTest, TwinsAndYawsThatTheOutlineDecides) {
   }
 }
 
-// Scene 5 (seed 1): part B upside down, the end of its slot hidden; the map cannot tell it
-// from its half-turn twin (their noise-free maps differ in 4 pixels). Whichever wins, the
-// other pose is reported as an alternative.
+// Scene 61 (seed 1): the L-bracket, a third hidden, and its half-turn twin explain the map
+// equally well (their noise-free maps differ in 2 pixels beyond a one-pixel shift), though the
+// twin's score is more than the ambiguity margin above: whichever wins, the other pose is
+// reported as an alternative.
 TEST_F(LocateBenchGeneratorTest, IndistinguishableTwinIsReportedAsAnAlternative) {
   const LocateBenchGenerator generator(*base_, *parts_);
-  const BenchScene s = generator.generate(5);
-  ASSERT_EQ(s.part_name, "part_b");
+  const BenchScene s = generator.generate(61);
+  ASSERT_EQ(s.part_name, "l_bracket");
   const Localizer localizer(parts_->at(static_cast<size_t>(s.part)).model);
   LocateOptions options;
   options.use_region = true;
@@ -368,6 +369,30 @@ TEST_F(LocateBenchGeneratorTest, IndistinguishableTwinIsReportedAsAnAlternative)
   }
   EXPECT_TRUE(truth_reported);
   EXPECT_TRUE(twin_reported);
+}
+
+// Seed-1 scenes 14 and 68: the T-block tipped onto a slanted face, half hidden, with one edge
+// segment on it (an inclined edge, both ends hidden) and none of its horizontal edges seen:
+// the segment's slope, heading and heights above the table fix the pose.
+TEST_F(LocateBenchGeneratorTest, ATippedPartSeenByOneInclinedEdgeIsFound) {
+  const LocateBenchGenerator generator(*base_, *parts_);
+  for (int index : {14, 68}) {
+    const BenchScene s = generator.generate(index);
+    ASSERT_EQ(s.part_name, "t_block") << index;
+    const Localizer localizer(parts_->at(static_cast<size_t>(s.part)).model);
+    LocateOptions options;
+    options.use_region = true;
+    options.resting_on_support = true;
+    options.region.min = generator.vArea().min;
+    options.region.max = generator.vArea().max;
+    options.noise_sigma = s.noise_sigma;
+    const LocateReport report = localizer.locate(generator.render(s), options);
+    ASSERT_TRUE(report.found) << index << ": " << report.reason;
+    const PoseError error =
+        symmetricPoseError(s.truth, report.best.model_in_world, localizer.symmetries());
+    EXPECT_LT(error.translation, 0.005) << index;
+    EXPECT_LT(error.rotation, 3.0 * kPi / 180.0) << index;
+  }
 }
 
 }  // namespace
