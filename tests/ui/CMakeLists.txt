@@ -86,3 +86,10 @@ handey_add_test(NAME handey_test_ui_modes GTEST
   LIBS handey::ui Qt5::Test
   LABELS "ui"
   ENV "QT_QPA_PLATFORM=offscreen")
+
+# The scripted end-to-end session (issue 10, point 6): the Figure-2 relations stated by clicks
+# in the 3-D view, plan, approve, execute, A at its final place. Needs an X display.
+handey_add_test(NAME handey_test_ui_end_to_end GTEST
+  SOURCES app/end_to_end_test.cpp
+  LIBS handey::ui Qt5::Test
+  LABELS "render")

@@ -39,6 +39,21 @@ WorkcellController::WorkcellController(QObject* parent) : QObject(parent) {}
 
 WorkcellController::~WorkcellController() = default;
 
+bool WorkcellController::saveScene(const QString& path, const Scene* world) {
+  if (world == nullptr && !scene_) {
+    emit errorOccurred(QString("Cannot save %1: no scene is loaded").arg(path));
+    return false;
+  }
+  try {
+    handey::saveScene(world ? *world : *scene_, QFileInfo(path).absoluteFilePath().toStdString());
+  } catch (const std::exception& e) {
+    emit errorOccurred(QString("Cannot save scene %1: %2").arg(path, qs(e.what())));
+    return false;
+  }
+  emit statusChanged(QString("Scene saved to %1").arg(path));
+  return true;
+}
+
 bool WorkcellController::loadScene(const QString& path) {
   const std::string file = QFileInfo(path).absoluteFilePath().toStdString();
   emit statusChanged(QString("Loading %1 ...").arg(path));

@@ -37,6 +37,10 @@ class WorkcellController : public QObject {
   /// Sets the arm configuration; rejects (errorOccurred) a vector of the wrong size, with
   /// non-finite entries or outside the joint limits.
   bool setConfiguration(const Eigen::VectorXd& q);
+  /// Writes `world` (the operator's model, e.g. as an execution left it; null: the loaded
+  /// scene) atomically to `path`, mesh and robot paths rewritten relative to it. On failure
+  /// emits errorOccurred naming the file and returns false; the old file is left whole.
+  bool saveScene(const QString& path, const handey::Scene* world = nullptr);
 
  signals:
   void sceneLoaded();

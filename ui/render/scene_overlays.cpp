@@ -181,6 +181,7 @@ void SceneRenderer::removeOverlayProp(vtkProp* prop) {
 
 void SceneRenderer::setPickable(std::vector<std::string> bodies) {
   pickable_ = std::move(bodies);
+  rebuildFacePickList();
   if (auto hover = hoveredFace(); hover && !isPickable(hover->first)) clearHover();
 }
 
@@ -196,14 +197,19 @@ bool SceneRenderer::isPickable(const std::string& body) const {
 void SceneRenderer::rebuildFacePickList() {
   face_picker_->InitializePickList();
   face_picker_->RemoveAllLocators();
-  // Everything solid can hide a face; clutter is drawn see-through, so it is looked through.
+  // With every body pickable, everything solid can hide a face (clutter is drawn see-through,
+  // so it is looked through). Once the parts of a relation are chosen, only they are: the
+  // operator points at A's and B's faces through the table, the arm or anything else, so a
+  // face resting on the table can be picked from below.
   std::vector<vtkActor*> solid;
   for (const auto& [name, actor] : body_actors_) {
     const PropInfo* info = infoOf(actor);
-    if (info && info->role != BodyRole::Clutter) solid.push_back(actor);
+    if (info && info->role != BodyRole::Clutter && isPickable(name)) solid.push_back(actor);
   }
-  solid.insert(solid.end(), arm_actors_.begin(), arm_actors_.end());
-  solid.insert(solid.end(), gripper_actors_.begin(), gripper_actors_.end());
+  if (pickable_.empty()) {
+    solid.insert(solid.end(), arm_actors_.begin(), arm_actors_.end());
+    solid.insert(solid.end(), gripper_actors_.begin(), gripper_actors_.end());
+  }
   for (vtkActor* actor : solid) {
     face_picker_->AddPickList(actor);
     // A locator per mesh keeps a pick fast enough to follow the cursor over big arm meshes.

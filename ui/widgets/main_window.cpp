@@ -288,6 +288,10 @@ void MainWindow::createActions() {
   open->setShortcut(QKeySequence::Open);
   open->setToolTip(withShortcut(tr("Open a workcell scene file (*.scene.json)"), open->shortcut()));
   recent_menu_ = file->addMenu(tr("Open &recent"));
+  QAction* save_scene =
+      file->addAction(tr("Save scene &as..."), this, &MainWindow::saveSceneAsDialog);
+  save_scene->setToolTip(
+      tr("Save the workcell as it is now (parts where an execution left them) as a scene file"));
   file->addSeparator();
   QAction* open_task = file->addAction(tr("Open &task..."), this, &MainWindow::openTaskDialog);
   open_task->setShortcut(QKeySequence("Ctrl+Shift+O"));
@@ -307,7 +311,7 @@ void MainWindow::createActions() {
   save_plan->setShortcut(QKeySequence("Ctrl+Alt+S"));
   save_plan->setToolTip(withShortcut(
       tr("Save the last plan (ok or failed) as a plan file (*.plan.json)"), save_plan->shortcut()));
-  for (QAction* a : {open, open_task, save_task, save_task_as, save_plan}) {
+  for (QAction* a : {open, save_scene, open_task, save_task, save_task_as, save_plan}) {
     a->setStatusTip(a->toolTip());
   }
   file->addSeparator();
@@ -485,6 +489,22 @@ void MainWindow::openSceneDialog() {
   const QString path = QFileDialog::getOpenFileName(
       this, tr("Open scene"), start, tr("Handey scenes (*.scene.json);;JSON files (*.json)"));
   if (!path.isEmpty()) openScene(path);
+}
+
+void MainWindow::saveSceneAsDialog() {
+  if (!workcell_.hasScene()) {
+    log_.error(tr("No scene to save: open one first"));
+    return;
+  }
+  const QString path = QFileDialog::getSaveFileName(
+      this, tr("Save scene as"), QFileInfo(workcell_.scenePath()).absolutePath(),
+      tr("Handey scenes (*.scene.json);;JSON files (*.json)"));
+  if (!path.isEmpty()) saveSceneAs(path);
+}
+
+bool MainWindow::saveSceneAs(const QString& path) {
+  // The operator's world: after an execution, the plan controller's (parts moved).
+  return workcell_.saveScene(path, plans_->world());
 }
 
 void MainWindow::openScene(const QString& path) { workcell_.loadScene(path); }

@@ -61,6 +61,9 @@ class MainWindow : public QMainWindow {
  public slots:
   void openSceneDialog();
   void openScene(const QString& path);
+  void saveSceneAsDialog();
+  /// Saves the operator's current world (see WorkcellController::saveScene).
+  bool saveSceneAs(const QString& path);
   /// Shows the controller's current workcell (called on sceneLoaded()).
   void showWorkcell();
   /// Pops the relation actions up at a global screen position (a click on a face).

@@ -134,5 +134,33 @@ TEST_F(WorkcellControllerTest, RejectsAConfigurationOfTheWrongSizeOrOutsideTheLi
   EXPECT_DOUBLE_EQ(workcell.configuration()[1], inside[1]);
 }
 
+TEST_F(WorkcellControllerTest, SavesTheWorldAsItIsAndRefusesAPlaceItCannotWrite) {
+  WorkcellController workcell;
+  ASSERT_TRUE(workcell.loadScene(figure1));
+  // The operator's world after an execution: A moved.
+  Scene world = workcell.scene();
+  Pose moved = world.body("A").pose;
+  moved.translation() += Eigen::Vector3d(0.01, 0.02, 0.0);
+  world.setPose("A", moved);
+  const QString path = QString::fromStdString(test::tempDir() + "/saved.scene.json");
+  QSignalSpy errors(&workcell, &WorkcellController::errorOccurred);
+  ASSERT_TRUE(workcell.saveScene(path, &world));
+  EXPECT_EQ(errors.count(), 0);
+  const Scene back = loadScene(path.toStdString());  // meshes found from the new place
+  EXPECT_EQ(back.bodies().size(), world.bodies().size());
+  EXPECT_LT((back.body("A").pose.translation() - moved.translation()).norm(), 1e-9);
+  // Without a world, the loaded scene.
+  ASSERT_TRUE(workcell.saveScene(path));
+  EXPECT_LT((loadScene(path.toStdString()).body("A").pose.translation() -
+             workcell.scene().body("A").pose.translation())
+                .norm(),
+            1e-9);
+  const QString nowhere = QString::fromStdString(test::tempDir() + "/no/such/dir/x.scene.json");
+  EXPECT_FALSE(workcell.saveScene(nowhere));
+  ASSERT_EQ(errors.count(), 1);
+  EXPECT_TRUE(errors.last().at(0).toString().contains(nowhere));
+  EXPECT_FALSE(QFileInfo::exists(nowhere));
+}
+
 }  // namespace
 }  // namespace handey
