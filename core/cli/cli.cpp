@@ -390,6 +390,27 @@ const std::vector<Command>& commands() {
        {"scene", "task", "teleop", "clearance", "seed"},
        {},
        runMonitor},
+      {"jog",
+       "--scene S [--q q1,...,q6] [--gripper W] [--held NAME] (--joint N|NAME [--speed f] |"
+       " --twist vx,vy,vz,wx,wy,wz [--frame tool|world]) [--duration s] [--dt s]"
+       " [--stop-distance m] [--approach BODY]",
+       "jogs one joint or the tool point in control steps (damped least squares near "
+       "singularities, stops before contact); prints the trajectory and the reasons",
+       {"scene", "q", "gripper", "held", "joint", "speed", "twist", "frame", "duration", "dt",
+        "stop-distance", "approach"},
+       {},
+       runJog},
+      {"partial",
+       "--scene S [--q ...] [--gripper W] [--held NAME] (--align --tool-axis px,py,pz,dx,dy,dz"
+       " --part B (--face N | --edge N) [--standoff m] [--same-direction] | --approach PART"
+       " --grasp N [--task T [--step K]] | --to-goal --task T [--step K] [--release] |"
+       " --put-down --placement N [--phi rad]) [--seed N] [--out P.plan.json]",
+       "plans a portion of a task from the current state (align the tool with an axis, the "
+       "approach of a grasp, the held part to its goal, a put-down at a regrasp placement)",
+       {"scene", "q", "gripper", "held", "tool-axis", "part", "face", "edge", "standoff",
+        "approach", "grasp", "task", "step", "placement", "phi", "seed", "out"},
+       {"align", "same-direction", "to-goal", "release", "put-down"},
+       runPartial},
       {"motion",
        "--scene S --from q1,...,q6 --to q1,...,q6 [--planner handey|ompl:RRTConnect|...]"
        " [--held NAME] [--gripper W] [--seed N] [--time-limit s] [--no-fallback]",

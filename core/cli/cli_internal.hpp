@@ -113,6 +113,8 @@ Outcome runBenchPlan(const Args& args, std::ostream& err);
 Outcome runValidate(const Args& args, std::ostream& err);
 Outcome runExecute(const Args& args, std::ostream& err);
 Outcome runMonitor(const Args& args, std::ostream& err);
+Outcome runJog(const Args& args, std::ostream& err);
+Outcome runPartial(const Args& args, std::ostream& err);
 Outcome runRenderDepth(const Args& args, std::ostream& err);
 Outcome runCalibrateRange(const Args& args, std::ostream& err);
 Outcome runCalibrateSensor(const Args& args, std::ostream& err);
