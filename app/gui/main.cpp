@@ -4,13 +4,18 @@
 
 #include <QApplication>
 #include <QCommandLineParser>
+#include <QDockWidget>
 #include <QFileInfo>
 #include <QSurfaceFormat>
 #include <QTimer>
 #include <exception>
+#include <functional>
 #include <iostream>
 
 #include "ui/controllers/message_log.hpp"
+#include "ui/controllers/perception_controller.hpp"
+#include "ui/controllers/plan_controller.hpp"
+#include "ui/controllers/relation_controller.hpp"
 #include "ui/controllers/resource_paths.hpp"
 #include "ui/controllers/workcell_controller.hpp"
 #include "ui/render/scene_renderer.hpp"
@@ -39,6 +44,16 @@ int main(int argc, char** argv) {
         "view", "Initial camera: home, front, back, left, right, top, iso or v-area.", "NAME",
         "home");
     parser.addOption(view_option);
+    const QCommandLineOption task_option("task", "Open the task file TASK after the scene.",
+                                         "TASK");
+    parser.addOption(task_option);
+    const QCommandLineOption plan_option(
+        "plan", "Plan the task at once (with --task); the preview stops at its first grasp.");
+    parser.addOption(plan_option);
+    const QCommandLineOption locate_option(
+        "locate", "Take a depth map and locate PART at once; the Perception panel shows it.",
+        "PART");
+    parser.addOption(locate_option);
     parser.process(app);  // --help and --version print and exit here
 
     const QStringList positional = parser.positionalArguments();
@@ -72,24 +87,53 @@ int main(int argc, char** argv) {
 
     handey::MainWindow window(workcell, log, {/*persist_settings=*/!batch});
     window.show();
+    // What the options ask for once the scene is in: the task, a located part, a plan. The
+    // plan runs in the background; `ready` is called when everything asked for is done.
+    const auto stage = [&](const std::function<void()>& ready) {
+      if (parser.isSet(task_option)) window.openTask(parser.value(task_option));
+      if (parser.isSet(locate_option) && workcell.hasScene()) {
+        if (auto* dock = window.findChild<QDockWidget*>("PerceptionDock")) dock->raise();
+        if (window.perception().acquire(workcell.scene()))
+          window.perception().locate(workcell.scene(), parser.value(locate_option));
+      }
+      if (parser.isSet(plan_option) && workcell.hasScene() && window.relations().stepCount() > 0) {
+        handey::PlanController& plans = window.plans();
+        QObject::connect(&plans, &handey::PlanController::planned, &window, [&plans, ready] {
+          for (const handey::PlanMarker& m : plans.markers()) {
+            if (m.kind == handey::PlanMarker::Kind::Grasp) {
+              plans.seek(m.time);
+              break;
+            }
+          }
+          ready();
+        });
+        if (plans.plan(workcell.scene(), window.relations().toTask())) return;
+      }
+      ready();
+    };
     if (batch) {
       window.showWorkcell();
       int exit_code = 0;
       QTimer::singleShot(300, &window, [&] {
-        window.view().setStandardView(*view);  // now that the view has its final size
-        const QString file = parser.value(screenshot);
-        if (!window.saveScreenshot(file)) {
-          std::cerr << "handey: cannot write " << file.toStdString() << "\n";
-          exit_code = 2;
-        }
-        app.exit(exit_code);
+        stage([&] {
+          QTimer::singleShot(300, &window, [&] {
+            window.view().setStandardView(*view);  // now that the view has its final size
+            const QString file = parser.value(screenshot);
+            if (!window.saveScreenshot(file)) {
+              std::cerr << "handey: cannot write " << file.toStdString() << "\n";
+              exit_code = 2;
+            }
+            app.exit(exit_code);
+          });
+        });
       });
       app.exec();
       return exit_code;
     }
-    QTimer::singleShot(0, &window, [&window, scene_path, view] {
+    QTimer::singleShot(0, &window, [&window, &stage, scene_path, view] {
       window.openScene(scene_path);
       window.view().setStandardView(*view);
+      stage([] {});
     });
     return app.exec();
   } catch (const std::exception& e) {
