@@ -1,5 +1,7 @@
 #include "ui/widgets/main_window.hpp"
 
+#include <cmath>
+
 #include <QAction>
 #include <QActionGroup>
 #include <QApplication>
@@ -236,6 +238,7 @@ void MainWindow::createPerceptionDock() {
   row->addWidget(locate);
   layout->addLayout(row);
   perception_status_ = new QLabel(tr("No depth map"), panel);
+  perception_status_->setWordWrap(true);
   perception_status_->setObjectName("PerceptionStatus");
   layout->addWidget(perception_status_);
   dock->setWidget(panel);
@@ -262,10 +265,40 @@ void MainWindow::createPerceptionDock() {
   });
   connect(
       perception_, &PerceptionController::locateFinished, this, [this](bool found, double score) {
-        perception_status_->setText(found ? tr("Found, score %1; %2 alternative pose(s)")
-                                                .arg(score, 0, 'f', 2)
-                                                .arg(perception_->alternatives().size())
-                                          : tr("Not found: %1").arg(perception_->notFoundReason()));
+        if (!found) {
+          perception_status_->setText(tr("Not found: %1").arg(perception_->notFoundReason()));
+          perception_status_->setToolTip(QString());
+          return;
+        }
+        // The located pose and every pose that explains the map as well (a symmetric part's
+        // twins, a half-turn the map cannot tell), where and how far from the best.
+        const auto describe = [](const Pose& p) {
+          const double yaw = std::atan2(p.linear()(1, 0), p.linear()(0, 0)) * 180.0 / M_PI;
+          return QString("(%1, %2, %3) m, yaw %4 deg")
+              .arg(p.translation().x(), 0, 'f', 3)
+              .arg(p.translation().y(), 0, 'f', 3)
+              .arg(p.translation().z(), 0, 'f', 3)
+              .arg(yaw, 0, 'f', 1);
+        };
+        const Pose best = perception_->locatedPose();
+        const std::vector<Pose> others = perception_->alternatives();
+        QString text = tr("Found %1 at %2, score %3")
+                           .arg(located_part_, describe(best))
+                           .arg(score, 0, 'f', 2);
+        if (others.empty()) {
+          text += tr("; no alternative pose");
+        } else {
+          text += tr("; %1 alternative pose(s) that explain the map as well:").arg(others.size());
+          for (const Pose& p : others) {
+            const double moved = (p.translation() - best.translation()).norm() * 1000.0;
+            const double turned =
+                Eigen::AngleAxisd(best.linear().transpose() * p.linear()).angle() * 180.0 / M_PI;
+            text += "\n  " + describe(p) +
+                    tr(" (%1 mm, %2 deg from it)").arg(moved, 0, 'f', 1).arg(turned, 0, 'f', 1);
+          }
+        }
+        perception_status_->setText(text);
+        perception_status_->setToolTip(text);
       });
   connect(depth_view_, &DepthView::cursorTextChanged, this, [this](const QString& text) {
     if (!text.isEmpty()) statusBar()->showMessage(text, 3000);

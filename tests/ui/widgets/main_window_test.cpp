@@ -8,6 +8,7 @@
 
 #include <QVTKOpenGLNativeWidget.h>
 #include <gtest/gtest.h>
+#include <vtkActor.h>
 #include <vtkCamera.h>
 #include <vtkRenderer.h>
 
@@ -107,6 +108,36 @@ TEST_F(MainWindowTest, ALoadedSceneReachesViewTitleStatusLogAndRecentFiles) {
   ASSERT_NE(log_text, nullptr);
   EXPECT_TRUE(log_text->toPlainText().contains("Loaded figure1.scene.json"));
   EXPECT_EQ(RecentFiles("recent/scenes").files().value(0), workcell_.scenePath());
+}
+
+TEST_F(MainWindowTest, LocatingAPartShowsWhereItIsInThePanelAndAsAGhostInTheView) {
+  MainWindow window(workcell_, log_, {});
+  window.show();
+  ASSERT_TRUE(workcell_.loadScene(figure1_));
+  QApplication::processEvents();
+  auto* dock = window.findChild<QDockWidget*>("PerceptionDock");
+  ASSERT_NE(dock, nullptr);
+  QAbstractButton* acquire = nullptr;
+  QAbstractButton* locate = nullptr;
+  for (QAbstractButton* b : dock->findChildren<QAbstractButton*>()) {
+    if (b->text() == "Acquire") acquire = b;
+    if (b->text() == "Locate") locate = b;
+  }
+  ASSERT_TRUE(acquire && locate);
+  acquire->click();
+  locate->click();  // the part box holds A first
+  QApplication::processEvents();
+  auto* status = window.findChild<QLabel*>("PerceptionStatus");
+  ASSERT_NE(status, nullptr);
+  EXPECT_TRUE(status->text().startsWith("Found A at")) << status->text().toStdString();
+  EXPECT_TRUE(status->text().contains("score")) << status->text().toStdString();
+  // The located pose in the 3-D view: a ghost of A within a few millimetres of where A is.
+  ASSERT_NE(window.view().sceneRenderer().ghostActor("located"), nullptr);
+  double b[6];
+  window.view().sceneRenderer().ghostActor("located")->GetBounds(b);
+  const Eigen::Vector3d centre(0.5 * (b[0] + b[1]), 0.5 * (b[2] + b[3]), 0.5 * (b[4] + b[5]));
+  const Body& a = workcell_.scene().body("A");
+  EXPECT_LT((centre - a.pose * a.geometry->bounds().center()).norm(), 0.01);
 }
 
 TEST_F(MainWindowTest, AFailedLoadShowsInTheStatusAreaAndKeepsTheWorkcell) {
