@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <unistd.h>
@@ -42,9 +43,15 @@ void writeFileAtomically(const std::string& path, const std::string& contents) {
   }
 }
 
-std::string readFile(const std::string& path) {
+std::string readFile(const std::string& path, std::size_t max_bytes) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, "", "cannot open file (missing or unreadable)");
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  if (!ec && size > max_bytes) {
+    throw InputError(path, "", "is " + std::to_string(size) + " bytes, more than the limit of " +
+                                   std::to_string(max_bytes) + " for this kind of file");
+  }
   std::ostringstream ss;
   ss << in.rdbuf();
   if (in.bad()) throw InputError(path, "", "error while reading file");

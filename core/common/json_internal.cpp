@@ -68,6 +68,7 @@ class StrictSax : public nlohmann::json_sax<Json> {
     return false;
   }
   bool start_object(std::size_t /*elements*/) override {
+    if (tooDeep()) return false;
     Json* made = addContainer(Json::object());
     levels_.push_back({made, false, 0, "", {}});
     return true;
@@ -84,6 +85,7 @@ class StrictSax : public nlohmann::json_sax<Json> {
   }
   bool end_object() override { return endContainer(); }
   bool start_array(std::size_t /*elements*/) override {
+    if (tooDeep()) return false;
     Json* made = addContainer(Json::array());
     levels_.push_back({made, true, 0, "", {}});
     return true;
@@ -117,6 +119,14 @@ class StrictSax : public nlohmann::json_sax<Json> {
   }
 
  private:
+  // No file of ours nests deeper than a few levels; a hostile one must not exhaust the stack
+  // of whoever walks or destroys the document.
+  bool tooDeep() {
+    if (levels_.size() < kMaxJsonDepth) return false;
+    error_ = "nested deeper than " + std::to_string(kMaxJsonDepth) + " levels";
+    return true;
+  }
+
   struct Level {
     Json* container;
     bool is_array;
@@ -177,6 +187,10 @@ std::string typeName(const Json& value) {
 }  // namespace
 
 Json parseJsonStrict(const std::string& text, const std::string& file) {
+  if (text.size() > kMaxJsonBytes) {
+    throw InputError(file, "", "is " + std::to_string(text.size()) + " bytes, more than the " +
+                                   std::to_string(kMaxJsonBytes >> 20) + " MiB a JSON document may be");
+  }
   StrictSax sax(text);
   bool ok = false;
   try {
@@ -192,7 +206,9 @@ Json parseJsonStrict(const std::string& text, const std::string& file) {
   return std::move(sax.root());
 }
 
-Json readJsonFile(const std::string& path) { return parseJsonStrict(readFile(path), path); }
+Json readJsonFile(const std::string& path) {
+  return parseJsonStrict(readFile(path, kMaxJsonBytes), path);
+}
 
 // --- JsonCursor ---
 

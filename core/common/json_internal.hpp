@@ -24,6 +24,11 @@ namespace handey {
 /// Key order is kept, so written files list keys in the order the writer chose.
 using Json = nlohmann::ordered_json;
 
+/// Documents larger than this, or nested deeper, are refused (InputError) before they are
+/// read whole or walked.
+inline constexpr std::size_t kMaxJsonBytes = std::size_t{256} << 20;
+inline constexpr std::size_t kMaxJsonDepth = 64;
+
 /// Parses JSON text. `file` names it in messages. Throws InputError on malformed text (with
 /// line and column), duplicate keys, and numbers too large for a double (1e999).
 Json parseJsonStrict(const std::string& text, const std::string& file);

@@ -255,7 +255,7 @@ Plan parsePlan(const std::string& json_text, const std::string& path) {
   return plan;
 }
 
-Plan loadPlan(const std::string& path) { return parsePlan(readFile(path), path); }
+Plan loadPlan(const std::string& path) { return parsePlan(readFile(path, kMaxJsonBytes), path); }
 
 void savePlan(const Plan& plan, const std::string& path) {
   writeFileAtomically(path, planToJson(plan));

@@ -105,7 +105,7 @@ Task parseTask(const std::string& json_text, const std::string& path) {
   return task;
 }
 
-Task loadTask(const std::string& path) { return parseTask(readFile(path), path); }
+Task loadTask(const std::string& path) { return parseTask(readFile(path, kMaxJsonBytes), path); }
 
 std::string taskToJson(const Task& task) {
   Json steps = Json::array();

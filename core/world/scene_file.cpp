@@ -306,7 +306,7 @@ Scene parseScene(const std::string& json_text, const std::string& path) {
   return scene;
 }
 
-Scene loadScene(const std::string& path) { return parseScene(readFile(path), path); }
+Scene loadScene(const std::string& path) { return parseScene(readFile(path, kMaxJsonBytes), path); }
 
 namespace {
 

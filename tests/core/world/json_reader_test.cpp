@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <functional>
 #include <random>
 
@@ -166,6 +167,30 @@ TEST(JsonWriter, FormatKeepsShortContainersOnOneLine) {
   Json bad = Json::array({std::nan("")});
   EXPECT_THROW(formatJson(bad), std::invalid_argument);
   EXPECT_THROW(toJson(std::vector<double>{INFINITY}), std::invalid_argument);
+}
+
+TEST(JsonReader, DeepNestingIsRefusedBeforeItIsWalked) {
+  const std::string deep = std::string(kMaxJsonDepth + 1, '[') + std::string(kMaxJsonDepth + 1, ']');
+  std::string field;  // where it stopped: 64 arrays deep
+  for (std::size_t k = 0; k < kMaxJsonDepth; ++k) field += "[0]";
+  expectError([&] { parseJsonStrict(deep, "deep.json"); }, "deep.json", field,
+              "nested deeper than 64");
+  // A million levels: refused at level 65, no stack exhaustion.
+  const std::string hostile(1000000, '[');
+  expectError([&] { parseJsonStrict(hostile, "hostile.json"); }, "hostile.json", field,
+              "nested deeper");
+  const std::string fine = std::string(kMaxJsonDepth, '[') + std::string(kMaxJsonDepth, ']');
+  EXPECT_NO_THROW(parseJsonStrict(fine, "ok.json"));
+}
+
+TEST(JsonReader, AFileAboveTheSizeLimitIsRefusedBeforeItIsRead) {
+  const std::string path = test::tempDir() + "/big.json";
+  {
+    std::ofstream out(path, std::ios::binary);
+    out.seekp(static_cast<std::streamoff>(kMaxJsonBytes) + 10);  // sparse: nothing is written
+    out.put(' ');
+  }
+  expectError([&] { readJsonFile(path); }, path, "", "more than the limit");
 }
 
 }  // namespace
