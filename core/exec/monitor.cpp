@@ -19,6 +19,7 @@
 #include "core/robot/gripper.hpp"
 #include "core/robot/ik.hpp"
 #include "core/task/solve_step.hpp"
+#include "core/world/contacts.hpp"
 
 namespace handey {
 namespace {
@@ -45,25 +46,6 @@ bool isGripperBox(const std::string& name) {
     if (name == box) return true;
   }
   return false;
-}
-
-// The modelled bodies within 2 mm of a part's bounding box: what it rests on or leans against.
-std::vector<std::string> touchingBodies(const Scene& model, const std::string& part) {
-  const auto boxOf = [](const Body& b) {
-    Eigen::AlignedBox3d out;
-    for (const Eigen::Vector3d& v : b.geometry->vertices()) out.extend(b.pose * v);
-    return out;
-  };
-  const Eigen::AlignedBox3d box = boxOf(model.body(part));
-  std::vector<std::string> out;
-  for (const Body& b : model.bodies()) {
-    if (b.name == part || b.role == BodyRole::Clutter || !b.geometry) continue;
-    const Eigen::AlignedBox3d other = boxOf(b);
-    const double gap = std::max(
-        {0.0, (other.min() - box.max()).maxCoeff(), (box.min() - other.max()).maxCoeff()});
-    if (gap < 2e-3) out.push_back(b.name);
-  }
-  return out;
 }
 
 int severityRank(AlarmSeverity s) {
@@ -372,7 +354,7 @@ std::vector<Alarm> Monitor::evaluate(const TeleopSample& sample) {
     // A grasp or a release: the step may be done, and every per-grasp answer is stale.
     if (model.held()) {
       m.pick_pose = model.body(*model.held()).pose;
-      m.pick_contacts = touchingBodies(model, *model.held());
+      m.pick_contacts = touchingBodies(model, *model.held(), model.body(*model.held()).pose);
     }
     solveGoal();
   }
@@ -421,7 +403,8 @@ std::vector<Alarm> Monitor::evaluate(const TeleopSample& sample) {
     if (holding_part) near.ignore_bodies = m.assembly_names;
     if (step_ >= 0 && !holding_part) {
       // ... and the bodies the part rests on while the fingers reach around it.
-      for (std::string& name : touchingBodies(model, part)) near.ignore_bodies.push_back(name);
+      for (std::string& name : touchingBodies(model, part, model.body(part).pose))
+        near.ignore_bodies.push_back(std::move(name));
     }
     const CollisionReport c = m.world.check(sample.q, opening, held, near);
     if (r.pairs.empty() && c.clearance < options_.clearance_threshold && !c.closest_pair.first.empty()) {

@@ -23,6 +23,7 @@
 #include "core/robot/scene_arm.hpp"
 #include "core/task/plan_validator.hpp"
 #include "core/task/solve_step.hpp"
+#include "core/world/contacts.hpp"
 
 namespace handey {
 namespace {
@@ -120,23 +121,6 @@ std::optional<Eigen::VectorXd> lineEnd(const Cell& c, const Eigen::VectorXd& q0,
   const std::optional<Path> path = linePath(c, q0, target);
   if (!path) return std::nullopt;
   return path->back();
-}
-
-// Modelled bodies within 2 mm of the part at `pose` (bounding boxes): what it may touch there.
-std::vector<std::string> touching(const Scene& world, const std::string& part, const Pose& pose) {
-  const Body& body = world.body(part);
-  Eigen::AlignedBox3d box;
-  for (const Eigen::Vector3d& v : body.geometry->vertices()) box.extend(pose * v);
-  box.min().array() -= 0.002;
-  box.max().array() += 0.002;
-  std::vector<std::string> out;
-  for (const Body& b : world.bodies()) {
-    if (b.name == part || b.role == BodyRole::Clutter || !b.geometry) continue;
-    Eigen::AlignedBox3d other;
-    for (const Eigen::Vector3d& v : b.geometry->vertices()) other.extend(b.pose * v);
-    if (box.intersects(other)) out.push_back(b.name);
-  }
-  return out;
 }
 
 // A move op with its timing.
@@ -375,7 +359,7 @@ std::optional<Pick> pick(Cell& c, int step, const Eigen::VectorXd& q_start, doub
       last_problem = "no continuous IK lifting the part";
       continue;
     }
-    const std::vector<std::string> support = touching(c.world, part, part_pose);
+    const std::vector<std::string> support = touchingBodies(c.world, part, part_pose);
     std::string lift_why;
     const std::optional<Path> lift =
         contactMove(c, *up_path, closed, p.held, support, false, &lift_why);
@@ -409,7 +393,7 @@ std::optional<Place> place(Cell& c, int step, const Eigen::VectorXd& q_start, co
     *fail = {"place", "no IK " + purpose + ": " + at.reason};
     return std::nullopt;
   }
-  const std::vector<std::string> contacts = touching(c.world, held.name, target);
+  const std::vector<std::string> contacts = touchingBodies(c.world, held.name, target);
   CollisionQuery query;
   query.all_pairs = true;
   // Free, or touching only where the part is put (the held part against `contacts`).
@@ -578,7 +562,7 @@ Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& op
     }
     planned.final_pose = solved.pose_world;
     // The goal itself must be free: A there may touch its neighbours, not overlap them.
-    for (const std::string& other : touching(world, part, planned.final_pose)) {
+    for (const std::string& other : touchingBodies(world, part, planned.final_pose)) {
       const Body& b = world.body(other);
       const double depth =
           penetrationDepth(*world.body(part).geometry, planned.final_pose, *b.geometry, b.pose);

@@ -17,6 +17,7 @@
 #include "core/robot/ik.hpp"
 #include "core/robot/scene_arm.hpp"
 #include "core/task/solve_step.hpp"
+#include "core/world/contacts.hpp"
 
 namespace handey {
 namespace {
@@ -131,23 +132,6 @@ std::optional<Path> linePath(const Cell& c, const Eigen::VectorXd& q0, const Pos
     if (i % 2 == 0 || i == n) path.push_back(q);
   }
   return path;
-}
-
-// Modelled bodies within 2 mm of `part` at `pose` (bounding boxes): what it may touch there.
-std::vector<std::string> touching(const Scene& world, const std::string& part, const Pose& pose) {
-  const Body& body = world.body(part);
-  Eigen::AlignedBox3d box;
-  for (const Eigen::Vector3d& v : body.geometry->vertices()) box.extend(pose * v);
-  box.min().array() -= 0.002;
-  box.max().array() += 0.002;
-  std::vector<std::string> out;
-  for (const Body& b : world.bodies()) {
-    if (b.name == part || b.role == BodyRole::Clutter || !b.geometry) continue;
-    Eigen::AlignedBox3d other;
-    for (const Eigen::Vector3d& v : b.geometry->vertices()) other.extend(b.pose * v);
-    if (box.intersects(other)) out.push_back(b.name);
-  }
-  return out;
 }
 
 PlanOp moveOp(const Cell& c, int step, const std::string& purpose, Path path,
@@ -273,7 +257,7 @@ std::optional<Path> gross(Cell& c, const Eigen::VectorXd& from, const Eigen::Vec
 std::optional<std::string> departIfTouching(Cell& c, int step, std::vector<PlanOp>& ops) {
   if (!c.held) return std::nullopt;
   const Pose part_now = c.arm().toolPose(c.q) * c.held->in_tool;
-  const std::vector<std::string> support = touching(c.world, c.held->name, part_now);
+  const std::vector<std::string> support = touchingBodies(c.world, c.held->name, part_now);
   if (support.empty()) return std::nullopt;
   Pose up = c.arm().toolPose(c.q);
   up.translation().z() += c.options.lift;
@@ -300,7 +284,7 @@ std::optional<std::string> placeHeld(Cell& c, int step, const Pose& target, bool
   std::string ik_why;
   const std::vector<Eigen::VectorXd> at = branches(c, tool_at, c.q, &ik_why);
   if (at.empty()) return "no IK " + where + ": " + ik_why;
-  const std::vector<std::string> contacts = touching(c.world, held.name, target);
+  const std::vector<std::string> contacts = touchingBodies(c.world, held.name, target);
   CollisionQuery all;
   all.all_pairs = true;
   std::string last = "every IK branch collides " + where;
