@@ -171,7 +171,7 @@ TEST_F(SceneRendererTest, PickingAtThePartsProjectedFaceCentroidNamesPartAAndThe
 
 // pickFace() serves hover and click: clutter (translucent, unknown to the planner) is looked
 // through, a solid body in front hides the face, and only pickable bodies are named.
-TEST_F(SceneRendererTest, PickFaceLooksThroughClutterButNotThroughSolidBodies) {
+TEST_F(SceneRendererTest, PickFaceLooksThroughClutterAndThroughEverythingButTheChosenParts) {
   HANDEY_DISPLAY_OR_SKIP();
   const Body& a = workcell_.scene().body("A");
   const Eigen::Vector3d eye =
@@ -207,8 +207,13 @@ TEST_F(SceneRendererTest, PickFaceLooksThroughClutterButNotThroughSolidBodies) {
     } else {
       ASSERT_TRUE(face.has_value());
       EXPECT_EQ(face->info.name, "veil");  // an obstacle is solid and pickable
+      // Once the relation's parts are chosen, only their faces are picked, through anything
+      // else: a face resting on the table or behind the arm can still be pointed at.
       renderer.setPickable({"A", "B"});
-      EXPECT_FALSE(renderer.pickFace(at.x(), at.y()).has_value());  // and hides A
+      const std::optional<PickHit> through = renderer.pickFace(at.x(), at.y());
+      ASSERT_TRUE(through.has_value());
+      EXPECT_EQ(through->info.name, "A");
+      EXPECT_EQ(through->face, top.index);
     }
   }
 }
