@@ -93,3 +93,11 @@ handey_add_test(NAME handey_test_ui_end_to_end GTEST
   SOURCES app/end_to_end_test.cpp
   LIBS handey::ui Qt5::Test
   LABELS "render")
+
+# Teleoperation (issue 11, GUI side): the jog, gripper and monitor controller; the jog panel
+# (press and hold, keys) and the alarm panel.
+handey_add_test(NAME handey_test_ui_teleop GTEST
+  SOURCES controllers/teleop_controller_test.cpp widgets/teleop_panel_test.cpp
+  LIBS handey::ui Qt5::Test
+  LABELS "ui"
+  ENV "QT_QPA_PLATFORM=offscreen")

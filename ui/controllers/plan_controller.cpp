@@ -162,6 +162,48 @@ bool PlanController::plan(const Scene& scene, const Task& task) {
   return true;
 }
 
+bool PlanController::setPlan(const Scene& scene, const Plan& plan) {
+  if (isBusy()) {
+    emit errorOccurred("Cannot take the plan while planning or executing");
+    return false;
+  }
+  ArmModelPtr arm;
+  try {
+    arm = loadSceneArm(scene, false);
+  } catch (const std::exception& e) {
+    emit errorOccurred(QString("Cannot take the plan: %1").arg(e.what()));
+    return false;
+  }
+  pause();
+  const bool was_approved = isApproved();
+  approval_ = {};
+  execution_.reset();
+  stages_.clear();
+  stage_start_ms_.clear();
+  planning_ms_ = 0.0;
+  planned_steps_ = 0;
+  world_ = scene;
+  world_fingerprint_ = sceneFingerprint(scene);
+  plan_ = plan;
+  arm_ = std::move(arm);
+  if (was_approved) emit approvalChanged(false);
+  buildTimeline();
+  seek(0.0);
+  setState(State::Planned);
+  if (plan_->status == Plan::Status::Ok) {
+    emit statusChanged(QString("Plan taken: %1 operations, %2 s of motion")
+                           .arg(plan_->ops.size())
+                           .arg(duration_, 0, 'f', 1));
+    emit planned(true);
+  } else {
+    emit statusChanged(QString("Planning failed at %1: %2")
+                           .arg(qs(plan_->failed_stage), qs(plan_->failure_reason)));
+    emit failed(qs(plan_->failed_stage), qs(plan_->failure_reason), rejectedText());
+    emit planned(false);
+  }
+  return true;
+}
+
 void PlanController::cancel() {
   if (plan_job_) plan_job_->cancel = true;
   if (exec_job_) exec_job_->cancel = true;

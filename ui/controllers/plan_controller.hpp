@@ -136,6 +136,11 @@ class PlanController : public QObject {
   /// as the interpreter goes, then planned(true) for an ok plan, or failed() and
   /// planned(false). Rejected (errorOccurred) while planning or executing.
   bool plan(const handey::Scene& scene, const handey::Task& task);
+  /// Takes a plan made elsewhere (the partially automatic requests) in `scene`, the world it
+  /// was made in, as if planned: preview, approve and execute as usual. Emits planned() (and
+  /// failed() for a failed plan). Rejected (errorOccurred) while planning or executing, or
+  /// for a scene whose arm cannot be loaded.
+  bool setPlan(const handey::Scene& scene, const handey::Plan& plan);
   /// Asks a running planning or execution to stop at its next stage or operation.
   void cancel();
   /// Replaces the operator's world (e.g. the workcell changed): a plan made in another world

@@ -34,6 +34,7 @@
 #include "ui/controllers/recent_files.hpp"
 #include "ui/controllers/relation_controller.hpp"
 #include "ui/controllers/resource_paths.hpp"
+#include "ui/controllers/teleop_controller.hpp"
 #include "ui/controllers/workcell_controller.hpp"
 #include "ui/widgets/depth_view.hpp"
 #include "ui/widgets/icons.hpp"
@@ -187,6 +188,22 @@ void MainWindow::connectView() {
     const PlaybackFrame frame = plans_->frameAt(end);
     view_->showPlaybackFrame(frame);
     if (frame.q.size() > 0) workcell_.setConfiguration(frame.q);
+  });
+  // Teleoperation: the arm, the gripper and a held part follow every jog.
+  connect(&mode_panel_->teleop(), &TeleopController::jogged, this, [this](const JogResult& r) {
+    const Scene* world = mode_panel_->teleop().world();
+    if (world == nullptr || r.q.size() == 0) return;
+    PlaybackFrame frame;
+    frame.q = r.q;
+    frame.opening = world->state.gripper_opening;  // the jogger's simulated cell keeps it
+    for (const Body& b : world->bodies()) {
+      if (b.role == BodyRole::Part) frame.part_poses[b.name] = b.pose;
+    }
+    if (world->held()) {
+      frame.held = *world->held();
+      frame.held_pose = world->body(*world->held()).pose;
+    }
+    view_->showPlaybackFrame(frame);
   });
   // Perception: where the part was found.
   connect(perception_, &PerceptionController::locateFinished, this, [this](bool found, double) {

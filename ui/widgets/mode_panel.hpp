@@ -1,11 +1,19 @@
 #pragma once
 // The Mode dock: one page per operating mode, switched with ModeController::modeChanged. The
-// autonomous page lists what the plan-approve-execute loop still needs; the partially
-// automatic and monitoring pages hold the places issue 11 fills (teleoperation, alarms).
+// autonomous page lists what the plan-approve-execute loop still needs; the partially automatic
+// page holds the teleoperation controls and the four partial requests, whose plans go to the
+// PlanController for preview, approval and execution; the monitoring page holds the
+// teleoperation controls and the alarms (issue 11). The pages own their TeleopController.
 
 #include <QWidget>
+#include <optional>
 
+#include "core/task/plan.hpp"
+
+class QCheckBox;
 class QLabel;
+class QPushButton;
+class QSpinBox;
 class QStackedWidget;
 
 namespace handey {
@@ -13,6 +21,9 @@ namespace handey {
 class ModeController;
 class PlanController;
 class RelationController;
+class TeleopController;
+class TeleopPanel;
+class AlarmPanel;
 class WorkcellController;
 
 class ModePanel : public QWidget {
@@ -30,7 +41,27 @@ class ModePanel : public QWidget {
   QLabel& checkItem(int index) { return *checks_[index]; }
   static constexpr int kCheckCount = 6;
 
+  /// The jogging, gripper and monitor logic both teleoperation pages share.
+  TeleopController& teleop() { return *teleop_; }
+  TeleopPanel& partialTeleop() { return *partial_teleop_; }
+  TeleopPanel& monitorTeleop() { return *monitor_teleop_; }
+  AlarmPanel& alarms() { return *alarms_; }
+  /// The partially automatic requests: align, approach grasp, to the goal, put down.
+  QPushButton& alignButton() { return *align_; }
+  QPushButton& approachButton() { return *approach_; }
+  QPushButton& toGoalButton() { return *to_goal_; }
+  QPushButton& putDownButton() { return *put_down_; }
+  QSpinBox& graspIndex() { return *grasp_; }
+  QSpinBox& placementIndex() { return *placement_; }
+  /// What the last partial request gave ("Plan ready: ..." or why not).
+  QLabel& partialResult() { return *partial_result_; }
+
  public slots:
+  bool requestAlign();
+  bool requestApproach();
+  bool requestToGoal();
+  bool requestPutDown();
+
   void refresh();
 
  private:
@@ -42,6 +73,25 @@ class ModePanel : public QWidget {
   QLabel* title_ = nullptr;
   QLabel* checks_[kCheckCount] = {};
   QLabel* next_ = nullptr;
+
+  QWidget* partialPage();
+  QWidget* monitoringPage();
+  void syncTask();
+  bool handOver(const std::optional<handey::Plan>& plan, const QString& what);
+
+  TeleopController* teleop_ = nullptr;
+  TeleopPanel* partial_teleop_ = nullptr;
+  TeleopPanel* monitor_teleop_ = nullptr;
+  AlarmPanel* alarms_ = nullptr;
+  QPushButton* align_ = nullptr;
+  QPushButton* approach_ = nullptr;
+  QPushButton* to_goal_ = nullptr;
+  QPushButton* put_down_ = nullptr;
+  QSpinBox* grasp_ = nullptr;
+  QSpinBox* placement_ = nullptr;
+  QSpinBox* standoff_ = nullptr;
+  QCheckBox* release_ = nullptr;
+  QLabel* partial_result_ = nullptr;
 };
 
 }  // namespace handey

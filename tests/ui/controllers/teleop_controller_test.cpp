@@ -1,0 +1,249 @@
+// TeleopController (issue 11, points 1 to 3, GUI side): a jog toward the table stops with the
+// clearance shown; a joint jog moves the workcell's arm; with the Figure-1 task stated and
+// monitoring on, closing the gripper on A with a grasp that blocks the assembly raises
+// grasp_blocks_assembly and opening clears it, both in the timeline; a partial request's plan
+// is taken by the PlanController for preview and approval.
+
+#include "ui/controllers/teleop_controller.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <QApplication>
+#include <QSignalSpy>
+
+#include "core/planning/back_projection.hpp"
+#include "core/planning/grasp_planner.hpp"
+#include "core/robot/gripper.hpp"
+#include "core/robot/ik.hpp"
+#include "core/robot/scene_arm.hpp"
+#include "core/task/solve_step.hpp"
+#include "core/world/scene_file.hpp"
+#include "tests/support/test_support.hpp"
+#include "ui/controllers/plan_controller.hpp"
+#include "ui/controllers/workcell_controller.hpp"
+
+namespace handey {
+namespace {
+
+void ensureApp() {
+  static int argc = 1;
+  static char name[] = "handey_test_ui_teleop";
+  static char* argv[] = {name, nullptr};
+  if (!QCoreApplication::instance()) new QApplication(argc, argv);
+}
+
+Scene figure1() { return loadScene(test::modelPath("scenes/figure1.scene.json")); }
+Task figure1Task() { return loadTask(test::modelPath("tasks/figure1.task.json")); }
+
+Scene at(Scene scene, const Eigen::VectorXd& q, double opening = -1) {
+  scene.state.q.assign(q.data(), q.data() + q.size());
+  scene.state.gripper_opening = opening;
+  return scene;
+}
+
+std::optional<Eigen::VectorXd> nearestIk(const IkSolver& ik, const Pose& tool,
+                                         const Eigen::VectorXd& near) {
+  std::optional<Eigen::VectorXd> best;
+  for (const IkJoints& s : ik.solve(tool).solutions) {
+    const Eigen::VectorXd v(s);
+    if (!best || (v - near).norm() < (*best - near).norm()) best = v;
+  }
+  return best;
+}
+
+// The gripper pointing down with its grip point at `point` (as the core jog test places it).
+Eigen::VectorXd pointingDown(const Scene& scene, const Eigen::Vector3d& point) {
+  const ArmModelPtr arm = loadSceneArm(scene, false);
+  const IkSolverPtr ik = IkSolver::create(arm);
+  Pose grip = Pose::Identity();
+  grip.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  grip.translation() = point;
+  const Pose tool = grip * Gripper(scene.gripper).gripPointInTool().inverse();
+  Eigen::VectorXd near(6);
+  near << 0.23, 0.26, -3.14, 0.0, -0.26, -0.27;
+  const auto q = nearestIk(*ik, tool, near);
+  EXPECT_TRUE(q.has_value()) << "no IK at the test pose";
+  return q ? *q : near;
+}
+
+TEST(TeleopController, AJogTowardTheTableStopsWithTheClearance) {
+  ensureApp();
+  const Scene scene = figure1();
+  TeleopController teleop;
+  ASSERT_TRUE(teleop.setScene(at(scene, pointingDown(scene, {0.45, -0.25, 0.08}))));
+  QSignalSpy jogged(&teleop, &TeleopController::jogged);
+  teleop.setFrame(JogFrame::World);
+  teleop.setSpeed(1.0);
+  ASSERT_TRUE(teleop.startCartesianJog(false, 2, -1));
+  EXPECT_TRUE(teleop.isJogging());
+  for (int i = 0; i < 200 && teleop.lastResult()->status != JogResult::Status::Stopped; ++i)
+    teleop.stepOnce();
+  teleop.stopJog();
+  EXPECT_FALSE(teleop.isJogging());
+  const JogResult& r = *teleop.lastResult();
+  ASSERT_EQ(r.status, JogResult::Status::Stopped) << "never stopped";
+  EXPECT_GE(r.clearance, 0.005 - 1e-5);
+  EXPECT_LT(r.clearance, 0.006);
+  EXPECT_EQ(r.nearest.second, "table");
+  EXPECT_GT(jogged.size(), 2);
+  const QString text = teleop.statusText();
+  EXPECT_TRUE(text.startsWith("stopped")) << text.toStdString();
+  EXPECT_TRUE(text.contains("clearance 5.")) << text.toStdString();
+  EXPECT_TRUE(text.contains("table")) << text.toStdString();
+}
+
+TEST(TeleopController, AJointJogMovesTheWorkcellConfiguration) {
+  ensureApp();
+  WorkcellController workcell;
+  ASSERT_TRUE(
+      workcell.loadScene(QString::fromStdString(test::modelPath("scenes/figure1.scene.json"))));
+  TeleopController teleop(&workcell);
+  ASSERT_TRUE(teleop.setScene(workcell.scene()));
+  EXPECT_EQ(teleop.dof(), 6);
+  EXPECT_EQ(teleop.jointNames().size(), 6);
+  const Eigen::VectorXd q0 = workcell.configuration();
+  QSignalSpy changed(&workcell, &WorkcellController::configurationChanged);
+  ASSERT_TRUE(teleop.startJointJog(0, 1));
+  teleop.stepOnce();
+  teleop.stepOnce();
+  teleop.stopJog();
+  EXPECT_EQ(changed.size(), 3) << "the press and two steps";
+  const Eigen::VectorXd q1 = workcell.configuration();
+  EXPECT_GT(q1[0], q0[0] + 1e-3) << "joint 1 turned positive";
+  EXPECT_LT((q1.tail(5) - q0.tail(5)).cwiseAbs().maxCoeff(), 1e-12) << "the others did not";
+  EXPECT_NEAR(teleop.clock(), 3 * TeleopController::kStepS, 1e-12);
+  // With no command, a step does nothing.
+  EXPECT_FALSE(teleop.stepOnce());
+  EXPECT_EQ(workcell.configuration(), q1);
+  // An unknown joint is refused with a message, nothing moves.
+  QSignalSpy errors(&teleop, &TeleopController::errorOccurred);
+  EXPECT_FALSE(teleop.startJointJog(6, 1));
+  ASSERT_EQ(errors.size(), 1);
+  EXPECT_TRUE(errors.at(0).at(0).toString().contains("joint 7"));
+  EXPECT_EQ(workcell.configuration(), q1);
+}
+
+TEST(TeleopController, AGraspThatBlocksTheAssemblyRaisesAtTheCloseAndClearsAtTheOpen) {
+  ensureApp();
+  const Scene scene = figure1();
+  const Task task = figure1Task();
+  const Pose goal = solveStep(scene, task, 0).pose_world;
+  const ArmModelPtr arm = loadSceneArm(scene, false);
+  const IkSolverPtr ik = IkSolver::create(arm);
+  const Eigen::VectorXd home = sceneConfiguration(scene, *arm);
+  // Grasps of A free among the real bodies that a back-projected body of the assembly rules
+  // out (as the core monitor test finds them).
+  const Body& a = scene.body("A");
+  GraspRequest request;
+  request.part = a.geometry;
+  request.part_name = "A";
+  request.part_pose = a.pose;
+  request.gripper = scene.gripper;
+  for (const Body& body : scene.bodies()) {
+    if (body.name == "A" || body.role == BodyRole::Clutter) continue;
+    request.obstacles.push_back({body.name, body.geometry, body.pose, false});
+  }
+  const Pose mount_inverse = scene.gripper.mount_pose.inverse();
+  request.reachable = [&](const Pose& g) { return ik->solve(g * mount_inverse).ok(); };
+  const GraspReport free = planGrasps(request);
+  for (GraspObstacle& o : backProject(scene, "A", goal, 0.25))
+    request.obstacles.push_back(std::move(o));
+  const GraspReport assembled = planGrasps(request);
+  std::optional<Eigen::VectorXd> q;
+  for (const Grasp& g : free.grasps) {
+    if (!g.valid || q) continue;
+    for (const Grasp& h : assembled.grasps) {
+      if (h.edge != g.edge || h.face != g.face || h.centred != g.centred) continue;
+      if (h.reason != GraspRejection::BlocksAssembly) continue;
+      q = nearestIk(*ik, a.pose * g.gripperPose(g.theta, scene.gripper) * mount_inverse, home);
+      if (q) break;
+    }
+  }
+  ASSERT_TRUE(q.has_value()) << "no reachable grasp of A that blocks the assembly";
+
+  TeleopController teleop;
+  ASSERT_TRUE(teleop.setScene(at(scene, *q)));
+  teleop.setTask(task);
+  teleop.setMonitoring(true);
+  ASSERT_TRUE(teleop.monitorActive()) << teleop.monitorBlocker().toStdString();
+  QSignalSpy raised(&teleop, &TeleopController::alarmRaised);
+  QSignalSpy cleared(&teleop, &TeleopController::alarmCleared);
+  const auto critical = [](const Alarm& x) {
+    return x.kind == AlarmKind::GraspBlocksAssembly && x.severity == AlarmSeverity::Critical;
+  };
+  ASSERT_TRUE(teleop.closeGripper());
+  ASSERT_TRUE(teleop.world()->held().has_value());
+  EXPECT_EQ(*teleop.world()->held(), "A");
+  bool raised_critical = false;
+  for (const auto& args : raised) raised_critical |= critical(args.at(0).value<Alarm>());
+  EXPECT_TRUE(raised_critical) << "raised at the close";
+  bool active = false;
+  for (const Alarm& x : teleop.activeAlarms()) active |= critical(x);
+  EXPECT_TRUE(active);
+
+  ASSERT_TRUE(teleop.openGripper());
+  EXPECT_FALSE(teleop.world()->held().has_value());
+  bool cleared_critical = false;
+  for (const auto& args : cleared) cleared_critical |= critical(args.at(0).value<Alarm>());
+  EXPECT_TRUE(cleared_critical) << "cleared at the release";
+  for (const Alarm& x : teleop.activeAlarms()) EXPECT_FALSE(critical(x));
+  // The timeline holds both, raised before cleared.
+  int raised_at = -1, cleared_at = -1;
+  const auto& timeline = teleop.timeline();
+  for (int i = 0; i < static_cast<int>(timeline.size()); ++i) {
+    if (!critical(timeline[static_cast<std::size_t>(i)].alarm)) continue;
+    if (timeline[static_cast<std::size_t>(i)].type == AlarmEvent::Type::Raised && raised_at < 0)
+      raised_at = i;
+    if (timeline[static_cast<std::size_t>(i)].type == AlarmEvent::Type::Cleared) cleared_at = i;
+  }
+  ASSERT_GE(raised_at, 0);
+  ASSERT_GT(cleared_at, raised_at);
+  EXPECT_LT(timeline[static_cast<std::size_t>(raised_at)].time,
+            timeline[static_cast<std::size_t>(cleared_at)].time);
+
+  // Monitoring off: no monitor, nothing active.
+  teleop.setMonitoring(false);
+  EXPECT_FALSE(teleop.monitorActive());
+  EXPECT_TRUE(teleop.activeAlarms().empty());
+}
+
+TEST(TeleopController, WithoutATaskTheMonitorIsOffAndSaysWhy) {
+  ensureApp();
+  TeleopController teleop;
+  ASSERT_TRUE(teleop.setScene(figure1()));
+  teleop.setMonitoring(true);
+  EXPECT_TRUE(teleop.isMonitoring());
+  EXPECT_FALSE(teleop.monitorActive());
+  EXPECT_TRUE(teleop.monitorBlocker().contains("no task")) << teleop.monitorBlocker().toStdString();
+  QSignalSpy errors(&teleop, &TeleopController::errorOccurred);
+  EXPECT_FALSE(teleop.planToGoal().has_value());
+  ASSERT_EQ(errors.size(), 1);
+  EXPECT_TRUE(errors.at(0).at(0).toString().contains("no task"));
+}
+
+TEST(TeleopController, APartialRequestsPlanGoesToThePlanControllerForApproval) {
+  ensureApp();
+  TeleopController teleop;
+  ASSERT_TRUE(teleop.setScene(figure1()));
+  teleop.setTask(figure1Task());
+  const std::optional<Plan> plan = teleop.planApproach("A", 0);
+  ASSERT_TRUE(plan.has_value());
+  ASSERT_EQ(plan->status, Plan::Status::Ok) << plan->failed_stage << ": " << plan->failure_reason;
+  ASSERT_FALSE(plan->ops.empty());
+  PlanController plans;
+  QSignalSpy planned(&plans, &PlanController::planned);
+  ASSERT_TRUE(plans.setPlan(*teleop.world(), *plan));
+  ASSERT_EQ(planned.size(), 1);
+  EXPECT_TRUE(planned.at(0).at(0).toBool());
+  EXPECT_EQ(plans.state(), PlanController::State::Planned);
+  EXPECT_TRUE(plans.hasPlan());
+  EXPECT_FALSE(plans.isStale()) << "made in the world it was handed over with";
+  EXPECT_GT(plans.duration(), 0.0);
+  EXPECT_FALSE(plans.canExecute()) << "not before the operator approves";
+  EXPECT_TRUE(plans.approve());
+  EXPECT_TRUE(plans.canExecute()) << plans.executeBlocker().toStdString();
+}
+
+}  // namespace
+}  // namespace handey

@@ -1,0 +1,146 @@
+#pragma once
+// The teleoperation panel's logic (issue 11, points 1 to 3): jogs the arm at 20 Hz in the
+// operator's model (a joint or the tool in Cartesian directions, gripper open and close),
+// moves the workcell's arm after every step, and with a task stated and monitoring on feeds
+// every step to the Monitor and keeps its active alarms and their timeline. Also makes the
+// partially automatic requests' plans from the arm's current state. Nothing throws out.
+
+#include <QMetaType>
+#include <QObject>
+#include <QString>
+#include <QTimer>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/exec/jog.hpp"
+#include "core/exec/monitor.hpp"
+#include "core/task/plan.hpp"
+#include "core/task/task.hpp"
+#include "core/world/scene.hpp"
+
+namespace handey {
+
+class WorkcellController;
+
+/// What the operator is holding down: a joint, or a Cartesian axis of translation or rotation.
+struct JogCommand {
+  enum class Kind { None, Joint, Translate, Rotate };
+  Kind kind = Kind::None;
+  int index = 0;      ///< joint (0-based) or axis (0 x, 1 y, 2 z)
+  int direction = 1;  ///< +1 or -1
+};
+
+class TeleopController : public QObject {
+  Q_OBJECT
+
+ public:
+  static constexpr int kRateHz = 20;
+  static constexpr double kStepS = 1.0 / kRateHz;
+  /// Full-speed Cartesian jog (speed setting 1): m/s and rad/s.
+  static constexpr double kMaxLinear = 0.10;
+  static constexpr double kMaxAngular = 0.5;
+
+  /// `workcell` (may be null) gets the arm's configuration after every step.
+  explicit TeleopController(WorkcellController* workcell = nullptr, QObject* parent = nullptr);
+  ~TeleopController() override;
+
+  bool hasScene() const { return jogger_ != nullptr; }
+  /// The operator's model as the jogs left it; null without a scene.
+  const Scene* world() const;
+  int dof() const;
+  /// Names of the arm's joints ("joint 1" ... when the model has none).
+  QStringList jointNames() const { return joint_names_; }
+
+  const JogCommand& command() const { return command_; }
+  bool isJogging() const { return timer_.isActive(); }
+  double speed() const { return speed_; }
+  JogFrame frame() const { return frame_; }
+  /// The last step's outcome (also the state right after setScene).
+  const std::optional<JogResult>& lastResult() const { return last_; }
+  /// "moved", "slowed: ...", "stopped: ..." with the clearance, for the status line.
+  QString statusText() const;
+  /// Teleoperation time (s): the steps taken so far times their length.
+  double clock() const { return clock_; }
+
+  bool isMonitoring() const { return monitoring_; }
+  /// Monitoring runs: on, a task stated and a Monitor made for it.
+  bool monitorActive() const { return monitoring_ && monitor_ != nullptr; }
+  /// Why the monitor does not run ("" when it does or monitoring is off).
+  const QString& monitorBlocker() const { return monitor_blocker_; }
+  const std::vector<Alarm>& activeAlarms() const { return active_; }
+  /// Every raised and cleared event since the monitor started, in order.
+  const std::vector<AlarmEvent>& timeline() const { return timeline_; }
+
+  // --- partially automatic requests (plans from the current state, not executed) ---
+  /// Aligns the gripper's approach axis (z through the grip point) against the outward normal
+  /// of face `face` of `part`, `standoff` m from it.
+  std::optional<Plan> planAlign(const QString& part, int face, double standoff = 0.05);
+  std::optional<Plan> planApproach(const QString& part, int grasp);
+  std::optional<Plan> planToGoal(bool release = false);
+  std::optional<Plan> planPutDown(int placement);
+
+ public slots:
+  /// Jogs in a copy of `scene` (its state: arm, gripper, held part); stops a running jog,
+  /// restarts the monitor. Rejected (errorOccurred) for a scene whose arm cannot be loaded.
+  bool setScene(const handey::Scene& scene);
+  /// The task the monitor watches (e.g. RelationController::task()); an incomplete or
+  /// inconsistent one leaves the monitor off with the reason in monitorBlocker().
+  void setTask(const handey::Task& task);
+  void clearTask();
+  void setMonitoring(bool on);
+  /// Clears the timeline (the active alarms stay).
+  void clearTimeline();
+
+  bool startJog(const handey::JogCommand& command);
+  bool startJointJog(int joint, int direction);
+  bool startCartesianJog(bool rotate, int axis, int direction);
+  void stopJog();
+  /// Share of full speed, clamped into [0.05, 1].
+  void setSpeed(double speed);
+  void setFrame(handey::JogFrame frame);
+  /// One step of the active command without the timer (tests, single clicks).
+  bool stepOnce();
+  bool openGripper();
+  bool closeGripper();
+
+ signals:
+  void jogged(const handey::JogResult& result);
+  void joggingChanged(bool jogging);
+  void alarmRaised(const handey::Alarm& alarm);
+  void alarmCleared(const handey::Alarm& alarm);
+  /// Active alarms or the timeline changed.
+  void alarmsChanged();
+  void monitoringChanged(bool on);
+  void sceneChanged();
+  void statusChanged(const QString& message);
+  void errorOccurred(const QString& message);
+
+ private:
+  bool apply(JogResult result);
+  void restartMonitor();
+  void feedMonitor(const JogResult& result);
+  bool fail(const QString& message);
+
+  WorkcellController* workcell_ = nullptr;
+  std::unique_ptr<Jogger> jogger_;
+  std::unique_ptr<Monitor> monitor_;
+  std::optional<Task> task_;
+  QStringList joint_names_;
+  JogCommand command_;
+  double speed_ = 0.5;
+  JogFrame frame_ = JogFrame::Tool;
+  std::optional<JogResult> last_;
+  double clock_ = 0.0;
+  bool monitoring_ = false;
+  QString monitor_blocker_;
+  std::vector<Alarm> active_;
+  std::vector<AlarmEvent> timeline_;
+  QTimer timer_;
+};
+
+}  // namespace handey
+
+Q_DECLARE_METATYPE(handey::JogResult)
+Q_DECLARE_METATYPE(handey::Alarm)
