@@ -16,6 +16,7 @@
 #include "core/common/error.hpp"
 #include "core/robot/scene_arm.hpp"
 #include "tests/core/task/figure1_hand_plan.hpp"
+#include "tests/support/blocking_grasps.hpp"
 #include "tests/support/test_support.hpp"
 
 namespace handey {
@@ -88,33 +89,8 @@ class MonitorTest : public ::testing::Test {
   // Grasps of A free among the real bodies: with `blocking`, those a back-projected body of
   // the assembly rules out; otherwise those it allows.
   std::vector<Grasp> grasps(bool blocking) const {
-    const Scene& scene = hand_->scene;
-    const Body& a = scene.body("A");
-    GraspRequest request;
-    request.part = a.geometry;
-    request.part_name = "A";
-    request.part_pose = a.pose;
-    request.gripper = scene.gripper;
-    for (const Body& body : scene.bodies()) {
-      if (body.name == "A" || body.role == BodyRole::Clutter) continue;
-      request.obstacles.push_back({body.name, body.geometry, body.pose, false});
-    }
-    const Pose mount_inverse = scene.gripper.mount_pose.inverse();
-    request.reachable = [&](const Pose& g) { return ik_->solve(g * mount_inverse).ok(); };
-    const GraspReport free = planGrasps(request);
-    for (GraspObstacle& o : backProject(scene, "A", hand_->goal, 0.25))
-      request.obstacles.push_back(std::move(o));
-    const GraspReport assembled = planGrasps(request);
-    std::vector<Grasp> out;
-    for (const Grasp& g : free.grasps) {
-      if (!g.valid) continue;
-      for (const Grasp& h : assembled.grasps) {
-        if (h.edge != g.edge || h.face != g.face || h.centred != g.centred) continue;
-        const bool blocked = h.reason == GraspRejection::BlocksAssembly;
-        if (blocked == blocking && (blocking || h.valid)) out.push_back(g);
-      }
-    }
-    return out;
+    test::SplitGrasps split = test::graspsByAssembly(hand_->scene, "A", hand_->goal, *ik_);
+    return blocking ? split.blocking : split.allowed;
   }
 
   static std::unique_ptr<HandPlan> hand_;

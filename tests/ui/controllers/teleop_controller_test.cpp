@@ -19,6 +19,7 @@
 #include "core/robot/scene_arm.hpp"
 #include "core/task/solve_step.hpp"
 #include "core/world/scene_file.hpp"
+#include "tests/support/blocking_grasps.hpp"
 #include "tests/support/test_support.hpp"
 #include "ui/controllers/plan_controller.hpp"
 #include "ui/controllers/workcell_controller.hpp"
@@ -132,33 +133,13 @@ TEST(TeleopController, AGraspThatBlocksTheAssemblyRaisesAtTheCloseAndClearsAtThe
   const ArmModelPtr arm = loadSceneArm(scene, false);
   const IkSolverPtr ik = IkSolver::create(arm);
   const Eigen::VectorXd home = sceneConfiguration(scene, *arm);
-  // Grasps of A free among the real bodies that a back-projected body of the assembly rules
-  // out (as the core monitor test finds them).
+  // A reachable grasp of A that a back-projected body of the assembly rules out.
   const Body& a = scene.body("A");
-  GraspRequest request;
-  request.part = a.geometry;
-  request.part_name = "A";
-  request.part_pose = a.pose;
-  request.gripper = scene.gripper;
-  for (const Body& body : scene.bodies()) {
-    if (body.name == "A" || body.role == BodyRole::Clutter) continue;
-    request.obstacles.push_back({body.name, body.geometry, body.pose, false});
-  }
   const Pose mount_inverse = scene.gripper.mount_pose.inverse();
-  request.reachable = [&](const Pose& g) { return ik->solve(g * mount_inverse).ok(); };
-  const GraspReport free = planGrasps(request);
-  for (GraspObstacle& o : backProject(scene, "A", goal, 0.25))
-    request.obstacles.push_back(std::move(o));
-  const GraspReport assembled = planGrasps(request);
   std::optional<Eigen::VectorXd> q;
-  for (const Grasp& g : free.grasps) {
-    if (!g.valid || q) continue;
-    for (const Grasp& h : assembled.grasps) {
-      if (h.edge != g.edge || h.face != g.face || h.centred != g.centred) continue;
-      if (h.reason != GraspRejection::BlocksAssembly) continue;
-      q = nearestIk(*ik, a.pose * g.gripperPose(g.theta, scene.gripper) * mount_inverse, home);
-      if (q) break;
-    }
+  for (const Grasp& g : test::graspsByAssembly(scene, "A", goal, *ik).blocking) {
+    q = nearestIk(*ik, a.pose * g.gripperPose(g.theta, scene.gripper) * mount_inverse, home);
+    if (q) break;
   }
   ASSERT_TRUE(q.has_value()) << "no reachable grasp of A that blocks the assembly";
 
