@@ -187,11 +187,17 @@ bool PlanController::setPlan(const Scene& scene, const Plan& plan) {
   plan_ = plan;
   arm_ = std::move(arm);
   if (was_approved) emit approvalChanged(false);
+  presentPlan("Plan taken");
+  return true;
+}
+
+void PlanController::presentPlan(const char* verb) {
   buildTimeline();
   seek(0.0);
   setState(State::Planned);
   if (plan_->status == Plan::Status::Ok) {
-    emit statusChanged(QString("Plan taken: %1 operations, %2 s of motion")
+    emit statusChanged(QString("%1: %2 operations, %3 s of motion")
+                           .arg(verb)
                            .arg(plan_->ops.size())
                            .arg(duration_, 0, 'f', 1));
     emit planned(true);
@@ -201,7 +207,6 @@ bool PlanController::setPlan(const Scene& scene, const Plan& plan) {
     emit failed(qs(plan_->failed_stage), qs(plan_->failure_reason), rejectedText());
     emit planned(false);
   }
-  return true;
 }
 
 void PlanController::cancel() {
@@ -226,20 +231,7 @@ void PlanController::onPlanningDone() {
   }
   plan_ = std::move(*job->plan);
   arm_ = job->arm;
-  buildTimeline();
-  seek(0.0);
-  setState(State::Planned);
-  if (plan_->status == Plan::Status::Ok) {
-    emit statusChanged(QString("Planned: %1 operations, %2 s of motion")
-                           .arg(plan_->ops.size())
-                           .arg(duration_, 0, 'f', 1));
-    emit planned(true);
-  } else {
-    emit statusChanged(QString("Planning failed at %1: %2")
-                           .arg(qs(plan_->failed_stage), qs(plan_->failure_reason)));
-    emit failed(qs(plan_->failed_stage), qs(plan_->failure_reason), rejectedText());
-    emit planned(false);
-  }
+  presentPlan("Planned");
 }
 
 QStringList PlanController::rejectedText() const {

@@ -193,6 +193,9 @@ class PlanController : public QObject {
 
   void setState(State state);
   void onPlanningDone();
+  /// A new plan (planned here or taken from outside) to the playback and the operator:
+  /// timeline, playhead at 0, state Planned, "<verb>: N operations" or the failure.
+  void presentPlan(const char* verb);
   void onExecutionDone();
   void buildTimeline();
   void onTick();
