@@ -21,6 +21,7 @@
 #include "core/robot/gripper.hpp"
 #include "core/robot/ik.hpp"
 #include "core/robot/scene_arm.hpp"
+#include "core/task/plan_building_internal.hpp"
 #include "core/task/plan_validator.hpp"
 #include "core/task/solve_step.hpp"
 #include "core/world/contacts.hpp"
@@ -76,44 +77,8 @@ struct Cell {
   Pose toolAt(const Pose& gripper_world) const { return gripper_world * mount_inverse; }
 };
 
-// The IK branch nearest `near` (max joint difference), or nothing.
-std::optional<Eigen::VectorXd> nearestIk(const Cell& c, const Pose& tool,
-                                         const Eigen::VectorXd& near) {
-  const IkSolutions s = c.ik->solve(tool);
-  std::optional<Eigen::VectorXd> best;
-  double best_d = std::numeric_limits<double>::infinity();
-  for (const IkJoints& q : s.solutions) {
-    const double d = (Eigen::VectorXd(q) - near).cwiseAbs().maxCoeff();
-    if (d < best_d) {
-      best_d = d;
-      best = Eigen::VectorXd(q);
-    }
-  }
-  return best;
-}
-
-// The tool moved in a straight line from its pose at q0 to `target`: configurations every
-// 10 mm (and the end) on the branch continued from q0, sampled every 5 mm and 2 degrees with no
-// joint jumping more than 0.2 rad between samples; nothing when IK breaks off.
 std::optional<Path> linePath(const Cell& c, const Eigen::VectorXd& q0, const Pose& target) {
-  const Pose start = c.arm().toolPose(q0);
-  const double distance = (target.translation() - start.translation()).norm();
-  const double angle = rotationDistance(start, target);
-  const int n = std::max(1, static_cast<int>(std::ceil(std::max(distance / 0.005, angle / 0.035))));
-  const Eigen::Quaterniond qa(start.linear()), qb(target.linear());
-  Path path{q0};
-  Eigen::VectorXd q = q0;
-  for (int i = 1; i <= n; ++i) {
-    const double t = static_cast<double>(i) / n;
-    Pose p = Pose::Identity();
-    p.linear() = qa.slerp(t, qb).toRotationMatrix();
-    p.translation() = (1.0 - t) * start.translation() + t * target.translation();
-    const std::optional<Eigen::VectorXd> next = nearestIk(c, p, q);
-    if (!next || (*next - q).cwiseAbs().maxCoeff() > 0.2) return std::nullopt;
-    q = *next;
-    if (i % 2 == 0 || i == n) path.push_back(q);
-  }
-  return path;
+  return plan_building::toolLine(c.arm(), *c.ik, q0, target);
 }
 
 std::optional<Eigen::VectorXd> lineEnd(const Cell& c, const Eigen::VectorXd& q0,
@@ -123,32 +88,11 @@ std::optional<Eigen::VectorXd> lineEnd(const Cell& c, const Eigen::VectorXd& q0,
   return path->back();
 }
 
-// A move op with its timing.
 PlanOp moveOp(const Cell& c, int step, const std::string& purpose, Path path,
               const std::string& planner, double opening, const std::optional<HeldPart>& held,
               std::vector<std::string> contacts = {}) {
-  PlanOp op;
-  op.kind = PlanOp::Kind::Move;
-  op.task_step = step;
-  op.purpose = purpose;
-  // Repeated waypoints (a sample that did not move) add nothing but a stop.
-  path.erase(std::unique(path.begin(), path.end(),
-                         [](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
-                           return (a - b).cwiseAbs().maxCoeff() < 1e-12;
-                         }),
-             path.end());
-  if (path.size() == 1) path.push_back(path.front());
-  const TimedPath timed = parameterizeTrapezoidal(path, c.vmax, c.amax);
-  op.path = std::move(path);
-  op.times = timed.times;
-  op.planner = planner;
-  op.opening = opening;
-  if (held) {
-    op.part = held->name;
-    op.held_in_tool = held->in_tool;
-  }
-  op.contacts = std::move(contacts);
-  return op;
+  return plan_building::timedMove(step, purpose, std::move(path), planner, opening, held,
+                                  std::move(contacts), c.vmax, c.amax);
 }
 
 PlanOp simpleOp(PlanOp::Kind kind, int step, const std::string& part = "") {
@@ -159,71 +103,18 @@ PlanOp simpleOp(PlanOp::Kind kind, int step, const std::string& part = "") {
   return op;
 }
 
-// Checks a path segment by segment; allows the held part to touch `contacts` within
-// kContactReach of the end named by `contact_at_end` (the path's last waypoint) or of its start.
 std::optional<std::string> checkPath(const Cell& c, const Path& path, double opening,
                                      const std::optional<HeldPart>& held,
                                      const std::vector<std::string>& ignore = {}) {
-  SegmentQuery query;
-  query.ignore_bodies = ignore;
-  for (size_t k = 0; k + 1 < path.size(); ++k) {
-    const SegmentReport r = c.collision.checkSegment(path[k], path[k + 1], opening, held, query);
-    if (r.collision) {
-      const auto& pair = r.report.pairs.front();
-      return pair.first + " hits " + pair.second;
-    }
-  }
-  return std::nullopt;
+  return plan_building::firstCollision(c.collision, path, opening, held, ignore);
 }
 
-// A short straight move (waypoints `path`) one of whose ends touches `contacts` (the last
-// waypoint when contact_at_end): a waypoint is put where the travel from that end reaches
-// kContactReach; the part beyond is checked in full, the part within with the contact bodies
-// left out.
 std::optional<Path> contactMove(const Cell& c, Path path, double opening,
                                 const std::optional<HeldPart>& held,
                                 const std::vector<std::string>& contacts, bool contact_at_end,
                                 std::string* why) {
-  if (contacts.empty()) {
-    if (auto problem = checkPath(c, path, opening, held)) {
-      *why = *problem;
-      return std::nullopt;
-    }
-    return path;
-  }
-  if (!contact_at_end) std::reverse(path.begin(), path.end());
-  // Walk back from the contact end until kContactReach of travel.
-  double travelled = 0.0;
-  size_t k = path.size() - 1;
-  Eigen::VectorXd split = path.front();
-  while (k > 0) {
-    const double step = c.collision.displacementBound(path[k - 1], path[k], held);
-    if (travelled + step >= kContactReach) {
-      const double t = (kContactReach - travelled) / step;  // from path[k] towards path[k - 1]
-      split = path[k] + t * (path[k - 1] - path[k]);
-      break;
-    }
-    travelled += step;
-    --k;
-  }
-  Path far(path.begin(), path.begin() + static_cast<long>(k));
-  far.push_back(split);
-  Path near{split};
-  near.insert(near.end(), path.begin() + static_cast<long>(k), path.end());
-  if (far.size() >= 2) {
-    if (auto problem = checkPath(c, far, opening, held)) {
-      *why = *problem;
-      return std::nullopt;
-    }
-  }
-  if (auto problem = checkPath(c, near, opening, held, contacts)) {
-    *why = *problem;
-    return std::nullopt;
-  }
-  Path out = far.size() >= 2 ? far : Path{};
-  out.insert(out.end(), near.begin() + (far.size() >= 2 ? 1 : 0), near.end());
-  if (!contact_at_end) std::reverse(out.begin(), out.end());
-  return out;
+  return plan_building::contactMove(c.collision, std::move(path), opening, held, contacts,
+                                    contact_at_end, why);
 }
 
 // A gross motion, timed into the Cell's "motion" stage.

@@ -16,6 +16,7 @@
 #include "core/robot/gripper.hpp"
 #include "core/robot/ik.hpp"
 #include "core/robot/scene_arm.hpp"
+#include "core/task/plan_building_internal.hpp"
 #include "core/task/solve_step.hpp"
 #include "core/world/contacts.hpp"
 
@@ -111,52 +112,15 @@ std::vector<Eigen::VectorXd> branches(const Cell& c, const Pose& tool, const Eig
   return out;
 }
 
-// The tool in a straight line from its pose at q0 to `target`, on the branch continued from q0
-// (samples every 5 mm and 2 degrees, a waypoint every other sample); nothing when IK breaks off.
 std::optional<Path> linePath(const Cell& c, const Eigen::VectorXd& q0, const Pose& target) {
-  const Pose start = c.arm().toolPose(q0);
-  const double distance = (target.translation() - start.translation()).norm();
-  const double angle = rotationDistance(start, target);
-  const int n = std::max(1, static_cast<int>(std::ceil(std::max(distance / 0.005, angle / 0.035))));
-  const Eigen::Quaterniond qa(start.linear()), qb(target.linear());
-  Path path{q0};
-  Eigen::VectorXd q = q0;
-  for (int i = 1; i <= n; ++i) {
-    const double t = static_cast<double>(i) / n;
-    Pose p = Pose::Identity();
-    p.linear() = qa.slerp(t, qb).toRotationMatrix();
-    p.translation() = (1.0 - t) * start.translation() + t * target.translation();
-    const std::vector<Eigen::VectorXd> next = branches(c, p, q);
-    if (next.empty() || (next.front() - q).cwiseAbs().maxCoeff() > 0.2) return std::nullopt;
-    q = next.front();
-    if (i % 2 == 0 || i == n) path.push_back(q);
-  }
-  return path;
+  return plan_building::toolLine(c.arm(), *c.ik, q0, target);
 }
 
 PlanOp moveOp(const Cell& c, int step, const std::string& purpose, Path path,
               const std::string& planner, double opening, const std::optional<HeldPart>& held,
               std::vector<std::string> contacts = {}) {
-  path.erase(std::unique(path.begin(), path.end(),
-                         [](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
-                           return (a - b).cwiseAbs().maxCoeff() < 1e-12;
-                         }),
-             path.end());
-  if (path.size() == 1) path.push_back(path.front());
-  PlanOp op;
-  op.kind = PlanOp::Kind::Move;
-  op.task_step = step;
-  op.purpose = purpose;
-  op.times = parameterizeTrapezoidal(path, c.vmax, c.amax).times;
-  op.path = std::move(path);
-  op.planner = planner;
-  op.opening = opening;
-  if (held) {
-    op.part = held->name;
-    op.held_in_tool = held->in_tool;
-  }
-  op.contacts = std::move(contacts);
-  return op;
+  return plan_building::timedMove(step, purpose, std::move(path), planner, opening, held,
+                                  std::move(contacts), c.vmax, c.amax);
 }
 
 PlanOp gripperOp(PlanOp::Kind kind, int step, double opening) {
@@ -167,67 +131,11 @@ PlanOp gripperOp(PlanOp::Kind kind, int step, double opening) {
   return op;
 }
 
-std::optional<std::string> checkPath(const Cell& c, const Path& path, double opening,
-                                     const std::optional<HeldPart>& held,
-                                     const std::vector<std::string>& ignore = {}) {
-  SegmentQuery query;
-  query.ignore_bodies = ignore;
-  for (std::size_t k = 0; k + 1 < path.size(); ++k) {
-    const SegmentReport r = c.collision.checkSegment(path[k], path[k + 1], opening, held, query);
-    if (r.collision) {
-      const auto& pair = r.report.pairs.front();
-      return pair.first + " hits " + pair.second;
-    }
-  }
-  return std::nullopt;
-}
-
-// A straight move whose last waypoint has the held part touching `contacts`: the waypoints
-// within kContactReach of travel from that end are checked with the contacts left out (as the
-// validator allows), the rest in full. A waypoint is added where the window starts.
+// A straight move whose last waypoint has the held part touching `contacts`.
 std::optional<Path> contactEnd(const Cell& c, const Path& path, double opening,
                                const std::optional<HeldPart>& held,
                                const std::vector<std::string>& contacts, std::string* why) {
-  if (contacts.empty()) {
-    if (auto problem = checkPath(c, path, opening, held)) {
-      *why = *problem;
-      return std::nullopt;
-    }
-    return path;
-  }
-  double travelled = 0.0;
-  std::size_t k = path.size() - 1;
-  Eigen::VectorXd split = path.front();
-  bool found = false;
-  while (k > 0) {
-    const double step = c.collision.displacementBound(path[k - 1], path[k], held);
-    if (travelled + step >= kContactReach) {
-      split = path[k] + ((kContactReach - travelled) / step) * (path[k - 1] - path[k]);
-      found = true;
-      break;
-    }
-    travelled += step;
-    --k;
-  }
-  // Keep a safety margin inside the validator's window (its travel bound is the same).
-  Path far(path.begin(), path.begin() + static_cast<long>(k));
-  far.push_back(split);
-  Path near{split};
-  near.insert(near.end(), path.begin() + static_cast<long>(k), path.end());
-  if (found && far.size() >= 2) {
-    if (auto problem = checkPath(c, far, opening, held)) {
-      *why = *problem;
-      return std::nullopt;
-    }
-  }
-  if (auto problem = checkPath(c, found ? near : path, opening, held, contacts)) {
-    *why = *problem;
-    return std::nullopt;
-  }
-  if (!found) return path;
-  Path out = far;
-  out.insert(out.end(), near.begin() + 1, near.end());
-  return out;
+  return plan_building::contactMove(c.collision, path, opening, held, contacts, true, why);
 }
 
 std::optional<Path> gross(Cell& c, const Eigen::VectorXd& from, const Eigen::VectorXd& to,
@@ -328,7 +236,7 @@ std::optional<std::string> placeHeld(Cell& c, int step, const Pose& target, bool
       const double open = std::min(c.gripper.openingMax(), c.opening + 0.01);
       const Pose left = c.arm().toolPose(down->back()) * held.in_tool;
       c.collision.setBodyPose(held.name, left);
-      if (auto problem = checkPath(c, *up_path, open, std::nullopt)) {
+      if (auto problem = plan_building::firstCollision(c.collision, *up_path, open, std::nullopt)) {
         c.collision.setBodyPose(held.name, c.world.body(held.name).pose);
         last = "retreat " + where + ": " + *problem;
         continue;

@@ -1,0 +1,54 @@
+#pragma once
+// Pieces of plan making that the interpreter (whole tasks) and the partially automatic
+// requests (portions of one) share: straight tool lines through IK, timed move operations,
+// and the collision checks of a path, including a move that ends in contact. Internal to
+// core/task.
+
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/collision/collision_world.hpp"
+#include "core/geometry/pose.hpp"
+#include "core/robot/arm_model.hpp"
+#include "core/robot/ik.hpp"
+#include "core/task/plan.hpp"
+
+namespace handey::plan_building {
+
+using Path = std::vector<Eigen::VectorXd>;
+
+/// The IK branch of `tool` nearest `near` (largest joint difference), or nothing.
+std::optional<Eigen::VectorXd> nearestBranch(const IkSolver& ik, const Pose& tool,
+                                             const Eigen::VectorXd& near);
+
+/// The tool moved in a straight line from its pose at q0 to `target`: configurations every
+/// 10 mm (and the end) on the branch continued from q0, sampled every 5 mm and 2 degrees with
+/// no joint jumping more than 0.2 rad between samples; nothing when IK breaks off.
+std::optional<Path> toolLine(const ArmModel& arm, const IkSolver& ik, const Eigen::VectorXd& q0,
+                             const Pose& target);
+
+/// A move operation along `path` (repeated waypoints dropped), timed by the trapezoidal
+/// profile within the velocity and acceleration limits.
+PlanOp timedMove(int step, const std::string& purpose, Path path, const std::string& planner,
+                 double opening, const std::optional<HeldPart>& held,
+                 std::vector<std::string> contacts, const Eigen::VectorXd& vmax,
+                 const Eigen::VectorXd& amax);
+
+/// The first collision along the path, segment by segment ("X hits Y"), with the bodies in
+/// `ignore` left out; nothing when it is free.
+std::optional<std::string> firstCollision(const CollisionWorld& world, const Path& path,
+                                          double opening, const std::optional<HeldPart>& held,
+                                          const std::vector<std::string>& ignore = {});
+
+/// A short straight move one of whose ends (the last waypoint when `contact_at_end`, else the
+/// first) has the held part touching `contacts`: a waypoint is put where the travel from that
+/// end reaches kContactReach; the part beyond is checked in full, the part within with the
+/// contact bodies left out (as the validator allows). Nothing, with `why`, on a collision.
+std::optional<Path> contactMove(const CollisionWorld& world, Path path, double opening,
+                                const std::optional<HeldPart>& held,
+                                const std::vector<std::string>& contacts, bool contact_at_end,
+                                std::string* why);
+
+}  // namespace handey::plan_building
