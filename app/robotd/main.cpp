@@ -12,7 +12,6 @@
 #include <csignal>
 #include <cstdint>
 #include <cstdlib>
-#include <fstream>
 #include <iostream>
 #include <map>
 #include <set>
@@ -79,10 +78,7 @@ int main(int argc, char** argv) {
     if (options.count("token")) {
       token = options["token"];
     } else if (options.count("token-file")) {
-      std::ifstream in(options["token-file"]);
-      if (!in || !std::getline(in, token)) {
-        throw handey::InputError(options["token-file"], "--token-file", "cannot be read");
-      }
+      token = handey::readLinkToken(options["token-file"]);
     } else if (const char* env = std::getenv("HANDEY_ROBOT_TOKEN")) {
       token = env;
     }

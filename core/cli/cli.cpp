@@ -374,13 +374,13 @@ const std::vector<Command>& commands() {
        {},
        runValidate},
       {"execute",
-       "--scene S --plan P --approve [--robot HOST:PORT [--token-file F] [--time-scale X] "
-       "[--allow-remote]] "
-       "[--out RESULT.scene.json]",
+       "--scene S --plan P (--approve | --approved-digest D) [--robot HOST:PORT "
+       "[--token-file F] [--time-scale X] [--allow-remote]] [--out RESULT.scene.json]",
        "runs an approved plan on the simulated robot, or on a controller over the robot link "
-       "(--robot; token from --token-file or $HANDEY_ROBOT_TOKEN); --out writes the resulting "
-       "scene",
-       {"scene", "plan", "out", "robot", "token-file", "time-scale"},
+       "(--robot; token from --token-file or $HANDEY_ROBOT_TOKEN); --approved-digest binds the "
+       "approval to the plan_digest validate printed, so an edited plan file is refused; --out "
+       "writes the resulting scene",
+       {"scene", "plan", "out", "robot", "token-file", "time-scale", "approved-digest"},
        {"approve", "allow-remote"},
        runExecute},
       {"monitor",

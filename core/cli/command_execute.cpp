@@ -1,14 +1,16 @@
 // handey-cli execute: runs an approved plan on the simulated robot and writes the world it
-// leaves. Without --approve nothing moves (exit 1); a stale plan is refused the same way.
+// leaves. Without an approval nothing moves (exit 1); a stale plan, or a plan file edited since
+// the approval (--approved-digest), is refused the same way.
 
 #include <cstdlib>
-#include <fstream>
 #include <memory>
+#include <tuple>
 
 #include "core/cli/cli_internal.hpp"
 #include "core/common/error.hpp"
 #include "core/exec/execute.hpp"
 #include "core/exec/network_robot.hpp"
+#include "core/exec/robot_link.hpp"
 #include "core/exec/simulated_robot.hpp"
 #include "core/task/plan.hpp"
 #include "core/task/plan_validator.hpp"
@@ -30,8 +32,25 @@ Outcome runExecute(const Args& args, std::ostream& err) {
                         {"ops", plan.ops.size()}},
                    1};
   };
-  if (!args.flag("approve")) {
-    return refused("not approved: review the plan (handey-cli validate) and pass --approve");
+  // --approve: the operator approves the plan file as it is read now; --approved-digest: the
+  // approval given earlier to the plan validate showed, which an edited file no longer matches.
+  const auto approved_digest = args.get("approved-digest");
+  if (approved_digest && args.flag("approve")) {
+    throw InputError("", "--approved-digest", "give either --approve or --approved-digest");
+  }
+  if (!approved_digest && !args.flag("approve")) {
+    return refused(
+        "not approved: review the plan (handey-cli validate) and pass --approve or "
+        "--approved-digest");
+  }
+  const Approval approval = approved_digest ? Approval{*approved_digest} : approve(plan);
+  if (approval.plan_digest.empty()) {
+    throw InputError("", "--approved-digest", "is empty");
+  }
+  if (approval.plan_digest != planDigest(plan)) {
+    return refused("approved for another plan: the approval is bound to plan " +
+                   approval.plan_digest.substr(0, 12) + ", " + plan_path + " is now plan " +
+                   planDigest(plan).substr(0, 12) + " (edited since it was approved?)");
   }
   // Only a plan that passes validation in this world runs (a stale one is refused below).
   if (plan.scene_fingerprint == sceneFingerprint(scene)) {
@@ -46,23 +65,9 @@ Outcome runExecute(const Args& args, std::ostream& err) {
   std::unique_ptr<RobotDriver> robot_owner;
   if (const auto address = args.get("robot")) {
     NetworkRobotOptions link;
-    const auto colon = address->rfind(':');
-    if (colon == std::string::npos || colon == 0) {
-      throw InputError("", "--robot", "'" + *address + "' is not HOST:PORT");
-    }
-    link.host = address->substr(0, colon);
-    try {
-      std::size_t used = 0;
-      link.port = std::stoi(address->substr(colon + 1), &used);
-      if (used != address->size() - colon - 1) throw std::invalid_argument("trailing");
-    } catch (const std::exception&) {
-      throw InputError("", "--robot", "'" + *address + "' has no valid port");
-    }
+    std::tie(link.host, link.port) = parseRobotAddress(*address);
     if (const auto file = args.get("token-file")) {
-      std::ifstream in(*file);
-      if (!in || !std::getline(in, link.token) || link.token.empty()) {
-        throw InputError(*file, "--token-file", "cannot be read or is empty");
-      }
+      link.token = readLinkToken(*file);
     } else if (const char* env = std::getenv("HANDEY_ROBOT_TOKEN")) {
       link.token = env;
     } else {
@@ -86,7 +91,7 @@ Outcome runExecute(const Args& args, std::ostream& err) {
     err << "  op " << index + 1 << "/" << count << " " << toString(op.kind)
         << (op.purpose.empty() ? "" : " (" + op.purpose + ")") << "\n";
   };
-  const ExecutionReport report = execute(plan, approve(plan), world, robot, options);
+  const ExecutionReport report = execute(plan, approval, world, robot, options);
   if (report.status == ExecutionReport::Status::Refused) return refused(report.reason);
 
   Json parts = Json::object();

@@ -32,7 +32,9 @@ Outcome runValidate(const Args& args, std::ostream& err) {
                {"segments_checked", report.segments_checked},
                {"min_clearance", report.min_clearance},
                {"plan", plan_path},
-               {"task", task_path}},
+               {"task", task_path},
+               // What the operator approves: `execute --approved-digest` runs this plan only.
+               {"plan_digest", planDigest(plan)}},
           report.ok ? 0 : 1};
 }
 

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cctype>
 #include <cstdint>
+#include <fstream>
 
 #include "core/common/error.hpp"
 #include "core/common/json_internal.hpp"
@@ -304,6 +306,36 @@ bool isLoopbackHost(const std::string& host) {
     }
   }
   return dots == 3;
+}
+
+std::string readLinkToken(const std::string& path, const std::string& field) {
+  std::ifstream in(path);
+  std::string token;
+  if (!in || !std::getline(in, token)) throw InputError(path, field, "cannot be read");
+  while (!token.empty() && std::isspace(static_cast<unsigned char>(token.back()))) token.pop_back();
+  if (token.empty()) throw InputError(path, field, "the first line (the token) is empty");
+  return token;
+}
+
+std::pair<std::string, int> parseRobotAddress(const std::string& text, const std::string& field) {
+  const auto colon = text.rfind(':');
+  if (colon == std::string::npos || colon == 0 || colon + 1 == text.size()) {
+    throw InputError("", field, "'" + text + "' is not HOST:PORT");
+  }
+  std::string host = text.substr(0, colon);
+  if (host.size() > 2 && host.front() == '[' && host.back() == ']') {
+    host = host.substr(1, host.size() - 2);
+  }
+  const std::string digits = text.substr(colon + 1);
+  if (digits.size() > 5 ||
+      !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; })) {
+    throw InputError("", field, "'" + text + "' has no valid port");
+  }
+  const int port = std::stoi(digits);
+  if (port < 1 || port > 65535) {
+    throw InputError("", field, "'" + text + "': port " + digits + " is outside 1..65535");
+  }
+  return {host, port};
 }
 
 }  // namespace handey

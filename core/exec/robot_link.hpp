@@ -11,6 +11,7 @@
 #include <cstddef>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/perception/depth_map.hpp"
@@ -71,5 +72,15 @@ LinkReply parseLinkReply(const std::string& line, const std::string& source = "r
 
 /// True for an address that names this machine (127.0.0.0/8, ::1, "localhost").
 bool isLoopbackHost(const std::string& host);
+
+/// The shared token: the first line of `path`, trailing white space dropped. Throws
+/// InputError(path, field, ...) when the file cannot be read or the line is empty.
+std::string readLinkToken(const std::string& path, const std::string& field = "--token-file");
+
+/// "HOST:PORT" (the last colon splits, so "[::1]:30100" and "::1:30100" work) into its host and
+/// port. Throws InputError("", field, ...) naming the text when either part is missing or the
+/// port is not an integer in 1..65535.
+std::pair<std::string, int> parseRobotAddress(const std::string& text,
+                                              const std::string& field = "--robot");
 
 }  // namespace handey
