@@ -50,10 +50,13 @@ enum class AlarmKind {
   NoIkAtGoal,           ///< no collision-free arm configuration at the final place, this grasp
   NoPathToGoal,         ///< no collision-free path from here to above the final place
   PartOutOfView,        ///< a part left outside the range finder's view
+  /// The robot controller's link dropped: where the arm is and what it holds are unknown
+  /// (raised by the workstation's robot connection, not by the Monitor's evaluation).
+  RobotStateUnknown,
 };
 /// "collision", "low_clearance", "near_joint_limit", "outside_joint_limits",
 /// "near_singularity", "grasp_blocks_assembly", "no_ik_at_goal", "no_path_to_goal",
-/// "part_out_of_view".
+/// "part_out_of_view", "robot_state_unknown".
 const char* toString(AlarmKind kind);
 
 enum class AlarmSeverity { Info, Warning, Critical };

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <exception>
+#include <memory>
 #include <utility>
 
 #include "core/exec/simulated_robot.hpp"
@@ -70,6 +71,7 @@ struct PlanController::ExecJob {
   Approval approval;
   Scene world;
   ArmModelPtr arm;
+  std::shared_ptr<RobotDriver> driver;  ///< null: a simulated robot of the world
   std::atomic<bool> cancel{false};
   std::optional<ExecutionReport> report;
   std::string error;
@@ -571,6 +573,10 @@ bool PlanController::reject() {
 QString PlanController::executeBlocker() const {
   if (!plan_) return "there is no plan";
   if (isBusy()) return "planning or execution is running";
+  if (!robot_blocker_.isEmpty()) return robot_blocker_;
+  if (driver_ && !driver_->stateKnown())
+    return "the robot's state is unknown (the link was lost): reconnect, check the world and "
+           "approve a new plan";
   if (plan_->status != Plan::Status::Ok)
     return QString("the plan failed at %1: %2")
         .arg(qs(plan_->failed_stage), qs(plan_->failure_reason));
@@ -601,11 +607,14 @@ bool PlanController::execute() {
   job->approval = approval_;
   job->world = *world_;
   job->arm = arm_;
+  job->driver = driver_;
   exec_job_ = job;
   const int count = static_cast<int>(plan_->ops.size());
   thread_ = QThread::create([job, this, count] {
     try {
-      SimulatedRobot robot(job->world);
+      std::unique_ptr<SimulatedRobot> simulated;
+      if (!job->driver) simulated = std::make_unique<SimulatedRobot>(job->world);
+      RobotDriver& robot = job->driver ? *job->driver : *simulated;
       ExecuteOptions options;
       options.arm = job->arm;
       options.cancel = &job->cancel;
@@ -621,7 +630,7 @@ bool PlanController::execute() {
   });
   connect(thread_, &QThread::finished, this, &PlanController::onExecutionDone);
   setState(State::Executing);
-  emit statusChanged("Executing on the simulated robot ...");
+  emit statusChanged(QString("Executing on the %1 ...").arg(robot_description_));
   thread_->start();
   return true;
 }
@@ -636,9 +645,10 @@ void PlanController::onExecutionDone() {
     report = *job->report;
   } else {
     report.status = ExecutionReport::Status::Failed;
-    report.reason = job->error.empty() ? "the simulated robot could not start" : job->error;
+    report.reason = job->error.empty() ? "the robot could not start" : job->error;
   }
   execution_ = report;
+  const bool lost = job->driver && !job->driver->stateKnown();
   if (report.ops_executed > 0) {
     world_ = std::move(job->world);
     world_fingerprint_ = sceneFingerprint(*world_);
@@ -655,7 +665,59 @@ void PlanController::onExecutionDone() {
                            .arg(report.ops_executed)
                            .arg(qs(report.reason)));
   }
+  if (lost) {
+    const bool was = isApproved();
+    approval_ = {};
+    if (was) emit approvalChanged(false);
+    emit robotStateLost(qs(report.reason));
+  }
   emit executed(report);
+}
+
+bool PlanController::setRobot(std::shared_ptr<RobotDriver> driver, const QString& description,
+                              const QString& blocker) {
+  if (state_ == State::Executing) {
+    emit errorOccurred("Cannot change the robot while a plan is executing");
+    return false;
+  }
+  driver_ = std::move(driver);
+  robot_description_ = description.isEmpty() ? QString("simulated robot") : description;
+  robot_blocker_ = blocker;
+  emit stateChanged(state_);  // what Execute says depends on the robot
+  return true;
+}
+
+bool PlanController::adoptRobotState(const Eigen::VectorXd& q, double opening) {
+  if (!world_ || isBusy()) return false;
+  if (arm_ && q.size() != arm_->dof()) {
+    emit errorOccurred(QString("The robot reports %1 joints, the world's arm has %2")
+                           .arg(q.size())
+                           .arg(arm_->dof()));
+    return false;
+  }
+  std::vector<double> joints(q.data(), q.data() + q.size());
+  // The world's arm where it is now (an empty state means at home).
+  Eigen::VectorXd now;
+  if (arm_) {
+    now = sceneConfiguration(*world_, *arm_);
+  } else {
+    now = Eigen::Map<const Eigen::VectorXd>(world_->state.q.data(),
+                                            static_cast<Eigen::Index>(world_->state.q.size()));
+  }
+  bool same = now.size() == q.size() && (q.size() == 0 || (now - q).cwiseAbs().maxCoeff() <= 1e-9);
+  // An unset opening in the world means fully open.
+  const double world_opening =
+      world_->state.gripper_opening < 0 ? world_->gripper.opening_max : world_->state.gripper_opening;
+  same = same && std::abs(world_opening - opening) <= 1e-9;
+  if (same) return false;
+  world_->state.q = std::move(joints);
+  world_->state.gripper_opening = opening;
+  world_fingerprint_ = sceneFingerprint(*world_);
+  emit worldChanged();
+  emit statusChanged(plan_ ? "The world now has the arm where the robot controller says it is: "
+                             "the plan is stale, plan again"
+                           : "The world now has the arm where the robot controller says it is");
+  return true;
 }
 
 }  // namespace handey

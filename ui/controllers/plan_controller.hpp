@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "core/exec/execute.hpp"
+#include "core/exec/robot_driver.hpp"
 #include "core/robot/arm_model.hpp"
 #include "core/task/interpreter.hpp"
 #include "core/task/plan.hpp"
@@ -128,6 +129,9 @@ class PlanController : public QObject {
   bool isPlaying() const { return timer_.isActive(); }
   double speed() const { return speed_; }
 
+  /// What execute() runs on, in words ("simulated robot", "robot controller at ...").
+  const QString& robotDescription() const { return robot_description_; }
+
   /// Options passed to the interpreter (progress and cancel are set by the controller).
   void setOptions(const InterpreterOptions& options) { options_ = options; }
 
@@ -146,6 +150,16 @@ class PlanController : public QObject {
   /// Replaces the operator's world (e.g. the workcell changed): a plan made in another world
   /// is stale from then on and cannot be executed.
   void setWorld(const handey::Scene& scene);
+
+  /// The robot execute() runs on: `driver` (null: a simulated robot of the world, made for each
+  /// execution), its `description` for messages, and why it cannot execute now (`blocker`,
+  /// "" when it can). Refused while executing.
+  bool setRobot(std::shared_ptr<handey::RobotDriver> driver, const QString& description,
+                const QString& blocker = {});
+  /// Takes the arm's joints and gripper opening a robot controller reports into the world
+  /// (after connecting or reconnecting): a plan made before is stale from then on. Returns
+  /// whether the world changed; false without a world or for a vector of the wrong size.
+  bool adoptRobotState(const Eigen::VectorXd& q, double opening);
 
   /// Puts the playhead at time t (clamped) and emits frameChanged(t).
   bool seek(double t);
@@ -182,6 +196,9 @@ class PlanController : public QObject {
   /// An operation was executed (queued from the execution thread).
   void executionProgress(int index, int count);
   void executed(const handey::ExecutionReport& report);
+  /// An execution ended with the robot's state unknown (the link dropped): the approval is
+  /// withdrawn, nothing runs on that robot until it reconnects and a new plan is approved.
+  void robotStateLost(const QString& reason);
   /// The operator's world changed (an execution moved things, or setWorld()).
   void worldChanged();
   void statusChanged(const QString& message);
@@ -202,6 +219,9 @@ class PlanController : public QObject {
   void refuse(const QString& reason);
 
   InterpreterOptions options_;
+  std::shared_ptr<RobotDriver> driver_;
+  QString robot_description_ = "simulated robot";
+  QString robot_blocker_;
   std::optional<Scene> world_;
   std::string world_fingerprint_;  ///< sceneFingerprint(*world_), kept to test staleness cheaply
   std::optional<Plan> plan_;

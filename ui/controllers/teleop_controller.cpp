@@ -1,9 +1,19 @@
 #include "ui/controllers/teleop_controller.hpp"
 
 #include <Eigen/Geometry>
+#include <QCoreApplication>
+#include <QElapsedTimer>
+#include <QStringList>
+#include <QThread>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <deque>
 #include <exception>
+#include <functional>
+#include <mutex>
+#include <thread>
 #include <utility>
 
 #include "core/common/error.hpp"
@@ -17,19 +27,179 @@ namespace {
 
 QString qs(const std::string& text) { return QString::fromStdString(text); }
 
+std::string key(const QString& text) { return text.toStdString(); }
+
+// "px,py,pz,dx,dy,dz" in the tool link's frame; throws InputError naming the field.
+Axis parseToolAxis(const QString& text) {
+  const QStringList words = text.split(',', Qt::SkipEmptyParts);
+  if (words.size() != 6)
+    throw InputError("", "tool axis",
+                     "'" + key(text) + "' is not px,py,pz,dx,dy,dz (six numbers, metres)");
+  double v[6];
+  for (int i = 0; i < 6; ++i) {
+    bool ok = false;
+    v[i] = words[i].trimmed().toDouble(&ok);
+    if (!ok || !std::isfinite(v[i]))
+      throw InputError("", "tool axis", "'" + key(words[i]) + "' is not a finite number");
+  }
+  Axis axis;
+  axis.point = Eigen::Vector3d(v[0], v[1], v[2]);
+  axis.direction = Eigen::Vector3d(v[3], v[4], v[5]);
+  if (axis.direction.norm() < 1e-9)
+    throw InputError("", "tool axis", "the direction (dx,dy,dz) is zero");
+  axis.direction.normalize();
+  return axis;
+}
+
+// The plan of a partially automatic request in `world`; throws InputError for bad input.
+Plan makePartialPlan(const Scene& world, const std::optional<Task>& task,
+                     const PartialRequest& request) {
+  const Task* stated = task && !task->steps.empty() ? &*task : nullptr;
+  switch (request.kind) {
+    case PartialRequest::Kind::Align: {
+      AlignRequest align;
+      const Pose grip = Gripper(world.gripper).gripPointInTool();
+      align.tool_axis.point = grip.translation();
+      align.tool_axis.direction = grip.linear().col(
+          request.tool_axis == PartialRequest::ToolAxis::Closing ? 1 : 2);
+      if (request.tool_axis == PartialRequest::ToolAxis::Custom) {
+        align.tool_axis = parseToolAxis(request.tool_axis_text);
+      }
+      align.part = key(request.part);
+      align.part_axis = faceAxis(world, align.part, request.face);
+      align.standoff = request.standoff;
+      align.facing = true;
+      return planAlign(world, align);
+    }
+    case PartialRequest::Kind::Approach:
+      return planApproachToGrasp(world, key(request.part), request.grasp, stated);
+    case PartialRequest::Kind::ToGoal:
+      if (!stated) throw InputError("", "task", "no task stated");
+      return planToGoal(world, *stated, -1, request.release);
+    case PartialRequest::Kind::PutDown:
+      return planPutDown(world, request.placement);
+  }
+  throw InputError("", "request", "unknown request");
+}
+
+QString verbOf(const PartialRequest& request) {
+  switch (request.kind) {
+    case PartialRequest::Kind::Align: return "Cannot align";
+    case PartialRequest::Kind::Approach: return "Cannot approach the grasp";
+    case PartialRequest::Kind::ToGoal: return "Cannot move to the goal";
+    case PartialRequest::Kind::PutDown: return "Cannot put down";
+  }
+  return "Cannot plan";
+}
+
 }  // namespace
+
+// Evaluates monitor samples in order on its own thread. A sample that only moves the arm
+// replaces one still waiting with the same gripper state, so a slow evaluation (a path being
+// planned) makes the monitor skip to the newest arm pose instead of falling behind; every
+// gripper change is still evaluated, so grasps and releases are never missed.
+class MonitorWorker {
+ public:
+  using Deliver = std::function<void(unsigned generation, std::vector<AlarmEvent> events,
+                                     std::vector<Alarm> active, QString error)>;
+
+  explicit MonitorWorker(Deliver deliver)
+      : deliver_(std::move(deliver)), thread_([this] { run(); }) {}
+  ~MonitorWorker() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    wake_.notify_all();
+    thread_.join();
+  }
+  MonitorWorker(const MonitorWorker&) = delete;
+  MonitorWorker& operator=(const MonitorWorker&) = delete;
+
+  /// True when the sample was queued as a new item; false when it replaced a waiting one.
+  bool post(unsigned generation, std::shared_ptr<Monitor> monitor, TeleopSample sample) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!queue_.empty() && queue_.back().generation == generation &&
+          queue_.back().sample.opening == sample.opening) {
+        queue_.back().sample = std::move(sample);
+        return false;
+      }
+      queue_.push_back({generation, std::move(monitor), std::move(sample)});
+    }
+    wake_.notify_one();
+    return true;
+  }
+
+ private:
+  struct Item {
+    unsigned generation = 0;
+    std::shared_ptr<Monitor> monitor;
+    TeleopSample sample;
+  };
+
+  void run() {
+    for (;;) {
+      Item item;
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        wake_.wait(lock, [this] { return stop_ || !queue_.empty(); });
+        if (stop_) return;
+        item = std::move(queue_.front());
+        queue_.pop_front();
+      }
+      try {
+        std::vector<AlarmEvent> events = item.monitor->update(item.sample);
+        deliver_(item.generation, std::move(events), item.monitor->active(), {});
+      } catch (const std::exception& e) {
+        deliver_(item.generation, {}, {}, QString::fromStdString(e.what()));
+      }
+    }
+  }
+
+  Deliver deliver_;
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  std::deque<Item> queue_;
+  bool stop_ = false;
+  std::thread thread_;
+};
+
+struct TeleopController::PartialJob {
+  PartialRequest request;
+  Scene world;
+  std::optional<Task> task;
+  std::string fingerprint;  ///< of the world it was planned in
+  std::optional<Plan> plan;
+  std::string error;
+};
 
 TeleopController::TeleopController(WorkcellController* workcell, QObject* parent)
     : QObject(parent), workcell_(workcell) {
   qRegisterMetaType<handey::JogResult>("handey::JogResult");
   qRegisterMetaType<handey::Alarm>("handey::Alarm");
+  qRegisterMetaType<handey::Scene>("handey::Scene");
+  qRegisterMetaType<handey::Plan>("handey::Plan");
   timer_.setInterval(1000 / kRateHz);
   connect(&timer_, &QTimer::timeout, this, [this] {
     if (!stepOnce()) stopJog();
   });
+  worker_ = std::make_unique<MonitorWorker>(
+      [this](unsigned generation, std::vector<AlarmEvent> events, std::vector<Alarm> active,
+             QString error) {
+        QMetaObject::invokeMethod(
+            this,
+            [this, generation, events = std::move(events), active = std::move(active), error] {
+              onMonitorResult(generation, events, active, error);
+            },
+            Qt::QueuedConnection);
+      });
 }
 
-TeleopController::~TeleopController() = default;
+TeleopController::~TeleopController() {
+  worker_.reset();  // joins: no evaluation runs or reports after this
+  if (partial_thread_) partial_thread_->wait();
+}
 
 const Scene* TeleopController::world() const { return jogger_ ? &jogger_->world() : nullptr; }
 
@@ -88,12 +258,14 @@ void TeleopController::clearTimeline() {
 
 void TeleopController::restartMonitor() {
   monitor_.reset();
-  const bool had_alarms = !active_.empty();
-  for (const Alarm& alarm : active_) {
+  ++generation_;
+  const bool had_alarms = !monitor_active_.empty();
+  for (const Alarm& alarm : monitor_active_) {
     timeline_.push_back({AlarmEvent::Type::Cleared, clock_, alarm});
     emit alarmCleared(alarm);
   }
-  active_.clear();
+  monitor_active_.clear();
+  mergeActive();
   monitor_blocker_.clear();
   if (!monitoring_) {
     if (had_alarms) emit alarmsChanged();
@@ -105,16 +277,13 @@ void TeleopController::restartMonitor() {
     monitor_blocker_ = "no task stated";
   } else {
     try {
-      monitor_ = std::make_unique<Monitor>(jogger_->world(), *task_);
+      monitor_ = std::make_shared<Monitor>(jogger_->world(), *task_);
     } catch (const std::exception& e) {
       monitor_blocker_ = QString("the task cannot be monitored: %1").arg(e.what());
     }
   }
-  if (monitor_ && last_) {
-    feedMonitor(*last_);
-  } else if (had_alarms) {
-    emit alarmsChanged();
-  }
+  if (monitor_ && last_) feedMonitor(*last_);
+  if (had_alarms) emit alarmsChanged();
   if (!monitor_blocker_.isEmpty()) emit statusChanged("Monitor off: " + monitor_blocker_);
 }
 
@@ -124,16 +293,22 @@ void TeleopController::feedMonitor(const JogResult& result) {
   sample.time = clock_;
   sample.q = result.q;
   sample.opening = jogger_->opening();
-  std::vector<AlarmEvent> events;
-  try {
-    events = monitor_->update(sample);
-  } catch (const std::exception& e) {
+  if (worker_->post(generation_, monitor_, std::move(sample))) ++pending_;
+}
+
+void TeleopController::onMonitorResult(unsigned generation, const std::vector<AlarmEvent>& events,
+                                       const std::vector<Alarm>& active, const QString& error) {
+  --pending_;
+  if (generation != generation_) return;  // a monitor since replaced
+  if (!error.isEmpty()) {
     monitor_.reset();
-    monitor_blocker_ = QString("the monitor stopped: %1").arg(e.what());
-    emit errorOccurred("Monitor: " + QString(e.what()));
+    ++generation_;
+    monitor_blocker_ = QString("the monitor stopped: %1").arg(error);
+    emit errorOccurred("Monitor: " + error);
     return;
   }
-  active_ = monitor_->active();
+  monitor_active_ = active;
+  mergeActive();
   for (const AlarmEvent& event : events) {
     timeline_.push_back(event);
     if (event.type == AlarmEvent::Type::Raised) {
@@ -143,6 +318,53 @@ void TeleopController::feedMonitor(const JogResult& result) {
     }
   }
   if (!events.empty()) emit alarmsChanged();
+}
+
+bool TeleopController::waitForMonitor(int timeout_ms) {
+  QElapsedTimer clock;
+  clock.start();
+  while (pending_ > 0 && clock.elapsed() < timeout_ms) {
+    QCoreApplication::processEvents(QEventLoop::AllEvents, 5);
+    if (pending_ > 0) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  QCoreApplication::processEvents();
+  return pending_ == 0;
+}
+
+void TeleopController::mergeActive() {
+  active_ = own_alarms_;
+  active_.insert(active_.end(), monitor_active_.begin(), monitor_active_.end());
+  std::stable_sort(active_.begin(), active_.end(), [](const Alarm& a, const Alarm& b) {
+    return static_cast<int>(a.severity) > static_cast<int>(b.severity);
+  });
+}
+
+void TeleopController::raiseAlarm(const Alarm& alarm) {
+  clearAlarm(alarm.kind);
+  Alarm raised = alarm;
+  raised.raised_at = clock_;
+  own_alarms_.push_back(raised);
+  mergeActive();
+  timeline_.push_back({AlarmEvent::Type::Raised, clock_, raised});
+  emit alarmRaised(raised);
+  emit alarmsChanged();
+}
+
+void TeleopController::clearAlarm(AlarmKind kind) {
+  bool any = false;
+  for (auto it = own_alarms_.begin(); it != own_alarms_.end();) {
+    if (it->kind != kind) {
+      ++it;
+      continue;
+    }
+    timeline_.push_back({AlarmEvent::Type::Cleared, clock_, *it});
+    emit alarmCleared(*it);
+    it = own_alarms_.erase(it);
+    any = true;
+  }
+  if (!any) return;
+  mergeActive();
+  emit alarmsChanged();
 }
 
 bool TeleopController::apply(JogResult result) {
@@ -273,70 +495,97 @@ bool TeleopController::closeGripper() {
 
 // --- partially automatic requests ---
 
-std::optional<Plan> TeleopController::planAlign(const QString& part, int face, double standoff) {
+std::optional<Plan> TeleopController::planPartial(const PartialRequest& request) {
   if (!jogger_) {
-    fail("Cannot align: no workcell loaded");
+    fail(verbOf(request) + ": no workcell loaded");
     return std::nullopt;
   }
   try {
-    const Scene& scene = jogger_->world();
-    AlignRequest request;
-    const Pose grip = Gripper(scene.gripper).gripPointInTool();
-    request.tool_axis.point = grip.translation();
-    request.tool_axis.direction = grip.linear().col(2);
-    request.part = part.toStdString();
-    request.part_axis = faceAxis(scene, request.part, face);
-    request.standoff = standoff;
-    request.facing = true;
-    return handey::planAlign(scene, request);
+    return makePartialPlan(jogger_->world(), task_, request);
   } catch (const std::exception& e) {
-    fail(QString("Cannot align: %1").arg(e.what()));
+    fail(QString("%1: %2").arg(verbOf(request), e.what()));
   }
   return std::nullopt;
+}
+
+std::optional<Plan> TeleopController::planAlign(const QString& part, int face, double standoff) {
+  PartialRequest request;
+  request.kind = PartialRequest::Kind::Align;
+  request.part = part;
+  request.face = face;
+  request.standoff = standoff;
+  return planPartial(request);
 }
 
 std::optional<Plan> TeleopController::planApproach(const QString& part, int grasp) {
-  if (!jogger_) {
-    fail("Cannot approach: no workcell loaded");
-    return std::nullopt;
-  }
-  try {
-    const Task* task = task_ && !task_->steps.empty() ? &*task_ : nullptr;
-    return planApproachToGrasp(jogger_->world(), part.toStdString(), grasp, task);
-  } catch (const std::exception& e) {
-    fail(QString("Cannot approach the grasp: %1").arg(e.what()));
-  }
-  return std::nullopt;
+  PartialRequest request;
+  request.kind = PartialRequest::Kind::Approach;
+  request.part = part;
+  request.grasp = grasp;
+  return planPartial(request);
 }
 
 std::optional<Plan> TeleopController::planToGoal(bool release) {
-  if (!jogger_) {
-    fail("Cannot move to the goal: no workcell loaded");
-    return std::nullopt;
-  }
-  if (!task_ || task_->steps.empty()) {
-    fail("Cannot move to the goal: no task stated");
-    return std::nullopt;
-  }
-  try {
-    return handey::planToGoal(jogger_->world(), *task_, -1, release);
-  } catch (const std::exception& e) {
-    fail(QString("Cannot move to the goal: %1").arg(e.what()));
-  }
-  return std::nullopt;
+  PartialRequest request;
+  request.kind = PartialRequest::Kind::ToGoal;
+  request.release = release;
+  return planPartial(request);
 }
 
 std::optional<Plan> TeleopController::planPutDown(int placement) {
+  PartialRequest request;
+  request.kind = PartialRequest::Kind::PutDown;
+  request.placement = placement;
+  return planPartial(request);
+}
+
+bool TeleopController::requestPartial(const PartialRequest& request) {
+  const QString title = request.title.isEmpty() ? verbOf(request) : request.title;
+  if (partial_thread_) {
+    emit partialFailed(title, tr("another request is being planned"));
+    return false;
+  }
   if (!jogger_) {
-    fail("Cannot put down: no workcell loaded");
-    return std::nullopt;
+    emit partialFailed(title, tr("no workcell loaded"));
+    return false;
   }
-  try {
-    return handey::planPutDown(jogger_->world(), placement);
-  } catch (const std::exception& e) {
-    fail(QString("Cannot put down: %1").arg(e.what()));
+  auto job = std::make_shared<PartialJob>();
+  job->request = request;
+  job->request.title = title;
+  job->world = jogger_->world();
+  job->task = task_;
+  job->fingerprint = sceneFingerprint(job->world);
+  partial_job_ = job;
+  partial_thread_ = QThread::create([job] {
+    try {
+      job->plan = makePartialPlan(job->world, job->task, job->request);
+    } catch (const std::exception& e) {
+      job->error = e.what();
+    }
+  });
+  connect(partial_thread_, &QThread::finished, this, &TeleopController::onPartialDone);
+  partial_thread_->start();
+  emit statusChanged(tr("%1: planning ...").arg(title));
+  emit partialBusyChanged(true);
+  return true;
+}
+
+void TeleopController::onPartialDone() {
+  partial_thread_->wait();
+  partial_thread_->deleteLater();
+  partial_thread_ = nullptr;
+  const std::shared_ptr<PartialJob> job = std::move(partial_job_);
+  const QString title = job->request.title;
+  emit partialBusyChanged(false);
+  if (!job->plan) {
+    emit partialFailed(title, qs(job->error.empty() ? "the planner returned nothing" : job->error));
+    return;
   }
-  return std::nullopt;
+  if (!jogger_ || sceneFingerprint(jogger_->world()) != job->fingerprint) {
+    emit partialFailed(title, tr("the arm or the parts moved while it was planned: ask again"));
+    return;
+  }
+  emit partialPlanned(title, job->world, *job->plan);
 }
 
 }  // namespace handey

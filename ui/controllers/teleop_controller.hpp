@@ -2,8 +2,10 @@
 // The teleoperation panel's logic (issue 11, points 1 to 3): jogs the arm at 20 Hz in the
 // operator's model (a joint or the tool in Cartesian directions, gripper open and close),
 // moves the workcell's arm after every step, and with a task stated and monitoring on feeds
-// every step to the Monitor and keeps its active alarms and their timeline. Also makes the
-// partially automatic requests' plans from the arm's current state. Nothing throws out.
+// every step to the Monitor and keeps its active alarms and their timeline. The Monitor
+// evaluates on a worker thread, so a slow path check never holds up the jog. Also makes the
+// partially automatic requests' plans from the arm's current state (in the background for the
+// panel). Nothing throws out.
 
 #include <QMetaType>
 #include <QObject>
@@ -20,9 +22,36 @@
 #include "core/task/task.hpp"
 #include "core/world/scene.hpp"
 
+class QThread;
+
 namespace handey {
 
 class WorkcellController;
+class MonitorWorker;
+
+/// A partially automatic request (issue 11, point 2), planned from the arm's current state.
+struct PartialRequest {
+  enum class Kind {
+    Align,     ///< the gripper's approach axis against face `face` of `part`, `standoff` off
+    Approach,  ///< the hand to the approach pose of grasp `grasp` of `part`
+    ToGoal,    ///< the held part to its final place (`release`: and let go)
+    PutDown,   ///< the held part down at regrasp placement `placement`
+  };
+  /// The line of the tool an Align turns: the gripper's approach axis (z through the grip
+  /// point), its closing axis (y through the grip point), or `tool_axis_text`
+  /// "px,py,pz,dx,dy,dz" in the tool link's frame (m), e.g. a drill held in the gripper.
+  enum class ToolAxis { Approach, Closing, Custom };
+  Kind kind = Kind::Align;
+  ToolAxis tool_axis = ToolAxis::Approach;
+  QString tool_axis_text;
+  QString part;
+  int face = 0;
+  double standoff = 0.05;
+  int grasp = 0;
+  bool release = false;
+  int placement = 0;
+  QString title;  ///< for messages: "Align with face 3 of B"
+};
 
 /// What the operator is holding down: a joint, or a Cartesian axis of translation or rotation.
 struct JogCommand {
@@ -80,6 +109,20 @@ class TeleopController : public QObject {
   std::optional<Plan> planApproach(const QString& part, int grasp);
   std::optional<Plan> planToGoal(bool release = false);
   std::optional<Plan> planPutDown(int placement);
+  /// Any of the four, planned here and now (errorOccurred and nullopt on bad input).
+  std::optional<Plan> planPartial(const PartialRequest& request);
+  /// Plans `request` on a worker thread from a copy of the world; returns at once. Emits
+  /// partialPlanned() with the world it was planned in, or partialFailed(). Rejected while
+  /// another request is being planned. A plan whose world has since changed (the arm was
+  /// jogged meanwhile) is dropped with partialFailed().
+  bool requestPartial(const PartialRequest& request);
+  bool isPlanningPartial() const { return partial_thread_ != nullptr; }
+
+  /// Monitor samples sent to the worker whose result has not come back yet.
+  int pendingMonitorSamples() const { return pending_; }
+  /// Runs the event loop until every sample sent to the monitor has been evaluated and its
+  /// alarms delivered, or `timeout_ms` passed; true when nothing is pending.
+  bool waitForMonitor(int timeout_ms = 10000);
 
  public slots:
   /// Jogs in a copy of `scene` (its state: arm, gripper, held part); stops a running jog,
@@ -92,6 +135,10 @@ class TeleopController : public QObject {
   void setMonitoring(bool on);
   /// Clears the timeline (the active alarms stay).
   void clearTimeline();
+  /// An alarm the workstation raises itself (the robot link lost): active and on the timeline
+  /// until clearAlarm() of its kind, independent of the monitor and of monitoring being on.
+  void raiseAlarm(const handey::Alarm& alarm);
+  void clearAlarm(handey::AlarmKind kind);
 
   bool startJog(const handey::JogCommand& command);
   bool startJointJog(int joint, int direction);
@@ -116,16 +163,32 @@ class TeleopController : public QObject {
   void sceneChanged();
   void statusChanged(const QString& message);
   void errorOccurred(const QString& message);
+  void partialPlanned(const QString& title, const handey::Scene& world, const handey::Plan& plan);
+  void partialFailed(const QString& title, const QString& message);
+  void partialBusyChanged(bool busy);
 
  private:
+  struct PartialJob;
   bool apply(JogResult result);
   void restartMonitor();
   void feedMonitor(const JogResult& result);
+  void onMonitorResult(unsigned generation, const std::vector<AlarmEvent>& events,
+                       const std::vector<Alarm>& active, const QString& error);
+  /// active_ = the monitor's alarms and the workstation's own, most severe first.
+  void mergeActive();
+  void onPartialDone();
   bool fail(const QString& message);
 
   WorkcellController* workcell_ = nullptr;
   std::unique_ptr<Jogger> jogger_;
-  std::unique_ptr<Monitor> monitor_;
+  std::shared_ptr<Monitor> monitor_;  ///< evaluated only on the worker once made
+  std::unique_ptr<MonitorWorker> worker_;
+  unsigned generation_ = 0;  ///< bumped when the monitor is remade: late results are dropped
+  int pending_ = 0;
+  std::vector<Alarm> monitor_active_;
+  std::vector<Alarm> own_alarms_;
+  QThread* partial_thread_ = nullptr;
+  std::shared_ptr<PartialJob> partial_job_;
   std::optional<Task> task_;
   QStringList joint_names_;
   JogCommand command_;
@@ -144,3 +207,5 @@ class TeleopController : public QObject {
 
 Q_DECLARE_METATYPE(handey::JogResult)
 Q_DECLARE_METATYPE(handey::Alarm)
+Q_DECLARE_METATYPE(handey::Scene)
+Q_DECLARE_METATYPE(handey::Plan)

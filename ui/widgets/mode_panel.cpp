@@ -1,10 +1,12 @@
 #include "ui/widgets/mode_panel.hpp"
 
 #include <QCheckBox>
+#include <QComboBox>
 #include <QFormLayout>
 #include <QGroupBox>
 #include <QHBoxLayout>
 #include <QLabel>
+#include <QLineEdit>
 #include <QPushButton>
 #include <QScrollArea>
 #include <QSpinBox>
@@ -160,6 +162,27 @@ QWidget* ModePanel::partialPage() {
   align_row->addWidget(align_, 1);
   align_row->addWidget(standoff_);
   form->addRow(align_row);
+  tool_axis_ = new QComboBox(box);
+  tool_axis_->setObjectName("PartialToolAxis");
+  tool_axis_->addItem(tr("gripper approach (z)"));
+  tool_axis_->addItem(tr("gripper closing (y)"));
+  tool_axis_->addItem(tr("line in the tool frame"));
+  tool_axis_->setToolTip(tr("The line of the tool Align turns onto the face normal: the "
+                            "gripper's approach or closing axis through the grip point, or a "
+                            "line of a held tool such as a drill"));
+  tool_axis_text_ = new QLineEdit(box);
+  tool_axis_text_->setObjectName("PartialToolAxisText");
+  tool_axis_text_->setPlaceholderText(tr("px,py,pz,dx,dy,dz"));
+  tool_axis_text_->setToolTip(
+      tr("The tool line: a point and a direction in the tool link's frame (m), e.g. a drill's "
+         "axis"));
+  tool_axis_text_->setEnabled(false);
+  connect(tool_axis_, qOverload<int>(&QComboBox::currentIndexChanged), tool_axis_text_,
+          [this](int index) { tool_axis_text_->setEnabled(index == 2); });
+  auto* axis_row = new QHBoxLayout();
+  axis_row->addWidget(tool_axis_);
+  axis_row->addWidget(tool_axis_text_, 1);
+  form->addRow(tr("Tool line"), axis_row);
 
   approach_ = new QPushButton(tr("Approach grasp"), box);
   approach_->setObjectName("PartialApproach");
@@ -213,6 +236,18 @@ QWidget* ModePanel::partialPage() {
   connect(to_goal_, &QPushButton::clicked, this, &ModePanel::requestToGoal);
   connect(put_down_, &QPushButton::clicked, this, &ModePanel::requestPutDown);
   connect(teleop_, &TeleopController::errorOccurred, partial_result_, &QLabel::setText);
+  connect(teleop_, &TeleopController::partialPlanned, this,
+          [this](const QString& title, const Scene& world, const Plan& plan) {
+            handOver(world, plan, title);
+          });
+  connect(teleop_, &TeleopController::partialFailed, this,
+          [this](const QString& title, const QString& message) {
+            partial_result_->setText(tr("%1: %2").arg(title, message));
+          });
+  connect(teleop_, &TeleopController::partialBusyChanged, this, [this](bool busy) {
+    for (QPushButton* b : {align_, approach_, to_goal_, put_down_}) b->setEnabled(!busy);
+    if (busy) partial_result_->setText(tr("Planning the request ..."));
+  });
   return page;
 }
 
@@ -228,21 +263,25 @@ QWidget* ModePanel::monitoringPage() {
   return page;
 }
 
-bool ModePanel::handOver(const std::optional<Plan>& plan, const QString& what) {
-  if (!plan || !teleop_->world()) return false;  // the controller said why
-  if (!plans_.setPlan(*teleop_->world(), *plan)) {
+bool ModePanel::ask(PartialRequest request, const QString& what) {
+  request.title = what;
+  return teleop_->requestPartial(request);
+}
+
+bool ModePanel::handOver(const Scene& world, const Plan& plan, const QString& what) {
+  if (!plans_.setPlan(world, plan)) {
     partial_result_->setText(tr("%1: the plan panel is busy").arg(what));
     return false;
   }
-  if (plan->status == Plan::Status::Ok) {
+  if (plan.status == Plan::Status::Ok) {
     partial_result_->setText(tr("%1: planned, %2 operations; preview, approve and execute it in "
                                 "the plan panel")
                                  .arg(what)
-                                 .arg(plan->ops.size()));
+                                 .arg(plan.ops.size()));
     return true;
   }
   partial_result_->setText(
-      tr("%1 failed at %2: %3").arg(what, qs(plan->failed_stage), qs(plan->failure_reason)));
+      tr("%1 failed at %2: %3").arg(what, qs(plan.failed_stage), qs(plan.failure_reason)));
   return false;
 }
 
@@ -253,8 +292,14 @@ bool ModePanel::requestAlign() {
     partial_result_->setText(tr("Align: choose part B and pick one of its faces first"));
     return false;
   }
-  return handOver(teleop_->planAlign(part, *face, standoff_->value() / 1000.0),
-                  tr("Align with face %1 of %2").arg(*face).arg(part));
+  PartialRequest request;
+  request.kind = PartialRequest::Kind::Align;
+  request.part = part;
+  request.face = *face;
+  request.standoff = standoff_->value() / 1000.0;
+  request.tool_axis = static_cast<PartialRequest::ToolAxis>(tool_axis_->currentIndex());
+  request.tool_axis_text = tool_axis_text_->text();
+  return ask(request, tr("Align with face %1 of %2").arg(*face).arg(part));
 }
 
 bool ModePanel::requestApproach() {
@@ -263,17 +308,25 @@ bool ModePanel::requestApproach() {
     partial_result_->setText(tr("Approach: choose part A first"));
     return false;
   }
-  return handOver(teleop_->planApproach(part, grasp_->value()),
-                  tr("Approach grasp %1 of %2").arg(grasp_->value()).arg(part));
+  PartialRequest request;
+  request.kind = PartialRequest::Kind::Approach;
+  request.part = part;
+  request.grasp = grasp_->value();
+  return ask(request, tr("Approach grasp %1 of %2").arg(grasp_->value()).arg(part));
 }
 
 bool ModePanel::requestToGoal() {
-  return handOver(teleop_->planToGoal(release_->isChecked()), tr("Held part to its goal"));
+  PartialRequest request;
+  request.kind = PartialRequest::Kind::ToGoal;
+  request.release = release_->isChecked();
+  return ask(request, tr("Held part to its goal"));
 }
 
 bool ModePanel::requestPutDown() {
-  return handOver(teleop_->planPutDown(placement_->value()),
-                  tr("Put down at placement %1").arg(placement_->value()));
+  PartialRequest request;
+  request.kind = PartialRequest::Kind::PutDown;
+  request.placement = placement_->value();
+  return ask(request, tr("Put down at placement %1").arg(placement_->value()));
 }
 
 }  // namespace handey

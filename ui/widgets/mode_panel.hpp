@@ -11,6 +11,8 @@
 #include "core/task/plan.hpp"
 
 class QCheckBox;
+class QComboBox;
+class QLineEdit;
 class QLabel;
 class QPushButton;
 class QSpinBox;
@@ -22,6 +24,7 @@ class ModeController;
 class PlanController;
 class RelationController;
 class TeleopController;
+struct PartialRequest;
 class TeleopPanel;
 class AlarmPanel;
 class WorkcellController;
@@ -53,7 +56,11 @@ class ModePanel : public QWidget {
   QPushButton& putDownButton() { return *put_down_; }
   QSpinBox& graspIndex() { return *grasp_; }
   QSpinBox& placementIndex() { return *placement_; }
-  /// What the last partial request gave ("Plan ready: ..." or why not).
+  /// The tool line Align turns: approach (z), closing (y) or custom; the custom line's text.
+  QComboBox& toolAxis() { return *tool_axis_; }
+  QLineEdit& toolAxisText() { return *tool_axis_text_; }
+  /// What the last partial request gave ("... planned ..." or why not); requests are planned
+  /// in the background, so after one, wait for TeleopController::partialBusyChanged(false).
   QLabel& partialResult() { return *partial_result_; }
 
  public slots:
@@ -77,7 +84,10 @@ class ModePanel : public QWidget {
   QWidget* partialPage();
   QWidget* monitoringPage();
   void syncTask();
-  bool handOver(const std::optional<handey::Plan>& plan, const QString& what);
+  /// Sends a request to be planned in the background (the buttons wait meanwhile).
+  bool ask(handey::PartialRequest request, const QString& what);
+  /// A request's plan goes to the plan panel for preview and approval.
+  bool handOver(const handey::Scene& world, const handey::Plan& plan, const QString& what);
 
   TeleopController* teleop_ = nullptr;
   TeleopPanel* partial_teleop_ = nullptr;
@@ -90,6 +100,8 @@ class ModePanel : public QWidget {
   QSpinBox* grasp_ = nullptr;
   QSpinBox* placement_ = nullptr;
   QSpinBox* standoff_ = nullptr;
+  QComboBox* tool_axis_ = nullptr;
+  QLineEdit* tool_axis_text_ = nullptr;
   QCheckBox* release_ = nullptr;
   QLabel* partial_result_ = nullptr;
 };

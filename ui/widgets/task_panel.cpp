@@ -558,7 +558,8 @@ QWidget* TaskPanel::createPlanSection() {
   reject_ = new QPushButton(tr("Reject"), box);
   reject_->setToolTip(tr("Reject the plan: it cannot be executed"));
   execute_ = new QPushButton(tr("Execute"), box);
-  execute_->setToolTip(tr("Run the approved plan on the simulated robot"));
+  execute_->setToolTip(tr("Run the approved plan on the robot (Robot menu: simulated or a "
+                          "controller over the robot link)"));
   for (QPushButton* b : {approve_, reject_, execute_}) approve_row->addWidget(b);
   layout->addLayout(approve_row);
   blocker_label_ = new QLabel(box);
@@ -800,9 +801,10 @@ void TaskPanel::refreshButtons() {
   reject_->setEnabled(has);
   const QString blocker = plans_.executeBlocker();
   execute_->setEnabled(!busy && blocker.isEmpty());
-  execute_->setToolTip(blocker.isEmpty() ? tr("Run the approved plan on the simulated robot")
+  const QString robot = plans_.robotDescription();
+  execute_->setToolTip(blocker.isEmpty() ? tr("Run the approved plan on the %1").arg(robot)
                                          : tr("Cannot execute: %1").arg(blocker));
-  blocker_label_->setText(blocker.isEmpty() ? tr("Ready to execute on the simulated robot")
+  blocker_label_->setText(blocker.isEmpty() ? tr("Ready to execute on the %1").arg(robot)
                                             : tr("Execute: %1").arg(shortened(blocker)));
   blocker_label_->setToolTip(blocker.isEmpty() ? tr("Execute runs the approved plan")
                                                : tr("Why Execute is disabled: %1").arg(blocker));

@@ -9,6 +9,8 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
 #include <QApplication>
 #include <QSignalSpy>
 
@@ -154,6 +156,7 @@ TEST(TeleopController, AGraspThatBlocksTheAssemblyRaisesAtTheCloseAndClearsAtThe
     return x.kind == AlarmKind::GraspBlocksAssembly && x.severity == AlarmSeverity::Critical;
   };
   ASSERT_TRUE(teleop.closeGripper());
+  ASSERT_TRUE(teleop.waitForMonitor()) << "the monitor evaluates on its worker thread";
   ASSERT_TRUE(teleop.world()->held().has_value());
   EXPECT_EQ(*teleop.world()->held(), "A");
   bool raised_critical = false;
@@ -164,6 +167,7 @@ TEST(TeleopController, AGraspThatBlocksTheAssemblyRaisesAtTheCloseAndClearsAtThe
   EXPECT_TRUE(active);
 
   ASSERT_TRUE(teleop.openGripper());
+  ASSERT_TRUE(teleop.waitForMonitor());
   EXPECT_FALSE(teleop.world()->held().has_value());
   bool cleared_critical = false;
   for (const auto& args : cleared) cleared_critical |= critical(args.at(0).value<Alarm>());
@@ -224,6 +228,181 @@ TEST(TeleopController, APartialRequestsPlanGoesToThePlanControllerForApproval) {
   EXPECT_FALSE(plans.canExecute()) << "not before the operator approves";
   EXPECT_TRUE(plans.approve());
   EXPECT_TRUE(plans.canExecute()) << plans.executeBlocker().toStdString();
+}
+
+int topFaceOfB(const Scene& scene) {
+  const Body& b = scene.body("B");
+  int top = -1;
+  for (std::size_t f = 0; f < b.geometry->faces().size(); ++f) {
+    const Eigen::Vector3d n = b.pose.linear() * b.geometry->faces()[f].normal;
+    if (n.z() > 0.999 &&
+        (top < 0 || b.geometry->faces()[f].centroid.z() >
+                        b.geometry->faces()[static_cast<std::size_t>(top)].centroid.z()))
+      top = static_cast<int>(f);
+  }
+  return top;
+}
+
+TEST(TeleopController, AlignTurnsTheChosenToolLineOntoTheFaceNormal) {
+  ensureApp();
+  const Scene scene = figure1();
+  const int top = topFaceOfB(scene);
+  ASSERT_GE(top, 0);
+  TeleopController teleop;
+  ASSERT_TRUE(teleop.setScene(scene));
+  const ArmModelPtr arm = loadSceneArm(scene, false);
+  const Pose grip = Gripper(scene.gripper).gripPointInTool();
+  const Body& b = scene.body("B");
+  const Eigen::Vector3d n = b.pose.linear() * b.geometry->faces()[static_cast<std::size_t>(top)].normal;
+  const auto lastQ = [](const Plan& plan) { return plan.ops.back().path.back(); };
+  const auto angleToNormal = [&](const Plan& plan, const Eigen::Vector3d& direction_in_tool) {
+    const Eigen::Vector3d d = arm->toolPose(lastQ(plan)).linear() * direction_in_tool.normalized();
+    return std::acos(std::clamp(d.dot(-n), -1.0, 1.0)) * 180.0 / M_PI;
+  };
+
+  PartialRequest request;
+  request.kind = PartialRequest::Kind::Align;
+  request.part = "B";
+  request.face = top;
+  request.standoff = 0.06;
+  const std::optional<Plan> approach = teleop.planPartial(request);
+  ASSERT_TRUE(approach.has_value());
+  ASSERT_EQ(approach->status, Plan::Status::Ok) << approach->failure_reason;
+  EXPECT_LT(angleToNormal(*approach, grip.linear().col(2)), 0.1);
+
+  // A drill held in the gripper, its axis 4 cm out along the closing direction, pointing down
+  // the approach axis turned by 30 degrees: that line is what gets aligned.
+  const Eigen::Vector3d drill_point = grip.translation() + 0.04 * grip.linear().col(1);
+  const Eigen::Vector3d drill_dir =
+      (Eigen::AngleAxisd(M_PI / 6, grip.linear().col(0)) * grip.linear().col(2)).normalized();
+  request.tool_axis = PartialRequest::ToolAxis::Custom;
+  request.tool_axis_text = QString("%1,%2,%3,%4,%5,%6")
+                               .arg(drill_point.x(), 0, 'g', 17).arg(drill_point.y(), 0, 'g', 17)
+                               .arg(drill_point.z(), 0, 'g', 17).arg(drill_dir.x(), 0, 'g', 17)
+                               .arg(drill_dir.y(), 0, 'g', 17).arg(drill_dir.z(), 0, 'g', 17);
+  const std::optional<Plan> drill = teleop.planPartial(request);
+  ASSERT_TRUE(drill.has_value());
+  if (drill->status == Plan::Status::Ok) {
+    EXPECT_LT(angleToNormal(*drill, drill_dir), 0.1);
+    EXPECT_GT(angleToNormal(*drill, grip.linear().col(2)), 10.0) << "not the approach axis";
+  } else {
+    EXPECT_FALSE(drill->failure_reason.empty());
+  }
+
+  // A line that is not six finite numbers, or has no direction, is refused naming the field.
+  QSignalSpy errors(&teleop, &TeleopController::errorOccurred);
+  for (const QString text : {QString("1,2,3"), QString("0,0,0,0,0,0"), QString("0,0,0,nan,0,1")}) {
+    request.tool_axis_text = text;
+    EXPECT_FALSE(teleop.planPartial(request).has_value()) << text.toStdString();
+  }
+  ASSERT_EQ(errors.size(), 3);
+  for (const auto& e : errors) EXPECT_TRUE(e.at(0).toString().contains("tool axis")) << e.at(0).toString().toStdString();
+}
+
+TEST(TeleopController, APartialRequestIsPlannedInTheBackgroundAndHandedOverWithItsWorld) {
+  ensureApp();
+  TeleopController teleop;
+  ASSERT_TRUE(teleop.setScene(figure1()));
+  teleop.setTask(figure1Task());
+  QSignalSpy planned(&teleop, &TeleopController::partialPlanned);
+  QSignalSpy failed(&teleop, &TeleopController::partialFailed);
+  QSignalSpy busy(&teleop, &TeleopController::partialBusyChanged);
+  PartialRequest request;
+  request.kind = PartialRequest::Kind::Approach;
+  request.part = "A";
+  request.grasp = 0;
+  request.title = "Approach grasp 0 of A";
+  ASSERT_TRUE(teleop.requestPartial(request));
+  EXPECT_TRUE(teleop.isPlanningPartial()) << "returns at once, the planning runs on";
+  EXPECT_FALSE(teleop.requestPartial(request)) << "one request at a time";
+  ASSERT_EQ(failed.size(), 1);
+  EXPECT_TRUE(failed.at(0).at(1).toString().contains("another request"));
+  ASSERT_TRUE(planned.wait(60000));
+  EXPECT_FALSE(teleop.isPlanningPartial());
+  ASSERT_EQ(busy.size(), 2);
+  EXPECT_TRUE(busy.at(0).at(0).toBool());
+  EXPECT_FALSE(busy.at(1).at(0).toBool());
+  EXPECT_EQ(planned.at(0).at(0).toString(), "Approach grasp 0 of A");
+  // The same plan the synchronous call makes, in the world it was made in.
+  const std::optional<Plan> direct = teleop.planApproach("A", 0);
+  ASSERT_TRUE(direct.has_value());
+  PlanController plans;
+  ASSERT_TRUE(plans.setPlan(*teleop.world(), *direct));
+  EXPECT_FALSE(plans.isStale());
+  EXPECT_EQ(direct->ops.size(), plans.plan().ops.size());
+}
+
+TEST(TeleopController, APartialPlanIsDroppedWhenTheArmMovedWhileItWasPlanned) {
+  ensureApp();
+  TeleopController teleop;
+  ASSERT_TRUE(teleop.setScene(figure1()));
+  teleop.setTask(figure1Task());
+  QSignalSpy planned(&teleop, &TeleopController::partialPlanned);
+  QSignalSpy failed(&teleop, &TeleopController::partialFailed);
+  PartialRequest request;
+  request.kind = PartialRequest::Kind::Approach;
+  request.part = "A";
+  ASSERT_TRUE(teleop.requestPartial(request));
+  ASSERT_TRUE(teleop.startJointJog(0, 1));  // one step at the press
+  teleop.stopJog();
+  ASSERT_TRUE(failed.wait(60000));
+  EXPECT_TRUE(failed.at(0).at(1).toString().contains("moved")) << failed.at(0).at(1).toString().toStdString();
+  EXPECT_EQ(planned.size(), 0);
+}
+
+TEST(TeleopController, ManyQuickStepsAreAllAccountedForAndTheMonitorCatchesUp) {
+  ensureApp();
+  TeleopController teleop;
+  ASSERT_TRUE(teleop.setScene(figure1()));
+  teleop.setTask(figure1Task());
+  teleop.setMonitoring(true);
+  ASSERT_TRUE(teleop.monitorActive()) << teleop.monitorBlocker().toStdString();
+  ASSERT_TRUE(teleop.startJointJog(1, 1));
+  for (int i = 0; i < 40; ++i) teleop.stepOnce();
+  teleop.stopJog();
+  // At most one evaluation per sample sent (the one at the start, the press, the 40 steps);
+  // samples that only move the arm may be merged while the worker is busy.
+  EXPECT_LE(teleop.pendingMonitorSamples(), 42);
+  ASSERT_TRUE(teleop.waitForMonitor());
+  EXPECT_EQ(teleop.pendingMonitorSamples(), 0);
+  // Every event on the timeline is in time order, and whatever is active was raised.
+  const auto& timeline = teleop.timeline();
+  for (std::size_t i = 1; i < timeline.size(); ++i)
+    EXPECT_LE(timeline[i - 1].time, timeline[i].time);
+  for (const Alarm& alarm : teleop.activeAlarms()) {
+    bool seen = false;
+    for (const AlarmEvent& e : timeline) seen |= e.type == AlarmEvent::Type::Raised && e.alarm.kind == alarm.kind;
+    EXPECT_TRUE(seen) << toString(alarm.kind);
+  }
+}
+
+TEST(TeleopController, TheWorkstationsOwnAlarmStaysUntilClearedWhateverTheMonitorDoes) {
+  ensureApp();
+  TeleopController teleop;
+  ASSERT_TRUE(teleop.setScene(figure1()));
+  QSignalSpy raised(&teleop, &TeleopController::alarmRaised);
+  Alarm lost;
+  lost.kind = AlarmKind::RobotStateUnknown;
+  lost.severity = AlarmSeverity::Critical;
+  lost.subject = "robot";
+  lost.message = "the link dropped";
+  teleop.raiseAlarm(lost);
+  ASSERT_EQ(raised.size(), 1);
+  ASSERT_EQ(teleop.activeAlarms().size(), 1u);
+  EXPECT_EQ(teleop.activeAlarms()[0].kind, AlarmKind::RobotStateUnknown);
+  // Monitoring on and off (the monitor restarts) leaves it active.
+  teleop.setTask(figure1Task());
+  teleop.setMonitoring(true);
+  ASSERT_TRUE(teleop.waitForMonitor());
+  teleop.setMonitoring(false);
+  bool still = false;
+  for (const Alarm& a : teleop.activeAlarms()) still |= a.kind == AlarmKind::RobotStateUnknown;
+  EXPECT_TRUE(still);
+  teleop.clearAlarm(AlarmKind::RobotStateUnknown);
+  EXPECT_TRUE(teleop.activeAlarms().empty());
+  ASSERT_GE(teleop.timeline().size(), 2u);
+  EXPECT_EQ(teleop.timeline().back().type, AlarmEvent::Type::Cleared);
+  EXPECT_EQ(teleop.timeline().back().alarm.kind, AlarmKind::RobotStateUnknown);
 }
 
 }  // namespace

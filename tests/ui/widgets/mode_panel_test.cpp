@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <QSignalSpy>
+
 #include <QApplication>
 #include <QLabel>
 #include <QListWidget>
@@ -109,9 +111,17 @@ TEST(ModePanel, TheTeleopPagesFollowTheWorkcellAndTheTask) {
   EXPECT_TRUE(panel.partialResult().text().contains("pick"))
       << panel.partialResult().text().toStdString();
   EXPECT_FALSE(plans.hasPlan());
-  // Holding nothing, "to the goal" is a failed plan shown with its reason, or refused.
-  panel.requestToGoal();
+  // Holding nothing, "to the goal" is a failed plan shown with its reason, or refused. It is
+  // planned in the background: the buttons wait meanwhile.
+  QSignalSpy busy(&panel.teleop(), &TeleopController::partialBusyChanged);
+  if (panel.requestToGoal()) {
+    EXPECT_FALSE(panel.toGoalButton().isEnabled());
+    if (busy.size() < 2) ASSERT_TRUE(busy.wait(60000));
+  }
+  EXPECT_TRUE(panel.toGoalButton().isEnabled());
   EXPECT_FALSE(panel.partialResult().text().isEmpty());
+  EXPECT_FALSE(panel.partialResult().text().contains("Planning the request"))
+      << panel.partialResult().text().toStdString();
 }
 
 }  // namespace

@@ -104,7 +104,10 @@ TEST(AlarmPanel, SaysWhyTheMonitorIsOffAndListsTheTimeline) {
   EXPECT_EQ(alarms.timelineList().count(), static_cast<int>(teleop.timeline().size()));
   // Jog joint 2 toward the table until something is raised (clearance, then contact ahead).
   ASSERT_TRUE(teleop.startJointJog(1, 1));
-  for (int i = 0; i < 200 && teleop.timeline().empty(); ++i) teleop.stepOnce();
+  for (int i = 0; i < 200 && teleop.timeline().empty(); ++i) {
+    teleop.stepOnce();
+    teleop.waitForMonitor();  // the monitor evaluates on its worker thread
+  }
   teleop.stopJog();
   ASSERT_FALSE(teleop.timeline().empty()) << "jogging raised nothing";
   EXPECT_EQ(alarms.timelineList().count(), static_cast<int>(teleop.timeline().size()));

@@ -1,0 +1,188 @@
+// The workstation's robot link (issue 11, point 5, GUI side): RobotConnectionController bound
+// to a PlanController and a TeleopController as the main window binds them, against separate
+// handey-robotd processes. A bad address or token file is refused naming the field; a wrong
+// token leaves the simulated robot; the Figure-1 plan executes on the controller; a controller
+// killed mid-motion leaves the robot state unknown with a critical alarm, the approval
+// withdrawn and Execute refused; reconnecting clears the alarm and takes the arm's reported
+// state into the world, so the old plan is stale and a new one must be approved.
+
+#include "ui/controllers/robot_connection_controller.hpp"
+
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <QApplication>
+#include <QSignalSpy>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "core/robot/scene_arm.hpp"
+#include "core/task/task.hpp"
+#include "core/world/scene_file.hpp"
+#include "tests/support/robotd_process.hpp"
+#include "tests/support/test_support.hpp"
+#include "ui/controllers/plan_controller.hpp"
+#include "ui/controllers/teleop_controller.hpp"
+
+namespace handey {
+namespace {
+
+constexpr char kToken[] = "robot-connection-test-token";
+
+void ensureApp() {
+  static int argc = 1;
+  static char name[] = "handey_test_ui_robot";
+  static char* argv[] = {name, nullptr};
+  if (!QCoreApplication::instance()) new QApplication(argc, argv);
+}
+
+class RobotConnection : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ensureApp();
+    dir_ = std::filesystem::temp_directory_path() /
+           ("handey_robot_connection_" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir_);
+    token_file_ = write("token", std::string(kToken) + "\n");
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+
+  QString write(const std::string& name, const std::string& text) {
+    const std::filesystem::path path = dir_ / name;
+    std::ofstream(path) << text;
+    return QString::fromStdString(path.string());
+  }
+  static QString address(int port) { return QString("127.0.0.1:%1").arg(port); }
+
+  std::filesystem::path dir_;
+  QString token_file_;
+};
+
+bool hasAlarm(const TeleopController& teleop, AlarmKind kind) {
+  for (const Alarm& a : teleop.activeAlarms())
+    if (a.kind == kind && a.severity == AlarmSeverity::Critical) return true;
+  return false;
+}
+
+TEST_F(RobotConnection, ABadAddressOrTokenFileIsRefusedNamingTheField) {
+  RobotConnectionController robot;
+  QSignalSpy errors(&robot, &RobotConnectionController::errorOccurred);
+  EXPECT_FALSE(robot.connectTo("no-port-here", token_file_));
+  ASSERT_EQ(errors.size(), 1);
+  EXPECT_TRUE(errors.at(0).at(0).toString().contains("address")) << errors.at(0).at(0).toString().toStdString();
+  EXPECT_FALSE(robot.connectTo("127.0.0.1:70000", token_file_));
+  ASSERT_EQ(errors.size(), 2);
+  EXPECT_TRUE(errors.at(1).at(0).toString().contains("65535"));
+  EXPECT_FALSE(robot.connectTo("127.0.0.1:30100", write("empty", "\n")));
+  ASSERT_EQ(errors.size(), 3);
+  EXPECT_TRUE(errors.at(2).at(0).toString().contains("token file"));
+  EXPECT_EQ(robot.state(), RobotConnectionController::State::Simulated);
+  EXPECT_EQ(robot.driver(), nullptr);
+  EXPECT_FALSE(robot.reconnect()) << "nothing to reconnect to";
+}
+
+TEST_F(RobotConnection, AWrongTokenIsRefusedAndTheSimulatedRobotStays) {
+  test::Robotd robotd(kToken, {"--time-scale", "0"});
+  ASSERT_GT(robotd.port(), 0) << "handey-robotd did not start";
+  RobotConnectionController robot;
+  QSignalSpy errors(&robot, &RobotConnectionController::errorOccurred);
+  QSignalSpy connected(&robot, &RobotConnectionController::connected);
+  ASSERT_TRUE(robot.connectTo(address(robotd.port()), write("wrong", "not-the-token-at-all\n")));
+  EXPECT_EQ(robot.state(), RobotConnectionController::State::Connecting);
+  ASSERT_TRUE(errors.wait(10000));
+  EXPECT_TRUE(errors.at(0).at(0).toString().contains("unauthorized"))
+      << errors.at(0).at(0).toString().toStdString();
+  EXPECT_EQ(connected.size(), 0);
+  EXPECT_EQ(robot.state(), RobotConnectionController::State::Simulated);
+}
+
+TEST_F(RobotConnection, APlanRunsOnTheControllerAndALostLinkNeedsAReconnectAndANewApproval) {
+  // Moves take their real time, so a kill after the first operation lands inside the first
+  // gross motion.
+  auto robotd = std::make_unique<test::Robotd>(kToken, std::vector<std::string>{"--time-scale", "1"});
+  const int port = robotd->port();
+  ASSERT_GT(port, 0) << "handey-robotd did not start";
+  const Scene world = loadScene(test::modelPath("scenes/figure1.scene.json"));
+  const Task task = loadTask(test::modelPath("tasks/figure1.task.json"));
+
+  RobotConnectionController robot;
+  PlanController plans;
+  TeleopController teleop;
+  bindRobotConnection(robot, plans, &teleop, nullptr);
+  plans.setWorld(world);
+  ASSERT_TRUE(teleop.setScene(world));
+  QSignalSpy connected(&robot, &RobotConnectionController::connected);
+  ASSERT_TRUE(robot.connectTo(address(port), token_file_));
+  EXPECT_FALSE(plans.executeBlocker().isEmpty()) << "nothing runs while connecting";
+  ASSERT_TRUE(connected.wait(10000));
+  ASSERT_EQ(robot.state(), RobotConnectionController::State::Connected);
+  EXPECT_NE(robot.driver(), nullptr);
+  EXPECT_TRUE(plans.robotDescription().contains("robot controller at 127.0.0.1"))
+      << plans.robotDescription().toStdString();
+  EXPECT_FALSE(plans.adoptRobotState(connected.at(0).at(0).value<Eigen::VectorXd>(),
+                                     connected.at(0).at(1).toDouble()))
+      << "the controller starts where the world's arm is";
+
+  QSignalSpy planned(&plans, &PlanController::planned);
+  ASSERT_TRUE(plans.plan(world, task));
+  ASSERT_TRUE(planned.wait(120000));
+  ASSERT_TRUE(planned.at(0).at(0).toBool());
+  ASSERT_TRUE(plans.approve());
+  ASSERT_TRUE(plans.canExecute()) << plans.executeBlocker().toStdString();
+
+  // The controller dies in the middle of the first move.
+  QObject::connect(&plans, &PlanController::executionProgress, &plans,
+                   [&robotd](int index, int) {
+                     if (index == 0) robotd->kill(SIGKILL);
+                   });
+  QSignalSpy executed(&plans, &PlanController::executed);
+  QSignalSpy lost(&plans, &PlanController::robotStateLost);
+  EXPECT_TRUE(plans.execute());
+  EXPECT_FALSE(robot.connectTo(address(port), token_file_)) << "no connecting while executing";
+  ASSERT_TRUE(executed.wait(30000));
+  const auto report = executed.at(0).at(0).value<ExecutionReport>();
+  EXPECT_EQ(report.status, ExecutionReport::Status::Failed) << report.reason;
+  EXPECT_LT(report.ops_executed, static_cast<int>(plans.plan().ops.size()));
+  ASSERT_EQ(lost.size(), 1);
+  EXPECT_EQ(robot.state(), RobotConnectionController::State::Lost);
+  EXPECT_TRUE(hasAlarm(teleop, AlarmKind::RobotStateUnknown)) << "the alarm is raised";
+  EXPECT_FALSE(plans.isApproved()) << "the approval is withdrawn";
+  EXPECT_TRUE(plans.executeBlocker().contains("unknown")) << plans.executeBlocker().toStdString();
+  EXPECT_FALSE(plans.execute()) << "nothing runs on a robot whose state is unknown";
+
+  // The controller is back on the same port, its arm elsewhere than the world believes (it
+  // moved before dying, or someone moved it): reconnect.
+  robotd.reset();
+  Scene moved = world;
+  const ArmModelPtr arm = loadSceneArm(world, false);
+  Eigen::VectorXd q_moved = sceneConfiguration(world, *arm);
+  q_moved[0] += 0.3;
+  moved.state.q.assign(q_moved.data(), q_moved.data() + q_moved.size());
+  const std::string moved_path = (dir_ / "moved.scene.json").string();
+  saveScene(moved, moved_path);
+  test::Robotd again(kToken, {"--port", std::to_string(port), "--time-scale", "0", "--scene",
+                              moved_path});
+  ASSERT_EQ(again.port(), port) << "handey-robotd did not start on the same port";
+  connected.clear();
+  ASSERT_TRUE(robot.reconnect());
+  ASSERT_TRUE(connected.wait(10000));
+  EXPECT_EQ(robot.state(), RobotConnectionController::State::Connected);
+  EXPECT_FALSE(hasAlarm(teleop, AlarmKind::RobotStateUnknown)) << "cleared by the reconnection";
+  // The world now has the arm where the controller says it is; the old plan cannot run.
+  ASSERT_NE(plans.world(), nullptr);
+  const Eigen::VectorXd reported = connected.at(0).at(0).value<Eigen::VectorXd>();
+  EXPECT_TRUE(reported.isApprox(q_moved, 1e-9));
+  EXPECT_TRUE(sceneConfiguration(*plans.world(), *arm).isApprox(q_moved, 1e-9))
+      << "the world takes the arm where the controller has it";
+  EXPECT_TRUE(plans.isStale());
+  EXPECT_FALSE(plans.canExecute());
+  EXPECT_FALSE(plans.isApproved());
+
+  // Back to the simulated robot.
+  EXPECT_TRUE(robot.useSimulated());
+  EXPECT_EQ(plans.robotDescription(), "simulated robot");
+}
+
+}  // namespace
+}  // namespace handey
