@@ -26,6 +26,10 @@ int main(int argc, char** argv) {
   try {
     QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
     QApplication app(argc, argv);
+    // These name the settings file every QSettings() of the window opens. Qt writes it under a
+    // lock file, through a temporary renamed over it (QSettings::isAtomicSyncRequired is true
+    // by default), so a crash never leaves it half written. The autosave's recovery files go
+    // to QStandardPaths::AppDataLocation, also named by these.
     QApplication::setOrganizationName("Handey");
     QApplication::setApplicationName("handey");
     QApplication::setApplicationVersion("0.1.0");
@@ -85,7 +89,12 @@ int main(int argc, char** argv) {
       }
     }
 
-    handey::MainWindow window(workcell, log, {/*persist_settings=*/!batch});
+    handey::MainWindow::Options options;
+    options.persist_settings = !batch;
+    // Autosave and the offer to restore a crashed session: the interactive workstation only.
+    options.autosave = !batch;
+    options.ask_before_closing = !batch;
+    handey::MainWindow window(workcell, log, options);
     window.show();
     // What the options ask for once the scene is in: the task, a located part, a plan. The
     // plan runs in the background; `ready` is called when everything asked for is done.

@@ -1,61 +1,163 @@
 #include "core/common/atomic_file.hpp"
 
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cctype>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-#include <unistd.h>
-#include <fcntl.h>
 
 #include "core/common/error.hpp"
 
 namespace handey {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Numbers the temporaries of one process, so two threads saving the same file at once (or one
+// save following another whose temporary a crash left behind) never open the same one.
+std::atomic<unsigned long> temp_counter{0};
+
+bool allDigits(const std::string& text) {
+  if (text.empty()) return false;
+  for (const char c : text) {
+    if (!std::isdigit(static_cast<unsigned char>(c))) return false;
+  }
+  return true;
+}
+
+// The writer's process id of a temporary of `name` ("<name>.tmp.<pid>.<n>", or "<name>.tmp.<pid>"
+// as earlier versions wrote them); -1 for any other file.
+long temporaryOwner(const std::string& entry, const std::string& name) {
+  const std::string prefix = name + ".tmp.";
+  if (entry.size() <= prefix.size() || entry.compare(0, prefix.size(), prefix) != 0) return -1;
+  const std::string rest = entry.substr(prefix.size());
+  const std::size_t dot = rest.find('.');
+  const std::string pid = rest.substr(0, dot);
+  if (!allDigits(pid) || pid.size() > 9) return -1;
+  if (dot != std::string::npos && !allDigits(rest.substr(dot + 1))) return -1;
+  return std::stol(pid);
+}
+
+// A writer killed between creating its temporary and the rename leaves the temporary behind;
+// the next write of the same file removes those whose process is gone. Temporaries of live
+// processes (this one included: another thread may be writing) are left alone.
+void removeStaleTemporaries(const fs::path& dir, const std::string& name) {
+  std::error_code ec;
+  fs::directory_iterator it(dir.empty() ? fs::path(".") : dir, ec);
+  for (const fs::directory_iterator end; !ec && it != end; it.increment(ec)) {
+    const long pid = temporaryOwner(it->path().filename().string(), name);
+    if (pid <= 0 || pid == static_cast<long>(::getpid())) continue;
+    if (::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH) {
+      std::error_code ignored;
+      fs::remove(it->path(), ignored);
+    }
+  }
+}
+
+// After the rename the new directory entry must reach the disk too, or a power cut could bring
+// back the old file (or none). Best effort: some file systems cannot sync a folder.
+void syncFolder(const fs::path& dir) {
+  const int fd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) return;
+  (void)::fsync(fd);
+  ::close(fd);
+}
+
+}  // namespace
 
 void writeFileAtomically(const std::string& path, const std::string& contents) {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  fs::path target(path);
+  std::error_code ec;
+  // Renaming over a symbolic link would replace the link by a plain file; write its target.
+  if (fs::is_symlink(target, ec)) {
+    const fs::path resolved = fs::weakly_canonical(target, ec);
+    if (!ec) target = resolved;
+  }
+  const fs::path dir = target.parent_path();
+  removeStaleTemporaries(dir, target.filename().string());
+
+  struct stat old_stat {};
+  const bool replaces = ::stat(target.c_str(), &old_stat) == 0;
+  std::string tmp;
+  int fd = -1;
+  for (int attempt = 0; attempt < 1000 && fd < 0; ++attempt) {
+    tmp = target.string() + ".tmp." + std::to_string(::getpid()) + "." +
+          std::to_string(temp_counter++);
+    fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+    if (fd < 0 && errno != EEXIST) break;
+  }
   if (fd < 0) throw InputError(path, "", std::string("cannot write: ") + std::strerror(errno));
+  const auto fail = [&](const std::string& what) {
+    const std::string why = std::strerror(errno);
+    if (fd >= 0) ::close(fd);
+    std::remove(tmp.c_str());
+    throw InputError(path, "", what + why);
+  };
+  // The new version keeps the old one's permissions (a private file stays private). Best
+  // effort: some file systems (FAT) have no permissions to keep.
+  if (replaces) (void)::fchmod(fd, old_stat.st_mode & 07777);
   const char* data = contents.data();
   size_t left = contents.size();
   while (left > 0) {
     const ssize_t n = ::write(fd, data, left);
     if (n < 0) {
       if (errno == EINTR) continue;
-      const std::string why = std::strerror(errno);
-      ::close(fd);
-      std::remove(tmp.c_str());
-      throw InputError(path, "", "cannot write: " + why);
+      fail("cannot write: ");
     }
     data += n;
     left -= static_cast<size_t>(n);
   }
-  if (::fsync(fd) != 0 || ::close(fd) != 0) {
-    const std::string why = std::strerror(errno);
-    std::remove(tmp.c_str());
-    throw InputError(path, "", "cannot write: " + why);
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const std::string why = std::strerror(errno);
-    std::remove(tmp.c_str());
-    throw InputError(path, "", "cannot replace file: " + why);
-  }
+  // The data must be on disk before the rename makes it the file, or a crash right after
+  // could leave the new name on an empty file.
+  if (::fsync(fd) != 0) fail("cannot write: ");
+  const int closed = ::close(fd);
+  fd = -1;
+  if (closed != 0) fail("cannot write: ");
+  if (std::rename(tmp.c_str(), target.c_str()) != 0) fail("cannot replace file: ");
+  syncFolder(dir);
 }
 
 std::string readFile(const std::string& path, std::size_t max_bytes) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, "", "cannot open file (missing or unreadable)");
   std::error_code ec;
+  if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec)) {
+    // A device or a pipe has no size to check and may never end (/dev/zero).
+    throw InputError(path, "", "is not a regular file");
+  }
   const auto size = std::filesystem::file_size(path, ec);
   if (!ec && size > max_bytes) {
-    throw InputError(path, "", "is " + std::to_string(size) + " bytes, more than the limit of " +
-                                   std::to_string(max_bytes) + " for this kind of file");
+    throw InputError(path, "",
+                     "is " + std::to_string(size) + " bytes, more than the limit of " +
+                         std::to_string(max_bytes) + " for this kind of file");
   }
-  std::ostringstream ss;
-  ss << in.rdbuf();
+  // Read at most one byte past the limit, so a file that grows while it is read is refused
+  // rather than read without bound.
+  std::string text;
+  text.resize(std::min<std::size_t>(ec ? max_bytes : static_cast<std::size_t>(size), max_bytes) + 1);
+  std::size_t used = 0;
+  while (in && used < text.size()) {
+    in.read(text.data() + used, static_cast<std::streamsize>(text.size() - used));
+    used += static_cast<std::size_t>(in.gcount());
+    if (used == text.size() && used <= max_bytes) text.resize(std::min(text.size() * 2, max_bytes + 1));
+  }
   if (in.bad()) throw InputError(path, "", "error while reading file");
-  return ss.str();
+  if (used > max_bytes) {
+    throw InputError(path, "",
+                     "grew beyond the limit of " + std::to_string(max_bytes) +
+                         " bytes for this kind of file while it was read");
+  }
+  text.resize(used);
+  return text;
 }
 
 }  // namespace handey

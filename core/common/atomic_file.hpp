@@ -7,7 +7,14 @@
 
 namespace handey {
 
-/// Writes `contents` to `path` atomically. Throws InputError naming the path on failure.
+/// Writes `contents` to `path` atomically: the file on disk is always either the old version or
+/// the new one, complete, even if the process is killed at any point. The temporary is
+/// `<path>.tmp.<pid>.<n>` in the same folder (unique per process and call, so concurrent
+/// writers never share one), synced before the rename; the folder is synced after it (best
+/// effort). A temporary left by a killed writer is removed by the next write of the same
+/// file once its process is gone. A symbolic link is written through (its target is
+/// replaced, the link kept); an existing file keeps its permissions. Throws InputError naming
+/// the path on failure, leaving the old file whole and no temporary behind.
 void writeFileAtomically(const std::string& path, const std::string& contents);
 
 /// Reads a whole file. Throws InputError naming the path if it cannot be read, or, before

@@ -101,3 +101,24 @@ handey_add_test(NAME handey_test_ui_teleop GTEST
   LIBS handey::ui Qt5::Test
   LABELS "ui"
   ENV "QT_QPA_PLATFORM=offscreen")
+
+# The workstation's robot link (issue 11, point 5): connect, execute, a controller killed
+# mid-motion, reconnect, against separate handey-robotd processes.
+handey_add_test(NAME handey_test_ui_robot GTEST
+  SOURCES controllers/robot_connection_test.cpp
+  LIBS handey::ui Qt5::Test
+  LABELS "ui"
+  ENV "QT_QPA_PLATFORM=offscreen")
+
+# Autosave and crash recovery (issue 12, point 5): the recovery file written only on change,
+# a crashed session restored by a second controller, a clean exit, a damaged file.
+handey_add_test(NAME handey_test_ui_autosave GTEST
+  SOURCES controllers/autosave_controller_test.cpp
+  LIBS handey::ui Qt5::Test
+  LABELS "ui"
+  ENV "QT_QPA_PLATFORM=offscreen")
+# The window's recovery bar (Restore, Discard) and its own autosave. Needs an X display.
+handey_add_test(NAME handey_test_ui_recovery GTEST
+  SOURCES widgets/recovery_bar_test.cpp
+  LIBS handey::ui Qt5::Test
+  LABELS "render")

@@ -27,6 +27,7 @@
 #include <QToolBar>
 #include <QVBoxLayout>
 
+#include "ui/controllers/autosave_controller.hpp"
 #include "ui/controllers/message_log.hpp"
 #include "ui/controllers/mode_controller.hpp"
 #include "ui/controllers/perception_controller.hpp"
@@ -34,18 +35,23 @@
 #include "ui/controllers/recent_files.hpp"
 #include "ui/controllers/relation_controller.hpp"
 #include "ui/controllers/resource_paths.hpp"
+#include "ui/controllers/robot_connection_controller.hpp"
 #include "ui/controllers/teleop_controller.hpp"
 #include "ui/controllers/workcell_controller.hpp"
 #include "ui/widgets/depth_view.hpp"
 #include "ui/widgets/icons.hpp"
 #include "ui/widgets/mode_panel.hpp"
 #include "ui/widgets/relation_actions.hpp"
+#include "ui/widgets/robot_connect_dialog.hpp"
 #include "ui/widgets/task_panel.hpp"
 #include "ui/widgets/workcell_tree.hpp"
 #include "ui/widgets/workcell_view.hpp"
 
 namespace handey {
 namespace {
+// QSettings() is the application's settings file (see app/gui/main.cpp): Qt writes it under a
+// lock file through a temporary renamed over it (QSettings::isAtomicSyncRequired, true by
+// default), so a crash never leaves it half written.
 constexpr const char* kGeometryKey = "main_window/geometry";
 constexpr const char* kStateKey = "main_window/state";
 constexpr const char* kModeKey = "main_window/mode";
@@ -79,6 +85,9 @@ MainWindow::MainWindow(WorkcellController& workcell, MessageLog& log, Options op
   createTaskDock();
   createPerceptionDock();
   createModeDock();
+  robot_ = new RobotConnectionController(this);
+  log_.follow(robot_);
+  bindRobotConnection(*robot_, *plans_, &mode_panel_->teleop(), &workcell_);
   createActions();
   connectView();
 
@@ -91,6 +100,12 @@ MainWindow::MainWindow(WorkcellController& workcell, MessageLog& log, Options op
   mode_label_->setObjectName("ModeStatus");
   mode_label_->setToolTip(tr("The operating mode (View > Mode, Ctrl+Alt+1/2/3)"));
   statusBar()->addPermanentWidget(mode_label_);
+  robot_label_ = new QLabel(this);
+  robot_label_->setObjectName("RobotStatus");
+  robot_label_->setToolTip(tr("The robot plans execute on (Robot menu)"));
+  statusBar()->addPermanentWidget(robot_label_);
+  showRobotState();
+  connect(robot_, &RobotConnectionController::stateChanged, this, &MainWindow::showRobotState);
   const auto show_mode = [this](OperatingMode mode) {
     mode_label_->setText(tr("Mode: %1").arg(modeLabel(mode)));
     if (options_.persist_settings) QSettings().setValue(kModeKey, toString(mode));
@@ -121,6 +136,7 @@ MainWindow::MainWindow(WorkcellController& workcell, MessageLog& log, Options op
     restoreState(settings.value(kStateKey).toByteArray());
   }
   if (log_.entries().isEmpty()) log_.info(tr("Ready"));
+  if (options_.autosave) setupAutosave();
 }
 
 MainWindow::~MainWindow() = default;
@@ -448,6 +464,8 @@ void MainWindow::createActions() {
   view->setToolTipsVisible(true);
   file->setToolTipsVisible(true);
 
+  createRobotMenu();
+
   QMenu* help = menuBar()->addMenu(tr("&Help"));
   help->setToolTipsVisible(true);
   help->addAction(tr("&About Handey"), this, [this] {
@@ -455,6 +473,50 @@ void MainWindow::createActions() {
                        tr("<b>Handey</b> — a task-level robot programming workstation.<br>"
                           "State what the assembly should look like; Handey plans how."));
   });
+}
+
+void MainWindow::createRobotMenu() {
+  QMenu* menu = menuBar()->addMenu(tr("R&obot"));
+  menu->setToolTipsVisible(true);
+  QAction* connect_action = menu->addAction(tr("&Connect to controller..."));
+  connect_action->setObjectName("RobotConnect");
+  connect_action->setToolTip(
+      tr("Execute plans on a robot controller over the robot link (handey-robotd or the cell's "
+         "bridge); a shared token is required"));
+  connect(connect_action, &QAction::triggered, this, [this] {
+    RobotConnectDialog dialog(this);
+    QSettings settings;
+    if (options_.persist_settings) {
+      dialog.setAddress(settings.value("robot/address", dialog.address()).toString());
+      dialog.setTokenFile(settings.value("robot/token_file").toString());
+    }
+    if (dialog.exec() != QDialog::Accepted) return;
+    if (options_.persist_settings) {
+      settings.setValue("robot/address", dialog.address());
+      settings.setValue("robot/token_file", dialog.tokenFile());
+    }
+    robot_->connectTo(dialog.address(), dialog.tokenFile(), dialog.allowRemote(),
+                      dialog.timeScale());
+  });
+  reconnect_action_ = menu->addAction(tr("&Reconnect"));
+  reconnect_action_->setObjectName("RobotReconnect");
+  reconnect_action_->setToolTip(
+      tr("After a lost link: connect again and read where the arm is (a new plan and approval "
+         "are needed)"));
+  connect(reconnect_action_, &QAction::triggered, robot_, &RobotConnectionController::reconnect);
+  QAction* simulated = menu->addAction(tr("Use the &simulated robot"));
+  simulated->setObjectName("RobotSimulated");
+  simulated->setToolTip(tr("Drop the robot link; plans execute on a simulated robot"));
+  connect(simulated, &QAction::triggered, robot_, &RobotConnectionController::useSimulated);
+}
+
+void MainWindow::showRobotState() {
+  const bool lost = robot_->state() == RobotConnectionController::State::Lost;
+  robot_label_->setText(lost ? tr("Robot: STATE UNKNOWN") : tr("Robot: %1").arg(robot_->description()));
+  robot_label_->setStyleSheet(lost ? "QLabel { color: white; background: #c0392b; font-weight: bold; }"
+                                   : QString());
+  robot_label_->setToolTip(lost ? robot_->blocker() : tr("The robot plans execute on (Robot menu)"));
+  if (reconnect_action_) reconnect_action_->setEnabled(lost);
 }
 
 void MainWindow::createModeDock() {
@@ -681,12 +743,69 @@ bool MainWindow::saveScreenshot(const QString& path) {
 }
 
 void MainWindow::closeEvent(QCloseEvent* event) {
+  // The interactive workstation asks before unsaved relations are lost (the clean exit below
+  // also removes the recovery file that would otherwise bring them back).
+  if (options_.ask_before_closing && relations_->isModified() &&
+      (relations_->relationCount() > 0 || relations_->stepCount() > 1)) {
+    const auto answer = QMessageBox::question(
+        this, tr("Unsaved task"),
+        tr("The task has relations that are not saved. Save them before closing?"),
+        QMessageBox::Save | QMessageBox::Discard | QMessageBox::Cancel, QMessageBox::Save);
+    if (answer == QMessageBox::Cancel || (answer == QMessageBox::Save && !saveTask())) {
+      event->ignore();
+      return;
+    }
+  }
+  if (autosave_) autosave_->cleanExit();  // a clean exit: nothing to recover next time
   if (options_.persist_settings) {
     QSettings settings;
     settings.setValue(kGeometryKey, saveGeometry());
     settings.setValue(kStateKey, saveState());
   }
   event->accept();
+}
+
+// --- Autosave and crash recovery (issue 12, point 5) ---
+
+void MainWindow::setupAutosave() {
+  autosave_ = new AutosaveController(workcell_, *relations_, *plans_, *modes_,
+                                     options_.recovery_folder, this);
+  autosave_->setObjectName("Autosave");
+  log_.follow(autosave_);
+  if (autosave_->scan()) offerRecovery();
+  autosave_->start();
+}
+
+void MainWindow::offerRecovery() {
+  // A bar, not a dialog: the operator may look at the window (or start over) before choosing.
+  auto* bar = new QToolBar(tr("Recovery"), this);
+  bar->setObjectName("RecoveryBar");
+  bar->setMovable(false);
+  bar->setToolButtonStyle(Qt::ToolButtonTextOnly);
+  auto* text = new QLabel(tr("  The last session did not end cleanly: %1. Restore it?  ")
+                              .arg(autosave_->recoveryInfo().summary),
+                          bar);
+  text->setObjectName("RecoveryText");
+  text->setStyleSheet("color: #b26a00; font-weight: bold;");
+  bar->addWidget(text);
+  QAction* restore = bar->addAction(tr("Restore"));
+  restore->setObjectName("RestoreSession");
+  restore->setToolTip(
+      tr("Load its scene, relations and mode; an approved plan comes back for preview only and "
+         "must be approved again"));
+  QAction* discard = bar->addAction(tr("Discard"));
+  discard->setObjectName("DiscardSession");
+  discard->setToolTip(tr("Forget that session and delete its recovery file"));
+  addToolBarBreak();
+  addToolBar(Qt::TopToolBarArea, bar);
+  connect(restore, &QAction::triggered, this, [this, bar] {
+    autosave_->restore();
+    bar->deleteLater();
+  });
+  connect(discard, &QAction::triggered, this, [this, bar] {
+    autosave_->discard();
+    bar->deleteLater();
+  });
 }
 
 }  // namespace handey

@@ -16,12 +16,14 @@ class QPlainTextEdit;
 
 namespace handey {
 
+class AutosaveController;
 class DepthView;
 class MessageLog;
 class ModeController;
 class ModePanel;
 class PerceptionController;
 class PlanController;
+class RobotConnectionController;
 class RelationController;
 class TaskPanel;
 class RecentFiles;
@@ -37,6 +39,14 @@ class MainWindow : public QMainWindow {
   struct Options {
     /// Restore and save the window layout and the recent files (off for --screenshot).
     bool persist_settings = true;
+    /// Autosave the session every few seconds and offer to restore one that crashed (the
+    /// interactive workstation; off for --screenshot and in tests).
+    bool autosave = false;
+    /// Where the recovery files go ("": "recovery" in the application's data folder).
+    QString recovery_folder = QString();
+    /// Closing with unsaved relations asks Save / Discard / Cancel (the interactive
+    /// workstation; a test's window closes without a dialog).
+    bool ask_before_closing = false;
   };
 
   MainWindow(WorkcellController& workcell, MessageLog& log, Options options,
@@ -48,9 +58,13 @@ class MainWindow : public QMainWindow {
   DepthView& depthView() { return *depth_view_; }
   RelationController& relations() { return *relations_; }
   PlanController& plans() { return *plans_; }
+  /// The robot plans execute on: simulated, or a controller over the robot link.
+  RobotConnectionController& robot() { return *robot_; }
   TaskPanel& taskPanel() { return *task_panel_; }
   ModeController& modes() { return *modes_; }
   ModePanel& modePanel() { return *mode_panel_; }
+  /// Null unless Options::autosave.
+  AutosaveController* autosave() { return autosave_; }
   /// Against, Parallel, Coplanar and Clear picks: the same actions as the Relation menu, for a
   /// context menu on a face in the 3-D view (see showRelationMenu).
   QMenu* relationMenu() { return relation_menu_; }
@@ -95,6 +109,10 @@ class MainWindow : public QMainWindow {
   void updateTitle();
   void rebuildRecentMenu();
   void appendLog(const LogEntry& entry);
+  /// Autosave and crash recovery (issue 12, point 5): starts the autosave and, when a crashed
+  /// session is found, shows the recovery bar.
+  void setupAutosave();
+  void offerRecovery();
 
   WorkcellController& workcell_;
   MessageLog& log_;
@@ -120,6 +138,12 @@ class MainWindow : public QMainWindow {
   QLabel* mode_label_ = nullptr;
   QMenu* relation_menu_ = nullptr;
   QString plan_path_;
+  AutosaveController* autosave_ = nullptr;
+  RobotConnectionController* robot_ = nullptr;
+  QLabel* robot_label_ = nullptr;
+  QAction* reconnect_action_ = nullptr;
+  void createRobotMenu();
+  void showRobotState();
 };
 
 }  // namespace handey
