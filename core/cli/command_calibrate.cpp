@@ -34,17 +34,33 @@ Outcome runCalibrateRange(const Args& args, std::ostream& err) {
   root.expectKeys({"maps"});
   std::vector<DepthMap> maps;
   std::vector<Eigen::Hyperplane<double, 3>> planes;
-  for (const JsonCursor& m : root.require("maps").elements()) {
+  const JsonCursor maps_field = root.require("maps");
+  if (maps_field.size() < 2) {
+    maps_field.fail("need at least two maps of the plane at different distances, got " +
+                    std::to_string(maps_field.size()));
+  }
+  for (const JsonCursor& m : maps_field.elements()) {
     m.expectKeys({"depth", "camera", "plane"});
-    maps.push_back(readDepthPng(besideInput(input, m.require("depth").nonEmptyString()),
-                                besideInput(input, m.require("camera").nonEmptyString())));
+    const std::string depth = besideInput(input, m.require("depth").nonEmptyString());
+    const std::string camera = besideInput(input, m.require("camera").nonEmptyString());
+    try {
+      maps.push_back(readDepthPng(depth, camera));
+    } catch (const InputError& e) {
+      m.fail(e.what());  // names the input file and the entry, then the map's own message
+    }
     const JsonCursor plane = m.require("plane");
     plane.expectKeys({"normal", "offset"});
     const Eigen::Vector3d n = plane.require("normal").vec3();
     if (n.norm() < 1e-12) plane.require("normal").fail("the normal must not be zero");
     planes.emplace_back(n.normalized(), -plane.require("offset").number() / n.norm());
   }
-  const RangeCalibration c = calibrateRange(maps, planes);
+  RangeCalibration c;
+  try {
+    c = calibrateRange(maps, planes);
+  } catch (const InputError& e) {
+    // calibrateRange names a map by its index ("maps[1]"), as this file does.
+    throw InputError(input, e.field().rfind("maps[", 0) == 0 ? e.field() : "maps", e.detail());
+  }
   err << "handey-cli calibrate-range: rms " << c.rms_before * 1000 << " mm before, "
       << c.rms_after * 1000 << " mm after, from " << c.samples << " pixels (" << c.outliers
       << " outliers left out)\n";
@@ -69,14 +85,24 @@ Outcome runCalibrateSensor(const Args& args, std::ostream& err) {
   root.expectKeys({"target_in_tool", "samples"});
   const Eigen::Vector3d target = root.require("target_in_tool").vec3();
   std::vector<Eigen::Vector3d> in_camera, in_world;
-  for (const JsonCursor& s : root.require("samples").elements()) {
+  const JsonCursor samples = root.require("samples");
+  if (samples.size() < 4) {
+    samples.fail("need at least 4 target positions (not all in one plane), got " +
+                 std::to_string(samples.size()));
+  }
+  for (const JsonCursor& s : samples.elements()) {
     s.expectKeys({"q", "camera"});
     const std::vector<double> q = s.require("q").numbers(static_cast<size_t>(arm->dof()));
     in_world.push_back(arm->toolPose(Eigen::Map<const Eigen::VectorXd>(q.data(), arm->dof())) *
                        target);
     in_camera.push_back(s.require("camera").vec3());
   }
-  const SensorCalibration c = calibrateSensor(in_camera, in_world);
+  SensorCalibration c;
+  try {
+    c = calibrateSensor(in_camera, in_world);
+  } catch (const InputError& e) {
+    samples.fail(e.detail());
+  }
   const Pose& old = scene.range_finder.pose;
   err << "handey-cli calibrate-sensor: rms " << c.rms * 1000 << " mm over " << c.points
       << " points; " << (c.camera_in_world.translation() - old.translation()).norm() * 1000

@@ -33,6 +33,46 @@ std::string lineColumn(const std::string& text, std::size_t bytes_read) {
   return "line " + std::to_string(line) + ", column " + std::to_string(column);
 }
 
+// `text` with every byte that is not part of a well-formed UTF-8 sequence replaced by '?'.
+// nlohmann's parse errors quote the bytes they stopped at as they are, and a message that is
+// not valid UTF-8 cannot be written into JSON (a reply on the robot link, the CLI's report).
+std::string validUtf8(const std::string& text) {
+  std::string out;
+  out.reserve(text.size());
+  const auto byte = [&](std::size_t i) { return static_cast<unsigned char>(text[i]); };
+  for (std::size_t i = 0; i < text.size();) {
+    const unsigned char c = byte(i);
+    std::size_t length = 0;
+    unsigned char low = 0x80, high = 0xBF;  // range of the second byte
+    if (c < 0x80) {
+      length = 1;
+    } else if (c >= 0xC2 && c <= 0xDF) {
+      length = 2;
+    } else if (c >= 0xE0 && c <= 0xEF) {
+      length = 3;
+      if (c == 0xE0) low = 0xA0;   // no overlong forms
+      if (c == 0xED) high = 0x9F;  // no surrogates
+    } else if (c >= 0xF0 && c <= 0xF4) {
+      length = 4;
+      if (c == 0xF0) low = 0x90;
+      if (c == 0xF4) high = 0x8F;  // nothing above U+10FFFF
+    }
+    bool ok = length > 0 && i + length <= text.size();
+    for (std::size_t k = 1; ok && k < length; ++k) {
+      const unsigned char b = byte(i + k);
+      ok = k == 1 ? (b >= low && b <= high) : (b >= 0x80 && b <= 0xBF);
+    }
+    if (ok) {
+      out.append(text, i, length);
+      i += length;
+    } else {
+      out += '?';
+      ++i;
+    }
+  }
+  return out;
+}
+
 // nlohmann's what() reads "[json.exception.parse_error.101] parse error at line 3, column 8:
 // syntax error ..."; keep only the part after the position, which we compute ourselves.
 std::string parserDetail(const std::string& what) {
@@ -97,7 +137,7 @@ class StrictSax : public nlohmann::json_sax<Json> {
     if (ex.id == 406) {
       error_ = "number '" + last_token + "' is out of range (not a finite double) at " + where;
     } else {
-      error_ = "malformed JSON at " + where + ": " + parserDetail(ex.what());
+      error_ = "malformed JSON at " + where + ": " + validUtf8(parserDetail(ex.what()));
     }
     return false;
   }
@@ -197,7 +237,7 @@ Json parseJsonStrict(const std::string& text, const std::string& file) {
     ok = Json::sax_parse(text, &sax, Json::input_format_t::json, true, false);
   } catch (const nlohmann::json::exception& e) {
     // The SAX interface reports errors through parse_error(); this is a safety net.
-    throw InputError(file, sax.path(), std::string("malformed JSON: ") + e.what());
+    throw InputError(file, sax.path(), "malformed JSON: " + validUtf8(e.what()));
   }
   if (!ok) {
     const std::string message = sax.error().empty() ? "malformed JSON" : sax.error();
@@ -218,7 +258,12 @@ JsonCursor::JsonCursor(const Json& value, std::string file, std::string field)
 std::string JsonCursor::describe() const {
   std::string text = value_->dump();
   constexpr std::size_t kMax = 60;
-  if (text.size() > kMax) text = text.substr(0, kMax - 3) + "...";
+  if (text.size() > kMax) {
+    // Cut before a character, not inside one: the message must stay valid UTF-8.
+    std::size_t cut = kMax - 3;
+    while (cut > 0 && (static_cast<unsigned char>(text[cut]) & 0xC0) == 0x80) --cut;
+    text = text.substr(0, cut) + "...";
+  }
   return text;
 }
 
@@ -236,7 +281,8 @@ std::string JsonCursor::childField(std::size_t index) const {
 
 void JsonCursor::expectType(bool ok, const char* expected) const {
   if (!ok)
-    fail(std::string("expected ") + expected + ", got " + typeName(*value_) + " " + describe());
+    fail(std::string("expected ") + expected + ", got " + typeName(*value_) +
+         (value_->is_null() ? std::string() : " " + describe()));
 }
 
 void JsonCursor::expectKeys(std::initializer_list<const char*> allowed) const {

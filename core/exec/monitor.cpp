@@ -3,6 +3,7 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <optional>
@@ -74,6 +75,8 @@ const char* toString(AlarmKind kind) {
       return "no_path_to_goal";
     case AlarmKind::PartOutOfView:
       return "part_out_of_view";
+    case AlarmKind::RobotStateUnknown:
+      return "robot_state_unknown";
   }
   return "?";
 }
@@ -91,6 +94,17 @@ const char* toString(AlarmSeverity severity) {
 }
 
 std::vector<TeleopSample> readTeleopLog(const std::string& path, int dof) {
+  // A log held to the JSON documents' size limit, and no device or pipe: a line is read whole
+  // before its length is checked, so neither may be endless.
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec)) {
+    throw InputError(path, "", "is not a regular file");
+  }
+  if (const auto size = std::filesystem::file_size(path, ec); !ec && size > kMaxJsonBytes) {
+    throw InputError(path, "",
+                     "is " + std::to_string(size) + " bytes, more than the limit of " +
+                         std::to_string(kMaxJsonBytes) + " for a teleoperation log");
+  }
   std::ifstream in(path);
   if (!in) throw InputError(path, "", "cannot open file (missing or unreadable)");
   std::vector<TeleopSample> samples;

@@ -5,8 +5,8 @@
 #include <cmath>
 #include <cctype>
 #include <cstdint>
-#include <fstream>
 
+#include "core/common/atomic_file.hpp"
 #include "core/common/error.hpp"
 #include "core/common/json_internal.hpp"
 
@@ -128,6 +128,14 @@ DepthMap depthFromJson(const JsonCursor& j) {
   return map;
 }
 
+// One line of the protocol. Text that is not valid UTF-8 (an error message quoting the bytes
+// of a malformed request, a token read from a file) goes out with U+FFFD in place of the bad
+// bytes: nlohmann's strict default would throw, and the controller would drop the session
+// instead of answering.
+std::string lineText(const Json& j) {
+  return j.dump(-1, ' ', false, Json::error_handler_t::replace);
+}
+
 Json vectorJson(const Eigen::VectorXd& v, const std::string& field) {
   if (!v.allFinite()) throw InputError("robot link", field, "is not finite");
   return toJson(v);
@@ -193,14 +201,14 @@ std::string formatLinkRequest(const LinkRequest& request) {
       throw InputError("robot link", "opening", "is not finite");
     j["opening"] = request.opening;
   }
-  return j.dump();
+  return lineText(j);
 }
 
 std::string formatLinkReply(const LinkReply& reply) {
   Json j{{"id", reply.id}, {"ok", reply.ok}};
   if (!reply.ok) {
     j["error"] = reply.error;
-    return j.dump();
+    return lineText(j);
   }
   if (!reply.robot.empty()) {
     j["robot"] = reply.robot;
@@ -210,7 +218,7 @@ std::string formatLinkReply(const LinkReply& reply) {
   if (!std::isfinite(reply.opening)) throw InputError("robot link", "opening", "is not finite");
   j["opening"] = reply.opening;
   if (reply.depth) j["depth"] = depthToJson(*reply.depth);
-  return j.dump();
+  return lineText(j);
 }
 
 LinkRequest parseLinkRequest(const std::string& line, const std::string& source) {
@@ -309,9 +317,14 @@ bool isLoopbackHost(const std::string& host) {
 }
 
 std::string readLinkToken(const std::string& path, const std::string& field) {
-  std::ifstream in(path);
-  std::string token;
-  if (!in || !std::getline(in, token)) throw InputError(path, field, "cannot be read");
+  // A token is one short line: read at most 4 KiB of a regular file (never a device or pipe).
+  std::string text;
+  try {
+    text = readFile(path, 4096);
+  } catch (const InputError& e) {
+    throw InputError(path, field, e.detail());
+  }
+  std::string token = text.substr(0, text.find('\n'));
   while (!token.empty() && std::isspace(static_cast<unsigned char>(token.back()))) token.pop_back();
   if (token.empty()) throw InputError(path, field, "the first line (the token) is empty");
   return token;

@@ -9,6 +9,8 @@
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <limits>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -17,6 +19,7 @@
 #include "core/common/atomic_file.hpp"
 #include "core/common/error.hpp"
 #include "core/common/json_internal.hpp"
+#include "core/perception/depth_limits.hpp"
 
 namespace handey {
 namespace {
@@ -26,6 +29,88 @@ std::string str(double v) {
   out.precision(12);
   out << v;
   return out.str();
+}
+
+// The size of a regular file, refused (InputError) above `limit` before anything is read. A
+// device or a pipe is refused too: its size is unknown, so reading it could never end.
+std::uintmax_t checkedFileSize(const std::string& path, std::uintmax_t limit, const char* what) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::file_status status = fs::status(path, ec);
+  if (!fs::exists(status)) throw InputError(path, "", "cannot open file (missing or unreadable)");
+  if (!fs::is_regular_file(status)) throw InputError(path, "", "is not a regular file");
+  const std::uintmax_t size = fs::file_size(path, ec);
+  if (ec) throw InputError(path, "", "cannot read file: " + ec.message());
+  if (size > limit) {
+    throw InputError(path, "",
+                     "is " + std::to_string(size) + " bytes, more than the limit of " +
+                         std::to_string(limit) + " for " + what);
+  }
+  return size;
+}
+
+// The first `count` bytes of a file (fewer when it is shorter).
+std::string readPrefix(const std::string& path, std::size_t count) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, "", "cannot open file (missing or unreadable)");
+  std::string bytes(count, '\0');
+  in.read(bytes.data(), static_cast<std::streamsize>(count));
+  bytes.resize(static_cast<std::size_t>(in.gcount()));
+  return bytes;
+}
+
+std::uint32_t bigEndian32(const std::string& bytes, std::size_t at) {
+  std::uint32_t v = 0;
+  for (std::size_t i = 0; i < 4; ++i) v = (v << 8) | static_cast<unsigned char>(bytes[at + i]);
+  return v;
+}
+
+// The PNG signature and the IHDR chunk that must follow it (width, height, bit depth, colour
+// type), checked before anything is decoded: a 16-bit single-channel image of the camera's
+// size and within kMaxDepthPixels.
+void checkDepthPngHeader(const std::string& png_path, const std::string& camera_json_path,
+                         const CameraModel& cam) {
+  const std::string head = readPrefix(png_path, 26);
+  static const char kSignature[] = "\x89PNG\r\n\x1a\n";
+  if (head.size() < 8 || head.compare(0, 8, kSignature, 8) != 0) {
+    throw InputError(png_path, "", "not a PNG image (no PNG signature)");
+  }
+  if (head.size() < 26 || head.compare(12, 4, "IHDR") != 0) {
+    throw InputError(png_path, "IHDR", "missing or truncated PNG header (truncated file?)");
+  }
+  const std::uint64_t width = bigEndian32(head, 16), height = bigEndian32(head, 20);
+  if (width == 0 || height == 0 || width * height > kMaxDepthPixels) {
+    throw InputError(png_path, "IHDR",
+                     "declares " + std::to_string(width) + " x " + std::to_string(height) +
+                         " pixels; a depth map has 1 to " + std::to_string(kMaxDepthPixels) +
+                         " pixels");
+  }
+  const int bit_depth = static_cast<unsigned char>(head[24]);
+  const int colour_type = static_cast<unsigned char>(head[25]);
+  if (colour_type != 0) {
+    const char* what = colour_type == 2   ? "3 channels (RGB)"
+                       : colour_type == 3 ? "a palette of colours"
+                       : colour_type == 4 ? "2 channels (grey and alpha)"
+                       : colour_type == 6 ? "4 channels (RGBA)"
+                                          : "an unknown colour type";
+    throw InputError(png_path, "channels",
+                     std::string(what) + "; a depth map is a single-channel 16-bit image");
+  }
+  if (bit_depth != 16) {
+    throw InputError(
+        png_path, "bit depth",
+        std::to_string(bit_depth) + "-bit image; a depth map is a single-channel 16-bit image");
+  }
+  if (static_cast<int>(width) != cam.width) {
+    throw InputError(png_path, "width",
+                     "image is " + std::to_string(width) + " pixels wide, " + camera_json_path +
+                         " says width " + std::to_string(cam.width));
+  }
+  if (static_cast<int>(height) != cam.height) {
+    throw InputError(png_path, "height",
+                     "image is " + std::to_string(height) + " pixels high, " + camera_json_path +
+                         " says height " + std::to_string(cam.height));
+  }
 }
 
 // ------------------------------------------------------------------ camera JSON
@@ -222,6 +307,18 @@ PcdHeader parsePcdHeader(const std::string& path, const std::string& bytes) {
     throw InputError(path, "COUNT", "not one entry per field");
   }
   if (h.width < 0) throw InputError(path, "WIDTH", "missing");
+  const auto limit = static_cast<long>(kMaxDepthPixels);
+  if (h.points > limit) {
+    throw InputError(
+        path, "POINTS",
+        std::to_string(h.points) + " points, more than the limit of " + std::to_string(limit));
+  }
+  if (static_cast<long>(h.width) * h.height > limit) {
+    throw InputError(path, "WIDTH",
+                     "WIDTH x HEIGHT = " + std::to_string(h.width) + " x " +
+                         std::to_string(h.height) + " points, more than the limit of " +
+                         std::to_string(limit));
+  }
   if (h.points < 0) h.points = static_cast<long>(h.width) * h.height;
   if (h.points != static_cast<long>(h.width) * h.height) {
     throw InputError(path, "POINTS",
@@ -302,10 +399,84 @@ struct PcdCloud {
   std::vector<double> extra;   // the first element of `extra_field` per point, when asked
 };
 
+// What the header promises, checked against the file's size and the limits before the body
+// is read or anything is allocated for it: one point within kMaxPcdPointBytes, a body long
+// enough for POINTS points (at least two characters a value in ASCII), and binary_compressed
+// sizes that fit the file, kMaxPcdBytes and LZF's largest expansion (under 100 times).
+// `head` is the file's first bytes (at least the header and the 8 bytes after it, if any).
+void checkPcdBody(const std::string& path, const PcdHeader& h, std::uintmax_t file_size,
+                  const std::string& head) {
+  std::size_t point_size = 0, elems_per_point = 0;
+  for (std::size_t f = 0; f < h.fields.size(); ++f) {
+    point_size += static_cast<std::size_t>(h.sizes[f]) * h.counts[f];
+    elems_per_point += h.counts[f];
+    if (point_size > kMaxPcdPointBytes) {
+      throw InputError(path, "COUNT",
+                       "a point takes more than " + std::to_string(kMaxPcdPointBytes) +
+                           " bytes (SIZE x COUNT summed over the fields)");
+    }
+  }
+  const std::uintmax_t n = static_cast<std::uintmax_t>(h.points);
+  const std::uintmax_t body = file_size - std::min<std::uintmax_t>(file_size, h.body_offset);
+  if (h.data == PcdData::kAscii) {
+    const std::uintmax_t need = n * elems_per_point * 2;
+    if (need > body + 1) {
+      throw InputError(path, "DATA",
+                       "truncated ascii body: " + std::to_string(n) + " points of " +
+                           std::to_string(elems_per_point) + " values need at least " +
+                           std::to_string(need - 1) + " bytes, the file has " +
+                           std::to_string(body) + " after the header");
+    }
+    return;
+  }
+  const std::uintmax_t need = n * point_size;
+  if (h.data == PcdData::kBinary) {
+    if (body < need) {
+      throw InputError(path, "DATA",
+                       "truncated binary body: " + std::to_string(body) + " bytes, " +
+                           std::to_string(need) + " needed for POINTS " + std::to_string(n));
+    }
+    return;
+  }
+  if (body < 8 || head.size() < h.body_offset + 8) {
+    throw InputError(path, "DATA", "truncated binary_compressed body (no sizes)");
+  }
+  uint32_t compressed = 0, uncompressed = 0;
+  std::memcpy(&compressed, head.data() + h.body_offset, 4);
+  std::memcpy(&uncompressed, head.data() + h.body_offset + 4, 4);
+  if (uncompressed != need) {
+    throw InputError(path, "DATA",
+                     "uncompressed size " + std::to_string(uncompressed) +
+                         " != " + std::to_string(need) + " for POINTS " + std::to_string(n));
+  }
+  if (uncompressed > kMaxPcdBytes) {
+    throw InputError(path, "DATA",
+                     "uncompressed size " + std::to_string(uncompressed) +
+                         " bytes, more than the limit of " + std::to_string(kMaxPcdBytes));
+  }
+  if (body - 8 < compressed) {
+    throw InputError(path, "DATA",
+                     "truncated binary_compressed body: " + std::to_string(body - 8) +
+                         " bytes, header says " + std::to_string(compressed));
+  }
+  if (std::uintmax_t{uncompressed} > 100 * std::uintmax_t{compressed} + 1024) {
+    throw InputError(path, "DATA",
+                     "uncompressed size " + std::to_string(uncompressed) + " cannot come from " +
+                         std::to_string(compressed) +
+                         " compressed bytes (LZF expands less than 100 times)");
+  }
+}
+
 // Decodes x, y, z and, when `extra_field` is not empty, that field too (whose absence is an
 // error naming it).
 PcdCloud readPcdCloud(const std::string& path, const std::string& extra_field = "") {
-  const std::string bytes = readFile(path);
+  // The header is read and checked against the file's size first, so a header that lies is
+  // refused before the body is read or anything is allocated for it.
+  const std::uintmax_t file_size = checkedFileSize(path, kMaxPcdBytes, "a PCD file");
+  const std::string head = readPrefix(path, kMaxPcdHeaderBytes + 8);
+  const PcdHeader checked = parsePcdHeader(path, head.substr(0, kMaxPcdHeaderBytes));
+  checkPcdBody(path, checked, file_size, head);
+  const std::string bytes = readFile(path, kMaxPcdBytes);
   PcdCloud cloud;
   cloud.header = parsePcdHeader(path, bytes);
   const PcdHeader& h = cloud.header;
@@ -359,15 +530,31 @@ PcdCloud readPcdCloud(const std::string& path, const std::string& extra_field = 
   if (extra >= 0) cloud.extra.assign(n, std::numeric_limits<double>::quiet_NaN());
 
   if (h.data == PcdData::kAscii) {
-    std::istringstream in(bytes.substr(h.body_offset));
+    // One point a line: a line with more or fewer values than the fields hold (ragged points)
+    // would shift every later value into the wrong field.
+    const char* at = bytes.data() + h.body_offset;
+    const char* const end = bytes.data() + bytes.size();
+    const auto blank = [](char c) { return c == ' ' || c == '\t' || c == '\r'; };
     std::string tok;
     for (std::size_t i = 0; i < n; ++i) {
+      while (at < end && (blank(*at) || *at == '\n')) ++at;  // blank lines between points
+      if (at == end) {
+        throw InputError(path, "DATA",
+                         "truncated ascii body: point " + std::to_string(i) + " of " +
+                             std::to_string(n) + " is missing");
+      }
       for (std::size_t e = 0; e < elems_per_point; ++e) {
-        if (!(in >> tok)) {
+        while (at < end && blank(*at)) ++at;
+        const char* start = at;
+        while (at < end && !blank(*at) && *at != '\n') ++at;
+        if (at == start) {
           throw InputError(path, "DATA",
-                           "truncated ascii body: point " + std::to_string(i) + " of " +
-                               std::to_string(n) + " is incomplete");
+                           std::string(at == end ? "truncated ascii body: " : "ragged points: ") +
+                               "point " + std::to_string(i) + " of " + std::to_string(n) + " has " +
+                               std::to_string(e) + " values, the fields hold " +
+                               std::to_string(elems_per_point));
         }
+        tok.assign(start, at);
         for (int a = 0; a < 3; ++a) {
           if (e == elems_before[xyz_field[a]]) {
             (*dest[a])[i] = static_cast<float>(parseDouble(path, h.fields[xyz_field[a]], tok));
@@ -376,6 +563,13 @@ PcdCloud readPcdCloud(const std::string& path, const std::string& extra_field = 
         if (extra >= 0 && e == elems_before[extra]) {
           cloud.extra[i] = parseDouble(path, h.fields[extra], tok);
         }
+      }
+      while (at < end && blank(*at)) ++at;
+      if (at < end && *at != '\n') {
+        throw InputError(path, "DATA",
+                         "ragged points: point " + std::to_string(i) + " of " + std::to_string(n) +
+                             " has more than the " + std::to_string(elems_per_point) +
+                             " values the fields hold");
       }
     }
     return cloud;
@@ -474,7 +668,11 @@ bool fitLine(double s_a, double s_aa, double s_v, double s_av, double count, dou
 
 DepthMap readDepthPng(const std::string& png_path, const std::string& camera_json_path) {
   const BopCamera bop = readBopCamera(camera_json_path);
-  const std::string bytes = readFile(png_path);
+  if (checkedFileSize(png_path, kMaxDepthPngBytes, "a depth PNG") == 0) {
+    throw InputError(png_path, "", "empty file, not a PNG image");
+  }
+  checkDepthPngHeader(png_path, camera_json_path, bop.camera);
+  const std::string bytes = readFile(png_path, kMaxDepthPngBytes);
   if (bytes.empty()) throw InputError(png_path, "", "empty file, not a PNG image");
   const std::vector<uchar> buffer(bytes.begin(), bytes.end());
   cv::Mat image;
@@ -483,7 +681,10 @@ DepthMap readDepthPng(const std::string& png_path, const std::string& camera_jso
   } catch (const cv::Exception& e) {
     throw InputError(png_path, "", std::string("cannot decode image: ") + e.what());
   }
-  if (image.empty()) throw InputError(png_path, "", "cannot decode image (not a PNG?)");
+  // The header was checked above, so what does not decode is the data after it.
+  if (image.empty()) {
+    throw InputError(png_path, "image data", "does not decode (truncated or corrupt PNG)");
+  }
   if (image.channels() != 1) {
     throw InputError(png_path, "channels",
                      std::to_string(image.channels()) +

@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "core/common/error.hpp"
+#include "core/robot/urdf_limits.hpp"
 
 namespace handey {
 namespace {
@@ -34,6 +35,13 @@ std::string joinNames(const std::vector<std::string>& names) {
 std::string readText(const std::string& path, const std::string& what) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) throw InputError(path, "", what + " file not found");
+  const std::uintmax_t size = fs::file_size(path, ec);
+  if (!ec && size > kMaxUrdfBytes) {
+    throw InputError(path, "",
+                     "is " + std::to_string(size) + " bytes, more than the limit of " +
+                         std::to_string(kMaxUrdfBytes) + " for " + (what == "URDF" ? "a " : "an ") +
+                         what + " file");
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, "", "cannot open the " + what + " file");
   std::ostringstream ss;
@@ -52,7 +60,56 @@ class LogCapture : public console_bridge::OutputHandler {
   std::vector<std::string> lines;
 };
 
+// urdfdom builds the link tree from the joints without checking that it is a tree: a link that
+// is the child of two joints, or joints that close a loop, give it a cycle of shared pointers
+// (leaked when the model is dropped) that the chain walks below would follow for ever. So the
+// joints are checked on the XML first. Malformed XML is left to urdfdom, whose message says more.
+void checkJointTree(const std::string& path, const std::string& text) {
+  TiXmlDocument doc;
+  doc.Parse(text.c_str());
+  if (doc.Error() || doc.RootElement() == nullptr) return;
+  struct Parent {
+    std::string link;
+    std::string joint;
+  };
+  std::map<std::string, Parent> parent_of;  // child link -> its parent link and joint
+  for (const TiXmlElement* j = doc.RootElement()->FirstChildElement("joint"); j != nullptr;
+       j = j->NextSiblingElement("joint")) {
+    const TiXmlElement* parent = j->FirstChildElement("parent");
+    const TiXmlElement* child = j->FirstChildElement("child");
+    const char* p = parent != nullptr ? parent->Attribute("link") : nullptr;
+    const char* c = child != nullptr ? child->Attribute("link") : nullptr;
+    if (p == nullptr || c == nullptr) continue;  // urdfdom refuses the joint itself
+    const std::string joint = j->Attribute("name") != nullptr ? j->Attribute("name") : "";
+    const auto [it, inserted] = parent_of.emplace(c, Parent{p, joint});
+    if (!inserted) {
+      throw InputError(path, "joint " + inQuotes(joint),
+                       "link " + inQuotes(c) + " is already the child of joint " +
+                           inQuotes(it->second.joint) + "; a link has one parent joint");
+    }
+  }
+  // Walk up from every link; a walk that meets a link of its own path has found a loop.
+  std::map<std::string, int> state;  // 1: on the current walk, 2: known to reach a root
+  for (const auto& entry : parent_of) {
+    std::vector<std::string> walk;
+    for (std::string link = entry.first; state[link] == 0;) {
+      state[link] = 1;
+      walk.push_back(link);
+      const auto up = parent_of.find(link);
+      if (up == parent_of.end()) break;
+      link = up->second.link;
+      if (state[link] == 1) {
+        throw InputError(path, "joint " + inQuotes(parent_of.at(link).joint),
+                         "the joints form a loop through link " + inQuotes(link) +
+                             "; a URDF's links form a tree");
+      }
+    }
+    for (const auto& link : walk) state[link] = 2;
+  }
+}
+
 urdf::ModelInterfaceSharedPtr parseUrdfText(const std::string& path, const std::string& text) {
+  checkJointTree(path, text);
   static std::mutex mutex;
   std::lock_guard<std::mutex> lock(mutex);
   LogCapture capture;
@@ -67,6 +124,13 @@ urdf::ModelInterfaceSharedPtr parseUrdfText(const std::string& path, const std::
   }
   console_bridge::useOutputHandler(previous);
   if (!model) {
+    // Malformed XML: say where, as urdfdom does not.
+    TiXmlDocument doc;
+    doc.Parse(text.c_str());
+    if (doc.Error()) {
+      throw InputError(path, "line " + std::to_string(doc.ErrorRow()),
+                       std::string("does not parse as XML: ") + doc.ErrorDesc());
+    }
     std::string why = exception_text;
     for (const auto& line : capture.lines) why += (why.empty() ? "" : "; ") + line;
     throw InputError(path, "", "does not parse as URDF" + (why.empty() ? "" : ": " + why));

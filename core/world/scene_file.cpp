@@ -1,5 +1,6 @@
 #include "core/world/scene_file.hpp"
 
+#include <cstdint>
 #include <filesystem>
 #include <map>
 #include <sstream>
@@ -8,6 +9,7 @@
 #include "core/common/atomic_file.hpp"
 #include "core/common/error.hpp"
 #include "core/common/json_internal.hpp"
+#include "core/world/scene_limits.hpp"
 
 namespace fs = std::filesystem;
 
@@ -126,6 +128,11 @@ void readRangeFinder(const JsonCursor& c, RangeFinderSpec& rf) {
   const JsonCursor height = c.require("height");
   rf.height = height.integer();
   if (rf.height <= 0) height.fail("must be > 0, got " + height.describe());
+  if (static_cast<std::uint64_t>(rf.width) * static_cast<std::uint64_t>(rf.height) >
+      kMaxRangeFinderPixels) {
+    width.fail("width x height = " + std::to_string(rf.width) + " x " + std::to_string(rf.height) +
+               " pixels, more than the limit of " + std::to_string(kMaxRangeFinderPixels));
+  }
   rf.fx = c.require("fx").positive();
   rf.fy = c.require("fy").positive();
   rf.cx = c.require("cx").number();

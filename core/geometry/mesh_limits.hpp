@@ -1,0 +1,28 @@
+#pragma once
+// Limits against hostile mesh files, checked by Polyhedron::loadMesh so that no file can make
+// the importer allocate without bound (README, "Reliability").
+
+#include <cstddef>
+#include <cstdint>
+
+namespace handey {
+
+/// A mesh file larger than this is refused before assimp opens it. A binary STL of
+/// kMaxMeshTriangles triangles takes 250 MB, half of it.
+inline constexpr std::uintmax_t kMaxMeshFileBytes = std::uintmax_t{512} << 20;
+
+/// A mesh with more triangles than this is refused. Binary STL, PLY and OFF headers declare
+/// their counts, which are checked (against this and against the bytes the file holds) before
+/// assimp allocates for them; any other format is checked once assimp has read it. Real parts
+/// have thousands (featuretype.STL: 3,476); a robot link a few hundred thousand at most.
+inline constexpr std::size_t kMaxMeshTriangles = 5'000'000;
+
+/// A COLLADA file may hold at most this many <instance_node> elements: assimp copies the
+/// instanced node tree for every one, so a chain of them nested in each other grows the node
+/// tree exponentially from a small file (a "billion laughs"). Robot and part meshes use none.
+inline constexpr std::size_t kMaxColladaNodeInstances = 16;
+
+/// The header of a PLY or OFF file must end within this many bytes.
+inline constexpr std::size_t kMaxMeshHeaderBytes = std::size_t{64} << 10;
+
+}  // namespace handey
