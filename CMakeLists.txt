@@ -12,6 +12,22 @@ endif()
 option(HANDEY_BUILD_UI "Build the Qt/VTK workstation (handey_ui, handey)" ON)
 option(HANDEY_BUILD_TESTS "Build the test suite" ON)
 option(HANDEY_BUILD_BENCHMARKS "Build the Google Benchmark programs (never run by CI)" ON)
+option(HANDEY_FUZZ "Build the libFuzzer targets (clang only; core gets ASan, UBSan and coverage)" OFF)
+
+# Rebuilds after a header change, and other build folders of the same checkout, reuse objects.
+find_program(HANDEY_CCACHE ccache)
+if(HANDEY_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_C_COMPILER_LAUNCHER ${HANDEY_CCACHE})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${HANDEY_CCACHE})
+endif()
+
+option(HANDEY_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer (scripts/test-sanitize.sh)" OFF)
+if(HANDEY_SANITIZE)
+  # Every target of the project (libraries, programs, tests): an error stops the program.
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(HandeyWarnings)
@@ -33,4 +49,7 @@ if(HANDEY_BUILD_TESTS)
 endif()
 if(HANDEY_BUILD_BENCHMARKS)
   add_subdirectory(tests/benchmarks)
+endif()
+if(HANDEY_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# The whole test suite under AddressSanitizer and UndefinedBehaviorSanitizer (issue 12): its own
+# build folder (build-sanitize, or $HANDEY_SANITIZE_BUILD_DIR), optimised with debug info, no
+# benchmarks. A sanitizer report fails the test it happens in. Leaks are reported for our code;
+# the suppressions file leaves out what the system libraries (Mesa, fontconfig, Qt's plugins)
+# keep until exit. Extra arguments go to ctest (e.g. -L core).
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+build="${HANDEY_SANITIZE_BUILD_DIR:-$root/build-sanitize}"
+jobs="${HANDEY_JOBS:-$(nproc)}"
+"$root/scripts/install-deps.sh"
+if [ ! -f "$build/CMakeCache.txt" ]; then
+  cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DHANDEY_SANITIZE=ON -DHANDEY_BUILD_BENCHMARKS=OFF
+fi
+cmake --build "$build" -j "$jobs"
+export ASAN_OPTIONS="detect_leaks=1:abort_on_error=0:strict_string_checks=1:detect_stack_use_after_return=0"
+export LSAN_OPTIONS="suppressions=$root/scripts/lsan.supp:print_suppressions=0"
+export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+cd "$root"
+exec xvfb-run -a -s "-screen 0 1280x1024x24" \
+  ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 1800 "$@"
