@@ -31,7 +31,7 @@ add_dependencies(handey_test_ui_app handey)
 # The main window's wiring (needs an X display: the VTK view makes an OpenGL context).
 handey_add_test(NAME handey_test_ui_window GTEST
   SOURCES widgets/main_window_test.cpp
-  LIBS handey::ui
+  LIBS handey::ui Qt5::Test
   LABELS "render")
 
 # The relation and plan panels' logic (issue 10, points 2 and 4), without a window.

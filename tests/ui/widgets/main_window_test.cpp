@@ -20,6 +20,7 @@
 #include <QComboBox>
 #include <QDockWidget>
 #include <QElapsedTimer>
+#include <QSignalSpy>
 #include <QLabel>
 #include <QMap>
 #include <QMenu>
@@ -35,11 +36,16 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
+#include <memory>
 
 #include "core/exec/execute.hpp"
 #include "core/task/plan.hpp"
 #include "core/task/task.hpp"
+#include "tests/support/robotd_process.hpp"
 #include "tests/support/test_support.hpp"
+#include "ui/controllers/robot_connection_controller.hpp"
+#include "ui/controllers/teleop_controller.hpp"
 #include "ui/controllers/message_log.hpp"
 #include "ui/controllers/mode_controller.hpp"
 #include "ui/controllers/plan_controller.hpp"
@@ -138,6 +144,53 @@ TEST_F(MainWindowTest, LocatingAPartShowsWhereItIsInThePanelAndAsAGhostInTheView
   const Eigen::Vector3d centre(0.5 * (b[0] + b[1]), 0.5 * (b[2] + b[3]), 0.5 * (b[4] + b[5]));
   const Body& a = workcell_.scene().body("A");
   EXPECT_LT((centre - a.pose * a.geometry->bounds().center()).norm(), 0.01);
+}
+
+TEST_F(MainWindowTest, TheRobotMenuAndStatusFollowTheRobotLink) {
+  MainWindow window(workcell_, log_, {});
+  window.show();
+  ASSERT_TRUE(workcell_.loadScene(figure1_));
+  QApplication::processEvents();
+  auto* status = window.findChild<QLabel*>("RobotStatus");
+  ASSERT_NE(status, nullptr);
+  EXPECT_EQ(status->text(), "Robot: simulated robot");
+  auto* reconnect = window.findChild<QAction*>("RobotReconnect");
+  ASSERT_NE(reconnect, nullptr);
+  EXPECT_FALSE(reconnect->isEnabled()) << "nothing to reconnect to";
+  ASSERT_NE(window.findChild<QAction*>("RobotConnect"), nullptr);
+  ASSERT_NE(window.findChild<QAction*>("RobotSimulated"), nullptr);
+
+  const std::string token = "main-window-robot-token";
+  auto robotd = std::make_unique<test::Robotd>(token, std::vector<std::string>{"--time-scale", "0"});
+  ASSERT_GT(robotd->port(), 0) << "handey-robotd did not start";
+  const std::string token_file = test::tempDir() + "/main_window_robot.token";
+  { std::ofstream(token_file) << token << "\n"; }
+  QSignalSpy connected(&window.robot(), &RobotConnectionController::connected);
+  ASSERT_TRUE(window.robot().connectTo(QString("127.0.0.1:%1").arg(robotd->port()),
+                                       QString::fromStdString(token_file)));
+  ASSERT_TRUE(connected.wait(10000));
+  EXPECT_TRUE(status->text().contains("robot controller at 127.0.0.1")) << status->text().toStdString();
+  EXPECT_TRUE(window.plans().robotDescription().contains("robot controller"));
+
+  // The link lost: the status bar says so in red, the alarm stands, Reconnect is offered.
+  robotd->kill(SIGKILL);
+  window.robot().markLost("the controller stopped answering");
+  QApplication::processEvents();
+  EXPECT_EQ(status->text(), "Robot: STATE UNKNOWN");
+  EXPECT_TRUE(status->styleSheet().contains("background"));
+  EXPECT_TRUE(reconnect->isEnabled());
+  bool alarm = false;
+  for (const Alarm& a : window.modePanel().teleop().activeAlarms())
+    alarm |= a.kind == AlarmKind::RobotStateUnknown && a.severity == AlarmSeverity::Critical;
+  EXPECT_TRUE(alarm) << "the alarm panel shows it";
+  EXPECT_TRUE(statusArea(window)->text().contains("unknown")) << statusArea(window)->text().toStdString();
+
+  window.findChild<QAction*>("RobotSimulated")->trigger();
+  QApplication::processEvents();
+  EXPECT_EQ(status->text(), "Robot: simulated robot");
+  EXPECT_FALSE(reconnect->isEnabled());
+  for (const Alarm& a : window.modePanel().teleop().activeAlarms())
+    EXPECT_NE(a.kind, AlarmKind::RobotStateUnknown);
 }
 
 TEST_F(MainWindowTest, AFailedLoadShowsInTheStatusAreaAndKeepsTheWorkcell) {
