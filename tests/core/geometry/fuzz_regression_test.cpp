@@ -1,0 +1,118 @@
+// Regressions found by fuzzing mesh import (tests/fuzz, README "Fuzzing"): binary PLY files on
+// which assimp 5.2 crashed or aborted the process, each built inline.
+
+#include <gtest/gtest.h>
+
+#include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "core/common/error.hpp"
+#include "core/geometry/polyhedron.hpp"
+#include "tests/support/test_support.hpp"
+
+namespace handey {
+namespace {
+
+template <class T>
+void put(std::string& out, T value) {
+  char bytes[sizeof(T)];
+  std::memcpy(bytes, &value, sizeof(T));
+  out.append(bytes, sizeof(T));
+}
+
+// A unit cube as binary little-endian PLY; `first_x` is the first vertex's x, whose lowest
+// byte is the first byte of the body. `y_property` names the vertices' second property.
+std::string cubePly(float first_x, const std::string& y_property = "property float y") {
+  const float v[8][3] = {{first_x, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
+                         {0, 0, 1},       {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+  const int f[12][3] = {{0, 2, 1}, {0, 3, 2}, {4, 5, 6}, {4, 6, 7}, {0, 1, 5}, {0, 5, 4},
+                        {1, 2, 6}, {1, 6, 5}, {2, 3, 7}, {2, 7, 6}, {3, 0, 4}, {3, 4, 7}};
+  std::string out =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 8\nproperty float x\n" + y_property +
+      "\nproperty float z\nelement face 12\nproperty list uchar int vertex_indices\nend_header\n";
+  for (const auto& p : v) {
+    for (float c : p) put<float>(out, c);
+  }
+  for (const auto& t : f) {
+    put<uint8_t>(out, 3);
+    for (int i : t) put<int32_t>(out, i);
+  }
+  return out;
+}
+
+std::string writeFile(const std::string& name, const std::string& bytes) {
+  const std::string path = test::tempDir() + "/" + name;
+  std::ofstream out(path, std::ios::binary);
+  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  return path;
+}
+
+float floatWithLowByte(unsigned char low) {
+  const unsigned char bytes[4] = {low, 0, 0, 0x30};  // a tiny positive number, ~5e-10
+  float x;
+  std::memcpy(&x, bytes, 4);
+  return x;
+}
+
+// fuzz_mesh_ply, first seed: models/parts/t_block.stl as binary PLY. Its first vertex has
+// x = -0.01f, bytes 0A D7 23 BC: assimp skipped the 0x0A after "end_header\n", read every value
+// a byte off and aborted the process in its triangulation (a failed assertion); a cube whose
+// body starts with 0x0A crashed it (SEGV) instead.
+TEST(MeshFuzzRegression, ABinaryPlyWhoseBodyStartsWithALineFeedLoadsWhole) {
+  const std::string path = writeFile("lf_first.ply", cubePly(floatWithLowByte(0x0A)));
+  Polyhedron cube;
+  ASSERT_NO_THROW(cube = Polyhedron::loadMesh(path));
+  EXPECT_EQ(cube.triangles().size(), 12u);
+  EXPECT_TRUE(cube.isClosed());
+  EXPECT_NEAR(cube.volume(), 1.0, 1e-6);
+  EXPECT_EQ(cube.faces().size(), 6u);
+}
+
+TEST(MeshFuzzRegression, TheBinaryPlyOfTheTBlockLoadsLikeItsStl) {
+  const Polyhedron stl = Polyhedron::loadMesh(test::modelPath("parts/t_block.stl"));
+  std::string ply = "ply\nformat binary_little_endian 1.0\nelement vertex " +
+                    std::to_string(stl.vertices().size()) +
+                    "\nproperty float x\nproperty float y\nproperty float z\nelement face " +
+                    std::to_string(stl.triangles().size()) +
+                    "\nproperty list uchar int vertex_indices\nend_header\n";
+  for (const auto& v : stl.vertices()) {
+    for (int k = 0; k < 3; ++k) put<float>(ply, static_cast<float>(v[k]));
+  }
+  for (const auto& t : stl.triangles()) {
+    put<uint8_t>(ply, 3);
+    for (int k = 0; k < 3; ++k) put<int32_t>(ply, t[k]);
+  }
+  ASSERT_EQ(static_cast<unsigned char>(ply[ply.find("end_header\n") + 11]), 0x0A)
+      << "the t-block's first coordinate no longer starts with 0x0A; the test lost its point";
+  const Polyhedron loaded = Polyhedron::loadMesh(writeFile("t_block.ply", ply));
+  EXPECT_EQ(loaded.triangles().size(), stl.triangles().size());
+  EXPECT_EQ(loaded.faces().size(), stl.faces().size());
+  EXPECT_NEAR(loaded.volume(), stl.volume(), 1e-9);
+}
+
+// fuzz_mesh_ply: "prop-rty float y" is not a property line, so assimp read the body with two
+// floats a vertex, took coordinates for face indices and crashed (SEGV) triangulating faces
+// that pointed far outside the mesh. Such faces are now refused before assimp triangulates.
+TEST(MeshFuzzRegression, ABinaryPlyWhoseFacesLeaveTheMeshIsRefused) {
+  const std::string path = writeFile("bad_property.ply", cubePly(0.0f, "prop-rty float y"));
+  try {
+    Polyhedron::loadMesh(path);
+    FAIL() << "a PLY read two floats a vertex instead of three was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), path);
+    EXPECT_NE(std::string(e.what()).find("mesh"), std::string::npos) << e.what();
+  }
+}
+
+// The input the fuzzer found (models/parts/wedge.stl as binary PLY with that one byte changed).
+TEST(MeshFuzzRegression, TheFuzzersPlyWithAMisreadPropertyIsRefused) {
+  const std::string path =
+      std::string(HANDEY_SOURCE_DIR) + "/tests/fuzz/regressions/ply_misread_property.ply";
+  EXPECT_THROW(Polyhedron::loadMesh(path), InputError);
+}
+
+}  // namespace
+}  // namespace handey
