@@ -160,4 +160,13 @@ std::string readFile(const std::string& path, std::size_t max_bytes) {
   return text;
 }
 
+std::string readFilePrefix(const std::string& path, std::size_t count) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, "", "cannot open file (missing or unreadable)");
+  std::string bytes(count, '\0');
+  in.read(bytes.data(), static_cast<std::streamsize>(count));
+  bytes.resize(static_cast<std::size_t>(in.gcount()));
+  return bytes;
+}
+
 }  // namespace handey

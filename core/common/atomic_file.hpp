@@ -21,4 +21,8 @@ void writeFileAtomically(const std::string& path, const std::string& contents);
 /// reading anything, if it is larger than `max_bytes`.
 std::string readFile(const std::string& path, std::size_t max_bytes = std::size_t{1} << 30);
 
+/// The first `count` bytes of a file (fewer when it is shorter), to check a header before the
+/// file is read whole. Throws InputError naming the path if it cannot be opened.
+std::string readFilePrefix(const std::string& path, std::size_t count);
+
 }  // namespace handey

@@ -17,6 +17,7 @@
 #include <system_error>
 #include <vector>
 
+#include "core/common/atomic_file.hpp"
 #include "core/common/error.hpp"
 #include "core/geometry/mesh_limits.hpp"
 #include "core/geometry/polyhedron.hpp"
@@ -27,16 +28,6 @@ namespace {
 std::string tooManyTriangles(std::uintmax_t count) {
   return "has " + std::to_string(count) + " triangles, more than the limit of " +
          std::to_string(kMaxMeshTriangles);
-}
-
-// The first `count` bytes of the file (fewer when it is shorter).
-std::string readPrefix(const std::string& path, std::size_t count) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "", "cannot open mesh file");
-  std::string bytes(count, '\0');
-  in.read(bytes.data(), static_cast<std::streamsize>(count));
-  bytes.resize(static_cast<std::size_t>(in.gcount()));
-  return bytes;
 }
 
 bool parseCount(const std::string& text, std::uintmax_t* value) {
@@ -52,7 +43,7 @@ bool parseCount(const std::string& text, std::uintmax_t* value) {
 // file for binary only when its size matches the count exactly; say what is wrong when it
 // does not (a truncated file, a lying count) and refuse a count above the limit.
 void checkStlHeader(const std::string& path, std::uintmax_t size) {
-  const std::string head = readPrefix(path, 84);
+  const std::string head = readFilePrefix(path, 84);
   const std::size_t text_start = head.find_first_not_of(" \t\r\n");
   const bool ascii = text_start != std::string::npos && head.compare(text_start, 5, "solid") == 0;
   if (head.size() < 84) {
@@ -91,7 +82,7 @@ std::vector<std::string> words(const std::string& line) {
 // encoding, so a count the rest of the file cannot hold is refused before assimp allocates
 // an instance per element.
 void checkPlyHeader(const std::string& path, std::uintmax_t size) {
-  const std::string head = readPrefix(path, kMaxMeshHeaderBytes);
+  const std::string head = readFilePrefix(path, kMaxMeshHeaderBytes);
   const std::size_t end = head.find("end_header");
   if (head.compare(0, 3, "ply") != 0) throw InputError(path, "header", "does not start with 'ply'");
   if (end == std::string::npos) {
@@ -140,7 +131,7 @@ void checkPlyHeader(const std::string& path, std::uintmax_t size) {
 // OFF: a keyword line ("OFF", "COFF", ...), then the vertex, face and edge counts. Each vertex
 // and each face takes at least two bytes of text.
 void checkOffHeader(const std::string& path, std::uintmax_t size) {
-  std::istringstream in(readPrefix(path, kMaxMeshHeaderBytes));
+  std::istringstream in(readFilePrefix(path, kMaxMeshHeaderBytes));
   std::vector<std::string> tokens;
   for (std::string line; tokens.size() < 3 && std::getline(in, line);) {
     const std::vector<std::string> w = words(line.substr(0, line.find('#')));
@@ -192,7 +183,7 @@ void checkColladaInstances(const std::string& path) {
 // returns its bytes with that line ended by "\r\n" instead (assimp then skips the '\n' of the
 // pair and reads the body whole); nothing otherwise.
 std::optional<std::string> binaryPlyWithSafeHeaderEnd(const std::string& path) {
-  const std::string head = readPrefix(path, kMaxMeshHeaderBytes + 1);
+  const std::string head = readFilePrefix(path, kMaxMeshHeaderBytes + 1);
   const std::size_t end = head.find("\nend_header");
   if (head.compare(0, 3, "ply") != 0 || end == std::string::npos) return std::nullopt;
   if (head.substr(0, end).find("\nformat binary_") == std::string::npos) return std::nullopt;
@@ -208,6 +199,32 @@ std::optional<std::string> binaryPlyWithSafeHeaderEnd(const std::string& path) {
   if (!in || out.size() <= eol) throw InputError(path, "", "cannot read mesh file");
   out.insert(eol, 1, '\r');
   return out;
+}
+
+// A PLY header is text: keyword lines up to a line that reads "end_header". assimp 5.2 loops
+// for ever on a header line holding NUL bytes, so a header with control characters is refused
+// before assimp sees it. Checked for any file that starts like a PLY, whatever its extension:
+// assimp also picks its reader by the content.
+void checkPlyHeaderText(const std::string& path) {
+  const std::string head = readFilePrefix(path, kMaxMeshHeaderBytes);
+  if (head.compare(0, 3, "ply") != 0) return;
+  std::size_t line_start = 0;
+  int line = 1;
+  for (std::size_t i = 0; i < head.size(); ++i) {
+    const auto c = static_cast<unsigned char>(head[i]);
+    if (c == '\n' || c == '\r') {
+      std::string text = head.substr(line_start, i - line_start);
+      while (!text.empty() && (text.back() == ' ' || text.back() == '\t')) text.pop_back();
+      if (text == "end_header") return;
+      line_start = i + 1;
+      if (c == '\n') ++line;
+    } else if (c < 0x20 && c != '\t') {
+      throw InputError(path, "header line " + std::to_string(line),
+                       "holds the control character " + std::to_string(c) +
+                           "; a PLY header is text");
+    }
+  }
+  // No "end_header" line: checkPlyHeader says so for a .ply, and assimp refuses it.
 }
 
 // What assimp read, checked before its post-processing runs on it: for a malformed file it
@@ -259,6 +276,7 @@ void checkMeshFile(const std::string& path, std::uintmax_t size) {
   std::string ext = std::filesystem::path(path).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  checkPlyHeaderText(path);
   if (ext == ".stl") checkStlHeader(path, size);
   if (ext == ".ply") checkPlyHeader(path, size);
   if (ext == ".off") checkOffHeader(path, size);

@@ -49,16 +49,6 @@ std::uintmax_t checkedFileSize(const std::string& path, std::uintmax_t limit, co
   return size;
 }
 
-// The first `count` bytes of a file (fewer when it is shorter).
-std::string readPrefix(const std::string& path, std::size_t count) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "", "cannot open file (missing or unreadable)");
-  std::string bytes(count, '\0');
-  in.read(bytes.data(), static_cast<std::streamsize>(count));
-  bytes.resize(static_cast<std::size_t>(in.gcount()));
-  return bytes;
-}
-
 std::uint32_t bigEndian32(const std::string& bytes, std::size_t at) {
   std::uint32_t v = 0;
   for (std::size_t i = 0; i < 4; ++i) v = (v << 8) | static_cast<unsigned char>(bytes[at + i]);
@@ -70,7 +60,7 @@ std::uint32_t bigEndian32(const std::string& bytes, std::size_t at) {
 // size and within kMaxDepthPixels.
 void checkDepthPngHeader(const std::string& png_path, const std::string& camera_json_path,
                          const CameraModel& cam) {
-  const std::string head = readPrefix(png_path, 26);
+  const std::string head = readFilePrefix(png_path, 26);
   static const char kSignature[] = "\x89PNG\r\n\x1a\n";
   if (head.size() < 8 || head.compare(0, 8, kSignature, 8) != 0) {
     throw InputError(png_path, "", "not a PNG image (no PNG signature)");
@@ -473,7 +463,7 @@ PcdCloud readPcdCloud(const std::string& path, const std::string& extra_field = 
   // The header is read and checked against the file's size first, so a header that lies is
   // refused before the body is read or anything is allocated for it.
   const std::uintmax_t file_size = checkedFileSize(path, kMaxPcdBytes, "a PCD file");
-  const std::string head = readPrefix(path, kMaxPcdHeaderBytes + 8);
+  const std::string head = readFilePrefix(path, kMaxPcdHeaderBytes + 8);
   const PcdHeader checked = parsePcdHeader(path, head.substr(0, kMaxPcdHeaderBytes));
   checkPcdBody(path, checked, file_size, head);
   const std::string bytes = readFile(path, kMaxPcdBytes);

@@ -114,5 +114,28 @@ TEST(MeshFuzzRegression, TheFuzzersPlyWithAMisreadPropertyIsRefused) {
   EXPECT_THROW(Polyhedron::loadMesh(path), InputError);
 }
 
+// fuzz_mesh_ply: NUL bytes in a header line ("propert" and 100 NULs) made assimp loop for ever
+// (the fuzzer's 10 s timeout; 2 minutes and counting under handey-cli). The header is checked
+// as text first.
+TEST(MeshFuzzRegression, APlyHeaderWithNulBytesIsRefusedAtOnce) {
+  const std::string found =
+      std::string(HANDEY_SOURCE_DIR) + "/tests/fuzz/regressions/ply_nul_in_header.ply";
+  try {
+    Polyhedron::loadMesh(found);
+    FAIL() << "a PLY header with NUL bytes was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "header line 6") << e.what();
+    EXPECT_NE(e.detail().find("control character 0"), std::string::npos) << e.what();
+  }
+  // A NUL in a comment of an otherwise valid header.
+  const std::string ply = cubePly(0.0f, std::string("property float y\ncomment ") + '\0' + "x");
+  try {
+    Polyhedron::loadMesh(writeFile("nul.ply", ply));
+    FAIL() << "a PLY comment with a NUL byte was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "header line 6") << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace handey
