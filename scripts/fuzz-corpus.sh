@@ -14,7 +14,10 @@ cli="$build/app/handey-cli"
 make_seeds="$build/tests/fuzz/handey_fuzz_make_seeds"
 hand="$root/tests/fuzz/corpus"
 for tool in "$cli" "$make_seeds"; do
-  [ -x "$tool" ] || { echo "fuzz-corpus: $tool is missing; build the fuzz build first" >&2; exit 2; }
+  if [ ! -x "$tool" ]; then
+    echo "fuzz-corpus: $tool is missing; build the fuzz build first" >&2
+    exit 2
+  fi
 done
 # The sanitized tools are only run here, not fuzzed: a leak report at their exit is not news.
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=0}"

@@ -72,8 +72,11 @@ for t in "${targets[@]}"; do
     result="ok"
   else
     found=1
-    kind="$(grep -o -m1 -E 'ERROR: libFuzzer: [a-z-]+|ERROR: [A-Za-z]+Sanitizer: [A-Za-z-]+|runtime error|==handey-fuzz== finding' "$work/log" || true)"
-    artifact="$(ls "$work"/crash-* "$work"/leak-* "$work"/timeout-* "$work"/oom-* 2>/dev/null | head -1 || true)"
+    pattern='ERROR: libFuzzer: [a-z-]+|ERROR: [A-Za-z]+Sanitizer: [A-Za-z-]+'
+    pattern+='|Sanitizer: CHECK failed|runtime error|==handey-fuzz== finding'
+    kind="$(grep -o -m1 -E "$pattern" "$work/log" || true)"
+    artifact="$(ls "$work"/crash-* "$work"/leak-* "$work"/timeout-* "$work"/oom-* 2>/dev/null |
+                head -1 || true)"
     result="FOUND (${kind:-exit $status}) ${artifact:-} - see $work/log"
     # A crash ends the run before the final stats: count what the log's last status line says.
     [ -n "$executions" ] || executions="$(grep -o -E '^#[0-9]+' "$work/log" | tail -1 | tr -d '#')"

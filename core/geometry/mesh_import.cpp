@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <assimp/Importer.hpp>
 #include <cctype>
+#include <cmath>
+#include <cstdlib>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
@@ -201,30 +203,276 @@ std::optional<std::string> binaryPlyWithSafeHeaderEnd(const std::string& path) {
   return out;
 }
 
-// A PLY header is text: keyword lines up to a line that reads "end_header". assimp 5.2 loops
-// for ever on a header line holding NUL bytes, so a header with control characters is refused
-// before assimp sees it. Checked for any file that starts like a PLY, whatever its extension:
-// assimp also picks its reader by the content.
-void checkPlyHeaderText(const std::string& path) {
+// ------------------------------------------------------------------ PLY, checked whole
+//
+// assimp 5.2's PLY reader trusts its input: NUL bytes in a header line make it loop for ever, a
+// property of an unknown type makes it write past a heap block, a misspelt property line makes
+// it read the body with the wrong layout (and crash on the faces it then makes up), and a list
+// count it reads from the body is allocated as it is (8 GB for a count of 999999978). So a file
+// that starts like a PLY, whatever its extension (assimp also picks its reader by the content),
+// is read here first: the header line by line, then every element of the body, each list count
+// against what the file still holds and every face index against the vertices. Only a file
+// that passes reaches assimp.
+
+struct PlyProperty {
+  std::string name;
+  std::string type;        // the value's, or for a list its items'
+  std::string count_type;  // lists only
+};
+struct PlyElement {
+  std::string name;
+  std::uintmax_t count = 0;
+  std::vector<PlyProperty> properties;
+};
+struct PlyHeader {
+  std::string format;  // ascii, binary_little_endian, binary_big_endian
+  std::vector<PlyElement> elements;
+  std::size_t body_offset = 0;
+};
+
+// Bytes of a PLY type, 0 for a name that is not one.
+int plyTypeSize(const std::string& t) {
+  if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
+  if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
+  if (t == "int" || t == "uint" || t == "int32" || t == "uint32" || t == "float" ||
+      t == "float32") {
+    return 4;
+  }
+  if (t == "double" || t == "float64") return 8;
+  return 0;
+}
+
+bool isPlyFloat(const std::string& t) {
+  return t == "float" || t == "float32" || t == "double" || t == "float64";
+}
+
+bool isPlySigned(const std::string& t) {
+  return t == "char" || t == "int8" || t == "short" || t == "int16" || t == "int" || t == "int32";
+}
+
+// One header line (the "ply" and "end_header" lines aside) into `h`.
+void readPlyHeaderLine(const std::string& path, int number, const std::string& line,
+                       PlyHeader& h) {
+  const std::vector<std::string> w = words(line);
+  const auto refuse = [&](const std::string& why) {
+    throw InputError(path, "header line " + std::to_string(number),
+                     "'" + line.substr(0, 60) + "': " + why);
+  };
+  if (w.empty()) refuse("a PLY header has no blank lines");
+  if (w[0] == "comment" || w[0] == "obj_info") return;
+  if (w[0] == "format") {
+    if (!h.format.empty() || !h.elements.empty()) refuse("one format line, before the elements");
+    if (w.size() != 3 || (w[1] != "ascii" && w[1] != "binary_little_endian" &&
+                          w[1] != "binary_big_endian")) {
+      refuse("expected 'format ascii|binary_little_endian|binary_big_endian VERSION'");
+    }
+    h.format = w[1];
+  } else if (w[0] == "element") {
+    if (h.format.empty()) refuse("the format line comes before the elements");
+    PlyElement e;
+    if (w.size() != 3 || !parseCount(w[2], &e.count)) refuse("expected 'element NAME COUNT'");
+    e.name = w[1];
+    h.elements.push_back(e);
+  } else if (w[0] == "property") {
+    if (h.elements.empty()) refuse("a property belongs to an element declared before it");
+    PlyProperty p;
+    if (w.size() == 3 && plyTypeSize(w[1]) > 0) {
+      p.type = w[1];
+      p.name = w[2];
+    } else if (w.size() == 5 && w[1] == "list" && plyTypeSize(w[2]) > 0 && !isPlyFloat(w[2]) &&
+               plyTypeSize(w[3]) > 0) {
+      p.count_type = w[2];
+      p.type = w[3];
+      p.name = w[4];
+    } else {
+      refuse("expected 'property TYPE NAME' or 'property list COUNT_TYPE TYPE NAME' (TYPE: "
+             "char, uchar, short, ushort, int, uint, float, double or int8 ... float64)");
+    }
+    h.elements.back().properties.push_back(p);
+  } else {
+    refuse("not a PLY header line (format, comment, obj_info, element, property, end_header)");
+  }
+}
+
+// The header of a file whose first line is "ply"; nothing for any other file, or when no
+// "end_header" line comes within kMaxMeshHeaderBytes (checkPlyHeader says so for a .ply, and
+// assimp refuses the file).
+std::optional<PlyHeader> readPlyHeader(const std::string& path) {
   const std::string head = readFilePrefix(path, kMaxMeshHeaderBytes);
-  if (head.compare(0, 3, "ply") != 0) return;
+  if (head.compare(0, 3, "ply") != 0) return std::nullopt;
+  PlyHeader h;
   std::size_t line_start = 0;
-  int line = 1;
+  int number = 1;
   for (std::size_t i = 0; i < head.size(); ++i) {
     const auto c = static_cast<unsigned char>(head[i]);
     if (c == '\n' || c == '\r') {
-      std::string text = head.substr(line_start, i - line_start);
-      while (!text.empty() && (text.back() == ' ' || text.back() == '\t')) text.pop_back();
-      if (text == "end_header") return;
+      std::string line = head.substr(line_start, i - line_start);
+      while (!line.empty() && (line.back() == ' ' || line.back() == '\t')) line.pop_back();
+      if (c == '\r' && i + 1 < head.size() && head[i + 1] == '\n') ++i;  // CRLF: one line end
+      if (number == 1) {
+        if (line != "ply") return std::nullopt;
+      } else if (line == "end_header") {
+        if (h.format.empty()) throw InputError(path, "header", "no format line");
+        h.body_offset = i + 1;
+        return h;
+      } else {
+        readPlyHeaderLine(path, number, line, h);
+      }
       line_start = i + 1;
-      if (c == '\n') ++line;
+      ++number;
     } else if (c < 0x20 && c != '\t') {
-      throw InputError(path, "header line " + std::to_string(line),
+      throw InputError(path, "header line " + std::to_string(number),
                        "holds the control character " + std::to_string(c) +
                            "; a PLY header is text");
     }
   }
-  // No "end_header" line: checkPlyHeader says so for a .ply, and assimp refuses it.
+  return std::nullopt;
+}
+
+// A value of a binary body, as a double.
+double plyBinaryValue(const unsigned char* p, const std::string& type, bool big_endian) {
+  const int size = plyTypeSize(type);
+  unsigned char b[8];
+  for (int k = 0; k < size; ++k) b[k] = p[big_endian ? size - 1 - k : k];
+  if (isPlyFloat(type)) {
+    if (size == 4) {
+      float f;
+      std::memcpy(&f, b, 4);
+      return f;
+    }
+    double d;
+    std::memcpy(&d, b, 8);
+    return d;
+  }
+  std::uint64_t u = 0;
+  for (int k = size - 1; k >= 0; --k) u = (u << 8) | b[k];
+  const double unsigned_value = static_cast<double>(u);
+  // Two's complement: a set top bit counts -2^(bits - 1) instead of +2^(bits - 1).
+  if (isPlySigned(type) && (u >> (8 * size - 1)) != 0) {
+    return unsigned_value - std::ldexp(1.0, 8 * size);
+  }
+  return unsigned_value;
+}
+
+// A token of an ASCII body as the type wants it: an integer, or a decimal number (nan and inf
+// included), in the forms assimp's own parsers read the same way.
+bool plyAsciiValue(const std::string& token, const std::string& type, double* value) {
+  std::size_t i = token[0] == '-' || token[0] == '+' ? 1 : 0;
+  if (isPlyFloat(type)) {
+    std::string rest = token.substr(i);
+    std::transform(rest.begin(), rest.end(), rest.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    if (rest == "nan" || rest == "inf" || rest == "infinity") {
+      *value = std::strtod(token.c_str(), nullptr);
+      return true;
+    }
+    std::size_t digits = 0;
+    while (i < token.size() && std::isdigit(static_cast<unsigned char>(token[i]))) ++i, ++digits;
+    if (i < token.size() && token[i] == '.') {
+      ++i;
+      while (i < token.size() && std::isdigit(static_cast<unsigned char>(token[i]))) ++i, ++digits;
+    }
+    if (digits == 0) return false;
+    if (i < token.size() && (token[i] == 'e' || token[i] == 'E')) {
+      ++i;
+      if (i < token.size() && (token[i] == '-' || token[i] == '+')) ++i;
+      const std::size_t exponent = i;
+      while (i < token.size() && std::isdigit(static_cast<unsigned char>(token[i]))) ++i;
+      if (i == exponent) return false;
+    }
+    if (i != token.size()) return false;
+    *value = std::strtod(token.c_str(), nullptr);
+    return true;
+  }
+  const std::size_t first = i;
+  while (i < token.size() && std::isdigit(static_cast<unsigned char>(token[i]))) ++i;
+  if (i == first || i != token.size() || token.size() > 20) return false;
+  *value = std::strtod(token.c_str(), nullptr);
+  return true;
+}
+
+// The body of a PLY whose header is `h`, element by element.
+void checkPlyBody(const std::string& path, const PlyHeader& h) {
+  const std::string bytes = readFile(path, kMaxMeshFileBytes);
+  std::uintmax_t vertices = 0;
+  for (const PlyElement& e : h.elements) {
+    if (e.name == "vertex") vertices = e.count;
+  }
+  const bool ascii = h.format == "ascii";
+  const bool big_endian = h.format == "binary_big_endian";
+  std::size_t at = h.body_offset;
+  for (const PlyElement& e : h.elements) {
+    if (e.properties.empty() && e.count > 0) {
+      throw InputError(path, "element " + e.name,
+                       "declares " + std::to_string(e.count) + " instances but no properties");
+    }
+    for (std::uintmax_t n = 0; n < e.count; ++n) {
+      const std::string where = "element " + e.name + " " + std::to_string(n);
+      const auto refuse = [&](const std::string& why) { throw InputError(path, where, why); };
+      std::vector<std::string> tokens;
+      std::size_t next = 0;
+      if (ascii) {  // one instance a line
+        if (at >= bytes.size()) refuse("missing: the file ends before it (truncated?)");
+        std::size_t eol = bytes.find('\n', at);
+        if (eol == std::string::npos) eol = bytes.size();
+        tokens = words(bytes.substr(at, eol - at));
+        at = eol + 1;
+        if (tokens.empty()) refuse("is a blank line; an ASCII PLY has one element a line");
+      }
+      // The next value of the instance, checked against its type.
+      const auto value = [&](const std::string& type, const std::string& name) {
+        double v = 0;
+        if (ascii) {
+          if (next >= tokens.size()) refuse("has too few values (property " + name + ")");
+          if (!plyAsciiValue(tokens[next], type, &v)) {
+            refuse("'" + tokens[next].substr(0, 30) + "' is not a " + type + " (property " +
+                   name + ")");
+          }
+          ++next;
+          return v;
+        }
+        const std::size_t size = static_cast<std::size_t>(plyTypeSize(type));
+        if (bytes.size() - at < size) refuse("missing: the file ends inside it (truncated?)");
+        v = plyBinaryValue(reinterpret_cast<const unsigned char*>(bytes.data()) + at, type,
+                           big_endian);
+        at += size;
+        return v;
+      };
+      for (const PlyProperty& p : e.properties) {
+        if (p.count_type.empty()) {
+          value(p.type, p.name);
+          continue;
+        }
+        const double count = value(p.count_type, p.name);
+        // Every item takes a value (ascii) or its size (binary) of what the file still holds.
+        const double room = ascii ? static_cast<double>(tokens.size() - next)
+                                  : static_cast<double>(bytes.size() - at) / plyTypeSize(p.type);
+        if (!(count >= 0 && count <= room)) {
+          refuse("property " + p.name + " lists " + std::to_string(count) +
+                 " items, more than the " + (ascii ? "line" : "file") + " holds");
+        }
+        const bool indices = e.name == "face" && (p.name == "vertex_indices" ||
+                                                  p.name == "vertex_index");
+        for (std::size_t k = 0; k < static_cast<std::size_t>(count); ++k) {
+          const double index = value(p.type, p.name);
+          if (indices && !(index >= 0 && index < static_cast<double>(vertices) &&
+                           index == std::floor(index))) {
+            refuse("refers to vertex " + std::to_string(index) + ", the file has " +
+                   std::to_string(vertices));
+          }
+        }
+      }
+      if (ascii && next != tokens.size()) {
+        refuse("has " + std::to_string(tokens.size()) + " values, its properties " +
+               std::to_string(next));
+      }
+    }
+  }
+}
+
+void checkPlyFile(const std::string& path) {
+  const std::optional<PlyHeader> header = readPlyHeader(path);
+  if (header) checkPlyBody(path, *header);
 }
 
 // What assimp read, checked before its post-processing runs on it: for a malformed file it
@@ -276,11 +524,11 @@ void checkMeshFile(const std::string& path, std::uintmax_t size) {
   std::string ext = std::filesystem::path(path).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  checkPlyHeaderText(path);
   if (ext == ".stl") checkStlHeader(path, size);
   if (ext == ".ply") checkPlyHeader(path, size);
   if (ext == ".off") checkOffHeader(path, size);
   if (ext == ".dae") checkColladaInstances(path);
+  checkPlyFile(path);
 }
 
 void collectNode(const aiScene& scene, const aiNode& node, const aiMatrix4x4& parent,

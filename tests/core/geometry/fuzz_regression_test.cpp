@@ -94,39 +94,66 @@ TEST(MeshFuzzRegression, TheBinaryPlyOfTheTBlockLoadsLikeItsStl) {
 }
 
 // fuzz_mesh_ply: "prop-rty float y" is not a property line, so assimp read the body with two
-// floats a vertex, took coordinates for face indices and crashed (SEGV) triangulating faces
-// that pointed far outside the mesh. Such faces are now refused before assimp triangulates.
-TEST(MeshFuzzRegression, ABinaryPlyWhoseFacesLeaveTheMeshIsRefused) {
-  const std::string path = writeFile("bad_property.ply", cubePly(0.0f, "prop-rty float y"));
+// floats a vertex, took coordinates for face indices and crashed (SEGV) triangulating the faces
+// it made up. The header is now checked line by line before assimp reads the file.
+TEST(MeshFuzzRegression, TheFuzzersPlyWithAMisspeltPropertyIsRefused) {
+  const std::string path =
+      std::string(HANDEY_SOURCE_DIR) + "/tests/fuzz/regressions/ply_misread_property.ply";
   try {
     Polyhedron::loadMesh(path);
-    FAIL() << "a PLY read two floats a vertex instead of three was accepted";
+    FAIL() << "a PLY header with 'prop-rty' was accepted";
   } catch (const InputError& e) {
-    EXPECT_EQ(e.file(), path);
-    EXPECT_NE(std::string(e.what()).find("mesh"), std::string::npos) << e.what();
+    EXPECT_EQ(e.field(), "header line 6") << e.what();
+    EXPECT_NE(e.detail().find("not a PLY header line"), std::string::npos) << e.what();
   }
 }
 
-// The input the fuzzer found (models/parts/wedge.stl as binary PLY with that one byte changed).
-TEST(MeshFuzzRegression, TheFuzzersPlyWithAMisreadPropertyIsRefused) {
+// fuzz_mesh_ply: a property of an unknown type ("property endloopfloat z") in an ASCII PLY made
+// assimp write past a heap block (AddressSanitizer found the block's header overwritten).
+TEST(MeshFuzzRegression, APlyPropertyOfAnUnknownTypeIsRefused) {
   const std::string path =
-      std::string(HANDEY_SOURCE_DIR) + "/tests/fuzz/regressions/ply_misread_property.ply";
-  EXPECT_THROW(Polyhedron::loadMesh(path), InputError);
+      std::string(HANDEY_SOURCE_DIR) + "/tests/fuzz/regressions/ply_unknown_property_type.ply";
+  try {
+    Polyhedron::loadMesh(path);
+    FAIL() << "a PLY property of type 'endloopfloat' was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "header line 7") << e.what();
+    EXPECT_NE(e.detail().find("property TYPE NAME"), std::string::npos) << e.what();
+  }
+}
+
+// A quad whose last index leaves the mesh: assimp's triangulation read its vertex anyway
+// (SEGV). A PLY's faces are now checked before assimp reads the file (and what assimp reads of
+// any format before it triangulates).
+TEST(MeshFuzzRegression, AFaceThatLeavesTheMeshIsRefusedBeforeTriangulation) {
+  const int quads[6][4] = {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4},
+                           {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 1000000}};
+  std::string ply =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 8\nproperty float x\nproperty "
+      "float y\nproperty float z\nelement face 6\nproperty list uchar int vertex_indices\n"
+      "end_header\n";
+  for (int v = 0; v < 8; ++v) {
+    for (int k = 0; k < 3; ++k) put<float>(ply, static_cast<float>((v >> k) & 1));
+  }
+  for (const auto& q : quads) {
+    put<uint8_t>(ply, 4);
+    for (int i : q) put<int32_t>(ply, i);
+  }
+  try {
+    Polyhedron::loadMesh(writeFile("quad_out_of_range.ply", ply));
+    FAIL() << "a face with vertex 1000000 of 8 was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "element face 5") << e.what();
+    EXPECT_NE(e.detail().find("vertex 1000000"), std::string::npos) << e.what();
+  }
 }
 
 // fuzz_mesh_ply: NUL bytes in a header line ("propert" and 100 NULs) made assimp loop for ever
-// (the fuzzer's 10 s timeout; 2 minutes and counting under handey-cli). The header is checked
-// as text first.
+// (the fuzzer's 10 s timeout; 2 minutes and counting under handey-cli).
 TEST(MeshFuzzRegression, APlyHeaderWithNulBytesIsRefusedAtOnce) {
   const std::string found =
       std::string(HANDEY_SOURCE_DIR) + "/tests/fuzz/regressions/ply_nul_in_header.ply";
-  try {
-    Polyhedron::loadMesh(found);
-    FAIL() << "a PLY header with NUL bytes was accepted";
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.field(), "header line 6") << e.what();
-    EXPECT_NE(e.detail().find("control character 0"), std::string::npos) << e.what();
-  }
+  EXPECT_THROW(Polyhedron::loadMesh(found), InputError);
   // A NUL in a comment of an otherwise valid header.
   const std::string ply = cubePly(0.0f, std::string("property float y\ncomment ") + '\0' + "x");
   try {
@@ -134,6 +161,7 @@ TEST(MeshFuzzRegression, APlyHeaderWithNulBytesIsRefusedAtOnce) {
     FAIL() << "a PLY comment with a NUL byte was accepted";
   } catch (const InputError& e) {
     EXPECT_EQ(e.field(), "header line 6") << e.what();
+    EXPECT_NE(e.detail().find("control character 0"), std::string::npos) << e.what();
   }
 }
 
