@@ -64,7 +64,13 @@ for t in "${targets[@]}"; do
   [ -z "$dict" ] || args+=(-dict="$root/tests/fuzz/dict/$dict.dict")
   start=$(date +%s)
   status=0
-  "$exe" "${args[@]}" "$work/corpus" "$build/fuzz-corpus/$t" >"$work/log" 2>&1 || status=$?
+  # assimp is not instrumented: a write of its past a heap block shows only when ASan next
+  # checks the neighbouring block, which the quarantine delays past the input at fault (and
+  # then the artifact is an innocent one). The mesh targets run without a quarantine.
+  asan="${ASAN_OPTIONS:-}"
+  case "$t" in mesh_*) asan="${asan:+$asan:}quarantine_size_mb=0" ;; esac
+  ASAN_OPTIONS="$asan" "$exe" "${args[@]}" "$work/corpus" "$build/fuzz-corpus/$t" >"$work/log" \
+    2>&1 || status=$?
   elapsed=$(($(date +%s) - start))
   executions="$(grep -o 'stat::number_of_executed_units: [0-9]*' "$work/log" | tail -1 |
                 awk '{print $2}')"

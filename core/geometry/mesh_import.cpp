@@ -272,6 +272,10 @@ void readPlyHeaderLine(const std::string& path, int number, const std::string& l
     PlyElement e;
     if (w.size() != 3 || !parseCount(w[2], &e.count)) refuse("expected 'element NAME COUNT'");
     e.name = w[1];
+    // assimp reads a second element of a name into the arrays it sized for the first.
+    for (const PlyElement& before : h.elements) {
+      if (before.name == e.name) refuse("element '" + e.name + "' is declared twice");
+    }
     h.elements.push_back(e);
   } else if (w[0] == "property") {
     if (h.elements.empty()) refuse("a property belongs to an element declared before it");
@@ -287,6 +291,9 @@ void readPlyHeaderLine(const std::string& path, int number, const std::string& l
     } else {
       refuse("expected 'property TYPE NAME' or 'property list COUNT_TYPE TYPE NAME' (TYPE: "
              "char, uchar, short, ushort, int, uint, float, double or int8 ... float64)");
+    }
+    for (const PlyProperty& before : h.elements.back().properties) {
+      if (before.name == p.name) refuse("property '" + p.name + "' is declared twice");
     }
     h.elements.back().properties.push_back(p);
   } else {

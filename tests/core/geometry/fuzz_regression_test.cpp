@@ -122,6 +122,29 @@ TEST(MeshFuzzRegression, APlyPropertyOfAnUnknownTypeIsRefused) {
   }
 }
 
+// fuzz_mesh_ply: a header declaring "element vertex" (and "element face") twice made assimp read
+// the second into the arrays it sized for the first and overwrite the heap, found by
+// AddressSanitizer only when the fuzzer's inputs ran in one process without a quarantine. The
+// same name twice, for an element or a property, is refused.
+TEST(MeshFuzzRegression, APlyDeclaringAnElementOrPropertyTwiceIsRefused) {
+  const std::string found =
+      std::string(HANDEY_SOURCE_DIR) + "/tests/fuzz/regressions/ply_element_declared_twice.ply";
+  try {
+    Polyhedron::loadMesh(found);
+    FAIL() << "a PLY with two vertex elements was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "header line 10") << e.what();
+    EXPECT_NE(e.detail().find("element 'vertex' is declared twice"), std::string::npos)
+        << e.what();
+  }
+  try {
+    Polyhedron::loadMesh(writeFile("property_twice.ply", cubePly(0.0f, "property float x")));
+    FAIL() << "a PLY with two x properties was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(e.detail().find("property 'x' is declared twice"), std::string::npos) << e.what();
+  }
+}
+
 // A quad whose last index leaves the mesh: assimp's triangulation read its vertex anyway
 // (SEGV). A PLY's faces are now checked before assimp reads the file (and what assimp reads of
 // any format before it triangulates).
