@@ -507,8 +507,10 @@ Evaluation evaluate(const Context& ctx, const Pose& pose, Scratch& scratch,
       } else {
         ++ev.occluded;
       }
-      // The outline: where the model ends, a surface the sensor sees continuing the face past
-      // it (two pixels out) says the object there is bigger than the model.
+      // Where the face ends, a surface the sensor sees continuing the face past it (two pixels
+      // out) says the object there is bigger than the model: past the model's outline, or over
+      // the model's next face where that face would lie behind it (the model's face flush with
+      // a box's, the box going on in front of the rest of the model).
       if (facing < 0.5) continue;
       // A face seen edge-on gives no return: past the outline as far as the sensor goes.
       auto seen = [&](int uu, int vv) {
@@ -520,11 +522,16 @@ Evaluation evaluate(const Context& ctx, const Pose& pose, Scratch& scratch,
       bool on_outline = false;
       for (int j = 0; j < 4; ++j) {
         const int u1 = u + du[j], v1 = v + dv[j];
-        if (!rd.inside(u1, v1) || seen(u1, v1)) continue;
+        if (!rd.inside(u1, v1) || rd.face[rd.at(u1, v1)] == f) continue;
         const int u2 = u + 2 * du[j], v2 = v + 2 * dv[j];
-        if (!rd.inside(u2, v2) || seen(u2, v2)) continue;
+        if (!rd.inside(u2, v2)) continue;
+        const int k2 = rd.at(u2, v2);
         const double d2 = depth[v2 * cam.width + u2];
         if (d2 <= 0.0) continue;
+        const bool past_outline = !seen(u1, v1) && !seen(u2, v2);
+        const bool over_next_face =
+            seen(u1, v1) && rd.face[k2] >= 0 && rd.face[k2] != f && d2 < rd.z[k2] - ctx.depth_tol;
+        if (!past_outline && !over_next_face) continue;
         on_outline = true;
         const double z2 = planeDepth(cam, n, rd.offset[f], u2, v2);
         if (std::abs(d2 - z2) <= fine) {
@@ -615,6 +622,15 @@ double edgeSupport(const Context& ctx, const Pose& pose, std::vector<SegmentMatc
   face_front.resize(ctx.model.face_normals.size());
   for (size_t f = 0; f < face_front.size(); ++f)
     face_front[f] = (pose.linear() * ctx.model.face_normals[f]).dot(view) < 0.0;
+  thread_local std::vector<char> on_table;
+  on_table.assign(medges.size(), 0);
+  if (ctx.has_table) {
+    for (size_t e = 0; e < medges.size(); ++e) {
+      const Eigen::Vector3d a = pose * medges[e].p0;
+      const Eigen::Vector3d b = pose * (medges[e].p0 + medges[e].length * medges[e].dir);
+      on_table[e] = ctx.heightAboveTable(a) < 0.004 && ctx.heightAboveTable(b) < 0.004;
+    }
+  }
   double support = 0.0;
   for (size_t s = 0; s < ctx.segments.size(); ++s) {
     const Segment3& seg = ctx.segments[s];
@@ -627,7 +643,8 @@ double edgeSupport(const Context& ctx, const Pose& pose, std::vector<SegmentMatc
       const bool fa = face_front[ctx.model.edge_faces[e].first];
       const bool fb = face_front[ctx.model.edge_faces[e].second];
       if (!fa && !fb) continue;
-      if (seg.kind == EdgeKind::Crease && !(fa && fb)) continue;
+      // A crease needs two faces seen; on the table, the table is the second one.
+      if (seg.kind == EdgeKind::Crease && !(fa && fb) && !on_table[e]) continue;
       const double err = onEdge(ctx, inverse, seg, static_cast<int>(e));
       if (err >= 0.0 && err < best_err) {
         best_err = err;
@@ -647,7 +664,11 @@ double edgeSupport(const Context& ctx, const Pose& pose, std::vector<SegmentMatc
 // scaled by its radius so that the six unknowns are comparable; directions the data do not
 // constrain (a face seen alone leaves sliding along it free) are left where they are, not
 // guessed from noise, and each step is bounded.
-Pose refinePose(const Context& ctx, Pose pose, Scratch& zbuf) {
+// `motions` (6 x m, orthonormal columns: rotation scaled by the radius, then translation, in the
+// optical frame), when given, restricts the steps to their span (a part resting on the table
+// slides on it and turns about the vertical).
+Pose refinePose(const Context& ctx, Pose pose, Scratch& zbuf,
+                const Eigen::MatrixXd* motions = nullptr) {
   const CameraModel& cam = ctx.map.camera();
   const double huber = std::max(1.5e-3, 2.0 * ctx.options.noise_sigma);
   const double radius = std::max(1e-3, 0.5 * ctx.model.diameter);
@@ -725,15 +746,17 @@ Pose refinePose(const Context& ctx, Pose pose, Scratch& zbuf) {
     const Matrix6d full = Matrix6d(a_s.selfadjointView<Eigen::Lower>()) +
                           Matrix6d(a_e.selfadjointView<Eigen::Lower>());
     const Vector6d g = g_s + g_e;
-    Eigen::SelfAdjointEigenSolver<Matrix6d> eig(full);
+    const Eigen::MatrixXd basis = motions ? *motions : Eigen::MatrixXd(Matrix6d::Identity());
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(basis.transpose() * full * basis);
     const double top = eig.eigenvalues().maxCoeff();
     if (!(top > 0.0)) break;
+    const Eigen::VectorXd g_reduced = basis.transpose() * g;
     Vector6d x = Vector6d::Zero();
-    for (int k = 0; k < 6; ++k) {
+    for (int k = 0; k < static_cast<int>(basis.cols()); ++k) {
       const double lambda = eig.eigenvalues()(k);
       if (lambda < 1e-7 * top) continue;  // constrained by nothing
-      const Vector6d v = eig.eigenvectors().col(k);
-      x -= v * (v.dot(g) / lambda);
+      const Eigen::VectorXd v = eig.eigenvectors().col(k);
+      x -= basis * v * (v.dot(g_reduced) / lambda);
     }
     if (!x.allFinite()) break;
     // At most 1 cm and about 6 degrees per step.
@@ -839,13 +862,29 @@ Pose refineAndPolish(const Context& ctx, const Pose& start, Scratch& scratch, Ev
   const Eigen::Matrix3d to_camera = ctx.map.camera().pose.linear().transpose();
   Pose snapped = pose;
   if (snapToPlacement(ctx, snapped)) {
-    const Evaluation free_ev = evaluate(ctx, pose, scratch);
-    const Evaluation snap_ev = evaluate(ctx, snapped, scratch);
-    if (snap_ev.score >= free_ev.score - 0.05) {
-      const std::vector<Eigen::Vector3d> t = {to_camera.col(0), to_camera.col(1)};
-      const std::vector<Eigen::Vector3d> r = {to_camera.col(2)};
-      return polishPose(ctx, snapped, scratch, ev, t, r);
+    const std::vector<Eigen::Vector3d> t = {to_camera.col(0), to_camera.col(1)};
+    const std::vector<Eigen::Vector3d> r = {to_camera.col(2)};
+    // The yaw and position are fitted again on the table: the free fit tilts a part to suit a
+    // few noisy points, and the yaw taken from a tilted pose is off. The pattern search runs
+    // from the refit and from the snapped pose and the better is kept: either can stop a step
+    // short of what the other reaches.
+    Eigen::MatrixXd table_motions = Eigen::MatrixXd::Zero(6, 3);
+    table_motions.block<3, 1>(0, 0) = r[0];
+    table_motions.block<3, 1>(3, 1) = t[0];
+    table_motions.block<3, 1>(3, 2) = t[1];
+    const Pose refit = refinePose(ctx, snapped, scratch, &table_motions);
+    Evaluation refit_ev;
+    const Pose refit_polished = polishPose(ctx, refit, scratch, &refit_ev, t, r);
+    const Pose moved = snapped.inverse() * refit;
+    if (moved.translation().norm() < 1e-9 && Eigen::AngleAxisd(moved.linear()).angle() < 1e-9) {
+      if (ev) *ev = refit_ev;  // the refit kept no step: both searches would start alike
+      return refit_polished;
     }
+    Evaluation snapped_ev;
+    const Pose snapped_polished = polishPose(ctx, snapped, scratch, &snapped_ev, t, r);
+    const bool refit_better = refit_ev.score > snapped_ev.score;
+    if (ev) *ev = refit_better ? refit_ev : snapped_ev;
+    return refit_better ? refit_polished : snapped_polished;
   }
   // Free: the surfaces fix the rotation well (point-to-plane on every face seen); what they
   // leave loose is the slide, so only the position is searched.
@@ -937,6 +976,31 @@ bool aboveSupport(const Context& ctx, const Polyhedron& model, const Pose& model
   for (const Eigen::Vector3d& v : model.vertices()) lowest = std::min(lowest, (world * v).z());
   if (lowest < ctx.options.region.min.z() - 0.01) return false;
   return !ctx.options.resting_on_support || lowest <= ctx.options.region.min.z() + 0.01;
+}
+
+// With options.resting_on_support, whether a refined pose is one the part can rest in: within
+// 5 degrees of a stable placement (as snapToPlacement snaps) and its lowest point within 3 mm of
+// the table. aboveSupport's centimetre is for the raw hypotheses; a pose refined tipped over,
+// sunk into the table or floating above it is a model fitted into something else (a clutter
+// box whose faces happen to lie where the model's would), not the part put down.
+// The tilt (rad) of a pose from the nearest of the part's stable placements.
+double placementTilt(const Context& ctx, const Pose& model_in_camera) {
+  const Pose world = ctx.map.camera().pose * model_in_camera;
+  double best_cos = -1.0;
+  for (const auto& placement : ctx.model.placements) {
+    const Eigen::Matrix3d m = world.linear() * placement.rotation.transpose();
+    best_cos = std::max(best_cos, m(2, 2));
+  }
+  return std::acos(std::clamp(best_cos, -1.0, 1.0));
+}
+
+bool restsOnSupport(const Context& ctx, const Polyhedron& model, const Pose& model_in_camera) {
+  if (!ctx.options.use_region || !ctx.options.resting_on_support) return true;
+  const Pose world = ctx.map.camera().pose * model_in_camera;
+  double lowest = std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector3d& v : model.vertices()) lowest = std::min(lowest, (world * v).z());
+  if (std::abs(lowest - ctx.options.region.min.z()) > 0.003) return false;
+  return placementTilt(ctx, model_in_camera) <= 5.0 * kPi / 180.0;
 }
 
 PoseHypothesis toHypothesis(const DepthMap& map, const Pose& pose, const Evaluation& ev) {
@@ -1266,6 +1330,13 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
     std::stable_sort(scored.begin(), scored.end(),
                      [](const Scored& x, const Scored& y) { return x.ev.score > y.ev.score; });
   }
+  // A resting part's hypotheses tipped far off every stable placement do not refine into one:
+  // the refinement goes to those that can (the others after them, in score order).
+  if (options.refine && options.use_region && options.resting_on_support) {
+    std::stable_partition(scored.begin(), scored.end(), [&](const Scored& s) {
+      return placementTilt(ctx, s.pose) <= 15.0 * kPi / 180.0;
+    });
+  }
   // Refine the most promising and score them again.
   int n_refine = std::min<int>(12, static_cast<int>(scored.size()));
   for (int k = 0; k < n_refine; ++k) {
@@ -1312,6 +1383,16 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
     std::stable_sort(scored.begin(), scored.begin() + n_refine,
                      [](const Scored& x, const Scored& y) { return x.ev.score > y.ev.score; });
   }
+  // A part put down on the table rests in one of its stable placements: a refined pose that
+  // does not cannot be the answer. Such poses go after the others (the first n_admissible), to
+  // be reported only as alternatives where the map itself cannot tell them from the answer.
+  int n_admissible = n_refine;
+  if (options.refine && options.use_region && options.resting_on_support) {
+    const auto admissible_end = std::stable_partition(
+        scored.begin(), scored.begin() + n_refine,
+        [&](const Scored& s) { return restsOnSupport(ctx, *model_, s.pose); });
+    n_admissible = static_cast<int>(admissible_end - scored.begin());
+  }
   // The score is a fraction of what each pose predicts, so that poses of different sizes in
   // view compare; but of two poses over the same part of the map (a half-turn twin, a pose
   // slid under an occluder) it favours the one that tucks more of itself out of sight. The
@@ -1321,7 +1402,7 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
   if (n_refine > 1) {
     Scratch other;
     int best = 0;
-    for (int k = 1; k < n_refine; ++k) {
+    for (int k = 1; k < n_admissible; ++k) {
       if (scored[k].ev.score < scored[best].ev.score - kContenderMargin) continue;
       const Comparison c = compareEvidence(ctx, scored[k].pose, scored[best].pose, zbuf, other);
       if (c.overlap >= 0.5 && c.evidence > kEvidenceMargin) best = k;
@@ -1343,13 +1424,15 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
     return h;
   };
   if (!scored.empty()) report.best_score_seen = std::max(0.0, scored.front().ev.score);
-  if (scored.empty() || scored.front().ev.score < options.min_score) {
+  if (scored.empty() || n_admissible == 0 || scored.front().ev.score < options.min_score) {
     report.found = false;
     if (report.segments.size() < 2) {
       report.reason = "fewer than two straight edges were found in the depth map";
     } else if (scored.empty()) {
       report.reason = "no pair of scene edges is compatible with the model's edges" +
                       std::string(options.use_region ? " inside the search region" : "");
+    } else if (n_admissible == 0) {
+      report.reason = "no hypothesis rests on the support in a stable placement of the part";
     } else {
       report.reason = "the best hypothesis explains too little of the depth map (score " +
                       std::to_string(scored.front().ev.score) + " < " +
@@ -1367,7 +1450,8 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
     for (int k = 1; k < n_refine; ++k) {
       const bool tie =
           std::find(evidence_ties.begin(), evidence_ties.end(), k) != evidence_ties.end();
-      if (!tie && scored[k].ev.score < scored.front().ev.score - options.ambiguity_margin) {
+      if (!tie && (k >= n_admissible ||
+                   scored[k].ev.score < scored.front().ev.score - options.ambiguity_margin)) {
         continue;
       }
       const PoseError err = symmetricPoseError(scored.front().pose, scored[k].pose, symmetries_);

@@ -43,9 +43,12 @@ struct LocateOptions {
   /// With use_region: the part lies on the region's floor (region.min.z, the table), its
   /// lowest point within 1 cm of it, as a part put down in the V-area does. Rules out poses
   /// floating above the table or sunk into an unmodelled object that happens to look like it.
+  /// The pose reported then rests in one of the part's stable placements (within 5 degrees of
+  /// one and 3 mm of the table): a pose tipped off them, sunk into the table or floating on a
+  /// box is reported at most as an alternative the map itself cannot tell from the answer.
   bool resting_on_support = false;
   /// Budget: at most this many hypotheses are verified in full (best pre-scores first).
-  int max_verified = 400;
+  int max_verified = 1000;
   /// A pose is accepted when its score reaches this (fraction of the predicted pixels that
   /// are explained, minus twice the fraction that violate free space).
   double min_score = 0.3;

@@ -12,6 +12,7 @@
 #include "core/common/error.hpp"
 #include "core/geometry/symmetry.hpp"
 #include "core/perception/depth_io.hpp"
+#include "core/perception/locate_bench.hpp"
 #include "core/perception/range_finder_sim.hpp"
 #include "core/world/scene_file.hpp"
 #include "tests/support/test_support.hpp"
@@ -192,6 +193,70 @@ TEST(Localizer, SymmetricPartReportsEquivalentPoses) {
     EXPECT_GT(plain.rotation + plain.translation, 1e-3);
     EXPECT_LT(sym.translation, 0.005);
     EXPECT_LT(sym.rotation, 3.0 * kDeg);
+  }
+}
+
+// A wedge on the table, partly hidden by a plank above, its back face flush against the side
+// of a taller box; elsewhere a box of the wedge's footprint. The wedge turned upside down onto
+// that box, its bottom flush with the box's top and the rest inside, explains the box as well
+// as the truth explains what is seen of the wedge: but it floats on the box in none of the
+// wedge's stable placements, and the truth must win (the box it touches must not cost it).
+TEST(Localizer, WedgeFlushAgainstABoxIsFoundAtItsPose) {
+  Scene scene = figure1();
+  for (const char* c : {"clutter_1", "clutter_2", "clutter_3"}) scene.removeBody(c);
+  scene.removeBody("A");
+  Body wedge;
+  wedge.name = "wedge";
+  wedge.role = BodyRole::Part;
+  wedge.shape.kind = Shape::Kind::Mesh;
+  wedge.shape.mesh = test::modelPath("parts/wedge.stl");
+  const double yaw = 0.4;
+  wedge.pose = yawPose(0.50, -0.05, yaw);
+  scene.addBody(wedge);
+  // The wedge's back face is its x = -0.03 plane, 3 cm tall; the box stands against it.
+  const Eigen::Matrix3d turn = wedge.pose.linear();
+  Pose beside = wedge.pose;
+  beside.translation() += turn * Eigen::Vector3d(-0.03 - 0.025, 0.0, 0.0225);
+  addClutterBox(scene, "beside", {0.05, 0.07, 0.045}, beside);
+  Pose same_size = yawPose(0.60, 0.10, -0.7);
+  same_size.translation().z() = 0.018;
+  addClutterBox(scene, "same_size", {0.06, 0.04, 0.036}, same_size);
+  Pose plank = yawPose(0.50 + 0.02 * std::cos(yaw), -0.05 + 0.02 * std::sin(yaw), yaw + 1.2);
+  plank.translation().z() = 0.12;
+  addClutterBox(scene, "plank", {0.3, 0.03, 0.012}, plank);
+  const Localizer localizer(scene.body("wedge").geometry);
+  for (int k = 0; k < 3; ++k) {
+    const double noise = 0.001 + 0.0005 * k;
+    LocateOptions options = optionsFor(scene, noise);
+    options.resting_on_support = true;
+    const LocateReport report = localizer.locate(render(scene, noise, 20 + k), options);
+    ASSERT_TRUE(report.found) << noise << ": " << report.reason;
+    const PoseError err =
+        symmetricPoseError(wedge.pose, report.best.model_in_world, localizer.symmetries());
+    EXPECT_LT(err.translation, 0.005) << noise;
+    EXPECT_LT(err.rotation, 3.0 * kDeg) << noise;
+  }
+}
+
+// Generated scenes (seed 2) where a wrong pose won verification: 10, the wedge fitted upside
+// down onto a clutter box of its own size (tipped off its stable placements, floating above the
+// table); 103, the T-block's top flush with the end of a plank whose top goes on over the
+// block's next face.
+TEST(Localizer, PartsFittedIntoClutterLoseToTheTruth) {
+  const std::vector<BenchPart> parts = loadBundledParts(test::modelPath("parts"));
+  BenchGeneratorOptions generator_options;
+  generator_options.seed = 2;
+  const LocateBenchGenerator generator(figure1(), parts, generator_options);
+  for (int index : {10, 103}) {
+    const BenchScene s = generator.generate(index);
+    const Localizer localizer(parts[static_cast<size_t>(s.part)].model);
+    LocateOptions options;
+    options.use_region = true;
+    options.resting_on_support = true;
+    options.region = {generator.vArea().min, generator.vArea().max};
+    options.noise_sigma = s.noise_sigma;
+    expectLocated(localizer, generator.render(s), options, s.truth,
+                  "seed 2 scene " + std::to_string(index) + " (" + s.part_name + ")");
   }
 }
 
