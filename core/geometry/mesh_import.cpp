@@ -317,7 +317,11 @@ std::optional<PlyHeader> readPlyHeader(const std::string& path) {
       while (!line.empty() && (line.back() == ' ' || line.back() == '\t')) line.pop_back();
       if (c == '\r' && i + 1 < head.size() && head[i + 1] == '\n') ++i;  // CRLF: one line end
       if (number == 1) {
-        if (line != "ply") return std::nullopt;
+        // assimp takes the file for a PLY from its first three bytes alone.
+        if (line != "ply") {
+          throw InputError(path, "header line 1",
+                           "'" + line.substr(0, 60) + "': a PLY's first line reads 'ply'");
+        }
       } else if (line == "end_header") {
         if (h.format.empty()) throw InputError(path, "header", "no format line");
         h.body_offset = i + 1;
@@ -535,7 +539,10 @@ void checkMeshFile(const std::string& path, std::uintmax_t size) {
   if (ext == ".ply") checkPlyHeader(path, size);
   if (ext == ".off") checkOffHeader(path, size);
   if (ext == ".dae") checkColladaInstances(path);
-  checkPlyFile(path);
+  // assimp reads a file by its extension's importer, and picks one by the content only for
+  // other extensions, so a file that starts like a PLY is read as one unless another
+  // importer claims its extension (a binary STL's free header may start with "ply").
+  if (ext != ".stl" && ext != ".obj" && ext != ".off" && ext != ".dae") checkPlyFile(path);
 }
 
 void collectNode(const aiScene& scene, const aiNode& node, const aiMatrix4x4& parent,

@@ -145,6 +145,40 @@ TEST(MeshFuzzRegression, APlyDeclaringAnElementOrPropertyTwiceIsRefused) {
   }
 }
 
+// fuzz_mesh_ply: a first line "ply" followed by other bytes passed for no PLY here, but assimp
+// takes a file for a PLY from its first three bytes, and read this one's doubled header into
+// the heap out of bounds. A file that starts with "ply" is a PLY to check unless its extension
+// belongs to another importer (assimp picks the importer by the extension first).
+TEST(MeshFuzzRegression, AFileThatStartsWithPlyIsCheckedAsAPly) {
+  const std::string found =
+      std::string(HANDEY_SOURCE_DIR) + "/tests/fuzz/regressions/ply_first_line_not_ply.ply";
+  try {
+    Polyhedron::loadMesh(found);
+    FAIL() << "a PLY whose first line is not 'ply' was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "header line 1") << e.what();
+    EXPECT_NE(e.detail().find("a PLY's first line reads 'ply'"), std::string::npos) << e.what();
+  }
+  // Without the .ply extension too.
+  std::string bytes = cubePly(0.0f);
+  bytes.insert(3, "junk");
+  EXPECT_THROW(Polyhedron::loadMesh(writeFile("first_line.mesh", bytes)), InputError);
+  // A binary STL whose free 80-byte header starts with "ply" is still an STL.
+  std::string stl = "ply2stl converter";
+  stl.resize(80, ' ');
+  const float corner[4][3] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  const int facet[4][3] = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+  put<uint32_t>(stl, 4);
+  for (const auto& f : facet) {
+    for (int k = 0; k < 3; ++k) put<float>(stl, 0.0f);  // normal: recomputed from the winding
+    for (int i : f) {
+      for (float c : corner[i]) put<float>(stl, c);
+    }
+    put<uint16_t>(stl, 0);
+  }
+  EXPECT_NO_THROW(Polyhedron::loadMesh(writeFile("ply_named.stl", stl)));
+}
+
 // A quad whose last index leaves the mesh: assimp's triangulation read its vertex anyway
 // (SEGV). A PLY's faces are now checked before assimp reads the file (and what assimp reads of
 // any format before it triangulates).
