@@ -529,8 +529,11 @@ Evaluation evaluate(const Context& ctx, const Pose& pose, Scratch& scratch,
         const double d2 = depth[v2 * cam.width + u2];
         if (d2 <= 0.0) continue;
         const bool past_outline = !seen(u1, v1) && !seen(u2, v2);
-        const bool over_next_face =
-            seen(u1, v1) && rd.face[k2] >= 0 && rd.face[k2] != f && d2 < rd.z[k2] - ctx.depth_tol;
+        // Over the next face only for a part resting on the table: in a free search the object
+        // itself may go on where the model stops (the gable of a carton fitted with a box).
+        const bool over_next_face = ctx.options.resting_on_support && seen(u1, v1) &&
+                                    rd.face[k2] >= 0 && rd.face[k2] != f &&
+                                    d2 < rd.z[k2] - ctx.depth_tol;
         if (!past_outline && !over_next_face) continue;
         on_outline = true;
         const double z2 = planeDepth(cam, n, rd.offset[f], u2, v2);
