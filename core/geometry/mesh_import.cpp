@@ -301,9 +301,7 @@ void readPlyHeaderLine(const std::string& path, int number, const std::string& l
   }
 }
 
-// The header of a file whose first line is "ply"; nothing for any other file, or when no
-// "end_header" line comes within kMaxMeshHeaderBytes (checkPlyHeader says so for a .ply, and
-// assimp refuses the file).
+// The header of a file that starts with "ply"; nothing for any other file.
 std::optional<PlyHeader> readPlyHeader(const std::string& path) {
   const std::string head = readFilePrefix(path, kMaxMeshHeaderBytes);
   if (head.compare(0, 3, "ply") != 0) return std::nullopt;
@@ -337,7 +335,11 @@ std::optional<PlyHeader> readPlyHeader(const std::string& path) {
                            "; a PLY header is text");
     }
   }
-  return std::nullopt;
+  // assimp reads on for ever looking for the header's end (the word inside a comment does not
+  // count for it either).
+  throw InputError(
+      path, "header",
+      "no 'end_header' within the first " + std::to_string(kMaxMeshHeaderBytes) + " bytes");
 }
 
 // A value of a binary body, as a double.

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -177,6 +178,27 @@ TEST(MeshFuzzRegression, AFileThatStartsWithPlyIsCheckedAsAPly) {
     put<uint16_t>(stl, 0);
   }
   EXPECT_NO_THROW(Polyhedron::loadMesh(writeFile("ply_named.stl", stl)));
+}
+
+// fuzz_mesh_ply: a header whose only "end_header" is inside a comment ("comment
+// handend_headered") kept assimp reading for ever (the fuzzer's 10 s timeout). A file that
+// starts like a PLY without an end_header line is refused, whatever its extension.
+TEST(MeshFuzzRegression, APlyWithoutAnEndHeaderLineIsRefusedAtOnce) {
+  const std::string found =
+      std::string(HANDEY_SOURCE_DIR) + "/tests/fuzz/regressions/ply_end_header_in_comment.ply";
+  const std::string copy = writeFile("end_header_in_comment.mesh", [&] {
+    std::ifstream in(found, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  }());
+  for (const std::string& path : {found, copy}) {
+    try {
+      Polyhedron::loadMesh(path);
+      FAIL() << path << ": a PLY without an end_header line was accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.field(), "header") << e.what();
+      EXPECT_NE(e.detail().find("no 'end_header'"), std::string::npos) << e.what();
+    }
+  }
 }
 
 // A quad whose last index leaves the mesh: assimp's triangulation read its vertex anyway
