@@ -35,6 +35,10 @@ void checkOptions(const EdgeOptions& o) {
                       "must be finite and >= 0, got " + std::to_string(o.jump_relative));
   HANDEY_THROW_UNLESS(o.jump_absolute + o.jump_relative > 0.0, kWhere, "jump_absolute",
                       "jump_absolute and jump_relative are both 0");
+  HANDEY_THROW_UNLESS(nonneg(o.step_min), kWhere, "step_min",
+                      "must be finite and >= 0, got " + std::to_string(o.step_min));
+  HANDEY_THROW_UNLESS(positive(o.step_sigmas), kWhere, "step_sigmas",
+                      "must be finite and > 0, got " + std::to_string(o.step_sigmas));
   HANDEY_THROW_UNLESS(o.normal_window >= 1 && o.normal_window <= 10, kWhere, "normal_window",
                       "must be in [1, 10], got " + std::to_string(o.normal_window));
   HANDEY_THROW_UNLESS(positive(o.crease_angle) && o.crease_angle < 3.14159, kWhere, "crease_angle",
@@ -76,14 +80,19 @@ namespace {
 // Working arrays of one edge detection, kept per thread between calls: fresh pages of a
 // dozen megabytes cost more than the detection itself (page faults), so they are reused.
 struct Scratch {
-  std::vector<float> inv, bad, box_h, ramp_h, bad_h, pa, pb, nx, ny, nz, response;
-  std::vector<uint8_t> unclean, best_dir;
+  std::vector<float> inv, bad, bad_h, pa, pb, pc, pvar, nx, ny, nz, response;
+  std::vector<double> box_h, ramp_h, square_h;
+  std::vector<uint8_t> unclean, best_dir, is_step;
 };
 
 Scratch& threadScratch() {
   thread_local Scratch scratch;
   return scratch;
 }
+
+// A window whose residuals vary more than this many times the map's median fits no plane (it
+// straddles a crease, or lies on a curved surface): its plane extrapolates badly.
+constexpr float kStepPlanarity = 3.0f;
 
 void detectInto(const DepthMap& map, const EdgeOptions& options, EdgeMap& edges, Scratch& scratch) {
   checkMap(map);
@@ -180,33 +189,45 @@ void detectInto(const DepthMap& map, const EdgeOptions& options, EdgeMap& edges,
   for (int k = -r; k <= r; ++k) ramp2 += static_cast<float>(k * k);
   const float full_count = static_cast<float>(side * side);
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  std::vector<float>& box_h = scratch.box_h;
-  std::vector<float>& ramp_h = scratch.ramp_h;
+  // The window sums are kept in double: the fits' residuals (the noise, below) are small
+  // differences of sums of squares.
+  std::vector<double>& box_h = scratch.box_h;
+  std::vector<double>& ramp_h = scratch.ramp_h;
+  std::vector<double>& square_h = scratch.square_h;
   std::vector<float>& bad_h = scratch.bad_h;
-  box_h.assign(n, 0.0f);
-  ramp_h.assign(n, 0.0f);
+  box_h.assign(n, 0.0);
+  ramp_h.assign(n, 0.0);
+  square_h.assign(n, 0.0);
   bad_h.assign(n, 0.0f);
   for (int v = 0; v < height; ++v) {
     const size_t row = static_cast<size_t>(v) * width;
     const float* in = inv.data() + row;
     const float* bd = bad.data() + row;
-    float* bh = box_h.data() + row;
-    float* rh = ramp_h.data() + row;
+    double* bh = box_h.data() + row;
+    double* rh = ramp_h.data() + row;
+    double* sh = square_h.data() + row;
     float* dh = bad_h.data() + row;
     for (int k = -r; k <= r; ++k) {
-      const float fk = static_cast<float>(k);
+      const double dk = static_cast<double>(k);
       for (int u = r; u < width - r; ++u) {
-        bh[u] += in[u + k];
-        rh[u] += fk * in[u + k];
+        const double w = in[u + k];
+        bh[u] += w;
+        rh[u] += dk * w;
+        sh[u] += w * w;
         dh[u] += bd[u + k];
       }
     }
   }
   std::vector<float>& pa = scratch.pa;  // the plane's slopes a, b
   std::vector<float>& pb = scratch.pb;
+  std::vector<float>& pc = scratch.pc;      // its value c at the centre, and the variance of
+  std::vector<float>& pvar = scratch.pvar;  // the window's residuals in depth (m^2; clean
+                                            // windows only)
   std::vector<uint8_t>& unclean = scratch.unclean;  // the window holds a bad pixel or leaves
   pa.assign(n, nan);                                // the image
   pb.assign(n, nan);
+  pc.assign(n, nan);
+  pvar.assign(n, nan);
   unclean.assign(n, 1);
   std::vector<float>& nx = scratch.nx;
   std::vector<float>& ny = scratch.ny;
@@ -214,25 +235,30 @@ void detectInto(const DepthMap& map, const EdgeOptions& options, EdgeMap& edges,
   nx.assign(n, nan);
   ny.assign(n, nan);
   nz.assign(n, nan);
-  std::vector<float> sum_w(width), sum_u(width), sum_v(width), sum_bad(width);
-  const float ka = 1.0f / (static_cast<float>(side) * ramp2), kc = 1.0f / full_count;
+  std::vector<double> sum_w(width), sum_u(width), sum_v(width), sum_sq(width);
+  std::vector<float> sum_bad(width);
+  const double ramp_norm = static_cast<double>(side) * ramp2;  // sum of k^2 over the window
+  const double ka = 1.0 / ramp_norm, kc = 1.0 / full_count;
   const float fx = static_cast<float>(cam.fx), fy = static_cast<float>(cam.fy);
   const float cx = static_cast<float>(cam.cx), cy = static_cast<float>(cam.cy);
   for (int v = r; v < height - r; ++v) {
-    std::fill(sum_w.begin(), sum_w.end(), 0.0f);
-    std::fill(sum_u.begin(), sum_u.end(), 0.0f);
-    std::fill(sum_v.begin(), sum_v.end(), 0.0f);
+    std::fill(sum_w.begin(), sum_w.end(), 0.0);
+    std::fill(sum_u.begin(), sum_u.end(), 0.0);
+    std::fill(sum_v.begin(), sum_v.end(), 0.0);
+    std::fill(sum_sq.begin(), sum_sq.end(), 0.0);
     std::fill(sum_bad.begin(), sum_bad.end(), 0.0f);
     for (int k = -r; k <= r; ++k) {
       const size_t row = static_cast<size_t>(v + k) * width;
-      const float fk = static_cast<float>(k);
-      const float* bh = box_h.data() + row;
-      const float* rh = ramp_h.data() + row;
+      const double dk = static_cast<double>(k);
+      const double* bh = box_h.data() + row;
+      const double* rh = ramp_h.data() + row;
+      const double* sh = square_h.data() + row;
       const float* dh = bad_h.data() + row;
       for (int u = r; u < width - r; ++u) {
         sum_w[u] += bh[u];
         sum_u[u] += rh[u];
-        sum_v[u] += fk * bh[u];
+        sum_v[u] += dk * bh[u];
+        sum_sq[u] += sh[u];
         sum_bad[u] += dh[u];
       }
     }
@@ -240,13 +266,21 @@ void detectInto(const DepthMap& map, const EdgeOptions& options, EdgeMap& edges,
     const float dv = static_cast<float>(v) - cy;
     for (int u = r; u < width - r; ++u) {
       const bool ok = sum_bad[u] < 0.5f;
-      const float a = sum_u[u] * ka, b = sum_v[u] * ka, c = sum_w[u] * kc;
+      const float a = static_cast<float>(sum_u[u] * ka), b = static_cast<float>(sum_v[u] * ka),
+                  c = static_cast<float>(sum_w[u] * kc);
       // Normal towards the sensor: -(a fx, b fy, c - a (u - cx) - b (v - cy)), normalised.
       const float qx = a * fx, qy = b * fy, qz = c - a * (static_cast<float>(u) - cx) - b * dv;
       const float s = -1.0f / std::sqrt(qx * qx + qy * qy + qz * qz);
       if (!ok) continue;
       pa[row + u] = a;
       pb[row + u] = b;
+      pc[row + u] = c;
+      // Residual sum of squares of the fit (the basis 1, du, dv is orthogonal over the window).
+      const double residual = sum_sq[u] - sum_w[u] * sum_w[u] * kc -
+                              (sum_u[u] * sum_u[u] + sum_v[u] * sum_v[u]) * ka;
+      const double c2 = static_cast<double>(c) * c;  // dz = -dw / w^2
+      pvar[row + u] =
+          static_cast<float>(std::max(residual, 0.0) / ((full_count - 3.0) * c2 * c2));
       nx[row + u] = qx * s;
       ny[row + u] = qy * s;
       nz[row + u] = qz * s;
@@ -379,6 +413,109 @@ void detectInto(const DepthMap& map, const EdgeOptions& options, EdgeMap& edges,
       const int d = best_dir[i];
       const ptrdiff_t step = static_cast<ptrdiff_t>(dirs[d][1]) * width + dirs[d][0];
       if (resp >= response[i + step] && resp > response[i - step]) edges.kind[i] = EdgeKind::Crease;
+    }
+  }
+  // Steps: depth discontinuities below the jump threshold (the rim of a thin plate on the
+  // table), which neighbouring depths cannot tell from noise but planes fitted on either side
+  // can. For the pixel pair (i, i + step), the planes of the windows that end at i and start
+  // at i + step (clean windows only: no jump or missing return inside) are extrapolated to the
+  // pair's middle; their difference is a step when it exceeds step_min and step_sigmas times
+  // its standard deviation. The noise is estimated from the map, as the median variance of the
+  // fits' residuals; a window fitting its plane much worse than that (it straddles a crease,
+  // or lies on a curved surface) extrapolates badly and is not used.
+  // Non-maximum suppression along the direction keeps one pair per crossing, and its near
+  // pixel is labelled a jump, as a jump's is, unless it touches no other jump or step pixel:
+  // the pixels of a real step line up, a false alarm of the noise stands alone.
+  {
+    std::vector<float> sample;  // a grid of windows is plenty for a median
+    for (int v = r; v < height - r; v += 4) {
+      for (int u = r; u < width - r; u += 4) {
+        const float var = pvar[static_cast<size_t>(v) * width + u];
+        if (!std::isnan(var)) sample.push_back(var);
+      }
+    }
+    if (sample.empty()) sample.push_back(0.0f);
+    std::nth_element(sample.begin(), sample.begin() + sample.size() / 2, sample.end());
+    // Below 0.1 mm the noise is under any sensor's depth resolution (a noise-free map).
+    const float noise_var = std::max(sample[sample.size() / 2], 1e-8f);
+    const float max_var = kStepPlanarity * noise_var;
+    const float reach = static_cast<float>(r) + 0.5f;  // window centre to the pair's middle
+    float threshold2[4];  // squared step threshold (depth) per direction
+    for (int d = 0; d < 4; ++d) {
+      const float len2 = static_cast<float>(dirs[d][0] * dirs[d][0] + dirs[d][1] * dirs[d][1]);
+      // Variance of the difference of two planes extrapolated by `reach`.
+      const double var = 2.0 * noise_var * (kc + reach * reach * len2 * ka);
+      threshold2[d] = static_cast<float>(std::max(options.step_min * options.step_min,
+                                                  options.step_sigmas * options.step_sigmas * var));
+    }
+    // Signed response (> 0: the side of i is nearer; > 1 in size: a step), best direction.
+    std::fill(response.begin(), response.end(), 0.0f);
+    std::fill(best_dir.begin(), best_dir.end(), 0);
+    const int m = 2 * r + 1;
+    for (int d = 0; d < 4; ++d) {
+      const float du = static_cast<float>(dirs[d][0]), dv = static_cast<float>(dirs[d][1]);
+      const ptrdiff_t step = static_cast<ptrdiff_t>(dirs[d][1]) * width + dirs[d][0];
+      const float inv_threshold2 = 1.0f / threshold2[d];
+      for (int v = m; v < height - m; ++v) {
+        const size_t row = static_cast<size_t>(v) * width;
+        const ptrdiff_t oa = -r * step, ob = (r + 1) * step;
+        float* best = response.data() + row;
+        uint8_t* dir = best_dir.data() + row;
+        const float* pa_a = pa.data() + row + oa;
+        const float* pb_a = pb.data() + row + oa;
+        const float* pc_a = pc.data() + row + oa;
+        const float* var_a = pvar.data() + row + oa;
+        const float* pa_b = pa.data() + row + ob;
+        const float* pb_b = pb.data() + row + ob;
+        const float* pc_b = pc.data() + row + ob;
+        const float* var_b = pvar.data() + row + ob;
+        for (int u = m; u < width - m; ++u) {
+          const float slope_a = pa_a[u] * du + pb_a[u] * dv, slope_b = pa_b[u] * du + pb_b[u] * dv;
+          const float wa = pc_a[u] + reach * slope_a;
+          const float wb = pc_b[u] - reach * slope_b;
+          // Two planes meeting anywhere between i and i + step (a crease, not a step) differ
+          // at the middle by up to half their difference of slope.
+          const float excess = std::abs(wa - wb) - 0.5f * std::abs(slope_a - slope_b);
+          const float q = wa * wb;  // dz = dw / (wa wb)
+          const bool planar = var_a[u] <= max_var && var_b[u] <= max_var;  // NaN: unclean
+          // A step when excess / q exceeds the threshold; tested without dividing, since
+          // almost every pixel stops here.
+          const float excess2 = excess * excess * inv_threshold2;
+          if (!(planar && excess > 0.0f && excess2 > q * q)) continue;
+          const float resp = excess2 / (q * q);
+          if (resp > std::abs(best[u])) {
+            best[u] = wa > wb ? resp : -resp;
+            dir[u] = static_cast<uint8_t>(d);
+          }
+        }
+      }
+    }
+    std::vector<uint8_t>& is_step = scratch.is_step;
+    is_step.assign(n, 0);
+    std::vector<size_t> steps;
+    for (int v = m + 1; v < height - m - 1; ++v) {
+      for (int u = m + 1; u < width - m - 1; ++u) {
+        const size_t i = static_cast<size_t>(v) * width + u;
+        const float resp = std::abs(response[i]);
+        if (!(resp > 1.0f)) continue;
+        const int d = best_dir[i];
+        const ptrdiff_t along = static_cast<ptrdiff_t>(dirs[d][1]) * width + dirs[d][0];
+        if (resp >= std::abs(response[i + along]) && resp > std::abs(response[i - along])) {
+          const size_t near = response[i] > 0.0f ? i : i + along;
+          is_step[near] = 1;
+          steps.push_back(near);
+        }
+      }
+    }
+    for (size_t i : steps) {
+      bool joined = false;
+      for (int dv = -1; dv <= 1 && !joined; ++dv) {
+        for (int du = -1; du <= 1; ++du) {
+          const size_t j = i + static_cast<ptrdiff_t>(dv) * width + du;
+          if (j != i && (is_step[j] || edges.kind[j] == EdgeKind::Jump)) joined = true;
+        }
+      }
+      if (joined) edges.kind[i] = EdgeKind::Jump;
     }
   }
   edges.normals.resize(n);

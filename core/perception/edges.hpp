@@ -24,6 +24,12 @@ struct EdgeOptions {
   /// the sensor sees edge-on, a shadow) make a jump too, on the near side, when they differ
   /// by the jump threshold. 0: only neighbouring returns make jumps.
   int jump_gap_px = 3;
+  /// Steps too small for a jump (the rim of a thin plate on the table) are found between the
+  /// planes fitted on either side of a pixel pair: a step when they differ by more than
+  /// step_min and by step_sigmas standard deviations of the difference, for the noise of the
+  /// map (estimated from the residuals of the plane fits, not taken from noise_sigma).
+  double step_min = 0.003;
+  double step_sigmas = 5.0;
   /// Half-size (pixels) of the window over which surface normals are fitted. 2 suits 1 mm
   /// noise at about 1 m; use 3 for 2 mm (normal noise grows as sigma / window^2).
   int normal_window = 2;
@@ -71,9 +77,11 @@ struct Segment3 {
 /// Normals: plane fits of 1/z over (2 normal_window + 1)^2 windows, gated so that no window
 /// mixes the two sides of a jump. Creases: normals of the windows on opposite sides of the
 /// pixel differ by more than crease_angle over a continuous surface, thinned to one pixel by
-/// non-maximum suppression. A map whose pixels all lack a return gives no edges (no error).
+/// non-maximum suppression. Steps (see step_min) are labelled as jumps, on the near side; a
+/// lone step pixel, touching no other jump, is dropped as noise. A map whose pixels all lack a
+/// return gives no edges (no error).
 /// Throws InputError for a map without pixels, a depth array of the wrong size, a non-finite
-/// depth, or options out of range (e.g. normal_window outside [1, 10]). Keeps about 20 MB
+/// depth, or options out of range (e.g. normal_window outside [1, 10]). Keeps about 26 MB
 /// of scratch memory per calling thread between calls for a 640 x 480 map (thread-safe).
 EdgeMap detectEdges(const DepthMap& map, const EdgeOptions& options = {});
 

@@ -355,6 +355,58 @@ TEST(EdgesJump, TheTwoSidesOfAThinStripAreNotMergedAcrossIt) {
   }
 }
 
+TEST(EdgesStep, AThinPlateOnTheTableGivesItsOutline) {
+  // A plate 8 mm thick lying on the table 1.1 m below the sensor: its rim is a depth step far
+  // below the jump threshold there (6 mm + 1 % of the depth, 17 mm); the planes fitted on
+  // either side find it.
+  const Pose plate_pose = poseFromXyzRpy(Eigen::Vector3d(0.01, -0.02, 0.004), Eigen::Vector3d(0, 0, 0.3));
+  const Eigen::Vector3d plate_size(0.06, 0.04, 0.008);
+  const std::vector<SimMesh> meshes = {boxMesh(plate_size, plate_pose),
+                                       boxMesh(Eigen::Vector3d(6, 6, 0.02), translation(0, 0, -0.01))};
+  const Polyhedron plate_world = Polyhedron::box(plate_size).transformed(plate_pose);
+  const CameraModel camera = downCamera(1.1);
+  const Pose to_camera = camera.pose.inverse();
+  std::vector<TrueEdge> rim;  // the edges of the top face
+  for (const Edge& e : plate_world.edges()) {
+    if (e.p0.z() < 0.007 || e.p1.z() < 0.007) continue;
+    TrueEdge t;
+    t.p0 = to_camera * e.p0;
+    t.p1 = to_camera * e.p1;
+    t.kind = EdgeKind::Jump;
+    rim.push_back(t);
+  }
+  ASSERT_EQ(rim.size(), 4u);
+  EdgeOptions without_steps;
+  without_steps.step_min = 1.0;
+  for (double noise : {0.0005, 0.001}) {
+    for (uint64_t seed : {1, 2, 3}) {
+      RangeSimOptions sim;
+      sim.noise_sigma = noise;
+      sim.seed = seed;
+      const DepthMap map = RangeFinderSim(meshes).render(camera, sim);
+      const std::string what = "noise " + std::to_string(noise) + " seed " + std::to_string(seed);
+      const std::vector<Segment3> segs = extractSegments(map);
+      for (const TrueEdge& e : rim) {
+        int matches = 0;
+        for (const Segment3& s : segs) {
+          if (s.kind == EdgeKind::Jump && onEdge(s, e, 5 * kDeg, 0.004)) ++matches;
+        }
+        EXPECT_GE(matches, 1) << what << ": no segment on the rim edge " << e.p0.transpose()
+                              << " -> " << e.p1.transpose();
+      }
+      // No step on the table away from the plate.
+      for (const Segment3& s : segs) {
+        if (s.kind != EdgeKind::Jump) continue;
+        EXPECT_LT(distanceToBox(camera.pose * s.p0, plate_world.bounds()), 0.01) << what;
+        EXPECT_LT(distanceToBox(camera.pose * s.p1, plate_world.bounds()), 0.01) << what;
+      }
+      // Without the steps, the rim gives no jump at all.
+      for (const Segment3& s : extractSegments(map, without_steps))
+        EXPECT_NE(s.kind, EdgeKind::Jump) << what;
+    }
+  }
+}
+
 TEST(EdgesJump, NoReturnBesideAReturnIsNoEdge) {
   // A plane at 1 m with holes: a one-pixel-wide dropout stripe, a block of no return, and
   // scattered dropouts. Losing returns is not a discontinuity of the surface.
