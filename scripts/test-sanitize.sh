@@ -14,9 +14,27 @@ if [ ! -f "$build/CMakeCache.txt" ]; then
     -DHANDEY_SANITIZE=ON -DHANDEY_BUILD_BENCHMARKS=OFF
 fi
 cmake --build "$build" -j "$jobs"
-export ASAN_OPTIONS="detect_leaks=1:abort_on_error=0:strict_string_checks=1:detect_stack_use_after_return=0"
+# intercept_strndup=0: libxkbcommon-x11 (Debian 12), which Qt's xcb platform calls as a window
+# opens, copies X atom names with strndup past the end of their block; the check would stop
+# every test that opens a window on that library's bug.
+asan="detect_leaks=1:abort_on_error=0:strict_string_checks=1:detect_stack_use_after_return=0"
+asan+=":intercept_strndup=0"
+export ASAN_OPTIONS="$asan"
 export LSAN_OPTIONS="suppressions=$root/scripts/lsan.supp:print_suppressions=0"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+# The sanitized code runs several times slower: tests whose outcome needs a planner's time
+# limit to be long enough scale it (tests/support/test_support.hpp, timeScale()).
+export HANDEY_TEST_TIME_SCALE=10
+# The tests that render through VTK: Mesa unloads its driver before the leak check, so the
+# blocks that driver keeps until exit come without a module name to suppress them by. They run
+# with every ASan and UBSan check but the leak check.
+rendering="SceneRendererTest|ImageRegression"
 cd "$root"
-exec xvfb-run -a -s "-screen 0 1280x1024x24" \
-  ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 1800 "$@"
+status=0
+xvfb-run -a -s "-screen 0 1280x1024x24" \
+  ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 1800 -E "$rendering" "$@" ||
+  status=$?
+ASAN_OPTIONS="$asan:detect_leaks=0" xvfb-run -a -s "-screen 0 1280x1024x24" \
+  ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 1800 -R "$rendering" "$@" ||
+  status=$?
+exit "$status"

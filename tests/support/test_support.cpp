@@ -3,6 +3,7 @@
 #include "core/common/error.hpp"
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -45,6 +46,18 @@ std::string tempDir() {
   const fs::path dir = root.path / ("t" + std::to_string(counter++));
   fs::create_directories(dir);
   return dir.string();
+}
+
+double timeScale() {
+  const char* text = std::getenv("HANDEY_TEST_TIME_SCALE");
+  if (text == nullptr || *text == '\0') return 1.0;
+  char* end = nullptr;
+  const double scale = std::strtod(text, &end);
+  if (*end != '\0' || !(scale >= 1.0) || !std::isfinite(scale)) {
+    ADD_FAILURE() << "HANDEY_TEST_TIME_SCALE='" << text << "' is not a number >= 1";
+    return 1.0;
+  }
+  return scale;
 }
 
 CliResult runCli(const std::string& args) {

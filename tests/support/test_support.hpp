@@ -18,6 +18,11 @@ std::string modelPath(const std::string& relative);
 std::string sharedDataPath(const std::string& relative);
 /// A fresh empty temporary folder, removed at process exit.
 std::string tempDir();
+/// How many times longer than in a plain build the planners' time limits in tests are:
+/// HANDEY_TEST_TIME_SCALE (a number >= 1; scripts/test-sanitize.sh sets it, the sanitized code
+/// being several times slower), 1 when unset. A test whose outcome depends on a limit being
+/// long enough scales that limit.
+double timeScale();
 
 struct CliResult {
   int exit_code = -1;

@@ -132,7 +132,8 @@ class OmplPlanner : public ::testing::Test {
     request.start[0] = -0.9;
     request.goal = detourMiddle();
     request.goal[0] = 0.9;
-    request.time_limit_s = 10.0;
+    // Reproducible only when each run ends with a solution, not at the limit.
+    request.time_limit_s = 10.0 * test::timeScale();
     return request;
   }
 
@@ -244,6 +245,7 @@ TEST_F(OmplPlanner, EverySelectablePlannerSolvesADetourReproducibly) {
     const MotionResult c = planOmpl(*boxed_world_, first, options);
     ASSERT_TRUE(a.solved()) << a.reason;
     ASSERT_TRUE(b.solved()) << b.reason;
+    ASSERT_TRUE(c.solved()) << c.reason;
     EXPECT_EQ(a.planner, "ompl:" + name);
     EXPECT_TRUE(denseFree(*boxed_world_, request, a.path));
     EXPECT_TRUE(denseFree(*boxed_world_, request, b.path));

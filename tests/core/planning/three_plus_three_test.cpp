@@ -286,6 +286,7 @@ TEST(ThreePlusThree, AWristBoxCollidingEverywhereNearTheStartIsReported) {
       world.checkSegment(request.start, request.goal, request.opening, request.held).collision);
   ThreePlusThreeOptions options;
   options.fixed_wrist_cells = 300;  // the fixed-wrist search cannot help either; keep it short
+  request.time_limit_s *= test::timeScale();  // the finding needs the whole search, not a timeout
   const MotionResult result = planThreePlusThree(world, request, options);
   ASSERT_EQ(result.status, MotionStatus::AssumptionFailed) << describe(result);
   EXPECT_TRUE(result.path.empty());
