@@ -79,57 +79,6 @@ std::vector<std::string> words(const std::string& line) {
   return out;
 }
 
-// PLY: "element NAME COUNT" lines, each followed by its properties, up to "end_header". Every
-// element takes at least a byte per property (one for a property-less element) in every
-// encoding, so a count the rest of the file cannot hold is refused before assimp allocates
-// an instance per element.
-void checkPlyHeader(const std::string& path, std::uintmax_t size) {
-  const std::string head = readFilePrefix(path, kMaxMeshHeaderBytes);
-  const std::size_t end = head.find("end_header");
-  if (head.compare(0, 3, "ply") != 0) throw InputError(path, "header", "does not start with 'ply'");
-  if (end == std::string::npos) {
-    throw InputError(
-        path, "header",
-        "no 'end_header' within the first " + std::to_string(kMaxMeshHeaderBytes) + " bytes");
-  }
-  const std::size_t eol = head.find('\n', end);
-  const std::uintmax_t header_bytes = eol == std::string::npos ? head.size() : eol + 1;
-  const std::uintmax_t body = size - std::min<std::uintmax_t>(size, header_bytes);
-  struct Element {
-    std::string name;
-    std::uintmax_t count = 0;
-    std::uintmax_t properties = 0;
-  };
-  std::vector<Element> elements;
-  std::istringstream lines(head.substr(0, end));
-  for (std::string line; std::getline(lines, line);) {
-    const std::vector<std::string> w = words(line);
-    if (w.size() >= 1 && w[0] == "element") {
-      Element e;
-      if (w.size() != 3 || !parseCount(w[2], &e.count)) {
-        throw InputError(
-            path, "header",
-            "malformed element line '" + line.substr(0, 60) + "' (expected 'element NAME COUNT')");
-      }
-      e.name = w[1];
-      elements.push_back(e);
-    } else if (w.size() >= 1 && w[0] == "property" && !elements.empty()) {
-      ++elements.back().properties;
-    }
-  }
-  for (const Element& e : elements) {
-    if (e.name == "face" && e.count > kMaxMeshTriangles) {
-      throw InputError(path, "element face", tooManyTriangles(e.count));
-    }
-    if (e.count > body / std::max<std::uintmax_t>(1, e.properties)) {
-      throw InputError(path, "element " + e.name,
-                       "the header declares " + std::to_string(e.count) + " elements of " +
-                           std::to_string(e.properties) + " properties, but only " +
-                           std::to_string(body) + " bytes follow it (truncated or lying header)");
-    }
-  }
-}
-
 // OFF: a keyword line ("OFF", "COFF", ...), then the vertex, face and edge counts. Each vertex
 // and each face takes at least two bytes of text.
 void checkOffHeader(const std::string& path, std::uintmax_t size) {
@@ -270,7 +219,11 @@ void readPlyHeaderLine(const std::string& path, int number, const std::string& l
   } else if (w[0] == "element") {
     if (h.format.empty()) refuse("the format line comes before the elements");
     PlyElement e;
-    if (w.size() != 3 || !parseCount(w[2], &e.count)) refuse("expected 'element NAME COUNT'");
+    if (w.size() != 3 || !parseCount(w[2], &e.count)) {
+      throw InputError(
+          path, "header",
+          "malformed element line '" + line.substr(0, 60) + "' (expected 'element NAME COUNT')");
+    }
     e.name = w[1];
     // assimp reads a second element of a name into the arrays it sized for the first.
     for (const PlyElement& before : h.elements) {
@@ -483,9 +436,33 @@ void checkPlyBody(const std::string& path, const PlyHeader& h) {
   }
 }
 
-void checkPlyFile(const std::string& path) {
+// Every element takes at least a byte per property in every encoding, so a count the rest of
+// the file cannot hold is refused from the header alone, before the body is read.
+void checkPlyCounts(const std::string& path, std::uintmax_t size, const PlyHeader& h) {
+  const std::uintmax_t body = size - std::min<std::uintmax_t>(size, h.body_offset);
+  for (const PlyElement& e : h.elements) {
+    if (e.name == "face" && e.count > kMaxMeshTriangles) {
+      throw InputError(path, "element face", tooManyTriangles(e.count));
+    }
+    const std::uintmax_t properties = e.properties.size();
+    if (e.count > body / std::max<std::uintmax_t>(1, properties)) {
+      throw InputError(path, "element " + e.name,
+                       "the header declares " + std::to_string(e.count) + " elements of " +
+                           std::to_string(properties) + " properties, but only " +
+                           std::to_string(body) + " bytes follow it (truncated or lying header)");
+    }
+  }
+}
+
+// A file named .ply must be one; a file of another extension is checked when it starts like one.
+void checkPlyFile(const std::string& path, std::uintmax_t size, bool named_ply) {
   const std::optional<PlyHeader> header = readPlyHeader(path);
-  if (header) checkPlyBody(path, *header);
+  if (!header) {
+    if (named_ply) throw InputError(path, "header", "does not start with 'ply'");
+    return;
+  }
+  checkPlyCounts(path, size, *header);
+  checkPlyBody(path, *header);
 }
 
 // What assimp read, checked before its post-processing runs on it: for a malformed file it
@@ -538,13 +515,14 @@ void checkMeshFile(const std::string& path, std::uintmax_t size) {
   std::transform(ext.begin(), ext.end(), ext.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   if (ext == ".stl") checkStlHeader(path, size);
-  if (ext == ".ply") checkPlyHeader(path, size);
   if (ext == ".off") checkOffHeader(path, size);
   if (ext == ".dae") checkColladaInstances(path);
   // assimp reads a file by its extension's importer, and picks one by the content only for
   // other extensions, so a file that starts like a PLY is read as one unless another
   // importer claims its extension (a binary STL's free header may start with "ply").
-  if (ext != ".stl" && ext != ".obj" && ext != ".off" && ext != ".dae") checkPlyFile(path);
+  if (ext != ".stl" && ext != ".obj" && ext != ".off" && ext != ".dae") {
+    checkPlyFile(path, size, ext == ".ply");
+  }
 }
 
 void collectNode(const aiScene& scene, const aiNode& node, const aiMatrix4x4& parent,

@@ -119,6 +119,9 @@ TEST(MeshLimits, PlyHeaderCountsAreCheckedBeforeReading) {
   writeBytes(dir + "/open.ply", "ply\nformat ascii 1.0\nelement vertex 8\n");
   expectError([&] { Polyhedron::loadMesh(dir + "/open.ply"); }, dir + "/open.ply", "header",
               "no 'end_header' within the first 65536 bytes");
+  writeBytes(dir + "/not.ply", "solid cube\nendsolid cube\n");
+  expectError([&] { Polyhedron::loadMesh(dir + "/not.ply"); }, dir + "/not.ply", "header",
+              "does not start with 'ply'");
 }
 
 TEST(MeshLimits, OffHeaderCountsAreCheckedBeforeReading) {
