@@ -29,10 +29,17 @@ export HANDEY_TEST_TIME_SCALE=10
 # blocks that driver keeps until exit come without a module name to suppress them by. They run
 # with every ASan and UBSan check but the leak check.
 rendering="SceneRendererTest|ImageRegression"
+# The OMPL planner tests: OMPL 1.5's LazyPRM leaks states (see scripts/lsan.supp); libompl has no
+# frame pointers, so the stack that names LazyPRM::solve is only seen with the slow unwinder,
+# which these tests alone get.
+ompl="^OmplPlanner\."
 cd "$root"
 status=0
 xvfb-run -a -s "-screen 0 1280x1024x24" \
-  ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 1800 -E "$rendering" "$@" ||
+  ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 1800 \
+  -E "$rendering|$ompl" "$@" || status=$?
+ASAN_OPTIONS="$asan:fast_unwind_on_malloc=0" \
+  ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 1800 -R "$ompl" "$@" ||
   status=$?
 ASAN_OPTIONS="$asan:detect_leaks=0" xvfb-run -a -s "-screen 0 1280x1024x24" \
   ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 1800 -R "$rendering" "$@" ||
