@@ -36,7 +36,8 @@ Json summaryJson(const MethodSummary& s) {
     bands.push_back({{"band", occlusionBandName(b.band)},
                      {"scenes", b.scenes},
                      {"successes", b.successes},
-                     {"success_rate", b.success_rate}});
+                     {"success_rate", b.success_rate},
+                     {"indistinguishable_failures", b.indistinguishable}});
   }
   return {{"scenes", s.scenes},
           {"successes", s.successes},
@@ -45,7 +46,9 @@ Json summaryJson(const MethodSummary& s) {
           {"median_ms", s.median_ms},
           {"p90_ms", s.p90_ms},
           {"indistinguishable_failures", s.indistinguishable},
-          {"success_or_indistinguishable_rate", s.success_or_indistinguishable_rate}};
+          {"success_or_indistinguishable_rate", s.success_or_indistinguishable_rate},
+          {"failures_with_truth_among_alternatives", s.truth_among_alternatives},
+          {"indistinguishable_failures_flagged", s.indistinguishable_and_flagged}};
 }
 
 Json outcomeJson(const MethodOutcome& m) {
@@ -87,7 +90,16 @@ void printTable(const LocateBenchReport& r, std::ostream& err) {
   err << "ours: " << r.ours.indistinguishable
       << " failures render as the truth does (the map cannot tell them apart); successes plus "
          "those: "
-      << percent(r.ours.success_or_indistinguishable_rate) << "\n";
+      << percent(r.ours.success_or_indistinguishable_rate) << " (up to 40%: "
+      << percent(static_cast<double>(r.ours.by_band[0].successes + r.ours.by_band[1].successes +
+                                     r.ours.by_band[0].indistinguishable +
+                                     r.ours.by_band[1].indistinguishable) /
+                 std::max(1, r.ours.by_band[0].scenes + r.ours.by_band[1].scenes))
+      << ")\n";
+  err << "ours: " << r.ours.truth_among_alternatives
+      << " failures have the truth among the alternatives reported beside the answer ("
+      << r.ours.indistinguishable_and_flagged << " of the " << r.ours.indistinguishable
+      << " that render as the truth)\n";
   err << std::setw(10) << "median" << std::setw(22) << (std::to_string(r.ours.median_ms) + " ms")
       << r.ppf.median_ms << " ms\n";
   err << std::setw(10) << "p90" << std::setw(22) << (std::to_string(r.ours.p90_ms) + " ms")
@@ -156,6 +168,10 @@ Outcome runBenchLocate(const Args& args, std::ostream& err) {
     if (s.ours.view_difference >= 0) {
       j["ours"]["view_difference_px"] = s.ours.view_difference;
       j["ours"]["indistinguishable"] = s.ours.indistinguishable;
+    }
+    j["ours"]["alternatives"] = s.ours.alternatives;
+    if (s.ours.found && !s.ours.success) {
+      j["ours"]["truth_among_alternatives"] = s.ours.truth_among_alternatives;
     }
     if (s.ppf.ran) j["ppf"] = outcomeJson(s.ppf);
     per_scene.push_back(j);

@@ -23,7 +23,7 @@ struct EdgeOptions {
   /// Returns on either side of a run of at most this many pixels without return (a steep face
   /// the sensor sees edge-on, a shadow) make a jump too, on the near side, when they differ
   /// by the jump threshold. 0: only neighbouring returns make jumps.
-  int jump_gap_px = 3;
+  int jump_gap_px = 8;
   /// Steps too small for a jump (the rim of a thin plate on the table) are found between the
   /// planes fitted on either side of a pixel pair: a step when they differ by more than
   /// step_min and by step_sigmas standard deviations of the difference, for the noise of the

@@ -528,7 +528,11 @@ MethodSummary summarize(const std::vector<BenchSceneResult>& results,
     ++summary.scenes;
     ++band.scenes;
     if (m.success) ++summary.successes, ++band.successes;
-    if (!m.success && m.indistinguishable) ++summary.indistinguishable;
+    if (!m.success && m.indistinguishable) ++summary.indistinguishable, ++band.indistinguishable;
+    if (!m.success && m.truth_among_alternatives) {
+      ++summary.truth_among_alternatives;
+      if (m.indistinguishable) ++summary.indistinguishable_and_flagged;
+    }
     times.push_back(m.time_ms);
   }
   auto rate = [](int ok, int n) { return n > 0 ? static_cast<double>(ok) / n : 0.0; };
@@ -596,7 +600,13 @@ LocateBenchReport runLocateBench(const Scene& base, const std::vector<BenchPart>
       ours.truth_score =
           loc.verify(map, located.segments, map.camera().pose.inverse() * result.scene.truth, o)
               .score;
+      ours.alternatives = static_cast<int>(located.alternatives.size());
       if (located.found) {
+        for (const PoseHypothesis& alt : located.alternatives) {
+          if (withinTolerance(result.scene.truth, alt.model_in_world, loc.symmetries(), options)) {
+            ours.truth_among_alternatives = true;
+          }
+        }
         ours.success = withinTolerance(result.scene.truth, located.best.model_in_world,
                                        loc.symmetries(), options, &ours.translation_error,
                                        &ours.rotation_error);

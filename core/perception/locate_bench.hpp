@@ -156,6 +156,11 @@ struct MethodOutcome {
   /// the map cannot tell the two poses apart (the detail that would is hidden).
   int view_difference = -1;
   bool indistinguishable = false;
+  /// Ours only: poses the localizer reported beside its answer as ones the map may not tell
+  /// from it (LocateReport::alternatives), and whether the truth is among them (a failure the
+  /// localizer flagged as ambiguous rather than one it was sure of).
+  int alternatives = 0;
+  bool truth_among_alternatives = false;
 };
 
 struct BenchSceneResult {
@@ -169,6 +174,7 @@ struct BandSummary {
   int scenes = 0;
   int successes = 0;
   double success_rate = 0.0;
+  int indistinguishable = 0;  ///< failures of the band whose found pose renders as the truth
 };
 
 struct MethodSummary {
@@ -182,6 +188,10 @@ struct MethodSummary {
   /// and the rate of successes plus those.
   int indistinguishable = 0;
   double success_or_indistinguishable_rate = 0.0;
+  /// Failures with the truth among the alternatives the localizer reported (flagged as
+  /// ambiguous), and those of them that are also indistinguishable.
+  int truth_among_alternatives = 0;
+  int indistinguishable_and_flagged = 0;
 };
 
 struct LocateBenchOptions {

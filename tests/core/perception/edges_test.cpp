@@ -321,6 +321,27 @@ TEST(EdgesJump, TheNearSideIsMarked) {
   EXPECT_EQ(jump_segments, 4);
 }
 
+TEST(EdgesJump, AFaceSeenEdgeOnWithoutReturnsStillEndsInAJump) {
+  // The top of a tall part at 1.0 m, then 7 columns without return (its side, seen edge-on,
+  // returns nothing), then the table at 1.1 m: the top's last column is the outline.
+  DepthMap map(downCamera(1.1));
+  for (int v = 0; v < map.height(); ++v) {
+    for (int u = 0; u < map.width(); ++u) {
+      if (u < 300) map.at(u, v) = 1.0f;
+      if (u >= 307) map.at(u, v) = 1.1f;
+    }
+  }
+  EdgeOptions options;
+  const EdgeMap edges = detectEdges(map, options);
+  for (int v = 10; v < map.height() - 10; v += 50) {
+    EXPECT_EQ(edges.at(299, v), EdgeKind::Jump) << "row " << v;
+    EXPECT_EQ(edges.at(307, v), EdgeKind::None) << "row " << v << ": the far side";
+  }
+  // A gap longer than jump_gap_px joins nothing: the side may just be a surface turning away.
+  options.jump_gap_px = 6;
+  EXPECT_EQ(detectEdges(map, options).at(299, 100), EdgeKind::None);
+}
+
 TEST(EdgesJump, TheTwoSidesOfAThinStripAreNotMergedAcrossIt) {
   // A strip 8 mm wide and 10 cm long seen from 1 m: its two long outlines are parallel and,
   // with 2 mm noise, within the merge tolerance of each other in space, but 4 pixels apart

@@ -260,6 +260,27 @@ TEST(Localizer, PartsFittedIntoClutterLoseToTheTruth) {
   }
 }
 
+// Generated scenes (seed 3) whose parts were not found before jumps were taken across up to
+// 8 pixels without return: 132, the L-bracket standing on its side, the far side of its tall
+// leg seen edge-on; 65, the wedge, its sloping face grazing the sensor's rays.
+TEST(Localizer, PartsWhoseSideReturnsNothingAreFound) {
+  const std::vector<BenchPart> parts = loadBundledParts(test::modelPath("parts"));
+  BenchGeneratorOptions generator_options;
+  generator_options.seed = 3;
+  const LocateBenchGenerator generator(figure1(), parts, generator_options);
+  for (int index : {132, 65}) {
+    const BenchScene s = generator.generate(index);
+    const Localizer localizer(parts[static_cast<size_t>(s.part)].model);
+    LocateOptions options;
+    options.use_region = true;
+    options.resting_on_support = true;
+    options.region = {generator.vArea().min, generator.vArea().max};
+    options.noise_sigma = s.noise_sigma;
+    expectLocated(localizer, generator.render(s), options, s.truth,
+                  "seed 3 scene " + std::to_string(index) + " (" + s.part_name + ")");
+  }
+}
+
 TEST(Localizer, AbsentPartIsNotFoundWithTheBestScoreSeen) {
   Scene scene = figure1();
   const PolyhedronPtr model = scene.body("A").geometry;
