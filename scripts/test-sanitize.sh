@@ -25,10 +25,10 @@ export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 # The sanitized code runs several times slower: tests whose outcome needs a planner's time
 # limit to be long enough scale it (tests/support/test_support.hpp, timeScale()).
 export HANDEY_TEST_TIME_SCALE=10
-# The tests that render through VTK: Mesa unloads its driver before the leak check, so the
+# The tests that render through VTK (the screenshot test runs the workstation itself): Mesa unloads its driver before the leak check, so the
 # blocks that driver keeps until exit come without a module name to suppress them by. They run
 # with every ASan and UBSan check but the leak check.
-rendering="SceneRendererTest|ImageRegression"
+rendering="SceneRendererTest|ImageRegression|HandeyAppTest\.Screenshot"
 # The OMPL planner tests: OMPL 1.5's LazyPRM leaks states (see scripts/lsan.supp); libompl has no
 # frame pointers, so the stack that names LazyPRM::solve is only seen with the slow unwinder,
 # which these tests alone get.

@@ -828,12 +828,12 @@ Pose polishPose(const Context& ctx, Pose pose, Scratch& scratch, Evaluation* res
 
 // A part resting on the table (options.resting_on_support) in one of its stable placements:
 // the pose snapped onto the nearest placement (yaw and position on the table kept, tilt and
-// height taken from the placement) when it is within 5 degrees of one; false otherwise.
-bool snapToPlacement(const Context& ctx, Pose& model_in_camera) {
+// height taken from the placement) when it is within max_tilt of one; false otherwise.
+bool snapToPlacement(const Context& ctx, Pose& model_in_camera, double max_tilt) {
   if (!ctx.options.use_region || !ctx.options.resting_on_support) return false;
   const Pose& camera = ctx.map.camera().pose;
   const Pose world = camera * model_in_camera;
-  double best_tilt = 5.0 * kPi / 180.0;
+  double best_tilt = max_tilt;
   int best = -1;
   for (size_t k = 0; k < ctx.model.placements.size(); ++k) {
     const Eigen::Matrix3d m = world.linear() * ctx.model.placements[k].rotation.transpose();
@@ -864,7 +864,10 @@ Pose refineAndPolish(const Context& ctx, const Pose& start, Scratch& scratch, Ev
   Pose pose = refinePose(ctx, start, scratch);
   const Eigen::Matrix3d to_camera = ctx.map.camera().pose.linear().transpose();
   Pose snapped = pose;
-  if (snapToPlacement(ctx, snapped)) {
+  // Up to 15 degrees, as far as hypotheses are refined at all: the free fit can tip a part a
+  // dozen degrees to suit the few faces it sees (the thin leg of a bracket, seen past an
+  // occluder), where the placement and the table fix the tilt.
+  if (snapToPlacement(ctx, snapped, 15.0 * kPi / 180.0)) {
     const std::vector<Eigen::Vector3d> t = {to_camera.col(0), to_camera.col(1)};
     const std::vector<Eigen::Vector3d> r = {to_camera.col(2)};
     // The yaw and position are fitted again on the table: the free fit tilts a part to suit a
@@ -982,7 +985,7 @@ bool aboveSupport(const Context& ctx, const Polyhedron& model, const Pose& model
 }
 
 // With options.resting_on_support, whether a refined pose is one the part can rest in: within
-// 5 degrees of a stable placement (as snapToPlacement snaps) and its lowest point within 3 mm of
+// 5 degrees of a stable placement (a refined pose within 15 is snapped onto it) and its lowest point within 3 mm of
 // the table. aboveSupport's centimetre is for the raw hypotheses; a pose refined tipped over,
 // sunk into the table or floating above it is a model fitted into something else (a clutter
 // box whose faces happen to lie where the model's would), not the part put down.

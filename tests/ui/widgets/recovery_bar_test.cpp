@@ -94,6 +94,10 @@ class RecoveryBarTest : public ::testing::Test {
 TEST_F(RecoveryBarTest, ACrashedSessionIsOfferedAndRestoredFromTheBar) {
   leaveCrashedSession();
   MainWindow window(workcell_, log_, options_);
+  // The test writes with tick() below; the timer could write first where the events take long
+  // (several times longer under the sanitizers), and tick() would then have nothing new.
+  ASSERT_NE(window.autosave(), nullptr);
+  window.autosave()->stop();
   window.show();
   QApplication::processEvents();
   auto* bar = window.findChild<QToolBar*>("RecoveryBar");
@@ -115,7 +119,6 @@ TEST_F(RecoveryBarTest, ACrashedSessionIsOfferedAndRestoredFromTheBar) {
   EXPECT_FALSE(QFileInfo::exists(crashed_file_));
 
   // The window's own session is autosaved, and a clean exit removes its file.
-  ASSERT_NE(window.autosave(), nullptr);
   ASSERT_TRUE(window.autosave()->tick());
   const QString own = window.autosave()->recoveryFile();
   EXPECT_TRUE(QFileInfo::exists(own));
