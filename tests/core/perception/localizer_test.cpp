@@ -260,15 +260,17 @@ TEST(Localizer, PartsFittedIntoClutterLoseToTheTruth) {
   }
 }
 
-// Generated scenes (seed 3) whose parts were not found before jumps were taken across up to
-// 8 pixels without return: 132, the L-bracket standing on its side, the far side of its tall
-// leg seen edge-on; 65, the wedge, its sloping face grazing the sensor's rays.
-TEST(Localizer, PartsWhoseSideReturnsNothingAreFound) {
+// Generated scenes (seed 3) once missed. Not found before jumps were taken across up to 8
+// pixels without return: 132, the L-bracket standing on its side, the far side of its tall leg
+// seen edge-on; 65, the wedge, its sloping face grazing the sensor's rays. Its half-turn twin
+// reported before refined poses were snapped onto a placement up to 15 degrees off it: 96, the
+// L-bracket lying flat, which the free fit tipped 12 degrees to suit its thin leg.
+TEST(Localizer, PartsOnceMissedInGeneratedScenesAreFound) {
   const std::vector<BenchPart> parts = loadBundledParts(test::modelPath("parts"));
   BenchGeneratorOptions generator_options;
   generator_options.seed = 3;
   const LocateBenchGenerator generator(figure1(), parts, generator_options);
-  for (int index : {132, 65}) {
+  for (int index : {132, 65, 96}) {
     const BenchScene s = generator.generate(index);
     const Localizer localizer(parts[static_cast<size_t>(s.part)].model);
     LocateOptions options;
