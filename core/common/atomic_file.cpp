@@ -14,6 +14,8 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <utility>
+#include <vector>
 
 #include "core/common/error.hpp"
 
@@ -74,32 +76,44 @@ void syncFolder(const fs::path& dir) {
 
 }  // namespace
 
-void writeFileAtomically(const std::string& path, const std::string& contents) {
-  fs::path target(path);
+namespace {
+
+// A new version written and synced beside its target, waiting to be renamed over it.
+struct Staged {
+  std::string path;  // as the caller named it, for messages
+  fs::path target;   // the file replaced (a symbolic link's target)
+  std::string tmp;
+};
+
+Staged stage(const std::string& path, const std::string& contents) {
+  Staged out{path, fs::path(path), {}};
   std::error_code ec;
   // Renaming over a symbolic link would replace the link by a plain file; write its target.
-  if (fs::is_symlink(target, ec)) {
-    const fs::path resolved = fs::weakly_canonical(target, ec);
-    if (!ec) target = resolved;
+  if (fs::is_symlink(out.target, ec)) {
+    const fs::path resolved = fs::weakly_canonical(out.target, ec);
+    if (!ec) out.target = resolved;
   }
-  const fs::path dir = target.parent_path();
-  removeStaleTemporaries(dir, target.filename().string());
+  // A folder cannot be replaced by a file: said before anything is written, so that files
+  // written together are refused before the first of them is replaced.
+  if (fs::is_directory(out.target, ec)) {
+    throw InputError(path, "", "cannot replace file: it is a folder");
+  }
+  removeStaleTemporaries(out.target.parent_path(), out.target.filename().string());
 
   struct stat old_stat {};
-  const bool replaces = ::stat(target.c_str(), &old_stat) == 0;
-  std::string tmp;
+  const bool replaces = ::stat(out.target.c_str(), &old_stat) == 0;
   int fd = -1;
   for (int attempt = 0; attempt < 1000 && fd < 0; ++attempt) {
-    tmp = target.string() + ".tmp." + std::to_string(::getpid()) + "." +
-          std::to_string(temp_counter++);
-    fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+    out.tmp = out.target.string() + ".tmp." + std::to_string(::getpid()) + "." +
+              std::to_string(temp_counter++);
+    fd = ::open(out.tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
     if (fd < 0 && errno != EEXIST) break;
   }
   if (fd < 0) throw InputError(path, "", std::string("cannot write: ") + std::strerror(errno));
   const auto fail = [&](const std::string& what) {
     const std::string why = std::strerror(errno);
     if (fd >= 0) ::close(fd);
-    std::remove(tmp.c_str());
+    std::remove(out.tmp.c_str());
     throw InputError(path, "", what + why);
   };
   // The new version keeps the old one's permissions (a private file stays private). Best
@@ -122,8 +136,41 @@ void writeFileAtomically(const std::string& path, const std::string& contents) {
   const int closed = ::close(fd);
   fd = -1;
   if (closed != 0) fail("cannot write: ");
-  if (std::rename(tmp.c_str(), target.c_str()) != 0) fail("cannot replace file: ");
-  syncFolder(dir);
+  return out;
+}
+
+void commit(const Staged& staged) {
+  if (std::rename(staged.tmp.c_str(), staged.target.c_str()) != 0) {
+    const std::string why = std::strerror(errno);
+    std::remove(staged.tmp.c_str());
+    throw InputError(staged.path, "", "cannot replace file: " + why);
+  }
+  syncFolder(staged.target.parent_path());
+}
+
+}  // namespace
+
+void writeFileAtomically(const std::string& path, const std::string& contents) {
+  commit(stage(path, contents));
+}
+
+void writeFilesAtomically(const std::vector<std::pair<std::string, std::string>>& files) {
+  std::vector<Staged> staged;
+  staged.reserve(files.size());
+  try {
+    for (const auto& [path, contents] : files) staged.push_back(stage(path, contents));
+  } catch (...) {
+    for (const Staged& s : staged) std::remove(s.tmp.c_str());
+    throw;
+  }
+  for (size_t k = 0; k < staged.size(); ++k) {
+    try {
+      commit(staged[k]);
+    } catch (...) {
+      for (size_t j = k + 1; j < staged.size(); ++j) std::remove(staged[j].tmp.c_str());
+      throw;
+    }
+  }
 }
 
 std::string readFile(const std::string& path, std::size_t max_bytes) {

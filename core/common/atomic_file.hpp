@@ -4,6 +4,8 @@
 
 #include <cstddef>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace handey {
 
@@ -16,6 +18,14 @@ namespace handey {
 /// replaced, the link kept); an existing file keeps its permissions. Throws InputError naming
 /// the path on failure, leaving the old file whole and no temporary behind.
 void writeFileAtomically(const std::string& path, const std::string& contents);
+
+/// Writes files that belong together (a depth map and its camera) so that a failure leaves
+/// none of them changed: every new version is written and synced beside its file first, and
+/// only when all are the files are replaced, one after another. A failure to write any of them
+/// (a full disk, a folder without write permission) leaves every old file whole and no
+/// temporary behind; the renames that follow do not fail on a working file system, and a crash
+/// between two of them leaves each file whole, old or new. Throws InputError naming the file.
+void writeFilesAtomically(const std::vector<std::pair<std::string, std::string>>& files);
 
 /// Reads a whole file. Throws InputError naming the path if it cannot be read, or, before
 /// reading anything, if it is larger than `max_bytes`.

@@ -762,8 +762,9 @@ void writeDepthPng(const DepthMap& map, const std::string& png_path,
   } catch (const std::invalid_argument& e) {
     throw InputError(camera_json_path, "", std::string("camera not finite: ") + e.what());
   }
-  writeFileAtomically(png_path, std::string(png.begin(), png.end()));
-  writeFileAtomically(camera_json_path, json_text);
+  // Both or neither: a new map beside the old map's camera would be read with the wrong pose.
+  writeFilesAtomically({{png_path, std::string(png.begin(), png.end())},
+                        {camera_json_path, json_text}});
 }
 
 DepthMap readPcd(const std::string& path, const CameraModel* camera_hint) {

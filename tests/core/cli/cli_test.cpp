@@ -282,6 +282,28 @@ TEST(CliRenderDepth, WritesAPngAndCameraThatReadBack) {
   EXPECT_TRUE(std::filesystem::exists(dir + "/d.png"));
 }
 
+TEST(CliRenderDepth, ACameraThatCannotBeWrittenLeavesNoNewDepthMap) {
+  const std::string dir = tempDir();
+  const std::string scene = modelPath("scenes/figure1.scene.json");
+  const CliResult bad = runCli("render-depth --scene '" + scene + "' --out '" + dir +
+                               "/d.png' --camera '" + dir + "/missing/c.json'");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find(dir + "/missing/c.json"), std::string::npos) << bad.err;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/d.png"));
+  // Over an earlier pair: the old map stays with its camera.
+  ASSERT_EQ(runCli("render-depth --scene '" + scene + "' --out '" + dir + "/d.png' --camera '" +
+                   dir + "/c.json' --seed 1")
+                .exit_code,
+            0);
+  const auto before = std::filesystem::last_write_time(dir + "/d.png");
+  std::filesystem::create_directories(dir + "/taken.json/inside");
+  EXPECT_EQ(runCli("render-depth --scene '" + scene + "' --out '" + dir + "/d.png' --camera '" +
+                   dir + "/taken.json' --seed 2")
+                .exit_code,
+            2);
+  EXPECT_EQ(std::filesystem::last_write_time(dir + "/d.png"), before);
+}
+
 TEST(CliRenderDepth, MissingCameraPathIsUsageError) {
   const CliResult r = runCli("render-depth --scene '" + modelPath("scenes/figure1.scene.json") +
                              "' --out '" + tempDir() + "/d.png'");

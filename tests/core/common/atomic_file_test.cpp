@@ -1,6 +1,7 @@
 // writeFileAtomically: the new content complete or the old one, permissions and symbolic links
 // kept, a unique temporary per writer (threads saving one file at once), no temporary left
 // after a failure, and a killed writer's temporary removed by the next write.
+// writeFilesAtomically: files that belong together, all replaced or none.
 
 #include "core/common/atomic_file.hpp"
 
@@ -91,6 +92,28 @@ TEST(AtomicFile, AFailedWriteThrowsNamingThePathAndLeavesTheOldFileAndNoTemporar
                     "cannot replace");
   EXPECT_TRUE(temporaries(dir, "taken").empty());
   EXPECT_TRUE(fs::is_directory(folder / "inside"));
+}
+
+TEST(AtomicFile, FilesWrittenTogetherAreAllReplacedOrNoneIs) {
+  const fs::path dir = test::tempDir();
+  const std::string png = (dir / "d.png").string(), camera = (dir / "d.json").string();
+  writeFilesAtomically({{png, "map 1"}, {camera, "camera 1"}});
+  EXPECT_EQ(readFile(png), "map 1");
+  EXPECT_EQ(readFile(camera), "camera 1");
+  // The second cannot be written (its folder is missing): the first keeps its old version.
+  const std::string lost = (dir / "missing" / "d.json").string();
+  test::expectError([&] { writeFilesAtomically({{png, "map 2"}, {lost, "camera 2"}}); }, lost, "",
+                    "cannot write");
+  EXPECT_EQ(readFile(png), "map 1");
+  EXPECT_TRUE(temporaries(dir, "d.png").empty());
+  // The first cannot be written: the second is not touched either.
+  test::expectError([&] { writeFilesAtomically({{lost, "x"}, {camera, "camera 2"}}); }, lost, "",
+                    "cannot write");
+  EXPECT_EQ(readFile(camera), "camera 1");
+  EXPECT_TRUE(temporaries(dir, "d.json").empty());
+  writeFilesAtomically({{png, "map 2"}, {camera, "camera 2"}});
+  EXPECT_EQ(readFile(png), "map 2");
+  EXPECT_EQ(readFile(camera), "camera 2");
 }
 
 TEST(AtomicFile, ConcurrentWritersOfOneFileNeverShareATemporary) {
