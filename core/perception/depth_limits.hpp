@@ -5,6 +5,8 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "core/world/scene_limits.hpp"
+
 namespace handey {
 
 /// A depth PNG larger than this is refused before it is read. A 4096 x 4096 16-bit map is
@@ -12,9 +14,9 @@ namespace handey {
 inline constexpr std::uintmax_t kMaxDepthPngBytes = std::uintmax_t{64} << 20;
 
 /// A depth PNG whose header (IHDR, read before decoding) declares more pixels than this is
-/// refused, and so is a PCD whose WIDTH x HEIGHT or POINTS exceeds it: 4096 x 4096, eight
-/// times a 1280 x 1024 range finder's map.
-inline constexpr std::uint64_t kMaxDepthPixels = std::uint64_t{4096} * 4096;
+/// refused, and so is a PCD whose WIDTH x HEIGHT or POINTS exceeds it: the largest map a
+/// scene's range finder may make (4096 x 4096, eight times a 1280 x 1024 sensor's map).
+inline constexpr std::uint64_t kMaxDepthPixels = kMaxRangeFinderPixels;
 
 /// A PCD file larger than this is refused before it is read, and so is a binary_compressed
 /// body whose declared uncompressed size exceeds it (nothing is allocated for it first). An
