@@ -31,6 +31,7 @@
 #include "ui/widgets/relation_actions.hpp"
 #include "ui/widgets/task_panel.hpp"
 #include "ui/widgets/workcell_view.hpp"
+#include "tests/ui/support/qt_app.hpp"
 
 namespace handey {
 namespace {
@@ -41,16 +42,9 @@ class EndToEnd : public ::testing::Test {
     if (!std::getenv("DISPLAY") || !*std::getenv("DISPLAY")) {
       GTEST_SKIP() << "no X display (DISPLAY unset): run under xvfb-run";
     }
-    static QApplication* app = [] {
-      QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
-      QCoreApplication::setOrganizationName("handey-tests");
-      QCoreApplication::setApplicationName("handey_test_ui_end_to_end");
-      static int argc = 1;
-      static char name[] = "handey_test_ui_end_to_end";
-      static char* argv[] = {name, nullptr};
-      return new QApplication(argc, argv);
-    }();
-    (void)app;
+    test::qtApp(QVTKOpenGLNativeWidget::defaultFormat());
+    QCoreApplication::setOrganizationName("handey-tests");
+    QCoreApplication::setApplicationName("handey_test_ui_end_to_end");
     window_ = std::make_unique<MainWindow>(workcell_, log_, MainWindow::Options{false});
     window_->resize(1280, 860);
     window_->show();

@@ -13,6 +13,7 @@
 #include "ui/controllers/plan_controller.hpp"
 #include "ui/controllers/relation_controller.hpp"
 #include "ui/controllers/workcell_controller.hpp"
+#include "tests/ui/support/qt_app.hpp"
 
 namespace handey {
 namespace {
@@ -20,10 +21,7 @@ namespace {
 constexpr int kWaitMs = 120000;  // guards against a hang only
 
 void ensureApp() {
-  static int argc = 1;
-  static char name[] = "handey_test_ui_modes";
-  static char* argv[] = {name, nullptr};
-  if (!QCoreApplication::instance()) new QApplication(argc, argv);
+  test::qtApp();
   qRegisterMetaType<handey::ExecutionReport>("handey::ExecutionReport");
 }
 

@@ -24,6 +24,7 @@
 #include "tests/support/test_support.hpp"
 #include "ui/controllers/plan_controller.hpp"
 #include "ui/controllers/teleop_controller.hpp"
+#include "tests/ui/support/qt_app.hpp"
 
 namespace handey {
 namespace {
@@ -31,10 +32,7 @@ namespace {
 constexpr char kToken[] = "robot-connection-test-token";
 
 void ensureApp() {
-  static int argc = 1;
-  static char name[] = "handey_test_ui_robot";
-  static char* argv[] = {name, nullptr};
-  if (!QCoreApplication::instance()) new QApplication(argc, argv);
+  test::qtApp();
 }
 
 class RobotConnection : public ::testing::Test {

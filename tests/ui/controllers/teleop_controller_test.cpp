@@ -25,15 +25,13 @@
 #include "tests/support/test_support.hpp"
 #include "ui/controllers/plan_controller.hpp"
 #include "ui/controllers/workcell_controller.hpp"
+#include "tests/ui/support/qt_app.hpp"
 
 namespace handey {
 namespace {
 
 void ensureApp() {
-  static int argc = 1;
-  static char name[] = "handey_test_ui_teleop";
-  static char* argv[] = {name, nullptr};
-  if (!QCoreApplication::instance()) new QApplication(argc, argv);
+  test::qtApp();
 }
 
 Scene figure1() { return loadScene(test::modelPath("scenes/figure1.scene.json")); }

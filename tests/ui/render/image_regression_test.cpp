@@ -37,6 +37,7 @@
 #include "ui/render/offscreen_render.hpp"
 #include "ui/render/scene_renderer.hpp"
 #include "ui/widgets/depth_view.hpp"
+#include "tests/ui/support/qt_app.hpp"
 
 namespace handey {
 namespace {
@@ -158,16 +159,11 @@ void expectMatchesBaseline(const QImage& actual_any, const std::string& name) {
 }
 
 QApplication& app() {
-  // Made once and never destroyed (destroying it during static destruction crashes Qt).
-  static QApplication* instance = [] {
-    // The widget grab is the same with or without an X server, and no display is needed.
-    if (qEnvironmentVariableIsEmpty("QT_QPA_PLATFORM")) qputenv("QT_QPA_PLATFORM", "offscreen");
-    static int argc = 1;
-    static char name[] = "handey_test_ui_images";
-    static char* argv[] = {name, nullptr};
-    return new QApplication(argc, argv);
-  }();
-  return *instance;
+  // The widget grab is the same with or without an X server, and no display is needed.
+  if (!QCoreApplication::instance() && qEnvironmentVariableIsEmpty("QT_QPA_PLATFORM")) {
+    qputenv("QT_QPA_PLATFORM", "offscreen");
+  }
+  return test::qtApp();
 }
 
 TEST(ImageRegression, Figure1WorkcellInTheHomeView) {

@@ -55,6 +55,7 @@
 #include "ui/widgets/mode_panel.hpp"
 #include "ui/widgets/task_panel.hpp"
 #include "ui/widgets/workcell_view.hpp"
+#include "tests/ui/support/qt_app.hpp"
 
 namespace handey {
 namespace {
@@ -65,16 +66,7 @@ class MainWindowTest : public ::testing::Test {
     if (!std::getenv("DISPLAY") || !*std::getenv("DISPLAY")) {
       GTEST_SKIP() << "no X display (DISPLAY unset): run under xvfb-run";
     }
-    // Made once and never destroyed: destroying a QApplication during static destruction
-    // at exit crashes in Qt's post routines.
-    static QApplication* app = [] {
-      QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
-      static int argc = 1;
-      static char name[] = "handey_test_ui_window";
-      static char* argv[] = {name, nullptr};
-      return new QApplication(argc, argv);
-    }();
-    (void)app;
+    test::qtApp(QVTKOpenGLNativeWidget::defaultFormat());
     QCoreApplication::setOrganizationName("HandeyTest");
     QCoreApplication::setApplicationName("main_window_test");
     QSettings::setDefaultFormat(QSettings::IniFormat);

@@ -22,15 +22,13 @@
 #include "ui/controllers/workcell_controller.hpp"
 #include "ui/widgets/alarm_panel.hpp"
 #include "ui/widgets/teleop_panel.hpp"
+#include "tests/ui/support/qt_app.hpp"
 
 namespace handey {
 namespace {
 
 void ensureApp() {
-  static int argc = 1;
-  static char name[] = "handey_test_ui_modes";
-  static char* argv[] = {name, nullptr};
-  if (!QCoreApplication::instance()) new QApplication(argc, argv);
+  test::qtApp();
 }
 
 TEST(ModePanel, TheModeSwitchesThePage) {

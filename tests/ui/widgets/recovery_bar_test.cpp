@@ -26,6 +26,7 @@
 #include "ui/controllers/relation_controller.hpp"
 #include "ui/controllers/workcell_controller.hpp"
 #include "ui/widgets/main_window.hpp"
+#include "tests/ui/support/qt_app.hpp"
 
 namespace handey {
 namespace {
@@ -44,14 +45,7 @@ class RecoveryBarTest : public ::testing::Test {
     if (!std::getenv("DISPLAY") || !*std::getenv("DISPLAY")) {
       GTEST_SKIP() << "no X display (DISPLAY unset): run under xvfb-run";
     }
-    static QApplication* app = [] {
-      QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
-      static int argc = 1;
-      static char name[] = "handey_test_ui_recovery";
-      static char* argv[] = {name, nullptr};
-      return new QApplication(argc, argv);
-    }();
-    (void)app;
+    test::qtApp(QVTKOpenGLNativeWidget::defaultFormat());
     QCoreApplication::setOrganizationName("HandeyTest");
     QCoreApplication::setApplicationName("recovery_bar_test");
     QSettings::setDefaultFormat(QSettings::IniFormat);

@@ -33,6 +33,7 @@
 #include "ui/controllers/workcell_controller.hpp"
 #include "ui/widgets/relation_actions.hpp"
 #include "ui/widgets/timeline_slider.hpp"
+#include "tests/ui/support/qt_app.hpp"
 
 namespace handey {
 namespace {
@@ -41,14 +42,8 @@ namespace {
 constexpr int kWaitMs = 120000;
 
 QApplication& app() {
-  static int argc = 1;
-  static char name[] = "handey_test_ui_task_panel";
-  static char* argv[] = {name, nullptr};
-  static QApplication* instance = [] {
-    qRegisterMetaType<handey::ExecutionReport>("handey::ExecutionReport");
-    return new QApplication(argc, argv);
-  }();
-  return *instance;
+  qRegisterMetaType<handey::ExecutionReport>("handey::ExecutionReport");
+  return test::qtApp();
 }
 
 QAction* findAction(QMenu* menu, const QString& text) {

@@ -17,15 +17,13 @@
 #include "tests/support/test_support.hpp"
 #include "ui/controllers/teleop_controller.hpp"
 #include "ui/widgets/alarm_panel.hpp"
+#include "tests/ui/support/qt_app.hpp"
 
 namespace handey {
 namespace {
 
 void ensureApp() {
-  static int argc = 1;
-  static char name[] = "handey_test_ui_teleop";
-  static char* argv[] = {name, nullptr};
-  if (!QCoreApplication::instance()) new QApplication(argc, argv);
+  test::qtApp();
 }
 
 Scene figure1() { return loadScene(test::modelPath("scenes/figure1.scene.json")); }

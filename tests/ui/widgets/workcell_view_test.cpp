@@ -28,6 +28,7 @@
 #include "ui/controllers/plan_controller.hpp"
 #include "ui/controllers/relation_controller.hpp"
 #include "ui/controllers/workcell_controller.hpp"
+#include "tests/ui/support/qt_app.hpp"
 
 namespace handey {
 namespace {
@@ -63,16 +64,7 @@ class WorkcellViewTest : public ::testing::Test {
     if (!std::getenv("DISPLAY") || !*std::getenv("DISPLAY")) {
       GTEST_SKIP() << "no X display (DISPLAY unset): run under xvfb-run";
     }
-    // Made once and never destroyed: destroying a QApplication during static destruction
-    // at exit crashes in Qt's post routines.
-    static QApplication* app = [] {
-      QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
-      static int argc = 1;
-      static char name[] = "handey_test_ui_view";
-      static char* argv[] = {name, nullptr};
-      return new QApplication(argc, argv);
-    }();
-    (void)app;
+    test::qtApp(QVTKOpenGLNativeWidget::defaultFormat());
     ASSERT_TRUE(
         workcell_.loadScene(QString::fromStdString(test::modelPath("scenes/figure1.scene.json"))));
     view_ = std::make_unique<WorkcellView>();
