@@ -465,7 +465,7 @@ Evaluation evaluate(const Context& ctx, const Pose& pose, Scratch& scratch,
   // surface, less as it departs, nothing beyond the fine tolerance (0.5 mm + 2 sigma).
   const double fine = 5e-4 + 2.0 * ctx.options.noise_sigma;
   double agreement = 0.0;
-  const double near_table = 2.0 * fine;
+  const double near_table = fine;
   const int pixel_stride = stride >= 4 ? 2 : 1;
   const int du[4] = {1, -1, 0, 0}, dv[4] = {0, 0, 1, -1};
   for (int v = rd.v0; v < rd.v0 + rd.h; v += pixel_stride) {
@@ -481,8 +481,11 @@ Evaluation evaluate(const Context& ctx, const Pose& pose, Scratch& scratch,
       const double z = rd.z[k];
       const int pixel = v * cam.width + u;
       const double d = depth[pixel];
-      // Near the table the table itself explains the depth whatever the pose: such a pixel
-      // says nothing unless something nearer covers it (the model would be hidden there).
+      // Near the table (within the fine tolerance of it) the table itself explains the depth
+      // whatever the pose: such a pixel says nothing unless something nearer covers it (the
+      // model would be hidden there). A face higher than that (the top of an 8 mm plate under
+      // 2 mm noise) is graded as any other: where the sensor sees the table instead, its
+      // agreement is nothing.
       if (ctx.has_table && ctx.heightAboveTable(ray * z) < near_table &&
           (d <= 0.0 || d >= z - ctx.depth_tol)) {
         continue;
@@ -917,7 +920,7 @@ double pixelEvidence(const Context& ctx, const Rendered& rd, int u, int v) {
   const double z = rd.z[k];
   const double d = ctx.map.data()[static_cast<size_t>(v) * cam.width + u];
   const double fine = 5e-4 + 2.0 * ctx.options.noise_sigma;
-  if (ctx.has_table && ctx.heightAboveTable(ray * z) < 2.0 * fine &&
+  if (ctx.has_table && ctx.heightAboveTable(ray * z) < fine &&
       (d <= 0.0 || d >= z - ctx.depth_tol)) {
     return 0.0;  // the table explains it whatever the pose
   }

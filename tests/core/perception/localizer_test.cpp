@@ -264,13 +264,16 @@ TEST(Localizer, PartsFittedIntoClutterLoseToTheTruth) {
 // pixels without return: 132, the L-bracket standing on its side, the far side of its tall leg
 // seen edge-on; 65, the wedge, its sloping face grazing the sensor's rays. Its half-turn twin
 // reported before refined poses were snapped onto a placement up to 15 degrees off it: 96, the
-// L-bracket lying flat, which the free fit tipped 12 degrees to suit its thin leg.
+// L-bracket lying flat, which the free fit tipped 12 degrees to suit its thin leg. Not found
+// while model faces up to 9 mm above the table (twice the fine tolerance at 2 mm noise) were
+// taken as explained by the table: 152, the L-bracket on its back, its tall leg under a bar,
+// its 8 mm leg all that is seen.
 TEST(Localizer, PartsOnceMissedInGeneratedScenesAreFound) {
   const std::vector<BenchPart> parts = loadBundledParts(test::modelPath("parts"));
   BenchGeneratorOptions generator_options;
   generator_options.seed = 3;
   const LocateBenchGenerator generator(figure1(), parts, generator_options);
-  for (int index : {132, 65, 96}) {
+  for (int index : {132, 65, 96, 152}) {
     const BenchScene s = generator.generate(index);
     const Localizer localizer(parts[static_cast<size_t>(s.part)].model);
     LocateOptions options;
