@@ -100,13 +100,8 @@ TEST(MeshFuzzRegression, TheBinaryPlyOfTheTBlockLoadsLikeItsStl) {
 TEST(MeshFuzzRegression, TheFuzzersPlyWithAMisspeltPropertyIsRefused) {
   const std::string path =
       std::string(HANDEY_SOURCE_DIR) + "/tests/fuzz/regressions/ply_misread_property.ply";
-  try {
-    Polyhedron::loadMesh(path);
-    FAIL() << "a PLY header with 'prop-rty' was accepted";
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.field(), "header line 6") << e.what();
-    EXPECT_NE(e.detail().find("not a PLY header line"), std::string::npos) << e.what();
-  }
+  test::expectError([&] { Polyhedron::loadMesh(path); }, path, "header line 6",
+                    "not a PLY header line");
 }
 
 // fuzz_mesh_ply: a property of an unknown type ("property endloopfloat z") in an ASCII PLY made
@@ -114,13 +109,8 @@ TEST(MeshFuzzRegression, TheFuzzersPlyWithAMisspeltPropertyIsRefused) {
 TEST(MeshFuzzRegression, APlyPropertyOfAnUnknownTypeIsRefused) {
   const std::string path =
       std::string(HANDEY_SOURCE_DIR) + "/tests/fuzz/regressions/ply_unknown_property_type.ply";
-  try {
-    Polyhedron::loadMesh(path);
-    FAIL() << "a PLY property of type 'endloopfloat' was accepted";
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.field(), "header line 7") << e.what();
-    EXPECT_NE(e.detail().find("property TYPE NAME"), std::string::npos) << e.what();
-  }
+  test::expectError([&] { Polyhedron::loadMesh(path); }, path, "header line 7",
+                    "property TYPE NAME");
 }
 
 // fuzz_mesh_ply: a header declaring "element vertex" (and "element face") twice made assimp read
@@ -130,14 +120,8 @@ TEST(MeshFuzzRegression, APlyPropertyOfAnUnknownTypeIsRefused) {
 TEST(MeshFuzzRegression, APlyDeclaringAnElementOrPropertyTwiceIsRefused) {
   const std::string found =
       std::string(HANDEY_SOURCE_DIR) + "/tests/fuzz/regressions/ply_element_declared_twice.ply";
-  try {
-    Polyhedron::loadMesh(found);
-    FAIL() << "a PLY with two vertex elements was accepted";
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.field(), "header line 10") << e.what();
-    EXPECT_NE(e.detail().find("element 'vertex' is declared twice"), std::string::npos)
-        << e.what();
-  }
+  test::expectError([&] { Polyhedron::loadMesh(found); }, found, "header line 10",
+                    "element 'vertex' is declared twice");
   try {
     Polyhedron::loadMesh(writeFile("property_twice.ply", cubePly(0.0f, "property float x")));
     FAIL() << "a PLY with two x properties was accepted";
@@ -153,13 +137,8 @@ TEST(MeshFuzzRegression, APlyDeclaringAnElementOrPropertyTwiceIsRefused) {
 TEST(MeshFuzzRegression, AFileThatStartsWithPlyIsCheckedAsAPly) {
   const std::string found =
       std::string(HANDEY_SOURCE_DIR) + "/tests/fuzz/regressions/ply_first_line_not_ply.ply";
-  try {
-    Polyhedron::loadMesh(found);
-    FAIL() << "a PLY whose first line is not 'ply' was accepted";
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.field(), "header line 1") << e.what();
-    EXPECT_NE(e.detail().find("a PLY's first line reads 'ply'"), std::string::npos) << e.what();
-  }
+  test::expectError([&] { Polyhedron::loadMesh(found); }, found, "header line 1",
+                    "a PLY's first line reads 'ply'");
   // Without the .ply extension too.
   std::string bytes = cubePly(0.0f);
   bytes.insert(3, "junk");
@@ -191,13 +170,7 @@ TEST(MeshFuzzRegression, APlyWithoutAnEndHeaderLineIsRefusedAtOnce) {
     return std::string(std::istreambuf_iterator<char>(in), {});
   }());
   for (const std::string& path : {found, copy}) {
-    try {
-      Polyhedron::loadMesh(path);
-      FAIL() << path << ": a PLY without an end_header line was accepted";
-    } catch (const InputError& e) {
-      EXPECT_EQ(e.field(), "header") << e.what();
-      EXPECT_NE(e.detail().find("no 'end_header'"), std::string::npos) << e.what();
-    }
+    test::expectError([&] { Polyhedron::loadMesh(path); }, path, "header", "no 'end_header'");
   }
 }
 
@@ -218,13 +191,8 @@ TEST(MeshFuzzRegression, AFaceThatLeavesTheMeshIsRefusedBeforeTriangulation) {
     put<uint8_t>(ply, 4);
     for (int i : q) put<int32_t>(ply, i);
   }
-  try {
-    Polyhedron::loadMesh(writeFile("quad_out_of_range.ply", ply));
-    FAIL() << "a face with vertex 1000000 of 8 was accepted";
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.field(), "element face 5") << e.what();
-    EXPECT_NE(e.detail().find("vertex 1000000"), std::string::npos) << e.what();
-  }
+  const std::string path = writeFile("quad_out_of_range.ply", ply);
+  test::expectError([&] { Polyhedron::loadMesh(path); }, path, "element face 5", "vertex 1000000");
 }
 
 // fuzz_mesh_ply: NUL bytes in a header line ("propert" and 100 NULs) made assimp loop for ever
@@ -235,13 +203,9 @@ TEST(MeshFuzzRegression, APlyHeaderWithNulBytesIsRefusedAtOnce) {
   EXPECT_THROW(Polyhedron::loadMesh(found), InputError);
   // A NUL in a comment of an otherwise valid header.
   const std::string ply = cubePly(0.0f, std::string("property float y\ncomment ") + '\0' + "x");
-  try {
-    Polyhedron::loadMesh(writeFile("nul.ply", ply));
-    FAIL() << "a PLY comment with a NUL byte was accepted";
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.field(), "header line 6") << e.what();
-    EXPECT_NE(e.detail().find("control character 0"), std::string::npos) << e.what();
-  }
+  const std::string path = writeFile("nul.ply", ply);
+  test::expectError([&] { Polyhedron::loadMesh(path); }, path, "header line 6",
+                    "control character 0");
 }
 
 }  // namespace

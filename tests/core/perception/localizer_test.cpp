@@ -238,16 +238,14 @@ TEST(Localizer, WedgeFlushAgainstABoxIsFoundAtItsPose) {
   }
 }
 
-// Generated scenes (seed 2) where a wrong pose won verification: 10, the wedge fitted upside
-// down onto a clutter box of its own size (tipped off its stable placements, floating above the
-// table); 103, the T-block's top flush with the end of a plank whose top goes on over the
-// block's next face.
-TEST(Localizer, PartsFittedIntoClutterLoseToTheTruth) {
+// The part of each of the benchmark's generated scenes `indices` (of `seed`) is found at its
+// true pose, as `bench locate` runs the localizer on them.
+void expectGeneratedScenesLocated(uint64_t seed, const std::vector<int>& indices) {
   const std::vector<BenchPart> parts = loadBundledParts(test::modelPath("parts"));
   BenchGeneratorOptions generator_options;
-  generator_options.seed = 2;
+  generator_options.seed = seed;
   const LocateBenchGenerator generator(figure1(), parts, generator_options);
-  for (int index : {10, 103}) {
+  for (int index : indices) {
     const BenchScene s = generator.generate(index);
     const Localizer localizer(parts[static_cast<size_t>(s.part)].model);
     LocateOptions options;
@@ -256,9 +254,16 @@ TEST(Localizer, PartsFittedIntoClutterLoseToTheTruth) {
     options.region = {generator.vArea().min, generator.vArea().max};
     options.noise_sigma = s.noise_sigma;
     expectLocated(localizer, generator.render(s), options, s.truth,
-                  "seed 2 scene " + std::to_string(index) + " (" + s.part_name + ")");
+                  "seed " + std::to_string(seed) + " scene " + std::to_string(index) + " (" +
+                      s.part_name + ")");
   }
 }
+
+// Generated scenes (seed 2) where a wrong pose won verification: 10, the wedge fitted upside
+// down onto a clutter box of its own size (tipped off its stable placements, floating above the
+// table); 103, the T-block's top flush with the end of a plank whose top goes on over the
+// block's next face.
+TEST(Localizer, PartsFittedIntoClutterLoseToTheTruth) { expectGeneratedScenesLocated(2, {10, 103}); }
 
 // Generated scenes (seed 3) once missed. Not found before jumps were taken across up to 8
 // pixels without return: 132, the L-bracket standing on its side, the far side of its tall leg
@@ -269,21 +274,7 @@ TEST(Localizer, PartsFittedIntoClutterLoseToTheTruth) {
 // taken as explained by the table: 152, the L-bracket on its back, its tall leg under a bar,
 // its 8 mm leg all that is seen.
 TEST(Localizer, PartsOnceMissedInGeneratedScenesAreFound) {
-  const std::vector<BenchPart> parts = loadBundledParts(test::modelPath("parts"));
-  BenchGeneratorOptions generator_options;
-  generator_options.seed = 3;
-  const LocateBenchGenerator generator(figure1(), parts, generator_options);
-  for (int index : {132, 65, 96, 152}) {
-    const BenchScene s = generator.generate(index);
-    const Localizer localizer(parts[static_cast<size_t>(s.part)].model);
-    LocateOptions options;
-    options.use_region = true;
-    options.resting_on_support = true;
-    options.region = {generator.vArea().min, generator.vArea().max};
-    options.noise_sigma = s.noise_sigma;
-    expectLocated(localizer, generator.render(s), options, s.truth,
-                  "seed 3 scene " + std::to_string(index) + " (" + s.part_name + ")");
-  }
+  expectGeneratedScenesLocated(3, {132, 65, 96, 152});
 }
 
 TEST(Localizer, AbsentPartIsNotFoundWithTheBestScoreSeen) {
