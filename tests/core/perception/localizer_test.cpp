@@ -32,6 +32,22 @@ LocateOptions optionsFor(const Scene& scene, double noise) {
   return options;
 }
 
+// Figure 1 without its clutter and part A, with a bundled part `name` (parts/<name>.stl)
+// placed at `pose` instead.
+Scene figure1WithOnly(const std::string& name, const Pose& pose) {
+  Scene scene = figure1();
+  for (const char* c : {"clutter_1", "clutter_2", "clutter_3"}) scene.removeBody(c);
+  scene.removeBody("A");
+  Body part;
+  part.name = name;
+  part.role = BodyRole::Part;
+  part.shape.kind = Shape::Kind::Mesh;
+  part.shape.mesh = test::modelPath("parts/" + name + ".stl");
+  part.pose = pose;
+  scene.addBody(part);
+  return scene;
+}
+
 DepthMap render(const Scene& scene, double noise, uint64_t seed) {
   RangeSimOptions sim;
   sim.noise_sigma = noise;
@@ -169,17 +185,8 @@ TEST(Localizer, PartlyHiddenByAPlankAbove) {
 }
 
 TEST(Localizer, SymmetricPartReportsEquivalentPoses) {
-  Scene scene = figure1();
-  for (const char* c : {"clutter_1", "clutter_2", "clutter_3"}) scene.removeBody(c);
-  scene.removeBody("A");
-  Body hex;
-  hex.name = "hex";
-  hex.role = BodyRole::Part;
-  hex.shape.kind = Shape::Kind::Mesh;
-  hex.shape.mesh = test::modelPath("parts/hex_prism.stl");
-  hex.pose = yawPose(0.52, 0.05, 0.2);
-  scene.addBody(hex);
-  const Localizer localizer(scene.body("hex").geometry);
+  const Scene scene = figure1WithOnly("hex_prism", yawPose(0.52, 0.05, 0.2));
+  const Localizer localizer(scene.body("hex_prism").geometry);
   ASSERT_EQ(localizer.symmetries().size(), 12u);
   const DepthMap map = render(scene, 0.001, 5);
   const LocateReport report = localizer.locate(map, optionsFor(scene, 0.001));
@@ -187,9 +194,10 @@ TEST(Localizer, SymmetricPartReportsEquivalentPoses) {
   EXPECT_EQ(report.equivalent.size(), 11u);
   for (const PoseHypothesis& h : report.equivalent) {
     // Every equivalent pose is a different pose of the frame, but the same solid in space.
-    const PoseError plain = symmetricPoseError(scene.body("hex").pose, h.model_in_world, {});
-    const PoseError sym =
-        symmetricPoseError(scene.body("hex").pose, h.model_in_world, localizer.symmetries());
+    const PoseError plain =
+        symmetricPoseError(scene.body("hex_prism").pose, h.model_in_world, {});
+    const PoseError sym = symmetricPoseError(scene.body("hex_prism").pose, h.model_in_world,
+                                             localizer.symmetries());
     EXPECT_GT(plain.rotation + plain.translation, 1e-3);
     EXPECT_LT(sym.translation, 0.005);
     EXPECT_LT(sym.rotation, 3.0 * kDeg);
@@ -202,17 +210,9 @@ TEST(Localizer, SymmetricPartReportsEquivalentPoses) {
 // as the truth explains what is seen of the wedge: but it floats on the box in none of the
 // wedge's stable placements, and the truth must win (the box it touches must not cost it).
 TEST(Localizer, WedgeFlushAgainstABoxIsFoundAtItsPose) {
-  Scene scene = figure1();
-  for (const char* c : {"clutter_1", "clutter_2", "clutter_3"}) scene.removeBody(c);
-  scene.removeBody("A");
-  Body wedge;
-  wedge.name = "wedge";
-  wedge.role = BodyRole::Part;
-  wedge.shape.kind = Shape::Kind::Mesh;
-  wedge.shape.mesh = test::modelPath("parts/wedge.stl");
   const double yaw = 0.4;
-  wedge.pose = yawPose(0.50, -0.05, yaw);
-  scene.addBody(wedge);
+  Scene scene = figure1WithOnly("wedge", yawPose(0.50, -0.05, yaw));
+  const Body wedge = scene.body("wedge");  // a copy: the clutter added below may move bodies
   // The wedge's back face is its x = -0.03 plane, 3 cm tall; the box stands against it.
   const Eigen::Matrix3d turn = wedge.pose.linear();
   Pose beside = wedge.pose;
