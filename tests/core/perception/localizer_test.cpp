@@ -263,7 +263,9 @@ void expectGeneratedScenesLocated(uint64_t seed, const std::vector<int>& indices
 // down onto a clutter box of its own size (tipped off its stable placements, floating above the
 // table); 103, the T-block's top flush with the end of a plank whose top goes on over the
 // block's next face.
-TEST(Localizer, PartsFittedIntoClutterLoseToTheTruth) { expectGeneratedScenesLocated(2, {10, 103}); }
+TEST(Localizer, PartsFittedIntoClutterLoseToTheTruth) {
+  expectGeneratedScenesLocated(2, {10, 103});
+}
 
 // Generated scenes (seed 3) once missed. Not found before jumps were taken across up to 8
 // pixels without return: 132, the L-bracket standing on its side, the far side of its tall leg
