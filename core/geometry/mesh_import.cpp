@@ -128,30 +128,6 @@ void checkColladaInstances(const std::string& path) {
   }
 }
 
-// assimp 5.2 skips one '\n' right after the line that ends a binary PLY's header, so a body
-// whose first byte is 0x0A (x = -0.01f is 0A D7 23 BC) is read a byte off: garbage
-// coordinates, a failed assertion that aborts the process, or a crash. For such a file this
-// returns its bytes with that line ended by "\r\n" instead (assimp then skips the '\n' of the
-// pair and reads the body whole); nothing otherwise.
-std::optional<std::string> binaryPlyWithSafeHeaderEnd(const std::string& path) {
-  const std::string head = readFilePrefix(path, kMaxMeshHeaderBytes + 1);
-  const std::size_t end = head.find("\nend_header");
-  if (head.compare(0, 3, "ply") != 0 || end == std::string::npos) return std::nullopt;
-  if (head.substr(0, end).find("\nformat binary_") == std::string::npos) return std::nullopt;
-  const std::size_t eol = head.find('\n', end + 1);
-  if (eol == std::string::npos || eol + 1 >= head.size() || head[eol + 1] != '\n' ||
-      head[eol - 1] == '\r') {
-    return std::nullopt;
-  }
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream bytes;
-  bytes << in.rdbuf();
-  std::string out = bytes.str();
-  if (!in || out.size() <= eol) throw InputError(path, "", "cannot read mesh file");
-  out.insert(eol, 1, '\r');
-  return out;
-}
-
 // ------------------------------------------------------------------ PLY, checked whole
 //
 // assimp 5.2's PLY reader trusts its input: NUL bytes in a header line make it loop for ever, a
@@ -455,14 +431,36 @@ void checkPlyCounts(const std::string& path, std::uintmax_t size, const PlyHeade
 }
 
 // A file named .ply must be one; a file of another extension is checked when it starts like one.
-void checkPlyFile(const std::string& path, std::uintmax_t size, bool named_ply) {
-  const std::optional<PlyHeader> header = readPlyHeader(path);
+// The header of a PLY, checked with its body; nothing for another file.
+std::optional<PlyHeader> checkPlyFile(const std::string& path, std::uintmax_t size,
+                                      bool named_ply) {
+  std::optional<PlyHeader> header = readPlyHeader(path);
   if (!header) {
     if (named_ply) throw InputError(path, "header", "does not start with 'ply'");
-    return;
+    return std::nullopt;
   }
   checkPlyCounts(path, size, *header);
   checkPlyBody(path, *header);
+  return header;
+}
+
+// assimp 5.2 skips one '\n' right after the line that ends a binary PLY's header, so a body
+// whose first byte is 0x0A (x = -0.01f is 0A D7 23 BC) is read a byte off: garbage
+// coordinates, a failed assertion that aborts the process, or a crash. For such a file (its
+// header `h`, as checkPlyFile read it) this returns its bytes with that line ended by "\r\n"
+// instead (assimp then skips the '\n' of the pair and reads the body whole); nothing otherwise.
+std::optional<std::string> binaryPlyWithSafeHeaderEnd(const std::string& path,
+                                                      const PlyHeader& h) {
+  if (h.format == "ascii") return std::nullopt;
+  const std::size_t eol = h.body_offset - 1;  // the header's last line end
+  const std::string head = readFilePrefix(path, h.body_offset + 1);
+  if (head.size() <= h.body_offset || head[eol] != '\n' || head[h.body_offset] != '\n' ||
+      (eol > 0 && head[eol - 1] == '\r')) {
+    return std::nullopt;
+  }
+  std::string out = readFile(path, kMaxMeshFileBytes);
+  out.insert(eol, 1, '\r');
+  return out;
 }
 
 // What assimp read, checked before its post-processing runs on it: for a malformed file it
@@ -505,7 +503,8 @@ void checkImportedMeshes(const std::string& path, aiScene& scene) {
   }
 }
 
-void checkMeshFile(const std::string& path, std::uintmax_t size) {
+// The checks of a mesh file before assimp reads it; the header of a PLY, which it returns.
+std::optional<PlyHeader> checkMeshFile(const std::string& path, std::uintmax_t size) {
   if (size > kMaxMeshFileBytes) {
     throw InputError(path, "",
                      "is " + std::to_string(size) + " bytes, more than the limit of " +
@@ -521,8 +520,9 @@ void checkMeshFile(const std::string& path, std::uintmax_t size) {
   // other extensions, so a file that starts like a PLY is read as one unless another
   // importer claims its extension (a binary STL's free header may start with "ply").
   if (ext != ".stl" && ext != ".obj" && ext != ".off" && ext != ".dae") {
-    checkPlyFile(path, size, ext == ".ply");
+    return checkPlyFile(path, size, ext == ".ply");
   }
+  return std::nullopt;
 }
 
 void collectNode(const aiScene& scene, const aiNode& node, const aiMatrix4x4& parent,
@@ -587,7 +587,7 @@ Polyhedron Polyhedron::loadMesh(const std::string& path, const Eigen::Vector3d& 
   const auto size = std::filesystem::file_size(path, ec);
   if (ec) throw InputError(path, "", "cannot read mesh file: " + ec.message());
   if (size == 0) throw InputError(path, "", "mesh file is empty (0 bytes)");
-  checkMeshFile(path, size);
+  const std::optional<PlyHeader> ply_header = checkMeshFile(path, size);
 
   Assimp::Importer importer;
   importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
@@ -597,7 +597,8 @@ Polyhedron Polyhedron::loadMesh(const std::string& path, const Eigen::Vector3d& 
   // assimp pass would cost more than the whole face extraction.
   // Read without post-processing, checked (checkImportedMeshes), then triangulated: assimp's
   // triangulation trusts the faces it is given.
-  const std::optional<std::string> ply = binaryPlyWithSafeHeaderEnd(path);
+  const std::optional<std::string> ply =
+      ply_header ? binaryPlyWithSafeHeaderEnd(path, *ply_header) : std::nullopt;
   const aiScene* scene = ply ? importer.ReadFileFromMemory(ply->data(), ply->size(), 0, "ply")
                              : importer.ReadFile(path, 0);
   if (scene != nullptr && scene->mRootNode != nullptr) {
