@@ -336,7 +336,7 @@ const std::vector<Command>& commands() {
        {},
        runGrasps},
       {"bench",
-       "locate --scene S [--count N] [--ppf-count M] [--seed N] [--free-pose]\n"
+       "locate --scene S [--count N] [--ppf-count M] [--seed N] [--free-pose] [--no-second-look]\n"
        "  | motion (--mbm DIR [--per-scenario N] [--scenarios a,b] | --scene S [--count N]"
        " [--held]) [--planners handey,ompl:RRTConnect] [--time-limit s] [--seed N] [--per-trial]\n"
        "  | plan [--suite models/bench/suite.json] [--seed N]",
@@ -345,7 +345,7 @@ const std::vector<Command>& commands() {
        "the interpreter on the bundled task suite",
        {"scene", "count", "ppf-count", "seed", "out", "subcommand", "mbm", "per-scenario",
         "scenarios", "planners", "time-limit", "suite"},
-       {"free-pose", "held", "per-trial"},
+       {"free-pose", "no-second-look", "held", "per-trial"},
        runBench,
        {"locate", "motion", "plan"}},
       {"placements",

@@ -100,6 +100,16 @@ void printTable(const LocateBenchReport& r, std::ostream& err) {
       << " failures have the truth among the alternatives reported beside the answer ("
       << r.ours.indistinguishable_and_flagged << " of the " << r.ours.indistinguishable
       << " that render as the truth)\n";
+  if (r.options.second_look) {
+    const MethodSummary& t = r.two_looks;
+    err << "ours with second looks where the map left alternatives (taken in " << r.second_looks
+        << " scenes, settled in " << r.second_looks_decisive << "): " << percent(t.success_rate)
+        << " (" << t.successes << "/" << t.scenes << "); by band";
+    for (const BandSummary& b : t.by_band) {
+      err << " " << occlusionBandName(b.band) << " " << b.successes << "/" << b.scenes;
+    }
+    err << "; median " << t.median_ms << " ms, p90 " << t.p90_ms << " ms\n";
+  }
   err << std::setw(10) << "median" << std::setw(22) << (std::to_string(r.ours.median_ms) + " ms")
       << r.ppf.median_ms << " ms\n";
   err << std::setw(10) << "p90" << std::setw(22) << (std::to_string(r.ours.p90_ms) + " ms")
@@ -123,6 +133,7 @@ Outcome runBenchLocate(const Args& args, std::ostream& err) {
   }
   options.generator.seed = static_cast<uint64_t>(seed);
   options.resting_on_support = !args.flag("free-pose");
+  options.second_look = !args.flag("no-second-look");
   const Scene base = loadScene(scene_path);
   // The bundled parts live beside the scenes: <models>/scenes/X.scene.json -> <models>/parts.
   const std::filesystem::path parts_dir =
@@ -174,6 +185,17 @@ Outcome runBenchLocate(const Args& args, std::ostream& err) {
       j["ours"]["truth_among_alternatives"] = s.ours.truth_among_alternatives;
     }
     if (s.ppf.ran) j["ppf"] = outcomeJson(s.ppf);
+    if (s.second_look.candidates > 0) {
+      const SecondLookOutcome& look = s.second_look;
+      j["second_look"] = {{"candidates", look.candidates},
+                          {"looks", look.looks},
+                          {"turns", look.turns},
+                          {"settled", look.settled},
+                          {"remaining", look.remaining},
+                          {"answer", look.answer},
+                          {"time_ms", look.time_ms},
+                          {"success", s.two_looks.success}};
+    }
     per_scene.push_back(j);
   }
   Json targets = {
@@ -182,9 +204,11 @@ Outcome runBenchLocate(const Args& args, std::ostream& err) {
       {"points_above_ppf", 0.20},
       {"median_ms", 100.0},
   };
-  const double to40 =
-      (r.ours.by_band[0].successes + r.ours.by_band[1].successes) /
-      std::max(1.0, static_cast<double>(r.ours.by_band[0].scenes + r.ours.by_band[1].scenes));
+  auto upTo40 = [](const MethodSummary& m) {
+    return (m.by_band[0].successes + m.by_band[1].successes) /
+           std::max(1.0, static_cast<double>(m.by_band[0].scenes + m.by_band[1].scenes));
+  };
+  const double to40 = upTo40(r.ours);
   // The comparison with PPF is on the scenes both ran.
   int both = 0, ours_ok = 0;
   for (const BenchSceneResult& s : r.scenes) {
@@ -202,6 +226,15 @@ Outcome runBenchLocate(const Args& args, std::ostream& err) {
                          {"ours_on_ppf_scenes", ours_on_ppf_scenes},
                          {"median_ms", r.ours.median_ms}};
   targets["met"] = met;
+  if (options.second_look) {
+    // The system's answer when a first map that left alternatives is followed by a second look.
+    targets["measured_with_second_look"] = {{"success_rate_to_40", upTo40(r.two_looks)},
+                                            {"success_rate_all", r.two_looks.success_rate},
+                                            {"median_ms", r.two_looks.median_ms}};
+    targets["met_with_second_look"] = {{"success_rate_to_40", upTo40(r.two_looks) >= 0.98},
+                                       {"success_rate_all", r.two_looks.success_rate >= 0.90},
+                                       {"median_ms", r.two_looks.median_ms <= 100.0}};
+  }
 
   Json result = {{"scenes", static_cast<int>(r.scenes.size())},
                  {"seed", options.generator.seed},
@@ -211,6 +244,13 @@ Outcome runBenchLocate(const Args& args, std::ostream& err) {
                  {"generation_s", r.generation_s},
                  {"ours", summaryJson(r.ours)},
                  {"ppf", ppf},
+                 {"second_look",
+                  {{"enabled", options.second_look},
+                   {"show_clearance_m", options.show_clearance},
+                   {"max_looks", options.max_looks},
+                   {"scenes_looked_at", r.second_looks},
+                   {"scenes_settled", r.second_looks_decisive},
+                   {"with_second_look", summaryJson(r.two_looks)}}},
                  {"resting_on_support", options.resting_on_support},
                  {"targets", targets},
                  {"per_scene", per_scene}};

@@ -108,6 +108,7 @@ class Localizer {
   explicit Localizer(PolyhedronPtr model);
 
   const Polyhedron& model() const { return *model_; }
+  const PolyhedronPtr& sharedModel() const { return model_; }
   /// The rigid motions (in the model's frame) that map the model onto itself; first identity.
   const std::vector<Pose>& symmetries() const { return symmetries_; }
 

@@ -14,6 +14,7 @@
 #include "core/common/error.hpp"
 #include "core/perception/localizer.hpp"
 #include "core/perception/ppf_baseline.hpp"
+#include "core/perception/second_look.hpp"
 
 namespace handey {
 namespace {
@@ -54,38 +55,6 @@ Eigen::AlignedBox3d worldBounds(const Polyhedron& geometry, const Pose& pose) {
 bool inBand(double occlusion, int band) {
   if (band == kOcclusionBands - 1) return occlusion >= kBandLow[band] && occlusion <= kBandHigh[band];
   return occlusion >= kBandLow[band] && occlusion < kBandHigh[band];
-}
-
-// The camera restricted to the image rectangle where a placed solid can appear (plus a margin):
-// the same rays, far fewer of them. The whole image when the solid reaches behind the camera.
-CameraModel cropTo(const CameraModel& camera, const Polyhedron& geometry, const Pose& pose) {
-  const Pose world_to_camera = camera.pose.inverse();
-  double u_min = std::numeric_limits<double>::infinity(), v_min = u_min;
-  double u_max = -u_min, v_max = -u_min;
-  for (const Eigen::Vector3d& p : geometry.vertices()) {
-    const Eigen::Vector3d c = world_to_camera * (pose * p);
-    if (c.z() <= 1e-6) return camera;
-    const Eigen::Vector2d uv = camera.project(c);
-    u_min = std::min(u_min, uv.x());
-    u_max = std::max(u_max, uv.x());
-    v_min = std::min(v_min, uv.y());
-    v_max = std::max(v_max, uv.y());
-  }
-  const int u0 = std::max(0, static_cast<int>(std::floor(u_min)) - 2);
-  const int v0 = std::max(0, static_cast<int>(std::floor(v_min)) - 2);
-  const int u1 = std::min(camera.width - 1, static_cast<int>(std::ceil(u_max)) + 2);
-  const int v1 = std::min(camera.height - 1, static_cast<int>(std::ceil(v_max)) + 2);
-  CameraModel crop = camera;
-  if (u1 < u0 || v1 < v0) {  // outside the image: a one-pixel window that sees nothing of it
-    crop.width = crop.height = 1;
-    crop.cx = -1e6;
-    return crop;
-  }
-  crop.width = u1 - u0 + 1;
-  crop.height = v1 - v0 + 1;
-  crop.cx = camera.cx - u0;
-  crop.cy = camera.cy - v0;
-  return crop;
 }
 
 RangeSimOptions exactOptions() {
@@ -149,7 +118,7 @@ std::vector<StablePlacement> stablePlacements(const Polyhedron& model, double ma
 OcclusionMeasure measureOcclusion(const CameraModel& camera, const SimMesh& part,
                                   const std::vector<SimMesh>& others) {
   HANDEY_THROW_UNLESS(part.geometry != nullptr, "", "part", "no geometry");
-  const CameraModel crop = cropTo(camera, *part.geometry, part.pose);
+  const CameraModel crop = cropToSolids(camera, {part});
   const RangeSimOptions exact = exactOptions();
   const DepthMap alone = RangeFinderSim(std::vector<SimMesh>{part}).render(crop, exact);
   OcclusionMeasure measure;
@@ -550,6 +519,69 @@ MethodSummary summarize(const std::vector<BenchSceneResult>& results,
   return summary;
 }
 
+namespace {
+
+// The part lifted and turned before the range finder (the arm's part: the rigid motion is the
+// same whatever the true pose, for a grasp on what the candidates share), a map of the world
+// with the part there, the candidates compared in it; again with those left, at most
+// options.max_looks times. Looks that do not settle the question leave the first answer
+// among those left.
+void takeSecondLook(const LocateBenchGenerator& generator, const Localizer& localizer,
+                    const std::vector<Pose>& candidates, const DepthMap& first,
+                    const SearchRegion& region, const LocateBenchOptions& options,
+                    BenchSceneResult* result) {
+  using Clock = std::chrono::steady_clock;
+  const auto start = Clock::now();
+  double acquisition_ms = 0.0;  // the simulated sensor's, not ours
+  SecondLookOutcome& look = result->second_look;
+  look.candidates = static_cast<int>(candidates.size());
+  SecondLookOptions plan_options;
+  plan_options.show_point = showPointAbove(first, region, options.show_clearance);
+  plan_options.symmetries = localizer.symmetries();
+  ResolveOptions resolve;
+  resolve.noise_sigma = result->scene.noise_sigma;
+  int looks = 0;
+  const LookSequence sequence = lookAgain(
+      localizer, candidates, generator.camera(), plan_options, resolve, options.max_looks,
+      [&](const Pose& motion) {
+        const auto acquire_start = Clock::now();
+        BenchScene shown = result->scene;
+        shown.truth = motion * result->scene.truth;
+        shown.render_seed = result->scene.render_seed ^ (0x5ec0d1007ULL + 7919ULL * looks++);
+        DepthMap map = generator.render(shown);
+        acquisition_ms +=
+            std::chrono::duration<double, std::milli>(Clock::now() - acquire_start).count();
+        return map;
+      });
+  look.looks = sequence.looks;
+  look.turns = sequence.turns;
+  look.settled = sequence.settled;
+  look.answer = sequence.answer;
+  look.remaining = static_cast<int>(sequence.remaining.size());
+  look.time_ms =
+      std::chrono::duration<double, std::milli>(Clock::now() - start).count() - acquisition_ms;
+  MethodOutcome& two = result->two_looks;
+  two.time_ms = result->ours.time_ms + look.time_ms;
+  if (sequence.answer != 0) {
+    two.success = withinTolerance(result->scene.truth, candidates[sequence.answer],
+                                  localizer.symmetries(), options, &two.translation_error,
+                                  &two.rotation_error);
+    two.view_difference = -1;
+    two.indistinguishable = false;
+  }
+  two.truth_among_alternatives = false;
+  if (!two.success) {
+    for (int k : sequence.remaining) {
+      if (k != sequence.answer &&
+          withinTolerance(result->scene.truth, candidates[k], localizer.symmetries(), options)) {
+        two.truth_among_alternatives = true;
+      }
+    }
+  }
+}
+
+}  // namespace
+
 LocateBenchReport runLocateBench(const Scene& base, const std::vector<BenchPart>& parts,
                                  const LocateBenchOptions& options,
                                  const std::function<void(const std::string&)>& progress) {
@@ -588,6 +620,7 @@ LocateBenchReport runLocateBench(const Scene& base, const std::vector<BenchPart>
 
     MethodOutcome& ours = result.ours;
     ours.ran = true;
+    std::vector<Pose> located_poses;  // the answer, then its alternatives
     LocateOptions o = locate_options;
     o.noise_sigma = result.scene.noise_sigma;
     try {
@@ -602,6 +635,10 @@ LocateBenchReport runLocateBench(const Scene& base, const std::vector<BenchPart>
               .score;
       ours.alternatives = static_cast<int>(located.alternatives.size());
       if (located.found) {
+        located_poses.push_back(located.best.model_in_world);
+        for (const PoseHypothesis& alt : located.alternatives) {
+          located_poses.push_back(alt.model_in_world);
+        }
         for (const PoseHypothesis& alt : located.alternatives) {
           if (withinTolerance(result.scene.truth, alt.model_in_world, loc.symmetries(), options)) {
             ours.truth_among_alternatives = true;
@@ -620,6 +657,15 @@ LocateBenchReport runLocateBench(const Scene& base, const std::vector<BenchPart>
     } catch (const std::exception& e) {
       ours.time_ms = ms_since(start);
       ours.reason = std::string("error: ") + e.what();
+    }
+
+    result.two_looks = ours;
+    if (options.second_look && ours.found && ours.alternatives > 0) {
+      takeSecondLook(generator, loc, located_poses, map, locate_options.region, options, &result);
+      if (result.second_look.looks > 0) {
+        ++report.second_looks;
+        if (result.second_look.settled) ++report.second_looks_decisive;
+      }
     }
 
     if (i < options.ppf_count) {
@@ -674,6 +720,7 @@ LocateBenchReport runLocateBench(const Scene& base, const std::vector<BenchPart>
   report.generation_s = generation_ms / 1000.0;
   report.ours = summarize(report.scenes, &BenchSceneResult::ours);
   report.ppf = summarize(report.scenes, &BenchSceneResult::ppf);
+  report.two_looks = summarize(report.scenes, &BenchSceneResult::two_looks);
   return report;
 }
 

@@ -163,10 +163,27 @@ struct MethodOutcome {
   bool truth_among_alternatives = false;
 };
 
+/// Second looks (second_look.hpp) at a scene where ours reported alternatives beside its
+/// answer: the part turned before the range finder, another map, the candidates compared; again
+/// with those left.
+struct SecondLookOutcome {
+  int candidates = 0;              ///< the answer and its alternatives
+  int looks = 0;                   ///< maps taken (0: no turn told the candidates apart)
+  std::vector<std::string> turns;  ///< the turn of each look
+  bool settled = false;            ///< one distinct pose left
+  int remaining = 0;               ///< distinct poses left
+  int answer = 0;                  ///< index among the candidates (0: the first look's answer)
+  double time_ms = 0.0;  ///< choosing the turns and comparing (not the sensor, not the arm)
+};
+
 struct BenchSceneResult {
   BenchScene scene;
   MethodOutcome ours;
   MethodOutcome ppf;
+  /// Ours with a second look where the first map left alternatives (the same as ours
+  /// elsewhere; its time includes the second look's computation).
+  MethodOutcome two_looks;
+  SecondLookOutcome second_look;
 };
 
 struct BandSummary {
@@ -206,6 +223,12 @@ struct LocateBenchOptions {
   /// A wrong pose whose noise-free map differs from the truth's in at most this many pixels
   /// (beyond a one-pixel shift) is reported as indistinguishable from it.
   int indistinguishable_pixels = 2;
+  /// Where ours reports alternatives, take a second look with the part turned before the range
+  /// finder (BenchSceneResult::two_looks), held above the V-area's centre this high above the
+  /// highest thing the first map saw there (m).
+  bool second_look = true;
+  double show_clearance = 0.12;
+  int max_looks = 3;
 };
 
 struct LocateBenchReport {
@@ -213,6 +236,9 @@ struct LocateBenchReport {
   std::vector<BenchSceneResult> scenes;
   MethodSummary ours;
   MethodSummary ppf;
+  MethodSummary two_looks;  ///< ours with the second looks
+  int second_looks = 0;     ///< scenes where at least one more map was taken
+  int second_looks_decisive = 0;  ///< ... and the looks left one distinct pose
   /// PPF training, per part that appears in the PPF scenes (seconds, in part order).
   std::vector<std::pair<std::string, double>> ppf_training_s;
   std::vector<std::pair<std::string, int>> ppf_model_points;

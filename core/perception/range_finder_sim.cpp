@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <mutex>
 #include <random>
 #include <stdexcept>
@@ -299,6 +300,46 @@ DepthMap RangeFinderSim::render(const CameraModel& camera, const RangeSimOptions
     if (!(depth > 0.0f)) depth = 0.0f;
   }
   return map;
+}
+
+CameraModel cropToSolids(const CameraModel& camera, const std::vector<SimMesh>& solids) {
+  const Pose world_to_camera = camera.pose.inverse();
+  double u_min = std::numeric_limits<double>::infinity(), v_min = u_min;
+  double u_max = -u_min, v_max = -u_min;
+  for (const SimMesh& solid : solids) {
+    HANDEY_THROW_UNLESS(solid.geometry != nullptr, "", "geometry", "a solid without geometry");
+    for (const Eigen::Vector3d& p : solid.geometry->vertices()) {
+      const Eigen::Vector3d c = world_to_camera * (solid.pose * p);
+      if (!(c.z() > 1e-6)) return camera;
+      const Eigen::Vector2d uv = camera.project(c);
+      u_min = std::min(u_min, uv.x());
+      u_max = std::max(u_max, uv.x());
+      v_min = std::min(v_min, uv.y());
+      v_max = std::max(v_max, uv.y());
+    }
+  }
+  CameraModel crop = camera;
+  if (!(u_max >= u_min)) {  // no vertex at all
+    crop.width = crop.height = 1;
+    crop.cx = -1e6;
+    return crop;
+  }
+  // Clamped in double first: a vertex just in front of the camera projects far outside.
+  const double w = camera.width, h = camera.height;
+  const int u0 = static_cast<int>(std::clamp(std::floor(u_min) - 2, 0.0, w));
+  const int v0 = static_cast<int>(std::clamp(std::floor(v_min) - 2, 0.0, h));
+  const int u1 = static_cast<int>(std::clamp(std::ceil(u_max) + 2, -1.0, w - 1));
+  const int v1 = static_cast<int>(std::clamp(std::ceil(v_max) + 2, -1.0, h - 1));
+  if (u1 < u0 || v1 < v0) {  // outside the image: a one-pixel window that sees nothing of them
+    crop.width = crop.height = 1;
+    crop.cx = -1e6;
+    return crop;
+  }
+  crop.width = u1 - u0 + 1;
+  crop.height = v1 - v0 + 1;
+  crop.cx = camera.cx - u0;
+  crop.cy = camera.cy - v0;
+  return crop;
 }
 
 DepthMap renderDepth(const Scene& scene, const CameraModel& camera,

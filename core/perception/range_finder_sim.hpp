@@ -75,6 +75,12 @@ class RangeFinderSim {
   std::unique_ptr<Impl> impl_;
 };
 
+/// The camera restricted to the image rectangle where the given solids can appear (plus a
+/// two-pixel margin): the same rays, far fewer of them, for rendering a few solids alone. The
+/// whole image when a solid reaches behind the camera; a one-pixel window that sees nothing
+/// when they are all outside the image.
+CameraModel cropToSolids(const CameraModel& camera, const std::vector<SimMesh>& solids);
+
 /// One-shot convenience: builds a RangeFinderSim for the scene and renders one map.
 DepthMap renderDepth(const Scene& scene, const CameraModel& camera,
                      const RangeSimOptions& options = {});

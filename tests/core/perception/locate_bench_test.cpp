@@ -289,6 +289,44 @@ TEST(LocateBenchCli, PrintsJsonWithTheKeys) {
   EXPECT_EQ(test::runCli("bench locate --scene /nonexistent.scene.json --count 1").exit_code, 2);
 }
 
+// Seed 1, scenes 4 and 5: part B on its side, its groove away from the range finder; the first
+// map leaves the half turn open (scene 5 answers it), a second look settles both.
+TEST(LocateBenchCli, SecondLooksSettleWhatTheFirstMapLeftOpen) {
+  const std::string command = "bench locate --scene " +
+                              test::modelPath("scenes/figure1.scene.json") +
+                              " --count 6 --ppf-count 0 --seed 1";
+  const test::CliResult r = test::runCli(command);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  ASSERT_TRUE(j.contains("second_look"));
+  EXPECT_EQ(j.at("second_look").at("enabled"), true);
+  EXPECT_GE(j.at("second_look").at("scenes_looked_at").get<int>(), 2);
+  const nlohmann::json& with = j.at("second_look").at("with_second_look");
+  EXPECT_GE(with.at("successes").get<int>(), j.at("ours").at("successes").get<int>() + 1);
+  for (int index : {4, 5}) {
+    const nlohmann::json& scene = j.at("per_scene")[index];
+    ASSERT_EQ(scene.at("part"), "part_b");
+    ASSERT_TRUE(scene.contains("second_look")) << index;
+    const nlohmann::json& look = scene.at("second_look");
+    EXPECT_GE(look.at("looks").get<int>(), 1) << index;
+    EXPECT_EQ(look.at("turns").size(), look.at("looks").get<size_t>());
+    EXPECT_EQ(look.at("settled"), true) << index;
+    EXPECT_EQ(look.at("success"), true) << index;
+  }
+  EXPECT_EQ(j.at("per_scene")[5].at("ours").at("success"), false);  // the first map alone
+  EXPECT_TRUE(j.at("targets").contains("measured_with_second_look"));
+  EXPECT_NE(r.err.find("second look"), std::string::npos);
+
+  const test::CliResult off = test::runCli(command + " --no-second-look");
+  ASSERT_EQ(off.exit_code, 0) << off.err;
+  const nlohmann::json k = nlohmann::json::parse(off.out);
+  EXPECT_EQ(k.at("second_look").at("enabled"), false);
+  EXPECT_EQ(k.at("second_look").at("scenes_looked_at"), 0);
+  EXPECT_FALSE(k.at("per_scene")[5].contains("second_look"));
+  // The first map's figures do not depend on the looks.
+  EXPECT_EQ(k.at("ours").at("successes"), j.at("ours").at("successes"));
+}
+
 // Two generated scenes where the L-bracket was once "found" standing inside a clutter box,
 // its low flange hidden in the box yet not counted as hidden because it is near the table:
 // near-table pixels that something nearer covers must count as occluded.

@@ -1,0 +1,137 @@
+#pragma once
+// A second look at a part whose first depth map leaves several poses open: the detail that
+// tells them apart (part B's groove, the end of a bar) faces away from the range finder or
+// lies on the table, so that every candidate renders as the map shows. The arm lifts the part
+// with a grasp on what the map saw (the candidates share it), turns it before the range finder
+// so that the hidden side faces the sensor, and a second map settles which candidate it was.
+// The paper plans a sensor for the same purpose: the relative position between the gripper and
+// the part once grasped (section 3).
+//
+// Candidates a few millimetres or degrees apart are one pose (the first map's refinement
+// variants): a look tells apart the distinct ones (a half turn, a part on another face).
+// planSecondLook() chooses the turn, among quarter and half turns and 45-degree tilts about the
+// world's horizontal axes, under which the most pairs of distinct candidates have predicted
+// maps that differ. resolveSecondLook() refines each candidate on the second map, compares the
+// map with its prediction and keeps the candidates that explain it as well as the best. When
+// more than one distinct pose remains (one turn cannot show every hidden side), another look
+// with those is planned: lookAgain().
+
+#include <Eigen/Core>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "core/geometry/polyhedron.hpp"
+#include "core/geometry/pose.hpp"
+#include "core/perception/depth_map.hpp"
+#include "core/perception/localizer.hpp"
+
+namespace handey {
+
+/// Tolerances that make two candidates one pose (up to the part's symmetries).
+struct SamePoseTolerance {
+  double translation = 0.010;                                ///< m
+  double rotation = 10.0 * 3.14159265358979323846 / 180.0;   ///< rad
+};
+
+struct SecondLookOptions {
+  /// Where the part's centre is held for the look (world, m).
+  Eigen::Vector3d show_point = Eigen::Vector3d::Zero();
+  /// A turn tells two candidates apart when their noise-free maps differ in at least this many
+  /// pixels (beyond a one-pixel shift, depth tolerance below).
+  int min_difference_px = 30;
+  double difference_tolerance = 0.003;  ///< m
+  std::vector<Pose> symmetries;         ///< of the part (identity first), for SamePoseTolerance
+  SamePoseTolerance same;
+};
+
+/// The turn chosen for a look.
+struct SecondLookPlan {
+  /// The turn tells apart at least one pair of distinct candidates (false when they are all
+  /// one pose, or no turn shows what differs).
+  bool informative = false;
+  /// The rigid motion of the part in the world, from where it lay to where it is shown (the
+  /// arm's grasp G and show pose S give it as S * G^-1, whatever the part's true pose).
+  Pose motion = Pose::Identity();
+  std::string turn;          ///< e.g. "quarter turn about world +x"
+  int pairs = 0;             ///< pairs of distinct candidates
+  int pairs_told_apart = 0;  ///< ... whose predictions differ enough under the turn
+  int difference_px = 0;     ///< the smallest difference among those pairs
+  int turns_considered = 0;
+};
+
+/// Where to hold the part for a look: above the middle of `region` (e.g. the V-area), `clearance`
+/// above the highest return of `map` over the region's footprint, so that nothing the sensor
+/// sees there is between it and the part. Throws InputError for a map without valid pixels.
+Eigen::Vector3d showPointAbove(const DepthMap& map, const SearchRegion& region, double clearance);
+
+/// Chooses the turn for candidates (the part's frame in the world where it lay, first the
+/// localizer's answer). Two candidates are told apart by a turn when, with one refined on the
+/// other's predicted map (as resolveSecondLook() refines them), their maps still differ.
+/// Throws InputError for a null model, no candidate, a non-finite candidate or show point.
+SecondLookPlan planSecondLook(const Localizer& localizer, const std::vector<Pose>& candidates,
+                              const CameraModel& camera, const SecondLookOptions& options);
+
+struct ResolveOptions {
+  double noise_sigma = 0.001;  ///< the sensor's depth noise (m)
+  /// What is left of a candidate's pose error after refinement, as a depth spread (m): residuals
+  /// are weighed with hypot(noise_sigma, pose_spread).
+  double pose_spread = 0.0015;
+  double cap_sigmas = 4.0;     ///< residuals are capped at this many sigmas (outliers, occluders)
+  /// A candidate stays open while its cost is within this of the best one's (twice a
+  /// log-likelihood ratio under Gaussian noise).
+  double decisive_gap = 40.0;
+  SamePoseTolerance same;
+};
+
+/// What a look says of the candidates.
+struct SecondLookVerdict {
+  /// The candidates that explain the map as well as the best (by index, ascending), one per
+  /// distinct pose: the lowest index of its group, the first map's ranking.
+  std::vector<int> remaining;
+  int chosen = -1;  ///< remaining.front() after the best group: the answer so far
+  /// One distinct pose remains.
+  bool decisive = false;
+  /// Per candidate: the robust squared residual (in units of sigma^2, each pixel capped at
+  /// `cap_sigmas`^2) of the map against its prediction, over the pixels where any candidate
+  /// predicts the part. Lower is better.
+  std::vector<double> cost;
+  /// Per candidate: its pose in the map (the part's frame in the world): the predicted one or
+  /// the one fitted to the map's points, whichever costs less (a candidate a degree or two off
+  /// would otherwise lose to a wrong one that happens to be closer).
+  std::vector<Pose> shown;
+  int pixels = 0;  ///< pixels compared
+};
+
+/// Says which candidates (the part's frame in the world where it lay), moved by `motion`, the
+/// map shows. Throws InputError for no candidate, a non-finite motion, or a map without valid
+/// pixels.
+SecondLookVerdict resolveSecondLook(const Localizer& localizer, const std::vector<Pose>& candidates,
+                                    const Pose& motion, const DepthMap& map,
+                                    const ResolveOptions& options = {});
+
+/// Whether two poses of a part are the same within the tolerance, up to its symmetries.
+bool samePose(const Pose& a, const Pose& b, const std::vector<Pose>& symmetries,
+              const SamePoseTolerance& tolerance);
+
+/// The candidates grouped into distinct poses: group[i] is the lowest index j with candidate j
+/// the same pose as candidate i (j's own group being j).
+std::vector<int> poseGroups(const std::vector<Pose>& candidates,
+                            const std::vector<Pose>& symmetries,
+                            const SamePoseTolerance& tolerance);
+
+/// Looks until one distinct pose remains, at most `max_looks` times: plans a turn, `acquire`
+/// returns the map of the part moved by it, resolves, and goes on with the candidates left.
+struct LookSequence {
+  int looks = 0;           ///< maps taken
+  int answer = 0;          ///< index into the candidates
+  bool settled = false;    ///< one distinct pose remains (or the candidates were all one)
+  std::vector<int> remaining;
+  std::vector<std::string> turns;
+};
+LookSequence lookAgain(const Localizer& localizer, const std::vector<Pose>& candidates,
+                       const CameraModel& camera, const SecondLookOptions& plan_options,
+                       const ResolveOptions& resolve_options, int max_looks,
+                       const std::function<DepthMap(const Pose& motion)>& acquire);
+
+}  // namespace handey

@@ -1,0 +1,243 @@
+#include "core/perception/second_look.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "core/common/error.hpp"
+#include "core/perception/locate_bench.hpp"
+#include "core/perception/range_finder_sim.hpp"
+#include "core/world/scene_file.hpp"
+#include "tests/support/test_support.hpp"
+
+namespace handey {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+Scene figure1() { return loadScene(test::modelPath("scenes/figure1.scene.json")); }
+
+PolyhedronPtr partB() {
+  for (const BenchPart& part : loadBundledParts(test::modelPath("parts"))) {
+    if (part.name == "part_b") return part.model;
+  }
+  return nullptr;
+}
+
+// Part B upside down on the table (its groove against the table, hidden from every sensor
+// above it), turned by `yaw` about the vertical, its centre of mass over (x, y).
+Pose grooveDown(const Polyhedron& b, double x, double y, double yaw) {
+  Pose pose = Pose::Identity();
+  pose.linear() = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
+                   Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()))
+                      .toRotationMatrix();
+  double lowest = std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector3d& v : b.vertices()) lowest = std::min(lowest, (pose.linear() * v).z());
+  const Eigen::Vector3d com = pose.linear() * b.centerOfMass();
+  pose.translation() = Eigen::Vector3d(x - com.x(), y - com.y(), -lowest);
+  return pose;
+}
+
+// The same solid turned half about the vertical through its centre of mass.
+Pose halfTurned(const Polyhedron& model, const Pose& pose) {
+  const Eigen::Vector3d c = pose * model.centerOfMass();
+  Pose turn = Pose::Identity();
+  turn.linear() = Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  turn.translation() = c - turn.linear() * c;
+  return turn * pose;
+}
+
+// The map the range finder takes of the part alone, moved by `motion` from `pose`.
+DepthMap shown(const PolyhedronPtr& model, const Pose& motion, const Pose& pose,
+               const CameraModel& camera, double noise, uint64_t seed) {
+  RangeSimOptions sim;
+  sim.noise_sigma = noise;
+  sim.seed = seed;
+  return RangeFinderSim({SimMesh{model, motion * pose, false}}, noise).render(camera, sim);
+}
+
+DepthMap exact(const std::vector<SimMesh>& solids, const CameraModel& camera) {
+  RangeSimOptions sim;
+  sim.noise_sigma = 0.0;
+  return RangeFinderSim(solids, 0.0).render(camera, sim);
+}
+
+SecondLookOptions showAt(const Scene& scene, const Localizer& localizer) {
+  SecondLookOptions options;
+  options.show_point = 0.5 * (scene.v_area.min + scene.v_area.max);
+  options.show_point.z() = 0.25;
+  options.symmetries = localizer.symmetries();
+  return options;
+}
+
+TEST(SecondLook, TellsPartBFromItsHalfTurnWithTheGrooveAgainstTheTable) {
+  const Scene scene = figure1();
+  const CameraModel camera = CameraModel::fromRangeFinder(scene.range_finder);
+  const PolyhedronPtr b = partB();
+  ASSERT_NE(b, nullptr);
+  const Localizer localizer(b);
+  const Pose lying = grooveDown(*b, 0.50, 0.05, 0.4);
+  const std::vector<Pose> candidates{lying, halfTurned(*b, lying)};
+  // The premise: from where the range finder is, the two look the same (only the groove and
+  // its closed end tell them apart, and they face the table).
+  EXPECT_LE(viewDifference(exact({SimMesh{b, candidates[0], false}}, camera),
+                           exact({SimMesh{b, candidates[1], false}}, camera)),
+            2);
+
+  const SecondLookPlan plan = planSecondLook(localizer, candidates, camera, showAt(scene, localizer));
+  ASSERT_TRUE(plan.informative) << plan.turn;
+  EXPECT_EQ(plan.pairs, 1);
+  EXPECT_EQ(plan.pairs_told_apart, 1);
+  EXPECT_GE(plan.difference_px, 30);
+  EXPECT_FALSE(plan.turn.empty());
+  // Whichever of the two the part was, the second map says so.
+  for (int truth = 0; truth < 2; ++truth) {
+    for (double noise : {0.0005, 0.002}) {
+      const DepthMap second = shown(b, plan.motion, candidates[truth], camera, noise, 7 + truth);
+      ResolveOptions resolve;
+      resolve.noise_sigma = noise;
+      const SecondLookVerdict verdict =
+          resolveSecondLook(localizer, candidates, plan.motion, second, resolve);
+      EXPECT_TRUE(verdict.decisive) << "truth " << truth << ", noise " << noise;
+      EXPECT_EQ(verdict.chosen, truth) << "noise " << noise;
+      ASSERT_EQ(verdict.remaining.size(), 1u);
+      EXPECT_EQ(verdict.remaining.front(), truth);
+      ASSERT_EQ(verdict.cost.size(), 2u);
+      EXPECT_GT(verdict.cost[1 - truth], verdict.cost[truth] + resolve.decisive_gap);
+      EXPECT_GT(verdict.pixels, 100);
+    }
+  }
+}
+
+TEST(SecondLook, CandidatesThatAreOnePoseNeedNoLook) {
+  const Scene scene = figure1();
+  const CameraModel camera = CameraModel::fromRangeFinder(scene.range_finder);
+  const PolyhedronPtr b = partB();
+  ASSERT_NE(b, nullptr);
+  const Localizer localizer(b);
+  const Pose lying = grooveDown(*b, 0.50, 0.05, 0.4);
+  Pose nudged = lying;
+  nudged.translation() += Eigen::Vector3d(0.002, -0.001, 0.0);
+  const SecondLookPlan same = planSecondLook(localizer, {lying, nudged}, camera,
+                                             showAt(scene, localizer));
+  EXPECT_FALSE(same.informative);
+  EXPECT_EQ(same.pairs, 0);
+  EXPECT_EQ(poseGroups({lying, nudged, halfTurned(*b, lying)}, localizer.symmetries(), {}),
+            (std::vector<int>{0, 0, 2}));
+
+  // The hex prism's symmetric poses are the same solid: nothing to tell apart.
+  PolyhedronPtr prism;
+  for (const BenchPart& part : loadBundledParts(test::modelPath("parts"))) {
+    if (part.name == "hex_prism") prism = part.model;
+  }
+  ASSERT_NE(prism, nullptr);
+  const Localizer prism_localizer(prism);
+  ASSERT_GT(prism_localizer.symmetries().size(), 1u);
+  Pose standing = Pose::Identity();
+  standing.translation() = Eigen::Vector3d(0.5, 0.0, 0.0);
+  const SecondLookPlan symmetric =
+      planSecondLook(prism_localizer, {standing, standing * prism_localizer.symmetries()[1]},
+                     camera, showAt(scene, prism_localizer));
+  EXPECT_FALSE(symmetric.informative);
+  EXPECT_EQ(symmetric.pairs, 0);
+}
+
+// Generated scenes (seed 1) whose first map leaves part B's or part A's half turn open: 21 and
+// 58 answered the half turn, 59 answered right beside four wrong alternatives.
+TEST(SecondLook, LooksSettleGeneratedScenesTheFirstMapLeftOpen) {
+  const std::vector<BenchPart> parts = loadBundledParts(test::modelPath("parts"));
+  BenchGeneratorOptions generator_options;
+  generator_options.seed = 1;
+  const LocateBenchGenerator generator(figure1(), parts, generator_options);
+  for (int index : {21, 58, 59}) {
+    const BenchScene s = generator.generate(index);
+    const Localizer localizer(parts[static_cast<size_t>(s.part)].model);
+    LocateOptions options;
+    options.use_region = true;
+    options.resting_on_support = true;
+    options.region = {generator.vArea().min, generator.vArea().max};
+    options.noise_sigma = s.noise_sigma;
+    const DepthMap map = generator.render(s);
+    const LocateReport report = localizer.locate(map, options);
+    ASSERT_TRUE(report.found) << "scene " << index << ": " << report.reason;
+    ASSERT_FALSE(report.alternatives.empty()) << "scene " << index;
+    std::vector<Pose> candidates{report.best.model_in_world};
+    for (const PoseHypothesis& h : report.alternatives) candidates.push_back(h.model_in_world);
+
+    SecondLookOptions plan_options;
+    plan_options.show_point = showPointAbove(map, options.region, 0.12);
+    plan_options.symmetries = localizer.symmetries();
+    ResolveOptions resolve;
+    resolve.noise_sigma = s.noise_sigma;
+    int looks = 0;
+    const LookSequence sequence = lookAgain(
+        localizer, candidates, generator.camera(), plan_options, resolve, 3,
+        [&](const Pose& motion) {
+          BenchScene moved = s;  // the whole world, the part where the arm holds it
+          moved.truth = motion * s.truth;
+          moved.render_seed = s.render_seed + 1 + looks++;
+          return generator.render(moved);
+        });
+    EXPECT_TRUE(sequence.settled) << "scene " << index;
+    EXPECT_GE(sequence.looks, 1) << "scene " << index;
+    EXPECT_EQ(sequence.turns.size(), static_cast<size_t>(sequence.looks));
+    const PoseError error =
+        symmetricPoseError(s.truth, candidates[sequence.answer], localizer.symmetries());
+    EXPECT_LT(error.translation, 0.005) << "scene " << index << " answer " << sequence.answer;
+    EXPECT_LT(error.rotation, 3.0 * kPi / 180.0) << "scene " << index;
+  }
+}
+
+TEST(SecondLook, HoldsThePartAboveEverythingTheMapSawInTheRegion) {
+  Scene scene = figure1();
+  for (const char* c : {"clutter_1", "clutter_2", "clutter_3", "A"}) scene.removeBody(c);
+  Pose tower = Pose::Identity();
+  tower.translation() = Eigen::Vector3d(0.60, -0.10, 0.10);
+  test::addBox(scene, "tower", BodyRole::Clutter, {0.04, 0.04, 0.20}, tower);
+  // Outside the region's footprint: ignored however tall.
+  Pose outside = Pose::Identity();
+  outside.translation() = Eigen::Vector3d(0.30, 0.30, 0.15);
+  test::addBox(scene, "outside", BodyRole::Clutter, {0.04, 0.04, 0.30}, outside);
+  RangeSimOptions sim;
+  sim.noise_sigma = 0.0;
+  const DepthMap map =
+      renderDepth(scene, CameraModel::fromRangeFinder(scene.range_finder), sim);
+  const SearchRegion region{scene.v_area.min, scene.v_area.max};
+  const Eigen::Vector3d point = showPointAbove(map, region, 0.12);
+  EXPECT_NEAR(point.x(), 0.5 * (region.min.x() + region.max.x()), 1e-9);
+  EXPECT_NEAR(point.y(), 0.5 * (region.min.y() + region.max.y()), 1e-9);
+  EXPECT_NEAR(point.z(), 0.20 + 0.12, 1e-3);
+}
+
+TEST(SecondLook, BadInputIsRefused) {
+  const Scene scene = figure1();
+  const CameraModel camera = CameraModel::fromRangeFinder(scene.range_finder);
+  const PolyhedronPtr b = partB();
+  ASSERT_NE(b, nullptr);
+  const Localizer localizer(b);
+  const SecondLookOptions options = showAt(scene, localizer);
+  test::expectError([&] { planSecondLook(localizer, {}, camera, options); }, "", "candidates",
+                    "no candidate pose");
+  Pose nan = Pose::Identity();
+  nan.translation().x() = std::numeric_limits<double>::quiet_NaN();
+  test::expectError([&] { planSecondLook(localizer, {Pose::Identity(), nan}, camera, options); },
+                    "", "candidates", "not finite");
+  SecondLookOptions nowhere = options;
+  nowhere.show_point.z() = std::numeric_limits<double>::infinity();
+  test::expectError([&] { planSecondLook(localizer, {Pose::Identity()}, camera, nowhere); }, "",
+                    "show_point", "not finite");
+  const DepthMap empty(camera);
+  test::expectError([&] { resolveSecondLook(localizer, {Pose::Identity()}, Pose::Identity(), empty); },
+                    "", "depth", "no valid pixel");
+  test::expectError([&] { resolveSecondLook(localizer, {Pose::Identity()}, nan, empty); }, "",
+                    "motion", "not finite");
+  test::expectError([&] { showPointAbove(empty, {scene.v_area.min, scene.v_area.max}, 0.1); }, "",
+                    "depth", "no valid pixel");
+}
+
+}  // namespace
+}  // namespace handey
