@@ -296,10 +296,11 @@ const std::vector<Command>& commands() {
        runCollide},
       {"render-depth",
        "--scene S --out D.png --camera C.json [--seed N] [--noise SIGMA] [--no-clutter]"
-       " [--nonlinearity K] [--scale-error S]",
+       " [--nonlinearity K] [--scale-error S] [--move BODY --motion x,y,z,r,p,y]",
        "simulated range-finder depth map (16-bit PNG, depth in mm x depth_scale) and BOP camera "
-       "JSON",
-       {"scene", "out", "camera", "seed", "noise", "nonlinearity", "scale-error"},
+       "JSON; --move renders with a body moved by a rigid motion (a second look)",
+       {"scene", "out", "camera", "seed", "noise", "nonlinearity", "scale-error", "move",
+        "motion"},
        {"no-clutter"},
        runRenderDepth},
       {"calibrate-range",
@@ -322,9 +323,12 @@ const std::vector<Command>& commands() {
        runSolve},
       {"locate",
        "--scene S --part NAME (--depth D.png --camera C.json | --cloud X.pcd) [--no-region]"
-       " [--resting]",
-       "finds the part in a depth map: pose in the camera and the world, score, matched edges",
-       {"scene", "part", "depth", "camera", "cloud", "seed"},
+       " [--resting] [--second-depth D2.png --second-camera C2.json --second-motion"
+       " x,y,z,r,p,y]",
+       "finds the part in a depth map: pose in the camera and the world, score, matched edges; "
+       "when the map leaves poses open, the turn for a second look, and with its map the answer",
+       {"scene", "part", "depth", "camera", "cloud", "seed", "second-depth", "second-camera",
+        "second-motion"},
        {"no-region", "resting"},
        runLocate},
       {"grasps",

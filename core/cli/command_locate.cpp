@@ -2,6 +2,9 @@
 // organized PCD) by hypothesize and verify; prints the pose in the camera (BOP convention:
 // cam_R_m2c row-major, cam_t_m2c in mm) and in the world, its score and the matched edges.
 // Exit 1 when the part is not found (with the best score seen), never an invented pose.
+// When the map leaves distinct poses open (alternatives), it says how to take a second look
+// (the turn and the part's motion); --second-depth/--second-camera/--second-motion give the map
+// taken after that motion, and the answer is the candidate it shows.
 
 #include <Eigen/Geometry>
 #include <memory>
@@ -10,6 +13,7 @@
 #include "core/common/error.hpp"
 #include "core/perception/depth_io.hpp"
 #include "core/perception/localizer.hpp"
+#include "core/perception/second_look.hpp"
 #include "core/world/scene_file.hpp"
 
 namespace handey::cli {
@@ -97,8 +101,67 @@ Outcome runLocate(const Args& args, std::ostream& err) {
     }
   }
 
+  const bool second_map = args.has("second-depth") || args.has("second-camera") ||
+                          args.has("second-motion");
+  DepthMap second;
+  Pose second_motion = Pose::Identity();
+  if (second_map) {
+    second = readDepthPng(args.require("second-depth"), args.require("second-camera"));
+    second_motion = args.pose("second-motion");
+    if (!second_motion.matrix().allFinite()) {
+      throw InputError("", "--second-motion", "is not finite");
+    }
+  }
+
   const Localizer localizer(body->geometry);
   const LocateReport report = localizer.locate(map, options);
+
+  // The answer and its alternatives, and what a second look can say of them.
+  std::vector<const PoseHypothesis*> candidates;
+  if (report.found) {
+    candidates.push_back(&report.best);
+    for (const PoseHypothesis& h : report.alternatives) candidates.push_back(&h);
+  }
+  std::vector<Pose> candidate_poses;
+  for (const PoseHypothesis* h : candidates) candidate_poses.push_back(h->model_in_world);
+  Json look = nullptr;
+  std::vector<int> open;  // candidates still open, by index
+  for (size_t k = 0; k < candidates.size(); ++k) open.push_back(static_cast<int>(k));
+  if (candidates.size() > 1) {
+    const std::vector<int> group = poseGroups(candidate_poses, localizer.symmetries(), {});
+    int distinct = 0;
+    for (size_t k = 0; k < group.size(); ++k) distinct += group[k] == static_cast<int>(k);
+    look = Json{{"distinct_poses", distinct}};
+    if (distinct > 1 && options.use_region) {
+      SecondLookOptions plan_options;
+      plan_options.show_point = showPointAbove(map, options.region, 0.12);
+      plan_options.symmetries = localizer.symmetries();
+      const SecondLookPlan plan =
+          planSecondLook(localizer, candidate_poses, map.camera(), plan_options);
+      look["informative"] = plan.informative;
+      look["pairs"] = plan.pairs;
+      look["pairs_told_apart"] = plan.pairs_told_apart;
+      if (plan.informative) {
+        look["turn"] = plan.turn;
+        look["show_point"] = toJson(plan_options.show_point);
+        look["motion"] = poseToJson(plan.motion);
+        look["difference_px"] = plan.difference_px;
+      }
+    }
+  }
+  if (second_map && report.found) {
+    ResolveOptions resolve;
+    resolve.noise_sigma = options.noise_sigma;
+    const SecondLookVerdict verdict =
+        resolveSecondLook(localizer, candidate_poses, second_motion, second, resolve);
+    open = verdict.remaining;
+    if (look.is_null()) look = Json::object();
+    look["result"] = Json{{"remaining", verdict.remaining},
+                          {"settled", verdict.decisive},
+                          {"cost", verdict.cost},
+                          {"pixels", verdict.pixels},
+                          {"source", args.require("second-depth")}};
+  }
 
   Json matches = Json::array();
   for (const SegmentMatch& m : report.best.matches) {
@@ -116,15 +179,25 @@ Outcome runLocate(const Args& args, std::ostream& err) {
   out["part"] = part;
   out["source"] = source;
   if (report.found) {
-    const Json best = hypothesisJson(report.best);
+    // The first open candidate answers (the map's best unless a second look ruled it out).
+    const PoseHypothesis& answer = *candidates[open.front()];
+    const Json best = hypothesisJson(answer);
     for (auto it = best.begin(); it != best.end(); ++it) out[it.key()] = it.value();
-    out["matches"] = matches;
-    Json equivalent = Json::array();
-    for (const PoseHypothesis& h : report.equivalent) equivalent.push_back(hypothesisJson(h));
-    out["equivalent"] = equivalent;
+    if (&answer == &report.best) {
+      out["matches"] = matches;
+      Json equivalent = Json::array();
+      for (const PoseHypothesis& h : report.equivalent) equivalent.push_back(hypothesisJson(h));
+      out["equivalent"] = equivalent;
+    } else {
+      out["matches"] = Json::array();
+      out["equivalent"] = Json::array();
+    }
     Json alternatives = Json::array();
-    for (const PoseHypothesis& h : report.alternatives) alternatives.push_back(hypothesisJson(h));
+    for (size_t k = 1; k < open.size(); ++k) {
+      alternatives.push_back(hypothesisJson(*candidates[open[k]]));
+    }
     out["alternatives"] = alternatives;
+    if (!look.is_null()) out["second_look"] = look;
   } else {
     out["reason"] = report.reason;
   }
@@ -137,6 +210,15 @@ Outcome runLocate(const Args& args, std::ostream& err) {
                           {"match", report.time_match_ms},
                           {"verify", report.time_verify_ms},
                           {"total", report.time_total_ms}};
+  if (look.is_object() && look.contains("result")) {
+    err << "handey-cli locate: the second map leaves " << open.size() << " of "
+        << candidates.size() << " candidate poses"
+        << (open.size() == 1 ? " (settled)" : " (not settled: look again)") << "\n";
+  } else if (look.is_object() && look.value("informative", false)) {
+    err << "handey-cli locate: the map leaves " << look.at("distinct_poses")
+        << " distinct poses open; a second look (" << look.at("turn").get<std::string>()
+        << ") tells them apart\n";
+  }
   if (report.found) {
     err << "handey-cli locate: found " << part << " (score " << report.best.score << ", "
         << report.best.matches.size() << " matched edges) in " << report.time_total_ms << " ms\n";

@@ -12,7 +12,24 @@
 namespace handey::cli {
 
 Outcome runRenderDepth(const Args& args, std::ostream& err) {
-  const Scene scene = loadScene(args.require("scene"));
+  const std::string& scene_path = args.require("scene");
+  Scene scene = loadScene(scene_path);
+  // A second look: the part moved as the arm shows it to the range finder (a rigid motion in
+  // the world applied to the body's pose, e.g. the `motion` of locate's second_look).
+  if (args.has("move") != args.has("motion")) {
+    throw InputError("", args.has("move") ? "--motion" : "--move",
+                     "--move BODY and --motion x,y,z,roll,pitch,yaw go together");
+  }
+  if (args.has("move")) {
+    const std::string& name = args.require("move");
+    const Body* moved = scene.findBody(name);
+    if (moved == nullptr) {
+      throw InputError(scene_path, "bodies", "no body named '" + name + "' to move");
+    }
+    const Pose motion = args.pose("motion");
+    if (!motion.matrix().allFinite()) throw InputError("", "--motion", "is not finite");
+    scene.setPose(name, motion * moved->pose);
+  }
   const std::string& png = args.require("out");
   const std::string& camera_json = args.require("camera");
   RangeSimOptions options;

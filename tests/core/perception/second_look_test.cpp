@@ -8,6 +8,9 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+#include <sstream>
+
 #include "core/common/error.hpp"
 #include "core/perception/locate_bench.hpp"
 #include "core/perception/range_finder_sim.hpp"
@@ -237,6 +240,89 @@ TEST(SecondLook, BadInputIsRefused) {
                     "motion", "not finite");
   test::expectError([&] { showPointAbove(empty, {scene.v_area.min, scene.v_area.max}, 0.1); }, "",
                     "depth", "no valid pixel");
+}
+
+// ---- handey-cli: locate says how to look again; render-depth --move takes that map; locate
+// with it answers the pose it shows ----
+
+std::string poseArgument(const nlohmann::json& pose) {
+  std::ostringstream out;
+  out.precision(17);
+  const auto& xyz = pose.at("xyz");
+  const auto& rpy = pose.at("rpy");
+  out << xyz[0].get<double>() << "," << xyz[1].get<double>() << "," << xyz[2].get<double>() << ","
+      << rpy[0].get<double>() << "," << rpy[1].get<double>() << "," << rpy[2].get<double>();
+  return out.str();
+}
+
+TEST(SecondLookCli, LocateSaysHowToLookAgainAndTheSecondMapDecides) {
+  Scene scene = figure1();
+  for (const char* c : {"clutter_1", "clutter_2", "clutter_3", "A"}) scene.removeBody(c);
+  const PolyhedronPtr b = partB();
+  ASSERT_NE(b, nullptr);
+  Body part;
+  part.name = "P";
+  part.role = BodyRole::Part;
+  part.shape.kind = Shape::Kind::Mesh;
+  part.shape.mesh = test::modelPath("parts/part_b.stl");
+  part.pose = grooveDown(*b, 0.49, 0.06, 0.4);
+  scene.addBody(part);
+  const Pose truth = part.pose;
+  const std::string dir = test::tempDir();
+  const std::string scene_path = dir + "/groove_down.scene.json";
+  saveScene(scene, scene_path);
+  ASSERT_EQ(test::runCli("render-depth --scene " + scene_path + " --out " + dir +
+                         "/first.png --camera " + dir + "/first.json --seed 3")
+                .exit_code,
+            0);
+  const std::string first = " --part P --resting --depth " + dir + "/first.png --camera " + dir +
+                            "/first.json";
+  const test::CliResult located = test::runCli("locate --scene " + scene_path + first);
+  ASSERT_EQ(located.exit_code, 0) << located.err;
+  const nlohmann::json j = nlohmann::json::parse(located.out);
+  ASSERT_EQ(j.at("alternatives").size(), 1u) << "the half turn is left open";
+  ASSERT_TRUE(j.contains("second_look"));
+  const nlohmann::json& look = j.at("second_look");
+  EXPECT_EQ(look.at("distinct_poses"), 2);
+  ASSERT_EQ(look.at("informative"), true);
+  EXPECT_FALSE(look.at("turn").get<std::string>().empty());
+  const std::string motion = poseArgument(look.at("motion"));
+
+  ASSERT_EQ(test::runCli("render-depth --scene " + scene_path + " --out " + dir +
+                         "/second.png --camera " + dir + "/second.json --seed 4 --move P --motion " +
+                         motion)
+                .exit_code,
+            0);
+  const std::string second = " --second-depth " + dir + "/second.png --second-camera " + dir +
+                             "/second.json --second-motion " + motion;
+  const test::CliResult decided = test::runCli("locate --scene " + scene_path + first + second);
+  ASSERT_EQ(decided.exit_code, 0) << decided.err;
+  const nlohmann::json k = nlohmann::json::parse(decided.out);
+  EXPECT_EQ(k.at("second_look").at("result").at("settled"), true);
+  EXPECT_EQ(k.at("second_look").at("result").at("remaining").size(), 1u);
+  EXPECT_TRUE(k.at("alternatives").empty());
+  const auto& xyz = k.at("pose_world").at("xyz");
+  const auto& rpy = k.at("pose_world").at("rpy");
+  const Pose answer = poseFromXyzRpy(Eigen::Vector3d(xyz[0], xyz[1], xyz[2]),
+                                     Eigen::Vector3d(rpy[0], rpy[1], rpy[2]));
+  const PoseError error = symmetricPoseError(truth, answer, {});
+  EXPECT_LT(error.translation, 0.005);
+  EXPECT_LT(error.rotation, 3.0 * kPi / 180.0);
+
+  // Bad input: the second map without its camera or motion; a move without a motion or of a
+  // body the scene does not have.
+  auto code = [&](const std::string& args) { return test::runCli(args).exit_code; };
+  EXPECT_EQ(code("locate --scene " + scene_path + first + " --second-depth " + dir + "/second.png"),
+            2);
+  EXPECT_EQ(code("locate --scene " + scene_path + first + " --second-depth " + dir +
+                 "/second.png --second-camera " + dir + "/second.json --second-motion 1,2,3"),
+            2);
+  const std::string render = "render-depth --scene " + scene_path + " --out " + dir +
+                             "/x.png --camera " + dir + "/x.json";
+  EXPECT_EQ(code(render + " --move P"), 2);
+  const test::CliResult unknown = test::runCli(render + " --move Q --motion " + motion);
+  EXPECT_EQ(unknown.exit_code, 2);
+  EXPECT_NE(unknown.err.find("'Q'"), std::string::npos) << unknown.err;
 }
 
 }  // namespace
