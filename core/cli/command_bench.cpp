@@ -188,6 +188,7 @@ Outcome runBenchLocate(const Args& args, std::ostream& err) {
     if (s.second_look.candidates > 0) {
       const SecondLookOutcome& look = s.second_look;
       j["second_look"] = {{"candidates", look.candidates},
+                          {"held_by_gripper", look.held},
                           {"looks", look.looks},
                           {"turns", look.turns},
                           {"settled", look.settled},

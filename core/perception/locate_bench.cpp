@@ -527,9 +527,9 @@ namespace {
 // options.max_looks times. Looks that do not settle the question leave the first answer
 // among those left.
 void takeSecondLook(const LocateBenchGenerator& generator, const Localizer& localizer,
-                    const std::vector<Pose>& candidates, const DepthMap& first,
-                    const SearchRegion& region, const LocateBenchOptions& options,
-                    BenchSceneResult* result) {
+                    const Gripper& gripper, const std::vector<Pose>& candidates,
+                    const DepthMap& first, const SearchRegion& region,
+                    const LocateBenchOptions& options, BenchSceneResult* result) {
   using Clock = std::chrono::steady_clock;
   const auto start = Clock::now();
   double acquisition_ms = 0.0;  // the simulated sensor's, not ours
@@ -538,6 +538,10 @@ void takeSecondLook(const LocateBenchGenerator& generator, const Localizer& loca
   SecondLookOptions plan_options;
   plan_options.show_point = showPointAbove(first, region, options.show_clearance);
   plan_options.symmetries = localizer.symmetries();
+  // The gripper holds the part as the first answer has it (the candidates share what the map
+  // saw of it); it moves with the part and hides some of it in each look.
+  plan_options.held = gripperHolding(gripper, localizer.model(), candidates.front());
+  look.held = !plan_options.held.empty();
   ResolveOptions resolve;
   resolve.noise_sigma = result->scene.noise_sigma;
   int looks = 0;
@@ -548,7 +552,14 @@ void takeSecondLook(const LocateBenchGenerator& generator, const Localizer& loca
         BenchScene shown = result->scene;
         shown.truth = motion * result->scene.truth;
         shown.render_seed = result->scene.render_seed ^ (0x5ec0d1007ULL + 7919ULL * looks++);
-        DepthMap map = generator.render(shown);
+        std::vector<SimMesh> world = generator.meshes(shown);
+        for (const SimMesh& solid : plan_options.held) {
+          world.push_back(SimMesh{solid.geometry, motion * solid.pose, false});
+        }
+        RangeSimOptions sim;
+        sim.seed = shown.render_seed;
+        sim.noise_sigma = shown.noise_sigma;
+        DepthMap map = RangeFinderSim(world, shown.noise_sigma).render(generator.camera(), sim);
         acquisition_ms +=
             std::chrono::duration<double, std::milli>(Clock::now() - acquire_start).count();
         return map;
@@ -594,6 +605,7 @@ LocateBenchReport runLocateBench(const Scene& base, const std::vector<BenchPart>
   LocateBenchReport report;
   report.options = options;
   const LocateBenchGenerator generator(base, parts, options.generator);
+  const Gripper gripper(base.gripper);
 
   std::map<int, std::unique_ptr<Localizer>> localizers;
   std::map<int, std::unique_ptr<PpfBaseline>> ppf;
@@ -661,7 +673,8 @@ LocateBenchReport runLocateBench(const Scene& base, const std::vector<BenchPart>
 
     result.two_looks = ours;
     if (options.second_look && ours.found && ours.alternatives > 0) {
-      takeSecondLook(generator, loc, located_poses, map, locate_options.region, options, &result);
+      takeSecondLook(generator, loc, gripper, located_poses, map, locate_options.region, options,
+                     &result);
       if (result.second_look.looks > 0) {
         ++report.second_looks;
         if (result.second_look.settled) ++report.second_looks_decisive;

@@ -168,6 +168,7 @@ struct MethodOutcome {
 /// with those left.
 struct SecondLookOutcome {
   int candidates = 0;              ///< the answer and its alternatives
+  bool held = false;               ///< the gripper holds it in the looks (false: no grasp fits)
   int looks = 0;                   ///< maps taken (0: no turn told the candidates apart)
   std::vector<std::string> turns;  ///< the turn of each look
   bool settled = false;            ///< one distinct pose left

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
+#include <utility>
 
 #include "core/common/error.hpp"
 #include "core/perception/locate_bench.hpp"
@@ -58,11 +60,14 @@ Pose showMotion(const PolyhedronPtr& model, const std::vector<Pose>& candidates,
   return motion;
 }
 
-// The noise-free maps of each candidate moved by `motion`, alone, in the image window where
-// any of them appears. Dropouts at grazing angles are kept: the sensor has them too.
+// The noise-free maps of each candidate moved by `motion`, with `held` (what moves with the
+// part, already moved: the gripper holding it), in the image window where any candidate
+// appears (or the whole of `camera` without `crop`). Dropouts at grazing angles are kept: the
+// sensor has them too.
 std::vector<DepthMap> predictions(const PolyhedronPtr& model, const std::vector<Pose>& candidates,
                                   const Pose& motion, const CameraModel& camera,
-                                  CameraModel* window, bool crop = true) {
+                                  CameraModel* window, bool crop = true,
+                                  const std::vector<SimMesh>& held = {}) {
   std::vector<SimMesh> solids;
   for (const Pose& pose : candidates) solids.push_back(SimMesh{model, motion * pose, false});
   *window = crop ? cropToSolids(camera, solids) : camera;
@@ -70,9 +75,26 @@ std::vector<DepthMap> predictions(const PolyhedronPtr& model, const std::vector<
   exact.noise_sigma = 0.0;
   std::vector<DepthMap> maps;
   for (const SimMesh& solid : solids) {
-    maps.push_back(RangeFinderSim({solid}, 0.0).render(*window, exact));
+    std::vector<SimMesh> scene = held;
+    scene.push_back(solid);
+    maps.push_back(RangeFinderSim(scene, 0.0).render(*window, exact));
   }
   return maps;
+}
+
+// The held solids moved by `motion`.
+std::vector<SimMesh> moved(const std::vector<SimMesh>& held, const Pose& motion) {
+  std::vector<SimMesh> out = held;
+  for (SimMesh& solid : out) solid.pose = motion * solid.pose;
+  return out;
+}
+
+// The noise-free map of the held solids alone (empty when there are none).
+DepthMap heldMap(const std::vector<SimMesh>& held_moved, const CameraModel& camera) {
+  if (held_moved.empty()) return DepthMap(camera);
+  RangeSimOptions exact;
+  exact.noise_sigma = 0.0;
+  return RangeFinderSim(held_moved, 0.0).render(camera, exact);
 }
 
 // The map's pixels in the window where the solids at `poses` appear, `margin` pixels wider.
@@ -123,12 +145,15 @@ Eigen::Vector3d closestOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3
 }
 
 // The points of a map at the part's depth near a predicted pose, in the world: every other
-// pixel of each row and column (enough for six unknowns, a quarter of the work).
-std::vector<Eigen::Vector3d> pointsNear(const DepthMap& map, double deepest) {
+// pixel of each row and column (enough for six unknowns, a quarter of the work), without
+// those of the held solids (`held`: their map in the same camera).
+std::vector<Eigen::Vector3d> pointsNear(const DepthMap& map, double deepest, const DepthMap& held) {
   std::vector<Eigen::Vector3d> points;
   for (int v = 0; v < map.height(); v += 2) {
     for (int u = 0; u < map.width(); u += 2) {
-      if (map.valid(u, v) && map.at(u, v) < deepest) points.push_back(map.pointWorld(u, v));
+      if (!map.valid(u, v) || !(map.at(u, v) < deepest)) continue;
+      if (held.valid(u, v) && std::abs(held.at(u, v) - map.at(u, v)) < 0.005) continue;
+      points.push_back(map.pointWorld(u, v));
     }
   }
   return points;
@@ -224,6 +249,60 @@ Eigen::Vector3d showPointAbove(const DepthMap& map, const SearchRegion& region, 
   return point;
 }
 
+std::vector<SimMesh> gripperHolding(const Gripper& gripper, const Polyhedron& model,
+                                    const Pose& part_pose) {
+  std::vector<Eigen::Vector3d> points;
+  for (const Eigen::Vector3d& v : model.vertices()) points.push_back(part_pose * v);
+  auto extent = [&](const Eigen::Vector3d& axis) {
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (const Eigen::Vector3d& p : points) {
+      lo = std::min(lo, axis.dot(p));
+      hi = std::max(hi, axis.dot(p));
+    }
+    return std::pair<double, double>(lo, hi);
+  };
+  // The narrowest horizontal width of a polyhedron is across a direction perpendicular to one
+  // of its edges seen from above (rotating calipers); every 15 degrees besides.
+  std::vector<Eigen::Vector3d> directions;
+  for (int k = 0; k < 12; ++k) {
+    directions.emplace_back(std::cos(k * kPi / 12.0), std::sin(k * kPi / 12.0), 0.0);
+  }
+  for (const Edge& edge : model.edges()) {
+    Eigen::Vector3d run = part_pose.linear() * (edge.p1 - edge.p0);
+    run.z() = 0.0;
+    if (run.norm() > 1e-6) directions.push_back(Eigen::Vector3d::UnitZ().cross(run).normalized());
+  }
+  double width = std::numeric_limits<double>::infinity();
+  Eigen::Vector3d across = Eigen::Vector3d::UnitX();
+  for (const Eigen::Vector3d& d : directions) {
+    const auto [lo, hi] = extent(d);
+    const double w = hi - lo;
+    if (w >= gripper.openingMin() - 1e-6 && w <= gripper.openingMax() + 1e-6 && w < width) {
+      width = w;
+      across = d;
+    }
+  }
+  if (!std::isfinite(width)) return {};
+  const Eigen::Vector3d down = -Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d along = Eigen::Vector3d::UnitZ().cross(across);
+  const auto [d_lo, d_hi] = extent(across);
+  const auto [e_lo, e_hi] = extent(along);
+  const auto [z_lo, z_hi] = extent(Eigen::Vector3d::UnitZ());
+  // G: z the approach (down), y the closing direction; the finger tips at middle height.
+  Pose g = Pose::Identity();
+  g.linear().col(0) = across.cross(down);
+  g.linear().col(1) = across;
+  g.linear().col(2) = down;
+  g.translation() = 0.5 * (d_lo + d_hi) * across + 0.5 * (e_lo + e_hi) * along +
+                    (0.5 * (z_lo + z_hi) + gripper.length()) * Eigen::Vector3d::UnitZ();
+  std::vector<SimMesh> solids;
+  for (const GripperBox& box : gripper.boxes(gripper.clampOpening(width))) {
+    solids.push_back(SimMesh{std::make_shared<Polyhedron>(Polyhedron::box(box.size)),
+                             g * box.pose, false});
+  }
+  return solids;
+}
+
 bool samePose(const Pose& a, const Pose& b, const std::vector<Pose>& symmetries,
               const SamePoseTolerance& tolerance) {
   const PoseError e = symmetricPoseError(a, b, symmetries);
@@ -266,10 +345,13 @@ SecondLookPlan planSecondLook(const Localizer& localizer, const std::vector<Pose
   if (plan.pairs == 0) return plan;
   for (const Turn& turn : kTurns) {
     const Pose motion = showMotion(model, candidates, options.show_point, turn);
+    const std::vector<SimMesh> held = moved(options.held, motion);
     CameraModel window;
-    const std::vector<DepthMap> maps = predictions(model, candidates, motion, camera, &window);
+    const std::vector<DepthMap> maps =
+        predictions(model, candidates, motion, camera, &window, true, held);
     ++plan.turns_considered;
     if (window.width <= 1 || maps.front().validCount() == 0) continue;  // not in view
+    const DepthMap held_map = heldMap(held, window);
     std::vector<std::vector<Eigen::Vector3d>> points(candidates.size());
     // What the look would show of a and b: b fitted to a's map, as resolveSecondLook() fits
     // each candidate to the map it gets. Candidates that differ only by the first map's
@@ -277,11 +359,13 @@ SecondLookPlan planSecondLook(const Localizer& localizer, const std::vector<Pose
     auto difference = [&](size_t a, size_t b) {
       const int unfitted = viewDifference(maps[a], maps[b], 1, options.difference_tolerance);
       if (unfitted < options.min_difference_px) return unfitted;
-      if (points[a].empty()) points[a] = pointsNear(maps[a], std::numeric_limits<double>::infinity());
+      if (points[a].empty()) {
+        points[a] = pointsNear(maps[a], std::numeric_limits<double>::infinity(), held_map);
+      }
       const Pose fitted_pose = fitToPoints(*model, motion * candidates[b], points[a], eye);
       CameraModel same_window;
       const std::vector<DepthMap> fitted =
-          predictions(model, {fitted_pose}, Pose::Identity(), window, &same_window, false);
+          predictions(model, {fitted_pose}, Pose::Identity(), window, &same_window, false, held);
       return std::min(unfitted,
                       viewDifference(maps[a], fitted.front(), 1, options.difference_tolerance));
     };
@@ -318,7 +402,8 @@ SecondLookPlan planSecondLook(const Localizer& localizer, const std::vector<Pose
 
 SecondLookVerdict resolveSecondLook(const Localizer& localizer, const std::vector<Pose>& candidates,
                                     const Pose& motion, const DepthMap& second,
-                                    const ResolveOptions& options) {
+                                    const ResolveOptions& options,
+                                    const std::vector<SimMesh>& held) {
   const PolyhedronPtr& model = localizer.sharedModel();
   checkCandidates(model, candidates);
   HANDEY_THROW_UNLESS(motion.matrix().allFinite(), "", "motion", "is not finite");
@@ -344,7 +429,9 @@ SecondLookVerdict resolveSecondLook(const Localizer& localizer, const std::vecto
       for (float z : map.data()) nearest_far = std::max(nearest_far, static_cast<double>(z));
     }
   }
-  const std::vector<Eigen::Vector3d> points = pointsNear(window, nearest_far + 0.02);
+  const std::vector<SimMesh> held_moved = moved(held, motion);
+  const std::vector<Eigen::Vector3d> points =
+      pointsNear(window, nearest_far + 0.02, heldMap(held_moved, window.camera()));
   // Each candidate as predicted and as fitted (poses 2k and 2k + 1): the fit follows the faces
   // and can slide where they leave it free, the cost also weighs the outline; the better of
   // the two stands for the candidate.
@@ -356,7 +443,7 @@ SecondLookVerdict resolveSecondLook(const Localizer& localizer, const std::vecto
 
   CameraModel crop;
   const std::vector<DepthMap> maps =
-      predictions(model, poses, Pose::Identity(), second.camera(), &crop);
+      predictions(model, poses, Pose::Identity(), second.camera(), &crop, true, held_moved);
   const int u0 = static_cast<int>(std::lround(second.camera().cx - crop.cx));
   const int v0 = static_cast<int>(std::lround(second.camera().cy - crop.cy));
   const double cap2 = options.cap_sigmas * options.cap_sigmas;
@@ -369,14 +456,16 @@ SecondLookVerdict resolveSecondLook(const Localizer& localizer, const std::vecto
   deepest += 0.02;
 
   SecondLookVerdict verdict;
-  std::vector<double> cost(poses.size(), 0.0);
+  // Per pose and compared pixel, the robust squared residual.
+  std::vector<std::vector<float>> residual(poses.size());
+  std::vector<std::pair<int, int>> compared;  // (u, v) in the crop
   for (int v = 0; v < crop.height; ++v) {
     for (int u = 0; u < crop.width; ++u) {
       bool any = false;
       for (const DepthMap& map : maps) any = any || map.valid(u, v);
       const int su = u + u0, sv = v + v0;
       if (!any || su < 0 || sv < 0 || su >= second.width() || sv >= second.height()) continue;
-      ++verdict.pixels;
+      compared.emplace_back(u, v);
       const double observed = second.at(su, sv);
       for (size_t k = 0; k < maps.size(); ++k) {
         // The best agreement within one pixel: an outline a pixel off (a millimetre or two of
@@ -398,29 +487,89 @@ SecondLookVerdict resolveSecondLook(const Localizer& localizer, const std::vecto
             r2 = std::min(r2, here);
           }
         }
-        cost[k] += r2;
+        residual[k].push_back(static_cast<float>(r2));
       }
     }
   }
+  verdict.pixels = static_cast<int>(compared.size());
+  std::vector<size_t> pose_of(candidates.size());  // the better of predicted and fitted
   for (size_t k = 0; k < candidates.size(); ++k) {
-    const size_t better = cost[2 * k + 1] < cost[2 * k] ? 2 * k + 1 : 2 * k;
-    verdict.cost.push_back(cost[better]);
-    verdict.shown.push_back(poses[better]);
+    double c[2] = {0.0, 0.0};
+    for (int f = 0; f < 2; ++f) {
+      for (float r2 : residual[2 * k + f]) c[f] += r2;
+    }
+    pose_of[k] = c[1] < c[0] ? 2 * k + 1 : 2 * k;
+    verdict.cost.push_back(std::min(c[0], c[1]));
+    verdict.shown.push_back(poses[pose_of[k]]);
   }
 
-  // A distinct pose costs what its best member costs; those within the gap of the best stay.
-  const std::vector<int> group =
-      poseGroups(candidates, localizer.symmetries(), options.same);
-  std::vector<double> group_cost(candidates.size(), std::numeric_limits<double>::infinity());
-  for (size_t k = 0; k < candidates.size(); ++k) {
-    group_cost[group[k]] = std::min(group_cost[group[k]], verdict.cost[k]);
-  }
-  const double best = *std::min_element(group_cost.begin(), group_cost.end());
-  int best_group = -1;
+  // Distinct poses: each stands by its best member. Two of them are weighed only on the pixels
+  // where their predictions differ (beyond a one-pixel shift and the depth tolerance): over
+  // the rest a small pose error, not the pose, decides. One that explains those pixels worse
+  // by the gap is ruled out; where they differ in too few pixels, this look cannot tell them
+  // apart and both stay.
+  const std::vector<int> group = poseGroups(candidates, localizer.symmetries(), options.same);
+  std::vector<int> groups;
+  std::vector<size_t> best_member;
   for (size_t g = 0; g < candidates.size(); ++g) {
     if (group[g] != static_cast<int>(g)) continue;
-    if (group_cost[g] - best < options.decisive_gap) verdict.remaining.push_back(static_cast<int>(g));
-    if (best_group < 0 && group_cost[g] == best) best_group = static_cast<int>(g);
+    size_t member = g;
+    for (size_t k = 0; k < candidates.size(); ++k) {
+      if (group[k] == static_cast<int>(g) && verdict.cost[k] < verdict.cost[member]) member = k;
+    }
+    groups.push_back(static_cast<int>(g));
+    best_member.push_back(member);
+  }
+  auto agrees = [&](const DepthMap& a, const DepthMap& b, int u, int v) {
+    const double da = a.at(u, v);
+    for (int dv = -1; dv <= 1; ++dv) {
+      for (int du = -1; du <= 1; ++du) {
+        const int uu = u + du, vv = v + dv;
+        if (uu < 0 || vv < 0 || uu >= crop.width || vv >= crop.height) continue;
+        const double db = b.at(uu, vv);
+        if ((da > 0.0) == (db > 0.0) && (da <= 0.0 || std::abs(da - db) <= options.difference_tolerance)) {
+          return true;
+        }
+      }
+    }
+    return false;
+  };
+  std::vector<bool> ruled_out(groups.size(), false);
+  for (size_t i = 0; i < groups.size(); ++i) {
+    for (size_t j = i + 1; j < groups.size(); ++j) {
+      const size_t pi = pose_of[best_member[i]], pj = pose_of[best_member[j]];
+      int differing = 0;
+      double ci = 0.0, cj = 0.0;
+      for (size_t n = 0; n < compared.size(); ++n) {
+        const auto [u, v] = compared[n];
+        if (agrees(maps[pi], maps[pj], u, v) && agrees(maps[pj], maps[pi], u, v)) continue;
+        ++differing;
+        ci += residual[pi][n];
+        cj += residual[pj][n];
+      }
+      if (differing < options.min_difference_px) continue;
+      if (cj - ci >= options.decisive_gap) ruled_out[j] = true;
+      if (ci - cj >= options.decisive_gap) ruled_out[i] = true;
+    }
+  }
+  int best_group = -1;
+  double best = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < groups.size(); ++i) {
+    if (ruled_out[i]) continue;
+    verdict.remaining.push_back(groups[i]);
+    if (verdict.cost[best_member[i]] < best) {
+      best = verdict.cost[best_member[i]];
+      best_group = groups[i];
+    }
+  }
+  if (verdict.remaining.empty()) {  // every one beaten by another somewhere: keep the cheapest
+    for (size_t i = 0; i < groups.size(); ++i) {
+      if (verdict.cost[best_member[i]] < best) {
+        best = verdict.cost[best_member[i]];
+        best_group = groups[i];
+      }
+    }
+    verdict.remaining.push_back(best_group);
   }
   verdict.chosen = best_group;
   verdict.decisive = verdict.remaining.size() == 1;
@@ -447,7 +596,7 @@ LookSequence lookAgain(const Localizer& localizer, const std::vector<Pose>& cand
     ++sequence.looks;
     sequence.turns.push_back(plan.turn);
     const SecondLookVerdict verdict =
-        resolveSecondLook(localizer, open, plan.motion, map, resolve_options);
+        resolveSecondLook(localizer, open, plan.motion, map, resolve_options, plan_options.held);
     std::vector<int> kept;
     for (int k : verdict.remaining) kept.push_back(sequence.remaining[k]);
     // Looks that rule nothing out would repeat: stop.

@@ -25,6 +25,8 @@
 #include "core/geometry/pose.hpp"
 #include "core/perception/depth_map.hpp"
 #include "core/perception/localizer.hpp"
+#include "core/perception/range_finder_sim.hpp"
+#include "core/robot/gripper.hpp"
 
 namespace handey {
 
@@ -43,6 +45,9 @@ struct SecondLookOptions {
   double difference_tolerance = 0.003;  ///< m
   std::vector<Pose> symmetries;         ///< of the part (identity first), for SamePoseTolerance
   SamePoseTolerance same;
+  /// What moves with the part, where the part lies (the world): the gripper holding it
+  /// (gripperHolding). It hides some of the part in every look; empty: the part alone.
+  std::vector<SimMesh> held;
 };
 
 /// The turn chosen for a look.
@@ -78,18 +83,22 @@ struct ResolveOptions {
   /// are weighed with hypot(noise_sigma, pose_spread).
   double pose_spread = 0.0015;
   double cap_sigmas = 4.0;     ///< residuals are capped at this many sigmas (outliers, occluders)
-  /// A candidate stays open while its cost is within this of the best one's (twice a
-  /// log-likelihood ratio under Gaussian noise).
+  /// Two distinct candidates are weighed on the pixels where their predictions differ (beyond
+  /// a one-pixel shift and this depth tolerance), when there are at least min_difference_px of
+  /// them; the one that explains them worse by decisive_gap (twice a log-likelihood ratio under
+  /// Gaussian noise) is ruled out.
+  double difference_tolerance = 0.003;  ///< m
+  int min_difference_px = 30;
   double decisive_gap = 40.0;
   SamePoseTolerance same;
 };
 
 /// What a look says of the candidates.
 struct SecondLookVerdict {
-  /// The candidates that explain the map as well as the best (by index, ascending), one per
-  /// distinct pose: the lowest index of its group, the first map's ranking.
+  /// The candidates no other one ruled out (by index, ascending), one per distinct pose: the
+  /// lowest index of its group, the first map's ranking.
   std::vector<int> remaining;
-  int chosen = -1;  ///< remaining.front() after the best group: the answer so far
+  int chosen = -1;  ///< the one of them whose best member costs least
   /// One distinct pose remains.
   bool decisive = false;
   /// Per candidate: the robust squared residual (in units of sigma^2, each pixel capped at
@@ -103,12 +112,21 @@ struct SecondLookVerdict {
   int pixels = 0;  ///< pixels compared
 };
 
-/// Says which candidates (the part's frame in the world where it lay), moved by `motion`, the
-/// map shows. Throws InputError for no candidate, a non-finite motion, or a map without valid
+/// Says which candidates (the part's frame in the world where it lay), moved by `motion` (with
+/// `held`, as SecondLookOptions::held), the map shows. Throws InputError for no candidate, a non-finite motion, or a map without valid
 /// pixels.
 SecondLookVerdict resolveSecondLook(const Localizer& localizer, const std::vector<Pose>& candidates,
                                     const Pose& motion, const DepthMap& map,
-                                    const ResolveOptions& options = {});
+                                    const ResolveOptions& options = {},
+                                    const std::vector<SimMesh>& held = {});
+
+/// The workcell's gripper holding a part lying at `part_pose`, as solids in the world: from
+/// above, its jaws across the part's narrowest horizontal extent that the opening admits
+/// (across its edges seen from above, and every 15 degrees), the grip point over the centre of that extent, finger tips
+/// down to the part's middle height. Empty when no extent fits between the jaws. For the
+/// simulated looks, where the gripper hides part of what is shown.
+std::vector<SimMesh> gripperHolding(const Gripper& gripper, const Polyhedron& model,
+                                    const Pose& part_pose);
 
 /// Whether two poses of a part are the same within the tolerance, up to its symmetries.
 bool samePose(const Pose& a, const Pose& b, const std::vector<Pose>& symmetries,

@@ -14,6 +14,7 @@
 #include "core/common/error.hpp"
 #include "core/perception/locate_bench.hpp"
 #include "core/perception/range_finder_sim.hpp"
+#include "core/robot/gripper.hpp"
 #include "core/world/scene_file.hpp"
 #include "tests/support/test_support.hpp"
 
@@ -156,6 +157,7 @@ TEST(SecondLook, LooksSettleGeneratedScenesTheFirstMapLeftOpen) {
   BenchGeneratorOptions generator_options;
   generator_options.seed = 1;
   const LocateBenchGenerator generator(figure1(), parts, generator_options);
+  const Gripper gripper(figure1().gripper);
   for (int index : {21, 58, 59}) {
     const BenchScene s = generator.generate(index);
     const Localizer localizer(parts[static_cast<size_t>(s.part)].model);
@@ -174,16 +176,25 @@ TEST(SecondLook, LooksSettleGeneratedScenesTheFirstMapLeftOpen) {
     SecondLookOptions plan_options;
     plan_options.show_point = showPointAbove(map, options.region, 0.12);
     plan_options.symmetries = localizer.symmetries();
+    plan_options.held = gripperHolding(gripper, localizer.model(), candidates.front());
+    ASSERT_EQ(plan_options.held.size(), 4u) << "scene " << index;
     ResolveOptions resolve;
     resolve.noise_sigma = s.noise_sigma;
     int looks = 0;
     const LookSequence sequence = lookAgain(
         localizer, candidates, generator.camera(), plan_options, resolve, 3,
         [&](const Pose& motion) {
-          BenchScene moved = s;  // the whole world, the part where the arm holds it
+          // The whole world, the part and the gripper where the arm holds them.
+          BenchScene moved = s;
           moved.truth = motion * s.truth;
-          moved.render_seed = s.render_seed + 1 + looks++;
-          return generator.render(moved);
+          std::vector<SimMesh> world = generator.meshes(moved);
+          for (const SimMesh& solid : plan_options.held) {
+            world.push_back(SimMesh{solid.geometry, motion * solid.pose, false});
+          }
+          RangeSimOptions sim;
+          sim.seed = s.render_seed + 1 + looks++;
+          sim.noise_sigma = s.noise_sigma;
+          return RangeFinderSim(world, s.noise_sigma).render(generator.camera(), sim);
         });
     EXPECT_TRUE(sequence.settled) << "scene " << index;
     EXPECT_GE(sequence.looks, 1) << "scene " << index;
@@ -214,6 +225,31 @@ TEST(SecondLook, HoldsThePartAboveEverythingTheMapSawInTheRegion) {
   EXPECT_NEAR(point.x(), 0.5 * (region.min.x() + region.max.x()), 1e-9);
   EXPECT_NEAR(point.y(), 0.5 * (region.min.y() + region.max.y()), 1e-9);
   EXPECT_NEAR(point.z(), 0.20 + 0.12, 1e-3);
+}
+
+TEST(SecondLook, TheGripperHoldsThePartAcrossItsNarrowestWidth) {
+  const Gripper gripper(figure1().gripper);
+  // A box 60 x 30 x 40 mm turned by 30 degrees: the jaws close across its 30 mm.
+  const Polyhedron box = Polyhedron::box({0.06, 0.03, 0.04});
+  Pose pose = Pose::Identity();
+  pose.linear() = Eigen::AngleAxisd(kPi / 6, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  pose.translation() = Eigen::Vector3d(0.5, 0.1, 0.02);
+  const std::vector<SimMesh> held = gripperHolding(gripper, box, pose);
+  ASSERT_EQ(held.size(), 4u);
+  const Eigen::Vector3d across = pose.linear() * Eigen::Vector3d::UnitY();
+  const SimMesh& left = held[Gripper::kFingerLeft];
+  const SimMesh& right = held[Gripper::kFingerRight];
+  // The fingers' centres lie on the closing line through the box's centre, a finger's half
+  // thickness outside its faces, their tips at the box's middle height.
+  const Eigen::Vector3d gap = left.pose.translation() - right.pose.translation();
+  EXPECT_NEAR(std::abs(gap.dot(across)), 0.03 + gripper.boxSize(Gripper::kFingerLeft).y(), 1e-9);
+  EXPECT_NEAR(gap.cross(across).norm(), 0.0, 1e-9);
+  const Eigen::Vector3d mid = 0.5 * (left.pose.translation() + right.pose.translation());
+  EXPECT_NEAR((mid - pose.translation()).head<2>().norm(), 0.0, 1e-9);
+  EXPECT_NEAR(left.pose.translation().z() - 0.5 * gripper.boxSize(Gripper::kFingerLeft).z(), 0.02,
+              1e-9);
+  // Wider than the jaws open in every direction: no grasp.
+  EXPECT_TRUE(gripperHolding(gripper, Polyhedron::box({0.2, 0.2, 0.05}), pose).empty());
 }
 
 TEST(SecondLook, BadInputIsRefused) {
