@@ -61,6 +61,9 @@ class PerceptionController : public QObject {
   std::vector<Pose> alternatives() const;
   /// Why the part was not found ("" when it was or nothing was tried).
   QString notFoundReason() const;
+  /// When the alternatives hold poses the map cannot tell apart: how a second look would (the
+  /// turn of the part before the range finder), or that none would. "" otherwise.
+  QString secondLookAdvice() const { return second_look_advice_; }
 
  public slots:
   /// Renders the scene's range finder (clutter included) with the given seed.
@@ -84,6 +87,7 @@ class PerceptionController : public QObject {
   PolyhedronPtr model_;
   std::vector<ImageLine> segments_;
   std::vector<ImageLine> model_edges_;
+  QString second_look_advice_;
 };
 
 }  // namespace handey

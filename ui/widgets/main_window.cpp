@@ -329,6 +329,8 @@ void MainWindow::createPerceptionDock() {
             text += "\n  " + describe(p) +
                     tr(" (%1 mm, %2 deg from it)").arg(moved, 0, 'f', 1).arg(turned, 0, 'f', 1);
           }
+          const QString advice = perception_->secondLookAdvice();
+          if (!advice.isEmpty()) text += "\n" + advice;
         }
         perception_status_->setText(text);
         perception_status_->setToolTip(text);

@@ -103,6 +103,33 @@ TEST_F(PerceptionControllerTest, AMapWithoutThePartSaysWhyAndBadInputIsASignal) 
   EXPECT_TRUE(c.hasMap());  // the previous map stays
 }
 
+// Part B upside down in the V-area: its groove and closed end face the table, so the map
+// cannot tell it from its half turn; the controller says which turn before the range finder
+// would. Part A in Figure 1 leaves nothing to advise.
+TEST_F(PerceptionControllerTest, PosesTheMapCannotTellApartComeWithTheTurnThatWould) {
+  Scene scene = scene_;
+  for (const char* c : {"clutter_1", "clutter_2", "clutter_3", "A"}) scene.removeBody(c);
+  Body part;
+  part.name = "P";
+  part.role = BodyRole::Part;
+  part.shape.kind = Shape::Kind::Mesh;
+  part.shape.mesh = test::modelPath("parts/part_b.stl");
+  // Rx(pi): the top with the groove down; B's top is 7.2 mm above its frame's origin.
+  part.pose = poseFromXyzRpy(Eigen::Vector3d(0.49, 0.06, 0.0072), Eigen::Vector3d(M_PI, 0, 0.4));
+  scene.addBody(part);
+  PerceptionController c;
+  ASSERT_TRUE(c.acquire(scene, 3));
+  ASSERT_TRUE(c.locate(scene, "P"));
+  ASSERT_EQ(c.alternatives().size(), 1u);
+  EXPECT_TRUE(c.secondLookAdvice().contains("2 distinct poses")) << c.secondLookAdvice().toStdString();
+  EXPECT_TRUE(c.secondLookAdvice().contains("turn")) << c.secondLookAdvice().toStdString();
+
+  ASSERT_TRUE(c.acquire(scene_, 3));
+  ASSERT_TRUE(c.locate(scene_, "A"));
+  EXPECT_TRUE(c.alternatives().empty());
+  EXPECT_TRUE(c.secondLookAdvice().isEmpty());
+}
+
 TEST_F(PerceptionControllerTest, AMapFromFilesLoads) {
   PerceptionController sim;
   ASSERT_TRUE(sim.acquire(scene_, 2));
