@@ -189,6 +189,7 @@ Outcome runBenchLocate(const Args& args, std::ostream& err) {
       const SecondLookOutcome& look = s.second_look;
       j["second_look"] = {{"candidates", look.candidates},
                           {"held_by_gripper", look.held},
+                          {"turns_unreachable", look.turns_unreachable},
                           {"looks", look.looks},
                           {"turns", look.turns},
                           {"settled", look.settled},

@@ -133,14 +133,17 @@ Outcome runLocate(const Args& args, std::ostream& err) {
     for (size_t k = 0; k < group.size(); ++k) distinct += group[k] == static_cast<int>(k);
     look = Json{{"distinct_poses", distinct}};
     if (distinct > 1 && options.use_region) {
-      SecondLookOptions plan_options;
-      plan_options.show_point = showPointAbove(map, options.region, 0.12);
-      plan_options.symmetries = localizer.symmetries();
+      // Only turns the scene's arm can show, holding the part from above as the answer has it.
+      SecondLookOptions plan_options =
+          lookOptionsFor(scene, localizer, map, options.region, candidate_poses.front());
+      plan_options.held.clear();  // render-depth --move shows the part alone
+      look["reach_checked"] = static_cast<bool>(plan_options.feasible);
       const SecondLookPlan plan =
           planSecondLook(localizer, candidate_poses, map.camera(), plan_options);
       look["informative"] = plan.informative;
       look["pairs"] = plan.pairs;
       look["pairs_told_apart"] = plan.pairs_told_apart;
+      look["turns_unreachable"] = plan.turns_infeasible;
       if (plan.informative) {
         look["turn"] = plan.turn;
         look["show_point"] = toJson(plan_options.show_point);

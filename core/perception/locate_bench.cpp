@@ -15,6 +15,8 @@
 #include "core/perception/localizer.hpp"
 #include "core/perception/ppf_baseline.hpp"
 #include "core/perception/second_look.hpp"
+#include "core/robot/ik.hpp"
+#include "core/robot/scene_arm.hpp"
 
 namespace handey {
 namespace {
@@ -527,7 +529,8 @@ namespace {
 // options.max_looks times. Looks that do not settle the question leave the first answer
 // among those left.
 void takeSecondLook(const LocateBenchGenerator& generator, const Localizer& localizer,
-                    const Gripper& gripper, const std::vector<Pose>& candidates,
+                    const Gripper& gripper, const IkSolverPtr& ik, const Pose& mount_inverse,
+                    const std::vector<Pose>& candidates,
                     const DepthMap& first, const SearchRegion& region,
                     const LocateBenchOptions& options, BenchSceneResult* result) {
   using Clock = std::chrono::steady_clock;
@@ -540,8 +543,16 @@ void takeSecondLook(const LocateBenchGenerator& generator, const Localizer& loca
   plan_options.symmetries = localizer.symmetries();
   // The gripper holds the part as the first answer has it (the candidates share what the map
   // saw of it); it moves with the part and hides some of it in each look.
-  plan_options.held = gripperHolding(gripper, localizer.model(), candidates.front());
-  look.held = !plan_options.held.empty();
+  const GripperHold hold = gripperHolding(gripper, localizer.model(), candidates.front());
+  plan_options.held = hold.solids;
+  look.held = hold.ok;
+  // The arm must reach the gripper where each turn shows the part (its tool link at the turned
+  // gripper frame times the mount's inverse).
+  if (hold.ok && ik) {
+    plan_options.feasible = [&](const Pose& motion) {
+      return ik->solve(motion * hold.gripper * mount_inverse).ok();
+    };
+  }
   ResolveOptions resolve;
   resolve.noise_sigma = result->scene.noise_sigma;
   int looks = 0;
@@ -565,6 +576,7 @@ void takeSecondLook(const LocateBenchGenerator& generator, const Localizer& loca
         return map;
       });
   look.looks = sequence.looks;
+  look.turns_unreachable = sequence.turns_infeasible;
   look.turns = sequence.turns;
   look.settled = sequence.settled;
   look.answer = sequence.answer;
@@ -606,6 +618,10 @@ LocateBenchReport runLocateBench(const Scene& base, const std::vector<BenchPart>
   report.options = options;
   const LocateBenchGenerator generator(base, parts, options.generator);
   const Gripper gripper(base.gripper);
+  // The arm that would show the part in a second look (kinematics only).
+  IkSolverPtr ik;
+  if (options.second_look && !base.robot.urdf.empty()) ik = IkSolver::create(loadSceneArm(base, false));
+  const Pose mount_inverse = base.gripper.mount_pose.inverse();
 
   std::map<int, std::unique_ptr<Localizer>> localizers;
   std::map<int, std::unique_ptr<PpfBaseline>> ppf;
@@ -673,8 +689,8 @@ LocateBenchReport runLocateBench(const Scene& base, const std::vector<BenchPart>
 
     result.two_looks = ours;
     if (options.second_look && ours.found && ours.alternatives > 0) {
-      takeSecondLook(generator, loc, gripper, located_poses, map, locate_options.region, options,
-                     &result);
+      takeSecondLook(generator, loc, gripper, ik, mount_inverse, located_poses, map,
+                     locate_options.region, options, &result);
       if (result.second_look.looks > 0) {
         ++report.second_looks;
         if (result.second_look.settled) ++report.second_looks_decisive;

@@ -169,6 +169,7 @@ struct MethodOutcome {
 struct SecondLookOutcome {
   int candidates = 0;              ///< the answer and its alternatives
   bool held = false;               ///< the gripper holds it in the looks (false: no grasp fits)
+  int turns_unreachable = 0;       ///< turns of the first look the arm cannot show
   int looks = 0;                   ///< maps taken (0: no turn told the candidates apart)
   std::vector<std::string> turns;  ///< the turn of each look
   bool settled = false;            ///< one distinct pose left

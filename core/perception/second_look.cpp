@@ -10,6 +10,8 @@
 #include "core/common/error.hpp"
 #include "core/perception/locate_bench.hpp"
 #include "core/perception/range_finder_sim.hpp"
+#include "core/robot/ik.hpp"
+#include "core/robot/scene_arm.hpp"
 
 namespace handey {
 namespace {
@@ -22,8 +24,8 @@ struct Turn {
   const char* name;
 };
 
-// About the world's horizontal axes only: a turn about the vertical shows the sensor the same
-// side again.
+// About horizontal axes of the world only (x, y and the diagonals): a turn about the vertical
+// shows the sensor the same side again.
 const Turn kTurns[] = {
     {Eigen::Vector3d::UnitX(), kPi / 2, "quarter turn about world +x"},
     {Eigen::Vector3d::UnitX(), -kPi / 2, "quarter turn about world -x"},
@@ -35,6 +37,12 @@ const Turn kTurns[] = {
     {Eigen::Vector3d::UnitX(), -kPi / 4, "45-degree tilt about world -x"},
     {Eigen::Vector3d::UnitY(), kPi / 4, "45-degree tilt about world +y"},
     {Eigen::Vector3d::UnitY(), -kPi / 4, "45-degree tilt about world -y"},
+    {Eigen::Vector3d(1, 1, 0).normalized(), kPi / 2, "quarter turn about world +x+y"},
+    {Eigen::Vector3d(1, 1, 0).normalized(), -kPi / 2, "quarter turn about world -x-y"},
+    {Eigen::Vector3d(-1, 1, 0).normalized(), kPi / 2, "quarter turn about world -x+y"},
+    {Eigen::Vector3d(-1, 1, 0).normalized(), -kPi / 2, "quarter turn about world +x-y"},
+    {Eigen::Vector3d(1, 1, 0).normalized(), kPi, "half turn about world x+y"},
+    {Eigen::Vector3d(-1, 1, 0).normalized(), kPi, "half turn about world x-y"},
     {Eigen::Vector3d::UnitX(), 0.0, "lifted without turning"},
 };
 
@@ -249,8 +257,8 @@ Eigen::Vector3d showPointAbove(const DepthMap& map, const SearchRegion& region, 
   return point;
 }
 
-std::vector<SimMesh> gripperHolding(const Gripper& gripper, const Polyhedron& model,
-                                    const Pose& part_pose) {
+GripperHold gripperHolding(const Gripper& gripper, const Polyhedron& model,
+                           const Pose& part_pose) {
   std::vector<Eigen::Vector3d> points;
   for (const Eigen::Vector3d& v : model.vertices()) points.push_back(part_pose * v);
   auto extent = [&](const Eigen::Vector3d& axis) {
@@ -282,7 +290,8 @@ std::vector<SimMesh> gripperHolding(const Gripper& gripper, const Polyhedron& mo
       across = d;
     }
   }
-  if (!std::isfinite(width)) return {};
+  GripperHold hold;
+  if (!std::isfinite(width)) return hold;
   const Eigen::Vector3d down = -Eigen::Vector3d::UnitZ();
   const Eigen::Vector3d along = Eigen::Vector3d::UnitZ().cross(across);
   const auto [d_lo, d_hi] = extent(across);
@@ -295,12 +304,32 @@ std::vector<SimMesh> gripperHolding(const Gripper& gripper, const Polyhedron& mo
   g.linear().col(2) = down;
   g.translation() = 0.5 * (d_lo + d_hi) * across + 0.5 * (e_lo + e_hi) * along +
                     (0.5 * (z_lo + z_hi) + gripper.length()) * Eigen::Vector3d::UnitZ();
-  std::vector<SimMesh> solids;
-  for (const GripperBox& box : gripper.boxes(gripper.clampOpening(width))) {
-    solids.push_back(SimMesh{std::make_shared<Polyhedron>(Polyhedron::box(box.size)),
-                             g * box.pose, false});
+  hold.ok = true;
+  hold.gripper = g;
+  hold.opening = gripper.clampOpening(width);
+  for (const GripperBox& box : gripper.boxes(hold.opening)) {
+    hold.solids.push_back(SimMesh{std::make_shared<Polyhedron>(Polyhedron::box(box.size)),
+                                  g * box.pose, false});
   }
-  return solids;
+  return hold;
+}
+
+SecondLookOptions lookOptionsFor(const Scene& scene, const Localizer& localizer,
+                                 const DepthMap& map, const SearchRegion& region,
+                                 const Pose& answer) {
+  SecondLookOptions options;
+  options.show_point = showPointAbove(map, region, 0.12);
+  options.symmetries = localizer.symmetries();
+  const GripperHold hold = gripperHolding(Gripper(scene.gripper), localizer.model(), answer);
+  options.held = hold.solids;
+  if (hold.ok && !scene.robot.urdf.empty()) {
+    const IkSolverPtr ik = IkSolver::create(loadSceneArm(scene, false));
+    const Pose grip_tool = hold.gripper * scene.gripper.mount_pose.inverse();
+    options.feasible = [ik, grip_tool](const Pose& motion) {
+      return ik->solve(motion * grip_tool).ok();
+    };
+  }
+  return options;
 }
 
 bool samePose(const Pose& a, const Pose& b, const std::vector<Pose>& symmetries,
@@ -344,12 +373,26 @@ SecondLookPlan planSecondLook(const Localizer& localizer, const std::vector<Pose
   plan.pairs = static_cast<int>(groups.size() * (groups.size() - 1) / 2);
   if (plan.pairs == 0) return plan;
   for (const Turn& turn : kTurns) {
-    const Pose motion = showMotion(model, candidates, options.show_point, turn);
+    ++plan.turns_considered;
+    Pose motion = showMotion(model, candidates, options.show_point, turn);
+    if (options.feasible && !options.feasible(motion)) {
+      bool reached = false;
+      for (const Eigen::Vector3d& offset : options.show_offsets) {
+        motion = showMotion(model, candidates, options.show_point + offset, turn);
+        if (options.feasible(motion)) {
+          reached = true;
+          break;
+        }
+      }
+      if (!reached) {
+        ++plan.turns_infeasible;
+        continue;
+      }
+    }
     const std::vector<SimMesh> held = moved(options.held, motion);
     CameraModel window;
     const std::vector<DepthMap> maps =
         predictions(model, candidates, motion, camera, &window, true, held);
-    ++plan.turns_considered;
     if (window.width <= 1 || maps.front().validCount() == 0) continue;  // not in view
     const DepthMap held_map = heldMap(held, window);
     std::vector<std::vector<Eigen::Vector3d>> points(candidates.size());
@@ -591,6 +634,7 @@ LookSequence lookAgain(const Localizer& localizer, const std::vector<Pose>& cand
     std::vector<Pose> open;
     for (int i : sequence.remaining) open.push_back(candidates[i]);
     const SecondLookPlan plan = planSecondLook(localizer, open, camera, plan_options);
+    sequence.turns_infeasible += plan.turns_infeasible;
     if (!plan.informative) break;
     const DepthMap map = acquire(plan.motion);
     ++sequence.looks;

@@ -9,10 +9,11 @@
 //
 // Candidates a few millimetres or degrees apart are one pose (the first map's refinement
 // variants): a look tells apart the distinct ones (a half turn, a part on another face).
-// planSecondLook() chooses the turn, among quarter and half turns and 45-degree tilts about the
-// world's horizontal axes, under which the most pairs of distinct candidates have predicted
-// maps that differ. resolveSecondLook() refines each candidate on the second map, compares the
-// map with its prediction and keeps the candidates that explain it as well as the best. When
+// planSecondLook() chooses the turn, among quarter and half turns about the world's x and y axes
+// and its horizontal diagonals and 45-degree tilts about x and y, that the arm can show (when
+// told how to check), under which the most pairs of distinct candidates have predicted
+// maps that differ. resolveSecondLook() fits each candidate to the look's map, weighs every two
+// on the pixels where they differ and keeps those no other one explains clearly better. When
 // more than one distinct pose remains (one turn cannot show every hidden side), another look
 // with those is planned: lookAgain().
 
@@ -48,6 +49,14 @@ struct SecondLookOptions {
   /// What moves with the part, where the part lies (the world): the gripper holding it
   /// (gripperHolding). It hides some of the part in every look; empty: the part alone.
   std::vector<SimMesh> held;
+  /// A turn is only considered when this accepts its motion of the part (e.g. the arm can
+  /// hold the gripper there: inverse kinematics of motion * grip); empty: every turn. A turn
+  /// refused at the show point is tried at the show point moved by each of `show_offsets` in
+  /// turn (the part stays well inside the view; the wrist may reach a turn a little aside).
+  std::function<bool(const Pose& motion)> feasible;
+  std::vector<Eigen::Vector3d> show_offsets{{-0.08, 0.0, 0.0}, {0.08, 0.0, 0.0},
+                                            {0.0, -0.08, 0.0}, {0.0, 0.08, 0.0},
+                                            {0.0, 0.0, 0.10},  {-0.08, 0.0, 0.10}};
 };
 
 /// The turn chosen for a look.
@@ -63,12 +72,21 @@ struct SecondLookPlan {
   int pairs_told_apart = 0;  ///< ... whose predictions differ enough under the turn
   int difference_px = 0;     ///< the smallest difference among those pairs
   int turns_considered = 0;
+  int turns_infeasible = 0;  ///< refused by SecondLookOptions::feasible wherever shown
 };
 
 /// Where to hold the part for a look: above the middle of `region` (e.g. the V-area), `clearance`
 /// above the highest return of `map` over the region's footprint, so that nothing the sensor
 /// sees there is between it and the part. Throws InputError for a map without valid pixels.
 Eigen::Vector3d showPointAbove(const DepthMap& map, const SearchRegion& region, double clearance);
+
+/// The options of a look in a workcell: held above what `map` saw in `region` (showPointAbove,
+/// 12 cm), the part's symmetries, the scene's gripper holding it as `answer` (world) has it,
+/// and only the turns the scene's arm reaches (inverse kinematics of the turned gripper; no
+/// check when the scene has no robot). Throws InputError for a robot that does not load.
+SecondLookOptions lookOptionsFor(const Scene& scene, const Localizer& localizer,
+                                 const DepthMap& map, const SearchRegion& region,
+                                 const Pose& answer);
 
 /// Chooses the turn for candidates (the part's frame in the world where it lay, first the
 /// localizer's answer). Two candidates are told apart by a turn when, with one refined on the
@@ -123,10 +141,16 @@ SecondLookVerdict resolveSecondLook(const Localizer& localizer, const std::vecto
 /// The workcell's gripper holding a part lying at `part_pose`, as solids in the world: from
 /// above, its jaws across the part's narrowest horizontal extent that the opening admits
 /// (across its edges seen from above, and every 15 degrees), the grip point over the centre of that extent, finger tips
-/// down to the part's middle height. Empty when no extent fits between the jaws. For the
-/// simulated looks, where the gripper hides part of what is shown.
-std::vector<SimMesh> gripperHolding(const Gripper& gripper, const Polyhedron& model,
-                                    const Pose& part_pose);
+/// down to the part's middle height. Not ok (no solids) when no extent fits between the jaws.
+/// For the simulated looks, where the gripper hides part of what is shown.
+struct GripperHold {
+  bool ok = false;                   ///< some extent fits between the jaws
+  Pose gripper = Pose::Identity();   ///< the gripper frame G in the world
+  double opening = 0.0;              ///< m
+  std::vector<SimMesh> solids;       ///< its boxes in the world (Gripper::boxes order)
+};
+GripperHold gripperHolding(const Gripper& gripper, const Polyhedron& model,
+                           const Pose& part_pose);
 
 /// Whether two poses of a part are the same within the tolerance, up to its symmetries.
 bool samePose(const Pose& a, const Pose& b, const std::vector<Pose>& symmetries,
@@ -146,6 +170,7 @@ struct LookSequence {
   bool settled = false;    ///< one distinct pose remains (or the candidates were all one)
   std::vector<int> remaining;
   std::vector<std::string> turns;
+  int turns_infeasible = 0;  ///< over the looks planned, refused by SecondLookOptions::feasible
 };
 LookSequence lookAgain(const Localizer& localizer, const std::vector<Pose>& candidates,
                        const CameraModel& camera, const SecondLookOptions& plan_options,

@@ -106,7 +106,7 @@ void BM_SecondLookPartBGrooveDown(benchmark::State& state) {
   plan_options.show_point = handey::showPointAbove(g.map, g.options.region, 0.12);
   plan_options.symmetries = localizer.symmetries();
   plan_options.held =
-      handey::gripperHolding(handey::Gripper(g.scene.gripper), *g.model, candidates.front());
+      handey::gripperHolding(handey::Gripper(g.scene.gripper), *g.model, candidates.front()).solids;
   // The map of the part shown, taken once: the sensor is not what is measured.
   const handey::CameraModel camera = handey::CameraModel::fromRangeFinder(g.scene.range_finder);
   const handey::SecondLookPlan once =

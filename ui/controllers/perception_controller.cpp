@@ -132,8 +132,9 @@ bool PerceptionController::loadDepth(const QString& png_path, const QString& cam
 namespace {
 
 // What a second look would do for the poses the map leaves open (second_look.hpp).
-QString adviseSecondLook(const Localizer& localizer, const LocateReport& report,
-                         const DepthMap& map, const SearchRegion& region) {
+QString adviseSecondLook(const Scene& scene, const Localizer& localizer,
+                         const LocateReport& report, const DepthMap& map,
+                         const SearchRegion& region) {
   if (!report.found || report.alternatives.empty()) return QString();
   std::vector<Pose> candidates{report.best.model_in_world};
   for (const PoseHypothesis& h : report.alternatives) candidates.push_back(h.model_in_world);
@@ -141,19 +142,19 @@ QString adviseSecondLook(const Localizer& localizer, const LocateReport& report,
   int distinct = 0;
   for (size_t k = 0; k < group.size(); ++k) distinct += group[k] == static_cast<int>(k);
   if (distinct < 2) return QString();
-  SecondLookOptions options;
-  options.show_point = showPointAbove(map, region, 0.12);
-  options.symmetries = localizer.symmetries();
+  const SecondLookOptions options =
+      lookOptionsFor(scene, localizer, map, region, candidates.front());
   const SecondLookPlan plan = planSecondLook(localizer, candidates, map.camera(), options);
   if (!plan.informative) {
     return PerceptionController::tr(
-               "The map cannot tell %1 distinct poses apart, and no turn of the part before "
-               "the range finder would show the difference.")
+               "The map cannot tell %1 distinct poses apart, and no turn of the part that the "
+               "arm can show the range finder would show the difference.")
         .arg(distinct);
   }
   return PerceptionController::tr(
              "The map cannot tell %1 distinct poses apart: lifted above the V-area and given a "
-             "%2, the part would show the range finder which (%3 of %4 pairs differ there).")
+             "%2 (one the arm can reach), the part would show the range finder which (%3 of %4 "
+             "pairs differ there).")
       .arg(distinct)
       .arg(QString::fromStdString(plan.turn))
       .arg(plan.pairs_told_apart)
@@ -181,7 +182,7 @@ bool PerceptionController::locate(const Scene& scene, const QString& part) {
     const Localizer localizer(body->geometry);
     report_ = localizer.locate(*map_, options);
     model_ = body->geometry;
-    second_look_advice_ = adviseSecondLook(localizer, *report_, *map_, options.region);
+    second_look_advice_ = adviseSecondLook(scene, localizer, *report_, *map_, options.region);
   } catch (const std::exception& e) {
     emit errorOccurred(QString::fromStdString(e.what()));
     return false;

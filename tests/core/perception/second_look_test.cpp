@@ -98,6 +98,18 @@ TEST(SecondLook, TellsPartBFromItsHalfTurnWithTheGrooveAgainstTheTable) {
   EXPECT_EQ(plan.pairs_told_apart, 1);
   EXPECT_GE(plan.difference_px, 30);
   EXPECT_FALSE(plan.turn.empty());
+  // A turn the arm cannot show is not taken; none at all: no look.
+  SecondLookOptions refusing = showAt(scene, localizer);
+  const Eigen::Matrix3d chosen = plan.motion.linear();
+  refusing.feasible = [&](const Pose& motion) { return !motion.linear().isApprox(chosen, 1e-9); };
+  const SecondLookPlan other = planSecondLook(localizer, candidates, camera, refusing);
+  EXPECT_EQ(other.turns_infeasible, 1);
+  EXPECT_NE(other.turn, plan.turn);
+  refusing.feasible = [](const Pose&) { return false; };
+  const SecondLookPlan none = planSecondLook(localizer, candidates, camera, refusing);
+  EXPECT_FALSE(none.informative);
+  EXPECT_EQ(none.turns_infeasible, none.turns_considered);
+  EXPECT_GT(none.turns_infeasible, 0);
   // Whichever of the two the part was, the second map says so.
   for (int truth = 0; truth < 2; ++truth) {
     for (double noise : {0.0005, 0.002}) {
@@ -176,7 +188,7 @@ TEST(SecondLook, LooksSettleGeneratedScenesTheFirstMapLeftOpen) {
     SecondLookOptions plan_options;
     plan_options.show_point = showPointAbove(map, options.region, 0.12);
     plan_options.symmetries = localizer.symmetries();
-    plan_options.held = gripperHolding(gripper, localizer.model(), candidates.front());
+    plan_options.held = gripperHolding(gripper, localizer.model(), candidates.front()).solids;
     ASSERT_EQ(plan_options.held.size(), 4u) << "scene " << index;
     ResolveOptions resolve;
     resolve.noise_sigma = s.noise_sigma;
@@ -234,8 +246,13 @@ TEST(SecondLook, TheGripperHoldsThePartAcrossItsNarrowestWidth) {
   Pose pose = Pose::Identity();
   pose.linear() = Eigen::AngleAxisd(kPi / 6, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   pose.translation() = Eigen::Vector3d(0.5, 0.1, 0.02);
-  const std::vector<SimMesh> held = gripperHolding(gripper, box, pose);
+  const GripperHold hold = gripperHolding(gripper, box, pose);
+  ASSERT_TRUE(hold.ok);
+  EXPECT_NEAR(hold.opening, 0.03, 1e-9);
+  const std::vector<SimMesh>& held = hold.solids;
   ASSERT_EQ(held.size(), 4u);
+  // Approach straight down, the jaws closing across the box.
+  EXPECT_NEAR((hold.gripper.linear().col(2) + Eigen::Vector3d::UnitZ()).norm(), 0.0, 1e-9);
   const Eigen::Vector3d across = pose.linear() * Eigen::Vector3d::UnitY();
   const SimMesh& left = held[Gripper::kFingerLeft];
   const SimMesh& right = held[Gripper::kFingerRight];
@@ -249,7 +266,9 @@ TEST(SecondLook, TheGripperHoldsThePartAcrossItsNarrowestWidth) {
   EXPECT_NEAR(left.pose.translation().z() - 0.5 * gripper.boxSize(Gripper::kFingerLeft).z(), 0.02,
               1e-9);
   // Wider than the jaws open in every direction: no grasp.
-  EXPECT_TRUE(gripperHolding(gripper, Polyhedron::box({0.2, 0.2, 0.05}), pose).empty());
+  const GripperHold none = gripperHolding(gripper, Polyhedron::box({0.2, 0.2, 0.05}), pose);
+  EXPECT_FALSE(none.ok);
+  EXPECT_TRUE(none.solids.empty());
 }
 
 TEST(SecondLook, BadInputIsRefused) {
@@ -320,6 +339,7 @@ TEST(SecondLookCli, LocateSaysHowToLookAgainAndTheSecondMapDecides) {
   ASSERT_TRUE(j.contains("second_look"));
   const nlohmann::json& look = j.at("second_look");
   EXPECT_EQ(look.at("distinct_poses"), 2);
+  EXPECT_EQ(look.at("reach_checked"), true);  // the turn is one the PUMA can show
   ASSERT_EQ(look.at("informative"), true);
   EXPECT_FALSE(look.at("turn").get<std::string>().empty());
   const std::string motion = poseArgument(look.at("motion"));
