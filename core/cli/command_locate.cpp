@@ -166,8 +166,12 @@ Outcome runLocate(const Args& args, std::ostream& err) {
                           {"source", args.require("second-depth")}};
   }
 
+  // The answer: the first candidate still open (the map's best unless a second look ruled it
+  // out), with its own matches.
+  const PoseHypothesis& answer = report.found ? *candidates[open.front()] : report.best;
   Json matches = Json::array();
-  for (const SegmentMatch& m : report.best.matches) {
+  for (const SegmentMatch& m : answer.matches) {
+    if (m.segment < 0 || m.segment >= static_cast<int>(report.segments.size())) continue;
     const Segment3& s = report.segments[m.segment];
     matches.push_back(Json{{"segment", m.segment},
                            {"edge", m.edge},
@@ -182,19 +186,15 @@ Outcome runLocate(const Args& args, std::ostream& err) {
   out["part"] = part;
   out["source"] = source;
   if (report.found) {
-    // The first open candidate answers (the map's best unless a second look ruled it out).
-    const PoseHypothesis& answer = *candidates[open.front()];
     const Json best = hypothesisJson(answer);
     for (auto it = best.begin(); it != best.end(); ++it) out[it.key()] = it.value();
+    out["matches"] = matches;
+    // The same pose through each symmetry of the part (listed by the localizer for its best).
+    Json equivalent = Json::array();
     if (&answer == &report.best) {
-      out["matches"] = matches;
-      Json equivalent = Json::array();
       for (const PoseHypothesis& h : report.equivalent) equivalent.push_back(hypothesisJson(h));
-      out["equivalent"] = equivalent;
-    } else {
-      out["matches"] = Json::array();
-      out["equivalent"] = Json::array();
     }
+    out["equivalent"] = equivalent;
     Json alternatives = Json::array();
     for (size_t k = 1; k < open.size(); ++k) {
       alternatives.push_back(hypothesisJson(*candidates[open[k]]));
@@ -223,8 +223,8 @@ Outcome runLocate(const Args& args, std::ostream& err) {
         << ") tells them apart\n";
   }
   if (report.found) {
-    err << "handey-cli locate: found " << part << " (score " << report.best.score << ", "
-        << report.best.matches.size() << " matched edges) in " << report.time_total_ms << " ms\n";
+    err << "handey-cli locate: found " << part << " (score " << answer.score << ", "
+        << answer.matches.size() << " matched edges) in " << report.time_total_ms << " ms\n";
   } else {
     err << "handey-cli locate: " << part << " not found: " << report.reason << "\n";
   }
