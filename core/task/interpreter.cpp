@@ -13,6 +13,7 @@
 #include "core/common/error.hpp"
 #include "core/perception/localizer.hpp"
 #include "core/perception/range_finder_sim.hpp"
+#include "core/perception/second_look.hpp"
 #include "core/planning/approach_planner.hpp"
 #include "core/planning/back_projection.hpp"
 #include "core/planning/grasp_planner.hpp"
@@ -494,6 +495,28 @@ Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& op
     }
     planned.located_pose = found.best.model_in_world;
     planned.located_score = found.best.score;
+    // Poses the map cannot tell from the answer: said in the plan, with the turn of a second
+    // look that would (the plan itself takes the localizer's best).
+    if (!found.alternatives.empty()) {
+      std::vector<Pose> candidates{found.best.model_in_world};
+      for (const PoseHypothesis& h : found.alternatives) candidates.push_back(h.model_in_world);
+      const std::vector<int> group = poseGroups(candidates, localizer.symmetries(), {});
+      int distinct = 0;
+      for (size_t g = 0; g < group.size(); ++g) distinct += group[g] == static_cast<int>(g);
+      planned.located_alternatives = distinct - 1;
+      if (distinct > 1) {
+        const SecondLookPlan look = planSecondLook(
+            localizer, candidates, map.camera(),
+            lookOptionsFor(world, localizer, map, locate.region, candidates.front()));
+        planned.located_note =
+            std::to_string(distinct) + " distinct poses of " + part +
+            " explain the depth map as well; the plan takes the localizer's best. " +
+            (look.informative ? "A second look (" + look.turn +
+                                    " before the range finder, one the arm reaches) would "
+                                    "tell them apart: handey-cli locate prints it."
+                              : "No turn the arm can show would tell them apart.");
+      }
+    }
     PlanOp sense = simpleOp(PlanOp::Kind::Sense, k, part);
     sense.purpose = "locate " + part;
     sense.pose = planned.located_pose;

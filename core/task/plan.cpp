@@ -149,9 +149,11 @@ Json planJson(const Plan& plan, bool with_timings) {
          {"final_pose", poseToJson(s.final_pose)},
          {"located_pose", poseToJson(s.located_pose)},
          {"located_score", s.located_score},
+         {"located_alternatives", s.located_alternatives},
          {"grasp", {{"index", s.grasp}, {"theta", s.grasp_theta}}},
          {"regrasps", s.regrasps},
          {"cost", {{"duration_s", s.cost_duration}, {"min_clearance", s.cost_clearance}}}});
+    if (!s.located_note.empty()) steps.back()["located_note"] = s.located_note;
   }
   // The first step's decisions at the top level too (ARCHITECTURE.md's keys).
   if (!plan.task_steps.empty()) {
@@ -220,8 +222,8 @@ Plan parsePlan(const std::string& json_text, const std::string& path) {
     }
   }
   for (const JsonCursor& s : c.require("task_steps").elements()) {
-    s.expectKeys({"index", "part", "on", "final_pose", "located_pose", "located_score", "grasp",
-                  "regrasps", "cost"});
+    s.expectKeys({"index", "part", "on", "final_pose", "located_pose", "located_score",
+                  "located_alternatives", "located_note", "grasp", "regrasps", "cost"});
     PlannedStep step;
     step.index = s.require("index").integer();
     step.part = s.require("part").nonEmptyString();
@@ -229,6 +231,11 @@ Plan parsePlan(const std::string& json_text, const std::string& path) {
     step.final_pose = s.require("final_pose").pose();
     step.located_pose = s.require("located_pose").pose();
     step.located_score = s.require("located_score").number();
+    if (const auto n = s.optional("located_alternatives")) {
+      step.located_alternatives = n->integer();
+      if (step.located_alternatives < 0) n->fail("must be >= 0");
+    }
+    if (const auto note = s.optional("located_note")) step.located_note = note->string();
     const JsonCursor g = s.require("grasp");
     g.expectKeys({"index", "theta"});
     step.grasp = g.require("index").integer();

@@ -55,6 +55,10 @@ struct PlannedStep {
   Pose final_pose = Pose::Identity();    ///< where A goes (world), from the relations
   Pose located_pose = Pose::Identity();  ///< where A was found (world)
   double located_score = 0.0;
+  /// Other distinct poses that explain the map as well (a half turn whose telling detail is
+  /// hidden), and what a second look would do about them ("" when there are none).
+  int located_alternatives = 0;
+  std::string located_note;
   int grasp = -1;  ///< index in the part's grasp list used to assemble
   double grasp_theta = 0.0;
   int regrasps = 0;

@@ -284,6 +284,12 @@ QString PlanController::operationText(int op) const {
   switch (o.kind) {
     case PlanOp::Kind::Sense:
       text = QString("sense: locate %1 in a depth map").arg(part);
+      // Poses the map could not tell apart, and what a second look would do (plan.hpp).
+      for (const PlannedStep& step : plan_->task_steps) {
+        if (step.index == o.task_step && !step.located_note.empty()) {
+          text += " (" + qs(step.located_note) + ")";
+        }
+      }
       break;
     case PlanOp::Kind::Move:
       text = o.purpose.empty() ? QString("move") : "move (" + qs(o.purpose) + ")";

@@ -134,6 +134,48 @@ TEST(Interpreter, APlanFileRoundTrips) {
   EXPECT_EQ(planToJson(loadPlan(path)), planToJson(back));
 }
 
+// Part A upside down on the table (its chamfer against it): the map cannot tell it from its
+// half turn. The plan goes ahead with the localizer's best and says so, with the turn of a
+// second look that would tell them apart; the note survives the plan file. Figure 1's A, seen
+// plainly, has no such note.
+TEST(Interpreter, APoseTheMapCannotTellFromItsHalfTurnIsSaidInThePlan) {
+  Scene scene = figure1();
+  for (const char* c : {"clutter_1", "clutter_2", "clutter_3"}) scene.removeBody(c);
+  scene.setPose("A", poseFromXyzRpy(Eigen::Vector3d(0.52, -0.05, 0.048),
+                                    Eigen::Vector3d(3.14159265358979323846, 0.0, 0.5)));
+  const Plan plan = planTask(scene, taskFile("figure1.task.json"));
+  ASSERT_EQ(plan.status, Plan::Status::Ok) << plan.failed_stage << ": " << plan.failure_reason;
+  ASSERT_EQ(plan.task_steps.size(), 1u);
+  const PlannedStep& step = plan.task_steps[0];
+  EXPECT_EQ(step.located_alternatives, 1);
+  EXPECT_NE(step.located_note.find("2 distinct poses of A"), std::string::npos) << step.located_note;
+  EXPECT_NE(step.located_note.find("second look"), std::string::npos) << step.located_note;
+  const std::string path = test::tempDir() + "/upside_down.plan.json";
+  savePlan(plan, path);
+  const Plan back = loadPlan(path);
+  EXPECT_EQ(back.task_steps[0].located_note, step.located_note);
+  EXPECT_EQ(back.task_steps[0].located_alternatives, 1);
+  EXPECT_EQ(planDigest(back), planDigest(plan));
+  // A negative count in the file is refused, naming the field.
+  std::string text;
+  {
+    std::ifstream in(path);
+    text.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const std::string key = "\"located_alternatives\": 1";
+  const size_t at = text.find(key);
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, key.size(), "\"located_alternatives\": -1");
+  const std::string bad = test::tempDir() + "/negative.plan.json";
+  std::ofstream(bad) << text;
+  test::expectError([&] { loadPlan(bad); }, bad, "task_steps[0].located_alternatives", ">= 0");
+
+  const Plan plain = planTask(figure1(), taskFile("figure1.task.json"));
+  ASSERT_EQ(plain.status, Plan::Status::Ok);
+  EXPECT_EQ(plain.task_steps[0].located_alternatives, 0);
+  EXPECT_TRUE(plain.task_steps[0].located_note.empty());
+}
+
 TEST(Interpreter, ATaskWhoseOnlyAssemblyGraspsAreUnderThePartRegrasps) {
   const Scene scene = regraspCell();
   const Task task = taskFile("regrasp_block_1.task.json");

@@ -468,6 +468,20 @@ TEST_F(PlanControllerTest, TheStageUnderWayIsRunningWithNoTimeUntilTheNextBegins
   EXPECT_GT(checked, 0);
 }
 
+// A plan whose part's pose the map left open (plan.hpp's located_note) says so at its sense.
+TEST_F(PlanControllerTest, ASenseWhosePoseTheMapLeftOpenSaysSo) {
+  ASSERT_NO_FATAL_FAILURE(planFigure1());
+  Plan plan = controller.plan();
+  const int sense = findOp(plan, PlanOp::Kind::Sense);
+  ASSERT_GE(sense, 0);
+  EXPECT_FALSE(controller.operationText(sense).contains("distinct poses"));
+  ASSERT_EQ(plan.task_steps.size(), 1u);
+  plan.task_steps[0].located_note = "2 distinct poses of A explain the depth map as well";
+  ASSERT_TRUE(controller.setPlan(*scene_, plan));
+  EXPECT_TRUE(controller.operationText(sense).contains("2 distinct poses of A"))
+      << controller.operationText(sense).toStdString();
+}
+
 TEST_F(PlanControllerTest, OperationsReadInWordsAndThePlanIsSavedAsAPlanFile) {
   EXPECT_FALSE(controller.savePlan(QString::fromStdString(test::tempDir() + "/none.plan.json")));
   ASSERT_NO_FATAL_FAILURE(planFigure1());
