@@ -212,11 +212,25 @@ std::vector<SimMesh> LocateBenchGenerator::meshes(const BenchScene& scene) const
   return all;
 }
 
-DepthMap LocateBenchGenerator::render(const BenchScene& scene) const {
+DepthMap LocateBenchGenerator::render(const BenchScene& scene) const { return render(scene, {}); }
+
+DepthMap LocateBenchGenerator::render(const BenchScene& scene,
+                                      const std::vector<SimMesh>& extra) const {
   RangeSimOptions options;
   options.seed = scene.render_seed;
   options.noise_sigma = scene.noise_sigma;
-  return RangeFinderSim(meshes(scene), scene.noise_sigma).render(camera_, options);
+  std::vector<SimMesh> world = meshes(scene);
+  world.insert(world.end(), extra.begin(), extra.end());
+  return RangeFinderSim(world, scene.noise_sigma).render(camera_, options);
+}
+
+LocateOptions LocateBenchGenerator::locateOptions(const BenchScene& scene, bool resting) const {
+  LocateOptions options;
+  options.use_region = true;
+  options.resting_on_support = resting;
+  options.region = {v_area_.min, v_area_.max};
+  options.noise_sigma = scene.noise_sigma;
+  return options;
 }
 
 DepthMap LocateBenchGenerator::renderExact(const BenchScene& scene, const Pose& part_pose) const {
@@ -563,14 +577,9 @@ void takeSecondLook(const LocateBenchGenerator& generator, const Localizer& loca
         BenchScene shown = result->scene;
         shown.truth = motion * result->scene.truth;
         shown.render_seed = result->scene.render_seed ^ (0x5ec0d1007ULL + 7919ULL * looks++);
-        std::vector<SimMesh> world = generator.meshes(shown);
-        for (const SimMesh& solid : plan_options.held) {
-          world.push_back(SimMesh{solid.geometry, motion * solid.pose, false});
-        }
-        RangeSimOptions sim;
-        sim.seed = shown.render_seed;
-        sim.noise_sigma = shown.noise_sigma;
-        DepthMap map = RangeFinderSim(world, shown.noise_sigma).render(generator.camera(), sim);
+        std::vector<SimMesh> gripper_shown = plan_options.held;
+        for (SimMesh& solid : gripper_shown) solid.pose = motion * solid.pose;
+        DepthMap map = generator.render(shown, gripper_shown);
         acquisition_ms +=
             std::chrono::duration<double, std::milli>(Clock::now() - acquire_start).count();
         return map;
@@ -631,11 +640,6 @@ LocateBenchReport runLocateBench(const Scene& base, const std::vector<BenchPart>
     return *slot;
   };
 
-  LocateOptions locate_options;
-  locate_options.use_region = true;
-  locate_options.resting_on_support = options.resting_on_support;
-  locate_options.region.min = generator.vArea().min;
-  locate_options.region.max = generator.vArea().max;
 
   double generation_ms = 0.0;
   for (int i = 0; i < options.count; ++i) {
@@ -649,8 +653,7 @@ LocateBenchReport runLocateBench(const Scene& base, const std::vector<BenchPart>
     MethodOutcome& ours = result.ours;
     ours.ran = true;
     std::vector<Pose> located_poses;  // the answer, then its alternatives
-    LocateOptions o = locate_options;
-    o.noise_sigma = result.scene.noise_sigma;
+    const LocateOptions o = generator.locateOptions(result.scene, options.resting_on_support);
     try {
       start = Clock::now();
       const LocateReport located = loc.locate(map, o);
@@ -690,7 +693,7 @@ LocateBenchReport runLocateBench(const Scene& base, const std::vector<BenchPart>
     result.two_looks = ours;
     if (options.second_look && ours.found && ours.alternatives > 0) {
       takeSecondLook(generator, loc, gripper, ik, mount_inverse, located_poses, map,
-                     locate_options.region, options, &result);
+                     o.region, options, &result);
       if (result.second_look.looks > 0) {
         ++report.second_looks;
         if (result.second_look.settled) ++report.second_looks_decisive;
@@ -717,7 +720,8 @@ LocateBenchReport runLocateBench(const Scene& base, const std::vector<BenchPart>
       MethodOutcome& p = result.ppf;
       p.ran = true;
       try {
-        const PpfResult found = detector->locate(map, &locate_options.region);
+        const SearchRegion region{generator.vArea().min, generator.vArea().max};
+        const PpfResult found = detector->locate(map, &region);
         p.time_ms = found.time_ms;
         p.found = found.found;
         p.score = found.votes;

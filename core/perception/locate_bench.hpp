@@ -15,6 +15,7 @@
 #include "core/geometry/polyhedron.hpp"
 #include "core/geometry/pose.hpp"
 #include "core/perception/depth_map.hpp"
+#include "core/perception/localizer.hpp"
 #include "core/perception/range_finder_sim.hpp"
 #include "core/world/scene.hpp"
 
@@ -114,6 +115,11 @@ class LocateBenchGenerator {
 
   /// The depth map of the scene with its noise (seeded by render_seed).
   DepthMap render(const BenchScene& scene) const;
+  /// The same with more solids in the world (e.g. the gripper holding the part in a look).
+  DepthMap render(const BenchScene& scene, const std::vector<SimMesh>& extra) const;
+  /// How our localizer is told about a scene: the V-area as its search region, the part resting
+  /// on the table (unless `resting` is false), the scene's noise.
+  LocateOptions locateOptions(const BenchScene& scene, bool resting = true) const;
   /// The whole world of the scene as meshes (obstacles, part, clutter flagged).
   std::vector<SimMesh> meshes(const BenchScene& scene) const;
   /// The noise-free depth map of the scene with the part moved to `part_pose` (world).

@@ -248,12 +248,7 @@ void expectGeneratedScenesLocated(uint64_t seed, const std::vector<int>& indices
   for (int index : indices) {
     const BenchScene s = generator.generate(index);
     const Localizer localizer(parts[static_cast<size_t>(s.part)].model);
-    LocateOptions options;
-    options.use_region = true;
-    options.resting_on_support = true;
-    options.region = {generator.vArea().min, generator.vArea().max};
-    options.noise_sigma = s.noise_sigma;
-    expectLocated(localizer, generator.render(s), options, s.truth,
+    expectLocated(localizer, generator.render(s), generator.locateOptions(s), s.truth,
                   "seed " + std::to_string(seed) + " scene " + std::to_string(index) + " (" +
                       s.part_name + ")");
   }

@@ -78,13 +78,17 @@ SecondLookOptions showAt(const Scene& scene, const Localizer& localizer) {
   return options;
 }
 
-TEST(SecondLook, TellsPartBFromItsHalfTurnWithTheGrooveAgainstTheTable) {
+// Part B groove down in Figure 1's V-area, seen by its range finder.
+class SecondLook : public ::testing::Test {
+ protected:
   const Scene scene = figure1();
   const CameraModel camera = CameraModel::fromRangeFinder(scene.range_finder);
   const PolyhedronPtr b = partB();
-  ASSERT_NE(b, nullptr);
-  const Localizer localizer(b);
+  const Localizer localizer{b};
   const Pose lying = grooveDown(*b, 0.50, 0.05, 0.4);
+};
+
+TEST_F(SecondLook, TellsPartBFromItsHalfTurnWithTheGrooveAgainstTheTable) {
   const std::vector<Pose> candidates{lying, halfTurned(*b, lying)};
   // The premise: from where the range finder is, the two look the same (only the groove and
   // its closed end tell them apart, and they face the table).
@@ -129,13 +133,7 @@ TEST(SecondLook, TellsPartBFromItsHalfTurnWithTheGrooveAgainstTheTable) {
   }
 }
 
-TEST(SecondLook, CandidatesThatAreOnePoseNeedNoLook) {
-  const Scene scene = figure1();
-  const CameraModel camera = CameraModel::fromRangeFinder(scene.range_finder);
-  const PolyhedronPtr b = partB();
-  ASSERT_NE(b, nullptr);
-  const Localizer localizer(b);
-  const Pose lying = grooveDown(*b, 0.50, 0.05, 0.4);
+TEST_F(SecondLook, CandidatesThatAreOnePoseNeedNoLook) {
   Pose nudged = lying;
   nudged.translation() += Eigen::Vector3d(0.002, -0.001, 0.0);
   const SecondLookPlan same = planSecondLook(localizer, {lying, nudged}, camera,
@@ -164,20 +162,16 @@ TEST(SecondLook, CandidatesThatAreOnePoseNeedNoLook) {
 
 // Generated scenes (seed 1) whose first map leaves part B's or part A's half turn open: 21 and
 // 58 answered the half turn, 59 answered right beside four wrong alternatives.
-TEST(SecondLook, LooksSettleGeneratedScenesTheFirstMapLeftOpen) {
+TEST_F(SecondLook, LooksSettleGeneratedScenesTheFirstMapLeftOpen) {
   const std::vector<BenchPart> parts = loadBundledParts(test::modelPath("parts"));
   BenchGeneratorOptions generator_options;
   generator_options.seed = 1;
   const LocateBenchGenerator generator(figure1(), parts, generator_options);
-  const Gripper gripper(figure1().gripper);
+  const Gripper gripper(scene.gripper);
   for (int index : {21, 58, 59}) {
     const BenchScene s = generator.generate(index);
     const Localizer localizer(parts[static_cast<size_t>(s.part)].model);
-    LocateOptions options;
-    options.use_region = true;
-    options.resting_on_support = true;
-    options.region = {generator.vArea().min, generator.vArea().max};
-    options.noise_sigma = s.noise_sigma;
+    const LocateOptions options = generator.locateOptions(s);
     const DepthMap map = generator.render(s);
     const LocateReport report = localizer.locate(map, options);
     ASSERT_TRUE(report.found) << "scene " << index << ": " << report.reason;
@@ -199,14 +193,10 @@ TEST(SecondLook, LooksSettleGeneratedScenesTheFirstMapLeftOpen) {
           // The whole world, the part and the gripper where the arm holds them.
           BenchScene moved = s;
           moved.truth = motion * s.truth;
-          std::vector<SimMesh> world = generator.meshes(moved);
-          for (const SimMesh& solid : plan_options.held) {
-            world.push_back(SimMesh{solid.geometry, motion * solid.pose, false});
-          }
-          RangeSimOptions sim;
-          sim.seed = s.render_seed + 1 + looks++;
-          sim.noise_sigma = s.noise_sigma;
-          return RangeFinderSim(world, s.noise_sigma).render(generator.camera(), sim);
+          moved.render_seed = s.render_seed + 1 + looks++;
+          std::vector<SimMesh> gripper_shown = plan_options.held;
+          for (SimMesh& solid : gripper_shown) solid.pose = motion * solid.pose;
+          return generator.render(moved, gripper_shown);
         });
     EXPECT_TRUE(sequence.settled) << "scene " << index;
     EXPECT_GE(sequence.looks, 1) << "scene " << index;
@@ -218,29 +208,29 @@ TEST(SecondLook, LooksSettleGeneratedScenesTheFirstMapLeftOpen) {
   }
 }
 
-TEST(SecondLook, HoldsThePartAboveEverythingTheMapSawInTheRegion) {
-  Scene scene = figure1();
-  for (const char* c : {"clutter_1", "clutter_2", "clutter_3", "A"}) scene.removeBody(c);
+TEST_F(SecondLook, HoldsThePartAboveEverythingTheMapSawInTheRegion) {
+  Scene cell = figure1();
+  for (const char* c : {"clutter_1", "clutter_2", "clutter_3", "A"}) cell.removeBody(c);
   Pose tower = Pose::Identity();
   tower.translation() = Eigen::Vector3d(0.60, -0.10, 0.10);
-  test::addBox(scene, "tower", BodyRole::Clutter, {0.04, 0.04, 0.20}, tower);
+  test::addBox(cell, "tower", BodyRole::Clutter, {0.04, 0.04, 0.20}, tower);
   // Outside the region's footprint: ignored however tall.
   Pose outside = Pose::Identity();
   outside.translation() = Eigen::Vector3d(0.30, 0.30, 0.15);
-  test::addBox(scene, "outside", BodyRole::Clutter, {0.04, 0.04, 0.30}, outside);
+  test::addBox(cell, "outside", BodyRole::Clutter, {0.04, 0.04, 0.30}, outside);
   RangeSimOptions sim;
   sim.noise_sigma = 0.0;
   const DepthMap map =
-      renderDepth(scene, CameraModel::fromRangeFinder(scene.range_finder), sim);
-  const SearchRegion region{scene.v_area.min, scene.v_area.max};
+      renderDepth(cell, CameraModel::fromRangeFinder(cell.range_finder), sim);
+  const SearchRegion region{cell.v_area.min, cell.v_area.max};
   const Eigen::Vector3d point = showPointAbove(map, region, 0.12);
   EXPECT_NEAR(point.x(), 0.5 * (region.min.x() + region.max.x()), 1e-9);
   EXPECT_NEAR(point.y(), 0.5 * (region.min.y() + region.max.y()), 1e-9);
   EXPECT_NEAR(point.z(), 0.20 + 0.12, 1e-3);
 }
 
-TEST(SecondLook, TheGripperHoldsThePartAcrossItsNarrowestWidth) {
-  const Gripper gripper(figure1().gripper);
+TEST_F(SecondLook, TheGripperHoldsThePartAcrossItsNarrowestWidth) {
+  const Gripper gripper(scene.gripper);
   // A box 60 x 30 x 40 mm turned by 30 degrees: the jaws close across its 30 mm.
   const Polyhedron box = Polyhedron::box({0.06, 0.03, 0.04});
   Pose pose = Pose::Identity();
@@ -271,12 +261,7 @@ TEST(SecondLook, TheGripperHoldsThePartAcrossItsNarrowestWidth) {
   EXPECT_TRUE(none.solids.empty());
 }
 
-TEST(SecondLook, BadInputIsRefused) {
-  const Scene scene = figure1();
-  const CameraModel camera = CameraModel::fromRangeFinder(scene.range_finder);
-  const PolyhedronPtr b = partB();
-  ASSERT_NE(b, nullptr);
-  const Localizer localizer(b);
+TEST_F(SecondLook, BadInputIsRefused) {
   const SecondLookOptions options = showAt(scene, localizer);
   test::expectError([&] { planSecondLook(localizer, {}, camera, options); }, "", "candidates",
                     "no candidate pose");
