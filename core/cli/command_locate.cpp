@@ -128,9 +128,7 @@ Outcome runLocate(const Args& args, std::ostream& err) {
   std::vector<int> open;  // candidates still open, by index
   for (size_t k = 0; k < candidates.size(); ++k) open.push_back(static_cast<int>(k));
   if (candidates.size() > 1) {
-    const std::vector<int> group = poseGroups(candidate_poses, localizer.symmetries(), {});
-    int distinct = 0;
-    for (size_t k = 0; k < group.size(); ++k) distinct += group[k] == static_cast<int>(k);
+    const int distinct = distinctPoses(candidate_poses, localizer.symmetries());
     look = Json{{"distinct_poses", distinct}};
     if (distinct > 1 && options.use_region) {
       // Only turns the scene's arm can show, holding the part from above as the answer has it.

@@ -577,9 +577,7 @@ void takeSecondLook(const LocateBenchGenerator& generator, const Localizer& loca
         BenchScene shown = result->scene;
         shown.truth = motion * result->scene.truth;
         shown.render_seed = result->scene.render_seed ^ (0x5ec0d1007ULL + 7919ULL * looks++);
-        std::vector<SimMesh> gripper_shown = plan_options.held;
-        for (SimMesh& solid : gripper_shown) solid.pose = motion * solid.pose;
-        DepthMap map = generator.render(shown, gripper_shown);
+        DepthMap map = generator.render(shown, movedBy(plan_options.held, motion));
         acquisition_ms +=
             std::chrono::duration<double, std::milli>(Clock::now() - acquire_start).count();
         return map;
@@ -666,10 +664,7 @@ LocateBenchReport runLocateBench(const Scene& base, const std::vector<BenchPart>
               .score;
       ours.alternatives = static_cast<int>(located.alternatives.size());
       if (located.found) {
-        located_poses.push_back(located.best.model_in_world);
-        for (const PoseHypothesis& alt : located.alternatives) {
-          located_poses.push_back(alt.model_in_world);
-        }
+        located_poses = lookCandidates(located);
         for (const PoseHypothesis& alt : located.alternatives) {
           if (withinTolerance(result.scene.truth, alt.model_in_world, loc.symmetries(), options)) {
             ours.truth_among_alternatives = true;

@@ -302,6 +302,12 @@ DepthMap RangeFinderSim::render(const CameraModel& camera, const RangeSimOptions
   return map;
 }
 
+std::vector<SimMesh> movedBy(const std::vector<SimMesh>& solids, const Pose& motion) {
+  std::vector<SimMesh> out = solids;
+  for (SimMesh& solid : out) solid.pose = motion * solid.pose;
+  return out;
+}
+
 CameraModel cropToSolids(const CameraModel& camera, const std::vector<SimMesh>& solids) {
   const Pose world_to_camera = camera.pose.inverse();
   double u_min = std::numeric_limits<double>::infinity(), v_min = u_min;

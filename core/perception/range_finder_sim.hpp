@@ -75,6 +75,9 @@ class RangeFinderSim {
   std::unique_ptr<Impl> impl_;
 };
 
+/// The solids moved by a rigid motion of the world (e.g. the gripper turned with the part).
+std::vector<SimMesh> movedBy(const std::vector<SimMesh>& solids, const Pose& motion);
+
 /// The camera restricted to the image rectangle where the given solids can appear (plus a
 /// two-pixel margin): the same rays, far fewer of them, for rendering a few solids alone. The
 /// whole image when a solid reaches behind the camera; a one-pixel window that sees nothing

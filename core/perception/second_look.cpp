@@ -90,13 +90,6 @@ std::vector<DepthMap> predictions(const PolyhedronPtr& model, const std::vector<
   return maps;
 }
 
-// The held solids moved by `motion`.
-std::vector<SimMesh> moved(const std::vector<SimMesh>& held, const Pose& motion) {
-  std::vector<SimMesh> out = held;
-  for (SimMesh& solid : out) solid.pose = motion * solid.pose;
-  return out;
-}
-
 // The noise-free map of the held solids alone (empty when there are none).
 DepthMap heldMap(const std::vector<SimMesh>& held_moved, const CameraModel& camera) {
   if (held_moved.empty()) return DepthMap(camera);
@@ -355,6 +348,22 @@ std::vector<int> poseGroups(const std::vector<Pose>& candidates,
   return group;
 }
 
+std::vector<Pose> lookCandidates(const LocateReport& report) {
+  std::vector<Pose> out;
+  if (!report.found) return out;
+  out.push_back(report.best.model_in_world);
+  for (const PoseHypothesis& h : report.alternatives) out.push_back(h.model_in_world);
+  return out;
+}
+
+int distinctPoses(const std::vector<Pose>& candidates, const std::vector<Pose>& symmetries,
+                  const SamePoseTolerance& tolerance) {
+  const std::vector<int> group = poseGroups(candidates, symmetries, tolerance);
+  int distinct = 0;
+  for (size_t k = 0; k < group.size(); ++k) distinct += group[k] == static_cast<int>(k);
+  return distinct;
+}
+
 SecondLookPlan planSecondLook(const Localizer& localizer, const std::vector<Pose>& candidates,
                               const CameraModel& camera, const SecondLookOptions& options) {
   const PolyhedronPtr& model = localizer.sharedModel();
@@ -389,7 +398,7 @@ SecondLookPlan planSecondLook(const Localizer& localizer, const std::vector<Pose
         continue;
       }
     }
-    const std::vector<SimMesh> held = moved(options.held, motion);
+    const std::vector<SimMesh> held = movedBy(options.held, motion);
     CameraModel window;
     const std::vector<DepthMap> maps =
         predictions(model, candidates, motion, camera, &window, true, held);
@@ -472,7 +481,7 @@ SecondLookVerdict resolveSecondLook(const Localizer& localizer, const std::vecto
       for (float z : map.data()) nearest_far = std::max(nearest_far, static_cast<double>(z));
     }
   }
-  const std::vector<SimMesh> held_moved = moved(held, motion);
+  const std::vector<SimMesh> held_moved = movedBy(held, motion);
   const std::vector<Eigen::Vector3d> points =
       pointsNear(window, nearest_far + 0.02, heldMap(held_moved, window.camera()));
   // Each candidate as predicted and as fitted (poses 2k and 2k + 1): the fit follows the faces

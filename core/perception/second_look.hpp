@@ -156,6 +156,13 @@ GripperHold gripperHolding(const Gripper& gripper, const Polyhedron& model,
 bool samePose(const Pose& a, const Pose& b, const std::vector<Pose>& symmetries,
               const SamePoseTolerance& tolerance);
 
+/// The poses a look chooses among: the localizer's answer, then its alternatives (world).
+std::vector<Pose> lookCandidates(const LocateReport& report);
+
+/// How many distinct poses the candidates hold (poseGroups' groups).
+int distinctPoses(const std::vector<Pose>& candidates, const std::vector<Pose>& symmetries,
+                  const SamePoseTolerance& tolerance = {});
+
 /// The candidates grouped into distinct poses: group[i] is the lowest index j with candidate j
 /// the same pose as candidate i (j's own group being j).
 std::vector<int> poseGroups(const std::vector<Pose>& candidates,

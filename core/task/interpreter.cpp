@@ -498,11 +498,8 @@ Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& op
     // Poses the map cannot tell from the answer: said in the plan, with the turn of a second
     // look that would (the plan itself takes the localizer's best).
     if (!found.alternatives.empty()) {
-      std::vector<Pose> candidates{found.best.model_in_world};
-      for (const PoseHypothesis& h : found.alternatives) candidates.push_back(h.model_in_world);
-      const std::vector<int> group = poseGroups(candidates, localizer.symmetries(), {});
-      int distinct = 0;
-      for (size_t g = 0; g < group.size(); ++g) distinct += group[g] == static_cast<int>(g);
+      const std::vector<Pose> candidates = lookCandidates(found);
+      const int distinct = distinctPoses(candidates, localizer.symmetries());
       planned.located_alternatives = distinct - 1;
       if (distinct > 1) {
         const SecondLookPlan look = planSecondLook(

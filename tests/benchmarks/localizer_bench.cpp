@@ -100,8 +100,7 @@ void BM_SecondLookPartBGrooveDown(benchmark::State& state) {
   const GrooveDown g;
   const handey::Localizer localizer(g.model);
   const handey::LocateReport report = localizer.locate(g.map, g.options);
-  std::vector<handey::Pose> candidates{report.best.model_in_world};
-  for (const handey::PoseHypothesis& h : report.alternatives) candidates.push_back(h.model_in_world);
+  const std::vector<handey::Pose> candidates = handey::lookCandidates(report);
   handey::SecondLookOptions plan_options;
   plan_options.show_point = handey::showPointAbove(g.map, g.options.region, 0.12);
   plan_options.symmetries = localizer.symmetries();
@@ -111,10 +110,8 @@ void BM_SecondLookPartBGrooveDown(benchmark::State& state) {
   const handey::CameraModel camera = handey::CameraModel::fromRangeFinder(g.scene.range_finder);
   const handey::SecondLookPlan once =
       handey::planSecondLook(localizer, candidates, camera, plan_options);
-  std::vector<handey::SimMesh> world{{g.model, once.motion * g.truth, false}};
-  for (const handey::SimMesh& solid : plan_options.held) {
-    world.push_back({solid.geometry, once.motion * solid.pose, false});
-  }
+  std::vector<handey::SimMesh> world = handey::movedBy(plan_options.held, once.motion);
+  world.push_back({g.model, once.motion * g.truth, false});
   handey::RangeSimOptions sim;
   sim.noise_sigma = g.scene.range_finder.noise_sigma;
   const handey::DepthMap second = handey::RangeFinderSim(world, sim.noise_sigma).render(camera, sim);

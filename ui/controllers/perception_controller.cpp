@@ -136,11 +136,8 @@ QString adviseSecondLook(const Scene& scene, const Localizer& localizer,
                          const LocateReport& report, const DepthMap& map,
                          const SearchRegion& region) {
   if (!report.found || report.alternatives.empty()) return QString();
-  std::vector<Pose> candidates{report.best.model_in_world};
-  for (const PoseHypothesis& h : report.alternatives) candidates.push_back(h.model_in_world);
-  const std::vector<int> group = poseGroups(candidates, localizer.symmetries(), {});
-  int distinct = 0;
-  for (size_t k = 0; k < group.size(); ++k) distinct += group[k] == static_cast<int>(k);
+  const std::vector<Pose> candidates = lookCandidates(report);
+  const int distinct = distinctPoses(candidates, localizer.symmetries());
   if (distinct < 2) return QString();
   const SecondLookOptions options =
       lookOptionsFor(scene, localizer, map, region, candidates.front());

@@ -176,8 +176,7 @@ TEST_F(SecondLook, LooksSettleGeneratedScenesTheFirstMapLeftOpen) {
     const LocateReport report = localizer.locate(map, options);
     ASSERT_TRUE(report.found) << "scene " << index << ": " << report.reason;
     ASSERT_FALSE(report.alternatives.empty()) << "scene " << index;
-    std::vector<Pose> candidates{report.best.model_in_world};
-    for (const PoseHypothesis& h : report.alternatives) candidates.push_back(h.model_in_world);
+    const std::vector<Pose> candidates = lookCandidates(report);
 
     SecondLookOptions plan_options;
     plan_options.show_point = showPointAbove(map, options.region, 0.12);
@@ -194,9 +193,7 @@ TEST_F(SecondLook, LooksSettleGeneratedScenesTheFirstMapLeftOpen) {
           BenchScene moved = s;
           moved.truth = motion * s.truth;
           moved.render_seed = s.render_seed + 1 + looks++;
-          std::vector<SimMesh> gripper_shown = plan_options.held;
-          for (SimMesh& solid : gripper_shown) solid.pose = motion * solid.pose;
-          return generator.render(moved, gripper_shown);
+          return generator.render(moved, movedBy(plan_options.held, motion));
         });
     EXPECT_TRUE(sequence.settled) << "scene " << index;
     EXPECT_GE(sequence.looks, 1) << "scene " << index;
