@@ -112,13 +112,106 @@ struct Object {
   bool empty() const { return geoms.empty(); }
 };
 
+// The geoms of a body made of many small boxes (the sensed occupancy) bucketed by their world
+// footprint, so that a moving object visits only the boxes under it, not all of them.
+struct GeomGrid {
+  Eigen::Vector2d origin = Eigen::Vector2d::Zero();
+  double cell = 0.04;
+  int nx = 0, ny = 0;
+  std::vector<std::vector<int>> cells;  // geom indices per cell, row-major (y, then x)
+  std::vector<double> top;              // highest point of the geoms of each cell
+};
+
 struct StaticBody {
   Object object;  // owner frame = the body frame
   Pose pose = Pose::Identity();
   std::vector<Obb> world_obbs;  // one per geom
   Eigen::Vector3d world_center = Eigen::Vector3d::Zero();
   bool part = false;
+  std::shared_ptr<const GeomGrid> grid;  // null: few geoms, all are visited
 };
+
+// Bodies with more geoms than this get a GeomGrid.
+constexpr size_t kGridGeoms = 24;
+
+std::shared_ptr<const GeomGrid> makeGeomGrid(const std::vector<Obb>& obbs) {
+  if (obbs.size() <= kGridGeoms) return nullptr;
+  Eigen::AlignedBox3d all;
+  std::vector<Eigen::AlignedBox3d> bounds;
+  for (const Obb& o : obbs) {
+    const Eigen::Vector3d h = o.rotation.cwiseAbs() * o.half;
+    bounds.emplace_back(o.center - h, o.center + h);
+    all.extend(bounds.back());
+  }
+  auto grid = std::make_shared<GeomGrid>();
+  grid->origin = all.min().head<2>();
+  const Eigen::Vector2d extent = all.sizes().head<2>();
+  grid->nx = std::clamp(static_cast<int>(std::ceil(extent.x() / grid->cell)), 1, 512);
+  grid->ny = std::clamp(static_cast<int>(std::ceil(extent.y() / grid->cell)), 1, 512);
+  grid->cell = std::max({grid->cell, extent.x() / grid->nx, extent.y() / grid->ny});
+  grid->cells.resize(static_cast<size_t>(grid->nx) * grid->ny);
+  grid->top.assign(grid->cells.size(), -std::numeric_limits<double>::infinity());
+  for (size_t j = 0; j < bounds.size(); ++j) {
+    const Eigen::Vector2d lo = (bounds[j].min().head<2>() - grid->origin) / grid->cell;
+    const Eigen::Vector2d hi = (bounds[j].max().head<2>() - grid->origin) / grid->cell;
+    const int i0 = std::clamp(static_cast<int>(std::floor(lo.x())), 0, grid->nx - 1);
+    const int i1 = std::clamp(static_cast<int>(std::floor(hi.x())), 0, grid->nx - 1);
+    const int k0 = std::clamp(static_cast<int>(std::floor(lo.y())), 0, grid->ny - 1);
+    const int k1 = std::clamp(static_cast<int>(std::floor(hi.y())), 0, grid->ny - 1);
+    for (int k = k0; k <= k1; ++k) {
+      for (int i = i0; i <= i1; ++i) {
+        const size_t c = static_cast<size_t>(k) * grid->nx + i;
+        grid->cells[c].push_back(static_cast<int>(j));
+        grid->top[c] = std::max(grid->top[c], bounds[j].max().z());
+      }
+    }
+  }
+  return grid;
+}
+
+// Calls f(j) for the geoms j of the body that a sphere (world) may touch, all of them for a
+// body without grid, until f returns true; returns whether it did.
+template <class F>
+bool forGeomsNear(const StaticBody& body, const Eigen::Vector3d& center, double radius, F&& f) {
+  const size_t n = body.object.geoms.size();
+  if (!body.grid || !std::isfinite(radius)) {
+    for (size_t j = 0; j < n; ++j) {
+      if (f(j)) return true;
+    }
+    return false;
+  }
+  const GeomGrid& g = *body.grid;
+  const double x0 = (center.x() - radius - g.origin.x()) / g.cell;
+  const double x1 = (center.x() + radius - g.origin.x()) / g.cell;
+  const double y0 = (center.y() - radius - g.origin.y()) / g.cell;
+  const double y1 = (center.y() + radius - g.origin.y()) / g.cell;
+  if (x1 < 0.0 || y1 < 0.0 || x0 >= g.nx || y0 >= g.ny) return false;
+  const int i0 = std::max(0, static_cast<int>(std::floor(x0)));
+  const int i1 = std::min(g.nx - 1, static_cast<int>(std::floor(x1)));
+  const int k0 = std::max(0, static_cast<int>(std::floor(y0)));
+  const int k1 = std::min(g.ny - 1, static_cast<int>(std::floor(y1)));
+  // Each geom once per call, though it lies in several cells.
+  thread_local std::vector<unsigned> seen;
+  thread_local unsigned generation = 0;
+  if (seen.size() < n) seen.resize(n, 0);
+  if (++generation == 0) {
+    std::fill(seen.begin(), seen.end(), 0);
+    generation = 1;
+  }
+  const double bottom = center.z() - radius;
+  for (int k = k0; k <= k1; ++k) {
+    for (int i = i0; i <= i1; ++i) {
+      const size_t c = static_cast<size_t>(k) * g.nx + i;
+      if (g.top[c] < bottom) continue;
+      for (int j : g.cells[c]) {
+        if (seen[static_cast<size_t>(j)] == generation) continue;
+        seen[static_cast<size_t>(j)] = generation;
+        if (f(static_cast<size_t>(j))) return true;
+      }
+    }
+  }
+  return false;
+}
 
 // A part that can be held: its geometry in the part frame and where its body sits among the
 // static bodies (left out of the environment while held).
@@ -800,6 +893,8 @@ struct CollisionWorld::Impl {
 
   void build(const Scene& scene);
   void buildStatics(const Scene& scene);
+  static StaticBody sensedStatic(const SensedOccupancy& sensed, const std::string& source);
+  int sensed_static = -1;  // index in statics of the sensed occupancy
   void buildPairs();
   void buildLeverArms();
   void disable(const std::string& a, const std::string& b, const std::string& reason) {
@@ -914,6 +1009,31 @@ void CollisionWorld::Impl::buildStatics(const Scene& scene) {
       parts.push_back(std::move(part));
     }
   }
+  // What the sensor saw, always present (perhaps empty) so that pair tables keep their size
+  // when it is replaced.
+  sensed_static = static_cast<int>(statics.size());
+  statics.push_back(sensedStatic(scene.sensed, scene.source));
+}
+
+StaticBody CollisionWorld::Impl::sensedStatic(const SensedOccupancy& sensed,
+                                              const std::string& source) {
+  StaticBody s;
+  s.object.name = kSensedBodyName;
+  for (size_t k = 0; k < sensed.boxes.size(); ++k) {
+    const Eigen::Matrix<double, 6, 1>& b = sensed.boxes[k];
+    const Eigen::Vector3d lo = b.head<3>(), hi = b.tail<3>();
+    HANDEY_THROW_UNLESS(b.allFinite() && (hi.array() > lo.array()).all(), source,
+                        "sensed.boxes[" + std::to_string(k) + "]",
+                        "a sensed box must be finite with max above min");
+    Pose local = Pose::Identity();
+    local.translation() = 0.5 * (lo + hi);
+    s.object.geoms.push_back(boxGeom(hi - lo, local));
+  }
+  finishObject(s.object);
+  for (const Geom& g : s.object.geoms) s.world_obbs.push_back(transformObb(s.pose, g.obb));
+  s.world_center = s.object.sphere_center;
+  s.grid = makeGeomGrid(s.world_obbs);
+  return s;
 }
 
 void CollisionWorld::Impl::buildPairs() {
@@ -1031,6 +1151,11 @@ void CollisionWorld::Impl::buildPairs() {
       const std::string& ns = statics[s].object.name;
       if (objects[o].empty()) {
         env_enabled[o * n_statics + s] = 0;
+        continue;
+      }
+      if (s == sensed_static) {
+        // Seen in the V-area: every moving object but the root, which never moves there.
+        env_enabled[o * n_statics + s] = o != 0;
         continue;
       }
       if (o == 0) {
@@ -1220,17 +1345,17 @@ bool CollisionWorld::Impl::objectStaticCollides(const Frame& frame, int o, int s
   if (spheresApart(ca, a.sphere_radius, body.world_center, body.object.sphere_radius)) {
     return false;
   }
-  for (size_t j = 0; j < body.object.geoms.size(); ++j) {
+  return forGeomsNear(body, ca, a.sphere_radius, [&](size_t j) {
     // The object's sphere against each box of the body: tight for big flat bodies.
-    if (sphereMissesObb(ca, a.sphere_radius, body.world_obbs[j])) continue;
+    if (sphereMissesObb(ca, a.sphere_radius, body.world_obbs[j])) return false;
     for (size_t i = 0; i < a.geoms.size(); ++i) {
       if (geomsCollide(a.geoms[i], pa, frame.obbs[o][i], body.object.geoms[j], body.pose,
                        body.world_obbs[j])) {
         return true;
       }
     }
-  }
-  return false;
+    return false;
+  });
 }
 
 bool CollisionWorld::Impl::checkPlaced(const Frame& frame, bool self, bool environment,
@@ -1290,8 +1415,8 @@ void CollisionWorld::Impl::clearance(const Frame& frame, const CollisionQuery& q
         (sphereCenterWorld(frame.owners[o], a) - pb * b.sphere_center).norm() - a.sphere_radius -
         b.sphere_radius;
     if (sphere_gap >= limit) return;
-    for (size_t i = 0; i < a.geoms.size(); ++i) {
-      for (size_t j = 0; j < b.geoms.size(); ++j) {
+    const auto pairWith = [&](size_t j) {
+      for (size_t i = 0; i < a.geoms.size(); ++i) {
         const Obb& obb_b = is_static ? statics[other].world_obbs[j] : frame.obbs[other][j];
         const double bound = std::max({0.0, sphere_gap, obbGap(frame.obbs[o][i], obb_b)});
         if (bound < limit) {
@@ -1299,6 +1424,13 @@ void CollisionWorld::Impl::clearance(const Frame& frame, const CollisionQuery& q
               {bound, o, other, is_static, static_cast<int>(i), static_cast<int>(j)});
         }
       }
+      return false;
+    };
+    if (is_static) {
+      forGeomsNear(statics[other], sphereCenterWorld(frame.owners[o], a), a.sphere_radius + limit,
+                   pairWith);
+    } else {
+      for (size_t j = 0; j < b.geoms.size(); ++j) pairWith(j);
     }
   };
   if (query.environment) {
@@ -1488,8 +1620,20 @@ void CollisionWorld::setBodyPose(const std::string& body, const Pose& pose_world
 
 std::vector<std::string> CollisionWorld::bodyNames() const {
   std::vector<std::string> names;
-  for (const StaticBody& s : impl_->statics) names.push_back(s.object.name);
+  for (int s = 0; s < static_cast<int>(impl_->statics.size()); ++s) {
+    if (s != impl_->sensed_static) names.push_back(impl_->statics[s].object.name);
+  }
   return names;
+}
+
+void CollisionWorld::setSensed(const SensedOccupancy& sensed) {
+  impl_->statics[static_cast<size_t>(impl_->sensed_static)] =
+      Impl::sensedStatic(sensed, std::string());
+}
+
+int CollisionWorld::sensedBoxCount() const {
+  return static_cast<int>(
+      impl_->statics[static_cast<size_t>(impl_->sensed_static)].object.geoms.size());
 }
 
 const std::vector<CollisionWorld::DisabledPair>& CollisionWorld::disabledPairs() const {
@@ -1537,6 +1681,28 @@ void appendCorners(const Pose& owner, const Obb& box, std::vector<Eigen::Vector3
                                  (c & 4) ? box.half.z() : -box.half.z());
     out.push_back(owner * (box.center + box.rotation * corner));
   }
+}
+
+// The least overlap of two boxes over the 15 separating axes: how far one must move to leave
+// the other (0 when they are apart).
+double obbPenetration(const Obb& a, const Obb& b) {
+  std::vector<Eigen::Vector3d> axes;
+  for (int k = 0; k < 3; ++k) {
+    axes.push_back(a.rotation.col(k));
+    axes.push_back(b.rotation.col(k));
+    for (int l = 0; l < 3; ++l) {
+      const Eigen::Vector3d c = a.rotation.col(k).cross(b.rotation.col(l));
+      if (c.norm() > 1e-9) axes.push_back(c.normalized());
+    }
+  }
+  const Eigen::Vector3d d = b.center - a.center;
+  double least = std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector3d& axis : axes) {
+    const double ra = (a.rotation.transpose() * axis).cwiseAbs().dot(a.half);
+    const double rb = (b.rotation.transpose() * axis).cwiseAbs().dot(b.half);
+    least = std::min(least, ra + rb - std::abs(axis.dot(d)));
+  }
+  return std::max(0.0, least);
 }
 
 }  // namespace
@@ -1759,8 +1925,22 @@ CollisionReport CollisionWorld::checkProxy(const Eigen::VectorXd& q, const Proxy
   };
   auto collidesStatic = [&](int a, int s) {
     const StaticBody& body = w.statics[s];
-    return placedCollide(*p.slot_object[a], frame.owners[a], frame.obbs[a], body.object, body.pose,
-                         body.world_obbs);
+    if (!body.grid) {
+      return placedCollide(*p.slot_object[a], frame.owners[a], frame.obbs[a], body.object,
+                           body.pose, body.world_obbs);
+    }
+    const Object& oa = *p.slot_object[a];
+    const Eigen::Vector3d ca = frame.owners[a] * oa.sphere_center;
+    return forGeomsNear(body, ca, oa.sphere_radius, [&](size_t j) {
+      if (sphereMissesObb(ca, oa.sphere_radius, body.world_obbs[j])) return false;
+      for (size_t i = 0; i < oa.geoms.size(); ++i) {
+        if (geomsCollide(oa.geoms[i], frame.owners[a], frame.obbs[a][i], body.object.geoms[j],
+                         body.pose, body.world_obbs[j])) {
+          return true;
+        }
+      }
+      return false;
+    });
   };
 
   CollisionReport report;
@@ -1810,8 +1990,8 @@ CollisionReport CollisionWorld::checkProxy(const Eigen::VectorXd& q, const Proxy
     const double sphere_gap = (frame.owners[a] * oa.sphere_center - pb * ob.sphere_center).norm() -
                               oa.sphere_radius - ob.sphere_radius;
     if (sphere_gap >= limit) return;
-    for (size_t i = 0; i < oa.geoms.size(); ++i) {
-      for (size_t j = 0; j < ob.geoms.size(); ++j) {
+    const auto pairWith = [&](size_t j) {
+      for (size_t i = 0; i < oa.geoms.size(); ++i) {
         const Obb& obb_b = is_static ? w.statics[other].world_obbs[j] : frame.obbs[other][j];
         const double bound = std::max({0.0, sphere_gap, obbGap(frame.obbs[a][i], obb_b)});
         if (bound < limit) {
@@ -1819,6 +1999,13 @@ CollisionReport CollisionWorld::checkProxy(const Eigen::VectorXd& q, const Proxy
               {bound, a, other, is_static, static_cast<int>(i), static_cast<int>(j)});
         }
       }
+      return false;
+    };
+    if (is_static) {
+      forGeomsNear(w.statics[other], frame.owners[a] * oa.sphere_center, oa.sphere_radius + limit,
+                   pairWith);
+    } else {
+      for (size_t j = 0; j < ob.geoms.size(); ++j) pairWith(j);
     }
   };
   if (query.environment) {
@@ -1996,6 +2183,68 @@ SegmentReport CollisionWorld::checkDistalSelfSegment(const Eigen::VectorXd& q_a,
 
 CollisionWorld makeCollisionWorld(const Scene& scene, const CollisionWorldOptions& options) {
   return {loadSceneArm(scene), Gripper(scene.gripper), scene, options};
+}
+
+std::optional<SensedContact> CollisionWorld::sensedContact(
+    const Eigen::VectorXd& q, double opening, const std::optional<HeldPart>& held) const {
+  const Impl& w = *impl_;
+  w.checkQ(q, "q");
+  thread_local Impl::Frame frame;
+  int part_index = -1;
+  w.resolveHeld(held, part_index);
+  w.place(q, opening, part_index, held ? held->in_tool : Pose::Identity(), frame);
+  const StaticBody& body = w.statics[static_cast<size_t>(w.sensed_static)];
+  const int n_objects = static_cast<int>(w.objects.size());
+  std::optional<SensedContact> deepest;
+  for (int o = 0; o <= n_objects; ++o) {
+    if (o == n_objects && !frame.held) continue;
+    if (o < n_objects && !w.env_enabled[o * static_cast<int>(w.statics.size()) + w.sensed_static])
+      continue;
+    const Object& a = w.objectAt(frame, o);
+    const Pose& pa = frame.owners[o];
+    const Eigen::Vector3d ca = pa * a.sphere_center;
+    forGeomsNear(body, ca, a.sphere_radius, [&](size_t j) {
+      if (sphereMissesObb(ca, a.sphere_radius, body.world_obbs[j])) return false;
+      for (size_t i = 0; i < a.geoms.size(); ++i) {
+        const Geom& g = a.geoms[i];
+        if (!geomsCollide(g, pa, frame.obbs[o][i], body.object.geoms[j], body.pose,
+                          body.world_obbs[j])) {
+          continue;
+        }
+        const Obb& box = body.world_obbs[j];
+        double depth = 0.0;
+        if (!g.hull) {
+          // A box (the gripper's, or a box body held): the exact penetration depth, the least
+          // overlap over the separating axes.
+          depth = obbPenetration(frame.obbs[o][i], box);
+        } else {
+          // A mesh: how deep its hull's deepest vertex lies in the box, or the box's deepest
+          // corner in its hull.
+          for (const Eigen::Vector3d& v : g.hull->vertices) {
+            const Eigen::Vector3d local =
+                box.rotation.transpose() * (pa * (g.local * v) - box.center);
+            depth = std::max(depth, (box.half - local.cwiseAbs()).minCoeff());
+          }
+          std::vector<Eigen::Vector3d> corners;
+          appendCorners(Pose::Identity(), box, corners);
+          const Pose to_shape = (pa * g.local).inverse();
+          for (const Eigen::Vector3d& c : corners) {
+            const Eigen::Vector3d x = to_shape * c;
+            double inside = std::numeric_limits<double>::infinity();
+            for (const Eigen::Vector4d& plane : g.hull->planes) {
+              inside = std::min(inside, plane[3] - plane.head<3>().dot(x));
+            }
+            depth = std::max(depth, inside);
+          }
+        }
+        if (!deepest || depth > deepest->depth) {
+          deepest = SensedContact{a.name, static_cast<int>(j), depth};
+        }
+      }
+      return false;
+    });
+  }
+  return deepest;
 }
 
 }  // namespace handey

@@ -1,7 +1,8 @@
 #pragma once
 // The planner's collision world (FCL behind a pimpl): the arm's links, the gripper at its
-// opening and the held part against every modelled body of the scene (clutter is invisible
-// to it), plus self-collision, clearance on request and joint-space segment checks with a
+// opening and the held part against every modelled body of the scene and the boxes of what
+// the range finder saw of the rest (Scene::sensed; clutter bodies themselves are invisible to
+// it), plus self-collision, clearance on request and joint-space segment checks with a
 // resolution stated as a Cartesian displacement bound. Queries are const and thread-safe.
 
 #include <Eigen/Core>
@@ -51,6 +52,13 @@ struct CollisionReport {
   /// The pair attaining the clearance (a colliding pair when colliding); empty names when
   /// clearance was not asked for or nothing is within clearance_limit.
   std::pair<std::string, std::string> closest_pair;
+};
+
+/// A moving object inside a box of the sensed occupancy.
+struct SensedContact {
+  std::string object;  ///< link, gripper box or held part
+  int box = -1;        ///< index in SensedOccupancy::boxes
+  double depth = 0.0;  ///< how far its deepest vertex lies inside the box (m)
 };
 
 struct SegmentQuery {
@@ -212,7 +220,19 @@ class CollisionWorld {
   /// Moves a modelled body (e.g. after a part was placed). Not safe while queries run.
   void setBodyPose(const std::string& body, const Pose& pose_world);
 
-  /// Names of the modelled bodies in the world (obstacles and parts, no clutter).
+  /// Replaces what the sensor saw (built from the scene's `sensed` at construction): its boxes
+  /// collide with every moving object but the root link, under the name kSensedBodyName, which
+  /// ignore_bodies may name. Not safe while queries run. Throws InputError for a box that is
+  /// not finite or whose max is not above its min.
+  void setSensed(const SensedOccupancy& sensed);
+  int sensedBoxCount() const;
+  /// The moving object that reaches deepest into a sensed box at q (nothing when none touches
+  /// one): how a plan through sensed clutter is reported.
+  std::optional<SensedContact> sensedContact(const Eigen::VectorXd& q, double opening,
+                                             const std::optional<HeldPart>& held = {}) const;
+
+  /// Names of the modelled bodies in the world (obstacles and parts, no clutter, not the
+  /// sensed occupancy).
   std::vector<std::string> bodyNames() const;
   /// Pairs of (moving object, other) never checked, with the reason, for display and tests:
   /// adjacent links, ArmModel::disabledPairs(), the gripper on its tool link, pairs found

@@ -12,8 +12,8 @@
 
 #include "core/common/digest.hpp"
 #include "core/common/error.hpp"
-#include "core/world/scene_digest.hpp"
 #include "core/robot/gripper.hpp"
+#include "core/world/scene_digest.hpp"
 
 namespace handey {
 namespace {
@@ -98,11 +98,15 @@ double jointDistance(const IkJoints& a, const IkJoints& b) { return (a - b).norm
 // before the others (the branch that worked at the previous sample usually works again).
 class ArmTester {
  public:
+  // `modelled_only`: what the sensor saw is left out (the graph is the workcell's, shared by
+  // tasks; the interpreter checks each put-down and pick-up it takes against the sensed boxes).
   ArmTester(const CollisionWorld& world, const IkSolver& ik, std::string part,
-            RegraspGraph::Stats* stats)
+            RegraspGraph::Stats* stats, bool modelled_only)
       : world_(world), ik_(ik), part_(std::move(part)), stats_(stats) {
     mount_inverse_ = world.gripper().mountPose().inverse();
     for (const std::string& name : world.bodyNames()) bodies_.insert(name);
+    bodies_.insert(kSensedBodyName);
+    if (modelled_only) ignored_.push_back(kSensedBodyName);
   }
 
   // Arm with the held part at `part_world` and the gripper at `gripper_world`.
@@ -128,7 +132,8 @@ class ArmTester {
     if (!solutions.ok()) return std::nullopt;
     const int n = static_cast<int>(solutions.size());
     CollisionQuery query;
-    if (!held) query.ignore_bodies = {part_};
+    query.ignore_bodies = ignored_;
+    if (!held) query.ignore_bodies.push_back(part_);
     for (int k = 0; k < n; ++k) {
       const int branch = (*first + k) % n;
       const IkJoints& q = solutions.solutions[static_cast<size_t>(branch)];
@@ -153,6 +158,7 @@ class ArmTester {
   RegraspGraph::Stats* stats_;
   Pose mount_inverse_ = Pose::Identity();
   std::set<std::string> bodies_;  // the modelled bodies (the environment)
+  std::vector<std::string> ignored_;
 };
 
 // The opening at which the gripper holds a grasp.
@@ -340,7 +346,7 @@ RegraspGraphPtr buildRegraspGraph(const Scene& scene, const std::string& part,
 
   // The theta-phi maps.
   const Gripper& gripper = world.gripper();
-  ArmTester tester(world, ik, part, &graph->stats_);
+  ArmTester tester(world, ik, part, &graph->stats_, true);
   graph->maps_.resize(static_cast<size_t>(np) * static_cast<size_t>(ng));
   for (int i = 0; i < np; ++i) {
     const Placement& p = graph->placements_[static_cast<size_t>(i)];
@@ -454,7 +460,7 @@ std::vector<GraspChoice> graspsAt(const RegraspGraph& graph, const CollisionWorl
       floor = std::min(floor, (part_world * v).z());
     floor += *resting_clearance;
   }
-  ArmTester tester(world, ik, graph.part(), nullptr);
+  ArmTester tester(world, ik, graph.part(), nullptr, false);
   std::vector<GraspChoice> out;
   for (size_t j = 0; j < graph.grasps().size(); ++j) {
     const Grasp& grasp = graph.grasps()[j];

@@ -10,6 +10,7 @@
 
 #include "core/geometry/polyhedron.hpp"
 #include "core/geometry/pose.hpp"
+#include "core/world/sensed.hpp"
 
 namespace handey {
 
@@ -114,6 +115,9 @@ class Scene {
   AxisBox v_area;
   AxisBox regrasp_area;
   RobotState state;
+  /// What the range finder saw that no model explains (built by buildOccupancy from a depth
+  /// map): obstacles for every collision world made from this scene. Not saved with it.
+  SensedOccupancy sensed;
 
   const std::vector<Body>& bodies() const { return bodies_; }
   const std::vector<NamedFrame>& frames() const { return frames_; }

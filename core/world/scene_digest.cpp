@@ -22,4 +22,11 @@ void addToDigest(Digest& d, const Body& b) {
   d.add(b.pose);
 }
 
+void addToDigest(Digest& d, const SensedOccupancy& s) {
+  d.add(static_cast<int>(s.boxes.size()));
+  for (const auto& b : s.boxes) d.add(b.data(), sizeof(double) * 6);
+  d.add(s.cell);
+  d.add(s.padding);
+}
+
 }  // namespace handey

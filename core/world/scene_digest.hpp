@@ -11,5 +11,7 @@ namespace handey {
 void addToDigest(Digest& digest, const GripperSpec& gripper);
 /// Name, role, shape (kind, mesh file, scale, box) and pose.
 void addToDigest(Digest& digest, const Body& body);
+/// Every box, the cell and the padding.
+void addToDigest(Digest& digest, const SensedOccupancy& sensed);
 
 }  // namespace handey
