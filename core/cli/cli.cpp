@@ -299,8 +299,7 @@ const std::vector<Command>& commands() {
        " [--nonlinearity K] [--scale-error S] [--move BODY --motion x,y,z,r,p,y]",
        "simulated range-finder depth map (16-bit PNG, depth in mm x depth_scale) and BOP camera "
        "JSON; --move renders with a body moved by a rigid motion (a second look)",
-       {"scene", "out", "camera", "seed", "noise", "nonlinearity", "scale-error", "move",
-        "motion"},
+       {"scene", "out", "camera", "seed", "noise", "nonlinearity", "scale-error", "move", "motion"},
        {"no-clutter"},
        runRenderDepth},
       {"calibrate-range",
@@ -323,13 +322,14 @@ const std::vector<Command>& commands() {
        runSolve},
       {"locate",
        "--scene S --part NAME (--depth D.png --camera C.json | --cloud X.pcd) [--no-region]"
-       " [--resting] [--second-depth D2.png --second-camera C2.json --second-motion"
+       " [--resting] [--occupancy] [--second-depth D2.png --second-camera C2.json --second-motion"
        " x,y,z,r,p,y]",
        "finds the part in a depth map: pose in the camera and the world, score, matched edges; "
-       "when the map leaves poses open, the turn for a second look, and with its map the answer",
+       "when the map leaves poses open, the turn for a second look, and with its map the answer; "
+       "--occupancy: the boxes of what else the map shows (the planner's obstacles)",
        {"scene", "part", "depth", "camera", "cloud", "seed", "second-depth", "second-camera",
         "second-motion"},
-       {"no-region", "resting"},
+       {"no-region", "resting", "occupancy"},
        runLocate},
       {"grasps",
        "--scene S --part NAME [--task T [--step K]] [--depth D.png --camera C.json]"
@@ -388,10 +388,12 @@ const std::vector<Command>& commands() {
        {"approve", "allow-remote"},
        runExecute},
       {"monitor",
-       "--scene S --task T --teleop LOG.jsonl [--clearance m] [--seed N]",
+       "--scene S --task T --teleop LOG.jsonl [--clearance m] [--seed N] [--depth D.png"
+       " --camera C.json]",
        "replays a teleoperation log ({time, q, gripper} a line) through the monitor; prints "
-       "the alarm timeline as JSON lines (raised and cleared, with reasons)",
-       {"scene", "task", "teleop", "clearance", "seed"},
+       "the alarm timeline as JSON lines (raised and cleared, with reasons); the clutter the "
+       "range finder sees (simulated with the seed, or the given map) counts as an obstacle",
+       {"scene", "task", "teleop", "clearance", "seed", "depth", "camera"},
        {},
        runMonitor},
       {"jog",

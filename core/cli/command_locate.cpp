@@ -13,6 +13,7 @@
 #include "core/common/error.hpp"
 #include "core/perception/depth_io.hpp"
 #include "core/perception/localizer.hpp"
+#include "core/perception/occupancy.hpp"
 #include "core/perception/second_look.hpp"
 #include "core/world/scene_file.hpp"
 
@@ -101,8 +102,8 @@ Outcome runLocate(const Args& args, std::ostream& err) {
     }
   }
 
-  const bool second_map = args.has("second-depth") || args.has("second-camera") ||
-                          args.has("second-motion");
+  const bool second_map =
+      args.has("second-depth") || args.has("second-camera") || args.has("second-motion");
   DepthMap second;
   Pose second_motion = Pose::Identity();
   if (second_map) {
@@ -199,6 +200,27 @@ Outcome runLocate(const Args& args, std::ostream& err) {
     }
     out["alternatives"] = alternatives;
     if (!look.is_null()) out["second_look"] = look;
+    if (args.flag("occupancy")) {
+      // What else the map shows, with the part where it was found: the planner's obstacles.
+      Scene believed = scene;
+      believed.setPose(part, answer.model_in_world);
+      OccupancyOptions occupancy;
+      occupancy.noise_sigma = scene.range_finder.noise_sigma;
+      occupancy.located = {part};
+      occupancy.source = source;
+      const SensedOccupancy sensed = buildOccupancy(map, believed, occupancy);
+      Json boxes = Json::array();
+      for (const auto& b : sensed.boxes) {
+        boxes.push_back(Json::array({b[0], b[1], b[2], b[3], b[4], b[5]}));
+      }
+      out["occupancy"] = Json{{"boxes", boxes},
+                              {"clutter_pixels", sensed.clutter_pixels},
+                              {"unseen_columns", sensed.unseen_columns},
+                              {"cell", sensed.cell},
+                              {"padding", sensed.padding},
+                              {"policy", sensed.policy},
+                              {"note", sensed.note}};
+    }
   } else {
     out["reason"] = report.reason;
   }
@@ -212,9 +234,9 @@ Outcome runLocate(const Args& args, std::ostream& err) {
                           {"verify", report.time_verify_ms},
                           {"total", report.time_total_ms}};
   if (look.is_object() && look.contains("result")) {
-    err << "handey-cli locate: the second map leaves " << open.size() << " of "
-        << candidates.size() << " candidate poses"
-        << (open.size() == 1 ? " (settled)" : " (not settled: look again)") << "\n";
+    err << "handey-cli locate: the second map leaves " << open.size() << " of " << candidates.size()
+        << " candidate poses" << (open.size() == 1 ? " (settled)" : " (not settled: look again)")
+        << "\n";
   } else if (look.is_object() && look.value("informative", false)) {
     err << "handey-cli locate: the map leaves " << look.at("distinct_poses")
         << " distinct poses open; a second look (" << look.at("turn").get<std::string>()

@@ -6,6 +6,8 @@
 #include "core/cli/cli_internal.hpp"
 #include "core/common/error.hpp"
 #include "core/exec/monitor.hpp"
+#include "core/perception/depth_io.hpp"
+#include "core/perception/occupancy.hpp"
 #include "core/robot/scene_arm.hpp"
 #include "core/task/task.hpp"
 #include "core/world/scene_file.hpp"
@@ -13,7 +15,7 @@
 namespace handey::cli {
 
 Outcome runMonitor(const Args& args, std::ostream& err) {
-  const Scene scene = loadScene(args.require("scene"));
+  Scene scene = loadScene(args.require("scene"));
   const Task task = loadTask(args.require("task"));
   const std::string& log_path = args.require("teleop");
   MonitorOptions options;
@@ -24,6 +26,15 @@ Outcome runMonitor(const Args& args, std::ostream& err) {
   options.seed = static_cast<std::uint64_t>(args.number("seed", 1));
   const int dof = loadSceneArm(scene, /*load_meshes=*/false)->dof();
   const std::vector<TeleopSample> samples = readTeleopLog(log_path, dof);
+  // What the range finder sees of the clutter counts for the clearance and collision alarms.
+  std::vector<std::string> parts;
+  for (const TaskStep& s : task.steps) parts.push_back(s.place);
+  if (args.has("depth") || args.has("camera")) {
+    const DepthMap map = readDepthPng(args.require("depth"), args.require("camera"));
+    scene.sensed = senseOccupancy(scene, options.seed, parts, &map);
+  } else {
+    scene.sensed = senseOccupancy(scene, options.seed, parts);
+  }
   Monitor monitor(scene, task, options);
   Json lines = Json::array();
   int raised = 0;
@@ -48,8 +59,9 @@ Outcome runMonitor(const Args& args, std::ostream& err) {
   }
   const MonitorStats& stats = monitor.stats();
   err << "handey-cli monitor: " << samples.size() << " samples, " << raised << " alarm(s) raised, "
-      << monitor.active().size() << " active at the end; " << stats.path_plans
-      << " path plans, " << stats.path_reuses << " answered by the kept path\n";
+      << monitor.active().size() << " active at the end; " << scene.sensed.boxes.size()
+      << " boxes of what the range finder saw; " << stats.path_plans << " path plans, "
+      << stats.path_reuses << " answered by the kept path\n";
   Outcome out{lines, 0};
   out.json_lines = true;
   return out;

@@ -48,8 +48,8 @@ std::vector<Eigen::Vector3d> surfacePoints(const Polyhedron& shape, const Pose& 
                         "too fine for a triangle of the shape (" + std::to_string(n) + " steps)");
     for (int i = 0; i <= n; ++i) {
       for (int j = 0; i + j <= n; ++j) {
-        const Eigen::Vector3d p = a + (b - a) * (static_cast<double>(i) / n) +
-                                  (c - a) * (static_cast<double>(j) / n);
+        const Eigen::Vector3d p =
+            a + (b - a) * (static_cast<double>(i) / n) + (c - a) * (static_cast<double>(j) / n);
         if (within.contains(p)) out.push_back(p);
       }
     }
@@ -170,12 +170,14 @@ ApproachReport planApproach(const ApproachRequest& rq) {
                       "must be > 0, got " + std::to_string(rq.step));
   HANDEY_THROW_UNLESS(std::isfinite(rq.clearance) && rq.clearance >= 0.0, "", "clearance",
                       "must be >= 0, got " + std::to_string(rq.clearance));
-  HANDEY_THROW_UNLESS(std::isfinite(rq.influence) && rq.influence > rq.clearance, "",
-                      "influence", "must be > clearance, got " + std::to_string(rq.influence));
+  HANDEY_THROW_UNLESS(std::isfinite(rq.influence) && rq.influence > rq.clearance, "", "influence",
+                      "must be > clearance, got " + std::to_string(rq.influence));
   HANDEY_THROW_UNLESS(std::isfinite(rq.resolution) && rq.resolution > 0.0, "", "resolution",
                       "must be > 0, got " + std::to_string(rq.resolution));
   HANDEY_THROW_UNLESS(std::isfinite(rq.retreat) && rq.retreat > 0.0, "", "retreat",
                       "must be > 0, got " + std::to_string(rq.retreat));
+  HANDEY_THROW_UNLESS(!std::isnan(rq.max_retreat) && rq.max_retreat > 0.0, "", "max_retreat",
+                      "must be > 0, got " + std::to_string(rq.max_retreat));
   HANDEY_THROW_UNLESS(rq.max_steps > 0 && rq.max_escapes >= 0, "", "max_steps",
                       "max_steps must be > 0 and max_escapes >= 0");
   const Gripper gripper(rq.gripper);
@@ -196,7 +198,9 @@ ApproachReport planApproach(const ApproachRequest& rq) {
       const double bound = back[a] > 0 ? rq.region.max[a] : rq.region.min[a];
       t_exit = std::min(t_exit, (bound - origin[a]) / back[a]);
     }
-    if (std::isfinite(t_exit)) retreat = std::max(t_exit, 2.0 * rq.step);
+    if (std::isfinite(t_exit)) {
+      retreat = std::max(std::min(t_exit, rq.max_retreat), 2.0 * rq.step);
+    }
   }
 
   // The gripper's parts in the grip point's frame, and the slabs of y they sweep.
@@ -233,9 +237,9 @@ ApproachReport planApproach(const ApproachRequest& rq) {
     const double fy = gripper.boxSize(Gripper::kFingerLeft).y();
     parts.push_back(makePart("force sensor", Gripper::kForceSensor, {{-hs, hs}}));
     parts.push_back(makePart("cross-piece", Gripper::kCrossPiece, {{-hc, hc}}));
-    parts.push_back(makePart("fingers", Gripper::kFingerLeft,
-                             {{0.5 * opening, 0.5 * opening + fy},
-                              {-0.5 * opening - fy, -0.5 * opening}}));
+    parts.push_back(
+        makePart("fingers", Gripper::kFingerLeft,
+                 {{0.5 * opening, 0.5 * opening + fy}, {-0.5 * opening - fy, -0.5 * opening}}));
   }
 
   // The grid over the plane that every configuration of the search stays in.
@@ -315,8 +319,8 @@ ApproachReport planApproach(const ApproachRequest& rq) {
     const int n = std::max(1, static_cast<int>(std::ceil(len / (0.5 * rq.step))));
     for (int k = 1; k < n; ++k) {
       const double t = static_cast<double>(k) / n;
-      if (!free({a.x + t * (b.x - a.x), a.z + t * (b.z - a.z),
-                 a.theta + t * (b.theta - a.theta)})) {
+      if (!free(
+              {a.x + t * (b.x - a.x), a.z + t * (b.z - a.z), a.theta + t * (b.theta - a.theta)})) {
         return false;
       }
     }
@@ -397,7 +401,8 @@ ApproachReport planApproach(const ApproachRequest& rq) {
         next.x += side * rq.step;
       } else {
         const double a = angle(rng), b = angle(rng) * 0.5;
-        next = {c.x + rq.step * std::cos(a) * std::cos(b), c.z + rq.step * std::sin(a) * std::cos(b),
+        next = {c.x + rq.step * std::cos(a) * std::cos(b),
+                c.z + rq.step * std::sin(a) * std::cos(b),
                 c.theta + rq.step * std::sin(b) / length};
       }
       clampToGrid(next);
@@ -412,14 +417,14 @@ ApproachReport planApproach(const ApproachRequest& rq) {
     since_progress = 0;
   }
   if (!reached) {
-    report.reason =
-        report.trapped
-            ? "trapped in a local minimum at x " + std::to_string(1000.0 * report.trap.x) +
-                  " mm, z " + std::to_string(1000.0 * report.trap.z) + " mm, theta " +
-                  std::to_string(report.trap.theta * 180.0 / kPi) + " deg after " +
-                  std::to_string(report.escapes) + " random walks (nearest: the gripper's " +
-                  blocking(report.trap) + ")"
-            : "no path within " + std::to_string(rq.max_steps) + " steps";
+    report.reason = report.trapped
+                        ? "trapped in a local minimum at x " +
+                              std::to_string(1000.0 * report.trap.x) + " mm, z " +
+                              std::to_string(1000.0 * report.trap.z) + " mm, theta " +
+                              std::to_string(report.trap.theta * 180.0 / kPi) + " deg after " +
+                              std::to_string(report.escapes) +
+                              " random walks (nearest: the gripper's " + blocking(report.trap) + ")"
+                        : "no path within " + std::to_string(rq.max_steps) + " steps";
     return finish();
   }
 
@@ -441,8 +446,8 @@ ApproachReport planApproach(const ApproachRequest& rq) {
     const int n = std::max(1, static_cast<int>(std::ceil(len / rq.step)));
     for (int k = 1; k <= n; ++k) {
       const double t = static_cast<double>(k) / n;
-      report.plane_path.push_back({a.x + t * (b.x - a.x), a.z + t * (b.z - a.z),
-                                   a.theta + t * (b.theta - a.theta)});
+      report.plane_path.push_back(
+          {a.x + t * (b.x - a.x), a.z + t * (b.z - a.z), a.theta + t * (b.theta - a.theta)});
     }
   }
   report.min_clearance = std::numeric_limits<double>::infinity();

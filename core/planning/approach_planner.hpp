@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -34,9 +35,12 @@ struct ApproachRequest {
   /// direction, leaves this box (the V-area); without it (empty box), `retreat` metres back.
   AxisBox region;
   double retreat = 0.15;
-  double clearance = 0.003;   ///< every gripper part stays this far from every point (m)
-  double influence = 0.03;    ///< points farther than this do not repel (m)
-  double step = 0.002;        ///< path resolution (m; radians times the gripper length)
+  /// With a region: the path starts no farther back than this (m), even where the region
+  /// reaches farther (the gross motion that brings the hand there avoids what was seen).
+  double max_retreat = std::numeric_limits<double>::infinity();
+  double clearance = 0.003;  ///< every gripper part stays this far from every point (m)
+  double influence = 0.03;   ///< points farther than this do not repel (m)
+  double step = 0.002;       ///< path resolution (m; radians times the gripper length)
   int max_steps = 3000;
   int max_escapes = 25;       ///< random walks out of local minima before giving up
   double resolution = 0.001;  ///< cell of the distance fields in the plane (m)
@@ -51,15 +55,15 @@ struct PlaneConfig {
 
 struct ApproachReport {
   bool ok = false;
-  std::string reason;                 ///< why no path, when !ok
+  std::string reason;                   ///< why no path, when !ok
   std::vector<PlaneConfig> plane_path;  ///< start first, the grasp last
-  std::vector<Pose> path;             ///< the grip point's frame in the world, per config
+  std::vector<Pose> path;               ///< the grip point's frame in the world, per config
   double min_clearance = 0.0;  ///< smallest distance (m) from a gripper part to a slab point
   int steps = 0;
   int escapes = 0;
-  bool trapped = false;               ///< stopped in a local minimum it could not leave
-  PlaneConfig trap;                   ///< where, when trapped
-  int obstacle_points = 0;            ///< points inside the gripper's slabs
+  bool trapped = false;     ///< stopped in a local minimum it could not leave
+  PlaneConfig trap;         ///< where, when trapped
+  int obstacle_points = 0;  ///< points inside the gripper's slabs
   double time_ms = 0.0;
 };
 

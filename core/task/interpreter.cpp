@@ -12,6 +12,7 @@
 #include "core/collision/penetration.hpp"
 #include "core/common/error.hpp"
 #include "core/perception/localizer.hpp"
+#include "core/perception/occupancy.hpp"
 #include "core/perception/range_finder_sim.hpp"
 #include "core/perception/second_look.hpp"
 #include "core/planning/approach_planner.hpp"
@@ -113,9 +114,9 @@ std::optional<std::string> checkPath(const Cell& c, const Path& path, double ope
 std::optional<Path> contactMove(const Cell& c, Path path, double opening,
                                 const std::optional<HeldPart>& held,
                                 const std::vector<std::string>& contacts, bool contact_at_end,
-                                std::string* why) {
-  return plan_building::contactMove(c.collision, std::move(path), opening, held, contacts,
-                                    contact_at_end, why);
+                                std::string* why, bool end_window = true) {
+  return plan_building::contactMove(c.collision, c.world, std::move(path), opening, held, contacts,
+                                    contact_at_end, why, end_window);
 }
 
 // A gross motion, timed into the Cell's "motion" stage.
@@ -144,6 +145,26 @@ std::optional<Path> gross(Cell& c, const Eigen::VectorXd& from, const Eigen::Vec
   return m.result.path;
 }
 
+// How high a picked part is lifted: its lowest point rises 1 cm above the highest thing the
+// range finder saw within 10 cm of it (at least options.lift, at most 25 cm), so that the
+// carried part leaves the clutter before any gross motion starts.
+double liftHeight(const Cell& c, const std::string& part, const Pose& part_pose) {
+  const Body& body = c.world.body(part);
+  Eigen::AlignedBox3d footprint;
+  for (const Eigen::Vector3d& v : body.geometry->vertices()) footprint.extend(part_pose * v);
+  const double reach = 0.10;
+  double top = -std::numeric_limits<double>::infinity();
+  for (const auto& b : c.world.sensed.boxes) {
+    if (b[3] < footprint.min().x() - reach || b[0] > footprint.max().x() + reach ||
+        b[4] < footprint.min().y() - reach || b[1] > footprint.max().y() + reach) {
+      continue;
+    }
+    top = std::max(top, b[5]);
+  }
+  const double needed = top + 0.01 - footprint.min().z();
+  return std::clamp(needed, c.options.lift, std::max(c.options.lift, 0.25));
+}
+
 // Picking a part up: open, gross motion to where the approach starts, approach, close, affix,
 // lift. The approach is the grasp-plane planner's path among the depth points when given,
 // otherwise straight along the gripper's approach direction.
@@ -170,6 +191,9 @@ std::optional<Pick> pick(Cell& c, int step, const Eigen::VectorXd& q_start, doub
     rq.grasp = grasp_world * c.gripper.gripPoint();
     rq.opening = open;
     rq.region = c.world.v_area;
+    // The gross motion to the approach's start avoids what the sensor saw: the approach need
+    // not start at the V-area's boundary, 10 cm back is enough.
+    rq.max_retreat = 0.10;
     rq.seed = c.next_seed++;
     const ApproachReport a = planApproach(rq);
     if (!a.ok) {
@@ -243,10 +267,16 @@ std::optional<Pick> pick(Cell& c, int step, const Eigen::VectorXd& q_start, doub
     PlanOp affix = simpleOp(PlanOp::Kind::Affix, step, part);
     affix.held_in_tool = p.held.in_tool;
     p.ops.push_back(affix);
-    // Lift straight up, the part leaving what it rests on.
-    Pose up = c.arm().toolPose(q_grasp);
-    up.translation().z() += c.options.lift;
-    const std::optional<Path> up_path = linePath(c, q_grasp, up);
+    // Lift straight up, the part leaving what it rests on and rising above what was seen
+    // around it (lower when the arm cannot reach that high in a straight line).
+    std::optional<Path> up_path;
+    for (double height = liftHeight(c, part, part_pose); !up_path; height *= 0.5) {
+      height = std::max(height, c.options.lift);
+      Pose up = c.arm().toolPose(q_grasp);
+      up.translation().z() += height;
+      up_path = linePath(c, q_grasp, up);
+      if (height <= c.options.lift) break;
+    }
     if (!up_path) {
       last_problem = "no continuous IK lifting the part";
       continue;
@@ -260,6 +290,7 @@ std::optional<Pick> pick(Cell& c, int step, const Eigen::VectorXd& q_start, doub
       continue;
     }
     p.ops.push_back(moveOp(c, step, "lift", *lift, "line", closed, p.held, support));
+    p.ops.back().contact_end = PlanOp::ContactEnd::First;
     p.q_end = up_path->back();
     p.opening = closed;
     return p;
@@ -312,19 +343,33 @@ std::optional<Place> place(Cell& c, int step, const Eigen::VectorXd& q_start, co
       last_problem = "every IK branch collides " + purpose + " (" + blocked + ")";
       continue;
     }
-    Pose above = tool_at;
+    // Straight up from the place in two pieces: the last kGuardedInsert, which the part
+    // covers as a slow guarded move into contact, and the rest, down which it comes first.
+    Pose above = tool_at, near = tool_at;
     above.translation().z() += c.options.pre_distance;
-    std::optional<Path> up_path = linePath(c, q_at, above);
-    if (!up_path) {
+    near.translation().z() += plan_building::kGuardedInsert;
+    const std::optional<Path> near_path = linePath(c, q_at, near);
+    const std::optional<Path> rest =
+        near_path ? linePath(c, near_path->back(), above) : std::nullopt;
+    if (!near_path || !rest) {
       last_problem = "no continuous IK above the place " + purpose;
       continue;
     }
+    std::optional<Path> up_path = near_path;
+    up_path->insert(up_path->end(), rest->begin() + 1, rest->end());
     const std::optional<Eigen::VectorXd> q_above = up_path->back();
-    Path down_path(up_path->rbegin(), up_path->rend());
     std::string why;
-    const std::optional<Path> down = contactMove(c, down_path, closed, held, contacts, true, &why);
+    // Down along the walls it may touch, then into contact.
+    const std::optional<Path> down = contactMove(c, Path(rest->rbegin(), rest->rend()), closed,
+                                                 held, contacts, false, &why, false);
     if (!down) {
       last_problem = "going down " + purpose + ": " + why;
+      continue;
+    }
+    const std::optional<Path> insert = contactMove(c, Path(near_path->rbegin(), near_path->rend()),
+                                                   closed, held, contacts, true, &why);
+    if (!insert) {
+      last_problem = "inserting " + purpose + ": " + why;
       continue;
     }
     std::string planner;
@@ -345,6 +390,11 @@ std::optional<Place> place(Cell& c, int step, const Eigen::VectorXd& q_start, co
     Place p;
     p.ops.push_back(moveOp(c, step, "above " + purpose, *to_above, planner, closed, held));
     p.ops.push_back(moveOp(c, step, "down " + purpose, *down, "line", closed, held, contacts));
+    p.ops.back().contact_end = PlanOp::ContactEnd::None;
+    p.ops.push_back(plan_building::timedMove(step, "insert " + purpose, *insert, "guarded", closed,
+                                             held, contacts, plan_building::kGuardedSpeed * c.vmax,
+                                             plan_building::kGuardedSpeed * c.amax));
+    p.ops.back().contact_end = PlanOp::ContactEnd::Last;
     PlanOp o = simpleOp(PlanOp::Kind::Open, step);
     o.opening = open;
     p.ops.push_back(o);
@@ -409,8 +459,8 @@ Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& op
   std::map<std::string, double> timing;
   const auto finish = [&](Plan& p) -> Plan {
     timing["total"] = msSince(t_total);
-    for (const char* stage :
-         {"relations", "sense", "locate", "grasps", "motion", "regrasp", "validate", "total"}) {
+    for (const char* stage : {"relations", "sense", "locate", "occupancy", "grasps", "motion",
+                              "regrasp", "validate", "total"}) {
       p.timing_ms.emplace_back(stage, timing[stage]);
     }
     return p;
@@ -520,6 +570,20 @@ Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& op
     sense.score = found.best.score;
     world.setPose(part, planned.located_pose);
     world.state.q.assign(q.data(), q.data() + q.size());
+
+    // What else the map shows: the clutter, an obstacle for every motion of this step.
+    stage("occupancy", k);
+    t0 = Clock::now();
+    OccupancyOptions occupancy;
+    occupancy.noise_sigma = world.range_finder.noise_sigma;
+    occupancy.located = {part};
+    occupancy.source = k == 0 && options.depth
+                           ? std::string("the given depth map")
+                           : "the simulated range finder (seed " +
+                                 std::to_string(options.seed + static_cast<std::uint64_t>(k)) + ")";
+    world.sensed = buildOccupancy(map, world, occupancy);
+    planned.sensed = world.sensed;
+    timing["occupancy"] += msSince(t0);
 
     // 4. Grasps that permit the assembly, tried in order.
     if (cancelled()) return failAt("cancelled", "cancelled at step " + std::to_string(k));

@@ -32,7 +32,7 @@ struct InterpreterOptions {
   double pre_distance = 0.05;        ///< above the goal / a put-down, and back along a pick (m)
   /// Graphs of the regrasp planner, reused across calls; null: a graph per call.
   RegraspCache* regrasp_cache = nullptr;
-  /// Called when a stage starts ("relations", "sense", "locate", "grasps", "motion",
+  /// Called when a stage starts ("relations", "sense", "locate", "occupancy", "grasps", "motion",
   /// "regrasp", "validate") with the task step.
   std::function<void(const std::string& stage, int step)> progress;
   /// Set to true (from any thread) to stop: the plan fails at the next stage, "cancelled".

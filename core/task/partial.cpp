@@ -135,7 +135,7 @@ PlanOp gripperOp(PlanOp::Kind kind, int step, double opening) {
 std::optional<Path> contactEnd(const Cell& c, const Path& path, double opening,
                                const std::optional<HeldPart>& held,
                                const std::vector<std::string>& contacts, std::string* why) {
-  return plan_building::contactMove(c.collision, path, opening, held, contacts, true, why);
+  return plan_building::contactMove(c.collision, c.world, path, opening, held, contacts, true, why);
 }
 
 std::optional<Path> gross(Cell& c, const Eigen::VectorXd& from, const Eigen::VectorXd& to,
@@ -178,6 +178,7 @@ std::optional<std::string> departIfTouching(Cell& c, int step, std::vector<PlanO
   if (!checked) return "lifting " + c.held->name + ": " + why;
   Path lift(checked->rbegin(), checked->rend());
   ops.push_back(moveOp(c, step, "lift", lift, "line", c.opening, c.held, support));
+  ops.back().contact_end = PlanOp::ContactEnd::First;
   c.q = lift.back();
   return std::nullopt;
 }
@@ -230,6 +231,7 @@ std::optional<std::string> placeHeld(Cell& c, int step, const Pose& target, bool
     std::vector<PlanOp> out;
     out.push_back(moveOp(c, step, "above " + where, *to_above, planner, c.opening, held));
     out.push_back(moveOp(c, step, down_purpose, *down, "line", c.opening, held, contacts));
+    out.back().contact_end = PlanOp::ContactEnd::Last;
     double opening = c.opening;
     Eigen::VectorXd q_end = down->back();
     if (release) {

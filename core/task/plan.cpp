@@ -6,9 +6,9 @@
 #include "core/common/atomic_file.hpp"
 #include "core/common/digest.hpp"
 #include "core/common/error.hpp"
-#include "core/world/scene_digest.hpp"
 #include "core/common/json_internal.hpp"
 #include "core/world/scene.hpp"
+#include "core/world/scene_digest.hpp"
 
 namespace handey {
 namespace {
@@ -28,6 +28,7 @@ Json poseOut(const Pose& pose, bool canonical) {
 }
 
 const char* const kKindNames[] = {"sense", "move", "open", "close", "affix", "unfix"};
+const char* const kContactEndNames[] = {"either", "first", "last", "none"};
 
 PlanOp::Kind kindFromString(const JsonCursor& c) {
   const std::string text = c.string();
@@ -54,6 +55,9 @@ Json opJson(const PlanOp& op, bool canonical) {
       j["opening"] = op.opening;
       if (!op.part.empty()) j["held_in_tool"] = poseToJson(op.held_in_tool);
       if (!op.contacts.empty()) j["contacts"] = op.contacts;
+      if (op.contact_end != PlanOp::ContactEnd::Either) {
+        j["contact_end"] = kContactEndNames[static_cast<int>(op.contact_end)];
+      }
       break;
     }
     case PlanOp::Kind::Open:
@@ -74,7 +78,7 @@ Json opJson(const PlanOp& op, bool canonical) {
 
 PlanOp parseOp(const JsonCursor& c) {
   c.expectKeys({"op", "task_step", "purpose", "part", "path", "times", "planner", "opening",
-                "held_in_tool", "contacts", "pose", "score"});
+                "held_in_tool", "contacts", "contact_end", "pose", "score"});
   PlanOp op;
   op.kind = kindFromString(c.require("op"));
   op.task_step = c.require("task_step").integer();
@@ -100,6 +104,17 @@ PlanOp parseOp(const JsonCursor& c) {
       if (auto contacts = c.optional("contacts")) {
         for (const JsonCursor& b : contacts->elements()) op.contacts.push_back(b.nonEmptyString());
       }
+      if (auto end = c.optional("contact_end")) {
+        const std::string text = end->string();
+        bool known = false;
+        for (int k = 0; k < 4; ++k) {
+          if (text == kContactEndNames[k]) {
+            op.contact_end = static_cast<PlanOp::ContactEnd>(k);
+            known = true;
+          }
+        }
+        if (!known) end->fail("expected \"first\", \"last\", \"none\" or \"either\"");
+      }
       break;
     }
     case PlanOp::Kind::Open:
@@ -120,6 +135,45 @@ PlanOp parseOp(const JsonCursor& c) {
       break;
   }
   return op;
+}
+
+Json sensedJson(const SensedOccupancy& sensed) {
+  Json boxes = Json::array();
+  for (const auto& b : sensed.boxes) {
+    boxes.push_back(Json::array({b[0], b[1], b[2], b[3], b[4], b[5]}));
+  }
+  Json j = {{"source", sensed.source},
+            {"policy", sensed.policy},
+            {"cell", sensed.cell},
+            {"padding", sensed.padding},
+            {"clutter_pixels", sensed.clutter_pixels},
+            {"unseen_columns", sensed.unseen_columns},
+            {"boxes", boxes}};
+  if (!sensed.note.empty()) j["note"] = sensed.note;
+  return j;
+}
+
+SensedOccupancy parseSensed(const JsonCursor& c) {
+  c.expectKeys(
+      {"source", "policy", "note", "cell", "padding", "clutter_pixels", "unseen_columns", "boxes"});
+  SensedOccupancy s;
+  s.source = c.require("source").string();
+  s.policy = c.require("policy").string();
+  if (auto n = c.optional("note")) s.note = n->string();
+  s.cell = c.require("cell").nonNegative();
+  s.padding = c.require("padding").nonNegative();
+  s.clutter_pixels = c.require("clutter_pixels").integer();
+  s.unseen_columns = c.require("unseen_columns").integer();
+  for (const JsonCursor& b : c.require("boxes").elements()) {
+    const std::vector<double> v = b.numbers(6);
+    for (int a = 0; a < 3; ++a) {
+      if (!(v[static_cast<size_t>(a + 3)] > v[static_cast<size_t>(a)])) {
+        b.fail("a box is [min x, min y, min z, max x, max y, max z] with each max above its min");
+      }
+    }
+    s.boxes.push_back(SensedOccupancy::box({v[0], v[1], v[2]}, {v[3], v[4], v[5]}));
+  }
+  return s;
 }
 
 Json planJson(const Plan& plan, bool with_timings) {
@@ -154,6 +208,7 @@ Json planJson(const Plan& plan, bool with_timings) {
          {"regrasps", s.regrasps},
          {"cost", {{"duration_s", s.cost_duration}, {"min_clearance", s.cost_clearance}}}});
     if (!s.located_note.empty()) steps.back()["located_note"] = s.located_note;
+    if (s.sensed) steps.back()["sensed"] = sensedJson(*s.sensed);
   }
   // The first step's decisions at the top level too (ARCHITECTURE.md's keys).
   if (!plan.task_steps.empty()) {
@@ -223,7 +278,7 @@ Plan parsePlan(const std::string& json_text, const std::string& path) {
   }
   for (const JsonCursor& s : c.require("task_steps").elements()) {
     s.expectKeys({"index", "part", "on", "final_pose", "located_pose", "located_score",
-                  "located_alternatives", "located_note", "grasp", "regrasps", "cost"});
+                  "located_alternatives", "located_note", "grasp", "regrasps", "cost", "sensed"});
     PlannedStep step;
     step.index = s.require("index").integer();
     step.part = s.require("part").nonEmptyString();
@@ -245,6 +300,7 @@ Plan parsePlan(const std::string& json_text, const std::string& path) {
     cost.expectKeys({"duration_s", "min_clearance"});
     step.cost_duration = cost.require("duration_s").number();
     step.cost_clearance = cost.require("min_clearance").number();
+    if (const auto sensed = s.optional("sensed")) step.sensed = parseSensed(*sensed);
     plan.task_steps.push_back(step);
   }
   for (const JsonCursor& op : c.require("steps").elements()) plan.ops.push_back(parseOp(op));

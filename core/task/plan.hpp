@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/geometry/pose.hpp"
+#include "core/world/sensed.hpp"
 
 namespace handey {
 
@@ -34,6 +35,11 @@ struct PlanOp {
   /// pressed against B): the pair (held part, body) is not checked within kContactReach of
   /// travel from that end.
   std::vector<std::string> contacts;
+  /// Which end of the move the contacts are at, where they may overlap within kContactReach
+  /// (the contact rule, core/task/contact_rule.hpp): the first waypoint (a lift), the last (an
+  /// insertion), neither (a slide along a wall), or either (plans that do not say).
+  enum class ContactEnd { Either, First, Last, None };
+  ContactEnd contact_end = ContactEnd::Either;
   // --- sense: the pose found; unfix: where the part is left (world) ---
   Pose pose = Pose::Identity();
   double score = 0.0;  ///< sense: the localizer's score
@@ -65,6 +71,9 @@ struct PlannedStep {
   /// The cost the choice was made by: duration (s) then minimum clearance (m).
   double cost_duration = 0.0;
   double cost_clearance = 0.0;
+  /// What the range finder saw of the unmodelled clutter at this step's sense, which every move
+  /// of the step avoids and validation checks again (none: a plan portion made without a map).
+  std::optional<SensedOccupancy> sensed;
 };
 
 struct PlanMetrics {

@@ -3,10 +3,12 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <utility>
 
 #include "core/planning/time_parameterization.hpp"
+#include "core/task/contact_rule.hpp"
 
 namespace handey::plan_building {
 
@@ -89,50 +91,56 @@ std::optional<std::string> firstCollision(const CollisionWorld& world, const Pat
   return std::nullopt;
 }
 
-std::optional<Path> contactMove(const CollisionWorld& world, Path path, double opening,
-                                const std::optional<HeldPart>& held,
+std::optional<Path> contactMove(const CollisionWorld& world, const Scene& scene, Path path,
+                                double opening, const std::optional<HeldPart>& held,
                                 const std::vector<std::string>& contacts, bool contact_at_end,
-                                std::string* why) {
-  if (contacts.empty()) {
+                                std::string* why, bool end_window) {
+  if (contacts.empty() || !held) {
     if (auto problem = firstCollision(world, path, opening, held)) {
       *why = *problem;
       return std::nullopt;
     }
     return path;
   }
-  if (!contact_at_end) std::reverse(path.begin(), path.end());
-  // Walk back from the contact end until kContactReach of travel.
-  double travelled = 0.0;
-  std::size_t k = path.size() - 1;
-  Eigen::VectorXd split = path.front();
-  while (k > 0) {
-    const double step = world.displacementBound(path[k - 1], path[k], held);
-    if (travelled + step >= kContactReach) {
-      const double t = (kContactReach - travelled) / step;  // from path[k] towards path[k - 1]
-      split = path[k] + t * (path[k - 1] - path[k]);
-      break;
-    }
-    travelled += step;
-    --k;
+  // Every sample at the collision module's resolution, by the contact rule.
+  constexpr double kResolution = 0.005;
+  const std::size_t n = path.size();
+  std::vector<double> along(n, 0.0);
+  for (std::size_t k = 0; k + 1 < n; ++k) {
+    along[k + 1] = along[k] + world.displacementBound(path[k], path[k + 1], held);
   }
-  Path far(path.begin(), path.begin() + static_cast<long>(k));
-  far.push_back(split);
-  Path near{split};
-  near.insert(near.end(), path.begin() + static_cast<long>(k), path.end());
-  if (far.size() >= 2) {
-    if (auto problem = firstCollision(world, far, opening, held)) {
-      *why = *problem;
+  const double total = along.back();
+  CollisionQuery query;
+  query.all_pairs = true;
+  for (std::size_t k = 0; k + 1 < n; ++k) {
+    const double length = along[k + 1] - along[k];
+    const int steps = std::max(1, static_cast<int>(std::ceil(length / kResolution)));
+    for (int i = (k == 0 ? 0 : 1); i <= steps; ++i) {
+      const double t = static_cast<double>(i) / steps;
+      const Eigen::VectorXd q = path[k] + t * (path[k + 1] - path[k]);
+      const CollisionReport r = world.check(q, opening, held, query);
+      if (!r.collision) continue;
+      const double s = along[k] + t * length;
+      const bool in_window = end_window && (contact_at_end ? s >= total - kContactReach - 1e-12
+                                                           : s <= kContactReach + 1e-12);
+      const Pose part = world.arm().toolPose(q) * held->in_tool;
+      const auto violations =
+          contactViolations(r, scene, &*held, part, contacts, kContactTolerance, in_window);
+      if (violations.empty()) continue;
+      const auto& [a, b] = violations.front();
+      *why = a + " hits " + b;
+      const bool contact =
+          std::find(contacts.begin(), contacts.end(), b) != contacts.end() && a == held->name;
+      if (contact) {
+        char text[96];
+        std::snprintf(text, sizeof text, " (%.2f mm deep, more than the %.1f mm a touch may be)",
+                      1000.0 * contactDepth(scene, a, part, b), 1000.0 * kContactTolerance);
+        *why += text;
+      }
       return std::nullopt;
     }
   }
-  if (auto problem = firstCollision(world, near, opening, held, contacts)) {
-    *why = *problem;
-    return std::nullopt;
-  }
-  Path out = far.size() >= 2 ? far : Path{};
-  out.insert(out.end(), near.begin() + (far.size() >= 2 ? 1 : 0), near.end());
-  if (!contact_at_end) std::reverse(out.begin(), out.end());
-  return out;
+  return path;
 }
 
 }  // namespace handey::plan_building

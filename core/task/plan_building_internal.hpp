@@ -14,6 +14,7 @@
 #include "core/robot/arm_model.hpp"
 #include "core/robot/ik.hpp"
 #include "core/task/plan.hpp"
+#include "core/world/scene.hpp"
 
 namespace handey::plan_building {
 
@@ -42,13 +43,19 @@ std::optional<std::string> firstCollision(const CollisionWorld& world, const Pat
                                           double opening, const std::optional<HeldPart>& held,
                                           const std::vector<std::string>& ignore = {});
 
-/// A short straight move one of whose ends (the last waypoint when `contact_at_end`, else the
-/// first) has the held part touching `contacts`: a waypoint is put where the travel from that
-/// end reaches kContactReach; the part beyond is checked in full, the part within with the
-/// contact bodies left out (as the validator allows). Nothing, with `why`, on a collision.
-std::optional<Path> contactMove(const CollisionWorld& world, Path path, double opening,
-                                const std::optional<HeldPart>& held,
+/// A straight move one of whose ends (the last waypoint when `contact_at_end`, else the first)
+/// has the held part touching `contacts`, checked at 5 mm by the contact rule
+/// (core/task/contact_rule.hpp) against the bodies of `scene` where `world` has them;
+/// `end_window` false: the part only slides along them, with no free overlap at that end.
+/// Nothing, with `why`, on a collision.
+std::optional<Path> contactMove(const CollisionWorld& world, const Scene& scene, Path path,
+                                double opening, const std::optional<HeldPart>& held,
                                 const std::vector<std::string>& contacts, bool contact_at_end,
-                                std::string* why);
+                                std::string* why, bool end_window = true);
+
+/// The last part of a placement (m), covered as a guarded move into contact at kGuardedSpeed
+/// of the arm's velocity and acceleration limits.
+constexpr double kGuardedInsert = 0.005;
+constexpr double kGuardedSpeed = 0.1;
 
 }  // namespace handey::plan_building

@@ -4,12 +4,16 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
+#include <map>
 #include <optional>
 
 #include "core/collision/collision_world.hpp"
 #include "core/common/error.hpp"
+#include "core/geometry/symmetry.hpp"
 #include "core/planning/motion_planner.hpp"
 #include "core/robot/scene_arm.hpp"
+#include "core/task/contact_rule.hpp"
 #include "core/task/solve_step.hpp"
 
 namespace handey {
@@ -82,6 +86,18 @@ class Validator {
     }
     sim_.setToolPose(arm.toolPose(q_));
     report_.min_clearance = options.clearance_limit;
+    report_.watched_clearance = options.clearance_limit;
+    for (const std::string& name : options.watched_bodies) {
+      if (std::find(modelled_.begin(), modelled_.end(), name) != modelled_.end()) {
+        watched_.push_back(name);
+      }
+    }
+    for (const std::string& name : modelled_) {
+      if (std::find(watched_.begin(), watched_.end(), name) == watched_.end()) {
+        unwatched_.push_back(name);
+      }
+    }
+    unwatched_.push_back(kSensedBodyName);
   }
 
   ~Validator() {
@@ -90,6 +106,7 @@ class Validator {
     for (const std::string& name : modelled_) {
       if (const Body* b = scene_.findBody(name)) world_->setBodyPose(name, b->pose);
     }
+    if (sensed_changed_) world_->setSensed(scene_.sensed);
   }
 
   Validator(const Validator&) = delete;
@@ -103,7 +120,7 @@ class Validator {
       general(text + "; only an ok plan can be executed");
     }
     const std::string fingerprint = sceneFingerprint(scene_);
-    if (plan_.scene_fingerprint != fingerprint) {
+    if (options_.check_fingerprint && plan_.scene_fingerprint != fingerprint) {
       general("stale: the plan was made in another world (scene fingerprint " +
               shortDigest(plan_.scene_fingerprint) + ", this scene " + shortDigest(fingerprint) +
               ")");
@@ -172,11 +189,48 @@ class Validator {
 
   const ArmModel& arm() const { return world_->arm(); }
 
+  /// "" when `pose` puts the part's solid where `target` does (through one of its symmetries),
+  /// otherwise how far the nearest of them is.
+  std::string mismatchUpToSymmetry(const std::string& part, const Pose& pose, const Pose& target) {
+    auto it = symmetries_.find(part);
+    if (it == symmetries_.end()) {
+      const Body* body = sim_.findBody(part);
+      std::vector<Pose> s{Pose::Identity()};
+      if (body != nullptr && body->geometry) s = symmetryTransforms(*body->geometry);
+      it = symmetries_.emplace(part, std::move(s)).first;
+    }
+    std::string nearest;
+    double best = std::numeric_limits<double>::infinity();
+    for (const Pose& t : it->second) {
+      const Pose equivalent = target * t;
+      const std::string m = poseMismatch(pose, equivalent, options_);
+      if (m.empty()) return "";
+      const double d = (pose.translation() - equivalent.translation()).norm() +
+                       0.01 * rotationDistance(pose, equivalent);
+      if (d < best) best = d, nearest = m;
+    }
+    return nearest;
+  }
+
   // ---- task steps ----------------------------------------------------------------------
 
   void startStep(int step) {
     step_ = step;
     step_open_ = true;
+    // What the step was planned against: the boxes of its sense, as the plan records them.
+    const PlannedStep* planned = nullptr;
+    for (const PlannedStep& s : plan_.task_steps) {
+      if (s.index == step) planned = &s;
+    }
+    if (planned != nullptr && planned->sensed) {
+      try {
+        world_->setSensed(*planned->sensed);
+        sensed_changed_ = true;
+      } catch (const InputError& e) {
+        general("task step " + std::to_string(step) +
+                ": its sensed occupancy is malformed: " + e.what());
+      }
+    }
     const SolveReport solved = solveStep(sim_, task_, step);
     if (solved.status == SolveReport::Status::Inconsistent) {
       general("task step " + std::to_string(step) + ": the relations are inconsistent (" +
@@ -194,7 +248,8 @@ class Validator {
     const std::string& part = task_.steps[static_cast<size_t>(step_)].place;
     const Body* body = sim_.findBody(part);
     if (body == nullptr) return;  // solveStep has already refused it
-    const std::string mismatch = poseMismatch(body->pose, *goal_, options_);
+    // Any pose that puts the same solid there is the goal (the part's symmetries).
+    const std::string mismatch = mismatchUpToSymmetry(part, body->pose, *goal_);
     if (!mismatch.empty()) {
       general("task step " + std::to_string(step_) + ": '" + part +
               "' does not end at its final pose from the relations: " + mismatch);
@@ -217,6 +272,7 @@ class Validator {
       problem(index, op, "locates '" + op.part + "' while it is held");
       return;
     }
+    if (options_.held_from_world) return;  // the part stays where it really is
     sim_.setPose(op.part, op.pose);
     world_->setBodyPose(op.part, op.pose);
   }
@@ -264,15 +320,19 @@ class Validator {
               "does not come right after a close: the gripper is not closed on '" + op.part + "'");
     }
     const Pose tool = arm().toolPose(q_);
-    const std::string mismatch = poseMismatch(tool * op.held_in_tool, body->pose, options_);
+    // Against the truth the located pose may be any pose of the same solid.
+    const std::string mismatch =
+        options_.held_from_world ? mismatchUpToSymmetry(op.part, tool * op.held_in_tool, body->pose)
+                                 : poseMismatch(tool * op.held_in_tool, body->pose, options_);
     if (!mismatch.empty()) {
       problem(index, op,
               "held_in_tool does not put '" + op.part +
                   "' where it is: the tool's pose times held_in_tool and the part are " + mismatch);
     }
     checkFingersHold(index, op);
-    held_ = HeldPart{op.part, op.held_in_tool};
-    sim_.affixAt(op.part, op.held_in_tool);
+    const Pose in_tool = options_.held_from_world ? tool.inverse() * body->pose : op.held_in_tool;
+    held_ = HeldPart{op.part, in_tool};
+    sim_.affixAt(op.part, in_tool);
     sim_.setToolPose(tool);
   }
 
@@ -324,14 +384,19 @@ class Validator {
       problem(index, op, "the gripper has not opened since it closed on '" + op.part + "'");
     }
     const Pose where = arm().toolPose(q_) * held_->in_tool;
-    const std::string mismatch = poseMismatch(op.pose, where, options_);
+    const std::string mismatch = options_.held_from_world
+                                     ? mismatchUpToSymmetry(op.part, op.pose, where)
+                                     : poseMismatch(op.pose, where, options_);
     if (!mismatch.empty()) {
       problem(
           index, op,
           "the pose it leaves '" + op.part + "' at and where the gripper holds it are " + mismatch);
     }
     sim_.unfix(op.part);
-    if (isFinite(op.pose)) {
+    if (options_.held_from_world) {
+      sim_.setPose(op.part, where);
+      world_->setBodyPose(op.part, where);
+    } else if (isFinite(op.pose)) {
       sim_.setPose(op.part, op.pose);
       world_->setBodyPose(op.part, op.pose);
     } else {
@@ -380,7 +445,7 @@ class Validator {
     } else if (held_ && op.part != held_->name) {
       problem(index, op,
               "says it carries '" + op.part + "' but the gripper holds '" + held_->name + "'");
-    } else if (held_ && !sameInTool(op.held_in_tool, held_->in_tool)) {
+    } else if (held_ && !options_.held_from_world && !sameInTool(op.held_in_tool, held_->in_tool)) {
       problem(index, op,
               "carries '" + op.part + "' at another pose in the tool than it was affixed at (" +
                   mm((op.held_in_tool.translation() - held_->in_tool.translation()).norm()) + ", " +
@@ -484,8 +549,21 @@ class Validator {
       along[k + 1] = along[k] + world_->displacementBound(op.path[k], op.path[k + 1], held_);
     }
     const double total = along.back();
+    // The contact rule's window: the end of the move its contacts are at.
     const auto in_window = [&](double s) {
-      return s <= kContactReach + 1e-12 || s >= total - kContactReach - 1e-12;
+      const bool first = s <= kContactReach + 1e-12;
+      const bool last = s >= total - kContactReach - 1e-12;
+      switch (op.contact_end) {
+        case PlanOp::ContactEnd::First:
+          return first;
+        case PlanOp::ContactEnd::Last:
+          return last;
+        case PlanOp::ContactEnd::None:
+          return false;
+        case PlanOp::ContactEnd::Either:
+          break;
+      }
+      return first || last;
     };
 
     SegmentQuery segment_query;
@@ -495,18 +573,17 @@ class Validator {
     std::string first;
     for (size_t k = 0; k + 1 < n; ++k) {
       ++report_.segments_checked;
-      const bool near_end =
-          !contacts.empty() && (along[k] <= kContactReach || along[k + 1] >= total - kContactReach);
       std::string hit;
-      if (!near_end) {
+      if (contacts.empty()) {
         const SegmentReport r =
             world_->checkSegment(op.path[k], op.path[k + 1], opening_, held_, segment_query);
         if (r.collision) {
           hit = (r.report.pairs.empty() ? std::string("?") : pairText(r.report.pairs.front())) +
-                " at t = " + num(r.t, 2);
+                sensedDepth(r.report.pairs, r.q) + " at t = " + num(r.t, 2);
+          watchHits(r.report.pairs);
         }
       } else {
-        hit = sampleNearContacts(op.path[k], op.path[k + 1], along[k], along[k + 1] - along[k],
+        hit = sampleWithContacts(op.path[k], op.path[k + 1], along[k], along[k + 1] - along[k],
                                  contacts, in_window);
       }
       if (hit.empty()) continue;
@@ -522,17 +599,67 @@ class Validator {
     clearance_query.clearance_limit = options_.clearance_limit;
     for (size_t k = 0; k < n; ++k) {
       CollisionQuery query = clearance_query;
-      if (in_window(along[k])) query.ignore_bodies = contacts;
+      query.ignore_bodies = contacts;  // touching them is what the move is for
       const CollisionReport r = world_->check(op.path[k], opening_, held_, query);
       report_.min_clearance = std::min(report_.min_clearance, r.clearance);
     }
+    if (!watched_.empty()) watchClearance(op);
   }
 
-  /// A segment near a move's end with listed contacts: every sample at the resolution; a
-  /// collision within the contact reach is accepted when each pair is (held part, contact).
-  /// Returns "" when acceptable, else the first offending pair and t.
+  /// " (box 12, 4.1 mm deep)" when a pair is a moving object in the sensed occupancy.
+  std::string sensedDepth(const std::vector<std::pair<std::string, std::string>>& pairs,
+                          const Eigen::VectorXd& q) const {
+    const bool sensed = std::any_of(pairs.begin(), pairs.end(), [](const auto& p) {
+      return p.first == kSensedBodyName || p.second == kSensedBodyName;
+    });
+    if (!sensed || q.size() != arm().dof()) return "";
+    const std::optional<SensedContact> c = world_->sensedContact(q, opening_, held_);
+    if (!c) return "";
+    return " (" + c->object + " in sensed box " + std::to_string(c->box) + ", " +
+           (c->depth > 0.0 ? mm(c->depth) + " deep" : "surfaces crossing") + ")";
+  }
+
+  void watchHits(const std::vector<std::pair<std::string, std::string>>& pairs) {
+    for (const auto& p : pairs) {
+      for (const std::string& w : watched_) {
+        if (p.first == w || p.second == w) report_.watched_hits.push_back(pairText(p));
+      }
+    }
+  }
+
+  /// Clearance to the watched bodies alone, along the whole move.
+  void watchClearance(const PlanOp& op) {
+    CollisionQuery query;
+    query.self = false;
+    query.want_clearance = true;
+    query.clearance_limit = options_.clearance_limit;
+    query.ignore_bodies = unwatched_;
+    const auto at = [&](const Eigen::VectorXd& q) {
+      const CollisionReport r = world_->check(q, opening_, held_, query);
+      if (r.collision) {
+        for (const auto& p : r.pairs) report_.watched_hits.push_back(pairText(p));
+      }
+      if (r.clearance < report_.watched_clearance) {
+        report_.watched_clearance = r.clearance;
+        report_.watched_pair = r.closest_pair;
+      }
+    };
+    for (size_t k = 0; k + 1 < op.path.size(); ++k) {
+      const double bound = world_->displacementBound(op.path[k], op.path[k + 1], held_);
+      const int steps =
+          std::max(1, static_cast<int>(std::ceil(bound / options_.watched_resolution)));
+      for (int i = 0; i < steps; ++i) {
+        at(op.path[k] + (static_cast<double>(i) / steps) * (op.path[k + 1] - op.path[k]));
+      }
+    }
+    at(op.path.back());
+  }
+
+  /// A segment of a move with listed contacts: every sample at the resolution, by the contact
+  /// rule (core/task/contact_rule.hpp): the held part may touch a contact anywhere, overlap it
+  /// within the window. Returns "" when acceptable, else the first offending pair and t.
   template <typename Window>
-  std::string sampleNearContacts(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double s0,
+  std::string sampleWithContacts(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double s0,
                                  double length, const std::vector<std::string>& contacts,
                                  const Window& in_window) {
     const int steps = std::max(1, static_cast<int>(std::ceil(length / options_.resolution)));
@@ -543,16 +670,20 @@ class Validator {
       const Eigen::VectorXd q = a + t * (b - a);
       const CollisionReport r = world_->check(q, opening_, held_, query);
       if (!r.collision) continue;
-      const bool accepted = in_window(s0 + t * length) &&
-                            std::all_of(r.pairs.begin(), r.pairs.end(), [&](const auto& pair) {
-                              return isContact(pair, contacts);
-                            });
-      if (accepted) continue;
-      for (const auto& pair : r.pairs) {
-        if (!isContact(pair, contacts) || !in_window(s0 + t * length)) {
-          return pairText(pair) + " at t = " + num(t, 2);
-        }
+      const Pose part = held_ ? arm().toolPose(q) * held_->in_tool : Pose::Identity();
+      const auto violations =
+          contactViolations(r, sim_, held_ ? &*held_ : nullptr, part, contacts,
+                            options_.contact_tolerance, in_window(s0 + t * length));
+      if (violations.empty()) continue;
+      watchHits(violations);
+      const auto& pair = violations.front();
+      std::string depth;
+      if (isContact(pair, contacts)) {
+        const std::string& other = pair.first == held_->name ? pair.second : pair.first;
+        depth = " (" + mm(contactDepth(sim_, held_->name, part, other)) +
+                " deep, a touch is at most " + mm(options_.contact_tolerance) + ")";
       }
+      return pairText(pair) + depth + sensedDepth({pair}, q) + " at t = " + num(t, 2);
     }
     return "";
   }
@@ -565,6 +696,9 @@ class Validator {
   std::optional<CollisionWorld> own_world_;
   CollisionWorld* world_ = nullptr;
   std::vector<std::string> modelled_;
+  std::vector<std::string> watched_, unwatched_;
+  std::map<std::string, std::vector<Pose>> symmetries_;
+  bool sensed_changed_ = false;
   Eigen::VectorXd q_;
   Eigen::VectorXd velocity_;
   double opening_ = 0.0;

@@ -1,11 +1,14 @@
 #pragma once
-// Independent re-check of a plan (issue 9, point 3): simulates the world along the plan's
-// operations and checks every move (joint limits, continuity, gripper state, collisions at the
-// collision module's resolution with the held part attached, timing within the velocity
-// limits), every gripper and affix/unfix operation, and that each step's part ends where the
-// task's relations put it. Uses none of the planner's bookkeeping.
+// Independent re-check of a plan: simulates the world along the plan's operations and checks
+// every move (joint limits, continuity, gripper state, collisions at the collision module's
+// resolution with the held part attached, against the modelled bodies and the boxes of what
+// the range finder saw at the step's sense, as the plan records them; timing within the
+// velocity limits), every gripper and affix/unfix operation, and that each step's part ends
+// where the task's relations put it (or a pose of the same solid, through the part's
+// symmetries). Uses none of the planner's bookkeeping.
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/task/plan.hpp"
@@ -28,6 +31,24 @@ struct ValidationOptions {
   /// when the caller has one). Its body poses are moved while validating and restored after;
   /// it must not be queried by others meanwhile.
   CollisionWorld* world = nullptr;
+  /// Re-simulation against the truth (a generated benchmark, where the scene holds every part
+  /// where it really is and the clutter as obstacles): sense operations do not move the part to
+  /// the located pose, and a close takes the part where it really is into the hand (its pose
+  /// in the tool from the world, not the plan's affix), so every later move carries the part
+  /// as it would really be held. Set position_tolerance and angle_tolerance to what the
+  /// localizer can be expected to achieve.
+  bool held_from_world = false;
+  /// How deep the held part may reach into a body a move lists as a contact (the contact
+  /// rule, core/task/contact_rule.hpp): kContactTolerance; a re-simulation against the truth
+  /// allows what the localizer may be off by.
+  double contact_tolerance = 0.0005;
+  /// false: a plan made in another world is not "stale" (the truth of a generated benchmark
+  /// differs from the world planned in by design).
+  bool check_fingerprint = true;
+  /// Bodies whose clearance is reported apart (watched_clearance), sampled along every move at
+  /// watched_resolution of travel, and whose collisions are listed in watched_hits.
+  std::vector<std::string> watched_bodies;
+  double watched_resolution = 0.01;
 };
 
 struct ValidationReport {
@@ -40,6 +61,11 @@ struct ValidationReport {
   /// Smallest clearance over every move's waypoints (m, capped at clearance_limit; at a
   /// move's ends within kContactReach the listed contact bodies are left out of it).
   double min_clearance = 0.0;
+  /// With ValidationOptions::watched_bodies: the smallest distance from anything that moves to
+  /// one of them (capped at clearance_limit), the pair, and every collision with one.
+  double watched_clearance = 0.0;
+  std::pair<std::string, std::string> watched_pair;
+  std::vector<std::string> watched_hits;
 };
 
 /// Validates `plan` against `scene` (the world before the plan) and `task` (the plan's task

@@ -266,7 +266,7 @@ QString PlanController::stageOutcome(int index) const {
 int PlanController::expectedStageCount() const {
   int regrasps = 0;
   for (const auto& [stage, step] : stages_) regrasps += stage == "regrasp";
-  return 5 * std::max(planned_steps_, 1) + 1 + regrasps;
+  return 6 * std::max(planned_steps_, 1) + 1 + regrasps;
 }
 
 double PlanController::planningProgress() const {
@@ -712,8 +712,8 @@ bool PlanController::adoptRobotState(const Eigen::VectorXd& q, double opening) {
   }
   bool same = now.size() == q.size() && (q.size() == 0 || (now - q).cwiseAbs().maxCoeff() <= 1e-9);
   // An unset opening in the world means fully open.
-  const double world_opening =
-      world_->state.gripper_opening < 0 ? world_->gripper.opening_max : world_->state.gripper_opening;
+  const double world_opening = world_->state.gripper_opening < 0 ? world_->gripper.opening_max
+                                                                 : world_->state.gripper_opening;
   same = same && std::abs(world_opening - opening) <= 1e-9;
   if (same) return false;
   world_->state.q = std::move(joints);

@@ -97,8 +97,8 @@ class PlanController : public QObject {
   QString stageOutcome(int index) const;
   /// Wall-clock time (ms) of the last planning, -1 while it runs or before any.
   double planningTimeMs() const { return planning_ms_; }
-  /// Stages a planning of the current task is expected to report: five per task step
-  /// (relations, sense, locate, grasps, motion) and validate; a regrasp adds one.
+  /// Stages a planning of the current task is expected to report: six per task step
+  /// (relations, sense, locate, occupancy, grasps, motion) and validate; a regrasp adds one.
   int expectedStageCount() const;
   /// Fraction of the planning done, from the stages seen (1 when not planning).
   double planningProgress() const;

@@ -104,7 +104,8 @@ TEST_F(PlanControllerTest, PlansFigure1InTheBackgroundReportingEveryStage) {
     seen << args.at(0).toString();
     EXPECT_EQ(args.at(1).toInt(), 0);
   }
-  EXPECT_EQ(seen, (QStringList{"relations", "sense", "locate", "grasps", "motion", "validate"}));
+  EXPECT_EQ(seen, (QStringList{"relations", "sense", "locate", "occupancy", "grasps", "motion",
+                               "validate"}));
   ASSERT_EQ(controller.stagesSeen().size(), static_cast<std::size_t>(seen.size()));
   EXPECT_EQ(controller.stagesSeen().front().first, "relations");
   ASSERT_EQ(states.size(), 2);
@@ -428,11 +429,11 @@ TEST_F(PlanControllerTest, StagesHaveTimesAndOutcomesAndProgressRisesWithThem) {
   EXPECT_DOUBLE_EQ(controller.planningProgress(), 1.0);  // not planning
   QSignalSpy planned(&controller, &PlanController::planned);
   ASSERT_TRUE(controller.plan(*scene_, *task_));
-  EXPECT_EQ(controller.expectedStageCount(), 6);  // five for the one step, and validate
+  EXPECT_EQ(controller.expectedStageCount(), 7);  // six for the one step, and validate
   EXPECT_LT(controller.planningProgress(), 0.01);
   EXPECT_LT(controller.planningTimeMs(), 0.0);
   ASSERT_TRUE(planned.wait(kWaitMs));
-  ASSERT_EQ(progress.size(), 6u);
+  ASSERT_EQ(progress.size(), 7u);
   for (std::size_t i = 1; i < progress.size(); ++i) EXPECT_GT(progress[i], progress[i - 1]);
   EXPECT_LT(progress.back(), 1.0);
   const int count = static_cast<int>(controller.stagesSeen().size());

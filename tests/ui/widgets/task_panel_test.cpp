@@ -28,12 +28,12 @@
 
 #include "core/exec/execute.hpp"
 #include "tests/support/test_support.hpp"
+#include "tests/ui/support/qt_app.hpp"
 #include "ui/controllers/plan_controller.hpp"
 #include "ui/controllers/relation_controller.hpp"
 #include "ui/controllers/workcell_controller.hpp"
 #include "ui/widgets/relation_actions.hpp"
 #include "ui/widgets/timeline_slider.hpp"
-#include "tests/ui/support/qt_app.hpp"
 
 namespace handey {
 namespace {
@@ -261,7 +261,8 @@ TEST_F(TaskPanelTest, PlanningMovesTheProgressBarAndFillsTheStageTable) {
 
   QTableWidget& table = panel.stageTable();
   ASSERT_EQ(table.rowCount(), static_cast<int>(plans.stagesSeen().size()) + 1);  // + total
-  const QStringList expected{"relations", "sense", "locate", "grasps", "motion", "validate"};
+  const QStringList expected{"relations", "sense",  "locate",  "occupancy",
+                             "grasps",    "motion", "validate"};
   double sum = 0.0;
   for (int row = 0; row < expected.size(); ++row) {
     EXPECT_EQ(table.item(row, 0)->text(), expected[row]);
