@@ -478,6 +478,16 @@ std::vector<GraspChoice> graspsAt(const RegraspGraph& graph, const CollisionWorl
   return out;
 }
 
+}  // namespace
+
+std::vector<GraspChoice> regraspChoicesAt(const RegraspGraph& graph, const CollisionWorld& world,
+                                          const IkSolver& ik, const Pose& part_world,
+                                          std::optional<double> resting_clearance) {
+  return graspsAt(graph, world, ik, part_world, resting_clearance);
+}
+
+namespace {
+
 std::string graspList(const std::vector<int>& grasps, const RegraspGraph& graph) {
   std::ostringstream out;
   for (size_t k = 0; k < grasps.size(); ++k) {
@@ -547,8 +557,11 @@ RegraspPlan planRegrasp(const RegraspGraph& graph, const CollisionWorld& world, 
         GraspChoice{index, graph.thetaAt(t), IkJoints::Zero()};
     start_has_q = false;
   } else {
-    for (const GraspChoice& c :
-         graspsAt(graph, world, ik, *query.start_pose, query.start_clearance)) {
+    const std::vector<GraspChoice> computed =
+        query.start_choices != nullptr
+            ? std::vector<GraspChoice>{}
+            : graspsAt(graph, world, ik, *query.start_pose, query.start_clearance);
+    for (const GraspChoice& c : query.start_choices ? *query.start_choices : computed) {
       start[static_cast<size_t>(c.grasp * nt + thetaSample(c.theta))] = c;
     }
     for (int j : query.excluded_start_grasps) {
@@ -556,9 +569,24 @@ RegraspPlan planRegrasp(const RegraspGraph& graph, const CollisionWorld& world, 
       for (int t = 0; t < nt; ++t) start[static_cast<size_t>(j * nt + t)].reset();
     }
   }
+  const auto handIndex = [&](const RegraspQuery::Hand& h) {
+    if (h.grasp < 0 || h.grasp >= ng || !std::isfinite(h.theta)) return -1;
+    return h.grasp * nt + (thetaSample(h.theta) + nt) % nt;
+  };
+  for (const RegraspQuery::Hand& h : query.excluded_start_hands) {
+    if (handIndex(h) >= 0) start[static_cast<size_t>(handIndex(h))].reset();
+  }
   std::vector<std::optional<GraspChoice>> at_goal(static_cast<size_t>(ng) * nt);
-  for (const GraspChoice& c : graspsAt(graph, world, ik, query.goal_pose, std::nullopt)) {
-    at_goal[static_cast<size_t>(c.grasp * nt + thetaSample(c.theta))] = c;
+  {
+    const std::vector<GraspChoice> computed =
+        query.goal_choices != nullptr ? std::vector<GraspChoice>{}
+                                      : graspsAt(graph, world, ik, query.goal_pose, std::nullopt);
+    for (const GraspChoice& c : query.goal_choices ? *query.goal_choices : computed) {
+      at_goal[static_cast<size_t>(c.grasp * nt + thetaSample(c.theta))] = c;
+    }
+  }
+  for (const RegraspQuery::Hand& h : query.excluded_goal_hands) {
+    if (handIndex(h) >= 0) at_goal[static_cast<size_t>(handIndex(h))].reset();
   }
   for (int j = 0; j < ng; ++j) {
     bool s = false, f = false;
@@ -610,6 +638,16 @@ RegraspPlan planRegrasp(const RegraspGraph& graph, const CollisionWorld& world, 
   // Where the part may rest: bucket (placement i, phi k) lists the hand states valid there;
   // and for each hand state, the buckets.
   const int buckets = np * nphi;
+  const auto phiSample = [&](double phi) {
+    const double turns = std::fmod(phi, kTwoPi) / graph.resolution();
+    return ((static_cast<int>(std::lround(turns)) % nphi) + nphi) % nphi;
+  };
+  std::set<std::pair<int, int>> excluded_rests;  // (bucket, hand state)
+  for (const RegraspQuery::Rest& r : query.excluded_rests) {
+    if (r.placement < 0 || r.placement >= np || !std::isfinite(r.phi) || handIndex(r.hand) < 0)
+      continue;
+    excluded_rests.emplace(r.placement * nphi + phiSample(r.phi), handIndex(r.hand));
+  }
   std::vector<std::vector<int>> members(static_cast<size_t>(buckets));
   std::vector<std::vector<int>> where(static_cast<size_t>(hands));
   for (int i = 0; i < np; ++i) {
@@ -619,6 +657,7 @@ RegraspPlan planRegrasp(const RegraspGraph& graph, const CollisionWorld& world, 
       for (int k = 0; k < nphi; ++k) {
         for (int t = 0; t < nt; ++t) {
           if (!m.valid(k, t)) continue;
+          if (!excluded_rests.empty() && excluded_rests.count({i * nphi + k, j * nt + t})) continue;
           members[static_cast<size_t>(i * nphi + k)].push_back(j * nt + t);
           where[static_cast<size_t>(j * nt + t)].push_back(i * nphi + k);
         }

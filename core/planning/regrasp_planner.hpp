@@ -199,6 +199,25 @@ struct RegraspQuery {
   Pose goal_pose = Pose::Identity();
   /// Grasps not to start with (e.g. their approach failed among the clutter).
   std::vector<int> excluded_start_grasps;
+  /// What failed when a sequence was carried out, left out of the next search: hand states
+  /// (grasp, theta) to start or to end with, and put-downs or pick-ups of a hand state at a
+  /// placement and phi. Thetas and phis match the graph's nearest samples.
+  struct Hand {
+    int grasp = -1;
+    double theta = 0.0;
+  };
+  struct Rest {
+    int placement = -1;
+    double phi = 0.0;
+    Hand hand;
+  };
+  std::vector<Hand> excluded_start_hands;
+  std::vector<Hand> excluded_goal_hands;
+  std::vector<Rest> excluded_rests;
+  /// The hand states at the start and at the goal already computed (regraspChoicesAt with the
+  /// same poses and clearance), to search again without sampling them; null: computed here.
+  const std::vector<GraspChoice>* start_choices = nullptr;
+  const std::vector<GraspChoice>* goal_choices = nullptr;
   /// Resting at start_pose, the gripper must stay this far above the part's lowest point (m):
   /// the approach among the depth points keeps 3 mm from every point, the table's included
   /// (and they are noisy).
@@ -233,6 +252,13 @@ const char* toString(RegraspPlan::Status status);
 std::optional<std::pair<int, double>> matchGrasp(const RegraspGraph& graph,
                                                  const GripperSpec& gripper,
                                                  const Pose& gripper_in_part);
+
+/// Every (grasp, theta sample) at which the arm holds the part at `part_world` with nothing
+/// in collision, with the configuration; `resting_clearance`: the part rests there and the
+/// gripper stays that far above its lowest point.
+std::vector<GraspChoice> regraspChoicesAt(const RegraspGraph& graph, const CollisionWorld& world,
+                                          const IkSolver& ik, const Pose& part_world,
+                                          std::optional<double> resting_clearance);
 
 /// Plans the regrasps of the graph's part: start and final grasps, then the search for the
 /// fewest regrasps (breadth first over the grasps, two joined when some placement holds both

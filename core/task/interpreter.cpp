@@ -165,6 +165,42 @@ double liftHeight(const Cell& c, const std::string& part, const Pose& part_pose)
   return std::clamp(needed, c.options.lift, std::max(c.options.lift, 0.25));
 }
 
+// Why each IK branch of a pick failed, summed up: the most telling reasons first (a collision,
+// then a motion, then IK that breaks off along a line), with how many branches each stopped.
+struct BranchProblems {
+  std::vector<std::pair<std::string, int>> seen;
+  void add(const std::string& problem) {
+    for (auto& [text, n] : seen) {
+      if (text == problem) {
+        ++n;
+        return;
+      }
+    }
+    seen.emplace_back(problem, 1);
+  }
+  static int rank(const std::string& text) {
+    if (text.find("hits") != std::string::npos) return 0;
+    if (text.find("motion") != std::string::npos || text.find("lift") != std::string::npos)
+      return 1;
+    return 2;
+  }
+  std::string text() const {
+    if (seen.empty()) return "every IK branch collides";
+    std::vector<std::pair<std::string, int>> sorted = seen;
+    std::stable_sort(sorted.begin(), sorted.end(),
+                     [](const auto& a, const auto& b) { return rank(a.first) < rank(b.first); });
+    std::string out;
+    for (size_t k = 0; k < sorted.size(); ++k) {
+      out += (k ? "; " : "") + sorted[k].first;
+      if (seen.size() > 1 || sorted[k].second > 1) {
+        out += " (" + std::to_string(sorted[k].second) + " IK branch" +
+               (sorted[k].second > 1 ? "es" : "") + ")";
+      }
+    }
+    return out;
+  }
+};
+
 // Picking a part up: open, gross motion to where the approach starts, approach, close, affix,
 // lift. The approach is the grasp-plane planner's path among the depth points when given,
 // otherwise straight along the gripper's approach direction.
@@ -224,7 +260,14 @@ std::optional<Pick> pick(Cell& c, int step, const Eigen::VectorXd& q_start, doub
   }
   CollisionQuery free_query;
   std::string last_problem = "every IK branch collides";
+  // What each IK branch ran into: the failure names the most telling (a collision or a motion
+  // over a branch that merely breaks off).
+  BranchProblems problems;
   for (const IkJoints& branch : at_grasp.solutions) {
+    if (!last_problem.empty() && last_problem != "every IK branch collides") {
+      problems.add(last_problem);
+    }
+    last_problem.clear();
     Path joints{Eigen::VectorXd(branch)};
     bool ok = true;
     for (int k = static_cast<int>(approach.size()) - 2; k >= 0 && ok; --k) {
@@ -295,7 +338,8 @@ std::optional<Pick> pick(Cell& c, int step, const Eigen::VectorXd& q_start, doub
     p.opening = closed;
     return p;
   }
-  *fail = {"grasp", last_problem};
+  if (!last_problem.empty()) problems.add(last_problem);
+  *fail = {"grasp", problems.text()};
   return std::nullopt;
 }
 
@@ -434,6 +478,244 @@ double opsClearance(const CollisionWorld& world, const std::vector<PlanOp>& ops)
     }
   }
   return least;
+}
+
+// A goal pose through one of the part's symmetries, and how far it turns the part from how it
+// lies: the tilt of its vertical (a flip is the costliest) and the whole rotation.
+struct GoalOption {
+  Pose pose = Pose::Identity();
+  double tilt = 0.0;
+  double angle = 0.0;
+};
+
+// Goal poses of the same solid, those that turn the part least first.
+std::vector<GoalOption> equivalentGoals(const Pose& goal, const Pose& located,
+                                        const std::vector<Pose>& symmetries) {
+  std::vector<GoalOption> out;
+  for (const Pose& t : symmetries.empty() ? std::vector<Pose>{Pose::Identity()} : symmetries) {
+    GoalOption o;
+    o.pose = goal * t;
+    const Eigen::Matrix3d r = o.pose.linear() * located.linear().transpose();
+    o.tilt = std::acos(std::clamp(r(2, 2), -1.0, 1.0));
+    o.angle = Eigen::AngleAxisd(r).angle();
+    bool repeated = false;
+    for (const GoalOption& other : out) {
+      repeated = repeated || rotationDistance(other.pose, o.pose) < 1e-6;
+    }
+    if (!repeated) out.push_back(o);
+  }
+  std::stable_sort(out.begin(), out.end(), [](const GoalOption& a, const GoalOption& b) {
+    if (std::abs(a.tilt - b.tilt) > 1e-3) return a.tilt < b.tilt;
+    return a.angle < b.angle - 1e-6;
+  });
+  return out;
+}
+
+// Goals (of those that tilt the part least) whose direct grasps are tried before a regrasp.
+constexpr size_t kDirectGoals = 4;
+// Regrasp sequences carried out (past their first pick) before the interpreter gives up,
+// first picks that fail, and the symmetric goals (those that turn the part least) searched
+// for them (README).
+constexpr int kRegraspAttempts = 16;
+constexpr int kRegraspStartFailures = 48;
+constexpr size_t kRegraspGoals = 8;
+
+// A key for a gripper pose in the part's frame (to 0.1 mm and 1e-4 rad).
+std::string poseKey(const Pose& pose) {
+  std::ostringstream out;
+  out.setf(std::ios::fixed);
+  out.precision(4);
+  const Eigen::Matrix<double, 3, 4> m = pose.matrix().topRows<3>();
+  for (int i = 0; i < 12; ++i) out << m(i % 3, i / 3) << ",";
+  return out.str();
+}
+
+// One way to do a step: its operations and what they cost.
+struct Candidate {
+  std::vector<PlanOp> ops;
+  Eigen::VectorXd q_end;
+  double opening = 0.0;
+  int grasp = -1;
+  double theta = 0.0;
+  Pose goal = Pose::Identity();  // the goal pose reached (one of the symmetric ones)
+  double duration = 0.0, clearance = 0.0;
+  int regrasps = 0;
+};
+
+struct RegraspOutcome {
+  std::optional<Candidate> candidate;
+  std::string reason;               // why none, when none
+  std::vector<Rejection> rejected;  // each sequence tried and why it failed
+  bool cancelled = false;
+};
+
+std::string degrees(double radians) {
+  std::ostringstream out;
+  out << std::lround(radians * 180.0 / M_PI) << " deg";
+  return out.str();
+}
+
+std::string handText(int grasp, double theta) {
+  return "grasp " + std::to_string(grasp) + " at " + degrees(theta);
+}
+
+// The regrasp sequences of the graph, best first (fewest regrasps, then least arm motion, over
+// every symmetric goal), carried out until one works: the pick among the clutter, each
+// put-down and pick-up in the regrasp area, the placement at the goal. What fails is left out
+// of the next search (the start hand state and its neighbours, the put-down or pick-up at that
+// placement and phi, the hand state at that goal), kRegraspAttempts times at most.
+RegraspOutcome carryOutRegrasp(Cell& cell, int step, const Eigen::VectorXd& q0, double opening0,
+                               const std::string& part, const Pose& located,
+                               const std::vector<GoalOption>& all_goals, const RegraspGraph& graph,
+                               const std::vector<Eigen::Vector3d>& points, int tried_direct,
+                               const std::function<bool()>& cancelled) {
+  RegraspOutcome out;
+  const GripperSpec& spec = cell.world.gripper;
+  const auto graspPose = [&](const GraspChoice& c) {
+    return graph.grasps()[static_cast<size_t>(c.grasp)].gripperPose(c.theta, spec);
+  };
+  const auto widthOf = [&](const GraspChoice& c) {
+    return graph.grasps()[static_cast<size_t>(c.grasp)].width;
+  };
+  const auto t_sets = Clock::now();
+  RegraspQuery base;
+  base.start_pose = located;
+  const std::vector<GraspChoice> start_choices = regraspChoicesAt(
+      graph, cell.collision, *cell.ik, located, std::optional<double>(base.start_clearance));
+  const std::vector<GoalOption> goals(
+      all_goals.begin(), all_goals.begin() + std::min(all_goals.size(), kRegraspGoals));
+  std::vector<std::vector<GraspChoice>> goal_choices;
+  for (const GoalOption& g : goals) {
+    goal_choices.push_back(
+        regraspChoicesAt(graph, cell.collision, *cell.ik, g.pose, std::optional<double>()));
+  }
+  cell.timing["regrasp"] += msSince(t_sets);
+  std::vector<std::vector<RegraspQuery::Hand>> goal_excluded(goals.size());
+  std::string first_reason;
+  const std::string direct =
+      tried_direct == 0 ? std::string("no grasp permits the assembly")
+                        : "none of the " + std::to_string(tried_direct) + " grasps tried works";
+  // Picks that fail at once (no IK along the approach of that hand state) are cheap: they
+  // have a budget of their own.
+  int start_failures = 0;
+  for (int attempt = 0, carried = 0;
+       carried < kRegraspAttempts && start_failures < kRegraspStartFailures; ++attempt) {
+    if (cancelled()) {
+      out.cancelled = true;
+      return out;
+    }
+    // The best sequence left over every goal.
+    const auto t_search = Clock::now();
+    std::optional<RegraspPlan> rp;
+    size_t goal_index = 0;
+    for (size_t gi = 0; gi < goals.size(); ++gi) {
+      RegraspQuery query = base;
+      query.goal_pose = goals[gi].pose;
+      query.start_choices = &start_choices;
+      query.goal_choices = &goal_choices[gi];
+      query.excluded_goal_hands = goal_excluded[gi];
+      const RegraspPlan found = planRegrasp(graph, cell.collision, *cell.ik, query);
+      if (found.status == RegraspPlan::Status::Impossible) {
+        if (gi == 0 && first_reason.empty()) first_reason = found.reason;
+        continue;
+      }
+      if (!rp || found.steps.size() < rp->steps.size() ||
+          (found.steps.size() == rp->steps.size() &&
+           found.joint_motion < rp->joint_motion - 1e-9)) {
+        rp = found;
+        goal_index = gi;
+      }
+    }
+    cell.timing["regrasp"] += msSince(t_search);
+    if (!rp) break;
+    const Pose& goal = goals[goal_index].pose;
+    std::string name = "sequence " + std::to_string(attempt + 1) + " (" +
+                       handText(rp->start.grasp, rp->start.theta);
+    for (const RegraspStep& rs : rp->steps) {
+      name += ", placement " + std::to_string(rs.placement) + " at " + degrees(rs.phi) + ", " +
+              handText(rs.pick_up.grasp, rs.pick_up.theta);
+    }
+    name += goals.size() > 1 ? ", goal " + std::to_string(goal_index + 1) + ")" : ")";
+
+    // Carried out from where the step starts.
+    cell.collision.setBodyPose(part, located);
+    cell.world.setPose(part, located);
+    Failure fail;
+    std::optional<Pick> p = pick(cell, step, q0, opening0, part, located, graspPose(rp->start),
+                                 widthOf(rp->start), &points, &fail);
+    if (!p) {
+      ++start_failures;
+      out.rejected.push_back({"regrasp", name, "picking " + part + " up: " + fail.reason});
+      // The neighbouring turns of that grasp approach the same way: left out too.
+      for (int d = -2; d <= 2; ++d) {
+        base.excluded_start_hands.push_back(
+            {rp->start.grasp, rp->start.theta + d * graph.resolution()});
+      }
+      continue;
+    }
+    ++carried;
+    Candidate cand;
+    cand.regrasps = static_cast<int>(rp->steps.size());
+    cand.ops = p->ops;
+    double open = std::min(cell.gripper.openingMax(), widthOf(rp->start) + 0.01);
+    bool ok = true;
+    for (size_t s = 0; s < rp->steps.size() && ok; ++s) {
+      const RegraspStep& rs = rp->steps[s];
+      const std::string where = "in the regrasp area (" + std::to_string(s + 1) + ")";
+      // Released where the maps hold it, `lift` above the table (it drops that much).
+      Pose release = rs.part_world;
+      release.translation().z() += graph.options().lift;
+      const std::optional<Place> down =
+          place(cell, step, p->q_end, p->held, p->opening, open, release, where, &fail);
+      if (!down) {
+        out.rejected.push_back(
+            {"regrasp", name, "putting " + part + " down " + where + ": " + fail.reason});
+        base.excluded_rests.push_back(
+            {rs.placement, rs.phi, {rs.put_down.grasp, rs.put_down.theta}});
+        ok = false;
+        break;
+      }
+      cand.ops.insert(cand.ops.end(), down->ops.begin(), down->ops.end());
+      open = std::min(cell.gripper.openingMax(), widthOf(rs.pick_up) + 0.01);
+      p = pick(cell, step, down->q_end, down->opening, part, release, graspPose(rs.pick_up),
+               widthOf(rs.pick_up), nullptr, &fail);
+      if (!p) {
+        out.rejected.push_back(
+            {"regrasp", name, "picking " + part + " up again " + where + ": " + fail.reason});
+        base.excluded_rests.push_back({rs.placement, rs.phi, {rs.pick_up.grasp, rs.pick_up.theta}});
+        ok = false;
+        break;
+      }
+      cand.ops.insert(cand.ops.end(), p->ops.begin(), p->ops.end());
+    }
+    if (!ok) continue;
+    const std::optional<Place> fin =
+        place(cell, step, p->q_end, p->held, p->opening, open, goal, "at the goal", &fail);
+    if (!fin) {
+      out.rejected.push_back({"regrasp", name, "placing " + part + " at the goal: " + fail.reason});
+      goal_excluded[goal_index].push_back({rp->goal.grasp, rp->goal.theta});
+      continue;
+    }
+    cand.ops.insert(cand.ops.end(), fin->ops.begin(), fin->ops.end());
+    cand.q_end = fin->q_end;
+    cand.opening = fin->opening;
+    cand.grasp = rp->goal.grasp;
+    cand.theta = rp->goal.theta;
+    cand.goal = goal;
+    cand.duration = opsDuration(cand.ops);
+    cell.collision.setBodyPose(part, located);
+    cand.clearance = opsClearance(cell.collision, cand.ops);
+    out.candidate = std::move(cand);
+    return out;
+  }
+  if (out.rejected.empty()) {
+    out.reason = direct + ", and no regrasp sequence exists: " + first_reason;
+  } else {
+    out.reason = direct + ", and none of the " + std::to_string(out.rejected.size()) +
+                 " regrasp sequences tried could be carried out";
+    for (const Rejection& r : out.rejected) out.reason += "; " + r.candidate + ": " + r.reason;
+  }
+  return out;
 }
 
 }  // namespace
@@ -585,28 +867,41 @@ Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& op
     planned.sensed = world.sensed;
     timing["occupancy"] += msSince(t0);
 
-    // 4. Grasps that permit the assembly, tried in order.
+    // 4. Grasps that permit the assembly, tried in order, for the goal poses (through the
+    // part's symmetries) that turn the part least from how it lies.
     if (cancelled()) return failAt("cancelled", "cancelled at step " + std::to_string(k));
     stage("grasps", k);
     t0 = Clock::now();
     Cell cell(world, options, timing);
-    GraspRequest request;
-    request.part = body.geometry;
-    request.part_name = part;
-    request.part_pose = planned.located_pose;
-    request.gripper = world.gripper;
-    for (const Body& b : world.bodies()) {
-      if (b.name == part || b.role == BodyRole::Clutter || !b.geometry) continue;
-      request.obstacles.push_back({b.name, b.geometry, b.pose, false});
-    }
-    for (GraspObstacle& o : backProject(world, part, planned.final_pose, cell.gripper.length())) {
-      request.obstacles.push_back(std::move(o));
-    }
+    const std::vector<GoalOption> goals =
+        equivalentGoals(solved.pose_world, planned.located_pose, localizer.symmetries());
     const Pose mount_inverse = cell.mount_inverse;
-    request.reachable = [&](const Pose& g) { return cell.ik->solve(g * mount_inverse).ok(); };
-    const GraspReport grasps = planGrasps(request);
+    const auto graspsFor = [&](const Pose& goal) {
+      GraspRequest request;
+      request.part = body.geometry;
+      request.part_name = part;
+      request.part_pose = planned.located_pose;
+      request.gripper = world.gripper;
+      for (const Body& b : world.bodies()) {
+        if (b.name == part || b.role == BodyRole::Clutter || !b.geometry) continue;
+        request.obstacles.push_back({b.name, b.geometry, b.pose, false});
+      }
+      for (GraspObstacle& o : backProject(world, part, goal, cell.gripper.length())) {
+        request.obstacles.push_back(std::move(o));
+      }
+      request.reachable = [&](const Pose& g) { return cell.ik->solve(g * mount_inverse).ok(); };
+      return planGrasps(request);
+    };
+    std::vector<Pose> direct_goals;
+    for (const GoalOption& g : goals) {
+      if (g.tilt <= goals.front().tilt + 1e-3 && direct_goals.size() < kDirectGoals) {
+        direct_goals.push_back(g.pose);
+      }
+    }
+    std::vector<GraspReport> reports;
+    for (const Pose& goal : direct_goals) reports.push_back(graspsFor(goal));
     timing["grasps"] += msSince(t0);
-    for (const Grasp& g : grasps.grasps) {
+    for (const Grasp& g : reports.front().grasps) {
       if (!g.valid) {
         plan.rejected.push_back(
             {"grasp",
@@ -616,133 +911,86 @@ Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& op
     }
     const std::vector<Eigen::Vector3d> points = depthMapPoints(map, 2);
 
-    struct Candidate {
-      std::vector<PlanOp> ops;
-      Eigen::VectorXd q_end;
-      double opening = 0.0;
-      int grasp = -1;
-      double theta = 0.0;
-      double duration = 0.0, clearance = 0.0;
-      int regrasps = 0;
-    };
     std::optional<Candidate> best;
-    const std::vector<Grasp> tries = graspsToTry(grasps, options.grasp_tries);
+    // A pick does not depend on the goal: made once per grasp, whichever goal it serves.
+    std::map<std::string, std::optional<Pick>> picks;
+    std::map<std::string, Failure> pick_failures;
+    int tried = 0;
     stage("motion", k);
-    for (size_t gi = 0; gi < tries.size(); ++gi) {
-      if (cancelled()) return failAt("cancelled", "cancelled at step " + std::to_string(k));
-      const Grasp& g = tries[gi];
-      const std::string name = "grasp " + std::to_string(gi) + " (edge " + std::to_string(g.edge) +
-                               ", face " + std::to_string(g.face) + ")";
-      cell.collision.setBodyPose(part, planned.located_pose);
-      cell.world.setPose(part, planned.located_pose);
-      Failure fail;
-      const std::optional<Pick> p =
-          pick(cell, k, q, opening, part, planned.located_pose,
-               g.gripperPose(g.theta, world.gripper), g.width, &points, &fail);
-      if (!p) {
-        plan.rejected.push_back({fail.stage, name, fail.reason});
-        continue;
-      }
-      const double open = std::min(cell.gripper.openingMax(), g.width + 0.01);
-      const std::optional<Place> pl = place(cell, k, p->q_end, p->held, p->opening, open,
-                                            planned.final_pose, "at the goal", &fail);
-      if (!pl) {
-        plan.rejected.push_back({fail.stage, name, fail.reason});
-        continue;
-      }
-      Candidate cand;
-      cand.ops = p->ops;
-      cand.ops.insert(cand.ops.end(), pl->ops.begin(), pl->ops.end());
-      cand.q_end = pl->q_end;
-      cand.opening = pl->opening;
-      cand.grasp = static_cast<int>(gi);
-      cand.theta = g.theta;
-      cand.duration = opsDuration(cand.ops);
-      cell.collision.setBodyPose(part, planned.located_pose);
-      cand.clearance = opsClearance(cell.collision, cand.ops);
-      // Cost: duration, then clearance (a millisecond apart counts as equal).
-      if (!best || cand.duration < best->duration - 1e-3 ||
-          (std::abs(cand.duration - best->duration) <= 1e-3 && cand.clearance > best->clearance)) {
-        best = std::move(cand);
+    for (size_t gi_goal = 0; gi_goal < direct_goals.size(); ++gi_goal) {
+      const Pose& goal = direct_goals[gi_goal];
+      const std::vector<Grasp> tries = graspsToTry(reports[gi_goal], options.grasp_tries);
+      for (size_t gi = 0; gi < tries.size(); ++gi) {
+        if (cancelled()) return failAt("cancelled", "cancelled at step " + std::to_string(k));
+        const Grasp& g = tries[gi];
+        const std::string name =
+            "grasp " + std::to_string(gi) + " (edge " + std::to_string(g.edge) + ", face " +
+            std::to_string(g.face) + ")" +
+            (gi_goal > 0 ? " at goal " + std::to_string(gi_goal + 1) + " of its symmetries" : "");
+        cell.collision.setBodyPose(part, planned.located_pose);
+        cell.world.setPose(part, planned.located_pose);
+        const Pose in_part = g.gripperPose(g.theta, world.gripper);
+        const std::string key = poseKey(in_part);
+        if (!picks.count(key)) {
+          Failure fail;
+          picks[key] = pick(cell, k, q, opening, part, planned.located_pose, in_part, g.width,
+                            &points, &fail);
+          pick_failures[key] = fail;
+          ++tried;
+        }
+        const std::optional<Pick>& p = picks[key];
+        if (!p) {
+          if (gi_goal == 0) {
+            plan.rejected.push_back({pick_failures[key].stage, name, pick_failures[key].reason});
+          }
+          continue;
+        }
+        const double open = std::min(cell.gripper.openingMax(), g.width + 0.01);
+        Failure fail;
+        const std::optional<Place> pl =
+            place(cell, k, p->q_end, p->held, p->opening, open, goal, "at the goal", &fail);
+        if (!pl) {
+          plan.rejected.push_back({fail.stage, name, fail.reason});
+          continue;
+        }
+        Candidate cand;
+        cand.ops = p->ops;
+        cand.ops.insert(cand.ops.end(), pl->ops.begin(), pl->ops.end());
+        cand.q_end = pl->q_end;
+        cand.opening = pl->opening;
+        cand.grasp = static_cast<int>(gi);
+        cand.theta = g.theta;
+        cand.goal = goal;
+        cand.duration = opsDuration(cand.ops);
+        cell.collision.setBodyPose(part, planned.located_pose);
+        cand.clearance = opsClearance(cell.collision, cand.ops);
+        // Cost: duration, then clearance (a millisecond apart counts as equal).
+        if (!best || cand.duration < best->duration - 1e-3 ||
+            (std::abs(cand.duration - best->duration) <= 1e-3 &&
+             cand.clearance > best->clearance)) {
+          best = std::move(cand);
+        }
       }
     }
 
-    // 5. No grasp works: regrasp through the regrasp area.
+    // 5. No grasp works: regrasp through the regrasp area, sequences carried out in turn.
     if (!best) {
       stage("regrasp", k);
-      t0 = Clock::now();
       RegraspCache local;
       RegraspCache& cache = options.regrasp_cache != nullptr ? *options.regrasp_cache : local;
       cell.collision.setBodyPose(part, planned.located_pose);
+      cell.world.setPose(part, planned.located_pose);
+      const auto t_graph = Clock::now();
       const RegraspGraphPtr graph = cache.get(cell.world, part, cell.collision, *cell.ik);
-      RegraspQuery query;
-      query.start_pose = planned.located_pose;
-      query.goal_pose = planned.final_pose;
-      const auto graspPose = [&](const GraspChoice& choice) {
-        return graph->grasps()[static_cast<size_t>(choice.grasp)].gripperPose(choice.theta,
-                                                                              world.gripper);
-      };
-      const auto widthOf = [&](const GraspChoice& choice) {
-        return graph->grasps()[static_cast<size_t>(choice.grasp)].width;
-      };
-      // The sequence, then the pick among the clutter with its first grasp; when that pick
-      // fails, again without that grasp (a few times).
-      RegraspPlan rp;
-      std::optional<Pick> p;
-      Failure fail;
-      for (int attempt = 0; attempt < 12 && !p; ++attempt) {
-        const auto t_search = Clock::now();
-        rp = planRegrasp(*graph, cell.collision, *cell.ik, query);
-        timing["regrasp"] += msSince(t_search);
-        if (rp.status == RegraspPlan::Status::Impossible) {
-          return failAt("regrasp", (tries.empty() ? std::string("no grasp permits the assembly")
-                                                  : "none of the " + std::to_string(tries.size()) +
-                                                        " grasps tried works") +
-                                       ", and no regrasp sequence exists: " + rp.reason);
-        }
-        p = pick(cell, k, q, opening, part, planned.located_pose, graspPose(rp.start),
-                 widthOf(rp.start), &points, &fail);
-        if (!p) {
-          plan.rejected.push_back({"regrasp", "start grasp " + std::to_string(rp.start.grasp),
-                                   fail.stage + ": " + fail.reason});
-          query.excluded_start_grasps.push_back(rp.start.grasp);
-        }
-      }
-      if (!p) return failAt("regrasp", "picking " + part + " up for the regrasp: " + fail.reason);
-      Candidate cand;
-      cand.regrasps = static_cast<int>(rp.steps.size());
-      cand.ops = p->ops;
-      double open = std::min(cell.gripper.openingMax(), widthOf(rp.start) + 0.01);
-      for (size_t s = 0; s < rp.steps.size(); ++s) {
-        const RegraspStep& rs = rp.steps[s];
-        const std::string where = "in the regrasp area (" + std::to_string(s + 1) + ")";
-        // Released where the maps hold it, `lift` above the table (it drops that much).
-        Pose release = rs.part_world;
-        release.translation().z() += graph->options().lift;
-        const std::optional<Place> down =
-            place(cell, k, p->q_end, p->held, p->opening, open, release, where, &fail);
-        if (!down)
-          return failAt("regrasp", "putting " + part + " down " + where + ": " + fail.reason);
-        cand.ops.insert(cand.ops.end(), down->ops.begin(), down->ops.end());
-        open = std::min(cell.gripper.openingMax(), widthOf(rs.pick_up) + 0.01);
-        p = pick(cell, k, down->q_end, down->opening, part, release, graspPose(rs.pick_up),
-                 widthOf(rs.pick_up), nullptr, &fail);
-        if (!p)
-          return failAt("regrasp", "picking " + part + " up again " + where + ": " + fail.reason);
-        cand.ops.insert(cand.ops.end(), p->ops.begin(), p->ops.end());
-      }
-      const std::optional<Place> fin = place(cell, k, p->q_end, p->held, p->opening, open,
-                                             planned.final_pose, "at the goal", &fail);
-      if (!fin) return failAt("regrasp", "after the regrasp: " + fail.reason);
-      cand.ops.insert(cand.ops.end(), fin->ops.begin(), fin->ops.end());
-      cand.q_end = fin->q_end;
-      cand.opening = fin->opening;
-      cand.grasp = rp.goal.grasp;
-      cand.theta = rp.goal.theta;
-      cand.duration = opsDuration(cand.ops);
-      cand.clearance = opsClearance(cell.collision, cand.ops);
-      best = std::move(cand);
+      timing["regrasp"] += msSince(t_graph);
+      const RegraspOutcome outcome = carryOutRegrasp(
+          cell, k, q, opening, part, planned.located_pose, goals, *graph, points, tried, cancelled);
+      for (const Rejection& r : outcome.rejected) plan.rejected.push_back(r);
+      if (outcome.cancelled) return failAt("cancelled", "cancelled at step " + std::to_string(k));
+      if (!outcome.candidate) return failAt("regrasp", outcome.reason);
+      best = outcome.candidate;
     }
+    planned.final_pose = best->goal;
 
     planned.grasp = best->grasp;
     planned.grasp_theta = best->theta;

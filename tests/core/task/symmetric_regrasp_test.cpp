@@ -1,0 +1,106 @@
+// A symmetric part takes whichever of its symmetric goal poses turns it least (no flip to reach
+// a pose it can already take), and regrasp sequences are carried out in turn: what fails is
+// left out and the next one tried, and a failure names every sequence tried.
+
+#include <gtest/gtest.h>
+
+#include "core/task/interpreter.hpp"
+#include "core/task/plan_validator.hpp"
+#include "core/task/solve_step.hpp"
+#include "core/world/scene_file.hpp"
+#include "tests/support/test_support.hpp"
+
+namespace handey {
+namespace {
+
+Scene regraspCell() { return loadScene(test::modelPath("scenes/regrasp.scene.json")); }
+
+Task taskFromJson(const std::string& text) { return parseTask(text, "t.task.json"); }
+
+// block_1 (a 40 x 50 x 45 mm box) on the tray, its top face against the tray: as stated, the
+// box upside down; the same solid as the box the right way up.
+const char* const kUpsideDown = R"({"format": "handey-task/1", "steps": [{"place": "block_1",
+  "on": "tray", "relations": [
+  {"type": "against", "a": {"point": [0, 0, 0.0225], "normal": [0, 0, 1]},
+                      "b": {"point": [0, 0, 0.005], "normal": [0, 0, 1]}},
+  {"type": "parallel", "a": {"point": [0.02, 0, 0], "normal": [1, 0, 0]},
+                       "b": {"point": [0.1, 0, 0], "normal": [1, 0, 0]}, "sense": "same"}],
+  "reference": {"xyz": [0.0, 0.0, 0.0275], "rpy": [3.141592653589793, 0, 0]}}]})";
+
+TEST(SymmetricPart, AnUpsideDownGoalOfABoxIsReachedTheRightWayUpWithoutARegrasp) {
+  const Scene scene = regraspCell();
+  const Task task = taskFromJson(kUpsideDown);
+  const SolveReport solved = solveStep(scene, task, 0);
+  ASSERT_NE(solved.status, SolveReport::Status::Inconsistent);
+  // As solved, the box's z axis points down: a flip away from how it lies.
+  ASSERT_LT(solved.pose_world.linear()(2, 2), -0.99);
+  const Plan plan = planTask(scene, task);
+  ASSERT_EQ(plan.status, Plan::Status::Ok) << plan.failure_reason;
+  ASSERT_EQ(plan.task_steps.size(), 1u);
+  EXPECT_EQ(plan.task_steps[0].regrasps, 0);
+  // The goal taken is the box the right way up, where the solved pose puts the same solid.
+  const Pose& goal = plan.task_steps[0].final_pose;
+  EXPECT_GT(goal.linear()(2, 2), 0.99);
+  EXPECT_LT((goal.translation() - solved.pose_world.translation()).norm(), 1e-6);
+  // The carried box never turns over on the way.
+  for (const PlanOp& op : plan.ops) {
+    if (op.kind != PlanOp::Kind::Move || op.part.empty()) continue;
+    const CollisionWorld world = makeCollisionWorld(scene);
+    for (const Eigen::VectorXd& w : op.path) {
+      const Pose part = world.arm().toolPose(w) * op.held_in_tool;
+      EXPECT_GT(part.linear()(2, 2), 0.5) << op.purpose;
+    }
+  }
+  // Validation accepts it as the relations' goal (the solid is where they put it).
+  const ValidationReport r = validatePlan(scene, task, plan);
+  EXPECT_TRUE(r.ok) << (r.problems.empty() ? "" : r.problems.front());
+}
+
+TEST(RegraspSequences, WhatFailsIsLeftOutAndTheNextSequenceIsCarriedOut) {
+  // In this layout the first sequences the regrasp search finds pick block_1 up by hand states
+  // whose approach has no continuous IK; the interpreter goes on to one that works.
+  const Scene scene = loadScene(test::modelPath("bench/regrasp_02.scene.json"));
+  const Task task = loadTask(test::modelPath("tasks/regrasp_block_1.task.json"));
+  const Plan plan = planTask(scene, task);
+  ASSERT_EQ(plan.status, Plan::Status::Ok) << plan.failure_reason;
+  EXPECT_GE(plan.task_steps[0].regrasps, 1);
+  int tried = 0;
+  for (const Rejection& r : plan.rejected) {
+    if (r.stage == "regrasp" && r.candidate.rfind("sequence ", 0) == 0) {
+      ++tried;
+      EXPECT_NE(r.candidate.find("grasp "), std::string::npos) << r.candidate;
+      EXPECT_FALSE(r.reason.empty());
+    }
+  }
+  EXPECT_GE(tried, 1);
+  EXPECT_TRUE(validatePlan(scene, task, plan).ok);
+}
+
+TEST(RegraspSequences, WhenNoneCanBeCarriedOutTheFailureNamesEachAndWhy) {
+  // The regrasp area moved into the V-area, on a box only the range finder sees: the graph
+  // (the workcell's, without what was seen) offers put-downs there, and each one hits it.
+  Scene scene = regraspCell();
+  scene.regrasp_area.min = Eigen::Vector3d(0.56, 0.06, 0.0);
+  scene.regrasp_area.max = Eigen::Vector3d(0.66, 0.2, 0.06);
+  test::addBox(scene, "hidden_stand", BodyRole::Clutter, {0.05, 0.05, 0.03},
+               test::translation(0.61, 0.13, 0.015));
+  const Task task = loadTask(test::modelPath("tasks/regrasp_block_1.task.json"));
+  const Plan plan = planTask(scene, task);
+  ASSERT_EQ(plan.status, Plan::Status::Failed);
+  EXPECT_EQ(plan.failed_stage, "regrasp");
+  EXPECT_NE(plan.failure_reason.find("sequence 1 ("), std::string::npos) << plan.failure_reason;
+  EXPECT_NE(plan.failure_reason.find("could be carried out"), std::string::npos)
+      << plan.failure_reason;
+  int tried = 0;
+  bool put_down = false;
+  for (const Rejection& r : plan.rejected) {
+    if (r.stage != "regrasp" || r.candidate.rfind("sequence ", 0) != 0) continue;
+    ++tried;
+    put_down = put_down || r.reason.find("down in the regrasp area") != std::string::npos;
+  }
+  EXPECT_GE(tried, 2);
+  EXPECT_TRUE(put_down);
+}
+
+}  // namespace
+}  // namespace handey
