@@ -4,13 +4,16 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <map>
+#include <random>
 #include <sstream>
 
 #include "core/collision/collision_world.hpp"
 #include "core/collision/penetration.hpp"
 #include "core/common/error.hpp"
+#include "core/geometry/symmetry.hpp"
 #include "core/perception/localizer.hpp"
 #include "core/perception/occupancy.hpp"
 #include "core/perception/range_finder_sim.hpp"
@@ -544,6 +547,7 @@ struct Candidate {
 
 struct RegraspOutcome {
   std::optional<Candidate> candidate;
+  std::string stage = "regrasp";    // where it failed, when none
   std::string reason;               // why none, when none
   std::vector<Rejection> rejected;  // each sequence tried and why it failed
   bool cancelled = false;
@@ -557,6 +561,40 @@ std::string degrees(double radians) {
 
 std::string handText(int grasp, double theta) {
   return "grasp " + std::to_string(grasp) + " at " + degrees(theta);
+}
+
+// " (with B, C)": the bodies the arm, the gripper and the part hit most where the graph's
+// grasps put them holding the part at `part_world` (IK-reachable samples only).
+std::string blockersAt(const Cell& cell, const RegraspGraph& graph, const Pose& part_world) {
+  std::map<std::string, int> hits;
+  CollisionQuery query;
+  query.all_pairs = true;
+  // What the part rests on or is pressed against there is no obstacle to it.
+  const std::vector<std::string> support = touchingBodies(cell.world, graph.part(), part_world);
+  for (const Grasp& g : graph.grasps()) {
+    for (int t = 0; t < graph.thetaCount(); t += 3) {
+      const Pose tool =
+          cell.toolAt(part_world * g.gripperPose(graph.thetaAt(t), cell.world.gripper));
+      const IkSolutions ik = cell.ik->solve(tool);
+      if (!ik.ok()) continue;
+      const HeldPart held{graph.part(), tool.inverse() * part_world};
+      const CollisionReport r =
+          cell.collision.check(Eigen::VectorXd(ik.solutions.front()), g.width, held, query);
+      for (const auto& [a, b] : r.pairs) {
+        const bool resting =
+            a == graph.part() && std::find(support.begin(), support.end(), b) != support.end();
+        if (!resting) ++hits[b];
+      }
+    }
+  }
+  std::vector<std::pair<int, std::string>> order;
+  for (const auto& [name, n] : hits) order.emplace_back(-n, name);
+  std::sort(order.begin(), order.end());
+  std::string out;
+  for (size_t k = 0; k < order.size() && k < 3; ++k) {
+    out += (k ? ", " : " (with ") + order[k].second;
+  }
+  return out.empty() ? out : out + ")";
 }
 
 // The regrasp sequences of the graph, best first (fewest regrasps, then least arm motion, over
@@ -591,6 +629,33 @@ RegraspOutcome carryOutRegrasp(Cell& cell, int step, const Eigen::VectorXd& q0, 
   }
   cell.timing["regrasp"] += msSince(t_sets);
   std::vector<std::vector<RegraspQuery::Hand>> goal_excluded(goals.size());
+  // Causes no sequence can get round, named first.
+  if (std::all_of(goal_choices.begin(), goal_choices.end(),
+                  [](const std::vector<GraspChoice>& c) { return c.empty(); })) {
+    out.stage = "grasp";
+    out.reason = "the assembly blocks all " + std::to_string(graph.grasps().size()) +
+                 " grasps at the goal: every grasp the arm reaches there collides" +
+                 blockersAt(cell, graph, goals.front().pose);
+    return out;
+  }
+  if (start_choices.empty()) {
+    out.stage = "grasp";
+    out.reason = "no grasp picks " + part + " up where it lies: of its " +
+                 std::to_string(graph.grasps().size()) +
+                 " grasps, none has a collision-free arm configuration" +
+                 blockersAt(cell, graph, located);
+    return out;
+  }
+  if (std::none_of(graph.placementUse().begin(), graph.placementUse().end(),
+                   [](const PlacementUse& u) { return u.fits; })) {
+    const AxisBox& area = cell.world.regrasp_area;
+    out.reason = "the regrasp area is too small for " + part + ": none of its " +
+                 std::to_string(graph.placements().size()) + " placements fits in its " +
+                 mm(area.size().x()) + " x " + mm(area.size().y()) + " x " + mm(area.size().z()) +
+                 (graph.placementUse().empty() ? std::string()
+                                               : " (" + graph.placementUse().front().reason + ")");
+    return out;
+  }
   std::string first_reason;
   const std::string direct =
       tried_direct == 0 ? std::string("no grasp permits the assembly")
@@ -718,6 +783,92 @@ RegraspOutcome carryOutRegrasp(Cell& cell, int step, const Eigen::VectorXd& q0, 
   return out;
 }
 
+// How far the arm reaches: the largest distance of its tool from the first link's origin over
+// sampled configurations (seeded), and that origin.
+struct Reach {
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();
+  double radius = 0.0;
+};
+
+Reach armReach(const ArmModel& arm) {
+  Reach r;
+  r.center = arm.linkPoses(Eigen::VectorXd::Zero(arm.dof())).front().translation();
+  std::mt19937_64 rng(7);
+  Eigen::VectorXd q(arm.dof());
+  for (int k = 0; k < 4000; ++k) {
+    for (int j = 0; j < arm.dof(); ++j) {
+      std::uniform_real_distribution<double> u(arm.joints()[static_cast<size_t>(j)].lower,
+                                               arm.joints()[static_cast<size_t>(j)].upper);
+      q[j] = u(rng);
+    }
+    r.radius = std::max(r.radius, (arm.toolPose(q).translation() - r.center).norm());
+  }
+  return r;
+}
+
+std::string metres(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.2f m", v);
+  return text;
+}
+
+// Causes a step fails for whatever the range finder shows, found before it looks: a part no
+// grasp of the gripper can hold, a goal no grasp reaches. The grasps are the part's geometric
+// candidates (no obstacles), their rotations every 15 degrees.
+std::optional<Failure> geometricCause(const Scene& world, const std::string& part,
+                                      const std::vector<GoalOption>& goals,
+                                      const ArmModelPtr& arm) {
+  const Body& body = world.body(part);
+  GraspRequest request;
+  request.part = body.geometry;
+  request.part_name = part;
+  request.gripper = world.gripper;
+  request.range_step = 15.0 * M_PI / 180.0;
+  const GraspReport report = planGrasps(request);
+  double narrowest = std::numeric_limits<double>::infinity();
+  int wide = 0, held = 0;
+  for (const Grasp& g : report.grasps) {
+    if (g.reason == GraspRejection::TooWide) {
+      ++wide;
+      narrowest = std::min(narrowest, g.width);
+    }
+    if (g.valid) ++held;
+  }
+  if (held == 0 && wide > 0) {
+    return Failure{"grasp", part +
+                                " is too wide for the gripper: its narrowest pair of opposite "
+                                "faces is " +
+                                mm(narrowest) + " apart, the gripper opens " +
+                                mm(world.gripper.opening_max)};
+  }
+  if (held == 0) return std::nullopt;  // the grasp stage says why (no opposite faces...)
+  const IkSolverPtr ik = IkSolver::create(arm);
+  const Pose mount_inverse = world.gripper.mount_pose.inverse();
+  const Reach reach = armReach(*arm);
+  double nearest = std::numeric_limits<double>::infinity();  // tool distance from its centre
+  for (const GoalOption& goal : goals) {
+    for (const Grasp& g : report.grasps) {
+      if (!g.valid) continue;
+      for (const AngleInterval& range : g.range) {
+        for (double theta = range.lo; theta <= range.hi + 1e-9; theta += request.range_step) {
+          const Pose tool = goal.pose * g.gripperPose(theta, world.gripper) * mount_inverse;
+          if (ik->solve(tool).ok()) return std::nullopt;
+          nearest = std::min(nearest, (tool.translation() - reach.center).norm());
+        }
+      }
+    }
+  }
+  if (nearest > reach.radius) {
+    return Failure{"goal", "no IK for any grasp at the goal: out of reach by " +
+                               metres(nearest - reach.radius) + " (the tool would be " +
+                               metres(nearest) + " from the arm's base, which reaches " +
+                               metres(reach.radius) + ")"};
+  }
+  return Failure{"goal",
+                 "no IK for any grasp at the goal: within the arm's reach, but no grasp's "
+                 "orientation there is reachable"};
+}
+
 }  // namespace
 
 Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& options,
@@ -793,6 +944,29 @@ Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& op
       if (depth > 0.001) {
         return failAt("goal", part + " at its goal overlaps " + other + " by " + mm(depth) +
                                   ": the place is taken");
+      }
+    }
+    // What no map can change, said first: a part too wide to hold, a goal out of reach, a
+    // part not in the V-area.
+    const Pose& believed = world.body(part).pose;
+    const std::vector<GoalOption> scene_goals = equivalentGoals(
+        solved.pose_world, believed, symmetryTransforms(*world.body(part).geometry));
+    t0 = Clock::now();
+    const std::optional<Failure> cause = geometricCause(world, part, scene_goals, arm_model);
+    timing["relations"] += msSince(t0);
+    if (cause) return failAt(cause->stage, cause->reason);
+    {
+      // The range finder looks for A in the V-area only (paper, section 3).
+      Eigen::AlignedBox3d box;
+      for (const Eigen::Vector3d& v : world.body(part).geometry->vertices())
+        box.extend(believed * v);
+      const AxisBox& va = world.v_area;
+      const double dx = std::max({0.0, va.min.x() - box.max().x(), box.min().x() - va.max.x()});
+      const double dy = std::max({0.0, va.min.y() - box.max().y(), box.min().y() - va.max.y()});
+      if (dx > 0.0 || dy > 0.0) {
+        return failAt("locate", part + " is outside the V-area: where the scene has it, it lies " +
+                                    mm(std::hypot(dx, dy)) +
+                                    " from it, and the range finder looks for it only there");
       }
     }
 
@@ -987,7 +1161,7 @@ Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& op
           cell, k, q, opening, part, planned.located_pose, goals, *graph, points, tried, cancelled);
       for (const Rejection& r : outcome.rejected) plan.rejected.push_back(r);
       if (outcome.cancelled) return failAt("cancelled", "cancelled at step " + std::to_string(k));
-      if (!outcome.candidate) return failAt("regrasp", outcome.reason);
+      if (!outcome.candidate) return failAt(outcome.stage, outcome.reason);
       best = outcome.candidate;
     }
     planned.final_pose = best->goal;
