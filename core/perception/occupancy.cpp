@@ -99,6 +99,8 @@ bool rayThroughBox(const CameraModel& camera, double u, double v, const AxisBox&
 
 }  // namespace
 
+double occupancyTolerance(double noise_sigma) { return std::max(0.004, 4.0 * noise_sigma); }
+
 std::string occupancyPolicy(const OccupancyOptions& o, double tolerance) {
   std::ostringstream out;
   out << "returns no modelled body explains (more than " << mmText(tolerance)
@@ -129,7 +131,7 @@ SensedOccupancy buildOccupancy(const DepthMap& map, const Scene& believed,
                       "must be 0 to 8");
   HANDEY_THROW_UNLESS(o.fill_radius >= 0 && o.fill_radius <= 8, "", "occupancy.fill_radius",
                       "must be 0 to 8");
-  const double tolerance = o.tolerance >= 0.0 ? o.tolerance : std::max(0.004, 4.0 * o.noise_sigma);
+  const double tolerance = o.tolerance >= 0.0 ? o.tolerance : occupancyTolerance(o.noise_sigma);
 
   SensedOccupancy out;
   out.cell = o.cell;

@@ -60,6 +60,10 @@ SensedOccupancy senseOccupancy(const Scene& scene, std::uint64_t seed,
                                const std::vector<std::string>& located,
                                const DepthMap* map = nullptr);
 
+/// The tolerance within which a return counts as the modelled surface behind it (4 mm, or 4
+/// noise sigmas if more): clutter thinner than this is not seen.
+double occupancyTolerance(double noise_sigma);
+
 /// The policy above in one paragraph, as plans record it.
 std::string occupancyPolicy(const OccupancyOptions& options, double tolerance);
 

@@ -484,23 +484,45 @@ GraspReport planGrasps(const GraspRequest& request) {
       const Eigen::Vector3d approach =
           (face_index == edge.face_a ? n.cross(along) : along.cross(n)).normalized();
       const Eigen::Vector3d middle = 0.5 * (edge.p0 + edge.p1);
-      std::vector<double> offsets = {offset};
-      if (request.centred) {
-        // Halfway across the face from the edge, when that is deeper than the default.
-        double across_face = 0.0;
-        for (const Loop& loop : face.outline) {
-          for (const Eigen::Vector3d& v : loop)
-            across_face = std::max(across_face, approach.dot(v - middle));
-        }
-        if (0.5 * across_face > offset + tolerance) offsets.push_back(0.5 * across_face);
+      double across_face = 0.0;  // how far the face reaches from the edge along the approach
+      for (const Loop& loop : face.outline) {
+        for (const Eigen::Vector3d& v : loop)
+          across_face = std::max(across_face, approach.dot(v - middle));
       }
-      for (const double depth_in_face : offsets) {
+      struct Depth {
+        double depth, pad_lo;
+        bool centred, shallow;
+      };
+      std::vector<Depth> offsets = {{offset, -pad_half_depth, false, false}};
+      // Halfway across the face from the edge, when that is deeper than the default.
+      if (request.centred && 0.5 * across_face > offset + tolerance) {
+        offsets.push_back({0.5 * across_face, -pad_half_depth, true, false});
+      }
+      // A face too short for the finger tips to stay kFingertipClearance short of its far
+      // side (the side a low part lying flat rests on): the point raised that much, the pad
+      // cut at the edge, if enough of it is left on the face.
+      const double tips = spec.grip_depth;  // from the grip point to the finger tips
+      if ((request.floor_z || request.shallow) &&
+          offset + tips + kFingertipClearance > across_face + tolerance) {
+        const double depth = across_face - tips - kFingertipClearance;
+        const double margin = std::max(10.0 * tolerance, 2e-4);
+        const double lo = -std::min(pad_half_depth, depth - margin);
+        if (depth > margin && pad_half_depth - lo >= kMinPadContact) {
+          offsets.push_back({depth, lo, false, true});
+        }
+      }
+      for (const Depth& d : offsets) {
+        const double depth_in_face = d.depth;
+        const double pad_lo = d.pad_lo, pad_hi = pad_half_depth;
         Grasp grasp;
         grasp.edge = edge.index;
         grasp.face = face_index;
         grasp.axis = -n;
         grasp.approach = approach;
-        grasp.centred = depth_in_face != offset;
+        grasp.centred = d.centred;
+        grasp.shallow = d.shallow;
+        grasp.pad_lo = pad_lo;
+        grasp.pad_hi = pad_hi;
         grasp.point = middle + depth_in_face * grasp.approach;
         const auto reject = [&](GraspRejection reason, std::string detail) {
           grasp.reason = reason;
@@ -513,7 +535,7 @@ GraspReport planGrasps(const GraspRequest& request) {
         std::array<Eigen::Vector3d, 4> pad;
         const double sx[4] = {-1, 1, 1, -1}, sz[4] = {-1, -1, 1, 1};
         for (size_t k = 0; k < 4; ++k) {
-          pad[k] = grasp.point + sx[k] * pad_half_depth * grasp.approach +
+          pad[k] = grasp.point + (sx[k] < 0 ? pad_lo : pad_hi) * grasp.approach +
                    sz[k] * pad_half_width * across;
         }
         const auto padIn = [&](int index, const std::array<Eigen::Vector3d, 4>& corners) {
@@ -597,7 +619,8 @@ GraspReport planGrasps(const GraspRequest& request) {
             const Eigen::Vector3d c = n.cross(a);
             std::array<Eigen::Vector3d, 4> turned, projected;
             for (size_t q = 0; q < 4; ++q) {
-              turned[q] = grasp.point + sx[q] * pad_half_depth * a + sz[q] * pad_half_width * c;
+              turned[q] =
+                  grasp.point + (sx[q] < 0 ? pad_lo : pad_hi) * a + sz[q] * pad_half_width * c;
               projected[q] =
                   turned[q] -
                   ((opposite_face.normal.dot(turned[q]) - opposite_face.offset) / opposite_cos) * n;
@@ -609,6 +632,27 @@ GraspReport planGrasps(const GraspRequest& request) {
           return was_free;
         };
         const int free_before_pad = keepWherePadFits(free);
+        // Resting on something: the gripper stays kFingertipClearance above it at every
+        // rotation kept.
+        if (request.floor_z) {
+          const double open = std::min(spec.opening_max, grasp.width + 0.01);
+          const std::array<GripperBox, 4> boxes = gripper.boxes(open);
+          for (int k = 0; k < sampler.count(); ++k) {
+            if (!free[static_cast<size_t>(k)]) continue;
+            const Pose g = request.part_pose * grasp.gripperPose(sampler.thetaAt(k), spec);
+            double lowest = std::numeric_limits<double>::infinity();
+            for (const GripperBox& box : boxes) {
+              const Pose b = g * box.pose;
+              const Eigen::Vector3d half = 0.5 * box.size;
+              lowest = std::min(
+                  lowest, b.translation().z() - b.linear().row(2).cwiseAbs().dot(half.transpose()));
+            }
+            if (lowest < *request.floor_z + kFingertipClearance - 1e-9) {
+              free[static_cast<size_t>(k)] = 0;
+              ++hits["the fingertip clearance above the support"];
+            }
+          }
+        }
         grasp.range = intervalsOf(free, request.range_step);
         if (grasp.range.empty()) {
           std::string worst;

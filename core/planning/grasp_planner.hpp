@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -40,6 +41,12 @@ struct GraspRequest {
   /// turns grasps about their axis).
   bool centred = false;
   std::vector<GraspObstacle> obstacles;
+  /// The height (world z) of what the part rests on, when it rests: every rotation of a grasp
+  /// keeps the gripper kFingertipClearance above it.
+  std::optional<double> floor_z;
+  /// Also, with floor_z or this, a shallower twin of every grasp whose finger tips would reach
+  /// past the far side of its face (see Grasp::shallow): how a low part lying flat is held.
+  bool shallow = false;
   /// Optional inverse-kinematics test of a pose of the gripper frame G in the world; empty:
   /// every pose counts as reachable.
   std::function<bool(const Pose& gripper_in_world)> reachable;
@@ -71,8 +78,13 @@ struct AngleInterval {
 /// One candidate grasp, in the part's frame.
 struct Grasp {
   int edge = -1;
-  int face = -1;                                    ///< the face the grasping point lies on
+  int face = -1;         ///< the face the grasping point lies on
   bool centred = false;  ///< halfway across the face from the edge (GraspRequest::centred)
+  /// A low part's grasp: the point raised so that the finger tips stay kFingertipClearance
+  /// short of the face's far side, its pad cut at the edge (at least kMinPadContact on it).
+  bool shallow = false;
+  /// Where the pad lies along the approach, from the grasping point (m): [pad_lo, pad_hi].
+  double pad_lo = 0.0, pad_hi = 0.0;
   int opposite_face = -1;                           ///< -1 when none was found
   Eigen::Vector3d point = Eigen::Vector3d::Zero();  ///< grasping point, on `face`
   Eigen::Vector3d axis = Eigen::Vector3d::Zero();   ///< closing direction: minus face normal

@@ -311,6 +311,7 @@ RegraspGraphPtr buildRegraspGraph(const Scene& scene, const std::string& part,
   request.gripper = world.gripper().spec();
   request.range_step = std::min(options.resolution, 2.0 * kPi / 180.0);
   request.centred = true;
+  request.shallow = true;  // a low part lying flat is held by its shallow grasps
   for (Grasp& g : planGrasps(request).grasps) {
     if (g.valid && !g.range.empty()) graph->grasps_.push_back(std::move(g));
   }

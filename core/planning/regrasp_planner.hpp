@@ -19,6 +19,7 @@
 #include "core/geometry/pose.hpp"
 #include "core/planning/grasp_planner.hpp"
 #include "core/planning/placements.hpp"
+#include "core/robot/gripper.hpp"
 #include "core/robot/ik.hpp"
 #include "core/world/scene.hpp"
 
@@ -33,8 +34,8 @@ struct RegraspOptions {
   /// put down and picked up from there).
   double lift = 0.001;
   /// With the part resting on the table, the gripper must stay this far above the table top
-  /// (m): fingers that graze the table are no grasp.
-  double table_clearance = 0.0005;
+  /// (m): the grasp planner's minimum, kFingertipClearance.
+  double table_clearance = kFingertipClearance;
 };
 
 /// The valid (theta, phi) samples of one placement-grasp pair and, for each, the arm
@@ -218,10 +219,9 @@ struct RegraspQuery {
   /// same poses and clearance), to search again without sampling them; null: computed here.
   const std::vector<GraspChoice>* start_choices = nullptr;
   const std::vector<GraspChoice>* goal_choices = nullptr;
-  /// Resting at start_pose, the gripper must stay this far above the part's lowest point (m):
-  /// the approach among the depth points keeps 3 mm from every point, the table's included
-  /// (and they are noisy).
-  double start_clearance = 0.006;
+  /// Resting at start_pose, the gripper must stay this far above the part's lowest point (m),
+  /// as the grasp planner keeps it.
+  double start_clearance = kFingertipClearance;
 };
 
 struct RegraspPlan {

@@ -12,6 +12,13 @@
 
 namespace handey {
 
+/// How far the finger tips stay above the surface a part rests on when they grasp it (the
+/// grasp planner's and the regrasp planner's minimum alike).
+constexpr double kFingertipClearance = 0.0015;
+/// The least length (along the approach) of a finger pad on the faces it grips: a low part's
+/// grasp may have its pad cut at the part's edge down to this.
+constexpr double kMinPadContact = 0.008;
+
 /// One box of the gripper: full size, and the pose of its centre in the gripper frame G.
 struct GripperBox {
   std::string name;  ///< "gripper/force_sensor", "gripper/cross_piece", "gripper/finger_left"...

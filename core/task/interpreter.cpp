@@ -844,8 +844,9 @@ std::optional<Failure> geometricCause(const Scene& world, const std::string& par
   if (held == 0) return std::nullopt;  // the grasp stage says why (no opposite faces...)
   const IkSolverPtr ik = IkSolver::create(arm);
   const Pose mount_inverse = world.gripper.mount_pose.inverse();
-  const Reach reach = armReach(*arm);
-  double nearest = std::numeric_limits<double>::infinity();  // tool distance from its centre
+  const Eigen::Vector3d centre =
+      arm->linkPoses(Eigen::VectorXd::Zero(arm->dof())).front().translation();
+  double nearest = std::numeric_limits<double>::infinity();  // tool distance from the base
   for (const GoalOption& goal : goals) {
     for (const Grasp& g : report.grasps) {
       if (!g.valid) continue;
@@ -853,11 +854,12 @@ std::optional<Failure> geometricCause(const Scene& world, const std::string& par
         for (double theta = range.lo; theta <= range.hi + 1e-9; theta += request.range_step) {
           const Pose tool = goal.pose * g.gripperPose(theta, world.gripper) * mount_inverse;
           if (ik->solve(tool).ok()) return std::nullopt;
-          nearest = std::min(nearest, (tool.translation() - reach.center).norm());
+          nearest = std::min(nearest, (tool.translation() - centre).norm());
         }
       }
     }
   }
+  const Reach reach = armReach(*arm);  // only now: it costs a few thousand poses
   if (nearest > reach.radius) {
     return Failure{"goal", "no IK for any grasp at the goal: out of reach by " +
                                metres(nearest - reach.radius) + " (the tool would be " +
@@ -1047,6 +1049,10 @@ Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& op
     stage("grasps", k);
     t0 = Clock::now();
     Cell cell(world, options, timing);
+    double floor_z = std::numeric_limits<double>::infinity();  // what the part rests on
+    for (const Eigen::Vector3d& v : body.geometry->vertices()) {
+      floor_z = std::min(floor_z, (planned.located_pose * v).z());
+    }
     const std::vector<GoalOption> goals =
         equivalentGoals(solved.pose_world, planned.located_pose, localizer.symmetries());
     const Pose mount_inverse = cell.mount_inverse;
@@ -1064,6 +1070,7 @@ Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& op
         request.obstacles.push_back(std::move(o));
       }
       request.reachable = [&](const Pose& g) { return cell.ik->solve(g * mount_inverse).ok(); };
+      request.floor_z = floor_z;
       return planGrasps(request);
     };
     std::vector<Pose> direct_goals;
@@ -1083,7 +1090,16 @@ Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& op
              std::string(toString(g.reason)) + (g.detail.empty() ? "" : " (" + g.detail + ")")});
       }
     }
-    const std::vector<Eigen::Vector3d> points = depthMapPoints(map, 2);
+    // The approach keeps its distance from what the map shows above the support; the support
+    // itself (what the occupancy model takes for it) is the collision world's to check, so
+    // that the finger tips may come down to kFingertipClearance above it.
+    std::vector<Eigen::Vector3d> points;
+    {
+      const double above = floor_z + occupancyTolerance(world.range_finder.noise_sigma);
+      for (const Eigen::Vector3d& p : depthMapPoints(map, 2)) {
+        if (p.z() >= above) points.push_back(p);
+      }
+    }
 
     std::optional<Candidate> best;
     // A pick does not depend on the goal: made once per grasp, whichever goal it serves.

@@ -240,7 +240,15 @@ TEST_F(RegraspTest, ThePartInHandIsRecognisedAmongTheGraspsOnTheCommandLine) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_TRUE(j["start_in_hand"].get<bool>());
-  EXPECT_EQ(j["start_grasp"]["grasp"], resting.start.grasp);
+  // The grasp recognised holds the gripper where it is held (a grasp of the graph may have a
+  // twin at the same pose: either is the one in hand).
+  const int in_hand = j["start_grasp"]["grasp"].get<int>();
+  ASSERT_GE(in_hand, 0);
+  ASSERT_LT(in_hand, static_cast<int>(graph->grasps().size()));
+  const Pose recognised = graph->grasps()[static_cast<size_t>(in_hand)].gripperPose(
+      j["start_grasp"]["theta"].get<double>(), scene_->gripper);
+  EXPECT_LT((recognised.translation() - in_part.translation()).norm(), 0.002);
+  EXPECT_LT(rotationDistance(recognised, in_part), 2.0 * M_PI / 180.0);
   EXPECT_EQ(j["regrasps"], 2);
   // Held some other way: named as bad input.
   const Pose odd = scene_->gripper.mount_pose * (in_part * test::translation(0.02, 0, 0)).inverse();

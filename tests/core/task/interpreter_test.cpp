@@ -10,6 +10,7 @@
 #include "core/common/error.hpp"
 #include "core/exec/execute.hpp"
 #include "core/exec/simulated_robot.hpp"
+#include "core/geometry/symmetry.hpp"
 #include "core/task/plan.hpp"
 #include "core/task/plan_validator.hpp"
 #include "core/task/solve_step.hpp"
@@ -41,6 +42,18 @@ std::map<std::string, Pose> leftAt(const Plan& plan) {
 void expectNear(const Pose& a, const Pose& b) {
   EXPECT_LT((a.translation() - b.translation()).norm(), 0.0005);
   EXPECT_LT(rotationDistance(a, b), 0.05 * M_PI / 180.0);
+}
+
+// The same solid: `a` is `b` through one of the part's symmetries (a goal the interpreter may
+// reach by any of them).
+void expectSameSolid(const Scene& scene, const std::string& part, const Pose& a, const Pose& b) {
+  double best = 1e9;
+  for (const Pose& t : symmetryTransforms(*scene.body(part).geometry)) {
+    const Pose e = b * t;
+    if ((a.translation() - e.translation()).norm() < 0.0005)
+      best = std::min(best, rotationDistance(a, e));
+  }
+  EXPECT_LT(best, 0.05 * M_PI / 180.0);
 }
 
 // Structure every plan must have: moves continue one another, the gripper closes before an
@@ -148,7 +161,8 @@ TEST(Interpreter, APoseTheMapCannotTellFromItsHalfTurnIsSaidInThePlan) {
   ASSERT_EQ(plan.task_steps.size(), 1u);
   const PlannedStep& step = plan.task_steps[0];
   EXPECT_EQ(step.located_alternatives, 1);
-  EXPECT_NE(step.located_note.find("2 distinct poses of A"), std::string::npos) << step.located_note;
+  EXPECT_NE(step.located_note.find("2 distinct poses of A"), std::string::npos)
+      << step.located_note;
   EXPECT_NE(step.located_note.find("second look"), std::string::npos) << step.located_note;
   const std::string path = test::tempDir() + "/upside_down.plan.json";
   savePlan(plan, path);
@@ -184,7 +198,8 @@ TEST(Interpreter, ATaskWhoseOnlyAssemblyGraspsAreUnderThePartRegrasps) {
   expectWellFormed(plan);
   EXPECT_EQ(plan.task_steps[0].regrasps, 1);
   EXPECT_EQ(count(plan, PlanOp::Kind::Affix), 2);  // picked up twice
-  expectNear(leftAt(plan).at("block_1"), solveStep(scene, task, 0).pose_world);
+  expectSameSolid(scene, "block_1", leftAt(plan).at("block_1"),
+                  solveStep(scene, task, 0).pose_world);
   // The put-down is in the regrasp area.
   int in_area = 0;
   for (const PlanOp& op : plan.ops) {
