@@ -343,12 +343,16 @@ const std::vector<Command>& commands() {
        "locate --scene S [--count N] [--ppf-count M] [--seed N] [--free-pose] [--no-second-look]\n"
        "  | motion (--mbm DIR [--per-scenario N] [--scenarios a,b] | --scene S [--count N]"
        " [--held]) [--planners handey,ompl:RRTConnect] [--time-limit s] [--seed N] [--per-trial]\n"
-       "  | plan [--suite models/bench/suite.json] [--seed N]",
+       "  | plan [--suite models/bench/suite.json] [--seed N]\n"
+       "  | plan --generate N [--seed S] [--arms puma,ur5,abb] [--write DIR] [--models DIR]"
+       " [--shared-data DIR]",
        "localization benchmark on generated scenes, with the OpenCV PPF baseline; gross-motion "
        "benchmark on the MotionBenchMaker problems or random workcell queries, against OMPL; "
-       "the interpreter on the bundled task suite",
+       "the interpreter on the bundled task suite, or on N generated tasks re-checked against "
+       "their truth (--write: each task's scene, meshes and task file, to reproduce it with plan)",
        {"scene", "count", "ppf-count", "seed", "out", "subcommand", "mbm", "per-scenario",
-        "scenarios", "planners", "time-limit", "suite"},
+        "scenarios", "planners", "time-limit", "suite", "generate", "arms", "write", "models",
+        "shared-data"},
        {"free-pose", "no-second-look", "held", "per-trial"},
        runBench,
        {"locate", "motion", "plan"}},

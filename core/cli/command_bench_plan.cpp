@@ -1,8 +1,13 @@
 // handey-cli bench plan: the interpreter on every task of a suite (models/bench/suite.json:
 // the Figure-1 task with A and the clutter moved, regrasp tasks, two-step tasks), each plan
-// validated independently: success, median time per stage and in total, plan duration.
+// validated independently: success, median time per stage and in total, plan duration. With
+// --generate N, on N generated tasks (core/task/task_generator.hpp) instead, each plan
+// re-checked against the generator's truth (the clutter as the solid it is, the parts where
+// they really are), with success per category and the refusals of the unsolvable ones.
 
 #include <algorithm>
+#include <cctype>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
@@ -14,6 +19,7 @@
 #include "core/planning/regrasp_planner.hpp"
 #include "core/task/interpreter.hpp"
 #include "core/task/plan_validator.hpp"
+#include "core/task/task_generator.hpp"
 #include "core/world/scene_file.hpp"
 
 namespace handey::cli {
@@ -54,9 +60,323 @@ std::vector<Entry> loadSuite(const std::string& path) {
   return out;
 }
 
+// A whole number in [lo, hi] given as --key (InputError naming it otherwise).
+long long wholeOption(const Args& args, const std::string& key, double fallback, double lo,
+                      double hi, const std::string& what) {
+  const double value = args.number(key, fallback);
+  if (!(value >= lo && value <= hi) || value != std::floor(value)) {
+    throw InputError("", "--" + key, "must be " + what + ", got " + args.get(key).value_or(""));
+  }
+  return static_cast<long long>(value);
+}
+
+std::vector<std::string> armList(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    if (item.empty()) throw InputError("", "--arms", "an empty arm name in '" + text + "'");
+    if (std::find(out.begin(), out.end(), item) == out.end()) out.push_back(item);
+  }
+  if (out.empty() || text.back() == ',') {
+    throw InputError("", "--arms", "expected a list such as puma,ur5,abb, got '" + text + "'");
+  }
+  return out;
+}
+
+bool contains(const std::string& text, const std::string& word) {
+  std::string a = text, b = word;
+  for (char& c : a) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  for (char& c : b) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return !b.empty() && a.find(b) != std::string::npos;
+}
+
+// Counts of one category of generated tasks.
+struct CategoryCount {
+  int tasks = 0, solvable = 0, planned = 0, valid = 0;
+  int unsolvable = 0, refused = 0, right_stage = 0, right_reason = 0;
+};
+
+Outcome runBenchGenerated(const Args& args, std::ostream& err) {
+  if (args.has("suite")) {
+    throw InputError("", "--suite", "a suite and --generate exclude each other");
+  }
+  TaskGeneratorOptions go;
+  go.count = static_cast<int>(
+      wholeOption(args, "generate", 1.0, 1.0, 10000.0, "a whole number of tasks from 1 to 10000"));
+  go.seed = wholeOption(args, "seed", 1.0, 0.0, 9.0e15, "a whole number >= 0");
+  if (auto arms = args.get("arms")) go.arms = armList(*arms);
+  if (auto models = args.get("models")) go.models_dir = *models;
+  if (auto shared = args.get("shared-data")) go.shared_data_dir = *shared;
+  const std::optional<std::string> write_dir = args.get("write");
+  const TaskGenerator generator(go);
+  std::string arm_text;
+  for (const std::string& a : go.arms) arm_text += (arm_text.empty() ? "" : ",") + a;
+  err << "bench plan: " << go.count << " generated tasks, seed " << go.seed << ", arms " << arm_text
+      << "\n";
+
+  Json rows = Json::array();
+  std::map<std::string, std::vector<double>> stage_ms;
+  std::vector<double> totals, totals_all, generate_times;
+  std::map<std::string, CategoryCount> categories;
+  int solvable = 0, planned = 0, valid = 0, unsolvable = 0, refused = 0, right_stage = 0,
+      right_reason = 0, touching_clutter = 0, touching_any = 0, unsolvable_planned = 0;
+  err << std::left << std::setw(34) << "task" << std::setw(22) << "expected" << std::setw(9)
+      << "status" << std::setw(10) << "regrasps" << std::setw(10) << "total ms" << std::setw(7)
+      << "truth"
+      << "clutter mm\n";
+  for (int i = 0; i < go.count; ++i) {
+    const auto t_generate = std::chrono::steady_clock::now();
+    const GeneratedTask t = generator.generate(i);
+    const double generate_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_generate)
+            .count();
+    generate_times.push_back(generate_ms);
+    std::pair<std::string, std::string> files;
+    if (write_dir) files = writeGeneratedTask(t, *write_dir);
+    InterpreterOptions options;
+    options.seed = t.seed;
+    RegraspCache cache;
+    options.regrasp_cache = &cache;
+    Plan plan;
+    try {
+      plan = planTask(t.scene, t.task, options, files.first, files.second);
+    } catch (const InputError& e) {
+      // The interpreter calling the generated task bad input is a finding, not the end.
+      plan.status = Plan::Status::Failed;
+      plan.failed_stage = "input";
+      plan.failure_reason = e.what();
+    }
+    const bool ok = plan.status == Plan::Status::Ok;
+    int regrasps = 0;
+    for (const PlannedStep& s : plan.task_steps) regrasps += s.regrasps;
+    Json timing = Json::object();
+    double total = 0.0;
+    for (const auto& [stage, ms] : plan.timing_ms) {
+      timing[stage] = ms;
+      if (stage == "total") total = ms;
+    }
+    totals_all.push_back(total);
+    // Independently of the planner: the plan simulated against the truth.
+    Json truth = Json::object();
+    bool truth_ok = false, touches_clutter = false, touches_any = false;
+    if (ok) {
+      const Scene world = truthWorld(t);
+      ValidationOptions vo;
+      vo.held_from_world = true;
+      vo.check_fingerprint = false;
+      vo.position_tolerance = 0.005;
+      vo.angle_tolerance = 3.0 * M_PI / 180.0;
+      // Against the truth the part is held as it really lies, off the located pose by what the
+      // localizer missed: a guarded insertion may press it that much into what it touches, and
+      // a near-square part answered a quarter turn off is the same solid to 1 mm.
+      vo.contact_tolerance = 0.001;
+      vo.symmetry_tolerance = 0.001;
+      vo.watched_bodies = t.clutter;
+      const ValidationReport report = validatePlan(world, t.task, plan, vo);
+      truth_ok = report.ok;
+      touches_clutter =
+          !report.watched_hits.empty() || (!t.clutter.empty() && report.watched_clearance <= 0.0);
+      touches_any = touches_clutter || report.min_clearance <= 0.0 ||
+                    std::any_of(report.problems.begin(), report.problems.end(),
+                                [](const std::string& p) { return contains(p, "collides"); });
+      truth = {
+          {"ok", report.ok},
+          {"problems", report.problems},
+          {"min_clearance", report.min_clearance},
+          {"clutter_clearance", t.clutter.empty() ? Json(nullptr) : Json(report.watched_clearance)},
+          {"clutter_pair", {report.watched_pair.first, report.watched_pair.second}},
+          {"clutter_hits", report.watched_hits},
+          {"touches_clutter", touches_clutter},
+          {"touches_any", touches_any}};
+      touching_clutter += touches_clutter ? 1 : 0;
+      touching_any += touches_any ? 1 : 0;
+    }
+    const bool stage_ok = !t.expected.solvable && !ok && plan.failed_stage == t.expected.stage;
+    const bool reason_ok =
+        !t.expected.solvable && !ok && contains(plan.failure_reason, t.expected.keyword);
+    if (t.expected.solvable) {
+      ++solvable;
+      planned += ok ? 1 : 0;
+      valid += ok && truth_ok ? 1 : 0;
+      if (ok) {
+        for (const auto& [stage, ms] : plan.timing_ms) stage_ms[stage].push_back(ms);
+        totals.push_back(total);
+      }
+    } else {
+      ++unsolvable;
+      refused += ok ? 0 : 1;
+      unsolvable_planned += ok ? 1 : 0;
+      right_stage += stage_ok ? 1 : 0;
+      right_reason += reason_ok ? 1 : 0;
+    }
+    for (const std::string& c : t.categories) {
+      CategoryCount& n = categories[c];
+      ++n.tasks;
+      if (t.expected.solvable) {
+        ++n.solvable;
+        n.planned += ok ? 1 : 0;
+        n.valid += ok && truth_ok ? 1 : 0;
+      } else {
+        ++n.unsolvable;
+        n.refused += ok ? 0 : 1;
+        n.right_stage += stage_ok ? 1 : 0;
+        n.right_reason += reason_ok ? 1 : 0;
+      }
+    }
+    const std::string expected =
+        t.expected.solvable ? "solvable" : t.expected.stage + ": " + t.expected.keyword;
+    const std::string verdict = !ok ? "-" : truth_ok ? "yes" : "NO";
+    std::ostringstream clutter_text;
+    if (ok && !t.clutter.empty()) {
+      clutter_text << std::fixed << std::setprecision(1)
+                   << 1000.0 * truth["clutter_clearance"].get<double>()
+                   << (touches_clutter ? " TOUCH" : "");
+    } else {
+      clutter_text << "-";
+    }
+    err << std::setw(34) << t.name << std::setw(22) << expected.substr(0, 21) << std::setw(9)
+        << (ok ? "ok" : "failed") << std::setw(10)
+        << (std::to_string(regrasps) + "/" +
+            (t.expected.regrasps < 0 ? std::string("?") : std::to_string(t.expected.regrasps)))
+        << std::setw(10) << std::fixed << std::setprecision(1) << total << std::setw(7) << verdict
+        << clutter_text.str() << "\n";
+    if (!ok) {
+      err << "    " << plan.failed_stage << ": " << plan.failure_reason.substr(0, 300)
+          << (t.expected.solvable ? ""
+              : stage_ok
+                  ? (reason_ok ? " [right stage and reason]" : " [right stage, not the reason]")
+                  : " [WRONG stage]")
+          << "\n";
+    } else if (!truth_ok) {
+      for (const auto& p : truth["problems"])
+        err << "    truth: " << p.get<std::string>().substr(0, 300) << "\n";
+    }
+    Json row = {{"name", t.name},
+                {"index", t.index},
+                {"seed", t.seed},
+                {"arm", t.arm},
+                {"categories", t.categories},
+                {"description", t.description},
+                {"expected",
+                 {{"solvable", t.expected.solvable},
+                  {"stage", t.expected.stage},
+                  {"keyword", t.expected.keyword},
+                  {"regrasps", t.expected.regrasps}}},
+                {"status", toString(plan.status)},
+                {"failed_stage", plan.failed_stage},
+                {"reason", plan.failure_reason},
+                {"regrasps", regrasps},
+                {"truth_check", truth},
+                {"truth_ok", ok ? Json(truth_ok) : Json(nullptr)},
+                {"problems", ok ? truth["problems"] : Json::array()},
+                {"clutter_clearance", ok ? truth["clutter_clearance"] : Json(nullptr)},
+                {"truth_valid", ok && truth_ok},
+                {"touches_clutter", touches_clutter},
+                {"touches_any", touches_any},
+                {"duration_s", plan.metrics.duration_s},
+                {"generate_ms", generate_ms},
+                {"timing_ms", timing}};
+    Json witnesses = Json::array();
+    for (const WitnessGrasp& g : t.witnesses) {
+      const auto pose = [](const std::optional<Pose>& p) {
+        if (!p) return Json(nullptr);
+        const Eigen::Vector3d rpy = rpyFromRotation(p->linear());
+        const Eigen::Vector3d xyz = p->translation();
+        return Json({xyz.x(), xyz.y(), xyz.z(), rpy.x(), rpy.y(), rpy.z()});
+      };
+      witnesses.push_back({{"part", g.part},
+                           {"gripper_at_start", pose(g.at_start)},
+                           {"gripper_at_goal", pose(g.at_goal)},
+                           {"width", g.width},
+                           {"same", g.same}});
+    }
+    row["witness"] = witnesses;
+    if (!t.expected.solvable) {
+      row["stage_right"] = stage_ok;
+      row["reason_right"] = reason_ok;
+    }
+    if (write_dir) {
+      row["scene_file"] = files.first;
+      row["task_file"] = files.second;
+    }
+    rows.push_back(row);
+  }
+
+  Json per_category = Json::object();
+  err << "per category (solvable: planned / truth-valid of solvable; unsolvable: right stage / "
+         "right reason of unsolvable):\n";
+  for (const auto& [name, n] : categories) {
+    Json j = {{"tasks", n.tasks},
+              {"solvable", n.solvable},
+              {"planned", n.planned},
+              {"planned_truth_valid", n.valid},
+              {"success_rate", n.solvable > 0 ? static_cast<double>(n.valid) / n.solvable : 0.0},
+              {"unsolvable", n.unsolvable},
+              {"refused", n.refused},
+              {"right_stage", n.right_stage},
+              {"right_reason", n.right_reason}};
+    per_category[name] = j;
+    err << "  " << std::setw(24) << name;
+    if (n.solvable > 0) {
+      err << " solvable " << n.solvable << ": planned " << n.planned << ", truth-valid " << n.valid
+          << " (" << std::setprecision(0) << 100.0 * n.valid / n.solvable << " %)";
+    }
+    if (n.unsolvable > 0) {
+      err << " unsolvable " << n.unsolvable << ": refused " << n.refused << ", right stage "
+          << n.right_stage << ", right reason " << n.right_reason;
+    }
+    err << "\n";
+  }
+  Json medians = Json::object();
+  err << "median ms per stage (planned solvable tasks):";
+  for (const auto& [stage, values] : stage_ms) {
+    medians[stage] = median(values);
+    err << " " << stage << " " << std::setprecision(1) << median(values);
+  }
+  err << "\n";
+  err << "solvable " << solvable << ": planned " << planned << ", truth-valid " << valid
+      << "; plans touching the true clutter " << touching_clutter << ", touching anything "
+      << touching_any << "; unsolvable " << unsolvable << ": refused " << refused
+      << ", right stage " << right_stage << ", right reason " << right_reason << "; median total "
+      << std::setprecision(1) << median(totals) << " ms\n";
+  Json out = {{"generator",
+               {{"seed", go.seed},
+                {"count", go.count},
+                {"arms", go.arms},
+                {"models", go.models_dir},
+                {"shared_data", go.shared_data_dir}}},
+              {"tasks", go.count},
+              {"solvable", solvable},
+              {"planned", planned},
+              {"planned_truth_valid", valid},
+              {"success_rate", solvable > 0 ? static_cast<double>(valid) / solvable : 0.0},
+              {"touching_clutter", touching_clutter},
+              {"touching_any", touching_any},
+              {"unsolvable", unsolvable},
+              {"unsolvable_refused", refused},
+              {"unsolvable_planned", unsolvable_planned},
+              {"unsolvable_right_stage", right_stage},
+              {"unsolvable_right_reason", right_reason},
+              {"per_category", per_category},
+              {"median_stage_ms", medians},
+              {"median_total_ms", median(totals)},
+              {"median_total_ms_all", median(totals_all)},
+              {"median_generate_ms", median(generate_times)},
+              {"results", rows}};
+  if (write_dir) out["written_to"] = *write_dir;
+  return {out, planned == solvable && valid == planned ? 0 : 1};
+}
+
 }  // namespace
 
 Outcome runBenchPlan(const Args& args, std::ostream& err) {
+  if (args.has("generate")) return runBenchGenerated(args, err);
+  for (const char* key : {"arms", "write", "models", "shared-data"}) {
+    if (args.has(key)) {
+      throw InputError("", std::string("--") + key, "applies to generated tasks (--generate N)");
+    }
+  }
   const std::string suite_path = args.get("suite").value_or("models/bench/suite.json");
   if (!fs::exists(suite_path)) {
     throw InputError(suite_path, "--suite",

@@ -196,7 +196,12 @@ class Validator {
     if (it == symmetries_.end()) {
       const Body* body = sim_.findBody(part);
       std::vector<Pose> s{Pose::Identity()};
-      if (body != nullptr && body->geometry) s = symmetryTransforms(*body->geometry);
+      if (body != nullptr && body->geometry) {
+        const double diagonal = body->geometry->bounds().diagonal().norm();
+        s = options_.symmetry_tolerance > 0.0 && diagonal > 0.0
+                ? symmetryTransforms(*body->geometry, options_.symmetry_tolerance / diagonal)
+                : symmetryTransforms(*body->geometry);
+      }
       it = symmetries_.emplace(part, std::move(s)).first;
     }
     std::string nearest;

@@ -42,6 +42,10 @@ struct ValidationOptions {
   /// rule, core/task/contact_rule.hpp): kContactTolerance; a re-simulation against the truth
   /// allows what the localizer may be off by.
   double contact_tolerance = 0.0005;
+  /// How far (m) a motion of a part may move its surface and still count as one of its
+  /// symmetries (a pose of the same solid); 0: exact symmetries only. A re-simulation against
+  /// the truth allows a near-square box answered a quarter turn off.
+  double symmetry_tolerance = 0.0;
   /// false: a plan made in another world is not "stale" (the truth of a generated benchmark
   /// differs from the world planned in by design).
   bool check_fingerprint = true;
