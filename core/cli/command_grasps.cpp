@@ -125,6 +125,9 @@ Outcome runGrasps(const Args& args, std::ostream& err) {
               {"axis", toJson(g.axis)},
               {"approach", toJson(g.approach)},
               {"width", g.width},
+              {"pad_width", g.pad_width},
+              {"pad_depth", g.pad_hi - g.pad_lo},
+              {"shallow", g.shallow},
               {"range", range}};
     if (g.valid) {
       const Pose gripper_world = body->pose * g.gripperPose(g.theta, scene.gripper);

@@ -83,8 +83,10 @@ struct Grasp {
   /// A low part's grasp: the point raised so that the finger tips stay kFingertipClearance
   /// short of the face's far side, its pad cut at the edge (at least kMinPadContact on it).
   bool shallow = false;
-  /// Where the pad lies along the approach, from the grasping point (m): [pad_lo, pad_hi].
+  /// Where the pad lies along the approach, from the grasping point (m): [pad_lo, pad_hi];
+  /// and its width across it (the finger's, or less on a face narrower than the finger).
   double pad_lo = 0.0, pad_hi = 0.0;
+  double pad_width = 0.0;
   int opposite_face = -1;                           ///< -1 when none was found
   Eigen::Vector3d point = Eigen::Vector3d::Zero();  ///< grasping point, on `face`
   Eigen::Vector3d axis = Eigen::Vector3d::Zero();   ///< closing direction: minus face normal
@@ -111,8 +113,9 @@ struct Grasp {
 };
 
 struct GraspReport {
-  /// All candidates: the valid ones first, sorted by approach_z (most downward first), then
-  /// the rejected ones in edge order.
+  /// All candidates: the valid ones first, those with the full finger pad before those with a
+  /// narrower or shallower one, each sorted by approach_z (most downward first), then the
+  /// rejected ones in edge order.
   std::vector<Grasp> grasps;
   int valid_count = 0;
   double time_ms = 0.0;

@@ -18,6 +18,8 @@ constexpr double kFingertipClearance = 0.0015;
 /// The least length (along the approach) of a finger pad on the faces it grips: a low part's
 /// grasp may have its pad cut at the part's edge down to this.
 constexpr double kMinPadContact = 0.008;
+/// The least width (across the approach) of a finger pad on a face narrower than the finger.
+constexpr double kMinPadWidth = 0.01;
 
 /// One box of the gripper: full size, and the pose of its centre in the gripper frame G.
 struct GripperBox {

@@ -51,11 +51,15 @@ bool insideFace(const Face& face, const Eigen::Vector3d& p) {
 std::array<Eigen::Vector3d, 4> padCorners(const Grasp& grasp, const GripperSpec& gripper,
                                           double shrink) {
   const Eigen::Vector3d across = grasp.axis.cross(grasp.approach).normalized();
-  const double hw = 0.5 * gripper.finger.x() - shrink, hd = 0.5 * gripper.grip_depth - shrink;
-  return {grasp.point + hd * grasp.approach + hw * across,
-          grasp.point + hd * grasp.approach - hw * across,
-          grasp.point - hd * grasp.approach + hw * across,
-          grasp.point - hd * grasp.approach - hw * across};
+  // The pad the grasp says it has: the finger's width or less, its depth maybe cut at the edge.
+  EXPECT_LE(grasp.pad_width, gripper.finger.x() + 1e-9);
+  EXPECT_GE(grasp.pad_width, std::min(gripper.finger.x(), kMinPadWidth) - 1e-6);
+  const double hw = 0.5 * grasp.pad_width - shrink;
+  const double hi = grasp.pad_hi - shrink, lo = grasp.pad_lo + shrink;
+  return {grasp.point + hi * grasp.approach + hw * across,
+          grasp.point + hi * grasp.approach - hw * across,
+          grasp.point + lo * grasp.approach + hw * across,
+          grasp.point + lo * grasp.approach - hw * across};
 }
 
 // What a valid grasp must satisfy, checked from the model alone.

@@ -43,6 +43,8 @@ TEST(GraspsCli, EveryCandidateWithItsReason) {
   EXPECT_EQ(j.at("grasps").size(), j.at("candidates").get<size_t>());
   int valid = 0;
   double last_z = -2.0;
+  bool weaker = false;         // past the grasps with the full finger pad
+  const double finger = 0.02;  // the bundled gripper's finger width
   for (const Json& g : j.at("grasps")) {
     const bool ok = g.at("valid");
     EXPECT_EQ(ok, g.at("reason").get<std::string>().empty()) << g.dump();
@@ -50,7 +52,12 @@ TEST(GraspsCli, EveryCandidateWithItsReason) {
     ++valid;
     EXPECT_FALSE(g.at("range").empty());
     EXPECT_TRUE(g.contains("gripper_pose_world"));
-    // Sorted: the most downward approach first.
+    // Sorted: the full pads first, each kind the most downward approach first.
+    const bool weak =
+        g.at("pad_width").get<double>() < finger - 1e-5 || g.at("shallow").get<bool>();
+    EXPECT_FALSE(weaker && !weak) << g.dump();
+    if (weak && !weaker) last_z = -2.0;
+    weaker = weaker || weak;
     const double z = g.at("approach_world")[2];
     EXPECT_GE(z, last_z - 1e-9);
     last_z = z;
@@ -84,9 +91,8 @@ TEST(GraspsCli, DepthMapGivesTheApproachOfTheFirstValidGrasps) {
                          " --camera " + dir + "/g.json")
                 .exit_code,
             0);
-  const test::CliResult r =
-      test::runCli("grasps --scene " + figure1() + " --part A --depth " + dir +
-                   "/g.png --camera " + dir + "/g.json --approaches 3");
+  const test::CliResult r = test::runCli("grasps --scene " + figure1() + " --part A --depth " +
+                                         dir + "/g.png --camera " + dir + "/g.json --approaches 3");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const Json j = Json::parse(r.out);
   int with_path = 0, ok = 0;
@@ -114,10 +120,9 @@ TEST(GraspsCli, TaskAndDepthMapTogetherAddTheAssemblyToTheApproachObstacles) {
                          " --camera " + dir + "/t.json")
                 .exit_code,
             0);
-  const test::CliResult r = test::runCli(
-      "grasps --scene " + figure1() + " --part A --task " +
-      test::modelPath("tasks/figure1.task.json") + " --depth " + dir + "/t.png --camera " + dir +
-      "/t.json --approaches 2");
+  const test::CliResult r = test::runCli("grasps --scene " + figure1() + " --part A --task " +
+                                         test::modelPath("tasks/figure1.task.json") + " --depth " +
+                                         dir + "/t.png --camera " + dir + "/t.json --approaches 2");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const Json j = Json::parse(r.out);
   EXPECT_GT(j.at("approach_obstacle_points").at("assembly").get<int>(), 1000);
@@ -192,8 +197,7 @@ TEST(GraspsCli, ADepthMapThatMissesThePartExitsTwo) {
 TEST(GraspsCli, UnknownPartAndStepWithoutTaskExitTwo) {
   EXPECT_EQ(test::runCli("grasps --scene " + figure1() + " --part nothing").exit_code, 2);
   EXPECT_EQ(test::runCli("grasps --scene " + figure1() + " --part A --step 1").exit_code, 2);
-  EXPECT_EQ(test::runCli("grasps --scene " + figure1() + " --part A --approaches -1").exit_code,
-            2);
+  EXPECT_EQ(test::runCli("grasps --scene " + figure1() + " --part A --approaches -1").exit_code, 2);
 }
 
 }  // namespace
