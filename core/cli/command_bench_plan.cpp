@@ -187,6 +187,7 @@ Outcome runBenchGenerated(const Args& args, std::ostream& err) {
           {"clutter_clearance", t.clutter.empty() ? Json(nullptr) : Json(report.watched_clearance)},
           {"clutter_pair", {report.watched_pair.first, report.watched_pair.second}},
           {"clutter_hits", report.watched_hits},
+          {"held_off", report.notes},
           {"touches_clutter", touches_clutter},
           {"touches_any", touches_any}};
       touching_clutter += touches_clutter ? 1 : 0;

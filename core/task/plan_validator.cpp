@@ -309,6 +309,7 @@ class Validator {
                   mm(gripper.openingMin()) + ", " + mm(gripper.openingMax()) + "]");
       return;
     }
+    if (op.kind == PlanOp::Kind::Close) opening_before_close_ = opening_;
     opening_ = gripper.clampOpening(op.opening);
     gripping_ = op.kind == PlanOp::Kind::Close;
   }
@@ -325,20 +326,105 @@ class Validator {
               "does not come right after a close: the gripper is not closed on '" + op.part + "'");
     }
     const Pose tool = arm().toolPose(q_);
-    // Against the truth the located pose may be any pose of the same solid.
-    const std::string mismatch =
-        options_.held_from_world ? mismatchUpToSymmetry(op.part, tool * op.held_in_tool, body->pose)
-                                 : poseMismatch(tool * op.held_in_tool, body->pose, options_);
-    if (!mismatch.empty()) {
-      problem(index, op,
-              "held_in_tool does not put '" + op.part +
-                  "' where it is: the tool's pose times held_in_tool and the part are " + mismatch);
+    if (options_.held_from_world) {
+      // Against the truth the part is where it really is: the closing jaws slide it to their
+      // middle, and what the localizer missed is a note, not a fault of the plan.
+      const Pose believed = tool * op.held_in_tool;
+      const double dp = (believed.translation() - body->pose.translation()).norm();
+      const double da = rotationDistance(believed, body->pose);
+      centreBetweenJaws(op.part, tool);
+      if (dp > 1e-4 || da > 1e-3) {
+        const std::string after = mismatchUpToSymmetry(op.part, believed, body->pose);
+        report_.notes.push_back(
+            opLabel(index, op) + ": '" + op.part + "' lay " + mm(dp) + " and " + deg(da) +
+            " from where the plan located it; " +
+            (after.empty() ? std::string("the closing jaws took it where the plan holds it")
+                           : "held " + after + " from where the plan believes it"));
+      }
+    } else {
+      const std::string mismatch = poseMismatch(tool * op.held_in_tool, body->pose, options_);
+      if (!mismatch.empty()) {
+        problem(index, op,
+                "held_in_tool does not put '" + op.part +
+                    "' where it is: the tool's pose times held_in_tool and the part are " +
+                    mismatch);
+      }
     }
     checkFingersHold(index, op);
     const Pose in_tool = options_.held_from_world ? tool.inverse() * body->pose : op.held_in_tool;
     held_ = HeldPart{op.part, in_tool};
     sim_.affixAt(op.part, in_tool);
     sim_.setToolPose(tool);
+  }
+
+  /// What closing parallel jaws do to a part a little off where they expect it: its face
+  /// nearest to facing the jaws turned square to them (within 10 degrees, about the approach
+  /// axis), then the part slid along the closing axis to their middle (when it lies within the
+  /// jaws' open span): its extent along that axis within the fingers' slab, from its triangles
+  /// clipped to the slab.
+  void centreBetweenJaws(const std::string& part, const Pose& tool) {
+    const Body* body = sim_.findBody(part);
+    if (body == nullptr || !body->geometry) return;
+    const Gripper& gripper = world_->gripper();
+    const Pose g = tool * gripper.mountPose();
+    {
+      double best = std::cos(10.0 * M_PI / 180.0), area = 0.0;
+      double turn = 0.0;
+      for (const Face& f : body->geometry->faces()) {
+        const Eigen::Vector3d n = g.linear().transpose() * (body->pose.linear() * f.normal);
+        if (std::abs(n.z()) > 0.2 || std::abs(n.y()) < best) continue;
+        if (f.area <= area) continue;
+        area = f.area;
+        turn = n.y() > 0 ? std::atan2(n.x(), n.y()) : std::atan2(-n.x(), -n.y());
+      }
+      if (area > 0.0 && std::abs(turn) > 1e-9) {
+        Pose r = Pose::Identity();
+        r.linear() = Eigen::AngleAxisd(turn, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+        const Pose turned = g * r * g.inverse() * body->pose;
+        sim_.setPose(part, turned);
+        world_->setBodyPose(part, turned);
+      }
+    }
+    const Pose to_g = g.inverse() * sim_.body(part).pose;
+    const GripperSpec& spec = gripper.spec();
+    const double tip = gripper.fingerTipZ();
+    const double top = tip - spec.finger.z();
+    const double half_x = 0.5 * spec.finger.x();
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    const Polyhedron& poly = *body->geometry;
+    for (const Eigen::Vector3i& t : poly.triangles()) {
+      std::vector<Eigen::Vector3d> polygon = {
+          to_g * poly.vertices()[t[0]], to_g * poly.vertices()[t[1]], to_g * poly.vertices()[t[2]]};
+      // Clipped by the slab's four planes: x within the finger's width, z along the finger.
+      const auto clip = [&](int axis, double bound, double sign) {
+        std::vector<Eigen::Vector3d> out;
+        for (size_t k = 0; k < polygon.size(); ++k) {
+          const Eigen::Vector3d& a = polygon[k];
+          const Eigen::Vector3d& b = polygon[(k + 1) % polygon.size()];
+          const double da = sign * (bound - a[axis]), db = sign * (bound - b[axis]);
+          if (da >= 0) out.push_back(a);
+          if ((da >= 0) != (db >= 0)) out.push_back(a + (b - a) * (da / (da - db)));
+        }
+        polygon.swap(out);
+      };
+      clip(0, half_x, 1.0);
+      clip(0, -half_x, -1.0);
+      clip(2, tip, 1.0);
+      clip(2, top, -1.0);
+      for (const Eigen::Vector3d& v : polygon) {
+        lo = std::min(lo, v.y());
+        hi = std::max(hi, v.y());
+      }
+    }
+    if (!(hi >= lo)) return;
+    const double shift = -0.5 * (lo + hi);
+    // Beyond the clearance the open fingers leave on either side, a finger lands on the part.
+    const double reach = 0.5 * (opening_before_close_ - (hi - lo));
+    if (std::abs(shift) < 1e-9 || std::abs(shift) > std::max(reach, 0.0)) return;
+    Pose moved = sim_.body(part).pose;
+    moved.translation() += shift * g.linear().col(1);
+    sim_.setPose(part, moved);
+    world_->setBodyPose(part, moved);
   }
 
   /// The fingers are closed on the part: free of it a little wider, both in it a little narrower.
@@ -389,9 +475,8 @@ class Validator {
       problem(index, op, "the gripper has not opened since it closed on '" + op.part + "'");
     }
     const Pose where = arm().toolPose(q_) * held_->in_tool;
-    const std::string mismatch = options_.held_from_world
-                                     ? mismatchUpToSymmetry(op.part, op.pose, where)
-                                     : poseMismatch(op.pose, where, options_);
+    const std::string mismatch =
+        options_.held_from_world ? std::string() : poseMismatch(op.pose, where, options_);
     if (!mismatch.empty()) {
       problem(
           index, op,
@@ -704,6 +789,7 @@ class Validator {
   std::vector<std::string> watched_, unwatched_;
   std::map<std::string, std::vector<Pose>> symmetries_;
   bool sensed_changed_ = false;
+  double opening_before_close_ = 0.0;
   Eigen::VectorXd q_;
   Eigen::VectorXd velocity_;
   double opening_ = 0.0;

@@ -70,6 +70,8 @@ struct ValidationReport {
   double watched_clearance = 0.0;
   std::pair<std::string, std::string> watched_pair;
   std::vector<std::string> watched_hits;
+  /// With held_from_world: how far from the plan's belief each part was really held.
+  std::vector<std::string> notes;
 };
 
 /// Validates `plan` against `scene` (the world before the plan) and `task` (the plan's task

@@ -1,0 +1,84 @@
+// The re-simulation against the truth (ValidationOptions::held_from_world), as the generated
+// benchmark uses it: the part is taken into the hand where it really lies, the closing jaws
+// square it and slide it to their middle when it is within their open span, and what the
+// localizer missed is a note; a part beyond the jaws' reach is a fault.
+
+#include <gtest/gtest.h>
+
+#include "core/collision/collision_world.hpp"
+#include "core/task/interpreter.hpp"
+#include "core/task/plan_validator.hpp"
+#include "core/world/scene_file.hpp"
+#include "tests/support/test_support.hpp"
+
+namespace handey {
+namespace {
+
+struct Planned {
+  Scene scene;
+  Task task;
+  Plan plan;
+  Eigen::Vector3d closing = Eigen::Vector3d::Zero();  // the jaws' closing axis at the grasp
+};
+
+Planned figure1Plan() {
+  Planned p;
+  p.scene = loadScene(test::modelPath("scenes/figure1.scene.json"));
+  p.task = loadTask(test::modelPath("tasks/figure1.task.json"));
+  p.plan = planTask(p.scene, p.task);
+  const CollisionWorld world = makeCollisionWorld(p.scene);
+  for (size_t k = 1; k < p.plan.ops.size(); ++k) {
+    if (p.plan.ops[k].kind != PlanOp::Kind::Close) continue;
+    const Pose g =
+        world.arm().toolPose(p.plan.ops[k - 1].path.back()) * world.gripper().mountPose();
+    p.closing = g.linear().col(1);
+    break;
+  }
+  return p;
+}
+
+ValidationOptions truthOptions() {
+  ValidationOptions o;
+  o.held_from_world = true;
+  o.check_fingerprint = false;
+  o.position_tolerance = 0.005;
+  o.angle_tolerance = 3.0 * M_PI / 180.0;
+  return o;
+}
+
+TEST(TruthCheck, APartALittleOffIsCentredAndSquaredByTheJaws) {
+  Planned p = figure1Plan();
+  ASSERT_EQ(p.plan.status, Plan::Status::Ok) << p.plan.failure_reason;
+  ASSERT_GT(p.closing.norm(), 0.5);
+  // The part really lies 2 mm along the closing axis and 2 degrees about the vertical off
+  // where the plan located it.
+  Scene truth = p.scene;
+  Pose off = p.plan.task_steps[0].located_pose;
+  off.linear() = Eigen::AngleAxisd(2.0 * M_PI / 180.0, Eigen::Vector3d::UnitZ()) * off.linear();
+  off.translation() += 0.002 * p.closing;
+  truth.setPose("A", off);
+  const ValidationOptions options = truthOptions();
+  const ValidationReport r = validatePlan(truth, p.task, p.plan, options);
+  EXPECT_TRUE(r.ok) << (r.problems.empty() ? "" : r.problems.front());
+  ASSERT_FALSE(r.notes.empty());
+  EXPECT_NE(r.notes.front().find("the closing jaws took it"), std::string::npos) << r.notes.front();
+  // The plain check holds the plan to its own belief (its sense puts A where it was located).
+  ValidationOptions plain;
+  plain.check_fingerprint = false;
+  EXPECT_TRUE(validatePlan(truth, p.task, p.plan, plain).ok);  // it takes the sensed pose
+}
+
+TEST(TruthCheck, APartBeyondTheJawsOpenSpanIsAFault) {
+  Planned p = figure1Plan();
+  ASSERT_EQ(p.plan.status, Plan::Status::Ok);
+  // 9 mm along the closing axis: more than the 5 mm the open fingers leave on either side.
+  Scene truth = p.scene;
+  Pose off = p.plan.task_steps[0].located_pose;
+  off.translation() += 0.009 * p.closing;
+  truth.setPose("A", off);
+  const ValidationReport r = validatePlan(truth, p.task, p.plan, truthOptions());
+  EXPECT_FALSE(r.ok);
+}
+
+}  // namespace
+}  // namespace handey
