@@ -531,7 +531,8 @@ struct GraspCandidate {
   double width = 0.0;
 };
 
-std::vector<GraspCandidate> graspCandidates(const Polyhedron& part, const GripperSpec& spec) {
+std::vector<GraspCandidate> graspCandidates(const Polyhedron& part, const GripperSpec& spec,
+                                            int rotations = 8) {
   const double grip_z = Gripper(spec).gripPoint().translation().z();
   std::vector<GraspCandidate> out;
   const std::vector<Face>& faces = part.faces();
@@ -555,8 +556,8 @@ std::vector<GraspCandidate> graspCandidates(const Polyhedron& part, const Grippe
         }
       }
       const Vec3 v = n.cross(u);
-      for (int k = 0; k < 8; ++k) {
-        const double angle = k * kPi / 4;
+      for (int k = 0; k < rotations; ++k) {
+        const double angle = k * 2.0 * kPi / rotations;
         const Vec3 z = std::cos(angle) * u + std::sin(angle) * v;
         const Vec3 y = -n;
         const Vec3 x = y.cross(z);
@@ -611,7 +612,10 @@ std::vector<GraspCandidate> graspCandidates(const Polyhedron& part, const Grippe
 class Witness {
  public:
   Witness(const ArmCell& cell, const Scene& world)
-      : cell_(cell), world_(cell.arm, Gripper(world.gripper), world), gripper_(world.gripper) {}
+      : cell_(cell),
+        world_(cell.arm, Gripper(world.gripper), world),
+        gripper_(world.gripper),
+        hand_(world.gripper) {}
 
   CollisionWorld& world() { return world_; }
 
@@ -627,6 +631,41 @@ class Witness {
     Pose back = at;
     back.translation() -= 0.05 * approach;
     return free(back, open, -1.0);
+  }
+
+  // A put-down or a pick-up in the regrasp area, the part's body resting at `part_pose`: as
+  // works() with the open gripper (released there, or about to close), and in the same arm
+  // configuration the gripper closed on the part, holding it: the arm, the gripper and the held
+  // part touch nothing but the table the part rests on (the planner checks the same with the
+  // part a millimetre off the table).
+  bool worksResting(const GraspCandidate& g, const std::string& part, const Pose& part_pose,
+                    double margin) const {
+    const Pose at = part_pose * g.gripper_in_part;
+    const Vec3 approach = at.linear().col(2);
+    if (approach.z() > 0.2) return false;
+    const double open = std::min(gripper_.opening_max, g.width + 0.01);
+    // Cheap first: the fingertips above the table, before any IK or collision query.
+    if (lowestPoint(at, open) < kTableMargin) return false;
+    const Pose tool = at * gripper_.mount_pose.inverse();
+    const HeldPart held{part, tool.inverse() * part_pose};
+    CollisionQuery holding;
+    holding.ignore_bodies = {"table"};  // the part rests on it; the open check keeps the rest off
+    const auto holds = [&](const Eigen::VectorXd& q) {
+      return !world_.check(q, hand_.clampOpening(g.width), held, holding).collision;
+    };
+    if (!free(at, open, margin, holds)) return false;
+    Pose back = at;
+    back.translation() -= 0.05 * approach;
+    return free(back, open, -1.0);
+  }
+
+  // Whether a grasp can work with the part resting on the table at `table_pose` (any turn about
+  // the vertical: heights do not change): from above or the side, the fingertips above the
+  // table.
+  bool clearOfTable(const GraspCandidate& g, const Pose& table_pose) const {
+    const Pose at = table_pose * g.gripper_in_part;
+    if (at.linear()(2, 2) > 0.2) return false;
+    return lowestPoint(at, std::min(gripper_.opening_max, g.width + 0.01)) >= kTableMargin;
   }
 
   std::vector<int> working(const std::vector<GraspCandidate>& candidates, const Pose& part_pose,
@@ -652,8 +691,22 @@ class Witness {
   static constexpr double kTableMargin = 0.002;
 
  private:
-  // margin < 0: no clearance asked for, only freedom from collision.
-  bool free(const Pose& gripper_world, double open, double margin) const {
+  // Lowest point (world z) of the gripper's boxes at `gripper_world`.
+  double lowestPoint(const Pose& gripper_world, double open) const {
+    double lowest = std::numeric_limits<double>::infinity();
+    for (const GripperBox& box : hand_.boxes(open)) {
+      const Pose pose = gripper_world * box.pose;
+      const Vec3 half = 0.5 * box.size;
+      lowest = std::min(
+          lowest, pose.translation().z() - pose.linear().row(2).cwiseAbs().transpose().dot(half));
+    }
+    return lowest;
+  }
+
+  // margin < 0: no clearance asked for, only freedom from collision. `also`: a further test of
+  // the arm configuration (the same one must pass every test).
+  bool free(const Pose& gripper_world, double open, double margin,
+            const std::function<bool(const Eigen::VectorXd&)>& also = nullptr) const {
     const Pose tool = gripper_world * gripper_.mount_pose.inverse();
     IkSolutions ik;
     cell_.ik->solve(tool, ik);
@@ -676,6 +729,7 @@ class Witness {
                         world_.check(q, open, std::nullopt, others).clearance < margin)) {
         continue;
       }
+      if (also && !also(q)) continue;
       return true;
     }
     return false;
@@ -684,6 +738,7 @@ class Witness {
   const ArmCell& cell_;
   CollisionWorld world_;
   GripperSpec gripper_;
+  Gripper hand_;
 };
 
 }  // namespace
@@ -1049,6 +1104,7 @@ std::optional<FixtureSpec> makeFixture(Rng& rng, const std::string& kind, const 
 
 namespace {
 
+constexpr int kFineRotations = 24;      // grasps turned every 15 degrees for a regrasp witness
 constexpr double kSeenPadding = 0.006;  // OccupancyOptions::padding: the planner's margin
 constexpr double kFar = 40.0;           // where unused witness boxes wait (m)
 
@@ -1060,6 +1116,15 @@ struct Recipe {
   bool lying = false;                 // A starts on a random stable side
   std::string pattern;                // "", "peg", "channel1", "channel2", "two_step"
   std::string unsolvable;  // "", "reach", "blocked", "too_wide", "outside_v_area", "regrasp_area"
+};
+
+// Where a part is put down in a regrasp witness and the grasps (indices into its candidates)
+// that put it down there and pick it up again.
+struct Rest {
+  int placement = -1;  // index in computePlacements
+  double phi = 0.0;
+  Pose pose = Pose::Identity();
+  int put_down = -1, pick_up = -1;
 };
 
 // One part of the task and what is known about grasping it.
@@ -1076,6 +1141,9 @@ struct PartState {
   std::vector<int> at_start, at_goal, common;  // indices of candidates that work
   bool need_common = true;                     // the task is built to be done without a regrasp
   bool need_goal = true;                       // some grasp must work at the goal
+  // No grasp in common: the regrasp witness, put-downs in order (the first put down with a
+  // grasp of at_start, the last picked up with one of at_goal).
+  std::vector<Rest> rests;
 };
 
 struct ClutterSlot {
@@ -1130,7 +1198,10 @@ class Builder {
   bool placeFixture(const Recipe& r);
   bool placeStarts(const Recipe& r);
   bool witness(const Recipe& r, Witness& w);
+  int regraspWitness(PartState& s, int max_regrasps, Witness& w) const;
+  bool chainWorks(const PartState& s, Witness& w) const;
   bool recheck(Witness& w);
+  void keepWorking(Witness& w);
   void placeClutter(const Recipe& r, Witness& w);
   bool verify(const GeneratedTask& t) const;
   Polygon2 pedestalFootprint() const;
@@ -1407,18 +1478,23 @@ bool Builder::witness(const Recipe& r, Witness& w) {
     for (size_t j = 0; j < parts_.size(); ++j) {
       w.world().setBodyPose(parts_[j].name, j < k ? parts_[j].goal : parts_[j].start);
     }
-    s.at_start = w.working(s.candidates, s.start, Witness::kStartMargin);
     s.need_goal = r.unsolvable != "reach" && r.unsolvable != "blocked";
     s.need_common = !s.lying && r.pattern != "channel1" && r.pattern != "channel2" && s.need_goal &&
                     r.unsolvable != "regrasp_area";
-    if (r.unsolvable != "reach") {
-      w.world().setBodyPose(s.name, s.goal);
-      s.at_goal = w.working(s.candidates, s.goal, Witness::kGoalMargin);
-      w.world().setBodyPose(s.name, s.start);
-    }
-    s.common.clear();
-    std::set_intersection(s.at_start.begin(), s.at_start.end(), s.at_goal.begin(), s.at_goal.end(),
-                          std::back_inserter(s.common));
+    // Which of the candidates work where the part starts and at its goal.
+    const auto grade = [&] {
+      s.at_start = w.working(s.candidates, s.start, Witness::kStartMargin);
+      s.at_goal.clear();
+      if (r.unsolvable != "reach") {
+        w.world().setBodyPose(s.name, s.goal);
+        s.at_goal = w.working(s.candidates, s.goal, Witness::kGoalMargin);
+        w.world().setBodyPose(s.name, s.start);
+      }
+      s.common.clear();
+      std::set_intersection(s.at_start.begin(), s.at_start.end(), s.at_goal.begin(),
+                            s.at_goal.end(), std::back_inserter(s.common));
+    };
+    grade();
     if (r.unsolvable == "too_wide") {
       if (!s.candidates.empty()) return false;
       continue;
@@ -1430,12 +1506,184 @@ bool Builder::witness(const Recipe& r, Witness& w) {
     const bool needs_regrasp =
         r.pattern == "channel1" || r.pattern == "channel2" || r.unsolvable == "regrasp_area";
     if (needs_regrasp && !s.common.empty()) return false;
+    // A solvable task without a grasp in common is only known to be solvable once the
+    // generator has found the regrasps that join a start grasp to a goal grasp; without them
+    // it is drawn again (from the task's own stream: the caller builds anew). The search takes
+    // the grasps turned every 15 degrees, not 45: a regrasp mostly needs a grasp that works on
+    // two different sides of the part, and those are few (it must come from above or the side
+    // on both, the force sensor clear of the table). The regrasp tasks must need as many
+    // regrasps as they are built for: one for channel1, two for channel2 (one regrasp, or a
+    // grasp in common among the finer grasps, means the block is not as constrained as meant).
+    s.rests.clear();
+    if (r.unsolvable.empty() && s.common.empty()) {
+      s.candidates = graspCandidates(*s.part.shape, bundledGripper(), kFineRotations);
+      grade();
+      if (s.at_start.empty() || s.at_goal.empty()) return false;
+      if (needs_regrasp && !s.common.empty()) return false;
+      if (s.common.empty()) {
+        const int found = regraspWitness(s, r.pattern == "channel1" ? 1 : 2, w);
+        w.world().setBodyPose(s.name, s.start);
+        if (found == 0) return false;
+        if (r.pattern == "channel1" && found != 1) return false;
+        if (r.pattern == "channel2" && found != 2) return false;
+      }
+    }
   }
   for (size_t j = 0; j < parts_.size(); ++j) w.world().setBodyPose(parts_[j].name, parts_[j].start);
   return true;
 }
 
-// After clutter was added: each part still has a grasp as the task was built to need.
+namespace {
+
+constexpr int kPhiSamples = 36;       // the planner's 10-degree grid of phi ...
+constexpr int kPhiStride = 2;         // ... of which every other sample, 20 degrees apart
+constexpr int kRegraspChecks = 2500;  // bound on the hand states tried per part
+
+}  // namespace
+
+// The regrasp witness of a part that no single grasp takes from its start to its goal: the
+// fewest put-downs (one, else two when max_regrasps allows) in the regrasp area that join a
+// grasp working at the start (at_start) to one working at the goal (at_goal). Each put-down
+// rests the part on a stable placement (margin 3 mm, as the start's) at the area's spot, where
+// the planner puts parts down, turned by phi every 20 degrees where it stays inside the area; a
+// grasp works there by Witness::worksResting. The generator's own grasps and checks, not the
+// planner's: what it finds, the planner's search may miss, and the other way round. The first
+// witness in a fixed order (placements by decreasing margin, phi, candidates by index), so the
+// task stays a function of its seed. Returns the regrasps found (0: none, within
+// kRegraspChecks hand states); fills s.rests. Leaves the part's body wherever it was tried.
+int Builder::regraspWitness(PartState& s, int max_regrasps, Witness& w) const {
+  s.rests.clear();
+  const Polyhedron& shape = *s.part.shape;
+  const AxisBox& area = scene_.regrasp_area;
+  const Vec3 spot = regraspSpot(area);
+  std::vector<Placement> placements;
+  try {
+    placements = stablePlacements(shape, s.name);
+  } catch (const InputError&) {
+    return 0;
+  }
+  const Polyhedron hull = shape.convexHull();
+  struct Spot {
+    Rest rest;
+    std::vector<char> usable;  // per candidate: clear of the table on this placement
+  };
+  std::vector<Spot> spots;
+  for (const Placement& p : placements) {
+    if (p.margin < 0.003) continue;
+    const std::vector<char> fits = fittingPhis(p, hull.vertices(), area, spot, kPhiSamples, 0.001);
+    std::vector<char> usable(s.candidates.size(), 0);
+    const Pose on_table = p.onTable(0.0);
+    for (size_t i = 0; i < s.candidates.size(); ++i) {
+      usable[i] = w.clearOfTable(s.candidates[i], on_table) ? 1 : 0;
+    }
+    for (int k = 0; k < kPhiSamples; k += kPhiStride) {
+      if (!fits[static_cast<size_t>(k)]) continue;
+      Spot x;
+      x.rest.placement = p.index;
+      x.rest.phi = 2.0 * kPi * k / kPhiSamples;
+      x.rest.pose = placementPose(p, x.rest.phi, spot);
+      x.usable = usable;
+      spots.push_back(std::move(x));
+    }
+  }
+  if (spots.empty()) return 0;
+
+  // Hand states tried, memoized: -1 not yet, 0 fails, 1 works.
+  std::vector<std::vector<signed char>> tried(spots.size(),
+                                              std::vector<signed char>(s.candidates.size(), -1));
+  int checks = 0;
+  int at = -1;  // the spot the part's body is at
+  const auto works = [&](size_t x, int i) {
+    signed char& t = tried[x][static_cast<size_t>(i)];
+    if (t >= 0) return t == 1;
+    if (!spots[x].usable[static_cast<size_t>(i)]) {
+      t = 0;
+      return false;
+    }
+    if (checks >= kRegraspChecks) return false;  // not memoized: out of budget, not failed
+    ++checks;
+    if (at != static_cast<int>(x)) {
+      w.world().setBodyPose(s.name, spots[x].rest.pose);
+      at = static_cast<int>(x);
+    }
+    t = w.worksResting(s.candidates[static_cast<size_t>(i)], s.name, spots[x].rest.pose,
+                       Witness::kStartMargin)
+            ? 1
+            : 0;
+    return t == 1;
+  };
+  const auto first = [&](size_t x, const std::vector<int>& list) {
+    for (int i : list) {
+      if (works(x, i)) return i;
+    }
+    return -1;
+  };
+
+  // One put-down: a spot where a start grasp puts the part down and a goal grasp picks it up.
+  std::vector<int> put(spots.size(), -1), pick(spots.size(), -1);
+  for (size_t x = 0; x < spots.size(); ++x) {
+    put[x] = first(x, s.at_start);
+    if (put[x] < 0 && max_regrasps < 2) continue;
+    pick[x] = first(x, s.at_goal);
+    if (put[x] >= 0 && pick[x] >= 0) {
+      Rest rest = spots[x].rest;
+      rest.put_down = put[x];
+      rest.pick_up = pick[x];
+      s.rests = {rest};
+      return 1;
+    }
+  }
+  if (max_regrasps < 2) return 0;
+
+  // Two: a grasp that picks the part up where a start grasp put it and puts it down where a
+  // goal grasp picks it up.
+  std::vector<size_t> downs, ups;
+  for (size_t x = 0; x < spots.size(); ++x) {
+    if (put[x] >= 0) downs.push_back(x);
+    if (pick[x] >= 0) ups.push_back(x);
+  }
+  if (downs.empty() || ups.empty()) return 0;
+  for (size_t m = 0; m < s.candidates.size() && checks < kRegraspChecks; ++m) {
+    const int i = static_cast<int>(m);
+    const auto x = std::find_if(downs.begin(), downs.end(), [&](size_t d) { return works(d, i); });
+    if (x == downs.end()) continue;
+    const auto y = std::find_if(ups.begin(), ups.end(), [&](size_t u) { return works(u, i); });
+    if (y == ups.end()) continue;
+    Rest one = spots[*x].rest, two = spots[*y].rest;
+    one.put_down = put[*x];
+    one.pick_up = i;
+    two.put_down = i;
+    two.pick_up = pick[*y];
+    s.rests = {one, two};
+    return 2;
+  }
+  return 0;
+}
+
+// The part's regrasp witness still holds: its start grasp, each put-down and pick-up, its goal
+// grasp. Leaves the part's body at its start.
+bool Builder::chainWorks(const PartState& s, Witness& w) const {
+  const auto& c = s.candidates;
+  bool ok =
+      w.works(c[static_cast<size_t>(s.rests.front().put_down)], s.start, Witness::kStartMargin);
+  for (const Rest& rest : s.rests) {
+    if (!ok) break;
+    w.world().setBodyPose(s.name, rest.pose);
+    ok = w.worksResting(c[static_cast<size_t>(rest.put_down)], s.name, rest.pose,
+                        Witness::kStartMargin) &&
+         w.worksResting(c[static_cast<size_t>(rest.pick_up)], s.name, rest.pose,
+                        Witness::kStartMargin);
+  }
+  if (ok) {
+    w.world().setBodyPose(s.name, s.goal);
+    ok = w.works(c[static_cast<size_t>(s.rests.back().pick_up)], s.goal, Witness::kGoalMargin);
+  }
+  w.world().setBodyPose(s.name, s.start);
+  return ok;
+}
+
+// After clutter was added: each part still has a grasp as the task was built to need (and,
+// with a regrasp witness, the witness still holds).
 bool Builder::recheck(Witness& w) {
   bool ok = true;
   for (size_t k = 0; k < parts_.size() && ok; ++k) {
@@ -1451,7 +1699,11 @@ bool Builder::recheck(Witness& w) {
       w.world().setBodyPose(s.name, s.start);
       return yes;
     };
-    if (s.need_common) {
+    // A part with a grasp in common keeps one (a lying part too, whose witness is that grasp),
+    // a part with a regrasp witness keeps it.
+    if (!s.rests.empty()) {
+      ok = chainWorks(s, w);
+    } else if (s.need_common || !s.common.empty()) {
       ok = std::any_of(s.common.begin(), s.common.end(),
                        [&](int i) { return works_at(i, false) && works_at(i, true); });
     } else {
@@ -1465,6 +1717,31 @@ bool Builder::recheck(Witness& w) {
   }
   for (size_t j = 0; j < parts_.size(); ++j) w.world().setBodyPose(parts_[j].name, parts_[j].start);
   return ok;
+}
+
+// Once all the clutter is placed: only the grasps that still work, for the witness to name one
+// of them (recheck made sure one of each kind is left).
+void Builder::keepWorking(Witness& w) {
+  for (size_t k = 0; k < parts_.size(); ++k) {
+    PartState& s = parts_[k];
+    for (size_t j = 0; j < parts_.size(); ++j) {
+      w.world().setBodyPose(parts_[j].name, j < k ? parts_[j].goal : parts_[j].start);
+    }
+    const auto keep = [&](std::vector<int>* list, const Pose& at, double margin) {
+      w.world().setBodyPose(s.name, at);
+      list->erase(
+          std::remove_if(
+              list->begin(), list->end(),
+              [&](int i) { return !w.works(s.candidates[static_cast<size_t>(i)], at, margin); }),
+          list->end());
+    };
+    keep(&s.at_start, s.start, Witness::kStartMargin);
+    keep(&s.at_goal, s.goal, Witness::kGoalMargin);
+    s.common.clear();
+    std::set_intersection(s.at_start.begin(), s.at_start.end(), s.at_goal.begin(), s.at_goal.end(),
+                          std::back_inserter(s.common));
+  }
+  for (size_t j = 0; j < parts_.size(); ++j) w.world().setBodyPose(parts_[j].name, parts_[j].start);
 }
 
 // What the planner will believe of a clutter box: the box grown by the occupancy model's
@@ -1617,6 +1894,7 @@ std::optional<GeneratedTask> Builder::build(const Recipe& r) {
     return std::nullopt;
   }
   placeClutter(r, w);
+  keepWorking(w);
 
   GeneratedTask t;
   t.name = name_;
@@ -1662,13 +1940,10 @@ std::optional<GeneratedTask> Builder::build(const Recipe& r) {
   if (r.pattern == "two_step") t.categories.push_back("two_step");
   if (r.unsolvable.empty()) {
     t.expected.solvable = true;
-    if (r.pattern == "channel1") {
-      t.expected.regrasps = 1;
-    } else if (r.pattern == "channel2") {
-      t.expected.regrasps = 2;
-    } else {
-      t.expected.regrasps = a.common.empty() ? -1 : 0;
-    }
+    // As many as the witness puts the parts down (channel1 and channel2 were drawn until
+    // their witness needs one and two).
+    t.expected.regrasps = 0;
+    for (const PartState& s : parts_) t.expected.regrasps += static_cast<int>(s.rests.size());
     if (t.expected.regrasps != 0) t.categories.push_back("regrasp");
     if (t.expected.regrasps > 0) {
       t.categories.push_back("regrasp:" + std::to_string(t.expected.regrasps));
@@ -1693,12 +1968,31 @@ std::optional<GeneratedTask> Builder::build(const Recipe& r) {
          << (parts_[k].lying ? ", starting on another of its sides" : "");
   }
   text << "; B: " << text_ << "; " << t.clutter.size() << " clutter box(es)";
+  for (const PartState& s : parts_) {
+    if (s.rests.empty()) continue;
+    text << "; the witness regrasps " << s.name << " " << (s.rests.size() == 1 ? "once" : "twice")
+         << ":";
+    for (size_t k = 0; k < s.rests.size(); ++k) {
+      const Rest& rest = s.rests[k];
+      const Vec3 down = rest.pose.linear().transpose() * -Vec3::UnitZ();  // part frame
+      const Vec3& at = rest.pose.translation();
+      char line[200];
+      std::snprintf(line, sizeof(line),
+                    "%s put down at (%.3f, %.3f) on placement %d (its face with normal (%.2f, "
+                    "%.2f, %.2f) down) turned %.0f deg, held across %s, picked up across %s",
+                    k ? ";" : "", at.x(), at.y(), rest.placement, down.x(), down.y(), down.z(),
+                    rest.phi * 180.0 / kPi,
+                    mmText(s.candidates[static_cast<size_t>(rest.put_down)].width).c_str(),
+                    mmText(s.candidates[static_cast<size_t>(rest.pick_up)].width).c_str());
+      text << line;
+    }
+  }
   t.description = text.str();
   for (const PartState& s : parts_) {
     WitnessGrasp g;
     g.part = s.name;
-    // The most downward of the grasps that work (where the task is built for one grasp, of
-    // those that work at both ends).
+    // The most downward of the grasps that work with all the clutter placed (keepWorking), of
+    // those that work at both ends where there are any.
     const auto downmost = [&](const std::vector<int>& list, const Pose& at) {
       int best = -1;
       double best_z = 2.0;
@@ -1711,14 +2005,35 @@ std::optional<GeneratedTask> Builder::build(const Recipe& r) {
       }
       return best;
     };
-    const int first = downmost(!s.common.empty() ? s.common : s.at_start, s.start);
+    // With a regrasp witness, its own grasps at both ends.
+    const int first = !s.rests.empty()
+                          ? s.rests.front().put_down
+                          : downmost(!s.common.empty() ? s.common : s.at_start, s.start);
     if (first >= 0) {
       g.at_start = s.start * s.candidates[static_cast<size_t>(first)].gripper_in_part;
       g.width = s.candidates[static_cast<size_t>(first)].width;
     }
-    const int goal = !s.common.empty() ? first : downmost(s.at_goal, s.goal);
-    if (goal >= 0) g.at_goal = s.goal * s.candidates[static_cast<size_t>(goal)].gripper_in_part;
+    const int goal = !s.rests.empty()    ? s.rests.back().pick_up
+                     : !s.common.empty() ? first
+                                         : downmost(s.at_goal, s.goal);
+    if (goal >= 0) {
+      g.at_goal = s.goal * s.candidates[static_cast<size_t>(goal)].gripper_in_part;
+      g.goal_width = s.candidates[static_cast<size_t>(goal)].width;
+    }
     g.same = !s.common.empty();
+    for (const Rest& rest : s.rests) {
+      WitnessRegrasp step;
+      step.part_world = rest.pose;
+      step.placement = rest.placement;
+      step.phi = rest.phi;
+      const GraspCandidate& down = s.candidates[static_cast<size_t>(rest.put_down)];
+      const GraspCandidate& up = s.candidates[static_cast<size_t>(rest.pick_up)];
+      step.put_down = rest.pose * down.gripper_in_part;
+      step.pick_up = rest.pose * up.gripper_in_part;
+      step.put_down_width = down.width;
+      step.pick_up_width = up.width;
+      g.regrasps.push_back(step);
+    }
     t.witnesses.push_back(g);
   }
   if (!verify(t)) return std::nullopt;

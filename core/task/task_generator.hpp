@@ -45,20 +45,46 @@ struct ExpectedOutcome {
   /// should contain.
   std::string stage;
   std::string keyword;
-  /// Solvable: the regrasps the task was built to need (0: a grasp works at both ends,
-  /// 1 or 2: none does), -1 when the generator does not know.
+  /// Solvable: the regrasps of the generator's witness (0: a grasp works at both ends, 1 or
+  /// 2: none does, and the witness puts the part down that many times; see WitnessGrasp). The
+  /// planner's grasps are not the generator's: it may do with fewer, or regrasp differently.
+  /// Never -1 any more (it was "a regrasp is needed; whether one can be done is unknown").
   int regrasps = 0;
+};
+
+/// One put-down and pick-up of a regrasp witness: the part resting in the regrasp area on one
+/// of its stable placements, and the two grasps that put it down there and pick it up again,
+/// each checked by IK and the collision model in one arm configuration with the gripper open
+/// (the part resting there, the fingertips 2 mm above the table, 5 cm back along the approach
+/// free) and closed on the part (the arm, the gripper and the held part touching nothing but
+/// the table the part rests on). Gripper frames G in the world.
+struct WitnessRegrasp {
+  /// Where the part rests: resting on the table top at the regrasp area's spot (regraspSpot,
+  /// where the planner puts parts down), inside the area.
+  Pose part_world = Pose::Identity();
+  int placement = -1;  ///< index in computePlacements(part)
+  double phi = 0.0;    ///< the placement's turn about the vertical (rad), see placementPose
+  Pose put_down = Pose::Identity();
+  Pose pick_up = Pose::Identity();
+  double put_down_width = 0.0;  ///< between the faces under the jaws (m)
+  double pick_up_width = 0.0;
 };
 
 /// A grasp the generator checked (by IK and the collision model, against the truth with each
 /// clutter box as the range finder will show it) that picks a part up where it starts, or holds
-/// it at its goal: the witness that the task can be done. Gripper frames G in the world.
+/// it at its goal: the witness that the task can be done. Gripper frames G in the world. When
+/// no single grasp does both, the regrasps that join them: the grasp at the start, in the
+/// part's frame, is the first put-down's, each pick-up is the next put-down's (or, the last,
+/// the grasp at the goal).
 struct WitnessGrasp {
   std::string part;
   std::optional<Pose> at_start;
   std::optional<Pose> at_goal;
-  double width = 0.0;  ///< between the faces under the jaws (m)
-  bool same = false;   ///< one grasp does both (no regrasp needed)
+  double width = 0.0;       ///< between the faces under the jaws at the start (m)
+  double goal_width = 0.0;  ///< ... at the goal
+  bool same = false;        ///< one grasp does both (no regrasp needed)
+  /// Not same (a solvable task): one or two put-downs, in order.
+  std::vector<WitnessRegrasp> regrasps;
 };
 
 struct GeneratedTask {

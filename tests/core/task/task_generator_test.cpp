@@ -118,6 +118,9 @@ TEST(TaskGenerator, SameSeedAndIndexGiveTheSameTaskWhateverTheCount) {
     EXPECT_EQ(a.seed, b.seed);
     EXPECT_EQ(a.seed, TaskGenerator::taskSeed(3, i));
     EXPECT_EQ(a.categories, b.categories);
+    // The witness too (the description names its regrasps, if any).
+    EXPECT_EQ(a.description, b.description);
+    EXPECT_EQ(a.expected.regrasps, b.expected.regrasps);
     // Generated meshes are equal vertex for vertex, not only by name.
     for (const std::string& name : a.generated_meshes) {
       EXPECT_EQ(a.scene.body(name).geometry->vertices(), b.scene.body(name).geometry->vertices())
@@ -290,6 +293,193 @@ TEST(TaskGenerator, WitnessGraspsAreReachableAndFreeInTheTruth) {
     }
   }
   EXPECT_GT(checked, 8);
+}
+
+// ---- regrasp witnesses ----------------------------------------------------------------------
+
+bool near(const Pose& a, const Pose& b) {
+  return (a.translation() - b.translation()).norm() < 1e-9 && rotationDistance(a, b) < 1e-9;
+}
+
+// Lowest point (world z) of the gripper's boxes at `g`, from their corners.
+double lowestGripperZ(const Gripper& gripper, const Pose& g, double opening) {
+  double z = 1e9;
+  for (const GripperBox& box : gripper.boxes(opening)) {
+    for (int k = 0; k < 8; ++k) {
+      const Eigen::Vector3d c((k & 1 ? 0.5 : -0.5) * box.size.x(),
+                              (k & 2 ? 0.5 : -0.5) * box.size.y(),
+                              (k & 4 ? 0.5 : -0.5) * box.size.z());
+      z = std::min(z, (g * box.pose * c).z());
+    }
+  }
+  return z;
+}
+
+// Whether the arm's own IK solver gives a configuration at which the gripper at `g`, open a
+// centimetre wider than `width`, hits nothing in `world` (the part where the world has it).
+bool openGripperFree(const CollisionWorld& world, const IkSolver& ik, const Pose& g, double width) {
+  const Gripper& gripper = world.gripper();
+  const IkSolutions solutions = ik.solve(g * gripper.mountPose().inverse());
+  const double open = std::min(gripper.openingMax(), width + 0.01);
+  for (const IkJoints& q : solutions.solutions) {
+    if (!world.check(Eigen::VectorXd(q), open).collision) return true;
+  }
+  return false;
+}
+
+// Checks a witness's grasps at both ends against the truth (the parts before it at their goals,
+// as the generator has them), and its regrasps, independently of the generator's own checks:
+// the grasps chain (each the same grasp in the part's frame on both sides of a put-down), each
+// placement rests the part stably on the table inside the regrasp area, and at each put-down
+// and pick-up the arm's own IK solver gives a configuration at which the gripper, open with the
+// part resting there and closed on it holding it, hits nothing (the held part only touches the
+// table it rests on), the fingertips 2 mm above the table. Returns how many put-down and
+// pick-up hand states it checked.
+int checkWitness(const GeneratedTask& t, size_t step, const WitnessGrasp& w, CollisionWorld& world,
+                 const IkSolver& ik) {
+  const std::string where = t.name + " " + w.part;
+  const Body& part = t.scene.body(w.part);
+  const Pose start = part.pose;
+  const Pose goal = solveStep(t.scene, t.task, static_cast<int>(step), false).pose_world;
+  EXPECT_TRUE(w.at_start && w.at_goal) << where;
+  if (!w.at_start || !w.at_goal) return 0;
+  for (size_t k = 0; k < t.task.steps.size(); ++k) {
+    const std::string& name = t.task.steps[k].place;
+    world.setBodyPose(name, k < step
+                                ? solveStep(t.scene, t.task, static_cast<int>(k), false).pose_world
+                                : t.scene.body(name).pose);
+  }
+  EXPECT_TRUE(openGripperFree(world, ik, *w.at_start, w.width)) << where << ": at the start";
+  world.setBodyPose(w.part, goal);
+  EXPECT_TRUE(openGripperFree(world, ik, *w.at_goal, w.goal_width)) << where << ": at the goal";
+  world.setBodyPose(w.part, start);
+  if (w.same) {
+    EXPECT_TRUE(w.regrasps.empty()) << where;
+    EXPECT_EQ(w.width, w.goal_width) << where;
+    EXPECT_TRUE(near(start.inverse() * *w.at_start, goal.inverse() * *w.at_goal)) << where;
+    return 0;
+  }
+  EXPECT_FALSE(w.regrasps.empty()) << where;
+  EXPECT_LE(w.regrasps.size(), 2u) << where;
+  if (w.regrasps.empty()) return 0;
+  // The chain of grasps, in the part's frame.
+  EXPECT_TRUE(near(start.inverse() * *w.at_start,
+                   w.regrasps.front().part_world.inverse() * w.regrasps.front().put_down))
+      << where << ": the first put-down is not the grasp at the start";
+  for (size_t k = 0; k + 1 < w.regrasps.size(); ++k) {
+    EXPECT_TRUE(near(w.regrasps[k].part_world.inverse() * w.regrasps[k].pick_up,
+                     w.regrasps[k + 1].part_world.inverse() * w.regrasps[k + 1].put_down))
+        << where << ": pick-up " << k << " is not the next put-down";
+  }
+  EXPECT_TRUE(near(w.regrasps.back().part_world.inverse() * w.regrasps.back().pick_up,
+                   goal.inverse() * *w.at_goal))
+      << where << ": the last pick-up is not the grasp at the goal";
+  EXPECT_NEAR(w.regrasps.front().put_down_width, w.width, 1e-12) << where;
+  EXPECT_NEAR(w.regrasps.back().pick_up_width, w.goal_width, 1e-12) << where;
+
+  const Gripper& gripper = world.gripper();
+  const std::vector<Placement> placements = computePlacements(*part.geometry);
+  const AxisBox& area = t.scene.regrasp_area;
+  int checked = 0;
+  for (const WitnessRegrasp& r : w.regrasps) {
+    // Resting on the table, on the stable face it names, inside the regrasp area.
+    const bool indexed = r.placement >= 0 && r.placement < static_cast<int>(placements.size());
+    EXPECT_TRUE(indexed) << where << ": placement " << r.placement;
+    if (!indexed) continue;
+    const Placement& p = placements[static_cast<size_t>(r.placement)];
+    EXPECT_TRUE(p.stable) << where;
+    const Eigen::Vector3d down = r.part_world.linear().transpose() * -Eigen::Vector3d::UnitZ();
+    EXPECT_GT(p.normal.dot(down), 1.0 - 1e-9) << where << ": not resting on its placement";
+    double lowest = 1e9;
+    for (const Eigen::Vector3d& v : part.geometry->vertices()) {
+      const Eigen::Vector3d x = r.part_world * v;
+      lowest = std::min(lowest, x.z());
+      EXPECT_TRUE(x.x() >= area.min.x() - 1e-9 && x.x() <= area.max.x() + 1e-9 &&
+                  x.y() >= area.min.y() - 1e-9 && x.y() <= area.max.y() + 1e-9 &&
+                  x.z() <= area.max.z() + 1e-9)
+          << where << ": the part leaves the regrasp area";
+    }
+    EXPECT_NEAR(lowest, 0.0, 1e-9) << where << ": not resting on the table";
+    // The hand states.
+    world.setBodyPose(w.part, r.part_world);
+    for (const auto& [g, width] :
+         {std::pair{r.put_down, r.put_down_width}, std::pair{r.pick_up, r.pick_up_width}}) {
+      EXPECT_LE(width, gripper.openingMax()) << where;
+      EXPECT_LE(g.linear()(2, 2), 0.2) << where << ": a grasp from below";
+      const double open = std::min(gripper.openingMax(), width + 0.01);
+      EXPECT_GE(lowestGripperZ(gripper, g, open), 0.002 - 1e-9) << where << ": fingertips low";
+      const Pose tool = g * gripper.mountPose().inverse();
+      const IkSolutions solutions = ik.solve(tool);
+      EXPECT_TRUE(solutions.ok()) << where << ": no IK at a put-down or pick-up";
+      const HeldPart held{w.part, tool.inverse() * r.part_world};
+      CollisionQuery holding;
+      holding.ignore_bodies = {"table"};
+      bool free = false;
+      for (const IkJoints& q : solutions.solutions) {
+        const Eigen::VectorXd qv(q);
+        free = free || (!world.check(qv, open).collision &&
+                        !world.check(qv, gripper.clampOpening(width), held, holding).collision);
+      }
+      EXPECT_TRUE(free) << where << ": no collision-free arm at a put-down or pick-up";
+      ++checked;
+    }
+  }
+  world.setBodyPose(w.part, start);
+  return checked;
+}
+
+// A task is solvable only with a witness: a grasp that works at both ends, or the regrasps that
+// join one at the start to one at the goal, as many as the task expects.
+void expectWitnessed(const GeneratedTask& t, int* regrasped) {
+  if (!t.expected.solvable) return;
+  EXPECT_GE(t.expected.regrasps, 0) << t.name;
+  CollisionWorld world = makeCollisionWorld(truthWorld(t));
+  const IkSolverPtr ik = IkSolver::create(world.armPtr());
+  int regrasps = 0;
+  ASSERT_EQ(t.witnesses.size(), t.task.steps.size()) << t.name;
+  for (size_t k = 0; k < t.witnesses.size(); ++k) {
+    const WitnessGrasp& w = t.witnesses[k];
+    EXPECT_EQ(w.part, t.task.steps[k].place) << t.name;
+    regrasps += static_cast<int>(w.regrasps.size());
+    const int checked = checkWitness(t, k, w, world, *ik);
+    if (w.same) continue;
+    EXPECT_GT(checked, 0) << t.name;
+    ++*regrasped;
+  }
+  EXPECT_EQ(t.expected.regrasps, regrasps) << t.name;
+  EXPECT_EQ(t.hasCategory("regrasp"), regrasps > 0) << t.name;
+  EXPECT_EQ(t.hasCategory("regrasp:1"), regrasps == 1) << t.name;
+  EXPECT_EQ(t.hasCategory("regrasp:2"), regrasps == 2) << t.name;
+}
+
+TEST(TaskGenerator, EverySolvableTaskHasAWitnessThatHoldsInTheTruth) {
+  int regrasped = 0;
+  for (const GeneratedTask& t : tasks()) expectWitnessed(t, &regrasped);
+  // The regrasp kinds at least: 3 of each (one and two regrasps) in 40 tasks.
+  EXPECT_GE(regrasped, 6);
+}
+
+// The tasks of seeds 2 and 3 that were once labelled solvable with no regrasp sequence behind
+// them (A lying on another side): now with a witness, and the same on a second generation.
+TEST(TaskGenerator, LyingTasksThatOnceHadNoRegraspSequenceHaveAWitness) {
+  int regrasped = 0;
+  for (const auto& [seed, index] : {std::pair{2LL, 17}, std::pair{3LL, 5}, std::pair{3LL, 28}}) {
+    const TaskGenerator& g = generator(availableArms(), 40, seed);
+    const GeneratedTask t = g.generate(index);
+    ASSERT_TRUE(t.expected.solvable) << t.name;
+    EXPECT_TRUE(t.hasCategory("start:lying")) << t.name;
+    expectWitnessed(t, &regrasped);
+    const GeneratedTask again = g.generate(index);
+    ASSERT_EQ(again.witnesses.size(), t.witnesses.size());
+    for (size_t k = 0; k < t.witnesses.size(); ++k) {
+      ASSERT_EQ(again.witnesses[k].regrasps.size(), t.witnesses[k].regrasps.size()) << t.name;
+      for (size_t j = 0; j < t.witnesses[k].regrasps.size(); ++j) {
+        EXPECT_TRUE(
+            near(again.witnesses[k].regrasps[j].put_down, t.witnesses[k].regrasps[j].put_down));
+      }
+    }
+    EXPECT_EQ(again.description, t.description);
+  }
 }
 
 TEST(TaskGenerator, UnsolvableTasksSayWhyTheyAre) {
