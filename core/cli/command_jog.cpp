@@ -9,6 +9,7 @@
 #include "core/cli/cli_internal.hpp"
 #include "core/common/error.hpp"
 #include "core/exec/jog.hpp"
+#include "core/perception/occupancy.hpp"
 #include "core/robot/gripper.hpp"
 #include "core/robot/scene_arm.hpp"
 #include "core/task/partial.hpp"
@@ -134,9 +135,18 @@ Outcome runJog(const Args& args, std::ostream& err) {
 }
 
 Outcome runPartial(const Args& args, std::ostream& err) {
-  const Scene scene = sceneAtState(args);
+  Scene scene = sceneAtState(args);
   PartialOptions options;
   options.seed = static_cast<std::uint64_t>(args.number("seed", 1));
+  // What the range finder sees of the clutter: every motion of the portion avoids it, and the
+  // plan records it for its validation.
+  {
+    std::vector<std::string> parts;
+    for (const Body& b : scene.bodies()) {
+      if (b.role == BodyRole::Part) parts.push_back(b.name);
+    }
+    scene.sensed = senseOccupancy(scene, options.seed, parts);
+  }
   const int modes = static_cast<int>(args.flag("align")) + static_cast<int>(args.has("approach")) +
                     static_cast<int>(args.flag("to-goal")) +
                     static_cast<int>(args.flag("put-down"));

@@ -957,8 +957,13 @@ Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& op
     const std::optional<Failure> cause = geometricCause(world, part, scene_goals, arm_model);
     timing["relations"] += msSince(t0);
     if (cause) return failAt(cause->stage, cause->reason);
-    {
-      // The range finder looks for A in the V-area only (paper, section 3).
+    // The range finder looks for A in the V-area only (paper, section 3). A scene without one
+    // (an empty box) has the whole map searched for A, not known to rest on the table, and no
+    // occupancy model (the plan's sensed.note says so).
+    const Eigen::Vector3d va_size = world.v_area.size();
+    const bool has_v_area =
+        va_size.allFinite() && va_size.x() > 0.0 && va_size.y() > 0.0 && va_size.z() > 0.0;
+    if (has_v_area) {
       Eigen::AlignedBox3d box;
       for (const Eigen::Vector3d& v : world.body(part).geometry->vertices())
         box.extend(believed * v);
@@ -992,9 +997,9 @@ Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& op
     LocateOptions locate;
     locate.noise_sigma = std::max(world.range_finder.noise_sigma, 5e-4);
     locate.seed = options.seed;
-    locate.use_region = true;
+    locate.use_region = has_v_area;
     locate.region = {world.v_area.min, world.v_area.max};
-    locate.resting_on_support = true;
+    locate.resting_on_support = has_v_area;
     const Localizer localizer(body.geometry);
     const LocateReport found = localizer.locate(map, locate);
     timing["locate"] += msSince(t0);
@@ -1005,7 +1010,7 @@ Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& op
     planned.located_score = found.best.score;
     // Poses the map cannot tell from the answer: said in the plan, with the turn of a second
     // look that would (the plan itself takes the localizer's best).
-    if (!found.alternatives.empty()) {
+    if (!found.alternatives.empty() && has_v_area) {
       const std::vector<Pose> candidates = lookCandidates(found);
       const int distinct = distinctPoses(candidates, localizer.symmetries());
       planned.located_alternatives = distinct - 1;

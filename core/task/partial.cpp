@@ -75,6 +75,9 @@ Plan newPlan(const Scene& scene, const PartialOptions& options) {
   plan.seed = options.seed;
   plan.scene = scene.source;
   plan.scene_fingerprint = sceneFingerprint(scene);
+  // What the scene says the range finder saw (the command line senses it): every motion of the
+  // portion avoids it, and validation checks it again.
+  if (!scene.sensed.source.empty() || !scene.sensed.empty()) plan.sensed = scene.sensed;
   return plan;
 }
 

@@ -219,6 +219,7 @@ Json planJson(const Plan& plan, bool with_timings) {
     j["regrasps"] = first.regrasps;
   }
   j["task_steps"] = steps;
+  if (plan.sensed) j["sensed"] = sensedJson(*plan.sensed);
   Json ops = Json::array();
   for (const PlanOp& op : plan.ops) ops.push_back(opJson(op, canonical));
   j["steps"] = ops;
@@ -245,8 +246,8 @@ Plan parsePlan(const std::string& json_text, const std::string& path) {
   const Json doc = parseJsonStrict(json_text, path);
   const JsonCursor c(doc, path);
   c.expectKeys({"format", "status", "scene", "task", "scene_fingerprint", "seed", "failure",
-                "final_pose", "located_pose", "grasp", "regrasps", "task_steps", "steps", "metrics",
-                "timing_ms"});
+                "final_pose", "located_pose", "grasp", "regrasps", "task_steps", "sensed", "steps",
+                "metrics", "timing_ms"});
   const JsonCursor format = c.require("format");
   if (format.string() != kFormat) format.fail(std::string("expected \"") + kFormat + "\"");
   Plan plan;
@@ -303,6 +304,7 @@ Plan parsePlan(const std::string& json_text, const std::string& path) {
     if (const auto sensed = s.optional("sensed")) step.sensed = parseSensed(*sensed);
     plan.task_steps.push_back(step);
   }
+  if (const auto sensed = c.optional("sensed")) plan.sensed = parseSensed(*sensed);
   for (const JsonCursor& op : c.require("steps").elements()) plan.ops.push_back(parseOp(op));
   const JsonCursor m = c.require("metrics");
   m.expectKeys({"duration_s", "joint_travel", "min_clearance"});

@@ -93,6 +93,9 @@ struct Plan {
   std::string scene_fingerprint;
   uint64_t seed = 1;
   std::vector<PlannedStep> task_steps;
+  /// What the range finder saw, for every step that does not record its own (a portion of a
+  /// task, planned by the partially automatic mode).
+  std::optional<SensedOccupancy> sensed;
   std::vector<PlanOp> ops;
   PlanMetrics metrics;
   // --- failed plans ---

@@ -222,14 +222,18 @@ class Validator {
   void startStep(int step) {
     step_ = step;
     step_open_ = true;
-    // What the step was planned against: the boxes of its sense, as the plan records them.
+    // What the step was planned against: the boxes of its sense, as the plan records them (or
+    // the plan's own, for a portion of a task).
     const PlannedStep* planned = nullptr;
     for (const PlannedStep& s : plan_.task_steps) {
       if (s.index == step) planned = &s;
     }
-    if (planned != nullptr && planned->sensed) {
+    const SensedOccupancy* sensed = planned != nullptr && planned->sensed ? &*planned->sensed
+                                    : plan_.sensed                        ? &*plan_.sensed
+                                                                          : nullptr;
+    if (sensed != nullptr) {
       try {
-        world_->setSensed(*planned->sensed);
+        world_->setSensed(*sensed);
         sensed_changed_ = true;
       } catch (const InputError& e) {
         general("task step " + std::to_string(step) +

@@ -17,6 +17,7 @@
 #include <utility>
 
 #include "core/common/error.hpp"
+#include "core/perception/occupancy.hpp"
 #include "core/robot/gripper.hpp"
 #include "core/robot/scene_arm.hpp"
 #include "core/task/partial.hpp"
@@ -60,8 +61,8 @@ Plan makePartialPlan(const Scene& world, const std::optional<Task>& task,
       AlignRequest align;
       const Pose grip = Gripper(world.gripper).gripPointInTool();
       align.tool_axis.point = grip.translation();
-      align.tool_axis.direction = grip.linear().col(
-          request.tool_axis == PartialRequest::ToolAxis::Closing ? 1 : 2);
+      align.tool_axis.direction =
+          grip.linear().col(request.tool_axis == PartialRequest::ToolAxis::Closing ? 1 : 2);
       if (request.tool_axis == PartialRequest::ToolAxis::Custom) {
         align.tool_axis = parseToolAxis(request.tool_axis_text);
       }
@@ -84,10 +85,14 @@ Plan makePartialPlan(const Scene& world, const std::optional<Task>& task,
 
 QString verbOf(const PartialRequest& request) {
   switch (request.kind) {
-    case PartialRequest::Kind::Align: return "Cannot align";
-    case PartialRequest::Kind::Approach: return "Cannot approach the grasp";
-    case PartialRequest::Kind::ToGoal: return "Cannot move to the goal";
-    case PartialRequest::Kind::PutDown: return "Cannot put down";
+    case PartialRequest::Kind::Align:
+      return "Cannot align";
+    case PartialRequest::Kind::Approach:
+      return "Cannot approach the grasp";
+    case PartialRequest::Kind::ToGoal:
+      return "Cannot move to the goal";
+    case PartialRequest::Kind::PutDown:
+      return "Cannot put down";
   }
   return "Cannot plan";
 }
@@ -184,9 +189,9 @@ TeleopController::TeleopController(WorkcellController* workcell, QObject* parent
   connect(&timer_, &QTimer::timeout, this, [this] {
     if (!stepOnce()) stopJog();
   });
-  worker_ = std::make_unique<MonitorWorker>(
-      [this](unsigned generation, std::vector<AlarmEvent> events, std::vector<Alarm> active,
-             QString error) {
+  worker_ =
+      std::make_unique<MonitorWorker>([this](unsigned generation, std::vector<AlarmEvent> events,
+                                             std::vector<Alarm> active, QString error) {
         QMetaObject::invokeMethod(
             this,
             [this, generation, events = std::move(events), active = std::move(active), error] {
@@ -222,6 +227,12 @@ bool TeleopController::setScene(const Scene& scene) {
     }
     jogger_ = std::move(jogger);
     joint_names_ = names;
+    sensed_ = SensedOccupancy{};
+    try {
+      sensed_ = senseOccupancy(scene, 1, {});
+    } catch (const std::exception&) {
+      // No view of the V-area to simulate: the monitor watches the modelled bodies alone.
+    }
   } catch (const std::exception& e) {
     return fail(QString("Cannot teleoperate in this workcell: %1").arg(e.what()));
   }
@@ -277,7 +288,9 @@ void TeleopController::restartMonitor() {
     monitor_blocker_ = "no task stated";
   } else {
     try {
-      monitor_ = std::make_shared<Monitor>(jogger_->world(), *task_);
+      Scene watched = jogger_->world();
+      watched.sensed = sensed_;
+      monitor_ = std::make_shared<Monitor>(watched, *task_);
     } catch (const std::exception& e) {
       monitor_blocker_ = QString("the task cannot be monitored: %1").arg(e.what());
     }

@@ -182,6 +182,9 @@ class TeleopController : public QObject {
   WorkcellController* workcell_ = nullptr;
   std::unique_ptr<Jogger> jogger_;
   std::shared_ptr<Monitor> monitor_;  ///< evaluated only on the worker once made
+  /// What the range finder sees of the clutter in the workcell (simulated when the scene is
+  /// set): the monitor's collision and clearance alarms count it.
+  SensedOccupancy sensed_;
   std::unique_ptr<MonitorWorker> worker_;
   unsigned generation_ = 0;  ///< bumped when the monitor is remade: late results are dropped
   int pending_ = 0;

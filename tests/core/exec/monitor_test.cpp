@@ -32,7 +32,7 @@ std::string writeLog(const std::string& name, const std::vector<TeleopSample>& s
     out << json{{"time", s.time},
                 {"q", std::vector<double>(s.q.data(), s.q.data() + s.q.size())},
                 {"gripper", s.opening}}
-                   .dump()
+               .dump()
         << "\n";
   }
   return path;
@@ -55,7 +55,8 @@ std::vector<json> replay(const HandPlan& hand, const std::string& log) {
 const json* first(const std::vector<json>& lines, const std::string& event,
                   const std::string& alarm, const std::string& severity = "") {
   for (const json& l : lines) {
-    if (l["event"] == event && l["alarm"] == alarm && (severity.empty() || l["severity"] == severity))
+    if (l["event"] == event && l["alarm"] == alarm &&
+        (severity.empty() || l["severity"] == severity))
       return &l;
   }
   return nullptr;
@@ -115,7 +116,8 @@ TEST_F(MonitorTest, TheFigure1PlanTeleoperatedRaisesNothingCritical) {
   Monitor monitor(hand_->scene, hand_->task);
   for (const TeleopSample& s : samples) monitor.update(s);
   EXPECT_FALSE(monitor.world().held().has_value());
-  EXPECT_LT((monitor.world().body("A").pose.translation() - hand_->goal.translation()).norm(), 1e-3);
+  EXPECT_LT((monitor.world().body("A").pose.translation() - hand_->goal.translation()).norm(),
+            1e-3);
   EXPECT_EQ(monitor.currentStep(), -1) << "every step's part is at its final place";
   EXPECT_GT(monitor.stats().path_plans + monitor.stats().path_reuses, 0)
       << "the path check ran while A was held";
@@ -154,9 +156,9 @@ TEST_F(MonitorTest, AGraspThatBlocksTheAssemblyRaisesAtTheCloseAndClearsAtTheRel
   for (const Grasp& g : allowed) {
     const auto qa = nearestIk(toolFor(g), home_);
     if (!qa) continue;
-    const auto ok = replay(*hand_, writeLog("allowed.jsonl", {{0.0, *qa, open_},
-                                                              {0.05, *qa, g.width},
-                                                              {0.10, *qa, g.width}}));
+    const auto ok = replay(
+        *hand_,
+        writeLog("allowed.jsonl", {{0.0, *qa, open_}, {0.05, *qa, g.width}, {0.10, *qa, g.width}}));
     EXPECT_EQ(first(ok, "raised", "grasp_blocks_assembly"), nullptr) << testing::PrintToString(ok);
     break;
   }
@@ -196,6 +198,42 @@ TEST_F(MonitorTest, ReachingTowardAnObstacleRaisesTheClearanceAlarmBeforeTheCont
   EXPECT_LT((*warned)["time"].get<double>(), (*hit)["time"].get<double>());
   EXPECT_NE((*warned)["message"].get<std::string>().find("B"), std::string::npos);
   EXPECT_NE((*hit)["message"].get<std::string>().find("B"), std::string::npos);
+}
+
+TEST_F(MonitorTest, ReachingIntoClutterTheRangeFinderSeesRaisesTheAlarms) {
+  // The gripper, pointing down as in the plan's grasp of A, lowered onto clutter_1 (a box
+  // 80 mm high the planner has no model of): the range finder's view of it counts.
+  const PlanOp& approach = hand_->plan.ops[2];
+  const Pose down = arm_->toolPose(approach.path.back());
+  const Body& clutter = hand_->scene.body("clutter_1");
+  const Eigen::Vector3d top = clutter.pose.translation() + Eigen::Vector3d(0, 0, 0.04);
+  const Eigen::AlignedBox3d a_box = [&] {
+    Eigen::AlignedBox3d box;
+    for (const Eigen::Vector3d& v : hand_->scene.body("A").geometry->vertices()) {
+      box.extend(hand_->scene.body("A").pose * v);
+    }
+    return box;
+  }();
+  const Eigen::Vector3d a_foot(a_box.center().x(), a_box.center().y(), a_box.min().z());
+  const Eigen::Vector3d offset = down.translation() - a_foot;
+  std::vector<TeleopSample> samples;
+  Eigen::VectorXd near = approach.path.back();
+  for (int k = 0; k <= 100; ++k) {
+    Pose tool = down;
+    tool.translation() = top + offset + Eigen::Vector3d(0, 0, 0.15 - 0.002 * k);
+    const auto q = nearestIk(tool, near);
+    ASSERT_TRUE(q) << "no IK " << k;
+    near = *q;
+    samples.push_back({0.05 * k, *q, 0.0});  // closed: the fingers come down on its top
+  }
+  const auto lines = replay(*hand_, writeLog("toward_clutter.jsonl", samples));
+  const json* warned = first(lines, "raised", "low_clearance");
+  const json* hit = first(lines, "raised", "collision");
+  ASSERT_NE(hit, nullptr) << testing::PrintToString(lines);
+  ASSERT_NE(warned, nullptr) << testing::PrintToString(lines);
+  EXPECT_LT((*warned)["time"].get<double>(), (*hit)["time"].get<double>());
+  EXPECT_NE((*hit)["message"].get<std::string>().find(kSensedBodyName), std::string::npos)
+      << (*hit)["message"];
 }
 
 TEST_F(MonitorTest, AnUnreachableFinalPlaceWithTheGraspInHandIsRaised) {
@@ -243,8 +281,8 @@ TEST_F(MonitorTest, JointLimitsAndSingularitiesAreWarnedOf) {
   events = monitor.update({0.05, q, open_});
   bool singular = false, limit_cleared = false;
   for (const AlarmEvent& e : events) {
-    singular = singular || (e.type == AlarmEvent::Type::Raised &&
-                            e.alarm.kind == AlarmKind::NearSingularity);
+    singular = singular ||
+               (e.type == AlarmEvent::Type::Raised && e.alarm.kind == AlarmKind::NearSingularity);
     limit_cleared = limit_cleared || (e.type == AlarmEvent::Type::Cleared &&
                                       e.alarm.kind == AlarmKind::NearJointLimit);
   }
@@ -254,7 +292,8 @@ TEST_F(MonitorTest, JointLimitsAndSingularitiesAreWarnedOf) {
   EXPECT_NE(monitor.active().back().message.find("joint(s) 4, 6"), std::string::npos)
       << monitor.active().back().message;
   events = monitor.update({0.07, regular, open_});
-  for (const Alarm& a : monitor.active()) EXPECT_NE(a.kind, AlarmKind::NearSingularity) << a.message;
+  for (const Alarm& a : monitor.active())
+    EXPECT_NE(a.kind, AlarmKind::NearSingularity) << a.message;
   // Beyond the limit: alarmed, and the model does not follow.
   q = home_;
   q(1) = arm_->upperLimits()(1) + 0.1;

@@ -306,5 +306,19 @@ TEST(PartialTest, CliWritesAPlanTheValidatorAccepts) {
   EXPECT_EQ(test::runCli("partial --scene '" + scene + "' --approach A --grasp 9999").exit_code, 2);
 }
 
+TEST(PartialTest, CliApproachesAmongWhatTheRangeFinderSawAndRecordsIt) {
+  // The approach to A's first grasp: planned against the boxes of the clutter the range finder
+  // sees, recorded in the plan, which the validator then checks the move against.
+  const std::string scene = test::modelPath("scenes/figure1.scene.json");
+  const std::string out = test::tempDir() + "/approach.plan.json";
+  const test::CliResult r =
+      test::runCli("partial --scene '" + scene + "' --approach A --grasp 0 --out '" + out + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Plan plan = loadPlan(out);
+  ASSERT_TRUE(plan.sensed.has_value());
+  EXPECT_GT(plan.sensed->boxes.size(), 10u);
+  EXPECT_TRUE(validatePartialPlan(loadScene(scene), plan).ok);
+}
+
 }  // namespace
 }  // namespace handey

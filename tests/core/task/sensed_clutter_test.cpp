@@ -116,6 +116,19 @@ TEST(SensedClutter, AMoveThroughWhatWasSeenIsRefusedWithThePairAndTheDepth) {
   EXPECT_TRUE(validatePlan(scene, task, plan).ok);
 }
 
+TEST(SensedClutter, WithoutAVAreaThePlanSaysTheClutterIsNotAvoided) {
+  // An empty V-area: A is looked for in the whole map, not known to rest on the table, and no
+  // occupancy model can be built; the plan says so.
+  Scene scene = loadScene(test::modelPath("scenes/figure1.scene.json"));
+  scene.v_area.max = scene.v_area.min;
+  const Plan plan = planTask(scene, loadTask(test::modelPath("tasks/figure1.task.json")));
+  ASSERT_FALSE(plan.task_steps.empty()) << plan.failed_stage << ": " << plan.failure_reason;
+  ASSERT_TRUE(plan.task_steps[0].sensed.has_value());
+  EXPECT_TRUE(plan.task_steps[0].sensed->boxes.empty());
+  EXPECT_NE(plan.task_steps[0].sensed->note.find("not avoided"), std::string::npos)
+      << plan.task_steps[0].sensed->note;
+}
+
 TEST(SensedClutter, ThePlanFileKeepsTheBoxesAndRefusesAMalformedOne) {
   const Plan plan = planOf({"scenes/figure1.scene.json", "tasks/figure1.task.json"});
   ASSERT_EQ(plan.status, Plan::Status::Ok);
