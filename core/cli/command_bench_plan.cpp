@@ -84,6 +84,30 @@ std::vector<std::string> armList(const std::string& text) {
   return out;
 }
 
+// The re-simulation against the truth both modes make of a plan: the clutter as the solid it
+// is (watched: its clearance and hits), the part taken into the hand where it really lies, the
+// contacts of a guarded insertion and the part's symmetries within 1 mm (what the localizer may
+// miss), positions within 5 mm and 3 degrees at the end.
+ValidationReport truthCheck(const Scene& scene, const Task& task, const Plan& plan) {
+  Scene truth = scene;
+  ValidationOptions vo;
+  for (const Body& b : scene.bodies()) {
+    if (b.role != BodyRole::Clutter) continue;
+    Body solid = b;
+    solid.role = BodyRole::Obstacle;
+    truth.removeBody(b.name);
+    truth.addBody(solid);
+    vo.watched_bodies.push_back(b.name);
+  }
+  vo.held_from_world = true;
+  vo.check_fingerprint = false;
+  vo.position_tolerance = 0.005;
+  vo.angle_tolerance = 3.0 * M_PI / 180.0;
+  vo.contact_tolerance = 0.001;
+  vo.symmetry_tolerance = 0.001;
+  return validatePlan(truth, task, plan, vo);
+}
+
 bool contains(const std::string& text, const std::string& word) {
   std::string a = text, b = word;
   for (char& c : a) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -161,19 +185,7 @@ Outcome runBenchGenerated(const Args& args, std::ostream& err) {
     Json truth = Json::object();
     bool truth_ok = false, touches_clutter = false, touches_any = false;
     if (ok) {
-      const Scene world = truthWorld(t);
-      ValidationOptions vo;
-      vo.held_from_world = true;
-      vo.check_fingerprint = false;
-      vo.position_tolerance = 0.005;
-      vo.angle_tolerance = 3.0 * M_PI / 180.0;
-      // Against the truth the part is held as it really lies, off the located pose by what the
-      // localizer missed: a guarded insertion may press it that much into what it touches, and
-      // a near-square part answered a quarter turn off is the same solid to 1 mm.
-      vo.contact_tolerance = 0.001;
-      vo.symmetry_tolerance = 0.001;
-      vo.watched_bodies = t.clutter;
-      const ValidationReport report = validatePlan(world, t.task, plan, vo);
+      const ValidationReport report = truthCheck(t.scene, t.task, plan);
       truth_ok = report.ok;
       touches_clutter =
           !report.watched_hits.empty() || (!t.clutter.empty() && report.watched_clearance <= 0.0);
@@ -392,10 +404,12 @@ Outcome runBenchPlan(const Args& args, std::ostream& err) {
   Json rows = Json::array();
   std::map<std::string, std::vector<double>> stage_ms;
   std::vector<double> totals, totals_direct, totals_regrasp, durations;
-  int ok = 0, valid = 0, regrasps_as_expected = 0;
+  int ok = 0, valid = 0, regrasps_as_expected = 0, truth_valid = 0, clear_by_3mm = 0;
+  double least_clutter_clearance = std::numeric_limits<double>::infinity();
   err << std::left << std::setw(16) << "task" << std::setw(9) << "status" << std::setw(10)
-      << "regrasps" << std::setw(11) << "total ms" << std::setw(11) << "motion s"
-      << "valid\n";
+      << "regrasps" << std::setw(11) << "total ms" << std::setw(11) << "motion s" << std::setw(7)
+      << "valid" << std::setw(7) << "truth"
+      << "clutter mm\n";
   for (const Entry& e : entries) {
     const Scene scene = loadScene(e.scene);
     const Task task = loadTask(e.task);
@@ -412,10 +426,23 @@ Outcome runBenchPlan(const Args& args, std::ostream& err) {
     const bool planned = plan.status == Plan::Status::Ok;
     int regrasps = 0;
     for (const PlannedStep& s : plan.task_steps) regrasps += s.regrasps;
-    // Independently of the interpreter's own check: validate again from the scene file.
-    bool passes = false;
+    // Independently of the interpreter's own check: validate again from the scene file, and
+    // against the truth (the clutter as the solid it is).
+    bool passes = false, truth_ok = false;
+    double clutter_clearance = -1.0;
     if (planned) {
       passes = validatePlan(scene, task, plan).ok;
+      const ValidationReport truth = truthCheck(scene, task, plan);
+      truth_ok = truth.ok && truth.watched_hits.empty();
+      truth_valid += truth_ok ? 1 : 0;
+      const bool has_clutter =
+          std::any_of(scene.bodies().begin(), scene.bodies().end(),
+                      [](const Body& b) { return b.role == BodyRole::Clutter; });
+      if (has_clutter) {
+        clutter_clearance = truth.watched_clearance;
+        least_clutter_clearance = std::min(least_clutter_clearance, clutter_clearance);
+        clear_by_3mm += clutter_clearance >= 0.003 ? 1 : 0;
+      }
       ++ok;
       valid += passes ? 1 : 0;
       regrasps_as_expected += regrasps == e.regrasps ? 1 : 0;
@@ -427,19 +454,26 @@ Outcome runBenchPlan(const Args& args, std::ostream& err) {
     err << std::setw(16) << e.name << std::setw(9) << (planned ? "ok" : "failed") << std::setw(10)
         << (std::to_string(regrasps) + "/" + std::to_string(e.regrasps)) << std::setw(11)
         << std::fixed << std::setprecision(1) << total << std::setw(11) << std::setprecision(2)
-        << plan.metrics.duration_s << (planned ? (passes ? "yes" : "NO") : "-") << "\n";
+        << plan.metrics.duration_s << std::setw(7) << (planned ? (passes ? "yes" : "NO") : "-")
+        << std::setw(7) << (planned ? (truth_ok ? "yes" : "NO") : "-")
+        << (clutter_clearance >= 0.0 ? std::to_string(1000.0 * clutter_clearance).substr(0, 5)
+                                     : std::string("-"))
+        << "\n";
     if (!planned) err << "    " << plan.failed_stage << ": " << plan.failure_reason << "\n";
-    rows.push_back({{"name", e.name},
-                    {"scene", e.scene},
-                    {"task", e.task},
-                    {"status", toString(plan.status)},
-                    {"failed_stage", plan.failed_stage},
-                    {"reason", plan.failure_reason},
-                    {"regrasps", regrasps},
-                    {"expected_regrasps", e.regrasps},
-                    {"valid", passes},
-                    {"duration_s", plan.metrics.duration_s},
-                    {"timing_ms", timing}});
+    rows.push_back(
+        {{"name", e.name},
+         {"scene", e.scene},
+         {"task", e.task},
+         {"status", toString(plan.status)},
+         {"failed_stage", plan.failed_stage},
+         {"reason", plan.failure_reason},
+         {"regrasps", regrasps},
+         {"expected_regrasps", e.regrasps},
+         {"valid", passes},
+         {"truth_valid", truth_ok},
+         {"clutter_clearance", clutter_clearance >= 0.0 ? Json(clutter_clearance) : Json(nullptr)},
+         {"duration_s", plan.metrics.duration_s},
+         {"timing_ms", timing}});
   }
   Json medians = Json::object();
   err << "median ms per stage (planned tasks):";
@@ -450,22 +484,30 @@ Outcome runBenchPlan(const Args& args, std::ostream& err) {
   err << "\n";
   const int n = static_cast<int>(entries.size());
   err << "planned " << ok << "/" << n << ", valid " << valid << "/" << ok
-      << ", regrasps as expected " << regrasps_as_expected << "/" << ok << "; median total "
+      << ", valid against the truth " << truth_valid << "/" << ok
+      << ", clear of the clutter by 3 mm " << clear_by_3mm << " (least " << std::setprecision(1)
+      << (std::isfinite(least_clutter_clearance) ? 1000.0 * least_clutter_clearance : 0.0)
+      << " mm), regrasps as expected " << regrasps_as_expected << "/" << ok << "; median total "
       << median(totals_direct) << " ms without regrasp, " << median(totals_regrasp)
       << " ms with; median plan duration " << std::setprecision(2) << median(durations) << " s\n";
-  Json out = {{"suite", suite_path},
-              {"tasks", n},
-              {"planned", ok},
-              {"valid", valid},
-              {"success_rate", n > 0 ? static_cast<double>(ok) / n : 0.0},
-              {"regrasps_as_expected", regrasps_as_expected},
-              {"median_total_ms", median(totals)},
-              {"median_total_ms_direct", median(totals_direct)},
-              {"median_total_ms_regrasp", median(totals_regrasp)},
-              {"median_stage_ms", medians},
-              {"median_duration_s", median(durations)},
-              {"results", rows}};
-  return {out, ok == n && valid == ok ? 0 : 1};
+  Json out = {
+      {"suite", suite_path},
+      {"tasks", n},
+      {"planned", ok},
+      {"valid", valid},
+      {"success_rate", n > 0 ? static_cast<double>(ok) / n : 0.0},
+      {"regrasps_as_expected", regrasps_as_expected},
+      {"truth_valid", truth_valid},
+      {"clear_of_clutter_by_3mm", clear_by_3mm},
+      {"least_clutter_clearance",
+       std::isfinite(least_clutter_clearance) ? Json(least_clutter_clearance) : Json(nullptr)},
+      {"median_total_ms", median(totals)},
+      {"median_total_ms_direct", median(totals_direct)},
+      {"median_total_ms_regrasp", median(totals_regrasp)},
+      {"median_stage_ms", medians},
+      {"median_duration_s", median(durations)},
+      {"results", rows}};
+  return {out, ok == n && valid == ok && truth_valid == ok ? 0 : 1};
 }
 
 }  // namespace handey::cli
