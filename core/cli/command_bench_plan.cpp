@@ -405,6 +405,7 @@ Outcome runBenchPlan(const Args& args, std::ostream& err) {
   std::map<std::string, std::vector<double>> stage_ms;
   std::vector<double> totals, totals_direct, totals_regrasp, durations;
   int ok = 0, valid = 0, regrasps_as_expected = 0, truth_valid = 0, clear_by_3mm = 0;
+  int with_clutter = 0;
   double least_clutter_clearance = std::numeric_limits<double>::infinity();
   err << std::left << std::setw(16) << "task" << std::setw(9) << "status" << std::setw(10)
       << "regrasps" << std::setw(11) << "total ms" << std::setw(11) << "motion s" << std::setw(7)
@@ -442,6 +443,7 @@ Outcome runBenchPlan(const Args& args, std::ostream& err) {
         clutter_clearance = truth.watched_clearance;
         least_clutter_clearance = std::min(least_clutter_clearance, clutter_clearance);
         clear_by_3mm += clutter_clearance >= 0.003 ? 1 : 0;
+        ++with_clutter;
       }
       ++ok;
       valid += passes ? 1 : 0;
@@ -485,7 +487,8 @@ Outcome runBenchPlan(const Args& args, std::ostream& err) {
   const int n = static_cast<int>(entries.size());
   err << "planned " << ok << "/" << n << ", valid " << valid << "/" << ok
       << ", valid against the truth " << truth_valid << "/" << ok
-      << ", clear of the clutter by 3 mm " << clear_by_3mm << " (least " << std::setprecision(1)
+      << ", clear of the clutter by 3 mm " << clear_by_3mm << "/" << with_clutter
+      << " planned with clutter (least " << std::setprecision(1)
       << (std::isfinite(least_clutter_clearance) ? 1000.0 * least_clutter_clearance : 0.0)
       << " mm), regrasps as expected " << regrasps_as_expected << "/" << ok << "; median total "
       << median(totals_direct) << " ms without regrasp, " << median(totals_regrasp)
@@ -499,6 +502,7 @@ Outcome runBenchPlan(const Args& args, std::ostream& err) {
       {"regrasps_as_expected", regrasps_as_expected},
       {"truth_valid", truth_valid},
       {"clear_of_clutter_by_3mm", clear_by_3mm},
+      {"planned_with_clutter", with_clutter},
       {"least_clutter_clearance",
        std::isfinite(least_clutter_clearance) ? Json(least_clutter_clearance) : Json(nullptr)},
       {"median_total_ms", median(totals)},
