@@ -990,7 +990,9 @@ void CollisionWorld::Impl::buildStatics(const Scene& scene) {
       HANDEY_THROW_UNLESS((body.shape.box.array() > 0.0).all() && body.shape.box.allFinite(),
                           scene.source, "bodies." + body.name + ".shape.box",
                           "box size must be positive");
-      s.object.geoms.push_back(boxGeom(body.shape.box, Pose::Identity()));
+      s.object.geoms.push_back(boxGeom(
+          body.shape.box + Eigen::Vector3d::Constant(2.0 * std::max(0.0, options.box_margin)),
+          Pose::Identity()));
     } else {
       HANDEY_THROW_UNLESS(body.geometry && !body.geometry->triangles().empty(), scene.source,
                           "bodies." + body.name + ".shape",

@@ -102,6 +102,10 @@ struct CollisionWorldOptions {
   /// of ours counts as that link), or a link and a scene body, as a MoveIt allowed-collision
   /// matrix states them. Names that are neither are ignored.
   std::vector<std::pair<std::string, std::string>> disabled_pairs;
+  /// Every box-shaped body of the scene grown by this much on each side (m): a world that keeps
+  /// motions that far from the table, walls and boxes (gross motions carrying a part that may be
+  /// held a little off where it is believed). 0: the bodies as they are.
+  double box_margin = 0.0;
 };
 
 /// A box rigidly attached to a link: the paper's approximate arm keeps the links up to some

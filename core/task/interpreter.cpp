@@ -48,6 +48,9 @@ std::string mm(double metres) {
   return out.str();
 }
 
+// How far gross motions keep from the modelled boxes when they can (m).
+constexpr double kGrossMargin = 0.003;
+
 // Why a candidate failed, to report it and try the next.
 struct Failure {
   std::string stage;
@@ -58,6 +61,9 @@ struct Failure {
 struct Cell {
   Scene world;  // the planner's belief: A where it was located
   CollisionWorld collision;
+  // The same world with its boxes grown by kGrossMargin: where gross motions go first, so that
+  // a part held a little off where it is believed still passes the table and the walls.
+  CollisionWorld padded;
   IkSolverPtr ik;
   Gripper gripper;
   Eigen::VectorXd vmax, amax;
@@ -69,6 +75,7 @@ struct Cell {
   Cell(const Scene& scene, const InterpreterOptions& opts, std::map<std::string, double>& t)
       : world(scene),
         collision(makeCollisionWorld(scene)),
+        padded(makeCollisionWorld(scene, paddedOptions())),
         ik(IkSolver::create(collision.armPtr())),
         gripper(scene.gripper),
         vmax(velocityLimits(collision.arm())),
@@ -80,6 +87,17 @@ struct Cell {
 
   const ArmModel& arm() const { return collision.arm(); }
   Pose toolAt(const Pose& gripper_world) const { return gripper_world * mount_inverse; }
+  // A body moved (a part located, put down): in the believed world and both collision worlds.
+  void setPose(const std::string& body, const Pose& pose) {
+    world.setPose(body, pose);
+    collision.setBodyPose(body, pose);
+    padded.setBodyPose(body, pose);
+  }
+  static CollisionWorldOptions paddedOptions() {
+    CollisionWorldOptions o;
+    o.box_margin = kGrossMargin;
+    return o;
+  }
 };
 
 std::optional<Path> linePath(const Cell& c, const Eigen::VectorXd& q0, const Pose& target) {
@@ -134,7 +152,12 @@ std::optional<Path> gross(Cell& c, const Eigen::VectorXd& from, const Eigen::Vec
   request.held = held;
   request.time_limit_s = c.options.motion_time_limit_s;
   request.seed = c.next_seed++;
-  const PlannedMotion m = planMotion(c.collision, request);
+  // With the margin first, briefly; without it when the ends are in the margin or no path
+  // keeps it.
+  MotionRequest padded = request;
+  padded.time_limit_s = 0.25 * request.time_limit_s;
+  PlannedMotion m = planMotion(c.padded, padded);
+  if (m.result.status != MotionStatus::Solved) m = planMotion(c.collision, request);
   c.timing["motion"] += msSince(t0);
   if (m.result.status != MotionStatus::Solved) {
     *why = std::string(toString(m.result.status)) +
@@ -427,7 +450,7 @@ std::optional<Place> place(Cell& c, int step, const Eigen::VectorXd& q_start, co
     }
     // Back up with the gripper open and the part left in place.
     const Pose left = c.arm().toolPose(q_at) * held.in_tool;
-    c.collision.setBodyPose(held.name, left);
+    c.setPose(held.name, left);
     const std::optional<Path> up =
         checkPath(c, *up_path, open, std::nullopt) ? std::nullopt : up_path;
     if (!up) {
@@ -703,8 +726,7 @@ RegraspOutcome carryOutRegrasp(Cell& cell, int step, const Eigen::VectorXd& q0, 
     name += goals.size() > 1 ? ", goal " + std::to_string(goal_index + 1) + ")" : ")";
 
     // Carried out from where the step starts.
-    cell.collision.setBodyPose(part, located);
-    cell.world.setPose(part, located);
+    cell.setPose(part, located);
     Failure fail;
     std::optional<Pick> p = pick(cell, step, q0, opening0, part, located, graspPose(rp->start),
                                  widthOf(rp->start), &points, &fail);
@@ -768,7 +790,7 @@ RegraspOutcome carryOutRegrasp(Cell& cell, int step, const Eigen::VectorXd& q0, 
     cand.theta = rp->goal.theta;
     cand.goal = goal;
     cand.duration = opsDuration(cand.ops);
-    cell.collision.setBodyPose(part, located);
+    cell.setPose(part, located);
     cand.clearance = opsClearance(cell.collision, cand.ops);
     out.candidate = std::move(cand);
     return out;
@@ -1122,8 +1144,7 @@ Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& op
             "grasp " + std::to_string(gi) + " (edge " + std::to_string(g.edge) + ", face " +
             std::to_string(g.face) + ")" +
             (gi_goal > 0 ? " at goal " + std::to_string(gi_goal + 1) + " of its symmetries" : "");
-        cell.collision.setBodyPose(part, planned.located_pose);
-        cell.world.setPose(part, planned.located_pose);
+        cell.setPose(part, planned.located_pose);
         const Pose in_part = g.gripperPose(g.theta, world.gripper);
         const std::string key = poseKey(in_part);
         if (!picks.count(key)) {
@@ -1157,7 +1178,7 @@ Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& op
         cand.theta = g.theta;
         cand.goal = goal;
         cand.duration = opsDuration(cand.ops);
-        cell.collision.setBodyPose(part, planned.located_pose);
+        cell.setPose(part, planned.located_pose);
         cand.clearance = opsClearance(cell.collision, cand.ops);
         // Cost: duration, then clearance (a millisecond apart counts as equal).
         if (!best || cand.duration < best->duration - 1e-3 ||
@@ -1173,8 +1194,7 @@ Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& op
       stage("regrasp", k);
       RegraspCache local;
       RegraspCache& cache = options.regrasp_cache != nullptr ? *options.regrasp_cache : local;
-      cell.collision.setBodyPose(part, planned.located_pose);
-      cell.world.setPose(part, planned.located_pose);
+      cell.setPose(part, planned.located_pose);
       const auto t_graph = Clock::now();
       const RegraspGraphPtr graph = cache.get(cell.world, part, cell.collision, *cell.ik);
       timing["regrasp"] += msSince(t_graph);
