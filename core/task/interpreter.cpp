@@ -893,6 +893,68 @@ std::optional<Failure> geometricCause(const Scene& world, const std::string& par
                  "orientation there is reachable"};
 }
 
+// A valid grasp turned within its range, that the arm reaches where the part lies and that
+// holds the part at a goal with a collision-free arm.
+struct GoalAwareGrasp {
+  size_t goal = 0;   // index into the direct goals
+  size_t index = 0;  // in its goal's grasp report
+  Grasp grasp;       // theta set to the turn found
+  double approach_z = 0.0;
+};
+
+// Every valid grasp of the reports at every turn of its range (every 15 degrees) that reaches
+// the part where it lies and holds it at the goal (IK, the arm, gripper and part free but for
+// what the part touches there), the most downward approach first; turns whose pick was already
+// made are left out.
+std::vector<GoalAwareGrasp> graspsForBothEnds(
+    const Cell& c, const std::string& part, const Pose& located, const std::vector<Pose>& goals,
+    const std::vector<GraspReport>& reports,
+    const std::map<std::string, std::optional<Pick>>& picks) {
+  std::vector<GoalAwareGrasp> out;
+  const double step = 15.0 * M_PI / 180.0;
+  CollisionQuery query;
+  query.all_pairs = true;
+  for (size_t gi = 0; gi < goals.size() && gi < reports.size(); ++gi) {
+    const std::vector<std::string> contacts = touchingBodies(c.world, part, goals[gi]);
+    for (size_t j = 0; j < reports[gi].grasps.size(); ++j) {
+      const Grasp& g = reports[gi].grasps[j];
+      if (!g.valid) continue;
+      for (const AngleInterval& range : g.range) {
+        for (double theta = range.lo; theta <= range.hi + 1e-9; theta += step) {
+          const Pose in_part = g.gripperPose(theta, c.world.gripper);
+          if (picks.count(poseKey(in_part))) continue;
+          if (!c.ik->solve(c.toolAt(located * in_part)).ok()) continue;
+          const Pose tool_goal = c.toolAt(goals[gi] * in_part);
+          const IkSolutions at_goal = c.ik->solve(tool_goal);
+          const HeldPart held{part, tool_goal.inverse() * goals[gi]};
+          bool free = false;
+          for (const IkJoints& branch : at_goal.solutions) {
+            const CollisionReport r =
+                c.collision.check(Eigen::VectorXd(branch), g.width, held, query);
+            free = std::all_of(r.pairs.begin(), r.pairs.end(), [&](const auto& pair) {
+              return pair.first == part &&
+                     std::find(contacts.begin(), contacts.end(), pair.second) != contacts.end();
+            });
+            if (free) break;
+          }
+          if (!free) continue;
+          GoalAwareGrasp a;
+          a.goal = gi;
+          a.index = j;
+          a.grasp = g;
+          a.grasp.theta = theta;
+          a.approach_z = (located * in_part).linear().col(2).z();
+          out.push_back(a);
+        }
+      }
+    }
+  }
+  std::stable_sort(out.begin(), out.end(), [](const GoalAwareGrasp& a, const GoalAwareGrasp& b) {
+    return a.approach_z < b.approach_z;
+  });
+  return out;
+}
+
 }  // namespace
 
 Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& options,
@@ -1134,58 +1196,77 @@ Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& op
     std::map<std::string, Failure> pick_failures;
     int tried = 0;
     stage("motion", k);
-    for (size_t gi_goal = 0; gi_goal < direct_goals.size(); ++gi_goal) {
+    // One grasp (at its theta) tried for one goal: the pick (made once), the placement.
+    const auto tryGrasp = [&](size_t gi_goal, size_t index, const Grasp& g,
+                              const std::string& name) {
       const Pose& goal = direct_goals[gi_goal];
+      cell.setPose(part, planned.located_pose);
+      const Pose in_part = g.gripperPose(g.theta, world.gripper);
+      const std::string key = poseKey(in_part);
+      if (!picks.count(key)) {
+        Failure fail;
+        picks[key] =
+            pick(cell, k, q, opening, part, planned.located_pose, in_part, g.width, &points, &fail);
+        pick_failures[key] = fail;
+        ++tried;
+      }
+      const std::optional<Pick>& p = picks[key];
+      if (!p) {
+        if (gi_goal == 0) {
+          plan.rejected.push_back({pick_failures[key].stage, name, pick_failures[key].reason});
+        }
+        return;
+      }
+      const double open = std::min(cell.gripper.openingMax(), g.width + 0.01);
+      Failure fail;
+      const std::optional<Place> pl =
+          place(cell, k, p->q_end, p->held, p->opening, open, goal, "at the goal", &fail);
+      if (!pl) {
+        plan.rejected.push_back({fail.stage, name, fail.reason});
+        return;
+      }
+      Candidate cand;
+      cand.ops = p->ops;
+      cand.ops.insert(cand.ops.end(), pl->ops.begin(), pl->ops.end());
+      cand.q_end = pl->q_end;
+      cand.opening = pl->opening;
+      cand.grasp = static_cast<int>(index);
+      cand.theta = g.theta;
+      cand.goal = goal;
+      cand.duration = opsDuration(cand.ops);
+      cell.setPose(part, planned.located_pose);
+      cand.clearance = opsClearance(cell.collision, cand.ops);
+      // Cost: duration, then clearance (a millisecond apart counts as equal).
+      if (!best || cand.duration < best->duration - 1e-3 ||
+          (std::abs(cand.duration - best->duration) <= 1e-3 && cand.clearance > best->clearance)) {
+        best = std::move(cand);
+      }
+    };
+    const auto graspName = [](size_t gi, const Grasp& g, size_t gi_goal) {
+      return "grasp " + std::to_string(gi) + " (edge " + std::to_string(g.edge) + ", face " +
+             std::to_string(g.face) + ")" +
+             (gi_goal > 0 ? " at goal " + std::to_string(gi_goal + 1) + " of its symmetries" : "");
+    };
+    for (size_t gi_goal = 0; gi_goal < direct_goals.size(); ++gi_goal) {
       const std::vector<Grasp> tries = graspsToTry(reports[gi_goal], options.grasp_tries);
       for (size_t gi = 0; gi < tries.size(); ++gi) {
         if (cancelled()) return failAt("cancelled", "cancelled at step " + std::to_string(k));
-        const Grasp& g = tries[gi];
-        const std::string name =
-            "grasp " + std::to_string(gi) + " (edge " + std::to_string(g.edge) + ", face " +
-            std::to_string(g.face) + ")" +
-            (gi_goal > 0 ? " at goal " + std::to_string(gi_goal + 1) + " of its symmetries" : "");
-        cell.setPose(part, planned.located_pose);
-        const Pose in_part = g.gripperPose(g.theta, world.gripper);
-        const std::string key = poseKey(in_part);
-        if (!picks.count(key)) {
-          Failure fail;
-          picks[key] = pick(cell, k, q, opening, part, planned.located_pose, in_part, g.width,
-                            &points, &fail);
-          pick_failures[key] = fail;
-          ++tried;
-        }
-        const std::optional<Pick>& p = picks[key];
-        if (!p) {
-          if (gi_goal == 0) {
-            plan.rejected.push_back({pick_failures[key].stage, name, pick_failures[key].reason});
-          }
-          continue;
-        }
-        const double open = std::min(cell.gripper.openingMax(), g.width + 0.01);
-        Failure fail;
-        const std::optional<Place> pl =
-            place(cell, k, p->q_end, p->held, p->opening, open, goal, "at the goal", &fail);
-        if (!pl) {
-          plan.rejected.push_back({fail.stage, name, fail.reason});
-          continue;
-        }
-        Candidate cand;
-        cand.ops = p->ops;
-        cand.ops.insert(cand.ops.end(), pl->ops.begin(), pl->ops.end());
-        cand.q_end = pl->q_end;
-        cand.opening = pl->opening;
-        cand.grasp = static_cast<int>(gi);
-        cand.theta = g.theta;
-        cand.goal = goal;
-        cand.duration = opsDuration(cand.ops);
-        cell.setPose(part, planned.located_pose);
-        cand.clearance = opsClearance(cell.collision, cand.ops);
-        // Cost: duration, then clearance (a millisecond apart counts as equal).
-        if (!best || cand.duration < best->duration - 1e-3 ||
-            (std::abs(cand.duration - best->duration) <= 1e-3 &&
-             cand.clearance > best->clearance)) {
-          best = std::move(cand);
-        }
+        tryGrasp(gi_goal, gi, tries[gi], graspName(gi, tries[gi], gi_goal));
+      }
+    }
+    // None of the first grasps at their most downward turn: every valid grasp at every turn of
+    // its range whose arm holds the part at the goal too, most downward approach first (a part
+    // lying on its side taken from above and set down upright by a side grasp).
+    if (!best) {
+      const auto t_goal = Clock::now();
+      const std::vector<GoalAwareGrasp> both =
+          graspsForBothEnds(cell, part, planned.located_pose, direct_goals, reports, picks);
+      timing["grasps"] += msSince(t_goal);
+      for (size_t n = 0; n < both.size() && n < 2 * static_cast<size_t>(options.grasp_tries); ++n) {
+        if (cancelled()) return failAt("cancelled", "cancelled at step " + std::to_string(k));
+        tryGrasp(both[n].goal, both[n].index, both[n].grasp,
+                 graspName(both[n].index, both[n].grasp, both[n].goal) + " at " +
+                     degrees(both[n].grasp.theta));
       }
     }
 
