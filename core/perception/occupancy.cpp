@@ -106,12 +106,12 @@ std::string occupancyPolicy(const OccupancyOptions& o, double tolerance) {
   out << "returns no modelled body explains (more than " << mmText(tolerance)
       << " in front of the modelled surface on their ray, farther than " << mmText(o.part_tolerance)
       << " from a located part, with at least " << o.min_support
-      << " such neighbours) are clutter; the space behind each along the sensor's ray, down to "
-         "the first modelled surface, is occupied; inside the V-area a ray without return (none "
-         "within "
-      << o.fill_radius
-      << " pixels either) and the space outside the image are occupied; space hidden only by a "
-         "located part or a modelled body is not; voxels of "
+      << " such neighbours) are clutter, and the space behind each along the sensor's ray, down "
+         "to the first modelled surface, is occupied; a ray without return in a gap of up to "
+      << o.gap_radius
+      << " pixels between returns is occupied from the nearest clutter return around it down; "
+         "inside the V-area a ray with no return that near, and the space outside the image, are "
+         "occupied; space hidden only by a located part or a modelled body is not; voxels of "
       << mmText(o.cell) << ", boxes grown by " << mmText(o.padding);
   return out.str();
 }
@@ -131,6 +131,8 @@ SensedOccupancy buildOccupancy(const DepthMap& map, const Scene& believed,
                       "must be 0 to 8");
   HANDEY_THROW_UNLESS(o.fill_radius >= 0 && o.fill_radius <= 8, "", "occupancy.fill_radius",
                       "must be 0 to 8");
+  HANDEY_THROW_UNLESS(o.gap_radius >= 0 && o.gap_radius <= 32, "", "occupancy.gap_radius",
+                      "must be 0 to 32");
   const double tolerance = o.tolerance >= 0.0 ? o.tolerance : occupancyTolerance(o.noise_sigma);
 
   SensedOccupancy out;
@@ -180,25 +182,36 @@ SensedOccupancy buildOccupancy(const DepthMap& map, const Scene& believed,
     parts.push_back(std::move(view));
   }
 
-  // A pixel without return is unseen only where no pixel within fill_radius has one: single
-  // dropouts, and faces seen edge-on at a rim, are no evidence of anything (the returns around
-  // them carry it).
+  // A pixel without return is no evidence where a pixel within fill_radius has one (a single
+  // dropout, a rim seen edge-on); one in a wider gap between returns (the side of a box seen
+  // edge-on, which gives none) is occupied only from the nearest return within gap_radius
+  // down, as if that return were its own; only a pixel with none that near is unseen.
   const std::vector<float>& depth = map.data();
-  std::vector<uint8_t> isolated(depth.size(), 0);
+  std::vector<uint8_t> isolated(depth.size(), 0);  // 1: unseen, 2: in a gap
+  std::vector<float> gap_depth(depth.size(), 0.0f);
   {
-    const int r = o.fill_radius;
+    const int r = o.fill_radius, g = std::max(o.gap_radius, o.fill_radius);
     for (int v = 0; v < height; ++v) {
       for (int u = 0; u < width; ++u) {
         if (depth[static_cast<size_t>(v) * width + u] > 0.0f) continue;
         bool near = false;
-        for (int dv = -r; dv <= r && !near; ++dv) {
-          for (int du = -r; du <= r && !near; ++du) {
+        float nearest = 0.0f;
+        for (int dv = -g; dv <= g && !near; ++dv) {
+          for (int du = -g; du <= g; ++du) {
             const int uu = u + du, vv = v + dv;
             if (uu < 0 || vv < 0 || uu >= width || vv >= height) continue;
-            near = depth[static_cast<size_t>(vv) * width + uu] > 0.0f;
+            const float d = depth[static_cast<size_t>(vv) * width + uu];
+            if (d <= 0.0f) continue;
+            if (std::abs(du) <= r && std::abs(dv) <= r) {
+              near = true;
+              break;
+            }
+            if (nearest == 0.0f || d < nearest) nearest = d;
           }
         }
-        isolated[static_cast<size_t>(v) * width + u] = near ? 0 : 1;
+        const size_t i = static_cast<size_t>(v) * width + u;
+        if (near) continue;
+        isolated[i] = nearest > 0.0f ? 2 : 1;
       }
     }
   }
@@ -227,15 +240,18 @@ SensedOccupancy buildOccupancy(const DepthMap& map, const Scene& believed,
   };
 
   // 1 = clutter return, 2 = unseen ray.
-  enum : uint8_t { kNone = 0, kClutter = 1, kUnseen = 2 };
+  enum : uint8_t { kNone = 0, kClutter = 1, kUnseen = 2, kGap = 3 };
   std::vector<uint8_t> label(static_cast<size_t>(width) * height, kNone);
   for (int v = 0; v < height; ++v) {
     for (int u = 0; u < width; ++u) {
       const size_t i = static_cast<size_t>(v) * width + u;
-      const float m = depth[i];
+      float m = depth[i];
       if (m <= 0.0f) {
-        if (isolated[i]) label[i] = kUnseen;
-        continue;
+        if (isolated[i] == 1) {
+          label[i] = kUnseen;
+          continue;
+        }
+        continue;  // in a gap: decided below, from the clutter around it
       }
       const float p = predicted.data()[i];
       if (p > 0.0f && m > p - tolerance) continue;
@@ -266,6 +282,31 @@ SensedOccupancy buildOccupancy(const DepthMap& map, const Scene& believed,
     }
     label.swap(kept);
   }
+  // A pixel in a gap between returns takes the nearest clutter return around it (the edge-on
+  // side of a clutter box): occupied from there down. Beside modelled bodies only, it is no
+  // evidence (a modelled face seen edge-on).
+  if (o.gap_radius > 0) {
+    const int g = o.gap_radius;
+    for (int v = 0; v < height; ++v) {
+      for (int u = 0; u < width; ++u) {
+        const size_t i = static_cast<size_t>(v) * width + u;
+        if (isolated[i] != 2) continue;
+        float nearest = 0.0f;
+        for (int dv = -g; dv <= g; ++dv) {
+          for (int du = -g; du <= g; ++du) {
+            const int uu = u + du, vv = v + dv;
+            if (uu < 0 || vv < 0 || uu >= width || vv >= height) continue;
+            const size_t j = static_cast<size_t>(vv) * width + uu;
+            if (label[j] != kClutter) continue;
+            if (nearest == 0.0f || depth[j] < nearest) nearest = depth[j];
+          }
+        }
+        if (nearest <= 0.0f) continue;
+        gap_depth[i] = nearest;
+        label[i] = kGap;
+      }
+    }
+  }
 
   // The occupied segments of the rays, in the world.
   struct Segment {
@@ -281,16 +322,18 @@ SensedOccupancy buildOccupancy(const DepthMap& map, const Scene& believed,
       if (label[i] == kNone) continue;
       const float p = predicted.data()[i];
       double z0 = 0.0, z1 = 0.0;
-      if (label[i] == kClutter) {
-        ++out.clutter_pixels;
+      if (label[i] == kClutter || label[i] == kGap) {
+        const bool gap = label[i] == kGap;
+        out.clutter_pixels += gap ? 0 : 1;
         if (!rayThroughBox(camera, u, v, below_cap, z0, z1)) continue;
-        z0 = std::max(z0, static_cast<double>(depth[i]));
+        z0 = std::max(z0, static_cast<double>(gap ? gap_depth[i] : depth[i]));
       } else {
         if (!rayThroughBox(camera, u, v, va, z0, z1)) continue;
       }
       if (p > 0.0f) z1 = std::min(z1, static_cast<double>(p));
       if (!(z1 > z0)) continue;
-      segments.push_back({worldPoint(u, v, z0), worldPoint(u, v, z1), label[i]});
+      segments.push_back({worldPoint(u, v, z0), worldPoint(u, v, z1),
+                          label[i] == kGap ? static_cast<uint8_t>(kClutter) : label[i]});
     }
   }
 

@@ -14,8 +14,10 @@
 //    localizer's pose is a few millimetres off at most);
 //  * a clutter return with fewer than `min_support` clutter neighbours (of 8) is noise;
 //  * a pixel without return is no evidence when a pixel within `fill_radius` has one (a
-//    dropout, a face seen edge-on at a rim); with none there, its ray is unseen: occupied
-//    inside the V-area;
+//    dropout, a face seen edge-on at a rim); in a wider gap, up to `gap_radius` from returns
+//    (the side of a box seen edge-on gives none), it is occupied from the nearest clutter
+//    return around it down, and no evidence when only modelled surfaces are around; with no
+//    return within `gap_radius` its ray is unseen: occupied inside the V-area;
 //  * space hidden only by a located part or a modelled body is not in the model: behind the
 //    part is the part, behind a model is the model.
 
@@ -37,6 +39,10 @@ struct OccupancyOptions {
   double part_tolerance = 0.006;
   int min_support = 3;
   int fill_radius = 2;
+  /// A pixel without return with none within fill_radius but some within this (pixels) is in
+  /// a gap between returns: with clutter among them, occupied from the nearest clutter return
+  /// down; with none, no evidence. Only a pixel with no return that near is unseen.
+  int gap_radius = 8;
   /// Bodies located in this map (the parts whose poses came from it): their surfaces explain
   /// returns within part_tolerance.
   std::vector<std::string> located;

@@ -178,6 +178,43 @@ TEST(Occupancy, TheShadowBehindTallClutterIsOccupiedAndAHoleInTheMapIsUnseen) {
   EXPECT_TRUE(buildOccupancy(dotted, open, optionsFor(open)).boxes.empty());
 }
 
+TEST(Occupancy, TheSideOfABoxSeenEdgeOnIsNotUnseenUpToTheVAreasTop) {
+  // A tall box near the sensor's axis: its side facing the axis is seen at more than 80
+  // degrees from its normal and gives a band of pixels without return, wider than twice the
+  // fill radius.
+  Scene scene = figure1();
+  for (const char* name : {"clutter_1", "clutter_2", "clutter_3"}) scene.removeBody(name);
+  test::addBox(scene, "box", BodyRole::Clutter, {0.03, 0.03, 0.12},
+               test::translation(0.53, 0.12, 0.06));
+  const DepthMap map = render(scene);
+  int none = 0;
+  const CameraModel& camera = map.camera();
+  for (double y = 0.1001; y < 0.1049; y += 0.0002) {
+    const Eigen::Vector2d uv =
+        camera.project(camera.pose.inverse() * Eigen::Vector3d(0.53, y, 0.04));
+    none +=
+        map.at(static_cast<int>(std::lround(uv.x())), static_cast<int>(std::lround(uv.y()))) == 0.0f
+            ? 1
+            : 0;
+  }
+  ASSERT_GT(none, 0) << "the box's side gives returns: the test sees no gap";
+  const SensedOccupancy s = buildOccupancy(map, scene, optionsFor(scene));
+  EXPECT_EQ(s.unseen_columns, 0);
+  // Nothing stands above the box's top (and its padding) beside it, in the gap or elsewhere.
+  for (const auto& b : s.boxes) EXPECT_LE(b[5], 0.12 + 0.006 + 0.0051) << b.transpose();
+  // The box itself is covered.
+  EXPECT_TRUE(inside(s, Eigen::Vector3d(0.53, 0.12, 0.11)));
+  EXPECT_TRUE(inside(s, Eigen::Vector3d(0.53, 0.106, 0.06)));
+  // Without the gap rule the band would be unseen, occupied up to the V-area's top.
+  OccupancyOptions no_gaps = optionsFor(scene);
+  no_gaps.gap_radius = 0;
+  const SensedOccupancy strict = buildOccupancy(map, scene, no_gaps);
+  EXPECT_GT(strict.unseen_columns, 0);
+  bool tall = false;
+  for (const auto& b : strict.boxes) tall = tall || b[5] > scene.v_area.max.z() - 0.01;
+  EXPECT_TRUE(tall);
+}
+
 TEST(Occupancy, TheVAreaBeyondTheImageIsOccupied) {
   Scene scene = figure1();
   for (const char* name : {"clutter_1", "clutter_2", "clutter_3"}) scene.removeBody(name);
