@@ -431,10 +431,12 @@ Outcome runBenchPlan(const Args& args, std::ostream& err) {
     // against the truth (the clutter as the solid it is).
     bool passes = false, truth_ok = false;
     double clutter_clearance = -1.0;
+    std::vector<std::string> truth_problems;
     if (planned) {
       passes = validatePlan(scene, task, plan).ok;
       const ValidationReport truth = truthCheck(scene, task, plan);
       truth_ok = truth.ok && truth.watched_hits.empty();
+      truth_problems = truth.problems;
       truth_valid += truth_ok ? 1 : 0;
       const bool has_clutter =
           std::any_of(scene.bodies().begin(), scene.bodies().end(),
@@ -462,6 +464,7 @@ Outcome runBenchPlan(const Args& args, std::ostream& err) {
                                      : std::string("-"))
         << "\n";
     if (!planned) err << "    " << plan.failed_stage << ": " << plan.failure_reason << "\n";
+    for (const std::string& p : truth_problems) err << "    truth: " << p << "\n";
     rows.push_back(
         {{"name", e.name},
          {"scene", e.scene},
@@ -473,6 +476,7 @@ Outcome runBenchPlan(const Args& args, std::ostream& err) {
          {"expected_regrasps", e.regrasps},
          {"valid", passes},
          {"truth_valid", truth_ok},
+         {"truth_problems", truth_problems},
          {"clutter_clearance", clutter_clearance >= 0.0 ? Json(clutter_clearance) : Json(nullptr)},
          {"duration_s", plan.metrics.duration_s},
          {"timing_ms", timing}});

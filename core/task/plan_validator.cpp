@@ -361,30 +361,40 @@ class Validator {
     sim_.setToolPose(tool);
   }
 
-  /// What closing parallel jaws do to a part a little off where they expect it: its face
-  /// nearest to facing the jaws turned square to them (within 10 degrees, about the approach
-  /// axis), then the part slid along the closing axis to their middle (when it lies within the
-  /// jaws' open span): its extent along that axis within the fingers' slab, from its triangles
-  /// clipped to the slab.
+  /// What closing parallel jaws do to a part a little off where they expect it: the part rests
+  /// on its support, so it can turn only about the vertical; its upright face nearest to facing
+  /// the jaws is turned square to them (within 10 degrees) about the vertical through the grip
+  /// point,
+  /// whether the jaws come from above or from the side (the closing axis horizontal); then the
+  /// part is slid along the closing axis to their middle (when it lies within the jaws' open
+  /// span): its extent along that axis within the fingers' slab, from its triangles clipped to
+  /// the slab.
   void centreBetweenJaws(const std::string& part, const Pose& tool) {
     const Body* body = sim_.findBody(part);
     if (body == nullptr || !body->geometry) return;
     const Gripper& gripper = world_->gripper();
     const Pose g = tool * gripper.mountPose();
-    {
+    const Eigen::Vector3d closing = g.linear().col(1);
+    if (std::abs(closing.z()) < 0.2) {
+      const Eigen::Vector2d across = closing.head<2>().normalized();
       double best = std::cos(10.0 * M_PI / 180.0), area = 0.0;
       double turn = 0.0;
       for (const Face& f : body->geometry->faces()) {
-        const Eigen::Vector3d n = g.linear().transpose() * (body->pose.linear() * f.normal);
-        if (std::abs(n.z()) > 0.2 || std::abs(n.y()) < best) continue;
-        if (f.area <= area) continue;
+        const Eigen::Vector3d n = body->pose.linear() * f.normal;
+        if (std::abs(n.z()) > 0.2) continue;
+        Eigen::Vector2d h = n.head<2>().normalized();
+        const double c = h.dot(across);
+        if (std::abs(c) < best || f.area <= area) continue;
+        if (c < 0) h = -h;
         area = f.area;
-        turn = n.y() > 0 ? std::atan2(n.x(), n.y()) : std::atan2(-n.x(), -n.y());
+        turn = std::atan2(h.x() * across.y() - h.y() * across.x(), h.dot(across));
       }
       if (area > 0.0 && std::abs(turn) > 1e-9) {
         Pose r = Pose::Identity();
         r.linear() = Eigen::AngleAxisd(turn, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-        const Pose turned = g * r * g.inverse() * body->pose;
+        Pose about = Pose::Identity();
+        about.translation() = (g * gripper.gripPoint()).translation();
+        const Pose turned = about * r * about.inverse() * body->pose;
         sim_.setPose(part, turned);
         world_->setBodyPose(part, turned);
       }
@@ -449,10 +459,10 @@ class Validator {
     if (left || right) {
       problem(index, op,
               std::string("the ") +
-                  (left && right ? "fingers"
-                   : left        ? "left finger"
-                                 : "right finger") +
-                  " still touch '" + op.part + "' " + mm(kGripProbe) + " wider than the opening " +
+ (left && right ? "fingers still touch"
+                   : left        ? "left finger still touches"
+                                 : "right finger still touches") +
+                  " '" + op.part + "' " + mm(kGripProbe) + " wider than the opening " +
                   mm(opening_) + ": the gripper is closed into the part, not on it");
     }
     touching(opening_ - kGripProbe, left, right);

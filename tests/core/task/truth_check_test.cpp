@@ -8,6 +8,7 @@
 #include "core/collision/collision_world.hpp"
 #include "core/task/interpreter.hpp"
 #include "core/task/plan_validator.hpp"
+#include "core/task/task_generator.hpp"
 #include "core/world/scene_file.hpp"
 #include "tests/support/test_support.hpp"
 
@@ -78,6 +79,54 @@ TEST(TruthCheck, APartBeyondTheJawsOpenSpanIsAFault) {
   truth.setPose("A", off);
   const ValidationReport r = validatePlan(truth, p.task, p.plan, truthOptions());
   EXPECT_FALSE(r.ok);
+}
+
+// A part taken from the side: the jaws' closing axis is horizontal and their approach nearly
+// so. A part resting on the table a few degrees off turns about the vertical as the pads close
+// (not about the approach axis), and about the vertical through the grip point, not through
+// the flange a hand's length away.
+TEST(TruthCheck, APartTakenFromTheSideIsSquaredAboutTheVertical) {
+  if (test::sharedDataPath("robots/example-robot-data").empty() ||
+      test::sharedDataPath("robots/abb_irb120_support").empty()) {
+    GTEST_SKIP() << "../shared/data/robots is absent: the UR5 and ABB cells need it";
+  }
+  TaskGeneratorOptions o;
+  o.count = 120;
+  o.seed = 5;
+  o.models_dir = test::modelPath("");
+  o.shared_data_dir = std::string(HANDEY_SHARED_DATA_DIR);
+  const TaskGenerator generator(o);
+  // Seed 5, task 38: a square peg 20.1 mm across, upright, into a hole without clearance,
+  // which the UR5 takes from the side.
+  const GeneratedTask t = generator.generate(38);
+  ASSERT_TRUE(t.hasCategory("fixture:hole")) << t.name;
+  InterpreterOptions options;
+  options.seed = t.seed;
+  const Plan plan = planTask(t.scene, t.task, options);
+  ASSERT_EQ(plan.status, Plan::Status::Ok) << plan.failure_reason;
+  const CollisionWorld world = makeCollisionWorld(t.scene);
+  Pose g = Pose::Identity();
+  for (size_t k = 1; k < plan.ops.size(); ++k) {
+    if (plan.ops[k].kind != PlanOp::Kind::Close) continue;
+    g = world.arm().toolPose(plan.ops[k - 1].path.back()) * world.gripper().mountPose();
+    break;
+  }
+  ASSERT_LT(std::abs(g.linear().col(1).z()), 0.2) << "the closing axis is not horizontal";
+  ASSERT_LT(std::abs(g.linear().col(2).z()), 0.5) << "the grasp is not from the side: "
+                                                  << g.linear().col(2).transpose();
+  // The truth: A 6 degrees about the vertical through its centre off where it was located.
+  Scene truth = t.scene;
+  for (const std::string& c : t.clutter) truth.removeBody(c);
+  Pose off = plan.task_steps[0].located_pose;
+  off.linear() = Eigen::AngleAxisd(6.0 * M_PI / 180.0, Eigen::Vector3d::UnitZ()) * off.linear();
+  truth.setPose("A", off);
+  ValidationOptions vo = truthOptions();
+  vo.contact_tolerance = 0.001;
+  vo.symmetry_tolerance = 0.001;
+  const ValidationReport r = validatePlan(truth, t.task, plan, vo);
+  EXPECT_TRUE(r.ok) << (r.problems.empty() ? "" : r.problems.front());
+  ASSERT_FALSE(r.notes.empty());
+  EXPECT_NE(r.notes.front().find("the closing jaws took it"), std::string::npos) << r.notes.front();
 }
 
 }  // namespace
