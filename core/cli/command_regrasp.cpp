@@ -1,6 +1,7 @@
 // handey-cli regrasp: the put-downs and pick-ups that take part A from a grasp that picks it
 // up to one that lets it be assembled (step K of a task), or why there is no such sequence.
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/cli/cli_internal.hpp"
@@ -68,22 +69,42 @@ Outcome runRegrasp(const Args& args, std::ostream& err) {
     if (e.field() == "resolution") throw InputError(e.file(), "--resolution", e.detail());
     throw;
   }
-  RegraspQuery query;
-  if (scene.held() && *scene.held() == part) {
-    // In hand: the grasp the scene's state holds it with.
-    const Pose gripper_in_part = scene.heldInTool().inverse() * scene.gripper.mount_pose;
-    query.in_hand = matchGrasp(*graph, scene.gripper, gripper_in_part);
-    if (!query.in_hand) {
-      throw InputError(scene_path, "state.held.pose_in_tool",
-                       "'" + part + "' is held in a way none of its " +
-                           std::to_string(graph->grasps().size()) +
-                           " grasps describes (within 2 mm and 2 degrees)");
+  const auto queryFor = [&](const RegraspGraph& g) {
+    RegraspQuery query;
+    if (scene.held() && *scene.held() == part) {
+      // In hand: the grasp the scene's state holds it with.
+      const Pose gripper_in_part = scene.heldInTool().inverse() * scene.gripper.mount_pose;
+      query.in_hand = matchGrasp(g, scene.gripper, gripper_in_part);
+      if (!query.in_hand) {
+        throw InputError(scene_path, "state.held.pose_in_tool",
+                         "'" + part + "' is held in a way none of its " +
+                             std::to_string(g.grasps().size()) +
+                             " grasps describes (within 2 mm and 2 degrees)");
+      }
+    } else {
+      query.start_pose = scene.body(part).pose;
     }
-  } else {
-    query.start_pose = scene.body(part).pose;
+    query.goal_pose = solved.pose_world;
+    return query;
+  };
+  RegraspQuery query = queryFor(*graph);
+  RegraspPlan plan = planRegrasp(*graph, world, *ik, query);
+  // No sequence: the denser graph, with the grasps moved along their edges too, as the
+  // interpreter tries it.
+  if (plan.status == RegraspPlan::Status::Impossible &&
+      std::any_of(graph->placementUse().begin(), graph->placementUse().end(),
+                  [](const PlacementUse& u) { return u.fits; })) {
+    RegraspOptions denser = options;
+    denser.along_edge = true;
+    RegraspGraphPtr dense = buildRegraspGraph(scene, part, world, *ik, denser);
+    RegraspQuery dense_query = queryFor(*dense);
+    RegraspPlan again = planRegrasp(*dense, world, *ik, dense_query);
+    if (again.status != RegraspPlan::Status::Impossible) {
+      graph = std::move(dense);
+      query = std::move(dense_query);
+      plan = std::move(again);
+    }
   }
-  query.goal_pose = solved.pose_world;
-  const RegraspPlan plan = planRegrasp(*graph, world, *ik, query);
 
   Json placements = Json::array();
   for (size_t i = 0; i < graph->placements().size(); ++i) {
@@ -126,6 +147,7 @@ Outcome runRegrasp(const Args& args, std::ostream& err) {
               {"placement_edges", static_cast<int>(graph->placementEdges().size())},
               {"grasp_edges", static_cast<int>(graph->graspEdges().size())},
               {"resolution_deg", graph->resolution() * 180.0 / 3.14159265358979323846},
+              {"along_edge", graph->options().along_edge},
               {"cells", stats.cells},
               {"valid_cells", stats.valid_cells},
               {"ik_calls", stats.ik_calls},

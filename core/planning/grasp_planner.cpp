@@ -511,6 +511,17 @@ GraspReport planGrasps(const GraspRequest& request) {
           offsets.push_back({depth, lo, false, true});
         }
       }
+      // Along the edge: its middle, and toward either end on an edge long enough for the
+      // point to move by at least the finger's half width.
+      std::vector<double> shifts = {0.0};
+      if (request.along_edge) {
+        const double shift = 0.5 * edge.length() - full_half_width - 0.1 * spec.grip_depth;
+        if (shift >= full_half_width) {
+          shifts.push_back(shift);
+          shifts.push_back(-shift);
+        }
+      }
+      for (const double shift : shifts)
       for (const Depth& d : offsets) {
         const double depth_in_face = d.depth;
         const double pad_lo = d.pad_lo, pad_hi = pad_half_depth;
@@ -523,7 +534,8 @@ GraspReport planGrasps(const GraspRequest& request) {
         grasp.shallow = d.shallow;
         grasp.pad_lo = pad_lo;
         grasp.pad_hi = pad_hi;
-        grasp.point = middle + depth_in_face * grasp.approach;
+        grasp.along_edge = shift;
+        grasp.point = middle + shift * along + depth_in_face * grasp.approach;
         const auto reject = [&](GraspRejection reason, std::string detail) {
           grasp.reason = reason;
           grasp.detail = std::move(detail);

@@ -40,6 +40,10 @@ struct GraspRequest {
   /// from the edge: the pad, far from the edges, fits at more rotations (the regrasp planner
   /// turns grasps about their axis).
   bool centred = false;
+  /// Also, on an edge long enough, candidates with the grasping point moved along the edge
+  /// toward either end, as far as the finger keeps a tenth of the grip depth from the end:
+  /// a part put down on another side is held farther from the table (the regrasp planner).
+  bool along_edge = false;
   std::vector<GraspObstacle> obstacles;
   /// The height (world z) of what the part rests on, when it rests: every rotation of a grasp
   /// keeps the gripper kFingertipClearance above it.
@@ -80,6 +84,9 @@ struct Grasp {
   int edge = -1;
   int face = -1;         ///< the face the grasping point lies on
   bool centred = false;  ///< halfway across the face from the edge (GraspRequest::centred)
+  /// How far the grasping point is moved along its edge from the edge's middle (m; see
+  /// GraspRequest::along_edge), toward p1 when positive.
+  double along_edge = 0.0;
   /// A low part's grasp: the point raised so that the finger tips stay kFingertipClearance
   /// short of the face's far side, its pad cut at the edge (at least kMinPadContact on it).
   bool shallow = false;

@@ -274,6 +274,7 @@ std::string regraspFingerprint(const Scene& scene, const std::string& part,
   d.add(options.resolution);
   d.add(options.lift);
   d.add(options.table_clearance);
+  if (options.along_edge) d.add(std::string("along_edge"));
   return d.hex();
 }
 
@@ -312,6 +313,7 @@ RegraspGraphPtr buildRegraspGraph(const Scene& scene, const std::string& part,
   request.range_step = std::min(options.resolution, 2.0 * kPi / 180.0);
   request.centred = true;
   request.shallow = true;  // a low part lying flat is held by its shallow grasps
+  request.along_edge = options.along_edge;
   for (Grasp& g : planGrasps(request).grasps) {
     if (g.valid && !g.range.empty()) graph->grasps_.push_back(std::move(g));
   }

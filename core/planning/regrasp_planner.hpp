@@ -36,6 +36,10 @@ struct RegraspOptions {
   /// With the part resting on the table, the gripper must stay this far above the table top
   /// (m): the grasp planner's minimum, kFingertipClearance.
   double table_clearance = kFingertipClearance;
+  /// Also the grasps moved along their edges toward either end (GraspRequest::along_edge):
+  /// about half as many grasps again, which hold a part put down on another side farther from
+  /// the table. The interpreter builds this denser graph when the first finds no sequence.
+  bool along_edge = false;
 };
 
 /// The valid (theta, phi) samples of one placement-grasp pair and, for each, the arm

@@ -1279,8 +1279,24 @@ Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& op
       const auto t_graph = Clock::now();
       const RegraspGraphPtr graph = cache.get(cell.world, part, cell.collision, *cell.ik);
       timing["regrasp"] += msSince(t_graph);
-      const RegraspOutcome outcome = carryOutRegrasp(
-          cell, k, q, opening, part, planned.located_pose, goals, *graph, points, tried, cancelled);
+      RegraspOutcome outcome = carryOutRegrasp(cell, k, q, opening, part, planned.located_pose,
+                                               goals, *graph, points, tried, cancelled);
+      // No sequence, or none carried out: the denser graph, with the grasps moved along their
+      // edges too (a part on its side held higher above the table), before giving up.
+      if (!outcome.candidate && !outcome.cancelled && outcome.stage == "regrasp" &&
+          std::any_of(graph->placementUse().begin(), graph->placementUse().end(),
+                      [](const PlacementUse& u) { return u.fits; })) {
+        for (const Rejection& r : outcome.rejected) plan.rejected.push_back(r);
+        RegraspOptions denser;
+        denser.along_edge = true;
+        const auto t_dense = Clock::now();
+        const RegraspGraphPtr dense =
+            cache.get(cell.world, part, cell.collision, *cell.ik, denser);
+        timing["regrasp"] += msSince(t_dense);
+        cell.setPose(part, planned.located_pose);
+        outcome = carryOutRegrasp(cell, k, q, opening, part, planned.located_pose, goals, *dense,
+                                  points, tried, cancelled);
+      }
       for (const Rejection& r : outcome.rejected) plan.rejected.push_back(r);
       if (outcome.cancelled) return failAt("cancelled", "cancelled at step " + std::to_string(k));
       if (!outcome.candidate) return failAt(outcome.stage, outcome.reason);

@@ -137,6 +137,43 @@ TEST(GraspPlanner, CubeGivesTwoValidGraspsPerEdge) {
   EXPECT_EQ(seen.size(), 24u);  // both faces of every edge
 }
 
+// Along the edge: on a box 70 x 40 x 30 mm, the 70 mm edges also give candidates moved toward
+// either end by as much as keeps the finger a tenth of the grip depth from the end (with a
+// finger 20 mm wide and a grip depth of 25 mm: 35 - 10 - 2.5 = 22.5 mm); the 40 and 30 mm
+// edges are too short to move by the finger's half width, and keep their one candidate. Every
+// candidate is geometrically valid.
+TEST(GraspPlanner, AlongEdgeMovesThePointTowardEitherEndOfALongEdge) {
+  GraspRequest request = requestFor(std::make_shared<const Polyhedron>(
+      Polyhedron::box(Eigen::Vector3d(0.07, 0.04, 0.03))));
+  const GraspReport plain = planGrasps(request);
+  request.along_edge = true;
+  const GraspReport moved = planGrasps(request);
+  const long shift = std::lround(
+      (0.035 - 0.5 * request.gripper.finger.x() - 0.1 * request.gripper.grip_depth) * 1e6);
+  ASSERT_EQ(shift, 22500);
+  std::map<std::pair<int, int>, std::set<long>> shifts;  // (edge, face) -> shifts (um)
+  for (const Grasp& g : moved.grasps) {
+    shifts[{g.edge, g.face}].insert(std::lround(g.along_edge * 1e6));
+    const Edge& edge = request.part->edges()[static_cast<size_t>(g.edge)];
+    const Eigen::Vector3d middle = 0.5 * (edge.p0 + edge.p1);
+    const Eigen::Vector3d dir = (edge.p1 - edge.p0).normalized();
+    EXPECT_NEAR((g.point - middle).dot(dir), g.along_edge, 1e-9);
+    if (g.valid) expectGeometricallyValid(*request.part, g, request.gripper);
+  }
+  int long_edges = 0;
+  for (const auto& [key, set] : shifts) {
+    const Edge& edge = request.part->edges()[static_cast<size_t>(key.first)];
+    if (edge.length() > 0.06) {
+      ++long_edges;
+      EXPECT_EQ(set, (std::set<long>{-shift, 0, shift})) << "edge " << key.first;
+    } else {
+      EXPECT_EQ(set, (std::set<long>{0})) << "edge " << key.first;
+    }
+  }
+  EXPECT_EQ(long_edges, 8);  // 4 edges of 70 mm, both faces of each
+  EXPECT_GT(moved.valid_count, plain.valid_count);
+}
+
 // The pad turns with the gripper: 13 mm from the edge, a pad 30 mm wide and 25 mm deep fits on
 // the face at theta = 0 (12.5 mm of it towards the edge) but not turned a quarter (15 mm).
 TEST(GraspPlanner, RangeKeepsOnlyRotationsWhereTheTurnedPadFits) {

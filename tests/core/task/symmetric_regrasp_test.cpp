@@ -4,9 +4,13 @@
 
 #include <gtest/gtest.h>
 
+#include "core/collision/collision_world.hpp"
+#include "core/planning/regrasp_planner.hpp"
+#include "core/robot/ik.hpp"
 #include "core/task/interpreter.hpp"
 #include "core/task/plan_validator.hpp"
 #include "core/task/solve_step.hpp"
+#include "core/task/task_generator.hpp"
 #include "core/world/scene_file.hpp"
 #include "tests/support/test_support.hpp"
 
@@ -100,6 +104,50 @@ TEST(RegraspSequences, WhenNoneCanBeCarriedOutTheFailureNamesEachAndWhy) {
   }
   EXPECT_GE(tried, 2);
   EXPECT_TRUE(put_down);
+}
+
+// An L profile 29 mm high lying upside down, to stand upright flush with a wall's end (the
+// generated task 85 of seed 4, the UR5's cell): every grasp that picks it up holds it near its
+// top, and put down on its side that grasp is horizontal with the wrist too near the table.
+// The graph of the grasps at the middles of their edges joins no start grasp to an assembly
+// grasp; the denser graph, with the grasps moved along their edges, holds the part on its side
+// higher, and the interpreter carries out a sequence of it.
+TEST(RegraspSequences, WhenTheFirstGraphHasNoSequenceTheDenserOneIsSearched) {
+  if (test::sharedDataPath("robots/example-robot-data").empty() ||
+      test::sharedDataPath("robots/abb_irb120_support").empty()) {
+    GTEST_SKIP() << "../shared/data/robots is absent: the UR5 cell needs it";
+  }
+  TaskGeneratorOptions o;
+  o.count = 120;
+  o.seed = 4;
+  o.models_dir = test::modelPath("");
+  o.shared_data_dir = std::string(HANDEY_SHARED_DATA_DIR);
+  const TaskGenerator generator(o);
+  const GeneratedTask t = generator.generate(85);
+  ASSERT_TRUE(t.hasCategory("start:lying") && t.hasCategory("regrasp")) << t.name;
+  Scene scene = t.scene;
+  for (const std::string& c : t.clutter) scene.removeBody(c);
+  const SolveReport solved = solveStep(scene, t.task, 0);
+  const CollisionWorld world = makeCollisionWorld(scene);
+  const IkSolverPtr ik = IkSolver::create(world.armPtr());
+  RegraspQuery query;
+  query.start_pose = scene.body("A").pose;
+  query.goal_pose = solved.pose_world;
+  const RegraspGraphPtr plain = buildRegraspGraph(scene, "A", world, *ik);
+  EXPECT_EQ(planRegrasp(*plain, world, *ik, query).status, RegraspPlan::Status::Impossible);
+  RegraspOptions denser;
+  denser.along_edge = true;
+  const RegraspGraphPtr dense = buildRegraspGraph(scene, "A", world, *ik, denser);
+  EXPECT_GT(dense->grasps().size(), plain->grasps().size());
+  EXPECT_NE(dense->fingerprint(), plain->fingerprint());
+  EXPECT_EQ(planRegrasp(*dense, world, *ik, query).status, RegraspPlan::Status::Found);
+
+  InterpreterOptions options;
+  options.seed = t.seed;
+  const Plan plan = planTask(t.scene, t.task, options);
+  ASSERT_EQ(plan.status, Plan::Status::Ok) << plan.failure_reason;
+  EXPECT_GE(plan.task_steps[0].regrasps, 1);
+  EXPECT_TRUE(validatePlan(t.scene, t.task, plan).ok);
 }
 
 }  // namespace
