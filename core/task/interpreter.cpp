@@ -402,6 +402,10 @@ std::optional<Place> place(Cell& c, int step, const Eigen::VectorXd& q_start, co
     return true;
   };
   std::string last_problem = "every IK branch collides " + purpose;
+  // The descent starts clear of what the part will touch (a channel's walls taller than the
+  // usual pre-distance).
+  const double descent = plan_building::descentHeight(c.world, held.name, target, contacts,
+                                                      c.options.pre_distance);
   // Branches nearest the start first.
   std::vector<IkJoints> branches = at.solutions;
   std::sort(branches.begin(), branches.end(), [&](const IkJoints& a, const IkJoints& b) {
@@ -416,7 +420,7 @@ std::optional<Place> place(Cell& c, int step, const Eigen::VectorXd& q_start, co
     // Straight up from the place in two pieces: the last kGuardedInsert, which the part
     // covers as a slow guarded move into contact, and the rest, down which it comes first.
     Pose above = tool_at, near = tool_at;
-    above.translation().z() += c.options.pre_distance;
+    above.translation().z() += descent;
     near.translation().z() += plan_building::kGuardedInsert;
     const std::optional<Path> near_path = linePath(c, q_at, near);
     const std::optional<Path> rest =

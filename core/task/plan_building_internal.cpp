@@ -7,6 +7,7 @@
 #include <limits>
 #include <utility>
 
+#include "core/collision/mesh_collision.hpp"
 #include "core/planning/time_parameterization.hpp"
 #include "core/task/contact_rule.hpp"
 
@@ -141,6 +142,33 @@ std::optional<Path> contactMove(const CollisionWorld& world, const Scene& scene,
     }
   }
   return path;
+}
+
+double descentHeight(const Scene& scene, const std::string& part, const Pose& target,
+                     const std::vector<std::string>& contacts, double pre_distance) {
+  const Body* body = scene.findBody(part);
+  if (body == nullptr || !body->geometry) return pre_distance;
+  std::vector<const Body*> others;
+  for (const std::string& name : contacts) {
+    const Body* b = scene.findBody(name);
+    if (b != nullptr && b->geometry) others.push_back(b);
+  }
+  // The part at the top of its descent, moved kAboveClearance down and sideways: none of those
+  // may meet what it will touch (a part over a channel it fits is not flush with its walls'
+  // top). Beyond 0.3 m (a wall taller than that), the usual pre-distance.
+  const double m = kAboveClearance;
+  const Eigen::Vector3d shifts[] = {{0, 0, -m}, {m, 0, -m}, {-m, 0, -m}, {0, m, -m}, {0, -m, -m}};
+  for (double height = pre_distance; height < 0.3; height += 0.005) {
+    const bool meets = std::any_of(others.begin(), others.end(), [&](const Body* b) {
+      return std::any_of(std::begin(shifts), std::end(shifts), [&](const Eigen::Vector3d& d) {
+        Pose probe = target;
+        probe.translation() += d + Eigen::Vector3d(0.0, 0.0, height);
+        return meshesCollide(*body->geometry, probe, *b->geometry, b->pose);
+      });
+    });
+    if (!meets) return height;
+  }
+  return pre_distance;
 }
 
 }  // namespace handey::plan_building

@@ -58,4 +58,17 @@ std::optional<Path> contactMove(const CollisionWorld& world, const Scene& scene,
 constexpr double kGuardedInsert = 0.005;
 constexpr double kGuardedSpeed = 0.1;
 
+/// How far the part that is put down at `target` keeps, at the top of its descent, above the
+/// bodies it will touch there (m): the descent starts clear of a wall or a channel, not flush
+/// with its top, where a part held a tenth of a millimetre off would already touch it.
+constexpr double kAboveClearance = 0.003;
+
+/// The height (m) above `target` at which the descent of `part` starts: `pre_distance`, or
+/// more (in steps of 5 mm) until the part there, moved kAboveClearance down and kAboveClearance
+/// to either side along x and y, meets none of `contacts` (bodies of `scene`, their meshes): the
+/// descent into a channel the part fits starts above its walls. Where that takes more than
+/// 0.3 m (a wall taller than that beside the goal), pre_distance.
+double descentHeight(const Scene& scene, const std::string& part, const Pose& target,
+                     const std::vector<std::string>& contacts, double pre_distance);
+
 }  // namespace handey::plan_building

@@ -5,8 +5,12 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
+#include "core/collision/collision_world.hpp"
 #include "core/task/contact_rule.hpp"
 #include "core/task/interpreter.hpp"
+#include "core/task/plan_building_internal.hpp"
 #include "core/task/plan_validator.hpp"
 #include "core/world/scene_file.hpp"
 #include "tests/support/test_support.hpp"
@@ -119,6 +123,35 @@ TEST(Insertion, FlushAgainstOneWall) {
   ASSERT_EQ(plan.status, Plan::Status::Ok) << plan.failure_reason;
   expectGuardedInsertion(plan);
   EXPECT_TRUE(validatePlan(scene, task, plan).ok);
+}
+
+// Walls taller than the 5 cm pre-distance (48 mm, the block 45 mm high): coming down from
+// 5 cm above its goal the block would start a millimetre or two from flush with their top,
+// where a part held a tenth of a millimetre off already touches them. The descent starts where
+// the block clears the walls by kAboveClearance.
+TEST(Insertion, TheDescentIntoADeepChannelStartsAboveItsWalls) {
+  Scene scene = bareCell();
+  const double floor = 0.01, wall_height = 0.048, width = 0.04025;
+  addChannel(scene, "channel", width, 0.32, 0.36, floor, wall_height);
+  const Task task = channelTask(floor, wall_height, width);
+  const Plan plan = planTask(scene, task);
+  ASSERT_EQ(plan.status, Plan::Status::Ok) << plan.failed_stage << ": " << plan.failure_reason;
+  expectGuardedInsertion(plan);
+  EXPECT_TRUE(validatePlan(scene, task, plan).ok);
+  const CollisionWorld world = makeCollisionWorld(scene);
+  const Body& block = scene.body("block_1");
+  bool seen = false;
+  for (const PlanOp& op : plan.ops) {
+    if (op.kind != PlanOp::Kind::Move || op.purpose != "above at the goal") continue;
+    seen = true;
+    const Pose part = world.arm().toolPose(op.path.back()) * op.held_in_tool;
+    double lowest = std::numeric_limits<double>::infinity();
+    for (const Eigen::Vector3d& v : block.geometry->vertices()) {
+      lowest = std::min(lowest, (part * v).z());
+    }
+    EXPECT_GE(lowest, floor + wall_height + plan_building::kAboveClearance - 1e-6);
+  }
+  EXPECT_TRUE(seen);
 }
 
 TEST(Insertion, ASquarePegInASquareHole) {
