@@ -12,6 +12,8 @@ find_package(embree 3 REQUIRED)
 find_package(liblzf REQUIRED)
 find_package(ompl REQUIRED)
 find_package(yaml-cpp REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(NETTLE REQUIRED IMPORTED_TARGET nettle)  # SHA-256 (core/common/digest.cpp)
 
 file(GLOB HANDEY_CORE_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cpp)
@@ -25,6 +27,6 @@ target_link_libraries(handey_core
           urdfdom::urdfdom_model Qhull::qhullcpp Qhull::qhull_r
           opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d opencv_rgbd
           opencv_surface_matching opencv_flann embree liblzf::liblzf
-          ${OMPL_LIBRARIES} yaml-cpp)
+          ${OMPL_LIBRARIES} yaml-cpp PkgConfig::NETTLE)
 target_include_directories(handey_core SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
 set_target_properties(handey_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

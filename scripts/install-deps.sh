@@ -11,6 +11,7 @@ packages=(
   libopencv-dev libopencv-contrib-dev libompl-dev libyaml-cpp-dev libembree-dev liblzf-dev
   libboost-serialization-dev libboost-filesystem-dev libboost-system-dev
   libboost-program-options-dev libboost-dev
+  nettle-dev  # SHA-256 of approvals and fingerprints
   # ui: Qt 5 + VTK 9.1 (its CMake config also wants MPI and JsonCpp at configure time)
   qtbase5-dev libvtk9-dev libvtk9-qt-dev libjsoncpp-dev mpi-default-dev
   # tests and benchmarks

@@ -7,6 +7,7 @@
 #include <tuple>
 
 #include "core/cli/cli_internal.hpp"
+#include "core/common/digest.hpp"
 #include "core/common/error.hpp"
 #include "core/exec/execute.hpp"
 #include "core/exec/network_robot.hpp"
@@ -47,15 +48,28 @@ Outcome runExecute(const Args& args, std::ostream& err) {
   if (approval.plan_digest.empty()) {
     throw InputError("", "--approved-digest", "is empty");
   }
+  if (Digest::isLegacyDigest(approval.plan_digest)) return refused(legacyApprovalText());
+  if (approved_digest && !Digest::looksLikeDigest(*approved_digest)) {
+    throw InputError("", "--approved-digest",
+                     "expected the plan_digest validate printed (64 hexadecimal digits), got '" +
+                         approved_digest->substr(0, 80) + "'");
+  }
   if (approval.plan_digest != planDigest(plan)) {
     return refused("approved for another plan: the approval is bound to plan " +
                    approval.plan_digest.substr(0, 12) + ", " + plan_path + " is now plan " +
                    planDigest(plan).substr(0, 12) + " (edited since it was approved?)");
   }
+  // The approval holds for the task as it was planned: an edited task file withdraws it.
+  const Task task = loadTask(planTaskPath(plan, plan_path));
+  if (!plan.task_fingerprint.empty() && plan.task_fingerprint != taskFingerprint(task)) {
+    return refused("the task " + planTaskPath(plan, plan_path) +
+                   " was edited since the plan was made (task fingerprint " +
+                   plan.task_fingerprint.substr(0, 12) + ", the file now " +
+                   taskFingerprint(task).substr(0, 12) + "): plan it again and approve that plan");
+  }
   // Only a plan that passes validation in this world runs (a stale one is refused below).
   if (plan.scene_fingerprint == sceneFingerprint(scene)) {
-    const ValidationReport checked =
-        validatePlan(scene, loadTask(planTaskPath(plan, plan_path)), plan);
+    const ValidationReport checked = validatePlan(scene, task, plan);
     if (!checked.ok)
       return refused("the plan does not pass validation: " + checked.problems.front());
   }

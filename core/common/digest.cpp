@@ -1,15 +1,21 @@
 #include "core/common/digest.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cctype>
 #include <cstdio>
+#include <map>
+#include <mutex>
+#include <tuple>
 
 namespace handey {
 
+Digest::Digest() { sha256_init(&context_); }
+
 void Digest::add(const void* data, std::size_t size) {
-  const auto* bytes = static_cast<const unsigned char*>(data);
-  for (std::size_t k = 0; k < size; ++k) {
-    hash_ ^= bytes[k];
-    hash_ *= 1099511628211ULL;
-  }
+  sha256_update(&context_, size, static_cast<const std::uint8_t*>(data));
 }
 
 void Digest::add(const std::string& text) {
@@ -27,10 +33,79 @@ void Digest::add(const Pose& pose) {
   }
 }
 
+void Digest::addFileContents(const std::string& path) {
+  // Never blocks on a FIFO or a device: opened without waiting, read only if regular.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  struct stat st {};
+  if (fd < 0 || ::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    if (fd >= 0) ::close(fd);
+    add(std::string("unreadable file"));
+    return;
+  }
+  add(static_cast<double>(st.st_size));
+  char buffer[1 << 16];
+  for (;;) {
+    const ssize_t n = ::read(fd, buffer, sizeof buffer);
+    if (n <= 0) break;
+    add(buffer, static_cast<std::size_t>(n));
+  }
+  ::close(fd);
+}
+
+void Digest::addFileDigest(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) {
+    add(std::string("unreadable file"));
+    return;
+  }
+  using Key = std::tuple<std::string, long long, long long, long long, unsigned long long>;
+  const Key key{path, static_cast<long long>(st.st_size), static_cast<long long>(st.st_mtim.tv_sec),
+                static_cast<long long>(st.st_mtim.tv_nsec), static_cast<unsigned long long>(st.st_ino)};
+  static std::mutex mutex;
+  static std::map<Key, std::string> known;
+  std::string digest;
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    const auto it = known.find(key);
+    if (it != known.end()) digest = it->second;
+  }
+  if (digest.empty()) {
+    Digest file;
+    file.addFileContents(path);
+    digest = file.hex();
+    std::lock_guard<std::mutex> lock(mutex);
+    if (known.size() > 4096) known.clear();
+    known[key] = digest;
+  }
+  add(digest);
+}
+
 std::string Digest::hex() const {
-  char text[17];
-  std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(hash_));
+  sha256_ctx copy = context_;  // sha256_digest resets what it finishes
+  std::uint8_t bytes[SHA256_DIGEST_SIZE];
+  sha256_digest(&copy, sizeof bytes, bytes);
+  static const char* const kHex = "0123456789abcdef";
+  std::string text(2 * SHA256_DIGEST_SIZE, '0');
+  for (int k = 0; k < SHA256_DIGEST_SIZE; ++k) {
+    text[static_cast<size_t>(2 * k)] = kHex[bytes[k] >> 4];
+    text[static_cast<size_t>(2 * k + 1)] = kHex[bytes[k] & 15];
+  }
   return text;
 }
+
+namespace {
+bool allHex(const std::string& text) {
+  for (const char c : text) {
+    if (!std::isxdigit(static_cast<unsigned char>(c))) return false;
+  }
+  return true;
+}
+}  // namespace
+
+bool Digest::looksLikeDigest(const std::string& text) {
+  return text.size() == 2 * SHA256_DIGEST_SIZE && allHex(text);
+}
+
+bool Digest::isLegacyDigest(const std::string& text) { return text.size() == 16 && allHex(text); }
 
 }  // namespace handey

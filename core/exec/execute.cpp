@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "core/common/digest.hpp"
 #include "core/common/error.hpp"
 #include "core/robot/scene_arm.hpp"
 
@@ -18,6 +19,7 @@ std::string opLabel(int index, const PlanOp& op) {
 std::string refusal(const Plan& plan, const Approval& approval, const Scene& world) {
   const std::string digest = planDigest(plan);
   if (approval.plan_digest.empty()) return "not approved: the operator has not approved this plan";
+  if (Digest::isLegacyDigest(approval.plan_digest)) return legacyApprovalText();
   if (approval.plan_digest != digest) {
     return "approved for another plan: the approval is bound to plan " +
            approval.plan_digest.substr(0, 12) + ", this plan is " + digest.substr(0, 12);
@@ -27,6 +29,7 @@ std::string refusal(const Plan& plan, const Approval& approval, const Scene& wor
     if (!plan.failed_stage.empty()) text += " at stage " + plan.failed_stage;
     return text + ": there is nothing to execute";
   }
+  if (Digest::isLegacyDigest(plan.scene_fingerprint)) return legacyFingerprintText();
   if (sceneFingerprint(world) != plan.scene_fingerprint) {
     return "stale: the world changed since the plan was made";
   }
@@ -36,6 +39,17 @@ std::string refusal(const Plan& plan, const Approval& approval, const Scene& wor
 }  // namespace
 
 Approval approve(const Plan& plan) { return Approval{planDigest(plan)}; }
+
+std::string legacyApprovalText() {
+  return "the approval is a 16-digit digest of an earlier version (64-bit FNV-1a, which can be "
+         "forged by a second plan with the same digest); approve the plan again: approvals are "
+         "now bound by SHA-256 (64 hexadecimal digits)";
+}
+
+std::string legacyFingerprintText() {
+  return "the plan was made by an earlier version: its scene fingerprint is a 16-digit digest "
+         "(64-bit FNV-1a) that does not cover the contents of the scene's files; plan it again";
+}
 
 const char* toString(ExecutionReport::Status status) {
   switch (status) {

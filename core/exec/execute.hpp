@@ -24,6 +24,11 @@ struct Approval {
 /// The operator's act of approving the plan as it is now.
 Approval approve(const Plan& plan);
 
+/// Why an approval by the 16-digit digest of earlier versions is refused, and why a plan file
+/// whose scene fingerprint is one is (the words execute and the command line give).
+std::string legacyApprovalText();
+std::string legacyFingerprintText();
+
 struct ExecutionReport {
   enum class Status {
     Completed,  ///< every operation executed

@@ -979,6 +979,7 @@ Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& op
   plan.task = task_path;
   plan.seed = options.seed;
   plan.scene_fingerprint = sceneFingerprint(scene);
+  plan.task_fingerprint = taskFingerprint(task);
   std::map<std::string, double> timing;
   const auto finish = [&](Plan& p) -> Plan {
     timing["total"] = msSince(t_total);

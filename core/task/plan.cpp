@@ -7,6 +7,7 @@
 #include "core/common/digest.hpp"
 #include "core/common/error.hpp"
 #include "core/common/json_internal.hpp"
+#include "core/task/task.hpp"
 #include "core/world/scene.hpp"
 #include "core/world/scene_digest.hpp"
 
@@ -185,6 +186,7 @@ Json planJson(const Plan& plan, bool with_timings) {
   j["scene"] = plan.scene;
   j["task"] = plan.task;
   j["scene_fingerprint"] = plan.scene_fingerprint;
+  if (!plan.task_fingerprint.empty()) j["task_fingerprint"] = plan.task_fingerprint;
   j["seed"] = plan.seed;
   if (plan.status == Plan::Status::Failed) {
     Json rejected = Json::array();
@@ -245,7 +247,8 @@ std::string planToJson(const Plan& plan) { return planJson(plan, true).dump(2) +
 Plan parsePlan(const std::string& json_text, const std::string& path) {
   const Json doc = parseJsonStrict(json_text, path);
   const JsonCursor c(doc, path);
-  c.expectKeys({"format", "status", "scene", "task", "scene_fingerprint", "seed", "failure",
+  c.expectKeys({"format", "status", "scene", "task", "scene_fingerprint", "task_fingerprint",
+                "seed", "failure",
                 "final_pose", "located_pose", "grasp", "regrasps", "task_steps", "sensed", "steps",
                 "metrics", "timing_ms"});
   const JsonCursor format = c.require("format");
@@ -263,6 +266,7 @@ Plan parsePlan(const std::string& json_text, const std::string& path) {
   plan.scene = c.require("scene").string();
   plan.task = c.require("task").string();
   plan.scene_fingerprint = c.require("scene_fingerprint").string();
+  if (auto t = c.optional("task_fingerprint")) plan.task_fingerprint = t->string();
   const JsonCursor seed = c.require("seed");
   if (seed.number() < 0 || seed.number() != std::floor(seed.number()))
     seed.fail("must be a whole number >= 0");
@@ -348,10 +352,18 @@ std::string planDigest(const Plan& plan) {
   return d.hex();
 }
 
+std::string taskFingerprint(const Task& task) {
+  Digest d;
+  d.add(std::string("handey-task-content/1"));
+  d.add(taskToJson(task));
+  return d.hex();
+}
+
 std::string sceneFingerprint(const Scene& scene) {
   Digest d;
-  d.add(std::string("handey-scene-state/1"));
+  d.add(std::string("handey-scene-state/2"));
   d.add(scene.robot.urdf_resolved);
+  addFilesToDigest(d, scene);
   d.add(scene.robot.base_pose);
   d.add(scene.robot.tool_link);
   addToDigest(d, scene.gripper);

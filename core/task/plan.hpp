@@ -91,6 +91,10 @@ struct Plan {
   /// Digest of the world the plan was made in (see sceneFingerprint): a plan whose world has
   /// changed since is stale.
   std::string scene_fingerprint;
+  /// Digest of the task's content the plan was made for (see taskFingerprint): an edited task
+  /// (a relation deleted, a face changed) withdraws the plan's approval. Empty for a portion of
+  /// a task (the partially automatic mode), which has none.
+  std::string task_fingerprint;
   uint64_t seed = 1;
   std::vector<PlannedStep> task_steps;
   /// What the range finder saw, for every step that does not record its own (a portion of a
@@ -121,7 +125,12 @@ class Scene;
 /// role), the held part and the robot's state. A plan made in another world is stale.
 std::string sceneFingerprint(const Scene& scene);
 
-/// The digest an approval is bound to: the plan's content (its JSON without the timings).
+struct Task;
+/// Digest of a task's content (its canonical JSON: formatting and key order do not count).
+std::string taskFingerprint(const Task& task);
+
+/// The digest an approval is bound to: the plan's content (its JSON without the timings),
+/// which holds the scene and task fingerprints.
 std::string planDigest(const Plan& plan);
 
 }  // namespace handey

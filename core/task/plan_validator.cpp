@@ -9,6 +9,7 @@
 #include <optional>
 
 #include "core/collision/collision_world.hpp"
+#include "core/common/digest.hpp"
 #include "core/common/error.hpp"
 #include "core/geometry/symmetry.hpp"
 #include "core/planning/motion_planner.hpp"
@@ -120,10 +121,21 @@ class Validator {
       general(text + "; only an ok plan can be executed");
     }
     const std::string fingerprint = sceneFingerprint(scene_);
-    if (options_.check_fingerprint && plan_.scene_fingerprint != fingerprint) {
+    if (options_.check_fingerprint && Digest::isLegacyDigest(plan_.scene_fingerprint)) {
+      general("stale: the plan was made by an earlier version (its scene fingerprint, " +
+              plan_.scene_fingerprint +
+              ", is a 64-bit digest that does not cover the scene's files); plan it again");
+    } else if (options_.check_fingerprint && plan_.scene_fingerprint != fingerprint) {
       general("stale: the plan was made in another world (scene fingerprint " +
               shortDigest(plan_.scene_fingerprint) + ", this scene " + shortDigest(fingerprint) +
               ")");
+    }
+    if (options_.check_fingerprint && !plan_.task_fingerprint.empty() &&
+        plan_.task_fingerprint != taskFingerprint(task_)) {
+      general("stale: the plan was made for another task, or the task was edited since (task "
+              "fingerprint " +
+              shortDigest(plan_.task_fingerprint) + ", this task " +
+              shortDigest(taskFingerprint(task_)) + ")");
     }
     if (plan_.ops.empty()) general("the plan has no operations");
 

@@ -1,5 +1,10 @@
 #include "core/world/scene_digest.hpp"
 
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
 namespace handey {
 
 void addToDigest(Digest& d, const GripperSpec& g) {
@@ -20,6 +25,60 @@ void addToDigest(Digest& d, const Body& b) {
   d.add(b.shape.scale);
   d.add(b.shape.box);
   d.add(b.pose);
+}
+
+namespace {
+
+// The mesh files a URDF names (<mesh filename="...">), resolved as the arm model resolves them:
+// package://NAME/... through the scene's packages, file:// and plain paths from the URDF's
+// folder. Unresolvable names are kept as written (they digest as unreadable).
+std::vector<std::string> urdfMeshFiles(const std::string& urdf,
+                                       const std::map<std::string, std::string>& packages) {
+  std::vector<std::string> out;
+  std::ifstream in(urdf, std::ios::binary);
+  if (!in) return out;
+  std::ostringstream text;
+  text << in.rdbuf();
+  const std::string s = text.str();
+  static const std::regex mesh(R"(<mesh\b[^>]*\bfilename\s*=\s*["']([^"']*)["'])");
+  const std::filesystem::path folder = std::filesystem::path(urdf).parent_path();
+  for (auto it = std::sregex_iterator(s.begin(), s.end(), mesh); it != std::sregex_iterator();
+       ++it) {
+    std::string name = (*it)[1].str();
+    if (name.rfind("package://", 0) == 0) {
+      const std::string rest = name.substr(10);
+      const size_t slash = rest.find('/');
+      const auto p = packages.find(rest.substr(0, slash));
+      if (p != packages.end() && slash != std::string::npos) {
+        name = (std::filesystem::path(p->second) / rest.substr(slash + 1)).string();
+      }
+    } else {
+      if (name.rfind("file://", 0) == 0) name = name.substr(7);
+      if (!name.empty() && name.front() != '/') name = (folder / name).string();
+    }
+    out.push_back(name);
+  }
+  return out;
+}
+
+}  // namespace
+
+void addFilesToDigest(Digest& d, const Scene& scene) {
+  d.add(std::string("files"));
+  if (!scene.robot.urdf_resolved.empty()) {
+    d.addFileDigest(scene.robot.urdf_resolved);
+    for (const std::string& f : urdfMeshFiles(scene.robot.urdf_resolved, scene.robot.packages)) {
+      d.add(f);
+      d.addFileDigest(f);
+    }
+  }
+  d.add(scene.robot.srdf_resolved);
+  if (!scene.robot.srdf_resolved.empty()) d.addFileDigest(scene.robot.srdf_resolved);
+  for (const Body& b : scene.bodies()) {
+    if (b.shape.mesh_resolved.empty()) continue;
+    d.add(b.shape.mesh_resolved);
+    d.addFileDigest(b.shape.mesh_resolved);
+  }
 }
 
 void addToDigest(Digest& d, const SensedOccupancy& s) {

@@ -11,6 +11,10 @@ namespace handey {
 void addToDigest(Digest& digest, const GripperSpec& gripper);
 /// Name, role, shape (kind, mesh file, scale, box) and pose.
 void addToDigest(Digest& digest, const Body& body);
+/// The contents of every file the scene loads: the robot's URDF and the meshes its links name,
+/// its SRDF, the meshes of the bodies (a file swapped for another under the same name gives
+/// another digest).
+void addFilesToDigest(Digest& digest, const Scene& scene);
 /// Every box, the cell and the padding.
 void addToDigest(Digest& digest, const SensedOccupancy& sensed);
 

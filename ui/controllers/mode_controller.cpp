@@ -88,6 +88,8 @@ AutonomousReadiness ModeController::readiness(bool has_scene, const RelationCont
   } else if (!r.planned) {
     r.next = plans.hasPlan() ? tr("The plan failed: change the task or the workcell, plan again")
                              : tr("Plan the task");
+  } else if (plans.taskEdited()) {
+    r.next = tr("The task was edited since the plan was made: plan again");
   } else if (plans.isStale()) {
     r.next = tr("The workcell changed since the plan was made: plan again");
   } else if (plans.state() == PlanController::State::Rejected) {

@@ -109,6 +109,7 @@ bool PlanController::plan(const Scene& scene, const Task& task) {
   }
   pause();
   const bool was_approved = isApproved();
+  task_fingerprint_ = taskFingerprint(task);
   plan_.reset();
   approval_ = {};
   execution_.reset();
@@ -551,6 +552,8 @@ bool PlanController::approve() {
     why = QString("the plan failed at %1").arg(qs(plan_->failed_stage));
   else if (isStale())
     why = "the world has changed since the plan was made: plan again";
+  else if (taskEdited())
+    why = "the task was edited since the plan was made: plan again";
   if (!why.isEmpty()) {
     emit errorOccurred("Cannot approve: " + why);
     return false;
@@ -588,9 +591,27 @@ QString PlanController::executeBlocker() const {
         .arg(qs(plan_->failed_stage), qs(plan_->failure_reason));
   if (state_ == State::Rejected) return "the operator rejected the plan";
   if (state_ == State::Executed) return "the plan has been executed already";
+  if (taskEdited())
+    return "the task was edited since the plan was made: plan it again and approve that plan";
   if (!isApproved()) return "the plan is not approved: review it and approve it first";
   if (isStale()) return "the plan is stale: the world has changed since it was made";
   return {};
+}
+
+bool PlanController::taskEdited() const {
+  return plan_ && !plan_->task_fingerprint.empty() && !task_fingerprint_.empty() &&
+         plan_->task_fingerprint != task_fingerprint_;
+}
+
+void PlanController::setTask(const Task& task) {
+  task_fingerprint_ = taskFingerprint(task);
+  if (!taskEdited() || isBusy()) return;
+  if (isApproved()) {
+    approval_ = {};
+    setState(State::Planned);
+    emit approvalChanged(false);
+    emit statusChanged("The task was edited since the plan was made: its approval is withdrawn");
+  }
 }
 
 void PlanController::refuse(const QString& reason) {

@@ -111,6 +111,9 @@ class PlanController : public QObject {
   bool isApproved() const;
   /// The world has changed since the plan was made (sceneFingerprint differs).
   bool isStale() const;
+  /// The task the operator states now is not the one the plan was made for (a relation deleted
+  /// or changed since: taskFingerprint differs). Such a plan cannot be approved or executed.
+  bool taskEdited() const;
   /// Why execute() would be refused now, "" when it would run.
   QString executeBlocker() const;
   bool canExecute() const { return executeBlocker().isEmpty(); }
@@ -150,6 +153,9 @@ class PlanController : public QObject {
   /// Replaces the operator's world (e.g. the workcell changed): a plan made in another world
   /// is stale from then on and cannot be executed.
   void setWorld(const handey::Scene& scene);
+  /// The task as the operator states it now (after every edit): a plan made for another task
+  /// loses its approval (approvalChanged(false), state Planned) and cannot be executed.
+  void setTask(const handey::Task& task);
 
   /// The robot execute() runs on: `driver` (null: a simulated robot of the world, made for each
   /// execution), its `description` for messages, and why it cannot execute now (`blocker`,
@@ -224,6 +230,7 @@ class PlanController : public QObject {
   QString robot_blocker_;
   std::optional<Scene> world_;
   std::string world_fingerprint_;  ///< sceneFingerprint(*world_), kept to test staleness cheaply
+  std::string task_fingerprint_;   ///< taskFingerprint of the task stated now, "" before any
   std::optional<Plan> plan_;
   ArmModelPtr arm_;  ///< kinematics of the world's arm, for playback
   Approval approval_;

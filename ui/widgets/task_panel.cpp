@@ -291,6 +291,9 @@ void TaskPanel::connectTask() {
   });
 
   connect(&relations_, &RelationController::relationsChanged, this, &TaskPanel::refreshRelations);
+  // Every edit of the task reaches the plan: an approval given for another task is withdrawn.
+  connect(&relations_, &RelationController::relationsChanged, this,
+          [this] { plans_.setTask(relations_.task()); });
   connect(&relations_, &RelationController::historyChanged, this, &TaskPanel::refreshButtons);
   connect(&relations_, &RelationController::pickChanged, this, &TaskPanel::refreshPicks);
   connect(&relations_, &RelationController::solved, this, [this](const StepSolution& s) {

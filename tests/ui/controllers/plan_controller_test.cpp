@@ -422,6 +422,43 @@ TEST_F(PlanControllerTest, AStaleOrRejectedPlanIsRefusedWithTheReason) {
   EXPECT_TRUE(controller.canExecute()) << controller.executeBlocker().toStdString();
 }
 
+// Approve, then delete a relation: the approval is withdrawn, Execute is blocked with the
+// reason, and it cannot be approved again until it is planned again; the task as it was
+// planned (undo) can be approved again.
+TEST_F(PlanControllerTest, EditingTheTaskAfterApprovalWithdrawsTheApproval) {
+  ASSERT_NO_FATAL_FAILURE(planFigure1());
+  ASSERT_TRUE(controller.approve());
+  ASSERT_TRUE(controller.canExecute()) << controller.executeBlocker().toStdString();
+  QSignalSpy approval(&controller, &PlanController::approvalChanged);
+  controller.setTask(*task_);  // the same task: nothing changes
+  EXPECT_TRUE(controller.isApproved());
+  EXPECT_EQ(approval.size(), 0);
+
+  Task edited = *task_;
+  ASSERT_GT(edited.steps[0].relations.size(), 1u);
+  edited.steps[0].relations.pop_back();
+  controller.setTask(edited);
+  ASSERT_EQ(approval.size(), 1);
+  EXPECT_FALSE(approval.first().at(0).toBool());
+  EXPECT_FALSE(controller.isApproved());
+  EXPECT_TRUE(controller.taskEdited());
+  EXPECT_EQ(controller.state(), PlanController::State::Planned);
+  EXPECT_FALSE(controller.canExecute());
+  EXPECT_NE(controller.executeBlocker().toStdString().find("the task was edited"),
+            std::string::npos)
+      << controller.executeBlocker().toStdString();
+  QSignalSpy executed(&controller, &PlanController::executed);
+  EXPECT_FALSE(controller.execute());
+  ASSERT_EQ(executed.size(), 1);
+  EXPECT_EQ(executed.last().at(0).value<ExecutionReport>().ops_executed, 0);
+  EXPECT_FALSE(controller.approve());
+
+  controller.setTask(*task_);  // undone
+  EXPECT_FALSE(controller.taskEdited());
+  EXPECT_TRUE(controller.approve());
+  EXPECT_TRUE(controller.canExecute());
+}
+
 TEST_F(PlanControllerTest, StagesHaveTimesAndOutcomesAndProgressRisesWithThem) {
   std::vector<double> progress;
   QObject::connect(&controller, &PlanController::stageStarted, &controller,
