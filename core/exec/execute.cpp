@@ -1,6 +1,9 @@
 #include "core/exec/execute.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <sstream>
 
 #include "core/common/digest.hpp"
 #include "core/common/error.hpp"
@@ -36,7 +39,50 @@ std::string refusal(const Plan& plan, const Approval& approval, const Scene& wor
   return "";
 }
 
+std::string num(double v, int precision) {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(precision) << v;
+  return out.str();
+}
+
 }  // namespace
+
+std::string controllerMismatch(const Scene& world, const ArmModel& arm, const RobotDriver& driver) {
+  const Eigen::VectorXd expected = sceneConfiguration(world, arm);
+  const Eigen::VectorXd q = driver.currentJoints();
+  if (q.size() != expected.size()) {
+    return "the controller reports " + std::to_string(q.size()) + " joints, the plan's arm has " +
+           std::to_string(expected.size()) + ": nothing was run";
+  }
+  for (int j = 0; j < q.size(); ++j) {
+    const double off = std::abs(q[j] - expected[j]);
+    if (!(off <= kStartJointTolerance)) {
+      return "the controller's arm is not where the plan starts: joint " + std::to_string(j + 1) +
+             " is at " + num(q[j], 4) + " rad, the plan starts at " + num(expected[j], 4) +
+             " (" + num(off, 4) + " rad apart, at most " + num(kStartJointTolerance, 4) +
+             "): nothing was run; read the robot's state and plan again";
+    }
+  }
+  const double open = world.state.gripper_opening < 0.0
+                          ? world.gripper.opening_max
+                          : world.state.gripper_opening;
+  const double opening = driver.currentOpening();
+  if (!(std::abs(opening - open) <= kStartOpeningTolerance)) {
+    return "the controller's gripper is open " + num(1000.0 * opening, 1) +
+           " mm, the plan starts with it at " + num(1000.0 * open, 1) + " mm (at most " +
+           num(1000.0 * kStartOpeningTolerance, 1) + " mm apart): nothing was run";
+  }
+  if (const std::optional<bool> holds = driver.holding()) {
+    const bool planned = world.held().has_value();
+    if (*holds != planned) {
+      return std::string("the controller's gripper ") +
+             (*holds ? "holds a part" : "holds nothing") + ", the plan starts with " +
+             (planned ? "'" + *world.held() + "' held" : std::string("nothing held")) +
+             ": nothing was run (a part left in the hand by an interrupted execution?)";
+    }
+  }
+  return "";
+}
 
 Approval approve(const Plan& plan) { return Approval{planDigest(plan)}; }
 
@@ -79,6 +125,13 @@ ExecutionReport execute(const Plan& plan, const Approval& approval, Scene& world
     return report;
   }
   const ArmModelPtr arm = options.arm ? options.arm : loadSceneArm(world, /*load_meshes=*/false);
+  // Before anything moves (the sense and the first open included): the controller's arm,
+  // gripper and hold are where the plan starts.
+  report.reason = controllerMismatch(world, *arm, driver);
+  if (!report.reason.empty()) {
+    report.status = ExecutionReport::Status::Refused;
+    return report;
+  }
   const int count = static_cast<int>(plan.ops.size());
   const auto touched = [&](const std::string& part) {
     if (std::find(report.parts_moved.begin(), report.parts_moved.end(), part) ==

@@ -24,6 +24,16 @@ struct Approval {
 /// The operator's act of approving the plan as it is now.
 Approval approve(const Plan& plan);
 
+/// How far the controller's joints (rad) and gripper opening (m) may be from the plan's start
+/// (the world's state: the arm's joints, the opening, negative meaning fully open).
+inline constexpr double kStartJointTolerance = 1e-3;
+inline constexpr double kStartOpeningTolerance = 1e-3;
+
+/// Why the controller is not where the plan starts, or "": its joints and opening against the
+/// world's state within the tolerances, and, where the robot can tell, whether it holds a part
+/// against the world's held part. execute() refuses the whole plan on a mismatch.
+std::string controllerMismatch(const Scene& world, const ArmModel& arm, const RobotDriver& driver);
+
 /// Why an approval by the 16-digit digest of earlier versions is refused, and why a plan file
 /// whose scene fingerprint is one is (the words execute and the command line give).
 std::string legacyApprovalText();

@@ -85,6 +85,7 @@ LinkReply NetworkRobot::call(LinkRequest request, std::chrono::milliseconds extr
   }
   q_ = reply.q;
   opening_ = reply.opening;
+  holding_ = reply.holding;
   state_known_ = true;
   return reply;
 }

@@ -46,6 +46,8 @@ class NetworkRobot : public RobotDriver {
   /// The joints and opening of the controller's last reply.
   Eigen::VectorXd currentJoints() const override { return q_; }
   double currentOpening() const override { return opening_; }
+  /// As the controller last reported it (nothing from a controller that does not say).
+  std::optional<bool> holding() const override { return holding_; }
   bool stateKnown() const override { return state_known_; }
   /// Connects again and queries the state. Throws DriverError when it cannot.
   void reconnect();
@@ -59,6 +61,7 @@ class NetworkRobot : public RobotDriver {
   std::string robot_name_;
   Eigen::VectorXd q_;
   double opening_ = 0.0;
+  std::optional<bool> holding_;
   bool state_known_ = false;
   long long next_id_ = 1;
 };

@@ -4,6 +4,7 @@
 // robot and on a real one.
 
 #include <Eigen/Core>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -35,6 +36,9 @@ class RobotDriver {
   virtual DepthMap acquireDepth() = 0;
   virtual Eigen::VectorXd currentJoints() const = 0;
   virtual double currentOpening() const = 0;
+  /// Whether the gripper holds something now, where the robot can tell (a gripper that closed
+  /// on an object and stopped short); nothing where it cannot.
+  virtual std::optional<bool> holding() const { return std::nullopt; }
   /// False once the driver lost track of the robot (a link dropped mid-motion): where the arm
   /// is and what it holds are unknown until the driver reconnects, and nothing is executed.
   virtual bool stateKnown() const { return true; }

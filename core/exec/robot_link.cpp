@@ -217,6 +217,7 @@ std::string formatLinkReply(const LinkReply& reply) {
   j["q"] = vectorJson(reply.q, "q");
   if (!std::isfinite(reply.opening)) throw InputError("robot link", "opening", "is not finite");
   j["opening"] = reply.opening;
+  if (reply.holding) j["holding"] = *reply.holding;
   if (reply.depth) j["depth"] = depthToJson(*reply.depth);
   return lineText(j);
 }
@@ -279,7 +280,7 @@ LinkReply parseLinkReply(const std::string& line, const std::string& source) {
   checkLength(line, kRobotLinkMaxReplyBytes, source);
   const Json doc = parseJsonStrict(line, source);
   const JsonCursor root(doc, source);
-  root.expectKeys({"id", "ok", "error", "robot", "protocol", "q", "opening", "depth"});
+  root.expectKeys({"id", "ok", "error", "robot", "protocol", "q", "opening", "holding", "depth"});
   LinkReply out;
   out.id = idFrom(root);
   out.ok = root.require("ok").boolean();
@@ -297,6 +298,7 @@ LinkReply parseLinkReply(const std::string& line, const std::string& source) {
   }
   out.q = jointsFrom(root.require("q"));
   out.opening = root.require("opening").nonNegative();
+  if (const auto holding = root.optional("holding")) out.holding = holding->boolean();
   if (const auto depth = root.optional("depth")) out.depth = depthFromJson(*depth);
   return out;
 }

@@ -98,6 +98,7 @@ std::string RobotServer::handle(const std::string& line, bool& close,
     reply.ok = true;
     reply.q = robot_.currentJoints();
     reply.opening = robot_.currentOpening();
+    reply.holding = robot_.holding();
     return formatLinkReply(reply);
   } catch (const std::exception& e) {
     // DriverError (the robot refused), InputError (bad values): the reply says so.

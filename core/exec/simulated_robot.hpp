@@ -46,6 +46,7 @@ class SimulatedRobot : public RobotDriver {
   DepthMap acquireDepth() override;
   Eigen::VectorXd currentJoints() const override { return q_; }
   double currentOpening() const override { return opening_; }
+  std::optional<bool> holding() const override { return world_.held().has_value(); }
 
   /// The simulated world as it is now (tool pose, held part, every body's pose, state).
   const Scene& world() const { return world_; }

@@ -272,6 +272,35 @@ TEST_F(PlanSafetyCli, APlanForAnotherSceneIsRefusedOnBothDrivers) {
   }
 }
 
+// handey-robotd's arm moved by another client since the plan was made: execute reads the
+// controller first and refuses the whole plan, nothing run (the sense and the first open
+// included), the arm where the other client left it.
+TEST_F(PlanSafetyCli, AControllerWhoseArmIsNotWhereThePlanStartsRunsNothing) {
+  test::Robotd robotd(kToken, {"--time-scale", "0"});
+  ASSERT_GT(robotd.port(), 0) << "handey-robotd did not start";
+  NetworkRobotOptions options;
+  options.port = robotd.port();
+  options.token = kToken;
+  options.motion_time_scale = 0.0;
+  Eigen::VectorXd moved;
+  {
+    NetworkRobot other(options);
+    const Eigen::VectorXd q = other.currentJoints();
+    moved = q;
+    moved[0] += 0.05;
+    other.moveJoints({q, moved}, {0.0, 1.0});
+  }
+  const test::CliResult r = test::runCli(
+      "execute --scene " + quoted(hand_->scene_path) + " --plan " +
+      quoted(dir_ + "/figure1.plan.json") + " --approve --robot 127.0.0.1:" +
+      std::to_string(robotd.port()) + " --time-scale 0 --token-file " + quoted(dir_ + "/token"));
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("not where the plan starts"), std::string::npos) << r.err;
+  EXPECT_NE(r.out.find("\"ops_executed\": 0"), std::string::npos) << r.out;
+  NetworkRobot check(options);
+  EXPECT_TRUE(check.currentJoints().isApprox(moved, 1e-9)) << "the arm did not move";
+}
+
 TEST_F(PlanSafetyCli, BothApprovalFormsAtOnceAreBadInput) {
   const test::CliResult r = test::runCli(
       "execute --scene " + quoted(hand_->scene_path) + " --plan " +
