@@ -120,6 +120,10 @@ Outcome runExecute(const Args& args, std::ostream& err) {
               {"time_s", report.time_s},
               {"depth_maps", report.depth_maps},
               {"driver", report.driver}};
+  // A link lost mid-plan: the last joints the controller reported are not known to be where
+  // the arm is, and the scene written says so.
+  if (!robot.stateKnown()) world.state.known = false;
+  out["state_known"] = world.state.known;
   // The world has changed once anything ran, also when an operation failed half-way.
   if (auto file = args.get("out"); file && report.ops_executed > 0) {
     saveScene(world, *file);

@@ -33,6 +33,10 @@ std::string refusal(const Plan& plan, const Approval& approval, const Scene& wor
     return text + ": there is nothing to execute";
   }
   if (Digest::isLegacyDigest(plan.scene_fingerprint)) return legacyFingerprintText();
+  if (!world.state.known) {
+    return "the robot's state in the world is unknown (the link was lost during an execution): "
+           "read it from the controller again and plan again";
+  }
   if (sceneFingerprint(world) != plan.scene_fingerprint) {
     return "stale: the world changed since the plan was made";
   }

@@ -964,6 +964,7 @@ std::vector<GoalAwareGrasp> graspsForBothEnds(
 Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& options,
               const std::string& scene_path, const std::string& task_path) {
   const auto t_total = Clock::now();
+  requireKnownRobotState(scene);
   if (task.steps.empty()) throw InputError(task.source, "steps", "the task has no steps");
   for (size_t k = 0; k < task.steps.size(); ++k) {
     const std::string& part = task.steps[k].place;

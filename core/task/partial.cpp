@@ -70,6 +70,7 @@ struct Cell {
 };
 
 Plan newPlan(const Scene& scene, const PartialOptions& options) {
+  requireKnownRobotState(scene);
   Plan plan;
   plan.status = Plan::Status::Ok;
   plan.seed = options.seed;

@@ -370,6 +370,7 @@ std::string sceneFingerprint(const Scene& scene) {
   for (const Body& b : scene.bodies()) addToDigest(d, b);
   for (double q : scene.state.q) d.add(q);
   d.add(scene.state.gripper_opening);
+  d.add(scene.state.known ? 1 : 0);
   d.add(scene.held() ? *scene.held() : std::string());
   if (scene.held()) d.add(scene.heldInTool());
   d.add(scene.v_area.min);

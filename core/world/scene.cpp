@@ -389,4 +389,12 @@ bool approxEqual(const Scene& a, const Scene& b, double tolerance, std::string* 
   return c.ok();
 }
 
+void requireKnownRobotState(const Scene& scene) {
+  if (scene.state.known) return;
+  throw InputError(scene.source, "state.known",
+                   "the robot's state is unknown (the link to the controller was lost during an "
+                   "execution): the joints in the scene are the last it reported, not where the "
+                   "arm is; read the state from the controller again before planning");
+}
+
 }  // namespace handey

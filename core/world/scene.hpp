@@ -102,6 +102,10 @@ struct NamedFrame {
 struct RobotState {
   std::vector<double> q;        ///< empty: at home
   double gripper_opening = -1;  ///< negative: fully open
+  /// False when an execution lost the link to the controller: q and the opening are the last
+  /// it reported, not where the arm is. Planning from such a scene is refused until the state
+  /// is read from the controller again. Saved as "known": false.
+  bool known = true;
 };
 
 class Scene {
@@ -180,5 +184,9 @@ class Scene {
 /// false and, if `why` is given, says what differs.
 bool approxEqual(const Scene& a, const Scene& b, double tolerance = 1e-9,
                  std::string* why = nullptr);
+
+/// Throws InputError(scene.source, "state.known", ...) when the scene's robot state is unknown
+/// (an execution lost the link): nothing is planned from it until it is read again.
+void requireKnownRobotState(const Scene& scene);
 
 }  // namespace handey

@@ -201,7 +201,8 @@ Body readBody(const JsonCursor& c, const Scene& scene, MeshCache& meshes) {
 }
 
 void readState(const JsonCursor& c, Scene& scene) {
-  c.expectKeys({"q", "gripper_opening", "held"});
+  c.expectKeys({"q", "gripper_opening", "held", "known"});
+  if (const auto known = c.optional("known")) scene.state.known = known->boolean();
   if (const auto q = c.optional("q")) scene.state.q = q->numbers(scene.robot.home.size());
   if (const auto opening = c.optional("gripper_opening")) {
     const double w = opening->number();
@@ -388,6 +389,7 @@ Json sceneDocument(const Scene& scene, const fs::path& target) {
   Json state = Json::object();
   if (!scene.state.q.empty()) state["q"] = toJson(scene.state.q);
   if (scene.state.gripper_opening >= 0) state["gripper_opening"] = scene.state.gripper_opening;
+  if (!scene.state.known) state["known"] = false;
   if (scene.held()) {
     Json held = Json::object();
     held["part"] = *scene.held();

@@ -678,10 +678,12 @@ void PlanController::onExecutionDone() {
   const bool lost = job->driver && !job->driver->stateKnown();
   if (report.ops_executed > 0) {
     world_ = std::move(job->world);
-    world_fingerprint_ = sceneFingerprint(*world_);
   }
+  // The link lost: the arm in the world is where the controller last said, not known to be.
+  if (lost && world_) world_->state.known = false;
+  if (world_) world_fingerprint_ = sceneFingerprint(*world_);
   setState(report.status == ExecutionReport::Status::Refused ? State::Approved : State::Executed);
-  if (report.ops_executed > 0) emit worldChanged();
+  if (report.ops_executed > 0 || lost) emit worldChanged();
   if (report.status == ExecutionReport::Status::Completed) {
     emit statusChanged(QString("Executed %1 operations in %2 s of robot time")
                            .arg(report.ops_executed)
@@ -735,8 +737,9 @@ bool PlanController::adoptRobotState(const Eigen::VectorXd& q, double opening) {
   // An unset opening in the world means fully open.
   const double world_opening = world_->state.gripper_opening < 0 ? world_->gripper.opening_max
                                                                  : world_->state.gripper_opening;
-  same = same && std::abs(world_opening - opening) <= 1e-9;
+  same = same && std::abs(world_opening - opening) <= 1e-9 && world_->state.known;
   if (same) return false;
+  world_->state.known = true;  // read from the controller again
   world_->state.q = std::move(joints);
   world_->state.gripper_opening = opening;
   world_fingerprint_ = sceneFingerprint(*world_);

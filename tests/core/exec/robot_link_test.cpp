@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <filesystem>
+#include <fstream>
 #include <chrono>
 #include <future>
 #include <memory>
@@ -19,6 +21,8 @@
 #include "core/exec/robot_link_server.hpp"
 #include "core/exec/simulated_robot.hpp"
 #include "core/exec/tcp_line.hpp"
+#include "core/task/plan.hpp"
+#include "core/world/scene_file.hpp"
 #include "tests/core/task/figure1_hand_plan.hpp"
 #include "tests/support/robotd_process.hpp"
 #include "tests/support/test_support.hpp"
@@ -317,6 +321,41 @@ TEST_F(RobotLinkTest, AControllerKilledMidMotionLeavesTheStateUnknownAndThePlanS
   EXPECT_EQ(again.status, ExecutionReport::Status::Refused);
   EXPECT_NE(again.reason.find("unknown"), std::string::npos) << again.reason;
   EXPECT_THROW(robot.setGripper(0.05), DriverError);
+}
+
+// Through the command line: execute --out after the link dropped writes the scene with the
+// robot's state unknown, and planning from that scene is refused, naming state.known, until the
+// state is read from the controller again.
+TEST_F(RobotLinkTest, AfterALostLinkTheWrittenSceneSaysTheStateIsUnknownAndIsNotPlannedFrom) {
+  const std::string dir = test::tempDir() + "/lost_link_cli";
+  std::filesystem::create_directories(dir);
+  const std::string plan_path = dir + "/figure1.plan.json";
+  savePlan(hand_->plan, plan_path);
+  std::ofstream(dir + "/token") << kToken << "\n";
+  const std::string out = dir + "/after.scene.json";
+  std::filesystem::remove(out);
+  // Moves take five times their robot time: the first gross motion (over 0.8 s) lasts over
+  // 4 s, and the kill lands inside it however slowly the command starts.
+  test::Robotd robotd(kToken, {"--time-scale", "5"});
+  ASSERT_GT(robotd.port(), 0) << "handey-robotd did not start";
+  auto running = std::async(std::launch::async, [&] {
+    return test::runCli("execute --scene '" + hand_->scene_path + "' --plan '" + plan_path +
+                        "' --approve --robot 127.0.0.1:" + std::to_string(robotd.port()) +
+                        " --time-scale 5 --token-file '" + dir + "/token' --out '" + out + "'");
+  });
+  std::this_thread::sleep_for(2000ms);
+  robotd.kill(SIGKILL);
+  const test::CliResult r = running.get();
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.out.find("\"state_known\": false"), std::string::npos) << r.out;
+  ASSERT_TRUE(std::filesystem::exists(out)) << r.err;
+  const Scene after = loadScene(out);
+  EXPECT_FALSE(after.state.known);
+  const test::CliResult plan = test::runCli("plan --scene '" + out + "' --task '" +
+                                            hand_->task_path + "'");
+  EXPECT_EQ(plan.exit_code, 2) << plan.err;
+  EXPECT_NE(plan.err.find("state.known"), std::string::npos) << plan.err;
+  EXPECT_NE(plan.err.find("unknown"), std::string::npos) << plan.err;
 }
 
 }  // namespace

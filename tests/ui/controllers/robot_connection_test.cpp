@@ -148,6 +148,8 @@ TEST_F(RobotConnection, APlanRunsOnTheControllerAndALostLinkNeedsAReconnectAndAN
   EXPECT_FALSE(plans.isApproved()) << "the approval is withdrawn";
   EXPECT_TRUE(plans.executeBlocker().contains("unknown")) << plans.executeBlocker().toStdString();
   EXPECT_FALSE(plans.execute()) << "nothing runs on a robot whose state is unknown";
+  ASSERT_NE(plans.world(), nullptr);
+  EXPECT_FALSE(plans.world()->state.known) << "the world's arm is where the link last said";
 
   // The controller is back on the same port, its arm elsewhere than the world believes (it
   // moved before dying, or someone moved it): reconnect.
@@ -173,6 +175,7 @@ TEST_F(RobotConnection, APlanRunsOnTheControllerAndALostLinkNeedsAReconnectAndAN
   EXPECT_TRUE(reported.isApprox(q_moved, 1e-9));
   EXPECT_TRUE(sceneConfiguration(*plans.world(), *arm).isApprox(q_moved, 1e-9))
       << "the world takes the arm where the controller has it";
+  EXPECT_TRUE(plans.world()->state.known) << "read from the controller again";
   EXPECT_TRUE(plans.isStale());
   EXPECT_FALSE(plans.canExecute());
   EXPECT_FALSE(plans.isApproved());
