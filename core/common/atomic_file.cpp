@@ -98,6 +98,16 @@ Staged stage(const std::string& path, const std::string& contents) {
   if (fs::is_directory(out.target, ec)) {
     throw InputError(path, "", "cannot replace file: it is a folder");
   }
+  // Nor a device, a pipe or a socket by a plain file (--out /dev/null must not replace the
+  // system's): only a regular file or a new path is written.
+  {
+    struct stat existing {};
+    if (::stat(out.target.c_str(), &existing) == 0 && !S_ISREG(existing.st_mode)) {
+      throw InputError(path, "",
+                       "is not a regular file (a device, a pipe or a socket): only a regular "
+                       "file or a new path is written");
+    }
+  }
   removeStaleTemporaries(out.target.parent_path(), out.target.filename().string());
 
   struct stat old_stat {};
@@ -173,31 +183,77 @@ void writeFilesAtomically(const std::vector<std::pair<std::string, std::string>>
   }
 }
 
-std::string readFile(const std::string& path, std::size_t max_bytes) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "", "cannot open file (missing or unreadable)");
-  std::error_code ec;
-  if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec)) {
-    // A device or a pipe has no size to check and may never end (/dev/zero).
-    throw InputError(path, "", "is not a regular file");
+namespace {
+
+// Opens `path` for reading without waiting (a FIFO with no writer, a device) and keeps it only
+// if it is a regular file; the descriptor is then blocking again. Throws InputError naming it.
+class RegularFile {
+ public:
+  explicit RegularFile(const std::string& path) : path_(path) {
+    fd_ = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    if (fd_ < 0) {
+      throw InputError(path, "",
+                       errno == ENOENT ? "cannot open file (missing)"
+                                       : std::string("cannot open file (") + std::strerror(errno) + ")");
+    }
+    struct stat st {};
+    if (::fstat(fd_, &st) != 0 || !S_ISREG(st.st_mode)) {
+      ::close(fd_);
+      fd_ = -1;
+      // A device or a pipe has no size to check and may never end (/dev/zero, a FIFO).
+      throw InputError(path, "", "is not a regular file (a device or a pipe?)");
+    }
+    size_ = static_cast<std::size_t>(st.st_size);
+    const int flags = ::fcntl(fd_, F_GETFL);
+    if (flags >= 0) ::fcntl(fd_, F_SETFL, flags & ~O_NONBLOCK);
   }
-  const auto size = std::filesystem::file_size(path, ec);
-  if (!ec && size > max_bytes) {
+  ~RegularFile() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  RegularFile(const RegularFile&) = delete;
+  RegularFile& operator=(const RegularFile&) = delete;
+  std::size_t size() const { return size_; }
+  // Up to `count` bytes into `out`; 0 at the end. Throws on a read error.
+  std::size_t read(char* out, std::size_t count) {
+    for (;;) {
+      const ssize_t n = ::read(fd_, out, count);
+      if (n >= 0) return static_cast<std::size_t>(n);
+      if (errno == EINTR) continue;
+      throw InputError(path_, "", std::string("error while reading file: ") + std::strerror(errno));
+    }
+  }
+
+ private:
+  std::string path_;
+  int fd_ = -1;
+  std::size_t size_ = 0;
+};
+
+}  // namespace
+
+void requireRegularFile(const std::string& path) { RegularFile check(path); }
+
+std::string readFile(const std::string& path, std::size_t max_bytes) {
+  RegularFile in(path);
+  if (in.size() > max_bytes) {
     throw InputError(path, "",
-                     "is " + std::to_string(size) + " bytes, more than the limit of " +
+                     "is " + std::to_string(in.size()) + " bytes, more than the limit of " +
                          std::to_string(max_bytes) + " for this kind of file");
   }
   // Read at most one byte past the limit, so a file that grows while it is read is refused
   // rather than read without bound.
   std::string text;
-  text.resize(std::min<std::size_t>(ec ? max_bytes : static_cast<std::size_t>(size), max_bytes) + 1);
+  text.resize(std::min(in.size(), max_bytes) + 1);
   std::size_t used = 0;
-  while (in && used < text.size()) {
-    in.read(text.data() + used, static_cast<std::streamsize>(text.size() - used));
-    used += static_cast<std::size_t>(in.gcount());
-    if (used == text.size() && used <= max_bytes) text.resize(std::min(text.size() * 2, max_bytes + 1));
+  for (;;) {
+    if (used == text.size()) {
+      if (used > max_bytes) break;
+      text.resize(std::min(text.size() * 2, max_bytes + 1));
+    }
+    const std::size_t n = in.read(text.data() + used, text.size() - used);
+    if (n == 0) break;
+    used += n;
   }
-  if (in.bad()) throw InputError(path, "", "error while reading file");
   if (used > max_bytes) {
     throw InputError(path, "",
                      "grew beyond the limit of " + std::to_string(max_bytes) +
@@ -208,11 +264,15 @@ std::string readFile(const std::string& path, std::size_t max_bytes) {
 }
 
 std::string readFilePrefix(const std::string& path, std::size_t count) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "", "cannot open file (missing or unreadable)");
+  RegularFile in(path);
   std::string bytes(count, '\0');
-  in.read(bytes.data(), static_cast<std::streamsize>(count));
-  bytes.resize(static_cast<std::size_t>(in.gcount()));
+  std::size_t used = 0;
+  while (used < count) {
+    const std::size_t n = in.read(bytes.data() + used, count - used);
+    if (n == 0) break;
+    used += n;
+  }
+  bytes.resize(used);
   return bytes;
 }
 

@@ -27,12 +27,18 @@ void writeFileAtomically(const std::string& path, const std::string& contents);
 /// between two of them leaves each file whole, old or new. Throws InputError naming the file.
 void writeFilesAtomically(const std::vector<std::pair<std::string, std::string>>& files);
 
-/// Reads a whole file. Throws InputError naming the path if it cannot be read, or, before
+/// Throws InputError naming the path unless it can be opened and is a regular file (not a
+/// directory, a device or a pipe); opened without waiting, so a FIFO never hangs it.
+void requireRegularFile(const std::string& path);
+
+/// Reads a whole file. Throws InputError naming the path if it cannot be read, if it is not a
+/// regular file (opened without waiting: a FIFO or a device is refused, never read), or, before
 /// reading anything, if it is larger than `max_bytes`.
 std::string readFile(const std::string& path, std::size_t max_bytes = std::size_t{1} << 30);
 
 /// The first `count` bytes of a file (fewer when it is shorter), to check a header before the
-/// file is read whole. Throws InputError naming the path if it cannot be opened.
+/// file is read whole. Throws InputError naming the path if it cannot be opened or is not a
+/// regular file.
 std::string readFilePrefix(const std::string& path, std::size_t count);
 
 }  // namespace handey

@@ -2,6 +2,8 @@
 
 #include <console_bridge/console.h>
 #include <tinyxml.h>
+
+#include <cstring>
 #include <urdf_parser/urdf_parser.h>
 
 #include <algorithm>
@@ -60,6 +62,70 @@ class LogCapture : public console_bridge::OutputHandler {
   std::vector<std::string> lines;
 };
 
+}  // namespace
+
+void checkXmlDepth(const std::string& path, const std::string& text, int max_depth) {
+  // TinyXML (under urdfdom) parses elements recursively: a file of deeply nested elements
+  // overflows the stack. Counted here first, linearly: comments, CDATA, declarations and
+  // processing instructions skipped, quoted attribute values skipped inside tags.
+  int depth = 0, line = 1;
+  const size_t n = text.size();
+  const auto skipTo = [&](size_t from, const char* end) {
+    const size_t at = text.find(end, from);
+    const size_t stop = at == std::string::npos ? n : at + std::strlen(end);
+    line += static_cast<int>(std::count(text.begin() + static_cast<long>(from),
+                                        text.begin() + static_cast<long>(stop), '\n'));
+    return stop;
+  };
+  for (size_t i = 0; i < n;) {
+    const char c = text[i];
+    if (c == '\n') ++line;
+    if (c != '<') {
+      ++i;
+      continue;
+    }
+    if (text.compare(i, 4, "<!--") == 0) {
+      i = skipTo(i, "-->");
+    } else if (text.compare(i, 9, "<![CDATA[") == 0) {
+      i = skipTo(i, "]]>");
+    } else if (text.compare(i, 2, "<?") == 0) {
+      i = skipTo(i, "?>");
+    } else if (text.compare(i, 2, "<!") == 0) {
+      i = skipTo(i, ">");
+    } else {
+      // A tag: to its '>' outside quotes.
+      const bool closing = i + 1 < n && text[i + 1] == '/';
+      size_t j = i + 1;
+      char quote = 0;
+      for (; j < n; ++j) {
+        const char d = text[j];
+        if (d == '\n') ++line;
+        if (quote != 0) {
+          if (d == quote) quote = 0;
+        } else if (d == '"' || d == '\'') {
+          quote = d;
+        } else if (d == '>') {
+          break;
+        }
+      }
+      const bool self_closing = j < n && j > i && text[j - 1] == '/';
+      if (closing) {
+        depth = std::max(0, depth - 1);
+      } else if (!self_closing) {
+        if (++depth > max_depth) {
+          throw InputError(path, "line " + std::to_string(line),
+                           "elements are nested more than " + std::to_string(max_depth) +
+                               " deep: refused before parsing (a robot description needs "
+                               "fewer than 10)");
+        }
+      }
+      i = j + 1;
+    }
+  }
+}
+
+namespace {
+
 // urdfdom builds the link tree from the joints without checking that it is a tree: a link that
 // is the child of two joints, or joints that close a loop, give it a cycle of shared pointers
 // (leaked when the model is dropped) that the chain walks below would follow for ever. So the
@@ -109,6 +175,7 @@ void checkJointTree(const std::string& path, const std::string& text) {
 }
 
 urdf::ModelInterfaceSharedPtr parseUrdfText(const std::string& path, const std::string& text) {
+  checkXmlDepth(path, text, kMaxXmlDepth);
   checkJointTree(path, text);
   static std::mutex mutex;
   std::lock_guard<std::mutex> lock(mutex);
@@ -149,6 +216,7 @@ Pose toPose(const urdf::Pose& p) {
 // Disabled collision pairs of an SRDF (MoveIt format): <disable_collisions link1 link2/>.
 std::vector<std::pair<std::string, std::string>> readSrdfPairs(const std::string& path) {
   const std::string text = readText(path, "SRDF");
+  checkXmlDepth(path, text, kMaxXmlDepth);
   TiXmlDocument doc;
   doc.Parse(text.c_str());
   if (doc.Error()) {

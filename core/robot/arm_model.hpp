@@ -149,4 +149,12 @@ class ArmModel {
 
 using ArmModelPtr = std::shared_ptr<const ArmModel>;
 
+/// XML elements nested deeper than this in a URDF or an SRDF are refused before the file is
+/// parsed (TinyXML parses recursively: a deep file would overflow the stack).
+inline constexpr int kMaxXmlDepth = 100;
+
+/// Throws InputError(path, "line N", ...) when elements of `text` are nested deeper than
+/// `max_depth`; comments, CDATA, declarations and quoted attribute values do not count.
+void checkXmlDepth(const std::string& path, const std::string& text, int max_depth);
+
 }  // namespace handey

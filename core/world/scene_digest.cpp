@@ -1,9 +1,9 @@
 #include "core/world/scene_digest.hpp"
 
 #include <filesystem>
-#include <fstream>
-#include <regex>
-#include <sstream>
+
+#include "core/common/atomic_file.hpp"
+#include "core/common/error.hpp"
 
 namespace handey {
 
@@ -35,16 +35,24 @@ namespace {
 std::vector<std::string> urdfMeshFiles(const std::string& urdf,
                                        const std::map<std::string, std::string>& packages) {
   std::vector<std::string> out;
-  std::ifstream in(urdf, std::ios::binary);
-  if (!in) return out;
-  std::ostringstream text;
-  text << in.rdbuf();
-  const std::string s = text.str();
-  static const std::regex mesh(R"(<mesh\b[^>]*\bfilename\s*=\s*["']([^"']*)["'])");
+  std::string s;
+  try {
+    s = readFile(urdf, std::size_t{64} << 20);  // a regular file only, never a FIFO
+  } catch (const InputError&) {
+    return out;  // the URDF itself digests as unreadable
+  }
+  // A plain scan (std::regex recurses per character and is no match for a big file).
   const std::filesystem::path folder = std::filesystem::path(urdf).parent_path();
-  for (auto it = std::sregex_iterator(s.begin(), s.end(), mesh); it != std::sregex_iterator();
-       ++it) {
-    std::string name = (*it)[1].str();
+  for (size_t at = s.find("<mesh"); at != std::string::npos; at = s.find("<mesh", at + 5)) {
+    const size_t end = s.find('>', at);
+    if (end == std::string::npos) break;
+    const size_t attr = s.find("filename", at);
+    if (attr == std::string::npos || attr > end) continue;
+    const size_t open = s.find_first_of("\"'", attr);
+    if (open == std::string::npos || open > end) continue;
+    const size_t close = s.find(s[open], open + 1);
+    if (close == std::string::npos || close > end) continue;
+    std::string name = s.substr(open + 1, close - open - 1);
     if (name.rfind("package://", 0) == 0) {
       const std::string rest = name.substr(10);
       const size_t slash = rest.find('/');

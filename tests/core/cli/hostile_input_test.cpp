@@ -1,0 +1,151 @@
+// Input that cannot hang, crash or lie (issue 25, point 5): a FIFO given for any input file is
+// refused at once (every file is opened without waiting and read only if regular), --out onto
+// anything but a regular file or a new path is refused and leaves it as it was, and XML nested
+// deeper than kMaxXmlDepth (a URDF or an SRDF) is refused before it is parsed.
+
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+#include "core/common/error.hpp"
+#include "core/robot/arm_model.hpp"
+#include "tests/support/test_support.hpp"
+
+namespace handey {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The command line under `timeout`: a hang is a failure with exit code 124, not a stuck test.
+test::CliResult runBounded(const std::string& args, const std::string& dir) {
+  const std::string out = dir + "/stdout", err = dir + "/stderr";
+  const std::string command = std::string("timeout 60 '") + HANDEY_CLI_PATH + "' " + args +
+                              " >'" + out + "' 2>'" + err + "' </dev/null";
+  const int status = std::system(command.c_str());
+  test::CliResult r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  const auto slurp = [](const std::string& path) {
+    std::ifstream in(path);
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  };
+  r.out = slurp(out);
+  r.err = slurp(err);
+  return r;
+}
+
+class HostileInput : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = test::tempDir() + "/hostile_input";
+    fs::create_directories(dir_);
+    fifo_ = dir_ + "/fifo";
+    fs::remove(fifo_);
+    ASSERT_EQ(::mkfifo(fifo_.c_str(), 0600), 0);
+  }
+  std::string dir_, fifo_;
+};
+
+TEST_F(HostileInput, AFifoGivenForAnyInputFileIsRefusedAtOnce) {
+  const std::string scene = "'" + test::modelPath("scenes/figure1.scene.json") + "'";
+  const std::string task = "'" + test::modelPath("tasks/figure1.task.json") + "'";
+  const std::string f = "'" + fifo_ + "'";
+  for (const std::string& args : {
+           "info --scene " + f,
+           "solve --scene " + scene + " --task " + f,
+           "validate --scene " + scene + " --plan " + f,
+           "execute --scene " + scene + " --plan " + f + " --approve",
+           "locate --scene " + scene + " --part A --depth " + f + " --camera " + f,
+           "plan --scene " + scene + " --task " + task + " --depth " + f + " --camera " + f,
+           "calibrate-range --input " + f,
+           "calibrate-sensor --scene " + scene + " --input " + f,
+           "bench plan --suite " + f,
+           "faces --mesh " + f,
+       }) {
+    SCOPED_TRACE(args);
+    const test::CliResult r = runBounded(args, dir_);
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_NE(r.err.find("is not a regular file"), std::string::npos) << r.err;
+  }
+}
+
+TEST_F(HostileInput, OutOntoAFifoOrADeviceIsRefusedAndLeftAsItWas) {
+  const std::string scene = "'" + test::modelPath("scenes/figure1.scene.json") + "'";
+  const test::CliResult r = runBounded("info --scene " + scene + " --out '" + fifo_ + "'", dir_);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("only a regular file or a new path is written"), std::string::npos)
+      << r.err;
+  struct stat st {};
+  ASSERT_EQ(::stat(fifo_.c_str(), &st), 0);
+  EXPECT_TRUE(S_ISFIFO(st.st_mode)) << "the FIFO is still a FIFO";
+  // A character device (read-only here: nothing is written to it whatever happens).
+  const test::CliResult dev = runBounded("info --scene " + scene + " --out /dev/zero", dir_);
+  EXPECT_EQ(dev.exit_code, 2) << dev.err;
+  ASSERT_EQ(::stat("/dev/zero", &st), 0);
+  EXPECT_TRUE(S_ISCHR(st.st_mode));
+  // A new path and a regular file are written.
+  EXPECT_EQ(runBounded("info --scene " + scene + " --out '" + dir_ + "/info.json'", dir_).exit_code,
+            0);
+  EXPECT_EQ(runBounded("info --scene " + scene + " --out '" + dir_ + "/info.json'", dir_).exit_code,
+            0);
+}
+
+std::string nested(int depth) {
+  std::string s = "<?xml version=\"1.0\"?>\n<robot name=\"r\">";
+  for (int k = 1; k < depth; ++k) s += "<a>";
+  for (int k = 1; k < depth; ++k) s += "</a>";
+  return s + "</robot>\n";
+}
+
+TEST(XmlDepth, NestingBeyondTheLimitIsRefusedBeforeParsing) {
+  EXPECT_NO_THROW(checkXmlDepth("x.urdf", nested(kMaxXmlDepth), kMaxXmlDepth));
+  test::expectError([] { checkXmlDepth("x.urdf", nested(kMaxXmlDepth + 1), kMaxXmlDepth); },
+                    "x.urdf", "line 2", "nested more than 100 deep");
+  // Self-closing elements, comments, CDATA, declarations and quoted '<' or '>' do not nest.
+  const std::string flat =
+      "<?xml version=\"1.0\"?>\n<!DOCTYPE robot>\n<robot name=\"a<b>c\">\n"
+      "<!-- <a><a><a> -->\n<![CDATA[<a><a><a>]]>\n<link name='x>y'/><link/>\n</robot>\n";
+  EXPECT_NO_THROW(checkXmlDepth("flat.urdf", flat, 2));
+  test::expectError([] { checkXmlDepth("two.urdf", "<r>\n<a>\n<b/></a></r>", 1); }, "two.urdf",
+                    "line 2", "nested more than 1 deep");
+}
+
+TEST_F(HostileInput, ADeepUrdfOrSrdfIsRefusedNotAStackOverflow) {
+  // 50,000 nested elements (350 KB): TinyXML under urdfdom would recurse as deep.
+  const std::string deep = dir_ + "/deep.xml";
+  std::ofstream(deep) << nested(50000);
+  nlohmann::json scene;
+  std::ifstream(test::modelPath("scenes/figure1.scene.json")) >> scene;
+  const std::string models = test::modelPath("");
+  for (auto& body : scene["bodies"]) {
+    if (body["shape"].contains("mesh")) {
+      body["shape"]["mesh"] = models + "/parts/" + fs::path(body["shape"]["mesh"].get<std::string>()).filename().string();
+    }
+  }
+  nlohmann::json with_urdf = scene;
+  with_urdf["robot"]["urdf"] = deep;
+  std::ofstream(dir_ + "/deep_urdf.scene.json") << with_urdf.dump(2);
+  const test::CliResult fk = runBounded("fk --scene '" + dir_ + "/deep_urdf.scene.json'", dir_);
+  EXPECT_EQ(fk.exit_code, 2) << fk.err;
+  EXPECT_NE(fk.err.find("nested more than"), std::string::npos) << fk.err;
+
+  nlohmann::json with_srdf = scene;
+  with_srdf["robot"]["urdf"] = models + "/robots/puma560/puma560.urdf";
+  with_srdf["robot"]["srdf"] = deep;
+  std::ofstream(dir_ + "/deep_srdf.scene.json") << with_srdf.dump(2);
+  const test::CliResult collide =
+      runBounded("collide --scene '" + dir_ + "/deep_srdf.scene.json'", dir_);
+  EXPECT_EQ(collide.exit_code, 2) << collide.err;
+  EXPECT_NE(collide.err.find("nested more than"), std::string::npos) << collide.err;
+}
+
+}  // namespace
+}  // namespace handey
