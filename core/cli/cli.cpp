@@ -244,7 +244,13 @@ int runCli(const std::vector<std::string>& argv, std::ostream& out, std::ostream
     if (auto file = args.get("out"); file && !command->options.count("out")) {
       writeFileAtomically(*file, text);
     } else {
-      out << text;
+      out << text << std::flush;
+      // Output to a full disk or a closed pipe is lost: said, and not an exit 0.
+      if (!out) {
+        err << "handey-cli " << command->name
+            << ": cannot write the result to standard output (a full disk or a closed pipe?)\n";
+        return 2;
+      }
     }
     return outcome.exit_code;
   } catch (const InputError& e) {

@@ -263,8 +263,8 @@ Outcome runBenchLocate(const Args& args, std::ostream& err) {
 Outcome runBenchMotion(const Args& args, std::ostream& err) {
   MotionBenchOptions options;
   options.time_limit_s = args.number("time-limit", 1.0);
-  if (!(options.time_limit_s > 0.0) || !std::isfinite(options.time_limit_s)) {
-    throw InputError("", "--time-limit", "must be a positive number of seconds");
+  if (!(options.time_limit_s > 0.0) || !(options.time_limit_s <= 3600.0)) {
+    throw InputError("", "--time-limit", "must be a positive number of seconds, at most 3600");
   }
   const double seed = args.number("seed", 1.0);
   if (seed < 0 || seed > 9.0e15 || seed != std::floor(seed)) {

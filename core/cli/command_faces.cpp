@@ -57,7 +57,9 @@ Outcome runFaces(const Args& args, std::ostream& err) {
       throw InputError("", "--mesh", "give either --mesh FILE or --scene S --part NAME, not both");
     }
     const double scale = args.number("scale", 1.0);
-    if (!(scale > 0.0)) throw InputError("", "--scale", "must be positive");
+    if (!(scale >= 1e-6 && scale <= 1e6)) {
+      throw InputError("", "--scale", "must be between 1e-6 and 1e6, got " + *args.get("scale"));
+    }
     poly = std::make_shared<Polyhedron>(Polyhedron::loadMesh(args.require("mesh"), scale));
     what = args.require("mesh");
   } else {

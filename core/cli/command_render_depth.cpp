@@ -2,6 +2,7 @@
 // casting the whole world, clutter included), as a 16-bit PNG and its BOP camera JSON.
 
 #include <chrono>
+#include <filesystem>
 
 #include "core/cli/cli_internal.hpp"
 #include "core/common/error.hpp"
@@ -32,6 +33,17 @@ Outcome runRenderDepth(const Args& args, std::ostream& err) {
   }
   const std::string& png = args.require("out");
   const std::string& camera_json = args.require("camera");
+  {
+    // One file for both would keep only the last written (the camera), and say nothing.
+    std::error_code ec;
+    const std::filesystem::path a = std::filesystem::weakly_canonical(png, ec);
+    const std::filesystem::path b = std::filesystem::weakly_canonical(camera_json, ec);
+    if (png == camera_json || (!a.empty() && a == b)) {
+      throw InputError("", "--camera",
+                       "names the same file as --out (" + camera_json +
+                           "): the depth map and its camera need two files");
+    }
+  }
   RangeSimOptions options;
   const double seed = args.number("seed", 1.0);
   if (seed < 0 || seed != static_cast<double>(static_cast<uint64_t>(seed))) {

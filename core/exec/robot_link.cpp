@@ -268,6 +268,10 @@ LinkRequest parseLinkRequest(const std::string& line, const std::string& source)
       if (out.times[k] < 0 || (k > 0 && out.times[k] < out.times[k - 1])) {
         times.at(k).fail("times must be non-negative and non-decreasing");
       }
+      if (out.times[k] > kRobotLinkMaxMoveSeconds) {
+        times.at(k).fail("is " + std::to_string(out.times[k]) + " s: a move lasts at most " +
+                         std::to_string(static_cast<int>(kRobotLinkMaxMoveSeconds)) + " s");
+      }
     }
   } else {
     cmd.fail("unknown command '" + name +

@@ -26,6 +26,9 @@ inline constexpr int kRobotLinkDefaultPort = 30100;
 inline constexpr std::size_t kRobotLinkMaxRequestBytes = std::size_t{1} << 20;
 /// A reply line (a depth map is the largest) longer than this is refused.
 inline constexpr std::size_t kRobotLinkMaxReplyBytes = std::size_t{64} << 20;
+/// A move's waypoint times (s from its start) at most this: a longer move is refused, not
+/// answered at once or waited for for ever.
+inline constexpr double kRobotLinkMaxMoveSeconds = 3600.0;
 /// At most this many waypoints in one move.
 inline constexpr std::size_t kRobotLinkMaxWaypoints = 100000;
 

@@ -171,7 +171,14 @@ Body readBody(const JsonCursor& c, const Scene& scene, MeshCache& meshes) {
     body.shape.kind = Shape::Kind::Mesh;
     body.shape.mesh = mesh.nonEmptyString();
     body.shape.mesh_resolved = existingFile(scene, mesh, body.shape.mesh, "mesh file");
-    if (const auto scale = shape.optional("scale")) body.shape.scale = scale->positive();
+    if (const auto scale = shape.optional("scale")) {
+      body.shape.scale = scale->positive();
+      // A factor that makes a millimetre mesh of metres and back is enough; beyond, the
+      // vertices lose their distinction in floating point (faces merge, volumes lie).
+      if (body.shape.scale < 1e-6 || body.shape.scale > 1e6) {
+        scale->fail("must be between 1e-6 and 1e6, got " + scale->describe());
+      }
+    }
     PolyhedronPtr& cached = meshes[{body.shape.mesh_resolved, body.shape.scale}];
     if (!cached) {
       try {
@@ -189,7 +196,17 @@ Body readBody(const JsonCursor& c, const Scene& scene, MeshCache& meshes) {
     body.geometry = std::make_shared<const Polyhedron>(Polyhedron::box(body.shape.box));
   }
 
-  body.pose = c.require("pose").pose();
+  const JsonCursor pose = c.require("pose");
+  body.pose = pose.pose();
+  // A workcell is metres across: a body a kilometre away is a typing error, and far beyond that
+  // the arithmetic of every stage loses its meaning (a part at x = 1e308 was blamed on the
+  // relations).
+  if (body.pose.translation().cwiseAbs().maxCoeff() > kMaxSceneCoordinate) {
+    std::ostringstream far;
+    far << body.pose.translation().cwiseAbs().maxCoeff();
+    pose.fail("lies " + far.str() + " m from the world's origin along an axis: bodies lie within " +
+              std::to_string(static_cast<int>(kMaxSceneCoordinate)) + " m of it");
+  }
   if (const auto color = c.optional("color")) {
     const Eigen::Vector3d rgb = color->vec3();
     if ((rgb.array() < 0.0).any() || (rgb.array() > 1.0).any()) {

@@ -15,6 +15,7 @@
 #include <string>
 
 #include "core/common/error.hpp"
+#include "core/exec/robot_link.hpp"
 #include "core/robot/arm_model.hpp"
 #include "tests/support/test_support.hpp"
 
@@ -145,6 +146,30 @@ TEST_F(HostileInput, ADeepUrdfOrSrdfIsRefusedNotAStackOverflow) {
       runBounded("collide --scene '" + dir_ + "/deep_srdf.scene.json'", dir_);
   EXPECT_EQ(collide.exit_code, 2) << collide.err;
   EXPECT_NE(collide.err.find("nested more than"), std::string::npos) << collide.err;
+}
+
+// Output to a full disk is lost: the command says so and exits 2, not 0.
+TEST_F(HostileInput, AResultThatCannotBeWrittenToStandardOutputIsNotAnExitZero) {
+  const std::string command = std::string("timeout 60 '") + HANDEY_CLI_PATH + "' info --scene '" +
+                              test::modelPath("scenes/figure1.scene.json") + "' >/dev/full 2>'" +
+                              dir_ + "/stderr' </dev/null";
+  const int status = std::system(command.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 2);
+  std::ifstream in(dir_ + "/stderr");
+  std::ostringstream err;
+  err << in.rdbuf();
+  EXPECT_NE(err.str().find("cannot write the result to standard output"), std::string::npos)
+      << err.str();
+}
+
+// A move of 1e12 s is refused by the link, not answered at once or waited for.
+TEST(RobotLinkLimits, AMoveLongerThanTheLimitIsRefusedNamingTheTime) {
+  const std::string line =
+      R"({"id": 1, "token": "t", "cmd": "move_joints", "path": [[0,0,0,0,0,0],[0,0,0,0,0,0.1]],)"
+      R"( "times": [0, 1e12]})";
+  test::expectError([&] { parseLinkRequest(line); }, "robot link", "times[1]",
+                    "a move lasts at most 3600 s");
 }
 
 }  // namespace
