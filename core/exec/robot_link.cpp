@@ -1,5 +1,8 @@
 #include "core/exec/robot_link.hpp"
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -308,18 +311,19 @@ LinkReply parseLinkReply(const std::string& line, const std::string& source) {
 }
 
 bool isLoopbackHost(const std::string& host) {
-  if (host == "localhost" || host == "::1") return true;
-  // 127.0.0.0/8 in dotted-quad form.
-  if (host.rfind("127.", 0) != 0) return false;
-  int dots = 0;
-  for (const char c : host) {
-    if (c == '.') {
-      ++dots;
-    } else if (c < '0' || c > '9') {
-      return false;
-    }
+  if (host == "localhost") return true;
+  // Numeric only, never resolved: a dotted quad in 127.0.0.0/8 whose every part is 0-255
+  // ("127.0.0.999" is not an address, and a resolver might make it one), or the IPv6
+  // loopback.
+  in_addr v4{};
+  if (::inet_pton(AF_INET, host.c_str(), &v4) == 1) {
+    return (ntohl(v4.s_addr) >> 24) == 127;
   }
-  return dots == 3;
+  in6_addr v6{};
+  if (::inet_pton(AF_INET6, host.c_str(), &v6) == 1) {
+    return IN6_IS_ADDR_LOOPBACK(&v6) != 0;
+  }
+  return false;
 }
 
 std::string readLinkToken(const std::string& path, const std::string& field) {

@@ -57,8 +57,11 @@ TcpLine TcpLine::connect(const std::string& host, int port, std::chrono::millise
   addrinfo hints{};
   hints.ai_family = AF_UNSPEC;
   hints.ai_socktype = SOCK_STREAM;
+  // "localhost" is this machine's loopback, not whatever a resolver says it is.
+  const std::string address = host == "localhost" ? "127.0.0.1" : host;
   addrinfo* found = nullptr;
-  if (const int rc = ::getaddrinfo(host.c_str(), std::to_string(port).c_str(), &hints, &found)) {
+  if (const int rc =
+          ::getaddrinfo(address.c_str(), std::to_string(port).c_str(), &hints, &found)) {
     throw LinkError("cannot resolve '" + host + "': " + ::gai_strerror(rc));
   }
   std::string last_error = "no address";

@@ -131,6 +131,13 @@ TEST(RobotLinkProtocol, OnlyLoopbackAddressesCountAsThisMachine) {
   EXPECT_FALSE(isLoopbackHost("0.0.0.0"));
   EXPECT_FALSE(isLoopbackHost("10.0.0.5"));
   EXPECT_FALSE(isLoopbackHost("127.0.0.1.example.com"));
+  // Numeric: no part beyond 255, four parts, nothing a resolver could turn into an address.
+  EXPECT_FALSE(isLoopbackHost("127.0.0.999"));
+  EXPECT_FALSE(isLoopbackHost("127.0.0"));
+  EXPECT_FALSE(isLoopbackHost("127.0.0.1 "));
+  EXPECT_FALSE(isLoopbackHost("::2"));
+  EXPECT_TRUE(isLoopbackHost("127.255.255.254"));
+  EXPECT_TRUE(isLoopbackHost("0:0:0:0:0:0:0:1"));
 }
 
 // ---- over TCP, in process --------------------------------------------------------------
