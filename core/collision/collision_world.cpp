@@ -1009,6 +1009,21 @@ void CollisionWorld::Impl::buildStatics(const Scene& scene) {
       part.object = statics.back().object;
       part.static_index = static_cast<int>(statics.size()) - 1;
       parts.push_back(std::move(part));
+      // Lying in the world, with a margin (the held part, copied above, stays exact).
+      if (options.part_margin > 0.0 && body.geometry && !body.geometry->vertices().empty()) {
+        Eigen::AlignedBox3d bounds;
+        for (const Eigen::Vector3d& v : body.geometry->vertices()) bounds.extend(v);
+        Pose centre = Pose::Identity();
+        centre.translation() = bounds.center();
+        StaticBody& lying = statics.back();
+        lying.object.geoms.push_back(boxGeom(
+            bounds.sizes() + Eigen::Vector3d::Constant(2.0 * options.part_margin), centre));
+        finishObject(lying.object);
+        lying.world_obbs.clear();
+        for (const Geom& g : lying.object.geoms)
+          lying.world_obbs.push_back(transformObb(lying.pose, g.obb));
+        lying.world_center = lying.pose * lying.object.sphere_center;
+      }
     }
   }
   // What the sensor saw, always present (perhaps empty) so that pair tables keep their size

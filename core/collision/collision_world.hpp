@@ -106,6 +106,10 @@ struct CollisionWorldOptions {
   /// motions that far from the table, walls and boxes (gross motions carrying a part that may be
   /// held a little off where it is believed). 0: the bodies as they are.
   double box_margin = 0.0;
+  /// A part lying in the world (not held) also as its bounding box (in its own frame) grown by
+  /// this much on each side (m): gross motions that keep that far from a part put down, which
+  /// may lie a little off where it is believed. The held part keeps its exact shape. 0: none.
+  double part_margin = 0.0;
 };
 
 /// A box rigidly attached to a link: the paper's approximate arm keeps the links up to some

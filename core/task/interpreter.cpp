@@ -96,6 +96,7 @@ struct Cell {
   static CollisionWorldOptions paddedOptions() {
     CollisionWorldOptions o;
     o.box_margin = kGrossMargin;
+    o.part_margin = kGrossMargin;
     return o;
   }
 };

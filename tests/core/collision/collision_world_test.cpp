@@ -284,6 +284,29 @@ TEST_F(Figure1, HeldPartCollidingWithAnObstacleIsReportedWithItsName) {
   for (const auto& [a, b] : pushed.pairs) EXPECT_EQ(a, "A");
 }
 
+// part_margin: a part lying in the world counts as its bounding box grown by the margin, and
+// the same part held keeps its exact shape.
+TEST_F(Figure1, APartLyingInTheWorldHasTheMarginAndTheHeldPartIsExact) {
+  CollisionWorldOptions options;
+  options.part_margin = 0.003;
+  const CollisionWorld padded = makeCollisionWorld(scene_, options);
+  const Eigen::VectorXd q = graspA();
+  CollisionQuery all;
+  all.all_pairs = true;
+  // The jaws open 45 mm around A (40 mm wide): 2.5 mm from it on either side.
+  EXPECT_FALSE(world_->check(q, 0.045, std::nullopt, all).collision);
+  const CollisionReport near = padded.check(q, 0.045, std::nullopt, all);
+  ASSERT_TRUE(near.collision);
+  for (const auto& [a, b] : near.pairs) EXPECT_EQ(b, "A") << a << "/" << b;
+  EXPECT_FALSE(padded.check(q, 0.08, std::nullopt, all).collision) << "20 mm away is clear";
+  // Held 2 mm above its place: exact, so clear of the table (a grown box would not be).
+  const Pose tool = world_->arm().toolPose(q);
+  Pose lifted = scene_.body("A").pose;
+  lifted.translation().z() += 0.002;
+  const HeldPart held{"A", tool.inverse() * lifted};
+  EXPECT_FALSE(padded.check(q, 0.04, held, all).collision);
+}
+
 TEST_F(Figure1, HeldPartAgainstTheArmIsSelfCollision) {
   // A held far up the approach axis lies in the wrist: self-collision, named with A.
   const Eigen::VectorXd home = homeOf(scene_);
