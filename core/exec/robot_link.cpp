@@ -1,11 +1,13 @@
 #include "core/exec/robot_link.hpp"
 
 #include <arpa/inet.h>
+#include <sys/stat.h>
 #include <netinet/in.h>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <cctype>
 #include <cstdint>
 
@@ -337,6 +339,15 @@ std::string readLinkToken(const std::string& path, const std::string& field) {
   std::string token = text.substr(0, text.find('\n'));
   while (!token.empty() && std::isspace(static_cast<unsigned char>(token.back()))) token.pop_back();
   if (token.empty()) throw InputError(path, field, "the first line (the token) is empty");
+  // A secret others can read is no secret: the file must be the owner's alone.
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0 && (st.st_mode & 077) != 0) {
+    char mode[8];
+    std::snprintf(mode, sizeof mode, "%04o", static_cast<unsigned>(st.st_mode & 07777));
+    throw InputError(path, field,
+                     std::string("is readable or writable by others (mode ") + mode +
+                         "): make it the owner's alone (chmod 600)");
+  }
   return token;
 }
 

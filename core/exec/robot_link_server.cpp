@@ -45,7 +45,16 @@ RobotServer::~RobotServer() = default;
 int RobotServer::port() const { return listener_->port(); }
 
 void RobotServer::log(const std::string& message) const {
-  if (options_.log) options_.log(message);
+  if (!options_.log) return;
+  // No token ever reaches the log, even one a malformed request echoed into an error.
+  std::string text = message;
+  if (!options_.token.empty()) {
+    for (size_t at = text.find(options_.token); at != std::string::npos;
+         at = text.find(options_.token, at)) {
+      text.replace(at, options_.token.size(), "<token>");
+    }
+  }
+  options_.log(text);
 }
 
 std::string RobotServer::handle(const std::string& line, bool& close,

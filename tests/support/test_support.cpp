@@ -60,6 +60,14 @@ double timeScale() {
   return scale;
 }
 
+std::string writePrivateFile(const std::string& path, const std::string& text) {
+  { std::ofstream(path, std::ios::trunc) << text; }
+  std::filesystem::permissions(path,
+                               std::filesystem::perms::owner_read | std::filesystem::perms::owner_write,
+                               std::filesystem::perm_options::replace);
+  return path;
+}
+
 CliResult runCli(const std::string& args) {
   const std::string dir = tempDir();
   const std::string out_file = dir + "/stdout";

@@ -32,6 +32,10 @@ struct CliResult {
 /// Runs handey-cli with the given arguments (shell-quoted here) and captures its output.
 CliResult runCli(const std::string& args);
 
+/// Writes `text` to `path` readable by its owner alone (mode 0600), as a robot link's token
+/// file must be; returns the path.
+std::string writePrivateFile(const std::string& path, const std::string& text);
+
 /// Runs `action` and expects a handey::InputError naming `file` and `field`, with `text` in
 /// its message.
 void expectError(const std::function<void()>& action, const std::string& file,

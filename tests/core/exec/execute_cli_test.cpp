@@ -101,7 +101,7 @@ TEST_F(ExecuteCli, RunsOnAControllerOverTheRobotLinkWithTheSharedToken) {
   Robotd robotd(token, {"--time-scale", "0"});
   ASSERT_GT(robotd.port(), 0) << "handey-robotd did not start";
   const std::string token_file = tempDir() + "/robot.token";
-  std::ofstream(token_file) << token << "\n";
+  writePrivateFile(token_file, token + "\n");
   const std::string base = "execute --scene '" + hand_->scene_path + "' --plan '" + plan_path_ +
                            "' --approve --time-scale 0 --robot 127.0.0.1:" +
                            std::to_string(robotd.port());
@@ -112,7 +112,7 @@ TEST_F(ExecuteCli, RunsOnAControllerOverTheRobotLinkWithTheSharedToken) {
   EXPECT_NE(j["driver"].get<std::string>().find("robot link"), std::string::npos) << j["driver"];
 
   const std::string wrong = tempDir() + "/wrong.token";
-  std::ofstream(wrong) << "not-the-token\n";
+  writePrivateFile(wrong, "not-the-token\n");
   const CliResult refused = runCli(base + " --token-file '" + wrong + "'");
   EXPECT_EQ(refused.exit_code, 1) << refused.err;
   EXPECT_NE(refused.err.find("unauthorized"), std::string::npos) << refused.err;

@@ -200,7 +200,7 @@ class PlanSafetyCli : public ::testing::Test {
     dir_ = test::tempDir() + "/plan_safety_cli";
     std::filesystem::create_directories(dir_);
     if (hand_->ok) savePlan(hand_->plan, dir_ + "/figure1.plan.json");
-    std::ofstream(dir_ + "/token") << kToken << "\n";
+    test::writePrivateFile(dir_ + "/token", std::string(kToken) + "\n");
   }
   static void TearDownTestSuite() { hand_.reset(); }
   void SetUp() override { ASSERT_TRUE(hand_->ok) << hand_->why; }

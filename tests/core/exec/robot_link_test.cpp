@@ -13,6 +13,7 @@
 #include <chrono>
 #include <future>
 #include <memory>
+#include <mutex>
 #include <thread>
 
 #include "core/common/error.hpp"
@@ -338,7 +339,7 @@ TEST_F(RobotLinkTest, AfterALostLinkTheWrittenSceneSaysTheStateIsUnknownAndIsNot
   std::filesystem::create_directories(dir);
   const std::string plan_path = dir + "/figure1.plan.json";
   savePlan(hand_->plan, plan_path);
-  std::ofstream(dir + "/token") << kToken << "\n";
+  test::writePrivateFile(dir + "/token", std::string(kToken) + "\n");
   const std::string out = dir + "/after.scene.json";
   std::filesystem::remove(out);
   // Moves take five times their robot time: the first gross motion (over 0.8 s) lasts over
@@ -363,6 +364,48 @@ TEST_F(RobotLinkTest, AfterALostLinkTheWrittenSceneSaysTheStateIsUnknownAndIsNot
   EXPECT_EQ(plan.exit_code, 2) << plan.err;
   EXPECT_NE(plan.err.find("state.known"), std::string::npos) << plan.err;
   EXPECT_NE(plan.err.find("unknown"), std::string::npos) << plan.err;
+}
+
+// The token file must be the owner's alone; and no token reaches the controller's log, even one
+// a malformed request carries where a value is expected (echoed in the error).
+TEST_F(RobotLinkTest, ATokenFileOthersCanReadIsRefusedAndNoTokenIsLogged) {
+  const std::string path = test::tempDir() + "/shared.token";
+  { std::ofstream(path) << kToken << "\n"; }
+  std::filesystem::permissions(path,
+                               std::filesystem::perms::owner_read |
+                                   std::filesystem::perms::owner_write |
+                                   std::filesystem::perms::group_read |
+                                   std::filesystem::perms::others_read,
+                               std::filesystem::perm_options::replace);
+  test::expectError([&] { readLinkToken(path); }, path, "--token-file", "mode 0644");
+  test::writePrivateFile(path, std::string(kToken) + "\n");
+  EXPECT_EQ(readLinkToken(path), kToken);
+
+  sim_ = std::make_unique<SimulatedRobot>(hand_->scene);
+  RobotServerOptions options;
+  options.port = 0;
+  options.token = kToken;
+  options.time_scale = 0.0;
+  std::vector<std::string> lines;
+  std::mutex mutex;
+  options.log = [&](const std::string& line) {
+    std::lock_guard<std::mutex> lock(mutex);
+    lines.push_back(line);
+  };
+  server_ = std::make_unique<RobotServer>(*sim_, options);
+  thread_ = std::thread([this] { server_->serve(stop_); });
+  TcpLine raw = TcpLine::connect("127.0.0.1", server_->port(), 2s);
+  raw.writeLine(std::string("{\"id\": 1, \"token\": \"") + kToken +
+                "\", \"cmd\": \"gripper\", \"opening\": \"" + kToken + "\"}");
+  ASSERT_TRUE(raw.readLine(kRobotLinkMaxReplyBytes, 5s));
+  raw.writeLine(std::string("{\"id\": 2, \"token\": [\"") + kToken + "\"], \"cmd\": \"state\"}");
+  ASSERT_TRUE(raw.readLine(kRobotLinkMaxReplyBytes, 5s));
+  raw.close();
+  stopServer();
+  ASSERT_FALSE(lines.empty());
+  for (const std::string& line : lines) {
+    EXPECT_EQ(line.find(kToken), std::string::npos) << line;
+  }
 }
 
 }  // namespace

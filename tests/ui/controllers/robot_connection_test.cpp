@@ -43,6 +43,10 @@ class RobotConnection : public ::testing::Test {
            ("handey_robot_connection_" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir_);
     token_file_ = write("token", std::string(kToken) + "\n");
+    std::filesystem::permissions(dir_ / "token",
+                                 std::filesystem::perms::owner_read |
+                                     std::filesystem::perms::owner_write,
+                                 std::filesystem::perm_options::replace);
   }
   void TearDown() override { std::filesystem::remove_all(dir_); }
 

@@ -156,7 +156,7 @@ TEST_F(MainWindowTest, TheRobotMenuAndStatusFollowTheRobotLink) {
   auto robotd = std::make_unique<test::Robotd>(token, std::vector<std::string>{"--time-scale", "0"});
   ASSERT_GT(robotd->port(), 0) << "handey-robotd did not start";
   const std::string token_file = test::tempDir() + "/main_window_robot.token";
-  { std::ofstream(token_file) << token << "\n"; }
+  test::writePrivateFile(token_file, token + "\n");
   QSignalSpy connected(&window.robot(), &RobotConnectionController::connected);
   ASSERT_TRUE(window.robot().connectTo(QString("127.0.0.1:%1").arg(robotd->port()),
                                        QString::fromStdString(token_file)));
