@@ -43,17 +43,12 @@ class RobotConnection : public ::testing::Test {
            ("handey_robot_connection_" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir_);
     token_file_ = write("token", std::string(kToken) + "\n");
-    std::filesystem::permissions(dir_ / "token",
-                                 std::filesystem::perms::owner_read |
-                                     std::filesystem::perms::owner_write,
-                                 std::filesystem::perm_options::replace);
   }
   void TearDown() override { std::filesystem::remove_all(dir_); }
 
+  // The owner's alone (0600), as a token file must be.
   QString write(const std::string& name, const std::string& text) {
-    const std::filesystem::path path = dir_ / name;
-    std::ofstream(path) << text;
-    return QString::fromStdString(path.string());
+    return QString::fromStdString(test::writePrivateFile((dir_ / name).string(), text));
   }
   static QString address(int port) { return QString("127.0.0.1:%1").arg(port); }
 
