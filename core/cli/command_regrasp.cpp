@@ -1,7 +1,6 @@
 // handey-cli regrasp: the put-downs and pick-ups that take part A from a grasp that picks it
 // up to one that lets it be assembled (step K of a task), or why there is no such sequence.
 
-#include <algorithm>
 #include <cmath>
 
 #include "core/cli/cli_internal.hpp"
@@ -91,9 +90,7 @@ Outcome runRegrasp(const Args& args, std::ostream& err) {
   RegraspPlan plan = planRegrasp(*graph, world, *ik, query);
   // No sequence: the denser graph, with the grasps moved along their edges too, as the
   // interpreter tries it.
-  if (plan.status == RegraspPlan::Status::Impossible &&
-      std::any_of(graph->placementUse().begin(), graph->placementUse().end(),
-                  [](const PlacementUse& u) { return u.fits; })) {
+  if (plan.status == RegraspPlan::Status::Impossible && graph->anyPlacementFits()) {
     RegraspOptions denser = options;
     denser.along_edge = true;
     RegraspGraphPtr dense = buildRegraspGraph(scene, part, world, *ik, denser);

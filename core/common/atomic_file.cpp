@@ -13,6 +13,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <utility>
 #include <vector>
@@ -232,6 +233,15 @@ class RegularFile {
 }  // namespace
 
 void requireRegularFile(const std::string& path) { RegularFile check(path); }
+
+void readFileInChunks(const std::string& path,
+                      const std::function<void(const char* data, std::size_t size)>& chunk) {
+  RegularFile in(path);
+  char buffer[1 << 16];
+  for (std::size_t n = in.read(buffer, sizeof buffer); n > 0; n = in.read(buffer, sizeof buffer)) {
+    chunk(buffer, n);
+  }
+}
 
 std::string readFile(const std::string& path, std::size_t max_bytes) {
   RegularFile in(path);

@@ -3,6 +3,7 @@
 // flush it, then rename it over the target (rename is atomic on POSIX file systems).
 
 #include <cstddef>
+#include <functional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -30,6 +31,11 @@ void writeFilesAtomically(const std::vector<std::pair<std::string, std::string>>
 /// Throws InputError naming the path unless it can be opened and is a regular file (not a
 /// directory, a device or a pipe); opened without waiting, so a FIFO never hangs it.
 void requireRegularFile(const std::string& path);
+
+/// Reads a regular file (opened as requireRegularFile opens it) in pieces, each handed to
+/// `chunk` in order, without holding the whole file. Throws InputError naming the path.
+void readFileInChunks(const std::string& path,
+                      const std::function<void(const char* data, std::size_t size)>& chunk);
 
 /// Reads a whole file. Throws InputError naming the path if it cannot be read, if it is not a
 /// regular file (opened without waiting: a FIFO or a device is refused, never read), or, before

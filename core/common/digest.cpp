@@ -1,14 +1,15 @@
 #include "core/common/digest.hpp"
 
-#include <fcntl.h>
 #include <sys/stat.h>
-#include <unistd.h>
 
 #include <cctype>
 #include <cstdio>
 #include <map>
 #include <mutex>
 #include <tuple>
+
+#include "core/common/atomic_file.hpp"
+#include "core/common/error.hpp"
 
 namespace handey {
 
@@ -34,22 +35,20 @@ void Digest::add(const Pose& pose) {
 }
 
 void Digest::addFileContents(const std::string& path) {
-  // Never blocks on a FIFO or a device: opened without waiting, read only if regular.
-  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
-  struct stat st {};
-  if (fd < 0 || ::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
-    if (fd >= 0) ::close(fd);
+  // Never blocks on a FIFO or a device: read only if it is a regular file.
+  Digest contents;
+  double size = 0.0;
+  try {
+    readFileInChunks(path, [&](const char* data, std::size_t n) {
+      contents.add(data, n);
+      size += static_cast<double>(n);
+    });
+  } catch (const InputError&) {
     add(std::string("unreadable file"));
     return;
   }
-  add(static_cast<double>(st.st_size));
-  char buffer[1 << 16];
-  for (;;) {
-    const ssize_t n = ::read(fd, buffer, sizeof buffer);
-    if (n <= 0) break;
-    add(buffer, static_cast<std::size_t>(n));
-  }
-  ::close(fd);
+  add(size);
+  add(contents.hex());
 }
 
 void Digest::addFileDigest(const std::string& path) {

@@ -400,6 +400,10 @@ RegraspGraphPtr buildRegraspGraph(const Scene& scene, const std::string& part,
   return graph;
 }
 
+bool RegraspGraph::anyPlacementFits() const {
+  return std::any_of(use_.begin(), use_.end(), [](const PlacementUse& u) { return u.fits; });
+}
+
 // ---- Cache ----------------------------------------------------------------------------------
 
 RegraspGraphPtr RegraspCache::get(const Scene& scene, const std::string& part,

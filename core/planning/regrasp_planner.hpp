@@ -102,6 +102,8 @@ class RegraspGraph {
   const std::string& part() const { return part_; }
   const std::vector<Placement>& placements() const { return placements_; }
   const std::vector<PlacementUse>& placementUse() const { return use_; }
+  /// Some placement fits in the regrasp area (else no regrasp can be made, however dense).
+  bool anyPlacementFits() const;
   /// The part's grasps with a non-empty grasping range on the free part (the range holds the
   /// theta at which the gripper misses the part itself).
   const std::vector<Grasp>& grasps() const { return grasps_; }

@@ -674,8 +674,7 @@ RegraspOutcome carryOutRegrasp(Cell& cell, int step, const Eigen::VectorXd& q0, 
                  blockersAt(cell, graph, located);
     return out;
   }
-  if (std::none_of(graph.placementUse().begin(), graph.placementUse().end(),
-                   [](const PlacementUse& u) { return u.fits; })) {
+  if (!graph.anyPlacementFits()) {
     const AxisBox& area = cell.world.regrasp_area;
     out.reason = "the regrasp area is too small for " + part + ": none of its " +
                  std::to_string(graph.placements().size()) + " placements fits in its " +
@@ -1291,8 +1290,7 @@ Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& op
       // No sequence, or none carried out: the denser graph, with the grasps moved along their
       // edges too (a part on its side held higher above the table), before giving up.
       if (!outcome.candidate && !outcome.cancelled && outcome.stage == "regrasp" &&
-          std::any_of(graph->placementUse().begin(), graph->placementUse().end(),
-                      [](const PlacementUse& u) { return u.fits; })) {
+          graph->anyPlacementFits()) {
         for (const Rejection& r : outcome.rejected) plan.rejected.push_back(r);
         RegraspOptions denser;
         denser.along_edge = true;

@@ -68,12 +68,13 @@ std::string writePrivateFile(const std::string& path, const std::string& text) {
   return path;
 }
 
-CliResult runCli(const std::string& args) {
+CliResult runCli(const std::string& args, int timeout_s) {
   const std::string dir = tempDir();
   const std::string out_file = dir + "/stdout";
   const std::string err_file = dir + "/stderr";
-  const std::string command = std::string("'") + HANDEY_CLI_PATH + "' " + args + " >'" +
-                              out_file + "' 2>'" + err_file + "' </dev/null";
+  const std::string bound = timeout_s > 0 ? "timeout " + std::to_string(timeout_s) + " " : "";
+  const std::string command = bound + "'" + HANDEY_CLI_PATH + "' " + args + " >'" + out_file +
+                              "' 2>'" + err_file + "' </dev/null";
   const int status = std::system(command.c_str());
   CliResult result;
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;

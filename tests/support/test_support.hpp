@@ -29,8 +29,9 @@ struct CliResult {
   std::string out;  ///< standard output
   std::string err;  ///< standard error
 };
-/// Runs handey-cli with the given arguments (shell-quoted here) and captures its output.
-CliResult runCli(const std::string& args);
+/// Runs handey-cli with the given arguments (shell-quoted here) and captures its output;
+/// with `timeout_s`, under timeout(1): a hang ends with exit code 124 instead of a stuck test.
+CliResult runCli(const std::string& args, int timeout_s = 0);
 
 /// Writes `text` to `path` readable by its owner alone (mode 0600), as a robot link's token
 /// file must be; returns the path.

@@ -25,23 +25,7 @@ namespace {
 namespace fs = std::filesystem;
 
 // The command line under `timeout`: a hang is a failure with exit code 124, not a stuck test.
-test::CliResult runBounded(const std::string& args, const std::string& dir) {
-  const std::string out = dir + "/stdout", err = dir + "/stderr";
-  const std::string command = std::string("timeout 60 '") + HANDEY_CLI_PATH + "' " + args +
-                              " >'" + out + "' 2>'" + err + "' </dev/null";
-  const int status = std::system(command.c_str());
-  test::CliResult r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  const auto slurp = [](const std::string& path) {
-    std::ifstream in(path);
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-  };
-  r.out = slurp(out);
-  r.err = slurp(err);
-  return r;
-}
+test::CliResult runBounded(const std::string& args) { return test::runCli(args, 60); }
 
 class HostileInput : public ::testing::Test {
  protected:
@@ -72,7 +56,7 @@ TEST_F(HostileInput, AFifoGivenForAnyInputFileIsRefusedAtOnce) {
            "faces --mesh " + f,
        }) {
     SCOPED_TRACE(args);
-    const test::CliResult r = runBounded(args, dir_);
+    const test::CliResult r = runBounded(args);
     EXPECT_EQ(r.exit_code, 2) << r.err;
     EXPECT_NE(r.err.find("is not a regular file"), std::string::npos) << r.err;
   }
@@ -80,7 +64,7 @@ TEST_F(HostileInput, AFifoGivenForAnyInputFileIsRefusedAtOnce) {
 
 TEST_F(HostileInput, OutOntoAFifoOrADeviceIsRefusedAndLeftAsItWas) {
   const std::string scene = "'" + test::modelPath("scenes/figure1.scene.json") + "'";
-  const test::CliResult r = runBounded("info --scene " + scene + " --out '" + fifo_ + "'", dir_);
+  const test::CliResult r = runBounded("info --scene " + scene + " --out '" + fifo_ + "'");
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("only a regular file or a new path is written"), std::string::npos)
       << r.err;
@@ -88,14 +72,14 @@ TEST_F(HostileInput, OutOntoAFifoOrADeviceIsRefusedAndLeftAsItWas) {
   ASSERT_EQ(::stat(fifo_.c_str(), &st), 0);
   EXPECT_TRUE(S_ISFIFO(st.st_mode)) << "the FIFO is still a FIFO";
   // A character device (read-only here: nothing is written to it whatever happens).
-  const test::CliResult dev = runBounded("info --scene " + scene + " --out /dev/zero", dir_);
+  const test::CliResult dev = runBounded("info --scene " + scene + " --out /dev/zero");
   EXPECT_EQ(dev.exit_code, 2) << dev.err;
   ASSERT_EQ(::stat("/dev/zero", &st), 0);
   EXPECT_TRUE(S_ISCHR(st.st_mode));
   // A new path and a regular file are written.
-  EXPECT_EQ(runBounded("info --scene " + scene + " --out '" + dir_ + "/info.json'", dir_).exit_code,
+  EXPECT_EQ(runBounded("info --scene " + scene + " --out '" + dir_ + "/info.json'").exit_code,
             0);
-  EXPECT_EQ(runBounded("info --scene " + scene + " --out '" + dir_ + "/info.json'", dir_).exit_code,
+  EXPECT_EQ(runBounded("info --scene " + scene + " --out '" + dir_ + "/info.json'").exit_code,
             0);
 }
 
@@ -134,7 +118,7 @@ TEST_F(HostileInput, ADeepUrdfOrSrdfIsRefusedNotAStackOverflow) {
   nlohmann::json with_urdf = scene;
   with_urdf["robot"]["urdf"] = deep;
   std::ofstream(dir_ + "/deep_urdf.scene.json") << with_urdf.dump(2);
-  const test::CliResult fk = runBounded("fk --scene '" + dir_ + "/deep_urdf.scene.json'", dir_);
+  const test::CliResult fk = runBounded("fk --scene '" + dir_ + "/deep_urdf.scene.json'");
   EXPECT_EQ(fk.exit_code, 2) << fk.err;
   EXPECT_NE(fk.err.find("nested more than"), std::string::npos) << fk.err;
 
@@ -143,7 +127,7 @@ TEST_F(HostileInput, ADeepUrdfOrSrdfIsRefusedNotAStackOverflow) {
   with_srdf["robot"]["srdf"] = deep;
   std::ofstream(dir_ + "/deep_srdf.scene.json") << with_srdf.dump(2);
   const test::CliResult collide =
-      runBounded("collide --scene '" + dir_ + "/deep_srdf.scene.json'", dir_);
+      runBounded("collide --scene '" + dir_ + "/deep_srdf.scene.json'");
   EXPECT_EQ(collide.exit_code, 2) << collide.err;
   EXPECT_NE(collide.err.find("nested more than"), std::string::npos) << collide.err;
 }

@@ -10,8 +10,8 @@
 #include "core/task/interpreter.hpp"
 #include "core/task/plan_validator.hpp"
 #include "core/task/solve_step.hpp"
-#include "core/task/task_generator.hpp"
 #include "core/world/scene_file.hpp"
+#include "tests/support/generated_task.hpp"
 #include "tests/support/test_support.hpp"
 
 namespace handey {
@@ -113,17 +113,9 @@ TEST(RegraspSequences, WhenNoneCanBeCarriedOutTheFailureNamesEachAndWhy) {
 // grasp; the denser graph, with the grasps moved along their edges, holds the part on its side
 // higher, and the interpreter carries out a sequence of it.
 TEST(RegraspSequences, WhenTheFirstGraphHasNoSequenceTheDenserOneIsSearched) {
-  if (test::sharedDataPath("robots/example-robot-data").empty() ||
-      test::sharedDataPath("robots/abb_irb120_support").empty()) {
-    GTEST_SKIP() << "../shared/data/robots is absent: the UR5 cell needs it";
-  }
-  TaskGeneratorOptions o;
-  o.count = 120;
-  o.seed = 4;
-  o.models_dir = test::modelPath("");
-  o.shared_data_dir = std::string(HANDEY_SHARED_DATA_DIR);
-  const TaskGenerator generator(o);
-  const GeneratedTask t = generator.generate(85);
+  const std::optional<GeneratedTask> generated = test::generatedTask(4, 85);
+  if (!generated) GTEST_SKIP() << "../shared/data/robots is absent: the UR5 cell needs it";
+  const GeneratedTask& t = *generated;
   ASSERT_TRUE(t.hasCategory("start:lying") && t.hasCategory("regrasp")) << t.name;
   Scene scene = t.scene;
   for (const std::string& c : t.clutter) scene.removeBody(c);

@@ -8,8 +8,8 @@
 #include "core/collision/collision_world.hpp"
 #include "core/task/interpreter.hpp"
 #include "core/task/plan_validator.hpp"
-#include "core/task/task_generator.hpp"
 #include "core/world/scene_file.hpp"
+#include "tests/support/generated_task.hpp"
 #include "tests/support/test_support.hpp"
 
 namespace handey {
@@ -86,19 +86,11 @@ TEST(TruthCheck, APartBeyondTheJawsOpenSpanIsAFault) {
 // (not about the approach axis), and about the vertical through the grip point, not through
 // the flange a hand's length away.
 TEST(TruthCheck, APartTakenFromTheSideIsSquaredAboutTheVertical) {
-  if (test::sharedDataPath("robots/example-robot-data").empty() ||
-      test::sharedDataPath("robots/abb_irb120_support").empty()) {
-    GTEST_SKIP() << "../shared/data/robots is absent: the UR5 and ABB cells need it";
-  }
-  TaskGeneratorOptions o;
-  o.count = 120;
-  o.seed = 5;
-  o.models_dir = test::modelPath("");
-  o.shared_data_dir = std::string(HANDEY_SHARED_DATA_DIR);
-  const TaskGenerator generator(o);
   // Seed 5, task 38: a square peg 20.1 mm across, upright, into a hole without clearance,
   // which the UR5 takes from the side.
-  const GeneratedTask t = generator.generate(38);
+  const std::optional<GeneratedTask> generated = test::generatedTask(5, 38);
+  if (!generated) GTEST_SKIP() << "../shared/data/robots is absent: the UR5 and ABB cells need it";
+  const GeneratedTask& t = *generated;
   ASSERT_TRUE(t.hasCategory("fixture:hole")) << t.name;
   InterpreterOptions options;
   options.seed = t.seed;
