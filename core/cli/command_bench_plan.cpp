@@ -86,8 +86,9 @@ std::vector<std::string> armList(const std::string& text) {
 
 // The re-simulation against the truth both modes make of a plan: the clutter as the solid it
 // is (watched: its clearance and hits), the part taken into the hand where it really lies, the
-// contacts of a guarded insertion and the part's symmetries within 1 mm (what the localizer may
-// miss), positions within 5 mm and 3 degrees at the end.
+// contacts of a guarded insertion and the part's symmetries within 3 mm (what the range finder
+// cannot tell: the second look's depth tolerance), positions within 5 mm and 3 degrees at the
+// end. A final pose accepted only through a near-symmetry is counted apart (near_symmetric).
 ValidationReport truthCheck(const Scene& scene, const Task& task, const Plan& plan) {
   Scene truth = scene;
   ValidationOptions vo;
@@ -104,7 +105,7 @@ ValidationReport truthCheck(const Scene& scene, const Task& task, const Plan& pl
   vo.position_tolerance = 0.005;
   vo.angle_tolerance = 3.0 * M_PI / 180.0;
   vo.contact_tolerance = 0.001;
-  vo.symmetry_tolerance = 0.001;
+  vo.symmetry_tolerance = kSameSolidTolerance;
   return validatePlan(truth, task, plan, vo);
 }
 
@@ -145,6 +146,7 @@ Outcome runBenchGenerated(const Args& args, std::ostream& err) {
   std::map<std::string, CategoryCount> categories;
   int solvable = 0, planned = 0, valid = 0, unsolvable = 0, refused = 0, right_stage = 0,
       right_reason = 0, touching_clutter = 0, touching_any = 0, unsolvable_planned = 0;
+  std::vector<std::string> near_symmetric;  // truth-valid only up to a near-symmetry
   err << std::left << std::setw(34) << "task" << std::setw(22) << "expected" << std::setw(9)
       << "status" << std::setw(10) << "regrasps" << std::setw(10) << "total ms" << std::setw(7)
       << "truth"
@@ -200,10 +202,12 @@ Outcome runBenchGenerated(const Args& args, std::ostream& err) {
           {"clutter_pair", {report.watched_pair.first, report.watched_pair.second}},
           {"clutter_hits", report.watched_hits},
           {"held_off", report.notes},
+          {"near_symmetries", report.near_symmetries},
           {"touches_clutter", touches_clutter},
           {"touches_any", touches_any}};
       touching_clutter += touches_clutter ? 1 : 0;
       touching_any += touches_any ? 1 : 0;
+      if (report.ok && !report.near_symmetries.empty()) near_symmetric.push_back(t.name);
     }
     const bool stage_ok = !t.expected.solvable && !ok && plan.failed_stage == t.expected.stage;
     const bool reason_ok =
@@ -350,7 +354,8 @@ Outcome runBenchGenerated(const Args& args, std::ostream& err) {
   err << "\n";
   err << "solvable " << solvable << ": planned " << planned << ", truth-valid " << valid
       << "; plans touching the true clutter " << touching_clutter << ", touching anything "
-      << touching_any << "; unsolvable " << unsolvable << ": refused " << refused
+      << touching_any << "; truth-valid up to a near-symmetry " << near_symmetric.size()
+      << "; unsolvable " << unsolvable << ": refused " << refused
       << ", right stage " << right_stage << ", right reason " << right_reason << "; median total "
       << std::setprecision(1) << median(totals) << " ms\n";
   Json out = {{"generator",
@@ -366,6 +371,7 @@ Outcome runBenchGenerated(const Args& args, std::ostream& err) {
               {"success_rate", solvable > 0 ? static_cast<double>(valid) / solvable : 0.0},
               {"touching_clutter", touching_clutter},
               {"touching_any", touching_any},
+              {"near_symmetric", near_symmetric},
               {"unsolvable", unsolvable},
               {"unsolvable_refused", refused},
               {"unsolvable_planned", unsolvable_planned},

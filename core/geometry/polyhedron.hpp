@@ -158,4 +158,9 @@ class Polyhedron {
 
 using PolyhedronPtr = std::shared_ptr<const Polyhedron>;
 
+/// The point of triangle (a, b, c) closest to p (the Voronoi-region walk of Ericson's Real-Time
+/// Collision Detection, 5.1.5).
+Eigen::Vector3d closestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                                       const Eigen::Vector3d& b, const Eigen::Vector3d& c);
+
 }  // namespace handey

@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace handey {
 namespace {
@@ -107,6 +108,59 @@ std::vector<Pose> symmetryTransforms(const Polyhedron& model, double relative_to
     return std::lexicographical_compare(x.data(), x.data() + 3, y.data(), y.data() + 3);
   });
   return result;
+}
+
+namespace {
+
+// Points about `spacing` apart on every triangle of the model (its corners and edges included).
+std::vector<Eigen::Vector3d> surfaceSamples(const Polyhedron& model, double spacing) {
+  std::vector<Eigen::Vector3d> out = model.vertices();
+  const auto& v = model.vertices();
+  for (const Eigen::Vector3i& t : model.triangles()) {
+    const Eigen::Vector3d &a = v[t[0]], &b = v[t[1]], &c = v[t[2]];
+    const double longest = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
+    const int n = std::clamp(static_cast<int>(std::ceil(longest / spacing)), 1, 200);
+    for (int i = 0; i <= n; ++i) {
+      for (int j = 0; i + j <= n; ++j) {
+        const double s = static_cast<double>(i) / n, r = static_cast<double>(j) / n;
+        out.push_back(a + s * (b - a) + r * (c - a));
+      }
+    }
+  }
+  return out;
+}
+
+double oneSided(const std::vector<Eigen::Vector3d>& points, const Pose& motion,
+                const Polyhedron& model) {
+  const auto& v = model.vertices();
+  double worst = 0.0;
+  for (const Eigen::Vector3d& p0 : points) {
+    const Eigen::Vector3d p = motion * p0;
+    double best = std::numeric_limits<double>::infinity();
+    for (const Eigen::Vector3i& t : model.triangles()) {
+      best = std::min(best, (closestPointOnTriangle(p, v[t[0]], v[t[1]], v[t[2]]) - p).squaredNorm());
+      if (best <= worst) break;  // this point cannot raise the maximum
+    }
+    worst = std::max(worst, best);
+  }
+  return std::sqrt(worst);
+}
+
+}  // namespace
+
+double surfaceDeviation(const Polyhedron& model, const Pose& motion, double spacing) {
+  if (model.triangles().empty() || !(spacing > 0.0) || !motion.matrix().allFinite()) {
+    return std::numeric_limits<double>::infinity();
+  }
+  constexpr double kMaxTests = 4.0e6;
+  std::vector<Eigen::Vector3d> points;
+  for (int attempt = 0; attempt < 4; ++attempt, spacing *= 2.0) {
+    points = surfaceSamples(model, spacing);
+    if (static_cast<double>(points.size()) * model.triangles().size() <= kMaxTests) break;
+    points.clear();
+  }
+  if (points.empty()) return std::numeric_limits<double>::infinity();
+  return std::max(oneSided(points, motion, model), oneSided(points, motion.inverse(), model));
 }
 
 }  // namespace handey

@@ -17,4 +17,13 @@ namespace handey {
 /// mesh) gets the identity alone.
 std::vector<Pose> symmetryTransforms(const Polyhedron& model, double relative_tolerance = 1e-5);
 
+/// How far a rigid motion (in the model's frame) moves the part's surface off itself: the
+/// larger of the two one-sided distances between the surface and its moved copy (a Hausdorff
+/// distance), over points spaced about `spacing` on every triangle, edge and corner. 0 for
+/// a symmetry; for a nearly symmetric part (a chamfer 3 mm larger on one side) the size of the
+/// difference. A motion that is not a symmetry of a part with fine detail nearer than
+/// `spacing` may read a little low. Infinity for an empty model or more than 4 million
+/// point-triangle tests (spacing grown until there are fewer is tried first).
+double surfaceDeviation(const Polyhedron& model, const Pose& motion, double spacing = 0.001);
+
 }  // namespace handey

@@ -120,31 +120,6 @@ DepthMap cropMap(const DepthMap& map, const std::vector<Pose>& poses, const Poly
   return out;
 }
 
-// The point of triangle (a, b, c) closest to p (the Voronoi-region walk of Ericson's Real-Time
-// Collision Detection, 5.1.5).
-Eigen::Vector3d closestOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
-                                  const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
-  const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) return a;
-  const Eigen::Vector3d bp = p - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) return b;
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + ab * (d1 / (d1 - d3));
-  const Eigen::Vector3d cp = p - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) return c;
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + ac * (d2 / (d2 - d6));
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) {
-    return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
-  }
-  const double denom = 1.0 / (va + vb + vc);
-  return a + ab * (vb * denom) + ac * (vc * denom);
-}
-
 // The points of a map at the part's depth near a predicted pose, in the world: every other
 // pixel of each row and column (enough for six unknowns, a quarter of the work), without
 // those of the held solids (`held`: their map in the same camera).
@@ -195,7 +170,7 @@ Pose fitToPoints(const Polyhedron& model, const Pose& start,
         const Eigen::Vector3d& v0 = vertices[triangles[t][0]];
         if (normals[t].dot(eye_model - v0) <= 0.0) continue;  // faces away from the sensor
         const Eigen::Vector3d c =
-            closestOnTriangle(q, v0, vertices[triangles[t][1]], vertices[triangles[t][2]]);
+            closestPointOnTriangle(q, v0, vertices[triangles[t][1]], vertices[triangles[t][2]]);
         const double d2 = (q - c).squaredNorm();
         if (d2 < best) best = d2, closest = c, normal = normals[t], found = true;
       }

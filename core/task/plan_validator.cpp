@@ -216,6 +216,7 @@ class Validator {
       }
       it = symmetries_.emplace(part, std::move(s)).first;
     }
+    last_near_symmetry_.clear();
     std::string nearest;
     double best = std::numeric_limits<double>::infinity();
     for (const Pose& t : it->second) {
@@ -225,6 +226,21 @@ class Validator {
       const double d = (pose.translation() - equivalent.translation()).norm() +
                        0.01 * rotationDistance(pose, equivalent);
       if (d < best) best = d, nearest = m;
+    }
+    // A part symmetric only within the tolerance (a chamfer 2 mm larger on a hidden side,
+    // which the corner test above calls no symmetry): the motion between the two poses is
+    // one of its near-symmetries when it moves the surface no farther than the tolerance.
+    const Body* body = sim_.findBody(part);
+    if (options_.symmetry_tolerance > 0.0 && body != nullptr && body->geometry) {
+      const double deviation =
+          surfaceDeviation(*body->geometry, target.inverse() * pose,
+                           std::min(0.001, options_.symmetry_tolerance / 3.0));
+      if (deviation <= options_.symmetry_tolerance) {
+        last_near_symmetry_ = "'" + part + "' is " + nearest +
+                              " from it, but its surface lies within " + mm(deviation) +
+                              " of it there (a near-symmetry of the part)";
+        return "";
+      }
     }
     return nearest;
   }
@@ -271,6 +287,12 @@ class Validator {
     if (body == nullptr) return;  // solveStep has already refused it
     // Any pose that puts the same solid there is the goal (the part's symmetries).
     const std::string mismatch = mismatchUpToSymmetry(part, body->pose, *goal_);
+    if (mismatch.empty() && !last_near_symmetry_.empty()) {
+      const std::string text = "task step " + std::to_string(step_) +
+                               ": at its final pose from the relations, " + last_near_symmetry_;
+      report_.notes.push_back(text);
+      report_.near_symmetries.push_back(text);
+    }
     if (!mismatch.empty()) {
       general("task step " + std::to_string(step_) + ": '" + part +
               "' does not end at its final pose from the relations: " + mismatch);
@@ -354,7 +376,9 @@ class Validator {
         report_.notes.push_back(
             opLabel(index, op) + ": '" + op.part + "' lay " + mm(dp) + " and " + deg(da) +
             " from where the plan located it; " +
-            (after.empty() ? std::string("the closing jaws took it where the plan holds it")
+            (after.empty() && !last_near_symmetry_.empty()
+                 ? "held where the plan believes it up to a near-symmetry: " + last_near_symmetry_
+             : after.empty() ? std::string("the closing jaws took it where the plan holds it")
                            : "held " + after + " from where the plan believes it"));
       }
     } else {
@@ -814,6 +838,7 @@ class Validator {
   std::vector<std::string> modelled_;
   std::vector<std::string> watched_, unwatched_;
   std::map<std::string, std::vector<Pose>> symmetries_;
+  std::string last_near_symmetry_;  // what the last mismatchUpToSymmetry() accepted as one
   bool sensed_changed_ = false;
   double opening_before_close_ = 0.0;
   Eigen::VectorXd q_;

@@ -43,8 +43,10 @@ struct ValidationOptions {
   /// allows what the localizer may be off by.
   double contact_tolerance = 0.0005;
   /// How far (m) a motion of a part may move its surface and still count as one of its
-  /// symmetries (a pose of the same solid); 0: exact symmetries only. A re-simulation against
-  /// the truth allows a near-square box answered a quarter turn off.
+  /// symmetries (a pose of the same solid): the corner test of symmetryTransforms() within it,
+  /// then the motion between the two poses by surfaceDeviation(); 0: exact symmetries only. A
+  /// re-simulation against the truth allows what the range finder cannot resolve (a
+  /// near-square box answered a quarter turn off, a chamfer 2 mm larger on a hidden side).
   double symmetry_tolerance = 0.0;
   /// false: a plan made in another world is not "stale" (the truth of a generated benchmark
   /// differs from the world planned in by design).
@@ -68,6 +70,9 @@ struct ValidationReport {
   /// With ValidationOptions::watched_bodies: the smallest distance from anything that moves to
   /// one of them (capped at clearance_limit), the pair, and every collision with one.
   double watched_clearance = 0.0;
+  /// Final poses accepted only through a near-symmetry within symmetry_tolerance (the part's
+  /// surface where the relations put it, its frame turned): one sentence each, also in notes.
+  std::vector<std::string> near_symmetries;
   std::pair<std::string, std::string> watched_pair;
   std::vector<std::string> watched_hits;
   /// With held_from_world: how far from the plan's belief each part was really held.

@@ -14,6 +14,7 @@
 
 #include "core/collision/collision_world.hpp"
 #include "core/collision/penetration.hpp"
+#include "core/geometry/symmetry.hpp"
 #include "core/common/atomic_file.hpp"
 #include "core/common/error.hpp"
 #include "core/perception/depth_map.hpp"
@@ -1146,6 +1147,36 @@ struct PartState {
   std::vector<Rest> rests;
 };
 
+// The motions of a part (its frame) that put its surface within `tolerance` of itself, the
+// identity left out: of the 24 turns that map the axes of its bounding box onto themselves,
+// about the box's centre (the generator's parts are built square to their frame). Exact
+// symmetries and near ones (a block 42.3 x 42.2 mm across, a chamfer 2 mm larger on one side)
+// alike: the truth check accepts a final pose through any of them (the range finder cannot
+// tell them), so a task built to need a regrasp must need it through every one.
+std::vector<Pose> nearSymmetries(const Polyhedron& shape, double tolerance) {
+  std::vector<Pose> out;
+  const Vec3 centre = shape.bounds().center();
+  for (int a = 0; a < 3; ++a) {
+    for (int b = 0; b < 3; ++b) {
+      if (b == a) continue;
+      for (int sa = -1; sa <= 1; sa += 2) {
+        for (int sb = -1; sb <= 1; sb += 2) {
+          Eigen::Matrix3d r = Eigen::Matrix3d::Zero();
+          r(a, 0) = sa;
+          r(b, 1) = sb;
+          r.col(2) = r.col(0).cross(r.col(1));
+          if (r.isIdentity(1e-12)) continue;
+          Pose t = Pose::Identity();
+          t.linear() = r;
+          t.translation() = centre - r * centre;
+          if (surfaceDeviation(shape, t, 0.0015) <= tolerance) out.push_back(t);
+        }
+      }
+    }
+  }
+  return out;
+}
+
 struct ClutterSlot {
   std::string type;  // near_a, path, goal
   Vec3 size = Vec3::Zero();
@@ -1506,6 +1537,20 @@ bool Builder::witness(const Recipe& r, Witness& w) {
     const bool needs_regrasp =
         r.pattern == "channel1" || r.pattern == "channel2" || r.unsolvable == "regrasp_area";
     if (needs_regrasp && !s.common.empty()) return false;
+    // Nor through a pose of the same solid at the goal (a near-symmetry).
+    const auto commonThroughSymmetry = [&] {
+      for (const Pose& t : nearSymmetries(*s.part.shape, kSameSolidTolerance)) {
+        const Pose goal = s.goal * t;
+        w.world().setBodyPose(s.name, goal);
+        const std::vector<int> there = w.working(s.candidates, goal, Witness::kGoalMargin);
+        w.world().setBodyPose(s.name, s.start);
+        for (int i : there) {
+          if (std::binary_search(s.at_start.begin(), s.at_start.end(), i)) return true;
+        }
+      }
+      return false;
+    };
+    if (needs_regrasp && commonThroughSymmetry()) return false;
     // A solvable task without a grasp in common is only known to be solvable once the
     // generator has found the regrasps that join a start grasp to a goal grasp; without them
     // it is drawn again (from the task's own stream: the caller builds anew). The search takes
@@ -1519,7 +1564,7 @@ bool Builder::witness(const Recipe& r, Witness& w) {
       s.candidates = graspCandidates(*s.part.shape, bundledGripper(), kFineRotations);
       grade();
       if (s.at_start.empty() || s.at_goal.empty()) return false;
-      if (needs_regrasp && !s.common.empty()) return false;
+      if (needs_regrasp && (!s.common.empty() || commonThroughSymmetry())) return false;
       if (s.common.empty()) {
         const int found = regraspWitness(s, r.pattern == "channel1" ? 1 : 2, w);
         w.world().setBodyPose(s.name, s.start);

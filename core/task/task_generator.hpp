@@ -28,6 +28,12 @@ inline const std::vector<std::string>& generatorArmNames() {
   return names;
 }
 
+/// How far (m) a motion of a part may move its surface and still give the same solid for the
+/// truth: the re-check of a plan accepts a final pose through such a near-symmetry (what the
+/// range finder cannot tell: the second look's 3 mm depth tolerance), so the generator builds
+/// no task that needs a regrasp which one of them avoids.
+constexpr double kSameSolidTolerance = 0.003;
+
 struct TaskGeneratorOptions {
   int count = 20;                                       ///< how many tasks (1..10000): --generate
   long long seed = 1;                                   ///< >= 0: --seed

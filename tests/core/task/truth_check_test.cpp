@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "core/collision/collision_world.hpp"
+#include "core/task/task_generator.hpp"
 #include "core/task/interpreter.hpp"
 #include "core/task/plan_validator.hpp"
 #include "core/world/scene_file.hpp"
@@ -119,6 +120,43 @@ TEST(TruthCheck, APartTakenFromTheSideIsSquaredAboutTheVertical) {
   EXPECT_TRUE(r.ok) << (r.problems.empty() ? "" : r.problems.front());
   ASSERT_FALSE(r.notes.empty());
   EXPECT_NE(r.notes.front().find("the closing jaws took it"), std::string::npos) << r.notes.front();
+}
+
+TEST(TruthCheck, APartHalfATurnOffThroughANearSymmetryIsTheSameSolid) {
+  // g8_0049: a chamfered profile whose hidden lower chamfers differ by 2.9 mm: the range
+  // finder cannot tell it from its half turn about the vertical. The truth is the other one of
+  // the two, whichever the localizer answered.
+  const std::optional<GeneratedTask> generated = test::generatedTask(8, 49);
+  if (!generated) GTEST_SKIP() << "../shared/data/robots is absent: the ABB cell needs it";
+  const GeneratedTask& t = *generated;
+  ASSERT_NE(t.description.find("chamfered"), std::string::npos) << t.description;
+  InterpreterOptions options;
+  options.seed = t.seed;
+  const Plan plan = planTask(t.scene, t.task, options);
+  ASSERT_EQ(plan.status, Plan::Status::Ok) << plan.failure_reason;
+  const Pose located = plan.task_steps[0].located_pose;
+  const Polyhedron& shape = *t.scene.findBody("A")->geometry;
+  Pose turn = Pose::Identity();
+  const Eigen::Vector3d up = located.linear().transpose() * Eigen::Vector3d::UnitZ();
+  turn.linear() = Eigen::AngleAxisd(M_PI, up).toRotationMatrix();
+  turn.translation() = shape.bounds().center() - turn.linear() * shape.bounds().center();
+  Scene truth = t.scene;
+  for (const std::string& c : t.clutter) truth.removeBody(c);
+  truth.setPose("A", located * turn);
+  ValidationOptions vo = truthOptions();
+  vo.contact_tolerance = 0.001;
+  vo.symmetry_tolerance = 0.001;
+  ValidationReport r = validatePlan(truth, t.task, plan, vo);
+  EXPECT_FALSE(r.ok);
+  bool named = false;
+  for (const std::string& p : r.problems) named = named || p.find("does not end at its final pose") != std::string::npos;
+  EXPECT_TRUE(named) << (r.problems.empty() ? "" : r.problems.front());
+  vo.symmetry_tolerance = kSameSolidTolerance;
+  r = validatePlan(truth, t.task, plan, vo);
+  EXPECT_TRUE(r.ok) << (r.problems.empty() ? "" : r.problems.front());
+  ASSERT_EQ(r.near_symmetries.size(), 1u);
+  EXPECT_NE(r.near_symmetries.front().find("a near-symmetry of the part"), std::string::npos)
+      << r.near_symmetries.front();
 }
 
 }  // namespace
