@@ -9,7 +9,9 @@
 namespace handey {
 
 NetworkRobot::NetworkRobot(NetworkRobotOptions options) : options_(std::move(options)) {
-  if (options_.token.empty()) throw InputError("", "token", "the robot link needs the shared token");
+  if (const std::string weak = linkTokenProblem(options_.token); !weak.empty()) {
+    throw InputError("", "token", weak);
+  }
   if (!options_.allow_remote && !isLoopbackHost(options_.host)) {
     throw InputError("", "host",
                      "'" + options_.host +
@@ -41,6 +43,13 @@ void NetworkRobot::connect() {
   hello.command = LinkRequest::Command::Hello;
   const LinkReply reply = call(hello, std::chrono::milliseconds(0));
   robot_name_ = reply.robot;
+  if (reply.lease == "taken") {
+    // Another client holds the arm: this workstation could read, not execute.
+    link_.reset();
+    state_known_ = false;
+    throw DriverError("robot link: another client holds the arm (the controller's lease); "
+                      "connect again once it has disconnected");
+  }
 }
 
 void NetworkRobot::reconnect() { connect(); }

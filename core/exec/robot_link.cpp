@@ -14,6 +14,7 @@
 #include "core/common/atomic_file.hpp"
 #include "core/common/error.hpp"
 #include "core/common/json_internal.hpp"
+#include "core/exec/tcp_line.hpp"
 
 namespace handey {
 namespace {
@@ -223,6 +224,7 @@ std::string formatLinkReply(const LinkReply& reply) {
   if (!std::isfinite(reply.opening)) throw InputError("robot link", "opening", "is not finite");
   j["opening"] = reply.opening;
   if (reply.holding) j["holding"] = *reply.holding;
+  if (!reply.lease.empty()) j["lease"] = reply.lease;
   if (reply.depth) j["depth"] = depthToJson(*reply.depth);
   return lineText(j);
 }
@@ -289,7 +291,8 @@ LinkReply parseLinkReply(const std::string& line, const std::string& source) {
   checkLength(line, kRobotLinkMaxReplyBytes, source);
   const Json doc = parseJsonStrict(line, source);
   const JsonCursor root(doc, source);
-  root.expectKeys({"id", "ok", "error", "robot", "protocol", "q", "opening", "holding", "depth"});
+  root.expectKeys(
+      {"id", "ok", "error", "robot", "protocol", "q", "opening", "holding", "lease", "depth"});
   LinkReply out;
   out.id = idFrom(root);
   out.ok = root.require("ok").boolean();
@@ -308,6 +311,12 @@ LinkReply parseLinkReply(const std::string& line, const std::string& source) {
   out.q = jointsFrom(root.require("q"));
   out.opening = root.require("opening").nonNegative();
   if (const auto holding = root.optional("holding")) out.holding = holding->boolean();
+  if (const auto lease = root.optional("lease")) {
+    out.lease = lease->string();
+    if (out.lease != "held" && out.lease != "taken" && out.lease != "free") {
+      lease->fail("must be \"held\", \"taken\" or \"free\", got \"" + out.lease + "\"");
+    }
+  }
   if (const auto depth = root.optional("depth")) out.depth = depthFromJson(*depth);
   return out;
 }
@@ -328,6 +337,47 @@ bool isLoopbackHost(const std::string& host) {
   return false;
 }
 
+std::string linkTokenProblem(const std::string& token) {
+  if (token.empty()) return "the robot link needs a shared token";
+  bool lower = false, upper = false, digit = false, other = false;
+  std::array<bool, 256> seen{};
+  int distinct = 0;
+  for (const char c : token) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u < 0x21 || u > 0x7e) return "the token may hold printable ASCII characters only";
+    lower = lower || std::islower(u);
+    upper = upper || std::isupper(u);
+    digit = digit || std::isdigit(u);
+    other = other || !std::isalnum(u);
+    if (!seen[u]) ++distinct, seen[u] = true;
+  }
+  const int alphabet = (lower ? 26 : 0) + (upper ? 26 : 0) + (digit ? 10 : 0) + (other ? 32 : 0);
+  const double bits = static_cast<double>(token.size()) * std::log2(static_cast<double>(alphabet));
+  if (bits + 1e-9 < kRobotLinkMinTokenBits || distinct < 8) {
+    char text[200];
+    std::snprintf(text, sizeof text,
+                  "the token carries about %.0f bits (%zu characters, %d distinct), fewer than "
+                  "the %d the link needs: use 32 or more random characters (handey-robotd "
+                  "--new-token FILE makes one)",
+                  bits, token.size(), distinct, kRobotLinkMinTokenBits);
+    return text;
+  }
+  return "";
+}
+
+std::string newLinkToken() {
+  std::array<std::uint8_t, 32> bytes{};
+  std::FILE* random = std::fopen("/dev/urandom", "rb");
+  const bool read = random != nullptr && std::fread(bytes.data(), 1, bytes.size(), random) == bytes.size();
+  if (random != nullptr) std::fclose(random);
+  if (!read) throw LinkError("cannot read /dev/urandom for a new token");
+  std::string token = base64Encode(std::vector<std::uint8_t>(bytes.begin(), bytes.end()));
+  // base64url, no padding: no character a shell or a URL treats specially.
+  for (char& c : token) c = c == '+' ? '-' : c == '/' ? '_' : c;
+  while (!token.empty() && token.back() == '=') token.pop_back();
+  return token;
+}
+
 std::string readLinkToken(const std::string& path, const std::string& field) {
   // A token is one short line: read at most 4 KiB of a regular file (never a device or pipe).
   std::string text;
@@ -339,6 +389,9 @@ std::string readLinkToken(const std::string& path, const std::string& field) {
   std::string token = text.substr(0, text.find('\n'));
   while (!token.empty() && std::isspace(static_cast<unsigned char>(token.back()))) token.pop_back();
   if (token.empty()) throw InputError(path, field, "the first line (the token) is empty");
+  if (const std::string weak = linkTokenProblem(token); !weak.empty()) {
+    throw InputError(path, field, weak);
+  }
   // A secret others can read is no secret: the file must be the owner's alone.
   struct stat st {};
   if (::stat(path.c_str(), &st) == 0 && (st.st_mode & 077) != 0) {

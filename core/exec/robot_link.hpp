@@ -31,6 +31,8 @@ inline constexpr std::size_t kRobotLinkMaxReplyBytes = std::size_t{64} << 20;
 inline constexpr double kRobotLinkMaxMoveSeconds = 3600.0;
 /// At most this many waypoints in one move.
 inline constexpr std::size_t kRobotLinkMaxWaypoints = 100000;
+/// A shared token must carry at least this many bits (linkTokenProblem()).
+inline constexpr int kRobotLinkMinTokenBits = 128;
 
 struct LinkRequest {
   enum class Command {
@@ -61,6 +63,10 @@ struct LinkReply {
   /// Whether the gripper holds something (ok replies of a controller that can tell).
   std::optional<bool> holding;
   std::optional<DepthMap> depth;  ///< AcquireDepth
+  /// Whose the arm is (ok replies of a controller that serves several clients): "held" (this
+  /// connection's: it may move), "taken" (another client's: this one may read the state and
+  /// take depth maps), "free"; empty when the controller does not say.
+  std::string lease;
 };
 
 /// One line of text (no newline) for a request / a reply. Throws InputError for a non-finite
@@ -77,6 +83,16 @@ LinkReply parseLinkReply(const std::string& line, const std::string& source = "r
 
 /// True for an address that names this machine (127.0.0.0/8, ::1, "localhost").
 bool isLoopbackHost(const std::string& host);
+
+/// Why `token` is too weak for the link, or "" when it is not: an estimate of its bits from
+/// its length and the classes of characters it uses (lower case, upper case, digits, others:
+/// log2 of their total size per character), which must reach kRobotLinkMinTokenBits, and at
+/// least 8 distinct characters. newLinkToken() makes one that passes.
+std::string linkTokenProblem(const std::string& token);
+
+/// A new token from the system's random source: 256 bits as 43 characters of base64url.
+/// Throws LinkError when no random source can be read.
+std::string newLinkToken();
 
 /// The shared token: the first line of `path`, trailing white space dropped. Throws
 /// InputError(path, field, ...) when the file cannot be read or the line is empty.

@@ -168,8 +168,11 @@ TcpListener::TcpListener(const std::string& host, int port) {
     }
     const int one = 1;
     ::setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
-    if (::bind(fd, a->ai_addr, a->ai_addrlen) == 0 && ::listen(fd, 4) == 0) {
+    if (::bind(fd, a->ai_addr, a->ai_addrlen) == 0 && ::listen(fd, 256) == 0) {
       fd_ = fd;
+      // Accepting never blocks: a client that connects and resets before accept() is not a
+      // hang (the callers poll first).
+      ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL, 0) | O_NONBLOCK);
       sockaddr_storage bound{};
       socklen_t len = sizeof bound;
       ::getsockname(fd, reinterpret_cast<sockaddr*>(&bound), &len);
@@ -201,6 +204,31 @@ std::optional<TcpLine> TcpListener::accept(std::chrono::milliseconds timeout) {
   const int one = 1;
   ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
   return TcpLine(fd);
+}
+
+int TcpListener::acceptWaiting(std::string* peer) {
+  sockaddr_storage from{};
+  socklen_t len = sizeof from;
+  const int fd =
+      ::accept4(fd_, reinterpret_cast<sockaddr*>(&from), &len, SOCK_CLOEXEC | SOCK_NONBLOCK);
+  if (fd < 0) {
+    if (errno == EINTR || errno == EAGAIN || errno == EWOULDBLOCK || errno == ECONNABORTED) {
+      return -1;
+    }
+    throw LinkError("accept failed: " + errnoText());
+  }
+  const int one = 1;
+  ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+  if (peer != nullptr) {
+    char text[INET6_ADDRSTRLEN] = "?";
+    if (from.ss_family == AF_INET) {
+      ::inet_ntop(AF_INET, &reinterpret_cast<sockaddr_in*>(&from)->sin_addr, text, sizeof text);
+    } else if (from.ss_family == AF_INET6) {
+      ::inet_ntop(AF_INET6, &reinterpret_cast<sockaddr_in6*>(&from)->sin6_addr, text, sizeof text);
+    }
+    *peer = text;
+  }
+  return fd;
 }
 
 }  // namespace handey

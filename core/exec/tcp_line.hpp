@@ -55,6 +55,12 @@ class TcpListener {
   int port() const { return port_; }
   /// A connection accepted within `timeout`, or nullopt.
   std::optional<TcpLine> accept(std::chrono::milliseconds timeout);
+  /// The listening socket, for a caller's poll().
+  int fd() const { return fd_; }
+  /// A connection that is waiting, without blocking: its socket (non-blocking, close-on-exec,
+  /// TCP_NODELAY) and the peer's numeric address in `peer`; -1 when none waits. Throws
+  /// LinkError for a failure other than none waiting.
+  int acceptWaiting(std::string* peer);
 
  private:
   int fd_ = -1;

@@ -3,6 +3,7 @@
 // workcell on a free port (read from its first output line), stopped (SIGTERM) when destroyed,
 // or killed at will to play a controller that dies.
 
+#include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -20,21 +21,31 @@ namespace handey::test {
 
 class Robotd {
  public:
-  Robotd(const std::string& token, const std::vector<std::string>& extra) {
+  /// `quiet`: its log (standard error) goes to /dev/null (tests that open many connections).
+  Robotd(const std::string& token, const std::vector<std::string>& extra, bool quiet = false) {
     int out[2];
     if (pipe(out) != 0) return;
     posix_spawn_file_actions_t actions;
     posix_spawn_file_actions_init(&actions);
     posix_spawn_file_actions_adddup2(&actions, out[1], 1);
     posix_spawn_file_actions_addclose(&actions, out[0]);
+    if (quiet) posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
     std::vector<std::string> words = {HANDEY_ROBOTD_PATH, "--scene",
-                                      test::modelPath("scenes/figure1.scene.json"), "--port", "0",
-                                      "--token", token};
+                                      test::modelPath("scenes/figure1.scene.json"), "--port", "0"};
     words.insert(words.end(), extra.begin(), extra.end());
     std::vector<char*> argv;
     for (std::string& w : words) argv.push_back(w.data());
     argv.push_back(nullptr);
-    if (posix_spawn(&pid_, HANDEY_ROBOTD_PATH, &actions, nullptr, argv.data(), environ) != 0) {
+    // The token in the environment, as a cell would give it (never on the command line).
+    std::vector<std::string> env_words;
+    for (char** e = environ; *e != nullptr; ++e) {
+      if (std::string(*e).rfind("HANDEY_ROBOT_TOKEN=", 0) != 0) env_words.emplace_back(*e);
+    }
+    env_words.push_back("HANDEY_ROBOT_TOKEN=" + token);
+    std::vector<char*> envp;
+    for (std::string& w : env_words) envp.push_back(w.data());
+    envp.push_back(nullptr);
+    if (posix_spawn(&pid_, HANDEY_ROBOTD_PATH, &actions, nullptr, argv.data(), envp.data()) != 0) {
       pid_ = -1;
     }
     posix_spawn_file_actions_destroy(&actions);
@@ -50,6 +61,9 @@ class Robotd {
   }
   ~Robotd() { kill(SIGTERM); }
   int port() const { return port_; }
+  pid_t pid() const { return pid_; }
+  /// The caller has waited for the process itself: nothing to stop any more.
+  void reaped() { pid_ = -1; }
   void kill(int sig) {
     if (pid_ > 0) {
       ::kill(pid_, sig);

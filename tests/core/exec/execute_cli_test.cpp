@@ -97,7 +97,7 @@ TEST_F(ExecuteCli, AMalformedPlanIsBadInput) {
 }
 
 TEST_F(ExecuteCli, RunsOnAControllerOverTheRobotLinkWithTheSharedToken) {
-  const std::string token = "cli-test-token-1234";
+  const std::string token = "cli-test-token-1234-Zq8Wv2";
   Robotd robotd(token, {"--time-scale", "0"});
   ASSERT_GT(robotd.port(), 0) << "handey-robotd did not start";
   const std::string token_file = tempDir() + "/robot.token";
@@ -112,7 +112,7 @@ TEST_F(ExecuteCli, RunsOnAControllerOverTheRobotLinkWithTheSharedToken) {
   EXPECT_NE(j["driver"].get<std::string>().find("robot link"), std::string::npos) << j["driver"];
 
   const std::string wrong = tempDir() + "/wrong.token";
-  writePrivateFile(wrong, "not-the-token\n");
+  writePrivateFile(wrong, "not-the-token-but-long-enough-9\n");
   const CliResult refused = runCli(base + " --token-file '" + wrong + "'");
   EXPECT_EQ(refused.exit_code, 1) << refused.err;
   EXPECT_NE(refused.err.find("unauthorized"), std::string::npos) << refused.err;

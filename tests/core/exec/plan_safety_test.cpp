@@ -30,7 +30,7 @@ namespace handey {
 namespace {
 
 using test::HandPlan;
-constexpr const char* kToken = "plan-safety-token";
+constexpr const char* kToken = "plan-safety-token-4Kp9xQ2mW";
 
 enum class DriverKind { Simulated, InProcessLink, Robotd };
 

@@ -199,7 +199,7 @@ TEST_F(RobotLinkTest, TheNetworkDriverExecutesTheFigure1PlanOnTheController) {
 TEST_F(RobotLinkTest, AWrongTokenIsRefusedAndNothingMoves) {
   startServer();
   NetworkRobotOptions options = clientOptions();
-  options.token = "not-the-token";
+  options.token = "not-the-token-but-long-enough-9";
   try {
     NetworkRobot robot(options);
     ADD_FAILURE() << "a wrong token connected";

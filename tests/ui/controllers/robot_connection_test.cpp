@@ -85,7 +85,7 @@ TEST_F(RobotConnection, AWrongTokenIsRefusedAndTheSimulatedRobotStays) {
   RobotConnectionController robot;
   QSignalSpy errors(&robot, &RobotConnectionController::errorOccurred);
   QSignalSpy connected(&robot, &RobotConnectionController::connected);
-  ASSERT_TRUE(robot.connectTo(address(robotd.port()), write("wrong", "not-the-token-at-all\n")));
+  ASSERT_TRUE(robot.connectTo(address(robotd.port()), write("wrong", "not-the-token-at-all-Xy72\n")));
   EXPECT_EQ(robot.state(), RobotConnectionController::State::Connecting);
   ASSERT_TRUE(errors.wait(10000));
   EXPECT_TRUE(errors.at(0).at(0).toString().contains("unauthorized"))
