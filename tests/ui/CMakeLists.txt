@@ -42,7 +42,7 @@ handey_add_test(NAME handey_test_ui_relations GTEST
   ENV "QT_QPA_PLATFORM=offscreen")
 
 handey_add_test(NAME handey_test_ui_plan GTEST
-  SOURCES controllers/plan_controller_test.cpp
+  SOURCES controllers/plan_controller_test.cpp controllers/one_world_test.cpp
   LIBS handey::ui Qt5::Test
   LABELS "ui"
   ENV "QT_QPA_PLATFORM=offscreen")

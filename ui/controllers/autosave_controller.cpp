@@ -257,6 +257,7 @@ AutosaveController::AutosaveController(WorkcellController& workcell, RelationCon
   // Any of these may change what a restore would bring back; tick() compares the state itself,
   // so a signal too many costs nothing but the comparison.
   connect(&workcell_, &WorkcellController::sceneLoaded, this, &AutosaveController::markDirty);
+  connect(&workcell_, &WorkcellController::worldChanged, this, &AutosaveController::markDirty);
   connect(&relations_, &RelationController::relationsChanged, this, &AutosaveController::markDirty);
   connect(&relations_, &RelationController::historyChanged, this, &AutosaveController::markDirty);
   connect(&relations_, &RelationController::taskLoaded, this, &AutosaveController::markDirty);

@@ -41,6 +41,16 @@ QColor PerceptionController::colourAt(double t) {
   return QColor(c[0], c[1], c[2]);
 }
 
+void PerceptionController::clear() {
+  map_.reset();
+  min_depth_ = max_depth_ = 0.0;
+  report_.reset();
+  segments_.clear();
+  model_edges_.clear();
+  second_look_advice_.clear();
+  emit mapChanged();
+}
+
 void PerceptionController::setMap(DepthMap map) {
   min_depth_ = 0.0;
   max_depth_ = 0.0;

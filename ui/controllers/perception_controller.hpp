@@ -72,6 +72,8 @@ class PerceptionController : public QObject {
   bool loadDepth(const QString& png_path, const QString& camera_path);
   /// Locates `part` of the scene in the map (the V-area, resting on the table).
   bool locate(const Scene& scene, const QString& part);
+  /// Forgets the map and the located pose (the world they were of has changed): mapChanged.
+  void clear();
 
  signals:
   void mapChanged();

@@ -50,6 +50,7 @@ bool WorkcellController::saveScene(const QString& path, const Scene* world) {
     emit errorOccurred(QString("Cannot save scene %1: %2").arg(path, qs(e.what())));
     return false;
   }
+  if (QFileInfo(path).absoluteFilePath() == scene_path_) modified_ = false;
   emit statusChanged(QString("Scene saved to %1").arg(path));
   return true;
 }
@@ -70,6 +71,7 @@ bool WorkcellController::loadScene(const QString& path) {
     arm_ = std::move(arm);
     q_ = std::move(q);
     scene_path_ = qs(file);
+    modified_ = false;
   } catch (const InputError& e) {
     emit errorOccurred(QString("Cannot load scene %1: %2").arg(path, qs(e.what())));
     return false;
@@ -89,6 +91,30 @@ bool WorkcellController::loadScene(const QString& path) {
           .arg(scene_->bodies().size())
           .arg(arm_ ? QString(", robot %1 (%2 joints)").arg(qs(arm_->name())).arg(arm_->dof())
                     : QString(", no robot")));
+  return true;
+}
+
+bool WorkcellController::adoptWorld(const Scene& world) {
+  if (!scene_) {
+    emit errorOccurred("Cannot take the executed world: no scene is loaded");
+    return false;
+  }
+  bool same_bodies = world.bodies().size() == scene_->bodies().size();
+  for (const Body& b : world.bodies()) same_bodies = same_bodies && scene_->findBody(b.name);
+  if (!same_bodies || world.robot.urdf_resolved != scene_->robot.urdf_resolved) {
+    emit errorOccurred("Cannot take the executed world: its bodies or its robot are not the "
+                       "loaded scene's");
+    return false;
+  }
+  *scene_ = world;
+  if (arm_ && static_cast<int>(world.state.q.size()) == arm_->dof()) {
+    q_ = Eigen::Map<const Eigen::VectorXd>(world.state.q.data(), arm_->dof());
+  }
+  modified_ = true;
+  emit worldChanged();
+  emit configurationChanged();
+  emit statusChanged("The world as the execution left it is now every panel's world (the scene "
+                     "file is unchanged: Save scene as to keep it)");
   return true;
 }
 

@@ -29,6 +29,8 @@ class WorkcellController : public QObject {
   const Eigen::VectorXd& configuration() const { return q_; }
   /// Path of the loaded scene file ("" if none).
   const QString& scenePath() const { return scene_path_; }
+  /// The current world differs from the scene file (an execution moved parts, the arm).
+  bool isModified() const { return modified_; }
 
  public slots:
   /// Loads a scene file and its robot. On success replaces the current workcell and emits
@@ -41,9 +43,18 @@ class WorkcellController : public QObject {
   /// scene) atomically to `path`, mesh and robot paths rewritten relative to it. On failure
   /// emits errorOccurred naming the file and returns false; the old file is left whole.
   bool saveScene(const QString& path, const handey::Scene* world = nullptr);
+  /// Makes `world` (as an execution left the loaded scene: parts moved, the arm's state) the
+  /// current world: scene() returns it from now on, the configuration follows its state,
+  /// isModified() is true until the next load or a save onto the scene file, and worldChanged()
+  /// tells every panel.
+  /// Refused (errorOccurred, false) without a loaded scene or for a world of other bodies or
+  /// another robot.
+  bool adoptWorld(const handey::Scene& world);
 
  signals:
   void sceneLoaded();
+  /// The current world was replaced by adoptWorld() (the scene file is unchanged).
+  void worldChanged();
   void configurationChanged();
   /// A routine progress message for the status bar and the log.
   void statusChanged(const QString& message);
@@ -55,6 +66,7 @@ class WorkcellController : public QObject {
   ArmModelPtr arm_;
   Eigen::VectorXd q_;
   QString scene_path_;
+  bool modified_ = false;
 };
 
 }  // namespace handey

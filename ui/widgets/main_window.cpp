@@ -28,6 +28,7 @@
 #include <QVBoxLayout>
 
 #include "ui/controllers/autosave_controller.hpp"
+#include "ui/controllers/one_world.hpp"
 #include "ui/controllers/message_log.hpp"
 #include "ui/controllers/mode_controller.hpp"
 #include "ui/controllers/perception_controller.hpp"
@@ -120,6 +121,17 @@ MainWindow::MainWindow(WorkcellController& workcell, MessageLog& log, Options op
   for (const LogEntry& entry : log_.entries()) appendLog(entry);
 
   connect(&workcell_, &WorkcellController::sceneLoaded, this, &MainWindow::showWorkcell);
+  // One world after an execution: the world it left is every panel's (the 3-D view, the
+  // perception dock, the next plan, partial requests, the monitor); a depth map of the world
+  // before is of no use any more.
+  shareExecutedWorld(workcell_, *plans_);
+  connect(&workcell_, &WorkcellController::worldChanged, this, [this] {
+    showWorkcell();
+    perception_->clear();
+    view_->clearLocatedPose();
+    perception_status_->setText(
+        tr("The world has changed (an execution): acquire a new depth map"));
+  });
   connect(&workcell_, &WorkcellController::configurationChanged, this, [this] {
     view_->updateArm(workcell_);
     tree_->showWorkcell(workcell_);
@@ -651,7 +663,9 @@ void MainWindow::showWorkcell() {
 
 void MainWindow::updateTitle() {
   QString title = tr("Handey");
-  if (workcell_.hasScene()) title += " — " + QFileInfo(workcell_.scenePath()).fileName();
+  if (workcell_.hasScene()) {
+    title += " — " + QFileInfo(workcell_.scenePath()).fileName() + (workcell_.isModified() ? "*" : "");
+  }
   if (relations_->stepCount() > 0) {
     const QString task = relations_->taskPath().isEmpty()
                              ? tr("untitled task")

@@ -82,6 +82,8 @@ ModePanel::ModePanel(ModeController& modes, WorkcellController& workcell,
 
   connect(&workcell_, &WorkcellController::sceneLoaded, teleop_,
           [this] { teleop_->setScene(workcell_.scene()); });
+  connect(&workcell_, &WorkcellController::worldChanged, teleop_,
+          [this] { teleop_->setScene(workcell_.scene()); });
   // An execution (or a new world) moves the operator's model: jog on from where it left it.
   connect(&plans_, &PlanController::worldChanged, teleop_, [this] {
     if (plans_.world()) teleop_->setScene(*plans_.world());

@@ -349,6 +349,67 @@ TEST_F(MainWindowTest, TaskFilesCarryTheModifiedMarkAndThePlanIsSavedAtomically)
   EXPECT_TRUE(statusArea(window)->styleSheet().contains("color"));
 }
 
+// One world after an execution: the window's title marks the world as changed, the old depth
+// map is gone, and Acquire and Locate find A where the execution left it.
+TEST_F(MainWindowTest, AfterAnExecutionEveryPanelShowsTheWorldItLeft) {
+  MainWindow window(workcell_, log_, {});
+  window.show();
+  ASSERT_TRUE(workcell_.loadScene(figure1_));
+  QApplication::processEvents();
+  TaskStep step;
+  step.place = "A";
+  step.on = "table";
+  Relation against;
+  against.a.face = 0;
+  against.b.face = 1;
+  step.relations.push_back(against);
+  Pose in_table = Pose::Identity();
+  in_table.linear() = Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  in_table.translation() = Eigen::Vector3d(0.035, 0.0, 0.025);  // A to world (0.41, 0, 0)
+  step.reference = in_table;
+  Task task;
+  task.steps.push_back(step);
+  const auto wait = [&] {
+    QElapsedTimer clock;  // a hang guard: planning and executing take about a second
+    clock.start();
+    while (window.plans().isBusy() && clock.elapsed() < 120000) {
+      QApplication::processEvents(QEventLoop::WaitForMoreEvents, 50);
+    }
+    QApplication::processEvents();
+  };
+  ASSERT_TRUE(window.plans().plan(workcell_.scene(), task));
+  wait();
+  ASSERT_EQ(window.plans().plan().status, Plan::Status::Ok) << window.plans().plan().failure_reason;
+  ASSERT_TRUE(window.plans().approve());
+  ASSERT_TRUE(window.plans().execute());
+  wait();
+  ASSERT_EQ(window.plans().state(), PlanController::State::Executed);
+  EXPECT_TRUE(window.windowTitle().contains("figure1.scene.json*"))
+      << window.windowTitle().toStdString();
+  auto* status = window.findChild<QLabel*>("PerceptionStatus");
+  ASSERT_NE(status, nullptr);
+  EXPECT_TRUE(status->text().contains("acquire a new depth map")) << status->text().toStdString();
+  auto* dock = window.findChild<QDockWidget*>("PerceptionDock");
+  QAbstractButton* acquire = nullptr;
+  QAbstractButton* locate = nullptr;
+  for (QAbstractButton* b : dock->findChildren<QAbstractButton*>()) {
+    if (b->text() == "Acquire") acquire = b;
+    if (b->text() == "Locate") locate = b;
+  }
+  ASSERT_TRUE(acquire && locate);
+  acquire->click();
+  locate->click();
+  QApplication::processEvents();
+  EXPECT_TRUE(status->text().startsWith("Found A at")) << status->text().toStdString();
+  ASSERT_NE(window.view().sceneRenderer().ghostActor("located"), nullptr);
+  double b[6];
+  window.view().sceneRenderer().ghostActor("located")->GetBounds(b);
+  const Eigen::Vector3d centre(0.5 * (b[0] + b[1]), 0.5 * (b[2] + b[3]), 0.5 * (b[4] + b[5]));
+  const Body& a = workcell_.scene().body("A");
+  EXPECT_LT((a.pose.translation() - Eigen::Vector3d(0.41, 0.0, 0.0)).norm(), 1e-3);
+  EXPECT_LT((centre - a.pose * a.geometry->bounds().center()).norm(), 0.01);
+}
+
 TEST_F(MainWindowTest, TheModeSelectorSwitchesTheModeDockAndIsKeptBetweenRuns) {
   {
     MainWindow window(workcell_, log_, {});
