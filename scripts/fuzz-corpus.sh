@@ -24,7 +24,7 @@ export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=0}"
 
 rm -rf "$out"
 for t in scene task plan mesh_stl mesh_obj mesh_ply urdf srdf pcd depth_png depth_camera \
-         link_request link_reply; do
+         link_request link_reply xml_depth; do
   mkdir -p "$out/$t"
 done
 cd "$root"
@@ -54,6 +54,9 @@ while IFS= read -r line; do
   printf '%s' "$line" >"$out/link_request/line_$n.jsonl"
   printf '%s' "$line" >"$out/link_reply/line_$n.jsonl"
 done <"$hand/link/samples.jsonl"
+# xml_depth: its bytes are steps of a text it builds; a few runs of openings and closings.
+head -c 120 /dev/zero >"$out/xml_depth/deep_120.bin"
+printf '\000\003\005\004\006\007\000\000\003' >"$out/xml_depth/mixed.bin"
 
 for d in "$out"/*/; do
   printf '%-14s %3d seeds, %7d bytes\n' "$(basename "$d")" "$(ls "$d" | wc -l)" \

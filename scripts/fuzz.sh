@@ -22,7 +22,7 @@ while getopts "n:t:h" opt; do
 done
 shift $((OPTIND - 1))
 all=(scene task plan mesh_stl mesh_obj mesh_ply urdf srdf pcd depth_png depth_camera
-     link_request link_reply)
+     link_request link_reply xml_depth)
 targets=("$@")
 [ ${#targets[@]} -gt 0 ] || targets=("${all[@]}")
 

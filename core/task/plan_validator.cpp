@@ -205,24 +205,44 @@ class Validator {
   /// otherwise how far the nearest of them is.
   std::string mismatchUpToSymmetry(const std::string& part, const Pose& pose, const Pose& target) {
     auto it = symmetries_.find(part);
+    const Body* body = sim_.findBody(part);
     if (it == symmetries_.end()) {
-      const Body* body = sim_.findBody(part);
-      std::vector<Pose> s{Pose::Identity()};
+      // The exact symmetries, then those within the tolerance (marked near).
+      std::vector<std::pair<Pose, bool>> s{{Pose::Identity(), false}};
       if (body != nullptr && body->geometry) {
+        const std::vector<Pose> exact = symmetryTransforms(*body->geometry);
+        s.clear();
+        for (const Pose& t : exact) s.emplace_back(t, false);
         const double diagonal = body->geometry->bounds().diagonal().norm();
-        s = options_.symmetry_tolerance > 0.0 && diagonal > 0.0
-                ? symmetryTransforms(*body->geometry, options_.symmetry_tolerance / diagonal)
-                : symmetryTransforms(*body->geometry);
+        if (options_.symmetry_tolerance > 0.0 && diagonal > 0.0) {
+          for (const Pose& t :
+               symmetryTransforms(*body->geometry, options_.symmetry_tolerance / diagonal)) {
+            const bool known = std::any_of(exact.begin(), exact.end(), [&](const Pose& e) {
+              return (e.linear() - t.linear()).norm() < 1e-6 &&
+                     (e.translation() - t.translation()).norm() < 1e-6;
+            });
+            if (!known) s.emplace_back(t, true);
+          }
+        }
       }
       it = symmetries_.emplace(part, std::move(s)).first;
     }
     last_near_symmetry_.clear();
     std::string nearest;
     double best = std::numeric_limits<double>::infinity();
-    for (const Pose& t : it->second) {
+    for (const auto& [t, near] : it->second) {
       const Pose equivalent = target * t;
       const std::string m = poseMismatch(pose, equivalent, options_);
-      if (m.empty()) return "";
+      if (m.empty()) {
+        if (near) {
+          last_near_symmetry_ =
+              "'" + part + "' is there through a near-symmetry of the part (its surface within " +
+              mm(surfaceDeviation(*body->geometry, t,
+                                  std::min(0.001, options_.symmetry_tolerance / 3.0))) +
+              " of itself)";
+        }
+        return "";
+      }
       const double d = (pose.translation() - equivalent.translation()).norm() +
                        0.01 * rotationDistance(pose, equivalent);
       if (d < best) best = d, nearest = m;
@@ -230,7 +250,6 @@ class Validator {
     // A part symmetric only within the tolerance (a chamfer 2 mm larger on a hidden side,
     // which the corner test above calls no symmetry): the motion between the two poses is
     // one of its near-symmetries when it moves the surface no farther than the tolerance.
-    const Body* body = sim_.findBody(part);
     if (options_.symmetry_tolerance > 0.0 && body != nullptr && body->geometry) {
       const double deviation =
           surfaceDeviation(*body->geometry, target.inverse() * pose,
@@ -837,7 +856,7 @@ class Validator {
   CollisionWorld* world_ = nullptr;
   std::vector<std::string> modelled_;
   std::vector<std::string> watched_, unwatched_;
-  std::map<std::string, std::vector<Pose>> symmetries_;
+  std::map<std::string, std::vector<std::pair<Pose, bool>>> symmetries_;  // (motion, near)
   std::string last_near_symmetry_;  // what the last mismatchUpToSymmetry() accepted as one
   bool sensed_changed_ = false;
   double opening_before_close_ = 0.0;

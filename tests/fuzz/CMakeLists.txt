@@ -22,7 +22,7 @@ target_link_options(handey_core INTERFACE ${HANDEY_FUZZ_SANITIZERS})
 
 set(HANDEY_FUZZ_TARGETS
   scene task plan mesh_stl mesh_obj mesh_ply urdf srdf pcd depth_png depth_camera
-  link_request link_reply)
+  link_request link_reply xml_depth)
 foreach(name ${HANDEY_FUZZ_TARGETS})
   add_executable(handey_fuzz_${name} fuzz_${name}.cpp)
   target_link_libraries(handey_fuzz_${name} PRIVATE handey::core handey::warnings)
