@@ -17,6 +17,7 @@
 #include <sstream>
 
 #include "core/common/error.hpp"
+#include "core/geometry/mesh_limits.hpp"
 #include "core/robot/urdf_limits.hpp"
 
 namespace handey {
@@ -346,6 +347,13 @@ class UrdfReader {
         } catch (const InputError& e) {
           throw InputError(path_, field + " mesh", e.what());
         }
+        mesh_triangles_ += loaded->triangles().size();
+        if (mesh_triangles_ > kMaxSceneTriangles) {
+          throw InputError(path_, field + " mesh",
+                           "the links' meshes hold " + std::to_string(mesh_triangles_) +
+                               " triangles up to this one, more than the limit of " +
+                               std::to_string(kMaxSceneTriangles) + " for a robot");
+        }
         mesh_cache_.emplace(key, loaded);
         return loaded;
       }
@@ -378,6 +386,7 @@ class UrdfReader {
   const UrdfOptions& options_;
   fs::path urdf_dir_;
   std::map<std::pair<std::string, std::array<double, 3>>, PolyhedronPtr> mesh_cache_;
+  std::size_t mesh_triangles_ = 0;  // of the meshes loaded so far (kMaxSceneTriangles)
 };
 
 bool isMoving(const urdf::Joint& joint) { return joint.type != urdf::Joint::FIXED; }

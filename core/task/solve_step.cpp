@@ -12,6 +12,12 @@ SolveReport solveStep(const Scene& scene, const Task& task, int index, bool chec
                          std::to_string(task.steps.size()) + " step(s))");
   }
   const TaskStep& step = task.steps[index];
+  if (step.relations.size() > kMaxStepRelations) {
+    // A task made in memory (the window, a partial request) meets the file's limit here.
+    throw InputError(task.source, step_field + ".relations",
+                     "has " + std::to_string(step.relations.size()) +
+                         " relations, more than the limit of " + std::to_string(kMaxStepRelations));
+  }
   const Body* a = scene.findBody(step.place);
   if (!a) {
     throw InputError(task.source, step_field + ".place",

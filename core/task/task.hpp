@@ -2,6 +2,7 @@
 // A task: the operator's statement of the next assembly steps, "place A on B" with the
 // relations that fix where A goes (file format "handey-task/1", *.task.json).
 
+#include <cstddef>
 #include <optional>
 #include <string>
 #include <vector>
@@ -19,6 +20,12 @@ struct TaskStep {
   /// current pose relative to B).
   std::optional<Pose> reference;
 };
+
+/// A task has at most this many steps, a step at most this many relations (a real step has a
+/// handful: the relation solver's cost grows with the square of their number; at the limit
+/// `solve` takes 0.2 s and 75 MB).
+inline constexpr std::size_t kMaxTaskSteps = 100;
+inline constexpr std::size_t kMaxStepRelations = 1000;
 
 struct Task {
   std::string source;  ///< file it came from, for messages

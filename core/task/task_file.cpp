@@ -83,6 +83,10 @@ Task parseTask(const std::string& json_text, const std::string& path) {
   if (auto name = root.optional("name")) task.name = name->string();
   const JsonCursor steps = root.require("steps");
   if (steps.size() == 0) steps.fail("a task needs at least one step");
+  if (steps.size() > kMaxTaskSteps) {
+    steps.fail("has " + std::to_string(steps.size()) + " steps, more than the limit of " +
+               std::to_string(kMaxTaskSteps));
+  }
   for (const JsonCursor& s : steps.elements()) {
     s.expectKeys({"place", "on", "relations", "reference"});
     TaskStep step;
@@ -94,6 +98,10 @@ Task parseTask(const std::string& json_text, const std::string& path) {
     }
     const JsonCursor relations = s.require("relations");
     if (relations.size() == 0) relations.fail("a step needs at least one relation");
+    if (relations.size() > kMaxStepRelations) {
+      relations.fail("has " + std::to_string(relations.size()) +
+                     " relations, more than the limit of " + std::to_string(kMaxStepRelations));
+    }
     for (const JsonCursor& r : relations.elements()) {
       Relation relation = readRelation(r, path);
       relation.origin = path + ": " + r.field();

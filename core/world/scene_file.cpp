@@ -1,5 +1,7 @@
 #include "core/world/scene_file.hpp"
 
+#include "core/geometry/mesh_limits.hpp"
+
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -9,6 +11,7 @@
 #include "core/common/atomic_file.hpp"
 #include "core/common/error.hpp"
 #include "core/common/json_internal.hpp"
+#include "core/geometry/mesh_limits.hpp"
 #include "core/world/scene_limits.hpp"
 
 namespace fs = std::filesystem;
@@ -289,9 +292,19 @@ Scene parseScene(const std::string& json_text, const std::string& path) {
   std::map<std::string, std::size_t> seen;
   const JsonCursor bodies = root.require("bodies");
   const auto body_fields = bodies.elements();
+  std::size_t triangles = 0;
   for (std::size_t i = 0; i < body_fields.size(); ++i) {
     Body body = readBody(body_fields[i], scene, meshes);
     const JsonCursor name = body_fields[i].require("name");
+    if (body.shape.kind == Shape::Kind::Mesh && body.geometry) {
+      triangles += body.geometry->triangles().size();
+      if (triangles > kMaxSceneTriangles) {
+        body_fields[i].require("shape").fail(
+            "the bodies' meshes hold " + std::to_string(triangles) +
+            " triangles up to this one, more than the limit of " +
+            std::to_string(kMaxSceneTriangles) + " for a scene");
+      }
+    }
     if (const auto it = seen.find(body.name); it != seen.end()) {
       name.fail("duplicate body name '" + body.name + "' (also bodies[" +
                 std::to_string(it->second) + "])");

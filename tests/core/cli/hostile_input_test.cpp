@@ -17,6 +17,9 @@
 #include "core/common/error.hpp"
 #include "core/exec/robot_link.hpp"
 #include "core/robot/arm_model.hpp"
+#include "core/task/solve_step.hpp"
+#include "core/task/task.hpp"
+#include "core/world/scene_file.hpp"
 #include "tests/support/test_support.hpp"
 
 namespace handey {
@@ -154,6 +157,86 @@ TEST(RobotLinkLimits, AMoveLongerThanTheLimitIsRefusedNamingTheTime) {
       R"( "times": [0, 1e12]})";
   test::expectError([&] { parseLinkRequest(line); }, "robot link", "times[1]",
                     "a move lasts at most 3600 s");
+}
+
+// Within the limits, plan and solve stay under 2 GB and 60 s (README "Reliability"); beyond
+// them the input is refused naming the field, before the work that would not end.
+TEST_F(HostileInput, ATaskStepOfMoreRelationsThanTheLimitIsRefusedNamingTheField) {
+  nlohmann::json task = nlohmann::json::parse(R"({"format": "handey-task/1", "steps": [
+      {"place": "A", "on": "B", "relations": []}]})");
+  for (size_t k = 0; k <= kMaxStepRelations; ++k) {
+    task["steps"][0]["relations"].push_back({{"type", "against"}, {"a", {{"face", 0}}},
+                                             {"b", {{"face", 0}}}});
+  }
+  const std::string path = dir_ + "/many_relations.task.json";
+  std::ofstream(path) << task.dump();
+  const test::CliResult r = runBounded("solve --scene '" +
+                                       test::modelPath("scenes/figure1.scene.json") +
+                                       "' --task '" + path + "'");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find(path + ": steps[0].relations: has 1001 relations, more than the limit of 1000"),
+            std::string::npos)
+      << r.err;
+  // A task made in memory meets the same limit in the solver.
+  Task in_memory = loadTask(test::modelPath("tasks/figure1.task.json"));
+  while (in_memory.steps[0].relations.size() <= kMaxStepRelations) {
+    in_memory.steps[0].relations.push_back(in_memory.steps[0].relations.front());
+  }
+  const Scene scene = loadScene(test::modelPath("scenes/figure1.scene.json"));
+  EXPECT_THROW(solveStep(scene, in_memory, 0), InputError);
+}
+
+TEST_F(HostileInput, BodiesWhoseMeshesHoldMoreTrianglesThanTheSceneLimitAreRefused) {
+  // One mesh of 400,000 triangles (under the per-mesh limit) used by two bodies, beside the
+  // cell's own meshes (80 triangles): 800,080.
+  const std::string mesh = dir_ + "/plate_400k.stl";
+  {
+    std::ofstream out(mesh, std::ios::binary);
+    const std::string header(80, '\0');
+    out.write(header.data(), 80);
+    const std::uint32_t n = 400000;
+    out.write(reinterpret_cast<const char*>(&n), 4);
+    const int side = 448;  // 2 * 448 * 448 >= 400000
+    std::uint32_t written = 0;
+    for (int i = 0; i < side && written < n; ++i) {
+      for (int j = 0; j < side && written < n; ++j) {
+        const float s = 0.2f / side, x = i * s, y = j * s;
+        const float tris[2][9] = {{x, y, 0, x + s, y, 0, x + s, y + s, 0},
+                                  {x, y, 0, x + s, y + s, 0, x, y + s, 0}};
+        for (int t = 0; t < 2 && written < n; ++t, ++written) {
+          const float normal[3] = {0, 0, 1};
+          out.write(reinterpret_cast<const char*>(normal), 12);
+          out.write(reinterpret_cast<const char*>(tris[t]), 36);
+          out.write("\0\0", 2);
+        }
+      }
+    }
+  }
+  std::ifstream figure1(test::modelPath("scenes/figure1.scene.json"));
+  nlohmann::json scene = nlohmann::json::parse(figure1);
+  for (auto& body : scene["bodies"]) {
+    if (body["shape"].contains("mesh")) {
+      body["shape"]["mesh"] = test::modelPath("scenes/" + body["shape"]["mesh"].get<std::string>());
+    }
+  }
+  scene["robot"]["urdf"] = test::modelPath("scenes/" + scene["robot"]["urdf"].get<std::string>());
+  if (scene["robot"].contains("srdf")) {
+    scene["robot"]["srdf"] = test::modelPath("scenes/" + scene["robot"]["srdf"].get<std::string>());
+  }
+  for (const char* name : {"big_1", "big_2"}) {
+    scene["bodies"].push_back({{"name", name},
+                               {"role", "obstacle"},
+                               {"shape", {{"mesh", mesh}}},
+                               {"pose", {{"xyz", {-0.5, 0.5, 0.0}}, {"rpy", {0, 0, 0}}}}});
+  }
+  const std::string path = dir_ + "/heavy.scene.json";
+  std::ofstream(path) << scene.dump();
+  const test::CliResult r = runBounded("info --scene '" + path + "'");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("bodies[12].shape: the bodies' meshes hold 800080 triangles up to this "
+                       "one, more than the limit of 750000 for a scene"),
+            std::string::npos)
+      << r.err;
 }
 
 }  // namespace

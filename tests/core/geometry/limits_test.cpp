@@ -81,7 +81,7 @@ TEST(MeshLimits, BinaryStlDeclaringMoreTrianglesThanTheLimitIsRefused) {
   writeBytes(path, stlHeader("binary", count));
   resize(path, 84 + std::uintmax_t{50} * count);  // consistent with its count
   expectError([&] { Polyhedron::loadMesh(path); }, path, "triangle count",
-              "has 5000001 triangles, more than the limit of 5000000");
+              "has 750001 triangles, more than the limit of 750000");
 }
 
 TEST(MeshLimits, BinaryStlWhoseCountTheFileCannotHoldIsRefused) {
@@ -115,7 +115,7 @@ TEST(MeshLimits, PlyHeaderCountsAreCheckedBeforeReading) {
               "element vertex", "declares 4000000000 elements of 3 properties, but only 144 bytes");
   writeBytes(dir + "/faces.ply", plyHeader("8", "5000001") + kCubePlyBody);
   expectError([&] { Polyhedron::loadMesh(dir + "/faces.ply"); }, dir + "/faces.ply", "element face",
-              "has 5000001 triangles, more than the limit of 5000000");
+              "has 5000001 triangles, more than the limit of 750000");
   writeBytes(dir + "/open.ply", "ply\nformat ascii 1.0\nelement vertex 8\n");
   expectError([&] { Polyhedron::loadMesh(dir + "/open.ply"); }, dir + "/open.ply", "header",
               "no 'end_header' within the first 65536 bytes");
