@@ -74,6 +74,8 @@ Outcome runFaces(const Args& args, std::ostream& err) {
   }
   // Faces and edges only mean something on a closed surface.
   poly->requireClosed("faces");
+  // Nor do a volume and a centre of mass on one that crosses itself.
+  poly->requireNoSelfIntersection("triangles");
   err << "handey-cli faces: " << what << ": " << poly->faces().size() << " faces, "
       << poly->edges().size() << " edges\n";
   return {facesJson(*poly), 0};

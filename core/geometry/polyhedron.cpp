@@ -230,6 +230,114 @@ Polyhedron Polyhedron::transformed(const Pose& pose) const {
   return out;
 }
 
+namespace {
+
+// Whether triangles (a0, a1, a2) and (b0, b1, b2) overlap by more than `eps` along every
+// separating-axis candidate: both normals, the nine cross products of their edges and, for
+// (nearly) coplanar ones, the in-plane normals of every edge. Triangles that only touch are
+// separated by a zero gap on one of these axes (the faces of their Minkowski difference).
+bool trianglesCross(const Eigen::Vector3d* a, const Eigen::Vector3d* b, double eps) {
+  const auto separates = [&](const Eigen::Vector3d& axis) {
+    const double n = axis.norm();
+    if (n < 1e-14) return false;  // degenerate axis: tells nothing
+    const Eigen::Vector3d u = axis / n;
+    double a_lo = u.dot(a[0]), a_hi = a_lo, b_lo = u.dot(b[0]), b_hi = b_lo;
+    for (int k = 1; k < 3; ++k) {
+      a_lo = std::min(a_lo, u.dot(a[k]));
+      a_hi = std::max(a_hi, u.dot(a[k]));
+      b_lo = std::min(b_lo, u.dot(b[k]));
+      b_hi = std::max(b_hi, u.dot(b[k]));
+    }
+    return a_hi <= b_lo + eps || b_hi <= a_lo + eps;
+  };
+  const Eigen::Vector3d ea[3] = {a[1] - a[0], a[2] - a[1], a[0] - a[2]};
+  const Eigen::Vector3d eb[3] = {b[1] - b[0], b[2] - b[1], b[0] - b[2]};
+  const Eigen::Vector3d na = ea[0].cross(ea[1]), nb = eb[0].cross(eb[1]);
+  if (separates(na) || separates(nb)) return false;
+  for (const Eigen::Vector3d& x : ea) {
+    for (const Eigen::Vector3d& y : eb) {
+      if (separates(x.cross(y))) return false;
+    }
+  }
+  for (const Eigen::Vector3d& x : ea) {
+    if (separates(na.cross(x))) return false;
+  }
+  for (const Eigen::Vector3d& y : eb) {
+    if (separates(nb.cross(y))) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+std::optional<std::pair<int, int>> Polyhedron::selfIntersection() const {
+  const int n = static_cast<int>(triangles_.size());
+  if (n < 2 || bounds_.isEmpty()) return std::nullopt;
+  const double diagonal = bounds_.diagonal().norm();
+  const double eps = 1e-9 * diagonal;
+  // Cells about twice a typical triangle's size, no fewer than needed to keep them sparse.
+  std::vector<Eigen::AlignedBox3d> box(static_cast<size_t>(n));
+  double extent = 0.0;
+  for (int t = 0; t < n; ++t) {
+    for (int k = 0; k < 3; ++k) box[static_cast<size_t>(t)].extend(vertices_[triangles_[t][k]]);
+    extent += box[static_cast<size_t>(t)].diagonal().norm();
+  }
+  double cell = std::max(2.0 * extent / n, diagonal / std::cbrt(4.0 * n));
+  if (!(cell > 0.0)) return std::nullopt;
+  const Eigen::Vector3d origin = bounds_.min();
+  const auto cellOf = [&](const Eigen::Vector3d& p) {
+    return ((p - origin) / cell).array().floor().cast<long long>().matrix().eval();
+  };
+  const auto key = [](long long x, long long y, long long z) {
+    return (static_cast<unsigned long long>(x) * 73856093ull) ^
+           (static_cast<unsigned long long>(y) * 19349663ull) ^
+           (static_cast<unsigned long long>(z) * 83492791ull);
+  };
+  std::unordered_map<unsigned long long, std::vector<int>> grid;
+  grid.reserve(static_cast<size_t>(n) * 2);
+  for (int t = 0; t < n; ++t) {
+    const auto lo = cellOf(box[static_cast<size_t>(t)].min());
+    const auto hi = cellOf(box[static_cast<size_t>(t)].max());
+    for (long long x = lo.x(); x <= hi.x(); ++x)
+      for (long long y = lo.y(); y <= hi.y(); ++y)
+        for (long long z = lo.z(); z <= hi.z(); ++z) grid[key(x, y, z)].push_back(t);
+  }
+  for (const auto& [k, members] : grid) {
+    for (size_t i = 0; i < members.size(); ++i) {
+      const int s = members[i];
+      const Eigen::Vector3i& ts = triangles_[s];
+      for (size_t j = i + 1; j < members.size(); ++j) {
+        const int t = members[j];
+        const Eigen::Vector3i& tt = triangles_[t];
+        bool shared = false;
+        for (int p = 0; p < 3 && !shared; ++p)
+          for (int q = 0; q < 3 && !shared; ++q) shared = ts[p] == tt[q];
+        if (shared) continue;
+        const Eigen::AlignedBox3d both =
+            box[static_cast<size_t>(s)].intersection(box[static_cast<size_t>(t)]);
+        if (both.isEmpty()) continue;
+        // Each pair once: in the cell of the lowest corner of their boxes' overlap.
+        const auto c = cellOf(both.min());
+        if (key(c.x(), c.y(), c.z()) != k) continue;
+        const Eigen::Vector3d a[3] = {vertices_[ts[0]], vertices_[ts[1]], vertices_[ts[2]]};
+        const Eigen::Vector3d b[3] = {vertices_[tt[0]], vertices_[tt[1]], vertices_[tt[2]]};
+        if (trianglesCross(a, b, eps)) return std::make_pair(std::min(s, t), std::max(s, t));
+      }
+    }
+  }
+  return std::nullopt;
+}
+
+void Polyhedron::requireNoSelfIntersection(const std::string& what) const {
+  const auto pair = selfIntersection();
+  if (!pair) return;
+  throw InputError(source_, what,
+                   "the mesh intersects itself (triangles " + std::to_string(pair->first) +
+                       " and " + std::to_string(pair->second) +
+                       " cross): it encloses no single solid, so its volume and centre of "
+                       "mass would count the overlap twice");
+}
+
 void Polyhedron::requireClosed(const std::string& what) const {
   if (closed_) return;
   std::string message;

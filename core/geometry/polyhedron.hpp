@@ -10,6 +10,8 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <memory>
+#include <optional>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -127,6 +129,14 @@ class Polyhedron {
   /// with the same orientation.
   int boundaryEdgeCount() const { return boundary_edge_count_; }
   int nonManifoldEdgeCount() const { return non_manifold_edge_count_; }
+  /// Two triangles that share no vertex and cross or overlap (more than touch): the first
+  /// such pair found, or nothing. A mesh that intersects itself (two overlapping shells in one
+  /// file, a fold) encloses no well-defined solid: its volume and centre of mass count the
+  /// overlap twice. Computed on demand (a grid of the triangles' boxes; about linear).
+  std::optional<std::pair<int, int>> selfIntersection() const;
+  /// Throws InputError(source(), "triangles", ...) naming the pair when selfIntersection()
+  /// finds one (for the meshes whose volume and mass are used: parts, the faces command).
+  void requireNoSelfIntersection(const std::string& what) const;
 
   /// Throws InputError naming `source()` unless the mesh is closed (needed for faces,
   /// volumes and grasps).

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <set>
 #include <sstream>
 #include <utility>
 
@@ -293,10 +294,20 @@ Scene parseScene(const std::string& json_text, const std::string& path) {
   const JsonCursor bodies = root.require("bodies");
   const auto body_fields = bodies.elements();
   std::size_t triangles = 0;
+  std::set<const Polyhedron*> checked_parts;
   for (std::size_t i = 0; i < body_fields.size(); ++i) {
     Body body = readBody(body_fields[i], scene, meshes);
     const JsonCursor name = body_fields[i].require("name");
     if (body.shape.kind == Shape::Kind::Mesh && body.geometry) {
+      // A part's volume and centre of mass are used (grasps, placements): a mesh that crosses
+      // itself has none that mean anything. Obstacles only collide, as a surface.
+      if (body.role == BodyRole::Part && checked_parts.insert(body.geometry.get()).second) {
+        try {
+          body.geometry->requireNoSelfIntersection("triangles");
+        } catch (const InputError& e) {
+          body_fields[i].require("shape").require("mesh").fail(e.what());
+        }
+      }
       triangles += body.geometry->triangles().size();
       if (triangles > kMaxSceneTriangles) {
         body_fields[i].require("shape").fail(

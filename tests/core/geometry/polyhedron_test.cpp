@@ -10,6 +10,7 @@
 
 #include "core/common/error.hpp"
 #include "tests/core/geometry/geometry_test_util.hpp"
+#include "tests/support/test_support.hpp"
 
 namespace handey {
 namespace {
@@ -216,6 +217,35 @@ TEST(Polyhedron, CoplanarFacesThatAreNotEdgeConnectedStaySeparate) {
     }
   }
   EXPECT_EQ(top_faces, 2);
+}
+
+// Two closed cubes in one mesh: overlapping, they cross (the volume would count the overlap
+// twice); touching face to face or apart, they do not.
+Polyhedron twoCubes(const Eigen::Vector3d& offset) {
+  std::vector<Eigen::Vector3d> v;
+  std::vector<Eigen::Vector3i> t;
+  for (const Eigen::Vector3d& at : {Eigen::Vector3d::Zero().eval(), offset}) {
+    const Polyhedron cube = Polyhedron::box({0.02, 0.02, 0.02});
+    const int base = static_cast<int>(v.size());
+    for (const Eigen::Vector3d& p : cube.vertices()) v.push_back(p + at);
+    for (const Eigen::Vector3i& tri : cube.triangles()) t.push_back(tri + Eigen::Vector3i::Constant(base));
+  }
+  return Polyhedron::fromTriangles(v, t, "two cubes");
+}
+
+TEST(PolyhedronSelfIntersection, OverlappingShellsCrossTouchingOrSeparateOnesDoNot) {
+  const Polyhedron overlapping = twoCubes({0.01, 0.01, 0.01});
+  ASSERT_TRUE(overlapping.isClosed());
+  EXPECT_TRUE(overlapping.selfIntersection().has_value());
+  // The symptom it guards: the volume counts the shared 10 mm cube twice.
+  EXPECT_NEAR(overlapping.volume(), 2 * 8e-6, 1e-12);
+  test::expectError([&] { overlapping.requireNoSelfIntersection("triangles"); }, "two cubes",
+                    "triangles", "the mesh intersects itself");
+  EXPECT_FALSE(twoCubes({0.02, 0.0, 0.0}).selfIntersection().has_value()) << "face to face";
+  EXPECT_FALSE(twoCubes({0.05, 0.0, 0.0}).selfIntersection().has_value());
+  EXPECT_FALSE(Polyhedron::box({0.1, 0.2, 0.3}).selfIntersection().has_value());
+  EXPECT_FALSE(Polyhedron::loadMesh(test::modelPath("parts/part_a.stl")).selfIntersection());
+  EXPECT_FALSE(Polyhedron::sphere(0.05, 3).selfIntersection().has_value());
 }
 
 }  // namespace
