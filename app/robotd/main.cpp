@@ -5,7 +5,7 @@
 //   handey-robotd --scene S [--port P] [--host H] [--allow-remote] [--time-scale X] [--seed N]
 //                 [--token-file F]   (else the environment's HANDEY_ROBOT_TOKEN)
 //                 [--handshake-timeout s] [--idle-timeout s] [--write-timeout s]
-//                 [--max-clients N] [--wrong-token-delay s]
+//                 [--max-clients N] [--wrong-token-delay s] [--servo-timeout s]
 //   handey-robotd --new-token F      writes a new random token into F (mode 0600), prints F
 //
 // Prints one JSON line on standard output once it listens ({"listening", "port", "robot"}),
@@ -48,7 +48,7 @@ void usage(std::ostream& out) {
          "                     [--token-file F (mode 0600)] (else $HANDEY_ROBOT_TOKEN)\n"
          "                     [--handshake-timeout s (5)] [--idle-timeout s (600)]\n"
          "                     [--write-timeout s (5)] [--max-clients N (128)]\n"
-         "                     [--wrong-token-delay s (1)]\n"
+         "                     [--wrong-token-delay s (1)] [--servo-timeout s (0.1)]\n"
          "       handey-robotd --new-token F   (a new 256-bit token in F, mode 0600)\n";
 }
 
@@ -91,7 +91,7 @@ int main(int argc, char** argv) {
                                       "time-scale",      "seed",         "token",
                                       "token-file",      "new-token",    "handshake-timeout",
                                       "idle-timeout",    "write-timeout", "max-clients",
-                                      "wrong-token-delay"};
+                                      "wrong-token-delay", "servo-timeout"};
   std::map<std::string, std::string> options;
   bool allow_remote = false;
   try {
@@ -140,6 +140,7 @@ int main(int argc, char** argv) {
     server_options.write_timeout = numberOf(options, "write-timeout", server_options.write_timeout);
     server_options.wrong_token_delay =
         numberOf(options, "wrong-token-delay", server_options.wrong_token_delay);
+    server_options.servo_timeout = numberOf(options, "servo-timeout", server_options.servo_timeout);
     const double max_clients = numberOf(options, "max-clients", server_options.max_clients);
     if (!(max_clients >= 1 && max_clients <= 1000) || max_clients != std::floor(max_clients)) {
       throw handey::InputError("", "--max-clients", "must be a whole number from 1 to 1000");

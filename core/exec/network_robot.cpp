@@ -95,6 +95,8 @@ LinkReply NetworkRobot::call(LinkRequest request, std::chrono::milliseconds extr
   q_ = reply.q;
   opening_ = reply.opening;
   holding_ = reply.holding;
+  qdot_ = reply.qdot;
+  servo_note_ = reply.servo_note;
   state_known_ = true;
   return reply;
 }
@@ -137,6 +139,29 @@ DepthMap NetworkRobot::acquireDepth() {
   LinkReply reply = call(request, std::chrono::milliseconds(0));
   if (!reply.depth) throw DriverError("acquire_depth: the controller's reply holds no depth map");
   return std::move(*reply.depth);
+}
+
+void NetworkRobot::servoJoints(const Eigen::VectorXd& qdot) {
+  LinkRequest request;
+  request.command = LinkRequest::Command::Servo;
+  request.qdot = qdot;
+  try {
+    call(request, std::chrono::milliseconds(0));
+  } catch (const InputError& e) {
+    throw DriverError(std::string("servo: ") + e.what());
+  }
+}
+
+void NetworkRobot::stopServo() {
+  LinkRequest request;
+  request.command = LinkRequest::Command::Stop;
+  call(request, std::chrono::milliseconds(0));
+}
+
+void NetworkRobot::refreshState() {
+  LinkRequest request;
+  request.command = LinkRequest::Command::State;
+  call(request, std::chrono::milliseconds(0));
 }
 
 }  // namespace handey

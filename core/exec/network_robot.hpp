@@ -52,6 +52,20 @@ class NetworkRobot : public RobotDriver {
   /// Connects again and queries the state. Throws DriverError when it cannot.
   void reconnect();
 
+  // --- jogging (velocity servoing on the controller) ---
+  /// Sends the joint speeds `qdot` (rad/s) for the controller to follow until the next
+  /// command; it stops the arm by itself when none comes within its servo timeout (send at
+  /// 50 Hz or more). The reply's state (joints, speeds, why the arm does not follow) is kept.
+  /// Throws DriverError when the controller refuses or the link is lost.
+  void servoJoints(const Eigen::VectorXd& qdot);
+  /// Asks the controller to stop the jog now (it brakes within its limits).
+  void stopServo();
+  /// Reads the controller's state now (joints, opening, servo speeds and note).
+  void refreshState();
+  /// The joint speeds and the servo note of the controller's last reply (see LinkReply).
+  const Eigen::VectorXd& reportedVelocity() const { return qdot_; }
+  const std::string& servoNote() const { return servo_note_; }
+
  private:
   LinkReply call(LinkRequest request, std::chrono::milliseconds extra_wait);
   void connect();
@@ -62,6 +76,8 @@ class NetworkRobot : public RobotDriver {
   Eigen::VectorXd q_;
   double opening_ = 0.0;
   std::optional<bool> holding_;
+  Eigen::VectorXd qdot_;
+  std::string servo_note_;
   bool state_known_ = false;
   long long next_id_ = 1;
 };

@@ -21,6 +21,15 @@ class DriverError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// What one period of velocity servoing (RobotDriver::servo) did.
+struct ServoStep {
+  Eigen::VectorXd velocity;  ///< joint speeds after the step (rad/s)
+  /// Why the arm does not follow the command: "" when it does; otherwise one sentence (a
+  /// speed clamped to its limit, braking before a joint limit or before contact).
+  std::string limited;
+  bool contact_stop = false;  ///< braking (or held) because of contact ahead
+};
+
 class RobotDriver {
  public:
   virtual ~RobotDriver() = default;
@@ -42,6 +51,16 @@ class RobotDriver {
   /// False once the driver lost track of the robot (a link dropped mid-motion): where the arm
   /// is and what it holds are unknown until the driver reconnects, and nothing is executed.
   virtual bool stateKnown() const { return true; }
+  /// One period `dt` (s) of velocity servoing (jogging) toward the joint speeds `target`
+  /// (zero: stop), within the robot's own limits; the arm moves. Throws DriverError for a
+  /// robot that cannot be servoed (the default) or a bad target.
+  virtual ServoStep servo(const Eigen::VectorXd& target, double dt) {
+    (void)target;
+    (void)dt;
+    throw DriverError("servo: this robot cannot be jogged");
+  }
+  /// The servo's joint speeds now (empty where the robot cannot be servoed).
+  virtual Eigen::VectorXd servoVelocity() const { return {}; }
 };
 
 }  // namespace handey

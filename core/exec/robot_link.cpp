@@ -186,6 +186,10 @@ const char* toString(LinkRequest::Command command) {
       return "gripper";
     case LinkRequest::Command::AcquireDepth:
       return "acquire_depth";
+    case LinkRequest::Command::Servo:
+      return "servo";
+    case LinkRequest::Command::Stop:
+      return "stop";
   }
   return "?";
 }
@@ -202,6 +206,8 @@ std::string formatLinkRequest(const LinkRequest& request) {
       if (!std::isfinite(t)) throw InputError("robot link", "times", "holds a non-finite time");
     }
     j["times"] = request.times;
+  } else if (request.command == LinkRequest::Command::Servo) {
+    j["qdot"] = vectorJson(request.qdot, "qdot");
   } else if (request.command == LinkRequest::Command::Gripper) {
     if (!std::isfinite(request.opening))
       throw InputError("robot link", "opening", "is not finite");
@@ -225,6 +231,8 @@ std::string formatLinkReply(const LinkReply& reply) {
   j["opening"] = reply.opening;
   if (reply.holding) j["holding"] = *reply.holding;
   if (!reply.lease.empty()) j["lease"] = reply.lease;
+  if (reply.qdot.size() > 0) j["qdot"] = vectorJson(reply.qdot, "qdot");
+  if (!reply.servo_note.empty()) j["servo_note"] = reply.servo_note;
   if (reply.depth) j["depth"] = depthToJson(*reply.depth);
   return lineText(j);
 }
@@ -233,7 +241,7 @@ LinkRequest parseLinkRequest(const std::string& line, const std::string& source)
   checkLength(line, kRobotLinkMaxRequestBytes, source);
   const Json doc = parseJsonStrict(line, source);
   const JsonCursor root(doc, source);
-  root.expectKeys({"id", "token", "cmd", "path", "times", "opening"});
+  root.expectKeys({"id", "token", "cmd", "path", "times", "opening", "qdot"});
   LinkRequest out;
   out.id = idFrom(root);
   out.token = root.require("token").string();
@@ -242,21 +250,36 @@ LinkRequest parseLinkRequest(const std::string& line, const std::string& source)
   const auto forbid = [&](const char* key) {
     if (root.has(key)) root.require(key).fail("is not a field of '" + name + "'");
   };
-  if (name == "hello" || name == "state" || name == "acquire_depth") {
+  if (name == "hello" || name == "state" || name == "acquire_depth" || name == "stop") {
     out.command = name == "hello"   ? LinkRequest::Command::Hello
                   : name == "state" ? LinkRequest::Command::State
+                  : name == "stop"  ? LinkRequest::Command::Stop
                                     : LinkRequest::Command::AcquireDepth;
     forbid("path");
     forbid("times");
     forbid("opening");
+    forbid("qdot");
+  } else if (name == "servo") {
+    out.command = LinkRequest::Command::Servo;
+    forbid("path");
+    forbid("times");
+    forbid("opening");
+    const JsonCursor qdot = root.require("qdot");
+    out.qdot = jointsFrom(qdot);
+    if (out.qdot.cwiseAbs().maxCoeff() > kRobotLinkMaxServoSpeed) {
+      qdot.fail("holds a speed beyond " + std::to_string(static_cast<int>(kRobotLinkMaxServoSpeed)) +
+                " rad/s");
+    }
   } else if (name == "gripper") {
     out.command = LinkRequest::Command::Gripper;
     forbid("path");
     forbid("times");
+    forbid("qdot");
     out.opening = root.require("opening").nonNegative();
   } else if (name == "move_joints") {
     out.command = LinkRequest::Command::MoveJoints;
     forbid("opening");
+    forbid("qdot");
     const JsonCursor path = root.require("path");
     if (path.size() < 1 || path.size() > kRobotLinkMaxWaypoints) {
       path.fail("must hold 1 to " + std::to_string(kRobotLinkMaxWaypoints) + " waypoints, got " +
@@ -282,7 +305,7 @@ LinkRequest parseLinkRequest(const std::string& line, const std::string& source)
     }
   } else {
     cmd.fail("unknown command '" + name +
-             "' (hello, state, move_joints, gripper, acquire_depth)");
+             "' (hello, state, move_joints, gripper, acquire_depth, servo, stop)");
   }
   return out;
 }
@@ -291,8 +314,8 @@ LinkReply parseLinkReply(const std::string& line, const std::string& source) {
   checkLength(line, kRobotLinkMaxReplyBytes, source);
   const Json doc = parseJsonStrict(line, source);
   const JsonCursor root(doc, source);
-  root.expectKeys(
-      {"id", "ok", "error", "robot", "protocol", "q", "opening", "holding", "lease", "depth"});
+  root.expectKeys({"id", "ok", "error", "robot", "protocol", "q", "opening", "holding", "lease",
+                   "qdot", "servo_note", "depth"});
   LinkReply out;
   out.id = idFrom(root);
   out.ok = root.require("ok").boolean();
@@ -317,6 +340,8 @@ LinkReply parseLinkReply(const std::string& line, const std::string& source) {
       lease->fail("must be \"held\", \"taken\" or \"free\", got \"" + out.lease + "\"");
     }
   }
+  if (const auto qdot = root.optional("qdot")) out.qdot = jointsFrom(*qdot);
+  if (const auto note = root.optional("servo_note")) out.servo_note = note->string();
   if (const auto depth = root.optional("depth")) out.depth = depthFromJson(*depth);
   return out;
 }

@@ -31,6 +31,9 @@ inline constexpr std::size_t kRobotLinkMaxReplyBytes = std::size_t{64} << 20;
 inline constexpr double kRobotLinkMaxMoveSeconds = 3600.0;
 /// At most this many waypoints in one move.
 inline constexpr std::size_t kRobotLinkMaxWaypoints = 100000;
+/// A servo command's joint speeds are at most this (rad/s): a bigger one is refused as
+/// malformed (the controller clamps to its own, lower, limits).
+inline constexpr double kRobotLinkMaxServoSpeed = 10.0;
 /// A shared token must carry at least this many bits (linkTokenProblem()).
 inline constexpr int kRobotLinkMinTokenBits = 128;
 
@@ -41,6 +44,10 @@ struct LinkRequest {
     MoveJoints,    ///< follow `path` with waypoint k at `times[k]` s; the reply comes at the end
     Gripper,       ///< open or close to `opening` (m)
     AcquireDepth,  ///< one depth map of the range finder
+    /// Velocity servoing (a jog): follow the joint speeds `qdot` (rad/s) until the next servo
+    /// command; with none within the controller's servo timeout the arm stops by itself.
+    Servo,
+    Stop,  ///< stop servoing now (decelerating within the limits)
   };
   long long id = 0;  ///< echoed in the reply
   std::string token;
@@ -48,9 +55,10 @@ struct LinkRequest {
   std::vector<Eigen::VectorXd> path;  ///< MoveJoints
   std::vector<double> times;          ///< MoveJoints
   double opening = 0.0;               ///< Gripper
+  Eigen::VectorXd qdot;               ///< Servo: joint speeds (rad/s)
 };
 
-/// "hello", "state", "move_joints", "gripper", "acquire_depth".
+/// "hello", "state", "move_joints", "gripper", "acquire_depth", "servo", "stop".
 const char* toString(LinkRequest::Command command);
 
 struct LinkReply {
@@ -67,6 +75,11 @@ struct LinkReply {
   /// connection's: it may move), "taken" (another client's: this one may read the state and
   /// take depth maps), "free"; empty when the controller does not say.
   std::string lease;
+  /// Servo, Stop and State replies of a controller that servos: the joint speeds now (rad/s),
+  /// and why the arm does not follow the last command ("" when it does: a speed clamped,
+  /// braking before a joint limit or before contact, stopped for want of a fresh command).
+  Eigen::VectorXd qdot;
+  std::string servo_note;
 };
 
 /// One line of text (no newline) for a request / a reply. Throws InputError for a non-finite

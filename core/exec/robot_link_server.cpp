@@ -22,6 +22,8 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 constexpr std::chrono::milliseconds kPoll{50};
+/// The servo's control period: the arm is stepped at 200 Hz while jogged.
+constexpr std::chrono::milliseconds kServoPeriod{5};
 /// Replies waiting for a client beyond this: it is not reading; it is dropped.
 constexpr std::size_t kMaxQueuedReplyBytes = 2 * kRobotLinkMaxReplyBytes;
 
@@ -46,6 +48,36 @@ std::string secondsText(double s) {
 
 }  // namespace
 
+namespace {
+
+// The controller's servo (jog) state: the speeds commanded and when, stepped by serve().
+struct ServoState {
+  Eigen::VectorXd target;
+  Clock::time_point last_command{};
+  Clock::time_point last_step{};
+  bool active = false;
+  std::string note;  // why the arm does not follow (the last step's), "" when it does
+
+  bool moving(const RobotDriver& robot) const {
+    const Eigen::VectorXd v = robot.servoVelocity();
+    return active || (v.size() > 0 && v.cwiseAbs().maxCoeff() > 0.0);
+  }
+  void command(const Eigen::VectorXd& qdot) {
+    const Clock::time_point now = Clock::now();
+    if (!active) last_step = now;
+    target = qdot;
+    last_command = now;
+    active = true;
+  }
+  void stop(const std::string& why) {
+    if (!active) return;
+    target.setZero();
+    note = why;
+  }
+};
+
+}  // namespace
+
 // One connection of the loop.
 struct Session {
   int id = 0;
@@ -66,6 +98,7 @@ struct RobotServer::Impl {
   std::map<int, Session> sessions;  // by id
   int next_id = 1;
   int lease = 0;  // the id of the session holding the arm; 0: free
+  ServoState servo;
   std::map<std::string, std::deque<Clock::time_point>> wrong_tokens;  // by address
 };
 
@@ -87,7 +120,8 @@ RobotServer::RobotServer(RobotDriver& robot, RobotServerOptions options)
   for (const auto& [v, field] : {std::pair<double, const char*>{options_.handshake_timeout,
                                                                  "handshake_timeout"},
                                  {options_.idle_timeout, "idle_timeout"},
-                                 {options_.write_timeout, "write_timeout"}}) {
+                                 {options_.write_timeout, "write_timeout"},
+                                 {options_.servo_timeout, "servo_timeout"}}) {
     if (!std::isfinite(v) || v <= 0) throw InputError("", field, "must be a number of seconds > 0");
   }
   if (options_.max_clients < 1) throw InputError("", "max_clients", "must be at least 1");
@@ -136,7 +170,7 @@ struct Answer {
 // serve().
 Answer answer(RobotDriver& robot, const RobotServerOptions& options, const std::string& line,
               bool may_take_lease, bool* takes_lease, const char* lease_state,
-              const std::function<void(const std::string&)>& log) {
+              const std::function<void(const std::string&)>& log, ServoState* servo) {
   Answer a;
   LinkReply reply;
   LinkRequest request;
@@ -150,7 +184,9 @@ Answer answer(RobotDriver& robot, const RobotServerOptions& options, const std::
   }
   reply.id = request.id;
   const bool moves = request.command == LinkRequest::Command::MoveJoints ||
-                     request.command == LinkRequest::Command::Gripper;
+                     request.command == LinkRequest::Command::Gripper ||
+                     request.command == LinkRequest::Command::Servo ||
+                     request.command == LinkRequest::Command::Stop;
   const bool wants_lease = moves || request.command == LinkRequest::Command::Hello;
   if (moves && !may_take_lease) {
     reply.error = std::string("busy: another client holds the arm (the lease); this connection "
@@ -169,6 +205,10 @@ Answer answer(RobotDriver& robot, const RobotServerOptions& options, const std::
       case LinkRequest::Command::State:
         break;
       case LinkRequest::Command::MoveJoints: {
+        if (servo != nullptr && servo->moving(robot)) {
+          throw DriverError("the arm is being jogged: stop it first (cmd stop, or no servo "
+                            "command for the servo timeout)");
+        }
         robot.moveJoints(request.path, request.times);
         // The simulated arm is at the end at once; the reply waits for the move's duration.
         a.delay_s = (request.times.back() - request.times.front()) * options.time_scale;
@@ -181,12 +221,30 @@ Answer answer(RobotDriver& robot, const RobotServerOptions& options, const std::
       case LinkRequest::Command::AcquireDepth:
         reply.depth = robot.acquireDepth();
         break;
+      case LinkRequest::Command::Servo:
+        if (request.qdot.size() != robot.currentJoints().size()) {
+          throw InputError("robot link", "qdot",
+                           "holds " + std::to_string(request.qdot.size()) + " speeds, the arm has " +
+                               std::to_string(robot.currentJoints().size()) + " joints");
+        }
+        if (robot.servoVelocity().size() == 0) robot.servo(request.qdot, 1e-3);  // refuses
+        if (servo != nullptr) servo->command(request.qdot);
+        break;
+      case LinkRequest::Command::Stop:
+        if (servo != nullptr) servo->stop("stopped on request");
+        break;
     }
     reply.ok = true;
     reply.q = robot.currentJoints();
     reply.opening = robot.currentOpening();
     reply.holding = robot.holding();
     reply.lease = (wants_lease && may_take_lease) ? "held" : lease_state;
+    if (servo != nullptr && (request.command == LinkRequest::Command::Servo ||
+                             request.command == LinkRequest::Command::Stop ||
+                             request.command == LinkRequest::Command::State)) {
+      reply.qdot = robot.servoVelocity();
+      reply.servo_note = servo->note;
+    }
     a.line = formatLinkReply(reply);
     return a;
   } catch (const std::exception& e) {
@@ -219,11 +277,45 @@ std::string RobotServer::handle(const std::string& line, bool& close) {
     }
   } catch (const InputError&) {
   }
-  return answer(robot_, options_, line, true, nullptr, "held", logger).line;
+  return answer(robot_, options_, line, true, nullptr, "held", logger, nullptr).line;
 }
 
 void RobotServer::serve(const std::atomic<bool>& stop) {
   Impl& m = *impl_;
+  // The servo, stepped in periods of at most kServoPeriod up to `now`: toward the commanded
+  // speeds while they are fresh, toward zero once none has come within the servo timeout
+  // (the deadman); idle again once the arm has stopped with nothing commanded.
+  const auto stepServo = [&](Clock::time_point now) {
+    ServoState& v = m.servo;
+    if (!v.active) return;
+    while (v.last_step < now) {
+      const Clock::time_point until = std::min(now, v.last_step + kServoPeriod);
+      const double dt = std::chrono::duration<double>(until - v.last_step).count();
+      v.last_step = until;
+      if (dt <= 0.0) break;
+      if (until - v.last_command > seconds(options_.servo_timeout) &&
+          v.target.cwiseAbs().maxCoeff() > 0.0) {
+        v.target.setZero();
+        v.note = "stopped: no servo command within " + secondsText(options_.servo_timeout);
+        log(v.note);
+      }
+      try {
+        const ServoStep step = robot_.servo(v.target, dt);
+        if (!step.limited.empty()) v.note = step.limited;
+        else if (v.target.cwiseAbs().maxCoeff() > 0.0) v.note.clear();
+        if (v.target.cwiseAbs().maxCoeff() == 0.0 && step.velocity.cwiseAbs().maxCoeff() == 0.0) {
+          v.active = false;
+          break;
+        }
+      } catch (const std::exception& e) {
+        v.note = std::string("stopped: ") + e.what();
+        v.target.setZero();
+        v.active = false;
+        log(v.note);
+        break;
+      }
+    }
+  };
   const auto logger = [this](const std::string& text) { log(text); };
   const auto drop = [&](Session& s, const std::string& why) {
     log("client " + std::to_string(s.id) + " (" + s.peer + ") dropped: " + why);
@@ -231,6 +323,7 @@ void RobotServer::serve(const std::atomic<bool>& stop) {
     s.fd = -1;
     if (m.lease == s.id) {
       m.lease = 0;
+      m.servo.stop("stopped: the client jogging the arm is gone");
       log("the arm is free (client " + std::to_string(s.id) + " is gone)");
     }
   };
@@ -304,7 +397,7 @@ void RobotServer::serve(const std::atomic<bool>& stop) {
     }
     bool takes = false;
     const bool may = m.lease == 0 || m.lease == s.id;
-    const Answer a = answer(robot_, options_, line, may, &takes, leaseState(s), logger);
+    const Answer a = answer(robot_, options_, line, may, &takes, leaseState(s), logger, &m.servo);
     if (takes && m.lease != s.id) {
       m.lease = s.id;
       log("client " + std::to_string(s.id) + " holds the arm");
@@ -335,13 +428,16 @@ void RobotServer::serve(const std::atomic<bool>& stop) {
       fds.push_back(pollfd{s.fd, events, 0});
       ids.push_back(id);
     }
-    const int ready = ::poll(fds.data(), fds.size(), static_cast<int>(kPoll.count()));
+    // While the arm is jogged the loop turns at the servo period, not the poll period.
+    const int wait_ms = m.servo.active ? static_cast<int>(kServoPeriod.count()) : static_cast<int>(kPoll.count());
+    const int ready = ::poll(fds.data(), fds.size(), wait_ms);
     if (ready < 0 && errno != EINTR) {
       log(std::string("poll failed: ") + std::strerror(errno));
       break;
     }
     if (stop.load()) break;
     Clock::time_point now = Clock::now();
+    stepServo(now);
 
     // New connections.
     if (ready > 0 && (fds[0].revents & POLLIN)) {

@@ -17,6 +17,10 @@
 //    until the minute has passed (connections that showed the right token before go on).
 //  * a move's reply comes when the move is over, as a controller's would; other clients are
 //    served meanwhile.
+//  * the arm can be jogged: "servo" commands set joint speeds that the controller follows
+//    within its limits (SimulatedRobot::servo: acceleration, speed, joint limits, stopping
+//    before contact), stepped every 5 ms; with no fresh command within the servo timeout
+//    (100 ms), or when the jogging client's connection ends, or on "stop", it brakes to a stop.
 //  * stopping (the flag serve() watches) takes at most one poll period (50 ms).
 
 #include <atomic>
@@ -48,6 +52,9 @@ struct RobotServerOptions {
   double idle_timeout = 600.0;
   /// Seconds a reply may wait, unread, for the client to take any of it.
   double write_timeout = 5.0;
+  /// Seconds after the last servo command before the controller stops a jogged arm by itself
+  /// (the deadman); it stops too when the jogging client's connection ends, or on "stop".
+  double servo_timeout = 0.1;
   /// Connections served at once; one more is told so and closed.
   int max_clients = 128;
   /// Seconds before a wrong token is answered (and the connection closed).

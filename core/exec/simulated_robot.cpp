@@ -1,5 +1,6 @@
 #include "core/exec/simulated_robot.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -103,6 +104,117 @@ void SimulatedRobot::setGripper(double opening) {
       return;
     }
   }
+}
+
+Eigen::VectorXd SimulatedRobot::servoVelocity() const {
+  return qdot_.size() == q_.size() ? qdot_ : Eigen::VectorXd::Zero(q_.size());
+}
+
+ServoStep SimulatedRobot::servo(const Eigen::VectorXd& target, double dt) {
+  const ServoLimits& limits = options_.servo;
+  const ArmModel& arm = collision_->arm();
+  const int n = arm.dof();
+  if (target.size() != n || !target.allFinite()) {
+    throw DriverError("servo: the target needs " + std::to_string(n) + " finite joint speeds");
+  }
+  if (!(dt > 0.0 && dt <= 1.0)) throw DriverError("servo: the period must be in (0, 1] s");
+  if (qdot_.size() != n) qdot_ = Eigen::VectorXd::Zero(n);
+  if (!solid_) {
+    Scene solid = world_;
+    for (const Body& b : world_.bodies()) {
+      if (b.role != BodyRole::Clutter) continue;
+      Body obstacle = b;
+      obstacle.role = BodyRole::Obstacle;
+      solid.removeBody(b.name);
+      solid.addBody(obstacle);
+    }
+    solid_ = std::make_unique<CollisionWorld>(makeCollisionWorld(solid));
+  }
+  ServoStep step;
+  const double a = limits.max_acceleration;
+  Eigen::VectorXd want = target;
+  for (int i = 0; i < n; ++i) {
+    const double vmax = limits.speed_fraction * arm.joints()[static_cast<size_t>(i)].max_velocity;
+    if (std::abs(want[i]) > vmax + 1e-12) {
+      want[i] = std::clamp(want[i], -vmax, vmax);
+      if (step.limited.empty()) {
+        step.limited = "joint " + std::to_string(i + 1) + "'s speed is clamped to its limit of " +
+                       num(vmax, 3) + " rad/s";
+      }
+    }
+  }
+  // The speeds one period on, toward `goal`, within the acceleration limit and braking to
+  // stop at the joint limits.
+  const auto follow = [&](const Eigen::VectorXd& goal, std::string* why) {
+    Eigen::VectorXd v(n);
+    for (int i = 0; i < n; ++i) {
+      const auto& joint = arm.joints()[static_cast<size_t>(i)];
+      double vi = qdot_[i] + std::clamp(goal[i] - qdot_[i], -a * dt, a * dt);
+      // The fastest speed that still stops before the limit ahead, from where this step ends.
+      const double room = vi > 0 ? joint.upper - q_[i] : q_[i] - joint.lower;
+      const double stoppable =
+          std::sqrt(2.0 * a * std::max(0.0, room - std::abs(vi) * dt));
+      if (std::abs(vi) > stoppable) {
+        // Braking as hard as allowed if even that is not enough (the clamp below ends it).
+        const double braked =
+            vi * qdot_[i] > 0 ? std::max(0.0, std::abs(qdot_[i]) - a * dt) : 0.0;
+        vi = std::copysign(std::min(std::abs(vi), std::max(stoppable, braked)), vi);
+        if (why != nullptr && why->empty()) {
+          *why = "joint " + std::to_string(i + 1) + " brakes before its limit";
+        }
+      }
+      v[i] = vi;
+    }
+    return v;
+  };
+  const auto next = [&](const Eigen::VectorXd& v) {
+    Eigen::VectorXd q = q_ + v * dt;
+    for (int i = 0; i < n; ++i) {
+      const auto& joint = arm.joints()[static_cast<size_t>(i)];
+      q[i] = std::clamp(q[i], joint.lower, joint.upper);
+    }
+    return q;
+  };
+  std::optional<HeldPart> held;
+  if (world_.held()) {
+    held = HeldPart{*world_.held(), arm.toolPose(q_).inverse() * world_.body(*world_.held()).pose};
+  }
+  CollisionQuery query;
+  query.want_clearance = true;
+  query.clearance_limit = limits.contact_margin;
+  const auto contactAt = [&](const Eigen::VectorXd& q) {
+    const CollisionReport r = solid_->check(q, opening_, held, query);
+    return r.collision || r.clearance < limits.contact_margin
+               ? std::optional<std::pair<std::string, std::string>>(
+                     r.collision && !r.pairs.empty() ? r.pairs.front() : r.closest_pair)
+               : std::nullopt;
+  };
+  Eigen::VectorXd v = follow(want, &step.limited);
+  // Where the arm would stop from there: if that is in contact, brake now.
+  Eigen::VectorXd stop = next(v);
+  for (int i = 0; i < n; ++i) stop[i] += std::copysign(v[i] * v[i] / (2.0 * a), v[i]);
+  if (v.cwiseAbs().maxCoeff() > 1e-12) {
+    if (const auto pair = contactAt(stop)) {
+      v = follow(Eigen::VectorXd::Zero(n), nullptr);
+      step.contact_stop = true;
+      step.limited = "braking before contact: " + pair->first + " / " + pair->second + " ahead";
+      if (const auto now = contactAt(next(v))) {
+        v.setZero();  // even braking would touch: held where it is
+        step.limited = "stopped before contact: " + now->first + " / " + now->second;
+      }
+    }
+  }
+  const Eigen::VectorXd q = next(v);
+  qdot_ = v;
+  for (int i = 0; i < n; ++i) {
+    if (q[i] == arm.joints()[static_cast<size_t>(i)].lower ||
+        q[i] == arm.joints()[static_cast<size_t>(i)].upper) {
+      qdot_[i] = 0.0;
+    }
+  }
+  if ((q - q_).cwiseAbs().maxCoeff() > 0.0) moveJoints({q_, q}, {0.0, dt});
+  step.velocity = qdot_;
+  return step;
 }
 
 DepthMap SimulatedRobot::acquireDepth() {

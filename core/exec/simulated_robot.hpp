@@ -18,11 +18,24 @@ namespace handey {
 
 class CollisionWorld;
 
+/// The controller's limits on a velocity-servoed (jogged) arm.
+struct ServoLimits {
+  double max_acceleration = 4.0;  ///< rad/s^2, every joint (speeding up and braking)
+  /// Joint speeds are at most this fraction of each joint's URDF velocity limit.
+  double speed_fraction = 1.0;
+  /// The arm is stopped before any link, the gripper or the held part comes nearer than this
+  /// to a body of the world, clutter included (m); braking starts when the stopping point,
+  /// at max_acceleration, would.
+  double contact_margin = 0.005;
+};
+
 struct SimulatedRobotOptions {
   /// Depth maps: acquisition k (from 0) uses seed range.seed + k, so runs are reproducible.
   RangeSimOptions range;
   /// Joints must match between the end of one move and the start of the next (rad).
   double continuity_tolerance = 1e-6;
+  /// The limits of velocity servoing (servo()).
+  ServoLimits servo;
 };
 
 class SimulatedRobot : public RobotDriver {
@@ -48,6 +61,15 @@ class SimulatedRobot : public RobotDriver {
   double currentOpening() const override { return opening_; }
   std::optional<bool> holding() const override { return world_.held().has_value(); }
 
+  /// One period `dt` (s) of velocity servoing toward `target` (rad/s per joint; zero: stop),
+  /// within options.servo: the speeds follow within the acceleration limit, are clamped to
+  /// the joints' velocity limits, brake to stop at the joint limits and before contact (the
+  /// world as solid as it is, clutter included), and the arm (and the held part) moves.
+  /// Throws DriverError for a target of the wrong size or not finite, or dt not in (0, 1] s.
+  ServoStep servo(const Eigen::VectorXd& target, double dt) override;
+  /// The joint speeds of the servo now (zero when it is not moving).
+  Eigen::VectorXd servoVelocity() const override;
+
   /// The simulated world as it is now (tool pose, held part, every body's pose, state).
   const Scene& world() const { return world_; }
   /// Seconds of robot motion so far (sum of the moves' durations).
@@ -58,7 +80,11 @@ class SimulatedRobot : public RobotDriver {
   Scene world_;
   SimulatedRobotOptions options_;
   std::unique_ptr<CollisionWorld> collision_;  ///< finds what the fingers close on
+  /// The world as solid as it is, clutter included (contact stops of the servo); built on the
+  /// first servo step.
+  std::unique_ptr<CollisionWorld> solid_;
   Eigen::VectorXd q_;
+  Eigen::VectorXd qdot_;
   double opening_ = 0.0;
   double clock_ = 0.0;
   int depth_maps_ = 0;

@@ -1,0 +1,219 @@
+// Jogging the connected robot (issue 26, points 1 and 5): the robot link's servo exchange
+// against a real handey-robotd on loopback. A held jog moves the controller's arm; when the
+// stream stops, or the client is killed, or it asks, the controller stops the arm by itself
+// within its servo timeout and its deceleration; a jog toward the table stops before contact
+// on the controller. Times are bounded (a few seconds each); the stopping times printed are
+// measurements, the bounds asserted are far above them.
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstdio>
+#include <thread>
+
+#include "core/collision/collision_world.hpp"
+#include "core/common/error.hpp"
+#include "core/exec/network_robot.hpp"
+#include "core/exec/robot_link.hpp"
+#include "core/robot/ik.hpp"
+#include "core/robot/scene_arm.hpp"
+#include <Eigen/QR>
+#include "core/world/scene_file.hpp"
+#include "tests/support/robotd_process.hpp"
+#include "tests/support/test_support.hpp"
+
+namespace handey {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using namespace std::chrono_literals;
+constexpr const char* kToken = "jog-test-token-Q4m8Zr2Lx7Wv";
+
+NetworkRobotOptions clientOptions(int port) {
+  NetworkRobotOptions o;
+  o.port = port;
+  o.token = kToken;
+  return o;
+}
+
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+// Polls the controller's state until its servo speeds are zero; the seconds it took.
+double waitForStop(NetworkRobot& robot, double limit_s) {
+  const auto t0 = Clock::now();
+  while (since(t0) < limit_s) {
+    robot.refreshState();
+    if (robot.reportedVelocity().size() > 0 && robot.reportedVelocity().cwiseAbs().maxCoeff() == 0.0) {
+      return since(t0);
+    }
+    std::this_thread::sleep_for(2ms);
+  }
+  return -1.0;
+}
+
+// Streams `qdot` at 50 Hz for `seconds`.
+void jog(NetworkRobot& robot, const Eigen::VectorXd& qdot, double seconds) {
+  const auto t0 = Clock::now();
+  while (since(t0) < seconds) {
+    robot.servoJoints(qdot);
+    std::this_thread::sleep_for(20ms);
+  }
+}
+
+TEST(RobotJog, AHeldJogMovesTheArmAndItStopsByItselfWhenTheStreamStops) {
+  test::Robotd robotd(kToken, {"--time-scale", "0"}, true);
+  ASSERT_GT(robotd.port(), 0);
+  NetworkRobot robot(clientOptions(robotd.port()));
+  const Eigen::VectorXd start = robot.currentJoints();
+  Eigen::VectorXd qdot = Eigen::VectorXd::Zero(start.size());
+  qdot[0] = 0.3;  // the waist, 0.3 rad/s
+  jog(robot, qdot, 0.5);
+  const Eigen::VectorXd at_last = robot.currentJoints();
+  EXPECT_GT(at_last[0] - start[0], 0.08) << "the arm did not follow the jog";
+  EXPECT_NEAR(robot.reportedVelocity()[0], 0.3, 1e-9);
+  // No more commands: the controller stops after its servo timeout (0.1 s) and braking
+  // (0.3 rad/s at 4 rad/s^2: 75 ms).
+  const auto t0 = Clock::now();
+  const double stopped = waitForStop(robot, 5.0);
+  ASSERT_GE(stopped, 0.0) << "the arm did not stop";
+  std::printf("[ measured ] stopped %.3f s after the last servo command (timeout 0.1 s)\n",
+              since(t0));
+  EXPECT_NE(robot.servoNote().find("no servo command within 0.1 s"), std::string::npos)
+      << robot.servoNote();
+  // It went on for the timeout and the braking, no longer: 0.3 x (0.1 + 0.0375) rad, and a poll.
+  EXPECT_LT(robot.currentJoints()[0] - at_last[0], 0.3 * (0.1 + 0.0375) + 0.02);
+  // A move may follow once it has stopped.
+  EXPECT_NO_THROW(robot.moveJoints({robot.currentJoints(), start}, {0.0, 1.0}));
+}
+
+TEST(RobotJog, AKilledClientOrAStopRequestStopsTheArm) {
+  test::Robotd robotd(kToken, {"--time-scale", "0", "--servo-timeout", "5"}, true);
+  ASSERT_GT(robotd.port(), 0);
+  auto jogger = std::make_unique<NetworkRobot>(clientOptions(robotd.port()));
+  Eigen::VectorXd qdot = Eigen::VectorXd::Zero(jogger->currentJoints().size());
+  qdot[0] = -0.2;
+  jogger->servoJoints(qdot);
+  // The servo timeout is 5 s here: only the lost connection can stop it sooner.
+  std::this_thread::sleep_for(100ms);
+  const auto t0 = Clock::now();
+  jogger.reset();  // the client is gone (its socket closed, as when it is killed)
+  std::this_thread::sleep_for(20ms);
+  NetworkRobot watcher(clientOptions(robotd.port()));
+  const double stopped = waitForStop(watcher, 5.0);
+  ASSERT_GE(stopped, 0.0);
+  std::printf("[ measured ] stopped %.3f s after the jogging client went away\n", since(t0));
+  EXPECT_LT(since(t0), 2.0) << "hang guard";
+  EXPECT_NE(watcher.servoNote().find("the client jogging the arm is gone"), std::string::npos)
+      << watcher.servoNote();
+  // An explicit stop, with the timeout far away.
+  watcher.servoJoints(qdot);
+  std::this_thread::sleep_for(60ms);
+  watcher.stopServo();
+  ASSERT_GE(waitForStop(watcher, 5.0), 0.0);
+  EXPECT_EQ(watcher.servoNote(), "stopped on request");
+}
+
+TEST(RobotJog, AJogTowardTheTableStopsBeforeContactOnTheController) {
+  test::Robotd robotd(kToken, {"--time-scale", "0"}, true);
+  ASSERT_GT(robotd.port(), 0);
+  NetworkRobot robot(clientOptions(robotd.port()));
+  Scene scene = loadScene(test::modelPath("scenes/figure1.scene.json"));
+  const ArmModelPtr arm = loadSceneArm(scene, false);
+  // Above a free spot of the table, the gripper pointing down (moved there at once: the
+  // controller's time scale is 0), then straight down at 5 cm/s through the Jacobian until
+  // the controller stops it.
+  Pose grip = Pose::Identity();
+  grip.linear().col(0) = Eigen::Vector3d(-1, 0, 0);
+  grip.linear().col(1) = Eigen::Vector3d(0, 1, 0);
+  grip.linear().col(2) = Eigen::Vector3d(0, 0, -1);
+  grip.translation() = Eigen::Vector3d(0.42, -0.15, 0.2);
+  const Pose tool = grip * scene.gripper.mount_pose.inverse();
+  const IkSolutions ik = IkSolver::create(arm)->solve(tool);
+  ASSERT_EQ(ik.status, IkSolutions::Status::Ok) << ik.reason;
+  const CollisionWorld modelled = makeCollisionWorld(scene);
+  Eigen::VectorXd above;
+  for (const IkJoints& q : ik.solutions) {
+    if (!modelled.check(q, robot.currentOpening()).collision) {
+      above = q;
+      break;
+    }
+  }
+  ASSERT_GT(above.size(), 0) << "no collision-free branch above the table";
+  robot.moveJoints({robot.currentJoints(), above}, {0.0, 1.0});
+  const Eigen::VectorXd q0 = robot.currentJoints();
+  const auto t0 = Clock::now();
+  std::string note;
+  while (since(t0) < 15.0) {
+    Eigen::VectorXd twist = Eigen::VectorXd::Zero(6);
+    twist[2] = -0.05;
+    const Eigen::MatrixXd j = arm->jacobian(robot.currentJoints());
+    const Eigen::VectorXd qdot = j.completeOrthogonalDecomposition().solve(twist);
+    robot.servoJoints(qdot);
+    note = robot.servoNote();
+    if (note.find("contact") != std::string::npos &&
+        robot.reportedVelocity().cwiseAbs().maxCoeff() == 0.0) {
+      break;
+    }
+    std::this_thread::sleep_for(20ms);
+  }
+  ASSERT_NE(note.find("before contact"), std::string::npos) << "no contact stop: " << note;
+  // Where the controller stopped it, the arm and the gripper are clear of everything, the
+  // clutter as solid as it is.
+  for (const Body& b : std::vector<Body>(scene.bodies())) {
+    if (b.role != BodyRole::Clutter) continue;
+    Body solid = b;
+    solid.role = BodyRole::Obstacle;
+    scene.removeBody(b.name);
+    scene.addBody(solid);
+  }
+  const CollisionWorld world = makeCollisionWorld(scene);
+  CollisionQuery query;
+  query.want_clearance = true;
+  const CollisionReport r = world.check(robot.currentJoints(), robot.currentOpening(), std::nullopt, query);
+  EXPECT_FALSE(r.collision) << r.closest_pair.first << " / " << r.closest_pair.second;
+  EXPECT_GT(r.clearance, 0.0);
+  std::printf("[ measured ] stopped %.1f mm from %s / %s (%s)\n", 1000.0 * r.clearance,
+              r.closest_pair.first.c_str(), r.closest_pair.second.c_str(), note.c_str());
+  EXPECT_EQ(r.closest_pair.second, "table") << "it stopped for something else";
+  EXPECT_LT(arm->toolPose(robot.currentJoints()).translation().z(),
+            arm->toolPose(q0).translation().z() - 0.05)
+      << "the arm did not come down";
+}
+
+TEST(RobotJog, ServoCommandsAreCheckedLikeEveryRequest) {
+  const std::string t = std::string("\"token\": \"") + kToken + "\"";
+  for (const auto& [line, field] : std::vector<std::pair<std::string, std::string>>{
+           {"{" + t + ", \"cmd\": \"servo\"}", "qdot"},
+           {"{" + t + ", \"cmd\": \"servo\", \"qdot\": [0, 0, 0, 0, 0, 11]}", "qdot"},
+           {"{" + t + ", \"cmd\": \"servo\", \"qdot\": []}", "qdot"},
+           {"{" + t + ", \"cmd\": \"stop\", \"qdot\": [0]}", "qdot"},
+           {"{" + t + ", \"cmd\": \"servo\", \"qdot\": [0,0,0,0,0,0], \"opening\": 1}", "opening"},
+       }) {
+    SCOPED_TRACE(line);
+    try {
+      parseLinkRequest(line);
+      ADD_FAILURE() << "accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+    }
+  }
+  LinkRequest servo;
+  servo.command = LinkRequest::Command::Servo;
+  servo.token = kToken;
+  servo.qdot = Eigen::VectorXd::Constant(6, 0.25);
+  EXPECT_TRUE(parseLinkRequest(formatLinkRequest(servo)).qdot.isApprox(servo.qdot));
+  // A controller of another arm size refuses a servo of the wrong length with the reason.
+  test::Robotd robotd(kToken, {"--time-scale", "0"}, true);
+  ASSERT_GT(robotd.port(), 0);
+  NetworkRobot robot(clientOptions(robotd.port()));
+  try {
+    robot.servoJoints(Eigen::VectorXd::Zero(5));
+    ADD_FAILURE() << "a 5-joint servo was accepted by a 6-joint arm";
+  } catch (const DriverError& e) {
+    EXPECT_NE(std::string(e.what()).find("holds 5 speeds, the arm has 6 joints"), std::string::npos)
+        << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace handey
