@@ -409,12 +409,15 @@ const std::vector<Command>& commands() {
       {"jog",
        "--scene S [--q q1,...,q6] [--gripper W] [--held NAME] (--joint N|NAME [--speed f] |"
        " --twist vx,vy,vz,wx,wy,wz [--frame tool|world]) [--duration s] [--dt s]"
-       " [--stop-distance m] [--approach BODY]",
+       " [--stop-distance m] [--approach BODY] [--robot HOST:PORT [--token-file F]"
+       " [--allow-remote]]",
        "jogs one joint or the tool point in control steps (damped least squares near "
-       "singularities, stops before contact); prints the trajectory and the reasons",
+       "singularities, stops before contact); prints the trajectory and the reasons; with "
+       "--robot the steps are streamed to the controller in real time as servo speeds (its "
+       "deadman stops the arm when they stop), then a stop, and its reported states",
        {"scene", "q", "gripper", "held", "joint", "speed", "twist", "frame", "duration", "dt",
-        "stop-distance", "approach"},
-       {},
+        "stop-distance", "approach", "robot", "token-file"},
+       {"allow-remote"},
        runJog},
       {"partial",
        "--scene S [--q ...] [--gripper W] [--held NAME] (--align --tool-axis px,py,pz,dx,dy,dz"

@@ -12,6 +12,7 @@
 
 #include "core/collision/collision_world.hpp"
 #include "core/common/json_internal.hpp"
+#include "core/exec/network_robot.hpp"
 #include "core/geometry/pose.hpp"
 #include "core/perception/depth_map.hpp"
 #include "core/task/plan.hpp"
@@ -82,6 +83,10 @@ std::optional<HeldPart> heldPart(const Args& args, const Scene& scene, const Arm
 /// The plan's task file: as written, else relative to the plan file's folder; InputError
 /// naming the plan and "task" when neither exists.
 std::string planTaskPath(const Plan& plan, const std::string& plan_path);
+
+/// The robot link's options from --robot HOST:PORT, --token-file F (else $HANDEY_ROBOT_TOKEN),
+/// --time-scale and --allow-remote. Throws InputError naming the option.
+NetworkRobotOptions linkOptions(const Args& args);
 /// Throws InputError (exit 2) when the plan names a part that is not a part of the scene (a
 /// plan made for another scene). A plan for this scene made before it changed is stale, which
 /// validate and execute report instead (exit 1).

@@ -20,6 +20,23 @@
 
 namespace handey::cli {
 
+NetworkRobotOptions linkOptions(const Args& args) {
+  NetworkRobotOptions link;
+  std::tie(link.host, link.port) = parseRobotAddress(args.require("robot"));
+  if (const auto file = args.get("token-file")) {
+    link.token = readLinkToken(*file);
+  } else if (const char* env = std::getenv("HANDEY_ROBOT_TOKEN")) {
+    link.token = env;
+  } else {
+    throw InputError("", "--token-file",
+                     "the robot link needs the shared token (--token-file or "
+                     "$HANDEY_ROBOT_TOKEN)");
+  }
+  link.motion_time_scale = args.number("time-scale", 1.0);
+  link.allow_remote = args.flag("allow-remote");
+  return link;
+}
+
 Outcome runExecute(const Args& args, std::ostream& err) {
   const ScenePlan loaded = loadScenePlan(args);
   const Scene& scene = loaded.scene;
@@ -77,20 +94,8 @@ Outcome runExecute(const Args& args, std::ostream& err) {
   // --robot HOST:PORT: a controller over the robot link (handey-robotd or a cell's bridge),
   // else the simulated robot in this process.
   std::unique_ptr<RobotDriver> robot_owner;
-  if (const auto address = args.get("robot")) {
-    NetworkRobotOptions link;
-    std::tie(link.host, link.port) = parseRobotAddress(*address);
-    if (const auto file = args.get("token-file")) {
-      link.token = readLinkToken(*file);
-    } else if (const char* env = std::getenv("HANDEY_ROBOT_TOKEN")) {
-      link.token = env;
-    } else {
-      throw InputError("", "--token-file",
-                       "the robot link needs the shared token (--token-file or "
-                       "$HANDEY_ROBOT_TOKEN)");
-    }
-    link.motion_time_scale = args.number("time-scale", 1.0);
-    link.allow_remote = args.flag("allow-remote");
+  if (args.has("robot")) {
+    const NetworkRobotOptions link = linkOptions(args);
     try {
       robot_owner = std::make_unique<NetworkRobot>(link);
     } catch (const DriverError& e) {

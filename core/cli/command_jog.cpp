@@ -3,12 +3,16 @@
 // `partial` plans a portion of a task from the arm's current state and prints (or saves) the
 // plan.
 
+#include <chrono>
 #include <cmath>
+#include <thread>
 #include <set>
 
 #include "core/cli/cli_internal.hpp"
 #include "core/common/error.hpp"
 #include "core/exec/jog.hpp"
+#include "core/exec/network_robot.hpp"
+#include "core/exec/robot_jog.hpp"
 #include "core/perception/occupancy.hpp"
 #include "core/robot/gripper.hpp"
 #include "core/robot/scene_arm.hpp"
@@ -67,6 +71,83 @@ Json jogStep(double t, const JogResult& r) {
   return j;
 }
 
+// jog --robot: the same jog streamed to a controller in real time, a period every dt; then a
+// stop, and the controller's state until its arm stands still.
+Outcome jogRobot(const Args& args, std::ostream& err, const Scene& scene, const JogOptions& options,
+                 bool joint_mode, const std::string& joint, double speed, const JogTwist& twist,
+                 double dt, double duration) {
+  if (dt > 0.05) {
+    throw InputError("", "--dt", "streamed to a controller, a period is at most 0.05 s (20 Hz)");
+  }
+  std::unique_ptr<NetworkRobot> robot;
+  try {
+    robot = std::make_unique<NetworkRobot>(linkOptions(args));
+  } catch (const DriverError& e) {
+    return Outcome{Json{{"status", "refused"}, {"reason", e.what()}}, 1};
+  }
+  Json steps = Json::array();
+  std::vector<std::string> reasons;
+  std::string failure;
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(dt));
+  const int n = static_cast<int>(std::ceil(duration / dt - 1e-9));
+  try {
+    RobotJogStream stream(scene, *robot, options);
+    for (int k = 1; k <= n; ++k) {
+      const RobotJogTick tick =
+          joint_mode ? stream.jogJoint(joint, speed, dt) : stream.jogCartesian(twist, dt);
+      Json j = jogStep(k * dt, tick.look_ahead);
+      j["sent_qdot"] = toJson(tick.sent_qdot);
+      j["reported_q"] = toJson(tick.reported_q);
+      if (tick.reported_qdot.size() > 0) j["reported_qdot"] = toJson(tick.reported_qdot);
+      j["controller_note"] = tick.controller_note;
+      steps.push_back(std::move(j));
+      for (const std::string& why : {tick.look_ahead.reason, tick.controller_note}) {
+        if (!why.empty() && std::find(reasons.begin(), reasons.end(), why) == reasons.end()) {
+          reasons.push_back(why);
+        }
+      }
+      std::this_thread::sleep_until(t0 + k * period);
+    }
+    stream.stop();
+  } catch (const DriverError& e) {
+    failure = e.what();
+  }
+  // The controller's arm until it stands still (it stops by itself on a lost link).
+  double stopped_after = -1.0;
+  const auto t_stop = std::chrono::steady_clock::now();
+  if (failure.empty()) {
+    try {
+      while (std::chrono::steady_clock::now() - t_stop < std::chrono::seconds(2)) {
+        robot->refreshState();
+        if (robot->reportedVelocity().size() == 0 ||
+            robot->reportedVelocity().cwiseAbs().maxCoeff() == 0.0) {
+          stopped_after =
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - t_stop).count();
+          break;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      }
+    } catch (const DriverError& e) {
+      failure = e.what();
+    }
+  }
+  Json out{{"status", failure.empty() ? "completed" : "failed"},
+           {"reason", failure},
+           {"driver", robot->name()},
+           {"steps", steps},
+           {"reasons", reasons},
+           {"dt", dt},
+           {"stop_distance", options.stop_distance},
+           {"final_reported_q", toJson(robot->currentJoints())},
+           {"state_known", robot->stateKnown()},
+           {"stopped_after_s", stopped_after < 0 ? Json(nullptr) : Json(stopped_after)}};
+  err << "handey-cli jog: " << steps.size() << " period(s) streamed to " << robot->name()
+      << (failure.empty() ? "" : ", failed: " + failure) << "\n";
+  return Outcome{out, failure.empty() ? 0 : 1};
+}
+
 }  // namespace
 
 Outcome runJog(const Args& args, std::ostream& err) {
@@ -101,6 +182,9 @@ Outcome runJog(const Args& args, std::ostream& err) {
     const std::optional<JogFrame> f = jogFrameFromString(frame);
     if (!f) throw InputError("", "--frame", "must be tool or world, not '" + frame + "'");
     twist.frame = *f;
+  }
+  if (args.has("robot")) {
+    return jogRobot(args, err, scene, options, joint_mode, joint, speed, twist, dt, duration);
   }
   Json steps = Json::array();
   std::vector<std::string> reasons;

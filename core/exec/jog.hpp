@@ -110,6 +110,10 @@ class Jogger {
   /// InputError for an opening outside the gripper's range or NaN.
   JogResult setGripper(double opening);
 
+  /// Puts the model's arm at `q` (where a connected controller reports it), the held part
+  /// following the tool. Throws InputError for a q of the wrong size, not finite or outside
+  /// the joint limits.
+  void moveModelTo(const Eigen::VectorXd& q);
   Eigen::VectorXd q() const;
   double opening() const;
   /// The model as the jogs left it (arm state, tool pose, held part, part poses).

@@ -9,6 +9,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <nlohmann/json.hpp>
 #include <thread>
 
 #include "core/collision/collision_world.hpp"
@@ -213,6 +214,36 @@ TEST(RobotJog, ServoCommandsAreCheckedLikeEveryRequest) {
     EXPECT_NE(std::string(e.what()).find("holds 5 speeds, the arm has 6 joints"), std::string::npos)
         << e.what();
   }
+}
+
+// The same headless: handey-cli jog --robot streams the look-ahead's steps to the controller.
+TEST(RobotJog, TheCommandLineJogsTheControllersArmAndItStops) {
+  test::Robotd robotd(kToken, {"--time-scale", "0"}, true);
+  ASSERT_GT(robotd.port(), 0);
+  const std::string token = test::tempDir() + "/jog.token";
+  test::writePrivateFile(token, std::string(kToken) + "\n");
+  const test::CliResult r = test::runCli(
+      "jog --scene '" + test::modelPath("scenes/figure1.scene.json") +
+          "' --joint 1 --speed 0.3 --duration 0.4 --dt 0.02 --robot 127.0.0.1:" +
+          std::to_string(robotd.port()) + " --token-file '" + token + "'",
+      60);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json out = nlohmann::json::parse(r.out);
+  EXPECT_EQ(out["status"], "completed");
+  EXPECT_EQ(out["steps"].size(), 20u);
+  ASSERT_FALSE(out["stopped_after_s"].is_null()) << "the controller's arm did not stop";
+  std::printf("[ measured ] stopped %.3f s after the command line's stop\n",
+              out["stopped_after_s"].get<double>());
+  // The controller's arm moved: joint 1 turned about 0.3 of its limit speed for 0.4 s.
+  NetworkRobot robot(clientOptions(robotd.port()));
+  EXPECT_GT(robot.currentJoints()[0], 0.05);
+  EXPECT_NEAR(robot.currentJoints()[0], out["final_reported_q"][0].get<double>(), 1e-9);
+  // Without a controller to reach: refused, exit 1, nothing else.
+  const test::CliResult none = test::runCli(
+      "jog --scene '" + test::modelPath("scenes/figure1.scene.json") +
+          "' --joint 1 --duration 0.1 --robot 127.0.0.1:9 --token-file '" + token + "'",
+      60);
+  EXPECT_EQ(none.exit_code, 1) << none.err;
 }
 
 }  // namespace
