@@ -423,12 +423,16 @@ const std::vector<Command>& commands() {
        "--scene S [--q ...] [--gripper W] [--held NAME] (--align --tool-axis px,py,pz,dx,dy,dz"
        " --part B (--face N | --edge N) [--standoff m] [--same-direction] | --approach PART"
        " --grasp N [--task T [--step K]] | --to-goal --task T [--step K] [--release] |"
-       " --put-down --placement N [--phi rad]) [--seed N] [--out P.plan.json]",
+       " --put-down --placement N [--phi rad]) [--seed N] [--out P.plan.json]"
+       " [--scene-out W.scene.json] [--robot HOST:PORT [--token-file F] [--allow-remote]]",
        "plans a portion of a task from the current state (align the tool with an axis, the "
-       "approach of a grasp, the held part to its goal, a put-down at a regrasp placement)",
+       "approach of a grasp, the held part to its goal, a put-down at a regrasp placement); "
+       "with --robot the state is the connected controller's (after a jog); --scene-out "
+       "writes the world it was planned in, to execute the plan in",
        {"scene", "q", "gripper", "held", "tool-axis", "part", "face", "edge", "standoff",
-        "approach", "grasp", "task", "step", "placement", "phi", "seed", "out"},
-       {"align", "same-direction", "to-goal", "release", "put-down"},
+        "approach", "grasp", "task", "step", "placement", "phi", "seed", "out", "scene-out",
+        "robot", "token-file"},
+       {"align", "same-direction", "to-goal", "release", "put-down", "allow-remote"},
        runPartial},
       {"motion",
        "--scene S --from q1,...,q6 --to q1,...,q6 [--planner handey|ompl:RRTConnect|...]"

@@ -13,6 +13,7 @@
 #include "core/exec/network_robot.hpp"
 #include "core/exec/robot_link.hpp"
 #include "core/exec/simulated_robot.hpp"
+#include "core/task/partial.hpp"
 #include "core/task/plan.hpp"
 #include "core/task/plan_validator.hpp"
 #include "core/task/task.hpp"
@@ -76,19 +77,30 @@ Outcome runExecute(const Args& args, std::ostream& err) {
                    approval.plan_digest.substr(0, 12) + ", " + plan_path + " is now plan " +
                    planDigest(plan).substr(0, 12) + " (edited since it was approved?)");
   }
-  // The approval holds for the task as it was planned: an edited task file withdraws it.
-  const Task task = loadTask(planTaskPath(plan, plan_path));
-  if (!plan.task_fingerprint.empty() && plan.task_fingerprint != taskFingerprint(task)) {
-    return refused("the task " + planTaskPath(plan, plan_path) +
-                   " was edited since the plan was made (task fingerprint " +
-                   plan.task_fingerprint.substr(0, 12) + ", the file now " +
-                   taskFingerprint(task).substr(0, 12) + "): plan it again and approve that plan");
-  }
-  // Only a plan that passes validation in this world runs (a stale one is refused below).
-  if (plan.scene_fingerprint == sceneFingerprint(scene)) {
-    const ValidationReport checked = validatePlan(scene, task, plan);
-    if (!checked.ok)
-      return refused("the plan does not pass validation: " + checked.problems.front());
+  // A portion of a task (handey-cli partial: no task file, no task steps) is checked as one;
+  // a task's plan holds for the task as it was planned: an edited task file withdraws it.
+  const bool portion = plan.task.empty() && plan.task_steps.empty();
+  if (portion) {
+    if (plan.scene_fingerprint == sceneFingerprint(scene)) {
+      const ValidationReport checked = validatePartialPlan(scene, plan, nullptr);
+      if (!checked.ok)
+        return refused("the plan does not pass validation: " + checked.problems.front());
+    }
+  } else {
+    const Task task = loadTask(planTaskPath(plan, plan_path));
+    if (!plan.task_fingerprint.empty() && plan.task_fingerprint != taskFingerprint(task)) {
+      return refused("the task " + planTaskPath(plan, plan_path) +
+                     " was edited since the plan was made (task fingerprint " +
+                     plan.task_fingerprint.substr(0, 12) + ", the file now " +
+                     taskFingerprint(task).substr(0, 12) +
+                     "): plan it again and approve that plan");
+    }
+    // Only a plan that passes validation in this world runs (a stale one is refused below).
+    if (plan.scene_fingerprint == sceneFingerprint(scene)) {
+      const ValidationReport checked = validatePlan(scene, task, plan);
+      if (!checked.ok)
+        return refused("the plan does not pass validation: " + checked.problems.front());
+    }
   }
   Scene world = scene;
   // --robot HOST:PORT: a controller over the robot link (handey-robotd or a cell's bridge),

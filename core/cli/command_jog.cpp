@@ -220,6 +220,33 @@ Outcome runJog(const Args& args, std::ostream& err) {
 
 Outcome runPartial(const Args& args, std::ostream& err) {
   Scene scene = sceneAtState(args);
+  // --robot: from where the connected controller reports the arm (after a jog), so that the
+  // plan starts there and the controller accepts it.
+  std::string driver;
+  if (args.has("robot")) {
+    if (args.has("q") || args.has("gripper")) {
+      throw InputError("", "--robot", "the state comes from the controller: no --q or --gripper");
+    }
+    try {
+      NetworkRobot robot(linkOptions(args));
+      robot.refreshState();
+      const ArmModelPtr arm = loadSceneArm(scene, /*load_meshes=*/false);
+      const Eigen::VectorXd q = robot.currentJoints();
+      if (q.size() != arm->dof() || !arm->withinLimits(q, 1e-9)) {
+        throw InputError("", "--robot", "the controller reports joints this scene's arm cannot have");
+      }
+      if (robot.holding().value_or(false) && !scene.held()) {
+        throw InputError("", "--held",
+                         "the controller's gripper holds a part: name it with --held NAME");
+      }
+      scene.state.q.assign(q.data(), q.data() + q.size());
+      scene.state.gripper_opening = robot.currentOpening();
+      scene.setToolPose(arm->toolPose(q));  // a held part follows the tool
+      driver = robot.name();
+    } catch (const DriverError& e) {
+      return Outcome{Json{{"status", "refused"}, {"reason", e.what()}}, 1};
+    }
+  }
   PartialOptions options;
   options.seed = static_cast<std::uint64_t>(args.number("seed", 1));
   // What the range finder sees of the clutter: every motion of the portion avoids it, and the
@@ -288,6 +315,14 @@ Outcome runPartial(const Args& args, std::ostream& err) {
     } else {
       plan.metrics.min_clearance = checked.min_clearance;
     }
+  }
+  if (auto world_out = args.get("scene-out")) {
+    // The world the plan was made in (the controller's state with --robot): the scene to
+    // execute it in.
+    saveScene(scene, *world_out);
+    plan.scene = *world_out;
+    plan.scene_fingerprint = sceneFingerprint(loadScene(*world_out));
+    err << "handey-cli partial: the world it was planned in written to " << *world_out << "\n";
   }
   if (auto out = args.get("out")) {
     savePlan(plan, *out);

@@ -246,5 +246,42 @@ TEST(RobotJog, TheCommandLineJogsTheControllersArmAndItStops) {
   EXPECT_EQ(none.exit_code, 1) << none.err;
 }
 
+// After a jog, a partial request planned from where the controller reports the arm is
+// accepted by it and runs; the same plan against the scene file's world is stale.
+TEST(RobotJog, APartialPlanAfterJoggingStartsWhereTheArmIsAndExecutes) {
+  test::Robotd robotd(kToken, {"--time-scale", "0"}, true);
+  ASSERT_GT(robotd.port(), 0);
+  const std::string dir = test::tempDir();
+  const std::string token = dir + "/partial.token";
+  test::writePrivateFile(token, std::string(kToken) + "\n");
+  const std::string robot = " --robot 127.0.0.1:" + std::to_string(robotd.port()) +
+                            " --token-file '" + token + "'";
+  const std::string scene = test::modelPath("scenes/figure1.scene.json");
+  {
+    NetworkRobot jogger(clientOptions(robotd.port()));
+    Eigen::VectorXd qdot = Eigen::VectorXd::Zero(jogger.currentJoints().size());
+    qdot[0] = -0.25;
+    jog(jogger, qdot, 0.4);
+    jogger.stopServo();
+    ASSERT_GE(waitForStop(jogger, 5.0), 0.0);
+  }
+  const std::string plan = dir + "/after_jog.plan.json", world = dir + "/after_jog.scene.json";
+  const test::CliResult partial =
+      test::runCli("partial --scene '" + scene + "' --approach A --grasp 0 --out '" + plan +
+                       "' --scene-out '" + world + "'" + robot,
+                   60);
+  ASSERT_EQ(partial.exit_code, 0) << partial.err;
+  const Scene planned_in = loadScene(world);
+  EXPECT_LT(planned_in.state.q[0], -0.05) << "the plan does not start where the jog left the arm";
+  const test::CliResult run = test::runCli(
+      "execute --scene '" + world + "' --plan '" + plan + "' --approve --time-scale 0" + robot, 60);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_EQ(nlohmann::json::parse(run.out)["status"], "completed") << run.out;
+  const test::CliResult stale = test::runCli(
+      "execute --scene '" + scene + "' --plan '" + plan + "' --approve --time-scale 0" + robot, 60);
+  EXPECT_EQ(stale.exit_code, 1);
+  EXPECT_NE(stale.err.find("stale"), std::string::npos) << stale.err;
+}
+
 }  // namespace
 }  // namespace handey
