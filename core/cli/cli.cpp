@@ -398,13 +398,18 @@ const std::vector<Command>& commands() {
        {"approve", "allow-remote"},
        runExecute},
       {"monitor",
-       "--scene S --task T --teleop LOG.jsonl [--clearance m] [--seed N] [--depth D.png"
+       "--scene S --task T (--teleop LOG.jsonl | --robot HOST:PORT [--token-file F]"
+       " [--allow-remote] [--duration s] [--rate Hz]) [--clearance m] [--seed N] [--depth D.png"
        " --camera C.json]",
-       "replays a teleoperation log ({time, q, gripper} a line) through the monitor; prints "
-       "the alarm timeline as JSON lines (raised and cleared, with reasons); the clutter the "
-       "range finder sees (simulated with the seed, or the given map) counts as an obstacle",
-       {"scene", "task", "teleop", "clearance", "seed", "depth", "camera"},
-       {},
+       "replays a teleoperation log ({time, q, gripper} a line) through the monitor, or with "
+       "--robot watches the controller's reported states at --rate (50) for --duration (5 s) "
+       "without taking its arm; prints the alarm timeline as JSON lines (raised and cleared, "
+       "with reasons; with --robot each with the latency from the state to it, and a summary); "
+       "the clutter the range finder sees (simulated with the seed, or the given map) counts as "
+       "an obstacle",
+       {"scene", "task", "teleop", "clearance", "seed", "depth", "camera", "robot", "token-file",
+        "duration", "rate"},
+       {"allow-remote"},
        runMonitor},
       {"jog",
        "--scene S [--q q1,...,q6] [--gripper W] [--held NAME] (--joint N|NAME [--speed f] |"

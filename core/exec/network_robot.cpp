@@ -40,7 +40,7 @@ void NetworkRobot::connect() {
     throw DriverError(std::string("robot link: ") + e.what());
   }
   LinkRequest hello;
-  hello.command = LinkRequest::Command::Hello;
+  hello.command = options_.observer ? LinkRequest::Command::State : LinkRequest::Command::Hello;
   const LinkReply reply = call(hello, std::chrono::milliseconds(0));
   robot_name_ = reply.robot;
   if (reply.lease == "taken") {

@@ -29,6 +29,9 @@ struct NetworkRobotOptions {
   /// The controller's wall-clock seconds per robot second of a move (to know how long to
   /// wait for a move's reply; a slower controller is waited for up to twice that).
   double motion_time_scale = 1.0;
+  /// Watch only (a monitor): the connection asks for the state instead of saying hello, so it
+  /// never takes the controller's lease, and connects while another client holds the arm.
+  bool observer = false;
 };
 
 class NetworkRobot : public RobotDriver {

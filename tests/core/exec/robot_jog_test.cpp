@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <future>
+#include <sstream>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -281,6 +283,53 @@ TEST(RobotJog, APartialPlanAfterJoggingStartsWhereTheArmIsAndExecutes) {
       "execute --scene '" + scene + "' --plan '" + plan + "' --approve --time-scale 0" + robot, 60);
   EXPECT_EQ(stale.exit_code, 1);
   EXPECT_NE(stale.err.find("stale"), std::string::npos) << stale.err;
+}
+
+// The monitor watches the arm that really moves: the controller's reported states, while
+// another client jogs it toward a joint limit; a controller that stops answering raises
+// robot_state_unknown.
+TEST(RobotJog, TheMonitorRaisesAlarmsFromTheControllersStates) {
+  auto robotd = std::make_unique<test::Robotd>(kToken, std::vector<std::string>{"--time-scale", "0"}, true);
+  ASSERT_GT(robotd->port(), 0);
+  const std::string token = test::tempDir() + "/monitor.token";
+  test::writePrivateFile(token, std::string(kToken) + "\n");
+  auto watch = std::async(std::launch::async, [&] {
+    return test::runCli("monitor --scene '" + test::modelPath("scenes/figure1.scene.json") +
+                            "' --task '" + test::modelPath("tasks/figure1.task.json") +
+                            "' --robot 127.0.0.1:" + std::to_string(robotd->port()) +
+                            " --token-file '" + token + "' --duration 20 --rate 50",
+                        60);
+  });
+  std::this_thread::sleep_for(300ms);
+  {
+    NetworkRobot jogger(clientOptions(robotd->port()));  // the monitor does not hold the arm
+    Eigen::VectorXd qdot = Eigen::VectorXd::Zero(jogger.currentJoints().size());
+    qdot[4] = 2.0;  // the wrist's joint 5, limit 1.745 rad: reached in under a second
+    jog(jogger, qdot, 1.2);
+    jogger.stopServo();
+  }
+  std::this_thread::sleep_for(200ms);
+  robotd->kill(SIGKILL);  // the controller dies: no more states
+  const test::CliResult r = watch.get();
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  bool near_limit = false, unknown = false;
+  double median = -1;
+  int samples = 0;
+  std::istringstream lines(r.out);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.empty()) continue;
+    const nlohmann::json j = nlohmann::json::parse(line);
+    if (j["event"] == "raised" && j["alarm"] == "near_joint_limit") near_limit = true;
+    if (j["event"] == "raised" && j["alarm"] == "robot_state_unknown") unknown = true;
+    if (j["event"] == "summary") {
+      median = j["latency_ms_median"].get<double>();
+      samples = j["samples"].get<int>();
+    }
+  }
+  EXPECT_TRUE(near_limit) << r.out;
+  EXPECT_TRUE(unknown) << "the monitor went on without states: " << r.out;
+  EXPECT_GT(samples, 40) << "fewer than 20 states a second";
+  std::printf("[ measured ] %d states, state to alarm %.2f ms median\n", samples, median);
 }
 
 }  // namespace
