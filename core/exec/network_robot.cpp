@@ -43,7 +43,7 @@ void NetworkRobot::connect() {
   hello.command = options_.observer ? LinkRequest::Command::State : LinkRequest::Command::Hello;
   const LinkReply reply = call(hello, std::chrono::milliseconds(0));
   robot_name_ = reply.robot;
-  if (reply.lease == "taken") {
+  if (!options_.observer && reply.lease == "taken") {
     // Another client holds the arm: this workstation could read, not execute.
     link_.reset();
     state_known_ = false;

@@ -233,6 +233,17 @@ void bindRobotConnection(RobotConnectionController& robot, PlanController& plans
                                .toStdString();
                        teleop->raiseAlarm(alarm);
                      });
+    // Jogs drive the connected controller; the simulated robot, or a lost link: the model.
+    QObject::connect(&robot, &RobotConnectionController::stateChanged, teleop,
+                     [teleop, &robot](RobotConnectionController::State state) {
+                       teleop->setRobot(state == RobotConnectionController::State::Connected
+                                            ? robot.driver()
+                                            : nullptr);
+                     });
+    QObject::connect(&plans, &PlanController::stateChanged, teleop,
+                     [teleop](PlanController::State state) {
+                       teleop->setRobotBusy(state == PlanController::State::Executing);
+                     });
     const auto clear = [teleop] { teleop->clearAlarm(AlarmKind::RobotStateUnknown); };
     QObject::connect(&robot, &RobotConnectionController::connected, teleop, clear);
     QObject::connect(&robot, &RobotConnectionController::disconnected, teleop, clear);

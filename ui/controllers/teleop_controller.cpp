@@ -1,5 +1,8 @@
 #include "ui/controllers/teleop_controller.hpp"
 
+#include "core/exec/network_robot.hpp"
+#include "core/exec/robot_jog.hpp"
+
 #include <Eigen/Geometry>
 #include <QCoreApplication>
 #include <QElapsedTimer>
@@ -441,6 +444,16 @@ bool TeleopController::startCartesianJog(bool rotate, int axis, int direction) {
 
 void TeleopController::stopJog() {
   command_ = {};
+  if (stream_) {
+    // The key released: the controller stops the arm now (its deadman would, 0.1 s later).
+    try {
+      stream_->stop();
+    } catch (const std::exception& e) {
+      stream_.reset();
+      emit errorOccurred(QString("The robot did not take the stop: %1 (its deadman stops it)")
+                             .arg(e.what()));
+    }
+  }
   if (!timer_.isActive()) return;
   timer_.stop();
   emit joggingChanged(false);
@@ -453,8 +466,60 @@ void TeleopController::setSpeed(double speed) {
 
 void TeleopController::setFrame(JogFrame frame) { frame_ = frame; }
 
+void TeleopController::setRobot(std::shared_ptr<RobotDriver> robot) {
+  stopJog();
+  stream_.reset();
+  robot_ = std::dynamic_pointer_cast<NetworkRobot>(robot);
+  timer_.setInterval(1000 / (robot_ ? kRobotRateHz : kRateHz));
+  emit statusChanged(robot_ ? tr("Jogs drive the connected robot") : tr("Jogs move the model"));
+}
+
+// One period of a jog of the connected robot: the look-ahead decides the step from where the
+// controller reports the arm, the step goes to the controller as servo speeds, and the model
+// follows the arm the controller then reports.
+bool TeleopController::stepRobot() {
+  if (robot_busy_) {
+    stopJog();
+    return fail("Cannot jog the robot: a plan is executing on it");
+  }
+  try {
+    if (!stream_) stream_ = std::make_unique<RobotJogStream>(jogger_->world(), *robot_, jogger_->options());
+    RobotJogTick tick;
+    if (command_.kind == JogCommand::Kind::Joint) {
+      tick = stream_->jogJoint("joint " + std::to_string(command_.index + 1),
+                               command_.direction * speed_, kRobotStepS);
+    } else {
+      JogTwist twist;
+      twist.frame = frame_;
+      const Eigen::Vector3d axis = Eigen::Vector3d::Unit(command_.index) * command_.direction;
+      if (command_.kind == JogCommand::Kind::Translate) {
+        twist.linear = axis * kMaxLinear * speed_;
+      } else {
+        twist.angular = axis * kMaxAngular * speed_;
+      }
+      tick = stream_->jogCartesian(twist, kRobotStepS);
+    }
+    jogger_->moveModelTo(tick.reported_q);
+    JogResult result = std::move(tick.look_ahead);
+    result.q = tick.reported_q;  // the arm as the controller reports it
+    if (result.reason.empty() && !tick.controller_note.empty()) {
+      result.reason = "controller: " + tick.controller_note;
+      if (result.status == JogResult::Status::Moved) result.status = JogResult::Status::Slowed;
+    }
+    clock_ += kRobotStepS - kStepS;  // apply() counts a model step
+    return apply(std::move(result));
+  } catch (const std::exception& e) {
+    command_ = {};
+    timer_.stop();
+    emit joggingChanged(false);
+    stream_.reset();
+    return fail(QString("Jog of the robot stopped: %1").arg(e.what()));
+  }
+}
+
 bool TeleopController::stepOnce() {
   if (!jogger_) return fail("Cannot jog: no workcell loaded");
+  if (robot_ && command_.kind != JogCommand::Kind::None) return stepRobot();
   try {
     switch (command_.kind) {
       case JogCommand::Kind::None:

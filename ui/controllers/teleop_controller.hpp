@@ -28,6 +28,9 @@ namespace handey {
 
 class WorkcellController;
 class MonitorWorker;
+class NetworkRobot;
+class RobotDriver;
+class RobotJogStream;
 
 /// A partially automatic request (issue 11, point 2), planned from the arm's current state.
 struct PartialRequest {
@@ -67,6 +70,10 @@ class TeleopController : public QObject {
  public:
   static constexpr int kRateHz = 20;
   static constexpr double kStepS = 1.0 / kRateHz;
+  /// Jogging a connected controller: the steps are streamed at this rate (its deadman stops
+  /// the arm 0.1 s after the last one).
+  static constexpr int kRobotRateHz = 50;
+  static constexpr double kRobotStepS = 1.0 / kRobotRateHz;
   /// Full-speed Cartesian jog (speed setting 1): m/s and rad/s.
   static constexpr double kMaxLinear = 0.10;
   static constexpr double kMaxAngular = 0.5;
@@ -92,6 +99,10 @@ class TeleopController : public QObject {
   QString statusText() const;
   /// Teleoperation time (s): the steps taken so far times their length.
   double clock() const { return clock_; }
+
+  /// Jogs drive a connected controller (setRobot): each step is streamed to it as servo
+  /// speeds, and the model follows the arm it reports.
+  bool jogsRobot() const { return robot_ != nullptr; }
 
   bool isMonitoring() const { return monitoring_; }
   /// Monitoring runs: on, a task stated and a Monitor made for it.
@@ -139,6 +150,12 @@ class TeleopController : public QObject {
   /// until clearAlarm() of its kind, independent of the monitor and of monitoring being on.
   void raiseAlarm(const handey::Alarm& alarm);
   void clearAlarm(handey::AlarmKind kind);
+  /// The robot the jogs drive: a controller over the robot link (a NetworkRobot) makes every
+  /// jog stream to it; null or the simulated robot: the jogs move the operator's model only.
+  /// Stops a running jog.
+  void setRobot(std::shared_ptr<handey::RobotDriver> robot);
+  /// While true (a plan executes on the robot) jogs of the robot are refused.
+  void setRobotBusy(bool busy) { robot_busy_ = busy; }
 
   bool startJog(const handey::JogCommand& command);
   bool startJointJog(int joint, int direction);
@@ -170,6 +187,7 @@ class TeleopController : public QObject {
  private:
   struct PartialJob;
   bool apply(JogResult result);
+  bool stepRobot();
   void restartMonitor();
   void feedMonitor(const JogResult& result);
   void onMonitorResult(unsigned generation, const std::vector<AlarmEvent>& events,
@@ -204,6 +222,9 @@ class TeleopController : public QObject {
   std::vector<Alarm> active_;
   std::vector<AlarmEvent> timeline_;
   QTimer timer_;
+  std::shared_ptr<NetworkRobot> robot_;      ///< the controller the jogs drive, if any
+  std::unique_ptr<RobotJogStream> stream_;  ///< made at the first jog of the robot
+  bool robot_busy_ = false;
 };
 
 }  // namespace handey

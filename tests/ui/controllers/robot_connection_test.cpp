@@ -12,6 +12,7 @@
 #include <signal.h>
 
 #include <QApplication>
+#include <QElapsedTimer>
 #include <QSignalSpy>
 #include <filesystem>
 #include <fstream>
@@ -182,6 +183,52 @@ TEST_F(RobotConnection, APlanRunsOnTheControllerAndALostLinkNeedsAReconnectAndAN
   // Back to the simulated robot.
   EXPECT_TRUE(robot.useSimulated());
   EXPECT_EQ(plans.robotDescription(), "simulated robot");
+}
+
+// Connected, the teleoperation's jogs drive the controller (issue 26, point 2): a held joint
+// jog moves the arm the controller reports, the model follows it, and releasing the key stops
+// the arm on the controller.
+TEST_F(RobotConnection, AHeldJogDrivesTheControllersArmAndReleasingItStopsTheArm) {
+  test::Robotd robotd(kToken, {"--time-scale", "0"}, true);
+  ASSERT_GT(robotd.port(), 0) << "handey-robotd did not start";
+  const Scene world = loadScene(test::modelPath("scenes/figure1.scene.json"));
+  RobotConnectionController robot;
+  PlanController plans;
+  TeleopController teleop;
+  bindRobotConnection(robot, plans, &teleop, nullptr);
+  plans.setWorld(world);
+  ASSERT_TRUE(teleop.setScene(world));
+  EXPECT_FALSE(teleop.jogsRobot());
+  QSignalSpy connected(&robot, &RobotConnectionController::connected);
+  ASSERT_TRUE(robot.connectTo(address(robotd.port()), token_file_));
+  ASSERT_TRUE(connected.wait(10000));
+  ASSERT_TRUE(teleop.jogsRobot());
+  ASSERT_TRUE(teleop.lastResult().has_value());
+  const double start = teleop.lastResult()->q[0];
+  teleop.setSpeed(0.2);
+  ASSERT_TRUE(teleop.startJointJog(0, +1));
+  QElapsedTimer clock;
+  clock.start();
+  while (clock.elapsed() < 500) QCoreApplication::processEvents(QEventLoop::AllEvents, 5);
+  teleop.stopJog();
+  // What the controller reports, read by a second connection that only watches.
+  NetworkRobotOptions watch = robot.linkOptions();
+  watch.observer = true;
+  NetworkRobot observer(watch);
+  clock.restart();
+  while (clock.elapsed() < 3000) {
+    observer.refreshState();
+    if (observer.reportedVelocity().size() > 0 && observer.reportedVelocity().cwiseAbs().maxCoeff() == 0.0) break;
+    QCoreApplication::processEvents(QEventLoop::AllEvents, 5);
+  }
+  EXPECT_EQ(observer.reportedVelocity().cwiseAbs().maxCoeff(), 0.0) << "the arm did not stop";
+  EXPECT_EQ(observer.servoNote(), "stopped on request");
+  const double moved = observer.currentJoints()[0] - start;
+  EXPECT_GT(moved, 0.05) << "the controller's arm did not follow the jog";
+  // The model is where the controller last reported the arm during the jog.
+  EXPECT_NEAR(teleop.lastResult()->q[0], observer.currentJoints()[0], 0.05);
+  robot.useSimulated();
+  EXPECT_FALSE(teleop.jogsRobot());
 }
 
 }  // namespace
