@@ -236,9 +236,9 @@ void bindRobotConnection(RobotConnectionController& robot, PlanController& plans
     // Jogs drive the connected controller; the simulated robot, or a lost link: the model.
     QObject::connect(&robot, &RobotConnectionController::stateChanged, teleop,
                      [teleop, &robot](RobotConnectionController::State state) {
-                       teleop->setRobot(state == RobotConnectionController::State::Connected
-                                            ? robot.driver()
-                                            : nullptr);
+                       const bool up = state == RobotConnectionController::State::Connected;
+                       teleop->setRobot(up ? robot.driver() : nullptr,
+                                        up ? &robot.linkOptions() : nullptr);
                      });
     QObject::connect(&plans, &PlanController::stateChanged, teleop,
                      [teleop](PlanController::State state) {

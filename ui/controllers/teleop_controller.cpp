@@ -192,6 +192,8 @@ TeleopController::TeleopController(WorkcellController* workcell, QObject* parent
   connect(&timer_, &QTimer::timeout, this, [this] {
     if (!stepOnce()) stopJog();
   });
+  watch_timer_.setInterval(1000 / kRobotRateHz);
+  connect(&watch_timer_, &QTimer::timeout, this, &TeleopController::watchTick);
   worker_ =
       std::make_unique<MonitorWorker>([this](unsigned generation, std::vector<AlarmEvent> events,
                                              std::vector<Alarm> active, QString error) {
@@ -283,6 +285,7 @@ void TeleopController::restartMonitor() {
   monitor_blocker_.clear();
   if (!monitoring_) {
     if (had_alarms) emit alarmsChanged();
+    updateWatch();
     return;
   }
   if (!jogger_) {
@@ -301,6 +304,7 @@ void TeleopController::restartMonitor() {
   if (monitor_ && last_) feedMonitor(*last_);
   if (had_alarms) emit alarmsChanged();
   if (!monitor_blocker_.isEmpty()) emit statusChanged("Monitor off: " + monitor_blocker_);
+  updateWatch();
 }
 
 void TeleopController::feedMonitor(const JogResult& result) {
@@ -309,12 +313,22 @@ void TeleopController::feedMonitor(const JogResult& result) {
   sample.time = clock_;
   sample.q = result.q;
   sample.opening = jogger_->opening();
-  if (worker_->post(generation_, monitor_, std::move(sample))) ++pending_;
+  if (worker_->post(generation_, monitor_, std::move(sample))) {
+    ++pending_;
+    posted_.push_back(std::chrono::steady_clock::now());
+  }
 }
 
 void TeleopController::onMonitorResult(unsigned generation, const std::vector<AlarmEvent>& events,
                                        const std::vector<Alarm>& active, const QString& error) {
   --pending_;
+  if (!posted_.empty()) {
+    latencies_ms_.push_back(std::chrono::duration<double, std::milli>(
+                                std::chrono::steady_clock::now() - posted_.front())
+                                .count());
+    posted_.pop_front();
+    if (latencies_ms_.size() > 500) latencies_ms_.pop_front();
+  }
   if (generation != generation_) return;  // a monitor since replaced
   if (!error.isEmpty()) {
     monitor_.reset();
@@ -428,6 +442,7 @@ bool TeleopController::startJog(const JogCommand& command) {
   if (!stepOnce()) return false;
   if (!was) {
     timer_.start();
+    updateWatch();
     emit joggingChanged(true);
   }
   return true;
@@ -457,6 +472,7 @@ void TeleopController::stopJog() {
   if (!timer_.isActive()) return;
   timer_.stop();
   emit joggingChanged(false);
+  updateWatch();
 }
 
 void TeleopController::setSpeed(double speed) {
@@ -466,12 +482,74 @@ void TeleopController::setSpeed(double speed) {
 
 void TeleopController::setFrame(JogFrame frame) { frame_ = frame; }
 
-void TeleopController::setRobot(std::shared_ptr<RobotDriver> robot) {
+void TeleopController::setRobot(std::shared_ptr<RobotDriver> robot,
+                                const NetworkRobotOptions* link) {
   stopJog();
   stream_.reset();
+  observer_.reset();
   robot_ = std::dynamic_pointer_cast<NetworkRobot>(robot);
+  link_.reset();
+  if (robot_ && link) link_ = std::make_unique<NetworkRobotOptions>(*link);
   timer_.setInterval(1000 / (robot_ ? kRobotRateHz : kRateHz));
   emit statusChanged(robot_ ? tr("Jogs drive the connected robot") : tr("Jogs move the model"));
+  updateWatch();
+}
+
+void TeleopController::setRobotBusy(bool busy) {
+  robot_busy_ = busy;
+  updateWatch();
+}
+
+void TeleopController::updateWatch() {
+  const bool watch = robot_ && link_ && monitorActive() && !timer_.isActive() && !robot_busy_;
+  if (watch && !watch_timer_.isActive()) watch_timer_.start();
+  if (!watch && watch_timer_.isActive()) watch_timer_.stop();
+}
+
+// One state of the watched controller: the model and the view follow it, the monitor judges
+// it. No state within 0.1 s: the arm's state is unknown.
+void TeleopController::watchTick() {
+  if (!jogger_ || !link_) return;
+  try {
+    if (!observer_) {
+      NetworkRobotOptions o = *link_;
+      o.observer = true;
+      o.reply_timeout = std::chrono::milliseconds(100);
+      o.connect_timeout = std::chrono::milliseconds(500);
+      observer_ = std::make_unique<NetworkRobot>(o);
+    }
+    observer_->refreshState();
+  } catch (const std::exception& e) {
+    observer_.reset();
+    watch_timer_.stop();
+    Alarm alarm;
+    alarm.kind = AlarmKind::RobotStateUnknown;
+    alarm.severity = AlarmSeverity::Critical;
+    alarm.subject = "robot";
+    alarm.message = std::string("the controller stopped reporting its state (") + e.what() +
+                    "): where the arm is and what it holds are unknown";
+    raiseAlarm(alarm);
+    return;
+  }
+  ++watched_;
+  const Eigen::VectorXd q = observer_->currentJoints();
+  try {
+    jogger_->moveModelTo(q);
+  } catch (const std::exception& e) {
+    watch_timer_.stop();
+    fail(QString("The controller reports joints the model cannot take: %1").arg(e.what()));
+    return;
+  }
+  JogResult r = jogger_->current();
+  clock_ += kRobotStepS - kStepS;  // apply() counts a model step
+  apply(std::move(r));
+}
+
+double TeleopController::monitorLatencyMs() const {
+  if (latencies_ms_.empty()) return -1.0;
+  std::vector<double> v(latencies_ms_.begin(), latencies_ms_.end());
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+  return v[v.size() / 2];
 }
 
 // One period of a jog of the connected robot: the look-ahead decides the step from where the

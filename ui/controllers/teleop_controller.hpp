@@ -11,6 +11,8 @@
 #include <QObject>
 #include <QString>
 #include <QTimer>
+#include <chrono>
+#include <deque>
 #include <memory>
 #include <optional>
 #include <string>
@@ -18,6 +20,7 @@
 
 #include "core/exec/jog.hpp"
 #include "core/exec/monitor.hpp"
+#include "core/exec/network_robot.hpp"
 #include "core/task/plan.hpp"
 #include "core/task/task.hpp"
 #include "core/world/scene.hpp"
@@ -103,6 +106,16 @@ class TeleopController : public QObject {
   /// Jogs drive a connected controller (setRobot): each step is streamed to it as servo
   /// speeds, and the model follows the arm it reports.
   bool jogsRobot() const { return robot_ != nullptr; }
+  /// Watching the connected controller: with monitoring running, no jog and no execution, its
+  /// reported states, asked for at kRobotRateHz on a connection of their own that never takes
+  /// the arm, move the model (and the 3-D view) and feed the monitor; a state that does not
+  /// come within 0.1 s raises the critical robot_state_unknown alarm and ends the watch.
+  bool isWatchingRobot() const { return watch_timer_.isActive(); }
+  /// Median time (ms) from a state's arrival (a jog step or a watched state) to the monitor's
+  /// verdict on it, over the last 500 samples; -1 before any.
+  double monitorLatencyMs() const;
+  /// States the watch has received.
+  int watchedStates() const { return watched_; }
 
   bool isMonitoring() const { return monitoring_; }
   /// Monitoring runs: on, a task stated and a Monitor made for it.
@@ -153,9 +166,12 @@ class TeleopController : public QObject {
   /// The robot the jogs drive: a controller over the robot link (a NetworkRobot) makes every
   /// jog stream to it; null or the simulated robot: the jogs move the operator's model only.
   /// Stops a running jog.
-  void setRobot(std::shared_ptr<handey::RobotDriver> robot);
-  /// While true (a plan executes on the robot) jogs of the robot are refused.
-  void setRobotBusy(bool busy) { robot_busy_ = busy; }
+  /// `link`: how to reach it, for the watch's own connection (null: no watch).
+  void setRobot(std::shared_ptr<handey::RobotDriver> robot,
+                const handey::NetworkRobotOptions* link = nullptr);
+  /// While true (a plan executes on the robot) jogs of the robot are refused and the watch
+  /// pauses (the execution reports the arm).
+  void setRobotBusy(bool busy);
 
   bool startJog(const handey::JogCommand& command);
   bool startJointJog(int joint, int direction);
@@ -188,6 +204,8 @@ class TeleopController : public QObject {
   struct PartialJob;
   bool apply(JogResult result);
   bool stepRobot();
+  void updateWatch();
+  void watchTick();
   void restartMonitor();
   void feedMonitor(const JogResult& result);
   void onMonitorResult(unsigned generation, const std::vector<AlarmEvent>& events,
@@ -225,6 +243,12 @@ class TeleopController : public QObject {
   std::shared_ptr<NetworkRobot> robot_;      ///< the controller the jogs drive, if any
   std::unique_ptr<RobotJogStream> stream_;  ///< made at the first jog of the robot
   bool robot_busy_ = false;
+  std::unique_ptr<NetworkRobotOptions> link_;  ///< the watch's way to the controller
+  std::unique_ptr<NetworkRobot> observer_;     ///< the watch's connection (no lease)
+  QTimer watch_timer_;
+  int watched_ = 0;
+  std::deque<std::chrono::steady_clock::time_point> posted_;  ///< arrival of samples in flight
+  std::deque<double> latencies_ms_;
 };
 
 }  // namespace handey

@@ -231,5 +231,62 @@ TEST_F(RobotConnection, AHeldJogDrivesTheControllersArmAndReleasingItStopsTheArm
   EXPECT_FALSE(teleop.jogsRobot());
 }
 
+// With monitoring on, the workstation watches the connected controller (issue 26, point 3):
+// its reported states feed the monitor at 50 Hz (the latency from a state to the verdict is
+// measured), alarms come from the arm the controller moves, and a controller that stops
+// reporting raises robot_state_unknown at once.
+TEST_F(RobotConnection, MonitoringWatchesTheControllersStatesAndALostControllerRaisesTheAlarm) {
+  auto robotd = std::make_unique<test::Robotd>(kToken, std::vector<std::string>{"--time-scale", "0"}, true);
+  ASSERT_GT(robotd->port(), 0) << "handey-robotd did not start";
+  const Scene world = loadScene(test::modelPath("scenes/figure1.scene.json"));
+  RobotConnectionController robot;
+  PlanController plans;
+  TeleopController teleop;
+  bindRobotConnection(robot, plans, &teleop, nullptr);
+  plans.setWorld(world);
+  ASSERT_TRUE(teleop.setScene(world));
+  teleop.setTask(loadTask(test::modelPath("tasks/figure1.task.json")));
+  teleop.setMonitoring(true);
+  ASSERT_TRUE(teleop.monitorActive()) << teleop.monitorBlocker().toStdString();
+  QSignalSpy connected(&robot, &RobotConnectionController::connected);
+  ASSERT_TRUE(robot.connectTo(address(robotd->port()), token_file_));
+  ASSERT_TRUE(connected.wait(10000));
+  ASSERT_TRUE(teleop.isWatchingRobot());
+  const auto run = [](int ms) {
+    QElapsedTimer clock;
+    clock.start();
+    while (clock.elapsed() < ms) QCoreApplication::processEvents(QEventLoop::AllEvents, 5);
+  };
+  run(600);
+  EXPECT_GT(teleop.watchedStates(), 10) << "fewer than 20 states a second";
+  // The wrist driven into its limit on the controller: the alarm from its reported states.
+  teleop.setSpeed(1.0);
+  ASSERT_TRUE(teleop.startJointJog(4, +1));
+  EXPECT_FALSE(teleop.isWatchingRobot()) << "the jog itself reports the arm";
+  run(1200);
+  teleop.stopJog();
+  EXPECT_TRUE(teleop.isWatchingRobot());
+  ASSERT_TRUE(teleop.waitForMonitor());
+  bool near_limit = false;
+  for (const AlarmEvent& e : teleop.timeline()) {
+    near_limit = near_limit || (e.type == AlarmEvent::Type::Raised && e.alarm.kind == AlarmKind::NearJointLimit);
+  }
+  EXPECT_TRUE(near_limit);
+  std::printf("[ measured ] %d watched states; state to verdict %.2f ms median\n",
+              teleop.watchedStates(), teleop.monitorLatencyMs());
+  EXPECT_GE(teleop.monitorLatencyMs(), 0.0);
+  // The controller dies: the next state does not come.
+  robotd->kill(SIGKILL);
+  QElapsedTimer clock;
+  clock.start();
+  while (!hasAlarm(teleop, AlarmKind::RobotStateUnknown) && clock.elapsed() < 5000) {
+    QCoreApplication::processEvents(QEventLoop::AllEvents, 5);
+  }
+  std::printf("[ measured ] robot_state_unknown %lld ms after the controller died\n",
+              static_cast<long long>(clock.elapsed()));
+  EXPECT_TRUE(hasAlarm(teleop, AlarmKind::RobotStateUnknown));
+  EXPECT_FALSE(teleop.isWatchingRobot());
+}
+
 }  // namespace
 }  // namespace handey
