@@ -624,11 +624,31 @@ bool TeleopController::stepOnce() {
   return false;
 }
 
+// Connected: the gripper command the model's step ended at goes to the controller, which
+// decides whether its fingers hold something; a model that disagrees is reported.
+bool TeleopController::gripRobot() {
+  if (!robot_) return true;
+  if (robot_busy_) return fail("Cannot move the robot's gripper: a plan is executing on it");
+  try {
+    robot_->setGripper(jogger_->opening());
+  } catch (const std::exception& e) {
+    return fail(QString("The robot's gripper refused: %1").arg(e.what()));
+  }
+  const std::optional<bool> holds = robot_->holding();
+  if (holds && *holds != jogger_->world().held().has_value()) {
+    emit errorOccurred(*holds ? tr("The robot's gripper holds something the model does not")
+                              : tr("The robot's gripper holds nothing, the model a part"));
+  }
+  return true;
+}
+
 bool TeleopController::openGripper() {
   if (!jogger_) return fail("Cannot open the gripper: no workcell loaded");
+  if (robot_ && robot_busy_) return fail("Cannot open the robot's gripper: a plan is executing on it");
   try {
     const bool held = jogger_->world().held().has_value();
     apply(jogger_->openGripper());
+    if (!gripRobot()) return false;
     emit statusChanged(held ? "Gripper opened: part released" : "Gripper opened");
   } catch (const std::exception& e) {
     return fail(QString("Cannot open the gripper: %1").arg(e.what()));
@@ -638,8 +658,10 @@ bool TeleopController::openGripper() {
 
 bool TeleopController::closeGripper() {
   if (!jogger_) return fail("Cannot close the gripper: no workcell loaded");
+  if (robot_ && robot_busy_) return fail("Cannot close the robot's gripper: a plan is executing on it");
   try {
     apply(jogger_->closeGripper());
+    if (!gripRobot()) return false;
     const auto& held = jogger_->world().held();
     emit statusChanged(held ? QString("Gripper closed on %1").arg(qs(*held))
                             : QString("Gripper closed: nothing between the fingers"));

@@ -204,6 +204,7 @@ class TeleopController : public QObject {
   struct PartialJob;
   bool apply(JogResult result);
   bool stepRobot();
+  bool gripRobot();
   void updateWatch();
   void watchTick();
   void restartMonitor();

@@ -227,6 +227,13 @@ TEST_F(RobotConnection, AHeldJogDrivesTheControllersArmAndReleasingItStopsTheArm
   EXPECT_GT(moved, 0.05) << "the controller's arm did not follow the jog";
   // The model is where the controller last reported the arm during the jog.
   EXPECT_NEAR(teleop.lastResult()->q[0], observer.currentJoints()[0], 0.05);
+  // The gripper too: the panel's open and close reach the controller.
+  ASSERT_TRUE(teleop.closeGripper());
+  observer.refreshState();
+  EXPECT_NEAR(observer.currentOpening(), teleop.world()->gripper.opening_min, 1e-6);
+  ASSERT_TRUE(teleop.openGripper());
+  observer.refreshState();
+  EXPECT_NEAR(observer.currentOpening(), teleop.world()->gripper.opening_max, 1e-6);
   robot.useSimulated();
   EXPECT_FALSE(teleop.jogsRobot());
 }
