@@ -485,6 +485,7 @@ void TeleopController::setFrame(JogFrame frame) { frame_ = frame; }
 void TeleopController::setRobot(std::shared_ptr<RobotDriver> robot,
                                 const NetworkRobotOptions* link) {
   stopJog();
+  commanded_q_.resize(0);
   stream_.reset();
   observer_.reset();
   robot_ = std::dynamic_pointer_cast<NetworkRobot>(robot);
@@ -578,6 +579,7 @@ bool TeleopController::stepRobot() {
       tick = stream_->jogCartesian(twist, kRobotStepS);
     }
     jogger_->moveModelTo(tick.reported_q);
+    commanded_q_ = tick.look_ahead.q;
     JogResult result = std::move(tick.look_ahead);
     result.q = tick.reported_q;  // the arm as the controller reports it
     if (result.reason.empty() && !tick.controller_note.empty()) {

@@ -116,6 +116,9 @@ class TeleopController : public QObject {
   double monitorLatencyMs() const;
   /// States the watch has received.
   int watchedStates() const { return watched_; }
+  /// Jogging the robot: where the last step's look-ahead commanded the arm (lastResult() is
+  /// the arm the controller reports); empty otherwise.
+  const Eigen::VectorXd& commandedQ() const { return commanded_q_; }
 
   bool isMonitoring() const { return monitoring_; }
   /// Monitoring runs: on, a task stated and a Monitor made for it.
@@ -248,6 +251,7 @@ class TeleopController : public QObject {
   std::unique_ptr<NetworkRobot> observer_;     ///< the watch's connection (no lease)
   QTimer watch_timer_;
   int watched_ = 0;
+  Eigen::VectorXd commanded_q_;
   std::deque<std::chrono::steady_clock::time_point> posted_;  ///< arrival of samples in flight
   std::deque<double> latencies_ms_;
 };

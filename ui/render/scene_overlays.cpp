@@ -369,6 +369,47 @@ void SceneRenderer::clearGhost(const std::string& key) {
   ghosts_.erase(found);
 }
 
+void SceneRenderer::setArmGhost(const Eigen::VectorXd& q, double gripper_opening,
+                                const Eigen::Vector3d& color, double opacity) {
+  if (!arm_ || q.size() != arm_->dof()) return;
+  const std::size_t n = arm_actors_.size() + gripper_actors_.size();
+  if (arm_ghost_.size() != n) {
+    clearArmGhost();
+    // The same geometry as the drawn arm (its mappers shared), translucent.
+    for (std::size_t i = 0; i < n; ++i) {
+      vtkActor* drawn = i < arm_actors_.size() ? arm_actors_[i]
+                                               : gripper_actors_[i - arm_actors_.size()];
+      auto ghost = vtkSmartPointer<vtkActor>::New();
+      ghost->SetMapper(drawn->GetMapper());
+      addOverlayProp(ghost, "arm_ghost");
+      arm_ghost_.push_back(ghost);
+    }
+  }
+  for (const auto& ghost : arm_ghost_) {
+    ghost->GetProperty()->SetColor(color.x(), color.y(), color.z());
+    ghost->GetProperty()->SetOpacity(opacity);
+  }
+  const std::vector<Pose> link_poses = arm_->linkPoses(q);
+  for (std::size_t i = 0; i < arm_actors_.size(); ++i) {
+    const auto& [link, origin] = arm_geometry_[i];
+    if (link < 0 || link >= static_cast<int>(link_poses.size())) continue;
+    arm_ghost_[i]->SetUserMatrix(toVtk(link_poses[link] * origin));
+  }
+  if (!gripper_) return;
+  const Pose frame = arm_->toolPose(q) * gripper_->mountPose();
+  const double opening = std::isfinite(gripper_opening) ? gripper_->clampOpening(gripper_opening)
+                                                        : gripper_->openingMax();
+  for (std::size_t i = 0; i < gripper_actors_.size(); ++i) {
+    arm_ghost_[arm_actors_.size() + i]->SetUserMatrix(
+        toVtk(frame * gripper_->boxPose(static_cast<int>(i), opening)));
+  }
+}
+
+void SceneRenderer::clearArmGhost() {
+  for (const auto& ghost : arm_ghost_) removeOverlayProp(ghost);
+  arm_ghost_.clear();
+}
+
 vtkActor* SceneRenderer::ghostActor(const std::string& key) const {
   auto found = ghosts_.find(key);
   return found == ghosts_.end() ? nullptr : found->second.surface.Get();

@@ -227,6 +227,7 @@ void SceneRenderer::clear() {
   v_area_.setEmpty();
   face_overlays_.clear();
   ghosts_.clear();
+  arm_ghost_.clear();
   arrow_actors_.clear();
   arrow_props_.clear();
   markers_.clear();

@@ -125,6 +125,15 @@ class SceneRenderer {
   void clearGhost(const std::string& key);
   /// The ghost's surface actor, or null.
   vtkActor* ghostActor(const std::string& key) const;
+  /// A translucent copy of the arm's links and gripper at configuration `q` (the commanded
+  /// arm while the drawn one is the arm a controller reports). Ignored without an arm or for
+  /// a q of the wrong size.
+  void setArmGhost(const Eigen::VectorXd& q, double gripper_opening,
+                   const Eigen::Vector3d& color = Eigen::Vector3d(0.3, 0.8, 1.0),
+                   double opacity = 0.25);
+  void clearArmGhost();
+  /// The arm ghost's actors (links, then gripper boxes); empty when none is shown.
+  const std::vector<vtkSmartPointer<vtkActor>>& armGhostActors() const { return arm_ghost_; }
 
   /// Arrows for the degrees of freedom a solution leaves: a double arrow through `anchor`
   /// (world) along each free translation, a ring with an arrowhead about each free rotation
@@ -197,6 +206,7 @@ class SceneRenderer {
   };
   std::map<std::string, FaceOverlay> face_overlays_;
   std::map<std::string, Ghost> ghosts_;
+  std::vector<vtkSmartPointer<vtkActor>> arm_ghost_;  // arm_actors_, then gripper_actors_
   std::vector<vtkActor*> arrow_actors_;
   std::vector<vtkSmartPointer<vtkActor>> arrow_props_;
   std::vector<MarkerProps> markers_;

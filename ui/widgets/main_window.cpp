@@ -232,6 +232,15 @@ void MainWindow::connectView() {
       frame.held_pose = world->body(*world->held()).pose;
     }
     view_->showPlaybackFrame(frame);
+    // Jogging a controller: the arm drawn is the one it reports; the one the jog commanded,
+    // faint, where they differ.
+    const Eigen::VectorXd& commanded = mode_panel_->teleop().commandedQ();
+    if (mode_panel_->teleop().jogsRobot() && commanded.size() == r.q.size() &&
+        (commanded - r.q).cwiseAbs().maxCoeff() > 1e-3) {
+      view_->showCommandedArm(commanded, frame.opening);
+    } else {
+      view_->clearCommandedArm();
+    }
   });
   // Perception: where the part was found.
   connect(perception_, &PerceptionController::locateFinished, this, [this](bool found, double) {

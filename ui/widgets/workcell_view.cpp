@@ -317,6 +317,17 @@ void WorkcellView::clearLocatedPose() {
   refresh();
 }
 
+void WorkcellView::showCommandedArm(const Eigen::VectorXd& q, double opening) {
+  scene_->setArmGhost(q, opening);
+  refresh();
+}
+
+void WorkcellView::clearCommandedArm() {
+  if (scene_->armGhostActors().empty()) return;
+  scene_->clearArmGhost();
+  refresh();
+}
+
 void WorkcellView::refresh() {
   scene_->renderer()->ResetCameraClippingRange();
   renderWindow()->Render();

@@ -88,6 +88,9 @@ class WorkcellView : public QVTKOpenGLNativeWidget {
   /// Where perception found a part, as a blue ghost.
   void showLocatedPose(const QString& part, const handey::Pose& pose);
   void clearLocatedPose();
+  /// The arm the jog commands, faint, beside the arm the controller reports (drawn solid).
+  void showCommandedArm(const Eigen::VectorXd& q, double opening);
+  void clearCommandedArm();
 
  protected:
   bool event(QEvent* event) override;

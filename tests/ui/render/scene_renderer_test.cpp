@@ -91,6 +91,34 @@ TEST_F(SceneRendererTest, GripperSitsOnTheToolLink) {
   EXPECT_NEAR((centre - frame * Eigen::Vector3d(0, 0, half)).norm(), 0.0, 1e-9);
 }
 
+// The arm a jog commands, drawn faint beside the one a controller reports: the same link and
+// gripper geometry, translucent, at its own configuration; gone once cleared or rebuilt.
+TEST_F(SceneRendererTest, TheArmGhostIsTheArmsGeometryTranslucentAtItsOwnConfiguration) {
+  Eigen::VectorXd q = workcell_.configuration();
+  q[0] += 0.4;
+  renderer_.setArmGhost(q, 0.02);
+  const auto& ghost = renderer_.armGhostActors();
+  ASSERT_EQ(ghost.size(), renderer_.armActors().size() + renderer_.gripperActors().size());
+  for (std::size_t i = 0; i < ghost.size(); ++i) {
+    EXPECT_LT(ghost[i]->GetProperty()->GetOpacity(), 0.5);
+    EXPECT_EQ(ghost[i]->GetPickable(), 0);
+  }
+  // The gripper's force sensor of the ghost sits on the ghost's tool.
+  const Pose frame = workcell_.arm()->toolPose(q) * workcell_.scene().gripper.mount_pose;
+  vtkMatrix4x4* m = ghost[renderer_.armActors().size()]->GetUserMatrix();
+  ASSERT_NE(m, nullptr);
+  const Eigen::Vector3d centre(m->GetElement(0, 3), m->GetElement(1, 3), m->GetElement(2, 3));
+  const double half = 0.5 * workcell_.scene().gripper.force_sensor.z();
+  EXPECT_NEAR((centre - frame * Eigen::Vector3d(0, 0, half)).norm(), 0.0, 1e-9);
+  renderer_.setArmGhost(Eigen::VectorXd::Zero(2), 0.02);  // the wrong size: ignored
+  EXPECT_EQ(renderer_.armGhostActors().size(), ghost.size());
+  renderer_.clearArmGhost();
+  EXPECT_TRUE(renderer_.armGhostActors().empty());
+  renderer_.setArmGhost(q, 0.02);
+  renderer_.setScene(workcell_.scene(), workcell_.arm(), workcell_.configuration());
+  EXPECT_TRUE(renderer_.armGhostActors().empty());
+}
+
 TEST_F(SceneRendererTest, WholeWorkcellIsInsideTheHomeView) {
   HANDEY_DISPLAY_OR_SKIP();
   OffscreenRender view(renderer_, kWidth, kHeight);
