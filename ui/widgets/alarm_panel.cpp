@@ -39,6 +39,12 @@ AlarmPanel::AlarmPanel(TeleopController& teleop, QWidget* parent)
   summary_->setObjectName("AlarmSummary");
   summary_->setWordWrap(true);
   layout->addWidget(summary_);
+  latency_ = new QLabel(this);
+  latency_->setObjectName("MonitorLatency");
+  latency_->setToolTip(
+      tr("Median time from an arm state (a jog step, or a state the connected controller "
+         "reported) to the monitor's verdict on it, over the last 500"));
+  layout->addWidget(latency_);
   active_ = new QListWidget(this);
   active_->setObjectName("ActiveAlarms");
   active_->setToolTip(
@@ -61,13 +67,30 @@ AlarmPanel::AlarmPanel(TeleopController& teleop, QWidget* parent)
   connect(clear, &QPushButton::clicked, &teleop_, &TeleopController::clearTimeline);
   layout->addWidget(clear);
 
+  // The latency moves with every state: its own label, not the lists.
+  connect(&teleop_, &TeleopController::jogged, this, &AlarmPanel::refreshLatency);
   connect(&teleop_, &TeleopController::alarmsChanged, this, &AlarmPanel::refresh);
   connect(&teleop_, &TeleopController::monitoringChanged, this, &AlarmPanel::refresh);
   connect(&teleop_, &TeleopController::sceneChanged, this, &AlarmPanel::refresh);
   refresh();
 }
 
+void AlarmPanel::refreshLatency() {
+  const double ms = teleop_.monitorLatencyMs();
+  if (!teleop_.monitorActive() || ms < 0) {
+    latency_->clear();
+    return;
+  }
+  latency_->setText(tr("State to verdict %1 ms (median)%2")
+                        .arg(ms, 0, 'f', 2)
+                        .arg(teleop_.isWatchingRobot()
+                                 ? tr(" · watching the controller at %1 Hz")
+                                       .arg(TeleopController::kRobotRateHz)
+                                 : teleop_.jogsRobot() ? tr(" · jogging the controller") : QString()));
+}
+
 void AlarmPanel::refresh() {
+  refreshLatency();
   const auto& alarms = teleop_.activeAlarms();
   int critical = 0;
   for (const Alarm& a : alarms) critical += a.severity == AlarmSeverity::Critical ? 1 : 0;

@@ -25,10 +25,13 @@ class AlarmPanel : public QWidget {
 
  public slots:
   void refresh();
+  /// The latency line alone (every state moves it).
+  void refreshLatency();
 
  private:
   TeleopController& teleop_;
   QLabel* summary_ = nullptr;
+  QLabel* latency_ = nullptr;  ///< the monitor's state-to-verdict latency
   QListWidget* active_ = nullptr;
   QListWidget* timeline_ = nullptr;
 };

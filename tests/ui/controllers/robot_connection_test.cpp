@@ -13,6 +13,7 @@
 
 #include <QApplication>
 #include <QElapsedTimer>
+#include <QLabel>
 #include <QSignalSpy>
 #include <filesystem>
 #include <fstream>
@@ -25,6 +26,7 @@
 #include "tests/support/test_support.hpp"
 #include "ui/controllers/plan_controller.hpp"
 #include "ui/controllers/teleop_controller.hpp"
+#include "ui/widgets/alarm_panel.hpp"
 #include "tests/ui/support/qt_app.hpp"
 
 namespace handey {
@@ -282,6 +284,14 @@ TEST_F(RobotConnection, MonitoringWatchesTheControllersStatesAndALostControllerR
   std::printf("[ measured ] %d watched states; state to verdict %.2f ms median\n",
               teleop.watchedStates(), teleop.monitorLatencyMs());
   EXPECT_GE(teleop.monitorLatencyMs(), 0.0);
+  // The alarm panel shows it.
+  AlarmPanel panel(teleop);
+  run(100);
+  auto* latency = panel.findChild<QLabel*>("MonitorLatency");
+  ASSERT_NE(latency, nullptr);
+  EXPECT_TRUE(latency->text().startsWith("State to verdict")) << latency->text().toStdString();
+  EXPECT_TRUE(latency->text().contains("watching the controller at 50 Hz"))
+      << latency->text().toStdString();
   // The controller dies: the next state does not come.
   robotd->kill(SIGKILL);
   QElapsedTimer clock;
