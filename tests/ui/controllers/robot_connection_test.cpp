@@ -19,6 +19,7 @@
 #include <fstream>
 #include <string>
 
+#include "core/robot/gripper.hpp"
 #include "core/robot/scene_arm.hpp"
 #include "core/task/task.hpp"
 #include "core/world/scene_file.hpp"
@@ -229,6 +230,26 @@ TEST_F(RobotConnection, AHeldJogDrivesTheControllersArmAndReleasingItStopsTheArm
   EXPECT_GT(moved, 0.05) << "the controller's arm did not follow the jog";
   // The model is where the controller last reported the arm during the jog.
   EXPECT_NEAR(teleop.lastResult()->q[0], observer.currentJoints()[0], 0.05);
+  // A Cartesian jog of the controller: the tool point along the world's x (at home the arm
+  // stands straight up, where it cannot come straight down).
+  const ArmModelPtr arm = loadSceneArm(world, false);
+  observer.refreshState();
+  const Pose grip_in_tool = Gripper(world.gripper).gripPointInTool();
+  const auto gripX = [&] { return (arm->toolPose(observer.currentJoints()) * grip_in_tool).translation().x(); };
+  const double x0 = gripX();
+  teleop.setFrame(JogFrame::World);
+  teleop.setSpeed(1.0);  // 0.1 m/s, slowed to a fifth near the wrist singularity of home
+  ASSERT_TRUE(teleop.startCartesianJog(false, 0, +1));
+  clock.restart();
+  while (clock.elapsed() < 400) QCoreApplication::processEvents(QEventLoop::AllEvents, 5);
+  teleop.stopJog();
+  clock.restart();
+  while (clock.elapsed() < 3000) {
+    observer.refreshState();
+    if (observer.reportedVelocity().cwiseAbs().maxCoeff() == 0.0) break;
+    QCoreApplication::processEvents(QEventLoop::AllEvents, 5);
+  }
+  EXPECT_GT(gripX(), x0 + 0.003) << "the controller's grip point did not move along x";
   // The gripper too: the panel's open and close reach the controller.
   ASSERT_TRUE(teleop.closeGripper());
   observer.refreshState();
