@@ -463,6 +463,8 @@ void TeleopController::stopJog() {
     // The key released: the controller stops the arm now (its deadman would, 0.1 s later).
     try {
       stream_->stop();
+      settle_polls_ = 50;  // then the model takes where the arm comes to rest (up to 1 s)
+      QTimer::singleShot(20, this, &TeleopController::settleFromRobot);
     } catch (const std::exception& e) {
       stream_.reset();
       emit errorOccurred(QString("The robot did not take the stop: %1 (its deadman stops it)")
@@ -544,6 +546,37 @@ void TeleopController::watchTick() {
   JogResult r = jogger_->current();
   clock_ += kRobotStepS - kStepS;  // apply() counts a model step
   apply(std::move(r));
+}
+
+// After a jog of the robot: the arm brakes for a moment after the stop; once the controller
+// reports it at rest, the model (and what a partial request plans from) is put there.
+void TeleopController::settleFromRobot() {
+  if (!robot_ || !jogger_ || timer_.isActive() || robot_busy_ || settle_polls_ <= 0) return;
+  --settle_polls_;
+  try {
+    robot_->refreshState();
+  } catch (const std::exception& e) {
+    settle_polls_ = 0;
+    fail(QString("Cannot read where the robot stopped: %1").arg(e.what()));
+    return;
+  }
+  const Eigen::VectorXd& v = robot_->reportedVelocity();
+  if (v.size() > 0 && v.cwiseAbs().maxCoeff() > 0.0 && settle_polls_ > 0) {
+    QTimer::singleShot(20, this, &TeleopController::settleFromRobot);
+    return;
+  }
+  settle_polls_ = 0;
+  try {
+    jogger_->moveModelTo(robot_->currentJoints());
+  } catch (const std::exception& e) {
+    fail(QString("The controller reports joints the model cannot take: %1").arg(e.what()));
+    return;
+  }
+  commanded_q_.resize(0);
+  JogResult r = jogger_->current();
+  clock_ -= kStepS;  // not a step: apply() counts one
+  apply(std::move(r));
+  emit robotSettled();
 }
 
 double TeleopController::monitorLatencyMs() const {

@@ -202,12 +202,15 @@ class TeleopController : public QObject {
   void partialPlanned(const QString& title, const handey::Scene& world, const handey::Plan& plan);
   void partialFailed(const QString& title, const QString& message);
   void partialBusyChanged(bool busy);
+  /// After a jog of the connected robot, the model has taken where its arm came to rest.
+  void robotSettled();
 
  private:
   struct PartialJob;
   bool apply(JogResult result);
   bool stepRobot();
   bool gripRobot();
+  void settleFromRobot();
   void updateWatch();
   void watchTick();
   void restartMonitor();
@@ -251,6 +254,7 @@ class TeleopController : public QObject {
   std::unique_ptr<NetworkRobot> observer_;     ///< the watch's connection (no lease)
   QTimer watch_timer_;
   int watched_ = 0;
+  int settle_polls_ = 0;
   Eigen::VectorXd commanded_q_;
   std::deque<std::chrono::steady_clock::time_point> posted_;  ///< arrival of samples in flight
   std::deque<double> latencies_ms_;

@@ -326,5 +326,42 @@ TEST_F(RobotConnection, MonitoringWatchesTheControllersStatesAndALostControllerR
   EXPECT_FALSE(teleop.isWatchingRobot());
 }
 
+// After jogging the connected robot, a partial request is planned from where its arm came to
+// rest and runs on it through the plan controller, as the mode panel hands it over.
+TEST_F(RobotConnection, APartialPlanAfterJoggingTheRobotRunsOnIt) {
+  test::Robotd robotd(kToken, {"--time-scale", "0"}, true);
+  ASSERT_GT(robotd.port(), 0) << "handey-robotd did not start";
+  const Scene world = loadScene(test::modelPath("scenes/figure1.scene.json"));
+  RobotConnectionController robot;
+  PlanController plans;
+  TeleopController teleop;
+  bindRobotConnection(robot, plans, &teleop, nullptr);
+  plans.setWorld(world);
+  ASSERT_TRUE(teleop.setScene(world));
+  QSignalSpy connected(&robot, &RobotConnectionController::connected);
+  ASSERT_TRUE(robot.connectTo(address(robotd.port()), token_file_));
+  ASSERT_TRUE(connected.wait(10000));
+  QSignalSpy settled(&teleop, &TeleopController::robotSettled);
+  teleop.setSpeed(0.2);
+  ASSERT_TRUE(teleop.startJointJog(0, -1));
+  QElapsedTimer clock;
+  clock.start();
+  while (clock.elapsed() < 400) QCoreApplication::processEvents(QEventLoop::AllEvents, 5);
+  teleop.stopJog();
+  ASSERT_TRUE(settled.wait(5000)) << "the model did not take where the arm stopped";
+  const std::optional<Plan> plan = teleop.planApproach("A", 0);
+  ASSERT_TRUE(plan.has_value());
+  ASSERT_EQ(plan->status, Plan::Status::Ok) << plan->failure_reason;
+  ASSERT_TRUE(plans.setPlan(*teleop.world(), *plan));
+  ASSERT_TRUE(plans.approve());
+  ASSERT_TRUE(plans.canExecute()) << plans.executeBlocker().toStdString();
+  QSignalSpy executed(&plans, &PlanController::executed);
+  ASSERT_TRUE(plans.execute());
+  ASSERT_TRUE(executed.wait(30000));
+  const ExecutionReport report = executed.last().at(0).value<ExecutionReport>();
+  EXPECT_EQ(report.status, ExecutionReport::Status::Completed) << report.reason;
+  EXPECT_EQ(report.ops_executed, static_cast<int>(plan->ops.size()));
+}
+
 }  // namespace
 }  // namespace handey
