@@ -332,5 +332,67 @@ TEST(RobotJog, TheMonitorRaisesAlarmsFromTheControllersStates) {
   std::printf("[ measured ] %d states, state to alarm %.2f ms median\n", samples, median);
 }
 
+// No step goes to the controller that the look-ahead would have stopped: streamed straight
+// down onto the table, every period sends exactly the look-ahead's step from where the
+// controller last reported the arm (zero once it stops), and each step it allowed keeps the
+// stop distance from everything it models.
+TEST(RobotJog, NoStepIsSentThatTheLookAheadWouldHaveStopped) {
+  test::Robotd robotd(kToken, {"--time-scale", "0"}, true);
+  ASSERT_GT(robotd.port(), 0);
+  Scene scene = loadScene(test::modelPath("scenes/figure1.scene.json"));
+  const ArmModelPtr arm = loadSceneArm(scene, false);
+  Pose grip = Pose::Identity();
+  grip.linear().col(0) = Eigen::Vector3d(-1, 0, 0);
+  grip.linear().col(1) = Eigen::Vector3d(0, 1, 0);
+  grip.linear().col(2) = Eigen::Vector3d(0, 0, -1);
+  grip.translation() = Eigen::Vector3d(0.42, -0.15, 0.12);
+  const IkSolutions ik = IkSolver::create(arm)->solve(grip * scene.gripper.mount_pose.inverse());
+  ASSERT_EQ(ik.status, IkSolutions::Status::Ok) << ik.reason;
+  const CollisionWorld modelled = makeCollisionWorld(scene);
+  Eigen::VectorXd above;
+  for (const IkJoints& q : ik.solutions) {
+    if (!modelled.check(q, scene.gripper.opening_max).collision) {
+      above = q;
+      break;
+    }
+  }
+  ASSERT_GT(above.size(), 0);
+  {
+    NetworkRobot mover(clientOptions(robotd.port()));
+    mover.moveJoints({mover.currentJoints(), above}, {0.0, 1.0});
+  }
+  const std::string token = test::tempDir() + "/lookahead.token";
+  test::writePrivateFile(token, std::string(kToken) + "\n");
+  const double dt = 0.02;
+  const test::CliResult r = test::runCli(
+      "jog --scene '" + test::modelPath("scenes/figure1.scene.json") +
+          "' --twist 0,0,-0.05,0,0,0 --frame world --duration 2 --dt 0.02 --robot 127.0.0.1:" +
+          std::to_string(robotd.port()) + " --token-file '" + token + "'",
+      60);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json out = nlohmann::json::parse(r.out);
+  const auto vec = [](const nlohmann::json& j) {
+    Eigen::VectorXd v(static_cast<Eigen::Index>(j.size()));
+    for (size_t k = 0; k < j.size(); ++k) v[static_cast<Eigen::Index>(k)] = j[k].get<double>();
+    return v;
+  };
+  Eigen::VectorXd from = above;
+  int stopped = 0;
+  for (const nlohmann::json& step : out["steps"]) {
+    const Eigen::VectorXd sent = vec(step["sent_qdot"]);
+    const Eigen::VectorXd look = vec(step["q"]);
+    if (step["status"] == "stopped" && sent.cwiseAbs().maxCoeff() == 0.0) {
+      ++stopped;
+    } else {
+      EXPECT_LT((sent * dt - (look - from)).cwiseAbs().maxCoeff(), 1e-9)
+          << "a step other than the look-ahead's was sent";
+      EXPECT_GE(step["clearance"].get<double>(), out["stop_distance"].get<double>() - 1e-6)
+          << "the look-ahead allowed a step inside the stop distance";
+    }
+    from = vec(step["reported_q"]);
+  }
+  EXPECT_GT(stopped, 0) << "the jog never reached the table";
+}
+
 }  // namespace
 }  // namespace handey
