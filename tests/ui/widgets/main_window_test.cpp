@@ -185,6 +185,42 @@ TEST_F(MainWindowTest, TheRobotMenuAndStatusFollowTheRobotLink) {
     EXPECT_NE(a.kind, AlarmKind::RobotStateUnknown);
 }
 
+// Jogging the connected controller in the window: the view draws the arm it reports and,
+// faint, the arm the jog commands while they differ; once the arm has come to rest, only it.
+TEST_F(MainWindowTest, AJogOfTheControllerShowsTheCommandedArmFaintBesideTheReportedOne) {
+  MainWindow window(workcell_, log_, {});
+  window.show();
+  ASSERT_TRUE(workcell_.loadScene(figure1_));
+  QApplication::processEvents();
+  const std::string token = "main-window-jog-token-7Qx2Lm";
+  test::Robotd robotd(token, {"--time-scale", "0"}, true);
+  ASSERT_GT(robotd.port(), 0) << "handey-robotd did not start";
+  const std::string token_file = test::tempDir() + "/main_window_jog.token";
+  test::writePrivateFile(token_file, token + "\n");
+  QSignalSpy connected(&window.robot(), &RobotConnectionController::connected);
+  ASSERT_TRUE(window.robot().connectTo(QString("127.0.0.1:%1").arg(robotd.port()),
+                                       QString::fromStdString(token_file)));
+  ASSERT_TRUE(connected.wait(10000));
+  TeleopController& teleop = window.modePanel().teleop();
+  ASSERT_TRUE(teleop.jogsRobot());
+  QSignalSpy settled(&teleop, &TeleopController::robotSettled);
+  teleop.setSpeed(0.5);
+  ASSERT_TRUE(teleop.startJointJog(0, +1));
+  bool ghost_seen = false;
+  QElapsedTimer clock;
+  clock.start();
+  while (clock.elapsed() < 400) {
+    QApplication::processEvents(QEventLoop::AllEvents, 5);
+    ghost_seen = ghost_seen || !window.view().sceneRenderer().armGhostActors().empty();
+  }
+  teleop.stopJog();
+  ASSERT_TRUE(settled.wait(5000));
+  QApplication::processEvents();
+  EXPECT_TRUE(ghost_seen) << "the commanded arm was never drawn";
+  EXPECT_TRUE(window.view().sceneRenderer().armGhostActors().empty())
+      << "the commanded arm stays after the arm came to rest";
+}
+
 TEST_F(MainWindowTest, AFailedLoadShowsInTheStatusAreaAndKeepsTheWorkcell) {
   MainWindow window(workcell_, log_, {});
   window.show();
