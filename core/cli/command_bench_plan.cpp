@@ -90,15 +90,10 @@ std::vector<std::string> armList(const std::string& text) {
 // cannot tell: the second look's depth tolerance), positions within 5 mm and 3 degrees at the
 // end. A final pose accepted only through a near-symmetry is counted apart (near_symmetric).
 ValidationReport truthCheck(const Scene& scene, const Task& task, const Plan& plan) {
-  Scene truth = scene;
+  const Scene truth = withClutterAsObstacles(scene);
   ValidationOptions vo;
   for (const Body& b : scene.bodies()) {
-    if (b.role != BodyRole::Clutter) continue;
-    Body solid = b;
-    solid.role = BodyRole::Obstacle;
-    truth.removeBody(b.name);
-    truth.addBody(solid);
-    vo.watched_bodies.push_back(b.name);
+    if (b.role == BodyRole::Clutter) vo.watched_bodies.push_back(b.name);
   }
   vo.held_from_world = true;
   vo.check_fingerprint = false;

@@ -117,34 +117,23 @@ Outcome monitorRobot(const Args& args, std::ostream& err, Monitor& monitor) {
 Outcome runMonitor(const Args& args, std::ostream& err) {
   Scene scene = loadScene(args.require("scene"));
   const Task task = loadTask(args.require("task"));
-  if (args.has("robot")) {
-    if (args.has("teleop")) throw InputError("", "--teleop", "give either --teleop or --robot");
-    MonitorOptions options;
-    options.clearance_threshold = args.number("clearance", options.clearance_threshold);
-    if (!(options.clearance_threshold > 0)) {
-      throw InputError("", "--clearance", "must be a positive distance in metres");
-    }
-    options.seed = static_cast<std::uint64_t>(args.number("seed", 1));
-    std::vector<std::string> parts;
-    for (const TaskStep& s : task.steps) parts.push_back(s.place);
-    if (args.has("depth") || args.has("camera")) {
-      const DepthMap map = readDepthPng(args.require("depth"), args.require("camera"));
-      scene.sensed = senseOccupancy(scene, options.seed, parts, &map);
-    } else {
-      scene.sensed = senseOccupancy(scene, options.seed, parts);
-    }
-    Monitor monitor(scene, task, options);
-    return monitorRobot(args, err, monitor);
+  const bool watch = args.has("robot");
+  if (watch && args.has("teleop")) {
+    throw InputError("", "--teleop", "give either --teleop or --robot");
   }
-  const std::string& log_path = args.require("teleop");
   MonitorOptions options;
   options.clearance_threshold = args.number("clearance", options.clearance_threshold);
   if (!(options.clearance_threshold > 0)) {
     throw InputError("", "--clearance", "must be a positive distance in metres");
   }
   options.seed = static_cast<std::uint64_t>(args.number("seed", 1));
-  const int dof = loadSceneArm(scene, /*load_meshes=*/false)->dof();
-  const std::vector<TeleopSample> samples = readTeleopLog(log_path, dof);
+  std::string log_path;
+  std::vector<TeleopSample> samples;
+  if (!watch) {
+    log_path = args.require("teleop");
+    const int dof = loadSceneArm(scene, /*load_meshes=*/false)->dof();
+    samples = readTeleopLog(log_path, dof);
+  }
   // What the range finder sees of the clutter counts for the clearance and collision alarms.
   std::vector<std::string> parts;
   for (const TaskStep& s : task.steps) parts.push_back(s.place);
@@ -153,6 +142,10 @@ Outcome runMonitor(const Args& args, std::ostream& err) {
     scene.sensed = senseOccupancy(scene, options.seed, parts, &map);
   } else {
     scene.sensed = senseOccupancy(scene, options.seed, parts);
+  }
+  if (watch) {
+    Monitor monitor(scene, task, options);
+    return monitorRobot(args, err, monitor);
   }
   Monitor monitor(scene, task, options);
   Json lines = Json::array();
@@ -166,14 +159,7 @@ Outcome runMonitor(const Args& args, std::ostream& err) {
     }
     for (const AlarmEvent& e : events) {
       raised += e.type == AlarmEvent::Type::Raised;
-      const auto rounded = [](double t) { return std::round(t * 1e6) / 1e6; };
-      lines.push_back(Json{{"time", rounded(e.time)},
-                           {"event", e.type == AlarmEvent::Type::Raised ? "raised" : "cleared"},
-                           {"alarm", toString(e.alarm.kind)},
-                           {"severity", toString(e.alarm.severity)},
-                           {"subject", e.alarm.subject},
-                           {"message", e.alarm.message},
-                           {"raised_at", rounded(e.alarm.raised_at)}});
+      lines.push_back(eventJson(e));
     }
   }
   const MonitorStats& stats = monitor.stats();

@@ -168,20 +168,26 @@ struct Answer {
 // the arm is free or the session's; a hello, move or gripper command then takes it
 // (*takes_lease). `lease_state` is what the reply says otherwise. Shared by handle() and
 // serve().
-Answer answer(RobotDriver& robot, const RobotServerOptions& options, const std::string& line,
+// The reply to a line that does not parse (the session goes on).
+std::string malformedReply(const InputError& e, const std::function<void(const std::string&)>& log) {
+  LinkReply reply;
+  reply.error = std::string("malformed request: ") + e.what();
+  log(reply.error);
+  return formatLinkReply(reply);
+}
+
+std::string errorReply(long long id, const std::string& error) {
+  LinkReply reply;
+  reply.id = id;
+  reply.error = error;
+  return formatLinkReply(reply);
+}
+
+Answer answer(RobotDriver& robot, const RobotServerOptions& options, const LinkRequest& request,
               bool may_take_lease, bool* takes_lease, const char* lease_state,
               const std::function<void(const std::string&)>& log, ServoState* servo) {
   Answer a;
   LinkReply reply;
-  LinkRequest request;
-  try {
-    request = parseLinkRequest(line);
-  } catch (const InputError& e) {
-    reply.error = std::string("malformed request: ") + e.what();
-    log(reply.error);
-    a.line = formatLinkReply(reply);
-    return a;
-  }
   reply.id = request.id;
   const bool moves = request.command == LinkRequest::Command::MoveJoints ||
                      request.command == LinkRequest::Command::Gripper ||
@@ -264,20 +270,18 @@ Answer answer(RobotDriver& robot, const RobotServerOptions& options, const std::
 std::string RobotServer::handle(const std::string& line, bool& close) {
   close = false;
   const auto logger = [this](const std::string& m) { log(m); };
-  // The token first (a request that does not parse has none to compare).
+  LinkRequest request;
   try {
-    const LinkRequest request = parseLinkRequest(line);
-    if (!sameToken(request.token, options_.token)) {
-      LinkReply reply;
-      reply.id = request.id;
-      reply.error = "unauthorized: wrong token";
-      close = true;
-      log("refused a request with a wrong token; connection closed");
-      return formatLinkReply(reply);
-    }
-  } catch (const InputError&) {
+    request = parseLinkRequest(line);
+  } catch (const InputError& e) {
+    return malformedReply(e, logger);
   }
-  return answer(robot_, options_, line, true, nullptr, "held", logger, nullptr).line;
+  if (!sameToken(request.token, options_.token)) {
+    close = true;
+    log("refused a request with a wrong token; connection closed");
+    return errorReply(request.id, "unauthorized: wrong token");
+  }
+  return answer(robot_, options_, request, true, nullptr, "held", logger, nullptr).line;
 }
 
 void RobotServer::serve(const std::atomic<bool>& stop) {
@@ -352,52 +356,48 @@ void RobotServer::serve(const std::atomic<bool>& stop) {
   };
 
   // One line of a session: the token, the lease, the answer.
+  // A wrong token's reply, held back for the delay, then the connection closed.
+  const auto refuseLater = [&](Session& s, const std::string& reply, Clock::time_point now) {
+    s.held_reply = reply;
+    s.reply_at = now + seconds(options_.wrong_token_delay);
+    s.close_after_held = true;
+  };
   const auto process = [&](Session& s, const std::string& line, Clock::time_point now) {
     s.last_request = now;
     LinkRequest request;
-    bool parsed = false;
     try {
       request = parseLinkRequest(line);
-      parsed = true;
-    } catch (const InputError&) {
+    } catch (const InputError& e) {
+      queue(s, malformedReply(e, logger));
+      return;
     }
-    if (parsed && !s.authenticated) {
+    if (!s.authenticated) {
       if (recentWrong(s.peer, now) >= static_cast<std::size_t>(options_.wrong_tokens_per_minute)) {
-        LinkReply reply;
-        reply.id = request.id;
-        reply.error = "unauthorized: too many wrong tokens from " + s.peer +
-                      " in the last minute; tokens from it are not compared until it has passed";
         log("refused a token from " + s.peer + " uncompared: too many wrong tokens");
-        s.held_reply = formatLinkReply(reply);
-        s.reply_at = now + seconds(options_.wrong_token_delay);
-        s.close_after_held = true;
+        refuseLater(s,
+                    errorReply(request.id, "unauthorized: too many wrong tokens from " + s.peer +
+                                               " in the last minute; tokens from it are not "
+                                               "compared until it has passed"),
+                    now);
         return;
       }
       if (!sameToken(request.token, options_.token)) {
         m.wrong_tokens[s.peer].push_back(now);
-        LinkReply reply;
-        reply.id = request.id;
-        reply.error = "unauthorized: wrong token";
         log("refused a request with a wrong token from " + s.peer + "; connection closed");
-        s.held_reply = formatLinkReply(reply);
-        s.reply_at = now + seconds(options_.wrong_token_delay);
-        s.close_after_held = true;
+        refuseLater(s, errorReply(request.id, "unauthorized: wrong token"), now);
         return;
       }
       s.authenticated = true;
-    } else if (parsed && !sameToken(request.token, options_.token)) {
+    } else if (!sameToken(request.token, options_.token)) {
       // A session that showed the right token before and now another: closed at once.
-      LinkReply reply;
-      reply.id = request.id;
-      reply.error = "unauthorized: wrong token";
       log("refused a request with a wrong token; connection closed");
-      queue(s, formatLinkReply(reply));
+      queue(s, errorReply(request.id, "unauthorized: wrong token"));
       s.closing = true;
       return;
     }
     bool takes = false;
     const bool may = m.lease == 0 || m.lease == s.id;
-    const Answer a = answer(robot_, options_, line, may, &takes, leaseState(s), logger, &m.servo);
+    const Answer a = answer(robot_, options_, request, may, &takes, leaseState(s), logger, &m.servo);
     if (takes && m.lease != s.id) {
       m.lease = s.id;
       log("client " + std::to_string(s.id) + " holds the arm");

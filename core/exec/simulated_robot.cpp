@@ -119,17 +119,7 @@ ServoStep SimulatedRobot::servo(const Eigen::VectorXd& target, double dt) {
   }
   if (!(dt > 0.0 && dt <= 1.0)) throw DriverError("servo: the period must be in (0, 1] s");
   if (qdot_.size() != n) qdot_ = Eigen::VectorXd::Zero(n);
-  if (!solid_) {
-    Scene solid = world_;
-    for (const Body& b : world_.bodies()) {
-      if (b.role != BodyRole::Clutter) continue;
-      Body obstacle = b;
-      obstacle.role = BodyRole::Obstacle;
-      solid.removeBody(b.name);
-      solid.addBody(obstacle);
-    }
-    solid_ = std::make_unique<CollisionWorld>(makeCollisionWorld(solid));
-  }
+  if (!solid_) solid_ = std::make_unique<CollisionWorld>(makeCollisionWorld(withClutterAsObstacles(world_)));
   ServoStep step;
   const double a = limits.max_acceleration;
   Eigen::VectorXd want = target;

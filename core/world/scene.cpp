@@ -397,4 +397,16 @@ void requireKnownRobotState(const Scene& scene) {
                    "arm is; read the state from the controller again before planning");
 }
 
+Scene withClutterAsObstacles(const Scene& scene) {
+  Scene out = scene;
+  for (const Body& b : scene.bodies()) {
+    if (b.role != BodyRole::Clutter) continue;
+    Body solid = b;
+    solid.role = BodyRole::Obstacle;
+    out.removeBody(b.name);
+    out.addBody(std::move(solid));
+  }
+  return out;
+}
+
 }  // namespace handey

@@ -189,4 +189,9 @@ bool approxEqual(const Scene& a, const Scene& b, double tolerance = 1e-9,
 /// (an execution lost the link): nothing is planned from it until it is read again.
 void requireKnownRobotState(const Scene& scene);
 
+/// The scene with every clutter body an obstacle: the world as solid as it really is, for
+/// what must not pass through the clutter the planner does not model (a controller's contact
+/// stops, the re-check of a plan against the truth). The clutter bodies move to the end.
+Scene withClutterAsObstacles(const Scene& scene);
+
 }  // namespace handey

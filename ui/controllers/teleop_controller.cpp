@@ -535,17 +535,12 @@ void TeleopController::watchTick() {
     return;
   }
   ++watched_;
-  const Eigen::VectorXd q = observer_->currentJoints();
-  try {
-    jogger_->moveModelTo(q);
-  } catch (const std::exception& e) {
+  if (!modelAtReported(observer_->currentJoints())) {
     watch_timer_.stop();
-    fail(QString("The controller reports joints the model cannot take: %1").arg(e.what()));
     return;
   }
-  JogResult r = jogger_->current();
   clock_ += kRobotStepS - kStepS;  // apply() counts a model step
-  apply(std::move(r));
+  apply(jogger_->current());
 }
 
 // After a jog of the robot: the arm brakes for a moment after the stop; once the controller
@@ -566,17 +561,22 @@ void TeleopController::settleFromRobot() {
     return;
   }
   settle_polls_ = 0;
-  try {
-    jogger_->moveModelTo(robot_->currentJoints());
-  } catch (const std::exception& e) {
-    fail(QString("The controller reports joints the model cannot take: %1").arg(e.what()));
-    return;
-  }
+  if (!modelAtReported(robot_->currentJoints())) return;
   commanded_q_.resize(0);
-  JogResult r = jogger_->current();
   clock_ -= kStepS;  // not a step: apply() counts one
-  apply(std::move(r));
+  apply(jogger_->current());
   emit robotSettled();
+}
+
+// The model's arm where the controller reports it; false (errorOccurred) for joints the
+// model cannot take.
+bool TeleopController::modelAtReported(const Eigen::VectorXd& q) {
+  try {
+    jogger_->moveModelTo(q);
+  } catch (const std::exception& e) {
+    return fail(QString("The controller reports joints the model cannot take: %1").arg(e.what()));
+  }
+  return true;
 }
 
 double TeleopController::monitorLatencyMs() const {
@@ -601,15 +601,7 @@ bool TeleopController::stepRobot() {
       tick = stream_->jogJoint("joint " + std::to_string(command_.index + 1),
                                command_.direction * speed_, kRobotStepS);
     } else {
-      JogTwist twist;
-      twist.frame = frame_;
-      const Eigen::Vector3d axis = Eigen::Vector3d::Unit(command_.index) * command_.direction;
-      if (command_.kind == JogCommand::Kind::Translate) {
-        twist.linear = axis * kMaxLinear * speed_;
-      } else {
-        twist.angular = axis * kMaxAngular * speed_;
-      }
-      tick = stream_->jogCartesian(twist, kRobotStepS);
+      tick = stream_->jogCartesian(commandTwist(), kRobotStepS);
     }
     jogger_->moveModelTo(tick.reported_q);
     commanded_q_ = tick.look_ahead.q;
@@ -630,6 +622,19 @@ bool TeleopController::stepRobot() {
   }
 }
 
+// The held Cartesian command as a twist of the tool point, at the speed setting.
+JogTwist TeleopController::commandTwist() const {
+  JogTwist twist;
+  twist.frame = frame_;
+  const Eigen::Vector3d axis = Eigen::Vector3d::Unit(command_.index) * command_.direction;
+  if (command_.kind == JogCommand::Kind::Translate) {
+    twist.linear = axis * kMaxLinear * speed_;
+  } else {
+    twist.angular = axis * kMaxAngular * speed_;
+  }
+  return twist;
+}
+
 bool TeleopController::stepOnce() {
   if (!jogger_) return fail("Cannot jog: no workcell loaded");
   if (robot_ && command_.kind != JogCommand::Kind::None) return stepRobot();
@@ -640,17 +645,8 @@ bool TeleopController::stepOnce() {
       case JogCommand::Kind::Joint:
         return apply(jogger_->jogJoint(command_.index, command_.direction * speed_, kStepS));
       case JogCommand::Kind::Translate:
-      case JogCommand::Kind::Rotate: {
-        JogTwist twist;
-        twist.frame = frame_;
-        const Eigen::Vector3d axis = Eigen::Vector3d::Unit(command_.index) * command_.direction;
-        if (command_.kind == JogCommand::Kind::Translate) {
-          twist.linear = axis * kMaxLinear * speed_;
-        } else {
-          twist.angular = axis * kMaxAngular * speed_;
-        }
-        return apply(jogger_->jogCartesian(twist, kStepS));
-      }
+      case JogCommand::Kind::Rotate:
+        return apply(jogger_->jogCartesian(commandTwist(), kStepS));
     }
   } catch (const std::exception& e) {
     stopJog();

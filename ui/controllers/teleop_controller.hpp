@@ -210,6 +210,8 @@ class TeleopController : public QObject {
   bool apply(JogResult result);
   bool stepRobot();
   bool gripRobot();
+  JogTwist commandTwist() const;
+  bool modelAtReported(const Eigen::VectorXd& q);
   void settleFromRobot();
   void updateWatch();
   void watchTick();

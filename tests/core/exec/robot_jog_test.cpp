@@ -63,6 +63,24 @@ void jog(NetworkRobot& robot, const Eigen::VectorXd& qdot, double seconds) {
   }
 }
 
+// A configuration, free in the modelled cell, with the gripper pointing down and its frame at
+// `at` (world); empty when no IK branch is free.
+Eigen::VectorXd gripperDownAt(const Scene& scene, const ArmModelPtr& arm, const Eigen::Vector3d& at,
+                              double opening) {
+  Pose grip = Pose::Identity();
+  grip.linear().col(0) = Eigen::Vector3d(-1, 0, 0);
+  grip.linear().col(1) = Eigen::Vector3d(0, 1, 0);
+  grip.linear().col(2) = Eigen::Vector3d(0, 0, -1);
+  grip.translation() = at;
+  const IkSolutions ik = IkSolver::create(arm)->solve(grip * scene.gripper.mount_pose.inverse());
+  EXPECT_EQ(ik.status, IkSolutions::Status::Ok) << ik.reason;
+  const CollisionWorld modelled = makeCollisionWorld(scene);
+  for (const IkJoints& q : ik.solutions) {
+    if (!modelled.check(q, opening).collision) return q;
+  }
+  return {};
+}
+
 TEST(RobotJog, AHeldJogMovesTheArmAndItStopsByItselfWhenTheStreamStops) {
   test::Robotd robotd(kToken, {"--time-scale", "0"}, true);
   ASSERT_GT(robotd.port(), 0);
@@ -120,27 +138,13 @@ TEST(RobotJog, AJogTowardTheTableStopsBeforeContactOnTheController) {
   test::Robotd robotd(kToken, {"--time-scale", "0"}, true);
   ASSERT_GT(robotd.port(), 0);
   NetworkRobot robot(clientOptions(robotd.port()));
-  Scene scene = loadScene(test::modelPath("scenes/figure1.scene.json"));
+  const Scene scene = loadScene(test::modelPath("scenes/figure1.scene.json"));
   const ArmModelPtr arm = loadSceneArm(scene, false);
   // Above a free spot of the table, the gripper pointing down (moved there at once: the
   // controller's time scale is 0), then straight down at 5 cm/s through the Jacobian until
   // the controller stops it.
-  Pose grip = Pose::Identity();
-  grip.linear().col(0) = Eigen::Vector3d(-1, 0, 0);
-  grip.linear().col(1) = Eigen::Vector3d(0, 1, 0);
-  grip.linear().col(2) = Eigen::Vector3d(0, 0, -1);
-  grip.translation() = Eigen::Vector3d(0.42, -0.15, 0.2);
-  const Pose tool = grip * scene.gripper.mount_pose.inverse();
-  const IkSolutions ik = IkSolver::create(arm)->solve(tool);
-  ASSERT_EQ(ik.status, IkSolutions::Status::Ok) << ik.reason;
-  const CollisionWorld modelled = makeCollisionWorld(scene);
-  Eigen::VectorXd above;
-  for (const IkJoints& q : ik.solutions) {
-    if (!modelled.check(q, robot.currentOpening()).collision) {
-      above = q;
-      break;
-    }
-  }
+  const Eigen::VectorXd above =
+      gripperDownAt(scene, arm, Eigen::Vector3d(0.42, -0.15, 0.2), robot.currentOpening());
   ASSERT_GT(above.size(), 0) << "no collision-free branch above the table";
   robot.moveJoints({robot.currentJoints(), above}, {0.0, 1.0});
   const Eigen::VectorXd q0 = robot.currentJoints();
@@ -162,14 +166,7 @@ TEST(RobotJog, AJogTowardTheTableStopsBeforeContactOnTheController) {
   ASSERT_NE(note.find("before contact"), std::string::npos) << "no contact stop: " << note;
   // Where the controller stopped it, the arm and the gripper are clear of everything, the
   // clutter as solid as it is.
-  for (const Body& b : std::vector<Body>(scene.bodies())) {
-    if (b.role != BodyRole::Clutter) continue;
-    Body solid = b;
-    solid.role = BodyRole::Obstacle;
-    scene.removeBody(b.name);
-    scene.addBody(solid);
-  }
-  const CollisionWorld world = makeCollisionWorld(scene);
+  const CollisionWorld world = makeCollisionWorld(withClutterAsObstacles(scene));
   CollisionQuery query;
   query.want_clearance = true;
   const CollisionReport r = world.check(robot.currentJoints(), robot.currentOpening(), std::nullopt, query);
@@ -339,23 +336,10 @@ TEST(RobotJog, TheMonitorRaisesAlarmsFromTheControllersStates) {
 TEST(RobotJog, NoStepIsSentThatTheLookAheadWouldHaveStopped) {
   test::Robotd robotd(kToken, {"--time-scale", "0"}, true);
   ASSERT_GT(robotd.port(), 0);
-  Scene scene = loadScene(test::modelPath("scenes/figure1.scene.json"));
+  const Scene scene = loadScene(test::modelPath("scenes/figure1.scene.json"));
   const ArmModelPtr arm = loadSceneArm(scene, false);
-  Pose grip = Pose::Identity();
-  grip.linear().col(0) = Eigen::Vector3d(-1, 0, 0);
-  grip.linear().col(1) = Eigen::Vector3d(0, 1, 0);
-  grip.linear().col(2) = Eigen::Vector3d(0, 0, -1);
-  grip.translation() = Eigen::Vector3d(0.42, -0.15, 0.12);
-  const IkSolutions ik = IkSolver::create(arm)->solve(grip * scene.gripper.mount_pose.inverse());
-  ASSERT_EQ(ik.status, IkSolutions::Status::Ok) << ik.reason;
-  const CollisionWorld modelled = makeCollisionWorld(scene);
-  Eigen::VectorXd above;
-  for (const IkJoints& q : ik.solutions) {
-    if (!modelled.check(q, scene.gripper.opening_max).collision) {
-      above = q;
-      break;
-    }
-  }
+  const Eigen::VectorXd above =
+      gripperDownAt(scene, arm, Eigen::Vector3d(0.42, -0.15, 0.12), scene.gripper.opening_max);
   ASSERT_GT(above.size(), 0);
   {
     NetworkRobot mover(clientOptions(robotd.port()));
