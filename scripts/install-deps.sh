@@ -16,6 +16,7 @@ packages=(
   qtbase5-dev libvtk9-dev libvtk9-qt-dev libjsoncpp-dev mpi-default-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev xvfb xauth libgl1-mesa-dri
+  clang-format clang-tidy  # scripts/lint.sh
 )
 
 missing=()

@@ -19,10 +19,10 @@
 #include <atomic>
 #include <cerrno>
 #include <cmath>
-#include <cstring>
 #include <csignal>
 #include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <iostream>
 #include <map>
 #include <set>
@@ -69,9 +69,9 @@ int writeNewToken(const std::string& path) {
   const std::string token = handey::newLinkToken();
   const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
   if (fd < 0) {
-    throw handey::InputError(path, "--new-token",
-                             std::string("cannot create it (it must not exist yet): ") +
-                                 std::strerror(errno));
+    throw handey::InputError(
+        path, "--new-token",
+        std::string("cannot create it (it must not exist yet): ") + std::strerror(errno));
   }
   const std::string line = token + "\n";
   const bool written = ::write(fd, line.data(), line.size()) == static_cast<ssize_t>(line.size());
@@ -87,11 +87,20 @@ int writeNewToken(const std::string& path) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const std::set<std::string> keys = {"scene",           "port",         "host",
-                                      "time-scale",      "seed",         "token",
-                                      "token-file",      "new-token",    "handshake-timeout",
-                                      "idle-timeout",    "write-timeout", "max-clients",
-                                      "wrong-token-delay", "servo-timeout"};
+  const std::set<std::string> keys = {"scene",
+                                      "port",
+                                      "host",
+                                      "time-scale",
+                                      "seed",
+                                      "token",
+                                      "token-file",
+                                      "new-token",
+                                      "handshake-timeout",
+                                      "idle-timeout",
+                                      "write-timeout",
+                                      "max-clients",
+                                      "wrong-token-delay",
+                                      "servo-timeout"};
   std::map<std::string, std::string> options;
   bool allow_remote = false;
   try {
@@ -118,7 +127,8 @@ int main(int argc, char** argv) {
                                "or in $HANDEY_ROBOT_TOKEN");
     }
     if (options.count("new-token")) return writeNewToken(options["new-token"]);
-    if (!options.count("scene")) throw handey::InputError("", "--scene", "required option is missing");
+    if (!options.count("scene"))
+      throw handey::InputError("", "--scene", "required option is missing");
     std::string token;
     if (options.count("token-file")) {
       token = handey::readLinkToken(options["token-file"]);
@@ -126,11 +136,13 @@ int main(int argc, char** argv) {
       token = env;
     }
     handey::SimulatedRobotOptions sim;
-    sim.range.seed = static_cast<std::uint64_t>(numberOf(options, "seed", static_cast<double>(sim.range.seed)));
+    sim.range.seed =
+        static_cast<std::uint64_t>(numberOf(options, "seed", static_cast<double>(sim.range.seed)));
     handey::SimulatedRobot robot(handey::loadScene(options["scene"]), sim);
     handey::RobotServerOptions server_options;
     server_options.host = options.count("host") ? options["host"] : "127.0.0.1";
-    server_options.port = static_cast<int>(numberOf(options, "port", handey::kRobotLinkDefaultPort));
+    server_options.port =
+        static_cast<int>(numberOf(options, "port", handey::kRobotLinkDefaultPort));
     server_options.token = token;
     server_options.allow_remote = allow_remote;
     server_options.time_scale = numberOf(options, "time-scale", 1.0);
@@ -146,7 +158,9 @@ int main(int argc, char** argv) {
       throw handey::InputError("", "--max-clients", "must be a whole number from 1 to 1000");
     }
     server_options.max_clients = static_cast<int>(max_clients);
-    server_options.log = [](const std::string& line) { std::cerr << "handey-robotd: " << line << "\n"; };
+    server_options.log = [](const std::string& line) {
+      std::cerr << "handey-robotd: " << line << "\n";
+    };
     handey::RobotServer server(robot, server_options);
     std::signal(SIGINT, onSignal);
     std::signal(SIGTERM, onSignal);

@@ -434,9 +434,9 @@ const std::vector<Command>& commands() {
        "approach of a grasp, the held part to its goal, a put-down at a regrasp placement); "
        "with --robot the state is the connected controller's (after a jog); --scene-out "
        "writes the world it was planned in, to execute the plan in",
-       {"scene", "q", "gripper", "held", "tool-axis", "part", "face", "edge", "standoff",
-        "approach", "grasp", "task", "step", "placement", "phi", "seed", "out", "scene-out",
-        "robot", "token-file"},
+       {"scene", "q",        "gripper",  "held",      "tool-axis", "part",      "face",
+        "edge",  "standoff", "approach", "grasp",     "task",      "step",      "placement",
+        "phi",   "seed",     "out",      "scene-out", "robot",     "token-file"},
        {"align", "same-direction", "to-goal", "release", "put-down", "allow-remote"},
        runPartial},
       {"motion",

@@ -350,9 +350,9 @@ Outcome runBenchGenerated(const Args& args, std::ostream& err) {
   err << "solvable " << solvable << ": planned " << planned << ", truth-valid " << valid
       << "; plans touching the true clutter " << touching_clutter << ", touching anything "
       << touching_any << "; truth-valid up to a near-symmetry " << near_symmetric.size()
-      << "; unsolvable " << unsolvable << ": refused " << refused
-      << ", right stage " << right_stage << ", right reason " << right_reason << "; median total "
-      << std::setprecision(1) << median(totals) << " ms\n";
+      << "; unsolvable " << unsolvable << ": refused " << refused << ", right stage " << right_stage
+      << ", right reason " << right_reason << "; median total " << std::setprecision(1)
+      << median(totals) << " ms\n";
   Json out = {{"generator",
                {{"seed", go.seed},
                 {"count", go.count},

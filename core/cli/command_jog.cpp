@@ -5,8 +5,8 @@
 
 #include <chrono>
 #include <cmath>
-#include <thread>
 #include <set>
+#include <thread>
 
 #include "core/cli/cli_internal.hpp"
 #include "core/common/error.hpp"
@@ -233,7 +233,8 @@ Outcome runPartial(const Args& args, std::ostream& err) {
       const ArmModelPtr arm = loadSceneArm(scene, /*load_meshes=*/false);
       const Eigen::VectorXd q = robot.currentJoints();
       if (q.size() != arm->dof() || !arm->withinLimits(q, 1e-9)) {
-        throw InputError("", "--robot", "the controller reports joints this scene's arm cannot have");
+        throw InputError("", "--robot",
+                         "the controller reports joints this scene's arm cannot have");
       }
       if (robot.holding().value_or(false) && !scene.held()) {
         throw InputError("", "--held",

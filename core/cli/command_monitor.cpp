@@ -9,9 +9,9 @@
 #include <thread>
 
 #include "core/cli/cli_internal.hpp"
-#include "core/exec/network_robot.hpp"
 #include "core/common/error.hpp"
 #include "core/exec/monitor.hpp"
+#include "core/exec/network_robot.hpp"
 #include "core/perception/depth_io.hpp"
 #include "core/perception/occupancy.hpp"
 #include "core/robot/scene_arm.hpp"
@@ -62,7 +62,8 @@ Outcome monitorRobot(const Args& args, std::ostream& err, Monitor& monitor) {
   }
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
-  const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / rate));
+  const auto period =
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / rate));
   Json lines = Json::array();
   std::vector<double> latency_ms;
   int samples = 0, raised = 0;
@@ -99,12 +100,13 @@ Outcome monitorRobot(const Args& args, std::ostream& err, Monitor& monitor) {
     std::this_thread::sleep_until(t0 + k * period);
   }
   const double median = percentile(latency_ms, 0.5), p95 = percentile(latency_ms, 0.95);
-  lines.push_back(Json{{"event", "summary"},
-                       {"samples", samples},
-                       {"rate", samples / std::max(1e-9, std::chrono::duration<double>(Clock::now() - t0).count())},
-                       {"latency_ms_median", median},
-                       {"latency_ms_p95", p95},
-                       {"driver", robot->name()}});
+  lines.push_back(Json{
+      {"event", "summary"},
+      {"samples", samples},
+      {"rate", samples / std::max(1e-9, std::chrono::duration<double>(Clock::now() - t0).count())},
+      {"latency_ms_median", median},
+      {"latency_ms_p95", p95},
+      {"driver", robot->name()}});
   err << "handey-cli monitor: " << samples << " states of " << robot->name() << ", " << raised
       << " alarm(s) raised; state to alarm " << median << " ms median, " << p95 << " ms p95\n";
   Outcome out{lines, 0};

@@ -35,9 +35,9 @@ Outcome runMotion(const Args& args, std::ostream& err) {
   if (args.has("time-limit")) {
     request.time_limit_s = args.number("time-limit", 1.0);
     if (!(request.time_limit_s > 0.0) || !(request.time_limit_s <= 3600.0)) {
-      throw InputError("", "--time-limit",
-                       "must be a positive number of seconds, at most 3600, got " +
-                           *args.get("time-limit"));
+      throw InputError(
+          "", "--time-limit",
+          "must be a positive number of seconds, at most 3600, got " + *args.get("time-limit"));
     }
   }
   MotionOptions options;

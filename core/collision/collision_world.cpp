@@ -1016,8 +1016,8 @@ void CollisionWorld::Impl::buildStatics(const Scene& scene) {
         Pose centre = Pose::Identity();
         centre.translation() = bounds.center();
         StaticBody& lying = statics.back();
-        lying.object.geoms.push_back(boxGeom(
-            bounds.sizes() + Eigen::Vector3d::Constant(2.0 * options.part_margin), centre));
+        lying.object.geoms.push_back(
+            boxGeom(bounds.sizes() + Eigen::Vector3d::Constant(2.0 * options.part_margin), centre));
         finishObject(lying.object);
         lying.world_obbs.clear();
         for (const Geom& g : lying.object.geoms)

@@ -194,8 +194,9 @@ class RegularFile {
     fd_ = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
     if (fd_ < 0) {
       throw InputError(path, "",
-                       errno == ENOENT ? "cannot open file (missing)"
-                                       : std::string("cannot open file (") + std::strerror(errno) + ")");
+                       errno == ENOENT
+                           ? "cannot open file (missing)"
+                           : std::string("cannot open file (") + std::strerror(errno) + ")");
     }
     struct stat st {};
     if (::fstat(fd_, &st) != 0 || !S_ISREG(st.st_mode)) {

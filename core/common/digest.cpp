@@ -59,7 +59,8 @@ void Digest::addFileDigest(const std::string& path) {
   }
   using Key = std::tuple<std::string, long long, long long, long long, unsigned long long>;
   const Key key{path, static_cast<long long>(st.st_size), static_cast<long long>(st.st_mtim.tv_sec),
-                static_cast<long long>(st.st_mtim.tv_nsec), static_cast<unsigned long long>(st.st_ino)};
+                static_cast<long long>(st.st_mtim.tv_nsec),
+                static_cast<unsigned long long>(st.st_ino)};
   static std::mutex mutex;
   static std::map<Key, std::string> known;
   std::string digest;

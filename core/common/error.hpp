@@ -26,7 +26,7 @@ class InputError : public std::runtime_error {
 }  // namespace handey
 
 /// Entry-point check: throws handey::InputError(file, field, message) unless cond holds.
-#define HANDEY_THROW_UNLESS(cond, file, field, message)      \
-  do {                                                       \
+#define HANDEY_THROW_UNLESS(cond, file, field, message)            \
+  do {                                                             \
     if (!(cond)) throw ::handey::InputError(file, field, message); \
   } while (false)

@@ -228,8 +228,9 @@ std::string typeName(const Json& value) {
 
 Json parseJsonStrict(const std::string& text, const std::string& file) {
   if (text.size() > kMaxJsonBytes) {
-    throw InputError(file, "", "is " + std::to_string(text.size()) + " bytes, more than the " +
-                                   std::to_string(kMaxJsonBytes >> 20) + " MiB a JSON document may be");
+    throw InputError(file, "",
+                     "is " + std::to_string(text.size()) + " bytes, more than the " +
+                         std::to_string(kMaxJsonBytes >> 20) + " MiB a JSON document may be");
   }
   StrictSax sax(text);
   bool ok = false;

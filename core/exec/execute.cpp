@@ -62,14 +62,13 @@ std::string controllerMismatch(const Scene& world, const ArmModel& arm, const Ro
     const double off = std::abs(q[j] - expected[j]);
     if (!(off <= kStartJointTolerance)) {
       return "the controller's arm is not where the plan starts: joint " + std::to_string(j + 1) +
-             " is at " + num(q[j], 4) + " rad, the plan starts at " + num(expected[j], 4) +
-             " (" + num(off, 4) + " rad apart, at most " + num(kStartJointTolerance, 4) +
+             " is at " + num(q[j], 4) + " rad, the plan starts at " + num(expected[j], 4) + " (" +
+             num(off, 4) + " rad apart, at most " + num(kStartJointTolerance, 4) +
              "): nothing was run; read the robot's state and plan again";
     }
   }
-  const double open = world.state.gripper_opening < 0.0
-                          ? world.gripper.opening_max
-                          : world.state.gripper_opening;
+  const double open =
+      world.state.gripper_opening < 0.0 ? world.gripper.opening_max : world.state.gripper_opening;
   const double opening = driver.currentOpening();
   if (!(std::abs(opening - open) <= kStartOpeningTolerance)) {
     return "the controller's gripper is open " + num(1000.0 * opening, 1) +

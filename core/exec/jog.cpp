@@ -222,8 +222,9 @@ Jogger::~Jogger() = default;
 void Jogger::moveModelTo(const Eigen::VectorXd& q) {
   const ArmModel& arm = impl_->world.arm();
   if (q.size() != arm.dof() || !q.allFinite() || !arm.withinLimits(q, 1e-9)) {
-    throw InputError("", "q", "the reported joints need " + std::to_string(arm.dof()) +
-                                  " finite values inside the joint limits");
+    throw InputError("", "q",
+                     "the reported joints need " + std::to_string(arm.dof()) +
+                         " finite values inside the joint limits");
   }
   impl_->robot.moveJoints({impl_->robot.currentJoints(), q}, {0.0, 0.0});
 }

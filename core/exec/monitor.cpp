@@ -128,7 +128,8 @@ std::vector<TeleopSample> readTeleopLog(const std::string& path, int dof) {
       q.fail("has " + std::to_string(values.size()) + " joint values, the arm " +
              std::to_string(dof));
     }
-    s.q = Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
+    s.q =
+        Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
     s.opening = j.require("gripper").nonNegative();
     if (!samples.empty() && s.time < samples.back().time) {
       j.require("time").fail("runs backwards (" + fixed(s.time, 3) + " s after " +
@@ -194,8 +195,8 @@ struct Monitor::Impl {
   // Per grasp of the step's part (the grasp cannot change while held).
   struct GoalCheck {
     Pose in_tool = Pose::Identity();
-    std::optional<Alarm> blocks;   // GraspBlocksAssembly
-    std::optional<Alarm> no_ik;    // NoIkAtGoal
+    std::optional<Alarm> blocks;         // GraspBlocksAssembly
+    std::optional<Alarm> no_ik;          // NoIkAtGoal
     std::vector<Eigen::VectorXd> above;  // free configurations above the final place
   };
   std::optional<GoalCheck> goal_check;
@@ -255,9 +256,9 @@ void Monitor::solveGoal() {
     goal_ = solved.pose_world;
     const std::string& part = task_.steps[static_cast<std::size_t>(step_)].place;
     const Pose& at = now.body(part).pose;
-    const bool placed = (at.translation() - goal_.translation()).norm() < 1e-3 &&
-                        Eigen::AngleAxisd(at.rotation().transpose() * goal_.rotation()).angle() <
-                            kPi / 180.0;
+    const bool placed =
+        (at.translation() - goal_.translation()).norm() < 1e-3 &&
+        Eigen::AngleAxisd(at.rotation().transpose() * goal_.rotation()).angle() < kPi / 180.0;
     if (!placed || now.held() == part) break;
   }
   if (step_ >= static_cast<int>(task_.steps.size())) {
@@ -290,8 +291,9 @@ std::vector<AlarmEvent> Monitor::update(const TeleopSample& sample) {
   if (sample.q.size() != arm.dof() || !sample.q.allFinite() || !std::isfinite(sample.time) ||
       !std::isfinite(sample.opening)) {
     throw InputError("", "sample at " + fixed(sample.time, 3) + " s",
-                     "needs " + std::to_string(arm.dof()) + " finite joint values, a finite "
-                     "time and opening");
+                     "needs " + std::to_string(arm.dof()) +
+                         " finite joint values, a finite "
+                         "time and opening");
   }
   const std::vector<Alarm> now = evaluate(sample);
   // A change of severity (a warning that becomes critical) is a new alarm.
@@ -299,8 +301,8 @@ std::vector<AlarmEvent> Monitor::update(const TeleopSample& sample) {
   std::vector<AlarmEvent> events;   // raised first
   std::vector<AlarmEvent> cleared;  // then cleared
   for (const Alarm& was : active_) {
-    const bool still = std::any_of(now.begin(), now.end(),
-                                   [&](const Alarm& a) { return key(a) == key(was); });
+    const bool still =
+        std::any_of(now.begin(), now.end(), [&](const Alarm& a) { return key(a) == key(was); });
     if (!still) cleared.push_back({AlarmEvent::Type::Cleared, sample.time, was});
   }
   std::vector<Alarm> next;
@@ -421,7 +423,8 @@ std::vector<Alarm> Monitor::evaluate(const TeleopSample& sample) {
         near.ignore_bodies.push_back(std::move(name));
     }
     const CollisionReport c = m.world.check(sample.q, opening, held, near);
-    if (r.pairs.empty() && c.clearance < options_.clearance_threshold && !c.closest_pair.first.empty()) {
+    if (r.pairs.empty() && c.clearance < options_.clearance_threshold &&
+        !c.closest_pair.first.empty()) {
       raise(AlarmKind::LowClearance, AlarmSeverity::Warning,
             c.closest_pair.first + " / " + c.closest_pair.second,
             "clearance " + fixed(c.clearance * 1000.0, 1) + " mm between " + c.closest_pair.first +
@@ -478,12 +481,12 @@ std::vector<Alarm> Monitor::evaluate(const TeleopSample& sample) {
       const CollisionReport r = m.assembly->check(sample.q, opening, std::nullopt, query);
       for (const auto& [a, b] : r.pairs) {
         if (!isGripperBox(a) && !isGripperBox(b)) continue;
-        g.blocks = Alarm{AlarmKind::GraspBlocksAssembly, AlarmSeverity::Critical, part,
-                         "the grasp in hand does not permit the assembly: at " + part +
-                             "'s final place the " + (isGripperBox(a) ? a : b) +
-                             " would be inside " + (isGripperBox(a) ? b : a) +
-                             "; put " + part + " down and take it another way",
-                         0.0};
+        g.blocks =
+            Alarm{AlarmKind::GraspBlocksAssembly, AlarmSeverity::Critical, part,
+                  "the grasp in hand does not permit the assembly: at " + part +
+                      "'s final place the " + (isGripperBox(a) ? a : b) + " would be inside " +
+                      (isGripperBox(a) ? b : a) + "; put " + part + " down and take it another way",
+                  0.0};
         break;
       }
       const Pose tool_goal = goal_ * g.in_tool.inverse();
@@ -586,12 +589,12 @@ std::vector<Alarm> Monitor::evaluate(const TeleopSample& sample) {
         m.last_plan_time = sample.time;
         m.path_alarm.reset();
         if (!found) {
-          m.path_alarm = Alarm{AlarmKind::NoPathToGoal, AlarmSeverity::Warning, part,
-                               "no collision-free path found from here to above " + part +
-                                   "'s final place within " +
-                                   fixed(options_.path_time_limit_s * 1000, 0) + " ms" +
-                                   (why.empty() ? "" : " (" + why + ")"),
-                               0.0};
+          m.path_alarm =
+              Alarm{AlarmKind::NoPathToGoal, AlarmSeverity::Warning, part,
+                    "no collision-free path found from here to above " + part +
+                        "'s final place within " + fixed(options_.path_time_limit_s * 1000, 0) +
+                        " ms" + (why.empty() ? "" : " (" + why + ")"),
+                    0.0};
         }
       } else if (found) {
         m.path_alarm.reset();
@@ -607,8 +610,8 @@ std::vector<Alarm> Monitor::evaluate(const TeleopSample& sample) {
     const Pose gripper_frame = tool * model.gripper.mount_pose;
     const Eigen::Vector3d centre = body.pose * body.geometry->bounds().center();
     const Eigen::Vector3d in_gripper = gripper_frame.inverse() * centre;
-    const bool around = in_gripper.head<2>().norm() < 0.5 * gripper.openingMax() &&
-                        std::abs(in_gripper.z()) < 0.2;
+    const bool around =
+        in_gripper.head<2>().norm() < 0.5 * gripper.openingMax() && std::abs(in_gripper.z()) < 0.2;
     if (around) {
       for (const auto& [name, rel] : m.assembly_rel)
         m.assembly->setBodyPose(name, tool * in_tool * rel);

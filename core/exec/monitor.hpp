@@ -78,9 +78,9 @@ struct AlarmEvent {
 };
 
 struct MonitorOptions {
-  double clearance_threshold = 0.02;      ///< m
-  double joint_limit_margin = 0.0873;     ///< rad (5 degrees)
-  double singularity_threshold = 0.02;    ///< smallest singular value of the 6 x n Jacobian
+  double clearance_threshold = 0.02;    ///< m
+  double joint_limit_margin = 0.0873;   ///< rad (5 degrees)
+  double singularity_threshold = 0.02;  ///< smallest singular value of the 6 x n Jacobian
   /// The path check: a planner call gets this much time; a found path is kept and reused
   /// while the arm can still join it with a straight free segment.
   double path_time_limit_s = 0.2;
@@ -96,9 +96,9 @@ struct MonitorOptions {
 /// Counts, for benchmarks and tests.
 struct MonitorStats {
   int evaluations = 0;
-  int goal_checks = 0;       ///< IK and assembly checks (once per grasp)
-  int path_plans = 0;        ///< planner calls
-  int path_reuses = 0;       ///< evaluations answered by the kept path
+  int goal_checks = 0;  ///< IK and assembly checks (once per grasp)
+  int path_plans = 0;   ///< planner calls
+  int path_reuses = 0;  ///< evaluations answered by the kept path
 };
 
 class Monitor {

@@ -13,9 +13,9 @@ NetworkRobot::NetworkRobot(NetworkRobotOptions options) : options_(std::move(opt
     throw InputError("", "token", weak);
   }
   if (!options_.allow_remote && !isLoopbackHost(options_.host)) {
-    throw InputError("", "host",
-                     "'" + options_.host +
-                         "' is not this machine: a remote controller needs allow_remote");
+    throw InputError(
+        "", "host",
+        "'" + options_.host + "' is not this machine: a remote controller needs allow_remote");
   }
   if (!std::isfinite(options_.motion_time_scale) || options_.motion_time_scale < 0) {
     throw InputError("", "motion_time_scale", "must be a number >= 0");
@@ -47,8 +47,9 @@ void NetworkRobot::connect() {
     // Another client holds the arm: this workstation could read, not execute.
     link_.reset();
     state_known_ = false;
-    throw DriverError("robot link: another client holds the arm (the controller's lease); "
-                      "connect again once it has disconnected");
+    throw DriverError(
+        "robot link: another client holds the arm (the controller's lease); "
+        "connect again once it has disconnected");
   }
 }
 

@@ -1,15 +1,15 @@
 #include "core/exec/robot_link.hpp"
 
 #include <arpa/inet.h>
-#include <sys/stat.h>
 #include <netinet/in.h>
+#include <sys/stat.h>
 
 #include <algorithm>
 #include <array>
-#include <cmath>
-#include <cstdio>
 #include <cctype>
+#include <cmath>
 #include <cstdint>
+#include <cstdio>
 
 #include "core/common/atomic_file.hpp"
 #include "core/common/error.hpp"
@@ -22,8 +22,7 @@ namespace {
 // Depth maps travel as 16-bit little-endian samples of kDepthUnitMm, base64-encoded: 0.6 MB
 // for 640 x 480 instead of 3 MB of JSON numbers, and the same 0.1 mm the PNG files keep.
 constexpr double kDepthUnitMm = 0.1;
-constexpr const char* kBase64 =
-    "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+constexpr const char* kBase64 = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
 
 std::string base64Encode(const std::vector<std::uint8_t>& bytes) {
   std::string out;
@@ -74,9 +73,15 @@ std::optional<std::vector<std::uint8_t>> base64Decode(const std::string& text) {
 }
 
 Json cameraToJson(const CameraModel& c) {
-  return Json{{"width", c.width},         {"height", c.height},       {"fx", c.fx},
-              {"fy", c.fy},               {"cx", c.cx},               {"cy", c.cy},
-              {"min_range", c.min_range}, {"max_range", c.max_range}, {"pose", poseToJson(c.pose)}};
+  return Json{{"width", c.width},
+              {"height", c.height},
+              {"fx", c.fx},
+              {"fy", c.fy},
+              {"cx", c.cx},
+              {"cy", c.cy},
+              {"min_range", c.min_range},
+              {"max_range", c.max_range},
+              {"pose", poseToJson(c.pose)}};
 }
 
 CameraModel cameraFromJson(const JsonCursor& j) {
@@ -104,9 +109,9 @@ Json depthToJson(const DepthMap& map) {
   for (const float d : map.data()) {
     const double units = std::round(static_cast<double>(d) * 1000.0 / kDepthUnitMm);
     // Depth beyond 6.5 m does not fit 16 bits: no return, as the range finder would report.
-    const std::uint16_t v =
-        (std::isfinite(units) && units > 0 && units <= 65535) ? static_cast<std::uint16_t>(units)
-                                                              : 0;
+    const std::uint16_t v = (std::isfinite(units) && units > 0 && units <= 65535)
+                                ? static_cast<std::uint16_t>(units)
+                                : 0;
     bytes.push_back(static_cast<std::uint8_t>(v & 0xff));
     bytes.push_back(static_cast<std::uint8_t>(v >> 8));
   }
@@ -209,8 +214,7 @@ std::string formatLinkRequest(const LinkRequest& request) {
   } else if (request.command == LinkRequest::Command::Servo) {
     j["qdot"] = vectorJson(request.qdot, "qdot");
   } else if (request.command == LinkRequest::Command::Gripper) {
-    if (!std::isfinite(request.opening))
-      throw InputError("robot link", "opening", "is not finite");
+    if (!std::isfinite(request.opening)) throw InputError("robot link", "opening", "is not finite");
     j["opening"] = request.opening;
   }
   return lineText(j);
@@ -267,8 +271,8 @@ LinkRequest parseLinkRequest(const std::string& line, const std::string& source)
     const JsonCursor qdot = root.require("qdot");
     out.qdot = jointsFrom(qdot);
     if (out.qdot.cwiseAbs().maxCoeff() > kRobotLinkMaxServoSpeed) {
-      qdot.fail("holds a speed beyond " + std::to_string(static_cast<int>(kRobotLinkMaxServoSpeed)) +
-                " rad/s");
+      qdot.fail("holds a speed beyond " +
+                std::to_string(static_cast<int>(kRobotLinkMaxServoSpeed)) + " rad/s");
     }
   } else if (name == "gripper") {
     out.command = LinkRequest::Command::Gripper;
@@ -393,7 +397,8 @@ std::string linkTokenProblem(const std::string& token) {
 std::string newLinkToken() {
   std::array<std::uint8_t, 32> bytes{};
   std::FILE* random = std::fopen("/dev/urandom", "rb");
-  const bool read = random != nullptr && std::fread(bytes.data(), 1, bytes.size(), random) == bytes.size();
+  const bool read =
+      random != nullptr && std::fread(bytes.data(), 1, bytes.size(), random) == bytes.size();
   if (random != nullptr) std::fclose(random);
   if (!read) throw LinkError("cannot read /dev/urandom for a new token");
   std::string token = base64Encode(std::vector<std::uint8_t>(bytes.begin(), bytes.end()));

@@ -64,10 +64,10 @@ const char* toString(LinkRequest::Command command);
 struct LinkReply {
   long long id = 0;
   bool ok = false;
-  std::string error;             ///< why not ok
-  std::string robot;             ///< Hello: the robot's name
-  Eigen::VectorXd q;             ///< the joints after the command (every ok reply)
-  double opening = 0.0;          ///< the opening after the command (every ok reply)
+  std::string error;     ///< why not ok
+  std::string robot;     ///< Hello: the robot's name
+  Eigen::VectorXd q;     ///< the joints after the command (every ok reply)
+  double opening = 0.0;  ///< the opening after the command (every ok reply)
   /// Whether the gripper holds something (ok replies of a controller that can tell).
   std::optional<bool> holding;
   std::optional<DepthMap> depth;  ///< AcquireDepth

@@ -117,11 +117,11 @@ RobotServer::RobotServer(RobotDriver& robot, RobotServerOptions options)
   };
   nonNegative(options_.time_scale, "time_scale");
   nonNegative(options_.wrong_token_delay, "wrong_token_delay");
-  for (const auto& [v, field] : {std::pair<double, const char*>{options_.handshake_timeout,
-                                                                 "handshake_timeout"},
-                                 {options_.idle_timeout, "idle_timeout"},
-                                 {options_.write_timeout, "write_timeout"},
-                                 {options_.servo_timeout, "servo_timeout"}}) {
+  for (const auto& [v, field] :
+       {std::pair<double, const char*>{options_.handshake_timeout, "handshake_timeout"},
+        {options_.idle_timeout, "idle_timeout"},
+        {options_.write_timeout, "write_timeout"},
+        {options_.servo_timeout, "servo_timeout"}}) {
     if (!std::isfinite(v) || v <= 0) throw InputError("", field, "must be a number of seconds > 0");
   }
   if (options_.max_clients < 1) throw InputError("", "max_clients", "must be at least 1");
@@ -169,7 +169,8 @@ struct Answer {
 // (*takes_lease). `lease_state` is what the reply says otherwise. Shared by handle() and
 // serve().
 // The reply to a line that does not parse (the session goes on).
-std::string malformedReply(const InputError& e, const std::function<void(const std::string&)>& log) {
+std::string malformedReply(const InputError& e,
+                           const std::function<void(const std::string&)>& log) {
   LinkReply reply;
   reply.error = std::string("malformed request: ") + e.what();
   log(reply.error);
@@ -195,8 +196,9 @@ Answer answer(RobotDriver& robot, const RobotServerOptions& options, const LinkR
                      request.command == LinkRequest::Command::Stop;
   const bool wants_lease = moves || request.command == LinkRequest::Command::Hello;
   if (moves && !may_take_lease) {
-    reply.error = std::string("busy: another client holds the arm (the lease); this connection "
-                              "may read the state and take depth maps, not ") +
+    reply.error = std::string(
+                      "busy: another client holds the arm (the lease); this connection "
+                      "may read the state and take depth maps, not ") +
                   toString(request.command);
     log(std::string("refused ") + toString(request.command) + ": the lease is another client's");
     a.line = formatLinkReply(reply);
@@ -212,8 +214,9 @@ Answer answer(RobotDriver& robot, const RobotServerOptions& options, const LinkR
         break;
       case LinkRequest::Command::MoveJoints: {
         if (servo != nullptr && servo->moving(robot)) {
-          throw DriverError("the arm is being jogged: stop it first (cmd stop, or no servo "
-                            "command for the servo timeout)");
+          throw DriverError(
+              "the arm is being jogged: stop it first (cmd stop, or no servo "
+              "command for the servo timeout)");
         }
         robot.moveJoints(request.path, request.times);
         // The simulated arm is at the end at once; the reply waits for the move's duration.
@@ -230,7 +233,8 @@ Answer answer(RobotDriver& robot, const RobotServerOptions& options, const LinkR
       case LinkRequest::Command::Servo:
         if (request.qdot.size() != robot.currentJoints().size()) {
           throw InputError("robot link", "qdot",
-                           "holds " + std::to_string(request.qdot.size()) + " speeds, the arm has " +
+                           "holds " + std::to_string(request.qdot.size()) +
+                               " speeds, the arm has " +
                                std::to_string(robot.currentJoints().size()) + " joints");
         }
         if (robot.servoVelocity().size() == 0) robot.servo(request.qdot, 1e-3);  // refuses
@@ -305,8 +309,10 @@ void RobotServer::serve(const std::atomic<bool>& stop) {
       }
       try {
         const ServoStep step = robot_.servo(v.target, dt);
-        if (!step.limited.empty()) v.note = step.limited;
-        else if (v.target.cwiseAbs().maxCoeff() > 0.0) v.note.clear();
+        if (!step.limited.empty())
+          v.note = step.limited;
+        else if (v.target.cwiseAbs().maxCoeff() > 0.0)
+          v.note.clear();
         if (v.target.cwiseAbs().maxCoeff() == 0.0 && step.velocity.cwiseAbs().maxCoeff() == 0.0) {
           v.active = false;
           break;
@@ -397,7 +403,8 @@ void RobotServer::serve(const std::atomic<bool>& stop) {
     }
     bool takes = false;
     const bool may = m.lease == 0 || m.lease == s.id;
-    const Answer a = answer(robot_, options_, request, may, &takes, leaseState(s), logger, &m.servo);
+    const Answer a =
+        answer(robot_, options_, request, may, &takes, leaseState(s), logger, &m.servo);
     if (takes && m.lease != s.id) {
       m.lease = s.id;
       log("client " + std::to_string(s.id) + " holds the arm");
@@ -429,7 +436,8 @@ void RobotServer::serve(const std::atomic<bool>& stop) {
       ids.push_back(id);
     }
     // While the arm is jogged the loop turns at the servo period, not the poll period.
-    const int wait_ms = m.servo.active ? static_cast<int>(kServoPeriod.count()) : static_cast<int>(kPoll.count());
+    const int wait_ms =
+        m.servo.active ? static_cast<int>(kServoPeriod.count()) : static_cast<int>(kPoll.count());
     const int ready = ::poll(fds.data(), fds.size(), wait_ms);
     if (ready < 0 && errno != EINTR) {
       log(std::string("poll failed: ") + std::strerror(errno));
@@ -571,8 +579,8 @@ void RobotServer::serve(const std::atomic<bool>& stop) {
       }
       if (s.fd >= 0 && !s.authenticated && !s.reply_at &&
           now - s.connected > seconds(options_.handshake_timeout)) {
-        drop(s, "no request with the right token within " +
-                    secondsText(options_.handshake_timeout));
+        drop(s,
+             "no request with the right token within " + secondsText(options_.handshake_timeout));
       }
       if (s.fd >= 0 && s.authenticated && !s.reply_at && s.out.empty() &&
           now - s.last_request > seconds(options_.idle_timeout)) {

@@ -119,7 +119,8 @@ ServoStep SimulatedRobot::servo(const Eigen::VectorXd& target, double dt) {
   }
   if (!(dt > 0.0 && dt <= 1.0)) throw DriverError("servo: the period must be in (0, 1] s");
   if (qdot_.size() != n) qdot_ = Eigen::VectorXd::Zero(n);
-  if (!solid_) solid_ = std::make_unique<CollisionWorld>(makeCollisionWorld(withClutterAsObstacles(world_)));
+  if (!solid_)
+    solid_ = std::make_unique<CollisionWorld>(makeCollisionWorld(withClutterAsObstacles(world_)));
   ServoStep step;
   const double a = limits.max_acceleration;
   Eigen::VectorXd want = target;
@@ -142,12 +143,10 @@ ServoStep SimulatedRobot::servo(const Eigen::VectorXd& target, double dt) {
       double vi = qdot_[i] + std::clamp(goal[i] - qdot_[i], -a * dt, a * dt);
       // The fastest speed that still stops before the limit ahead, from where this step ends.
       const double room = vi > 0 ? joint.upper - q_[i] : q_[i] - joint.lower;
-      const double stoppable =
-          std::sqrt(2.0 * a * std::max(0.0, room - std::abs(vi) * dt));
+      const double stoppable = std::sqrt(2.0 * a * std::max(0.0, room - std::abs(vi) * dt));
       if (std::abs(vi) > stoppable) {
         // Braking as hard as allowed if even that is not enough (the clamp below ends it).
-        const double braked =
-            vi * qdot_[i] > 0 ? std::max(0.0, std::abs(qdot_[i]) - a * dt) : 0.0;
+        const double braked = vi * qdot_[i] > 0 ? std::max(0.0, std::abs(qdot_[i]) - a * dt) : 0.0;
         vi = std::copysign(std::min(std::abs(vi), std::max(stoppable, braked)), vi);
         if (why != nullptr && why->empty()) {
           *why = "joint " + std::to_string(i + 1) + " brakes before its limit";

@@ -60,8 +60,7 @@ TcpLine TcpLine::connect(const std::string& host, int port, std::chrono::millise
   // "localhost" is this machine's loopback, not whatever a resolver says it is.
   const std::string address = host == "localhost" ? "127.0.0.1" : host;
   addrinfo* found = nullptr;
-  if (const int rc =
-          ::getaddrinfo(address.c_str(), std::to_string(port).c_str(), &hints, &found)) {
+  if (const int rc = ::getaddrinfo(address.c_str(), std::to_string(port).c_str(), &hints, &found)) {
     throw LinkError("cannot resolve '" + host + "': " + ::gai_strerror(rc));
   }
   std::string last_error = "no address";
@@ -132,8 +131,7 @@ std::optional<std::string> TcpLine::readLine(std::size_t max_bytes,
       return line;
     }
     if (buffer_.size() > max_bytes) {
-      throw LinkError("a line longer than the limit of " + std::to_string(max_bytes) +
-                      " bytes");
+      throw LinkError("a line longer than the limit of " + std::to_string(max_bytes) + " bytes");
     }
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
         deadline - std::chrono::steady_clock::now());

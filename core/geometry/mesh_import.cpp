@@ -8,8 +8,8 @@
 #include <assimp/Importer.hpp>
 #include <cctype>
 #include <cmath>
-#include <cstdlib>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -176,8 +176,7 @@ bool isPlySigned(const std::string& t) {
 }
 
 // One header line (the "ply" and "end_header" lines aside) into `h`.
-void readPlyHeaderLine(const std::string& path, int number, const std::string& line,
-                       PlyHeader& h) {
+void readPlyHeaderLine(const std::string& path, int number, const std::string& line, PlyHeader& h) {
   const std::vector<std::string> w = words(line);
   const auto refuse = [&](const std::string& why) {
     throw InputError(path, "header line " + std::to_string(number),
@@ -187,8 +186,8 @@ void readPlyHeaderLine(const std::string& path, int number, const std::string& l
   if (w[0] == "comment" || w[0] == "obj_info") return;
   if (w[0] == "format") {
     if (!h.format.empty() || !h.elements.empty()) refuse("one format line, before the elements");
-    if (w.size() != 3 || (w[1] != "ascii" && w[1] != "binary_little_endian" &&
-                          w[1] != "binary_big_endian")) {
+    if (w.size() != 3 ||
+        (w[1] != "ascii" && w[1] != "binary_little_endian" && w[1] != "binary_big_endian")) {
       refuse("expected 'format ascii|binary_little_endian|binary_big_endian VERSION'");
     }
     h.format = w[1];
@@ -218,8 +217,9 @@ void readPlyHeaderLine(const std::string& path, int number, const std::string& l
       p.type = w[3];
       p.name = w[4];
     } else {
-      refuse("expected 'property TYPE NAME' or 'property list COUNT_TYPE TYPE NAME' (TYPE: "
-             "char, uchar, short, ushort, int, uint, float, double or int8 ... float64)");
+      refuse(
+          "expected 'property TYPE NAME' or 'property list COUNT_TYPE TYPE NAME' (TYPE: "
+          "char, uchar, short, ushort, int, uint, float, double or int8 ... float64)");
     }
     for (const PlyProperty& before : h.elements.back().properties) {
       if (before.name == p.name) refuse("property '" + p.name + "' is declared twice");
@@ -259,9 +259,9 @@ std::optional<PlyHeader> readPlyHeader(const std::string& path) {
       line_start = i + 1;
       ++number;
     } else if (c < 0x20 && c != '\t') {
-      throw InputError(path, "header line " + std::to_string(number),
-                       "holds the control character " + std::to_string(c) +
-                           "; a PLY header is text");
+      throw InputError(
+          path, "header line " + std::to_string(number),
+          "holds the control character " + std::to_string(c) + "; a PLY header is text");
     }
   }
   // assimp reads on for ever looking for the header's end (the word inside a comment does not
@@ -367,8 +367,8 @@ void checkPlyBody(const std::string& path, const PlyHeader& h) {
         if (ascii) {
           if (next >= tokens.size()) refuse("has too few values (property " + name + ")");
           if (!plyAsciiValue(tokens[next], type, &v)) {
-            refuse("'" + tokens[next].substr(0, 30) + "' is not a " + type + " (property " +
-                   name + ")");
+            refuse("'" + tokens[next].substr(0, 30) + "' is not a " + type + " (property " + name +
+                   ")");
           }
           ++next;
           return v;
@@ -393,8 +393,8 @@ void checkPlyBody(const std::string& path, const PlyHeader& h) {
           refuse("property " + p.name + " lists " + std::to_string(count) +
                  " items, more than the " + (ascii ? "line" : "file") + " holds");
         }
-        const bool indices = e.name == "face" && (p.name == "vertex_indices" ||
-                                                  p.name == "vertex_index");
+        const bool indices =
+            e.name == "face" && (p.name == "vertex_indices" || p.name == "vertex_index");
         for (std::size_t k = 0; k < static_cast<std::size_t>(count); ++k) {
           const double index = value(p.type, p.name);
           if (indices && !(index >= 0 && index < static_cast<double>(vertices) &&
@@ -449,8 +449,7 @@ std::optional<PlyHeader> checkPlyFile(const std::string& path, std::uintmax_t si
 // coordinates, a failed assertion that aborts the process, or a crash. For such a file (its
 // header `h`, as checkPlyFile read it) this returns its bytes with that line ended by "\r\n"
 // instead (assimp then skips the '\n' of the pair and reads the body whole); nothing otherwise.
-std::optional<std::string> binaryPlyWithSafeHeaderEnd(const std::string& path,
-                                                      const PlyHeader& h) {
+std::optional<std::string> binaryPlyWithSafeHeaderEnd(const std::string& path, const PlyHeader& h) {
   if (h.format == "ascii") return std::nullopt;
   const std::size_t eol = h.body_offset - 1;  // the header's last line end
   const std::string head = readFilePrefix(path, h.body_offset + 1);
@@ -478,7 +477,8 @@ void checkImportedMeshes(const std::string& path, aiScene& scene) {
     const std::string field = "mesh " + std::to_string(m);
     if ((mesh->mNumVertices > 0 && mesh->mVertices == nullptr) ||
         (mesh->mNumFaces > 0 && mesh->mFaces == nullptr)) {
-      throw InputError(path, field, "the importer returned a mesh without its vertex or face array");
+      throw InputError(path, field,
+                       "the importer returned a mesh without its vertex or face array");
     }
     unsigned types = 0;
     for (unsigned f = 0; f < mesh->mNumFaces; ++f) {

@@ -11,8 +11,8 @@
 #include <Eigen/Geometry>
 #include <memory>
 #include <optional>
-#include <utility>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/geometry/pose.hpp"

@@ -97,7 +97,8 @@ std::vector<Pose> symmetryTransforms(const Polyhedron& model, double relative_to
     }
     if (!ok) continue;
     const bool duplicate = std::any_of(result.begin(), result.end(), [&](const Pose& p) {
-      return (p.linear() - t.linear()).norm() < 1e-6 && (p.translation() - t.translation()).norm() < tol;
+      return (p.linear() - t.linear()).norm() < 1e-6 &&
+             (p.translation() - t.translation()).norm() < tol;
     });
     if (!duplicate) result.push_back(t);
   }
@@ -138,7 +139,8 @@ double oneSided(const std::vector<Eigen::Vector3d>& points, const Pose& motion,
     const Eigen::Vector3d p = motion * p0;
     double best = std::numeric_limits<double>::infinity();
     for (const Eigen::Vector3i& t : model.triangles()) {
-      best = std::min(best, (closestPointOnTriangle(p, v[t[0]], v[t[1]], v[t[2]]) - p).squaredNorm());
+      best =
+          std::min(best, (closestPointOnTriangle(p, v[t[0]], v[t[1]], v[t[2]]) - p).squaredNorm());
       if (best <= worst) break;  // this point cannot raise the maximum
     }
     worst = std::max(worst, best);

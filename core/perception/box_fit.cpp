@@ -86,8 +86,8 @@ std::vector<int> ransacPlane(const std::vector<Eigen::Vector3d>& points,
 
 double quantile(std::vector<double> values, double q) {
   if (values.empty()) return 0.0;
-  const std::size_t k = std::min(values.size() - 1,
-                                 static_cast<std::size_t>(std::floor(q * (values.size() - 1))));
+  const std::size_t k =
+      std::min(values.size() - 1, static_cast<std::size_t>(std::floor(q * (values.size() - 1))));
   std::nth_element(values.begin(), values.begin() + k, values.end());
   return values[k];
 }
@@ -153,8 +153,8 @@ BoxFit fitBox(const std::vector<Eigen::Vector3d>& points, const BoxFitOptions& o
   axes.col(2) = planes.size() >= 3 ? planes[2].normal : axes.col(0).cross(axes.col(1));
   Eigen::JacobiSVD<Eigen::Matrix3d> svd(axes, Eigen::ComputeFullU | Eigen::ComputeFullV);
   axes = svd.matrixU() * svd.matrixV().transpose();
-  if (axes.determinant() < 0) axes = svd.matrixU() * Eigen::Vector3d(1, 1, -1).asDiagonal() *
-                                     svd.matrixV().transpose();
+  if (axes.determinant() < 0)
+    axes = svd.matrixU() * Eigen::Vector3d(1, 1, -1).asDiagonal() * svd.matrixV().transpose();
 
   // The points the faces explain (with the orthogonalized normals) set offsets and extents.
   std::vector<int> explained;

@@ -104,8 +104,8 @@ RangeCalibration calibrateRange(const std::vector<DepthMap>& maps,
       atm += row * measured;
       mm += measured * measured;
     }
-    HANDEY_THROW_UNLESS(std::abs(ata.determinant()) > 1e-12 * ata.squaredNorm(), "",
-                        kRangeFunction, "the maps' ranges do not vary enough to fit k and s");
+    HANDEY_THROW_UNLESS(std::abs(ata.determinant()) > 1e-12 * ata.squaredNorm(), "", kRangeFunction,
+                        "the maps' ranges do not vary enough to fit k and s");
     ab = ata.ldlt().solve(atm);
     std::vector<double> residuals(samples.size());
     std::vector<double> abs_inliers;

@@ -60,7 +60,7 @@ struct SegmentationOptions {
 };
 
 struct SegmentedObject {
-  std::vector<int> pixels;  ///< v * width + u
+  std::vector<int> pixels;                            ///< v * width + u
   Eigen::Vector3d box_min = Eigen::Vector3d::Zero();  ///< axis-aligned bounds in the world
   Eigen::Vector3d box_max = Eigen::Vector3d::Zero();
   bool box_like = false;

@@ -763,8 +763,8 @@ void writeDepthPng(const DepthMap& map, const std::string& png_path,
     throw InputError(camera_json_path, "", std::string("camera not finite: ") + e.what());
   }
   // Both or neither: a new map beside the old map's camera would be read with the wrong pose.
-  writeFilesAtomically({{png_path, std::string(png.begin(), png.end())},
-                        {camera_json_path, json_text}});
+  writeFilesAtomically(
+      {{png_path, std::string(png.begin(), png.end())}, {camera_json_path, json_text}});
 }
 
 DepthMap readPcd(const std::string& path, const CameraModel* camera_hint) {

@@ -19,7 +19,8 @@ CameraModel CameraModel::fromRangeFinder(const RangeFinderSpec& spec) {
 }
 
 int DepthMap::validCount() const {
-  return static_cast<int>(std::count_if(depth_.begin(), depth_.end(), [](float d) { return d > 0.0f; }));
+  return static_cast<int>(
+      std::count_if(depth_.begin(), depth_.end(), [](float d) { return d > 0.0f; }));
 }
 
 }  // namespace handey

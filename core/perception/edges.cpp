@@ -276,11 +276,10 @@ void detectInto(const DepthMap& map, const EdgeOptions& options, EdgeMap& edges,
       pb[row + u] = b;
       pc[row + u] = c;
       // Residual sum of squares of the fit (the basis 1, du, dv is orthogonal over the window).
-      const double residual = sum_sq[u] - sum_w[u] * sum_w[u] * kc -
-                              (sum_u[u] * sum_u[u] + sum_v[u] * sum_v[u]) * ka;
+      const double residual =
+          sum_sq[u] - sum_w[u] * sum_w[u] * kc - (sum_u[u] * sum_u[u] + sum_v[u] * sum_v[u]) * ka;
       const double c2 = static_cast<double>(c) * c;  // dz = -dw / w^2
-      pvar[row + u] =
-          static_cast<float>(std::max(residual, 0.0) / ((full_count - 3.0) * c2 * c2));
+      pvar[row + u] = static_cast<float>(std::max(residual, 0.0) / ((full_count - 3.0) * c2 * c2));
       nx[row + u] = qx * s;
       ny[row + u] = qy * s;
       nz[row + u] = qz * s;
@@ -476,7 +475,7 @@ void detectInto(const DepthMap& map, const EdgeOptions& options, EdgeMap& edges,
           // Two planes meeting anywhere between i and i + step (a crease, not a step) differ
           // at the middle by up to half their difference of slope.
           const float excess = std::abs(wa - wb) - 0.5f * std::abs(slope_a - slope_b);
-          const float q = wa * wb;  // dz = dw / (wa wb)
+          const float q = wa * wb;                                         // dz = dw / (wa wb)
           const bool planar = var_a[u] <= max_var && var_b[u] <= max_var;  // NaN: unclean
           // A step when excess / q exceeds the threshold; tested without dividing, since
           // almost every pixel stops here.

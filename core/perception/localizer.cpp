@@ -988,10 +988,10 @@ bool aboveSupport(const Context& ctx, const Polyhedron& model, const Pose& model
 }
 
 // With options.resting_on_support, whether a refined pose is one the part can rest in: within
-// 5 degrees of a stable placement (a refined pose within 15 is snapped onto it) and its lowest point within 3 mm of
-// the table. aboveSupport's centimetre is for the raw hypotheses; a pose refined tipped over,
-// sunk into the table or floating above it is a model fitted into something else (a clutter
-// box whose faces happen to lie where the model's would), not the part put down.
+// 5 degrees of a stable placement (a refined pose within 15 is snapped onto it) and its lowest
+// point within 3 mm of the table. aboveSupport's centimetre is for the raw hypotheses; a pose
+// refined tipped over, sunk into the table or floating above it is a model fitted into something
+// else (a clutter box whose faces happen to lie where the model's would), not the part put down.
 // The tilt (rad) of a pose from the nearest of the part's stable placements.
 double placementTilt(const Context& ctx, const Pose& model_in_camera) {
   const Pose world = ctx.map.camera().pose * model_in_camera;

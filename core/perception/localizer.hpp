@@ -84,8 +84,8 @@ struct PoseHypothesis {
 
 struct LocateReport {
   bool found = false;
-  PoseHypothesis best;                       ///< meaningful when found
-  std::vector<PoseHypothesis> equivalent;    ///< best composed with each model symmetry
+  PoseHypothesis best;                     ///< meaningful when found
+  std::vector<PoseHypothesis> equivalent;  ///< best composed with each model symmetry
   /// Other poses scoring as well (ambiguity), and those over the same part of the map that
   /// explain it as well as the best (a twin whose telling detail is hidden).
   std::vector<PoseHypothesis> alternatives;

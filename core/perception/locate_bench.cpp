@@ -23,8 +23,8 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-const char* const kBundledParts[] = {"part_a", "part_b", "l_bracket", "wedge", "t_block",
-                                     "hex_prism"};
+const char* const kBundledParts[] = {"part_a", "part_b",  "l_bracket",
+                                     "wedge",  "t_block", "hex_prism"};
 
 // Band targets stay a little inside the bands so that a layout near its target lands in it.
 constexpr double kBandLow[kOcclusionBands] = {0.0, 0.2, 0.4};
@@ -46,7 +46,9 @@ Pose makePose(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& translatio
   return pose;
 }
 
-Eigen::Matrix3d rotZ(double angle) { return Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()).matrix(); }
+Eigen::Matrix3d rotZ(double angle) {
+  return Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()).matrix();
+}
 
 Eigen::AlignedBox3d worldBounds(const Polyhedron& geometry, const Pose& pose) {
   Eigen::AlignedBox3d box;
@@ -55,7 +57,8 @@ Eigen::AlignedBox3d worldBounds(const Polyhedron& geometry, const Pose& pose) {
 }
 
 bool inBand(double occlusion, int band) {
-  if (band == kOcclusionBands - 1) return occlusion >= kBandLow[band] && occlusion <= kBandHigh[band];
+  if (band == kOcclusionBands - 1)
+    return occlusion >= kBandLow[band] && occlusion <= kBandHigh[band];
   return occlusion >= kBandLow[band] && occlusion < kBandHigh[band];
 }
 
@@ -108,7 +111,8 @@ std::vector<StablePlacement> stablePlacements(const Polyhedron& model, double ma
     StablePlacement placement;
     placement.rotation = Eigen::Quaterniond::FromTwoVectors(n, -Eigen::Vector3d::UnitZ()).matrix();
     double z_min = std::numeric_limits<double>::infinity();
-    for (const Eigen::Vector3d& v : model.vertices()) z_min = std::min(z_min, (placement.rotation * v).z());
+    for (const Eigen::Vector3d& v : model.vertices())
+      z_min = std::min(z_min, (placement.rotation * v).z());
     placement.lift = -z_min;
     placement.hull_face = face.index;
     placement.down = n;
@@ -150,9 +154,12 @@ const char* toString(BenchClutter::Kind kind) {
 }
 const char* toString(BenchClutter::Place place) {
   switch (place) {
-    case BenchClutter::Place::Near: return "near";
-    case BenchClutter::Place::Over: return "over";
-    case BenchClutter::Place::Elsewhere: return "elsewhere";
+    case BenchClutter::Place::Near:
+      return "near";
+    case BenchClutter::Place::Over:
+      return "over";
+    case BenchClutter::Place::Elsewhere:
+      return "elsewhere";
   }
   return "?";
 }
@@ -275,8 +282,9 @@ std::vector<BenchScene> LocateBenchGenerator::generate(int first, int count) con
 }
 
 BenchScene LocateBenchGenerator::generate(int index) const {
-  std::seed_seq seq{static_cast<uint32_t>(options_.seed), static_cast<uint32_t>(options_.seed >> 32),
-                    static_cast<uint32_t>(index), 0x6c6f6361u};
+  std::seed_seq seq{static_cast<uint32_t>(options_.seed),
+                    static_cast<uint32_t>(options_.seed >> 32), static_cast<uint32_t>(index),
+                    0x6c6f6361u};
   std::mt19937_64 rng(seq);
 
   BenchScene scene;
@@ -302,8 +310,9 @@ BenchScene LocateBenchGenerator::generate(int index) const {
   const double y_lo = v_area_.min.y() - local.min().y(), y_hi = v_area_.max.y() - local.max().y();
   HANDEY_THROW_UNLESS(x_lo <= x_hi && y_lo <= y_hi, "", "v_area",
                       "part " + scene.part_name + " does not fit in the V-area");
-  scene.truth = makePose(rotation, Eigen::Vector3d(uniform(rng, x_lo, x_hi), uniform(rng, y_lo, y_hi),
-                                                   table_z_ + placement.lift));
+  scene.truth =
+      makePose(rotation, Eigen::Vector3d(uniform(rng, x_lo, x_hi), uniform(rng, y_lo, y_hi),
+                                         table_z_ + placement.lift));
 
   const Eigen::AlignedBox3d part_box = worldBounds(model, scene.truth);
   const Eigen::Vector2d part_centre = part_box.center().head<2>();
@@ -444,7 +453,8 @@ BenchScene LocateBenchGenerator::generate(int index) const {
         std::vector<BenchClutter> with;
         const CollisionMesh over_mesh(o.clutter.geometry);
         for (const BenchClutter& c : clutter) {
-          if (!over_mesh.collides(o.clutter.pose, CollisionMesh(c.geometry), c.pose)) with.push_back(c);
+          if (!over_mesh.collides(o.clutter.pose, CollisionMesh(c.geometry), c.pose))
+            with.push_back(c);
         }
         with.push_back(o.clutter);
         return with;
@@ -544,9 +554,9 @@ namespace {
 // among those left.
 void takeSecondLook(const LocateBenchGenerator& generator, const Localizer& localizer,
                     const Gripper& gripper, const IkSolverPtr& ik, const Pose& mount_inverse,
-                    const std::vector<Pose>& candidates,
-                    const DepthMap& first, const SearchRegion& region,
-                    const LocateBenchOptions& options, BenchSceneResult* result) {
+                    const std::vector<Pose>& candidates, const DepthMap& first,
+                    const SearchRegion& region, const LocateBenchOptions& options,
+                    BenchSceneResult* result) {
   using Clock = std::chrono::steady_clock;
   const auto start = Clock::now();
   double acquisition_ms = 0.0;  // the simulated sensor's, not ours
@@ -593,9 +603,9 @@ void takeSecondLook(const LocateBenchGenerator& generator, const Localizer& loca
   MethodOutcome& two = result->two_looks;
   two.time_ms = result->ours.time_ms + look.time_ms;
   if (sequence.answer != 0) {
-    two.success = withinTolerance(result->scene.truth, candidates[sequence.answer],
-                                  localizer.symmetries(), options, &two.translation_error,
-                                  &two.rotation_error);
+    two.success =
+        withinTolerance(result->scene.truth, candidates[sequence.answer], localizer.symmetries(),
+                        options, &two.translation_error, &two.rotation_error);
     two.view_difference = -1;
     two.indistinguishable = false;
   }
@@ -627,7 +637,8 @@ LocateBenchReport runLocateBench(const Scene& base, const std::vector<BenchPart>
   const Gripper gripper(base.gripper);
   // The arm that would show the part in a second look (kinematics only).
   IkSolverPtr ik;
-  if (options.second_look && !base.robot.urdf.empty()) ik = IkSolver::create(loadSceneArm(base, false));
+  if (options.second_look && !base.robot.urdf.empty())
+    ik = IkSolver::create(loadSceneArm(base, false));
   const Pose mount_inverse = base.gripper.mount_pose.inverse();
 
   std::map<int, std::unique_ptr<Localizer>> localizers;
@@ -637,7 +648,6 @@ LocateBenchReport runLocateBench(const Scene& base, const std::vector<BenchPart>
     if (!slot) slot = std::make_unique<Localizer>(parts[part].model);
     return *slot;
   };
-
 
   double generation_ms = 0.0;
   for (int i = 0; i < options.count; ++i) {
@@ -670,9 +680,9 @@ LocateBenchReport runLocateBench(const Scene& base, const std::vector<BenchPart>
             ours.truth_among_alternatives = true;
           }
         }
-        ours.success = withinTolerance(result.scene.truth, located.best.model_in_world,
-                                       loc.symmetries(), options, &ours.translation_error,
-                                       &ours.rotation_error);
+        ours.success =
+            withinTolerance(result.scene.truth, located.best.model_in_world, loc.symmetries(),
+                            options, &ours.translation_error, &ours.rotation_error);
         if (!ours.success) {
           ours.view_difference =
               viewDifference(generator.renderExact(result.scene, result.scene.truth),
@@ -687,8 +697,8 @@ LocateBenchReport runLocateBench(const Scene& base, const std::vector<BenchPart>
 
     result.two_looks = ours;
     if (options.second_look && ours.found && ours.alternatives > 0) {
-      takeSecondLook(generator, loc, gripper, ik, mount_inverse, located_poses, map,
-                     o.region, options, &result);
+      takeSecondLook(generator, loc, gripper, ik, mount_inverse, located_poses, map, o.region,
+                     options, &result);
       if (result.second_look.looks > 0) {
         ++report.second_looks;
         if (result.second_look.settled) ++report.second_looks_decisive;
@@ -735,8 +745,8 @@ LocateBenchReport runLocateBench(const Scene& base, const std::vector<BenchPart>
       line << "scene " << i << " " << result.scene.part_name << " occlusion "
            << 100.0 * result.scene.occlusion.occlusion << "% noise "
            << 1000.0 * result.scene.noise_sigma << " mm: ours "
-           << (ours.success ? "ok" : (ours.found ? "wrong" : "not found")) << " "
-           << ours.time_ms << " ms";
+           << (ours.success ? "ok" : (ours.found ? "wrong" : "not found")) << " " << ours.time_ms
+           << " ms";
       if (result.ppf.ran) {
         line << ", ppf " << (result.ppf.success ? "ok" : (result.ppf.found ? "wrong" : "not found"))
              << " " << result.ppf.time_ms << " ms";

@@ -223,7 +223,7 @@ struct LocateBenchOptions {
   int count = 200;
   int ppf_count = 30;  ///< PPF runs on the first ppf_count scenes
   BenchGeneratorOptions generator;
-  double max_translation_error = 0.005;             ///< m
+  double max_translation_error = 0.005;                              ///< m
   double max_rotation_error = 3.0 * 3.14159265358979323846 / 180.0;  ///< rad
   /// Tell our localizer that the part lies on the table (LocateOptions::resting_on_support),
   /// as every generated part does; false searches free poses in the V-area.
@@ -244,8 +244,8 @@ struct LocateBenchReport {
   std::vector<BenchSceneResult> scenes;
   MethodSummary ours;
   MethodSummary ppf;
-  MethodSummary two_looks;  ///< ours with the second looks
-  int second_looks = 0;     ///< scenes where at least one more map was taken
+  MethodSummary two_looks;        ///< ours with the second looks
+  int second_looks = 0;           ///< scenes where at least one more map was taken
   int second_looks_decisive = 0;  ///< ... and the looks left one distinct pose
   /// PPF training, per part that appears in the PPF scenes (seconds, in part order).
   std::vector<std::pair<std::string, double>> ppf_training_s;

@@ -1,15 +1,14 @@
 #include "core/perception/ppf_baseline.hpp"
 
 #include <Eigen/SVD>
-#include <opencv2/core.hpp>
-#include <opencv2/flann.hpp>
-#include <opencv2/surface_matching.hpp>
-#include <opencv2/surface_matching/ppf_helpers.hpp>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <opencv2/core.hpp>
+#include <opencv2/flann.hpp>
+#include <opencv2/surface_matching.hpp>
+#include <opencv2/surface_matching/ppf_helpers.hpp>
 #include <random>
 #include <sstream>
 #include <vector>
@@ -42,17 +41,16 @@ cv::Mat surfaceCloud(const Polyhedron& model, int samples, uint64_t seed) {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   for (int i = 0; i < samples; ++i) {
     const double pick = unit(rng) * total;
-    const size_t k = std::min(triangles.size() - 1,
-                              static_cast<size_t>(std::lower_bound(cumulative.begin(),
-                                                                   cumulative.end(), pick) -
-                                                  cumulative.begin()));
+    const size_t k =
+        std::min(triangles.size() - 1,
+                 static_cast<size_t>(std::lower_bound(cumulative.begin(), cumulative.end(), pick) -
+                                     cumulative.begin()));
     const Eigen::Vector3i& t = triangles[k];
     double a = unit(rng), b = unit(rng);
     if (a + b > 1.0) a = 1.0 - a, b = 1.0 - b;
     const Eigen::Vector3d& p0 = vertices[t[0]];
     const Eigen::Vector3d p = p0 + a * (vertices[t[1]] - p0) + b * (vertices[t[2]] - p0);
-    const Eigen::Vector3d n =
-        (vertices[t[1]] - p0).cross(vertices[t[2]] - p0).normalized();
+    const Eigen::Vector3d n = (vertices[t[1]] - p0).cross(vertices[t[2]] - p0).normalized();
     float* row = cloud.ptr<float>(i);
     for (int j = 0; j < 3; ++j) {
       row[j] = static_cast<float>(p[j]);
@@ -69,7 +67,8 @@ Pose toPose(const cv::Matx44d& m) {
     pose.translation()(r) = m(r, 3);
   }
   // The closest rotation (polar decomposition): OpenCV's poses can be scaled rotations.
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(pose.linear(), Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(pose.linear(),
+                                              Eigen::ComputeFullU | Eigen::ComputeFullV);
   Eigen::Matrix3d r = svd.matrixU() * svd.matrixV().transpose();
   if (r.determinant() < 0) {
     Eigen::Matrix3d u = svd.matrixU();
@@ -99,8 +98,8 @@ std::vector<Cluster> clusterPoses(const std::vector<cv::ppf_match_3d::Pose3DPtr>
   std::vector<Member> members;
   for (const auto& p : raw) {
     const Pose pose = toPose(p->pose);
-    members.push_back({Eigen::Quaterniond(pose.linear()), pose.translation(),
-                       static_cast<double>(p->numVotes)});
+    members.push_back(
+        {Eigen::Quaterniond(pose.linear()), pose.translation(), static_cast<double>(p->numVotes)});
   }
   std::stable_sort(members.begin(), members.end(),
                    [](const Member& a, const Member& b) { return a.votes > b.votes; });
@@ -166,7 +165,7 @@ struct PpfBaseline::Impl {
   std::unique_ptr<cv::ppf_match_3d::PPF3DDetector> detector;
   double training_s = 0.0;
   int model_points = 0;
-  double model_step = 0.0;  // absolute sampling distance of the model (m)
+  double model_step = 0.0;        // absolute sampling distance of the model (m)
   double cluster_distance = 0.0;  // m
   double cluster_angle = 0.0;     // rad
 };
@@ -175,10 +174,10 @@ PpfBaseline::PpfBaseline(PolyhedronPtr model, const PpfOptions& options)
     : impl_(std::make_unique<Impl>()) {
   HANDEY_THROW_UNLESS(model != nullptr, "", "model", "no part model given");
   model->requireClosed("PPF model");
-  HANDEY_THROW_UNLESS(options.relative_sampling_step > 0 && options.relative_sampling_step < 1,
-                      "", "relative_sampling_step", "must be in (0, 1)");
-  HANDEY_THROW_UNLESS(options.relative_distance_step > 0 && options.relative_distance_step < 1,
-                      "", "relative_distance_step", "must be in (0, 1)");
+  HANDEY_THROW_UNLESS(options.relative_sampling_step > 0 && options.relative_sampling_step < 1, "",
+                      "relative_sampling_step", "must be in (0, 1)");
+  HANDEY_THROW_UNLESS(options.relative_distance_step > 0 && options.relative_distance_step < 1, "",
+                      "relative_distance_step", "must be in (0, 1)");
   HANDEY_THROW_UNLESS(options.num_angles >= 4, "", "num_angles", "must be >= 4");
   HANDEY_THROW_UNLESS(options.model_samples >= 100, "", "model_samples", "must be >= 100");
   HANDEY_THROW_UNLESS(options.pixel_stride >= 1, "", "pixel_stride", "must be >= 1");
@@ -204,8 +203,8 @@ PpfBaseline::PpfBaseline(PolyhedronPtr model, const PpfOptions& options)
     yr = {static_cast<float>(lo[1]), static_cast<float>(hi[1])};
     zr = {static_cast<float>(lo[2]), static_cast<float>(hi[2])};
     // Cells are extent / N per axis with N = 1 / step: the largest extent sets the coarsest.
-    impl_->model_step = options.relative_sampling_step *
-                        std::max({hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]});
+    impl_->model_step =
+        options.relative_sampling_step * std::max({hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]});
     // Drost et al.: poses within a tenth of the diameter and one angle step are one cluster.
     impl_->cluster_distance =
         0.1 * std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
@@ -227,14 +226,12 @@ std::string PpfBaseline::settings() const {
   const PpfOptions& o = impl_->options;
   std::ostringstream s;
   s << "relativeSamplingStep " << o.relative_sampling_step << ", relativeDistanceStep "
-    << o.relative_distance_step << ", numAngles " << o.num_angles
-    << ", relativeSceneSampleStep " << o.relative_scene_sample_step
-    << ", relativeSceneDistance "
-    << (o.relative_scene_distance > 0 ? std::to_string(o.relative_scene_distance)
-                                      : "matched to the model step (" +
-                                            std::to_string(1000.0 * impl_->model_step) + " mm)")
-    << ", scene normals from "
-    << o.normal_neighbors << " neighbours, "
+    << o.relative_distance_step << ", numAngles " << o.num_angles << ", relativeSceneSampleStep "
+    << o.relative_scene_sample_step << ", relativeSceneDistance "
+    << (o.relative_scene_distance > 0
+            ? std::to_string(o.relative_scene_distance)
+            : "matched to the model step (" + std::to_string(1000.0 * impl_->model_step) + " mm)")
+    << ", scene normals from " << o.normal_neighbors << " neighbours, "
     << (o.drop_support ? "table plane dropped, " : "") << "ICP "
     << (o.refine ? "on the " + std::to_string(o.refine_top) + " best poses" : "off")
     << ", one OpenCV thread";
@@ -301,11 +298,11 @@ PpfResult PpfBaseline::locate(const DepthMap& map, const SearchRegion* region) {
   // quaternions without aligning their signs or renormalising (opencv_contrib #3223), which
   // turns a cluster of good poses into a wrong rotation. Clustering as Drost et al. describe
   // it: greedily, in vote order, then a vote-weighted mean over sign-aligned quaternions.
-  std::vector<Cluster> clusters = clusterPoses(poses, impl_->cluster_distance,
-                                               impl_->cluster_angle);
-  std::vector<Cluster> top(clusters.begin(),
-                           clusters.begin() + std::min<size_t>(clusters.size(),
-                                                               std::max(1, o.refine_top)));
+  std::vector<Cluster> clusters =
+      clusterPoses(poses, impl_->cluster_distance, impl_->cluster_angle);
+  std::vector<Cluster> top(
+      clusters.begin(),
+      clusters.begin() + std::min<size_t>(clusters.size(), std::max(1, o.refine_top)));
   Cluster best = top.front();
   if (o.refine) {
     // OpenCV 4.6's ICP (cv::ppf_match_3d::ICP) diverges or finds no correspondences on these

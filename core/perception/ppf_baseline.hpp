@@ -57,8 +57,8 @@ struct PpfResult {
   double votes = 0.0;         ///< of the chosen pose
   double icp_residual = 0.0;  ///< when refined
   int scene_points = 0;
-  double time_ms = 0.0;       ///< wall time of locate()
-  std::string reason;         ///< when not found
+  double time_ms = 0.0;  ///< wall time of locate()
+  std::string reason;    ///< when not found
 };
 
 /// A PPF detector trained for one part. Not copyable; locate() is not thread-safe (OpenCV's

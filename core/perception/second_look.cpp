@@ -148,9 +148,8 @@ Pose fitToPoints(const Polyhedron& model, const Pose& start,
   const auto& triangles = model.triangles();
   std::vector<Eigen::Vector3d> normals;
   for (const Eigen::Vector3i& t : triangles) {
-    normals.push_back((vertices[t[1]] - vertices[t[0]])
-                          .cross(vertices[t[2]] - vertices[t[0]])
-                          .normalized());
+    normals.push_back(
+        (vertices[t[1]] - vertices[t[0]]).cross(vertices[t[2]] - vertices[t[0]]).normalized());
   }
   Pose pose = start;
   double gate = 0.02;  // m: points farther from the surface are not the part's
@@ -225,8 +224,7 @@ Eigen::Vector3d showPointAbove(const DepthMap& map, const SearchRegion& region, 
   return point;
 }
 
-GripperHold gripperHolding(const Gripper& gripper, const Polyhedron& model,
-                           const Pose& part_pose) {
+GripperHold gripperHolding(const Gripper& gripper, const Polyhedron& model, const Pose& part_pose) {
   std::vector<Eigen::Vector3d> points;
   for (const Eigen::Vector3d& v : model.vertices()) points.push_back(part_pose * v);
   auto extent = [&](const Eigen::Vector3d& axis) {
@@ -276,8 +274,8 @@ GripperHold gripperHolding(const Gripper& gripper, const Polyhedron& model,
   hold.gripper = g;
   hold.opening = gripper.clampOpening(width);
   for (const GripperBox& box : gripper.boxes(hold.opening)) {
-    hold.solids.push_back(SimMesh{std::make_shared<Polyhedron>(Polyhedron::box(box.size)),
-                                  g * box.pose, false});
+    hold.solids.push_back(
+        SimMesh{std::make_shared<Polyhedron>(Polyhedron::box(box.size)), g * box.pose, false});
   }
   return hold;
 }
@@ -451,8 +449,8 @@ SecondLookVerdict resolveSecondLook(const Localizer& localizer, const std::vecto
   double nearest_far = 0.0;  // beyond this a return is the background
   {
     CameraModel unused;
-    for (const DepthMap& map : predictions(model, predicted, Pose::Identity(), window.camera(),
-                                           &unused, false)) {
+    for (const DepthMap& map :
+         predictions(model, predicted, Pose::Identity(), window.camera(), &unused, false)) {
       for (float z : map.data()) nearest_far = std::max(nearest_far, static_cast<double>(z));
     }
   }
@@ -501,8 +499,9 @@ SecondLookVerdict resolveSecondLook(const Localizer& localizer, const std::vecto
         for (int dv = -1; dv <= 1; ++dv) {
           for (int du = -1; du <= 1; ++du) {
             const int uu = u + du, vv = v + dv;
-            const double expected =
-                uu >= 0 && vv >= 0 && uu < crop.width && vv < crop.height ? maps[k].at(uu, vv) : 0.0;
+            const double expected = uu >= 0 && vv >= 0 && uu < crop.width && vv < crop.height
+                                        ? maps[k].at(uu, vv)
+                                        : 0.0;
             double here = 0.0;
             if (expected > 0.0 && observed > 0.0) {
               here = std::min(cap2, std::pow((observed - expected) / spread, 2));
@@ -554,7 +553,8 @@ SecondLookVerdict resolveSecondLook(const Localizer& localizer, const std::vecto
         const int uu = u + du, vv = v + dv;
         if (uu < 0 || vv < 0 || uu >= crop.width || vv >= crop.height) continue;
         const double db = b.at(uu, vv);
-        if ((da > 0.0) == (db > 0.0) && (da <= 0.0 || std::abs(da - db) <= options.difference_tolerance)) {
+        if ((da > 0.0) == (db > 0.0) &&
+            (da <= 0.0 || std::abs(da - db) <= options.difference_tolerance)) {
           return true;
         }
       }

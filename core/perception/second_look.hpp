@@ -33,8 +33,8 @@ namespace handey {
 
 /// Tolerances that make two candidates one pose (up to the part's symmetries).
 struct SamePoseTolerance {
-  double translation = 0.010;                                ///< m
-  double rotation = 10.0 * 3.14159265358979323846 / 180.0;   ///< rad
+  double translation = 0.010;                               ///< m
+  double rotation = 10.0 * 3.14159265358979323846 / 180.0;  ///< rad
 };
 
 struct SecondLookOptions {
@@ -100,7 +100,7 @@ struct ResolveOptions {
   /// What is left of a candidate's pose error after refinement, as a depth spread (m): residuals
   /// are weighed with hypot(noise_sigma, pose_spread).
   double pose_spread = 0.0015;
-  double cap_sigmas = 4.0;     ///< residuals are capped at this many sigmas (outliers, occluders)
+  double cap_sigmas = 4.0;  ///< residuals are capped at this many sigmas (outliers, occluders)
   /// Two distinct candidates are weighed on the pixels where their predictions differ (beyond
   /// a one-pixel shift and this depth tolerance), when there are at least min_difference_px of
   /// them; the one that explains them worse by decisive_gap (twice a log-likelihood ratio under
@@ -131,8 +131,8 @@ struct SecondLookVerdict {
 };
 
 /// Says which candidates (the part's frame in the world where it lay), moved by `motion` (with
-/// `held`, as SecondLookOptions::held), the map shows. Throws InputError for no candidate, a non-finite motion, or a map without valid
-/// pixels.
+/// `held`, as SecondLookOptions::held), the map shows. Throws InputError for no candidate, a
+/// non-finite motion, or a map without valid pixels.
 SecondLookVerdict resolveSecondLook(const Localizer& localizer, const std::vector<Pose>& candidates,
                                     const Pose& motion, const DepthMap& map,
                                     const ResolveOptions& options = {},
@@ -140,17 +140,16 @@ SecondLookVerdict resolveSecondLook(const Localizer& localizer, const std::vecto
 
 /// The workcell's gripper holding a part lying at `part_pose`, as solids in the world: from
 /// above, its jaws across the part's narrowest horizontal extent that the opening admits
-/// (across its edges seen from above, and every 15 degrees), the grip point over the centre of that extent, finger tips
-/// down to the part's middle height. Not ok (no solids) when no extent fits between the jaws.
-/// For the simulated looks, where the gripper hides part of what is shown.
+/// (across its edges seen from above, and every 15 degrees), the grip point over the centre of that
+/// extent, finger tips down to the part's middle height. Not ok (no solids) when no extent fits
+/// between the jaws. For the simulated looks, where the gripper hides part of what is shown.
 struct GripperHold {
-  bool ok = false;                   ///< some extent fits between the jaws
-  Pose gripper = Pose::Identity();   ///< the gripper frame G in the world
-  double opening = 0.0;              ///< m
-  std::vector<SimMesh> solids;       ///< its boxes in the world (Gripper::boxes order)
+  bool ok = false;                  ///< some extent fits between the jaws
+  Pose gripper = Pose::Identity();  ///< the gripper frame G in the world
+  double opening = 0.0;             ///< m
+  std::vector<SimMesh> solids;      ///< its boxes in the world (Gripper::boxes order)
 };
-GripperHold gripperHolding(const Gripper& gripper, const Polyhedron& model,
-                           const Pose& part_pose);
+GripperHold gripperHolding(const Gripper& gripper, const Polyhedron& model, const Pose& part_pose);
 
 /// Whether two poses of a part are the same within the tolerance, up to its symmetries.
 bool samePose(const Pose& a, const Pose& b, const std::vector<Pose>& symmetries,
@@ -172,9 +171,9 @@ std::vector<int> poseGroups(const std::vector<Pose>& candidates,
 /// Looks until one distinct pose remains, at most `max_looks` times: plans a turn, `acquire`
 /// returns the map of the part moved by it, resolves, and goes on with the candidates left.
 struct LookSequence {
-  int looks = 0;           ///< maps taken
-  int answer = 0;          ///< index into the candidates
-  bool settled = false;    ///< one distinct pose remains (or the candidates were all one)
+  int looks = 0;         ///< maps taken
+  int answer = 0;        ///< index into the candidates
+  bool settled = false;  ///< one distinct pose remains (or the candidates were all one)
   std::vector<int> remaining;
   std::vector<std::string> turns;
   int turns_infeasible = 0;  ///< over the looks planned, refused by SecondLookOptions::feasible

@@ -522,252 +522,252 @@ GraspReport planGrasps(const GraspRequest& request) {
         }
       }
       for (const double shift : shifts)
-      for (const Depth& d : offsets) {
-        const double depth_in_face = d.depth;
-        const double pad_lo = d.pad_lo, pad_hi = pad_half_depth;
-        Grasp grasp;
-        grasp.edge = edge.index;
-        grasp.face = face_index;
-        grasp.axis = -n;
-        grasp.approach = approach;
-        grasp.centred = d.centred;
-        grasp.shallow = d.shallow;
-        grasp.pad_lo = pad_lo;
-        grasp.pad_hi = pad_hi;
-        grasp.along_edge = shift;
-        grasp.point = middle + shift * along + depth_in_face * grasp.approach;
-        const auto reject = [&](GraspRejection reason, std::string detail) {
-          grasp.reason = reason;
-          grasp.detail = std::move(detail);
-          rejected.push_back(grasp);
-        };
-
-        // The pad: the finger's width across the approach, the grip depth along it.
-        const Eigen::Vector3d across = n.cross(grasp.approach);
-        const double sx[4] = {-1, 1, 1, -1}, sz[4] = {-1, -1, 1, 1};
-        const auto padCorners = [&](double half_width) {
-          std::array<Eigen::Vector3d, 4> corners;
-          for (size_t k = 0; k < 4; ++k) {
-            corners[k] = grasp.point + (sx[k] < 0 ? pad_lo : pad_hi) * grasp.approach +
-                         sz[k] * half_width * across;
-          }
-          return corners;
-        };
-        const auto padIn = [&](int index, const std::array<Eigen::Vector3d, 4>& corners) {
-          const FacePlane& plane = planes[static_cast<size_t>(index)];
-          std::array<Vec2, 4> quad;
-          for (size_t k = 0; k < 4; ++k) {
-            quad[k] = Vec2(plane.u.dot(corners[k]), plane.v.dot(corners[k]));
-          }
-          // The corners turn counter-clockwise about n; seen about the opposite normal they
-          // run clockwise, and inConvexQuad wants counter-clockwise.
-          if (cross2(quad[1] - quad[0], quad[2] - quad[1]) < 0.0)
-            std::reverse(quad.begin(), quad.end());
-          return quadInPolygon(plane.loops, quad);
-        };
-
-        // Opposite faces: antiparallel, behind this face, nearest first.
-        std::vector<std::pair<double, int>> opposite;
-        for (const Face& other : part.faces()) {
-          const double cosine = other.normal.dot(n);
-          if (cosine > -cos_parallel) continue;
-          const double depth = (other.normal.dot(grasp.point) - other.offset) / cosine;
-          if (depth > tolerance) opposite.emplace_back(depth, other.index);
-        }
-        std::sort(opposite.begin(), opposite.end());
-        if (opposite.empty()) {
-          reject(GraspRejection::NoOppositeFace,
-                 "no face antiparallel to face " + std::to_string(face_index));
-          continue;
-        }
-        // The pad as wide as the finger, or, on a face narrower than it, narrower down to
-        // kMinPadWidth (the finger overhangs the face); and the opposite faces it fits on: the
-        // nearest, and the farthest too (a U or an L gripped across its gap).
-        double pad_half_width = full_half_width;
-        std::vector<std::pair<int, double>> choices;  // (opposite face, width)
-        bool on_face = false;
-        const double least_half = std::min(full_half_width, 0.5 * kMinPadWidth);
-        for (const double half : {full_half_width, 0.7 * full_half_width, least_half}) {
-          if (half < least_half - 1e-12) continue;
-          const std::array<Eigen::Vector3d, 4> pad = padCorners(half);
-          if (!padIn(face_index, pad)) continue;
-          on_face = true;
-          for (const auto& [depth, index] : opposite) {
-            const Face& other = part.faces()[static_cast<size_t>(index)];
-            std::array<Eigen::Vector3d, 4> projected;
-            const double cosine = other.normal.dot(n);
-            for (size_t k = 0; k < 4; ++k) {
-              projected[k] = pad[k] - ((other.normal.dot(pad[k]) - other.offset) / cosine) * n;
-            }
-            if (!padIn(index, projected)) continue;
-            if (choices.size() < 2) {
-              choices.emplace_back(index, depth);
-            } else {
-              choices.back() = {index, depth};
-            }
-          }
-          if (!choices.empty()) {
-            pad_half_width = half;
-            grasp.pad_width = 2.0 * half;
-            break;
-          }
-        }
-        if (!on_face) {
-          reject(GraspRejection::NoMutualVisibility,
-                 "the finger pad leaves face " + std::to_string(face_index));
-          continue;
-        }
-        if (choices.empty()) {
-          reject(GraspRejection::NoMutualVisibility,
-                 "the finger pad projected along the normal fits in no opposite face");
-          continue;
-        }
-        for (const auto& [found, width] : choices) {
-          grasp.opposite_face = found;
-          grasp.width = width;
-          grasp.range.clear();
-          grasp.reason = GraspRejection::None;
-          grasp.detail.clear();
-          grasp.valid = false;
-          if (grasp.width > spec.opening_max) {
-            reject(GraspRejection::TooWide,
-                   "width " + number(grasp.width) + " > opening_max " + number(spec.opening_max));
-            continue;
-          }
-          if (grasp.width < spec.opening_min) {
-            reject(GraspRejection::TooNarrow,
-                   "width " + number(grasp.width) + " < opening_min " + number(spec.opening_min));
-            continue;
-          }
-
-          std::map<std::string, int> hits;
-          std::vector<char> free = sampler.sample(grasp, planes, &hits);
-          // The pad turns with the gripper about the axis: a free rotation counts only where the
-          // turned pad still lies on both faces (mutual visibility at that rotation). Returns how
-          // many free rotations were free before.
-          const Face& opposite_face = part.faces()[static_cast<size_t>(found)];
-          const double opposite_cos = opposite_face.normal.dot(n);
-          const auto keepWherePadFits = [&](std::vector<char>& samples) {
-            int was_free = 0;
-            for (int k = 0; k < sampler.count(); ++k) {
-              if (!samples[static_cast<size_t>(k)]) continue;
-              ++was_free;
-              const Eigen::Matrix3d turn =
-                  Eigen::AngleAxisd(sampler.thetaAt(k), grasp.axis).toRotationMatrix();
-              const Eigen::Vector3d a = turn * grasp.approach;
-              const Eigen::Vector3d c = n.cross(a);
-              std::array<Eigen::Vector3d, 4> turned, projected;
-              for (size_t q = 0; q < 4; ++q) {
-                turned[q] =
-                    grasp.point + (sx[q] < 0 ? pad_lo : pad_hi) * a + sz[q] * pad_half_width * c;
-                projected[q] =
-                    turned[q] -
-                    ((opposite_face.normal.dot(turned[q]) - opposite_face.offset) / opposite_cos) *
-                        n;
-              }
-              if (!padIn(face_index, turned) || !padIn(found, projected)) {
-                samples[static_cast<size_t>(k)] = 0;
-              }
-            }
-            return was_free;
+        for (const Depth& d : offsets) {
+          const double depth_in_face = d.depth;
+          const double pad_lo = d.pad_lo, pad_hi = pad_half_depth;
+          Grasp grasp;
+          grasp.edge = edge.index;
+          grasp.face = face_index;
+          grasp.axis = -n;
+          grasp.approach = approach;
+          grasp.centred = d.centred;
+          grasp.shallow = d.shallow;
+          grasp.pad_lo = pad_lo;
+          grasp.pad_hi = pad_hi;
+          grasp.along_edge = shift;
+          grasp.point = middle + shift * along + depth_in_face * grasp.approach;
+          const auto reject = [&](GraspRejection reason, std::string detail) {
+            grasp.reason = reason;
+            grasp.detail = std::move(detail);
+            rejected.push_back(grasp);
           };
-          const int free_before_pad = keepWherePadFits(free);
-          // Resting on something: the gripper stays kFingertipClearance above it at every
-          // rotation kept.
-          if (request.floor_z) {
-            const double open = std::min(spec.opening_max, grasp.width + 0.01);
-            const std::array<GripperBox, 4> boxes = gripper.boxes(open);
-            for (int k = 0; k < sampler.count(); ++k) {
-              if (!free[static_cast<size_t>(k)]) continue;
-              const Pose g = request.part_pose * grasp.gripperPose(sampler.thetaAt(k), spec);
-              double lowest = std::numeric_limits<double>::infinity();
-              for (const GripperBox& box : boxes) {
-                const Pose b = g * box.pose;
-                const Eigen::Vector3d half = 0.5 * box.size;
-                lowest = std::min(lowest, b.translation().z() -
-                                              b.linear().row(2).cwiseAbs().dot(half.transpose()));
+
+          // The pad: the finger's width across the approach, the grip depth along it.
+          const Eigen::Vector3d across = n.cross(grasp.approach);
+          const double sx[4] = {-1, 1, 1, -1}, sz[4] = {-1, -1, 1, 1};
+          const auto padCorners = [&](double half_width) {
+            std::array<Eigen::Vector3d, 4> corners;
+            for (size_t k = 0; k < 4; ++k) {
+              corners[k] = grasp.point + (sx[k] < 0 ? pad_lo : pad_hi) * grasp.approach +
+                           sz[k] * half_width * across;
+            }
+            return corners;
+          };
+          const auto padIn = [&](int index, const std::array<Eigen::Vector3d, 4>& corners) {
+            const FacePlane& plane = planes[static_cast<size_t>(index)];
+            std::array<Vec2, 4> quad;
+            for (size_t k = 0; k < 4; ++k) {
+              quad[k] = Vec2(plane.u.dot(corners[k]), plane.v.dot(corners[k]));
+            }
+            // The corners turn counter-clockwise about n; seen about the opposite normal they
+            // run clockwise, and inConvexQuad wants counter-clockwise.
+            if (cross2(quad[1] - quad[0], quad[2] - quad[1]) < 0.0)
+              std::reverse(quad.begin(), quad.end());
+            return quadInPolygon(plane.loops, quad);
+          };
+
+          // Opposite faces: antiparallel, behind this face, nearest first.
+          std::vector<std::pair<double, int>> opposite;
+          for (const Face& other : part.faces()) {
+            const double cosine = other.normal.dot(n);
+            if (cosine > -cos_parallel) continue;
+            const double depth = (other.normal.dot(grasp.point) - other.offset) / cosine;
+            if (depth > tolerance) opposite.emplace_back(depth, other.index);
+          }
+          std::sort(opposite.begin(), opposite.end());
+          if (opposite.empty()) {
+            reject(GraspRejection::NoOppositeFace,
+                   "no face antiparallel to face " + std::to_string(face_index));
+            continue;
+          }
+          // The pad as wide as the finger, or, on a face narrower than it, narrower down to
+          // kMinPadWidth (the finger overhangs the face); and the opposite faces it fits on: the
+          // nearest, and the farthest too (a U or an L gripped across its gap).
+          double pad_half_width = full_half_width;
+          std::vector<std::pair<int, double>> choices;  // (opposite face, width)
+          bool on_face = false;
+          const double least_half = std::min(full_half_width, 0.5 * kMinPadWidth);
+          for (const double half : {full_half_width, 0.7 * full_half_width, least_half}) {
+            if (half < least_half - 1e-12) continue;
+            const std::array<Eigen::Vector3d, 4> pad = padCorners(half);
+            if (!padIn(face_index, pad)) continue;
+            on_face = true;
+            for (const auto& [depth, index] : opposite) {
+              const Face& other = part.faces()[static_cast<size_t>(index)];
+              std::array<Eigen::Vector3d, 4> projected;
+              const double cosine = other.normal.dot(n);
+              for (size_t k = 0; k < 4; ++k) {
+                projected[k] = pad[k] - ((other.normal.dot(pad[k]) - other.offset) / cosine) * n;
               }
-              if (lowest < *request.floor_z + kFingertipClearance - 1e-9) {
-                free[static_cast<size_t>(k)] = 0;
-                ++hits["the fingertip clearance above the support"];
+              if (!padIn(index, projected)) continue;
+              if (choices.size() < 2) {
+                choices.emplace_back(index, depth);
+              } else {
+                choices.back() = {index, depth};
               }
+            }
+            if (!choices.empty()) {
+              pad_half_width = half;
+              grasp.pad_width = 2.0 * half;
+              break;
             }
           }
-          grasp.range = intervalsOf(free, request.range_step);
-          if (grasp.range.empty()) {
-            std::string worst;
-            int most = -1;
-            for (const auto& [name, n_hits] : hits) {
-              if (n_hits > most) {
-                most = n_hits;
-                worst = name;
+          if (!on_face) {
+            reject(GraspRejection::NoMutualVisibility,
+                   "the finger pad leaves face " + std::to_string(face_index));
+            continue;
+          }
+          if (choices.empty()) {
+            reject(GraspRejection::NoMutualVisibility,
+                   "the finger pad projected along the normal fits in no opposite face");
+            continue;
+          }
+          for (const auto& [found, width] : choices) {
+            grasp.opposite_face = found;
+            grasp.width = width;
+            grasp.range.clear();
+            grasp.reason = GraspRejection::None;
+            grasp.detail.clear();
+            grasp.valid = false;
+            if (grasp.width > spec.opening_max) {
+              reject(GraspRejection::TooWide,
+                     "width " + number(grasp.width) + " > opening_max " + number(spec.opening_max));
+              continue;
+            }
+            if (grasp.width < spec.opening_min) {
+              reject(GraspRejection::TooNarrow,
+                     "width " + number(grasp.width) + " < opening_min " + number(spec.opening_min));
+              continue;
+            }
+
+            std::map<std::string, int> hits;
+            std::vector<char> free = sampler.sample(grasp, planes, &hits);
+            // The pad turns with the gripper about the axis: a free rotation counts only where the
+            // turned pad still lies on both faces (mutual visibility at that rotation). Returns how
+            // many free rotations were free before.
+            const Face& opposite_face = part.faces()[static_cast<size_t>(found)];
+            const double opposite_cos = opposite_face.normal.dot(n);
+            const auto keepWherePadFits = [&, found = found](std::vector<char>& samples) {
+              int was_free = 0;
+              for (int k = 0; k < sampler.count(); ++k) {
+                if (!samples[static_cast<size_t>(k)]) continue;
+                ++was_free;
+                const Eigen::Matrix3d turn =
+                    Eigen::AngleAxisd(sampler.thetaAt(k), grasp.axis).toRotationMatrix();
+                const Eigen::Vector3d a = turn * grasp.approach;
+                const Eigen::Vector3d c = n.cross(a);
+                std::array<Eigen::Vector3d, 4> turned, projected;
+                for (size_t q = 0; q < 4; ++q) {
+                  turned[q] =
+                      grasp.point + (sx[q] < 0 ? pad_lo : pad_hi) * a + sz[q] * pad_half_width * c;
+                  projected[q] =
+                      turned[q] - ((opposite_face.normal.dot(turned[q]) - opposite_face.offset) /
+                                   opposite_cos) *
+                                      n;
+                }
+                if (!padIn(face_index, turned) || !padIn(found, projected)) {
+                  samples[static_cast<size_t>(k)] = 0;
+                }
+              }
+              return was_free;
+            };
+            const int free_before_pad = keepWherePadFits(free);
+            // Resting on something: the gripper stays kFingertipClearance above it at every
+            // rotation kept.
+            if (request.floor_z) {
+              const double open = std::min(spec.opening_max, grasp.width + 0.01);
+              const std::array<GripperBox, 4> boxes = gripper.boxes(open);
+              for (int k = 0; k < sampler.count(); ++k) {
+                if (!free[static_cast<size_t>(k)]) continue;
+                const Pose g = request.part_pose * grasp.gripperPose(sampler.thetaAt(k), spec);
+                double lowest = std::numeric_limits<double>::infinity();
+                for (const GripperBox& box : boxes) {
+                  const Pose b = g * box.pose;
+                  const Eigen::Vector3d half = 0.5 * box.size;
+                  lowest = std::min(lowest, b.translation().z() -
+                                                b.linear().row(2).cwiseAbs().dot(half.transpose()));
+                }
+                if (lowest < *request.floor_z + kFingertipClearance - 1e-9) {
+                  free[static_cast<size_t>(k)] = 0;
+                  ++hits["the fingertip clearance above the support"];
+                }
               }
             }
-            int free_without_pad = free_before_pad;
-            if (has_assembly) {
-              std::map<std::string, int> plain_hits;
-              std::vector<char> plain_free = plain_sampler.sample(grasp, planes, &plain_hits);
-              free_without_pad = keepWherePadFits(plain_free);
-              if (std::find(plain_free.begin(), plain_free.end(), 1) != plain_free.end()) {
-                // Free without the assembly: name the assembly body that blocks the most.
-                std::string blocker;
-                int blocks = -1;
-                for (const GraspObstacle& o : request.obstacles) {
-                  if (!o.assembly) continue;
-                  const auto it = hits.find(o.name);
-                  if (it != hits.end() && it->second > blocks) {
-                    blocks = it->second;
-                    blocker = o.name;
-                  }
-                }
-                reject(GraspRejection::BlocksAssembly, blocker);
-                continue;
-              }
-              worst.clear();
-              most = -1;
-              for (const auto& [name, n_hits] : plain_hits) {
+            grasp.range = intervalsOf(free, request.range_step);
+            if (grasp.range.empty()) {
+              std::string worst;
+              int most = -1;
+              for (const auto& [name, n_hits] : hits) {
                 if (n_hits > most) {
                   most = n_hits;
                   worst = name;
                 }
               }
-            }
-            if (free_without_pad > 0) {
-              reject(GraspRejection::NoMutualVisibility,
-                     "at every free rotation the turned finger pad leaves a face");
+              int free_without_pad = free_before_pad;
+              if (has_assembly) {
+                std::map<std::string, int> plain_hits;
+                std::vector<char> plain_free = plain_sampler.sample(grasp, planes, &plain_hits);
+                free_without_pad = keepWherePadFits(plain_free);
+                if (std::find(plain_free.begin(), plain_free.end(), 1) != plain_free.end()) {
+                  // Free without the assembly: name the assembly body that blocks the most.
+                  std::string blocker;
+                  int blocks = -1;
+                  for (const GraspObstacle& o : request.obstacles) {
+                    if (!o.assembly) continue;
+                    const auto it = hits.find(o.name);
+                    if (it != hits.end() && it->second > blocks) {
+                      blocks = it->second;
+                      blocker = o.name;
+                    }
+                  }
+                  reject(GraspRejection::BlocksAssembly, blocker);
+                  continue;
+                }
+                worst.clear();
+                most = -1;
+                for (const auto& [name, n_hits] : plain_hits) {
+                  if (n_hits > most) {
+                    most = n_hits;
+                    worst = name;
+                  }
+                }
+              }
+              if (free_without_pad > 0) {
+                reject(GraspRejection::NoMutualVisibility,
+                       "at every free rotation the turned finger pad leaves a face");
+                continue;
+              }
+              reject(GraspRejection::RangeEmpty, worst);
               continue;
             }
-            reject(GraspRejection::RangeEmpty, worst);
-            continue;
-          }
 
-          // Most downward approach first; the first reachable one is the grasp's rotation.
-          std::vector<std::pair<double, int>> order;
-          for (int k = 0; k < sampler.count(); ++k) {
-            if (!free[static_cast<size_t>(k)]) continue;
-            const Pose g_world = request.part_pose * grasp.gripperPose(sampler.thetaAt(k), spec);
-            order.emplace_back(g_world.linear().col(2).z(), k);
-          }
-          std::sort(order.begin(), order.end());
-          bool reached = false;
-          for (const auto& [z, k] : order) {
-            const double theta = sampler.thetaAt(k);
-            if (!request.reachable ||
-                request.reachable(request.part_pose * grasp.gripperPose(theta, spec))) {
-              grasp.theta = theta;
-              grasp.approach_z = z;
-              reached = true;
-              break;
+            // Most downward approach first; the first reachable one is the grasp's rotation.
+            std::vector<std::pair<double, int>> order;
+            for (int k = 0; k < sampler.count(); ++k) {
+              if (!free[static_cast<size_t>(k)]) continue;
+              const Pose g_world = request.part_pose * grasp.gripperPose(sampler.thetaAt(k), spec);
+              order.emplace_back(g_world.linear().col(2).z(), k);
             }
+            std::sort(order.begin(), order.end());
+            bool reached = false;
+            for (const auto& [z, k] : order) {
+              const double theta = sampler.thetaAt(k);
+              if (!request.reachable ||
+                  request.reachable(request.part_pose * grasp.gripperPose(theta, spec))) {
+                grasp.theta = theta;
+                grasp.approach_z = z;
+                reached = true;
+                break;
+              }
+            }
+            if (!reached) {
+              reject(GraspRejection::NoIk, "no rotation of the grasping range is reachable");
+              continue;
+            }
+            grasp.valid = true;
+            valid.push_back(grasp);
           }
-          if (!reached) {
-            reject(GraspRejection::NoIk, "no rotation of the grasping range is reachable");
-            continue;
-          }
-          grasp.valid = true;
-          valid.push_back(grasp);
         }
-      }
     }
   }
 

@@ -30,9 +30,9 @@ std::string formatNumber(double value) {
 }
 
 void checkJoints(const ArmModel& arm, const Eigen::VectorXd& q, const std::string& field) {
-  HANDEY_THROW_UNLESS(q.size() == arm.dof(), "", field,
-                      "expected " + std::to_string(arm.dof()) + " joint values, got " +
-                          std::to_string(q.size()));
+  HANDEY_THROW_UNLESS(
+      q.size() == arm.dof(), "", field,
+      "expected " + std::to_string(arm.dof()) + " joint values, got " + std::to_string(q.size()));
   for (int i = 0; i < q.size(); ++i) {
     HANDEY_THROW_UNLESS(std::isfinite(q[i]), "", field + "[" + std::to_string(i) + "]",
                         "joint value is not finite");
@@ -125,9 +125,9 @@ PlannedMotion planMotion(const CollisionWorld& world, const MotionRequest& reque
                       "time_limit", "must be a positive number of seconds");
   HANDEY_THROW_UNLESS(std::isfinite(request.resolution) && request.resolution > 0.0, "",
                       "resolution", "must be a positive distance in metres");
-  HANDEY_THROW_UNLESS(options.acceleration_per_velocity > 0.0 &&
-                          std::isfinite(options.acceleration_per_velocity),
-                      "", "acceleration_per_velocity", "must be positive");
+  HANDEY_THROW_UNLESS(
+      options.acceleration_per_velocity > 0.0 && std::isfinite(options.acceleration_per_velocity),
+      "", "acceleration_per_velocity", "must be positive");
 
   PlannedMotion out;
   out.result.planner = options.planner;
@@ -138,8 +138,9 @@ PlannedMotion planMotion(const CollisionWorld& world, const MotionRequest& reque
   auto inCollision = [&](MotionStatus status, const CollisionReport& r, const char* which) {
     out.result.status = status;
     if (!r.pairs.empty()) out.result.colliding_pair = r.pairs.front();
-    out.result.reason = std::string("the ") + which + " configuration is in collision: " +
-                        out.result.colliding_pair.first + " / " + out.result.colliding_pair.second;
+    out.result.reason = std::string("the ") + which +
+                        " configuration is in collision: " + out.result.colliding_pair.first +
+                        " / " + out.result.colliding_pair.second;
     out.result.time_ms = 1e3 * secondsSince(t0);
     return out;
   };
@@ -176,8 +177,8 @@ PlannedMotion planMotion(const CollisionWorld& world, const MotionRequest& reque
         r.status = MotionStatus::NoPath;
         r.reason = k == -2 ? "the planner's path does not join the start to the goal"
                            : "the planner's path failed the final check at segment " +
-                                 std::to_string(k) + " (" + bad.report.pairs.front().first +
-                                 " / " + bad.report.pairs.front().second + ")";
+                                 std::to_string(k) + " (" + bad.report.pairs.front().first + " / " +
+                                 bad.report.pairs.front().second + ")";
         r.path.clear();
         // The final check is finer than the planners' own: the fallback, a sampling planner,
         // tries again with another seed in the time left.

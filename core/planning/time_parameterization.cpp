@@ -14,9 +14,8 @@ TimedPath parameterizeTrapezoidal(const std::vector<Eigen::VectorXd>& path,
                                   const Eigen::VectorXd& max_acceleration) {
   HANDEY_THROW_UNLESS(!path.empty(), "", "path", "the path has no waypoint");
   const Eigen::Index n = path.front().size();
-  HANDEY_THROW_UNLESS(max_velocity.size() == n && max_acceleration.size() == n, "",
-                      "limits", "velocity and acceleration limits need " + std::to_string(n) +
-                                    " entries");
+  HANDEY_THROW_UNLESS(max_velocity.size() == n && max_acceleration.size() == n, "", "limits",
+                      "velocity and acceleration limits need " + std::to_string(n) + " entries");
   HANDEY_THROW_UNLESS(max_velocity.allFinite() && (max_velocity.array() > 0).all(), "",
                       "max_velocity", "every limit must be finite and > 0");
   HANDEY_THROW_UNLESS(max_acceleration.allFinite() && (max_acceleration.array() > 0).all(), "",
@@ -64,8 +63,8 @@ TimedPath parameterizeTrapezoidal(const std::vector<Eigen::VectorXd>& path,
 Eigen::VectorXd TimedPath::at(double t) const {
   if (points.size() == 1 || t <= 0.0) return points.front();
   if (t >= duration()) return points.back();
-  const size_t k = static_cast<size_t>(
-      std::upper_bound(times.begin(), times.end(), t) - times.begin() - 1);
+  const size_t k =
+      static_cast<size_t>(std::upper_bound(times.begin(), times.end(), t) - times.begin() - 1);
   const double local = t - times[k];
   const double total = times[k + 1] - times[k];
   if (total <= 0.0) return points[k + 1];

@@ -41,7 +41,7 @@ struct Relation {
 };
 
 /// "face 3 of A against face 1 of B" (face numbers resolved where known, else "point").
-std::string describe(const Relation& relation, const std::string& part_a,
-                     const std::string& part_b, int face_a = -1, int face_b = -1);
+std::string describe(const Relation& relation, const std::string& part_a, const std::string& part_b,
+                     int face_a = -1, int face_b = -1);
 
 }  // namespace handey

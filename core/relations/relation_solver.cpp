@@ -14,9 +14,12 @@ namespace handey {
 
 const char* toString(SolveReport::Status status) {
   switch (status) {
-    case SolveReport::Status::Ok: return "ok";
-    case SolveReport::Status::Underconstrained: return "underconstrained";
-    case SolveReport::Status::Inconsistent: return "inconsistent";
+    case SolveReport::Status::Ok:
+      return "ok";
+    case SolveReport::Status::Underconstrained:
+      return "underconstrained";
+    case SolveReport::Status::Inconsistent:
+      return "inconsistent";
   }
   return "?";
 }
@@ -39,12 +42,12 @@ constexpr double kPenetrationLimit = 1e-4;
 
 // One relation, reduced to what the algebra needs.
 struct Constraint {
-  Eigen::Vector3d u;              // outward normal of A's face, A frame
-  Eigen::Vector3d n;              // outward normal of B's face, B frame
-  std::vector<double> signs;      // allowed s in R u = s n
-  bool planar = false;            // against / coplanar: also a plane equation
-  double plane = 0.0;             // B's plane offset + relation offset: n . y = plane
-  Eigen::Vector3d centroid_a;     // a point of A's face, A frame
+  Eigen::Vector3d u;           // outward normal of A's face, A frame
+  Eigen::Vector3d n;           // outward normal of B's face, B frame
+  std::vector<double> signs;   // allowed s in R u = s n
+  bool planar = false;         // against / coplanar: also a plane equation
+  double plane = 0.0;          // B's plane offset + relation offset: n . y = plane
+  Eigen::Vector3d centroid_a;  // a point of A's face, A frame
 };
 
 double angleBetween(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
@@ -76,7 +79,7 @@ std::vector<Eigen::Vector3d> niceBasis(const Eigen::MatrixXd& basis) {
     if (v.norm() < 1e-6) continue;
     v.normalize();
     // Keep axes pointing to the positive side of B's axes, for readable reports.
-    const int dominant = static_cast<int>(v.cwiseAbs().maxCoeff() == std::abs(v.x()) ? 0
+    const int dominant = static_cast<int>(v.cwiseAbs().maxCoeff() == std::abs(v.x())   ? 0
                                           : v.cwiseAbs().maxCoeff() == std::abs(v.y()) ? 1
                                                                                        : 2);
     if (v(dominant) < 0) v = -v;
@@ -143,7 +146,8 @@ bool solveRotation(const std::vector<Eigen::Vector3d>& u, const std::vector<Eige
   out.rotation = svd.matrixV() * d * svd.matrixU().transpose();
   out.free_rotations = 0;
   double worst = 0.0;
-  for (size_t i = 0; i < u.size(); ++i) worst = std::max(worst, angleBetween(out.rotation * u[i], v[i]));
+  for (size_t i = 0; i < u.size(); ++i)
+    worst = std::max(worst, angleBetween(out.rotation * u[i], v[i]));
   if (worst > kAngleTolerance) {
     std::ostringstream ss;
     ss << "no rotation meets the directions they impose (the angles between the faces of A "
@@ -156,8 +160,8 @@ bool solveRotation(const std::vector<Eigen::Vector3d>& u, const std::vector<Eige
 }
 
 // Translation meeting every plane equation, changing the reference's translation least.
-bool solveTranslation(const std::vector<const Constraint*>& planar, const Eigen::Vector3d& reference,
-                      double tolerance, Attempt& out) {
+bool solveTranslation(const std::vector<const Constraint*>& planar,
+                      const Eigen::Vector3d& reference, double tolerance, Attempt& out) {
   const int rows = static_cast<int>(planar.size());
   if (rows == 0) {
     out.translation = reference;
@@ -253,7 +257,9 @@ bool faceContainsPoint(const Polyhedron& part, const Face& face, const Eigen::Ve
   return false;
 }
 
-double sizeOf(const Polyhedron& p) { return p.bounds().isEmpty() ? 1.0 : p.bounds().diagonal().norm(); }
+double sizeOf(const Polyhedron& p) {
+  return p.bounds().isEmpty() ? 1.0 : p.bounds().diagonal().norm();
+}
 
 }  // namespace
 
@@ -284,12 +290,13 @@ int resolveFeature(const Polyhedron& part, const Feature& feature, const std::st
   p << "(" << feature.point.x() << ", " << feature.point.y() << ", " << feature.point.z() << ")";
   if (matching.size() == 1) return matching.front();
   if (matching.size() > 1) {
-    throw InputError(origin, field, "several faces pass through the point " + p.str() +
-                                        " with that normal: name the face by index");
+    throw InputError(origin, field,
+                     "several faces pass through the point " + p.str() +
+                         " with that normal: name the face by index");
   }
   if (on_point.empty()) {
-    throw InputError(origin, field + ".point", "no face of " + part.source() +
-                                                   " passes through the point " + p.str());
+    throw InputError(origin, field + ".point",
+                     "no face of " + part.source() + " passes through the point " + p.str());
   }
   std::ostringstream n;
   const Eigen::Vector3d& actual = part.faces()[on_point.front()].normal;
@@ -344,8 +351,8 @@ SolveReport solveRelations(const SolveRequest& request) {
   std::vector<int> everything(constraints.size());
   for (size_t i = 0; i < everything.size(); ++i) everything[i] = static_cast<int>(i);
   std::string why;
-  std::vector<Attempt> solutions = solveSubset(constraints, everything, request.reference,
-                                               tolerance, &why);
+  std::vector<Attempt> solutions =
+      solveSubset(constraints, everything, request.reference, tolerance, &why);
   if (solutions.empty()) {
     report.status = SolveReport::Status::Inconsistent;
     // The smallest subset that already fails names the conflict.
@@ -410,8 +417,8 @@ SolveReport solveRelations(const SolveRequest& request) {
         addRotation(Eigen::Vector3d::Unit(k), "orientation kept from the reference");
       }
     }
-    report.status = report.free_dof.empty() ? SolveReport::Status::Ok
-                                            : SolveReport::Status::Underconstrained;
+    report.status =
+        report.free_dof.empty() ? SolveReport::Status::Ok : SolveReport::Status::Underconstrained;
     if (!report.alternatives.empty()) {
       report.warnings.push_back(std::to_string(report.alternatives.size()) +
                                 " other discrete solution(s) satisfy the relations; the one "
@@ -425,7 +432,8 @@ SolveReport solveRelations(const SolveRequest& request) {
     const Eigen::Vector3d ru = report.pose_rel.linear() * k.u;
     RelationResidual res;
     res.angle = angleBetween(ru, k.signs.front() * k.n);
-    if (k.signs.size() > 1) res.angle = std::min(res.angle, angleBetween(ru, -k.signs.front() * k.n));
+    if (k.signs.size() > 1)
+      res.angle = std::min(res.angle, angleBetween(ru, -k.signs.front() * k.n));
     if (k.planar) {
       res.distance = std::abs(k.n.dot(report.pose_rel * k.centroid_a) - k.plane);
     }
@@ -435,8 +443,8 @@ SolveReport solveRelations(const SolveRequest& request) {
   if (request.check_contact && report.status != SolveReport::Status::Inconsistent) {
     for (size_t i = 0; i < request.relations.size(); ++i) {
       if (request.relations[i].type != RelationType::Against) continue;
-      const double overlap = faceOverlapArea(a, report.face_a[i], report.pose_rel, b,
-                                             report.face_b[i]);
+      const double overlap =
+          faceOverlapArea(a, report.face_a[i], report.pose_rel, b, report.face_b[i]);
       if (overlap <= 1e-12 * std::max(1.0, sizeOf(b) * sizeOf(b))) {
         report.warnings.push_back(describe(request.relations[i], request.name_a, request.name_b,
                                            report.face_a[i], report.face_b[i]) +

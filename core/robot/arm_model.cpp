@@ -2,13 +2,12 @@
 
 #include <console_bridge/console.h>
 #include <tinyxml.h>
-
-#include <cstring>
 #include <urdf_parser/urdf_parser.h>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>

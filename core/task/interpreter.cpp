@@ -405,8 +405,8 @@ std::optional<Place> place(Cell& c, int step, const Eigen::VectorXd& q_start, co
   std::string last_problem = "every IK branch collides " + purpose;
   // The descent starts clear of what the part will touch (a channel's walls taller than the
   // usual pre-distance).
-  const double descent = plan_building::descentHeight(c.world, held.name, target, contacts,
-                                                      c.options.pre_distance);
+  const double descent =
+      plan_building::descentHeight(c.world, held.name, target, contacts, c.options.pre_distance);
   // Branches nearest the start first.
   std::vector<IkJoints> branches = at.solutions;
   std::sort(branches.begin(), branches.end(), [&](const IkJoints& a, const IkJoints& b) {
@@ -1295,8 +1295,7 @@ Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& op
         RegraspOptions denser;
         denser.along_edge = true;
         const auto t_dense = Clock::now();
-        const RegraspGraphPtr dense =
-            cache.get(cell.world, part, cell.collision, *cell.ik, denser);
+        const RegraspGraphPtr dense = cache.get(cell.world, part, cell.collision, *cell.ik, denser);
         timing["regrasp"] += msSince(t_dense);
         cell.setPose(part, planned.located_pose);
         outcome = carryOutRegrasp(cell, k, q, opening, part, planned.located_pose, goals, *dense,

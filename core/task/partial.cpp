@@ -198,8 +198,8 @@ std::optional<std::string> placeHeld(Cell& c, int step, const Pose& target, bool
   const std::vector<Eigen::VectorXd> at = branches(c, tool_at, c.q, &ik_why);
   if (at.empty()) return "no IK " + where + ": " + ik_why;
   const std::vector<std::string> contacts = touchingBodies(c.world, held.name, target);
-  const double descent = plan_building::descentHeight(c.world, held.name, target, contacts,
-                                                      c.options.pre_distance);
+  const double descent =
+      plan_building::descentHeight(c.world, held.name, target, contacts, c.options.pre_distance);
   CollisionQuery all;
   all.all_pairs = true;
   std::string last = "every IK branch collides " + where;

@@ -248,9 +248,8 @@ Plan parsePlan(const std::string& json_text, const std::string& path) {
   const Json doc = parseJsonStrict(json_text, path);
   const JsonCursor c(doc, path);
   c.expectKeys({"format", "status", "scene", "task", "scene_fingerprint", "task_fingerprint",
-                "seed", "failure",
-                "final_pose", "located_pose", "grasp", "regrasps", "task_steps", "sensed", "steps",
-                "metrics", "timing_ms"});
+                "seed", "failure", "final_pose", "located_pose", "grasp", "regrasps", "task_steps",
+                "sensed", "steps", "metrics", "timing_ms"});
   const JsonCursor format = c.require("format");
   if (format.string() != kFormat) format.fail(std::string("expected \"") + kFormat + "\"");
   Plan plan;

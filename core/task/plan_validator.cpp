@@ -132,10 +132,11 @@ class Validator {
     }
     if (options_.check_fingerprint && !plan_.task_fingerprint.empty() &&
         plan_.task_fingerprint != taskFingerprint(task_)) {
-      general("stale: the plan was made for another task, or the task was edited since (task "
-              "fingerprint " +
-              shortDigest(plan_.task_fingerprint) + ", this task " +
-              shortDigest(taskFingerprint(task_)) + ")");
+      general(
+          "stale: the plan was made for another task, or the task was edited since (task "
+          "fingerprint " +
+          shortDigest(plan_.task_fingerprint) + ", this task " +
+          shortDigest(taskFingerprint(task_)) + ")");
     }
     if (plan_.ops.empty()) general("the plan has no operations");
 
@@ -251,9 +252,8 @@ class Validator {
     // which the corner test above calls no symmetry): the motion between the two poses is
     // one of its near-symmetries when it moves the surface no farther than the tolerance.
     if (options_.symmetry_tolerance > 0.0 && body != nullptr && body->geometry) {
-      const double deviation =
-          surfaceDeviation(*body->geometry, target.inverse() * pose,
-                           std::min(0.001, options_.symmetry_tolerance / 3.0));
+      const double deviation = surfaceDeviation(*body->geometry, target.inverse() * pose,
+                                                std::min(0.001, options_.symmetry_tolerance / 3.0));
       if (deviation <= options_.symmetry_tolerance) {
         last_near_symmetry_ = "'" + part + "' is " + nearest +
                               " from it, but its surface lies within " + mm(deviation) +
@@ -398,7 +398,7 @@ class Validator {
             (after.empty() && !last_near_symmetry_.empty()
                  ? "held where the plan believes it up to a near-symmetry: " + last_near_symmetry_
              : after.empty() ? std::string("the closing jaws took it where the plan holds it")
-                           : "held " + after + " from where the plan believes it"));
+                             : "held " + after + " from where the plan believes it"));
       }
     } else {
       const std::string mismatch = poseMismatch(tool * op.held_in_tool, body->pose, options_);
@@ -514,7 +514,7 @@ class Validator {
     if (left || right) {
       problem(index, op,
               std::string("the ") +
- (left && right ? "fingers still touch"
+                  (left && right ? "fingers still touch"
                    : left        ? "left finger still touches"
                                  : "right finger still touches") +
                   " '" + op.part + "' " + mm(kGripProbe) + " wider than the opening " +

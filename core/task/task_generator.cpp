@@ -14,9 +14,9 @@
 
 #include "core/collision/collision_world.hpp"
 #include "core/collision/penetration.hpp"
-#include "core/geometry/symmetry.hpp"
 #include "core/common/atomic_file.hpp"
 #include "core/common/error.hpp"
+#include "core/geometry/symmetry.hpp"
 #include "core/perception/depth_map.hpp"
 #include "core/planning/placements.hpp"
 #include "core/robot/arm_model.hpp"

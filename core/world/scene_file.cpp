@@ -1,7 +1,5 @@
 #include "core/world/scene_file.hpp"
 
-#include "core/geometry/mesh_limits.hpp"
-
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -310,10 +308,10 @@ Scene parseScene(const std::string& json_text, const std::string& path) {
       }
       triangles += body.geometry->triangles().size();
       if (triangles > kMaxSceneTriangles) {
-        body_fields[i].require("shape").fail(
-            "the bodies' meshes hold " + std::to_string(triangles) +
-            " triangles up to this one, more than the limit of " +
-            std::to_string(kMaxSceneTriangles) + " for a scene");
+        body_fields[i].require("shape").fail("the bodies' meshes hold " +
+                                             std::to_string(triangles) +
+                                             " triangles up to this one, more than the limit of " +
+                                             std::to_string(kMaxSceneTriangles) + " for a scene");
       }
     }
     if (const auto it = seen.find(body.name); it != seen.end()) {

@@ -10,7 +10,6 @@ namespace handey {
 /// Bodies lie within this distance (m) of the world's origin, along each axis.
 inline constexpr double kMaxSceneCoordinate = 1000.0;
 
-
 /// Loads a scene file and every mesh it names. Throws InputError naming the file and the
 /// field (e.g. "bodies[2].pose.xyz[1]") on any bad input: malformed JSON, unknown keys,
 /// missing fields, non-finite numbers, unknown roles, duplicate names, missing meshes.

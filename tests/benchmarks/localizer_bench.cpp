@@ -114,7 +114,8 @@ void BM_SecondLookPartBGrooveDown(benchmark::State& state) {
   world.push_back({g.model, once.motion * g.truth, false});
   handey::RangeSimOptions sim;
   sim.noise_sigma = g.scene.range_finder.noise_sigma;
-  const handey::DepthMap second = handey::RangeFinderSim(world, sim.noise_sigma).render(camera, sim);
+  const handey::DepthMap second =
+      handey::RangeFinderSim(world, sim.noise_sigma).render(camera, sim);
   handey::ResolveOptions resolve;
   resolve.noise_sigma = g.options.noise_sigma;
   bool settled = false;

@@ -79,7 +79,8 @@ void evaluate(benchmark::State& state, bool keep_path) {
   if (!held_ms.empty()) {
     // The evaluations with A in the gripper: the ones that check the path to the goal.
     state.counters["held_median_ms"] = held_ms[held_ms.size() / 2];
-    state.counters["held_p95_ms"] = held_ms[std::min(held_ms.size() - 1, held_ms.size() * 95 / 100)];
+    state.counters["held_p95_ms"] =
+        held_ms[std::min(held_ms.size() - 1, held_ms.size() * 95 / 100)];
   }
   state.counters["samples_per_replay"] = static_cast<double>(r.samples.size());
 }

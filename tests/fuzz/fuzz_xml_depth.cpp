@@ -59,12 +59,12 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     fuzz::fail("ArmModel::loadUrdf", std::string("undocumented exception: ") + e.what());
   }
   if (deepest > kMaxXmlDepth && !refused_for_depth) {
-    fuzz::fail("checkXmlDepth", "a text nested " + std::to_string(deepest) +
-                                    " deep was not refused for its depth");
+    fuzz::fail("checkXmlDepth",
+               "a text nested " + std::to_string(deepest) + " deep was not refused for its depth");
   }
   if (deepest <= kMaxXmlDepth && refused_for_depth) {
-    fuzz::fail("checkXmlDepth", "a text nested only " + std::to_string(deepest) +
-                                    " deep was refused for its depth");
+    fuzz::fail("checkXmlDepth",
+               "a text nested only " + std::to_string(deepest) + " deep was refused for its depth");
   }
   return 0;
 }

@@ -17,8 +17,8 @@ struct SplitGrasps {
   std::vector<Grasp> blocking;  ///< valid without it, "blocks the assembly" with it
 };
 
-inline SplitGrasps graspsByAssembly(const Scene& scene, const std::string& part,
-                                    const Pose& goal, const IkSolver& ik, double reach = 0.25) {
+inline SplitGrasps graspsByAssembly(const Scene& scene, const std::string& part, const Pose& goal,
+                                    const IkSolver& ik, double reach = 0.25) {
   const Body& a = scene.body(part);
   GraspRequest request;
   request.part = a.geometry;

@@ -1,6 +1,6 @@
 #include "tests/support/test_support.hpp"
 
-#include "core/common/error.hpp"
+#include <sys/wait.h>
 
 #include <array>
 #include <cmath>
@@ -9,7 +9,8 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-#include <sys/wait.h>
+
+#include "core/common/error.hpp"
 
 namespace fs = std::filesystem;
 
@@ -62,9 +63,9 @@ double timeScale() {
 
 std::string writePrivateFile(const std::string& path, const std::string& text) {
   { std::ofstream(path, std::ios::trunc) << text; }
-  std::filesystem::permissions(path,
-                               std::filesystem::perms::owner_read | std::filesystem::perms::owner_write,
-                               std::filesystem::perm_options::replace);
+  std::filesystem::permissions(
+      path, std::filesystem::perms::owner_read | std::filesystem::perms::owner_write,
+      std::filesystem::perm_options::replace);
   return path;
 }
 

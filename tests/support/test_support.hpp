@@ -52,9 +52,9 @@ void addBox(Scene& scene, const std::string& name, BodyRole role, const Eigen::V
 
 /// Skips the current test with a clear message when ../shared/data/<relative> is absent;
 /// otherwise stores its absolute path in `var`.
-#define HANDEY_SHARED_DATA_OR_SKIP(var, relative)                                   \
-  const std::string var = ::handey::test::sharedDataPath(relative);                 \
-  if (var.empty()) {                                                                \
-    GTEST_SKIP() << "external data ../shared/data/" << (relative)                   \
-                 << " is absent on this machine; skipping";                        \
+#define HANDEY_SHARED_DATA_OR_SKIP(var, relative)                   \
+  const std::string var = ::handey::test::sharedDataPath(relative); \
+  if (var.empty()) {                                                \
+    GTEST_SKIP() << "external data ../shared/data/" << (relative)   \
+                 << " is absent on this machine; skipping";         \
   }

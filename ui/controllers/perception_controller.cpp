@@ -142,9 +142,8 @@ bool PerceptionController::loadDepth(const QString& png_path, const QString& cam
 namespace {
 
 // What a second look would do for the poses the map leaves open (second_look.hpp).
-QString adviseSecondLook(const Scene& scene, const Localizer& localizer,
-                         const LocateReport& report, const DepthMap& map,
-                         const SearchRegion& region) {
+QString adviseSecondLook(const Scene& scene, const Localizer& localizer, const LocateReport& report,
+                         const DepthMap& map, const SearchRegion& region) {
   if (!report.found || report.alternatives.empty()) return QString();
   const std::vector<Pose> candidates = lookCandidates(report);
   const int distinct = distinctPoses(candidates, localizer.symmetries());

@@ -26,10 +26,14 @@ QString addressOf(const NetworkRobotOptions& options) {
 
 const char* toString(RobotConnectionController::State state) {
   switch (state) {
-    case RobotConnectionController::State::Simulated: return "simulated";
-    case RobotConnectionController::State::Connecting: return "connecting";
-    case RobotConnectionController::State::Connected: return "connected";
-    case RobotConnectionController::State::Lost: return "lost";
+    case RobotConnectionController::State::Simulated:
+      return "simulated";
+    case RobotConnectionController::State::Connecting:
+      return "connecting";
+    case RobotConnectionController::State::Connected:
+      return "connected";
+    case RobotConnectionController::State::Lost:
+      return "lost";
   }
   return "simulated";
 }
@@ -63,12 +67,15 @@ std::shared_ptr<RobotDriver> RobotConnectionController::driver() const {
 
 QString RobotConnectionController::description() const {
   switch (state_) {
-    case State::Simulated: return tr("simulated robot");
-    case State::Connecting: return tr("connecting to %1").arg(addressOf(options_));
+    case State::Simulated:
+      return tr("simulated robot");
+    case State::Connecting:
+      return tr("connecting to %1").arg(addressOf(options_));
     case State::Connected:
       return tr("robot controller at %1 (%2)")
           .arg(addressOf(options_), robot_ ? qs(robot_->name()) : QString());
-    case State::Lost: return tr("robot controller at %1: link lost").arg(addressOf(options_));
+    case State::Lost:
+      return tr("robot controller at %1: link lost").arg(addressOf(options_));
   }
   return {};
 }
@@ -76,8 +83,10 @@ QString RobotConnectionController::description() const {
 QString RobotConnectionController::blocker() const {
   switch (state_) {
     case State::Simulated:
-    case State::Connected: return {};
-    case State::Connecting: return tr("the robot link is being connected");
+    case State::Connected:
+      return {};
+    case State::Connecting:
+      return tr("the robot link is being connected");
     case State::Lost:
       return tr("the robot's state is unknown (%1): reconnect, check the world and approve a "
                 "new plan")
@@ -227,8 +236,9 @@ void bindRobotConnection(RobotConnectionController& robot, PlanController& plans
                        alarm.severity = AlarmSeverity::Critical;
                        alarm.subject = "robot";
                        alarm.message =
-                           QObject::tr("%1: where the arm is and what it holds are unknown (%2). "
-                                       "Reconnect, check the world, and approve a new plan.")
+                           QObject::tr(
+                               "%1: where the arm is and what it holds are unknown (%2). "
+                               "Reconnect, check the world, and approve a new plan.")
                                .arg(robot.description(), reason)
                                .toStdString();
                        teleop->raiseAlarm(alarm);
@@ -248,14 +258,14 @@ void bindRobotConnection(RobotConnectionController& robot, PlanController& plans
     QObject::connect(&robot, &RobotConnectionController::connected, teleop, clear);
     QObject::connect(&robot, &RobotConnectionController::disconnected, teleop, clear);
   }
-  QObject::connect(&robot, &RobotConnectionController::connected, &plans,
-                   [&plans, workcell](const Eigen::VectorXd& q, double opening) {
-                     if (!plans.adoptRobotState(q, opening)) return;
-                     if (workcell && workcell->hasScene() &&
-                         workcell->configuration().size() == q.size()) {
-                       workcell->setConfiguration(q);
-                     }
-                   });
+  QObject::connect(
+      &robot, &RobotConnectionController::connected, &plans,
+      [&plans, workcell](const Eigen::VectorXd& q, double opening) {
+        if (!plans.adoptRobotState(q, opening)) return;
+        if (workcell && workcell->hasScene() && workcell->configuration().size() == q.size()) {
+          workcell->setConfiguration(q);
+        }
+      });
 }
 
 }  // namespace handey

@@ -1,8 +1,5 @@
 #include "ui/controllers/teleop_controller.hpp"
 
-#include "core/exec/network_robot.hpp"
-#include "core/exec/robot_jog.hpp"
-
 #include <Eigen/Geometry>
 #include <QCoreApplication>
 #include <QElapsedTimer>
@@ -20,6 +17,8 @@
 #include <utility>
 
 #include "core/common/error.hpp"
+#include "core/exec/network_robot.hpp"
+#include "core/exec/robot_jog.hpp"
 #include "core/perception/occupancy.hpp"
 #include "core/robot/gripper.hpp"
 #include "core/robot/scene_arm.hpp"
@@ -467,8 +466,8 @@ void TeleopController::stopJog() {
       QTimer::singleShot(20, this, &TeleopController::settleFromRobot);
     } catch (const std::exception& e) {
       stream_.reset();
-      emit errorOccurred(QString("The robot did not take the stop: %1 (its deadman stops it)")
-                             .arg(e.what()));
+      emit errorOccurred(
+          QString("The robot did not take the stop: %1 (its deadman stops it)").arg(e.what()));
     }
   }
   if (!timer_.isActive()) return;
@@ -595,7 +594,8 @@ bool TeleopController::stepRobot() {
     return fail("Cannot jog the robot: a plan is executing on it");
   }
   try {
-    if (!stream_) stream_ = std::make_unique<RobotJogStream>(jogger_->world(), *robot_, jogger_->options());
+    if (!stream_)
+      stream_ = std::make_unique<RobotJogStream>(jogger_->world(), *robot_, jogger_->options());
     RobotJogTick tick;
     if (command_.kind == JogCommand::Kind::Joint) {
       tick = stream_->jogJoint("joint " + std::to_string(command_.index + 1),
@@ -675,7 +675,8 @@ bool TeleopController::gripRobot() {
 
 bool TeleopController::openGripper() {
   if (!jogger_) return fail("Cannot open the gripper: no workcell loaded");
-  if (robot_ && robot_busy_) return fail("Cannot open the robot's gripper: a plan is executing on it");
+  if (robot_ && robot_busy_)
+    return fail("Cannot open the robot's gripper: a plan is executing on it");
   try {
     const bool held = jogger_->world().held().has_value();
     apply(jogger_->openGripper());
@@ -689,7 +690,8 @@ bool TeleopController::openGripper() {
 
 bool TeleopController::closeGripper() {
   if (!jogger_) return fail("Cannot close the gripper: no workcell loaded");
-  if (robot_ && robot_busy_) return fail("Cannot close the robot's gripper: a plan is executing on it");
+  if (robot_ && robot_busy_)
+    return fail("Cannot close the robot's gripper: a plan is executing on it");
   try {
     apply(jogger_->closeGripper());
     if (!gripRobot()) return false;

@@ -249,7 +249,7 @@ class TeleopController : public QObject {
   std::vector<Alarm> active_;
   std::vector<AlarmEvent> timeline_;
   QTimer timer_;
-  std::shared_ptr<NetworkRobot> robot_;      ///< the controller the jogs drive, if any
+  std::shared_ptr<NetworkRobot> robot_;     ///< the controller the jogs drive, if any
   std::unique_ptr<RobotJogStream> stream_;  ///< made at the first jog of the robot
   bool robot_busy_ = false;
   std::unique_ptr<NetworkRobotOptions> link_;  ///< the watch's way to the controller

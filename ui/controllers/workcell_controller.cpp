@@ -102,8 +102,9 @@ bool WorkcellController::adoptWorld(const Scene& world) {
   bool same_bodies = world.bodies().size() == scene_->bodies().size();
   for (const Body& b : world.bodies()) same_bodies = same_bodies && scene_->findBody(b.name);
   if (!same_bodies || world.robot.urdf_resolved != scene_->robot.urdf_resolved) {
-    emit errorOccurred("Cannot take the executed world: its bodies or its robot are not the "
-                       "loaded scene's");
+    emit errorOccurred(
+        "Cannot take the executed world: its bodies or its robot are not the "
+        "loaded scene's");
     return false;
   }
   *scene_ = world;
@@ -113,8 +114,9 @@ bool WorkcellController::adoptWorld(const Scene& world) {
   modified_ = true;
   emit worldChanged();
   emit configurationChanged();
-  emit statusChanged("The world as the execution left it is now every panel's world (the scene "
-                     "file is unchanged: Save scene as to keep it)");
+  emit statusChanged(
+      "The world as the execution left it is now every panel's world (the scene "
+      "file is unchanged: Save scene as to keep it)");
   return true;
 }
 

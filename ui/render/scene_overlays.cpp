@@ -377,8 +377,8 @@ void SceneRenderer::setArmGhost(const Eigen::VectorXd& q, double gripper_opening
     clearArmGhost();
     // The same geometry as the drawn arm (its mappers shared), translucent.
     for (std::size_t i = 0; i < n; ++i) {
-      vtkActor* drawn = i < arm_actors_.size() ? arm_actors_[i]
-                                               : gripper_actors_[i - arm_actors_.size()];
+      vtkActor* drawn =
+          i < arm_actors_.size() ? arm_actors_[i] : gripper_actors_[i - arm_actors_.size()];
       auto ghost = vtkSmartPointer<vtkActor>::New();
       ghost->SetMapper(drawn->GetMapper());
       addOverlayProp(ghost, "arm_ghost");

@@ -81,12 +81,13 @@ void AlarmPanel::refreshLatency() {
     latency_->clear();
     return;
   }
-  latency_->setText(tr("State to verdict %1 ms (median)%2")
-                        .arg(ms, 0, 'f', 2)
-                        .arg(teleop_.isWatchingRobot()
-                                 ? tr(" · watching the controller at %1 Hz")
-                                       .arg(TeleopController::kRobotRateHz)
-                                 : teleop_.jogsRobot() ? tr(" · jogging the controller") : QString()));
+  latency_->setText(
+      tr("State to verdict %1 ms (median)%2")
+          .arg(ms, 0, 'f', 2)
+          .arg(teleop_.isWatchingRobot()
+                   ? tr(" · watching the controller at %1 Hz").arg(TeleopController::kRobotRateHz)
+               : teleop_.jogsRobot() ? tr(" · jogging the controller")
+                                     : QString()));
 }
 
 void AlarmPanel::refresh() {

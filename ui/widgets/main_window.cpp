@@ -1,7 +1,5 @@
 #include "ui/widgets/main_window.hpp"
 
-#include <cmath>
-
 #include <QAction>
 #include <QActionGroup>
 #include <QApplication>
@@ -26,11 +24,12 @@
 #include <QStyle>
 #include <QToolBar>
 #include <QVBoxLayout>
+#include <cmath>
 
 #include "ui/controllers/autosave_controller.hpp"
-#include "ui/controllers/one_world.hpp"
 #include "ui/controllers/message_log.hpp"
 #include "ui/controllers/mode_controller.hpp"
+#include "ui/controllers/one_world.hpp"
 #include "ui/controllers/perception_controller.hpp"
 #include "ui/controllers/plan_controller.hpp"
 #include "ui/controllers/recent_files.hpp"
@@ -156,9 +155,8 @@ MainWindow::~MainWindow() = default;
 void MainWindow::connectView() {
   // Pointing at faces: the relation controller takes the picks; the same actions as the
   // toolbar pop up on a right click.
-  connect(view_, &WorkcellView::facePicked, this, [this](const QString& body, int face) {
-    relations_->setPickedFace(body, face);
-  });
+  connect(view_, &WorkcellView::facePicked, this,
+          [this](const QString& body, int face) { relations_->setPickedFace(body, face); });
   connect(view_, &WorkcellView::faceContextMenuRequested, this,
           [this](const QString& body, int face, const QPoint& global) {
             relations_->setPickedFace(body, face);
@@ -336,9 +334,8 @@ void MainWindow::createPerceptionDock() {
         };
         const Pose best = perception_->locatedPose();
         const std::vector<Pose> others = perception_->alternatives();
-        QString text = tr("Found %1 at %2, score %3")
-                           .arg(located_part_, describe(best))
-                           .arg(score, 0, 'f', 2);
+        QString text =
+            tr("Found %1 at %2, score %3").arg(located_part_, describe(best)).arg(score, 0, 'f', 2);
         if (others.empty()) {
           text += tr("; no alternative pose");
         } else {
@@ -535,10 +532,12 @@ void MainWindow::createRobotMenu() {
 
 void MainWindow::showRobotState() {
   const bool lost = robot_->state() == RobotConnectionController::State::Lost;
-  robot_label_->setText(lost ? tr("Robot: STATE UNKNOWN") : tr("Robot: %1").arg(robot_->description()));
-  robot_label_->setStyleSheet(lost ? "QLabel { color: white; background: #c0392b; font-weight: bold; }"
-                                   : QString());
-  robot_label_->setToolTip(lost ? robot_->blocker() : tr("The robot plans execute on (Robot menu)"));
+  robot_label_->setText(lost ? tr("Robot: STATE UNKNOWN")
+                             : tr("Robot: %1").arg(robot_->description()));
+  robot_label_->setStyleSheet(
+      lost ? "QLabel { color: white; background: #c0392b; font-weight: bold; }" : QString());
+  robot_label_->setToolTip(lost ? robot_->blocker()
+                                : tr("The robot plans execute on (Robot menu)"));
   if (reconnect_action_) reconnect_action_->setEnabled(lost);
 }
 
@@ -673,7 +672,8 @@ void MainWindow::showWorkcell() {
 void MainWindow::updateTitle() {
   QString title = tr("Handey");
   if (workcell_.hasScene()) {
-    title += " — " + QFileInfo(workcell_.scenePath()).fileName() + (workcell_.isModified() ? "*" : "");
+    title +=
+        " — " + QFileInfo(workcell_.scenePath()).fileName() + (workcell_.isModified() ? "*" : "");
   }
   if (relations_->stepCount() > 0) {
     const QString task = relations_->taskPath().isEmpty()

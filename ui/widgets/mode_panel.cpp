@@ -169,9 +169,10 @@ QWidget* ModePanel::partialPage() {
   tool_axis_->addItem(tr("gripper approach (z)"));
   tool_axis_->addItem(tr("gripper closing (y)"));
   tool_axis_->addItem(tr("line in the tool frame"));
-  tool_axis_->setToolTip(tr("The line of the tool Align turns onto the face normal: the "
-                            "gripper's approach or closing axis through the grip point, or a "
-                            "line of a held tool such as a drill"));
+  tool_axis_->setToolTip(
+      tr("The line of the tool Align turns onto the face normal: the "
+         "gripper's approach or closing axis through the grip point, or a "
+         "line of a held tool such as a drill"));
   tool_axis_text_ = new QLineEdit(box);
   tool_axis_text_->setObjectName("PartialToolAxisText");
   tool_axis_text_->setPlaceholderText(tr("px,py,pz,dx,dy,dz"));

@@ -22,7 +22,9 @@ RobotConnectDialog::RobotConnectDialog(QWidget* parent) : QDialog(parent) {
 
   token_file_ = new QLineEdit(this);
   token_file_->setObjectName("RobotTokenFile");
-  token_file_->setToolTip(tr("A file (mode 0600) whose first line is the shared token: 32 or more random characters (handey-robotd --new-token FILE makes one)"));
+  token_file_->setToolTip(
+      tr("A file (mode 0600) whose first line is the shared token: 32 or more random characters "
+         "(handey-robotd --new-token FILE makes one)"));
   auto* browse = new QPushButton(tr("Browse..."), this);
   browse->setToolTip(tr("Choose the token file"));
   connect(browse, &QPushButton::clicked, this, [this] {

@@ -561,8 +561,9 @@ QWidget* TaskPanel::createPlanSection() {
   reject_ = new QPushButton(tr("Reject"), box);
   reject_->setToolTip(tr("Reject the plan: it cannot be executed"));
   execute_ = new QPushButton(tr("Execute"), box);
-  execute_->setToolTip(tr("Run the approved plan on the robot (Robot menu: simulated or a "
-                          "controller over the robot link)"));
+  execute_->setToolTip(
+      tr("Run the approved plan on the robot (Robot menu: simulated or a "
+         "controller over the robot link)"));
   for (QPushButton* b : {approve_, reject_, execute_}) approve_row->addWidget(b);
   layout->addLayout(approve_row);
   blocker_label_ = new QLabel(box);

@@ -21,13 +21,15 @@ using nlohmann::json;
 std::string slabScene(const std::string& dir, double height, int index) {
   const std::string path = dir + "/slab" + std::to_string(index) + ".scene.json";
   std::ofstream(path) << R"({"format": "handey-scene/1",
-    "robot": {"urdf": ")" << modelPath("robots/puma560/puma560.urdf") << R"(",
+    "robot": {"urdf": ")"
+                      << modelPath("robots/puma560/puma560.urdf") << R"(",
               "base_pose": {"xyz": [-3, 0, 0.5], "rpy": [0, 0, 0]}, "tool_link": "tool0",
               "home": [0, 1.5707963267948966, -1.5707963267948966, 0, 0, 0]},
     "gripper": {"mount_pose": {"xyz": [0, 0, 0], "rpy": [0, 0, 0]}, "opening": [0, 0.08],
                 "finger": {"size": [0.02, 0.012, 0.06]}, "cross_piece": {"size": [0.03, 0.12, 0.02]},
                 "force_sensor": {"size": [0.06, 0.06, 0.03]}},
-    "range_finder": {"pose": {"xyz": [0, 0, )" << height << R"(], "rpy": [3.0, 0.15, 0]},
+    "range_finder": {"pose": {"xyz": [0, 0, )"
+                      << height << R"(], "rpy": [3.0, 0.15, 0]},
                      "width": 160, "height": 120, "fx": 130, "fy": 130, "cx": 79.5, "cy": 59.5,
                      "min_range": 0.3, "max_range": 3.0, "noise_sigma": 0},
     "v_area": {"min": [-0.2, -0.2, 0], "max": [0.2, 0.2, 0.2]},
@@ -45,12 +47,12 @@ TEST(CliCalibrate, RangeRecoversAKnownNonLinearityAndScale) {
     const std::string scene = slabScene(dir, height, index);
     const std::string png = "m" + std::to_string(index) + ".png";
     const std::string cam = "m" + std::to_string(index) + ".json";
-    const CliResult r = runCli("render-depth --scene '" + scene + "' --out '" + dir + "/" + png +
-                               "' --camera '" + dir + "/" + cam +
-                               "' --nonlinearity 0.02 --scale-error 0.01");
+    const CliResult r =
+        runCli("render-depth --scene '" + scene + "' --out '" + dir + "/" + png + "' --camera '" +
+               dir + "/" + cam + "' --nonlinearity 0.02 --scale-error 0.01");
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    input["maps"].push_back({{"depth", png}, {"camera", cam},
-                             {"plane", {{"normal", {0, 0, 1}}, {"offset", 0.0}}}});
+    input["maps"].push_back(
+        {{"depth", png}, {"camera", cam}, {"plane", {{"normal", {0, 0, 1}}, {"offset", 0.0}}}});
     ++index;
   }
   std::ofstream(dir + "/cal.json") << input.dump();
@@ -72,17 +74,20 @@ TEST(CliCalibrate, SensorPoseFromATargetOnTheTool) {
   const Eigen::Vector3d target(0.0, 0.0, 0.12);
   std::mt19937_64 rng(42);
   std::uniform_real_distribution<double> jitter(-0.4, 0.4);
-  json input = {{"target_in_tool", {target.x(), target.y(), target.z()}}, {"samples", json::array()}};
+  json input = {{"target_in_tool", {target.x(), target.y(), target.z()}},
+                {"samples", json::array()}};
   for (int i = 0; i < 6; ++i) {
     Eigen::VectorXd q(6);
-    q << jitter(rng), 0.6 + jitter(rng), -2.4 + jitter(rng), jitter(rng), -0.5 + jitter(rng), jitter(rng);
+    q << jitter(rng), 0.6 + jitter(rng), -2.4 + jitter(rng), jitter(rng), -0.5 + jitter(rng),
+        jitter(rng);
     const Eigen::Vector3d in_camera = camera.inverse() * (arm->toolPose(q) * target);
     input["samples"].push_back({{"q", std::vector<double>(q.data(), q.data() + 6)},
                                 {"camera", {in_camera.x(), in_camera.y(), in_camera.z()}}});
   }
   const std::string path = tempDir() + "/sensor.json";
   std::ofstream(path) << input.dump(2);
-  const CliResult r = runCli("calibrate-sensor --scene '" + scene_path + "' --input '" + path + "'");
+  const CliResult r =
+      runCli("calibrate-sensor --scene '" + scene_path + "' --input '" + path + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json c = json::parse(r.out);
   EXPECT_LT(c["translation_change"].get<double>(), 1e-9);
@@ -94,8 +99,8 @@ TEST(CliCalibrate, TooFewSamplesAndUnknownKeysAreBadInput) {
   const std::string path = tempDir() + "/few.json";
   std::ofstream(path) << R"({"target_in_tool": [0, 0, 0.1], "samples": [
       {"q": [0, 1, -2, 0, 0, 0], "camera": [0, 0, 1]}, {"q": [0, 1, -2, 0, 0.1, 0], "camera": [0, 0.1, 1]}]})";
-  const CliResult few = runCli("calibrate-sensor --scene '" + modelPath("scenes/figure1.scene.json") +
-                               "' --input '" + path + "'");
+  const CliResult few = runCli("calibrate-sensor --scene '" +
+                               modelPath("scenes/figure1.scene.json") + "' --input '" + path + "'");
   EXPECT_EQ(few.exit_code, 2) << few.err;
   const std::string typo = tempDir() + "/typo.json";
   std::ofstream(typo) << R"({"maps": [], "mpas": []})";

@@ -55,8 +55,10 @@ INSTANTIATE_TEST_SUITE_P(
     Catalogue, CliBadScene,
     ::testing::Values(
         BadScene{"malformed", "\"bodies\": [", "\"bodies\": [}", "line"},
-        BadScene{"unknown_key", "\"name\": \"table\"", "\"name\": \"table\", \"colour\": 1", "colour"},
-        BadScene{"missing_mesh", "../parts/part_a.stl", "../parts/no_such_part.stl", "no_such_part.stl"},
+        BadScene{"unknown_key", "\"name\": \"table\"", "\"name\": \"table\", \"colour\": 1",
+                 "colour"},
+        BadScene{"missing_mesh", "../parts/part_a.stl", "../parts/no_such_part.stl",
+                 "no_such_part.stl"},
         BadScene{"infinite_pose", "[0.375, 0.0, -0.025]", "[0.375, 1e999, -0.025]", "1e999"},
         BadScene{"duplicate_body", "\"name\": \"ceiling\"", "\"name\": \"table\"", "table"},
         BadScene{"unknown_role", "\"role\": \"clutter\"", "\"role\": \"debris\"", "debris"}),

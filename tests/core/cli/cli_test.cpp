@@ -82,8 +82,8 @@ TEST(Cli, FacesOfAMeshFileFollowTheContract) {
 }
 
 TEST(Cli, FacesOfAPartOfTheScene) {
-  const CliResult r = runCli("faces --scene " + quote(modelPath("scenes/figure1.scene.json")) +
-                             " --part A");
+  const CliResult r =
+      runCli("faces --scene " + quote(modelPath("scenes/figure1.scene.json")) + " --part A");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json j = json::parse(r.out);
   EXPECT_GE(j["faces"].size(), 8u);
@@ -102,8 +102,8 @@ TEST(Cli, FacesOutToFileWritesTheSameJson) {
 }
 
 TEST(Cli, UnknownPartIsBadInputNamingIt) {
-  const CliResult r = runCli("faces --scene " + quote(modelPath("scenes/figure1.scene.json")) +
-                             " --part Z");
+  const CliResult r =
+      runCli("faces --scene " + quote(modelPath("scenes/figure1.scene.json")) + " --part Z");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("'Z'"), std::string::npos) << r.err;
 }
@@ -138,7 +138,8 @@ TEST(Cli, OpenMeshIsRefusedWhereFacesAreNeeded) {
 }
 
 TEST(Cli, MalformedSceneIsBadInputNamingTheFile) {
-  const std::string bad = writeText("bad.scene.json", "{\"format\": \"handey-scene/1\",\n  \"bodies\": [}");
+  const std::string bad =
+      writeText("bad.scene.json", "{\"format\": \"handey-scene/1\",\n  \"bodies\": [}");
   const CliResult r = runCli("info --scene " + quote(bad));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("bad.scene.json"), std::string::npos) << r.err;
@@ -166,8 +167,8 @@ namespace handey::test {
 namespace {
 
 TEST(CliFk, ToolPoseAndLinksFollowTheContract) {
-  const CliResult r = runCli("fk --scene '" + modelPath("scenes/figure1.scene.json") +
-                             "' --q 0,1,-1,0,0.5,0");
+  const CliResult r =
+      runCli("fk --scene '" + modelPath("scenes/figure1.scene.json") + "' --q 0,1,-1,0,0.5,0");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   ASSERT_TRUE(j.contains("pose"));

@@ -69,8 +69,7 @@ TEST_F(HostileInput, OutOntoAFifoOrADeviceIsRefusedAndLeftAsItWas) {
   const std::string scene = "'" + test::modelPath("scenes/figure1.scene.json") + "'";
   const test::CliResult r = runBounded("info --scene " + scene + " --out '" + fifo_ + "'");
   EXPECT_EQ(r.exit_code, 2) << r.err;
-  EXPECT_NE(r.err.find("only a regular file or a new path is written"), std::string::npos)
-      << r.err;
+  EXPECT_NE(r.err.find("only a regular file or a new path is written"), std::string::npos) << r.err;
   struct stat st {};
   ASSERT_EQ(::stat(fifo_.c_str(), &st), 0);
   EXPECT_TRUE(S_ISFIFO(st.st_mode)) << "the FIFO is still a FIFO";
@@ -80,10 +79,8 @@ TEST_F(HostileInput, OutOntoAFifoOrADeviceIsRefusedAndLeftAsItWas) {
   ASSERT_EQ(::stat("/dev/zero", &st), 0);
   EXPECT_TRUE(S_ISCHR(st.st_mode));
   // A new path and a regular file are written.
-  EXPECT_EQ(runBounded("info --scene " + scene + " --out '" + dir_ + "/info.json'").exit_code,
-            0);
-  EXPECT_EQ(runBounded("info --scene " + scene + " --out '" + dir_ + "/info.json'").exit_code,
-            0);
+  EXPECT_EQ(runBounded("info --scene " + scene + " --out '" + dir_ + "/info.json'").exit_code, 0);
+  EXPECT_EQ(runBounded("info --scene " + scene + " --out '" + dir_ + "/info.json'").exit_code, 0);
 }
 
 std::string nested(int depth) {
@@ -115,7 +112,9 @@ TEST_F(HostileInput, ADeepUrdfOrSrdfIsRefusedNotAStackOverflow) {
   const std::string models = test::modelPath("");
   for (auto& body : scene["bodies"]) {
     if (body["shape"].contains("mesh")) {
-      body["shape"]["mesh"] = models + "/parts/" + fs::path(body["shape"]["mesh"].get<std::string>()).filename().string();
+      body["shape"]["mesh"] =
+          models + "/parts/" +
+          fs::path(body["shape"]["mesh"].get<std::string>()).filename().string();
     }
   }
   nlohmann::json with_urdf = scene;
@@ -129,8 +128,7 @@ TEST_F(HostileInput, ADeepUrdfOrSrdfIsRefusedNotAStackOverflow) {
   with_srdf["robot"]["urdf"] = models + "/robots/puma560/puma560.urdf";
   with_srdf["robot"]["srdf"] = deep;
   std::ofstream(dir_ + "/deep_srdf.scene.json") << with_srdf.dump(2);
-  const test::CliResult collide =
-      runBounded("collide --scene '" + dir_ + "/deep_srdf.scene.json'");
+  const test::CliResult collide = runBounded("collide --scene '" + dir_ + "/deep_srdf.scene.json'");
   EXPECT_EQ(collide.exit_code, 2) << collide.err;
   EXPECT_NE(collide.err.find("nested more than"), std::string::npos) << collide.err;
 }
@@ -165,17 +163,17 @@ TEST_F(HostileInput, ATaskStepOfMoreRelationsThanTheLimitIsRefusedNamingTheField
   nlohmann::json task = nlohmann::json::parse(R"({"format": "handey-task/1", "steps": [
       {"place": "A", "on": "B", "relations": []}]})");
   for (size_t k = 0; k <= kMaxStepRelations; ++k) {
-    task["steps"][0]["relations"].push_back({{"type", "against"}, {"a", {{"face", 0}}},
-                                             {"b", {{"face", 0}}}});
+    task["steps"][0]["relations"].push_back(
+        {{"type", "against"}, {"a", {{"face", 0}}}, {"b", {{"face", 0}}}});
   }
   const std::string path = dir_ + "/many_relations.task.json";
   std::ofstream(path) << task.dump();
-  const test::CliResult r = runBounded("solve --scene '" +
-                                       test::modelPath("scenes/figure1.scene.json") +
-                                       "' --task '" + path + "'");
+  const test::CliResult r = runBounded(
+      "solve --scene '" + test::modelPath("scenes/figure1.scene.json") + "' --task '" + path + "'");
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find(path + ": steps[0].relations: has 1001 relations, more than the limit of 1000"),
-            std::string::npos)
+  EXPECT_NE(
+      r.err.find(path + ": steps[0].relations: has 1001 relations, more than the limit of 1000"),
+      std::string::npos)
       << r.err;
   // A task made in memory meets the same limit in the solver.
   Task in_memory = loadTask(test::modelPath("tasks/figure1.task.json"));

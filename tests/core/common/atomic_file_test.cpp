@@ -102,13 +102,19 @@ TEST(AtomicFile, FilesWrittenTogetherAreAllReplacedOrNoneIs) {
   EXPECT_EQ(readFile(camera), "camera 1");
   // The second cannot be written (its folder is missing): the first keeps its old version.
   const std::string lost = (dir / "missing" / "d.json").string();
-  test::expectError([&] { writeFilesAtomically({{png, "map 2"}, {lost, "camera 2"}}); }, lost, "",
-                    "cannot write");
+  test::expectError(
+      [&] {
+        writeFilesAtomically({{png, "map 2"}, {lost, "camera 2"}});
+      },
+      lost, "", "cannot write");
   EXPECT_EQ(readFile(png), "map 1");
   EXPECT_TRUE(temporaries(dir, "d.png").empty());
   // The first cannot be written: the second is not touched either.
-  test::expectError([&] { writeFilesAtomically({{lost, "x"}, {camera, "camera 2"}}); }, lost, "",
-                    "cannot write");
+  test::expectError(
+      [&] {
+        writeFilesAtomically({{lost, "x"}, {camera, "camera 2"}});
+      },
+      lost, "", "cannot write");
   EXPECT_EQ(readFile(camera), "camera 1");
   EXPECT_TRUE(temporaries(dir, "d.json").empty());
   writeFilesAtomically({{png, "map 2"}, {camera, "camera 2"}});

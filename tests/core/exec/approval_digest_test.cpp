@@ -3,7 +3,6 @@
 // content in the plan, and the 16-digit digests of earlier versions refused with the reason.
 
 #include <gtest/gtest.h>
-
 #include <sys/stat.h>
 
 #include <filesystem>
@@ -77,7 +76,9 @@ TEST(Digest, AFileIsDigestedByItsContentsAndAMissingOneByAMarker) {
 
 class ApprovalDigest : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() { hand_ = std::make_unique<test::HandPlan>(test::makeFigure1HandPlan()); }
+  static void SetUpTestSuite() {
+    hand_ = std::make_unique<test::HandPlan>(test::makeFigure1HandPlan());
+  }
   static void TearDownTestSuite() { hand_.reset(); }
   void SetUp() override { ASSERT_TRUE(hand_->ok) << hand_->why; }
   static std::unique_ptr<test::HandPlan> hand_;

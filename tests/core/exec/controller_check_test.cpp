@@ -55,7 +55,8 @@ class ControllerCheck : public ::testing::TestWithParam<bool> {
     if (thread_.joinable()) thread_.join();
   }
   RobotDriver& driver() {
-    return network_ ? static_cast<RobotDriver&>(*network_) : static_cast<RobotDriver&>(*controller_);
+    return network_ ? static_cast<RobotDriver&>(*network_)
+                    : static_cast<RobotDriver&>(*controller_);
   }
   // The driver's view refreshed (a network driver knows the state from its last reply).
   void refresh() {
@@ -110,13 +111,13 @@ TEST_P(ControllerCheck, AnInterruptedExecutionThatLeftThePartHeldIsNotRunAgain) 
   EXPECT_TRUE(controller_->world().held().has_value());
   EXPECT_DOUBLE_EQ(controller_->currentOpening(), closed);
   EXPECT_TRUE(controller_->currentJoints().isApprox(q, 1e-12));
-
 }
 
 TEST_P(ControllerCheck, AnArmOrAGripperElsewhereThanThePlanStartsIsRefusedWithTheReason) {
   const Plan& plan = hand_->plan;
   const Approval approval = approve(plan);
-  ASSERT_TRUE(controllerMismatch(hand_->scene, *loadSceneArm(hand_->scene, false), driver()).empty());
+  ASSERT_TRUE(
+      controllerMismatch(hand_->scene, *loadSceneArm(hand_->scene, false), driver()).empty());
 
   // The arm jogged a little: joint 2 moved 0.01 rad.
   Eigen::VectorXd q = controller_->currentJoints();

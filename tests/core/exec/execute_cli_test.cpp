@@ -102,9 +102,9 @@ TEST_F(ExecuteCli, RunsOnAControllerOverTheRobotLinkWithTheSharedToken) {
   ASSERT_GT(robotd.port(), 0) << "handey-robotd did not start";
   const std::string token_file = tempDir() + "/robot.token";
   writePrivateFile(token_file, token + "\n");
-  const std::string base = "execute --scene '" + hand_->scene_path + "' --plan '" + plan_path_ +
-                           "' --approve --time-scale 0 --robot 127.0.0.1:" +
-                           std::to_string(robotd.port());
+  const std::string base =
+      "execute --scene '" + hand_->scene_path + "' --plan '" + plan_path_ +
+      "' --approve --time-scale 0 --robot 127.0.0.1:" + std::to_string(robotd.port());
   const CliResult r = runCli(base + " --token-file '" + token_file + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json j = json::parse(r.out);
@@ -117,8 +117,8 @@ TEST_F(ExecuteCli, RunsOnAControllerOverTheRobotLinkWithTheSharedToken) {
   EXPECT_EQ(refused.exit_code, 1) << refused.err;
   EXPECT_NE(refused.err.find("unauthorized"), std::string::npos) << refused.err;
 
-  const CliResult bad = runCli(base.substr(0, base.rfind(':')) + ":port --token-file '" +
-                               token_file + "'");
+  const CliResult bad =
+      runCli(base.substr(0, base.rfind(':')) + ":port --token-file '" + token_file + "'");
   EXPECT_EQ(bad.exit_code, 2) << bad.err;
   EXPECT_NE(bad.err.find("--robot"), std::string::npos) << bad.err;
 }

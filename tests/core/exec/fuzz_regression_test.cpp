@@ -47,7 +47,8 @@ std::string parseError(const std::string& line) {
 // quotes it raw; the controller put the message into its error reply, whose JSON writer threw
 // (type_error 316), so RobotServer::handle, documented never to throw, threw and the serving
 // thread ended.
-const std::string kBadByteRequest = "{\"id\":1,\"token\"\xba\"secret-token-7Hq2Lm9Zx\",\"cmd\":\"hello\"}";
+const std::string kBadByteRequest =
+    "{\"id\":1,\"token\"\xba\"secret-token-7Hq2Lm9Zx\",\"cmd\":\"hello\"}";
 
 TEST(RobotLinkFuzzRegression, AParseErrorAtABadByteIsValidUtf8) {
   const std::string message = parseError(kBadByteRequest);
@@ -89,7 +90,8 @@ TEST(RobotLinkFuzzRegression, AQuotedValueIsCutBetweenCharacters) {
   std::string euros;
   for (int i = 0; i < 30; ++i) euros += "\xe2\x82\xac";  // U+20AC, 3 bytes each
   const std::string message = parseError(
-      "{\"id\":2,\"token\":\"secret-token-7Hq2Lm9Zx\",\"cmd\":\"gripper\",\"opening\":\"" + euros + "\"}");
+      "{\"id\":2,\"token\":\"secret-token-7Hq2Lm9Zx\",\"cmd\":\"gripper\",\"opening\":\"" + euros +
+      "\"}");
   EXPECT_NE(message.find("opening"), std::string::npos) << message;
   EXPECT_NE(message.find("..."), std::string::npos) << message;
   EXPECT_TRUE(isUtf8(message)) << message;

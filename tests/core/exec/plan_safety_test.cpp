@@ -36,9 +36,12 @@ enum class DriverKind { Simulated, InProcessLink, Robotd };
 
 std::string nameOf(DriverKind kind) {
   switch (kind) {
-    case DriverKind::Simulated: return "Simulated";
-    case DriverKind::InProcessLink: return "InProcessLink";
-    case DriverKind::Robotd: return "Robotd";
+    case DriverKind::Simulated:
+      return "Simulated";
+    case DriverKind::InProcessLink:
+      return "InProcessLink";
+    case DriverKind::Robotd:
+      return "Robotd";
   }
   return "?";
 }
@@ -63,7 +66,8 @@ class DriverUnderTest {
         break;
       }
       case DriverKind::Robotd:
-        robotd_ = std::make_unique<test::Robotd>(kToken, std::vector<std::string>{"--time-scale", "0"});
+        robotd_ =
+            std::make_unique<test::Robotd>(kToken, std::vector<std::string>{"--time-scale", "0"});
         port_ = robotd_->port();
         break;
     }
@@ -104,9 +108,7 @@ class DriverUnderTest {
 
 class PlanSafety : public ::testing::TestWithParam<DriverKind> {
  protected:
-  static void SetUpTestSuite() {
-    hand_ = std::make_unique<HandPlan>(test::makeFigure1HandPlan());
-  }
+  static void SetUpTestSuite() { hand_ = std::make_unique<HandPlan>(test::makeFigure1HandPlan()); }
   static void TearDownTestSuite() { hand_.reset(); }
   void SetUp() override {
     ASSERT_TRUE(hand_->ok) << hand_->why;
@@ -216,8 +218,8 @@ std::string PlanSafetyCli::dir_;
 
 TEST_F(PlanSafetyCli, APlanFileEditedAfterItsDigestWasApprovedIsRefusedOnBothDrivers) {
   const std::string plan_path = dir_ + "/figure1.plan.json";
-  const test::CliResult validated =
-      test::runCli("validate --scene " + quoted(hand_->scene_path) + " --plan " + quoted(plan_path));
+  const test::CliResult validated = test::runCli("validate --scene " + quoted(hand_->scene_path) +
+                                                 " --plan " + quoted(plan_path));
   ASSERT_EQ(validated.exit_code, 0) << validated.err;
   const std::string digest = nlohmann::json::parse(validated.out)["plan_digest"];
   ASSERT_EQ(digest, planDigest(hand_->plan));
@@ -236,10 +238,9 @@ TEST_F(PlanSafetyCli, APlanFileEditedAfterItsDigestWasApprovedIsRefusedOnBothDri
        {std::string(), " --robot 127.0.0.1:" + std::to_string(robotd.port()) +
                            " --time-scale 0 --token-file " + quoted(dir_ + "/token")}) {
     SCOPED_TRACE(robot.empty() ? "simulated" : "robot link");
-    const test::CliResult r =
-        test::runCli("execute --scene " + quoted(hand_->scene_path) + " --plan " +
-                     quoted(edited_path) + " --approved-digest " + digest + " --out " +
-                     quoted(out) + robot);
+    const test::CliResult r = test::runCli(
+        "execute --scene " + quoted(hand_->scene_path) + " --plan " + quoted(edited_path) +
+        " --approved-digest " + digest + " --out " + quoted(out) + robot);
     EXPECT_EQ(r.exit_code, 1) << r.err;
     EXPECT_NE(r.err.find("approved for another plan"), std::string::npos) << r.err;
     EXPECT_FALSE(std::filesystem::exists(out)) << "nothing ran, nothing written";
@@ -264,9 +265,9 @@ TEST_F(PlanSafetyCli, APlanForAnotherSceneIsRefusedOnBothDrivers) {
        {std::string(), " --robot 127.0.0.1:" + std::to_string(robotd.port()) +
                            " --time-scale 0 --token-file " + quoted(dir_ + "/token")}) {
     SCOPED_TRACE(robot.empty() ? "simulated" : "robot link");
-    const test::CliResult r = test::runCli("execute --scene " + quoted(other_path) + " --plan " +
-                                           quoted(dir_ + "/figure1.plan.json") + " --approve" +
-                                           robot);
+    const test::CliResult r =
+        test::runCli("execute --scene " + quoted(other_path) + " --plan " +
+                     quoted(dir_ + "/figure1.plan.json") + " --approve" + robot);
     EXPECT_EQ(r.exit_code, 1) << r.err;
     EXPECT_NE(r.err.find("stale"), std::string::npos) << r.err;
   }
@@ -290,10 +291,11 @@ TEST_F(PlanSafetyCli, AControllerWhoseArmIsNotWhereThePlanStartsRunsNothing) {
     moved[0] += 0.05;
     other.moveJoints({q, moved}, {0.0, 1.0});
   }
-  const test::CliResult r = test::runCli(
-      "execute --scene " + quoted(hand_->scene_path) + " --plan " +
-      quoted(dir_ + "/figure1.plan.json") + " --approve --robot 127.0.0.1:" +
-      std::to_string(robotd.port()) + " --time-scale 0 --token-file " + quoted(dir_ + "/token"));
+  const test::CliResult r =
+      test::runCli("execute --scene " + quoted(hand_->scene_path) + " --plan " +
+                   quoted(dir_ + "/figure1.plan.json") +
+                   " --approve --robot 127.0.0.1:" + std::to_string(robotd.port()) +
+                   " --time-scale 0 --token-file " + quoted(dir_ + "/token"));
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_NE(r.err.find("not where the plan starts"), std::string::npos) << r.err;
   EXPECT_NE(r.out.find("\"ops_executed\": 0"), std::string::npos) << r.out;
@@ -302,9 +304,9 @@ TEST_F(PlanSafetyCli, AControllerWhoseArmIsNotWhereThePlanStartsRunsNothing) {
 }
 
 TEST_F(PlanSafetyCli, BothApprovalFormsAtOnceAreBadInput) {
-  const test::CliResult r = test::runCli(
-      "execute --scene " + quoted(hand_->scene_path) + " --plan " +
-      quoted(dir_ + "/figure1.plan.json") + " --approve --approved-digest abc");
+  const test::CliResult r =
+      test::runCli("execute --scene " + quoted(hand_->scene_path) + " --plan " +
+                   quoted(dir_ + "/figure1.plan.json") + " --approve --approved-digest abc");
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("--approved-digest"), std::string::npos) << r.err;
 }

@@ -7,11 +7,12 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/QR>
 #include <chrono>
-#include <future>
-#include <sstream>
 #include <cstdio>
+#include <future>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <thread>
 
 #include "core/collision/collision_world.hpp"
@@ -20,7 +21,6 @@
 #include "core/exec/robot_link.hpp"
 #include "core/robot/ik.hpp"
 #include "core/robot/scene_arm.hpp"
-#include <Eigen/QR>
 #include "core/world/scene_file.hpp"
 #include "tests/support/robotd_process.hpp"
 #include "tests/support/test_support.hpp"
@@ -39,14 +39,17 @@ NetworkRobotOptions clientOptions(int port) {
   return o;
 }
 
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 // Polls the controller's state until its servo speeds are zero; the seconds it took.
 double waitForStop(NetworkRobot& robot, double limit_s) {
   const auto t0 = Clock::now();
   while (since(t0) < limit_s) {
     robot.refreshState();
-    if (robot.reportedVelocity().size() > 0 && robot.reportedVelocity().cwiseAbs().maxCoeff() == 0.0) {
+    if (robot.reportedVelocity().size() > 0 &&
+        robot.reportedVelocity().cwiseAbs().maxCoeff() == 0.0) {
       return since(t0);
     }
     std::this_thread::sleep_for(2ms);
@@ -169,7 +172,8 @@ TEST(RobotJog, AJogTowardTheTableStopsBeforeContactOnTheController) {
   const CollisionWorld world = makeCollisionWorld(withClutterAsObstacles(scene));
   CollisionQuery query;
   query.want_clearance = true;
-  const CollisionReport r = world.check(robot.currentJoints(), robot.currentOpening(), std::nullopt, query);
+  const CollisionReport r =
+      world.check(robot.currentJoints(), robot.currentOpening(), std::nullopt, query);
   EXPECT_FALSE(r.collision) << r.closest_pair.first << " / " << r.closest_pair.second;
   EXPECT_GT(r.clearance, 0.0);
   std::printf("[ measured ] stopped %.1f mm from %s / %s (%s)\n", 1000.0 * r.clearance,
@@ -221,11 +225,11 @@ TEST(RobotJog, TheCommandLineJogsTheControllersArmAndItStops) {
   ASSERT_GT(robotd.port(), 0);
   const std::string token = test::tempDir() + "/jog.token";
   test::writePrivateFile(token, std::string(kToken) + "\n");
-  const test::CliResult r = test::runCli(
-      "jog --scene '" + test::modelPath("scenes/figure1.scene.json") +
-          "' --joint 1 --speed 0.3 --duration 0.4 --dt 0.02 --robot 127.0.0.1:" +
-          std::to_string(robotd.port()) + " --token-file '" + token + "'",
-      60);
+  const test::CliResult r =
+      test::runCli("jog --scene '" + test::modelPath("scenes/figure1.scene.json") +
+                       "' --joint 1 --speed 0.3 --duration 0.4 --dt 0.02 --robot 127.0.0.1:" +
+                       std::to_string(robotd.port()) + " --token-file '" + token + "'",
+                   60);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json out = nlohmann::json::parse(r.out);
   EXPECT_EQ(out["status"], "completed");
@@ -253,8 +257,8 @@ TEST(RobotJog, APartialPlanAfterJoggingStartsWhereTheArmIsAndExecutes) {
   const std::string dir = test::tempDir();
   const std::string token = dir + "/partial.token";
   test::writePrivateFile(token, std::string(kToken) + "\n");
-  const std::string robot = " --robot 127.0.0.1:" + std::to_string(robotd.port()) +
-                            " --token-file '" + token + "'";
+  const std::string robot =
+      " --robot 127.0.0.1:" + std::to_string(robotd.port()) + " --token-file '" + token + "'";
   const std::string scene = test::modelPath("scenes/figure1.scene.json");
   {
     NetworkRobot jogger(clientOptions(robotd.port()));
@@ -286,7 +290,8 @@ TEST(RobotJog, APartialPlanAfterJoggingStartsWhereTheArmIsAndExecutes) {
 // another client jogs it toward a joint limit; a controller that stops answering raises
 // robot_state_unknown.
 TEST(RobotJog, TheMonitorRaisesAlarmsFromTheControllersStates) {
-  auto robotd = std::make_unique<test::Robotd>(kToken, std::vector<std::string>{"--time-scale", "0"}, true);
+  auto robotd =
+      std::make_unique<test::Robotd>(kToken, std::vector<std::string>{"--time-scale", "0"}, true);
   ASSERT_GT(robotd->port(), 0);
   const std::string token = test::tempDir() + "/monitor.token";
   test::writePrivateFile(token, std::string(kToken) + "\n");

@@ -7,14 +7,13 @@
 
 #include <arpa/inet.h>
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
-
-#include <gtest/gtest.h>
 
 #include <chrono>
 #include <cstdlib>
@@ -69,7 +68,8 @@ class Raw {
   }
   void sendLine(const std::string& line) {
     const std::string data = line + "\n";
-    ASSERT_EQ(::send(fd_, data.data(), data.size(), MSG_NOSIGNAL), static_cast<ssize_t>(data.size()));
+    ASSERT_EQ(::send(fd_, data.data(), data.size(), MSG_NOSIGNAL),
+              static_cast<ssize_t>(data.size()));
   }
   // One line within `timeout` ("" on timeout or close).
   std::string readLine(std::chrono::milliseconds timeout) {
@@ -125,9 +125,8 @@ NetworkRobotOptions clientOptions(int port) {
 }
 
 TEST(RobotLinkAttack, ALegitimateClientIsServedWhile50Idle50SlowAnd1FloodingConnectionsAreOpen) {
-  test::Robotd robotd(kToken,
-                      {"--time-scale", "0", "--handshake-timeout", "3", "--write-timeout", "1"},
-                      true);
+  test::Robotd robotd(
+      kToken, {"--time-scale", "0", "--handshake-timeout", "3", "--write-timeout", "1"}, true);
   ASSERT_GT(robotd.port(), 0) << "handey-robotd did not start";
   std::vector<Raw> idle, slow;
   for (int k = 0; k < 50; ++k) idle.emplace_back(robotd.port());
@@ -155,9 +154,10 @@ TEST(RobotLinkAttack, ALegitimateClientIsServedWhile50Idle50SlowAnd1FloodingConn
   const double served = secondsSince(t0);
   EXPECT_EQ(q.size(), 6);
   EXPECT_NEAR(robot.currentOpening(), 0.05, 1e-9);
-  std::printf("[ measured ] a legitimate hello, state and gripper served in %.3f s with 101 "
-              "hostile connections open (%zu bytes flooded)\n",
-              served, flooded);
+  std::printf(
+      "[ measured ] a legitimate hello, state and gripper served in %.3f s with 101 "
+      "hostile connections open (%zu bytes flooded)\n",
+      served, flooded);
   EXPECT_LT(served, 10.0) << "hang guard";
 
   // The idle and slow ones are dropped after the handshake timeout, the flooder once it
@@ -202,7 +202,8 @@ TEST(RobotLinkAttack, OneClientHoldsTheArmAndTheOthersAreToldSo) {
 }
 
 TEST(RobotLinkAttack, SigtermStopsTheServerWhateverTheClientsDo) {
-  auto robotd = std::make_unique<test::Robotd>(kToken, std::vector<std::string>{"--time-scale", "1"}, true);
+  auto robotd =
+      std::make_unique<test::Robotd>(kToken, std::vector<std::string>{"--time-scale", "1"}, true);
   ASSERT_GT(robotd->port(), 0);
   // A client in the middle of a 60 s move, a flooder, an idle one.
   Raw mover(robotd->port());
@@ -248,7 +249,8 @@ TEST(RobotLinkAttack, WrongTokensAreDelayedThenRateLimitedPerAddress) {
   for (int k = 0; k < 24; ++k) {
     Raw guess(robotd.port());
     const auto t0 = Clock::now();
-    guess.sendLine(request(k, "guess-number-" + std::to_string(100000 + k) + "-abcdefghij", "state"));
+    guess.sendLine(
+        request(k, "guess-number-" + std::to_string(100000 + k) + "-abcdefghij", "state"));
     const std::string line = guess.readLine(5s);
     const double waited = secondsSince(t0);
     ASSERT_FALSE(line.empty()) << "no reply to guess " << k;

@@ -8,9 +8,9 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
 #include <filesystem>
 #include <fstream>
-#include <chrono>
 #include <future>
 #include <memory>
 #include <mutex>
@@ -76,7 +76,8 @@ TEST(RobotLinkProtocol, ADepthMapTravelsToATenthOfAMillimetre) {
   camera.pose.translation() = Eigen::Vector3d(0.1, -0.2, 1.5);
   DepthMap map(camera);
   for (int v = 0; v < camera.height; ++v) {
-    for (int u = 0; u < camera.width; ++u) map.at(u, v) = (u + v) % 4 == 0 ? 0.0f : 0.5f + 0.0123f * u + 0.1f * v;
+    for (int u = 0; u < camera.width; ++u)
+      map.at(u, v) = (u + v) % 4 == 0 ? 0.0f : 0.5f + 0.0123f * u + 0.1f * v;
   }
   LinkReply reply;
   reply.id = 7;
@@ -108,7 +109,8 @@ TEST(RobotLinkProtocol, MalformedRequestsAreRefusedNamingTheField) {
       {"{" + t + ", \"cmd\": \"gripper\", \"opening\": NaN}", "line 1"},
       {"{" + t + ", \"cmd\": \"move_joints\", \"path\": [[0,0,0,0,0,0],[0,0,0]], \"times\": [0,1]}",
        "path[1]"},
-      {"{" + t + ", \"cmd\": \"move_joints\", \"path\": [[0,0,0,0,0,0]], \"times\": [0,1]}", "times"},
+      {"{" + t + ", \"cmd\": \"move_joints\", \"path\": [[0,0,0,0,0,0]], \"times\": [0,1]}",
+       "times"},
       {"{" + t + ", \"cmd\": \"move_joints\", \"path\": [[0,0],[1,1]], \"times\": [1,0]}",
        "non-decreasing"},
       {"{" + t + ", \"cmd\": \"move_joints\", \"path\": [], \"times\": []}", "waypoints"},
@@ -145,7 +147,9 @@ TEST(RobotLinkProtocol, OnlyLoopbackAddressesCountAsThisMachine) {
 
 class RobotLinkTest : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() { hand_ = std::make_unique<test::HandPlan>(test::makeFigure1HandPlan()); }
+  static void SetUpTestSuite() {
+    hand_ = std::make_unique<test::HandPlan>(test::makeFigure1HandPlan());
+  }
   static void TearDownTestSuite() { hand_.reset(); }
   void SetUp() override { ASSERT_TRUE(hand_->ok) << hand_->why; }
   void TearDown() override { stopServer(); }
@@ -359,8 +363,8 @@ TEST_F(RobotLinkTest, AfterALostLinkTheWrittenSceneSaysTheStateIsUnknownAndIsNot
   ASSERT_TRUE(std::filesystem::exists(out)) << r.err;
   const Scene after = loadScene(out);
   EXPECT_FALSE(after.state.known);
-  const test::CliResult plan = test::runCli("plan --scene '" + out + "' --task '" +
-                                            hand_->task_path + "'");
+  const test::CliResult plan =
+      test::runCli("plan --scene '" + out + "' --task '" + hand_->task_path + "'");
   EXPECT_EQ(plan.exit_code, 2) << plan.err;
   EXPECT_NE(plan.err.find("state.known"), std::string::npos) << plan.err;
   EXPECT_NE(plan.err.find("unknown"), std::string::npos) << plan.err;
@@ -371,12 +375,11 @@ TEST_F(RobotLinkTest, AfterALostLinkTheWrittenSceneSaysTheStateIsUnknownAndIsNot
 TEST_F(RobotLinkTest, ATokenFileOthersCanReadIsRefusedAndNoTokenIsLogged) {
   const std::string path = test::tempDir() + "/shared.token";
   { std::ofstream(path) << kToken << "\n"; }
-  std::filesystem::permissions(path,
-                               std::filesystem::perms::owner_read |
-                                   std::filesystem::perms::owner_write |
-                                   std::filesystem::perms::group_read |
-                                   std::filesystem::perms::others_read,
-                               std::filesystem::perm_options::replace);
+  std::filesystem::permissions(
+      path,
+      std::filesystem::perms::owner_read | std::filesystem::perms::owner_write |
+          std::filesystem::perms::group_read | std::filesystem::perms::others_read,
+      std::filesystem::perm_options::replace);
   test::expectError([&] { readLinkToken(path); }, path, "--token-file", "mode 0644");
   test::writePrivateFile(path, std::string(kToken) + "\n");
   EXPECT_EQ(readLinkToken(path), kToken);

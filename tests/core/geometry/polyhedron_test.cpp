@@ -228,7 +228,8 @@ Polyhedron twoCubes(const Eigen::Vector3d& offset) {
     const Polyhedron cube = Polyhedron::box({0.02, 0.02, 0.02});
     const int base = static_cast<int>(v.size());
     for (const Eigen::Vector3d& p : cube.vertices()) v.push_back(p + at);
-    for (const Eigen::Vector3i& tri : cube.triangles()) t.push_back(tri + Eigen::Vector3i::Constant(base));
+    for (const Eigen::Vector3i& tri : cube.triangles())
+      t.push_back(tri + Eigen::Vector3i::Constant(base));
   }
   return Polyhedron::fromTriangles(v, t, "two cubes");
 }

@@ -40,8 +40,8 @@ TEST(Symmetry, SquarePrismHasEightAndCubeTwentyFour) {
 
 TEST(Symmetry, OffCentreModelKeepsItsCentre) {
   // A box whose frame is at a corner: the symmetries rotate about its centre.
-  const Polyhedron box = Polyhedron::box({0.1, 0.2, 0.3}).transformed(
-      Pose(Eigen::Translation3d(0.05, 0.1, 0.15)));
+  const Polyhedron box =
+      Polyhedron::box({0.1, 0.2, 0.3}).transformed(Pose(Eigen::Translation3d(0.05, 0.1, 0.15)));
   const auto sym = symmetryTransforms(box);
   ASSERT_EQ(sym.size(), 4u);
   for (const Pose& s : sym) EXPECT_LT((s * box.centerOfMass() - box.centerOfMass()).norm(), 1e-9);

@@ -112,7 +112,8 @@ TEST(CalibrateRange, LeavesOutPixelsThatSawSomethingElse) {
   slab.pose = Pose::Identity();
   slab.pose.translation() = Eigen::Vector3d(0, 0, -0.05);
   SimMesh block = slab;
-  block.geometry = std::make_shared<const Polyhedron>(Polyhedron::box(Eigen::Vector3d(0.2, 0.2, 0.1)));
+  block.geometry =
+      std::make_shared<const Polyhedron>(Polyhedron::box(Eigen::Vector3d(0.2, 0.2, 0.1)));
   block.pose.translation() = Eigen::Vector3d(0.05, 0.02, 0.05);
   const RangeFinderSim sim({slab, block}, 0.0);
   const double sigma = 0.0005;

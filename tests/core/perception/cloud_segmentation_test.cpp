@@ -116,7 +116,7 @@ TEST(CloudSegmentation, StackedAndTouchingBoxesComeApart) {
   const Polyhedron side = Polyhedron::box({0.08, 0.10, 0.14});
   const std::vector<SimMesh> bodies = {
       solid(low, at(-0.05, 0.0, 0.03, 0.3)),
-      solid(high, at(-0.05, 0.01, 0.06 + 0.05, 0.5)),  // stands on the low box
+      solid(high, at(-0.05, 0.01, 0.06 + 0.05, 0.5)),   // stands on the low box
       solid(side, at(0.10 + 0.01, -0.02, 0.07, 0.3))};  // touches the low box's side
   for (const auto& b : bodies) layout.meshes.push_back(b);
   const DepthMap map = layout.render();

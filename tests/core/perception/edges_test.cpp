@@ -380,10 +380,12 @@ TEST(EdgesStep, AThinPlateOnTheTableGivesItsOutline) {
   // A plate 8 mm thick lying on the table 1.1 m below the sensor: its rim is a depth step far
   // below the jump threshold there (6 mm + 1 % of the depth, 17 mm); the planes fitted on
   // either side find it.
-  const Pose plate_pose = poseFromXyzRpy(Eigen::Vector3d(0.01, -0.02, 0.004), Eigen::Vector3d(0, 0, 0.3));
+  const Pose plate_pose =
+      poseFromXyzRpy(Eigen::Vector3d(0.01, -0.02, 0.004), Eigen::Vector3d(0, 0, 0.3));
   const Eigen::Vector3d plate_size(0.06, 0.04, 0.008);
-  const std::vector<SimMesh> meshes = {boxMesh(plate_size, plate_pose),
-                                       boxMesh(Eigen::Vector3d(6, 6, 0.02), translation(0, 0, -0.01))};
+  const std::vector<SimMesh> meshes = {
+      boxMesh(plate_size, plate_pose),
+      boxMesh(Eigen::Vector3d(6, 6, 0.02), translation(0, 0, -0.01))};
   const Polyhedron plate_world = Polyhedron::box(plate_size).transformed(plate_pose);
   const CameraModel camera = downCamera(1.1);
   const Pose to_camera = camera.pose.inverse();

@@ -137,7 +137,8 @@ TEST(Localizer, IdealSegmentsGiveTheExactPose) {
   const LocateReport report =
       localizer.locate(map, idealSegments(localizer.model(), in_camera), optionsFor(scene, 0.0));
   ASSERT_TRUE(report.found) << report.reason << " " << report.hypotheses_generated;
-  const PoseError err = symmetricPoseError(truth, report.best.model_in_world, localizer.symmetries());
+  const PoseError err =
+      symmetricPoseError(truth, report.best.model_in_world, localizer.symmetries());
   EXPECT_LT(err.translation, 0.001);
   EXPECT_LT(err.rotation, 0.5 * kDeg);
   EXPECT_GT(report.best.score, 0.9);
@@ -179,8 +180,9 @@ TEST(Localizer, PartlyHiddenByAPlankAbove) {
     const double hidden = occlusionOfA(s);
     EXPECT_GT(hidden, 0.05 + 0.1 * k) << "the plank must hide part of A";
     const Localizer localizer(s.body("A").geometry);
-    expectLocated(localizer, render(s, 0.001, 3 + k), optionsFor(s, 0.001), truth,
-                  "plank " + std::to_string(k) + " (" + std::to_string(100 * hidden) + " % hidden)");
+    expectLocated(
+        localizer, render(s, 0.001, 3 + k), optionsFor(s, 0.001), truth,
+        "plank " + std::to_string(k) + " (" + std::to_string(100 * hidden) + " % hidden)");
   }
 }
 
@@ -194,10 +196,9 @@ TEST(Localizer, SymmetricPartReportsEquivalentPoses) {
   EXPECT_EQ(report.equivalent.size(), 11u);
   for (const PoseHypothesis& h : report.equivalent) {
     // Every equivalent pose is a different pose of the frame, but the same solid in space.
-    const PoseError plain =
-        symmetricPoseError(scene.body("hex_prism").pose, h.model_in_world, {});
-    const PoseError sym = symmetricPoseError(scene.body("hex_prism").pose, h.model_in_world,
-                                             localizer.symmetries());
+    const PoseError plain = symmetricPoseError(scene.body("hex_prism").pose, h.model_in_world, {});
+    const PoseError sym =
+        symmetricPoseError(scene.body("hex_prism").pose, h.model_in_world, localizer.symmetries());
     EXPECT_GT(plain.rotation + plain.translation, 1e-3);
     EXPECT_LT(sym.translation, 0.005);
     EXPECT_LT(sym.rotation, 3.0 * kDeg);
@@ -357,7 +358,9 @@ TEST(LocateCli, BadInputExitsTwo) {
   const Rendered r = renderToFiles(scene, "bad");
   const std::string dir = test::tempDir();
   // Unknown part, a non-part body, neither or both inputs.
-  auto run = [&](const std::string& args) { return test::runCli("locate --scene " + r.scene + args); };
+  auto run = [&](const std::string& args) {
+    return test::runCli("locate --scene " + r.scene + args);
+  };
   auto res = run(" --part Z --depth " + r.png + " --camera " + r.camera);
   EXPECT_EQ(res.exit_code, 2);
   EXPECT_NE(res.err.find("Z"), std::string::npos);
@@ -407,7 +410,8 @@ TEST(LocateCli, PartOutOfViewExitsTwo) {
   const Rendered r = renderToFiles(scene, "view");
   Scene away = scene;
   Pose up = away.range_finder.pose;
-  up.linear() = up.linear() * Eigen::AngleAxisd(45 * kDeg, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  up.linear() =
+      up.linear() * Eigen::AngleAxisd(45 * kDeg, Eigen::Vector3d::UnitX()).toRotationMatrix();
   away.range_finder.pose = up;
   const std::string dir = test::tempDir();
   writeDepthPng(render(away, 0.001, 2), dir + "/up.png", dir + "/up.json");

@@ -249,8 +249,10 @@ TEST(RangeFinderSim, MeshListRendersLikeTheSceneOfThoseBodies) {
 
 TEST(RangeFinderSim, CroppedCameraSeesTheSolidsAsTheWholeImageDoes) {
   Scene scene = tableScene();
-  addBox(scene, "a", BodyRole::Part, Eigen::Vector3d(0.1, 0.05, 0.04), translation(0.05, 0.02, 0.1));
-  addBox(scene, "b", BodyRole::Part, Eigen::Vector3d(0.03, 0.03, 0.03), translation(-0.08, -0.04, 0.2));
+  addBox(scene, "a", BodyRole::Part, Eigen::Vector3d(0.1, 0.05, 0.04),
+         translation(0.05, 0.02, 0.1));
+  addBox(scene, "b", BodyRole::Part, Eigen::Vector3d(0.03, 0.03, 0.03),
+         translation(-0.08, -0.04, 0.2));
   const std::vector<SimMesh> solids{{scene.body("a").geometry, scene.body("a").pose, false},
                                     {scene.body("b").geometry, scene.body("b").pose, false}};
   const CameraModel camera = downCamera(1.0);
@@ -268,7 +270,8 @@ TEST(RangeFinderSim, CroppedCameraSeesTheSolidsAsTheWholeImageDoes) {
     for (int u = 0; u < crop.width; ++u) ASSERT_EQ(part.at(u, v), whole.at(u + u0, v + v0));
   }
   // Solids out of the image: a window that sees nothing.
-  const CameraModel away = cropToSolids(camera, {{scene.body("a").geometry, translation(5, 0, 0.1), false}});
+  const CameraModel away =
+      cropToSolids(camera, {{scene.body("a").geometry, translation(5, 0, 0.1), false}});
   EXPECT_EQ(sim.render(away, options).validCount(), 0);
   // A solid behind the camera: the whole image.
   EXPECT_EQ(cropToSolids(camera, {{scene.body("a").geometry, translation(0, 0, 1.5), false}}).width,

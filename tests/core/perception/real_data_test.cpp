@@ -2,20 +2,19 @@
 // segmentation, box-like objects) and PCL's milk-carton captures (box fit, localization).
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <map>
 #include <memory>
-#include <limits>
 #include <set>
 #include <unordered_map>
 
-#include <Eigen/Geometry>
-
+#include "core/common/error.hpp"
 #include "core/perception/box_fit.hpp"
 #include "core/perception/cloud_segmentation.hpp"
-#include "core/common/error.hpp"
 #include "core/perception/depth_io.hpp"
 #include "core/perception/localizer.hpp"
 #include "tests/support/test_support.hpp"
@@ -131,9 +130,9 @@ MosdFigures evaluate(const std::string& name, const LabelledMap& data) {
   }
   for (int k = 0; k < f.found_objects; ++k) {
     const auto& o = seg.objects[k];
-    std::printf("  object %d: %zu px, box faces %d explained %.3f other %.3f size %.3f %.3f %.3f\n", k,
-                o.pixels.size(), o.box.faces, o.box.explained_fraction, o.box.largest_other_plane, o.box.size.x(),
-                o.box.size.y(), o.box.size.z());
+    std::printf("  object %d: %zu px, box faces %d explained %.3f other %.3f size %.3f %.3f %.3f\n",
+                k, o.pixels.size(), o.box.faces, o.box.explained_fraction,
+                o.box.largest_other_plane, o.box.size.x(), o.box.size.y(), o.box.size.z());
   }
   return f;
 }
@@ -146,8 +145,8 @@ MosdFigures evaluate(const std::string& name, const LabelledMap& data) {
 // segments are boxes is read off the captures' images (the labels do not say):
 //   test0  (boxes):          20, 30 two boxes
 //   test16 (stacked boxes):  20, 30, 40 three boxes, one on another
-//   test24 (occluded):       20 a Pringles can (not a box) lying in front of a box cut in two: 30, 31
-//   test43 (mixed):          40 a small box standing on a cookie tin (20), 50 a cereal box; not
+//   test24 (occluded):       20 a Pringles can (not a box) lying in front of a box cut in two: 30,
+//   31 test43 (mixed):          40 a small box standing on a cookie tin (20), 50 a cereal box; not
 //                            boxes: 30 a hexagonal prism, 60 a cup, 70 stacked cylinders, 80/81
 //                            the bowl's outside and (disjoint) inside.
 // Figures (this implementation, default options): table inliers 100 % (RMS 1.5-1.8 mm) in all
@@ -223,7 +222,6 @@ std::vector<Eigen::Vector3d> toDouble(const std::vector<Eigen::Vector3f>& in) {
   return out;
 }
 
-
 // The rigid motion that carries milk.pcd onto its copy in milk_cartoon_all_small_clorox.pcd
 // (both in the files' own coordinates). Recovered once by fitting a box to the model and to
 // each segmented scene object, trying the box's axis permutations and flips as starts, and
@@ -264,8 +262,7 @@ TEST(RealData, MilkCartonBoxFromItsTwoSeenFaces) {
   const BoxFit box = fitBox(model);
   ASSERT_TRUE(box.ok);
   std::printf("milk box: %d faces, explained %.3f, rms %.4f m, size %.4f x %.4f x %.4f m\n",
-              box.faces, box.explained_fraction, box.rms, box.size.x(), box.size.y(),
-              box.size.z());
+              box.faces, box.explained_fraction, box.rms, box.size.x(), box.size.y(), box.size.z());
   for (std::size_t f = 0; f < box.face_axis.size(); ++f) {
     const int ax = box.face_axis[f];
     int count = 0;
@@ -308,8 +305,8 @@ TEST(RealData, MilkCartonSegmentedInTheScene) {
   ASSERT_NE(carton, nullptr);
   const double centre_error = (carton->box.pose.translation() - truth.translation()).norm();
   std::printf("scene: %zu objects; carton %zu px, box %.4f %.4f %.4f, centre off by %.4f m\n",
-              seg.objects.size(), carton->pixels.size(), carton->box.size.x(),
-              carton->box.size.y(), carton->box.size.z(), centre_error);
+              seg.objects.size(), carton->pixels.size(), carton->box.size.x(), carton->box.size.y(),
+              carton->box.size.z(), centre_error);
   // Not asserted box-like: the carton's rounded edges and top leave 9 % of its points off
   // its three planes, beyond the default box_min_explained (0.925).
   std::printf("carton explained by its box: %.3f\n", carton->box.explained_fraction);
@@ -319,7 +316,8 @@ TEST(RealData, MilkCartonSegmentedInTheScene) {
   std::vector<double> b(carton->box.size.data(), carton->box.size.data() + 3);
   std::sort(a.begin(), a.end());
   std::sort(b.begin(), b.end());
-  for (int k = 0; k < 3; ++k) EXPECT_NEAR(a[k], b[k], 0.015) << k;}
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(a[k], b[k], 0.015) << k;
+}
 
 // Issue 5 point 5a: the box built from milk.pcd, located in the real scene capture, within
 // 1 cm and 3 degrees of the truth (the box model is centred on the box, so the truth is the

@@ -5,11 +5,10 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <limits>
-#include <string>
-#include <vector>
-
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "core/common/error.hpp"
 #include "core/perception/locate_bench.hpp"
@@ -96,7 +95,8 @@ TEST_F(SecondLook, TellsPartBFromItsHalfTurnWithTheGrooveAgainstTheTable) {
                            exact({SimMesh{b, candidates[1], false}}, camera)),
             2);
 
-  const SecondLookPlan plan = planSecondLook(localizer, candidates, camera, showAt(scene, localizer));
+  const SecondLookPlan plan =
+      planSecondLook(localizer, candidates, camera, showAt(scene, localizer));
   ASSERT_TRUE(plan.informative) << plan.turn;
   EXPECT_EQ(plan.pairs, 1);
   EXPECT_EQ(plan.pairs_told_apart, 1);
@@ -136,8 +136,8 @@ TEST_F(SecondLook, TellsPartBFromItsHalfTurnWithTheGrooveAgainstTheTable) {
 TEST_F(SecondLook, CandidatesThatAreOnePoseNeedNoLook) {
   Pose nudged = lying;
   nudged.translation() += Eigen::Vector3d(0.002, -0.001, 0.0);
-  const SecondLookPlan same = planSecondLook(localizer, {lying, nudged}, camera,
-                                             showAt(scene, localizer));
+  const SecondLookPlan same =
+      planSecondLook(localizer, {lying, nudged}, camera, showAt(scene, localizer));
   EXPECT_FALSE(same.informative);
   EXPECT_EQ(same.pairs, 0);
   EXPECT_EQ(poseGroups({lying, nudged, halfTurned(*b, lying)}, localizer.symmetries(), {}),
@@ -186,15 +186,15 @@ TEST_F(SecondLook, LooksSettleGeneratedScenesTheFirstMapLeftOpen) {
     ResolveOptions resolve;
     resolve.noise_sigma = s.noise_sigma;
     int looks = 0;
-    const LookSequence sequence = lookAgain(
-        localizer, candidates, generator.camera(), plan_options, resolve, 3,
-        [&](const Pose& motion) {
-          // The whole world, the part and the gripper where the arm holds them.
-          BenchScene moved = s;
-          moved.truth = motion * s.truth;
-          moved.render_seed = s.render_seed + 1 + looks++;
-          return generator.render(moved, movedBy(plan_options.held, motion));
-        });
+    const LookSequence sequence =
+        lookAgain(localizer, candidates, generator.camera(), plan_options, resolve, 3,
+                  [&](const Pose& motion) {
+                    // The whole world, the part and the gripper where the arm holds them.
+                    BenchScene moved = s;
+                    moved.truth = motion * s.truth;
+                    moved.render_seed = s.render_seed + 1 + looks++;
+                    return generator.render(moved, movedBy(plan_options.held, motion));
+                  });
     EXPECT_TRUE(sequence.settled) << "scene " << index;
     EXPECT_GE(sequence.looks, 1) << "scene " << index;
     EXPECT_EQ(sequence.turns.size(), static_cast<size_t>(sequence.looks));
@@ -217,8 +217,7 @@ TEST_F(SecondLook, HoldsThePartAboveEverythingTheMapSawInTheRegion) {
   test::addBox(cell, "outside", BodyRole::Clutter, {0.04, 0.04, 0.30}, outside);
   RangeSimOptions sim;
   sim.noise_sigma = 0.0;
-  const DepthMap map =
-      renderDepth(cell, CameraModel::fromRangeFinder(cell.range_finder), sim);
+  const DepthMap map = renderDepth(cell, CameraModel::fromRangeFinder(cell.range_finder), sim);
   const SearchRegion region{cell.v_area.min, cell.v_area.max};
   const Eigen::Vector3d point = showPointAbove(map, region, 0.12);
   EXPECT_NEAR(point.x(), 0.5 * (region.min.x() + region.max.x()), 1e-9);
@@ -264,19 +263,26 @@ TEST_F(SecondLook, BadInputIsRefused) {
                     "no candidate pose");
   Pose nan = Pose::Identity();
   nan.translation().x() = std::numeric_limits<double>::quiet_NaN();
-  test::expectError([&] { planSecondLook(localizer, {Pose::Identity(), nan}, camera, options); },
-                    "", "candidates", "not finite");
+  test::expectError(
+      [&] {
+        planSecondLook(localizer, {Pose::Identity(), nan}, camera, options);
+      },
+      "", "candidates", "not finite");
   SecondLookOptions nowhere = options;
   nowhere.show_point.z() = std::numeric_limits<double>::infinity();
   test::expectError([&] { planSecondLook(localizer, {Pose::Identity()}, camera, nowhere); }, "",
                     "show_point", "not finite");
   const DepthMap empty(camera);
-  test::expectError([&] { resolveSecondLook(localizer, {Pose::Identity()}, Pose::Identity(), empty); },
-                    "", "depth", "no valid pixel");
+  test::expectError(
+      [&] { resolveSecondLook(localizer, {Pose::Identity()}, Pose::Identity(), empty); }, "",
+      "depth", "no valid pixel");
   test::expectError([&] { resolveSecondLook(localizer, {Pose::Identity()}, nan, empty); }, "",
                     "motion", "not finite");
-  test::expectError([&] { showPointAbove(empty, {scene.v_area.min, scene.v_area.max}, 0.1); }, "",
-                    "depth", "no valid pixel");
+  test::expectError(
+      [&] {
+        showPointAbove(empty, {scene.v_area.min, scene.v_area.max}, 0.1);
+      },
+      "", "depth", "no valid pixel");
 }
 
 // ---- handey-cli: locate says how to look again; render-depth --move takes that map; locate
@@ -312,8 +318,8 @@ TEST(SecondLookCli, LocateSaysHowToLookAgainAndTheSecondMapDecides) {
                          "/first.png --camera " + dir + "/first.json --seed 3")
                 .exit_code,
             0);
-  const std::string first = " --part P --resting --depth " + dir + "/first.png --camera " + dir +
-                            "/first.json";
+  const std::string first =
+      " --part P --resting --depth " + dir + "/first.png --camera " + dir + "/first.json";
   const test::CliResult located = test::runCli("locate --scene " + scene_path + first);
   ASSERT_EQ(located.exit_code, 0) << located.err;
   const nlohmann::json j = nlohmann::json::parse(located.out);
@@ -327,8 +333,8 @@ TEST(SecondLookCli, LocateSaysHowToLookAgainAndTheSecondMapDecides) {
   const std::string motion = poseArgument(look.at("motion"));
 
   ASSERT_EQ(test::runCli("render-depth --scene " + scene_path + " --out " + dir +
-                         "/second.png --camera " + dir + "/second.json --seed 4 --move P --motion " +
-                         motion)
+                         "/second.png --camera " + dir +
+                         "/second.json --seed 4 --move P --motion " + motion)
                 .exit_code,
             0);
   const std::string second = " --second-depth " + dir + "/second.png --second-camera " + dir +
@@ -355,8 +361,8 @@ TEST(SecondLookCli, LocateSaysHowToLookAgainAndTheSecondMapDecides) {
   EXPECT_EQ(code("locate --scene " + scene_path + first + " --second-depth " + dir +
                  "/second.png --second-camera " + dir + "/second.json --second-motion 1,2,3"),
             2);
-  const std::string render = "render-depth --scene " + scene_path + " --out " + dir +
-                             "/x.png --camera " + dir + "/x.json";
+  const std::string render =
+      "render-depth --scene " + scene_path + " --out " + dir + "/x.png --camera " + dir + "/x.json";
   EXPECT_EQ(code(render + " --move P"), 2);
   const test::CliResult unknown = test::runCli(render + " --move Q --motion " + motion);
   EXPECT_EQ(unknown.exit_code, 2);

@@ -146,8 +146,8 @@ TEST(ApproachPlanner, AGraspInsideAnObstacleIsRefused) {
   ApproachRequest rq = basicRequest();
   // A point where the left finger will be.
   const Gripper gripper(rq.gripper);
-  const Pose finger = rq.grasp * gripper.gripPoint().inverse() *
-                      gripper.boxPose(Gripper::kFingerLeft, rq.opening);
+  const Pose finger =
+      rq.grasp * gripper.gripPoint().inverse() * gripper.boxPose(Gripper::kFingerLeft, rq.opening);
   rq.points.push_back(finger.translation());
   const ApproachReport r = planApproach(rq);
   EXPECT_FALSE(r.ok);

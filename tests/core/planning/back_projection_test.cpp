@@ -64,7 +64,8 @@ TEST(BackProjection, GraspsThatWouldHitThePostAreRejectedAndOthersSurvive) {
   const CubeOnBlock cell;
   const GraspReport plain = planGrasps(cell.request());
   GraspRequest rq = cell.request();
-  for (GraspObstacle& o : backProject(cell.scene, "cube", cell.goal, 0.05)) rq.obstacles.push_back(o);
+  for (GraspObstacle& o : backProject(cell.scene, "cube", cell.goal, 0.05))
+    rq.obstacles.push_back(o);
   const GraspReport assembled = planGrasps(rq);
   ASSERT_EQ(plain.grasps.size(), assembled.grasps.size());
   int blocked = 0, survived = 0;

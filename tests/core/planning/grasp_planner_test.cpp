@@ -143,8 +143,8 @@ TEST(GraspPlanner, CubeGivesTwoValidGraspsPerEdge) {
 // edges are too short to move by the finger's half width, and keep their one candidate. Every
 // candidate is geometrically valid.
 TEST(GraspPlanner, AlongEdgeMovesThePointTowardEitherEndOfALongEdge) {
-  GraspRequest request = requestFor(std::make_shared<const Polyhedron>(
-      Polyhedron::box(Eigen::Vector3d(0.07, 0.04, 0.03))));
+  GraspRequest request = requestFor(
+      std::make_shared<const Polyhedron>(Polyhedron::box(Eigen::Vector3d(0.07, 0.04, 0.03))));
   const GraspReport plain = planGrasps(request);
   request.along_edge = true;
   const GraspReport moved = planGrasps(request);

@@ -62,7 +62,8 @@ double inherentDistance(const Polyhedron& a, const Polyhedron& b, const Pose& a_
   double worst = 0.0;
   for (const Relation& r : relations) {
     const Face& fb = b.faces()[*r.b.face];
-    worst = std::max(worst, std::abs(fb.normal.dot(a_in_b * a.faces()[*r.a.face].centroid) - fb.offset));
+    worst = std::max(worst,
+                     std::abs(fb.normal.dot(a_in_b * a.faces()[*r.a.face].centroid) - fb.offset));
   }
   return worst;
 }
@@ -75,8 +76,8 @@ TEST(BeamAssembly, ExactlyConsistentRelationsHoldToOneNanometreInTheirUnits) {
   const nlohmann::json config = nlohmann::json::parse(in);
   const Polyhedron base = Polyhedron::loadMesh(dir + "/6.obj");
   const Polyhedron post = Polyhedron::loadMesh(dir + "/2.obj");
-  const Pose assembled = configPose(config["6"]["final_state"]).inverse() *
-                         configPose(config["2"]["final_state"]);
+  const Pose assembled =
+      configPose(config["6"]["final_state"]).inverse() * configPose(config["2"]["final_state"]);
   std::vector<Relation> relations;
   for (const Relation& r : readRelations(post, assembled, base, 0.01, 0.05)) {
     const Eigen::Vector3d na = post.faces()[*r.a.face].normal;
@@ -87,8 +88,8 @@ TEST(BeamAssembly, ExactlyConsistentRelationsHoldToOneNanometreInTheirUnits) {
   request.part_a = &post;
   request.part_b = &base;
   request.relations = {relations.front()};
-  request.reference = configPose(config["6"]["final_state"]).inverse() *
-                      configPose(config["2"]["initial_state"]);
+  request.reference =
+      configPose(config["6"]["final_state"]).inverse() * configPose(config["2"]["initial_state"]);
   request.check_contact = false;
   const SolveReport report = solveRelations(request);
   ASSERT_EQ(report.status, SolveReport::Status::Underconstrained);

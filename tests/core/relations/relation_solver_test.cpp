@@ -1,13 +1,14 @@
 // The relation solver on two boxes: free degrees of freedom derived by hand for every
 // combination of a pool of relations, conflicts, features by point and normal.
 
+#include "core/relations/relation_solver.hpp"
+
 #include <gtest/gtest.h>
 
 #include <bitset>
 
 #include "core/common/error.hpp"
 #include "core/geometry/polyhedron.hpp"
-#include "core/relations/relation_solver.hpp"
 
 namespace handey {
 namespace {
@@ -82,13 +83,13 @@ TEST(RelationSolver, EveryCombinationOfThePoolGivesTheHandDerivedFreedoms) {
   // Derived by hand: rotations are fixed by two non-parallel normals, one axis of normals
   // leaves the rotation about it; each independent plane normal fixes one translation.
   const std::map<unsigned, Expected> expected = {
-      {0b0001, {1, 2, {Z}, {X, Y}}},  {0b0010, {1, 2, {X}, {Y, Z}}},
-      {0b0100, {1, 2, {Y}, {X, Z}}},  {0b1000, {1, 3, {X}, {X, Y, Z}}},
-      {0b0011, {0, 1, {}, {Y}}},      {0b0101, {0, 1, {}, {X}}},
-      {0b1001, {0, 2, {}, {X, Y}}},   {0b0110, {0, 1, {}, {Z}}},
-      {0b1010, {1, 2, {X}, {Y, Z}}},  {0b1100, {0, 2, {}, {X, Z}}},
-      {0b0111, {0, 0, {}, {}}},       {0b1011, {0, 1, {}, {Y}}},
-      {0b1101, {0, 1, {}, {X}}},      {0b1110, {0, 1, {}, {Z}}},
+      {0b0001, {1, 2, {Z}, {X, Y}}}, {0b0010, {1, 2, {X}, {Y, Z}}},
+      {0b0100, {1, 2, {Y}, {X, Z}}}, {0b1000, {1, 3, {X}, {X, Y, Z}}},
+      {0b0011, {0, 1, {}, {Y}}},     {0b0101, {0, 1, {}, {X}}},
+      {0b1001, {0, 2, {}, {X, Y}}},  {0b0110, {0, 1, {}, {Z}}},
+      {0b1010, {1, 2, {X}, {Y, Z}}}, {0b1100, {0, 2, {}, {X, Z}}},
+      {0b0111, {0, 0, {}, {}}},      {0b1011, {0, 1, {}, {Y}}},
+      {0b1101, {0, 1, {}, {X}}},     {0b1110, {0, 1, {}, {Z}}},
       {0b1111, {0, 0, {}, {}}}};
   ASSERT_EQ(expected.size(), 15u);
   for (const auto& [mask, want] : expected) {
@@ -99,8 +100,8 @@ TEST(RelationSolver, EveryCombinationOfThePoolGivesTheHandDerivedFreedoms) {
     const SolveReport report = solveRelations(request(relations));
     SCOPED_TRACE("relations " + std::bitset<4>(mask).to_string());
     const bool determined = want.rotations == 0 && want.translations == 0;
-    EXPECT_EQ(report.status, determined ? SolveReport::Status::Ok
-                                        : SolveReport::Status::Underconstrained);
+    EXPECT_EQ(report.status,
+              determined ? SolveReport::Status::Ok : SolveReport::Status::Underconstrained);
     EXPECT_EQ(count(report, FreeDof::Kind::Rotation), want.rotations);
     EXPECT_EQ(count(report, FreeDof::Kind::Translation), want.translations);
     for (const auto& axis : want.rotation_axes) {
@@ -117,9 +118,9 @@ TEST(RelationSolver, EveryCombinationOfThePoolGivesTheHandDerivedFreedoms) {
 }
 
 TEST(RelationSolver, FullyDeterminedPoseIsTheExpectedOne) {
-  const SolveReport report = solveRelations(request({rel(RelationType::Against, -Z, Z),
-                                                     rel(RelationType::Against, -X, X),
-                                                     rel(RelationType::Coplanar, -Y, -Y)}));
+  const SolveReport report =
+      solveRelations(request({rel(RelationType::Against, -Z, Z), rel(RelationType::Against, -X, X),
+                              rel(RelationType::Coplanar, -Y, -Y)}));
   ASSERT_EQ(report.status, SolveReport::Status::Ok);
   // A sits on B's top (z = 0.05 + 0.02), beside its +x side (x = 0.15 + 0.05), flush with
   // its -y side (y = -0.10 + 0.03), unrotated.
@@ -144,25 +145,24 @@ TEST(RelationSolver, FreeDegreesStayAtTheReference) {
 }
 
 TEST(RelationSolver, OffsetLeavesAGap) {
-  const SolveReport report = solveRelations(
-      request({rel(RelationType::Against, -Z, Z, Sense::Either, 0.005)}));
+  const SolveReport report =
+      solveRelations(request({rel(RelationType::Against, -Z, Z, Sense::Either, 0.005)}));
   EXPECT_NEAR(report.pose_rel.translation().z(), 0.075, 1e-12);
 }
 
 TEST(RelationSolver, TwoAgainstOnParallelFacesWithDifferentOffsetsConflict) {
-  const SolveReport report = solveRelations(request({rel(RelationType::Against, -Z, Z),
-                                                     rel(RelationType::Against, -X, X),
-                                                     rel(RelationType::Against, -Z, Z,
-                                                         Sense::Either, 0.01)}));
+  const SolveReport report =
+      solveRelations(request({rel(RelationType::Against, -Z, Z), rel(RelationType::Against, -X, X),
+                              rel(RelationType::Against, -Z, Z, Sense::Either, 0.01)}));
   EXPECT_EQ(report.status, SolveReport::Status::Inconsistent);
   EXPECT_EQ(report.conflicts, (std::vector<int>{0, 2}));
   EXPECT_NE(report.conflict_reason.find("planes"), std::string::npos) << report.conflict_reason;
 }
 
 TEST(RelationSolver, AgainstAndCoplanarOnTheSamePairConflict) {
-  const SolveReport report = solveRelations(request({rel(RelationType::Coplanar, -Y, -Y),
-                                                     rel(RelationType::Against, -Z, Z),
-                                                     rel(RelationType::Coplanar, -Z, Z)}));
+  const SolveReport report = solveRelations(
+      request({rel(RelationType::Coplanar, -Y, -Y), rel(RelationType::Against, -Z, Z),
+               rel(RelationType::Coplanar, -Z, Z)}));
   EXPECT_EQ(report.status, SolveReport::Status::Inconsistent);
   EXPECT_EQ(report.conflicts, (std::vector<int>{1, 2}));
   EXPECT_FALSE(report.conflict_reason.empty());
@@ -170,8 +170,9 @@ TEST(RelationSolver, AgainstAndCoplanarOnTheSamePairConflict) {
 
 TEST(RelationSolver, AnglesThatCannotMatchConflict) {
   // A's x and z sides are perpendicular; B's +x and -x are opposite: no rotation does both.
-  const SolveReport report = solveRelations(request({rel(RelationType::Parallel, X, X, Sense::Same),
-                                                     rel(RelationType::Parallel, Z, -X, Sense::Same)}));
+  const SolveReport report =
+      solveRelations(request({rel(RelationType::Parallel, X, X, Sense::Same),
+                              rel(RelationType::Parallel, Z, -X, Sense::Same)}));
   EXPECT_EQ(report.status, SolveReport::Status::Inconsistent);
   EXPECT_EQ(report.conflicts.size(), 2u);
 }

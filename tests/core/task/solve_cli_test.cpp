@@ -53,14 +53,17 @@ TEST(SolveCli, PointFeaturesGiveTheSamePoseAsFaceIndices) {
   ASSERT_EQ(by_point.exit_code, 0) << by_point.err;
   const json a = json::parse(by_index.out), b = json::parse(by_point.out);
   for (int k = 0; k < 3; ++k) {
-    EXPECT_NEAR(a["pose_world"]["xyz"][k].get<double>(), b["pose_world"]["xyz"][k].get<double>(), 1e-12);
-    EXPECT_NEAR(a["pose_world"]["rpy"][k].get<double>(), b["pose_world"]["rpy"][k].get<double>(), 1e-12);
+    EXPECT_NEAR(a["pose_world"]["xyz"][k].get<double>(), b["pose_world"]["xyz"][k].get<double>(),
+                1e-12);
+    EXPECT_NEAR(a["pose_world"]["rpy"][k].get<double>(), b["pose_world"]["rpy"][k].get<double>(),
+                1e-12);
   }
   EXPECT_EQ(a["relations"], b["relations"]);
 }
 
 TEST(SolveCli, InconsistentRelationsExitOneAndNameTheConflict) {
-  const std::string task = writeTask("conflict.task.json", R"([{"place": "A", "on": "B", "relations": [
+  const std::string task =
+      writeTask("conflict.task.json", R"([{"place": "A", "on": "B", "relations": [
       {"type": "against", "a": {"face": 0}, "b": {"face": 0}},
       {"type": "coplanar", "a": {"face": 0}, "b": {"face": 0}}]}])");
   const CliResult r = solve(task);
@@ -93,30 +96,38 @@ TEST_P(SolveCliBadInput, IsRefusedWithExitTwoNamingTheField) {
 INSTANTIATE_TEST_SUITE_P(
     Catalogue, SolveCliBadInput,
     ::testing::Values(
-        BadTask{"unknown_part",
-                R"([{"place": "Q", "on": "B", "relations": [{"type": "against", "a": {"face": 0}, "b": {"face": 0}}]}])",
-                {"steps[0].place", "'Q'"}},
-        BadTask{"face_out_of_range",
-                R"([{"place": "A", "on": "B", "relations": [{"type": "against", "a": {"face": 0}, "b": {"face": 0}}, {"type": "against", "a": {"face": 999}, "b": {"face": 1}}]}])",
-                {"steps[0]", "relations[1].a.face", "999"}},
-        BadTask{"point_on_no_face",
-                R"([{"place": "A", "on": "B", "relations": [{"type": "against", "a": {"point": [5, 5, 5], "normal": [0, 0, -1]}, "b": {"face": 0}}]}])",
-                {"steps[0]", "relations[0].a.point"}},
-        BadTask{"self_relation",
-                R"([{"place": "A", "on": "A", "relations": [{"type": "against", "a": {"face": 0}, "b": {"face": 1}}]}])",
-                {"steps[0].on", "itself"}},
-        BadTask{"non_planar_feature",
-                R"([{"place": "A", "on": "B", "relations": [{"type": "against", "a": {"edge": 3}, "b": {"face": 1}}]}])",
-                {"steps[0].relations[0].a", "planar"}},
-        BadTask{"unknown_type",
-                R"([{"place": "A", "on": "B", "relations": [{"type": "glued", "a": {"face": 0}, "b": {"face": 1}}]}])",
-                {"steps[0].relations[0].type", "glued"}},
-        BadTask{"unknown_key",
-                R"([{"place": "A", "on": "B", "relations": [{"type": "against", "a": {"face": 0}, "b": {"face": 1}, "ofset": 0.1}]}])",
-                {"steps[0].relations[0]", "ofset"}},
-        BadTask{"clutter_as_b",
-                R"([{"place": "A", "on": "clutter_1", "relations": [{"type": "against", "a": {"face": 0}, "b": {"face": 1}}]}])",
-                {"steps[0].on", "clutter"}}),
+        BadTask{
+            "unknown_part",
+            R"([{"place": "Q", "on": "B", "relations": [{"type": "against", "a": {"face": 0}, "b": {"face": 0}}]}])",
+            {"steps[0].place", "'Q'"}},
+        BadTask{
+            "face_out_of_range",
+            R"([{"place": "A", "on": "B", "relations": [{"type": "against", "a": {"face": 0}, "b": {"face": 0}}, {"type": "against", "a": {"face": 999}, "b": {"face": 1}}]}])",
+            {"steps[0]", "relations[1].a.face", "999"}},
+        BadTask{
+            "point_on_no_face",
+            R"([{"place": "A", "on": "B", "relations": [{"type": "against", "a": {"point": [5, 5, 5], "normal": [0, 0, -1]}, "b": {"face": 0}}]}])",
+            {"steps[0]", "relations[0].a.point"}},
+        BadTask{
+            "self_relation",
+            R"([{"place": "A", "on": "A", "relations": [{"type": "against", "a": {"face": 0}, "b": {"face": 1}}]}])",
+            {"steps[0].on", "itself"}},
+        BadTask{
+            "non_planar_feature",
+            R"([{"place": "A", "on": "B", "relations": [{"type": "against", "a": {"edge": 3}, "b": {"face": 1}}]}])",
+            {"steps[0].relations[0].a", "planar"}},
+        BadTask{
+            "unknown_type",
+            R"([{"place": "A", "on": "B", "relations": [{"type": "glued", "a": {"face": 0}, "b": {"face": 1}}]}])",
+            {"steps[0].relations[0].type", "glued"}},
+        BadTask{
+            "unknown_key",
+            R"([{"place": "A", "on": "B", "relations": [{"type": "against", "a": {"face": 0}, "b": {"face": 1}, "ofset": 0.1}]}])",
+            {"steps[0].relations[0]", "ofset"}},
+        BadTask{
+            "clutter_as_b",
+            R"([{"place": "A", "on": "clutter_1", "relations": [{"type": "against", "a": {"face": 0}, "b": {"face": 1}}]}])",
+            {"steps[0].on", "clutter"}}),
     [](const ::testing::TestParamInfo<BadTask>& info) { return std::string(info.param.name); });
 
 TEST(SolveCli, PointWithTheWrongNormalIsNamed) {
@@ -129,10 +140,11 @@ TEST(SolveCli, PointWithTheWrongNormalIsNamed) {
   const std::string wrong = "[" + std::to_string(-n[0].get<double>()) + ", " +
                             std::to_string(-n[1].get<double>()) + ", " +
                             std::to_string(-n[2].get<double>()) + "]";
-  const std::string task = writeTask(
-      "wrong_normal.task.json",
-      "[{\"place\": \"A\", \"on\": \"B\", \"relations\": [{\"type\": \"against\", \"a\": {\"point\": " +
-          c.dump() + ", \"normal\": " + wrong + "}, \"b\": {\"face\": 0}}]}]");
+  const std::string task =
+      writeTask("wrong_normal.task.json",
+                "[{\"place\": \"A\", \"on\": \"B\", \"relations\": [{\"type\": \"against\", \"a\": "
+                "{\"point\": " +
+                    c.dump() + ", \"normal\": " + wrong + "}, \"b\": {\"face\": 0}}]}]");
   const CliResult r = solve(task);
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("relations[0].a.normal"), std::string::npos) << r.err;

@@ -6,9 +6,9 @@
 #include <gtest/gtest.h>
 
 #include "core/collision/collision_world.hpp"
-#include "core/task/task_generator.hpp"
 #include "core/task/interpreter.hpp"
 #include "core/task/plan_validator.hpp"
+#include "core/task/task_generator.hpp"
 #include "core/world/scene_file.hpp"
 #include "tests/support/generated_task.hpp"
 #include "tests/support/test_support.hpp"
@@ -105,8 +105,8 @@ TEST(TruthCheck, APartTakenFromTheSideIsSquaredAboutTheVertical) {
     break;
   }
   ASSERT_LT(std::abs(g.linear().col(1).z()), 0.2) << "the closing axis is not horizontal";
-  ASSERT_LT(std::abs(g.linear().col(2).z()), 0.5) << "the grasp is not from the side: "
-                                                  << g.linear().col(2).transpose();
+  ASSERT_LT(std::abs(g.linear().col(2).z()), 0.5)
+      << "the grasp is not from the side: " << g.linear().col(2).transpose();
   // The truth: A 6 degrees about the vertical through its centre off where it was located.
   Scene truth = t.scene;
   for (const std::string& c : t.clutter) truth.removeBody(c);
@@ -149,7 +149,8 @@ TEST(TruthCheck, APartHalfATurnOffThroughANearSymmetryIsTheSameSolid) {
   ValidationReport r = validatePlan(truth, t.task, plan, vo);
   EXPECT_FALSE(r.ok);
   bool named = false;
-  for (const std::string& p : r.problems) named = named || p.find("does not end at its final pose") != std::string::npos;
+  for (const std::string& p : r.problems)
+    named = named || p.find("does not end at its final pose") != std::string::npos;
   EXPECT_TRUE(named) << (r.problems.empty() ? "" : r.problems.front());
   vo.symmetry_tolerance = kSameSolidTolerance;
   r = validatePlan(truth, t.task, plan, vo);

@@ -170,7 +170,8 @@ TEST(JsonWriter, FormatKeepsShortContainersOnOneLine) {
 }
 
 TEST(JsonReader, DeepNestingIsRefusedBeforeItIsWalked) {
-  const std::string deep = std::string(kMaxJsonDepth + 1, '[') + std::string(kMaxJsonDepth + 1, ']');
+  const std::string deep =
+      std::string(kMaxJsonDepth + 1, '[') + std::string(kMaxJsonDepth + 1, ']');
   std::string field;  // where it stopped: 64 arrays deep
   for (std::size_t k = 0; k < kMaxJsonDepth; ++k) field += "[0]";
   expectError([&] { parseJsonStrict(deep, "deep.json"); }, "deep.json", field,

@@ -4,6 +4,11 @@
 // plans, approves and executes on the simulated robot, and A ends at its final place. Needs
 // an X display (the suite runs it under xvfb-run); skips without one.
 
+#include <QVTKOpenGLNativeWidget.h>
+#include <gtest/gtest.h>
+#include <vtkCamera.h>
+#include <vtkRenderer.h>
+
 #include <QApplication>
 #include <QComboBox>
 #include <QMenu>
@@ -12,17 +17,13 @@
 #include <QSettings>
 #include <QSurfaceFormat>
 #include <QTest>
-#include <QVTKOpenGLNativeWidget.h>
-#include <gtest/gtest.h>
-#include <vtkCamera.h>
-#include <vtkRenderer.h>
-
 #include <algorithm>
 #include <cstdlib>
 
 #include "core/task/solve_step.hpp"
 #include "core/task/task.hpp"
 #include "tests/support/test_support.hpp"
+#include "tests/ui/support/qt_app.hpp"
 #include "ui/controllers/message_log.hpp"
 #include "ui/controllers/plan_controller.hpp"
 #include "ui/controllers/relation_controller.hpp"
@@ -31,7 +32,6 @@
 #include "ui/widgets/relation_actions.hpp"
 #include "ui/widgets/task_panel.hpp"
 #include "ui/widgets/workcell_view.hpp"
-#include "tests/ui/support/qt_app.hpp"
 
 namespace handey {
 namespace {
@@ -49,7 +49,8 @@ class EndToEnd : public ::testing::Test {
     window_->resize(1280, 860);
     window_->show();
     ASSERT_TRUE(QTest::qWaitForWindowExposed(window_.get()));
-    ASSERT_TRUE(workcell_.loadScene(QString::fromStdString(test::modelPath("scenes/figure1.scene.json"))));
+    ASSERT_TRUE(
+        workcell_.loadScene(QString::fromStdString(test::modelPath("scenes/figure1.scene.json"))));
     QApplication::processEvents();
   }
 
@@ -79,7 +80,8 @@ class EndToEnd : public ::testing::Test {
     }
     std::sort(triangles.begin(), triangles.end(),
               [](const auto& x, const auto& y) { return x.first < y.first; });
-    for (std::size_t k = 0; k < triangles.size() && k < 3; ++k) points.push_back(triangles[k].second);
+    for (std::size_t k = 0; k < triangles.size() && k < 3; ++k)
+      points.push_back(triangles[k].second);
     vtkCamera* camera = view().sceneRenderer().renderer()->GetActiveCamera();
     Eigen::Vector3d side = normal.cross(Eigen::Vector3d::UnitZ());
     if (side.norm() < 1e-6) side = Eigen::Vector3d::UnitX();
@@ -95,19 +97,19 @@ class EndToEnd : public ::testing::Test {
       }
     }
     for (const Eigen::Vector3d& centroid : points) {
-    for (const Eigen::Vector3d& direction : directions) {
-      const Eigen::Vector3d eye = centroid + 0.6 * direction;
-      const Eigen::Vector3d up =
-          std::abs(direction.z()) > 0.9 ? Eigen::Vector3d::UnitY() : Eigen::Vector3d::UnitZ();
-      camera->SetFocalPoint(centroid.data());
-      camera->SetPosition(eye.data());
-      camera->SetViewUp(up.data());
-      view().refresh();
-      QApplication::processEvents();
-      const QPoint at = view().widgetPosition(centroid);
-      const std::optional<PickHit> hit = view().pickAt(at);
-      if (hit && hit->info.name == body && hit->face == face) return at;
-    }
+      for (const Eigen::Vector3d& direction : directions) {
+        const Eigen::Vector3d eye = centroid + 0.6 * direction;
+        const Eigen::Vector3d up =
+            std::abs(direction.z()) > 0.9 ? Eigen::Vector3d::UnitY() : Eigen::Vector3d::UnitZ();
+        camera->SetFocalPoint(centroid.data());
+        camera->SetPosition(eye.data());
+        camera->SetViewUp(up.data());
+        view().refresh();
+        QApplication::processEvents();
+        const QPoint at = view().widgetPosition(centroid);
+        const std::optional<PickHit> hit = view().pickAt(at);
+        if (hit && hit->info.name == body && hit->face == face) return at;
+      }
     }
     return std::nullopt;
   }
@@ -187,8 +189,8 @@ TEST_F(EndToEnd, StatesTheFigure2RelationsByClicksPlansApprovesExecutesAndAEndsA
   PlanController& plans = window_->plans();
   ASSERT_TRUE(panel.planButton().isEnabled());
   QTest::mouseClick(&panel.planButton(), Qt::LeftButton);
-  ASSERT_TRUE(QTest::qWaitFor([&] { return plans.state() == PlanController::State::Planned; },
-                              120000))
+  ASSERT_TRUE(
+      QTest::qWaitFor([&] { return plans.state() == PlanController::State::Planned; }, 120000))
       << "state " << static_cast<int>(plans.state());
   ASSERT_TRUE(plans.hasPlan());
   ASSERT_EQ(plans.plan().status, Plan::Status::Ok) << plans.plan().failure_reason;
@@ -197,8 +199,8 @@ TEST_F(EndToEnd, StatesTheFigure2RelationsByClicksPlansApprovesExecutesAndAEndsA
   ASSERT_TRUE(plans.isApproved());
   ASSERT_TRUE(panel.executeButton().isEnabled());
   QTest::mouseClick(&panel.executeButton(), Qt::LeftButton);
-  ASSERT_TRUE(QTest::qWaitFor([&] { return plans.state() == PlanController::State::Executed; },
-                              120000));
+  ASSERT_TRUE(
+      QTest::qWaitFor([&] { return plans.state() == PlanController::State::Executed; }, 120000));
   ASSERT_TRUE(plans.lastExecution().has_value());
   EXPECT_EQ(plans.lastExecution()->status, ExecutionReport::Status::Completed)
       << plans.lastExecution()->reason;

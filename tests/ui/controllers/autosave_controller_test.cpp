@@ -25,11 +25,11 @@
 #include "core/task/plan.hpp"
 #include "core/task/task.hpp"
 #include "tests/support/test_support.hpp"
+#include "tests/ui/support/qt_app.hpp"
 #include "ui/controllers/mode_controller.hpp"
 #include "ui/controllers/plan_controller.hpp"
 #include "ui/controllers/relation_controller.hpp"
 #include "ui/controllers/workcell_controller.hpp"
-#include "tests/ui/support/qt_app.hpp"
 
 namespace handey {
 namespace {

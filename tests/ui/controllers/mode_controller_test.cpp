@@ -10,10 +10,10 @@
 
 #include "core/exec/execute.hpp"
 #include "tests/support/test_support.hpp"
+#include "tests/ui/support/qt_app.hpp"
 #include "ui/controllers/plan_controller.hpp"
 #include "ui/controllers/relation_controller.hpp"
 #include "ui/controllers/workcell_controller.hpp"
-#include "tests/ui/support/qt_app.hpp"
 
 namespace handey {
 namespace {

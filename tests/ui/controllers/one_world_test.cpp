@@ -62,7 +62,8 @@ TEST(OneWorld, AfterAnExecutionPerceptionAndTheNextPlanStartFromWhereItLeftThePa
   PlanController plans;
   PerceptionController perception;
   shareExecutedWorld(workcell, plans);
-  ASSERT_TRUE(workcell.loadScene(QString::fromStdString(test::modelPath("scenes/figure1.scene.json"))));
+  ASSERT_TRUE(
+      workcell.loadScene(QString::fromStdString(test::modelPath("scenes/figure1.scene.json"))));
   plans.setWorld(workcell.scene());
   const Pose start = workcell.scene().body("A").pose;
   QSignalSpy world_changed(&workcell, &WorkcellController::worldChanged);
@@ -89,7 +90,8 @@ TEST(OneWorld, AfterAnExecutionPerceptionAndTheNextPlanStartFromWhereItLeftThePa
 
   // Perception sees A where it now is.
   ASSERT_TRUE(perception.acquire(workcell.scene()));
-  ASSERT_TRUE(perception.locate(workcell.scene(), "A")) << perception.notFoundReason().toStdString();
+  ASSERT_TRUE(perception.locate(workcell.scene(), "A"))
+      << perception.notFoundReason().toStdString();
   EXPECT_LT((perception.locatedPose().translation() - moved.translation()).norm(), 0.005);
 
   // The next plan (Figure 1's assembly) locates A there and starts from the executed state.
@@ -103,7 +105,8 @@ TEST(OneWorld, AfterAnExecutionPerceptionAndTheNextPlanStartFromWhereItLeftThePa
   EXPECT_TRUE(plans.canExecute()) << plans.executeBlocker().toStdString();
 
   // A later load of the scene file is the file's world again.
-  ASSERT_TRUE(workcell.loadScene(QString::fromStdString(test::modelPath("scenes/figure1.scene.json"))));
+  ASSERT_TRUE(
+      workcell.loadScene(QString::fromStdString(test::modelPath("scenes/figure1.scene.json"))));
   EXPECT_FALSE(workcell.isModified());
   EXPECT_TRUE(workcell.scene().body("A").pose.isApprox(start, 1e-12));
 }
@@ -114,7 +117,8 @@ TEST(OneWorld, AWorldOfOtherBodiesIsNotTaken) {
   QSignalSpy errors(&workcell, &WorkcellController::errorOccurred);
   Scene other = loadScene(test::modelPath("scenes/figure1.scene.json"));
   EXPECT_FALSE(workcell.adoptWorld(other)) << "no scene loaded";
-  ASSERT_TRUE(workcell.loadScene(QString::fromStdString(test::modelPath("scenes/figure1.scene.json"))));
+  ASSERT_TRUE(
+      workcell.loadScene(QString::fromStdString(test::modelPath("scenes/figure1.scene.json"))));
   other.removeBody("clutter_1");
   EXPECT_FALSE(workcell.adoptWorld(other));
   EXPECT_FALSE(workcell.isModified());

@@ -121,7 +121,8 @@ TEST_F(PerceptionControllerTest, PosesTheMapCannotTellApartComeWithTheTurnThatWo
   ASSERT_TRUE(c.acquire(scene, 3));
   ASSERT_TRUE(c.locate(scene, "P"));
   ASSERT_EQ(c.alternatives().size(), 1u);
-  EXPECT_TRUE(c.secondLookAdvice().contains("2 distinct poses")) << c.secondLookAdvice().toStdString();
+  EXPECT_TRUE(c.secondLookAdvice().contains("2 distinct poses"))
+      << c.secondLookAdvice().toStdString();
   EXPECT_TRUE(c.secondLookAdvice().contains("turn")) << c.secondLookAdvice().toStdString();
 
   ASSERT_TRUE(c.acquire(scene_, 3));

@@ -6,8 +6,6 @@
 // withdrawn and Execute refused; reconnecting clears the alarm and takes the arm's reported
 // state into the world, so the old plan is stale and a new one must be approved.
 
-#include "ui/controllers/robot_connection_controller.hpp"
-
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -25,19 +23,18 @@
 #include "core/world/scene_file.hpp"
 #include "tests/support/robotd_process.hpp"
 #include "tests/support/test_support.hpp"
+#include "tests/ui/support/qt_app.hpp"
 #include "ui/controllers/plan_controller.hpp"
+#include "ui/controllers/robot_connection_controller.hpp"
 #include "ui/controllers/teleop_controller.hpp"
 #include "ui/widgets/alarm_panel.hpp"
-#include "tests/ui/support/qt_app.hpp"
 
 namespace handey {
 namespace {
 
 constexpr char kToken[] = "robot-connection-test-token";
 
-void ensureApp() {
-  test::qtApp();
-}
+void ensureApp() { test::qtApp(); }
 
 class RobotConnection : public ::testing::Test {
  protected:
@@ -71,7 +68,8 @@ TEST_F(RobotConnection, ABadAddressOrTokenFileIsRefusedNamingTheField) {
   QSignalSpy errors(&robot, &RobotConnectionController::errorOccurred);
   EXPECT_FALSE(robot.connectTo("no-port-here", token_file_));
   ASSERT_EQ(errors.size(), 1);
-  EXPECT_TRUE(errors.at(0).at(0).toString().contains("address")) << errors.at(0).at(0).toString().toStdString();
+  EXPECT_TRUE(errors.at(0).at(0).toString().contains("address"))
+      << errors.at(0).at(0).toString().toStdString();
   EXPECT_FALSE(robot.connectTo("127.0.0.1:70000", token_file_));
   ASSERT_EQ(errors.size(), 2);
   EXPECT_TRUE(errors.at(1).at(0).toString().contains("65535"));
@@ -89,7 +87,8 @@ TEST_F(RobotConnection, AWrongTokenIsRefusedAndTheSimulatedRobotStays) {
   RobotConnectionController robot;
   QSignalSpy errors(&robot, &RobotConnectionController::errorOccurred);
   QSignalSpy connected(&robot, &RobotConnectionController::connected);
-  ASSERT_TRUE(robot.connectTo(address(robotd.port()), write("wrong", "not-the-token-at-all-Xy72\n")));
+  ASSERT_TRUE(
+      robot.connectTo(address(robotd.port()), write("wrong", "not-the-token-at-all-Xy72\n")));
   EXPECT_EQ(robot.state(), RobotConnectionController::State::Connecting);
   ASSERT_TRUE(errors.wait(10000));
   EXPECT_TRUE(errors.at(0).at(0).toString().contains("unauthorized"))
@@ -101,7 +100,8 @@ TEST_F(RobotConnection, AWrongTokenIsRefusedAndTheSimulatedRobotStays) {
 TEST_F(RobotConnection, APlanRunsOnTheControllerAndALostLinkNeedsAReconnectAndANewApproval) {
   // Moves take their real time, so a kill after the first operation lands inside the first
   // gross motion.
-  auto robotd = std::make_unique<test::Robotd>(kToken, std::vector<std::string>{"--time-scale", "1"});
+  auto robotd =
+      std::make_unique<test::Robotd>(kToken, std::vector<std::string>{"--time-scale", "1"});
   const int port = robotd->port();
   ASSERT_GT(port, 0) << "handey-robotd did not start";
   const Scene world = loadScene(test::modelPath("scenes/figure1.scene.json"));
@@ -133,10 +133,9 @@ TEST_F(RobotConnection, APlanRunsOnTheControllerAndALostLinkNeedsAReconnectAndAN
   ASSERT_TRUE(plans.canExecute()) << plans.executeBlocker().toStdString();
 
   // The controller dies in the middle of the first move.
-  QObject::connect(&plans, &PlanController::executionProgress, &plans,
-                   [&robotd](int index, int) {
-                     if (index == 0) robotd->kill(SIGKILL);
-                   });
+  QObject::connect(&plans, &PlanController::executionProgress, &plans, [&robotd](int index, int) {
+    if (index == 0) robotd->kill(SIGKILL);
+  });
   QSignalSpy executed(&plans, &PlanController::executed);
   QSignalSpy lost(&plans, &PlanController::robotStateLost);
   EXPECT_TRUE(plans.execute());
@@ -164,8 +163,8 @@ TEST_F(RobotConnection, APlanRunsOnTheControllerAndALostLinkNeedsAReconnectAndAN
   moved.state.q.assign(q_moved.data(), q_moved.data() + q_moved.size());
   const std::string moved_path = (dir_ / "moved.scene.json").string();
   saveScene(moved, moved_path);
-  test::Robotd again(kToken, {"--port", std::to_string(port), "--time-scale", "0", "--scene",
-                              moved_path});
+  test::Robotd again(kToken,
+                     {"--port", std::to_string(port), "--time-scale", "0", "--scene", moved_path});
   ASSERT_EQ(again.port(), port) << "handey-robotd did not start on the same port";
   connected.clear();
   ASSERT_TRUE(robot.reconnect());
@@ -221,7 +220,9 @@ TEST_F(RobotConnection, AHeldJogDrivesTheControllersArmAndReleasingItStopsTheArm
   clock.restart();
   while (clock.elapsed() < 3000) {
     observer.refreshState();
-    if (observer.reportedVelocity().size() > 0 && observer.reportedVelocity().cwiseAbs().maxCoeff() == 0.0) break;
+    if (observer.reportedVelocity().size() > 0 &&
+        observer.reportedVelocity().cwiseAbs().maxCoeff() == 0.0)
+      break;
     QCoreApplication::processEvents(QEventLoop::AllEvents, 5);
   }
   EXPECT_EQ(observer.reportedVelocity().cwiseAbs().maxCoeff(), 0.0) << "the arm did not stop";
@@ -235,7 +236,9 @@ TEST_F(RobotConnection, AHeldJogDrivesTheControllersArmAndReleasingItStopsTheArm
   const ArmModelPtr arm = loadSceneArm(world, false);
   observer.refreshState();
   const Pose grip_in_tool = Gripper(world.gripper).gripPointInTool();
-  const auto gripX = [&] { return (arm->toolPose(observer.currentJoints()) * grip_in_tool).translation().x(); };
+  const auto gripX = [&] {
+    return (arm->toolPose(observer.currentJoints()) * grip_in_tool).translation().x();
+  };
   const double x0 = gripX();
   teleop.setFrame(JogFrame::World);
   teleop.setSpeed(1.0);  // 0.1 m/s, slowed to a fifth near the wrist singularity of home
@@ -266,7 +269,8 @@ TEST_F(RobotConnection, AHeldJogDrivesTheControllersArmAndReleasingItStopsTheArm
 // measured), alarms come from the arm the controller moves, and a controller that stops
 // reporting raises robot_state_unknown at once.
 TEST_F(RobotConnection, MonitoringWatchesTheControllersStatesAndALostControllerRaisesTheAlarm) {
-  auto robotd = std::make_unique<test::Robotd>(kToken, std::vector<std::string>{"--time-scale", "0"}, true);
+  auto robotd =
+      std::make_unique<test::Robotd>(kToken, std::vector<std::string>{"--time-scale", "0"}, true);
   ASSERT_GT(robotd->port(), 0) << "handey-robotd did not start";
   const Scene world = loadScene(test::modelPath("scenes/figure1.scene.json"));
   RobotConnectionController robot;
@@ -299,7 +303,8 @@ TEST_F(RobotConnection, MonitoringWatchesTheControllersStatesAndALostControllerR
   ASSERT_TRUE(teleop.waitForMonitor());
   bool near_limit = false;
   for (const AlarmEvent& e : teleop.timeline()) {
-    near_limit = near_limit || (e.type == AlarmEvent::Type::Raised && e.alarm.kind == AlarmKind::NearJointLimit);
+    near_limit = near_limit ||
+                 (e.type == AlarmEvent::Type::Raised && e.alarm.kind == AlarmKind::NearJointLimit);
   }
   EXPECT_TRUE(near_limit);
   std::printf("[ measured ] %d watched states; state to verdict %.2f ms median\n",

@@ -9,10 +9,10 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
-#include <algorithm>
-#include <cmath>
 #include <QApplication>
 #include <QSignalSpy>
+#include <algorithm>
+#include <cmath>
 
 #include "core/planning/back_projection.hpp"
 #include "core/planning/grasp_planner.hpp"
@@ -23,16 +23,14 @@
 #include "core/world/scene_file.hpp"
 #include "tests/support/blocking_grasps.hpp"
 #include "tests/support/test_support.hpp"
+#include "tests/ui/support/qt_app.hpp"
 #include "ui/controllers/plan_controller.hpp"
 #include "ui/controllers/workcell_controller.hpp"
-#include "tests/ui/support/qt_app.hpp"
 
 namespace handey {
 namespace {
 
-void ensureApp() {
-  test::qtApp();
-}
+void ensureApp() { test::qtApp(); }
 
 Scene figure1() { return loadScene(test::modelPath("scenes/figure1.scene.json")); }
 Task figure1Task() { return loadTask(test::modelPath("tasks/figure1.task.json")); }
@@ -251,7 +249,8 @@ TEST(TeleopController, AlignTurnsTheChosenToolLineOntoTheFaceNormal) {
   const ArmModelPtr arm = loadSceneArm(scene, false);
   const Pose grip = Gripper(scene.gripper).gripPointInTool();
   const Body& b = scene.body("B");
-  const Eigen::Vector3d n = b.pose.linear() * b.geometry->faces()[static_cast<std::size_t>(top)].normal;
+  const Eigen::Vector3d n =
+      b.pose.linear() * b.geometry->faces()[static_cast<std::size_t>(top)].normal;
   const auto lastQ = [](const Plan& plan) { return plan.ops.back().path.back(); };
   const auto angleToNormal = [&](const Plan& plan, const Eigen::Vector3d& direction_in_tool) {
     const Eigen::Vector3d d = arm->toolPose(lastQ(plan)).linear() * direction_in_tool.normalized();
@@ -275,9 +274,12 @@ TEST(TeleopController, AlignTurnsTheChosenToolLineOntoTheFaceNormal) {
       (Eigen::AngleAxisd(M_PI / 6, grip.linear().col(0)) * grip.linear().col(2)).normalized();
   request.tool_axis = PartialRequest::ToolAxis::Custom;
   request.tool_axis_text = QString("%1,%2,%3,%4,%5,%6")
-                               .arg(drill_point.x(), 0, 'g', 17).arg(drill_point.y(), 0, 'g', 17)
-                               .arg(drill_point.z(), 0, 'g', 17).arg(drill_dir.x(), 0, 'g', 17)
-                               .arg(drill_dir.y(), 0, 'g', 17).arg(drill_dir.z(), 0, 'g', 17);
+                               .arg(drill_point.x(), 0, 'g', 17)
+                               .arg(drill_point.y(), 0, 'g', 17)
+                               .arg(drill_point.z(), 0, 'g', 17)
+                               .arg(drill_dir.x(), 0, 'g', 17)
+                               .arg(drill_dir.y(), 0, 'g', 17)
+                               .arg(drill_dir.z(), 0, 'g', 17);
   const std::optional<Plan> drill = teleop.planPartial(request);
   ASSERT_TRUE(drill.has_value());
   if (drill->status == Plan::Status::Ok) {
@@ -294,7 +296,8 @@ TEST(TeleopController, AlignTurnsTheChosenToolLineOntoTheFaceNormal) {
     EXPECT_FALSE(teleop.planPartial(request).has_value()) << text.toStdString();
   }
   ASSERT_EQ(errors.size(), 3);
-  for (const auto& e : errors) EXPECT_TRUE(e.at(0).toString().contains("tool axis")) << e.at(0).toString().toStdString();
+  for (const auto& e : errors)
+    EXPECT_TRUE(e.at(0).toString().contains("tool axis")) << e.at(0).toString().toStdString();
 }
 
 TEST(TeleopController, APartialRequestIsPlannedInTheBackgroundAndHandedOverWithItsWorld) {
@@ -344,7 +347,8 @@ TEST(TeleopController, APartialPlanIsDroppedWhenTheArmMovedWhileItWasPlanned) {
   ASSERT_TRUE(teleop.startJointJog(0, 1));  // one step at the press
   teleop.stopJog();
   ASSERT_TRUE(failed.wait(60000));
-  EXPECT_TRUE(failed.at(0).at(1).toString().contains("moved")) << failed.at(0).at(1).toString().toStdString();
+  EXPECT_TRUE(failed.at(0).at(1).toString().contains("moved"))
+      << failed.at(0).at(1).toString().toStdString();
   EXPECT_EQ(planned.size(), 0);
 }
 
@@ -369,7 +373,8 @@ TEST(TeleopController, ManyQuickStepsAreAllAccountedForAndTheMonitorCatchesUp) {
     EXPECT_LE(timeline[i - 1].time, timeline[i].time);
   for (const Alarm& alarm : teleop.activeAlarms()) {
     bool seen = false;
-    for (const AlarmEvent& e : timeline) seen |= e.type == AlarmEvent::Type::Raised && e.alarm.kind == alarm.kind;
+    for (const AlarmEvent& e : timeline)
+      seen |= e.type == AlarmEvent::Type::Raised && e.alarm.kind == alarm.kind;
     EXPECT_TRUE(seen) << toString(alarm.kind);
   }
 }

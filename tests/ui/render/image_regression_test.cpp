@@ -32,12 +32,12 @@
 #include "core/common/atomic_file.hpp"
 #include "core/world/scene_file.hpp"
 #include "tests/support/test_support.hpp"
+#include "tests/ui/support/qt_app.hpp"
 #include "ui/controllers/perception_controller.hpp"
 #include "ui/controllers/workcell_controller.hpp"
 #include "ui/render/offscreen_render.hpp"
 #include "ui/render/scene_renderer.hpp"
 #include "ui/widgets/depth_view.hpp"
-#include "tests/ui/support/qt_app.hpp"
 
 namespace handey {
 namespace {

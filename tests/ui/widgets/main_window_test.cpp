@@ -20,13 +20,13 @@
 #include <QComboBox>
 #include <QDockWidget>
 #include <QElapsedTimer>
-#include <QSignalSpy>
 #include <QLabel>
 #include <QMap>
 #include <QMenu>
 #include <QMouseEvent>
 #include <QPlainTextEdit>
 #include <QSettings>
+#include <QSignalSpy>
 #include <QSlider>
 #include <QStackedWidget>
 #include <QSurfaceFormat>
@@ -44,18 +44,18 @@
 #include "core/task/task.hpp"
 #include "tests/support/robotd_process.hpp"
 #include "tests/support/test_support.hpp"
-#include "ui/controllers/robot_connection_controller.hpp"
-#include "ui/controllers/teleop_controller.hpp"
+#include "tests/ui/support/qt_app.hpp"
 #include "ui/controllers/message_log.hpp"
 #include "ui/controllers/mode_controller.hpp"
 #include "ui/controllers/plan_controller.hpp"
 #include "ui/controllers/recent_files.hpp"
 #include "ui/controllers/relation_controller.hpp"
+#include "ui/controllers/robot_connection_controller.hpp"
+#include "ui/controllers/teleop_controller.hpp"
 #include "ui/controllers/workcell_controller.hpp"
 #include "ui/widgets/mode_panel.hpp"
 #include "ui/widgets/task_panel.hpp"
 #include "ui/widgets/workcell_view.hpp"
-#include "tests/ui/support/qt_app.hpp"
 
 namespace handey {
 namespace {
@@ -153,7 +153,8 @@ TEST_F(MainWindowTest, TheRobotMenuAndStatusFollowTheRobotLink) {
   ASSERT_NE(window.findChild<QAction*>("RobotSimulated"), nullptr);
 
   const std::string token = "main-window-robot-token";
-  auto robotd = std::make_unique<test::Robotd>(token, std::vector<std::string>{"--time-scale", "0"});
+  auto robotd =
+      std::make_unique<test::Robotd>(token, std::vector<std::string>{"--time-scale", "0"});
   ASSERT_GT(robotd->port(), 0) << "handey-robotd did not start";
   const std::string token_file = test::tempDir() + "/main_window_robot.token";
   test::writePrivateFile(token_file, token + "\n");
@@ -161,7 +162,8 @@ TEST_F(MainWindowTest, TheRobotMenuAndStatusFollowTheRobotLink) {
   ASSERT_TRUE(window.robot().connectTo(QString("127.0.0.1:%1").arg(robotd->port()),
                                        QString::fromStdString(token_file)));
   ASSERT_TRUE(connected.wait(10000));
-  EXPECT_TRUE(status->text().contains("robot controller at 127.0.0.1")) << status->text().toStdString();
+  EXPECT_TRUE(status->text().contains("robot controller at 127.0.0.1"))
+      << status->text().toStdString();
   EXPECT_TRUE(window.plans().robotDescription().contains("robot controller"));
 
   // The link lost: the status bar says so in red, the alarm stands, Reconnect is offered.
@@ -175,7 +177,8 @@ TEST_F(MainWindowTest, TheRobotMenuAndStatusFollowTheRobotLink) {
   for (const Alarm& a : window.modePanel().teleop().activeAlarms())
     alarm |= a.kind == AlarmKind::RobotStateUnknown && a.severity == AlarmSeverity::Critical;
   EXPECT_TRUE(alarm) << "the alarm panel shows it";
-  EXPECT_TRUE(statusArea(window)->text().contains("unknown")) << statusArea(window)->text().toStdString();
+  EXPECT_TRUE(statusArea(window)->text().contains("unknown"))
+      << statusArea(window)->text().toStdString();
 
   window.findChild<QAction*>("RobotSimulated")->trigger();
   QApplication::processEvents();

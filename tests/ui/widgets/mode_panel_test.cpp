@@ -5,16 +5,16 @@
 
 #include <gtest/gtest.h>
 
-#include <QSignalSpy>
-
 #include <QApplication>
 #include <QLabel>
 #include <QListWidget>
 #include <QPushButton>
+#include <QSignalSpy>
 #include <QSpinBox>
 #include <QStackedWidget>
 
 #include "tests/support/test_support.hpp"
+#include "tests/ui/support/qt_app.hpp"
 #include "ui/controllers/mode_controller.hpp"
 #include "ui/controllers/plan_controller.hpp"
 #include "ui/controllers/relation_controller.hpp"
@@ -22,14 +22,11 @@
 #include "ui/controllers/workcell_controller.hpp"
 #include "ui/widgets/alarm_panel.hpp"
 #include "ui/widgets/teleop_panel.hpp"
-#include "tests/ui/support/qt_app.hpp"
 
 namespace handey {
 namespace {
 
-void ensureApp() {
-  test::qtApp();
-}
+void ensureApp() { test::qtApp(); }
 
 TEST(ModePanel, TheModeSwitchesThePage) {
   ensureApp();

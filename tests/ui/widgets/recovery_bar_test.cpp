@@ -19,6 +19,7 @@
 #include <cstdlib>
 
 #include "tests/support/test_support.hpp"
+#include "tests/ui/support/qt_app.hpp"
 #include "ui/controllers/autosave_controller.hpp"
 #include "ui/controllers/message_log.hpp"
 #include "ui/controllers/mode_controller.hpp"
@@ -26,7 +27,6 @@
 #include "ui/controllers/relation_controller.hpp"
 #include "ui/controllers/workcell_controller.hpp"
 #include "ui/widgets/main_window.hpp"
-#include "tests/ui/support/qt_app.hpp"
 
 namespace handey {
 namespace {

@@ -15,16 +15,14 @@
 
 #include "core/world/scene_file.hpp"
 #include "tests/support/test_support.hpp"
+#include "tests/ui/support/qt_app.hpp"
 #include "ui/controllers/teleop_controller.hpp"
 #include "ui/widgets/alarm_panel.hpp"
-#include "tests/ui/support/qt_app.hpp"
 
 namespace handey {
 namespace {
 
-void ensureApp() {
-  test::qtApp();
-}
+void ensureApp() { test::qtApp(); }
 
 Scene figure1() { return loadScene(test::modelPath("scenes/figure1.scene.json")); }
 

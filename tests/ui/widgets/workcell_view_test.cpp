@@ -25,10 +25,10 @@
 
 #include "core/robot/gripper.hpp"
 #include "tests/support/test_support.hpp"
+#include "tests/ui/support/qt_app.hpp"
 #include "ui/controllers/plan_controller.hpp"
 #include "ui/controllers/relation_controller.hpp"
 #include "ui/controllers/workcell_controller.hpp"
-#include "tests/ui/support/qt_app.hpp"
 
 namespace handey {
 namespace {
