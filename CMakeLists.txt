@@ -38,6 +38,7 @@ set(HANDEY_SHARED_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PA
 set(HANDEY_MODELS_DIR "${CMAKE_CURRENT_SOURCE_DIR}/models")
 
 add_subdirectory(core)
+add_subdirectory(bench)
 if(HANDEY_BUILD_UI)
   add_subdirectory(ui)
 endif()

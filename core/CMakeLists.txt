@@ -1,5 +1,9 @@
-# handey_core: everything that plans, perceives and decides. No Qt, no VTK.
-# Third-party libraries are PRIVATE: public headers expose only Eigen and the standard library.
+# The planning core, one static library per module (core/<module>/), each linking only the
+# modules below it: common < geometry < world < robot < collision < relations, perception <
+# planning < task < exec. No Qt, no VTK. Third-party libraries are PRIVATE except where a
+# public header needs them (Eigen everywhere, nettle in common/digest.hpp).
+# cmake/HandeyLayers.cmake checks, at every build, that no file includes a header of a module
+# its own does not link, and that a module's *_internal.hpp stays inside it.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(assimp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
@@ -7,26 +11,56 @@ find_package(fcl REQUIRED)
 find_package(ccd REQUIRED)  # called directly for the hull pre-test (collision_world.cpp)
 find_package(urdfdom REQUIRED)
 find_package(Qhull REQUIRED)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d rgbd surface_matching flann)
+find_package(Boost 1.74 REQUIRED)  # Boost.Geometry, header-only (relations/face_overlap.cpp)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc)
+find_package(PNG REQUIRED)  # depth maps (perception/depth_io.cpp)
 find_package(embree 3 REQUIRED)
 find_package(liblzf REQUIRED)
 find_package(ompl REQUIRED)
-find_package(yaml-cpp REQUIRED)
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(NETTLE REQUIRED IMPORTED_TARGET nettle)  # SHA-256 (core/common/digest.cpp)
+pkg_check_modules(NETTLE REQUIRED IMPORTED_TARGET nettle)  # SHA-256 (common/digest.cpp)
+pkg_check_modules(TINYXML REQUIRED IMPORTED_TARGET tinyxml)  # the URDF's XML (robot/arm_model.cpp)
+pkg_check_modules(CONSOLE_BRIDGE REQUIRED IMPORTED_TARGET console_bridge)  # urdfdom's log
 
-file(GLOB HANDEY_CORE_SOURCES CONFIGURE_DEPENDS
-  ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cpp)
+include(HandeyLayers)
 
-add_library(handey_core STATIC ${HANDEY_CORE_SOURCES})
+# handey_module(NAME DEPS <modules below> PRIVATE <third-party>)
+function(handey_module name)
+  cmake_parse_arguments(M "" "" "DEPS;PRIVATE" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cpp)
+  add_library(handey_${name} STATIC ${sources})
+  add_library(handey::${name} ALIAS handey_${name})
+  target_include_directories(handey_${name} PUBLIC ${PROJECT_SOURCE_DIR})
+  set(deps)
+  foreach(d ${M_DEPS})
+    list(APPEND deps handey_${d})
+  endforeach()
+  target_link_libraries(handey_${name} PUBLIC Eigen3::Eigen ${deps}
+                        PRIVATE handey::warnings ${M_PRIVATE})
+  set_target_properties(handey_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  handey_layer(${name} "core/${name}" "${M_DEPS}")
+endfunction()
+
+handey_module(common PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(handey_common PUBLIC PkgConfig::NETTLE)
+handey_module(geometry DEPS common
+              PRIVATE nlohmann_json::nlohmann_json assimp::assimp Qhull::qhullcpp Qhull::qhull_r)
+handey_module(world DEPS geometry PRIVATE nlohmann_json::nlohmann_json)
+handey_module(robot DEPS world
+              PRIVATE nlohmann_json::nlohmann_json urdfdom::urdfdom_model PkgConfig::TINYXML
+                      PkgConfig::CONSOLE_BRIDGE)
+handey_module(collision DEPS robot PRIVATE fcl ccd Qhull::qhullcpp Qhull::qhull_r)
+handey_module(relations DEPS collision PRIVATE nlohmann_json::nlohmann_json Boost::headers)
+handey_module(perception DEPS collision
+              PRIVATE nlohmann_json::nlohmann_json opencv_core opencv_imgproc PNG::PNG embree
+                      liblzf::liblzf)
+handey_module(planning DEPS perception relations
+              PRIVATE nlohmann_json::nlohmann_json opencv_core opencv_imgproc ${OMPL_LIBRARIES})
+target_include_directories(handey_planning SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
+handey_module(task DEPS planning PRIVATE nlohmann_json::nlohmann_json)
+handey_module(exec DEPS task PRIVATE nlohmann_json::nlohmann_json)
+
+# Everything the product's core does, for the window, the programs and the tests.
+add_library(handey_core INTERFACE)
 add_library(handey::core ALIAS handey_core)
-target_include_directories(handey_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_link_libraries(handey_core
-  PUBLIC Eigen3::Eigen
-  PRIVATE handey::warnings assimp::assimp nlohmann_json::nlohmann_json fcl ccd
-          urdfdom::urdfdom_model Qhull::qhullcpp Qhull::qhull_r
-          opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d opencv_rgbd
-          opencv_surface_matching opencv_flann embree liblzf::liblzf
-          ${OMPL_LIBRARIES} yaml-cpp PkgConfig::NETTLE)
-target_include_directories(handey_core SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
-set_target_properties(handey_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_link_libraries(handey_core INTERFACE handey_exec)

@@ -7,11 +7,12 @@ packages=(
   build-essential cmake pkg-config ninja-build
   # core
   libeigen3-dev libfcl-dev libccd-dev liboctomap-dev libassimp-dev libqhull-dev
-  nlohmann-json3-dev liburdfdom-dev liburdfdom-headers-dev libtinyxml2-dev
+  nlohmann-json3-dev liburdfdom-dev liburdfdom-headers-dev libtinyxml-dev libconsole-bridge-dev
   libopencv-dev libopencv-contrib-dev libompl-dev libyaml-cpp-dev libembree-dev liblzf-dev
   libboost-serialization-dev libboost-filesystem-dev libboost-system-dev
   libboost-program-options-dev libboost-dev
   nettle-dev  # SHA-256 of approvals and fingerprints
+  libpng-dev  # depth maps (OpenCV's image codecs would pull 140 libraries into every start)
   # ui: Qt 5 + VTK 9.1 (its CMake config also wants MPI and JsonCpp at configure time)
   qtbase5-dev libvtk9-dev libvtk9-qt-dev libjsoncpp-dev mpi-default-dev
   # tests and benchmarks

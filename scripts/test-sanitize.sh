@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The whole test suite under AddressSanitizer and UndefinedBehaviorSanitizer (issue 12): its own
+# The whole test suite under AddressSanitizer and UndefinedBehaviorSanitizer: its own
 # build folder (build-sanitize, or $HANDEY_SANITIZE_BUILD_DIR), optimised with debug info, no
 # benchmarks. A sanitizer report fails the test it happens in. Leaks are reported for our code;
 # the suppressions file leaves out what the system libraries (Mesa, fontconfig, Qt's plugins)

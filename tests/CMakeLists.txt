@@ -5,7 +5,7 @@ include(HandeyTesting)
 # and the command-line program for end-to-end checks of exit codes and JSON.
 add_library(handey_test_support STATIC support/test_support.cpp)
 target_include_directories(handey_test_support PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(handey_test_support PUBLIC handey::core GTest::gtest)
+target_link_libraries(handey_test_support PUBLIC handey::core handey::bench GTest::gtest)
 target_compile_definitions(handey_test_support PUBLIC
   HANDEY_SHARED_DATA_DIR="${HANDEY_SHARED_DATA_DIR}"
   HANDEY_MODELS_DIR="${HANDEY_MODELS_DIR}"

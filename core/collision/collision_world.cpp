@@ -25,8 +25,8 @@
 #include <utility>
 
 #include "core/collision/fcl_internal.hpp"
-#include "core/collision/obb_internal.hpp"
 #include "core/common/error.hpp"
+#include "core/geometry/obb.hpp"
 #include "core/robot/scene_arm.hpp"
 
 namespace handey {

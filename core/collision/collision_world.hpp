@@ -13,7 +13,7 @@
 #include <utility>
 #include <vector>
 
-#include "core/geometry/pose.hpp"
+#include "core/common/pose.hpp"
 #include "core/robot/arm_model.hpp"
 #include "core/robot/gripper.hpp"
 #include "core/world/scene.hpp"

@@ -6,8 +6,8 @@
 #include <Eigen/Core>
 #include <memory>
 
+#include "core/common/pose.hpp"
 #include "core/geometry/polyhedron.hpp"
-#include "core/geometry/pose.hpp"
 
 namespace handey {
 

@@ -5,8 +5,8 @@
 // surface (vertices, edge points, face points) that lie inside the other solid, and their
 // distance to its surface (FCL distance against a bounding-volume hierarchy).
 
+#include "core/common/pose.hpp"
 #include "core/geometry/polyhedron.hpp"
-#include "core/geometry/pose.hpp"
 
 namespace handey {
 

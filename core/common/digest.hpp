@@ -10,7 +10,7 @@
 #include <cstdint>
 #include <string>
 
-#include "core/geometry/pose.hpp"
+#include "core/common/pose.hpp"
 
 namespace handey {
 

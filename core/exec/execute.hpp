@@ -1,5 +1,5 @@
 #pragma once
-// Executes a plan on a robot (issue 9, point 5): only with the operator's approval bound to
+// Executes a plan on a robot: only with the operator's approval bound to
 // that plan's content, only in the world the plan was made in, one operation after another,
 // keeping the operator's world model (held part, part poses, robot state) up to date.
 

@@ -1,5 +1,5 @@
 #pragma once
-// Teleoperation by jogging (issue 11, point 1): the operator moves the arm one control step at a
+// Teleoperation by jogging: the operator moves the arm one control step at a
 // time, one joint or the tool in Cartesian directions, while the Jogger keeps the operator's
 // model of the cell (arm, gripper, held part following the tool, parts released where they are).
 // Near a singularity or a joint limit the motion slows down and says why instead of stopping
@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "core/geometry/pose.hpp"
+#include "core/common/pose.hpp"
 #include "core/world/scene.hpp"
 
 namespace handey {

@@ -1,5 +1,5 @@
 #pragma once
-// The monitoring mode (paper section 5; issue 11, point 3): while an operator teleoperates,
+// The monitoring mode (paper section 5): while an operator teleoperates,
 // the system watches the arm against the task's goal and raises alarms early, with a severity,
 // an explanation and the time, and clears them when the cause is gone. Examples: the grasp in
 // hand does not permit the assembly; no arm configuration puts the held part at its final

@@ -1,5 +1,5 @@
 #pragma once
-// Jogging the connected robot (issue 26, point 2): each control period the workstation's
+// Jogging the connected robot: each control period the workstation's
 // look-ahead (the Jogger, on the operator's model kept where the controller reports the arm)
 // decides the step, slowing near singularities and limits and stopping before contact; the
 // joint motion of that step over the period is streamed to the controller as servo speeds

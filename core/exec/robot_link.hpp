@@ -1,5 +1,5 @@
 #pragma once
-// The robot link's line protocol (issue 11, point 5): one JSON object per line over TCP, a
+// The robot link's line protocol: one JSON object per line over TCP, a
 // request from the workstation and one reply from the robot controller, for the paper's
 // primitives (MOVE-JOINT TO, gripper, acquire a depth map) and a state query. Every request
 // carries the shared token. README "Robot link" documents the messages.

@@ -15,7 +15,7 @@
 #include <utility>
 #include <vector>
 
-#include "core/geometry/pose.hpp"
+#include "core/common/pose.hpp"
 
 namespace handey {
 

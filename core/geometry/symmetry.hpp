@@ -5,8 +5,8 @@
 
 #include <vector>
 
+#include "core/common/pose.hpp"
 #include "core/geometry/polyhedron.hpp"
-#include "core/geometry/pose.hpp"
 
 namespace handey {
 

@@ -1,19 +1,22 @@
 #include "core/perception/depth_io.hpp"
 
 #include <liblzf/lzf.h>
+#include <png.h>
+#include <zlib.h>
 
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
+#include <memory>
+#include <new>
 #include <sstream>
 
 #include "core/common/atomic_file.hpp"
@@ -654,6 +657,119 @@ bool fitLine(double s_a, double s_aa, double s_v, double s_av, double count, dou
   return std::isfinite(*f) && std::isfinite(*c);
 }
 
+// PNG through libpng: a depth map is one 16-bit grey channel, which is all the codec must
+// carry. libpng reports errors by longjmp, so the functions that call it hold no object with
+// a destructor and keep their buffers in plain pointers freed on both paths.
+struct PngIo {
+  const unsigned char* data = nullptr;  // reading: the file's bytes
+  size_t size = 0;
+  size_t at = 0;
+  std::string* out = nullptr;  // writing
+  char message[200] = {0};
+};
+
+void pngError(png_structp png, png_const_charp message) {
+  auto* io = static_cast<PngIo*>(png_get_error_ptr(png));
+  std::snprintf(io->message, sizeof(io->message), "%s", message);
+  png_longjmp(png, 1);
+}
+void pngWarning(png_structp, png_const_charp) {}
+
+void pngRead(png_structp png, png_bytep into, png_size_t count) {
+  auto* io = static_cast<PngIo*>(png_get_io_ptr(png));
+  if (count > io->size - io->at) png_error(png, "the file ends inside the image data");
+  std::memcpy(into, io->data + io->at, count);
+  io->at += count;
+}
+
+void pngWrite(png_structp png, png_bytep from, png_size_t count) {
+  auto* io = static_cast<PngIo*>(png_get_io_ptr(png));
+  try {
+    io->out->append(reinterpret_cast<const char*>(from), count);
+  } catch (const std::bad_alloc&) {
+    png_error(png, "out of memory");
+  }
+}
+void pngFlush(png_structp) {}
+
+struct DecodedPng {
+  png_uint_32 width = 0, height = 0;
+  int bit_depth = 0, channels = 0;
+  uint16_t* pixels = nullptr;  // malloc'ed; only for one 16-bit channel
+};
+
+// False with io->message when the data does not decode. Other formats come back with their
+// size, depth and channels and no pixels, for the caller to name what is wrong.
+bool decodePng(PngIo* io, DecodedPng* out) {
+  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, io, pngError, pngWarning);
+  if (png == nullptr) return false;
+  png_infop info = png_create_info_struct(png);
+  if (info == nullptr) {
+    png_destroy_read_struct(&png, nullptr, nullptr);
+    return false;
+  }
+  png_bytep* volatile rows = nullptr;
+  if (setjmp(png_jmpbuf(png))) {
+    std::free(rows);
+    std::free(out->pixels);
+    out->pixels = nullptr;
+    png_destroy_read_struct(&png, &info, nullptr);
+    return false;
+  }
+  png_set_read_fn(png, io, pngRead);
+  png_read_info(png, info);
+  out->width = png_get_image_width(png, info);
+  out->height = png_get_image_height(png, info);
+  out->bit_depth = png_get_bit_depth(png, info);
+  out->channels = png_get_channels(png, info);
+  if (out->bit_depth == 16 && out->channels == 1 && out->width > 0 && out->height > 0) {
+    png_set_swap(png);  // PNG stores 16-bit samples big-endian
+    png_set_interlace_handling(png);
+    png_read_update_info(png, info);
+    out->pixels = static_cast<uint16_t*>(
+        std::malloc(static_cast<size_t>(out->width) * out->height * sizeof(uint16_t)));
+    rows = static_cast<png_bytep*>(std::malloc(out->height * sizeof(png_bytep)));
+    if (out->pixels == nullptr || rows == nullptr) png_error(png, "out of memory");
+    for (png_uint_32 v = 0; v < out->height; ++v) {
+      rows[v] = reinterpret_cast<png_bytep>(out->pixels + static_cast<size_t>(v) * out->width);
+    }
+    png_read_image(png, rows);
+    png_read_end(png, nullptr);
+  }
+  std::free(rows);
+  png_destroy_read_struct(&png, &info, nullptr);
+  return true;
+}
+
+// One 16-bit grey channel, rows of `width` samples, into io->out; false with io->message.
+bool encodePng(const uint16_t* pixels, png_uint_32 width, png_uint_32 height, PngIo* io) {
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, io, pngError, pngWarning);
+  if (png == nullptr) return false;
+  png_infop info = png_create_info_struct(png);
+  if (info == nullptr) {
+    png_destroy_write_struct(&png, nullptr);
+    return false;
+  }
+  if (setjmp(png_jmpbuf(png))) {
+    png_destroy_write_struct(&png, &info);
+    return false;
+  }
+  png_set_write_fn(png, io, pngWrite, pngFlush);
+  // Fast and small for depth maps: large flat regions compress well as runs.
+  png_set_compression_level(png, 1);
+  png_set_compression_strategy(png, Z_RLE);
+  png_set_IHDR(png, info, width, height, 16, PNG_COLOR_TYPE_GRAY, PNG_INTERLACE_NONE,
+               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_write_info(png, info);
+  png_set_swap(png);
+  for (png_uint_32 v = 0; v < height; ++v) {
+    png_write_row(png, reinterpret_cast<png_const_bytep>(pixels + static_cast<size_t>(v) * width));
+  }
+  png_write_end(png, nullptr);
+  png_destroy_write_struct(&png, &info);
+  return true;
+}
+
 }  // namespace
 
 DepthMap readDepthPng(const std::string& png_path, const std::string& camera_json_path) {
@@ -664,42 +780,41 @@ DepthMap readDepthPng(const std::string& png_path, const std::string& camera_jso
   checkDepthPngHeader(png_path, camera_json_path, bop.camera);
   const std::string bytes = readFile(png_path, kMaxDepthPngBytes);
   if (bytes.empty()) throw InputError(png_path, "", "empty file, not a PNG image");
-  const std::vector<uchar> buffer(bytes.begin(), bytes.end());
-  cv::Mat image;
-  try {
-    image = cv::imdecode(buffer, cv::IMREAD_ANYDEPTH | cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception& e) {
-    throw InputError(png_path, "", std::string("cannot decode image: ") + e.what());
-  }
+  PngIo io;
+  io.data = reinterpret_cast<const unsigned char*>(bytes.data());
+  io.size = bytes.size();
+  DecodedPng image;
   // The header was checked above, so what does not decode is the data after it.
-  if (image.empty()) {
-    throw InputError(png_path, "image data", "does not decode (truncated or corrupt PNG)");
+  if (!decodePng(&io, &image)) {
+    throw InputError(png_path, "image data",
+                     std::string("does not decode (truncated or corrupt PNG): ") + io.message);
   }
-  if (image.channels() != 1) {
-    throw InputError(png_path, "channels",
-                     std::to_string(image.channels()) +
-                         " channels; a depth map is a single-channel 16-bit image");
+  const std::unique_ptr<uint16_t, decltype(&std::free)> pixels(image.pixels, &std::free);
+  if (image.channels != 1) {
+    throw InputError(
+        png_path, "channels",
+        std::to_string(image.channels) + " channels; a depth map is a single-channel 16-bit image");
   }
-  if (image.depth() != CV_16U) {
+  if (image.bit_depth != 16) {
     throw InputError(png_path, "bit depth",
-                     std::string(image.depth() == CV_8U ? "8-bit" : "non-16-bit") +
+                     std::string(image.bit_depth == 8 ? "8-bit" : "non-16-bit") +
                          " image; a depth map is a single-channel 16-bit image");
   }
   const CameraModel& cam = bop.camera;
-  if (image.cols != cam.width) {
+  if (static_cast<int64_t>(image.width) != cam.width) {
     throw InputError(png_path, "width",
-                     "image is " + std::to_string(image.cols) + " pixels wide, " +
+                     "image is " + std::to_string(image.width) + " pixels wide, " +
                          camera_json_path + " says width " + std::to_string(cam.width));
   }
-  if (image.rows != cam.height) {
+  if (static_cast<int64_t>(image.height) != cam.height) {
     throw InputError(png_path, "height",
-                     "image is " + std::to_string(image.rows) + " pixels high, " +
+                     "image is " + std::to_string(image.height) + " pixels high, " +
                          camera_json_path + " says height " + std::to_string(cam.height));
   }
   DepthMap map(cam);
   const double to_metres = bop.depth_scale / 1000.0;
   for (int v = 0; v < cam.height; ++v) {
-    const uint16_t* row = image.ptr<uint16_t>(v);
+    const uint16_t* row = pixels.get() + static_cast<size_t>(v) * cam.width;
     for (int u = 0; u < cam.width; ++u) map.at(u, v) = static_cast<float>(row[u] * to_metres);
   }
   if (map.validCount() == 0) {
@@ -718,10 +833,10 @@ void writeDepthPng(const DepthMap& map, const std::string& png_path,
       map.data().size() != static_cast<std::size_t>(cam.width) * cam.height) {
     throw InputError(png_path, "width", "depth map has no pixels or a size unlike its camera");
   }
-  cv::Mat image(cam.height, cam.width, CV_16UC1);
+  std::vector<uint16_t> image(static_cast<size_t>(cam.width) * cam.height);
   const double max_mm = 65535.0 * depth_scale;
   for (int v = 0; v < cam.height; ++v) {
-    uint16_t* row = image.ptr<uint16_t>(v);
+    uint16_t* row = image.data() + static_cast<size_t>(v) * cam.width;
     for (int u = 0; u < cam.width; ++u) {
       const double d = map.at(u, v);
       if (!std::isfinite(d) || d < 0.0) {
@@ -739,9 +854,12 @@ void writeDepthPng(const DepthMap& map, const std::string& png_path,
       row[u] = static_cast<uint16_t>(units);
     }
   }
-  std::vector<uchar> png;
-  if (!cv::imencode(".png", image, png)) {
-    throw InputError(png_path, "", "OpenCV could not encode the PNG");
+  std::string png;
+  PngIo io;
+  io.out = &png;
+  if (!encodePng(image.data(), static_cast<png_uint_32>(cam.width),
+                 static_cast<png_uint_32>(cam.height), &io)) {
+    throw InputError(png_path, "", std::string("libpng could not encode the PNG: ") + io.message);
   }
 
   const Pose w2c = cam.pose.inverse();
@@ -763,8 +881,7 @@ void writeDepthPng(const DepthMap& map, const std::string& png_path,
     throw InputError(camera_json_path, "", std::string("camera not finite: ") + e.what());
   }
   // Both or neither: a new map beside the old map's camera would be read with the wrong pose.
-  writeFilesAtomically(
-      {{png_path, std::string(png.begin(), png.end())}, {camera_json_path, json_text}});
+  writeFilesAtomically({{png_path, png}, {camera_json_path, json_text}});
 }
 
 DepthMap readPcd(const std::string& path, const CameraModel* camera_hint) {

@@ -5,7 +5,7 @@
 #include <Eigen/Core>
 #include <vector>
 
-#include "core/geometry/pose.hpp"
+#include "core/common/pose.hpp"
 #include "core/world/scene.hpp"
 
 namespace handey {
@@ -56,5 +56,11 @@ class DepthMap {
   CameraModel camera_;
   std::vector<float> depth_;
 };
+
+/// Pixels where two depth maps of the same camera disagree beyond a `shift`-pixel shift: a
+/// pixel of one counts when no pixel within `shift` of it in the other has the same validity
+/// and a depth within `tolerance` (m). The larger count of both directions. Throws InputError
+/// for maps of different sizes.
+int viewDifference(const DepthMap& a, const DepthMap& b, int shift = 1, double tolerance = 0.003);
 
 }  // namespace handey

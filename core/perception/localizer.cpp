@@ -12,8 +12,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/common/error.hpp"
+#include "core/geometry/placements.hpp"
 #include "core/geometry/symmetry.hpp"
-#include "core/perception/locate_bench.hpp"
 
 namespace handey {
 
@@ -270,8 +270,9 @@ Localizer::Localizer(PolyhedronPtr model) : model_(std::move(model)) {
   }
   if (m.isClosed()) {
     try {
-      for (const StablePlacement& p : stablePlacements(m)) {
-        prepared->placements.push_back({p.rotation, p.lift});
+      for (const Placement& p : placementsByHullFace(m, 1e-3)) {
+        const Eigen::Matrix3d rotation = downRotation(p);
+        prepared->placements.push_back({rotation, restingLift(m, rotation)});
       }
     } catch (const InputError&) {
       // No placements (an open or degenerate model): resting hypotheses are not generated.

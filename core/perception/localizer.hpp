@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "core/common/pose.hpp"
 #include "core/geometry/polyhedron.hpp"
-#include "core/geometry/pose.hpp"
 #include "core/perception/depth_map.hpp"
 #include "core/perception/edges.hpp"
 

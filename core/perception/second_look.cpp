@@ -8,7 +8,6 @@
 #include <utility>
 
 #include "core/common/error.hpp"
-#include "core/perception/locate_bench.hpp"
 #include "core/perception/range_finder_sim.hpp"
 #include "core/robot/ik.hpp"
 #include "core/robot/scene_arm.hpp"

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "core/geometry/pose.hpp"
+#include "core/common/pose.hpp"
 #include "core/planning/grasp_planner.hpp"
 #include "core/world/scene.hpp"
 

@@ -10,8 +10,8 @@
 #include <sstream>
 
 #include "core/collision/mesh_collision.hpp"
-#include "core/collision/obb_internal.hpp"
 #include "core/common/error.hpp"
+#include "core/geometry/obb.hpp"
 #include "core/robot/gripper.hpp"
 
 namespace handey {

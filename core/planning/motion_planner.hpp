@@ -1,5 +1,5 @@
 #pragma once
-// One entry point for gross motion (issue 7): checks the request, runs the chosen planner
+// One entry point for gross motion: checks the request, runs the chosen planner
 // (the paper's 3+3 planner, "handey", or an OMPL planner, "ompl:NAME"), falls back to OMPL
 // when the 3+3 assumption fails, re-checks every returned segment with the full model and
 // times the path within the joints' velocity and acceleration limits.

@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "core/collision/collision_world.hpp"
-#include "core/geometry/pose.hpp"
+#include "core/common/pose.hpp"
 #include "core/planning/grasp_planner.hpp"
 #include "core/planning/placements.hpp"
 #include "core/robot/gripper.hpp"

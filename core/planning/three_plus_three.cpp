@@ -13,8 +13,8 @@
 #include <string>
 #include <vector>
 
-#include "core/collision/obb_internal.hpp"
 #include "core/common/error.hpp"
+#include "core/geometry/obb.hpp"
 
 namespace handey {
 namespace {

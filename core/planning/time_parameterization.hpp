@@ -1,5 +1,5 @@
 #pragma once
-// Timing of a joint-space path (issue 7, point 3): along each straight segment every joint
+// Timing of a joint-space path: along each straight segment every joint
 // follows one trapezoidal velocity profile of the path parameter (accelerate, cruise,
 // decelerate; a triangle when the segment is too short to reach the cruise speed), scaled so
 // that no joint exceeds its velocity or acceleration limit. The arm comes to rest at every

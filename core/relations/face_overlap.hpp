@@ -1,8 +1,8 @@
 #pragma once
 // Whether two planar faces that should touch (an "against" relation) actually overlap.
 
+#include "core/common/pose.hpp"
 #include "core/geometry/polyhedron.hpp"
-#include "core/geometry/pose.hpp"
 
 namespace handey {
 

@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "core/common/pose.hpp"
 #include "core/geometry/polyhedron.hpp"
-#include "core/geometry/pose.hpp"
 #include "core/relations/relation.hpp"
 
 namespace handey {

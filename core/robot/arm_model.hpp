@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "core/common/pose.hpp"
 #include "core/geometry/polyhedron.hpp"
-#include "core/geometry/pose.hpp"
 
 namespace handey {
 

@@ -7,7 +7,7 @@
 #include <array>
 #include <string>
 
-#include "core/geometry/pose.hpp"
+#include "core/common/pose.hpp"
 #include "core/world/scene.hpp"
 
 namespace handey {

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "core/geometry/pose.hpp"
+#include "core/common/pose.hpp"
 #include "core/robot/arm_model.hpp"
 
 namespace handey {

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "core/collision/collision_world.hpp"
-#include "core/geometry/pose.hpp"
+#include "core/common/pose.hpp"
 #include "core/task/plan.hpp"
 #include "core/world/scene.hpp"
 

@@ -1,5 +1,5 @@
 #pragma once
-// The partially automatic mode (paper section 5; issue 11, point 2): the operator asks for a
+// The partially automatic mode (paper section 5): the operator asks for a
 // portion of a task and the system plans just that, from the arm's current state, as a Plan
 // (handey-plan/1) that the workstation previews, approves and executes like a full plan, leaving
 // the rest to the operator: align an axis of the tool with an axis of a part (the paper's drill),
@@ -15,7 +15,7 @@
 #include <optional>
 #include <string>
 
-#include "core/geometry/pose.hpp"
+#include "core/common/pose.hpp"
 #include "core/planning/grasp_planner.hpp"
 #include "core/task/plan.hpp"
 #include "core/task/plan_validator.hpp"

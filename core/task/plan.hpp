@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "core/geometry/pose.hpp"
+#include "core/common/pose.hpp"
 #include "core/world/sensed.hpp"
 
 namespace handey {

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "core/collision/collision_world.hpp"
-#include "core/geometry/pose.hpp"
+#include "core/common/pose.hpp"
 #include "core/robot/arm_model.hpp"
 #include "core/robot/ik.hpp"
 #include "core/task/plan.hpp"

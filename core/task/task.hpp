@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "core/geometry/pose.hpp"
+#include "core/common/pose.hpp"
 #include "core/relations/relation.hpp"
 
 namespace handey {

@@ -1,4 +1,4 @@
-// One approach plan in the grasp plane (issue 6 target: under 20 ms): part A of the Figure-1
+// One approach plan in the grasp plane (target: under 20 ms): part A of the Figure-1
 // workcell grasped from above by its long sides, obstacles the whole 640x480 depth map
 // (300k points), and the same grasp with a bar across the way that forces a detour.
 // Run: handey_approach_bench.

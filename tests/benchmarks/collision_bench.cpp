@@ -12,8 +12,8 @@
 #include <memory>
 #include <random>
 
+#include "bench/mbm_import.hpp"
 #include "core/collision/collision_world.hpp"
-#include "core/planning/mbm_import.hpp"
 #include "core/world/scene_file.hpp"
 
 namespace handey {

@@ -1,4 +1,4 @@
-// One jog control step (issue 11, point 1) in the Figure-1 cell: a Cartesian step in free space
+// One jog control step in the Figure-1 cell: a Cartesian step in free space
 // (damped least squares, the segment's clearance samples), a Cartesian step at the wrist
 // singularity, a joint step, and a step toward the table cut short at the stop distance (the
 // bisection). A control step of 20-50 ms must cost well under that.

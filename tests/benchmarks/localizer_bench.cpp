@@ -11,8 +11,8 @@
 #include <limits>
 #include <string>
 
+#include "bench/locate_bench.hpp"
 #include "core/perception/localizer.hpp"
-#include "core/perception/locate_bench.hpp"
 #include "core/perception/range_finder_sim.hpp"
 #include "core/perception/second_look.hpp"
 #include "core/robot/gripper.hpp"

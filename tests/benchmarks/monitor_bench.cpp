@@ -1,4 +1,4 @@
-// The monitoring mode's evaluation (issue 11's speed target: under 10 ms median for the
+// The monitoring mode's evaluation (the speed target: under 10 ms median for the
 // Figure-1 task, so 20 Hz leaves room): the interpreter's Figure-1 plan replayed as
 // teleoperation at 20 Hz, one Monitor::update per iteration, with the path kept between
 // evaluations (as the monitor runs) and with a planner call at every evaluation that holds A

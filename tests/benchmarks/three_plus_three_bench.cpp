@@ -18,8 +18,8 @@
 #include <string>
 #include <vector>
 
+#include "bench/motion_bench.hpp"
 #include "core/collision/collision_world.hpp"
-#include "core/planning/motion_bench.hpp"
 #include "core/planning/ompl_planner.hpp"
 #include "core/planning/three_plus_three.hpp"
 #include "core/world/scene_file.hpp"

@@ -1,4 +1,4 @@
-# libFuzzer targets (issue 12): one per reader of outside input, handey_fuzz_<name> from
+# libFuzzer targets: one per reader of outside input, handey_fuzz_<name> from
 # fuzz_<name>.cpp. Only with -DHANDEY_FUZZ=ON and clang; scripts/fuzz.sh configures, builds,
 # seeds (scripts/fuzz-corpus.sh) and runs them. README "Fuzzing" says how.
 if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang" OR NOT CMAKE_C_COMPILER_ID STREQUAL "Clang")
@@ -15,10 +15,12 @@ endif()
 set(HANDEY_FUZZ_SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover=all)
 set(HANDEY_FUZZ_FLAGS ${HANDEY_FUZZ_SANITIZERS} -fno-omit-frame-pointer -g -UNDEBUG)
 
-# The core library gets the coverage instrumentation libFuzzer steers by, and the sanitizers;
-# whatever links it (handey-cli, the seed maker) gets the sanitizer runtimes.
-target_compile_options(handey_core PRIVATE -fsanitize=fuzzer-no-link ${HANDEY_FUZZ_FLAGS})
-target_link_options(handey_core INTERFACE ${HANDEY_FUZZ_SANITIZERS})
+# The core's module libraries get the coverage instrumentation libFuzzer steers by, and the
+# sanitizers; whatever links them (handey-cli, the seed maker) gets the sanitizer runtimes.
+foreach(module common geometry world robot collision relations perception planning task exec)
+  target_compile_options(handey_${module} PRIVATE -fsanitize=fuzzer-no-link ${HANDEY_FUZZ_FLAGS})
+  target_link_options(handey_${module} INTERFACE ${HANDEY_FUZZ_SANITIZERS})
+endforeach()
 
 set(HANDEY_FUZZ_TARGETS
   scene task plan mesh_stl mesh_obj mesh_ply urdf srdf pcd depth_png depth_camera

@@ -7,7 +7,7 @@
 #include <functional>
 #include <string>
 
-#include "core/geometry/pose.hpp"
+#include "core/common/pose.hpp"
 #include "core/world/scene.hpp"
 
 namespace handey::test {

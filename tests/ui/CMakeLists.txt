@@ -34,7 +34,7 @@ handey_add_test(NAME handey_test_ui_window GTEST
   LIBS handey::ui Qt5::Test
   LABELS "render")
 
-# The relation and plan panels' logic (issue 10, points 2 and 4), without a window.
+# The relation and plan panels' logic, without a window.
 handey_add_test(NAME handey_test_ui_relations GTEST
   SOURCES controllers/relation_controller_test.cpp
   LIBS handey::ui Qt5::Test
@@ -62,14 +62,14 @@ handey_add_test(NAME handey_test_ui_task_panel GTEST
   ENV "QT_QPA_PLATFORM=offscreen")
 
 # The 3-D view's interaction: hover, click and drag, right click, the relations' ghost,
-# arrows and conflicts, playback, markers (issue 10, points 2 to 4). Needs an X display.
+# arrows and conflicts, playback, markers. Needs an X display.
 handey_add_test(NAME handey_test_ui_view GTEST
   SOURCES widgets/workcell_view_test.cpp
   LIBS handey::ui Qt5::Test
   LABELS "render")
 
 # Image regression of the Figure-1 Home view and of the depth view against
-# tests/ui/baselines/*.png (issue 10, point 6; tolerance and HANDEY_UPDATE_BASELINES=1 in
+# tests/ui/baselines/*.png (tolerance and HANDEY_UPDATE_BASELINES=1 in
 # the test's header). The 3-D image needs an X display.
 handey_add_test(NAME handey_test_ui_images GTEST
   SOURCES render/image_regression_test.cpp
@@ -79,22 +79,21 @@ handey_add_test(NAME handey_test_ui_images GTEST
 target_compile_definitions(handey_test_ui_images PRIVATE
   HANDEY_BASELINE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/baselines")
 
-# The operating modes: the controller (mode, checklist) and the Mode dock's pages (issue 10,
-# point 5).
+# The operating modes: the controller (mode, checklist) and the Mode dock's pages.
 handey_add_test(NAME handey_test_ui_modes GTEST
   SOURCES controllers/mode_controller_test.cpp widgets/mode_panel_test.cpp
   LIBS handey::ui Qt5::Test
   LABELS "ui"
   ENV "QT_QPA_PLATFORM=offscreen")
 
-# The scripted end-to-end session (issue 10, point 6): the Figure-2 relations stated by clicks
+# The scripted end-to-end session: the Figure-2 relations stated by clicks
 # in the 3-D view, plan, approve, execute, A at its final place. Needs an X display.
 handey_add_test(NAME handey_test_ui_end_to_end GTEST
   SOURCES app/end_to_end_test.cpp
   LIBS handey::ui Qt5::Test
   LABELS "render")
 
-# Teleoperation (issue 11, GUI side): the jog, gripper and monitor controller; the jog panel
+# Teleoperation (GUI side): the jog, gripper and monitor controller; the jog panel
 # (press and hold, keys) and the alarm panel.
 handey_add_test(NAME handey_test_ui_teleop GTEST
   SOURCES controllers/teleop_controller_test.cpp widgets/teleop_panel_test.cpp
@@ -102,7 +101,7 @@ handey_add_test(NAME handey_test_ui_teleop GTEST
   LABELS "ui"
   ENV "QT_QPA_PLATFORM=offscreen")
 
-# The workstation's robot link (issue 11, point 5): connect, execute, a controller killed
+# The workstation's robot link: connect, execute, a controller killed
 # mid-motion, reconnect, against separate handey-robotd processes.
 handey_add_test(NAME handey_test_ui_robot GTEST
   SOURCES controllers/robot_connection_test.cpp
@@ -110,7 +109,7 @@ handey_add_test(NAME handey_test_ui_robot GTEST
   LABELS "ui"
   ENV "QT_QPA_PLATFORM=offscreen")
 
-# Autosave and crash recovery (issue 12, point 5): the recovery file written only on change,
+# Autosave and crash recovery: the recovery file written only on change,
 # a crashed session restored by a second controller, a clean exit, a damaged file.
 handey_add_test(NAME handey_test_ui_autosave GTEST
   SOURCES controllers/autosave_controller_test.cpp

@@ -1,5 +1,5 @@
 #pragma once
-// Autosave and crash recovery (issue 12, point 5): every few seconds, and only when something
+// Autosave and crash recovery: every few seconds, and only when something
 // changed, writes the operator's session (scene path, task, part choice, mode, the approved
 // plan's reference) atomically to a recovery file; a clean exit removes it. At the next start
 // the recovery file of a session whose process is gone can be restored or discarded.

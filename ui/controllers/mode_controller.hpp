@@ -1,6 +1,6 @@
 #pragma once
-// The workstation's operating mode (issue 10, point 5): autonomous (plan, preview, approve,
-// execute), partially automatic and monitoring (teleoperation, built out in issue 11), and
+// The workstation's operating mode: autonomous (plan, preview, approve,
+// execute), partially automatic and monitoring (teleoperation), and
 // what the autonomous mode still needs before the robot can move.
 
 #include <QMetaType>

@@ -1,5 +1,5 @@
 #pragma once
-// The perception panel's behaviour (issue 10, point 3): a depth map (simulated from the scene or
+// The perception panel's behaviour: a depth map (simulated from the scene or
 // read from a file) shown in false colour with its range, the depth under the cursor, the
 // segments extracted from it and, once the part is located, the model's edges projected at the
 // located pose, the matched ones told from the rest. No widgets: the view draws what this gives.
@@ -14,7 +14,7 @@
 #include <optional>
 #include <vector>
 
-#include "core/geometry/pose.hpp"
+#include "core/common/pose.hpp"
 #include "core/perception/depth_map.hpp"
 #include "core/perception/localizer.hpp"
 #include "core/world/scene.hpp"

@@ -1,5 +1,5 @@
 #pragma once
-// The plan panel's logic (issue 10, point 4): plans a task in a background thread with
+// The plan panel's logic: plans a task in a background thread with
 // progress and cancel, plays the plan back (arm configuration, gripper opening, held part at
 // any time), marks grasps and placements, and executes the plan on the simulated robot only
 // after the operator approved it and while the world is the one it was made in.

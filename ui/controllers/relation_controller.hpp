@@ -1,5 +1,5 @@
 #pragma once
-// The relations panel's logic (issue 10, point 2): the task step being stated (place A on B
+// The relations panel's logic: the task step being stated (place A on B
 // with relations), the faces the operator picked, add / edit / delete with undo and redo, and
 // a re-solve after every change so the view can show A's final place, the free degrees of
 // freedom or the conflict. Nothing throws out of this class into the Qt event loop.

@@ -1,5 +1,5 @@
 #pragma once
-// The workstation's robot (issue 11, point 5): the simulated robot of the operator's world, or a
+// The workstation's robot: the simulated robot of the operator's world, or a
 // robot controller over the robot link (handey-robotd, a cell's bridge). Connecting and
 // reconnecting run off the GUI thread. When an execution loses the link, the robot's state is
 // unknown: the controller says so, raises the alarm, and nothing runs until it has reconnected,

@@ -1,5 +1,5 @@
 #pragma once
-// The teleoperation panel's logic (issue 11, points 1 to 3): jogs the arm at 20 Hz in the
+// The teleoperation panel's logic: jogs the arm at 20 Hz in the
 // operator's model (a joint or the tool in Cartesian directions, gripper open and close),
 // moves the workcell's arm after every step, and with a task stated and monitoring on feeds
 // every step to the Monitor and keeps its active alarms and their timeline. The Monitor
@@ -35,7 +35,7 @@ class NetworkRobot;
 class RobotDriver;
 class RobotJogStream;
 
-/// A partially automatic request (issue 11, point 2), planned from the arm's current state.
+/// A partially automatic request, planned from the arm's current state.
 struct PartialRequest {
   enum class Kind {
     Align,     ///< the gripper's approach axis against face `face` of `part`, `standoff` off

@@ -10,7 +10,7 @@
 #include <Eigen/Core>
 #include <vector>
 
-#include "core/geometry/pose.hpp"
+#include "core/common/pose.hpp"
 
 namespace handey {
 

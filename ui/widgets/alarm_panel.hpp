@@ -1,5 +1,5 @@
 #pragma once
-// The monitoring mode's alarms (issue 11, point 3): the active alarms prominently, each in its
+// The monitoring mode's alarms: the active alarms prominently, each in its
 // severity's colour with its message and since when, and the timeline of raised and cleared
 // events below.
 

@@ -575,9 +575,9 @@ void MainWindow::createModeActions(QMenu* view) {
       {OperatingMode::Autonomous, "Ctrl+Alt+1",
        tr("The system plans the whole task; preview, approve and execute it")},
       {OperatingMode::PartiallyAutomatic, "Ctrl+Alt+2",
-       tr("The operator guides the arm, the system completes the operation (issue 11)")},
+       tr("The operator guides the arm, the system completes the operation")},
       {OperatingMode::Monitoring, "Ctrl+Alt+3",
-       tr("The operator teleoperates, the system raises alarms (issue 11)")},
+       tr("The operator teleoperates, the system raises alarms")},
   };
   for (const auto& m : modes) {
     const OperatingMode mode = m.mode;
@@ -790,7 +790,7 @@ void MainWindow::closeEvent(QCloseEvent* event) {
   event->accept();
 }
 
-// --- Autosave and crash recovery (issue 12, point 5) ---
+// --- Autosave and crash recovery ---
 
 void MainWindow::setupAutosave() {
   autosave_ = new AutosaveController(workcell_, *relations_, *plans_, *modes_,

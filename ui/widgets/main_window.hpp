@@ -109,7 +109,7 @@ class MainWindow : public QMainWindow {
   void updateTitle();
   void rebuildRecentMenu();
   void appendLog(const LogEntry& entry);
-  /// Autosave and crash recovery (issue 12, point 5): starts the autosave and, when a crashed
+  /// Autosave and crash recovery: starts the autosave and, when a crashed
   /// session is found, shows the recovery bar.
   void setupAutosave();
   void offerRecovery();

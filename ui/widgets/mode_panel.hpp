@@ -3,7 +3,7 @@
 // autonomous page lists what the plan-approve-execute loop still needs; the partially automatic
 // page holds the teleoperation controls and the four partial requests, whose plans go to the
 // PlanController for preview, approval and execution; the monitoring page holds the
-// teleoperation controls and the alarms (issue 11). The pages own their TeleopController.
+// teleoperation controls and the alarms. The pages own their TeleopController.
 
 #include <QWidget>
 #include <optional>

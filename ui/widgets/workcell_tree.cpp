@@ -6,7 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "core/geometry/pose.hpp"
+#include "core/common/pose.hpp"
 #include "ui/controllers/workcell_controller.hpp"
 
 namespace handey {

@@ -1,4 +1,4 @@
-// Input that cannot hang, crash or lie (issue 25, point 5): a FIFO given for any input file is
+// Input that cannot hang, crash or lie: a FIFO given for any input file is
 // refused at once (every file is opened without waiting and read only if regular), --out onto
 // anything but a regular file or a new path is refused and leaves it as it was, and XML nested
 // deeper than kMaxXmlDepth (a URDF or an SRDF) is refused before it is parsed.

@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "bench/mbm_import.hpp"
 #include "core/collision/collision_world.hpp"
-#include "core/planning/mbm_import.hpp"
 #include "core/robot/scene_arm.hpp"
 #include "core/world/scene_file.hpp"
 #include "tests/support/test_support.hpp"

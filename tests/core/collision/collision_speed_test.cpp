@@ -1,4 +1,4 @@
-// The collision world's speed-ups keep its answers (issue 7): the convex-hull pre-test of
+// The collision world's speed-ups keep its answers: the convex-hull pre-test of
 // non-convex meshes reports exactly the pairs the exact meshes do, on thousands of seeded
 // configurations of the bundled workcell, at configurations a hair from contact and along
 // segments; link shapes shared between worlds of one arm model answer as shapes built alone,

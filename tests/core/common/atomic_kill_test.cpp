@@ -1,4 +1,4 @@
-// Killed in the middle of a save (issue 12, point 5): a writer process saves one file over and
+// Killed in the middle of a save: a writer process saves one file over and
 // over, alternating two complete, different versions of a few megabytes (raw bytes through
 // writeFileAtomically, and a task, a plan and a scene through their save functions). It is
 // killed with SIGKILL at seeded random moments, many times; after every kill the file on disk

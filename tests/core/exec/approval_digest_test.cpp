@@ -1,4 +1,4 @@
-// Approvals bound by a cryptographic digest (issue 25, point 1): SHA-256 over the canonical plan
+// Approvals bound by a cryptographic digest: SHA-256 over the canonical plan
 // content, a scene fingerprint that covers the contents of the files the scene loads, the task's
 // content in the plan, and the 16-digit digests of earlier versions refused with the reason.
 

@@ -1,4 +1,4 @@
-// The controller is checked before anything moves (issue 25, point 2): execute() reads the
+// The controller is checked before anything moves: execute() reads the
 // controller's joints, gripper opening and, where it can tell, whether it holds a part, and
 // compares them with the plan's start; a mismatch refuses the whole plan before the first
 // operation, the sense and the first open included. The case found by hand: an execution

@@ -1,4 +1,4 @@
-// Jogging (issue 11, point 1): a joint jog stops at its limit with the reason; a Cartesian jog in
+// Jogging: a joint jog stops at its limit with the reason; a Cartesian jog in
 // a free direction moves the tool point by v dt; at the wrist singularity of the bundled arm the
 // jog slows down and says why, with finite small steps; jogging toward the table stops at the
 // stop distance with the clearance shown; closing on A grips it and A follows; bad input.

@@ -1,4 +1,4 @@
-// The monitoring mode (issue 11, points 3, 4 and 6): teleoperation logs replayed through
+// The monitoring mode: teleoperation logs replayed through
 // `handey-cli monitor` and through the Monitor itself. A grasp that blocks the assembly raises
 // its alarm at the sample that closes the gripper and clears at the release; reaching toward
 // an obstacle raises the clearance alarm before the contact; an unreachable final place with

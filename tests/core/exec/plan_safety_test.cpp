@@ -1,4 +1,4 @@
-// Plan safety (issue 12, point 6): a plan reaches the arm only if it is the plan the operator
+// Plan safety: a plan reaches the arm only if it is the plan the operator
 // approved, made for this scene, in the world as it is now. A plan edited after approval, a
 // plan for another scene and a plan whose world changed since planning are each refused with
 // the reason, on the simulated robot and over the robot link alike (a controller in process,

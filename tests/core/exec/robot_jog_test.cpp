@@ -1,4 +1,4 @@
-// Jogging the connected robot (issue 26, points 1 and 5): the robot link's servo exchange
+// Jogging the connected robot: the robot link's servo exchange
 // against a real handey-robotd on loopback. A held jog moves the controller's arm; when the
 // stream stops, or the client is killed, or it asks, the controller stops the arm by itself
 // within its servo timeout and its deceleration; a jog toward the table stops before contact

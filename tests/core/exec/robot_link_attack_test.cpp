@@ -1,4 +1,4 @@
-// The robot link under attack (issue 25, points 4 and 6), against a real handey-robotd on
+// The robot link under attack, against a real handey-robotd on
 // loopback: idle, slow and flooding connections do not keep a legitimate client out; one
 // client holds the arm at a time; SIGTERM stops the server whatever the clients do; wrong
 // tokens are delayed and rate limited; weak tokens and tokens on the command line are refused.

@@ -1,4 +1,4 @@
-// The robot link (issue 11, point 5): the line protocol's strict parser, the controller side
+// The robot link: the line protocol's strict parser, the controller side
 // (RobotServer) and the workstation side (NetworkRobot) over real TCP on loopback, in process
 // and against a separate handey-robotd; a wrong token, malformed lines and a controller killed
 // mid-motion are each handled as the issue states.

@@ -16,8 +16,8 @@
 #include <vector>
 
 #include "core/collision/mesh_collision.hpp"
+#include "core/common/pose.hpp"
 #include "core/geometry/polyhedron.hpp"
-#include "core/geometry/pose.hpp"
 #include "core/robot/arm_model.hpp"
 #include "core/robot/gripper.hpp"
 #include "core/robot/ik.hpp"

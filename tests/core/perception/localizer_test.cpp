@@ -9,10 +9,10 @@
 #include <random>
 #include <string>
 
+#include "bench/locate_bench.hpp"
 #include "core/common/error.hpp"
 #include "core/geometry/symmetry.hpp"
 #include "core/perception/depth_io.hpp"
-#include "core/perception/locate_bench.hpp"
 #include "core/perception/range_finder_sim.hpp"
 #include "core/world/scene_file.hpp"
 #include "tests/support/test_support.hpp"

@@ -1,4 +1,4 @@
-#include "core/perception/locate_bench.hpp"
+#include "bench/locate_bench.hpp"
 
 #include <gtest/gtest.h>
 
@@ -7,11 +7,11 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "bench/ppf_baseline.hpp"
 #include "core/collision/mesh_collision.hpp"
 #include "core/common/error.hpp"
 #include "core/geometry/symmetry.hpp"
 #include "core/perception/localizer.hpp"
-#include "core/perception/ppf_baseline.hpp"
 #include "core/world/scene_file.hpp"
 #include "tests/support/test_support.hpp"
 
@@ -60,7 +60,7 @@ std::vector<BenchPart>* LocateBenchGeneratorTest::parts_ = nullptr;
 
 TEST(LocateBenchPlacements, BoxHasSixRestingOnItsFaces) {
   const Polyhedron box = Polyhedron::box(Eigen::Vector3d(0.06, 0.04, 0.02));
-  const auto placements = stablePlacements(box);
+  const auto placements = benchPlacements(box);
   ASSERT_EQ(placements.size(), 6u);
   for (const StablePlacement& p : placements) {
     // The face turned down is a face of the box; lift is half the size along it.
@@ -77,7 +77,7 @@ TEST(LocateBenchPlacements, ASideThatTipsOverIsNotStable) {
   // two long sides can.
   const std::vector<Eigen::Vector2d> triangle = {{0.0, 0.0}, {0.1, 0.0}, {0.11, 0.01}};
   const Polyhedron prism = Polyhedron::extrudedPolygon(triangle, 0.02);
-  const auto placements = stablePlacements(prism);
+  const auto placements = benchPlacements(prism);
   EXPECT_EQ(placements.size(), 4u);
   const Eigen::Vector3d short_side_normal = Eigen::Vector3d(1, -1, 0).normalized();
   for (const StablePlacement& p : placements) {

@@ -1,4 +1,4 @@
-// Real-data checks of issue 5 point 5: the mOSD table scenes (support plane, model-free object
+// Real-data checks: the mOSD table scenes (support plane, model-free object
 // segmentation, box-like objects) and PCL's milk-carton captures (box fit, localization).
 #include <gtest/gtest.h>
 
@@ -12,9 +12,9 @@
 #include <set>
 #include <unordered_map>
 
+#include "bench/box_fit.hpp"
+#include "bench/cloud_segmentation.hpp"
 #include "core/common/error.hpp"
-#include "core/perception/box_fit.hpp"
-#include "core/perception/cloud_segmentation.hpp"
 #include "core/perception/depth_io.hpp"
 #include "core/perception/localizer.hpp"
 #include "tests/support/test_support.hpp"
@@ -319,7 +319,7 @@ TEST(RealData, MilkCartonSegmentedInTheScene) {
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(a[k], b[k], 0.015) << k;
 }
 
-// Issue 5 point 5a: the box built from milk.pcd, located in the real scene capture, within
+// The box built from milk.pcd, located in the real scene capture, within
 // 1 cm and 3 degrees of the truth (the box model is centred on the box, so the truth is the
 // fitted box's pose carried into the scene by milkTruth()).
 TEST(RealData, MilkCartonLocalized) {

@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "bench/locate_bench.hpp"
 #include "core/common/error.hpp"
-#include "core/perception/locate_bench.hpp"
 #include "core/perception/range_finder_sim.hpp"
 #include "core/robot/gripper.hpp"
 #include "core/world/scene_file.hpp"

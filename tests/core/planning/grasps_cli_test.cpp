@@ -1,4 +1,4 @@
-// handey-cli grasps (issue 6, point 5) and its bad input (point 7).
+// handey-cli grasps and its bad input.
 
 #include <gtest/gtest.h>
 

@@ -12,8 +12,8 @@
 #include <random>
 #include <set>
 
-#include "core/planning/mbm_import.hpp"
-#include "core/planning/motion_bench.hpp"
+#include "bench/mbm_import.hpp"
+#include "bench/motion_bench.hpp"
 #include "tests/support/test_support.hpp"
 
 namespace handey {

@@ -3,7 +3,7 @@
 // the field; the runner counts successes, invalid paths and late answers; the archive is
 // extracted once into the cache; the Figure-1 workcell queries are free and seeded.
 
-#include "core/planning/mbm_import.hpp"
+#include "bench/mbm_import.hpp"
 
 #include <gtest/gtest.h>
 
@@ -15,9 +15,9 @@
 #include <stdexcept>
 #include <thread>
 
+#include "bench/motion_bench.hpp"
 #include "core/common/error.hpp"
 #include "core/common/json_internal.hpp"
-#include "core/planning/motion_bench.hpp"
 #include "core/robot/ik.hpp"
 #include "core/world/scene_file.hpp"
 #include "tests/support/test_support.hpp"

@@ -7,8 +7,8 @@
 #include <cmath>
 #include <filesystem>
 
+#include "bench/mbm_import.hpp"
 #include "core/common/error.hpp"
-#include "core/planning/mbm_import.hpp"
 #include "core/planning/motion_planner.hpp"
 #include "tests/support/motion_checks.hpp"
 #include "tests/support/test_support.hpp"

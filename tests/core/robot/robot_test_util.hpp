@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "core/geometry/pose.hpp"
+#include "core/common/pose.hpp"
 #include "core/robot/arm_model.hpp"
 
 namespace handey::test {

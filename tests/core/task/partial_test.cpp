@@ -1,4 +1,4 @@
-// The partially automatic mode (issue 11, point 2): the alignment's axes coincide within 0.1
+// The partially automatic mode: the alignment's axes coincide within 0.1
 // degrees and the lines within 0.1 mm; the approach request ends at the chosen grasp's approach
 // pose; to-goal ends with A at its goal within 0.5 mm; the put-down leaves the block on the
 // regrasp area's table at the placement. Every plan passes the validator (validatePartialPlan,

@@ -1,4 +1,4 @@
-// The scripted end-to-end session of issue 10, point 6: the main window loads the bundled
+// The scripted end-to-end session: the main window loads the bundled
 // workcell, the operator states the Figure-2 relations by clicks in the 3-D view (a left click
 // on a face of A, a right click on a face of B, the relation chosen in the menu that pops up),
 // plans, approves and executes on the simulated robot, and A ends at its final place. Needs

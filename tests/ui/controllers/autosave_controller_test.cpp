@@ -1,4 +1,4 @@
-// AutosaveController (issue 12, point 5): the session written only when it changed; a crashed
+// AutosaveController: the session written only when it changed; a crashed
 // session (its recovery file left by a process that is gone) found by a second controller
 // over the same folder and restored (scene, relations, parts, mode; an approved plan for
 // preview, never approved again); a clean exit removes the files; a damaged recovery file is

@@ -1,4 +1,4 @@
-// One world after an execution (issue 25, point 3): the world the execution leaves becomes the
+// One world after an execution: the world the execution leaves becomes the
 // workcell's current world, which perception and the next plan read. Figure 1's part A is
 // moved within the V-area by a plan that runs on the simulated robot; then A is acquired,
 // located and planned for again, all from where it now lies, not from the scene file.

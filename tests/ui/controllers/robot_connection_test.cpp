@@ -1,4 +1,4 @@
-// The workstation's robot link (issue 11, point 5, GUI side): RobotConnectionController bound
+// The workstation's robot link (GUI side): RobotConnectionController bound
 // to a PlanController and a TeleopController as the main window binds them, against separate
 // handey-robotd processes. A bad address or token file is refused naming the field; a wrong
 // token leaves the simulated robot; the Figure-1 plan executes on the controller; a controller
@@ -187,7 +187,7 @@ TEST_F(RobotConnection, APlanRunsOnTheControllerAndALostLinkNeedsAReconnectAndAN
   EXPECT_EQ(plans.robotDescription(), "simulated robot");
 }
 
-// Connected, the teleoperation's jogs drive the controller (issue 26, point 2): a held joint
+// Connected, the teleoperation's jogs drive the controller: a held joint
 // jog moves the arm the controller reports, the model follows it, and releasing the key stops
 // the arm on the controller.
 TEST_F(RobotConnection, AHeldJogDrivesTheControllersArmAndReleasingItStopsTheArm) {
@@ -264,7 +264,7 @@ TEST_F(RobotConnection, AHeldJogDrivesTheControllersArmAndReleasingItStopsTheArm
   EXPECT_FALSE(teleop.jogsRobot());
 }
 
-// With monitoring on, the workstation watches the connected controller (issue 26, point 3):
+// With monitoring on, the workstation watches the connected controller:
 // its reported states feed the monitor at 50 Hz (the latency from a state to the verdict is
 // measured), alarms come from the arm the controller moves, and a controller that stops
 // reporting raises robot_state_unknown at once.

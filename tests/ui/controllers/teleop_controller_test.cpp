@@ -1,4 +1,4 @@
-// TeleopController (issue 11, points 1 to 3, GUI side): a jog toward the table stops with the
+// TeleopController (GUI side): a jog toward the table stops with the
 // clearance shown; a joint jog moves the workcell's arm; with the Figure-1 task stated and
 // monitoring on, closing the gripper on A with a grasp that blocks the assembly raises
 // grasp_blocks_assembly and opening clears it, both in the timeline; a partial request's plan

@@ -1,4 +1,4 @@
-// Image regression (issue 10, point 6): the Figure-1 workcell rendered off screen in the Home
+// Image regression: the Figure-1 workcell rendered off screen in the Home
 // view, and the depth view (false colour, segments and the located part's edges) grabbed as
 // a widget, compared with baselines PNG in tests/ui/baselines/.
 //

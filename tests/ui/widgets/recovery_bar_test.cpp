@@ -1,4 +1,4 @@
-// The main window's side of autosave and crash recovery (issue 12, point 5): with a crashed
+// The main window's side of autosave and crash recovery: with a crashed
 // session's recovery file in the folder, the window offers it in a non-modal bar; Restore
 // brings its relations and mode back into the window's controllers, Discard drops it; the
 // window autosaves its own session and closing it removes that file. Needs an X display.

@@ -1,4 +1,4 @@
-// WorkcellView's interaction (issue 10, points 2 to 4): hover highlights the face under the
+// WorkcellView's interaction: hover highlights the face under the
 // cursor, a click without drag picks it, a drag still orbits, a right click asks for the
 // relation menu; the relations' solution appears as a ghost, arrows or red faces; the plan's
 // playback moves the arm and the held part; plan markers and the located pose are drawn.
