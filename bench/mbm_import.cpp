@@ -736,8 +736,20 @@ MbmProblem loadMbmProblem(const MbmProblemRef& ref, const std::string& robot_dir
 }
 
 CollisionWorld makeMbmWorld(const MbmProblem& problem) {
-  return CollisionWorld(sharedArm(problem.scene), Gripper(problem.scene.gripper), problem.scene,
-                        problem.options);
+  // The first world of each arm lends its link shapes to the later ones (hundreds per arm in
+  // a run). sharedArm keeps every arm alive for the process, so its address names it.
+  static std::mutex mutex;
+  static std::map<const ArmModel*, CollisionWorld> first;
+  const ArmModelPtr arm = sharedArm(problem.scene);
+  {
+    const std::lock_guard<std::mutex> lock(mutex);
+    const auto found = first.find(arm.get());
+    if (found != first.end()) return CollisionWorld(found->second, problem.scene, problem.options);
+  }
+  CollisionWorld world(arm, Gripper(problem.scene.gripper), problem.scene, problem.options);
+  const std::lock_guard<std::mutex> lock(mutex);
+  first.emplace(arm.get(), world);
+  return world;
 }
 
 bool moveMbmWorld(CollisionWorld& world, const MbmProblem& built_for, const MbmProblem& problem) {

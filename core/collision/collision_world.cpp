@@ -538,58 +538,6 @@ Geom polyGeom(const PolyhedronPtr& poly, const Pose& local, bool use_hull, bool 
   return g;
 }
 
-// Shapes built once per process and shared by every world made with the same polyhedron at
-// the same place (the worlds of one ArmModel: the motion benchmark builds hundreds), since the
-// trees and hulls of a detailed hand are most of a world's construction. They are immutable,
-// so worlds on several threads share them safely. An entry lasts as long as its polyhedron:
-// it is dropped at the first lookup after the polyhedron is gone.
-class GeomCache {
- public:
-  static GeomCache& instance() {
-    static GeomCache cache;
-    return cache;
-  }
-
-  Geom get(const PolyhedronPtr& poly, const Pose& local, bool use_hull, bool hull_pretest) {
-    Key key{poly.get(), {}, use_hull, hull_pretest};
-    Eigen::Map<Eigen::Matrix<double, 4, 4>>(std::get<1>(key).data()) = local.matrix();
-    {
-      const std::lock_guard<std::mutex> lock(mutex_);
-      for (auto it = entries_.begin(); it != entries_.end();) {
-        it = it->second.source.expired() ? entries_.erase(it) : std::next(it);
-      }
-      const auto it = entries_.find(key);
-      // The same address may hold a new polyhedron after the old one died: compare owners.
-      if (it != entries_.end() && it->second.source.lock() == poly) {
-        Geom g = it->second.geom;
-        if (it->second.hollow) g.hollow = poly;
-        return g;
-      }
-    }
-    Geom g = polyGeom(poly, local, use_hull, hull_pretest);  // outside the lock: it is slow
-    Entry entry{poly, g, g.hollow != nullptr};
-    entry.geom.hollow.reset();  // the entry must not keep its own polyhedron alive
-    const std::lock_guard<std::mutex> lock(mutex_);
-    entries_[key] = std::move(entry);
-    return g;
-  }
-
- private:
-  using Key = std::tuple<const Polyhedron*, std::array<double, 16>, bool, bool>;
-  struct Entry {
-    std::weak_ptr<const Polyhedron> source;
-    Geom geom;
-    bool hollow = false;
-  };
-  std::mutex mutex_;
-  std::map<Key, Entry> entries_;
-};
-
-Geom sharedPolyGeom(const PolyhedronPtr& poly, const Pose& local, bool use_hull,
-                    bool hull_pretest) {
-  return GeomCache::instance().get(poly, local, use_hull, hull_pretest);
-}
-
 bool spheresApart(const Eigen::Vector3d& ca, double ra, const Eigen::Vector3d& cb, double rb) {
   return (ca - cb).squaredNorm() > (ra + rb) * (ra + rb);
 }
@@ -891,7 +839,8 @@ struct CollisionWorld::Impl {
 
   int toolLinkObject() const { return link_count - 1; }
 
-  void build(const Scene& scene);
+  // `like`: a world of the same arm whose link shapes are reused (null: built).
+  void build(const Scene& scene, const Impl* like = nullptr);
   void buildStatics(const Scene& scene);
   static StaticBody sensedStatic(const SensedOccupancy& sensed, const std::string& source);
   int sensed_static = -1;  // index in statics of the sensed occupancy
@@ -901,8 +850,15 @@ struct CollisionWorld::Impl {
     disabled.push_back({a, b, reason});
   }
 
-  // Per-query state kept per thread so that checks do not allocate.
+  // The body at index s as the handle's state has it: moved or re-sensed, or as built.
+  const StaticBody& bodyAt(const CollisionWorld::Bodies* bodies, int s) const;
+  static std::shared_ptr<const CollisionWorld::Bodies> withChanged(
+      const std::shared_ptr<const CollisionWorld::Bodies>& bodies, size_t count, int s,
+      std::shared_ptr<const StaticBody> body);
+
+  // Per-query scratch kept per thread so that checks do not allocate.
   struct Frame {
+    const CollisionWorld::Bodies* bodies = nullptr;  // the querying handle's state
     std::vector<Pose> link_poses;
     std::vector<Pose> owners;            // per object (+ held at the end)
     std::vector<std::vector<Obb>> obbs;  // per object, per geom, world frame
@@ -927,6 +883,20 @@ struct CollisionWorld::Impl {
   void checkQ(const Eigen::VectorXd& q, const std::string& field) const;
 };
 
+// The state half of a world: the bodies that moved (or the sensed occupancy that was
+// replaced) since the model was built, one entry per static body, null where unchanged. Shared
+// between copies of a handle until one of them changes it (copy on write).
+struct CollisionWorld::Bodies {
+  std::vector<std::shared_ptr<const StaticBody>> changed;
+};
+
+const StaticBody& CollisionWorld::Impl::bodyAt(const CollisionWorld::Bodies* bodies, int s) const {
+  if (bodies != nullptr && bodies->changed[static_cast<size_t>(s)]) {
+    return *bodies->changed[static_cast<size_t>(s)];
+  }
+  return statics[static_cast<size_t>(s)];
+}
+
 namespace {
 
 Eigen::Vector3d sphereCenterWorld(const Pose& owner, const Object& o) {
@@ -945,17 +915,27 @@ void CollisionWorld::Impl::checkQ(const Eigen::VectorXd& q, const std::string& f
   }
 }
 
-void CollisionWorld::Impl::build(const Scene& scene) {
+void CollisionWorld::Impl::build(const Scene& scene, const Impl* like) {
   HANDEY_THROW_UNLESS(arm != nullptr, "", "arm", "no arm model given");
   const auto& links = arm->links();
   link_count = static_cast<int>(links.size());
+  // The trees and hulls of a detailed arm's links are most of a world's construction: a world
+  // of another scene for the same arm takes them from one already built.
+  const bool reuse = like != nullptr && like->arm == arm &&
+                     like->options.link_convex_hulls == options.link_convex_hulls &&
+                     like->options.hull_pretest == options.hull_pretest;
   for (const Link& link : links) {
     Object object;
     object.name = link.name;
+    if (reuse) {
+      object = like->objects[objects.size()];
+      objects.push_back(std::move(object));
+      continue;
+    }
     for (const LinkGeometry& lg : link.collision) {
       if (!lg.shape || lg.shape->triangles().empty()) continue;
       object.geoms.push_back(
-          sharedPolyGeom(lg.shape, lg.origin, options.link_convex_hulls, options.hull_pretest));
+          polyGeom(lg.shape, lg.origin, options.link_convex_hulls, options.hull_pretest));
     }
     finishObject(object);
     objects.push_back(std::move(object));
@@ -998,7 +978,7 @@ void CollisionWorld::Impl::buildStatics(const Scene& scene) {
                           "bodies." + body.name + ".shape",
                           "body '" + body.name + "' has no geometry");
       s.object.geoms.push_back(
-          sharedPolyGeom(body.geometry, Pose::Identity(), false, options.hull_pretest));
+          polyGeom(body.geometry, Pose::Identity(), false, options.hull_pretest));
     }
     finishObject(s.object);
     for (const Geom& g : s.object.geoms) s.world_obbs.push_back(transformObb(s.pose, g.obb));
@@ -1356,7 +1336,7 @@ bool CollisionWorld::Impl::objectPairCollides(const Frame& frame, int o1, int o2
 
 bool CollisionWorld::Impl::objectStaticCollides(const Frame& frame, int o, int s) const {
   const Object& a = objectAt(frame, o);
-  const StaticBody& body = statics[s];
+  const StaticBody& body = bodyAt(frame.bodies, s);
   const Pose& pa = frame.owners[o];
   const Eigen::Vector3d ca = sphereCenterWorld(pa, a);
   if (spheresApart(ca, a.sphere_radius, body.world_center, body.object.sphere_radius)) {
@@ -1426,15 +1406,16 @@ void CollisionWorld::Impl::clearance(const Frame& frame, const CollisionQuery& q
   const double limit = query.clearance_limit;
   auto consider = [&](int o, int other, bool is_static) {
     const Object& a = objectAt(frame, o);
-    const Object& b = is_static ? statics[other].object : objectAt(frame, other);
-    const Pose& pb = is_static ? statics[other].pose : frame.owners[other];
+    const Object& b = is_static ? bodyAt(frame.bodies, other).object : objectAt(frame, other);
+    const Pose& pb = is_static ? bodyAt(frame.bodies, other).pose : frame.owners[other];
     const double sphere_gap =
         (sphereCenterWorld(frame.owners[o], a) - pb * b.sphere_center).norm() - a.sphere_radius -
         b.sphere_radius;
     if (sphere_gap >= limit) return;
     const auto pairWith = [&](size_t j) {
       for (size_t i = 0; i < a.geoms.size(); ++i) {
-        const Obb& obb_b = is_static ? statics[other].world_obbs[j] : frame.obbs[other][j];
+        const Obb& obb_b =
+            is_static ? bodyAt(frame.bodies, other).world_obbs[j] : frame.obbs[other][j];
         const double bound = std::max({0.0, sphere_gap, obbGap(frame.obbs[o][i], obb_b)});
         if (bound < limit) {
           candidates.push_back(
@@ -1444,8 +1425,8 @@ void CollisionWorld::Impl::clearance(const Frame& frame, const CollisionQuery& q
       return false;
     };
     if (is_static) {
-      forGeomsNear(statics[other], sphereCenterWorld(frame.owners[o], a), a.sphere_radius + limit,
-                   pairWith);
+      forGeomsNear(bodyAt(frame.bodies, other), sphereCenterWorld(frame.owners[o], a),
+                   a.sphere_radius + limit, pairWith);
     } else {
       for (size_t j = 0; j < b.geoms.size(); ++j) pairWith(j);
     }
@@ -1473,9 +1454,9 @@ void CollisionWorld::Impl::clearance(const Frame& frame, const CollisionQuery& q
     if (c.bound >= best) break;  // every later pair is at least this far apart
     const Object& a = objectAt(frame, c.o);
     const Geom& ga = a.geoms[c.gi];
-    const Geom& gb =
-        c.is_static ? statics[c.other].object.geoms[c.gj] : objectAt(frame, c.other).geoms[c.gj];
-    const Pose& pb = c.is_static ? statics[c.other].pose : frame.owners[c.other];
+    const Geom& gb = c.is_static ? bodyAt(frame.bodies, c.other).object.geoms[c.gj]
+                                 : objectAt(frame, c.other).geoms[c.gj];
+    const Pose& pb = c.is_static ? bodyAt(frame.bodies, c.other).pose : frame.owners[c.other];
     const double d = geomsDistance(ga, frame.owners[c.o], gb, pb);
     if (d < best) {
       best = d;
@@ -1489,12 +1470,22 @@ void CollisionWorld::Impl::clearance(const Frame& frame, const CollisionQuery& q
 // ---------------------------------------------------------------------------------------
 
 CollisionWorld::CollisionWorld(ArmModelPtr arm, Gripper gripper, const Scene& scene,
-                               const CollisionWorldOptions& options)
-    : impl_(std::make_unique<Impl>(std::move(arm), std::move(gripper), options)) {
-  impl_->build(scene);
+                               const CollisionWorldOptions& options) {
+  auto impl = std::make_shared<Impl>(std::move(arm), std::move(gripper), options);
+  impl->build(scene);
+  impl_ = std::move(impl);
+}
+
+CollisionWorld::CollisionWorld(const CollisionWorld& like, const Scene& scene,
+                               const CollisionWorldOptions& options) {
+  auto impl = std::make_shared<Impl>(like.impl_->arm, like.impl_->gripper, options);
+  impl->build(scene, like.impl_.get());
+  impl_ = std::move(impl);
 }
 
 CollisionWorld::~CollisionWorld() = default;
+CollisionWorld::CollisionWorld(const CollisionWorld&) = default;
+CollisionWorld& CollisionWorld::operator=(const CollisionWorld&) = default;
 CollisionWorld::CollisionWorld(CollisionWorld&&) noexcept = default;
 CollisionWorld& CollisionWorld::operator=(CollisionWorld&&) noexcept = default;
 
@@ -1507,6 +1498,7 @@ CollisionReport CollisionWorld::check(const Eigen::VectorXd& q, double opening,
                                       const CollisionQuery& query) const {
   impl_->checkQ(q, "q");
   thread_local Impl::Frame frame;
+  frame.bodies = bodies_.get();
   int part_index = -1;
   impl_->resolveHeld(held, part_index);
   impl_->resolveIgnored(query.ignore_bodies, frame.ignored);
@@ -1582,6 +1574,7 @@ SegmentReport CollisionWorld::checkSegment(const Eigen::VectorXd& q_a, const Eig
   HANDEY_THROW_UNLESS(std::isfinite(query.resolution) && query.resolution > 0.0, "", "resolution",
                       "must be positive, got " + number(query.resolution));
   thread_local Impl::Frame frame;
+  frame.bodies = bodies_.get();
   int part_index = -1;
   impl_->resolveHeld(held, part_index);
   impl_->resolveIgnored(query.ignore_bodies, frame.ignored);
@@ -1623,16 +1616,29 @@ double CollisionWorld::displacementBound(const Eigen::VectorXd& q_a, const Eigen
 
 void CollisionWorld::setBodyPose(const std::string& body, const Pose& pose_world) {
   HANDEY_THROW_UNLESS(isFinite(pose_world), "", "pose", "pose of '" + body + "' is not finite");
-  for (StaticBody& s : impl_->statics) {
-    if (s.object.name != body) continue;
-    s.pose = pose_world;
-    for (size_t j = 0; j < s.object.geoms.size(); ++j) {
-      s.world_obbs[j] = transformObb(s.pose, s.object.geoms[j].obb);
+  const Impl& w = *impl_;
+  for (int s = 0; s < static_cast<int>(w.statics.size()); ++s) {
+    if (s == w.sensed_static || w.statics[static_cast<size_t>(s)].object.name != body) continue;
+    auto moved = std::make_shared<StaticBody>(w.bodyAt(bodies_.get(), s));
+    moved->pose = pose_world;
+    for (size_t j = 0; j < moved->object.geoms.size(); ++j) {
+      moved->world_obbs[j] = transformObb(moved->pose, moved->object.geoms[j].obb);
     }
-    s.world_center = s.pose * s.object.sphere_center;
+    moved->world_center = moved->pose * moved->object.sphere_center;
+    bodies_ = Impl::withChanged(bodies_, w.statics.size(), s, std::move(moved));
     return;
   }
   throw InputError("", "body", "unknown or unmodelled body '" + body + "'");
+}
+
+std::shared_ptr<const CollisionWorld::Bodies> CollisionWorld::Impl::withChanged(
+    const std::shared_ptr<const Bodies>& bodies, size_t count, int s,
+    std::shared_ptr<const StaticBody> body) {
+  // Copy on write: other handles of the same model keep seeing what they saw.
+  auto changed = bodies ? std::make_shared<Bodies>(*bodies) : std::make_shared<Bodies>();
+  changed->changed.resize(count);
+  changed->changed[static_cast<size_t>(s)] = std::move(body);
+  return changed;
 }
 
 std::vector<std::string> CollisionWorld::bodyNames() const {
@@ -1643,14 +1649,21 @@ std::vector<std::string> CollisionWorld::bodyNames() const {
   return names;
 }
 
+bool CollisionWorld::hasBody(const std::string& name) const {
+  for (int s = 0; s < static_cast<int>(impl_->statics.size()); ++s) {
+    if (s != impl_->sensed_static && impl_->statics[s].object.name == name) return true;
+  }
+  return false;
+}
+
 void CollisionWorld::setSensed(const SensedOccupancy& sensed) {
-  impl_->statics[static_cast<size_t>(impl_->sensed_static)] =
-      Impl::sensedStatic(sensed, std::string());
+  bodies_ =
+      Impl::withChanged(bodies_, impl_->statics.size(), impl_->sensed_static,
+                        std::make_shared<StaticBody>(Impl::sensedStatic(sensed, std::string())));
 }
 
 int CollisionWorld::sensedBoxCount() const {
-  return static_cast<int>(
-      impl_->statics[static_cast<size_t>(impl_->sensed_static)].object.geoms.size());
+  return static_cast<int>(impl_->bodyAt(bodies_.get(), impl_->sensed_static).object.geoms.size());
 }
 
 const std::vector<CollisionWorld::DisabledPair>& CollisionWorld::disabledPairs() const {
@@ -1725,7 +1738,8 @@ double obbPenetration(const Obb& a, const Obb& b) {
 }  // namespace
 
 struct ProxyArm::Impl {
-  const void* world = nullptr;  // the CollisionWorld::Impl that made it
+  const void* world = nullptr;        // the CollisionWorld::Impl that made it
+  std::shared_ptr<const void> model;  // keeps that model (the slots point into it) alive
   int last_link = 0;
   std::vector<ProxyBox> boxes;
   std::vector<Object> box_objects;
@@ -1764,6 +1778,7 @@ ProxyArmPtr CollisionWorld::makeProxy(int last_link, const std::vector<ProxyBox>
   std::shared_ptr<ProxyArm> proxy(new ProxyArm());
   ProxyArm::Impl& p = *proxy->impl_;
   p.world = &w;
+  p.model = impl_;
   p.last_link = last_link;
   p.boxes = boxes;
 
@@ -1941,7 +1956,7 @@ CollisionReport CollisionWorld::checkProxy(const Eigen::VectorXd& q, const Proxy
                          frame.owners[b], frame.obbs[b]);
   };
   auto collidesStatic = [&](int a, int s) {
-    const StaticBody& body = w.statics[s];
+    const StaticBody& body = w.bodyAt(bodies_.get(), s);
     if (!body.grid) {
       return placedCollide(*p.slot_object[a], frame.owners[a], frame.obbs[a], body.object,
                            body.pose, body.world_obbs);
@@ -2001,15 +2016,16 @@ CollisionReport CollisionWorld::checkProxy(const Eigen::VectorXd& q, const Proxy
   const double limit = query.clearance_limit;
   auto consider = [&](int a, int other, bool is_static) {
     const Object& oa = *p.slot_object[a];
-    const Object& ob = is_static ? w.statics[other].object : *p.slot_object[other];
+    const Object& ob = is_static ? w.bodyAt(bodies_.get(), other).object : *p.slot_object[other];
     if (oa.empty() || ob.empty()) return;
-    const Pose& pb = is_static ? w.statics[other].pose : frame.owners[other];
+    const Pose& pb = is_static ? w.bodyAt(bodies_.get(), other).pose : frame.owners[other];
     const double sphere_gap = (frame.owners[a] * oa.sphere_center - pb * ob.sphere_center).norm() -
                               oa.sphere_radius - ob.sphere_radius;
     if (sphere_gap >= limit) return;
     const auto pairWith = [&](size_t j) {
       for (size_t i = 0; i < oa.geoms.size(); ++i) {
-        const Obb& obb_b = is_static ? w.statics[other].world_obbs[j] : frame.obbs[other][j];
+        const Obb& obb_b =
+            is_static ? w.bodyAt(bodies_.get(), other).world_obbs[j] : frame.obbs[other][j];
         const double bound = std::max({0.0, sphere_gap, obbGap(frame.obbs[a][i], obb_b)});
         if (bound < limit) {
           candidates.push_back(
@@ -2019,8 +2035,8 @@ CollisionReport CollisionWorld::checkProxy(const Eigen::VectorXd& q, const Proxy
       return false;
     };
     if (is_static) {
-      forGeomsNear(w.statics[other], frame.owners[a] * oa.sphere_center, oa.sphere_radius + limit,
-                   pairWith);
+      forGeomsNear(w.bodyAt(bodies_.get(), other), frame.owners[a] * oa.sphere_center,
+                   oa.sphere_radius + limit, pairWith);
     } else {
       for (size_t j = 0; j < ob.geoms.size(); ++j) pairWith(j);
     }
@@ -2041,8 +2057,9 @@ CollisionReport CollisionWorld::checkProxy(const Eigen::VectorXd& q, const Proxy
   for (const Candidate& c : candidates) {
     if (c.bound >= best) break;
     const Object& oa = *p.slot_object[c.a];
-    const Object& ob = c.is_static ? w.statics[c.other].object : *p.slot_object[c.other];
-    const Pose& pb = c.is_static ? w.statics[c.other].pose : frame.owners[c.other];
+    const Object& ob =
+        c.is_static ? w.bodyAt(bodies_.get(), c.other).object : *p.slot_object[c.other];
+    const Pose& pb = c.is_static ? w.bodyAt(bodies_.get(), c.other).pose : frame.owners[c.other];
     const double d = geomsDistance(oa.geoms[c.gi], frame.owners[c.a], ob.geoms[c.gj], pb);
     if (d < best) {
       best = d;
@@ -2176,6 +2193,7 @@ SegmentReport CollisionWorld::checkDistalSelfSegment(const Eigen::VectorXd& q_a,
   const int steps = segmentSteps(out.displacement_bound, query.resolution);
   out.steps = steps;
   thread_local Impl::Frame frame;
+  frame.bodies = bodies_.get();
   CollisionReport hit_report;
   const int hit = sampleSegment(steps, query, out, hit_report, [&](int k, CollisionReport& r) {
     const Eigen::VectorXd q = q_a + (static_cast<double>(k) / steps) * dq;
@@ -2207,10 +2225,11 @@ std::optional<SensedContact> CollisionWorld::sensedContact(
   const Impl& w = *impl_;
   w.checkQ(q, "q");
   thread_local Impl::Frame frame;
+  frame.bodies = bodies_.get();
   int part_index = -1;
   w.resolveHeld(held, part_index);
   w.place(q, opening, part_index, held ? held->in_tool : Pose::Identity(), frame);
-  const StaticBody& body = w.statics[static_cast<size_t>(w.sensed_static)];
+  const StaticBody& body = w.bodyAt(bodies_.get(), w.sensed_static);
   const int n_objects = static_cast<int>(w.objects.size());
   std::optional<SensedContact> deepest;
   for (int o = 0; o <= n_objects; ++o) {

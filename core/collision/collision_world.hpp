@@ -156,11 +156,19 @@ class CollisionWorld {
   /// and every modelled body. Throws InputError when a scene body has no geometry.
   CollisionWorld(ArmModelPtr arm, Gripper gripper, const Scene& scene,
                  const CollisionWorldOptions& options = {});
+  /// A world of `scene` for the arm and gripper of `like`, whose link shapes it shares (they
+  /// are most of a world's construction) when the options build them the same way.
+  CollisionWorld(const CollisionWorld& like, const Scene& scene,
+                 const CollisionWorldOptions& options = {});
   ~CollisionWorld();
+  /// A copy shares the model (geometry, pair tables, lever arms: immutable once built) and
+  /// starts from the original's state; what either then moves or re-senses, the other does not
+  /// see. Copying costs two reference counts, so each planner, validator or thread takes its
+  /// own copy instead of building a world.
+  CollisionWorld(const CollisionWorld&);
+  CollisionWorld& operator=(const CollisionWorld&);
   CollisionWorld(CollisionWorld&&) noexcept;
   CollisionWorld& operator=(CollisionWorld&&) noexcept;
-  CollisionWorld(const CollisionWorld&) = delete;
-  CollisionWorld& operator=(const CollisionWorld&) = delete;
 
   const ArmModel& arm() const;
   const ArmModelPtr& armPtr() const;
@@ -225,13 +233,15 @@ class CollisionWorld {
                                        const std::optional<HeldPart>& held = std::nullopt,
                                        const SegmentQuery& query = {}) const;
 
-  /// Moves a modelled body (e.g. after a part was placed). Not safe while queries run.
+  /// Moves a modelled body (e.g. after a part was placed) in this handle's state only: copies
+  /// of the world, on this thread or others, are not affected. Not safe while queries run on
+  /// this same handle.
   void setBodyPose(const std::string& body, const Pose& pose_world);
 
   /// Replaces what the sensor saw (built from the scene's `sensed` at construction): its boxes
   /// collide with every moving object but the root link, under the name kSensedBodyName, which
-  /// ignore_bodies may name. Not safe while queries run. Throws InputError for a box that is
-  /// not finite or whose max is not above its min.
+  /// ignore_bodies may name; in this handle only, like setBodyPose. Throws InputError for a box
+  /// that is not finite or whose max is not above its min.
   void setSensed(const SensedOccupancy& sensed);
   int sensedBoxCount() const;
   /// The moving object that reaches deepest into a sensed box at q (nothing when none touches
@@ -242,6 +252,8 @@ class CollisionWorld {
   /// Names of the modelled bodies in the world (obstacles and parts, no clutter, not the
   /// sensed occupancy).
   std::vector<std::string> bodyNames() const;
+  /// True when `name` is one of bodyNames().
+  bool hasBody(const std::string& name) const;
   /// Pairs of (moving object, other) never checked, with the reason, for display and tests:
   /// adjacent links, ArmModel::disabledPairs(), the gripper on its tool link, pairs found
   /// touching at every sampled angle of the one joint between them.
@@ -256,7 +268,9 @@ class CollisionWorld {
 
  private:
   struct Impl;
-  std::unique_ptr<Impl> impl_;
+  struct Bodies;
+  std::shared_ptr<const Impl> impl_;      // the model, shared by every copy
+  std::shared_ptr<const Bodies> bodies_;  // the state: null until something moves
 };
 
 /// Loads the scene's arm (loadSceneArm) and gripper and builds the scene's collision world.
