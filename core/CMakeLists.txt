@@ -1,6 +1,6 @@
 # The planning core, one static library per module (core/<module>/), each linking only the
 # modules below it: common < geometry < world < robot < collision < relations, perception <
-# planning < task < exec. No Qt, no VTK. Third-party libraries are PRIVATE except where a
+# cell (the workcell model), planning < task < exec. No Qt, no VTK. Third-party libraries are PRIVATE except where a
 # public header needs them (Eigen everywhere, nettle in common/digest.hpp).
 # cmake/HandeyLayers.cmake checks, at every build, that no file includes a header of a module
 # its own does not link, and that a module's *_internal.hpp stays inside it.
@@ -57,7 +57,8 @@ handey_module(perception DEPS collision
 handey_module(planning DEPS perception relations
               PRIVATE nlohmann_json::nlohmann_json opencv_core opencv_imgproc ${OMPL_LIBRARIES})
 target_include_directories(handey_planning SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
-handey_module(task DEPS planning PRIVATE nlohmann_json::nlohmann_json)
+handey_module(cell DEPS perception)
+handey_module(task DEPS planning cell PRIVATE nlohmann_json::nlohmann_json)
 handey_module(exec DEPS task PRIVATE nlohmann_json::nlohmann_json)
 
 # Everything the product's core does, for the window, the programs and the tests.

@@ -41,6 +41,12 @@ NetworkRobotOptions linkOptions(const Args& args) {
 Outcome runExecute(const Args& args, std::ostream& err) {
   const ScenePlan loaded = loadScenePlan(args);
   const Scene& scene = loaded.scene;
+  // One workcell model for the validation and the simulated robot, built when first needed.
+  WorkcellPtr model;
+  const auto modelOf = [&] {
+    if (!model) model = Workcell::build(scene);
+    return model;
+  };
   const Plan& plan = loaded.plan;
   const std::string& plan_path = loaded.plan_path;
   const auto refused = [&](const std::string& reason) {
@@ -82,7 +88,7 @@ Outcome runExecute(const Args& args, std::ostream& err) {
   const bool portion = plan.task.empty() && plan.task_steps.empty();
   if (portion) {
     if (plan.scene_fingerprint == sceneFingerprint(scene)) {
-      const ValidationReport checked = validatePartialPlan(scene, plan, nullptr);
+      const ValidationReport checked = validatePartialPlan(scene, plan, nullptr, {}, modelOf());
       if (!checked.ok)
         return refused("the plan does not pass validation: " + checked.problems.front());
     }
@@ -97,7 +103,7 @@ Outcome runExecute(const Args& args, std::ostream& err) {
     }
     // Only a plan that passes validation in this world runs (a stale one is refused below).
     if (plan.scene_fingerprint == sceneFingerprint(scene)) {
-      const ValidationReport checked = validatePlan(scene, task, plan);
+      const ValidationReport checked = validatePlan(modelOf(), task, plan);
       if (!checked.ok)
         return refused("the plan does not pass validation: " + checked.problems.front());
     }
@@ -114,10 +120,13 @@ Outcome runExecute(const Args& args, std::ostream& err) {
       return refused(e.what());
     }
   } else {
-    robot_owner = std::make_unique<SimulatedRobot>(scene);
+    SimulatedRobotOptions simulated;
+    simulated.model = modelOf();
+    robot_owner = std::make_unique<SimulatedRobot>(scene, simulated);
   }
   RobotDriver& robot = *robot_owner;
   ExecuteOptions options;
+  if (model) options.arm = model->armPtr();
   options.progress = [&err](int index, int count, const PlanOp& op) {
     err << "  op " << index + 1 << "/" << count << " " << toString(op.kind)
         << (op.purpose.empty() ? "" : " (" + op.purpose + ")") << "\n";

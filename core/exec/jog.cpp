@@ -98,16 +98,24 @@ std::optional<JogFrame> jogFrameFromString(const std::string& text) {
   return std::nullopt;
 }
 
+static SimulatedRobotOptions robotOptions(const WorkcellPtr& model) {
+  SimulatedRobotOptions options;
+  options.model = model;
+  return options;
+}
+
 struct Jogger::Impl {
+  WorkcellPtr model;
   SimulatedRobot robot;  // the model: held part follows, released parts stay
   CollisionWorld world;  // the modelled cell, parts where the model has them
   Eigen::VectorXd vmax;
   Pose point_in_tool;  // the jogged tool point: the grip point
   std::map<std::string, Pose> part_poses;
 
-  explicit Impl(const Scene& scene)
-      : robot(scene),
-        world(makeCollisionWorld(scene)),
+  Impl(const Scene& scene, const WorkcellPtr& hint)
+      : model(Workcell::forScene(scene, hint)),
+        robot(scene, robotOptions(model)),
+        world(model->in(model->stateOf(scene), model->collision())),
         vmax(velocityLimits(world.arm())),
         point_in_tool(world.gripper().gripPointInTool()) {
     for (const Body& b : scene.bodies()) {
@@ -209,7 +217,7 @@ Jogger::Jogger(const Scene& scene, const JogOptions& options) : options_(options
         "", "jog options.clearance_limit",
         "must not be below the stop distance (" + fixed(options.stop_distance * 1000, 1) + " mm)");
   }
-  impl_ = std::make_unique<Impl>(scene);
+  impl_ = std::make_unique<Impl>(scene, options.model);
   for (const std::string& name : options.approach_bodies) {
     if (scene.findBody(name) == nullptr) {
       throw InputError(scene.source, "jog options.approach_bodies", "unknown body '" + name + "'");

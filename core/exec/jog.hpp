@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "core/cell/workcell.hpp"
 #include "core/common/pose.hpp"
 #include "core/world/scene.hpp"
 
@@ -34,6 +35,9 @@ struct JogOptions {
   /// Bodies the operator means to come close to (e.g. the part about to be grasped): the stop
   /// distance does not apply to them, contact still does.
   std::vector<std::string> approach_bodies;
+  /// The workcell model the jogged scene is a state of (the window's): its arm and collision
+  /// world are used instead of building them; null or one the scene does not fit: built.
+  WorkcellPtr model;
 };
 
 enum class JogFrame { Tool, World };

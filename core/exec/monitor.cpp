@@ -177,8 +177,15 @@ std::vector<TeleopSample> teleopFromPlan(const Plan& plan, const Eigen::VectorXd
   return out;
 }
 
+static SimulatedRobotOptions robotOptions(const WorkcellPtr& model) {
+  SimulatedRobotOptions options;
+  options.model = model;
+  return options;
+}
+
 struct Monitor::Impl {
   Scene start;
+  WorkcellPtr model;
   SimulatedRobot robot;  // the model the samples move: held part, released parts
   CollisionWorld world;  // the modelled cell, parts where the model has them
   IkSolverPtr ik;
@@ -214,18 +221,19 @@ struct Monitor::Impl {
   // Visibility of released parts, per part: the pose checked and the alarm.
   std::map<std::string, std::pair<Pose, std::optional<Alarm>>> view;
 
-  explicit Impl(const Scene& scene)
+  Impl(const Scene& scene, const WorkcellPtr& hint)
       : start(scene),
-        robot(scene),
-        world(makeCollisionWorld(scene)),
-        ik(IkSolver::create(world.armPtr())) {
+        model(Workcell::forScene(scene, hint)),
+        robot(scene, robotOptions(model)),
+        world(model->in(model->stateOf(scene), model->collision())),
+        ik(model->ik()) {
     camera = CameraModel::fromRangeFinder(scene.range_finder);
     has_camera = true;
   }
 };
 
 Monitor::Monitor(const Scene& scene, const Task& task, const MonitorOptions& options)
-    : impl_(std::make_unique<Impl>(scene)), task_(task), options_(options) {
+    : impl_(std::make_unique<Impl>(scene, options.model)), task_(task), options_(options) {
   if (task_.steps.empty()) throw InputError(task_.source, "steps", "the task has no step");
   for (const Body& b : scene.bodies()) {
     if (b.role == BodyRole::Part) impl_->part_poses[b.name] = b.pose;
@@ -282,7 +290,7 @@ void Monitor::solveGoal() {
   if (phantom.held()) phantom.unfix(*phantom.held());
   for (const std::string& name : drop) phantom.removeBody(name);
   m.assembly_names = keep;
-  m.assembly = std::make_unique<CollisionWorld>(makeCollisionWorld(phantom));
+  m.assembly = std::make_unique<CollisionWorld>(m.world, phantom);
 }
 
 std::vector<AlarmEvent> Monitor::update(const TeleopSample& sample) {

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "core/cell/workcell.hpp"
 #include "core/task/plan.hpp"
 #include "core/task/task.hpp"
 #include "core/world/scene.hpp"
@@ -91,6 +92,9 @@ struct MonitorOptions {
   /// evaluation, the worst case a benchmark measures).
   bool keep_path = true;
   std::uint64_t seed = 1;
+  /// The workcell model the monitored scene is a state of (the window's): its arm and
+  /// collision worlds are used instead of re-reading the URDF and building them.
+  WorkcellPtr model;
 };
 
 /// Counts, for benchmarks and tests.

@@ -25,7 +25,9 @@ std::string num(double v, int digits = 4) {
 
 SimulatedRobot::SimulatedRobot(Scene world, const SimulatedRobotOptions& options)
     : world_(std::move(world)), options_(options) {
-  collision_ = std::make_unique<CollisionWorld>(makeCollisionWorld(world_));
+  model_ = Workcell::forScene(world_, options.model);
+  collision_ =
+      std::make_unique<CollisionWorld>(model_->in(model_->stateOf(world_), model_->collision()));
   q_ = sceneConfiguration(world_, collision_->arm());
   opening_ = collision_->gripper().clampOpening(world_.state.gripper_opening);
   world_.setToolPose(collision_->arm().toolPose(q_));
@@ -119,8 +121,9 @@ ServoStep SimulatedRobot::servo(const Eigen::VectorXd& target, double dt) {
   }
   if (!(dt > 0.0 && dt <= 1.0)) throw DriverError("servo: the period must be in (0, 1] s");
   if (qdot_.size() != n) qdot_ = Eigen::VectorXd::Zero(n);
-  if (!solid_)
-    solid_ = std::make_unique<CollisionWorld>(makeCollisionWorld(withClutterAsObstacles(world_)));
+  if (!solid_) {
+    solid_ = std::make_unique<CollisionWorld>(model_->in(model_->stateOf(world_), model_->solid()));
+  }
   ServoStep step;
   const double a = limits.max_acceleration;
   Eigen::VectorXd want = target;

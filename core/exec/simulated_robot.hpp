@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "core/cell/workcell.hpp"
 #include "core/exec/robot_driver.hpp"
 #include "core/perception/range_finder_sim.hpp"
 #include "core/world/scene.hpp"
@@ -36,6 +37,10 @@ struct SimulatedRobotOptions {
   double continuity_tolerance = 1e-6;
   /// The limits of velocity servoing (servo()).
   ServoLimits servo;
+  /// The workcell model the simulated world is a state of (the window's, the executor's): its
+  /// arm and collision worlds are used instead of building them; null or one the world does
+  /// not fit: built.
+  WorkcellPtr model;
 };
 
 class SimulatedRobot : public RobotDriver {
@@ -79,9 +84,10 @@ class SimulatedRobot : public RobotDriver {
  private:
   Scene world_;
   SimulatedRobotOptions options_;
+  WorkcellPtr model_;
   std::unique_ptr<CollisionWorld> collision_;  ///< finds what the fingers close on
-  /// The world as solid as it is, clutter included (contact stops of the servo); built on the
-  /// first servo step.
+  /// The world as solid as it is, clutter included (contact stops of the servo); taken from
+  /// the model on the first servo step.
   std::unique_ptr<CollisionWorld> solid_;
   Eigen::VectorXd q_;
   Eigen::VectorXd qdot_;

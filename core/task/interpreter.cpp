@@ -10,6 +10,7 @@
 #include <random>
 #include <sstream>
 
+#include "core/cell/workcell.hpp"
 #include "core/collision/collision_world.hpp"
 #include "core/collision/penetration.hpp"
 #include "core/common/error.hpp"
@@ -49,7 +50,6 @@ std::string mm(double metres) {
 }
 
 // How far gross motions keep from the modelled boxes when they can (m).
-constexpr double kGrossMargin = 0.003;
 
 // Why a candidate failed, to report it and try the next.
 struct Failure {
@@ -57,7 +57,9 @@ struct Failure {
   std::string reason;
 };
 
-// Everything a step plans with: the believed world, its collision model, the arm's solvers.
+// Everything a step plans with: the believed world as the step finds it, the model's
+// collision worlds in that state (copies of the model's, with the bodies moved), the arm's
+// solvers from the model.
 struct Cell {
   Scene world;  // the planner's belief: A where it was located
   CollisionWorld collision;
@@ -72,14 +74,18 @@ struct Cell {
   std::map<std::string, double>& timing;
   std::uint64_t next_seed;
 
-  Cell(const Scene& scene, const InterpreterOptions& opts, std::map<std::string, double>& t)
+  Cell(const Workcell& model, const Scene& scene, const InterpreterOptions& opts,
+       std::map<std::string, double>& t)
+      : Cell(model, model.stateOf(scene), scene, opts, t) {}
+  Cell(const Workcell& model, const CellState& state, const Scene& scene,
+       const InterpreterOptions& opts, std::map<std::string, double>& t)
       : world(scene),
-        collision(makeCollisionWorld(scene)),
-        padded(makeCollisionWorld(scene, paddedOptions())),
-        ik(IkSolver::create(collision.armPtr())),
-        gripper(scene.gripper),
-        vmax(velocityLimits(collision.arm())),
-        amax(accelerationLimits(collision.arm())),
+        collision(model.in(state, model.collision())),
+        padded(model.in(state, model.padded())),
+        ik(model.ik()),
+        gripper(model.gripper()),
+        vmax(velocityLimits(model.arm())),
+        amax(accelerationLimits(model.arm())),
         mount_inverse(scene.gripper.mount_pose.inverse()),
         options(opts),
         timing(t),
@@ -92,12 +98,6 @@ struct Cell {
     world.setPose(body, pose);
     collision.setBodyPose(body, pose);
     padded.setBodyPose(body, pose);
-  }
-  static CollisionWorldOptions paddedOptions() {
-    CollisionWorldOptions o;
-    o.box_margin = kGrossMargin;
-    o.part_margin = kGrossMargin;
-    return o;
   }
 };
 
@@ -963,7 +963,15 @@ std::vector<GoalAwareGrasp> graspsForBothEnds(
 
 Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& options,
               const std::string& scene_path, const std::string& task_path) {
+  requireKnownRobotState(scene);
+  return planTask(Workcell::build(scene), task, options, scene_path, task_path);
+}
+
+Plan planTask(const WorkcellPtr& model, const Task& task, const InterpreterOptions& options,
+              const std::string& scene_path, const std::string& task_path) {
   const auto t_total = Clock::now();
+  HANDEY_THROW_UNLESS(model != nullptr, task.source, "workcell", "no workcell model to plan in");
+  const Scene& scene = model->scene();
   requireKnownRobotState(scene);
   if (task.steps.empty()) throw InputError(task.source, "steps", "the task has no steps");
   for (size_t k = 0; k < task.steps.size(); ++k) {
@@ -1003,9 +1011,9 @@ Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& op
   };
 
   Scene world = scene;  // the world as each step leaves it
-  const ArmModelPtr arm_model = loadSceneArm(world, false);
+  const ArmModelPtr arm_model = model->armPtr();
   Eigen::VectorXd q = sceneConfiguration(world, *arm_model);
-  double opening = Gripper(world.gripper).clampOpening(world.state.gripper_opening);
+  double opening = model->gripper().clampOpening(world.state.gripper_opening);
 
   for (int k = 0; k < static_cast<int>(task.steps.size()); ++k) {
     const TaskStep& ts = task.steps[static_cast<size_t>(k)];
@@ -1090,7 +1098,7 @@ Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& op
     locate.use_region = has_v_area;
     locate.region = {world.v_area.min, world.v_area.max};
     locate.resting_on_support = has_v_area;
-    const Localizer localizer(body.geometry);
+    const Localizer& localizer = model->localizer(part);
     const LocateReport found = localizer.locate(map, locate);
     timing["locate"] += msSince(t0);
     if (!found.found) {
@@ -1143,7 +1151,7 @@ Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& op
     if (cancelled()) return failAt("cancelled", "cancelled at step " + std::to_string(k));
     stage("grasps", k);
     t0 = Clock::now();
-    Cell cell(world, options, timing);
+    Cell cell(*model, world, options, timing);
     double floor_z = std::numeric_limits<double>::infinity();  // what the part rests on
     for (const Eigen::Vector3d& v : body.geometry->vertices()) {
       floor_z = std::min(floor_z, (planned.located_pose * v).z());
@@ -1338,7 +1346,7 @@ Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& op
   // 6. Checked independently before it is returned.
   stage("validate", static_cast<int>(task.steps.size()) - 1);
   const auto t_validate = Clock::now();
-  const ValidationReport checked = validatePlan(scene, task, plan);
+  const ValidationReport checked = validatePlan(model, task, plan);
   timing["validate"] += msSince(t_validate);
   if (!checked.ok) {
     for (const std::string& problem : checked.problems)

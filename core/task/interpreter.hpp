@@ -12,6 +12,7 @@
 #include <optional>
 #include <string>
 
+#include "core/cell/workcell.hpp"
 #include "core/perception/depth_map.hpp"
 #include "core/planning/regrasp_planner.hpp"
 #include "core/task/plan.hpp"
@@ -45,6 +46,11 @@ struct InterpreterOptions {
 /// InputError for bad input: a task naming a missing part, an empty task, a step whose
 /// relations are inconsistent (field "steps[K].relations").
 Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& options = {},
+              const std::string& scene_path = "", const std::string& task_path = "");
+/// The same in a workcell model already built (the window's, a benchmark's): the arm, the
+/// collision worlds and the localizers are the model's; each step plans in a copy of its
+/// worlds with the bodies moved as the earlier steps left them.
+Plan planTask(const WorkcellPtr& model, const Task& task, const InterpreterOptions& options = {},
               const std::string& scene_path = "", const std::string& task_path = "");
 
 }  // namespace handey

@@ -40,9 +40,11 @@ double msSince(Clock::time_point t) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
 }
 
-// What a partial request plans with: the operator's world, its collision model, the arm.
+// What a partial request plans with: the operator's world (a state of the workcell model),
+// the model's collision world in that state, the arm.
 struct Cell {
   const Scene& world;
+  WorkcellPtr model;
   CollisionWorld collision;
   IkSolverPtr ik;
   Gripper gripper;
@@ -55,8 +57,9 @@ struct Cell {
 
   Cell(const Scene& scene, const PartialOptions& opts)
       : world(scene),
-        collision(makeCollisionWorld(scene)),
-        ik(IkSolver::create(collision.armPtr())),
+        model(Workcell::forScene(scene, opts.model)),
+        collision(model->in(model->stateOf(scene), model->collision())),
+        ik(model->ik()),
         gripper(scene.gripper),
         vmax(velocityLimits(collision.arm())),
         amax(accelerationLimits(collision.arm())),
@@ -671,7 +674,7 @@ Plan planPutDown(const Scene& scene, int placement, std::optional<double> phi,
 }
 
 ValidationReport validatePartialPlan(const Scene& scene, const Plan& plan, const Task* task,
-                                     const ValidationOptions& options) {
+                                     const ValidationOptions& options, const WorkcellPtr& model) {
   Task stand_in;
   if (task == nullptr) {
     // A one-step task with no relations: the per-step checks of a whole task are not this
@@ -693,7 +696,8 @@ ValidationReport validatePartialPlan(const Scene& scene, const Plan& plan, const
     ts.on = other;
     stand_in.steps.push_back(ts);
   }
-  ValidationReport report = validatePlan(scene, task != nullptr ? *task : stand_in, plan, options);
+  ValidationReport report =
+      validatePlan(model, scene, task != nullptr ? *task : stand_in, plan, options);
   std::vector<std::string> kept;
   for (const std::string& p : report.problems) {
     const bool task_level = p.rfind("task step ", 0) == 0;

@@ -15,6 +15,7 @@
 #include <optional>
 #include <string>
 
+#include "core/cell/workcell.hpp"
 #include "core/common/pose.hpp"
 #include "core/planning/grasp_planner.hpp"
 #include "core/task/plan.hpp"
@@ -29,6 +30,9 @@ struct PartialOptions {
   double motion_time_limit_s = 1.0;  ///< per gross motion
   double pre_distance = 0.05;        ///< above a place, and back along a grasp's approach (m)
   double lift = 0.03;                ///< straight up first when the held part rests on something
+  /// The workcell model the request's scene is a state of (the window's): its arm and worlds
+  /// are used instead of building them; null, or one the scene does not fit: built.
+  WorkcellPtr model;
 };
 
 /// A line: a point and a direction (made unit by the requests), in some frame.
@@ -101,9 +105,11 @@ Plan planPutDown(const Scene& scene, int placement, std::optional<double> phi = 
 /// (joint limits, continuity, gripper, affix and unfix, collisions, timing) and, with `task`,
 /// that a step's part ends at its final pose; but not the checks of a whole task that a portion
 /// does not meet: every step has operations, nothing held at the end. Without `task` the ops
-/// must all belong to step 0 (as the requests without a task make them).
+/// must all belong to step 0 (as the requests without a task make them). `model`: the workcell
+/// model the scene is a state of, when the caller has one.
 ValidationReport validatePartialPlan(const Scene& scene, const Plan& plan,
                                      const Task* task = nullptr,
-                                     const ValidationOptions& options = {});
+                                     const ValidationOptions& options = {},
+                                     const WorkcellPtr& model = nullptr);
 
 }  // namespace handey

@@ -8,6 +8,7 @@
 #include <map>
 #include <optional>
 
+#include "core/cell/workcell.hpp"
 #include "core/collision/collision_world.hpp"
 #include "core/common/digest.hpp"
 #include "core/common/error.hpp"
@@ -65,20 +66,23 @@ bool finiteVector(const Eigen::VectorXd& q) { return q.allFinite(); }
 
 class Validator {
  public:
-  Validator(const Scene& scene, const Task& task, const Plan& plan,
+  // The model is shared; what the re-simulation moves, it moves in its own copy of the
+  // model's world, so the check stays independent of the planner that made the plan.
+  Validator(const WorkcellPtr& model, const Scene& world, const Task& task, const Plan& plan,
             const ValidationOptions& options)
-      : scene_(scene), task_(task), plan_(plan), options_(options), sim_(scene) {
-    if (options.world != nullptr) {
-      world_ = options.world;
-    } else {
-      own_world_.emplace(makeCollisionWorld(scene));
-      world_ = &*own_world_;
-    }
-    const ArmModel& arm = world_->arm();
+      : model_(model),
+        scene_(world),
+        task_(task),
+        plan_(plan),
+        options_(options),
+        sim_(world),
+        world_(model->in(model->stateOf(world), model->collision())) {
+    const Scene& scene = scene_;
+    const ArmModel& arm = world_.arm();
     q_ = sceneConfiguration(scene, arm);
-    opening_ = world_->gripper().clampOpening(scene.state.gripper_opening);
+    opening_ = world_.gripper().clampOpening(scene.state.gripper_opening);
     velocity_ = velocityLimits(arm);
-    const std::vector<std::string> names = world_->bodyNames();
+    const std::vector<std::string> names = world_.bodyNames();
     modelled_.insert(modelled_.end(), names.begin(), names.end());
     if (scene.held()) {
       held_ = HeldPart{*scene.held(), scene.heldInTool()};
@@ -99,15 +103,6 @@ class Validator {
       }
     }
     unwatched_.push_back(kSensedBodyName);
-  }
-
-  ~Validator() {
-    // A borrowed world gets its bodies back where the scene has them.
-    if (own_world_) return;
-    for (const std::string& name : modelled_) {
-      if (const Body* b = scene_.findBody(name)) world_->setBodyPose(name, b->pose);
-    }
-    if (sensed_changed_) world_->setSensed(scene_.sensed);
   }
 
   Validator(const Validator&) = delete;
@@ -200,7 +195,7 @@ class Validator {
     report_.problems.push_back(opLabel(index, op) + ": " + text);
   }
 
-  const ArmModel& arm() const { return world_->arm(); }
+  const ArmModel& arm() const { return world_.arm(); }
 
   /// "" when `pose` puts the part's solid where `target` does (through one of its symmetries),
   /// otherwise how far the nearest of them is.
@@ -280,7 +275,7 @@ class Validator {
                                                                           : nullptr;
     if (sensed != nullptr) {
       try {
-        world_->setSensed(*sensed);
+        world_.setSensed(*sensed);
         sensed_changed_ = true;
       } catch (const InputError& e) {
         general("task step " + std::to_string(step) +
@@ -336,7 +331,7 @@ class Validator {
     }
     if (options_.held_from_world) return;  // the part stays where it really is
     sim_.setPose(op.part, op.pose);
-    world_->setBodyPose(op.part, op.pose);
+    world_.setBodyPose(op.part, op.pose);
   }
 
   /// The body an operation names, which must be a part of the scene.
@@ -358,7 +353,7 @@ class Validator {
   }
 
   void checkGripper(int index, const PlanOp& op) {
-    const Gripper& gripper = world_->gripper();
+    const Gripper& gripper = world_.gripper();
     if (!std::isfinite(op.opening) || op.opening < gripper.openingMin() - kRangeSlack ||
         op.opening > gripper.openingMax() + kRangeSlack) {
       problem(index, op,
@@ -427,7 +422,7 @@ class Validator {
   void centreBetweenJaws(const std::string& part, const Pose& tool) {
     const Body* body = sim_.findBody(part);
     if (body == nullptr || !body->geometry) return;
-    const Gripper& gripper = world_->gripper();
+    const Gripper& gripper = world_.gripper();
     const Pose g = tool * gripper.mountPose();
     const Eigen::Vector3d closing = g.linear().col(1);
     if (std::abs(closing.z()) < 0.2) {
@@ -451,7 +446,7 @@ class Validator {
         about.translation() = (g * gripper.gripPoint()).translation();
         const Pose turned = about * r * about.inverse() * body->pose;
         sim_.setPose(part, turned);
-        world_->setBodyPose(part, turned);
+        world_.setBodyPose(part, turned);
       }
     }
     const Pose to_g = g.inverse() * sim_.body(part).pose;
@@ -493,7 +488,7 @@ class Validator {
     Pose moved = sim_.body(part).pose;
     moved.translation() += shift * g.linear().col(1);
     sim_.setPose(part, moved);
-    world_->setBodyPose(part, moved);
+    world_.setBodyPose(part, moved);
   }
 
   /// The fingers are closed on the part: free of it a little wider, both in it a little narrower.
@@ -501,7 +496,7 @@ class Validator {
     const auto touching = [&](double opening, bool& left, bool& right) {
       CollisionQuery query;
       query.all_pairs = true;
-      const CollisionReport r = world_->check(q_, opening, std::nullopt, query);
+      const CollisionReport r = world_.check(q_, opening, std::nullopt, query);
       left = right = false;
       for (const auto& [a, b] : r.pairs) {
         const std::string& other = a == op.part ? b : (b == op.part ? a : std::string());
@@ -554,12 +549,12 @@ class Validator {
     sim_.unfix(op.part);
     if (options_.held_from_world) {
       sim_.setPose(op.part, where);
-      world_->setBodyPose(op.part, where);
+      world_.setBodyPose(op.part, where);
     } else if (isFinite(op.pose)) {
       sim_.setPose(op.part, op.pose);
-      world_->setBodyPose(op.part, op.pose);
+      world_.setBodyPose(op.part, op.pose);
     } else {
-      world_->setBodyPose(op.part, where);
+      world_.setBodyPose(op.part, where);
     }
     held_.reset();
   }
@@ -705,7 +700,7 @@ class Validator {
     const size_t n = op.path.size();
     std::vector<double> along(n, 0.0);  // cumulative bound on any point's travel (m)
     for (size_t k = 0; k + 1 < n; ++k) {
-      along[k + 1] = along[k] + world_->displacementBound(op.path[k], op.path[k + 1], held_);
+      along[k + 1] = along[k] + world_.displacementBound(op.path[k], op.path[k + 1], held_);
     }
     const double total = along.back();
     // The contact rule's window: the end of the move its contacts are at.
@@ -735,7 +730,7 @@ class Validator {
       std::string hit;
       if (contacts.empty()) {
         const SegmentReport r =
-            world_->checkSegment(op.path[k], op.path[k + 1], opening_, held_, segment_query);
+            world_.checkSegment(op.path[k], op.path[k + 1], opening_, held_, segment_query);
         if (r.collision) {
           hit = (r.report.pairs.empty() ? std::string("?") : pairText(r.report.pairs.front())) +
                 sensedDepth(r.report.pairs, r.q) + " at t = " + num(r.t, 2);
@@ -759,7 +754,7 @@ class Validator {
     for (size_t k = 0; k < n; ++k) {
       CollisionQuery query = clearance_query;
       query.ignore_bodies = contacts;  // touching them is what the move is for
-      const CollisionReport r = world_->check(op.path[k], opening_, held_, query);
+      const CollisionReport r = world_.check(op.path[k], opening_, held_, query);
       report_.min_clearance = std::min(report_.min_clearance, r.clearance);
     }
     if (!watched_.empty()) watchClearance(op);
@@ -772,7 +767,7 @@ class Validator {
       return p.first == kSensedBodyName || p.second == kSensedBodyName;
     });
     if (!sensed || q.size() != arm().dof()) return "";
-    const std::optional<SensedContact> c = world_->sensedContact(q, opening_, held_);
+    const std::optional<SensedContact> c = world_.sensedContact(q, opening_, held_);
     if (!c) return "";
     return " (" + c->object + " in sensed box " + std::to_string(c->box) + ", " +
            (c->depth > 0.0 ? mm(c->depth) + " deep" : "surfaces crossing") + ")";
@@ -794,7 +789,7 @@ class Validator {
     query.clearance_limit = options_.clearance_limit;
     query.ignore_bodies = unwatched_;
     const auto at = [&](const Eigen::VectorXd& q) {
-      const CollisionReport r = world_->check(q, opening_, held_, query);
+      const CollisionReport r = world_.check(q, opening_, held_, query);
       if (r.collision) {
         for (const auto& p : r.pairs) report_.watched_hits.push_back(pairText(p));
       }
@@ -804,7 +799,7 @@ class Validator {
       }
     };
     for (size_t k = 0; k + 1 < op.path.size(); ++k) {
-      const double bound = world_->displacementBound(op.path[k], op.path[k + 1], held_);
+      const double bound = world_.displacementBound(op.path[k], op.path[k + 1], held_);
       const int steps =
           std::max(1, static_cast<int>(std::ceil(bound / options_.watched_resolution)));
       for (int i = 0; i < steps; ++i) {
@@ -827,7 +822,7 @@ class Validator {
     for (int i = 0; i <= steps; ++i) {
       const double t = static_cast<double>(i) / steps;
       const Eigen::VectorXd q = a + t * (b - a);
-      const CollisionReport r = world_->check(q, opening_, held_, query);
+      const CollisionReport r = world_.check(q, opening_, held_, query);
       if (!r.collision) continue;
       const Pose part = held_ ? arm().toolPose(q) * held_->in_tool : Pose::Identity();
       const auto violations =
@@ -847,13 +842,13 @@ class Validator {
     return "";
   }
 
+  WorkcellPtr model_;
   const Scene& scene_;
   const Task& task_;
   const Plan& plan_;
   const ValidationOptions& options_;
   Scene sim_;  ///< the world as the operations so far leave it
-  std::optional<CollisionWorld> own_world_;
-  CollisionWorld* world_ = nullptr;
+  CollisionWorld world_;
   std::vector<std::string> modelled_;
   std::vector<std::string> watched_, unwatched_;
   std::map<std::string, std::vector<std::pair<Pose, bool>>> symmetries_;  // (motion, near)
@@ -875,7 +870,18 @@ class Validator {
 
 ValidationReport validatePlan(const Scene& scene, const Task& task, const Plan& plan,
                               const ValidationOptions& options) {
-  Validator validator(scene, task, plan, options);
+  return validatePlan(Workcell::build(scene), scene, task, plan, options);
+}
+
+ValidationReport validatePlan(const WorkcellPtr& model, const Task& task, const Plan& plan,
+                              const ValidationOptions& options) {
+  HANDEY_THROW_UNLESS(model != nullptr, task.source, "workcell", "no workcell model to check in");
+  return validatePlan(model, model->scene(), task, plan, options);
+}
+
+ValidationReport validatePlan(const WorkcellPtr& model, const Scene& world, const Task& task,
+                              const Plan& plan, const ValidationOptions& options) {
+  Validator validator(Workcell::forScene(world, model), world, task, plan, options);
   return validator.run();
 }
 

@@ -11,13 +11,12 @@
 #include <utility>
 #include <vector>
 
+#include "core/cell/workcell.hpp"
 #include "core/task/plan.hpp"
 #include "core/task/task.hpp"
 #include "core/world/scene.hpp"
 
 namespace handey {
-
-class CollisionWorld;
 
 struct ValidationOptions {
   /// Segment resolution (m): the default of SegmentQuery, the collision module's.
@@ -27,10 +26,6 @@ struct ValidationOptions {
   /// Where a part must end, and how exactly affix and unfix must match (m, rad).
   double position_tolerance = 0.0005;
   double angle_tolerance = 0.05 * 3.14159265358979323846 / 180.0;
-  /// A collision world of the same scene to use instead of building one (saves the build
-  /// when the caller has one). Its body poses are moved while validating and restored after;
-  /// it must not be queried by others meanwhile.
-  CollisionWorld* world = nullptr;
   /// Re-simulation against the truth (a generated benchmark, where the scene holds every part
   /// where it really is and the clutter as obstacles): sense operations do not move the part to
   /// the located pose, and a close takes the part where it really is into the hand (its pose
@@ -85,5 +80,14 @@ struct ValidationReport {
 /// the scene does not have).
 ValidationReport validatePlan(const Scene& scene, const Task& task, const Plan& plan,
                               const ValidationOptions& options = {});
+/// The same in a workcell model already built (the interpreter's, the window's): the
+/// re-simulation moves the bodies in its own copy of the model's collision world, so the model
+/// stays as it was and others may query it meanwhile.
+ValidationReport validatePlan(const WorkcellPtr& model, const Task& task, const Plan& plan,
+                              const ValidationOptions& options = {});
+/// The same from `world`, a state of the model (the operator's world after a jog, the one a
+/// partial request was planned in); a world that does not fit the model gets its own.
+ValidationReport validatePlan(const WorkcellPtr& model, const Scene& world, const Task& task,
+                              const Plan& plan, const ValidationOptions& options = {});
 
 }  // namespace handey

@@ -17,10 +17,12 @@ set(HANDEY_FUZZ_FLAGS ${HANDEY_FUZZ_SANITIZERS} -fno-omit-frame-pointer -g -UNDE
 
 # The core's module libraries get the coverage instrumentation libFuzzer steers by, and the
 # sanitizers; whatever links them (handey-cli, the seed maker) gets the sanitizer runtimes.
-foreach(module common geometry world robot collision relations perception planning task exec)
+foreach(module common geometry world robot collision relations perception cell planning task exec)
   target_compile_options(handey_${module} PRIVATE -fsanitize=fuzzer-no-link ${HANDEY_FUZZ_FLAGS})
   target_link_options(handey_${module} INTERFACE ${HANDEY_FUZZ_SANITIZERS})
 endforeach()
+# The launcher loads the instrumented command libraries: the runtimes must come with it.
+target_link_options(handey-cli PRIVATE ${HANDEY_FUZZ_SANITIZERS})
 
 set(HANDEY_FUZZ_TARGETS
   scene task plan mesh_stl mesh_obj mesh_ply urdf srdf pcd depth_png depth_camera

@@ -222,8 +222,10 @@ bool TeleopController::fail(const QString& message) {
 bool TeleopController::setScene(const Scene& scene) {
   stopJog();
   try {
-    auto jogger = std::make_unique<Jogger>(scene);
-    const ArmModelPtr arm = loadSceneArm(scene, false);
+    JogOptions jog;
+    jog.model = Workcell::forScene(scene, workcell_ ? workcell_->model() : nullptr);
+    auto jogger = std::make_unique<Jogger>(scene, jog);
+    const ArmModelPtr arm = jog.model->armPtr();
     QStringList names;
     for (int i = 0; i < arm->dof(); ++i) {
       const std::string& name = arm->joints()[static_cast<std::size_t>(i)].name;
@@ -295,7 +297,9 @@ void TeleopController::restartMonitor() {
     try {
       Scene watched = jogger_->world();
       watched.sensed = sensed_;
-      monitor_ = std::make_shared<Monitor>(watched, *task_);
+      MonitorOptions options;
+      options.model = workcell_ ? workcell_->model() : nullptr;
+      monitor_ = std::make_shared<Monitor>(watched, *task_, options);
     } catch (const std::exception& e) {
       monitor_blocker_ = QString("the task cannot be monitored: %1").arg(e.what());
     }

@@ -61,13 +61,16 @@ bool WorkcellController::loadScene(const QString& path) {
   QString warning;
   try {
     auto scene = std::make_unique<Scene>(handey::loadScene(file));
+    WorkcellPtr model;
     ArmModelPtr arm;
     Eigen::VectorXd q;
     if (!scene->robot.urdf_resolved.empty()) {
-      arm = loadSceneArm(*scene);
+      model = Workcell::build(*scene);
+      arm = model->armPtr();
       q = initialConfiguration(*scene, *arm, &warning);
     }
     scene_ = std::move(scene);
+    model_ = std::move(model);
     arm_ = std::move(arm);
     q_ = std::move(q);
     scene_path_ = qs(file);

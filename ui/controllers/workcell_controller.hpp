@@ -1,13 +1,16 @@
 #pragma once
-// Holds the workcell the operator works on: the loaded Scene, the arm model read from the
-// scene's URDF and the current arm configuration. Every load error becomes a signal with a
-// message naming the file; nothing throws out of this class into the Qt event loop.
+// Holds the workcell the operator works on: the workcell model built once when the scene is
+// loaded (arm, collision worlds, localizers: core/cell/workcell.hpp), which it hands to the
+// other panels, the current world (a state of that model: parts moved, the arm's state) and
+// the current arm configuration. Every load error becomes a signal with a message naming the
+// file; nothing throws out of this class into the Qt event loop.
 
 #include <Eigen/Core>
 #include <QObject>
 #include <QString>
 #include <memory>
 
+#include "core/cell/workcell.hpp"
 #include "core/robot/arm_model.hpp"
 #include "core/world/scene.hpp"
 
@@ -25,6 +28,9 @@ class WorkcellController : public QObject {
   const Scene& scene() const { return *scene_; }
   /// Null when no scene is loaded or the scene has no robot.
   ArmModelPtr arm() const { return arm_; }
+  /// The workcell model of the loaded scene, shared with whoever plans, jogs or monitors in
+  /// it; null when no scene is loaded or the scene has no robot. scene() is a state of it.
+  WorkcellPtr model() const { return model_; }
   /// Current joint vector (size arm()->dof(), empty without arm).
   const Eigen::VectorXd& configuration() const { return q_; }
   /// Path of the loaded scene file ("" if none).
@@ -63,6 +69,7 @@ class WorkcellController : public QObject {
 
  private:
   std::unique_ptr<Scene> scene_;
+  WorkcellPtr model_;
   ArmModelPtr arm_;
   Eigen::VectorXd q_;
   QString scene_path_;

@@ -78,20 +78,21 @@ TEST_F(PlanValidatorTest, TheHandMadePlanPasses) {
   EXPECT_LE(r.min_clearance, 0.05);
 }
 
-TEST_F(PlanValidatorTest, ABorrowedCollisionWorldGivesTheSameAnswerAndGetsItsPosesBack) {
-  CollisionWorld world = makeCollisionWorld(hand_->scene);
-  ValidationOptions options;
-  options.world = &world;
-  const ValidationReport r = validatePlan(hand_->scene, hand_->task, plan_, options);
+TEST_F(PlanValidatorTest, ASharedModelGivesTheSameAnswerAndIsLeftAsItWas) {
+  const WorkcellPtr model = Workcell::build(hand_->scene);
+  const ValidationReport r = validatePlan(model, hand_->task, plan_);
   EXPECT_TRUE(r.ok) << all(r);
   EXPECT_NEAR(r.min_clearance, validate(plan_).min_clearance, 1e-12);
-  // A is back where the scene has it: its grasp configuration sees it between the fingers.
+  // The re-simulation moved A in its own copy: in the model A is still where the scene has it,
+  // so its grasp configuration sees it between the fingers.
   const int approach = opIndex(PlanOp::Kind::Move, "approach");
   CollisionQuery query;
   query.all_pairs = true;
-  const CollisionReport closed =
-      world.check(plan_.ops[approach].path.back(), hand_->width - 0.002, std::nullopt, query);
+  const CollisionReport closed = model->collision().check(
+      plan_.ops[approach].path.back(), hand_->width - 0.002, std::nullopt, query);
   EXPECT_TRUE(closed.collision);
+  // Validating again in the same model gives the same answer.
+  EXPECT_NEAR(validatePlan(model, hand_->task, plan_).min_clearance, r.min_clearance, 1e-12);
 }
 
 TEST_F(PlanValidatorTest, AStalePlanIsReported) {
