@@ -44,3 +44,20 @@ if(TARGET handey_test_planning_data)
   find_package(Qhull REQUIRED)
   target_link_libraries(handey_test_planning_data PRIVATE Qhull::qhullcpp Qhull::qhull_r)
 endif()
+
+# The layers are a build fact: the check names a back-arrow and a private header used from
+# another module (a small tree of two modules, tests/data/layers).
+add_test(NAME handey_layers_check_catches_a_back_arrow
+         COMMAND ${CMAKE_COMMAND} "-DSPEC=low=low=low;high=high=high,low;"
+                 -DROOT=${CMAKE_CURRENT_SOURCE_DIR}/data/layers
+                 -DSTAMP=${CMAKE_CURRENT_BINARY_DIR}/layers_test.stamp
+                 -P ${PROJECT_SOURCE_DIR}/cmake/check_layers.cmake)
+set_tests_properties(handey_layers_check_catches_a_back_arrow PROPERTIES LABELS "core"
+  PASS_REGULAR_EXPRESSION
+  "low/a.hpp: includes high/b.hpp, but module low does not link high.*high/c.cpp: includes low/x_internal.hpp, private to module low")
+# The light commands' library starts without the heavy ones.
+add_test(NAME handey_cli_light_library_needs_no_opencv_ompl_embree
+         COMMAND ${CMAKE_COMMAND} -DLIBRARY=$<TARGET_FILE:handey_cli_light>
+                 "-DFORBIDDEN=opencv|ompl|embree|tbb|boost"
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/check_needed.cmake)
+set_tests_properties(handey_cli_light_library_needs_no_opencv_ompl_embree PROPERTIES LABELS "core")

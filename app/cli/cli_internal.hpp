@@ -1,5 +1,5 @@
 #pragma once
-// Shared plumbing of the handey-cli commands (internal: only core/cli/*.cpp include it).
+// Shared plumbing of the handey-cli commands (internal: only app/cli/*.cpp include it).
 
 #include <Eigen/Core>
 #include <functional>
@@ -68,8 +68,12 @@ struct Command {
   std::set<std::string> subcommands = {};
 };
 
-/// Every command, in the order `help` lists them.
+/// Every command, in the order `help` lists them (command_specs.cpp), with the run functions
+/// of this library (runners()).
 const std::vector<Command>& commands();
+/// The run function of each command this library runs: entry_light.cpp or entry_full.cpp.
+using RunFunction = Outcome (*)(const Args&, std::ostream& err);
+const std::map<std::string, RunFunction>& runners();
 
 /// The body `name` of the scene (--part), which must have the role part. Throws InputError
 /// naming the scene file and --part otherwise.

@@ -1,0 +1,18 @@
+# cmake -DLIBRARY=path -DFORBIDDEN=regex -P check_needed.cmake: fails when the shared library
+# names a library matching FORBIDDEN among what it needs (objdump's NEEDED entries).
+execute_process(COMMAND objdump -p ${LIBRARY} OUTPUT_VARIABLE dump RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "objdump -p ${LIBRARY} failed")
+endif()
+string(REGEX MATCHALL "NEEDED +[^\n]+" needed "${dump}")
+set(bad "")
+foreach(line ${needed})
+  if(line MATCHES "${FORBIDDEN}")
+    string(APPEND bad " ${line}")
+  endif()
+endforeach()
+if(bad)
+  message(FATAL_ERROR "${LIBRARY} needs what it must not:${bad}")
+endif()
+list(LENGTH needed count)
+message(STATUS "${LIBRARY}: ${count} libraries needed, none matching ${FORBIDDEN}")
