@@ -1,0 +1,2 @@
+#include "high/b.hpp"
+#include "low/x_internal.hpp"
