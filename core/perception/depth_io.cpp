@@ -786,8 +786,8 @@ DepthMap readDepthPng(const std::string& png_path, const std::string& camera_jso
   DecodedPng image;
   // The header was checked above, so what does not decode is the data after it.
   if (!decodePng(&io, &image)) {
-    throw InputError(png_path, "image data",
-                     std::string("does not decode (truncated or corrupt PNG): ") + io.message);
+    // libpng's own words (io.message) name a chunk or a zlib state, not what the user did.
+    throw InputError(png_path, "image data", "does not decode (truncated or corrupt PNG)");
   }
   const std::unique_ptr<uint16_t, decltype(&std::free)> pixels(image.pixels, &std::free);
   if (image.channels != 1) {
