@@ -15,6 +15,7 @@
 
 #include "core/common/error.hpp"
 #include "core/geometry/obb.hpp"
+#include "core/planning/grid_search.hpp"
 
 namespace handey {
 namespace {
@@ -90,104 +91,6 @@ WristBox boxAlongRoute(const CollisionWorld& world, const Eigen::VectorXd& q_tem
   return out;
 }
 
-// ---- a flat hash map of grid cells (open addressing; the search touches many cells) -------
-
-struct Node {
-  std::uint64_t key = 0;
-  std::uint64_t parent = 0;
-  double g = std::numeric_limits<double>::infinity();
-  std::int8_t state = 0;  // 0 unknown, 1 free, 2 colliding (for the model of its table)
-  std::int8_t flood = 0;  // which free-point flood (1 start, 2 goal) has queued it
-  bool closed = false;
-  // Edges to the 26 neighbours (bit d: direction d of kDirections) found free / blocked.
-  std::uint32_t edge_free = 0, edge_blocked = 0;
-  bool used = false;
-};
-
-class CellTable {
- public:
-  CellTable() { slots_.resize(1 << 12); }
-  // The cell's node, inserted when new. Inserting may move every node: references taken
-  // before an insertion are not valid after it.
-  Node& at(std::uint64_t key) {
-    Node* n = &probe(key);
-    if (n->used) return *n;
-    if (4 * (count_ + 1) > 3 * slots_.size()) {
-      grow();
-      n = &probe(key);
-    }
-    n->used = true;
-    n->key = key;
-    ++count_;
-    return *n;
-  }
-  size_t size() const { return count_; }
-  // Forgets the search state, keeps what is known of the cells.
-  void resetSearch() {
-    for (Node& n : slots_) {
-      n.g = std::numeric_limits<double>::infinity();
-      n.closed = false;
-      n.parent = 0;
-    }
-  }
-
- private:
-  std::vector<Node> slots_;
-  size_t count_ = 0;
-  Node& probe(std::uint64_t key) {
-    const size_t mask = slots_.size() - 1;
-    // splitmix64's finaliser: every bit of the key (three packed indices) reaches the slot.
-    std::uint64_t h = key;
-    h = (h ^ (h >> 30)) * 0xBF58476D1CE4E5B9ull;
-    h = (h ^ (h >> 27)) * 0x94D049BB133111EBull;
-    h ^= h >> 31;
-    size_t i = static_cast<size_t>(h) & mask;
-    while (slots_[i].used && slots_[i].key != key) i = (i + 1) & mask;
-    return slots_[i];
-  }
-  void grow() {
-    std::vector<Node> old(slots_.size() * 2);
-    old.swap(slots_);
-    for (const Node& n : old) {
-      if (n.used) probe(n.key) = n;
-    }
-  }
-};
-
-struct Cell {
-  std::array<int, 3> i{0, 0, 0};
-};
-
-// The 26 neighbour offsets; direction 25 - d is the opposite of d.
-struct Direction {
-  int dx, dy, dz;
-};
-constexpr std::array<Direction, 26> kDirections = [] {
-  std::array<Direction, 26> out{};
-  int n = 0;
-  for (int dx = -1; dx <= 1; ++dx) {
-    for (int dy = -1; dy <= 1; ++dy) {
-      for (int dz = -1; dz <= 1; ++dz) {
-        if (dx != 0 || dy != 0 || dz != 0) out[n++] = {dx, dy, dz};
-      }
-    }
-  }
-  return out;
-}();
-constexpr int opposite(int d) { return 25 - d; }
-
-struct OpenEntry {
-  double f, g;
-  std::uint64_t key, parent;
-  bool operator<(const OpenEntry& o) const {
-    // std::priority_queue is a max-heap: the smallest f on top; ties by key, deterministic.
-    if (f != o.f) return f > o.f;
-    return key > o.key;
-  }
-};
-
-constexpr std::uint64_t kNoParent = ~0ull;
-
 // One planning query.
 class Planner {
  public:
@@ -216,7 +119,7 @@ class Planner {
   // Grid over the joint-limit box of joints 1-3.
   Eigen::Vector3d lower_, step_;
   std::array<int, 3> cells_{0, 0, 0};
-  CellTable table_;
+  GridCellTable table_;
   std::array<double, 26> direction_cost_{};  // joint-space length of a step in each direction
   Eigen::VectorXd q_cell_;                   // scratch: a cell centre with the start's wrist
   Eigen::VectorXd q_edge_a_, q_edge_b_;      // scratch: an edge's ends
@@ -253,20 +156,11 @@ class Planner {
   bool onOneRoutePiece(const Eigen::VectorXd& a, const Eigen::VectorXd& b) const;
   long wrist_cells_ = 0;
 
-  std::uint64_t keyOf(const Cell& c) const {
-    return static_cast<std::uint64_t>(c.i[0]) | static_cast<std::uint64_t>(c.i[1]) << 21 |
-           static_cast<std::uint64_t>(c.i[2]) << 42;
-  }
-  Cell cellOf(std::uint64_t key) const {
-    constexpr std::uint64_t mask = (1ull << 21) - 1;
-    return {{static_cast<int>(key & mask), static_cast<int>(key >> 21 & mask),
-             static_cast<int>(key >> 42 & mask)}};
-  }
-  Eigen::Vector3d centre(const Cell& c) const {
+  Eigen::Vector3d centre(const GridCell& c) const {
     return lower_ + step_.cwiseProduct(Eigen::Vector3d(c.i[0] + 0.5, c.i[1] + 0.5, c.i[2] + 0.5));
   }
-  Cell cellContaining(const Eigen::Vector3d& q) const {
-    Cell c;
+  GridCell cellContaining(const Eigen::Vector3d& q) const {
+    GridCell c;
     for (int j = 0; j < 3; ++j) {
       c.i[j] =
           std::clamp(static_cast<int>(std::floor((q[j] - lower_[j]) / step_[j])), 0, cells_[j] - 1);
@@ -280,7 +174,7 @@ class Planner {
   }
 
   void buildGrid();
-  bool cellFree(Node& node);
+  bool cellFree(GridNode& node);
   bool edgeFree(std::uint64_t a, std::uint64_t b);
   // Free point near `end` (joints 1-3 of it) reachable from it with its wrist fixed.
   bool freePoint(const Eigen::VectorXd& end, const char* side, std::uint64_t& found,
@@ -437,91 +331,79 @@ bool Planner::planWristRoute(std::string& why) {
     lower[j] = joint.lower;
     step[j] = range / n[j];
   }
-  auto centreOf = [&](const Cell& c) -> Eigen::VectorXd {
+  auto centreOf = [&](const GridCell& c) -> Eigen::VectorXd {
     return lower + step.cwiseProduct(Eigen::Vector3d(c.i[0] + 0.5, c.i[1] + 0.5, c.i[2] + 0.5));
   };
-  auto inside = [&](const Cell& c) {
-    return c.i[0] >= 0 && c.i[1] >= 0 && c.i[2] >= 0 && c.i[0] < n[0] && c.i[1] < n[1] &&
-           c.i[2] < n[2];
-  };
   auto around = [&](const Eigen::VectorXd& w) {
-    Cell c;
+    GridCell c;
     for (int j = 0; j < 3; ++j) {
       c.i[j] = std::clamp(static_cast<int>(std::floor((w[j] - lower[j]) / step[j])), 0, n[j] - 1);
     }
     return c;
   };
-  CellTable table;
-  std::priority_queue<OpenEntry> open;
+  GridCellTable table;
+  GridOpenList open;
   const Eigen::Vector3d goal3 = w_g;
   const double weight = std::max(1.0, options_.heuristic_weight);
-  const Cell home = around(w_s), away = around(w_g);
+  const GridCell home = around(w_s), away = around(w_g);
   for (int d = -1; d < 26; ++d) {
-    Cell c = home;
-    if (d >= 0) {
-      c.i[0] += kDirections[d].dx, c.i[1] += kDirections[d].dy, c.i[2] += kDirections[d].dz;
-      if (!inside(c)) continue;
-    }
+    const GridCell c = d >= 0 ? gridNeighbour(home, d) : home;
+    if (!insideGrid(c, n)) continue;
     const double g = (centreOf(c) - w_s).norm();
-    open.push({g + weight * (centreOf(c) - goal3).norm(), g, keyOf(c), kNoParent});
+    open.push({g + weight * (centreOf(c) - goal3).norm(), g, gridKey(c), kNoGridParent});
   }
   long budget = options_.wrist_route_cells;
-  while (!open.empty() && budget > 0) {
-    if ((wrist_cells_ & 15) == 0 && overTime()) return false;
-    const OpenEntry e = open.top();
-    open.pop();
-    Node& node = table.at(e.key);
-    if (node.closed) continue;
-    const Cell c = cellOf(e.key);
-    const Eigen::VectorXd w = centreOf(c);
+  bool out_of_time = false;
+  auto stop = [&] {
+    if (budget <= 0) return true;
+    out_of_time = (wrist_cells_ & 15) == 0 && overTime();
+    return out_of_time;
+  };
+  auto settle = [&](const GridEntry& e, GridNode& node) {
+    const Eigen::VectorXd w = centreOf(gridCell(e.key));
     if (node.state == 0) {
       --budget;
       ++wrist_cells_;
       node.state = wristFree(w, w, true, nullptr) ? 1 : 2;
     }
-    if (node.state == 2) continue;
-    const Eigen::VectorXd from = e.parent == kNoParent ? w_s : centreOf(cellOf(e.parent));
-    if (!wristFree(from, w, false, nullptr)) continue;
-    node.closed = true;
-    node.parent = e.parent;
+    if (node.state == 2) return false;
+    const Eigen::VectorXd from = e.parent == kNoGridParent ? w_s : centreOf(gridCell(e.parent));
+    return wristFree(from, w, false, nullptr);
+  };
+  auto isGoal = [&](const GridEntry& e) {
     // Near the goal's own cell, try to join the goal.
-    if (std::abs(c.i[0] - away.i[0]) <= 1 && std::abs(c.i[1] - away.i[1]) <= 1 &&
-        std::abs(c.i[2] - away.i[2]) <= 1 && wristFree(w, w_g, false, nullptr)) {
-      std::vector<Eigen::VectorXd> points{w_g};
-      for (std::uint64_t k = e.key; k != kNoParent; k = table.at(k).parent) {
-        points.push_back(centreOf(cellOf(k)));
-      }
-      points.push_back(w_s);
-      std::reverse(points.begin(), points.end());
-      // Greedy shortcut: from each point, the farthest later one joined without collision.
-      route_ = {points.front()};
-      size_t i = 0;
-      while (i + 1 < points.size()) {
-        size_t next = i + 1;
-        for (size_t j = points.size() - 1; j > i + 1; --j) {
-          if (wristFree(points[i], points[j], false, nullptr)) {
-            next = j;
-            break;
-          }
+    const GridCell c = gridCell(e.key);
+    return std::abs(c.i[0] - away.i[0]) <= 1 && std::abs(c.i[1] - away.i[1]) <= 1 &&
+           std::abs(c.i[2] - away.i[2]) <= 1 && wristFree(centreOf(c), w_g, false, nullptr);
+  };
+  auto stepTo = [&](const GridCell& c, int, const GridCell& m, double g_from,
+                    double best) -> std::optional<GridStep> {
+    const double g = g_from + (centreOf(m) - centreOf(c)).norm();
+    if (g > best + 2.0 * step.maxCoeff()) return std::nullopt;
+    return GridStep{g, g + weight * (centreOf(m) - goal3).norm()};
+  };
+  const GridSearchResult found = gridSearch(table, open, n, stop, settle, isGoal, stepTo);
+  if (out_of_time) return false;
+  if (found.end == GridSearchEnd::Goal) {
+    std::vector<Eigen::VectorXd> points{w_s};
+    for (std::uint64_t k : gridPathTo(table, found.goal)) points.push_back(centreOf(gridCell(k)));
+    points.push_back(w_g);
+    // Greedy shortcut: from each point, the farthest later one joined without collision.
+    route_ = {points.front()};
+    size_t i = 0;
+    while (i + 1 < points.size()) {
+      size_t next = i + 1;
+      for (size_t j = points.size() - 1; j > i + 1; --j) {
+        if (wristFree(points[i], points[j], false, nullptr)) {
+          next = j;
+          break;
         }
-        route_.push_back(points[next]);
-        i = next;
       }
-      finishRoute();
-      return true;
+      route_.push_back(points[next]);
+      i = next;
     }
-    for (int d = 0; d < 26; ++d) {
-      const Direction& o = kDirections[d];
-      const Cell m{{c.i[0] + o.dx, c.i[1] + o.dy, c.i[2] + o.dz}};
-      if (!inside(m)) continue;
-      const std::uint64_t key = keyOf(m);
-      Node& next = table.at(key);
-      if (next.closed || next.state == 2) continue;
-      const double g = e.g + (centreOf(m) - w).norm();
-      if (g > next.g + 2.0 * step.maxCoeff()) continue;
-      next.g = std::min(next.g, g);
-      open.push({g + weight * (centreOf(m) - goal3).norm(), g, key, e.key});
-    }
+    finishRoute();
+    return true;
   }
   why += "; no route of the wrist joints round it found (" + std::to_string(wrist_cells_) +
          " wrist configurations checked)";
@@ -555,15 +437,15 @@ void Planner::buildGrid() {
     step_[j] = range / cells_[j];
   }
   for (int d = 0; d < 26; ++d) {
-    const Direction& o = kDirections[d];
+    const GridDirection& o = kGridDirections[d];
     direction_cost_[d] = Eigen::Vector3d(o.dx * step_[0], o.dy * step_[1], o.dz * step_[2]).norm();
   }
   q_cell_ = request_.start;
 }
 
-bool Planner::cellFree(Node& node) {
+bool Planner::cellFree(GridNode& node) {
   if (node.state == 0) {
-    q_cell_.head<3>() = centre(cellOf(node.key));
+    q_cell_.head<3>() = centre(gridCell(node.key));
     ++cells_evaluated_;
     node.state = world_.checkProxy(q_cell_, *proxy_, cell_query_).collision ? 2 : 1;
   }
@@ -573,8 +455,8 @@ bool Planner::cellFree(Node& node) {
 bool Planner::edgeFree(std::uint64_t a, std::uint64_t b) {
   q_edge_a_ = q_cell_;
   q_edge_b_ = q_cell_;
-  q_edge_a_.head<3>() = centre(cellOf(a));
-  q_edge_b_.head<3>() = centre(cellOf(b));
+  q_edge_a_.head<3>() = centre(gridCell(a));
+  q_edge_b_.head<3>() = centre(gridCell(b));
   ++edges_checked_;
   const SegmentReport report = world_.checkProxySegment(q_edge_a_, q_edge_b_, *proxy_, edge_query_);
   proxy_samples_ += report.checked;
@@ -593,9 +475,9 @@ bool Planner::freePoint(const Eigen::VectorXd& end, const char* side, std::uint6
   };
   std::priority_queue<Entry> queue;
   const std::int8_t flood = side[0] == 's' ? 1 : 2;
-  auto visit = [&](const Cell& c) {
-    const std::uint64_t key = keyOf(c);
-    Node& node = table_.at(key);
+  auto visit = [&](const GridCell& c) {
+    const std::uint64_t key = gridKey(c);
+    GridNode& node = table_.at(key);
     if (node.flood == flood) return;
     node.flood = flood;
     queue.push({(centre(c) - target).norm(), key});
@@ -615,10 +497,10 @@ bool Planner::freePoint(const Eigen::VectorXd& end, const char* side, std::uint6
     ++popped;
     covered = e.d;
     if ((popped & 31) == 0 && overTime()) break;
-    Node& node = table_.at(e.key);
+    GridNode& node = table_.at(e.key);
     if (cellFree(node)) {
       ++proxy_free;
-      const Eigen::VectorXd q = full(centre(cellOf(e.key)), end);
+      const Eigen::VectorXd q = full(centre(gridCell(e.key)), end);
       ++attempts;
       const SegmentReport seg = fullSegment(end, q, true);
       if (!seg.collision) {
@@ -627,10 +509,10 @@ bool Planner::freePoint(const Eigen::VectorXd& end, const char* side, std::uint6
       }
       last_hit = firstPair(seg.report) + " at " + fixed(100.0 * seg.t, 0) + " % of the way";
     }
-    const Cell c = cellOf(e.key);
+    const GridCell c = gridCell(e.key);
     for (int j = 0; j < 3; ++j) {
       for (int s : {-1, 1}) {
-        Cell n = c;
+        GridCell n = c;
         n.i[j] += s;
         if (n.i[j] < 0 || n.i[j] >= cells_[j]) continue;
         visit(n);
@@ -670,41 +552,37 @@ bool Planner::fixedWristSearch(const Eigen::VectorXd& end, const Eigen::VectorXd
   for (int sub = 1; sub <= 4 && budget > 0; sub *= 2) {
     const std::array<int, 3> size{sub * (cells_[0] - 1) + 1, sub * (cells_[1] - 1) + 1,
                                   sub * (cells_[2] - 1) + 1};
-    auto position = [&](const Cell& f) {
+    auto position = [&](const GridCell& f) {
       return Eigen::Vector3d(lower_[0] + (0.5 + static_cast<double>(f.i[0]) / sub) * step_[0],
                              lower_[1] + (0.5 + static_cast<double>(f.i[1]) / sub) * step_[1],
                              lower_[2] + (0.5 + static_cast<double>(f.i[2]) / sub) * step_[2]);
     };
-    auto inside = [&](const Cell& f) {
-      return f.i[0] >= 0 && f.i[1] >= 0 && f.i[2] >= 0 && f.i[0] < size[0] && f.i[1] < size[1] &&
-             f.i[2] < size[2];
-    };
     // Points and the edge reaching them are checked when popped (the edges' checks cost the
     // most, but a lazy search wanders among blocked edges in tight places such as shelves).
-    CellTable table;
-    std::priority_queue<OpenEntry> open;
-    Cell home;
+    GridCellTable table;
+    GridOpenList open;
+    GridCell home;
     for (int j = 0; j < 3; ++j) {
       home.i[j] = std::clamp(
           static_cast<int>(std::lround((here[j] - lower_[j]) / step_[j] * sub - 0.5 * sub)), 0,
           size[j] - 1);
     }
     for (int d = -1; d < 26; ++d) {  // the end joins the points around it
-      Cell f = home;
-      if (d >= 0) {
-        f.i[0] += kDirections[d].dx, f.i[1] += kDirections[d].dy, f.i[2] += kDirections[d].dz;
-        if (!inside(f)) continue;
-      }
+      const GridCell f = d >= 0 ? gridNeighbour(home, d) : home;
+      if (!insideGrid(f, size)) continue;
       const double g = (position(f) - here).norm();
-      open.push({g + w * (position(f) - target).norm(), g, keyOf(f), kNoParent});
+      open.push({g + w * (position(f) - target).norm(), g, gridKey(f), kNoGridParent});
     }
-    while (!open.empty() && budget > 0) {
-      if ((fixed_expansions_ & 15) == 0 && overTime()) return false;
-      const OpenEntry e = open.top();
-      open.pop();
-      Node& node = table.at(e.key);
-      if (node.closed) continue;  // queued once per parent: a costlier one may still pass
-      const Cell f = cellOf(e.key);
+    bool out_of_time = false;
+    auto stop = [&] {
+      if (budget <= 0) return true;
+      out_of_time = (fixed_expansions_ & 15) == 0 && overTime();
+      return out_of_time;
+    };
+    // A closed point is skipped by the search: queued once per parent, a costlier one may
+    // still pass.
+    auto settle = [&](const GridEntry& e, GridNode& node) {
+      const GridCell f = gridCell(e.key);
       const Eigen::VectorXd q = full(position(f), end);
       if (node.state == 0) {
         --budget;
@@ -718,46 +596,42 @@ bool Planner::fixedWristSearch(const Eigen::VectorXd& end, const Eigen::VectorXd
           farthest = std::max(farthest, (position(f) - here).norm());
         }
       }
-      if (node.state == 2) continue;
+      if (node.state == 2) return false;
       const Eigen::VectorXd from =
-          e.parent == kNoParent ? end : full(position(cellOf(e.parent)), end);
+          e.parent == kNoGridParent ? end : full(position(gridCell(e.parent)), end);
       const SegmentReport seg = fullSegment(from, q, false);
       if (seg.collision) {
         last_hit = firstPair(seg.report);
-        continue;
+        return false;
       }
-      node.closed = true;
-      node.parent = e.parent;
       ++fixed_expansions_;
-      if (f.i[0] % sub == 0 && f.i[1] % sub == 0 && f.i[2] % sub == 0) {
-        const std::uint64_t cell = keyOf(Cell{{f.i[0] / sub, f.i[1] / sub, f.i[2] / sub}});
-        if (cellFree(table_.at(cell))) {
-          chain.clear();
-          for (std::uint64_t k = e.key; k != kNoParent; k = table.at(k).parent) {
-            chain.push_back(position(cellOf(k)));
-          }
-          std::reverse(chain.begin(), chain.end());
-          free_cell = cell;
-          return true;
-        }
-      }
-      for (int d = 0; d < 26; ++d) {
-        const Direction& o = kDirections[d];
-        const Cell n{{f.i[0] + o.dx, f.i[1] + o.dy, f.i[2] + o.dz}};
-        if (!inside(n)) continue;
-        const std::uint64_t key = keyOf(n);
-        Node& next = table.at(key);
-        if (next.closed || next.state == 2) continue;
-        const double g = e.g + direction_cost_[d] / sub;
-        // Every (parent, point) candidate stays queued unless much worse: the cheapest one's
-        // edge may be blocked.
-        if (g > next.g + 2.0 * direction_cost_[d] / sub) continue;
-        next.g = std::min(next.g, g);
-        open.push({g + w * (position(n) - target).norm(), g, key, e.key});
-      }
+      return true;
+    };
+    std::uint64_t box_free_cell = 0;
+    auto isGoal = [&](const GridEntry& e) {
+      const GridCell f = gridCell(e.key);
+      if (f.i[0] % sub != 0 || f.i[1] % sub != 0 || f.i[2] % sub != 0) return false;
+      box_free_cell = gridKey(GridCell{{f.i[0] / sub, f.i[1] / sub, f.i[2] / sub}});
+      return cellFree(table_.at(box_free_cell));
+    };
+    auto stepTo = [&](const GridCell&, int d, const GridCell& n, double g_from,
+                      double best) -> std::optional<GridStep> {
+      const double g = g_from + direction_cost_[d] / sub;
+      // Every (parent, point) candidate stays queued unless much worse: the cheapest one's
+      // edge may be blocked.
+      if (g > best + 2.0 * direction_cost_[d] / sub) return std::nullopt;
+      return GridStep{g, g + w * (position(n) - target).norm()};
+    };
+    const GridSearchResult found = gridSearch(table, open, size, stop, settle, isGoal, stepTo);
+    if (out_of_time) return false;
+    if (found.end == GridSearchEnd::Goal) {
+      chain.clear();
+      for (std::uint64_t k : gridPathTo(table, found.goal)) chain.push_back(position(gridCell(k)));
+      free_cell = box_free_cell;
+      return true;
     }
-    const bool exhausted = open.empty();
-    if (!exhausted) break;  // out of budget: a finer lattice would not do better
+    // Out of budget: a finer lattice would not do better.
+    if (found.end == GridSearchEnd::Stopped) break;
   }
   why = "searching the 3-D space of joints 1-3 with the full arm and the wrist fixed, " +
         std::to_string(reached) + " free configurations found (up to " + fixed(farthest) +
@@ -771,7 +645,7 @@ bool Planner::connect(const Eigen::VectorXd& end, const Eigen::VectorXd& other, 
                       std::string& why) {
   std::string straight_why;
   if (freePoint(end, side, free_cell, straight_why)) {
-    chain = {centre(cellOf(free_cell))};
+    chain = {centre(gridCell(free_cell))};
     return true;
   }
   if (timed_out_) return false;
@@ -790,52 +664,40 @@ Planner::Outcome Planner::astar(std::uint64_t from, std::uint64_t to,
   ++searches_;
   const long expansions_at_start = expansions_;
   table_.resetSearch();
-  const Eigen::Vector3d goal = centre(cellOf(to));
+  const Eigen::Vector3d goal = centre(gridCell(to));
   const double w = std::max(1.0, options_.heuristic_weight);
-  std::priority_queue<OpenEntry> open;
-  open.push({w * (centre(cellOf(from)) - goal).norm(), 0.0, from, kNoParent});
+  GridOpenList open;
+  open.push({w * (centre(gridCell(from)) - goal).norm(), 0.0, from, kNoGridParent});
   table_.at(from).g = 0.0;
-  while (!open.empty()) {
-    if ((expansions_ & 63) == 0 && overTime()) return Outcome::Time;
-    if (cells_evaluated_ > options_.max_cells) return Outcome::Budget;
-    if (max_expansions >= 0 && expansions_ - expansions_at_start > max_expansions) {
-      return Outcome::Budget;
+  Outcome stopped = Outcome::Budget;
+  auto stop = [&] {
+    if ((expansions_ & 63) == 0 && overTime()) {
+      stopped = Outcome::Time;
+      return true;
     }
-    const OpenEntry e = open.top();
-    open.pop();
-    Node& node = table_.at(e.key);
-    if (node.closed || e.g > node.g) continue;
-    if (e.parent != kNoParent && !cellFree(node)) continue;
-    node.closed = true;
-    node.parent = e.parent;
+    return cells_evaluated_ > options_.max_cells ||
+           (max_expansions >= 0 && expansions_ - expansions_at_start > max_expansions);
+  };
+  auto settle = [&](const GridEntry& e, GridNode& node) {
+    if (e.g > node.g) return false;  // a cheaper way was queued after this one
+    if (e.parent != kNoGridParent && !cellFree(node)) return false;
     ++expansions_;
-    if (e.key == to) break;
-    const Cell c = cellOf(e.key);
-    const Eigen::Vector3d here = centre(c);
-    const std::uint32_t blocked = node.edge_blocked;
-    for (int d = 0; d < 26; ++d) {
-      if (blocked & (1u << d)) continue;
-      const Direction& o = kDirections[d];
-      const Cell n{{c.i[0] + o.dx, c.i[1] + o.dy, c.i[2] + o.dz}};
-      if (n.i[0] < 0 || n.i[1] < 0 || n.i[2] < 0 || n.i[0] >= cells_[0] || n.i[1] >= cells_[1] ||
-          n.i[2] >= cells_[2]) {
-        continue;
-      }
-      const std::uint64_t key = keyOf(n);
-      Node& next = table_.at(key);
-      if (next.closed || next.state == 2) continue;
-      const double g = e.g + direction_cost_[d];
-      if (g >= next.g) continue;
-      next.g = g;
-      const Eigen::Vector3d there =
-          here + Eigen::Vector3d(o.dx * step_[0], o.dy * step_[1], o.dz * step_[2]);
-      open.push({g + w * (there - goal).norm(), g, key, e.key});
-    }
-  }
-  if (!table_.at(to).closed) return Outcome::Exhausted;
-  cells.clear();
-  for (std::uint64_t k = to; k != kNoParent; k = table_.at(k).parent) cells.push_back(k);
-  std::reverse(cells.begin(), cells.end());
+    return true;
+  };
+  auto isGoal = [&](const GridEntry& e) { return e.key == to; };
+  auto stepTo = [&](const GridCell& c, int d, const GridCell&, double g_from,
+                    double best) -> std::optional<GridStep> {
+    const double g = g_from + direction_cost_[d];
+    if (g >= best) return std::nullopt;
+    const GridDirection& o = kGridDirections[d];
+    const Eigen::Vector3d there =
+        centre(c) + Eigen::Vector3d(o.dx * step_[0], o.dy * step_[1], o.dz * step_[2]);
+    return GridStep{g, g + w * (there - goal).norm()};
+  };
+  const GridSearchResult found = gridSearch(table_, open, cells_, stop, settle, isGoal, stepTo);
+  if (found.end == GridSearchEnd::Stopped) return stopped;
+  if (found.end == GridSearchEnd::Exhausted) return Outcome::Exhausted;
+  cells = gridPathTo(table_, to);
   return Outcome::Found;
 }
 
@@ -852,7 +714,7 @@ Planner::Outcome Planner::bothWays(std::uint64_t from, std::uint64_t to,
 
 bool Planner::search(std::uint64_t from, std::uint64_t to, std::vector<std::uint64_t>& cells) {
   auto direction = [&](std::uint64_t a, std::uint64_t b) {
-    const Cell ca = cellOf(a), cb = cellOf(b);
+    const GridCell ca = gridCell(a), cb = gridCell(b);
     const int dx = cb.i[0] - ca.i[0], dy = cb.i[1] - ca.i[1], dz = cb.i[2] - ca.i[2];
     return (dx + 1) * 9 + (dy + 1) * 3 + (dz + 1) - ((dx + 1) * 9 + (dy + 1) * 3 + (dz + 1) > 13);
   };
@@ -869,20 +731,20 @@ bool Planner::search(std::uint64_t from, std::uint64_t to, std::vector<std::uint
       return false;
     }
     const int d = direction(cells[k], cells[k + 1]);
-    Node& a = table_.at(cells[k]);  // both cells are in the table: no insertion here
-    Node& b = table_.at(cells[k + 1]);
+    GridNode& a = table_.at(cells[k]);  // both cells are in the table: no insertion here
+    GridNode& b = table_.at(cells[k + 1]);
     if (a.edge_free & (1u << d)) {
       ++k;
       continue;
     }
     if (edgeFree(cells[k], cells[k + 1])) {
       a.edge_free |= 1u << d;
-      b.edge_free |= 1u << opposite(d);
+      b.edge_free |= 1u << oppositeGridDirection(d);
       ++k;
       continue;
     }
     a.edge_blocked |= 1u << d;
-    b.edge_blocked |= 1u << opposite(d);
+    b.edge_blocked |= 1u << oppositeGridDirection(d);
     ++edges_blocked_;
     if (astar(cells[k], cells[k + 1], detour, options_.detour_expansions) == Outcome::Found) {
       cells.erase(cells.begin() + static_cast<long>(k), cells.begin() + static_cast<long>(k) + 2);
@@ -1100,7 +962,7 @@ MotionResult Planner::run() {
   // by the travelled fraction. The grid path's corners and the route's turns become
   // waypoints; between them both move linearly, so collinear runs collapse to their ends.
   std::vector<Eigen::Vector3d> base;
-  for (std::uint64_t k : cells) base.push_back(centre(cellOf(k)));
+  for (std::uint64_t k : cells) base.push_back(centre(gridCell(k)));
   std::vector<double> travelled{0.0};
   for (size_t k = 1; k < base.size(); ++k) {
     travelled.push_back(travelled.back() + (base[k] - base[k - 1]).norm());
