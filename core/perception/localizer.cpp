@@ -1058,54 +1058,75 @@ LocateReport Localizer::locate(const DepthMap& map, std::vector<Segment3> segmen
                     options);
 }
 
-LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> segments,
-                                   const std::vector<float>& edge_distance,
-                                   const LocateOptions& options) const {
-  const auto t_start = Clock::now();
-  LocateReport report;
-  const Prepared& model = *prepared_;
-  report.segments = std::move(segments);
+namespace {
 
-  // Only the longest segments take part in forming pairs; all of them vote.
-  // With a search region, only segments near it (within the model's size) form pairs.
+// ---- the steps of Localizer::locateWith ---------------------------------------------------
+
+// What the steps share: the context of this map, the part and its symmetries.
+struct Search {
+  const Context& ctx;
+  const Polyhedron& part;
+  const std::vector<Pose>& symmetries;
+};
+
+// Only the longest segments take part in forming pairs; all of them vote.
+// With a search region, only segments near it (within the model's size) form pairs.
+std::vector<int> pairableSegments(const Context& ctx) {
   const int max_pair_segments = 40;
   std::vector<int> pairable;
-  for (int k = 0; k < static_cast<int>(report.segments.size()); ++k) {
+  for (int k = 0; k < static_cast<int>(ctx.segments.size()); ++k) {
     if (static_cast<int>(pairable.size()) >= max_pair_segments) break;
-    if (options.use_region) {
-      const Eigen::Vector3d mid = map.camera().pose * report.segments[k].midpoint();
-      if (!options.region.contains(mid, 0.5 * model.diameter + 0.01)) continue;
+    if (ctx.options.use_region) {
+      const Eigen::Vector3d mid = ctx.map.camera().pose * ctx.segments[k].midpoint();
+      if (!ctx.options.region.contains(mid, 0.5 * ctx.model.diameter + 0.01)) continue;
     }
     pairable.push_back(k);
   }
-  const int n_pair = static_cast<int>(pairable.size());
-  const Context ctx = makeContext(map, options, model, report.segments, &edge_distance);
+  return pairable;
+}
 
-  const auto t_match = Clock::now();
+// The hypotheses generated from the segments, each kept with its edge support when its
+// segments lie on their edges at its pose.
+struct Hypotheses {
+  const Search& search;
   std::vector<Candidate> candidates;
-  const auto& segs = report.segments;
-  const double cos_flat = std::cos(kMinPairAngle);
-  auto consider = [&](const Pose& pose, int a, int edge_a, int b, int edge_b) {
-    ++report.hypotheses_generated;
+  int generated = 0;
+
+  void consider(const Pose& pose, int a, int edge_a, int b, int edge_b) {
+    ++generated;
+    const Context& ctx = search.ctx;
     if (!inRegion(ctx, pose)) return;
     // Both segments must lie on their edges at this pose.
     const Pose inverse = pose.inverse();
-    if (onEdge(ctx, inverse, segs[a], edge_a) < 0.0 || onEdge(ctx, inverse, segs[b], edge_b) < 0.0)
+    if (onEdge(ctx, inverse, ctx.segments[a], edge_a) < 0.0 ||
+        onEdge(ctx, inverse, ctx.segments[b], edge_b) < 0.0)
       return;
-    if (!aboveSupport(ctx, *model_, pose)) return;
+    if (!aboveSupport(ctx, search.part, pose)) return;
     std::vector<SegmentMatch> matches;
     const double support = edgeSupport(ctx, pose, &matches);
     candidates.push_back({pose, support, std::move(matches)});
-  };
-  auto considerSingle = [&](const Pose& pose, int a, int edge_a) {
-    ++report.hypotheses_generated;
+  }
+  void considerSingle(const Pose& pose, int a, int edge_a) {
+    ++generated;
+    const Context& ctx = search.ctx;
     if (!inRegion(ctx, pose)) return;
-    if (onEdge(ctx, pose.inverse(), segs[a], edge_a) < 0.0) return;
-    if (!aboveSupport(ctx, *model_, pose)) return;
+    if (onEdge(ctx, pose.inverse(), ctx.segments[a], edge_a) < 0.0) return;
+    if (!aboveSupport(ctx, search.part, pose)) return;
     std::vector<SegmentMatch> matches;
     const double support = edgeSupport(ctx, pose, &matches);
     candidates.push_back({pose, support, std::move(matches)});
-  };
+  }
+};
+
+// Two scene segments on non-parallel lines matched to a model edge pair of the same angle
+// and distance.
+void hypothesesFromPairs(const std::vector<int>& pairable, Hypotheses& out) {
+  const Context& ctx = out.search.ctx;
+  const LocateOptions& options = ctx.options;
+  const Localizer::Prepared& model = ctx.model;
+  const auto& segs = ctx.segments;
+  const int n_pair = static_cast<int>(pairable.size());
+  const double cos_flat = std::cos(kMinPairAngle);
   for (int ia = 0; ia < n_pair; ++ia) {
     for (int ib = ia + 1; ib < n_pair; ++ib) {
       const int a = pairable[ia], b = pairable[ib];
@@ -1115,9 +1136,9 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
       if (segmentDistance(segs[a], segs[b]) > model.diameter + options.distance_tolerance) continue;
       const double angle_s = std::acos(std::min(1.0, std::abs(dot_s)));
       const LineClosest cs = closestPoints(segs[a].midpoint(), ua, segs[b].midpoint(), ub);
-      auto lo = std::lower_bound(model.pairs.begin(), model.pairs.end(),
-                                 angle_s - options.angle_tolerance,
-                                 [](const Prepared::EdgePair& p, double v) { return p.angle < v; });
+      auto lo = std::lower_bound(
+          model.pairs.begin(), model.pairs.end(), angle_s - options.angle_tolerance,
+          [](const Localizer::Prepared::EdgePair& p, double v) { return p.angle < v; });
       for (auto it = lo; it != model.pairs.end() && it->angle <= angle_s + options.angle_tolerance;
            ++it) {
         if (std::abs(it->distance - cs.distance) > options.distance_tolerance) continue;
@@ -1134,15 +1155,23 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
             Pose pose = Pose::Identity();
             pose.linear() = r;
             pose.translation() = 0.5 * ((cs.c1 - r * it->ci) + (cs.c2 - r * it->cj));
-            consider(pose, a, it->i, b, it->j);
+            out.consider(pose, a, it->i, b, it->j);
           }
         }
       }
     }
   }
-  // Parallel pairs: two scene segments on parallel lines matched to two parallel model edges
-  // at the same distance. The position along the lines comes from aligning an end of one
-  // segment with the matching end of its edge (an end that is not occluded lies on a corner).
+}
+
+// Parallel pairs: two scene segments on parallel lines matched to two parallel model edges
+// at the same distance. The position along the lines comes from aligning an end of one
+// segment with the matching end of its edge (an end that is not occluded lies on a corner).
+void hypothesesFromParallelPairs(const std::vector<int>& pairable, Hypotheses& out) {
+  const Context& ctx = out.search.ctx;
+  const LocateOptions& options = ctx.options;
+  const Localizer::Prepared& model = ctx.model;
+  const auto& segs = ctx.segments;
+  const int n_pair = static_cast<int>(pairable.size());
   const double cos_parallel = std::cos(options.angle_tolerance);
   for (int ia = 0; ia < n_pair; ++ia) {
     for (int ib = 0; ib < n_pair; ++ib) {
@@ -1163,7 +1192,7 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
       auto lo = std::lower_bound(
           model.parallel_pairs.begin(), model.parallel_pairs.end(),
           dist_s - options.distance_tolerance,
-          [](const Prepared::ParallelPair& p, double v) { return p.distance < v; });
+          [](const Localizer::Prepared::ParallelPair& p, double v) { return p.distance < v; });
       for (auto it = lo;
            it != model.parallel_pairs.end() && it->distance <= dist_s + options.distance_tolerance;
            ++it) {
@@ -1192,102 +1221,134 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
             pose.linear() = r;
             const double shift = (seg_end - (base + r * model_end)).dot(dir_c);
             pose.translation() = base + shift * dir_c;
-            consider(pose, a, it->i, b, it->j);
+            out.consider(pose, a, it->i, b, it->j);
           }
         }
       }
     }
   }
-  // A part resting on the table has three degrees of freedom per stable placement: one scene
-  // segment on one of the placed model's horizontal edges, at the right height, pins the yaw
-  // and, with one of its ends on the edge's end, the position. This finds parts whose other
-  // edges are hidden or too short to be fitted.
-  if (options.use_region && options.resting_on_support) {
-    const Pose& camera = map.camera().pose;
-    const Pose world_to_camera = camera.inverse();
-    const double table_z = options.region.min.z();
-    const double height_tol = 0.012;
-    for (const auto& placement : model.placements) {
-      for (size_t e = 0; e < model.edges.size(); ++e) {
-        const auto& me = model.edges[e];
-        const Eigen::Vector3d pa =
-            placement.rotation * me.p0 + Eigen::Vector3d(0, 0, placement.lift);
-        const Eigen::Vector3d pb = placement.rotation * (me.p0 + me.length * me.dir) +
-                                   Eigen::Vector3d(0, 0, placement.lift);
-        if (std::abs(pa.z() - pb.z()) > 0.004) {
-          // An inclined edge (a part tipped onto a slanted face): its slope must match the
-          // segment's, the headings give the yaw, and the heights of the segment's points
-          // tell where along the edge they lie, so one segment whose ends are both hidden
-          // still fixes the pose.
-          const Eigen::Vector3d ed = (pb - pa).normalized();
-          if (std::abs(pb.z() - pa.z()) < 0.01 || ed.head<2>().norm() < 0.2) continue;
-          for (int k : pairable) {
-            for (int flip = 0; flip < 2; ++flip) {
-              const Eigen::Vector3d w0 = camera * (flip ? segs[k].p1 : segs[k].p0);
-              const Eigen::Vector3d w1 = camera * (flip ? segs[k].p0 : segs[k].p1);
-              const Eigen::Vector3d sd = (w1 - w0).normalized();
-              if (std::abs(sd.z() - ed.z()) > std::sin(options.angle_tolerance)) continue;
-              if (sd.head<2>().norm() < 0.2) continue;
-              if ((w1 - w0).norm() > me.length + 2 * options.distance_tolerance) continue;
-              const double yaw = std::atan2(sd.y(), sd.x()) - std::atan2(ed.y(), ed.x());
-              const Eigen::Matrix3d rz =
-                  Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-              const Eigen::Vector3d mid = 0.5 * (w0 + w1);
-              const double t = (mid.z() - table_z - pa.z()) / (pb.z() - pa.z());
-              if (t < 0.0 || t > 1.0) continue;
-              const Eigen::Vector3d on_edge = rz * (pa + t * (pb - pa));
-              Pose world = Pose::Identity();
-              world.linear() = rz * placement.rotation;
-              world.translation() = Eigen::Vector3d(mid.x() - on_edge.x(), mid.y() - on_edge.y(),
-                                                    table_z + placement.lift);
-              considerSingle(world_to_camera * world, k, static_cast<int>(e));
-            }
-          }
-          continue;
-        }
-        const double h = 0.5 * (pa.z() + pb.z());
-        const double edge_angle = std::atan2(pb.y() - pa.y(), pb.x() - pa.x());
-        for (int k : pairable) {
-          const Eigen::Vector3d w0 = camera * segs[k].p0, w1 = camera * segs[k].p1;
-          if (std::abs(w0.z() - w1.z()) > height_tol) continue;
-          if (std::abs(0.5 * (w0.z() + w1.z()) - table_z - h) > height_tol) continue;
-          const Eigen::Vector2d sd = (w1 - w0).head<2>();
-          if (sd.norm() > me.length + 2 * options.distance_tolerance) continue;
-          const double seg_angle = std::atan2(sd.y(), sd.x());
-          for (int flip = 0; flip < 2; ++flip) {
-            const double yaw = seg_angle - edge_angle + (flip ? kPi : 0.0);
-            const Eigen::Matrix3d rz =
-                Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-            const Eigen::Vector3d ra = rz * pa, rb = rz * pb;
-            // Without the flip the edge runs from pa to pb along the segment's w0 -> w1.
-            const Eigen::Vector3d& start = flip ? rb : ra;
-            const Eigen::Vector3d& end = flip ? ra : rb;
-            for (int align = 0; align < 2; ++align) {
-              const Eigen::Vector2d txy =
-                  align == 0 ? (w0 - start).head<2>().eval() : (w1 - end).head<2>().eval();
-              Pose world = Pose::Identity();
-              world.linear() = rz * placement.rotation;
-              world.translation() = Eigen::Vector3d(txy.x(), txy.y(), table_z) +
-                                    Eigen::Vector3d(0, 0, placement.lift);
-              considerSingle(world_to_camera * world, k, static_cast<int>(e));
-            }
-          }
-        }
+}
+
+// An inclined edge of a placement (a part tipped onto a slanted face), its ends pa and pb
+// placed: its slope must match the segment's, the headings give the yaw, and the heights of
+// the segment's points tell where along the edge they lie, so one segment whose ends are
+// both hidden still fixes the pose.
+void hypothesesOnInclinedEdge(const std::vector<int>& pairable,
+                              const Localizer::Prepared::Placement& placement, int e,
+                              const Eigen::Vector3d& pa, const Eigen::Vector3d& pb,
+                              Hypotheses& out) {
+  const Context& ctx = out.search.ctx;
+  const LocateOptions& options = ctx.options;
+  const auto& me = ctx.model.edges[static_cast<size_t>(e)];
+  const auto& segs = ctx.segments;
+  const Pose& camera = ctx.map.camera().pose;
+  const Pose world_to_camera = camera.inverse();
+  const double table_z = options.region.min.z();
+  const Eigen::Vector3d ed = (pb - pa).normalized();
+  if (std::abs(pb.z() - pa.z()) < 0.01 || ed.head<2>().norm() < 0.2) return;
+  for (int k : pairable) {
+    for (int flip = 0; flip < 2; ++flip) {
+      const Eigen::Vector3d w0 = camera * (flip ? segs[k].p1 : segs[k].p0);
+      const Eigen::Vector3d w1 = camera * (flip ? segs[k].p0 : segs[k].p1);
+      const Eigen::Vector3d sd = (w1 - w0).normalized();
+      if (std::abs(sd.z() - ed.z()) > std::sin(options.angle_tolerance)) continue;
+      if (sd.head<2>().norm() < 0.2) continue;
+      if ((w1 - w0).norm() > me.length + 2 * options.distance_tolerance) continue;
+      const double yaw = std::atan2(sd.y(), sd.x()) - std::atan2(ed.y(), ed.x());
+      const Eigen::Matrix3d rz =
+          Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      const Eigen::Vector3d mid = 0.5 * (w0 + w1);
+      const double t = (mid.z() - table_z - pa.z()) / (pb.z() - pa.z());
+      if (t < 0.0 || t > 1.0) continue;
+      const Eigen::Vector3d on_edge = rz * (pa + t * (pb - pa));
+      Pose world = Pose::Identity();
+      world.linear() = rz * placement.rotation;
+      world.translation() =
+          Eigen::Vector3d(mid.x() - on_edge.x(), mid.y() - on_edge.y(), table_z + placement.lift);
+      out.considerSingle(world_to_camera * world, k, e);
+    }
+  }
+}
+
+// A horizontal edge of a placement, its ends pa and pb placed: a segment at its height gives
+// the yaw, and one of the segment's ends on one of the edge's the position.
+void hypothesesOnLevelEdge(const std::vector<int>& pairable,
+                           const Localizer::Prepared::Placement& placement, int e,
+                           const Eigen::Vector3d& pa, const Eigen::Vector3d& pb, Hypotheses& out) {
+  const Context& ctx = out.search.ctx;
+  const LocateOptions& options = ctx.options;
+  const auto& me = ctx.model.edges[static_cast<size_t>(e)];
+  const auto& segs = ctx.segments;
+  const Pose& camera = ctx.map.camera().pose;
+  const Pose world_to_camera = camera.inverse();
+  const double table_z = options.region.min.z();
+  const double height_tol = 0.012;
+  const double h = 0.5 * (pa.z() + pb.z());
+  const double edge_angle = std::atan2(pb.y() - pa.y(), pb.x() - pa.x());
+  for (int k : pairable) {
+    const Eigen::Vector3d w0 = camera * segs[k].p0, w1 = camera * segs[k].p1;
+    if (std::abs(w0.z() - w1.z()) > height_tol) continue;
+    if (std::abs(0.5 * (w0.z() + w1.z()) - table_z - h) > height_tol) continue;
+    const Eigen::Vector2d sd = (w1 - w0).head<2>();
+    if (sd.norm() > me.length + 2 * options.distance_tolerance) continue;
+    const double seg_angle = std::atan2(sd.y(), sd.x());
+    for (int flip = 0; flip < 2; ++flip) {
+      const double yaw = seg_angle - edge_angle + (flip ? kPi : 0.0);
+      const Eigen::Matrix3d rz =
+          Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      const Eigen::Vector3d ra = rz * pa, rb = rz * pb;
+      // Without the flip the edge runs from pa to pb along the segment's w0 -> w1.
+      const Eigen::Vector3d& start = flip ? rb : ra;
+      const Eigen::Vector3d& end = flip ? ra : rb;
+      for (int align = 0; align < 2; ++align) {
+        const Eigen::Vector2d txy =
+            align == 0 ? (w0 - start).head<2>().eval() : (w1 - end).head<2>().eval();
+        Pose world = Pose::Identity();
+        world.linear() = rz * placement.rotation;
+        world.translation() =
+            Eigen::Vector3d(txy.x(), txy.y(), table_z) + Eigen::Vector3d(0, 0, placement.lift);
+        out.considerSingle(world_to_camera * world, k, e);
       }
     }
   }
+}
+
+// A part resting on the table has three degrees of freedom per stable placement: one scene
+// segment on one of the placed model's horizontal edges, at the right height, pins the yaw
+// and, with one of its ends on the edge's end, the position. This finds parts whose other
+// edges are hidden or too short to be fitted.
+void hypothesesFromRestingSegments(const std::vector<int>& pairable, Hypotheses& out) {
+  const Localizer::Prepared& model = out.search.ctx.model;
+  for (const auto& placement : model.placements) {
+    for (size_t e = 0; e < model.edges.size(); ++e) {
+      const auto& me = model.edges[e];
+      const Eigen::Vector3d pa = placement.rotation * me.p0 + Eigen::Vector3d(0, 0, placement.lift);
+      const Eigen::Vector3d pb =
+          placement.rotation * (me.p0 + me.length * me.dir) + Eigen::Vector3d(0, 0, placement.lift);
+      if (std::abs(pa.z() - pb.z()) > 0.004) {
+        hypothesesOnInclinedEdge(pairable, placement, static_cast<int>(e), pa, pb, out);
+      } else {
+        hypothesesOnLevelEdge(pairable, placement, static_cast<int>(e), pa, pb, out);
+      }
+    }
+  }
+}
+
+// One representative per pose (up to the model's symmetries), best supported first, at most
+// max_verified.
+std::vector<Candidate> distinctHypotheses(const Search& search, std::vector<Candidate> candidates) {
+  const Localizer::Prepared& model = search.ctx.model;
   std::stable_sort(candidates.begin(), candidates.end(),
                    [](const Candidate& x, const Candidate& y) { return x.support > y.support; });
-  // One representative per pose (up to the model's symmetries).
   std::vector<Candidate> distinct;
   for (Candidate& c : candidates) {
-    if (static_cast<int>(distinct.size()) >= options.max_verified) break;
+    if (static_cast<int>(distinct.size()) >= search.ctx.options.max_verified) break;
     bool dup = false;
     // The centre of mass is the same under every symmetry: a cheap test first.
     const Eigen::Vector3d com = c.pose * model.center_of_mass;
     for (const Candidate& d : distinct) {
       if ((d.pose * model.center_of_mass - com).squaredNorm() > 0.004 * 0.004) continue;
-      const PoseError err = symmetricPoseError(d.pose, c.pose, symmetries_);
+      const PoseError err = symmetricPoseError(d.pose, c.pose, search.symmetries);
       if (err.translation < 0.004 && err.rotation < 0.04) {
         dup = true;
         break;
@@ -1295,51 +1356,64 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
     }
     if (!dup) distinct.push_back(std::move(c));
   }
-  report.time_match_ms = msSince(t_match);
+  return distinct;
+}
 
-  const auto t_verify = Clock::now();
-  Scratch zbuf;
-  struct Scored {
-    Pose pose;
-    Evaluation ev;
-    std::vector<SegmentMatch> matches;
-  };
+// A hypothesis with its evaluation against the map.
+struct Scored {
+  Pose pose;
+  Evaluation ev;
+  std::vector<SegmentMatch> matches;
+};
+
+void sortByScore(std::vector<Scored>::iterator begin, std::vector<Scored>::iterator end) {
+  std::stable_sort(begin, end,
+                   [](const Scored& x, const Scored& y) { return x.ev.score > y.ev.score; });
+}
+
+// The distinct hypotheses scored, best first: a quick pass on a quarter of the samples, then
+// the full score for the best of them, and the half-turn twins of the best few.
+std::vector<Scored> scoreHypotheses(const Search& search, const std::vector<Candidate>& distinct,
+                                    Scratch& zbuf, int& verified) {
+  const Context& ctx = search.ctx;
   std::vector<Scored> scored;
-  // A quick pass on a quarter of the samples, then the full score for the best of them.
   for (const Candidate& c : distinct) {
     const Evaluation ev = evaluate(ctx, c.pose, zbuf, nullptr, 4);
-    ++report.hypotheses_verified;
+    ++verified;
     scored.push_back({c.pose, ev, c.matches});
   }
-  std::stable_sort(scored.begin(), scored.end(),
-                   [](const Scored& x, const Scored& y) { return x.ev.score > y.ev.score; });
+  sortByScore(scored.begin(), scored.end());
   if (scored.size() > 32) scored.resize(32);
   for (Scored& sc : scored) sc.ev = evaluate(ctx, sc.pose, zbuf);
-  std::stable_sort(scored.begin(), scored.end(),
-                   [](const Scored& x, const Scored& y) { return x.ev.score > y.ev.score; });
+  sortByScore(scored.begin(), scored.end());
   // A part that is nearly symmetric (a groove off-centre, a chamfer on one side) looks almost
   // the same turned half a turn about one of its principal axes: the best hypotheses' twins
   // are scored too, so that the better explanation of the details wins.
-  {
-    const size_t n_twins = std::min<size_t>(6, scored.size());
-    for (size_t k = 0; k < n_twins; ++k) {
-      for (const Pose& flip : model.flips) {
-        const Pose twin = scored[k].pose * flip;
-        if (!inRegion(ctx, twin) || !aboveSupport(ctx, *model_, twin)) continue;
-        bool dup = false;
-        for (const Scored& other : scored) {
-          const PoseError err = symmetricPoseError(other.pose, twin, symmetries_);
-          if (err.translation < 0.004 && err.rotation < 0.04) dup = true;
-        }
-        if (dup) continue;
-        Scored t{twin, evaluate(ctx, twin, zbuf), {}};
-        edgeSupport(ctx, twin, &t.matches);
-        scored.push_back(std::move(t));
+  const size_t n_twins = std::min<size_t>(6, scored.size());
+  for (size_t k = 0; k < n_twins; ++k) {
+    for (const Pose& flip : ctx.model.flips) {
+      const Pose twin = scored[k].pose * flip;
+      if (!inRegion(ctx, twin) || !aboveSupport(ctx, search.part, twin)) continue;
+      bool dup = false;
+      for (const Scored& other : scored) {
+        const PoseError err = symmetricPoseError(other.pose, twin, search.symmetries);
+        if (err.translation < 0.004 && err.rotation < 0.04) dup = true;
       }
+      if (dup) continue;
+      Scored t{twin, evaluate(ctx, twin, zbuf), {}};
+      edgeSupport(ctx, twin, &t.matches);
+      scored.push_back(std::move(t));
     }
-    std::stable_sort(scored.begin(), scored.end(),
-                     [](const Scored& x, const Scored& y) { return x.ev.score > y.ev.score; });
   }
+  sortByScore(scored.begin(), scored.end());
+  return scored;
+}
+
+// The most promising refined and scored again; returns how many, now first in `scored`, best
+// first.
+int refineMostPromising(const Search& search, std::vector<Scored>& scored, Scratch& zbuf) {
+  const Context& ctx = search.ctx;
+  const LocateOptions& options = ctx.options;
   // A resting part's hypotheses tipped far off every stable placement do not refine into one:
   // the refinement goes to those that can (the others after them, in score order).
   if (options.refine && options.use_region && options.resting_on_support) {
@@ -1347,72 +1421,87 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
       return placementTilt(ctx, s.pose) <= 15.0 * kPi / 180.0;
     });
   }
-  // Refine the most promising and score them again.
-  int n_refine = std::min<int>(12, static_cast<int>(scored.size()));
+  const int n_refine = std::min<int>(12, static_cast<int>(scored.size()));
   for (int k = 0; k < n_refine; ++k) {
     if (!options.refine) break;
     Evaluation ev;
     const Pose refined = refineAndPolish(ctx, scored[k].pose, zbuf, &ev);
     if (ev.score >= scored[k].ev.score - 0.02 && inRegion(ctx, refined) &&
-        aboveSupport(ctx, *model_, refined)) {
+        aboveSupport(ctx, search.part, refined)) {
       scored[k].pose = refined;
       scored[k].ev = ev;
       scored[k].matches.clear();
       edgeSupport(ctx, refined, &scored[k].matches);
     }
   }
-  // The refined few, best first.
-  std::stable_sort(scored.begin(), scored.begin() + n_refine,
-                   [](const Scored& x, const Scored& y) { return x.ev.score > y.ev.score; });
-  // The half-turn twins of the best, refined and polished as it was: a twin scored as it comes
-  // (a millimetre off) loses to a polished pose even where it explains the details better.
-  if (options.refine && n_refine > 0) {
-    std::vector<Scored> twins;
-    for (const Pose& flip : model.flips) {
-      const Pose start = scored.front().pose * flip;
-      if (!inRegion(ctx, start) || !aboveSupport(ctx, *model_, start)) continue;
-      Evaluation ev;
-      const Pose refined = refineAndPolish(ctx, start, zbuf, &ev);
-      if (!inRegion(ctx, refined) || !aboveSupport(ctx, *model_, refined)) continue;
-      bool dup = false;
-      for (int k = 0; k < n_refine && !dup; ++k) {
-        const PoseError err = symmetricPoseError(scored[k].pose, refined, symmetries_);
-        dup = err.translation < 0.002 && err.rotation < 0.02;
-      }
-      for (const Scored& t : twins) {
-        const PoseError err = symmetricPoseError(t.pose, refined, symmetries_);
-        dup = dup || (err.translation < 0.002 && err.rotation < 0.02);
-      }
-      if (dup) continue;
-      Scored t{refined, ev, {}};
-      edgeSupport(ctx, refined, &t.matches);
-      twins.push_back(std::move(t));
+  sortByScore(scored.begin(), scored.begin() + n_refine);
+  return n_refine;
+}
+
+// The half-turn twins of the best, refined and polished as it was: a twin scored as it comes
+// (a millimetre off) loses to a polished pose even where it explains the details better.
+// They join the first n_refine, which are sorted again; returns their new count.
+int addRefinedTwinsOfBest(const Search& search, std::vector<Scored>& scored, int n_refine,
+                          Scratch& zbuf) {
+  const Context& ctx = search.ctx;
+  std::vector<Scored> twins;
+  for (const Pose& flip : ctx.model.flips) {
+    const Pose start = scored.front().pose * flip;
+    if (!inRegion(ctx, start) || !aboveSupport(ctx, search.part, start)) continue;
+    Evaluation ev;
+    const Pose refined = refineAndPolish(ctx, start, zbuf, &ev);
+    if (!inRegion(ctx, refined) || !aboveSupport(ctx, search.part, refined)) continue;
+    bool dup = false;
+    for (int k = 0; k < n_refine && !dup; ++k) {
+      const PoseError err = symmetricPoseError(scored[k].pose, refined, search.symmetries);
+      dup = err.translation < 0.002 && err.rotation < 0.02;
     }
-    scored.insert(scored.begin() + n_refine, twins.begin(), twins.end());
-    n_refine += static_cast<int>(twins.size());
-    std::stable_sort(scored.begin(), scored.begin() + n_refine,
-                     [](const Scored& x, const Scored& y) { return x.ev.score > y.ev.score; });
+    for (const Scored& t : twins) {
+      const PoseError err = symmetricPoseError(t.pose, refined, search.symmetries);
+      dup = dup || (err.translation < 0.002 && err.rotation < 0.02);
+    }
+    if (dup) continue;
+    Scored t{refined, ev, {}};
+    edgeSupport(ctx, refined, &t.matches);
+    twins.push_back(std::move(t));
   }
+  scored.insert(scored.begin() + n_refine, twins.begin(), twins.end());
+  n_refine += static_cast<int>(twins.size());
+  sortByScore(scored.begin(), scored.begin() + n_refine);
+  return n_refine;
+}
+
+// Which of the refined hypotheses may be the answer, and which the evidence cannot tell from
+// the one put first.
+struct Decision {
+  int n_admissible = 0;            // the first n_admissible rest in a stable placement
+  std::vector<int> evidence_ties;  // indices into scored
+};
+
+Decision decideByEvidence(const Search& search, std::vector<Scored>& scored, int n_refine,
+                          Scratch& zbuf) {
+  const Context& ctx = search.ctx;
+  const LocateOptions& options = ctx.options;
+  Decision decision;
   // A part put down on the table rests in one of its stable placements: a refined pose that
   // does not cannot be the answer. Such poses go after the others (the first n_admissible), to
   // be reported only as alternatives where the map itself cannot tell them from the answer.
-  int n_admissible = n_refine;
+  decision.n_admissible = n_refine;
   if (options.refine && options.use_region && options.resting_on_support) {
     const auto admissible_end = std::stable_partition(
         scored.begin(), scored.begin() + n_refine,
-        [&](const Scored& s) { return restsOnSupport(ctx, *model_, s.pose); });
-    n_admissible = static_cast<int>(admissible_end - scored.begin());
+        [&](const Scored& s) { return restsOnSupport(ctx, search.part, s.pose); });
+    decision.n_admissible = static_cast<int>(admissible_end - scored.begin());
   }
   // The score is a fraction of what each pose predicts, so that poses of different sizes in
   // view compare; but of two poses over the same part of the map (a half-turn twin, a pose
   // slid under an occluder) it favours the one that tucks more of itself out of sight. The
   // evidence over the pixels either predicts decides between such contenders: the pose that
   // explains more of the observed points and sees through fewer wins.
-  std::vector<int> evidence_ties;  // indices into scored
   if (n_refine > 1) {
     Scratch other;
     int best = 0;
-    for (int k = 1; k < n_admissible; ++k) {
+    for (int k = 1; k < decision.n_admissible; ++k) {
       if (scored[k].ev.score < scored[best].ev.score - kContenderMargin) continue;
       const Comparison c = compareEvidence(ctx, scored[k].pose, scored[best].pose, zbuf, other);
       if (c.overlap >= 0.5 && c.evidence > kEvidenceMargin) best = k;
@@ -1423,11 +1512,21 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
     for (int k = 1; k < n_refine; ++k) {
       if (scored[k].ev.score < scored.front().ev.score - kContenderMargin) continue;
       const Comparison c = compareEvidence(ctx, scored[k].pose, scored.front().pose, zbuf, other);
-      if (c.overlap >= 0.5 && c.evidence >= -kEvidenceMargin) evidence_ties.push_back(k);
+      if (c.overlap >= 0.5 && c.evidence >= -kEvidenceMargin) decision.evidence_ties.push_back(k);
     }
   }
-  report.time_verify_ms = msSince(t_verify);
+  return decision;
+}
 
+// The answer (the first of `scored`), its symmetric equivalents and the alternatives, or why
+// there is none.
+void reportOutcome(const Search& search, const std::vector<Scored>& scored, int n_refine,
+                   const Decision& decision, LocateReport& report) {
+  const DepthMap& map = search.ctx.map;
+  const LocateOptions& options = search.ctx.options;
+  const std::vector<Pose>& symmetries = search.symmetries;
+  const int n_admissible = decision.n_admissible;
+  const std::vector<int>& evidence_ties = decision.evidence_ties;
   auto toHypothesisOf = [&](const Scored& s) {
     PoseHypothesis h = toHypothesis(map, s.pose, s.ev);
     h.matches = s.matches;
@@ -1448,32 +1547,68 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
                       std::to_string(scored.front().ev.score) + " < " +
                       std::to_string(options.min_score) + ")";
     }
-  } else {
-    report.found = true;
-    report.best = toHypothesisOf(scored.front());
-    for (size_t k = 1; k < symmetries_.size(); ++k) {
-      PoseHypothesis h = report.best;
-      h.model_in_camera = report.best.model_in_camera * symmetries_[k];
-      h.model_in_world = map.camera().pose * h.model_in_camera;
-      report.equivalent.push_back(h);
-    }
-    for (int k = 1; k < n_refine; ++k) {
-      const bool tie =
-          std::find(evidence_ties.begin(), evidence_ties.end(), k) != evidence_ties.end();
-      if (!tie && (k >= n_admissible ||
-                   scored[k].ev.score < scored.front().ev.score - options.ambiguity_margin)) {
-        continue;
-      }
-      const PoseError err = symmetricPoseError(scored.front().pose, scored[k].pose, symmetries_);
-      if (err.translation < 0.005 && err.rotation < 0.05) continue;
-      bool dup = false;
-      for (const PoseHypothesis& alt : report.alternatives) {
-        const PoseError e2 = symmetricPoseError(alt.model_in_camera, scored[k].pose, symmetries_);
-        if (e2.translation < 0.005 && e2.rotation < 0.05) dup = true;
-      }
-      if (!dup) report.alternatives.push_back(toHypothesisOf(scored[k]));
-    }
+    return;
   }
+  report.found = true;
+  report.best = toHypothesisOf(scored.front());
+  for (size_t k = 1; k < symmetries.size(); ++k) {
+    PoseHypothesis h = report.best;
+    h.model_in_camera = report.best.model_in_camera * symmetries[k];
+    h.model_in_world = map.camera().pose * h.model_in_camera;
+    report.equivalent.push_back(h);
+  }
+  for (int k = 1; k < n_refine; ++k) {
+    const bool tie =
+        std::find(evidence_ties.begin(), evidence_ties.end(), k) != evidence_ties.end();
+    if (!tie && (k >= n_admissible ||
+                 scored[k].ev.score < scored.front().ev.score - options.ambiguity_margin)) {
+      continue;
+    }
+    const PoseError err = symmetricPoseError(scored.front().pose, scored[k].pose, symmetries);
+    if (err.translation < 0.005 && err.rotation < 0.05) continue;
+    bool dup = false;
+    for (const PoseHypothesis& alt : report.alternatives) {
+      const PoseError e2 = symmetricPoseError(alt.model_in_camera, scored[k].pose, symmetries);
+      if (e2.translation < 0.005 && e2.rotation < 0.05) dup = true;
+    }
+    if (!dup) report.alternatives.push_back(toHypothesisOf(scored[k]));
+  }
+}
+
+}  // namespace
+
+LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> segments,
+                                   const std::vector<float>& edge_distance,
+                                   const LocateOptions& options) const {
+  const auto t_start = Clock::now();
+  LocateReport report;
+  report.segments = std::move(segments);
+  const Context ctx = makeContext(map, options, *prepared_, report.segments, &edge_distance);
+  const Search search{ctx, *model_, symmetries_};
+  const std::vector<int> pairable = pairableSegments(ctx);
+
+  const auto t_match = Clock::now();
+  Hypotheses hypotheses{search, {}, 0};
+  hypothesesFromPairs(pairable, hypotheses);
+  hypothesesFromParallelPairs(pairable, hypotheses);
+  if (options.use_region && options.resting_on_support) {
+    hypothesesFromRestingSegments(pairable, hypotheses);
+  }
+  report.hypotheses_generated = hypotheses.generated;
+  const std::vector<Candidate> distinct =
+      distinctHypotheses(search, std::move(hypotheses.candidates));
+  report.time_match_ms = msSince(t_match);
+
+  const auto t_verify = Clock::now();
+  Scratch zbuf;
+  std::vector<Scored> scored = scoreHypotheses(search, distinct, zbuf, report.hypotheses_verified);
+  int n_refine = refineMostPromising(search, scored, zbuf);
+  if (options.refine && n_refine > 0)
+    n_refine = addRefinedTwinsOfBest(search, scored, n_refine, zbuf);
+  const Decision decision = decideByEvidence(search, scored, n_refine, zbuf);
+  report.time_verify_ms = msSince(t_verify);
+
+  reportOutcome(search, scored, n_refine, decision, report);
   report.time_total_ms = msSince(t_start);
   return report;
 }
