@@ -94,19 +94,37 @@ Scratch& threadScratch() {
 // straddles a crease, or lies on a curved surface): its plane extrapolates badly.
 constexpr float kStepPlanarity = 3.0f;
 
-void detectInto(const DepthMap& map, const EdgeOptions& options, EdgeMap& edges, Scratch& scratch) {
-  checkMap(map);
-  checkOptions(options);
-  const int width = map.width(), height = map.height();
-  const size_t n = static_cast<size_t>(width) * height;
-  const std::vector<float>& depth = map.data();
-  const CameraModel& cam = map.camera();
+// One detection's map, options and sizes, shared by its steps.
+struct Detection {
+  const DepthMap& map;
+  const EdgeOptions& options;
+  const std::vector<float>& depth;
+  int width, height;
+  size_t n;
+  int r;  // the plane windows are (2r+1)^2 (options.normal_window)
+  float jump_abs, jump_rel;
+};
 
-  edges.width = width;
-  edges.height = height;
-  edges.kind.assign(n, EdgeKind::None);
+// The plane fit's normalisers over a full window.
+struct WindowSums {
+  float full_count;  // pixels in the window
+  double ka, kc;     // 1 / sum of k^2 over the window, 1 / full_count
+};
 
-  // Inverse depth (0 = no return) and the "bad" mask: no return, or either side of a jump.
+WindowSums windowSums(int r) {
+  const int side = 2 * r + 1;
+  float ramp2 = 0.0f;  // sum of k^2 over -r..r
+  for (int k = -r; k <= r; ++k) ramp2 += static_cast<float>(k * k);
+  const float full_count = static_cast<float>(side * side);
+  const double ramp_norm = static_cast<double>(side) * ramp2;  // sum of k^2 over the window
+  return {full_count, 1.0 / ramp_norm, 1.0 / full_count};
+}
+
+// Inverse depth (0 = no return) and the "bad" mask: no return (either side of a jump is
+// added by the jump steps).
+void inverseDepth(const Detection& det, Scratch& scratch) {
+  const std::vector<float>& depth = det.depth;
+  const size_t n = det.n;
   std::vector<float>& inv = scratch.inv;
   std::vector<float>& bad = scratch.bad;
   inv.resize(n);
@@ -114,8 +132,8 @@ void detectInto(const DepthMap& map, const EdgeOptions& options, EdgeMap& edges,
   for (size_t i = 0; i < n; ++i) {
     if (!std::isfinite(depth[i])) {
       throw InputError("depth map", "depth",
-                       "not finite at pixel (" + std::to_string(i % width) + ", " +
-                           std::to_string(i / width) + ")");
+                       "not finite at pixel (" + std::to_string(i % det.width) + ", " +
+                           std::to_string(i / det.width) + ")");
     }
   }
   for (size_t i = 0; i < n; ++i) {
@@ -123,11 +141,15 @@ void detectInto(const DepthMap& map, const EdgeOptions& options, EdgeMap& edges,
     inv[i] = z > 0.0f ? 1.0f / z : 0.0f;
     bad[i] = z > 0.0f ? 0.0f : 1.0f;
   }
-  const float jump_abs = static_cast<float>(options.jump_absolute);
-  const float jump_rel = static_cast<float>(options.jump_relative);
-  // Jumps between 4-neighbours; the near pixel is the edge (the far one is background seen
-  // past the outline). A return next to no return is not a jump: returns are lost at grazing
-  // angles on a continuous surface as well as past an outline.
+}
+
+// Jumps between 4-neighbours; the near pixel is the edge (the far one is background seen
+// past the outline). A return next to no return is not a jump: returns are lost at grazing
+// angles on a continuous surface as well as past an outline.
+void markJumps(const Detection& det, EdgeMap& edges, std::vector<float>& bad) {
+  const std::vector<float>& depth = det.depth;
+  const int width = det.width, height = det.height;
+  const float jump_abs = det.jump_abs, jump_rel = det.jump_rel;
   for (int v = 0; v < height; ++v) {
     for (int u = 0; u < width; ++u) {
       const size_t i = static_cast<size_t>(v) * width + u;
@@ -143,54 +165,50 @@ void detectInto(const DepthMap& map, const EdgeOptions& options, EdgeMap& edges,
       }
     }
   }
-  // Jumps across a short run of missing returns, along rows and columns.
-  if (options.jump_gap_px > 0) {
-    auto across = [&](size_t i, size_t j) {
-      const float z = depth[i], zj = depth[j];
-      if (std::abs(z - zj) <= jump_abs + jump_rel * std::min(z, zj)) return;
-      edges.kind[z < zj ? i : j] = EdgeKind::Jump;
-      bad[i] = bad[j] = 1.0f;
-    };
-    const int gap = options.jump_gap_px;
-    for (int v = 0; v < height; ++v) {
-      for (int u = 0; u + 1 < width; ++u) {
-        const size_t i = static_cast<size_t>(v) * width + u;
-        if (!(depth[i] > 0.0f) || depth[i + 1] > 0.0f) continue;
-        int k = u + 1;
-        while (k < width && k - u - 1 < gap && !(depth[static_cast<size_t>(v) * width + k] > 0.0f))
-          ++k;
-        if (k < width && depth[static_cast<size_t>(v) * width + k] > 0.0f)
-          across(i, static_cast<size_t>(v) * width + k);
-      }
-    }
-    for (int u = 0; u < width; ++u) {
-      for (int v = 0; v + 1 < height; ++v) {
-        const size_t i = static_cast<size_t>(v) * width + u;
-        if (!(depth[i] > 0.0f) || depth[i + width] > 0.0f) continue;
-        int k = v + 1;
-        while (k < height && k - v - 1 < gap && !(depth[static_cast<size_t>(k) * width + u] > 0.0f))
-          ++k;
-        if (k < height && depth[static_cast<size_t>(k) * width + u] > 0.0f)
-          across(i, static_cast<size_t>(k) * width + u);
-      }
+}
+
+// Jumps across a short run of missing returns, along rows and columns.
+void markJumpsAcrossGaps(const Detection& det, EdgeMap& edges, std::vector<float>& bad) {
+  const std::vector<float>& depth = det.depth;
+  const int width = det.width, height = det.height;
+  const float jump_abs = det.jump_abs, jump_rel = det.jump_rel;
+  auto across = [&](size_t i, size_t j) {
+    const float z = depth[i], zj = depth[j];
+    if (std::abs(z - zj) <= jump_abs + jump_rel * std::min(z, zj)) return;
+    edges.kind[z < zj ? i : j] = EdgeKind::Jump;
+    bad[i] = bad[j] = 1.0f;
+  };
+  const int gap = det.options.jump_gap_px;
+  for (int v = 0; v < height; ++v) {
+    for (int u = 0; u + 1 < width; ++u) {
+      const size_t i = static_cast<size_t>(v) * width + u;
+      if (!(depth[i] > 0.0f) || depth[i + 1] > 0.0f) continue;
+      int k = u + 1;
+      while (k < width && k - u - 1 < gap && !(depth[static_cast<size_t>(v) * width + k] > 0.0f))
+        ++k;
+      if (k < width && depth[static_cast<size_t>(v) * width + k] > 0.0f)
+        across(i, static_cast<size_t>(v) * width + k);
     }
   }
+  for (int u = 0; u < width; ++u) {
+    for (int v = 0; v + 1 < height; ++v) {
+      const size_t i = static_cast<size_t>(v) * width + u;
+      if (!(depth[i] > 0.0f) || depth[i + width] > 0.0f) continue;
+      int k = v + 1;
+      while (k < height && k - v - 1 < gap && !(depth[static_cast<size_t>(k) * width + u] > 0.0f))
+        ++k;
+      if (k < height && depth[static_cast<size_t>(k) * width + u] > 0.0f)
+        across(i, static_cast<size_t>(k) * width + u);
+    }
+  }
+}
 
-  // Planes 1/z = a du + b dv + c over (2r+1)^2 windows (du, dv: pixel offsets from the
-  // centre), and their normals. A plane in space is exactly that in a pinhole image, and depth
-  // is the only noisy coordinate, so this least-squares fit weighs the data as the sensor errs.
-  // Planes and normals are kept as separate arrays so that the loops vectorise (NaN = unknown).
-  // Where a window holds no bad pixel the fit is a pair of separable box and ramp filters;
-  // elsewhere a gated fit (below) keeps only the pixels of the centre's surface, so that no normal
-  // mixes both sides of a jump.
-  const int r = options.normal_window;
-  const int side = 2 * r + 1;
-  float ramp2 = 0.0f;  // sum of k^2 over -r..r
-  for (int k = -r; k <= r; ++k) ramp2 += static_cast<float>(k * k);
-  const float full_count = static_cast<float>(side * side);
-  const float nan = std::numeric_limits<float>::quiet_NaN();
-  // The window sums are kept in double: the fits' residuals (the noise, below) are small
-  // differences of sums of squares.
+// The row sums of the plane fit's separable box and ramp filters (and of the squares and the
+// bad mask), over 2r+1 pixels of each row. They are kept in double: the fits' residuals (the
+// noise, below) are small differences of sums of squares.
+void rowWindowSums(const Detection& det, Scratch& scratch) {
+  const size_t n = det.n;
+  const int width = det.width, height = det.height, r = det.r;
   std::vector<double>& box_h = scratch.box_h;
   std::vector<double>& ramp_h = scratch.ramp_h;
   std::vector<double>& square_h = scratch.square_h;
@@ -201,8 +219,8 @@ void detectInto(const DepthMap& map, const EdgeOptions& options, EdgeMap& edges,
   bad_h.assign(n, 0.0f);
   for (int v = 0; v < height; ++v) {
     const size_t row = static_cast<size_t>(v) * width;
-    const float* in = inv.data() + row;
-    const float* bd = bad.data() + row;
+    const float* in = scratch.inv.data() + row;
+    const float* bd = scratch.bad.data() + row;
     double* bh = box_h.data() + row;
     double* rh = ramp_h.data() + row;
     double* sh = square_h.data() + row;
@@ -218,6 +236,17 @@ void detectInto(const DepthMap& map, const EdgeOptions& options, EdgeMap& edges,
       }
     }
   }
+}
+
+// The planes, residual variances and normals of the windows that hold no bad pixel, from the
+// row sums; every other pixel is left unknown (NaN) and marked unclean.
+void fitCleanPlanes(const Detection& det, const WindowSums& sums, Scratch& scratch) {
+  const size_t n = det.n;
+  const int width = det.width, height = det.height, r = det.r;
+  const CameraModel& cam = det.map.camera();
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float full_count = sums.full_count;
+  const double ka = sums.ka, kc = sums.kc;
   std::vector<float>& pa = scratch.pa;  // the plane's slopes a, b
   std::vector<float>& pb = scratch.pb;
   std::vector<float>& pc = scratch.pc;      // its value c at the centre, and the variance of
@@ -237,8 +266,6 @@ void detectInto(const DepthMap& map, const EdgeOptions& options, EdgeMap& edges,
   nz.assign(n, nan);
   std::vector<double> sum_w(width), sum_u(width), sum_v(width), sum_sq(width);
   std::vector<float> sum_bad(width);
-  const double ramp_norm = static_cast<double>(side) * ramp2;  // sum of k^2 over the window
-  const double ka = 1.0 / ramp_norm, kc = 1.0 / full_count;
   const float fx = static_cast<float>(cam.fx), fy = static_cast<float>(cam.fy);
   const float cx = static_cast<float>(cam.cx), cy = static_cast<float>(cam.cy);
   for (int v = r; v < height - r; ++v) {
@@ -250,10 +277,10 @@ void detectInto(const DepthMap& map, const EdgeOptions& options, EdgeMap& edges,
     for (int k = -r; k <= r; ++k) {
       const size_t row = static_cast<size_t>(v + k) * width;
       const double dk = static_cast<double>(k);
-      const double* bh = box_h.data() + row;
-      const double* rh = ramp_h.data() + row;
-      const double* sh = square_h.data() + row;
-      const float* dh = bad_h.data() + row;
+      const double* bh = scratch.box_h.data() + row;
+      const double* rh = scratch.ramp_h.data() + row;
+      const double* sh = scratch.square_h.data() + row;
+      const float* dh = scratch.bad_h.data() + row;
       for (int u = r; u < width - r; ++u) {
         sum_w[u] += bh[u];
         sum_u[u] += rh[u];
@@ -286,12 +313,20 @@ void detectInto(const DepthMap& map, const EdgeOptions& options, EdgeMap& edges,
       unclean[row + u] = 0;
     }
   }
-  // Gated fits near jumps, missing returns and the image border.
-  const int min_gated = std::max(6, static_cast<int>(0.4 * full_count));
+}
+
+// Gated fits near jumps, missing returns and the image border: only the pixels of the
+// centre's surface, so that no normal mixes both sides of a jump.
+void fitGatedPlanes(const Detection& det, const WindowSums& sums, Scratch& scratch) {
+  const std::vector<float>& depth = det.depth;
+  const int width = det.width, height = det.height, r = det.r;
+  const CameraModel& cam = det.map.camera();
+  const float jump_abs = det.jump_abs, jump_rel = det.jump_rel;
+  const int min_gated = std::max(6, static_cast<int>(0.4 * sums.full_count));
   for (int v = 0; v < height; ++v) {
     for (int u = 0; u < width; ++u) {
       const size_t i = static_cast<size_t>(v) * width + u;
-      if (!unclean[i]) continue;
+      if (!scratch.unclean[i]) continue;
       const float zc = depth[i];
       if (!(zc > 0.0f)) continue;
       const float gate = jump_abs + jump_rel * zc;
@@ -305,7 +340,7 @@ void detectInto(const DepthMap& map, const EdgeOptions& options, EdgeMap& edges,
           const size_t j = static_cast<size_t>(vv) * width + uu;
           const float z = depth[j];
           if (!(z > 0.0f) || std::abs(z - zc) > gate) continue;
-          const double w = inv[j];
+          const double w = scratch.inv[j];
           s_n += 1;
           s_u += du;
           s_v += dv;
@@ -327,23 +362,36 @@ void detectInto(const DepthMap& map, const EdgeOptions& options, EdgeMap& edges,
                               abc[2] - abc[0] * (u - cam.cx) - abc[1] * (v - cam.cy));
       if (!(q.norm() > 0.0)) continue;
       const Eigen::Vector3d nrm = -q.normalized();
-      pa[i] = static_cast<float>(abc[0]);
-      pb[i] = static_cast<float>(abc[1]);
-      nx[i] = static_cast<float>(nrm.x());
-      ny[i] = static_cast<float>(nrm.y());
-      nz[i] = static_cast<float>(nrm.z());
+      scratch.pa[i] = static_cast<float>(abc[0]);
+      scratch.pb[i] = static_cast<float>(abc[1]);
+      scratch.nx[i] = static_cast<float>(nrm.x());
+      scratch.ny[i] = static_cast<float>(nrm.y());
+      scratch.nz[i] = static_cast<float>(nrm.z());
     }
   }
+}
 
-  // Creases: the normals of windows on opposite sides of the pixel (offset r, so that the
-  // windows meet at the pixel and neither straddles a crease through it) differ; then
-  // non-maximum suppression across the edge leaves one-pixel-wide ridges.
-  const int s = r;
-  const int dirs[4][2] = {{1, 0}, {0, 1}, {1, 1}, {1, -1}};
+// The four directions of the crease and step tests.
+constexpr int kDirs[4][2] = {{1, 0}, {0, 1}, {1, 1}, {1, -1}};
+
+// Creases: the normals of windows on opposite sides of the pixel (offset r, so that the
+// windows meet at the pixel and neither straddles a crease through it) differ; then
+// non-maximum suppression across the edge leaves one-pixel-wide ridges.
+void markCreases(const Detection& det, EdgeMap& edges, Scratch& scratch) {
+  const int width = det.width, height = det.height;
+  const int s = det.r;
+  const auto& dirs = kDirs;
+  const std::vector<float>& nx = scratch.nx;
+  const std::vector<float>& ny = scratch.ny;
+  const std::vector<float>& nz = scratch.nz;
+  const std::vector<float>& pa = scratch.pa;
+  const std::vector<float>& pb = scratch.pb;
+  const std::vector<float>& inv = scratch.inv;
+  const std::vector<float>& bad = scratch.bad;
   std::vector<float>& response = scratch.response;
   std::vector<uint8_t>& best_dir = scratch.best_dir;
-  response.assign(n, 0.0f);
-  best_dir.assign(n, 0);
+  response.assign(det.n, 0.0f);
+  best_dir.assign(det.n, 0);
   for (int v = s; v < height - s; ++v) {
     const size_t row = static_cast<size_t>(v) * width;
     float* best = response.data() + row;
@@ -365,6 +413,7 @@ void detectInto(const DepthMap& map, const EdgeOptions& options, EdgeMap& edges,
   // pixel on the way, and no step in depth larger than the planes' slopes explain: a depth
   // step below the jump threshold, where an outline meets the surface behind it, is not a
   // crease).
+  const EdgeOptions& options = det.options;
   const float min_resp = static_cast<float>(1.0 - std::cos(options.crease_angle));
   const float step_tol = static_cast<float>(
       std::max(0.5 * options.jump_absolute, 4.0 * std::sqrt(2.0) * options.noise_sigma));
@@ -414,113 +463,175 @@ void detectInto(const DepthMap& map, const EdgeOptions& options, EdgeMap& edges,
       if (resp >= response[i + step] && resp > response[i - step]) edges.kind[i] = EdgeKind::Crease;
     }
   }
+}
+
+// The map's noise, as the median variance of the clean fits' residuals (depth, m^2).
+float medianNoiseVariance(const Detection& det, const std::vector<float>& pvar) {
+  const int width = det.width, height = det.height, r = det.r;
+  std::vector<float> sample;  // a grid of windows is plenty for a median
+  for (int v = r; v < height - r; v += 4) {
+    for (int u = r; u < width - r; u += 4) {
+      const float var = pvar[static_cast<size_t>(v) * width + u];
+      if (!std::isnan(var)) sample.push_back(var);
+    }
+  }
+  if (sample.empty()) sample.push_back(0.0f);
+  std::nth_element(sample.begin(), sample.begin() + sample.size() / 2, sample.end());
+  // Below 0.1 mm the noise is under any sensor's depth resolution (a noise-free map).
+  return std::max(sample[sample.size() / 2], 1e-8f);
+}
+
+// The signed step response of every pixel pair (i, i + step) in its best direction (> 0: the
+// side of i is nearer; > 1 in size: a step), into scratch.response and scratch.best_dir.
+void stepResponse(const Detection& det, const WindowSums& sums, float noise_var, Scratch& scratch) {
+  const int width = det.width, height = det.height, r = det.r;
+  const EdgeOptions& options = det.options;
+  const auto& dirs = kDirs;
+  const double ka = sums.ka, kc = sums.kc;
+  const float max_var = kStepPlanarity * noise_var;
+  const float reach = static_cast<float>(r) + 0.5f;  // window centre to the pair's middle
+  float threshold2[4];                               // squared step threshold (depth) per direction
+  for (int d = 0; d < 4; ++d) {
+    const float len2 = static_cast<float>(dirs[d][0] * dirs[d][0] + dirs[d][1] * dirs[d][1]);
+    // Variance of the difference of two planes extrapolated by `reach`.
+    const double var = 2.0 * noise_var * (kc + reach * reach * len2 * ka);
+    threshold2[d] = static_cast<float>(std::max(options.step_min * options.step_min,
+                                                options.step_sigmas * options.step_sigmas * var));
+  }
+  std::vector<float>& response = scratch.response;
+  std::vector<uint8_t>& best_dir = scratch.best_dir;
+  std::fill(response.begin(), response.end(), 0.0f);
+  std::fill(best_dir.begin(), best_dir.end(), 0);
+  const int m = 2 * r + 1;
+  for (int d = 0; d < 4; ++d) {
+    const float du = static_cast<float>(dirs[d][0]), dv = static_cast<float>(dirs[d][1]);
+    const ptrdiff_t step = static_cast<ptrdiff_t>(dirs[d][1]) * width + dirs[d][0];
+    const float inv_threshold2 = 1.0f / threshold2[d];
+    for (int v = m; v < height - m; ++v) {
+      const size_t row = static_cast<size_t>(v) * width;
+      const ptrdiff_t oa = -r * step, ob = (r + 1) * step;
+      float* best = response.data() + row;
+      uint8_t* dir = best_dir.data() + row;
+      const float* pa_a = scratch.pa.data() + row + oa;
+      const float* pb_a = scratch.pb.data() + row + oa;
+      const float* pc_a = scratch.pc.data() + row + oa;
+      const float* var_a = scratch.pvar.data() + row + oa;
+      const float* pa_b = scratch.pa.data() + row + ob;
+      const float* pb_b = scratch.pb.data() + row + ob;
+      const float* pc_b = scratch.pc.data() + row + ob;
+      const float* var_b = scratch.pvar.data() + row + ob;
+      for (int u = m; u < width - m; ++u) {
+        const float slope_a = pa_a[u] * du + pb_a[u] * dv, slope_b = pa_b[u] * du + pb_b[u] * dv;
+        const float wa = pc_a[u] + reach * slope_a;
+        const float wb = pc_b[u] - reach * slope_b;
+        // Two planes meeting anywhere between i and i + step (a crease, not a step) differ
+        // at the middle by up to half their difference of slope.
+        const float excess = std::abs(wa - wb) - 0.5f * std::abs(slope_a - slope_b);
+        const float q = wa * wb;                                         // dz = dw / (wa wb)
+        const bool planar = var_a[u] <= max_var && var_b[u] <= max_var;  // NaN: unclean
+        // A step when excess / q exceeds the threshold; tested without dividing, since
+        // almost every pixel stops here.
+        const float excess2 = excess * excess * inv_threshold2;
+        if (!(planar && excess > 0.0f && excess2 > q * q)) continue;
+        const float resp = excess2 / (q * q);
+        if (resp > std::abs(best[u])) {
+          best[u] = wa > wb ? resp : -resp;
+          dir[u] = static_cast<uint8_t>(d);
+        }
+      }
+    }
+  }
+}
+
+// Non-maximum suppression of the step response along its direction keeps one pair per
+// crossing, and its near pixel is labelled a jump, as a jump's is, unless it touches no other
+// jump or step pixel: the pixels of a real step line up, a false alarm of the noise stands
+// alone.
+void markJoinedSteps(const Detection& det, EdgeMap& edges, Scratch& scratch) {
+  const int width = det.width, height = det.height, r = det.r;
+  const auto& dirs = kDirs;
+  const std::vector<float>& response = scratch.response;
+  const int m = 2 * r + 1;
+  std::vector<uint8_t>& is_step = scratch.is_step;
+  is_step.assign(det.n, 0);
+  std::vector<size_t> steps;
+  for (int v = m + 1; v < height - m - 1; ++v) {
+    for (int u = m + 1; u < width - m - 1; ++u) {
+      const size_t i = static_cast<size_t>(v) * width + u;
+      const float resp = std::abs(response[i]);
+      if (!(resp > 1.0f)) continue;
+      const int d = scratch.best_dir[i];
+      const ptrdiff_t along = static_cast<ptrdiff_t>(dirs[d][1]) * width + dirs[d][0];
+      if (resp >= std::abs(response[i + along]) && resp > std::abs(response[i - along])) {
+        const size_t near = response[i] > 0.0f ? i : i + along;
+        is_step[near] = 1;
+        steps.push_back(near);
+      }
+    }
+  }
+  for (size_t i : steps) {
+    bool joined = false;
+    for (int dv = -1; dv <= 1 && !joined; ++dv) {
+      for (int du = -1; du <= 1; ++du) {
+        const size_t j = i + static_cast<ptrdiff_t>(dv) * width + du;
+        if (j != i && (is_step[j] || edges.kind[j] == EdgeKind::Jump)) joined = true;
+      }
+    }
+    if (joined) edges.kind[i] = EdgeKind::Jump;
+  }
+}
+
+void detectInto(const DepthMap& map, const EdgeOptions& options, EdgeMap& edges, Scratch& scratch) {
+  checkMap(map);
+  checkOptions(options);
+  const int width = map.width(), height = map.height();
+  const size_t n = static_cast<size_t>(width) * height;
+  const Detection det{map,
+                      options,
+                      map.data(),
+                      width,
+                      height,
+                      n,
+                      options.normal_window,
+                      static_cast<float>(options.jump_absolute),
+                      static_cast<float>(options.jump_relative)};
+
+  edges.width = width;
+  edges.height = height;
+  edges.kind.assign(n, EdgeKind::None);
+
+  inverseDepth(det, scratch);
+  markJumps(det, edges, scratch.bad);
+  if (options.jump_gap_px > 0) markJumpsAcrossGaps(det, edges, scratch.bad);
+
+  // Planes 1/z = a du + b dv + c over (2r+1)^2 windows (du, dv: pixel offsets from the
+  // centre), and their normals. A plane in space is exactly that in a pinhole image, and depth
+  // is the only noisy coordinate, so this least-squares fit weighs the data as the sensor errs.
+  // Planes and normals are kept as separate arrays so that the loops vectorise (NaN = unknown).
+  // Where a window holds no bad pixel the fit is a pair of separable box and ramp filters;
+  // elsewhere a gated fit keeps only the pixels of the centre's surface.
+  const WindowSums sums = windowSums(det.r);
+  rowWindowSums(det, scratch);
+  fitCleanPlanes(det, sums, scratch);
+  fitGatedPlanes(det, sums, scratch);
+
+  markCreases(det, edges, scratch);
+
   // Steps: depth discontinuities below the jump threshold (the rim of a thin plate on the
   // table), which neighbouring depths cannot tell from noise but planes fitted on either side
   // can. For the pixel pair (i, i + step), the planes of the windows that end at i and start
   // at i + step (clean windows only: no jump or missing return inside) are extrapolated to the
   // pair's middle; their difference is a step when it exceeds step_min and step_sigmas times
-  // its standard deviation. The noise is estimated from the map, as the median variance of the
-  // fits' residuals; a window fitting its plane much worse than that (it straddles a crease,
-  // or lies on a curved surface) extrapolates badly and is not used.
-  // Non-maximum suppression along the direction keeps one pair per crossing, and its near
-  // pixel is labelled a jump, as a jump's is, unless it touches no other jump or step pixel:
-  // the pixels of a real step line up, a false alarm of the noise stands alone.
-  {
-    std::vector<float> sample;  // a grid of windows is plenty for a median
-    for (int v = r; v < height - r; v += 4) {
-      for (int u = r; u < width - r; u += 4) {
-        const float var = pvar[static_cast<size_t>(v) * width + u];
-        if (!std::isnan(var)) sample.push_back(var);
-      }
-    }
-    if (sample.empty()) sample.push_back(0.0f);
-    std::nth_element(sample.begin(), sample.begin() + sample.size() / 2, sample.end());
-    // Below 0.1 mm the noise is under any sensor's depth resolution (a noise-free map).
-    const float noise_var = std::max(sample[sample.size() / 2], 1e-8f);
-    const float max_var = kStepPlanarity * noise_var;
-    const float reach = static_cast<float>(r) + 0.5f;  // window centre to the pair's middle
-    float threshold2[4];  // squared step threshold (depth) per direction
-    for (int d = 0; d < 4; ++d) {
-      const float len2 = static_cast<float>(dirs[d][0] * dirs[d][0] + dirs[d][1] * dirs[d][1]);
-      // Variance of the difference of two planes extrapolated by `reach`.
-      const double var = 2.0 * noise_var * (kc + reach * reach * len2 * ka);
-      threshold2[d] = static_cast<float>(std::max(options.step_min * options.step_min,
-                                                  options.step_sigmas * options.step_sigmas * var));
-    }
-    // Signed response (> 0: the side of i is nearer; > 1 in size: a step), best direction.
-    std::fill(response.begin(), response.end(), 0.0f);
-    std::fill(best_dir.begin(), best_dir.end(), 0);
-    const int m = 2 * r + 1;
-    for (int d = 0; d < 4; ++d) {
-      const float du = static_cast<float>(dirs[d][0]), dv = static_cast<float>(dirs[d][1]);
-      const ptrdiff_t step = static_cast<ptrdiff_t>(dirs[d][1]) * width + dirs[d][0];
-      const float inv_threshold2 = 1.0f / threshold2[d];
-      for (int v = m; v < height - m; ++v) {
-        const size_t row = static_cast<size_t>(v) * width;
-        const ptrdiff_t oa = -r * step, ob = (r + 1) * step;
-        float* best = response.data() + row;
-        uint8_t* dir = best_dir.data() + row;
-        const float* pa_a = pa.data() + row + oa;
-        const float* pb_a = pb.data() + row + oa;
-        const float* pc_a = pc.data() + row + oa;
-        const float* var_a = pvar.data() + row + oa;
-        const float* pa_b = pa.data() + row + ob;
-        const float* pb_b = pb.data() + row + ob;
-        const float* pc_b = pc.data() + row + ob;
-        const float* var_b = pvar.data() + row + ob;
-        for (int u = m; u < width - m; ++u) {
-          const float slope_a = pa_a[u] * du + pb_a[u] * dv, slope_b = pa_b[u] * du + pb_b[u] * dv;
-          const float wa = pc_a[u] + reach * slope_a;
-          const float wb = pc_b[u] - reach * slope_b;
-          // Two planes meeting anywhere between i and i + step (a crease, not a step) differ
-          // at the middle by up to half their difference of slope.
-          const float excess = std::abs(wa - wb) - 0.5f * std::abs(slope_a - slope_b);
-          const float q = wa * wb;                                         // dz = dw / (wa wb)
-          const bool planar = var_a[u] <= max_var && var_b[u] <= max_var;  // NaN: unclean
-          // A step when excess / q exceeds the threshold; tested without dividing, since
-          // almost every pixel stops here.
-          const float excess2 = excess * excess * inv_threshold2;
-          if (!(planar && excess > 0.0f && excess2 > q * q)) continue;
-          const float resp = excess2 / (q * q);
-          if (resp > std::abs(best[u])) {
-            best[u] = wa > wb ? resp : -resp;
-            dir[u] = static_cast<uint8_t>(d);
-          }
-        }
-      }
-    }
-    std::vector<uint8_t>& is_step = scratch.is_step;
-    is_step.assign(n, 0);
-    std::vector<size_t> steps;
-    for (int v = m + 1; v < height - m - 1; ++v) {
-      for (int u = m + 1; u < width - m - 1; ++u) {
-        const size_t i = static_cast<size_t>(v) * width + u;
-        const float resp = std::abs(response[i]);
-        if (!(resp > 1.0f)) continue;
-        const int d = best_dir[i];
-        const ptrdiff_t along = static_cast<ptrdiff_t>(dirs[d][1]) * width + dirs[d][0];
-        if (resp >= std::abs(response[i + along]) && resp > std::abs(response[i - along])) {
-          const size_t near = response[i] > 0.0f ? i : i + along;
-          is_step[near] = 1;
-          steps.push_back(near);
-        }
-      }
-    }
-    for (size_t i : steps) {
-      bool joined = false;
-      for (int dv = -1; dv <= 1 && !joined; ++dv) {
-        for (int du = -1; du <= 1; ++du) {
-          const size_t j = i + static_cast<ptrdiff_t>(dv) * width + du;
-          if (j != i && (is_step[j] || edges.kind[j] == EdgeKind::Jump)) joined = true;
-        }
-      }
-      if (joined) edges.kind[i] = EdgeKind::Jump;
-    }
-  }
+  // its standard deviation. A window fitting its plane much worse than the map's noise (it
+  // straddles a crease, or lies on a curved surface) extrapolates badly and is not used.
+  stepResponse(det, sums, medianNoiseVariance(det, scratch.pvar), scratch);
+  markJoinedSteps(det, edges, scratch);
+
   edges.normals.resize(n);
   for (size_t i = 0; i < n; ++i) {
-    edges.normals[i] =
-        std::isnan(nz[i]) ? Eigen::Vector3f::Zero() : Eigen::Vector3f(nx[i], ny[i], nz[i]);
+    edges.normals[i] = std::isnan(scratch.nz[i])
+                           ? Eigen::Vector3f::Zero()
+                           : Eigen::Vector3f(scratch.nx[i], scratch.ny[i], scratch.nz[i]);
   }
 }
 
