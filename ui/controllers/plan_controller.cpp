@@ -18,41 +18,9 @@ namespace {
 
 QString qs(const std::string& text) { return QString::fromStdString(text); }
 
-constexpr double kTimeEpsilon = 1e-9;
 constexpr int kFrameIntervalMs = 30;
 
-double opDuration(const PlanOp& op) {
-  return op.kind == PlanOp::Kind::Move && !op.times.empty() ? op.times.back() : 0.0;
-}
-
-// The configuration `elapsed` seconds into a move: straight in joint space between the
-// waypoints the move reaches at times[k], as the plan was checked.
-Eigen::VectorXd interpolate(const PlanOp& move, double elapsed) {
-  const auto& path = move.path;
-  const auto& times = move.times;
-  if (elapsed <= times.front()) return path.front();
-  if (elapsed >= times.back()) return path.back();
-  const auto next = std::upper_bound(times.begin(), times.end(), elapsed);
-  const std::size_t k =
-      static_cast<std::size_t>(next - times.begin());  // times[k-1] <= e < times[k]
-  const double span = times[k] - times[k - 1];
-  const double alpha = span > 0.0 ? (elapsed - times[k - 1]) / span : 1.0;
-  return (1.0 - alpha) * path[k - 1] + alpha * path[k];
-}
-
 }  // namespace
-
-const char* toString(PlanMarker::Kind kind) {
-  switch (kind) {
-    case PlanMarker::Kind::Grasp:
-      return "grasp";
-    case PlanMarker::Kind::RegraspPlacement:
-      return "regrasp placement";
-    case PlanMarker::Kind::Placement:
-      return "placement";
-  }
-  return "?";
-}
 
 struct PlanController::PlanJob {
   std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
@@ -114,8 +82,7 @@ bool PlanController::plan(const Scene& scene, const Task& task) {
   approval_ = {};
   execution_.reset();
   markers_.clear();
-  op_start_.clear();
-  duration_ = 0.0;
+  playback_.unload();
   stages_.clear();
   stage_start_ms_.clear();
   planning_ms_ = -1.0;
@@ -202,7 +169,7 @@ void PlanController::presentPlan(const char* verb) {
     emit statusChanged(QString("%1: %2 operations, %3 s of motion")
                            .arg(verb)
                            .arg(plan_->ops.size())
-                           .arg(duration_, 0, 'f', 1));
+                           .arg(playback_.duration(), 0, 'f', 1));
     emit planned(true);
   } else {
     emit statusChanged(QString("Planning failed at %1: %2")
@@ -347,117 +314,15 @@ bool PlanController::isStale() const {
 // --- playback ---
 
 void PlanController::buildTimeline() {
-  op_start_.clear();
   markers_.clear();
-  duration_ = 0.0;
-  start_frame_ = PlaybackFrame{};
-  start_held_in_tool_ = Pose::Identity();
-  if (!plan_ || !world_) return;
-  const Scene& world = *world_;
-  // The world before the first operation, as the interpreter starts from it.
-  if (arm_) {
-    try {
-      start_frame_.q = sceneConfiguration(world, *arm_);
-    } catch (const std::exception&) {
-      start_frame_.q = Eigen::VectorXd::Zero(arm_->dof());
-    }
+  if (!plan_ || !world_) {
+    playback_.unload();
+    return;
   }
-  for (const PlanOp& op : plan_->ops) {
-    if (op.kind == PlanOp::Kind::Move && !op.path.empty()) {
-      if (start_frame_.q.size() == 0) start_frame_.q = op.path.front();
-      break;
-    }
+  playback_.load(*plan_, *world_, arm_);
+  for (const PlaybackMarker& m : playback_.markers()) {
+    markers_.push_back({m.kind, m.time, m.op, m.task_step, m.part, m.pose, qs(m.label)});
   }
-  start_frame_.opening = Gripper(world.gripper).clampOpening(world.state.gripper_opening);
-  for (const Body& b : world.bodies()) {
-    if (b.role == BodyRole::Part) start_frame_.part_poses[b.name] = b.pose;
-  }
-  if (world.held()) {
-    start_frame_.held = *world.held();
-    start_frame_.held_pose = world.body(*world.held()).pose;
-    start_held_in_tool_ = world.heldInTool();
-  }
-  double t = 0.0;
-  for (const PlanOp& op : plan_->ops) {
-    op_start_.push_back(t);
-    t += opDuration(op);
-  }
-  duration_ = t;
-
-  // The last release of each task step puts the part at its goal; earlier ones are regrasps.
-  std::map<int, int> last_unfix;
-  for (int i = 0; i < static_cast<int>(plan_->ops.size()); ++i) {
-    if (plan_->ops[i].kind == PlanOp::Kind::Unfix) last_unfix[plan_->ops[i].task_step] = i;
-  }
-  for (int i = 0; i < static_cast<int>(plan_->ops.size()); ++i) {
-    const PlanOp& op = plan_->ops[i];
-    if (op.kind != PlanOp::Kind::Affix && op.kind != PlanOp::Kind::Unfix) continue;
-    PlanMarker m;
-    m.time = op_start_[i];
-    m.op = i;
-    m.task_step = op.task_step;
-    m.part = op.part;
-    const QString part = qs(op.part);
-    if (op.kind == PlanOp::Kind::Affix) {
-      m.kind = PlanMarker::Kind::Grasp;
-      const PlaybackFrame f = frameAt(m.time);
-      const auto at = f.part_poses.find(op.part);
-      if (at != f.part_poses.end()) m.pose = at->second;
-      m.label = "grasp " + part;
-    } else {
-      const bool final = last_unfix[op.task_step] == i;
-      m.kind = final ? PlanMarker::Kind::Placement : PlanMarker::Kind::RegraspPlacement;
-      m.pose = op.pose;
-      m.label = final ? part + " placed" : "regrasp placement of " + part;
-    }
-    markers_.push_back(m);
-  }
-}
-
-PlaybackFrame PlanController::frameAt(double t) const {
-  PlaybackFrame f = start_frame_;
-  if (!plan_) return f;
-  t = std::clamp(t, 0.0, duration_);
-  f.time = t;
-  Pose held_in_tool = start_held_in_tool_;
-  for (int i = 0; i < static_cast<int>(plan_->ops.size()); ++i) {
-    if (op_start_[i] > t + kTimeEpsilon) break;
-    const PlanOp& op = plan_->ops[i];
-    f.op = i;
-    bool in_progress = false;
-    switch (op.kind) {
-      case PlanOp::Kind::Sense:
-        f.part_poses[op.part] = op.pose;
-        break;
-      case PlanOp::Kind::Move:
-        if (!op.path.empty()) {
-          const double elapsed = t - op_start_[i];
-          in_progress = elapsed < opDuration(op) - kTimeEpsilon;
-          f.q = in_progress ? interpolate(op, elapsed) : op.path.back();
-        }
-        f.opening = op.opening;
-        break;
-      case PlanOp::Kind::Open:
-      case PlanOp::Kind::Close:
-        f.opening = op.opening;
-        break;
-      case PlanOp::Kind::Affix:
-        f.held = op.part;
-        held_in_tool = op.held_in_tool;
-        break;
-      case PlanOp::Kind::Unfix:
-        f.held.reset();
-        f.part_poses[op.part] = op.pose;
-        break;
-    }
-    if (in_progress) break;
-  }
-  if (arm_ && f.q.size() == arm_->dof()) f.tool = arm_->toolPose(f.q);
-  if (f.held) {
-    f.held_pose = f.tool * held_in_tool;
-    f.part_poses[*f.held] = f.held_pose;
-  }
-  return f;
 }
 
 bool PlanController::seek(double t) {
@@ -469,35 +334,36 @@ bool PlanController::seek(double t) {
     emit errorOccurred("Cannot seek to a time that is not a number");
     return false;
   }
-  frame_ = frameAt(t);
-  emit frameChanged(frame_.time);
+  playback_.seek(t);
+  emit frameChanged(playback_.currentTime());
   return true;
 }
 
 void PlanController::play() {
-  if (!plan_ || duration_ <= 0.0) {
+  if (!plan_ || playback_.duration() <= 0.0) {
     emit errorOccurred("Nothing to play: there is no plan with motion");
     return;
   }
-  if (timer_.isActive()) return;
-  if (frame_.time >= duration_ - kTimeEpsilon) seek(0.0);
+  if (playback_.isPlaying()) return;
+  if (playback_.play()) emit frameChanged(playback_.currentTime());  // back to the start
   clock_.start();
   timer_.start();
   emit playingChanged(true);
 }
 
 void PlanController::pause() {
-  if (!timer_.isActive()) return;
+  if (!playback_.isPlaying()) return;
+  playback_.pause();
   timer_.stop();
   emit playingChanged(false);
 }
 
 void PlanController::onTick() {
-  const double dt = static_cast<double>(clock_.restart()) / 1000.0 * speed_;
-  const double t = std::min(frame_.time + dt, duration_);
-  seek(t);
-  if (t >= duration_) {
-    pause();
+  const bool finished = playback_.advance(static_cast<double>(clock_.restart()) / 1000.0);
+  emit frameChanged(playback_.currentTime());
+  if (finished) {  // the playback has stopped at the end
+    timer_.stop();
+    emit playingChanged(false);
     emit playbackFinished();
   }
 }
@@ -507,13 +373,7 @@ bool PlanController::stepForward() {
     emit errorOccurred("Cannot step: there is no plan");
     return false;
   }
-  double next = duration_;
-  for (std::size_t i = 0; i < op_start_.size(); ++i) {
-    for (double b : {op_start_[i], op_start_[i] + opDuration(plan_->ops[i])}) {
-      if (b > frame_.time + kTimeEpsilon) next = std::min(next, b);
-    }
-  }
-  return seek(next);
+  return seek(playback_.nextBoundary());
 }
 
 bool PlanController::stepBackward() {
@@ -521,22 +381,15 @@ bool PlanController::stepBackward() {
     emit errorOccurred("Cannot step: there is no plan");
     return false;
   }
-  double previous = 0.0;
-  for (std::size_t i = 0; i < op_start_.size(); ++i) {
-    for (double b : {op_start_[i], op_start_[i] + opDuration(plan_->ops[i])}) {
-      if (b < frame_.time - kTimeEpsilon) previous = std::max(previous, b);
-    }
-  }
-  return seek(previous);
+  return seek(playback_.previousBoundary());
 }
 
 bool PlanController::setSpeed(double speed) {
-  if (!std::isfinite(speed) || speed <= 0.0 || speed > 1000.0) {
+  if (!playback_.setSpeed(speed)) {
     emit errorOccurred(
         QString("Rejected playback speed %1: it must be above 0 and at most 1000").arg(speed));
     return false;
   }
-  speed_ = speed;
   return true;
 }
 

@@ -23,6 +23,7 @@
 #include "core/robot/arm_model.hpp"
 #include "core/task/interpreter.hpp"
 #include "core/task/plan.hpp"
+#include "core/task/plan_playback.hpp"
 #include "core/task/task.hpp"
 #include "core/world/scene.hpp"
 
@@ -30,26 +31,10 @@ class QThread;
 
 namespace handey {
 
-/// The state of the workcell at one instant of the plan's playback.
-struct PlaybackFrame {
-  double time = 0.0;                ///< seconds from the plan's start
-  int op = -1;                      ///< the operation in progress (or the last one done), -1: none
-  Eigen::VectorXd q;                ///< arm configuration
-  Pose tool = Pose::Identity();     ///< tool link pose in the world, FK(q)
-  double opening = 0.0;             ///< gripper opening (m)
-  std::optional<std::string> held;  ///< the part in the gripper
-  Pose held_pose = Pose::Identity();  ///< held part in the world: FK(q) * held_in_tool
-  /// World pose of every part, as the plan has moved them so far (located, held, put down).
-  std::map<std::string, Pose> part_poses;
-};
-
-/// An instant of the plan worth marking on the timeline and in the 3-D view.
+/// An instant of the plan worth marking on the timeline and in the 3-D view (the playback's
+/// marker, its label as the widgets show it).
 struct PlanMarker {
-  enum class Kind {
-    Grasp,             ///< the part is affixed to the gripper (pose: the part where it is taken)
-    RegraspPlacement,  ///< put down in the regrasp area to be taken again (pose: where)
-    Placement,         ///< put down at its goal, the last release of a task step
-  };
+  using Kind = PlaybackMarker::Kind;
   Kind kind = Kind::Grasp;
   double time = 0.0;
   int op = 0;
@@ -58,7 +43,6 @@ struct PlanMarker {
   Pose pose = Pose::Identity();  ///< the part in the world
   QString label;                 ///< "grasp A", "regrasp placement of A", "A placed"
 };
-const char* toString(PlanMarker::Kind kind);
 
 class PlanController : public QObject {
   Q_OBJECT
@@ -121,16 +105,16 @@ class PlanController : public QObject {
 
   // --- playback ---
   /// Total robot time of the plan (s); 0 without a plan.
-  double duration() const { return duration_; }
-  double currentTime() const { return frame_.time; }
-  const PlaybackFrame& frame() const { return frame_; }
+  double duration() const { return playback_.duration(); }
+  double currentTime() const { return playback_.currentTime(); }
+  const PlaybackFrame& frame() const { return playback_.frame(); }
   /// The state at time t (clamped into [0, duration]) without moving the playhead.
-  PlaybackFrame frameAt(double t) const;
+  PlaybackFrame frameAt(double t) const { return playback_.frameAt(t); }
   /// Start time (s) of each operation; a move lasts its path's time, the others an instant.
-  const std::vector<double>& opStartTimes() const { return op_start_; }
+  const std::vector<double>& opStartTimes() const { return playback_.opStartTimes(); }
   const std::vector<PlanMarker>& markers() const { return markers_; }
-  bool isPlaying() const { return timer_.isActive(); }
-  double speed() const { return speed_; }
+  bool isPlaying() const { return playback_.isPlaying(); }
+  double speed() const { return playback_.speed(); }
 
   /// What execute() runs on, in words ("simulated robot", "robot controller at ...").
   const QString& robotDescription() const { return robot_description_; }
@@ -245,14 +229,9 @@ class PlanController : public QObject {
   std::shared_ptr<PlanJob> plan_job_;
   std::shared_ptr<ExecJob> exec_job_;
 
-  // Playback.
-  PlaybackFrame start_frame_;                   ///< the world before the plan's first operation
-  Pose start_held_in_tool_ = Pose::Identity();  ///< of a part held before the first operation
-  std::vector<double> op_start_;
-  std::vector<PlanMarker> markers_;
-  double duration_ = 0.0;
-  PlaybackFrame frame_;
-  double speed_ = 1.0;
+  // Playback: the timeline and the playhead; the timer and the clock drive it while it plays.
+  PlanPlayback playback_;
+  std::vector<PlanMarker> markers_;  ///< playback_.markers() with their labels as QString
   QTimer timer_;
   QElapsedTimer clock_;
 };
