@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "core/geometry/polyhedron.hpp"
 #include "core/common/pose.hpp"
+#include "core/geometry/polyhedron.hpp"
 
 namespace handey {
 
