@@ -969,10 +969,16 @@ Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& op
 
 Plan planTask(const WorkcellPtr& model, const Task& task, const InterpreterOptions& options,
               const std::string& scene_path, const std::string& task_path) {
-  const auto t_total = Clock::now();
   HANDEY_THROW_UNLESS(model != nullptr, task.source, "workcell", "no workcell model to plan in");
-  const Scene& scene = model->scene();
+  return planTask(model, model->scene(), task, options, scene_path, task_path);
+}
+
+Plan planTask(const WorkcellPtr& hint, const Scene& scene, const Task& task,
+              const InterpreterOptions& options, const std::string& scene_path,
+              const std::string& task_path) {
+  const auto t_total = Clock::now();
   requireKnownRobotState(scene);
+  const WorkcellPtr model = Workcell::forScene(scene, hint);
   if (task.steps.empty()) throw InputError(task.source, "steps", "the task has no steps");
   for (size_t k = 0; k < task.steps.size(); ++k) {
     const std::string& part = task.steps[k].place;
@@ -1346,7 +1352,7 @@ Plan planTask(const WorkcellPtr& model, const Task& task, const InterpreterOptio
   // 6. Checked independently before it is returned.
   stage("validate", static_cast<int>(task.steps.size()) - 1);
   const auto t_validate = Clock::now();
-  const ValidationReport checked = validatePlan(model, task, plan);
+  const ValidationReport checked = validatePlan(model, scene, task, plan);
   timing["validate"] += msSince(t_validate);
   if (!checked.ok) {
     for (const std::string& problem : checked.problems)

@@ -52,5 +52,10 @@ Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& op
 /// worlds with the bodies moved as the earlier steps left them.
 Plan planTask(const WorkcellPtr& model, const Task& task, const InterpreterOptions& options = {},
               const std::string& scene_path = "", const std::string& task_path = "");
+/// The same from `world`, a state of the model (the operator's world after an execution); a
+/// world that does not fit the model gets one of its own.
+Plan planTask(const WorkcellPtr& model, const Scene& world, const Task& task,
+              const InterpreterOptions& options = {}, const std::string& scene_path = "",
+              const std::string& task_path = "");
 
 }  // namespace handey

@@ -26,6 +26,7 @@ struct PlanController::PlanJob {
   std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
   double elapsed_ms = 0.0;
   Scene scene;
+  WorkcellPtr model;  // the window's workcell model, when the scene is a state of it
   Task task;
   InterpreterOptions options;
   std::atomic<bool> cancel{false};
@@ -38,6 +39,7 @@ struct PlanController::ExecJob {
   Plan plan;
   Approval approval;
   Scene world;
+  WorkcellPtr model;  // the window's workcell model (the simulated robot takes its worlds)
   ArmModelPtr arm;
   std::shared_ptr<RobotDriver> driver;  ///< null: a simulated robot of the world
   std::atomic<bool> cancel{false};
@@ -93,6 +95,7 @@ bool PlanController::plan(const Scene& scene, const Task& task) {
 
   auto job = std::make_shared<PlanJob>();
   job->scene = scene;
+  job->model = model_;
   job->task = task;
   job->options = options_;
   job->options.cancel = &job->cancel;
@@ -115,12 +118,16 @@ bool PlanController::plan(const Scene& scene, const Task& task) {
   plan_job_ = job;
   thread_ = QThread::create([job] {
     try {
+      // The model is built here, off the window's thread, only when the scene is not a state
+      // of the window's.
+      const WorkcellPtr model = Workcell::forScene(job->scene, job->model);
       job->plan =
-          planTask(job->scene, job->task, job->options, job->scene.source, job->task.source);
+          planTask(model, job->scene, job->task, job->options, job->scene.source, job->task.source);
       job->elapsed_ms =
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - job->start)
               .count();
-      job->arm = loadSceneArm(job->scene, false);
+      job->arm = model->armPtr();
+      job->model = model;
     } catch (const std::exception& e) {
       job->error = e.what();
     }
@@ -139,7 +146,7 @@ bool PlanController::setPlan(const Scene& scene, const Plan& plan) {
   }
   ArmModelPtr arm;
   try {
-    arm = loadSceneArm(scene, false);
+    arm = model_ && model_->fits(scene) ? model_->armPtr() : loadSceneArm(scene, false);
   } catch (const std::exception& e) {
     emit errorOccurred(QString("Cannot take the plan: %1").arg(e.what()));
     return false;
@@ -297,6 +304,8 @@ bool PlanController::savePlan(const QString& path) {
   emit statusChanged(QString("Saved the plan to %1").arg(QFileInfo(path).fileName()));
   return true;
 }
+
+void PlanController::setModel(WorkcellPtr model) { model_ = std::move(model); }
 
 void PlanController::setWorld(const Scene& scene) {
   world_ = scene;
@@ -486,6 +495,7 @@ bool PlanController::execute() {
   job->plan = *plan_;
   job->approval = approval_;
   job->world = *world_;
+  job->model = model_;
   job->arm = arm_;
   job->driver = driver_;
   exec_job_ = job;
@@ -493,7 +503,11 @@ bool PlanController::execute() {
   thread_ = QThread::create([job, this, count] {
     try {
       std::unique_ptr<SimulatedRobot> simulated;
-      if (!job->driver) simulated = std::make_unique<SimulatedRobot>(job->world);
+      if (!job->driver) {
+        SimulatedRobotOptions simulated_options;
+        simulated_options.model = job->model;
+        simulated = std::make_unique<SimulatedRobot>(job->world, simulated_options);
+      }
       RobotDriver& robot = job->driver ? *job->driver : *simulated;
       ExecuteOptions options;
       options.arm = job->arm;

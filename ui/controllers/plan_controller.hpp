@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "core/cell/workcell.hpp"
 #include "core/exec/execute.hpp"
 #include "core/exec/robot_driver.hpp"
 #include "core/robot/arm_model.hpp"
@@ -137,6 +138,10 @@ class PlanController : public QObject {
   /// Replaces the operator's world (e.g. the workcell changed): a plan made in another world
   /// is stale from then on and cannot be executed.
   void setWorld(const handey::Scene& scene);
+  /// The workcell model the operator's worlds are states of (the WorkcellController's): plans,
+  /// their validation and the simulated robot use its arm and worlds instead of building them.
+  /// Null, or a world that does not fit it: they are built for the world.
+  void setModel(handey::WorkcellPtr model);
   /// The task as the operator states it now (after every edit): a plan made for another task
   /// loses its approval (approvalChanged(false), state Planned) and cannot be executed.
   void setTask(const handey::Task& task);
@@ -213,6 +218,7 @@ class PlanController : public QObject {
   QString robot_description_ = "simulated robot";
   QString robot_blocker_;
   std::optional<Scene> world_;
+  WorkcellPtr model_;
   std::string world_fingerprint_;  ///< sceneFingerprint(*world_), kept to test staleness cheaply
   std::string task_fingerprint_;   ///< taskFingerprint of the task stated now, "" before any
   std::optional<Plan> plan_;

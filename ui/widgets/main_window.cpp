@@ -660,6 +660,7 @@ void MainWindow::showWorkcell() {
           .arg(clutter)
           .arg(workcell_.arm() ? QString::fromStdString(workcell_.arm()->name()) : tr("no robot")));
   relations_->setScene(scene);
+  plans_->setModel(workcell_.model());
   plans_->setWorld(scene);
   part_box_->clear();
   for (const Body& body : scene.bodies()) {
