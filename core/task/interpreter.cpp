@@ -963,8 +963,7 @@ std::vector<GoalAwareGrasp> graspsForBothEnds(
 
 Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& options,
               const std::string& scene_path, const std::string& task_path) {
-  requireKnownRobotState(scene);
-  return planTask(Workcell::build(scene), task, options, scene_path, task_path);
+  return planTask(nullptr, scene, task, options, scene_path, task_path);
 }
 
 Plan planTask(const WorkcellPtr& model, const Task& task, const InterpreterOptions& options,
@@ -978,7 +977,10 @@ Plan planTask(const WorkcellPtr& hint, const Scene& scene, const Task& task,
               const std::string& task_path) {
   const auto t_total = Clock::now();
   requireKnownRobotState(scene);
+  // Built here only when the caller has no model the scene is a state of: its time is the
+  // "model" stage, part of the total.
   const WorkcellPtr model = Workcell::forScene(scene, hint);
+  const double model_ms = msSince(t_total);
   if (task.steps.empty()) throw InputError(task.source, "steps", "the task has no steps");
   for (size_t k = 0; k < task.steps.size(); ++k) {
     const std::string& part = task.steps[k].place;
@@ -996,10 +998,11 @@ Plan planTask(const WorkcellPtr& hint, const Scene& scene, const Task& task,
   plan.scene_fingerprint = sceneFingerprint(scene);
   plan.task_fingerprint = taskFingerprint(task);
   std::map<std::string, double> timing;
+  timing["model"] = model_ms;
   const auto finish = [&](Plan& p) -> Plan {
     timing["total"] = msSince(t_total);
-    for (const char* stage : {"relations", "sense", "locate", "occupancy", "grasps", "motion",
-                              "regrasp", "validate", "total"}) {
+    for (const char* stage : {"model", "relations", "sense", "locate", "occupancy", "grasps",
+                              "motion", "regrasp", "validate", "total"}) {
       p.timing_ms.emplace_back(stage, timing[stage]);
     }
     return p;
