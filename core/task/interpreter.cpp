@@ -57,42 +57,26 @@ struct Failure {
   std::string reason;
 };
 
-// Everything a step plans with: the believed world as the step finds it, the model's
-// collision worlds in that state (copies of the model's, with the bodies moved), the arm's
-// solvers from the model.
-struct Cell {
-  Scene world;  // the planner's belief: A where it was located
-  CollisionWorld collision;
-  // The same world with its boxes grown by kGrossMargin: where gross motions go first, so that
-  // a part held a little off where it is believed still passes the table and the walls.
+// Everything a step plans with: the workspace of the world as the step finds it, and the
+// same world with its boxes grown by kGrossMargin, where gross motions go first so that a part
+// held a little off where it is believed still passes the table and the walls.
+struct Cell : plan_building::Workspace {
   CollisionWorld padded;
-  IkSolverPtr ik;
-  Gripper gripper;
-  Eigen::VectorXd vmax, amax;
-  Pose mount_inverse;
   const InterpreterOptions& options;
   std::map<std::string, double>& timing;
   std::uint64_t next_seed;
 
-  Cell(const Workcell& model, const Scene& scene, const InterpreterOptions& opts,
+  Cell(const WorkcellPtr& model, const Scene& scene, const InterpreterOptions& opts,
        std::map<std::string, double>& t)
-      : Cell(model, model.stateOf(scene), scene, opts, t) {}
-  Cell(const Workcell& model, const CellState& state, const Scene& scene,
+      : Cell(model, model->stateOf(scene), scene, opts, t) {}
+  Cell(const WorkcellPtr& model, const CellState& state, const Scene& scene,
        const InterpreterOptions& opts, std::map<std::string, double>& t)
-      : world(scene),
-        collision(model.in(state, model.collision())),
-        padded(model.in(state, model.padded())),
-        ik(model.ik()),
-        gripper(model.gripper()),
-        vmax(velocityLimits(model.arm())),
-        amax(accelerationLimits(model.arm())),
-        mount_inverse(scene.gripper.mount_pose.inverse()),
+      : Workspace(model, state, scene),
+        padded(model->in(state, model->padded())),
         options(opts),
         timing(t),
         next_seed(opts.seed * 7919 + 17) {}
 
-  const ArmModel& arm() const { return collision.arm(); }
-  Pose toolAt(const Pose& gripper_world) const { return gripper_world * mount_inverse; }
   // A body moved (a part located, put down): in the believed world and both collision worlds.
   void setPose(const std::string& body, const Pose& pose) {
     world.setPose(body, pose);
@@ -1160,7 +1144,7 @@ Plan planTask(const WorkcellPtr& hint, const Scene& scene, const Task& task,
     if (cancelled()) return failAt("cancelled", "cancelled at step " + std::to_string(k));
     stage("grasps", k);
     t0 = Clock::now();
-    Cell cell(*model, world, options, timing);
+    Cell cell(model, world, options, timing);
     double floor_z = std::numeric_limits<double>::infinity();  // what the part rests on
     for (const Eigen::Vector3d& v : body.geometry->vertices()) {
       floor_z = std::min(floor_z, (planned.located_pose * v).z());

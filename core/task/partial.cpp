@@ -40,15 +40,9 @@ double msSince(Clock::time_point t) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
 }
 
-// What a partial request plans with: the operator's world (a state of the workcell model),
-// the model's collision world in that state, the arm.
-struct Cell {
-  const Scene& world;
-  WorkcellPtr model;
-  CollisionWorld collision;
-  IkSolverPtr ik;
-  Gripper gripper;
-  Eigen::VectorXd vmax, amax;
+// A partial request's workspace (the operator's world, a state of the workcell model) and
+// where the arm starts.
+struct Cell : plan_building::Workspace {
   Eigen::VectorXd q;
   double opening;
   std::optional<HeldPart> held;
@@ -56,20 +50,13 @@ struct Cell {
   std::uint64_t next_seed;
 
   Cell(const Scene& scene, const PartialOptions& opts)
-      : world(scene),
-        model(Workcell::forScene(scene, opts.model)),
-        collision(model->in(model->stateOf(scene), model->collision())),
-        ik(model->ik()),
-        gripper(scene.gripper),
-        vmax(velocityLimits(collision.arm())),
-        amax(accelerationLimits(collision.arm())),
-        q(sceneConfiguration(scene, collision.arm())),
+      : Workspace(Workcell::forScene(scene, opts.model), scene),
+        q(sceneConfiguration(scene, model->arm())),
         opening(gripper.clampOpening(scene.state.gripper_opening)),
         options(opts),
         next_seed(opts.seed * 6151 + 3) {
     if (scene.held()) held = HeldPart{*scene.held(), scene.heldInTool()};
   }
-  const ArmModel& arm() const { return collision.arm(); }
 };
 
 Plan newPlan(const Scene& scene, const PartialOptions& options) {

@@ -9,8 +9,10 @@
 #include <string>
 #include <vector>
 
+#include "core/cell/workcell.hpp"
 #include "core/collision/collision_world.hpp"
 #include "core/common/pose.hpp"
+#include "core/planning/motion_planner.hpp"
 #include "core/robot/arm_model.hpp"
 #include "core/robot/ik.hpp"
 #include "core/task/plan.hpp"
@@ -19,6 +21,36 @@
 namespace handey::plan_building {
 
 using Path = std::vector<Eigen::VectorXd>;
+
+/// What one request plans with, the same for a whole task (each step) and for a portion of
+/// one: the world it plans in (a state of the model), the model's collision world in that
+/// state (a copy: the request moves bodies in it alone), the arm's solvers and limits from the
+/// model.
+struct Workspace {
+  Workspace(const WorkcellPtr& model, const Scene& world)
+      : Workspace(model, model->stateOf(world), world) {}
+  Workspace(const WorkcellPtr& model, const CellState& state, const Scene& world)
+      : model(model),
+        world(world),
+        collision(model->in(state, model->collision())),
+        ik(model->ik()),
+        gripper(model->gripper()),
+        vmax(velocityLimits(model->arm())),
+        amax(accelerationLimits(model->arm())),
+        mount_inverse(world.gripper.mount_pose.inverse()) {}
+
+  const ArmModel& arm() const { return model->arm(); }
+  /// The tool link's pose that puts the gripper frame at `gripper_world`.
+  Pose toolAt(const Pose& gripper_world) const { return gripper_world * mount_inverse; }
+
+  WorkcellPtr model;
+  Scene world;  ///< the planner's belief: parts where they were located or left
+  CollisionWorld collision;
+  IkSolverPtr ik;
+  Gripper gripper;
+  Eigen::VectorXd vmax, amax;
+  Pose mount_inverse;
+};
 
 /// The IK branch of `tool` nearest `near` (largest joint difference), or nothing.
 std::optional<Eigen::VectorXd> nearestBranch(const IkSolver& ik, const Pose& tool,
