@@ -13,6 +13,7 @@
 #include "core/cell/workcell.hpp"
 #include "core/collision/collision_world.hpp"
 #include "core/collision/penetration.hpp"
+#include "core/common/contract.hpp"
 #include "core/common/error.hpp"
 #include "core/geometry/symmetry.hpp"
 #include "core/perception/localizer.hpp"
@@ -952,7 +953,7 @@ Plan planTask(const Scene& scene, const Task& task, const InterpreterOptions& op
 
 Plan planTask(const WorkcellPtr& model, const Task& task, const InterpreterOptions& options,
               const std::string& scene_path, const std::string& task_path) {
-  HANDEY_THROW_UNLESS(model != nullptr, task.source, "workcell", "no workcell model to plan in");
+  HANDEY_REQUIRE(model != nullptr, "no workcell model to plan in");
   return planTask(model, model->scene(), task, options, scene_path, task_path);
 }
 
@@ -998,7 +999,16 @@ Plan planTask(const WorkcellPtr& hint, const Scene& scene, const Task& task,
     plan.ops.clear();
     return finish(plan);
   };
-  const auto cancelled = [&] { return options.cancel != nullptr && options.cancel->load(); };
+  // Checked between stages (and between regrasp attempts): the cancel token first, then the
+  // plan's time limit.
+  const StopCondition stop = StopCondition::after(options.time_limit_s, options.cancel);
+  const auto cancelled = [&] { return stop.stopNow(); };
+  const auto failStopped = [&](const std::string& when) {
+    if (stop.status() == StageStatus::Cancelled) return failAt("cancelled", "cancelled " + when);
+    char limit[32];
+    std::snprintf(limit, sizeof(limit), "%g", options.time_limit_s);
+    return failAt("timeout", "the time limit of " + std::string(limit) + " s ran out " + when);
+  };
   const auto stage = [&](const std::string& name, int step) {
     if (options.progress) options.progress(name, step);
   };
@@ -1017,7 +1027,7 @@ Plan planTask(const WorkcellPtr& hint, const Scene& scene, const Task& task,
     planned.on = ts.on;
 
     // 1. Where A goes.
-    if (cancelled()) return failAt("cancelled", "cancelled before step " + std::to_string(k));
+    if (cancelled()) return failStopped("before step " + std::to_string(k));
     stage("relations", k);
     auto t0 = Clock::now();
     const SolveReport solved = solveStep(world, task, k);
@@ -1069,7 +1079,7 @@ Plan planTask(const WorkcellPtr& hint, const Scene& scene, const Task& task,
     }
 
     // 2. A depth map, 3. where A is.
-    if (cancelled()) return failAt("cancelled", "cancelled at step " + std::to_string(k));
+    if (cancelled()) return failStopped("at step " + std::to_string(k));
     stage("sense", k);
     t0 = Clock::now();
     const CameraModel camera = CameraModel::fromRangeFinder(world.range_finder);
@@ -1141,7 +1151,7 @@ Plan planTask(const WorkcellPtr& hint, const Scene& scene, const Task& task,
 
     // 4. Grasps that permit the assembly, tried in order, for the goal poses (through the
     // part's symmetries) that turn the part least from how it lies.
-    if (cancelled()) return failAt("cancelled", "cancelled at step " + std::to_string(k));
+    if (cancelled()) return failStopped("at step " + std::to_string(k));
     stage("grasps", k);
     t0 = Clock::now();
     Cell cell(model, world, options, timing);
@@ -1257,7 +1267,7 @@ Plan planTask(const WorkcellPtr& hint, const Scene& scene, const Task& task,
     for (size_t gi_goal = 0; gi_goal < direct_goals.size(); ++gi_goal) {
       const std::vector<Grasp> tries = graspsToTry(reports[gi_goal], options.grasp_tries);
       for (size_t gi = 0; gi < tries.size(); ++gi) {
-        if (cancelled()) return failAt("cancelled", "cancelled at step " + std::to_string(k));
+        if (cancelled()) return failStopped("at step " + std::to_string(k));
         tryGrasp(gi_goal, gi, tries[gi], graspName(gi, tries[gi], gi_goal));
       }
     }
@@ -1270,7 +1280,7 @@ Plan planTask(const WorkcellPtr& hint, const Scene& scene, const Task& task,
           graspsForBothEnds(cell, part, planned.located_pose, direct_goals, reports, picks);
       timing["grasps"] += msSince(t_goal);
       for (size_t n = 0; n < both.size() && n < 2 * static_cast<size_t>(options.grasp_tries); ++n) {
-        if (cancelled()) return failAt("cancelled", "cancelled at step " + std::to_string(k));
+        if (cancelled()) return failStopped("at step " + std::to_string(k));
         tryGrasp(both[n].goal, both[n].index, both[n].grasp,
                  graspName(both[n].index, both[n].grasp, both[n].goal) + " at " +
                      degrees(both[n].grasp.theta));
@@ -1303,7 +1313,7 @@ Plan planTask(const WorkcellPtr& hint, const Scene& scene, const Task& task,
                                   points, tried, cancelled);
       }
       for (const Rejection& r : outcome.rejected) plan.rejected.push_back(r);
-      if (outcome.cancelled) return failAt("cancelled", "cancelled at step " + std::to_string(k));
+      if (outcome.cancelled) return failStopped("at step " + std::to_string(k));
       if (!outcome.candidate) return failAt(outcome.stage, outcome.reason);
       best = outcome.candidate;
     }

@@ -38,6 +38,9 @@ struct InterpreterOptions {
   std::function<void(const std::string& stage, int step)> progress;
   /// Set to true (from any thread) to stop: the plan fails at the next stage, "cancelled".
   const std::atomic<bool>* cancel = nullptr;
+  /// The whole plan's budget (s, wall clock; 0: none): past it the plan fails at the next
+  /// stage with failed_stage "timeout", apart from a task without solution.
+  double time_limit_s = 0.0;
 };
 
 /// Plans every step of the task in order, each from the world the previous one leaves. A

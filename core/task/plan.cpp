@@ -240,6 +240,13 @@ Json planJson(const Plan& plan, bool with_timings) {
 
 const char* toString(PlanOp::Kind kind) { return kKindNames[static_cast<int>(kind)]; }
 
+StageStatus Plan::outcome() const {
+  if (status == Status::Ok) return StageStatus::Ok;
+  if (failed_stage == "cancelled") return StageStatus::Cancelled;
+  if (failed_stage == "timeout") return StageStatus::Timeout;
+  return StageStatus::NoSolution;
+}
+
 const char* toString(Plan::Status status) { return status == Plan::Status::Ok ? "ok" : "failed"; }
 
 std::string planToJson(const Plan& plan) { return planJson(plan, true).dump(2) + "\n"; }

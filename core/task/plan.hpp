@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "core/common/contract.hpp"
 #include "core/common/pose.hpp"
 #include "core/world/sensed.hpp"
 
@@ -104,6 +105,9 @@ struct Plan {
   PlanMetrics metrics;
   // --- failed plans ---
   std::string failed_stage;  ///< "relations", "sense", "locate", "grasp", "regrasp", ...
+  /// The stage contract's status: Ok, Cancelled (failed_stage "cancelled"), Timeout
+  /// ("timeout"), or NoSolution (any other failure: valid input, no plan).
+  StageStatus outcome() const;
   std::string failure_reason;
   std::vector<Rejection> rejected;
   /// Milliseconds per stage ("relations", "sense", "locate", "grasps", "motion", "regrasp",

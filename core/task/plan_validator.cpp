@@ -10,6 +10,7 @@
 
 #include "core/cell/workcell.hpp"
 #include "core/collision/collision_world.hpp"
+#include "core/common/contract.hpp"
 #include "core/common/digest.hpp"
 #include "core/common/error.hpp"
 #include "core/geometry/symmetry.hpp"
@@ -875,7 +876,7 @@ ValidationReport validatePlan(const Scene& scene, const Task& task, const Plan& 
 
 ValidationReport validatePlan(const WorkcellPtr& model, const Task& task, const Plan& plan,
                               const ValidationOptions& options) {
-  HANDEY_THROW_UNLESS(model != nullptr, task.source, "workcell", "no workcell model to check in");
+  HANDEY_REQUIRE(model != nullptr, "no workcell model to check in");
   return validatePlan(model, model->scene(), task, plan, options);
 }
 

@@ -3,9 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <thread>
 
 #include "core/common/error.hpp"
 #include "core/exec/execute.hpp"
@@ -258,6 +260,7 @@ TEST(Interpreter, ABlockedSlotFailsAtTheGoalWithTheBodyNamed) {
   EXPECT_EQ(plan.failed_stage, "goal");
   EXPECT_NE(plan.failure_reason.find("blocker"), std::string::npos) << plan.failure_reason;
   EXPECT_TRUE(plan.ops.empty());
+  EXPECT_EQ(plan.outcome(), StageStatus::NoSolution);
 }
 
 TEST(Interpreter, AnImpossibleRegraspSaysWhichGraspsPickAndWhichAssemble) {
@@ -285,6 +288,28 @@ TEST(Interpreter, CancellingStopsAtTheNextStage) {
   const Plan plan = planTask(figure1(), taskFile("figure1.task.json"), options);
   EXPECT_EQ(plan.status, Plan::Status::Failed);
   EXPECT_EQ(plan.failed_stage, "cancelled");
+  EXPECT_EQ(plan.outcome(), StageStatus::Cancelled);
+}
+
+TEST(Interpreter, ATimeLimitThatRunsOutIsATimeoutNotANoSolution) {
+  InterpreterOptions options;
+  options.time_limit_s = 0.05;
+  // The limit passes during the first locate (tens of milliseconds on any machine); the
+  // stages after it see it.
+  options.progress = [](const std::string& stage, int) {
+    if (stage == "locate") std::this_thread::sleep_for(std::chrono::milliseconds(80));
+  };
+  const Plan plan = planTask(figure1(), taskFile("figure1.task.json"), options);
+  EXPECT_EQ(plan.status, Plan::Status::Failed);
+  EXPECT_EQ(plan.failed_stage, "timeout");
+  EXPECT_NE(plan.failure_reason.find("the time limit of 0.05 s ran out at step 0"),
+            std::string::npos)
+      << plan.failure_reason;
+  EXPECT_EQ(plan.outcome(), StageStatus::Timeout);
+  // With time enough the same task is planned.
+  options.time_limit_s = 600.0;
+  options.progress = nullptr;
+  EXPECT_EQ(planTask(figure1(), taskFile("figure1.task.json"), options).outcome(), StageStatus::Ok);
 }
 
 TEST(Interpreter, TheFigure1PlanExecutesInSimulationAndAEndsInItsPlace) {
