@@ -20,6 +20,7 @@
 #include <utility>
 
 #include "core/common/error.hpp"
+#include "core/common/format.hpp"
 #include "core/robot/scene_arm.hpp"
 
 namespace handey {
@@ -28,13 +29,6 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr double kPi = 3.14159265358979323846;
-
-std::string number(double value) {
-  std::ostringstream out;
-  out.precision(12);
-  out << value;
-  return out.str();
-}
 
 // A position in a parsed YAML document with its file and field path, so that every accessor
 // can name both when the value is not what a MoveIt message holds there.
@@ -597,9 +591,9 @@ void warnOutsideLimits(const Eigen::VectorXd& q, const ArmModel& arm, const std:
   for (int j = 0; j < arm.dof(); ++j) {
     const Joint& joint = arm.joints()[j];
     if (q[j] < joint.lower - 1e-9 || q[j] > joint.upper + 1e-9) {
-      warnings.push_back(what + ": joint " + joint.name + " at " + number(q[j]) +
-                         " is outside its limits [" + number(joint.lower) + ", " +
-                         number(joint.upper) + "]");
+      warnings.push_back(what + ": joint " + joint.name + " at " + shortNumber(q[j], 12) +
+                         " is outside its limits [" + shortNumber(joint.lower, 12) + ", " +
+                         shortNumber(joint.upper, 12) + "]");
     }
   }
 }

@@ -12,6 +12,7 @@
 
 #include "bench/mbm_import.hpp"
 #include "core/common/error.hpp"
+#include "core/common/format.hpp"
 #include "core/common/json_internal.hpp"
 
 namespace handey {
@@ -34,13 +35,6 @@ double percentile(std::vector<double> values, double p) {
   const auto lo = static_cast<std::size_t>(std::floor(rank));
   const std::size_t hi = std::min(lo + 1, values.size() - 1);
   return values[lo] + (rank - static_cast<double>(lo)) * (values[hi] - values[lo]);
-}
-
-std::string number(double value, int precision = 6) {
-  std::ostringstream out;
-  out.precision(precision);
-  out << value;
-  return out.str();
 }
 
 std::string pairText(const std::pair<std::string, std::string>& pair) {
@@ -88,17 +82,7 @@ Json statsJson(const MotionStats& s) {
           {"total_ms", s.total_ms}};
 }
 
-std::string percent(double rate) {
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(1) << 100.0 * rate << "%";
-  return s.str();
-}
-
-std::string fixed(double value, int digits) {
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(digits) << value;
-  return s.str();
-}
+std::string percent(double rate) { return fixed(100.0 * rate, 1) + "%"; }
 
 void statsRow(std::ostringstream& out, const std::string& planner, const std::string& scenario,
               const MotionStats& s) {
@@ -160,7 +144,7 @@ std::string validateMotionPath(const CollisionWorld& world, const MotionRequest&
     const SegmentReport r =
         world.checkSegment(path[i], path[i + 1], request.opening, request.held, query);
     if (r.collision) {
-      std::string text = "segment " + std::to_string(i) + " collides at t = " + number(r.t, 4);
+      std::string text = "segment " + std::to_string(i) + " collides at t = " + shortNumber(r.t, 4);
       if (!r.report.pairs.empty()) text += ": " + pairText(r.report.pairs[0]);
       return text;
     }
@@ -263,7 +247,7 @@ MotionBenchReport runMbmBench(const std::string& mbm_dir, const std::vector<Name
                               const MotionBenchOptions& options,
                               const std::function<void(const std::string&)>& progress) {
   HANDEY_THROW_UNLESS(options.time_limit_s > 0.0 && std::isfinite(options.time_limit_s), "",
-                      "time_limit_s", "must be positive, got " + number(options.time_limit_s));
+                      "time_limit_s", "must be positive, got " + shortNumber(options.time_limit_s));
   HANDEY_THROW_UNLESS(options.per_scenario >= 0, "", "per_scenario",
                       "must be >= 0, got " + std::to_string(options.per_scenario));
   const std::vector<MbmProblemRef> all = listMbmProblems(mbm_dir);
@@ -412,8 +396,8 @@ std::string motionBenchTable(const MotionBenchReport& report) {
   std::ostringstream out;
   const int problems = report.planners.empty() ? 0 : report.planners.front().overall.problems;
   out << "motion benchmark " << report.benchmark << ": " << problems << " problems, time limit "
-      << number(report.options.time_limit_s) << " s, paths re-checked at "
-      << number(1000.0 * report.options.validation_resolution) << " mm\n";
+      << shortNumber(report.options.time_limit_s) << " s, paths re-checked at "
+      << shortNumber(1000.0 * report.options.validation_resolution) << " mm\n";
   out << std::left << std::setw(18) << "planner" << std::setw(24) << "scenario" << std::setw(18)
       << "success" << std::right << std::setw(10) << "median ms" << std::setw(10) << "p95 ms"
       << std::setw(12) << "med ok ms" << std::setw(10) << "path rad" << std::setw(9) << "invalid"
@@ -435,9 +419,9 @@ std::string motionBenchTable(const MotionBenchReport& report) {
   }
   for (const PublishedReference& r : report.references) {
     out << "published, for context: " << r.source << " on " << r.hardware << ": median planning "
-        << number(r.median_planning_us / 1000.0) << " ms, median total "
-        << "with simplification " << number(r.median_total_us / 1000.0) << " ms, p95 total "
-        << number(r.p95_total_us / 1000.0) << " ms\n";
+        << shortNumber(r.median_planning_us / 1000.0) << " ms, median total "
+        << "with simplification " << shortNumber(r.median_total_us / 1000.0) << " ms, p95 total "
+        << shortNumber(r.p95_total_us / 1000.0) << " ms\n";
   }
   return out.str();
 }

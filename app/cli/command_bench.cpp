@@ -12,6 +12,7 @@
 #include "bench/motion_bench.hpp"
 #include "core/common/atomic_file.hpp"
 #include "core/common/error.hpp"
+#include "core/common/format.hpp"
 #include "core/planning/motion_planner.hpp"
 #include "core/world/scene_file.hpp"
 
@@ -61,11 +62,7 @@ Json outcomeJson(const MethodOutcome& m) {
   return j;
 }
 
-std::string percent(double rate) {
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(1) << 100.0 * rate << "%";
-  return s.str();
-}
+std::string percent(double rate) { return fixed(100.0 * rate, 1) + "%"; }
 
 void printTable(const LocateBenchReport& r, std::ostream& err) {
   err << "\nlocalization benchmark: " << r.scenes.size() << " scenes (seed "

@@ -26,6 +26,7 @@
 
 #include "core/collision/fcl_internal.hpp"
 #include "core/common/error.hpp"
+#include "core/common/format.hpp"
 #include "core/geometry/obb.hpp"
 #include "core/robot/scene_arm.hpp"
 
@@ -219,13 +220,6 @@ struct PartModel {
   Object object;
   int static_index = -1;
 };
-
-std::string number(double value) {
-  std::ostringstream out;
-  out.precision(12);
-  out << value;
-  return out.str();
-}
 
 void finishObject(Object& object) {
   if (object.geoms.empty()) return;
@@ -911,7 +905,7 @@ void CollisionWorld::Impl::checkQ(const Eigen::VectorXd& q, const std::string& f
       "expected " + std::to_string(arm->dof()) + " joint values, got " + std::to_string(q.size()));
   for (int i = 0; i < q.size(); ++i) {
     HANDEY_THROW_UNLESS(std::isfinite(q[i]), "", field + "[" + std::to_string(i) + "]",
-                        "joint value is not finite: " + number(q[i]));
+                        "joint value is not finite: " + shortNumber(q[i], 12));
   }
 }
 
@@ -1572,7 +1566,7 @@ SegmentReport CollisionWorld::checkSegment(const Eigen::VectorXd& q_a, const Eig
   impl_->checkQ(q_a, "q_a");
   impl_->checkQ(q_b, "q_b");
   HANDEY_THROW_UNLESS(std::isfinite(query.resolution) && query.resolution > 0.0, "", "resolution",
-                      "must be positive, got " + number(query.resolution));
+                      "must be positive, got " + shortNumber(query.resolution, 12));
   thread_local Impl::Frame frame;
   frame.bodies = bodies_.get();
   int part_index = -1;
@@ -1796,8 +1790,8 @@ ProxyArmPtr CollisionWorld::makeProxy(int last_link, const std::vector<ProxyBox>
                         "link index out of range [0, " + std::to_string(last_link) +
                             "]: " + std::to_string(box.link));
     HANDEY_THROW_UNLESS(box.size.allFinite() && (box.size.array() > 0.0).all(), "", field + ".size",
-                        "box size must be positive, got " + number(box.size.x()) + " " +
-                            number(box.size.y()) + " " + number(box.size.z()));
+                        "box size must be positive, got " + shortNumber(box.size.x(), 12) + " " +
+                            shortNumber(box.size.y(), 12) + " " + shortNumber(box.size.z(), 12));
     HANDEY_THROW_UNLESS(isFinite(box.pose), "", field + ".pose", "pose is not finite");
     stood[b].all = box.stands_for.empty();
     for (const std::string& name : box.stands_for) {
@@ -2085,7 +2079,7 @@ SegmentReport CollisionWorld::checkProxySegment(const Eigen::VectorXd& q_a,
   w.checkQ(q_a, "q_a");
   w.checkQ(q_b, "q_b");
   HANDEY_THROW_UNLESS(std::isfinite(query.resolution) && query.resolution > 0.0, "", "resolution",
-                      "must be positive, got " + number(query.resolution));
+                      "must be positive, got " + shortNumber(query.resolution, 12));
   SegmentReport out;
   const Eigen::VectorXd dq = q_b - q_a;
   out.displacement_bound = proxy.impl_->lever.dot(dq.cwiseAbs());
@@ -2168,7 +2162,7 @@ SegmentReport CollisionWorld::checkDistalSelfSegment(const Eigen::VectorXd& q_a,
   HANDEY_THROW_UNLESS(link >= 0 && link < w.link_count, "", "link",
                       "link index out of range: " + std::to_string(link));
   HANDEY_THROW_UNLESS(std::isfinite(query.resolution) && query.resolution > 0.0, "", "resolution",
-                      "must be positive, got " + number(query.resolution));
+                      "must be positive, got " + shortNumber(query.resolution, 12));
   int part_index = -1;
   w.resolveHeld(held, part_index);
   const Pose in_tool = held ? held->in_tool : Pose::Identity();

@@ -2,11 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <iomanip>
-#include <sstream>
 
 #include "core/common/digest.hpp"
 #include "core/common/error.hpp"
+#include "core/common/format.hpp"
 #include "core/robot/scene_arm.hpp"
 
 namespace handey {
@@ -43,12 +42,6 @@ std::string refusal(const Plan& plan, const Approval& approval, const Scene& wor
   return "";
 }
 
-std::string num(double v, int precision) {
-  std::ostringstream out;
-  out << std::fixed << std::setprecision(precision) << v;
-  return out.str();
-}
-
 }  // namespace
 
 std::string controllerMismatch(const Scene& world, const ArmModel& arm, const RobotDriver& driver) {
@@ -62,8 +55,8 @@ std::string controllerMismatch(const Scene& world, const ArmModel& arm, const Ro
     const double off = std::abs(q[j] - expected[j]);
     if (!(off <= kStartJointTolerance)) {
       return "the controller's arm is not where the plan starts: joint " + std::to_string(j + 1) +
-             " is at " + num(q[j], 4) + " rad, the plan starts at " + num(expected[j], 4) + " (" +
-             num(off, 4) + " rad apart, at most " + num(kStartJointTolerance, 4) +
+             " is at " + fixed(q[j], 4) + " rad, the plan starts at " + fixed(expected[j], 4) +
+             " (" + fixed(off, 4) + " rad apart, at most " + fixed(kStartJointTolerance, 4) +
              "): nothing was run; read the robot's state and plan again";
     }
   }
@@ -71,9 +64,9 @@ std::string controllerMismatch(const Scene& world, const ArmModel& arm, const Ro
       world.state.gripper_opening < 0.0 ? world.gripper.opening_max : world.state.gripper_opening;
   const double opening = driver.currentOpening();
   if (!(std::abs(opening - open) <= kStartOpeningTolerance)) {
-    return "the controller's gripper is open " + num(1000.0 * opening, 1) +
-           " mm, the plan starts with it at " + num(1000.0 * open, 1) + " mm (at most " +
-           num(1000.0 * kStartOpeningTolerance, 1) + " mm apart): nothing was run";
+    return "the controller's gripper is open " + fixed(1000.0 * opening, 1) +
+           " mm, the plan starts with it at " + fixed(1000.0 * open, 1) + " mm (at most " +
+           fixed(1000.0 * kStartOpeningTolerance, 1) + " mm apart): nothing was run";
   }
   if (const std::optional<bool> holds = driver.holding()) {
     const bool planned = world.held().has_value();

@@ -4,11 +4,11 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <map>
 
 #include "core/collision/collision_world.hpp"
 #include "core/common/error.hpp"
+#include "core/common/format.hpp"
 #include "core/exec/simulated_robot.hpp"
 #include "core/planning/motion_planner.hpp"
 #include "core/robot/gripper.hpp"
@@ -29,12 +29,6 @@ constexpr double kLimitCreep = 0.1;
 constexpr double kDeviationWorthSaying = 0.05;
 
 using Twist = Eigen::Matrix<double, 6, 1>;
-
-std::string fixed(double value, int digits) {
-  char text[64];
-  std::snprintf(text, sizeof(text), "%.*f", digits, value);
-  return text;
-}
 
 std::string percent(double share) { return fixed(std::round(share * 100.0), 0) + " %"; }
 std::string degrees(double rad) { return fixed(rad * 180.0 / kPi, 1) + " deg"; }

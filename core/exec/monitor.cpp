@@ -7,11 +7,11 @@
 #include <fstream>
 #include <map>
 #include <optional>
-#include <sstream>
 #include <tuple>
 
 #include "core/collision/collision_world.hpp"
 #include "core/common/error.hpp"
+#include "core/common/format.hpp"
 #include "core/common/json_internal.hpp"
 #include "core/exec/simulated_robot.hpp"
 #include "core/perception/depth_map.hpp"
@@ -33,14 +33,6 @@ constexpr double kNearGoal = 0.01;
 // A failed path check is repeated when the arm moved this far (max joint, rad) or this long.
 constexpr double kReplanDistance = 0.05;
 constexpr double kReplanPeriod = 1.0;
-
-std::string fixed(double value, int digits) {
-  std::ostringstream out;
-  out.setf(std::ios::fixed);
-  out.precision(digits);
-  out << value;
-  return out.str();
-}
 
 bool isGripperBox(const std::string& name) {
   for (const char* box : Gripper::kBoxNames) {

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "core/common/error.hpp"
+#include "core/common/format.hpp"
 #include "core/exec/robot_link.hpp"
 #include "core/exec/tcp_line.hpp"
 
@@ -40,11 +41,7 @@ bool sameToken(const std::string& a, const std::string& b) {
   return diff == 0;
 }
 
-std::string secondsText(double s) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%g s", s);
-  return text;
-}
+std::string secondsText(double s) { return shortNumber(s) + " s"; }
 
 }  // namespace
 

@@ -2,9 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 
 #include "core/collision/collision_world.hpp"
+#include "core/common/format.hpp"
 #include "core/robot/gripper.hpp"
 #include "core/robot/scene_arm.hpp"
 
@@ -14,12 +14,6 @@ namespace {
 // How much narrower than the commanded opening both fingers must be inside a part for the
 // gripper to hold it (the validator probes the same way).
 constexpr double kGripProbe = 0.002;
-
-std::string num(double v, int digits = 4) {
-  char text[64];
-  std::snprintf(text, sizeof(text), "%.*f", digits, v);
-  return text;
-}
 
 }  // namespace
 
@@ -60,7 +54,7 @@ void SimulatedRobot::moveJoints(const std::vector<Eigen::VectorXd>& path,
   }
   const double jump = (path.front() - q_).cwiseAbs().maxCoeff();
   if (jump > options_.continuity_tolerance) {
-    throw DriverError("move-joint: the path starts " + num(jump, 6) +
+    throw DriverError("move-joint: the path starts " + fixed(jump, 6) +
                       " rad away from where the arm is");
   }
   q_ = path.back();
@@ -73,9 +67,9 @@ void SimulatedRobot::setGripper(double opening) {
   const Gripper& gripper = collision_->gripper();
   if (!std::isfinite(opening) || opening < gripper.openingMin() - 1e-9 ||
       opening > gripper.openingMax() + 1e-9) {
-    throw DriverError("gripper: opening " + num(opening * 1000.0, 2) +
-                      " mm is outside the range [" + num(gripper.openingMin() * 1000.0, 2) + ", " +
-                      num(gripper.openingMax() * 1000.0, 2) + "] mm");
+    throw DriverError("gripper: opening " + fixed(opening * 1000.0, 2) +
+                      " mm is outside the range [" + fixed(gripper.openingMin() * 1000.0, 2) +
+                      ", " + fixed(gripper.openingMax() * 1000.0, 2) + "] mm");
   }
   const double previous = opening_;
   opening_ = gripper.clampOpening(opening);
@@ -133,7 +127,7 @@ ServoStep SimulatedRobot::servo(const Eigen::VectorXd& target, double dt) {
       want[i] = std::clamp(want[i], -vmax, vmax);
       if (step.limited.empty()) {
         step.limited = "joint " + std::to_string(i + 1) + "'s speed is clamped to its limit of " +
-                       num(vmax, 3) + " rad/s";
+                       fixed(vmax, 3) + " rad/s";
       }
     }
   }

@@ -21,18 +21,12 @@
 
 #include "core/common/atomic_file.hpp"
 #include "core/common/error.hpp"
+#include "core/common/format.hpp"
 #include "core/common/json_internal.hpp"
 #include "core/perception/depth_limits.hpp"
 
 namespace handey {
 namespace {
-
-std::string str(double v) {
-  std::ostringstream out;
-  out.precision(12);
-  out << v;
-  return out.str();
-}
 
 // The size of a regular file, refused (InputError) above `limit` before anything is read. A
 // device or a pipe is refused too: its size is unknown, so reading it could never end.
@@ -144,8 +138,8 @@ BopCamera readBopCamera(const std::string& path) {
   const double ortho_err =
       (rot * rot.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
   if (ortho_err > 1e-6 || rot.determinant() < 0.0) {
-    r_cursor.fail("is not a rotation (|R R^T - I| = " + str(ortho_err) +
-                  ", det = " + str(rot.determinant()) + "): " + r_cursor.describe());
+    r_cursor.fail("is not a rotation (|R R^T - I| = " + shortNumber(ortho_err, 12) +
+                  ", det = " + shortNumber(rot.determinant(), 12) + "): " + r_cursor.describe());
   }
   const Eigen::Vector3d t_mm = root.require("cam_t_w2c").vec3();
   Pose w2c = Pose::Identity();
@@ -163,7 +157,7 @@ BopCamera readBopCamera(const std::string& path) {
   if (auto max_range = root.optional("max_range")) {
     c.max_range = max_range->positive();
     if (c.max_range <= c.min_range) {
-      max_range->fail("must exceed min_range " + str(c.min_range) + ", got " +
+      max_range->fail("must exceed min_range " + shortNumber(c.min_range, 12) + ", got " +
                       max_range->describe());
     }
   }
@@ -826,7 +820,7 @@ DepthMap readDepthPng(const std::string& png_path, const std::string& camera_jso
 void writeDepthPng(const DepthMap& map, const std::string& png_path,
                    const std::string& camera_json_path, double depth_scale) {
   if (!(depth_scale > 0.0) || !std::isfinite(depth_scale)) {
-    throw InputError(png_path, "depth_scale", "must be > 0, got " + str(depth_scale));
+    throw InputError(png_path, "depth_scale", "must be > 0, got " + shortNumber(depth_scale, 12));
   }
   const CameraModel& cam = map.camera();
   if (cam.width <= 0 || cam.height <= 0 ||
@@ -842,14 +836,14 @@ void writeDepthPng(const DepthMap& map, const std::string& png_path,
       if (!std::isfinite(d) || d < 0.0) {
         throw InputError(png_path, "depth",
                          "pixel (" + std::to_string(u) + ", " + std::to_string(v) + ") is " +
-                             str(d) + "; depths must be finite and >= 0");
+                             shortNumber(d, 12) + "; depths must be finite and >= 0");
       }
       const double units = std::round(d * 1000.0 / depth_scale);
       if (units > 65535.0) {
         throw InputError(png_path, "depth",
                          "pixel (" + std::to_string(u) + ", " + std::to_string(v) + ") depth " +
-                             str(d * 1000.0) + " mm exceeds 65535 x depth_scale = " + str(max_mm) +
-                             " mm");
+                             shortNumber(d * 1000.0, 12) + " mm exceeds 65535 x depth_scale = " +
+                             shortNumber(max_mm, 12) + " mm");
       }
       row[u] = static_cast<uint16_t>(units);
     }
@@ -952,7 +946,8 @@ DepthMap readPcd(const std::string& path, const CameraModel* camera_hint) {
   if (sx * sy * sz < 0) {
     throw InputError(path, "DATA",
                      "the points are mirrored relative to their pixel grid (x, y, z signs " +
-                         str(sx) + ", " + str(sy) + ", " + str(sz) + ")");
+                         shortNumber(sx, 12) + ", " + shortNumber(sy, 12) + ", " +
+                         shortNumber(sz, 12) + ")");
   }
   if (!camera_hint) {
     // u = fx x/|z| + cx = |fx| (sx x)/|z| + cx: the centre does not change with the sign.

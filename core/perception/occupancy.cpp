@@ -8,17 +8,11 @@
 #include <sstream>
 
 #include "core/common/error.hpp"
+#include "core/common/format.hpp"
 #include "core/perception/range_finder_sim.hpp"
 
 namespace handey {
 namespace {
-
-std::string mmText(double metres) {
-  std::ostringstream out;
-  out.precision(3);
-  out << metres * 1000.0 << " mm";
-  return out.str();
-}
 
 // A located part's depth alone, in the window of the image where it can appear.
 struct PartView {
@@ -103,16 +97,17 @@ double occupancyTolerance(double noise_sigma) { return std::max(0.004, 4.0 * noi
 
 std::string occupancyPolicy(const OccupancyOptions& o, double tolerance) {
   std::ostringstream out;
-  out << "returns no modelled body explains (more than " << mmText(tolerance)
-      << " in front of the modelled surface on their ray, farther than " << mmText(o.part_tolerance)
-      << " from a located part, with at least " << o.min_support
+  out << "returns no modelled body explains (more than " << shortMillimetres(tolerance)
+      << " in front of the modelled surface on their ray, farther than "
+      << shortMillimetres(o.part_tolerance) << " from a located part, with at least "
+      << o.min_support
       << " such neighbours) are clutter, and the space behind each along the sensor's ray, down "
          "to the first modelled surface, is occupied; a ray without return in a gap of up to "
       << o.gap_radius
       << " pixels between returns is occupied from the nearest clutter return around it down; "
          "inside the V-area a ray with no return that near, and the space outside the image, are "
          "occupied; space hidden only by a located part or a modelled body is not; voxels of "
-      << mmText(o.cell) << ", boxes grown by " << mmText(o.padding);
+      << shortMillimetres(o.cell) << ", boxes grown by " << shortMillimetres(o.padding);
   return out.str();
 }
 

@@ -7,10 +7,10 @@
 #include <limits>
 #include <map>
 #include <memory>
-#include <sstream>
 
 #include "core/collision/mesh_collision.hpp"
 #include "core/common/error.hpp"
+#include "core/common/format.hpp"
 #include "core/geometry/obb.hpp"
 #include "core/robot/gripper.hpp"
 
@@ -28,13 +28,6 @@ constexpr double kPadClearance = 0.0005;
 // inflated gripper is free at its centre or a shrunk one collides there, else split.
 constexpr int kWindow = 9;
 constexpr int kBoxCount = 4;
-
-std::string number(double value) {
-  std::ostringstream out;
-  out.precision(6);
-  out << value;
-  return out.str();
-}
 
 using Vec2 = Eigen::Vector2d;
 
@@ -369,12 +362,12 @@ void validate(const GraspRequest& request) {
   HANDEY_THROW_UNLESS(
       std::isfinite(request.gripper.opening_max) && request.gripper.opening_max > 0.0, "",
       "gripper.opening",
-      "opening_max must be positive, got " + number(request.gripper.opening_max));
+      "opening_max must be positive, got " + shortNumber(request.gripper.opening_max));
   HANDEY_THROW_UNLESS(std::isfinite(request.edge_offset), "", "edge_offset",
-                      "must be finite, got " + number(request.edge_offset));
+                      "must be finite, got " + shortNumber(request.edge_offset));
   HANDEY_THROW_UNLESS(
       std::isfinite(request.range_step) && request.range_step > 0.0 && request.range_step <= kPi,
-      "", "range_step", "must lie in (0, pi], got " + number(request.range_step));
+      "", "range_step", "must lie in (0, pi], got " + shortNumber(request.range_step));
   for (size_t i = 0; i < request.obstacles.size(); ++i) {
     const GraspObstacle& obstacle = request.obstacles[i];
     const std::string field = "obstacles[" + std::to_string(i) + "]";
@@ -630,13 +623,15 @@ GraspReport planGrasps(const GraspRequest& request) {
             grasp.detail.clear();
             grasp.valid = false;
             if (grasp.width > spec.opening_max) {
-              reject(GraspRejection::TooWide,
-                     "width " + number(grasp.width) + " > opening_max " + number(spec.opening_max));
+              reject(GraspRejection::TooWide, "width " + shortNumber(grasp.width) +
+                                                  " > opening_max " +
+                                                  shortNumber(spec.opening_max));
               continue;
             }
             if (grasp.width < spec.opening_min) {
-              reject(GraspRejection::TooNarrow,
-                     "width " + number(grasp.width) + " < opening_min " + number(spec.opening_min));
+              reject(GraspRejection::TooNarrow, "width " + shortNumber(grasp.width) +
+                                                    " < opening_min " +
+                                                    shortNumber(spec.opening_min));
               continue;
             }
 

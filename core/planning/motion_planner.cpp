@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <sstream>
 
 #include "core/common/error.hpp"
+#include "core/common/format.hpp"
 #include "core/planning/ompl_planner.hpp"
 #include "core/planning/three_plus_three.hpp"
 
@@ -22,13 +22,6 @@ double secondsSince(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-std::string formatNumber(double value) {
-  std::ostringstream out;
-  out.precision(6);
-  out << value;
-  return out.str();
-}
-
 void checkJoints(const ArmModel& arm, const Eigen::VectorXd& q, const std::string& field) {
   HANDEY_THROW_UNLESS(
       q.size() == arm.dof(), "", field,
@@ -41,9 +34,9 @@ void checkJoints(const ArmModel& arm, const Eigen::VectorXd& q, const std::strin
     const Joint& joint = arm.joints()[static_cast<size_t>(i)];
     HANDEY_THROW_UNLESS(q[i] >= joint.lower - 1e-9 && q[i] <= joint.upper + 1e-9, "",
                         field + "[" + std::to_string(i) + "]",
-                        "joint " + joint.name + " = " + formatNumber(q[i]) +
-                            " is outside its limits [" + formatNumber(joint.lower) + ", " +
-                            formatNumber(joint.upper) + "]");
+                        "joint " + joint.name + " = " + shortNumber(q[i]) +
+                            " is outside its limits [" + shortNumber(joint.lower) + ", " +
+                            shortNumber(joint.upper) + "]");
   }
 }
 

@@ -39,6 +39,7 @@
 #include <unordered_set>
 
 #include "core/common/error.hpp"
+#include "core/common/format.hpp"
 
 namespace handey {
 namespace {
@@ -49,13 +50,6 @@ using Clock = std::chrono::steady_clock;
 
 double msSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
-
-std::string number(double value) {
-  std::ostringstream out;
-  out.precision(6);
-  out << value;
-  return out.str();
 }
 
 // ---- seeds -------------------------------------------------------------------------------
@@ -466,8 +460,8 @@ bool checkLimits(const ArmModel& arm, const Eigen::VectorXd& q, const char* fiel
     const Joint& joint = arm.joints()[static_cast<size_t>(i)];
     if (q[i] < joint.lower - 1e-12 || q[i] > joint.upper + 1e-12) {
       reason = std::string(field) + ": joint " + std::to_string(i + 1) + " (" + joint.name +
-               ") = " + number(q[i]) + " outside its limits [" + number(joint.lower) + ", " +
-               number(joint.upper) + "]";
+               ") = " + shortNumber(q[i]) + " outside its limits [" + shortNumber(joint.lower) +
+               ", " + shortNumber(joint.upper) + "]";
       return false;
     }
   }
@@ -545,13 +539,13 @@ MotionResult planOmpl(const CollisionWorld& world, const MotionRequest& request,
     throw InputError("", "planner",
                      "unknown OMPL planner '" + options.planner + "' (known: " + known + ")");
   }
-  HANDEY_THROW_UNLESS(std::isfinite(request.time_limit_s) && request.time_limit_s > 0.0, "",
-                      "time_limit_s",
-                      "must be a positive number of seconds, got " + number(request.time_limit_s));
+  HANDEY_THROW_UNLESS(
+      std::isfinite(request.time_limit_s) && request.time_limit_s > 0.0, "", "time_limit_s",
+      "must be a positive number of seconds, got " + shortNumber(request.time_limit_s));
   HANDEY_THROW_UNLESS(std::isfinite(request.resolution) && request.resolution > 0.0, "",
-                      "resolution", "must be positive, got " + number(request.resolution));
+                      "resolution", "must be positive, got " + shortNumber(request.resolution));
   HANDEY_THROW_UNLESS(std::isfinite(options.range) && options.range >= 0.0, "", "range",
-                      "must be 0 (OMPL's default) or positive, got " + number(options.range));
+                      "must be 0 (OMPL's default) or positive, got " + shortNumber(options.range));
 
   MotionResult result;
   result.planner = std::string("ompl:") + entry->name;
@@ -649,8 +643,9 @@ MotionResult planOmpl(const CollisionWorld& world, const MotionRequest& request,
   result.stats.emplace_back("plan_ms", msSince(plan_t0));
   if (status != ob::PlannerStatus::EXACT_SOLUTION || !pdef->hasExactSolution()) {
     if (cancelled) return finish(MotionStatus::NoPath, "cancelled");
-    return finish(MotionStatus::NoPath, "no path found within " + number(request.time_limit_s) +
-                                            " s by " + result.planner);
+    return finish(
+        MotionStatus::NoPath,
+        "no path found within " + shortNumber(request.time_limit_s) + " s by " + result.planner);
   }
 
   og::PathGeometric path(*pdef->getSolutionPath()->as<og::PathGeometric>());
@@ -674,7 +669,7 @@ MotionResult planOmpl(const CollisionWorld& world, const MotionRequest& request,
       result.path.clear();
       return finish(MotionStatus::NoPath, result.planner +
                                               " returned a path that fails the segment check at " +
-                                              number(request.resolution) + " m");
+                                              shortNumber(request.resolution) + " m");
     }
   }
   result.stats.emplace_back("simplify_ms", msSince(simplify_t0));

@@ -12,6 +12,7 @@
 
 #include "core/common/digest.hpp"
 #include "core/common/error.hpp"
+#include "core/common/format.hpp"
 #include "core/robot/gripper.hpp"
 #include "core/world/scene_digest.hpp"
 
@@ -24,13 +25,6 @@ constexpr double kTwoPi = 2.0 * kPi;
 double elapsedMs(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since)
       .count();
-}
-
-std::string number(double value) {
-  std::ostringstream out;
-  out.precision(4);
-  out << value;
-  return out.str();
 }
 
 // The grasping range holds theta (a sample, compared with a little slack: the range's ends are
@@ -65,16 +59,17 @@ int middleOfLongestRun(const std::vector<char>& set) {
 void validateOptions(const RegraspOptions& options, const std::string& source) {
   if (!std::isfinite(options.resolution) || !(options.resolution > 0.0)) {
     throw InputError(source, "resolution",
-                     "must be a positive angle, not " + number(options.resolution));
+                     "must be a positive angle, not " + shortNumber(options.resolution, 4));
   }
   const double steps = kTwoPi / options.resolution;
   if (std::abs(steps - std::round(steps)) > 1e-6 || std::round(steps) > 3600) {
     throw InputError(source, "resolution",
                      "360 degrees must be a whole number (at most 3600) of steps of " +
-                         number(options.resolution * 180.0 / kPi) + " degrees");
+                         shortNumber(options.resolution * 180.0 / kPi, 4) + " degrees");
   }
   if (!std::isfinite(options.lift) || options.lift < 0.0) {
-    throw InputError(source, "lift", "must be a distance >= 0, not " + number(options.lift));
+    throw InputError(source, "lift",
+                     "must be a distance >= 0, not " + shortNumber(options.lift, 4));
   }
 }
 
@@ -288,8 +283,8 @@ RegraspGraphPtr buildRegraspGraph(const Scene& scene, const std::string& part,
   const Eigen::Vector3d size = area.size();
   if (!(size.x() > 0.0 && size.y() > 0.0 && size.z() > 0.0) || !size.allFinite()) {
     throw InputError(scene.source, "regrasp_area",
-                     "the regrasp area is empty (size " + number(size.x()) + " x " +
-                         number(size.y()) + " x " + number(size.z()) +
+                     "the regrasp area is empty (size " + shortNumber(size.x(), 4) + " x " +
+                         shortNumber(size.y(), 4) + " x " + shortNumber(size.z(), 4) +
                          "): there is nowhere to put the part down");
   }
   const std::string source = meshSource(scene, body);
@@ -330,7 +325,7 @@ RegraspGraphPtr buildRegraspGraph(const Scene& scene, const std::string& part,
     const Placement& p = graph->placements_[static_cast<size_t>(i)];
     PlacementUse& use = graph->use_[static_cast<size_t>(i)];
     if (!p.stable) {
-      use.reason = "unstable: the centre of mass falls " + number(-p.margin) +
+      use.reason = "unstable: the centre of mass falls " + shortNumber(-p.margin, 4) +
                    " m outside the face it would rest on";
       continue;
     }
@@ -341,9 +336,10 @@ RegraspGraphPtr buildRegraspGraph(const Scene& scene, const std::string& part,
         std::count(fits[static_cast<size_t>(i)].begin(), fits[static_cast<size_t>(i)].end(), 1));
     use.fits = use.fitting_phis > 0;
     if (!use.fits) {
-      use.reason = height > size.z() ? "does not fit in the regrasp area (height " +
-                                           number(height) + " m > " + number(size.z()) + " m)"
-                                     : "does not fit in the regrasp area at any phi";
+      use.reason = height > size.z()
+                       ? "does not fit in the regrasp area (height " + shortNumber(height, 4) +
+                             " m > " + shortNumber(size.z(), 4) + " m)"
+                       : "does not fit in the regrasp area at any phi";
     }
   }
 

@@ -6,7 +6,6 @@
 #include <array>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <queue>
 #include <random>
@@ -14,6 +13,7 @@
 #include <vector>
 
 #include "core/common/error.hpp"
+#include "core/common/format.hpp"
 #include "core/geometry/obb.hpp"
 #include "core/planning/grid_search.hpp"
 
@@ -28,12 +28,6 @@ using Clock = std::chrono::steady_clock;
 
 double msSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
-
-std::string fixed(double value, int digits = 2) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, "%.*f", digits, value);
-  return buffer;
 }
 
 std::string pairText(const std::pair<std::string, std::string>& pair) {
@@ -522,11 +516,11 @@ bool Planner::freePoint(const Eigen::VectorXd& end, const char* side, std::uint6
   if (timed_out_) return false;
   if (proxy_free == 0) {
     why = "the wrist box (" + box_text_ + " over the wrist motion) collides at every cell within " +
-          fixed(covered) + " rad of the " + side + " (" + std::to_string(popped) + " cells)";
+          fixed(covered, 2) + " rad of the " + side + " (" + std::to_string(popped) + " cells)";
   } else {
     why = std::string("no free cell reachable from the ") + side +
           " with the wrist fixed: the nearest " + std::to_string(attempts) +
-          " free cells of the wrist-box model (within " + fixed(covered) +
+          " free cells of the wrist-box model (within " + fixed(covered, 2) +
           " rad) cannot be joined by a straight segment; the last collides: " + last_hit;
   }
   return false;
@@ -634,7 +628,7 @@ bool Planner::fixedWristSearch(const Eigen::VectorXd& end, const Eigen::VectorXd
     if (found.end == GridSearchEnd::Stopped) break;
   }
   why = "searching the 3-D space of joints 1-3 with the full arm and the wrist fixed, " +
-        std::to_string(reached) + " free configurations found (up to " + fixed(farthest) +
+        std::to_string(reached) + " free configurations found (up to " + fixed(farthest, 2) +
         " rad away) and none is free for the wrist box" +
         (last_hit.empty() ? std::string() : "; the way out is blocked: " + last_hit);
   return false;
@@ -908,8 +902,8 @@ MotionResult Planner::run() {
 
   phase = Clock::now();
   box_ = boxAlongRoute(world_, start, route_, request_.opening, request_.held, options_);
-  box_text_ = fixed(box_.box.size.x()) + " x " + fixed(box_.box.size.y()) + " x " +
-              fixed(box_.box.size.z()) + " m";
+  box_text_ = fixed(box_.box.size.x(), 2) + " x " + fixed(box_.box.size.y(), 2) + " x " +
+              fixed(box_.box.size.z(), 2) + " m";
   proxy_ = world_.makeProxy(kBoxLink, {box_.box});
   cell_query_.ignore_bodies = request_.ignore_bodies;
   edge_query_.resolution =

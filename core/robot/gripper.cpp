@@ -1,27 +1,20 @@
 #include "core/robot/gripper.hpp"
 
 #include <cmath>
-#include <sstream>
 
 #include "core/common/error.hpp"
+#include "core/common/format.hpp"
 
 namespace handey {
 namespace {
 
 constexpr double kOpeningTolerance = 1e-9;  // metres
 
-std::string number(double value) {
-  std::ostringstream out;
-  out.precision(17);
-  out << value;
-  return out.str();
-}
-
 void requireSize(const Eigen::Vector3d& size, const std::string& field) {
   for (int i = 0; i < 3; ++i) {
     HANDEY_THROW_UNLESS(std::isfinite(size[i]) && size[i] > 0.0, "",
                         field + "[" + std::to_string(i) + "]",
-                        "box size must be positive and finite, got " + number(size[i]));
+                        "box size must be positive and finite, got " + shortNumber(size[i], 17));
   }
 }
 
@@ -38,13 +31,13 @@ Gripper::Gripper(const GripperSpec& spec) : spec_(spec) {
   HANDEY_THROW_UNLESS(std::isfinite(spec.opening_min) && std::isfinite(spec.opening_max) &&
                           spec.opening_min >= 0.0 && spec.opening_min <= spec.opening_max,
                       "", "gripper.opening",
-                      "need 0 <= min <= max, got [" + number(spec.opening_min) + ", " +
-                          number(spec.opening_max) + "]");
+                      "need 0 <= min <= max, got [" + shortNumber(spec.opening_min, 17) + ", " +
+                          shortNumber(spec.opening_max, 17) + "]");
   HANDEY_THROW_UNLESS(std::isfinite(spec.grip_depth) && spec.grip_depth >= 0.0 &&
                           spec.grip_depth <= spec.finger.z(),
                       "", "gripper.grip_depth",
-                      "must lie in [0, finger length " + number(spec.finger.z()) + "], got " +
-                          number(spec.grip_depth));
+                      "must lie in [0, finger length " + shortNumber(spec.finger.z(), 17) +
+                          "], got " + shortNumber(spec.grip_depth, 17));
   sizes_ = {spec.force_sensor, spec.cross_piece, spec.finger, spec.finger};
 }
 
@@ -56,13 +49,14 @@ double Gripper::clampOpening(double opening) const {
 
 double Gripper::validatedOpening(double opening, const std::string& field) const {
   HANDEY_THROW_UNLESS(std::isfinite(opening), "", field,
-                      "gripper opening must be finite, got " + number(opening));
+                      "gripper opening must be finite, got " + shortNumber(opening, 17));
   if (opening < 0.0) return spec_.opening_max;
   HANDEY_THROW_UNLESS(opening >= spec_.opening_min - kOpeningTolerance &&
                           opening <= spec_.opening_max + kOpeningTolerance,
                       "", field,
-                      "gripper opening " + number(opening) + " outside the range [" +
-                          number(spec_.opening_min) + ", " + number(spec_.opening_max) + "]");
+                      "gripper opening " + shortNumber(opening, 17) + " outside the range [" +
+                          shortNumber(spec_.opening_min, 17) + ", " +
+                          shortNumber(spec_.opening_max, 17) + "]");
   return clampOpening(opening);
 }
 

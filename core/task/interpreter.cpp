@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <map>
 #include <random>
@@ -14,6 +13,7 @@
 #include "core/collision/collision_world.hpp"
 #include "core/collision/penetration.hpp"
 #include "core/common/error.hpp"
+#include "core/common/format.hpp"
 #include "core/geometry/symmetry.hpp"
 #include "core/perception/localizer.hpp"
 #include "core/perception/occupancy.hpp"
@@ -40,13 +40,6 @@ using Path = std::vector<Eigen::VectorXd>;
 
 double msSince(Clock::time_point t) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
-}
-
-std::string mm(double metres) {
-  std::ostringstream out;
-  out.precision(3);
-  out << metres * 1000.0 << " mm";
-  return out.str();
 }
 
 // How far gross motions keep from the modelled boxes when they can (m).
@@ -678,7 +671,8 @@ RegraspOutcome carryOutRegrasp(Cell& cell, int step, const Eigen::VectorXd& q0, 
     const AxisBox& area = cell.world.regrasp_area;
     out.reason = "the regrasp area is too small for " + part + ": none of its " +
                  std::to_string(graph.placements().size()) + " placements fits in its " +
-                 mm(area.size().x()) + " x " + mm(area.size().y()) + " x " + mm(area.size().z()) +
+                 shortMillimetres(area.size().x()) + " x " + shortMillimetres(area.size().y()) +
+                 " x " + shortMillimetres(area.size().z()) +
                  (graph.placementUse().empty() ? std::string()
                                                : " (" + graph.placementUse().front().reason + ")");
     return out;
@@ -832,11 +826,7 @@ Reach armReach(const ArmModel& arm) {
   return r;
 }
 
-std::string metres(double v) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.2f m", v);
-  return text;
-}
+std::string metres(double v) { return fixed(v, 2) + " m"; }
 
 // Causes a step fails for whatever the range finder shows, found before it looks: a part no
 // grasp of the gripper can hold, a goal no grasp reaches. The grasps are the part's geometric
@@ -864,8 +854,8 @@ std::optional<Failure> geometricCause(const Scene& world, const std::string& par
     return Failure{"grasp", part +
                                 " is too wide for the gripper: its narrowest pair of opposite "
                                 "faces is " +
-                                mm(narrowest) + " apart, the gripper opens " +
-                                mm(world.gripper.opening_max)};
+                                shortMillimetres(narrowest) + " apart, the gripper opens " +
+                                shortMillimetres(world.gripper.opening_max)};
   }
   if (held == 0) return std::nullopt;  // the grasp stage says why (no opposite faces...)
   const IkSolverPtr ik = IkSolver::create(arm);
@@ -1042,8 +1032,8 @@ Plan planTask(const WorkcellPtr& model, const Task& task, const InterpreterOptio
       const double depth =
           penetrationDepth(*world.body(part).geometry, planned.final_pose, *b.geometry, b.pose);
       if (depth > 0.001) {
-        return failAt("goal", part + " at its goal overlaps " + other + " by " + mm(depth) +
-                                  ": the place is taken");
+        return failAt("goal", part + " at its goal overlaps " + other + " by " +
+                                  shortMillimetres(depth) + ": the place is taken");
       }
     }
     // What no map can change, said first: a part too wide to hold, a goal out of reach, a
@@ -1070,7 +1060,7 @@ Plan planTask(const WorkcellPtr& model, const Task& task, const InterpreterOptio
       const double dy = std::max({0.0, va.min.y() - box.max().y(), box.min().y() - va.max.y()});
       if (dx > 0.0 || dy > 0.0) {
         return failAt("locate", part + " is outside the V-area: where the scene has it, it lies " +
-                                    mm(std::hypot(dx, dy)) +
+                                    shortMillimetres(std::hypot(dx, dy)) +
                                     " from it, and the range finder looks for it only there");
       }
     }

@@ -4,11 +4,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 
 #include "core/collision/collision_world.hpp"
 #include "core/common/error.hpp"
+#include "core/common/format.hpp"
 #include "core/planning/back_projection.hpp"
 #include "core/planning/motion_planner.hpp"
 #include "core/planning/placements.hpp"
@@ -29,12 +29,6 @@ constexpr double kPi = 3.14159265358979323846;
 // Alignment: turns about the axis tried after the nearest one, either way.
 constexpr double kTurnStep = 15.0 * kPi / 180.0;
 constexpr int kTurns = 12;
-
-std::string fixed(double v, int digits) {
-  char text[64];
-  std::snprintf(text, sizeof(text), "%.*f", digits, v);
-  return text;
-}
 
 double msSince(Clock::time_point t) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t).count();

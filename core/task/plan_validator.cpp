@@ -3,7 +3,6 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <map>
 #include <optional>
@@ -12,6 +11,7 @@
 #include "core/collision/collision_world.hpp"
 #include "core/common/digest.hpp"
 #include "core/common/error.hpp"
+#include "core/common/format.hpp"
 #include "core/geometry/symmetry.hpp"
 #include "core/planning/motion_planner.hpp"
 #include "core/robot/scene_arm.hpp"
@@ -29,14 +29,7 @@ constexpr double kInToolMatch = 1e-6;
 constexpr double kGripProbe = 0.002;
 constexpr double kRangeSlack = 1e-9;
 
-std::string num(double v, int digits = 3) {
-  char text[64];
-  std::snprintf(text, sizeof(text), "%.*f", digits, v);
-  return text;
-}
-
-std::string mm(double metres) { return num(metres * 1000.0, 2) + " mm"; }
-std::string deg(double radians) { return num(radians * 180.0 / M_PI, 3) + " degrees"; }
+std::string deg(double radians) { return fixed(radians * 180.0 / M_PI, 3) + " degrees"; }
 
 std::string pairText(const std::pair<std::string, std::string>& p) {
   return p.first + " / " + p.second;
@@ -53,8 +46,8 @@ std::string poseMismatch(const Pose& a, const Pose& b, const ValidationOptions& 
   const double dp = (a.translation() - b.translation()).norm();
   const double da = rotationDistance(a, b);
   if (dp <= options.position_tolerance && da <= options.angle_tolerance) return "";
-  return mm(dp) + " and " + deg(da) + " apart (tolerance " + mm(options.position_tolerance) + ", " +
-         deg(options.angle_tolerance) + ")";
+  return millimetres(dp, 2) + " and " + deg(da) + " apart (tolerance " +
+         millimetres(options.position_tolerance, 2) + ", " + deg(options.angle_tolerance) + ")";
 }
 
 bool sameInTool(const Pose& a, const Pose& b) {
@@ -233,8 +226,9 @@ class Validator {
         if (near) {
           last_near_symmetry_ =
               "'" + part + "' is there through a near-symmetry of the part (its surface within " +
-              mm(surfaceDeviation(*body->geometry, t,
-                                  std::min(0.001, options_.symmetry_tolerance / 3.0))) +
+              millimetres(surfaceDeviation(*body->geometry, t,
+                                           std::min(0.001, options_.symmetry_tolerance / 3.0)),
+                          2) +
               " of itself)";
         }
         return "";
@@ -251,7 +245,7 @@ class Validator {
                                                 std::min(0.001, options_.symmetry_tolerance / 3.0));
       if (deviation <= options_.symmetry_tolerance) {
         last_near_symmetry_ = "'" + part + "' is " + nearest +
-                              " from it, but its surface lies within " + mm(deviation) +
+                              " from it, but its surface lies within " + millimetres(deviation, 2) +
                               " of it there (a near-symmetry of the part)";
         return "";
       }
@@ -357,8 +351,9 @@ class Validator {
     if (!std::isfinite(op.opening) || op.opening < gripper.openingMin() - kRangeSlack ||
         op.opening > gripper.openingMax() + kRangeSlack) {
       problem(index, op,
-              "opening " + mm(op.opening) + " is outside the gripper's range [" +
-                  mm(gripper.openingMin()) + ", " + mm(gripper.openingMax()) + "]");
+              "opening " + millimetres(op.opening, 2) + " is outside the gripper's range [" +
+                  millimetres(gripper.openingMin(), 2) + ", " +
+                  millimetres(gripper.openingMax(), 2) + "]");
       return;
     }
     if (op.kind == PlanOp::Kind::Close) opening_before_close_ = opening_;
@@ -388,8 +383,8 @@ class Validator {
       if (dp > 1e-4 || da > 1e-3) {
         const std::string after = mismatchUpToSymmetry(op.part, believed, body->pose);
         report_.notes.push_back(
-            opLabel(index, op) + ": '" + op.part + "' lay " + mm(dp) + " and " + deg(da) +
-            " from where the plan located it; " +
+            opLabel(index, op) + ": '" + op.part + "' lay " + millimetres(dp, 2) + " and " +
+            deg(da) + " from where the plan located it; " +
             (after.empty() && !last_near_symmetry_.empty()
                  ? "held where the plan believes it up to a near-symmetry: " + last_near_symmetry_
              : after.empty() ? std::string("the closing jaws took it where the plan holds it")
@@ -512,8 +507,8 @@ class Validator {
                   (left && right ? "fingers still touch"
                    : left        ? "left finger still touches"
                                  : "right finger still touches") +
-                  " '" + op.part + "' " + mm(kGripProbe) + " wider than the opening " +
-                  mm(opening_) + ": the gripper is closed into the part, not on it");
+                  " '" + op.part + "' " + millimetres(kGripProbe, 2) + " wider than the opening " +
+                  millimetres(opening_, 2) + ": the gripper is closed into the part, not on it");
     }
     touching(opening_ - kGripProbe, left, right);
     if (!left || !right) {
@@ -521,8 +516,9 @@ class Validator {
                                 : !left         ? "the left finger does not touch"
                                                 : "the right finger does not touch";
       problem(index, op,
-              "the gripper is not closed on '" + op.part + "': " + which + " it " + mm(kGripProbe) +
-                  " narrower than the opening " + mm(opening_));
+              "the gripper is not closed on '" + op.part + "': " + which + " it " +
+                  millimetres(kGripProbe, 2) + " narrower than the opening " +
+                  millimetres(opening_, 2));
     }
   }
 
@@ -586,11 +582,12 @@ class Validator {
       (op.path.front() - q_).cwiseAbs().maxCoeff(&joint);
       problem(index, op,
               "does not start where the arm is: joint " + std::to_string(joint + 1) + " is " +
-                  num(jump, 6) + " rad away");
+                  fixed(jump, 6) + " rad away");
     }
     if (std::abs(op.opening - opening_) > kOpeningMatch) {
       problem(index, op,
-              "says the gripper is at " + mm(op.opening) + " but it is at " + mm(opening_));
+              "says the gripper is at " + millimetres(op.opening, 2) + " but it is at " +
+                  millimetres(opening_, 2));
     }
     if (op.part.empty() && held_) {
       problem(index, op, "does not name the part it carries, '" + held_->name + "'");
@@ -602,8 +599,9 @@ class Validator {
     } else if (held_ && !options_.held_from_world && !sameInTool(op.held_in_tool, held_->in_tool)) {
       problem(index, op,
               "carries '" + op.part + "' at another pose in the tool than it was affixed at (" +
-                  mm((op.held_in_tool.translation() - held_->in_tool.translation()).norm()) + ", " +
-                  deg(rotationDistance(op.held_in_tool, held_->in_tool)) + ")");
+                  millimetres((op.held_in_tool.translation() - held_->in_tool.translation()).norm(),
+                              2) +
+                  ", " + deg(rotationDistance(op.held_in_tool, held_->in_tool)) + ")");
     }
     if (held_ && !gripping_) {
       problem(index, op, "carries '" + held_->name + "' with the gripper open");
@@ -630,8 +628,8 @@ class Validator {
         const double v = op.path[k][j];
         if (v < joint.lower - 1e-9 || v > joint.upper + 1e-9) {
           first = "waypoint " + std::to_string(k) + " is outside the joint limits: joint " +
-                  std::to_string(j + 1) + " (" + joint.name + ") = " + num(v, 4) +
-                  " rad, limits [" + num(joint.lower, 4) + ", " + num(joint.upper, 4) + "]";
+                  std::to_string(j + 1) + " (" + joint.name + ") = " + fixed(v, 4) +
+                  " rad, limits [" + fixed(joint.lower, 4) + ", " + fixed(joint.upper, 4) + "]";
           break;
         }
       }
@@ -657,8 +655,8 @@ class Validator {
     for (size_t k = 0; k + 1 < op.times.size(); ++k) {
       if (op.times[k + 1] < op.times[k]) {
         problem(index, op,
-                "times decrease at waypoint " + std::to_string(k + 1) + " (" + num(op.times[k], 4) +
-                    " s, then " + num(op.times[k + 1], 4) + " s)");
+                "times decrease at waypoint " + std::to_string(k + 1) + " (" +
+                    fixed(op.times[k], 4) + " s, then " + fixed(op.times[k + 1], 4) + " s)");
         return;
       }
     }
@@ -670,8 +668,8 @@ class Validator {
         if (dq <= limit * dt * (1.0 + 1e-6) + 1e-9) continue;
         problem(index, op,
                 "segment " + std::to_string(k) + " is too fast: joint " + std::to_string(j + 1) +
-                    " moves " + num(dq, 4) + " rad in " + num(dt, 4) + " s (limit " +
-                    num(limit, 3) + " rad/s)");
+                    " moves " + fixed(dq, 4) + " rad in " + fixed(dt, 4) + " s (limit " +
+                    fixed(limit, 3) + " rad/s)");
         return;
       }
     }
@@ -733,7 +731,7 @@ class Validator {
             world_.checkSegment(op.path[k], op.path[k + 1], opening_, held_, segment_query);
         if (r.collision) {
           hit = (r.report.pairs.empty() ? std::string("?") : pairText(r.report.pairs.front())) +
-                sensedDepth(r.report.pairs, r.q) + " at t = " + num(r.t, 2);
+                sensedDepth(r.report.pairs, r.q) + " at t = " + fixed(r.t, 2);
           watchHits(r.report.pairs);
         }
       } else {
@@ -770,7 +768,7 @@ class Validator {
     const std::optional<SensedContact> c = world_.sensedContact(q, opening_, held_);
     if (!c) return "";
     return " (" + c->object + " in sensed box " + std::to_string(c->box) + ", " +
-           (c->depth > 0.0 ? mm(c->depth) + " deep" : "surfaces crossing") + ")";
+           (c->depth > 0.0 ? millimetres(c->depth, 2) + " deep" : "surfaces crossing") + ")";
   }
 
   void watchHits(const std::vector<std::pair<std::string, std::string>>& pairs) {
@@ -834,10 +832,10 @@ class Validator {
       std::string depth;
       if (isContact(pair, contacts)) {
         const std::string& other = pair.first == held_->name ? pair.second : pair.first;
-        depth = " (" + mm(contactDepth(sim_, held_->name, part, other)) +
-                " deep, a touch is at most " + mm(options_.contact_tolerance) + ")";
+        depth = " (" + millimetres(contactDepth(sim_, held_->name, part, other), 2) +
+                " deep, a touch is at most " + millimetres(options_.contact_tolerance, 2) + ")";
       }
-      return pairText(pair) + depth + sensedDepth({pair}, q) + " at t = " + num(t, 2);
+      return pairText(pair) + depth + sensedDepth({pair}, q) + " at t = " + fixed(t, 2);
     }
     return "";
   }

@@ -16,6 +16,7 @@
 #include "core/collision/penetration.hpp"
 #include "core/common/atomic_file.hpp"
 #include "core/common/error.hpp"
+#include "core/common/format.hpp"
 #include "core/geometry/symmetry.hpp"
 #include "core/perception/depth_map.hpp"
 #include "core/planning/placements.hpp"
@@ -60,12 +61,6 @@ class Rng {
  private:
   std::mt19937_64 engine_;
 };
-
-std::string mmText(double metres) {
-  char text[32];
-  std::snprintf(text, sizeof(text), "%.1f mm", metres * 1000.0);
-  return text;
-}
 
 Pose translation(const Vec3& t) {
   Pose p = Pose::Identity();
@@ -793,7 +788,7 @@ Polygon2 chamferedProfile(Rng& rng, double w, double d, std::string* text) {
       p.emplace_back(nx + nw, d - nd);
       p.emplace_back(nx, d - nd);
       p.emplace_back(nx, d);
-      *text += ", a notch " + mmText(nw) + " x " + mmText(nd);
+      *text += ", a notch " + millimetres(nw, 1) + " x " + millimetres(nd, 1);
     }
   }
   return p;
@@ -808,7 +803,8 @@ PartShape makePart(Rng& rng, const std::string& kind) {
   if (kind == "box") {
     const Vec3 size(rng.uniform(0.025, 0.06), rng.uniform(0.025, 0.06), rng.uniform(0.022, 0.055));
     shape = boxOnTable(size);
-    text << "box " << mmText(size.x()) << " x " << mmText(size.y()) << " x " << mmText(size.z());
+    text << "box " << millimetres(size.x(), 1) << " x " << millimetres(size.y(), 1) << " x "
+         << millimetres(size.z(), 1);
   } else if (kind == "extruded") {
     const double w = rng.uniform(0.032, 0.06);
     const double d = side ? rng.uniform(0.022, 0.05) : rng.uniform(0.032, 0.06);
@@ -816,16 +812,17 @@ PartShape makePart(Rng& rng, const std::string& kind) {
     std::string extra;
     const Polygon2 profile = chamferedProfile(rng, w, d, &extra);
     shape = profileSolid(profile, depth, side);
-    text << "extruded chamfered profile " << mmText(w) << " x " << mmText(d) << extra << ", "
-         << mmText(depth) << (side ? " long, on its side" : " high");
+    text << "extruded chamfered profile " << millimetres(w, 1) << " x " << millimetres(d, 1)
+         << extra << ", " << millimetres(depth, 1) << (side ? " long, on its side" : " high");
   } else if (kind == "L") {
     const double w = rng.uniform(0.035, 0.065), d = rng.uniform(0.03, 0.06);
     const double t1 = rng.uniform(0.012, 0.45 * w), t2 = rng.uniform(0.012, 0.45 * d);
     const Polygon2 profile = {{0, 0}, {w, 0}, {w, t2}, {t1, t2}, {t1, d}, {0, d}};
     const double depth = side ? rng.uniform(0.03, 0.055) : rng.uniform(0.022, 0.05);
     shape = profileSolid(profile, depth, side);
-    text << "L profile " << mmText(w) << " x " << mmText(d) << " (legs " << mmText(t1) << ", "
-         << mmText(t2) << "), " << mmText(depth) << (side ? " long" : " high");
+    text << "L profile " << millimetres(w, 1) << " x " << millimetres(d, 1) << " (legs "
+         << millimetres(t1, 1) << ", " << millimetres(t2, 1) << "), " << millimetres(depth, 1)
+         << (side ? " long" : " high");
   } else if (kind == "T") {
     const double w = rng.uniform(0.04, 0.065), d = rng.uniform(0.03, 0.055);
     const double ws = rng.uniform(0.016, 0.5 * w), tb = rng.uniform(0.01, 0.45 * d);
@@ -834,8 +831,9 @@ PartShape makePart(Rng& rng, const std::string& kind) {
                               {w, d},  {0, d},  {0, d - tb},  {s0, d - tb}};
     const double depth = side ? rng.uniform(0.03, 0.055) : rng.uniform(0.022, 0.05);
     shape = profileSolid(profile, depth, side);
-    text << "T profile " << mmText(w) << " x " << mmText(d) << " (stem " << mmText(ws) << ", bar "
-         << mmText(tb) << "), " << mmText(depth) << (side ? " long" : " high");
+    text << "T profile " << millimetres(w, 1) << " x " << millimetres(d, 1) << " (stem "
+         << millimetres(ws, 1) << ", bar " << millimetres(tb, 1) << "), " << millimetres(depth, 1)
+         << (side ? " long" : " high");
   } else if (kind == "U") {
     const double w = rng.uniform(0.04, 0.065), d = rng.uniform(0.03, 0.055);
     const double t = rng.uniform(0.009, 0.25 * w), tb = rng.uniform(0.008, 0.4 * d);
@@ -843,8 +841,9 @@ PartShape makePart(Rng& rng, const std::string& kind) {
                               {w - t, tb}, {t, tb}, {t, d}, {0, d}};
     const double depth = side ? rng.uniform(0.03, 0.055) : rng.uniform(0.022, 0.05);
     shape = profileSolid(profile, depth, side);
-    text << "U profile " << mmText(w) << " x " << mmText(d) << " (walls " << mmText(t) << ", base "
-         << mmText(tb) << "), " << mmText(depth) << (side ? " long" : " high");
+    text << "U profile " << millimetres(w, 1) << " x " << millimetres(d, 1) << " (walls "
+         << millimetres(t, 1) << ", base " << millimetres(tb, 1) << "), " << millimetres(depth, 1)
+         << (side ? " long" : " high");
   } else if (kind == "stepped") {
     const double w = rng.uniform(0.045, 0.065), d = rng.uniform(0.028, 0.05);
     const double x1 = rng.uniform(0.3, 0.42) * w, x2 = rng.uniform(0.6, 0.75) * w;
@@ -854,8 +853,8 @@ PartShape makePart(Rng& rng, const std::string& kind) {
                               {x2, h2}, {x1, h2}, {x1, d}, {0, d}};
     const double depth = side ? rng.uniform(0.03, 0.055) : rng.uniform(0.022, 0.05);
     shape = profileSolid(profile, depth, side);
-    text << "stepped profile " << mmText(w) << " x " << mmText(d) << " (two steps), "
-         << mmText(depth) << (side ? " long" : " high");
+    text << "stepped profile " << millimetres(w, 1) << " x " << millimetres(d, 1)
+         << " (two steps), " << millimetres(depth, 1) << (side ? " long" : " high");
   } else {  // prism
     const int n = rng.pick(std::vector<int>{3, 6, 8});
     const bool lying = n == 3 || side;
@@ -865,8 +864,8 @@ PartShape makePart(Rng& rng, const std::string& kind) {
     const Polygon2 profile = regularPolygon(n, n == 3 ? across / 3.0 : across / 2.0);
     const double depth = lying ? rng.uniform(0.03, 0.06) : rng.uniform(0.022, 0.05);
     shape = profileSolid(profile, depth, lying);
-    text << n << "-sided prism " << mmText(across) << (n == 3 ? " high" : " across flats") << ", "
-         << mmText(depth) << (lying ? " long, its axis level" : " high");
+    text << n << "-sided prism " << millimetres(across, 1) << (n == 3 ? " high" : " across flats")
+         << ", " << millimetres(depth, 1) << (lying ? " long, its axis level" : " high");
   }
   out.shape = std::make_shared<const Polyhedron>(std::move(shape));
   out.text = text.str();
@@ -1004,7 +1003,8 @@ std::optional<FixtureSpec> makeFixture(Rng& rng, const std::string& kind, const 
     f.relations.push_back(
         relation(RelationType::Parallel, a, g->side, b, supportingFace(b, side_dir), Sense::Same));
     f.reference = f.a_in_b;
-    text << "plate " << mmText(w) << " x " << mmText(l) << " x " << mmText(floor);
+    text << "plate " << millimetres(w, 1) << " x " << millimetres(l, 1) << " x "
+         << millimetres(floor, 1);
   } else if (kind == "wall" || kind == "slot" || kind == "step" || kind == "channel") {
     const bool channel = kind == "channel";
     const Eigen::Matrix3d rest = channel ? channelRest() : Eigen::Matrix3d::Identity();
@@ -1023,7 +1023,8 @@ std::optional<FixtureSpec> makeFixture(Rng& rng, const std::string& kind, const 
       wall_x = 0.5 * w - tw;
       profile = {{-0.5 * w, 0},        {0.5 * w, 0},    {0.5 * w, floor + hw},
                  {wall_x, floor + hw}, {wall_x, floor}, {-0.5 * w, floor}};
-      text << "wall fixture: plate " << mmText(floor) << ", wall " << mmText(hw) << " high";
+      text << "wall fixture: plate " << millimetres(floor, 1) << ", wall " << millimetres(hw, 1)
+           << " high";
     } else if (kind == "step") {
       const double lower = e.width() + rng.uniform(0.02, 0.04);
       const double w1 = rng.uniform(0.02, 0.035), w2 = rng.uniform(0.02, 0.035);
@@ -1038,7 +1039,8 @@ std::optional<FixtureSpec> makeFixture(Rng& rng, const std::string& kind, const 
                  {wall_x, floor + h1},
                  {wall_x, floor},
                  {-0.5 * w, floor}};
-      text << "stepped base: steps " << mmText(h1) << " and " << mmText(h2) << " high";
+      text << "stepped base: steps " << millimetres(h1, 1) << " and " << millimetres(h2, 1)
+           << " high";
     } else {
       const double clearance = rng.uniform(0.0, 0.0005);
       const double hw =
@@ -1048,8 +1050,8 @@ std::optional<FixtureSpec> makeFixture(Rng& rng, const std::string& kind, const 
       wall_x = 0.5 * w - tw;
       profile = {{-0.5 * w, 0},   {0.5 * w, 0},     {0.5 * w, floor + hw}, {wall_x, floor + hw},
                  {wall_x, floor}, {-wall_x, floor}, {-wall_x, floor + hw}, {-0.5 * w, floor + hw}};
-      text << (channel ? "channel" : "slot") << " " << mmText(slot) << " wide ("
-           << mmText(clearance) << " clearance), walls " << mmText(hw) << " high";
+      text << (channel ? "channel" : "slot") << " " << millimetres(slot, 1) << " wide ("
+           << millimetres(clearance, 1) << " clearance), walls " << millimetres(hw, 1) << " high";
     }
     f.shape = profileFixture(profile, length);
     const Polyhedron& b = *f.shape;
@@ -1062,7 +1064,7 @@ std::optional<FixtureSpec> makeFixture(Rng& rng, const std::string& kind, const 
     f.a_in_b = translation(t) * Pose(g->rotation);
     const bool flush = f.relations.size() == 3;
     if (!flush) f.reference = f.a_in_b;
-    text << ", " << mmText(length) << " long" << (flush ? ", A flush with its end" : "");
+    text << ", " << millimetres(length, 1) << " long" << (flush ? ", A flush with its end" : "");
   } else if (kind == "hole") {
     const auto g = goalFaces(rng, a, Eigen::Matrix3d::Identity(), four, false, false, true);
     if (!g) return std::nullopt;
@@ -1087,8 +1089,8 @@ std::optional<FixtureSpec> makeFixture(Rng& rng, const std::string& kind, const 
                                    faceThrough(b, Vec3::UnitX(), Vec3(x0, oy, zf))));
     f.relations.push_back(relation(RelationType::Against, a, g->wall_y, b,
                                    faceThrough(b, Vec3::UnitY(), Vec3(ox, y0, zf))));
-    text << "block with a square hole " << mmText(sx) << " x " << mmText(sy) << " ("
-         << mmText(clearance) << " clearance), " << mmText(depth) << " deep";
+    text << "block with a square hole " << millimetres(sx, 1) << " x " << millimetres(sy, 1) << " ("
+         << millimetres(clearance, 1) << " clearance), " << millimetres(depth, 1) << " deep";
   } else {
     return std::nullopt;
   }
@@ -1271,8 +1273,8 @@ bool Builder::makeParts(const Recipe& r) {
           r.unsolvable == "blocked" ? rng_.uniform(0.025, 0.045) : rng_.uniform(0.045, 0.06);
       s.part.shape = std::make_shared<const Polyhedron>(boxOnTable(Vec3(side, side, h)));
       s.part.kind = "box";
-      s.part.text =
-          "square peg " + mmText(side) + " x " + mmText(side) + ", " + mmText(h) + " high";
+      s.part.text = "square peg " + millimetres(side, 1) + " x " + millimetres(side, 1) + ", " +
+                    millimetres(h, 1) + " high";
     } else if (r.pattern == "channel1" || r.pattern == "channel2" ||
                r.unsolvable == "regrasp_area") {
       // The bundled regrasp blocks, varied: block_1 (one regrasp) and block_2 (two, with a
@@ -1284,14 +1286,14 @@ bool Builder::makeParts(const Recipe& r) {
                                    rng_.uniform(0.04, 0.05));
       s.part.shape = std::make_shared<const Polyhedron>(boxOnTable(size));
       s.part.kind = "box";
-      s.part.text =
-          "block " + mmText(size.x()) + " x " + mmText(size.y()) + " x " + mmText(size.z());
+      s.part.text = "block " + millimetres(size.x(), 1) + " x " + millimetres(size.y(), 1) + " x " +
+                    millimetres(size.z(), 1);
     } else if (r.unsolvable == "too_wide") {
       const Vec3 size(rng_.uniform(0.085, 0.1), rng_.uniform(0.085, 0.1), rng_.uniform(0.085, 0.1));
       s.part.shape = std::make_shared<const Polyhedron>(boxOnTable(size));
       s.part.kind = "box";
-      s.part.text = "block " + mmText(size.x()) + " x " + mmText(size.y()) + " x " +
-                    mmText(size.z()) + ", wider than the gripper opens every way";
+      s.part.text = "block " + millimetres(size.x(), 1) + " x " + millimetres(size.y(), 1) + " x " +
+                    millimetres(size.z(), 1) + ", wider than the gripper opens every way";
     } else {
       const std::string kind = rng_.pick(kinds);
       // Two parts of one task differ in kind, so the localizer is not asked to tell twins apart.
@@ -1388,7 +1390,8 @@ bool Builder::placeFixture(const Recipe& r) {
       s.reference = k == 0 ? t1 : t2;
     }
     f.a_in_b = t1;
-    f.text = "tray " + mmText(w) + " x " + mmText(l) + ", the parts " + mmText(between) + " apart";
+    f.text = "tray " + millimetres(w, 1) + " x " + millimetres(l, 1) + ", the parts " +
+             millimetres(between, 1) + " apart";
     fixture_ = f;
   } else {
     fixture_ = makeFixture(rng_, kind, *parts_[0].part.shape, r.unsolvable == "blocked");
@@ -1496,7 +1499,7 @@ bool Builder::placeStarts(const Recipe& r) {
       return false;
     }
     start_wall_ = std::make_pair(size, wall);
-    text_ += "; a wall " + mmText(g) + " from its long side at the start";
+    text_ += "; a wall " + millimetres(g, 1) + " from its long side at the start";
   }
   return true;
 }
@@ -2027,8 +2030,8 @@ std::optional<GeneratedTask> Builder::build(const Recipe& r) {
                     "%.2f, %.2f) down) turned %.0f deg, held across %s, picked up across %s",
                     k ? ";" : "", at.x(), at.y(), rest.placement, down.x(), down.y(), down.z(),
                     rest.phi * 180.0 / kPi,
-                    mmText(s.candidates[static_cast<size_t>(rest.put_down)].width).c_str(),
-                    mmText(s.candidates[static_cast<size_t>(rest.pick_up)].width).c_str());
+                    millimetres(s.candidates[static_cast<size_t>(rest.put_down)].width, 1).c_str(),
+                    millimetres(s.candidates[static_cast<size_t>(rest.pick_up)].width, 1).c_str());
       text << line;
     }
   }
