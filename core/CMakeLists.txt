@@ -11,7 +11,8 @@ find_package(fcl REQUIRED)
 find_package(ccd REQUIRED)  # called directly for the hull pre-test (collision_world.cpp)
 find_package(urdfdom REQUIRED)
 find_package(Qhull REQUIRED)
-find_package(Boost 1.74 REQUIRED)  # Boost.Geometry, header-only (relations/face_overlap.cpp)
+find_package(Boost 1.74 REQUIRED)  # Boost.Geometry, header-only (geometry/polygon.cpp,
+                                   # relations/face_overlap.cpp)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc)
 find_package(PNG REQUIRED)  # depth maps (perception/depth_io.cpp)
 find_package(embree 3 REQUIRED)
@@ -44,7 +45,8 @@ endfunction()
 handey_module(common PRIVATE nlohmann_json::nlohmann_json)
 target_link_libraries(handey_common PUBLIC PkgConfig::NETTLE)
 handey_module(geometry DEPS common
-              PRIVATE nlohmann_json::nlohmann_json assimp::assimp Qhull::qhullcpp Qhull::qhull_r)
+              PRIVATE nlohmann_json::nlohmann_json assimp::assimp Qhull::qhullcpp Qhull::qhull_r
+                      Boost::headers)
 handey_module(world DEPS geometry PRIVATE nlohmann_json::nlohmann_json)
 handey_module(robot DEPS world
               PRIVATE nlohmann_json::nlohmann_json urdfdom::urdfdom_model PkgConfig::TINYXML

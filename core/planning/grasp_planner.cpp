@@ -12,6 +12,7 @@
 #include "core/common/error.hpp"
 #include "core/common/format.hpp"
 #include "core/geometry/obb.hpp"
+#include "core/geometry/polygon.hpp"
 #include "core/robot/gripper.hpp"
 
 namespace handey {
@@ -68,34 +69,17 @@ bool inConvexQuad(const std::array<Vec2, 4>& quad, const Vec2& p) {
   return true;
 }
 
-// Even-odd rule over every loop: inside the outer boundary and outside every hole.
-bool inPolygon(const std::vector<std::vector<Vec2>>& loops, const Vec2& p) {
-  bool inside = false;
-  for (const auto& loop : loops) {
-    const size_t n = loop.size();
-    for (size_t i = 0, j = n - 1; i < n; j = i++) {
-      const Vec2& a = loop[i];
-      const Vec2& b = loop[j];
-      if ((a.y() > p.y()) != (b.y() > p.y())) {
-        const double x = a.x() + (p.y() - a.y()) * (b.x() - a.x()) / (b.y() - a.y());
-        if (p.x() < x) inside = !inside;
-      }
-    }
-  }
-  return inside;
-}
-
 // A face outline in 2-D coordinates of its plane.
 struct FacePlane {
-  Eigen::Vector3d u, v;  // in-plane axes
-  std::vector<std::vector<Vec2>> loops;
-  double beyond = 0.0;  // how far the part's vertices reach outside this face's plane
+  Eigen::Vector3d u, v;      // in-plane axes
+  std::vector<Loop2> loops;  // outline[0] first, then the holes
+  double beyond = 0.0;       // how far the part's vertices reach outside this face's plane
 };
 
 // The quad lies within the polygon: no boundary segment touches it and its centre is inside
 // (so the whole quad is on one side of the boundary, the inner one). Exact on the given
 // coordinates; the caller shrinks the quad by the model tolerance.
-bool quadInPolygon(const std::vector<std::vector<Vec2>>& loops, const std::array<Vec2, 4>& quad) {
+bool quadInPolygon(const std::vector<Loop2>& loops, const std::array<Vec2, 4>& quad) {
   for (const auto& loop : loops) {
     const size_t n = loop.size();
     for (size_t i = 0, j = n - 1; i < n; j = i++) {
@@ -109,7 +93,7 @@ bool quadInPolygon(const std::vector<std::vector<Vec2>>& loops, const std::array
     }
   }
   const Vec2 centre = 0.25 * (quad[0] + quad[1] + quad[2] + quad[3]);
-  return inPolygon(loops, centre);
+  return pointInPolygon(loops, centre);
 }
 
 std::vector<FacePlane> facePlanes(const Polyhedron& part) {
