@@ -51,7 +51,7 @@ handey_module(world DEPS geometry PRIVATE nlohmann_json::nlohmann_json)
 handey_module(robot DEPS world
               PRIVATE nlohmann_json::nlohmann_json urdfdom::urdfdom_model PkgConfig::TINYXML
                       PkgConfig::CONSOLE_BRIDGE)
-handey_module(collision DEPS robot PRIVATE fcl ccd Qhull::qhullcpp Qhull::qhull_r)
+handey_module(collision DEPS robot PRIVATE fcl ccd)
 handey_module(relations DEPS collision PRIVATE nlohmann_json::nlohmann_json Boost::headers)
 handey_module(perception DEPS collision
               PRIVATE nlohmann_json::nlohmann_json opencv_core opencv_imgproc PNG::PNG embree

@@ -7,11 +7,6 @@
 #include <fcl/math/bv/OBBRSS.h>
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/distance.h>
-#include <libqhullcpp/Qhull.h>
-#include <libqhullcpp/QhullFacet.h>
-#include <libqhullcpp/QhullFacetList.h>
-#include <libqhullcpp/QhullVertex.h>
-#include <libqhullcpp/QhullVertexSet.h>
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
@@ -20,13 +15,13 @@
 #include <exception>
 #include <map>
 #include <mutex>
-#include <sstream>
 #include <tuple>
 #include <utility>
 
 #include "core/collision/fcl_internal.hpp"
 #include "core/common/error.hpp"
 #include "core/common/format.hpp"
+#include "core/geometry/convex_hull.hpp"
 #include "core/geometry/obb.hpp"
 #include "core/robot/scene_arm.hpp"
 
@@ -323,46 +318,33 @@ std::shared_ptr<const fcl::CollisionGeometryd> makeConvex(const Polyhedron& poly
   return convex;
 }
 
-// The convex hull of some points (qhull, directly: a Polyhedron would extract faces and edges
-// nobody needs here), pushed out by a margin (1 um) far above the rounding of qhull and the
+// The convex hull of some points (its triangles alone: a Polyhedron would extract faces and
+// edges nobody needs here), pushed out by a margin (1 um) far above the rounding of qhull and the
 // tolerance of the intersection test, so that it surely encloses them (a hull that missed a
 // sliver of the mesh would make the pre-test answer "free" wrongly); null when qhull cannot
 // make one (flat points): the mesh is then tested without it.
 std::shared_ptr<const Hull> enclosingHull(const std::vector<Eigen::Vector3d>& points) {
   if (points.size() < 4) return nullptr;
-  std::vector<double> coordinates;
-  coordinates.reserve(3 * points.size());
   Eigen::AlignedBox3d bounds;
-  for (const Eigen::Vector3d& p : points) {
-    coordinates.insert(coordinates.end(), {p.x(), p.y(), p.z()});
-    bounds.extend(p);
-  }
-  std::vector<Eigen::Vector3d> hv;
-  std::vector<Eigen::Vector3i> triangles;
-  std::ostringstream messages;  // qhull writes its diagnostics here instead of stderr
+  for (const Eigen::Vector3d& p : points) bounds.extend(p);
+  HullTriangles facets;
   try {
-    orgQhull::Qhull qhull;
-    qhull.setErrorStream(&messages);
-    qhull.setOutputStream(&messages);
-    qhull.runQhull("", 3, static_cast<int>(points.size()), coordinates.data(), "Qt");
-    std::vector<int> index(points.size(), -1);
-    for (const orgQhull::QhullFacet& facet : qhull.facetList()) {
-      if (!facet.isGood()) continue;
-      const orgQhull::QhullVertexSet vertices = facet.vertices();
-      if (vertices.size() != 3) continue;
-      Eigen::Vector3i t;
-      for (int k = 0; k < 3; ++k) {
-        const int id = vertices[k].point().id();
-        if (index[id] < 0) index[id] = static_cast<int>(hv.size()), hv.push_back(points[id]);
-        t[k] = index[id];
-      }
-      const double* plane = facet.hyperplane().coordinates();
-      const Eigen::Vector3d normal(plane[0], plane[1], plane[2]);
-      if ((hv[t[1]] - hv[t[0]]).cross(hv[t[2]] - hv[t[0]]).dot(normal) < 0.0) std::swap(t[1], t[2]);
-      triangles.push_back(t);
-    }
+    facets = convexHullTriangles(points);
   } catch (const std::exception&) {
     return nullptr;  // flat or degenerate points
+  }
+  // The hull's own points only, numbered in the order qhull names them.
+  std::vector<Eigen::Vector3d> hv;
+  std::vector<int> index(points.size(), -1);
+  for (const int id : facets.vertices) {
+    index[static_cast<size_t>(id)] = static_cast<int>(hv.size());
+    hv.push_back(points[static_cast<size_t>(id)]);
+  }
+  std::vector<Eigen::Vector3i> triangles;
+  triangles.reserve(facets.triangles.size());
+  for (const Eigen::Vector3i& t : facets.triangles) {
+    triangles.emplace_back(index[static_cast<size_t>(t[0])], index[static_cast<size_t>(t[1])],
+                           index[static_cast<size_t>(t[2])]);
   }
   if (triangles.empty() || hv.size() < 4) return nullptr;
   auto hull = std::make_shared<Hull>();
