@@ -41,7 +41,11 @@ struct Body {
   PolyhedronPtr geometry;                ///< in the body frame; set by the loader
 };
 
-/// Axis-aligned box in the world frame.
+/// Axis-aligned box in the world frame, as a scene file gives it ("min", "max"). Not
+/// Eigen::AlignedBox3d, which the code uses to gather bounds: that one starts empty (min above
+/// max, at the extremes of double) where this one starts as the zero box, so a Scene made in
+/// code whose areas are not set would save other numbers (and fail the min <= max check on
+/// reading) if the two were one type.
 struct AxisBox {
   Eigen::Vector3d min = Eigen::Vector3d::Zero();
   Eigen::Vector3d max = Eigen::Vector3d::Zero();
