@@ -1,7 +1,6 @@
 #include "ui/controllers/plan_controller.hpp"
 
 #include <QFileInfo>
-#include <QThread>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -53,11 +52,10 @@ PlanController::PlanController(QObject* parent) : QObject(parent) {
 }
 
 PlanController::~PlanController() {
-  if (thread_) {
+  if (background_.running()) {
     if (plan_job_) plan_job_->cancel = true;
     if (exec_job_) exec_job_->cancel = true;
-    thread_->wait();
-    delete thread_;
+    background_.wait();
   }
 }
 
@@ -113,22 +111,23 @@ bool PlanController::plan(const Scene& scene, const Task& task) {
         Qt::QueuedConnection);
   };
   plan_job_ = job;
-  thread_ = QThread::create([job] {
-    try {
-      job->plan =
-          planTask(job->scene, job->task, job->options, job->scene.source, job->task.source);
-      job->elapsed_ms =
-          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - job->start)
-              .count();
-      job->arm = loadSceneArm(job->scene, false);
-    } catch (const std::exception& e) {
-      job->error = e.what();
-    }
-  });
-  connect(thread_, &QThread::finished, this, &PlanController::onPlanningDone);
   setState(State::Planning);
   emit statusChanged(QString("Planning %1 step(s) ...").arg(task.steps.size()));
-  thread_->start();
+  background_.start(
+      this,
+      [job] {
+        try {
+          job->plan =
+              planTask(job->scene, job->task, job->options, job->scene.source, job->task.source);
+          job->elapsed_ms = std::chrono::duration<double, std::milli>(
+                                std::chrono::steady_clock::now() - job->start)
+                                .count();
+          job->arm = loadSceneArm(job->scene, false);
+        } catch (const std::exception& e) {
+          job->error = e.what();
+        }
+      },
+      [this] { onPlanningDone(); });
   return true;
 }
 
@@ -185,9 +184,6 @@ void PlanController::cancel() {
 }
 
 void PlanController::onPlanningDone() {
-  thread_->wait();
-  thread_->deleteLater();
-  thread_ = nullptr;
   const std::shared_ptr<PlanJob> job = std::move(plan_job_);
   planning_ms_ = job->elapsed_ms;
   if (!job->error.empty() || !job->plan) {
@@ -490,35 +486,33 @@ bool PlanController::execute() {
   job->driver = driver_;
   exec_job_ = job;
   const int count = static_cast<int>(plan_->ops.size());
-  thread_ = QThread::create([job, this, count] {
-    try {
-      std::unique_ptr<SimulatedRobot> simulated;
-      if (!job->driver) simulated = std::make_unique<SimulatedRobot>(job->world);
-      RobotDriver& robot = job->driver ? *job->driver : *simulated;
-      ExecuteOptions options;
-      options.arm = job->arm;
-      options.cancel = &job->cancel;
-      options.progress = [this, count](int index, int, const PlanOp&) {
-        QMetaObject::invokeMethod(
-            this, [this, index, count] { emit executionProgress(index, count); },
-            Qt::QueuedConnection);
-      };
-      job->report = handey::execute(job->plan, job->approval, job->world, robot, options);
-    } catch (const std::exception& e) {
-      job->error = e.what();
-    }
-  });
-  connect(thread_, &QThread::finished, this, &PlanController::onExecutionDone);
   setState(State::Executing);
   emit statusChanged(QString("Executing on the %1 ...").arg(robot_description_));
-  thread_->start();
+  background_.start(
+      this,
+      [job, this, count] {
+        try {
+          std::unique_ptr<SimulatedRobot> simulated;
+          if (!job->driver) simulated = std::make_unique<SimulatedRobot>(job->world);
+          RobotDriver& robot = job->driver ? *job->driver : *simulated;
+          ExecuteOptions options;
+          options.arm = job->arm;
+          options.cancel = &job->cancel;
+          options.progress = [this, count](int index, int, const PlanOp&) {
+            QMetaObject::invokeMethod(
+                this, [this, index, count] { emit executionProgress(index, count); },
+                Qt::QueuedConnection);
+          };
+          job->report = handey::execute(job->plan, job->approval, job->world, robot, options);
+        } catch (const std::exception& e) {
+          job->error = e.what();
+        }
+      },
+      [this] { onExecutionDone(); });
   return true;
 }
 
 void PlanController::onExecutionDone() {
-  thread_->wait();
-  thread_->deleteLater();
-  thread_ = nullptr;
   const std::shared_ptr<ExecJob> job = std::move(exec_job_);
   ExecutionReport report;
   if (job->report) {

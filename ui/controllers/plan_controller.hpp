@@ -26,8 +26,7 @@
 #include "core/task/plan_playback.hpp"
 #include "core/task/task.hpp"
 #include "core/world/scene.hpp"
-
-class QThread;
+#include "ui/controllers/background_job.hpp"
 
 namespace handey {
 
@@ -225,7 +224,7 @@ class PlanController : public QObject {
   int planned_steps_ = 0;
   std::optional<ExecutionReport> execution_;
 
-  QThread* thread_ = nullptr;
+  BackgroundJob background_;  // the planning or the execution
   std::shared_ptr<PlanJob> plan_job_;
   std::shared_ptr<ExecJob> exec_job_;
 

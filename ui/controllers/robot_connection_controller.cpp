@@ -1,6 +1,5 @@
 #include "ui/controllers/robot_connection_controller.hpp"
 
-#include <QThread>
 #include <exception>
 #include <string>
 #include <tuple>
@@ -53,12 +52,7 @@ RobotConnectionController::RobotConnectionController(QObject* parent) : QObject(
   qRegisterMetaType<Eigen::VectorXd>();
 }
 
-RobotConnectionController::~RobotConnectionController() {
-  if (thread_) {
-    thread_->wait();
-    delete thread_;
-  }
-}
+RobotConnectionController::~RobotConnectionController() { background_.wait(); }
 
 std::shared_ptr<RobotDriver> RobotConnectionController::driver() const {
   if (state_ == State::Simulated) return nullptr;
@@ -147,33 +141,31 @@ bool RobotConnectionController::reconnect() {
 bool RobotConnectionController::start(std::shared_ptr<Job> job) {
   before_connecting_ = state_;
   job_ = job;
-  thread_ = QThread::create([job] {
-    try {
-      if (job->reconnect) {
-        job->robot->reconnect();
-      } else {
-        job->robot = std::make_shared<NetworkRobot>(job->options);
-      }
-      job->q = job->robot->currentJoints();
-      job->opening = job->robot->currentOpening();
-    } catch (const std::exception& e) {
-      job->error = e.what();
-      if (!job->reconnect) job->robot.reset();
-    }
-  });
-  connect(thread_, &QThread::finished, this, &RobotConnectionController::onJobDone);
   const QString address = addressOf(job->options);
   setState(State::Connecting);
   emit statusChanged(job->reconnect ? tr("Reconnecting to %1 ...").arg(address)
                                     : tr("Connecting to %1 ...").arg(address));
-  thread_->start();
+  background_.start(
+      this,
+      [job] {
+        try {
+          if (job->reconnect) {
+            job->robot->reconnect();
+          } else {
+            job->robot = std::make_shared<NetworkRobot>(job->options);
+          }
+          job->q = job->robot->currentJoints();
+          job->opening = job->robot->currentOpening();
+        } catch (const std::exception& e) {
+          job->error = e.what();
+          if (!job->reconnect) job->robot.reset();
+        }
+      },
+      [this] { onJobDone(); });
   return true;
 }
 
 void RobotConnectionController::onJobDone() {
-  thread_->wait();
-  thread_->deleteLater();
-  thread_ = nullptr;
   const std::shared_ptr<Job> job = std::move(job_);
   const QString address = addressOf(job->options);
   if (!job->error.empty()) {

@@ -12,8 +12,7 @@
 #include <memory>
 
 #include "core/exec/network_robot.hpp"
-
-class QThread;
+#include "ui/controllers/background_job.hpp"
 
 namespace handey {
 
@@ -88,7 +87,7 @@ class RobotConnectionController : public QObject {
   NetworkRobotOptions options_;
   std::shared_ptr<NetworkRobot> robot_;
   std::shared_ptr<Job> job_;
-  QThread* thread_ = nullptr;
+  BackgroundJob background_;
   QString lost_reason_;
   bool busy_ = false;
 };

@@ -4,7 +4,6 @@
 #include <QCoreApplication>
 #include <QElapsedTimer>
 #include <QStringList>
-#include <QThread>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -207,7 +206,7 @@ TeleopController::TeleopController(WorkcellController* workcell, QObject* parent
 
 TeleopController::~TeleopController() {
   worker_.reset();  // joins: no evaluation runs or reports after this
-  if (partial_thread_) partial_thread_->wait();
+  partial_background_.wait();
 }
 
 const Scene* TeleopController::world() const { return jogger_ ? &jogger_->world() : nullptr; }
@@ -756,7 +755,7 @@ std::optional<Plan> TeleopController::planPutDown(int placement) {
 
 bool TeleopController::requestPartial(const PartialRequest& request) {
   const QString title = request.title.isEmpty() ? verbOf(request) : request.title;
-  if (partial_thread_) {
+  if (partial_background_.running()) {
     emit partialFailed(title, tr("another request is being planned"));
     return false;
   }
@@ -771,24 +770,22 @@ bool TeleopController::requestPartial(const PartialRequest& request) {
   job->task = task_;
   job->fingerprint = sceneFingerprint(job->world);
   partial_job_ = job;
-  partial_thread_ = QThread::create([job] {
-    try {
-      job->plan = makePartialPlan(job->world, job->task, job->request);
-    } catch (const std::exception& e) {
-      job->error = e.what();
-    }
-  });
-  connect(partial_thread_, &QThread::finished, this, &TeleopController::onPartialDone);
-  partial_thread_->start();
+  partial_background_.start(
+      this,
+      [job] {
+        try {
+          job->plan = makePartialPlan(job->world, job->task, job->request);
+        } catch (const std::exception& e) {
+          job->error = e.what();
+        }
+      },
+      [this] { onPartialDone(); });
   emit statusChanged(tr("%1: planning ...").arg(title));
   emit partialBusyChanged(true);
   return true;
 }
 
 void TeleopController::onPartialDone() {
-  partial_thread_->wait();
-  partial_thread_->deleteLater();
-  partial_thread_ = nullptr;
   const std::shared_ptr<PartialJob> job = std::move(partial_job_);
   const QString title = job->request.title;
   emit partialBusyChanged(false);

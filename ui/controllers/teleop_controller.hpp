@@ -24,8 +24,7 @@
 #include "core/task/plan.hpp"
 #include "core/task/task.hpp"
 #include "core/world/scene.hpp"
-
-class QThread;
+#include "ui/controllers/background_job.hpp"
 
 namespace handey {
 
@@ -143,7 +142,7 @@ class TeleopController : public QObject {
   /// another request is being planned. A plan whose world has since changed (the arm was
   /// jogged meanwhile) is dropped with partialFailed().
   bool requestPartial(const PartialRequest& request);
-  bool isPlanningPartial() const { return partial_thread_ != nullptr; }
+  bool isPlanningPartial() const { return partial_background_.running(); }
 
   /// Monitor samples sent to the worker whose result has not come back yet.
   int pendingMonitorSamples() const { return pending_; }
@@ -235,7 +234,7 @@ class TeleopController : public QObject {
   int pending_ = 0;
   std::vector<Alarm> monitor_active_;
   std::vector<Alarm> own_alarms_;
-  QThread* partial_thread_ = nullptr;
+  BackgroundJob partial_background_;
   std::shared_ptr<PartialJob> partial_job_;
   std::optional<Task> task_;
   QStringList joint_names_;
