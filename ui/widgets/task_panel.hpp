@@ -1,31 +1,17 @@
 #pragma once
-// The task and plan dock. Top: the task (parts A and B, the picked faces, Against / Parallel /
-// Coplanar with a default sense and offset, the relations in words with an edit row and a
-// context menu, the solver's verdict). Bottom: Plan with a progress bar and Cancel, the stages
-// with times and outcomes, the markers, a failed plan's rejected candidates, playback (step,
-// play, speed, the timeline with marker ticks, the operation in words), Approve, Reject and
-// Execute. Binds RelationController and PlanController to widgets; no behaviour of its own.
+// The task and plan dock: the TaskEditor above, the PlanPanel below, each half scrolling in a
+// splitter. It owns the relation commands both the editor and the window's menus use.
 
 #include <QWidget>
 
-class QComboBox;
-class QDoubleSpinBox;
-class QLabel;
-class QListWidget;
-class QMenu;
-class QProgressBar;
-class QPushButton;
-class QSlider;
-class QTableWidget;
-class QTabWidget;
-class QToolButton;
+#include "ui/widgets/plan_panel.hpp"
+#include "ui/widgets/task_editor.hpp"
 
 namespace handey {
 
 class PlanController;
 class RelationActions;
 class RelationController;
-class TimelineSlider;
 class WorkcellController;
 
 class TaskPanel : public QWidget {
@@ -37,104 +23,58 @@ class TaskPanel : public QWidget {
 
   /// The relation commands (the main window puts them in its menus and toolbar too).
   RelationActions& actions() { return *actions_; }
+  TaskEditor& taskEditor() { return *editor_; }
+  PlanPanel& planPanel() { return *plan_panel_; }
 
   // --- task ---
-  QComboBox& partABox() { return *part_a_; }
-  QComboBox& partBBox() { return *part_b_; }
-  QComboBox& stepBox() { return *step_box_; }
-  QLabel& picksLabel() { return *picks_label_; }
-  QPushButton& clearPicksButton() { return *clear_picks_; }
-  QComboBox& defaultSenseBox() { return *default_sense_; }
-  QDoubleSpinBox& defaultOffsetBox() { return *default_offset_; }
-  QListWidget& relationList() { return *list_; }
-  QComboBox& editTypeBox() { return *edit_type_; }
-  QComboBox& editSenseBox() { return *edit_sense_; }
-  QDoubleSpinBox& editOffsetBox() { return *edit_offset_; }
-  QLabel& solveLabel() { return *solve_label_; }
+  QComboBox& partABox() { return editor_->partABox(); }
+  QComboBox& partBBox() { return editor_->partBBox(); }
+  QComboBox& stepBox() { return editor_->stepBox(); }
+  QLabel& picksLabel() { return editor_->picksLabel(); }
+  QPushButton& clearPicksButton() { return editor_->clearPicksButton(); }
+  QComboBox& defaultSenseBox() { return editor_->defaultSenseBox(); }
+  QDoubleSpinBox& defaultOffsetBox() { return editor_->defaultOffsetBox(); }
+  QListWidget& relationList() { return editor_->relationList(); }
+  QComboBox& editTypeBox() { return editor_->editTypeBox(); }
+  QComboBox& editSenseBox() { return editor_->editSenseBox(); }
+  QDoubleSpinBox& editOffsetBox() { return editor_->editOffsetBox(); }
+  QLabel& solveLabel() { return editor_->solveLabel(); }
   /// A context menu for relation `row` (type, sense, offset, delete); the caller owns it.
-  QMenu* relationMenu(int row, QWidget* parent = nullptr);
+  QMenu* relationMenu(int row, QWidget* parent = nullptr) {
+    return editor_->relationMenu(row, parent);
+  }
 
   // --- plan ---
-  QPushButton& planButton() { return *plan_; }
-  QPushButton& cancelButton() { return *cancel_; }
-  QProgressBar& progressBar() { return *progress_; }
-  QLabel& planLabel() { return *plan_label_; }
-  QTableWidget& stageTable() { return *stages_; }
-  QListWidget& markerList() { return *markers_; }
-  QListWidget& rejectedList() { return *rejected_; }
-  QLabel& failureLabel() { return *failure_label_; }
-  QTabWidget& planTabs() { return *plan_tabs_; }
-  QToolButton& stepBackButton() { return *step_back_; }
-  QToolButton& playButton() { return *play_; }
-  QToolButton& stepForwardButton() { return *step_forward_; }
-  QComboBox& speedBox() { return *speed_; }
-  QLabel& timeLabel() { return *time_label_; }
-  QLabel& operationLabel() { return *op_label_; }
-  QSlider& timeline();
-  QPushButton& approveButton() { return *approve_; }
-  QPushButton& rejectButton() { return *reject_; }
-  QPushButton& executeButton() { return *execute_; }
-  QLabel& executeBlockerLabel() { return *blocker_label_; }
+  QPushButton& planButton() { return plan_panel_->planButton(); }
+  QPushButton& cancelButton() { return plan_panel_->cancelButton(); }
+  QProgressBar& progressBar() { return plan_panel_->progressBar(); }
+  QLabel& planLabel() { return plan_panel_->planLabel(); }
+  QTableWidget& stageTable() { return plan_panel_->stageTable(); }
+  QListWidget& markerList() { return plan_panel_->markerList(); }
+  QListWidget& rejectedList() { return plan_panel_->rejectedList(); }
+  QLabel& failureLabel() { return plan_panel_->failureLabel(); }
+  QTabWidget& planTabs() { return plan_panel_->planTabs(); }
+  QToolButton& stepBackButton() { return plan_panel_->stepBackButton(); }
+  QToolButton& playButton() { return plan_panel_->playButton(); }
+  QToolButton& stepForwardButton() { return plan_panel_->stepForwardButton(); }
+  QComboBox& speedBox() { return plan_panel_->speedBox(); }
+  QLabel& timeLabel() { return plan_panel_->timeLabel(); }
+  QLabel& operationLabel() { return plan_panel_->operationLabel(); }
+  QSlider& timeline() { return plan_panel_->timeline(); }
+  QPushButton& approveButton() { return plan_panel_->approveButton(); }
+  QPushButton& rejectButton() { return plan_panel_->rejectButton(); }
+  QPushButton& executeButton() { return plan_panel_->executeButton(); }
+  QLabel& executeBlockerLabel() { return plan_panel_->executeBlockerLabel(); }
 
  public slots:
-  void openTaskDialog();
+  void openTaskDialog() { editor_->openTaskDialog(); }
   /// Puts the playhead at marker `index` of the plan.
-  void seekToMarker(int index);
+  void seekToMarker(int index) { plan_panel_->seekToMarker(index); }
 
  private:
-  QWidget* createTaskSection();
-  QWidget* createPlanSection();
-  void connectTask();
-  void connectPlan();
-  void refillParts();
-  void refreshRelations();
-  void refreshPicks();
-  void refreshEditRow();
-  void refreshButtons();
-  void refreshStages();
-  void refreshPlanResult();
-  void refreshPlayback();
-  int selectedRelation() const;
-
-  WorkcellController& workcell_;
-  RelationController& relations_;
-  PlanController& plans_;
   RelationActions* actions_ = nullptr;
-
-  QComboBox* part_a_ = nullptr;
-  QComboBox* part_b_ = nullptr;
-  QComboBox* step_box_ = nullptr;
-  QLabel* step_label_ = nullptr;
-  QLabel* picks_label_ = nullptr;
-  QPushButton* clear_picks_ = nullptr;
-  QComboBox* default_sense_ = nullptr;
-  QDoubleSpinBox* default_offset_ = nullptr;
-  QListWidget* list_ = nullptr;
-  QComboBox* edit_type_ = nullptr;
-  QComboBox* edit_sense_ = nullptr;
-  QDoubleSpinBox* edit_offset_ = nullptr;
-  QLabel* solve_label_ = nullptr;
-
-  QPushButton* plan_ = nullptr;
-  QPushButton* cancel_ = nullptr;
-  QProgressBar* progress_ = nullptr;
-  QLabel* plan_label_ = nullptr;
-  QTabWidget* plan_tabs_ = nullptr;
-  QTableWidget* stages_ = nullptr;
-  QListWidget* markers_ = nullptr;
-  QListWidget* rejected_ = nullptr;
-  QLabel* failure_label_ = nullptr;
-  QToolButton* step_back_ = nullptr;
-  QToolButton* play_ = nullptr;
-  QToolButton* step_forward_ = nullptr;
-  QComboBox* speed_ = nullptr;
-  QLabel* time_label_ = nullptr;
-  QLabel* op_label_ = nullptr;
-  TimelineSlider* timeline_ = nullptr;
-  QPushButton* approve_ = nullptr;
-  QPushButton* reject_ = nullptr;
-  QPushButton* execute_ = nullptr;
-  QLabel* blocker_label_ = nullptr;
+  TaskEditor* editor_ = nullptr;
+  PlanPanel* plan_panel_ = nullptr;
 };
 
 }  // namespace handey
