@@ -7,11 +7,6 @@
 #include <fcl/math/bv/OBBRSS.h>
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/distance.h>
-#include <libqhullcpp/Qhull.h>
-#include <libqhullcpp/QhullFacet.h>
-#include <libqhullcpp/QhullFacetList.h>
-#include <libqhullcpp/QhullVertex.h>
-#include <libqhullcpp/QhullVertexSet.h>
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
@@ -20,12 +15,13 @@
 #include <exception>
 #include <map>
 #include <mutex>
-#include <sstream>
 #include <tuple>
 #include <utility>
 
 #include "core/collision/fcl_internal.hpp"
 #include "core/common/error.hpp"
+#include "core/common/format.hpp"
+#include "core/geometry/convex_hull.hpp"
 #include "core/geometry/obb.hpp"
 #include "core/robot/scene_arm.hpp"
 
@@ -220,13 +216,6 @@ struct PartModel {
   int static_index = -1;
 };
 
-std::string number(double value) {
-  std::ostringstream out;
-  out.precision(12);
-  out << value;
-  return out.str();
-}
-
 void finishObject(Object& object) {
   if (object.geoms.empty()) return;
   Eigen::AlignedBox3d box;
@@ -329,46 +318,33 @@ std::shared_ptr<const fcl::CollisionGeometryd> makeConvex(const Polyhedron& poly
   return convex;
 }
 
-// The convex hull of some points (qhull, directly: a Polyhedron would extract faces and edges
-// nobody needs here), pushed out by a margin (1 um) far above the rounding of qhull and the
+// The convex hull of some points (its triangles alone: a Polyhedron would extract faces and
+// edges nobody needs here), pushed out by a margin (1 um) far above the rounding of qhull and the
 // tolerance of the intersection test, so that it surely encloses them (a hull that missed a
 // sliver of the mesh would make the pre-test answer "free" wrongly); null when qhull cannot
 // make one (flat points): the mesh is then tested without it.
 std::shared_ptr<const Hull> enclosingHull(const std::vector<Eigen::Vector3d>& points) {
   if (points.size() < 4) return nullptr;
-  std::vector<double> coordinates;
-  coordinates.reserve(3 * points.size());
   Eigen::AlignedBox3d bounds;
-  for (const Eigen::Vector3d& p : points) {
-    coordinates.insert(coordinates.end(), {p.x(), p.y(), p.z()});
-    bounds.extend(p);
-  }
-  std::vector<Eigen::Vector3d> hv;
-  std::vector<Eigen::Vector3i> triangles;
-  std::ostringstream messages;  // qhull writes its diagnostics here instead of stderr
+  for (const Eigen::Vector3d& p : points) bounds.extend(p);
+  HullTriangles facets;
   try {
-    orgQhull::Qhull qhull;
-    qhull.setErrorStream(&messages);
-    qhull.setOutputStream(&messages);
-    qhull.runQhull("", 3, static_cast<int>(points.size()), coordinates.data(), "Qt");
-    std::vector<int> index(points.size(), -1);
-    for (const orgQhull::QhullFacet& facet : qhull.facetList()) {
-      if (!facet.isGood()) continue;
-      const orgQhull::QhullVertexSet vertices = facet.vertices();
-      if (vertices.size() != 3) continue;
-      Eigen::Vector3i t;
-      for (int k = 0; k < 3; ++k) {
-        const int id = vertices[k].point().id();
-        if (index[id] < 0) index[id] = static_cast<int>(hv.size()), hv.push_back(points[id]);
-        t[k] = index[id];
-      }
-      const double* plane = facet.hyperplane().coordinates();
-      const Eigen::Vector3d normal(plane[0], plane[1], plane[2]);
-      if ((hv[t[1]] - hv[t[0]]).cross(hv[t[2]] - hv[t[0]]).dot(normal) < 0.0) std::swap(t[1], t[2]);
-      triangles.push_back(t);
-    }
+    facets = convexHullTriangles(points);
   } catch (const std::exception&) {
     return nullptr;  // flat or degenerate points
+  }
+  // The hull's own points only, numbered in the order qhull names them.
+  std::vector<Eigen::Vector3d> hv;
+  std::vector<int> index(points.size(), -1);
+  for (const int id : facets.vertices) {
+    index[static_cast<size_t>(id)] = static_cast<int>(hv.size());
+    hv.push_back(points[static_cast<size_t>(id)]);
+  }
+  std::vector<Eigen::Vector3i> triangles;
+  triangles.reserve(facets.triangles.size());
+  for (const Eigen::Vector3i& t : facets.triangles) {
+    triangles.emplace_back(index[static_cast<size_t>(t[0])], index[static_cast<size_t>(t[1])],
+                           index[static_cast<size_t>(t[2])]);
   }
   if (triangles.empty() || hv.size() < 4) return nullptr;
   auto hull = std::make_shared<Hull>();
@@ -911,7 +887,7 @@ void CollisionWorld::Impl::checkQ(const Eigen::VectorXd& q, const std::string& f
       "expected " + std::to_string(arm->dof()) + " joint values, got " + std::to_string(q.size()));
   for (int i = 0; i < q.size(); ++i) {
     HANDEY_THROW_UNLESS(std::isfinite(q[i]), "", field + "[" + std::to_string(i) + "]",
-                        "joint value is not finite: " + number(q[i]));
+                        "joint value is not finite: " + shortNumber(q[i], 12));
   }
 }
 
@@ -1572,7 +1548,7 @@ SegmentReport CollisionWorld::checkSegment(const Eigen::VectorXd& q_a, const Eig
   impl_->checkQ(q_a, "q_a");
   impl_->checkQ(q_b, "q_b");
   HANDEY_THROW_UNLESS(std::isfinite(query.resolution) && query.resolution > 0.0, "", "resolution",
-                      "must be positive, got " + number(query.resolution));
+                      "must be positive, got " + shortNumber(query.resolution, 12));
   thread_local Impl::Frame frame;
   frame.bodies = bodies_.get();
   int part_index = -1;
@@ -1796,8 +1772,8 @@ ProxyArmPtr CollisionWorld::makeProxy(int last_link, const std::vector<ProxyBox>
                         "link index out of range [0, " + std::to_string(last_link) +
                             "]: " + std::to_string(box.link));
     HANDEY_THROW_UNLESS(box.size.allFinite() && (box.size.array() > 0.0).all(), "", field + ".size",
-                        "box size must be positive, got " + number(box.size.x()) + " " +
-                            number(box.size.y()) + " " + number(box.size.z()));
+                        "box size must be positive, got " + shortNumber(box.size.x(), 12) + " " +
+                            shortNumber(box.size.y(), 12) + " " + shortNumber(box.size.z(), 12));
     HANDEY_THROW_UNLESS(isFinite(box.pose), "", field + ".pose", "pose is not finite");
     stood[b].all = box.stands_for.empty();
     for (const std::string& name : box.stands_for) {
@@ -2085,7 +2061,7 @@ SegmentReport CollisionWorld::checkProxySegment(const Eigen::VectorXd& q_a,
   w.checkQ(q_a, "q_a");
   w.checkQ(q_b, "q_b");
   HANDEY_THROW_UNLESS(std::isfinite(query.resolution) && query.resolution > 0.0, "", "resolution",
-                      "must be positive, got " + number(query.resolution));
+                      "must be positive, got " + shortNumber(query.resolution, 12));
   SegmentReport out;
   const Eigen::VectorXd dq = q_b - q_a;
   out.displacement_bound = proxy.impl_->lever.dot(dq.cwiseAbs());
@@ -2168,7 +2144,7 @@ SegmentReport CollisionWorld::checkDistalSelfSegment(const Eigen::VectorXd& q_a,
   HANDEY_THROW_UNLESS(link >= 0 && link < w.link_count, "", "link",
                       "link index out of range: " + std::to_string(link));
   HANDEY_THROW_UNLESS(std::isfinite(query.resolution) && query.resolution > 0.0, "", "resolution",
-                      "must be positive, got " + number(query.resolution));
+                      "must be positive, got " + shortNumber(query.resolution, 12));
   int part_index = -1;
   w.resolveHeld(held, part_index);
   const Pose in_tool = held ? held->in_tool : Pose::Identity();

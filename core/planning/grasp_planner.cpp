@@ -7,11 +7,12 @@
 #include <limits>
 #include <map>
 #include <memory>
-#include <sstream>
 
 #include "core/collision/mesh_collision.hpp"
 #include "core/common/error.hpp"
+#include "core/common/format.hpp"
 #include "core/geometry/obb.hpp"
+#include "core/geometry/polygon.hpp"
 #include "core/robot/gripper.hpp"
 
 namespace handey {
@@ -28,13 +29,6 @@ constexpr double kPadClearance = 0.0005;
 // inflated gripper is free at its centre or a shrunk one collides there, else split.
 constexpr int kWindow = 9;
 constexpr int kBoxCount = 4;
-
-std::string number(double value) {
-  std::ostringstream out;
-  out.precision(6);
-  out << value;
-  return out.str();
-}
 
 using Vec2 = Eigen::Vector2d;
 
@@ -75,34 +69,17 @@ bool inConvexQuad(const std::array<Vec2, 4>& quad, const Vec2& p) {
   return true;
 }
 
-// Even-odd rule over every loop: inside the outer boundary and outside every hole.
-bool inPolygon(const std::vector<std::vector<Vec2>>& loops, const Vec2& p) {
-  bool inside = false;
-  for (const auto& loop : loops) {
-    const size_t n = loop.size();
-    for (size_t i = 0, j = n - 1; i < n; j = i++) {
-      const Vec2& a = loop[i];
-      const Vec2& b = loop[j];
-      if ((a.y() > p.y()) != (b.y() > p.y())) {
-        const double x = a.x() + (p.y() - a.y()) * (b.x() - a.x()) / (b.y() - a.y());
-        if (p.x() < x) inside = !inside;
-      }
-    }
-  }
-  return inside;
-}
-
 // A face outline in 2-D coordinates of its plane.
 struct FacePlane {
-  Eigen::Vector3d u, v;  // in-plane axes
-  std::vector<std::vector<Vec2>> loops;
-  double beyond = 0.0;  // how far the part's vertices reach outside this face's plane
+  Eigen::Vector3d u, v;      // in-plane axes
+  std::vector<Loop2> loops;  // outline[0] first, then the holes
+  double beyond = 0.0;       // how far the part's vertices reach outside this face's plane
 };
 
 // The quad lies within the polygon: no boundary segment touches it and its centre is inside
 // (so the whole quad is on one side of the boundary, the inner one). Exact on the given
 // coordinates; the caller shrinks the quad by the model tolerance.
-bool quadInPolygon(const std::vector<std::vector<Vec2>>& loops, const std::array<Vec2, 4>& quad) {
+bool quadInPolygon(const std::vector<Loop2>& loops, const std::array<Vec2, 4>& quad) {
   for (const auto& loop : loops) {
     const size_t n = loop.size();
     for (size_t i = 0, j = n - 1; i < n; j = i++) {
@@ -116,7 +93,7 @@ bool quadInPolygon(const std::vector<std::vector<Vec2>>& loops, const std::array
     }
   }
   const Vec2 centre = 0.25 * (quad[0] + quad[1] + quad[2] + quad[3]);
-  return inPolygon(loops, centre);
+  return pointInPolygon(loops, centre);
 }
 
 std::vector<FacePlane> facePlanes(const Polyhedron& part) {
@@ -369,12 +346,12 @@ void validate(const GraspRequest& request) {
   HANDEY_THROW_UNLESS(
       std::isfinite(request.gripper.opening_max) && request.gripper.opening_max > 0.0, "",
       "gripper.opening",
-      "opening_max must be positive, got " + number(request.gripper.opening_max));
+      "opening_max must be positive, got " + shortNumber(request.gripper.opening_max));
   HANDEY_THROW_UNLESS(std::isfinite(request.edge_offset), "", "edge_offset",
-                      "must be finite, got " + number(request.edge_offset));
+                      "must be finite, got " + shortNumber(request.edge_offset));
   HANDEY_THROW_UNLESS(
       std::isfinite(request.range_step) && request.range_step > 0.0 && request.range_step <= kPi,
-      "", "range_step", "must lie in (0, pi], got " + number(request.range_step));
+      "", "range_step", "must lie in (0, pi], got " + shortNumber(request.range_step));
   for (size_t i = 0; i < request.obstacles.size(); ++i) {
     const GraspObstacle& obstacle = request.obstacles[i];
     const std::string field = "obstacles[" + std::to_string(i) + "]";
@@ -630,13 +607,15 @@ GraspReport planGrasps(const GraspRequest& request) {
             grasp.detail.clear();
             grasp.valid = false;
             if (grasp.width > spec.opening_max) {
-              reject(GraspRejection::TooWide,
-                     "width " + number(grasp.width) + " > opening_max " + number(spec.opening_max));
+              reject(GraspRejection::TooWide, "width " + shortNumber(grasp.width) +
+                                                  " > opening_max " +
+                                                  shortNumber(spec.opening_max));
               continue;
             }
             if (grasp.width < spec.opening_min) {
-              reject(GraspRejection::TooNarrow,
-                     "width " + number(grasp.width) + " < opening_min " + number(spec.opening_min));
+              reject(GraspRejection::TooNarrow, "width " + shortNumber(grasp.width) +
+                                                    " < opening_min " +
+                                                    shortNumber(spec.opening_min));
               continue;
             }
 
