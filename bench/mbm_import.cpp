@@ -34,8 +34,9 @@ constexpr double kPi = 3.14159265358979323846;
 // can name both when the value is not what a MoveIt message holds there.
 class Yaml {
  public:
-  Yaml(YAML::Node node, std::string file, std::string field)
-      : node_(std::move(node)), file_(std::move(file)), field_(std::move(field)) {}
+  // YAML::Node has no move constructor: it is copied (a handle; the document is shared).
+  Yaml(const YAML::Node& node, std::string file, std::string field)
+      : node_(node), file_(std::move(file)), field_(std::move(field)) {}
 
   const YAML::Node& node() const { return node_; }
   const std::string& field() const { return field_; }
