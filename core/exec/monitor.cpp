@@ -325,37 +325,47 @@ std::vector<AlarmEvent> Monitor::update(const TeleopSample& sample) {
   return events;
 }
 
-std::vector<Alarm> Monitor::evaluate(const TeleopSample& sample) {
+// One sample's evaluation: the sample, what the model says after it, the alarms raised.
+struct Monitor::Sample {
+  explicit Sample(const TeleopSample& sample) : in(sample) {}
+  const TeleopSample& in;
+  std::vector<Alarm> alarms;
+  std::optional<HeldPart> held;
+  double opening = 0.0;
+  std::string part;  // the current step's part ("" once every step is done)
+  bool holding_part = false;
+  bool near_goal = false;  // holding it, close to its final place
+  bool near_pick = false;  // holding a part, close to where it was taken
+  void raise(AlarmKind kind, AlarmSeverity severity, std::string subject, std::string message) {
+    alarms.push_back({kind, severity, std::move(subject), std::move(message), in.time});
+  }
+};
+
+// Moves the model to the sample (held part, released parts, a grasp or a release re-solves
+// the goal) and fills in what the checks ask of it; false when the sample is refused.
+bool Monitor::moveModel(Sample& s) {
   Impl& m = *impl_;
-  ++stats_.evaluations;
   const ArmModel& arm = m.world.arm();
   const Gripper& gripper = m.world.gripper();
-  std::vector<Alarm> alarms;
-  const auto raise = [&](AlarmKind kind, AlarmSeverity severity, std::string subject,
-                         std::string message) {
-    alarms.push_back({kind, severity, std::move(subject), std::move(message), sample.time});
-  };
-
-  // --- move the model ---
-  if (!arm.withinLimits(sample.q, 1e-9)) {
+  if (!arm.withinLimits(s.in.q, 1e-9)) {
     for (int j = 0; j < arm.dof(); ++j) {
       const double lo = arm.lowerLimits()(j), hi = arm.upperLimits()(j);
-      if (sample.q(j) < lo - 1e-9 || sample.q(j) > hi + 1e-9) {
-        raise(AlarmKind::OutsideJointLimits, AlarmSeverity::Critical,
-              "joint " + std::to_string(j + 1),
-              "joint " + std::to_string(j + 1) + " at " + fixed(sample.q(j) * 180 / kPi, 1) +
-                  " deg is outside its limits [" + fixed(lo * 180 / kPi, 1) + ", " +
-                  fixed(hi * 180 / kPi, 1) + "] deg: the sample is not taken");
+      if (s.in.q(j) < lo - 1e-9 || s.in.q(j) > hi + 1e-9) {
+        s.raise(AlarmKind::OutsideJointLimits, AlarmSeverity::Critical,
+                "joint " + std::to_string(j + 1),
+                "joint " + std::to_string(j + 1) + " at " + fixed(s.in.q(j) * 180 / kPi, 1) +
+                    " deg is outside its limits [" + fixed(lo * 180 / kPi, 1) + ", " +
+                    fixed(hi * 180 / kPi, 1) + "] deg: the sample is not taken");
       }
     }
-    return alarms;
+    return false;
   }
   const std::optional<std::string> held_before = m.robot.world().held();
   try {
-    m.robot.moveJoints({m.robot.currentJoints(), sample.q}, {0.0, 0.0});
-    m.robot.setGripper(gripper.clampOpening(sample.opening));
+    m.robot.moveJoints({m.robot.currentJoints(), s.in.q}, {0.0, 0.0});
+    m.robot.setGripper(gripper.clampOpening(s.in.opening));
   } catch (const DriverError& e) {
-    throw InputError("", "sample at " + fixed(sample.time, 3) + " s", e.what());
+    throw InputError("", "sample at " + fixed(s.in.time, 3) + " s", e.what());
   }
   const Scene& model = m.robot.world();
   for (const Body& b : model.bodies()) {
@@ -375,39 +385,47 @@ std::vector<Alarm> Monitor::evaluate(const TeleopSample& sample) {
     solveGoal();
   }
   const std::optional<std::string>& held_name = model.held();
-  std::optional<HeldPart> held;
-  if (held_name) held = HeldPart{*held_name, model.heldInTool()};
-  const double opening = m.robot.currentOpening();
-  const std::string part = step_ >= 0 ? task_.steps[static_cast<std::size_t>(step_)].place : "";
-  const bool holding_part = step_ >= 0 && held_name == part;
-  const bool near_goal =
-      holding_part &&
-      ((arm.toolPose(sample.q) * model.heldInTool()).translation() - goal_.translation()).norm() <
+  if (held_name) s.held = HeldPart{*held_name, model.heldInTool()};
+  s.opening = m.robot.currentOpening();
+  s.part = step_ >= 0 ? task_.steps[static_cast<std::size_t>(step_)].place : "";
+  s.holding_part = step_ >= 0 && held_name == s.part;
+  s.near_goal =
+      s.holding_part &&
+      ((arm.toolPose(s.in.q) * model.heldInTool()).translation() - goal_.translation()).norm() <
           kNearGoal;
 
-  const bool near_pick =
+  s.near_pick =
       held_name &&
       (model.body(*held_name).pose.translation() - m.pick_pose.translation()).norm() < kNearGoal;
 
-  // --- contact and clearance with the modelled world ---
+  return true;
+}
+
+// Contact with the modelled world, and clearance below the threshold.
+void Monitor::checkContacts(Sample& s) const {
+  Impl& m = *impl_;
+  const Scene& model = m.robot.world();
+  const std::optional<HeldPart>& held = s.held;
+  const double opening = s.opening;
+  const std::string& part = s.part;
   {
     CollisionQuery query;
     query.all_pairs = true;
-    const CollisionReport r = m.world.check(sample.q, opening, held, query);
+    const CollisionReport r = m.world.check(s.in.q, opening, held, query);
     for (const auto& [a, b] : r.pairs) {
       // The held part meeting its assembly at the final place is the goal, not a collision.
-      if (near_goal && a == part &&
+      if (s.near_goal && a == part &&
           std::find(m.assembly_names.begin(), m.assembly_names.end(), b) !=
               m.assembly_names.end()) {
         continue;
       }
       // ... nor is it, just taken, still touching what it rested on.
-      if (held && a == held->name && near_pick &&
+      if (held && a == held->name && s.near_pick &&
           std::find(m.pick_contacts.begin(), m.pick_contacts.end(), b) != m.pick_contacts.end()) {
         continue;
       }
-      raise(AlarmKind::Collision, AlarmSeverity::Critical, a + " / " + b,
-            a + " is in contact with " + b);
+      s.raise(AlarmKind::Collision, AlarmSeverity::Critical, a + " / " + b,
+              a + " is in contact with " + b);
     }
     CollisionQuery near;
     near.self = false;
@@ -415,37 +433,41 @@ std::vector<Alarm> Monitor::evaluate(const TeleopSample& sample) {
     near.clearance_limit = options_.clearance_threshold;
     // The operator is meant to come close to the part to take and, holding it, to where it
     // goes; those do not count for clearance (contact with them still does, above).
-    if (step_ >= 0 && !holding_part) near.ignore_bodies.push_back(part);
-    if (holding_part) near.ignore_bodies = m.assembly_names;
-    if (step_ >= 0 && !holding_part) {
+    if (step_ >= 0 && !s.holding_part) near.ignore_bodies.push_back(part);
+    if (s.holding_part) near.ignore_bodies = m.assembly_names;
+    if (step_ >= 0 && !s.holding_part) {
       // ... and the bodies the part rests on while the fingers reach around it.
       for (std::string& name : touchingBodies(model, part, model.body(part).pose))
         near.ignore_bodies.push_back(std::move(name));
     }
-    const CollisionReport c = m.world.check(sample.q, opening, held, near);
+    const CollisionReport c = m.world.check(s.in.q, opening, held, near);
     if (r.pairs.empty() && c.clearance < options_.clearance_threshold &&
         !c.closest_pair.first.empty()) {
-      raise(AlarmKind::LowClearance, AlarmSeverity::Warning,
-            c.closest_pair.first + " / " + c.closest_pair.second,
-            "clearance " + fixed(c.clearance * 1000.0, 1) + " mm between " + c.closest_pair.first +
-                " and " + c.closest_pair.second + ", below " +
-                fixed(options_.clearance_threshold * 1000.0, 0) + " mm");
+      s.raise(AlarmKind::LowClearance, AlarmSeverity::Warning,
+              c.closest_pair.first + " / " + c.closest_pair.second,
+              "clearance " + fixed(c.clearance * 1000.0, 1) + " mm between " +
+                  c.closest_pair.first + " and " + c.closest_pair.second + ", below " +
+                  fixed(options_.clearance_threshold * 1000.0, 0) + " mm");
     }
   }
+}
 
-  // --- joint limits and singularities ---
+// Joints near their limits, the arm near a singularity.
+void Monitor::checkJoints(Sample& s) const {
+  Impl& m = *impl_;
+  const ArmModel& arm = m.world.arm();
   for (int j = 0; j < arm.dof(); ++j) {
-    const double to_lower = sample.q(j) - arm.lowerLimits()(j);
-    const double to_upper = arm.upperLimits()(j) - sample.q(j);
+    const double to_lower = s.in.q(j) - arm.lowerLimits()(j);
+    const double to_upper = arm.upperLimits()(j) - s.in.q(j);
     const double margin = std::min(to_lower, to_upper);
     if (margin < options_.joint_limit_margin) {
-      raise(AlarmKind::NearJointLimit, AlarmSeverity::Warning, "joint " + std::to_string(j + 1),
-            "joint " + std::to_string(j + 1) + " is " + fixed(margin * 180 / kPi, 1) +
-                " deg from its " + (to_lower < to_upper ? "lower" : "upper") + " limit");
+      s.raise(AlarmKind::NearJointLimit, AlarmSeverity::Warning, "joint " + std::to_string(j + 1),
+              "joint " + std::to_string(j + 1) + " is " + fixed(margin * 180 / kPi, 1) +
+                  " deg from its " + (to_lower < to_upper ? "lower" : "upper") + " limit");
     }
   }
   {
-    const Eigen::MatrixXd jac = arm.jacobian(sample.q);
+    const Eigen::MatrixXd jac = arm.jacobian(s.in.q);
     const Eigen::JacobiSVD<Eigen::MatrixXd> svd(jac, Eigen::ComputeFullV);
     const Eigen::Index last = svd.singularValues().size() - 1;
     const double smallest = svd.singularValues()(last);
@@ -457,178 +479,197 @@ std::vector<Alarm> Monitor::evaluate(const TeleopSample& sample) {
       for (Eigen::Index j = 0; j < v.size(); ++j) {
         if (std::abs(v(j)) > 0.3) joints += (joints.empty() ? "" : ", ") + std::to_string(j + 1);
       }
-      raise(AlarmKind::NearSingularity, AlarmSeverity::Warning, "arm",
-            "near a singularity (smallest singular value of the Jacobian " + fixed(smallest, 4) +
-                ", below " + fixed(options_.singularity_threshold, 3) + "): turning joint(s) " +
-                joints + " together barely moves the tool, so some tool motions need large " +
-                "joint speeds");
+      s.raise(AlarmKind::NearSingularity, AlarmSeverity::Warning, "arm",
+              "near a singularity (smallest singular value of the Jacobian " + fixed(smallest, 4) +
+                  ", below " + fixed(options_.singularity_threshold, 3) + "): turning joint(s) " +
+                  joints + " together barely moves the tool, so some tool motions need large " +
+                  "joint speeds");
     }
   }
+}
 
-  // --- the goal: what the grasp in hand allows ---
-  if (holding_part) {
-    if (!m.goal_check || !m.goal_check->in_tool.isApprox(model.heldInTool(), 1e-9)) {
-      ++stats_.goal_checks;
-      Impl::GoalCheck g;
-      g.in_tool = model.heldInTool();
-      // Back-projection: the assembly carried into the held part's current frame. The
-      // gripper inside it now is the gripper inside it at the final place.
-      const Pose part_now = arm.toolPose(sample.q) * g.in_tool;
-      for (const auto& [name, rel] : m.assembly_rel) m.assembly->setBodyPose(name, part_now * rel);
-      CollisionQuery query;
-      query.all_pairs = true;
-      query.self = false;
-      const CollisionReport r = m.assembly->check(sample.q, opening, std::nullopt, query);
-      for (const auto& [a, b] : r.pairs) {
-        if (!isGripperBox(a) && !isGripperBox(b)) continue;
-        g.blocks =
-            Alarm{AlarmKind::GraspBlocksAssembly, AlarmSeverity::Critical, part,
-                  "the grasp in hand does not permit the assembly: at " + part +
-                      "'s final place the " + (isGripperBox(a) ? a : b) + " would be inside " +
-                      (isGripperBox(a) ? b : a) + "; put " + part + " down and take it another way",
-                  0.0};
-        break;
-      }
-      const Pose tool_goal = goal_ * g.in_tool.inverse();
-      const IkSolutions at = m.ik->solve(tool_goal);
-      std::string blocked;
-      if (!g.blocks) {
-        Pose above = tool_goal;
-        above.translation().z() += options_.pre_distance;
-        const IkSolutions up = m.ik->solve(above);
-        for (const IkJoints& branch : at.solutions) {
-          const Eigen::VectorXd q_goal(branch);
-          CollisionQuery all;
-          all.all_pairs = true;
-          bool free = true;
-          for (const auto& [a, b] : m.world.check(q_goal, opening, held, all).pairs) {
-            if (a == part) continue;  // the part meeting its assembly
-            free = false;
-            blocked = a + " / " + b;
-            break;
-          }
-          if (!free) continue;
-          // The branch above it nearest in joints, free.
-          std::optional<Eigen::VectorXd> best;
-          for (const IkJoints& u : up.solutions) {
-            const Eigen::VectorXd qu(u);
-            if ((qu - q_goal).cwiseAbs().maxCoeff() > 0.5) continue;
-            if (!best || (qu - q_goal).norm() < (*best - q_goal).norm()) best = qu;
-          }
-          if (best && !m.world.check(*best, opening, held).collision) g.above.push_back(*best);
+// Holding the step's part: whether the grasp in hand permits the assembly, whether the arm
+// reaches the final place with it, and a path from here to above it.
+void Monitor::checkGoal(Sample& s) {
+  Impl& m = *impl_;
+  const ArmModel& arm = m.world.arm();
+  const Scene& model = m.robot.world();
+  const std::optional<HeldPart>& held = s.held;
+  const double opening = s.opening;
+  const std::string& part = s.part;
+  if (!m.goal_check || !m.goal_check->in_tool.isApprox(model.heldInTool(), 1e-9)) {
+    ++stats_.goal_checks;
+    Impl::GoalCheck g;
+    g.in_tool = model.heldInTool();
+    // Back-projection: the assembly carried into the held part's current frame. The
+    // gripper inside it now is the gripper inside it at the final place.
+    const Pose part_now = arm.toolPose(s.in.q) * g.in_tool;
+    for (const auto& [name, rel] : m.assembly_rel) m.assembly->setBodyPose(name, part_now * rel);
+    CollisionQuery query;
+    query.all_pairs = true;
+    query.self = false;
+    const CollisionReport r = m.assembly->check(s.in.q, opening, std::nullopt, query);
+    for (const auto& [a, b] : r.pairs) {
+      if (!isGripperBox(a) && !isGripperBox(b)) continue;
+      g.blocks =
+          Alarm{AlarmKind::GraspBlocksAssembly, AlarmSeverity::Critical, part,
+                "the grasp in hand does not permit the assembly: at " + part +
+                    "'s final place the " + (isGripperBox(a) ? a : b) + " would be inside " +
+                    (isGripperBox(a) ? b : a) + "; put " + part + " down and take it another way",
+                0.0};
+      break;
+    }
+    const Pose tool_goal = goal_ * g.in_tool.inverse();
+    const IkSolutions at = m.ik->solve(tool_goal);
+    std::string blocked;
+    if (!g.blocks) {
+      Pose above = tool_goal;
+      above.translation().z() += options_.pre_distance;
+      const IkSolutions up = m.ik->solve(above);
+      for (const IkJoints& branch : at.solutions) {
+        const Eigen::VectorXd q_goal(branch);
+        CollisionQuery all;
+        all.all_pairs = true;
+        bool free = true;
+        for (const auto& [a, b] : m.world.check(q_goal, opening, held, all).pairs) {
+          if (a == part) continue;  // the part meeting its assembly
+          free = false;
+          blocked = a + " / " + b;
+          break;
         }
-        if (!at.ok()) {
-          g.no_ik = Alarm{AlarmKind::NoIkAtGoal, AlarmSeverity::Critical, part,
-                          "no arm configuration puts " + part +
-                              " at its final place with the grasp in hand (" + at.reason +
-                              "); put it down and take it another way",
-                          0.0};
-        } else if (g.above.empty()) {
-          g.no_ik = Alarm{AlarmKind::NoIkAtGoal, AlarmSeverity::Critical, part,
-                          "every arm configuration that puts " + part +
-                              " at its final place with this grasp collides" +
-                              (blocked.empty() ? std::string(" or cannot be reached from above")
-                                               : " (" + blocked + ")"),
-                          0.0};
+        if (!free) continue;
+        // The branch above it nearest in joints, free.
+        std::optional<Eigen::VectorXd> best;
+        for (const IkJoints& u : up.solutions) {
+          const Eigen::VectorXd qu(u);
+          if ((qu - q_goal).cwiseAbs().maxCoeff() > 0.5) continue;
+          if (!best || (qu - q_goal).norm() < (*best - q_goal).norm()) best = qu;
+        }
+        if (best && !m.world.check(*best, opening, held).collision) g.above.push_back(*best);
+      }
+      if (!at.ok()) {
+        g.no_ik = Alarm{AlarmKind::NoIkAtGoal, AlarmSeverity::Critical, part,
+                        "no arm configuration puts " + part +
+                            " at its final place with the grasp in hand (" + at.reason +
+                            "); put it down and take it another way",
+                        0.0};
+      } else if (g.above.empty()) {
+        g.no_ik = Alarm{AlarmKind::NoIkAtGoal, AlarmSeverity::Critical, part,
+                        "every arm configuration that puts " + part +
+                            " at its final place with this grasp collides" +
+                            (blocked.empty() ? std::string(" or cannot be reached from above")
+                                             : " (" + blocked + ")"),
+                        0.0};
+      }
+    }
+    m.goal_check = std::move(g);
+    m.kept_path.clear();
+    m.path_alarm.reset();
+    m.last_plan_time = -1e9;
+  }
+  const Impl::GoalCheck& g = *m.goal_check;
+  if (g.blocks) s.alarms.push_back(*g.blocks);
+  if (g.no_ik) s.alarms.push_back(*g.no_ik);
+  // --- is there a path from here to above the final place? ---
+  if (!g.blocks && !g.no_ik && !s.near_goal) {
+    MotionRequest request;
+    request.start = s.in.q;
+    request.opening = opening;
+    request.held = held;
+    bool found = false;
+    // The kept path: joined from here by one free straight segment, it still answers.
+    if (!options_.keep_path) m.kept_path.clear();
+    if (!m.kept_path.empty()) {
+      const std::size_t n = m.kept_path.size();
+      for (const std::size_t k : {n - 1, n / 2, std::size_t{0}}) {
+        const SegmentReport joined = m.world.checkSegment(s.in.q, m.kept_path[k], opening, held);
+        if (!joined.collision) {
+          found = true;
+          m.kept_path.erase(m.kept_path.begin(),
+                            m.kept_path.begin() + static_cast<std::ptrdiff_t>(k));
+          m.kept_path.insert(m.kept_path.begin(), s.in.q);
+          ++stats_.path_reuses;
+          break;
         }
       }
-      m.goal_check = std::move(g);
-      m.kept_path.clear();
+    }
+    const bool retry = m.last_plan_q.size() != s.in.q.size() ||
+                       (s.in.q - m.last_plan_q).cwiseAbs().maxCoeff() > kReplanDistance ||
+                       s.in.time - m.last_plan_time > kReplanPeriod;
+    if (!found && (!m.path_alarm || retry || !options_.keep_path)) {
+      std::string why;
+      for (const Eigen::VectorXd& goal : g.above) {
+        ++stats_.path_plans;
+        request.goal = goal;
+        request.time_limit_s = options_.path_time_limit_s;
+        request.seed = options_.seed;
+        const PlannedMotion planned = planMotion(m.world, request);
+        if (planned.result.status == MotionStatus::Solved) {
+          m.kept_path = planned.result.path;
+          found = true;
+          break;
+        }
+        if (planned.result.status == MotionStatus::StartInCollision) {
+          found = true;  // the collision alarm says it; no path verdict from inside a body
+          break;
+        }
+        why = planned.result.reason;
+      }
+      m.last_plan_q = s.in.q;
+      m.last_plan_time = s.in.time;
       m.path_alarm.reset();
-      m.last_plan_time = -1e9;
-    }
-    const Impl::GoalCheck& g = *m.goal_check;
-    if (g.blocks) alarms.push_back(*g.blocks);
-    if (g.no_ik) alarms.push_back(*g.no_ik);
-    // --- is there a path from here to above the final place? ---
-    if (!g.blocks && !g.no_ik && !near_goal) {
-      MotionRequest request;
-      request.start = sample.q;
-      request.opening = opening;
-      request.held = held;
-      bool found = false;
-      // The kept path: joined from here by one free straight segment, it still answers.
-      if (!options_.keep_path) m.kept_path.clear();
-      if (!m.kept_path.empty()) {
-        const std::size_t n = m.kept_path.size();
-        for (const std::size_t k : {n - 1, n / 2, std::size_t{0}}) {
-          const SegmentReport s = m.world.checkSegment(sample.q, m.kept_path[k], opening, held);
-          if (!s.collision) {
-            found = true;
-            m.kept_path.erase(m.kept_path.begin(),
-                              m.kept_path.begin() + static_cast<std::ptrdiff_t>(k));
-            m.kept_path.insert(m.kept_path.begin(), sample.q);
-            ++stats_.path_reuses;
-            break;
-          }
-        }
+      if (!found) {
+        m.path_alarm =
+            Alarm{AlarmKind::NoPathToGoal, AlarmSeverity::Warning, part,
+                  "no collision-free path found from here to above " + part +
+                      "'s final place within " + fixed(options_.path_time_limit_s * 1000, 0) +
+                      " ms" + (why.empty() ? "" : " (" + why + ")"),
+                  0.0};
       }
-      const bool retry = m.last_plan_q.size() != sample.q.size() ||
-                         (sample.q - m.last_plan_q).cwiseAbs().maxCoeff() > kReplanDistance ||
-                         sample.time - m.last_plan_time > kReplanPeriod;
-      if (!found && (!m.path_alarm || retry || !options_.keep_path)) {
-        std::string why;
-        for (const Eigen::VectorXd& goal : g.above) {
-          ++stats_.path_plans;
-          request.goal = goal;
-          request.time_limit_s = options_.path_time_limit_s;
-          request.seed = options_.seed;
-          const PlannedMotion planned = planMotion(m.world, request);
-          if (planned.result.status == MotionStatus::Solved) {
-            m.kept_path = planned.result.path;
-            found = true;
-            break;
-          }
-          if (planned.result.status == MotionStatus::StartInCollision) {
-            found = true;  // the collision alarm says it; no path verdict from inside a body
-            break;
-          }
-          why = planned.result.reason;
-        }
-        m.last_plan_q = sample.q;
-        m.last_plan_time = sample.time;
-        m.path_alarm.reset();
-        if (!found) {
-          m.path_alarm =
-              Alarm{AlarmKind::NoPathToGoal, AlarmSeverity::Warning, part,
-                    "no collision-free path found from here to above " + part +
-                        "'s final place within " + fixed(options_.path_time_limit_s * 1000, 0) +
-                        " ms" + (why.empty() ? "" : " (" + why + ")"),
-                    0.0};
-        }
-      } else if (found) {
-        m.path_alarm.reset();
-      }
-      if (m.path_alarm) alarms.push_back(*m.path_alarm);
+    } else if (found) {
+      m.path_alarm.reset();
     }
-  } else if (step_ >= 0 && !held_name) {
-    // Early warning: the fingers around the part, not closed yet, where a grasp would block
-    // the assembly.
-    const Body& body = model.body(part);
-    const Pose tool = arm.toolPose(sample.q);
-    const Pose in_tool = tool.inverse() * body.pose;
-    const Pose gripper_frame = tool * model.gripper.mount_pose;
-    const Eigen::Vector3d centre = body.pose * body.geometry->bounds().center();
-    const Eigen::Vector3d in_gripper = gripper_frame.inverse() * centre;
-    const bool around =
-        in_gripper.head<2>().norm() < 0.5 * gripper.openingMax() && std::abs(in_gripper.z()) < 0.2;
-    if (around) {
-      for (const auto& [name, rel] : m.assembly_rel)
-        m.assembly->setBodyPose(name, tool * in_tool * rel);
-      CollisionQuery query;
-      query.all_pairs = true;
-      query.self = false;
-      for (const auto& [a, b] : m.assembly->check(sample.q, opening, std::nullopt, query).pairs) {
-        if (!isGripperBox(a) && !isGripperBox(b)) continue;
-        raise(AlarmKind::GraspBlocksAssembly, AlarmSeverity::Warning, part,
+    if (m.path_alarm) s.alarms.push_back(*m.path_alarm);
+  }
+}
+
+// Early warning: the fingers around the part, not closed yet, where a grasp would block the
+// assembly.
+void Monitor::warnGraspAround(Sample& s) {
+  Impl& m = *impl_;
+  const ArmModel& arm = m.world.arm();
+  const Scene& model = m.robot.world();
+  const double opening = s.opening;
+  const std::string& part = s.part;
+  const Gripper& gripper = m.world.gripper();
+  const Body& body = model.body(part);
+  const Pose tool = arm.toolPose(s.in.q);
+  const Pose in_tool = tool.inverse() * body.pose;
+  const Pose gripper_frame = tool * model.gripper.mount_pose;
+  const Eigen::Vector3d centre = body.pose * body.geometry->bounds().center();
+  const Eigen::Vector3d in_gripper = gripper_frame.inverse() * centre;
+  const bool around =
+      in_gripper.head<2>().norm() < 0.5 * gripper.openingMax() && std::abs(in_gripper.z()) < 0.2;
+  if (around) {
+    for (const auto& [name, rel] : m.assembly_rel)
+      m.assembly->setBodyPose(name, tool * in_tool * rel);
+    CollisionQuery query;
+    query.all_pairs = true;
+    query.self = false;
+    for (const auto& [a, b] : m.assembly->check(s.in.q, opening, std::nullopt, query).pairs) {
+      if (!isGripperBox(a) && !isGripperBox(b)) continue;
+      s.raise(AlarmKind::GraspBlocksAssembly, AlarmSeverity::Warning, part,
               "grasping " + part + " here would not permit the assembly: at its final place the " +
                   (isGripperBox(a) ? a : b) + " would be inside " + (isGripperBox(a) ? b : a));
-        break;
-      }
+      break;
     }
   }
+}
 
-  // --- parts left where the range finder cannot see them ---
+// Parts left where the range finder cannot see them.
+void Monitor::checkVisibility(Sample& s) {
+  Impl& m = *impl_;
+  const Scene& model = m.robot.world();
   if (m.has_camera) {
     for (const Body& b : model.bodies()) {
       if (b.role != BodyRole::Part || model.held() == b.name || !b.geometry) continue;
@@ -662,12 +703,26 @@ std::vector<Alarm> Monitor::evaluate(const TeleopSample& sample) {
       }
       if (it->second.second) {
         Alarm a = *it->second.second;
-        a.raised_at = sample.time;
-        alarms.push_back(a);
+        a.raised_at = s.in.time;
+        s.alarms.push_back(a);
       }
     }
   }
-  return alarms;
+}
+
+std::vector<Alarm> Monitor::evaluate(const TeleopSample& sample) {
+  ++stats_.evaluations;
+  Sample s(sample);
+  if (!moveModel(s)) return s.alarms;
+  checkContacts(s);
+  checkJoints(s);
+  if (s.holding_part) {
+    checkGoal(s);
+  } else if (step_ >= 0 && !s.held) {
+    warnGraspAround(s);
+  }
+  checkVisibility(s);
+  return s.alarms;
 }
 
 }  // namespace handey

@@ -133,8 +133,16 @@ class Monitor {
 
  private:
   struct Impl;
+  struct Sample;
   void solveGoal();
   std::vector<Alarm> evaluate(const TeleopSample& sample);
+  // The steps of evaluate(), in order.
+  bool moveModel(Sample& s);
+  void checkContacts(Sample& s) const;
+  void checkJoints(Sample& s) const;
+  void checkGoal(Sample& s);
+  void warnGraspAround(Sample& s);
+  void checkVisibility(Sample& s);
 
   std::unique_ptr<Impl> impl_;
   Task task_;
