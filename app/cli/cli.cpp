@@ -3,6 +3,7 @@
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
+#include <iostream>
 #include <sstream>
 
 #include "app/cli/cli_internal.hpp"
@@ -278,4 +279,14 @@ const std::vector<Command>& commands() {
 }
 
 }  // namespace cli
+int runCliMain(int argc, char** argv) {
+  const std::vector<std::string> args(argv, argv + argc);
+  try {
+    return runCli(args, std::cout, std::cerr);
+  } catch (const std::exception& e) {
+    std::cerr << "handey-cli: internal error: " << e.what() << "\n";
+    return 2;  // an escaped exception is still reported as bad input, never a crash
+  }
+}
+
 }  // namespace handey

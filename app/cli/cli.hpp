@@ -10,5 +10,8 @@
 namespace handey {
 
 int runCli(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+/// runCli on argv (argv[0] the command) with standard output and error; an exception that
+/// escapes is still reported (exit 2), never a crash. What the command libraries export.
+int runCliMain(int argc, char** argv);
 
 }  // namespace handey

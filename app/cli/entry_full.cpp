@@ -1,10 +1,5 @@
 // libhandey_cli_full.so: every command (the launcher sends it those the light library does not
 // run).
-#include <exception>
-#include <iostream>
-#include <string>
-#include <vector>
-
 #include "app/cli/cli.hpp"
 #include "app/cli/cli_internal.hpp"
 
@@ -40,11 +35,5 @@ const std::map<std::string, RunFunction>& runners() {
 }  // namespace handey::cli
 
 extern "C" __attribute__((visibility("default"))) int handey_cli_run(int argc, char** argv) {
-  const std::vector<std::string> args(argv, argv + argc);
-  try {
-    return handey::runCli(args, std::cout, std::cerr);
-  } catch (const std::exception& e) {
-    std::cerr << "handey-cli: internal error: " << e.what() << "\n";
-    return 2;  // an escaped exception is still reported as bad input, never a crash
-  }
+  return handey::runCliMain(argc, argv);
 }

@@ -1,10 +1,5 @@
 // libhandey_cli_light.so: the commands that need a scene, an arm and a collision world but
 // none of OpenCV, OMPL or Embree (command_specs.hpp).
-#include <exception>
-#include <iostream>
-#include <string>
-#include <vector>
-
 #include "app/cli/cli.hpp"
 #include "app/cli/cli_internal.hpp"
 
@@ -26,11 +21,5 @@ const std::map<std::string, RunFunction>& runners() {
 }  // namespace handey::cli
 
 extern "C" __attribute__((visibility("default"))) int handey_cli_run(int argc, char** argv) {
-  const std::vector<std::string> args(argv, argv + argc);
-  try {
-    return handey::runCli(args, std::cout, std::cerr);
-  } catch (const std::exception& e) {
-    std::cerr << "handey-cli: internal error: " << e.what() << "\n";
-    return 2;  // an escaped exception is still reported as bad input, never a crash
-  }
+  return handey::runCliMain(argc, argv);
 }
