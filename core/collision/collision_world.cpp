@@ -19,6 +19,7 @@
 #include <utility>
 
 #include "core/collision/fcl_internal.hpp"
+#include "core/common/contract.hpp"
 #include "core/common/error.hpp"
 #include "core/common/format.hpp"
 #include "core/geometry/convex_hull.hpp"
@@ -892,7 +893,7 @@ void CollisionWorld::Impl::checkQ(const Eigen::VectorXd& q, const std::string& f
 }
 
 void CollisionWorld::Impl::build(const Scene& scene, const Impl* like) {
-  HANDEY_THROW_UNLESS(arm != nullptr, "", "arm", "no arm model given");
+  HANDEY_REQUIRE(arm != nullptr, "no arm model given");
   const auto& links = arm->links();
   link_count = static_cast<int>(links.size());
   // The trees and hulls of a detailed arm's links are most of a world's construction: a world
@@ -1908,7 +1909,7 @@ CollisionReport CollisionWorld::checkProxy(const Eigen::VectorXd& q, const Proxy
                                            const CollisionQuery& query) const {
   const Impl& w = *impl_;
   const ProxyArm::Impl& p = *proxy.impl_;
-  HANDEY_THROW_UNLESS(p.world == &w, "", "proxy", "made by another collision world");
+  HANDEY_REQUIRE(p.world == &w, "the proxy was made by another collision world");
   w.checkQ(q, "q");
   thread_local ProxyFrame frame;
   w.resolveIgnored(query.ignore_bodies, frame.ignored);
@@ -2057,7 +2058,7 @@ SegmentReport CollisionWorld::checkProxySegment(const Eigen::VectorXd& q_a,
                                                 const Eigen::VectorXd& q_b, const ProxyArm& proxy,
                                                 const SegmentQuery& query) const {
   const Impl& w = *impl_;
-  HANDEY_THROW_UNLESS(proxy.impl_->world == &w, "", "proxy", "made by another collision world");
+  HANDEY_REQUIRE(proxy.impl_->world == &w, "the proxy was made by another collision world");
   w.checkQ(q_a, "q_a");
   w.checkQ(q_b, "q_b");
   HANDEY_THROW_UNLESS(std::isfinite(query.resolution) && query.resolution > 0.0, "", "resolution",

@@ -11,6 +11,7 @@
 #include <numeric>
 #include <opencv2/imgproc.hpp>
 
+#include "core/common/contract.hpp"
 #include "core/common/error.hpp"
 #include "core/geometry/placements.hpp"
 #include "core/geometry/symmetry.hpp"
@@ -139,7 +140,7 @@ struct Candidate {
 }  // namespace
 
 Localizer::Localizer(PolyhedronPtr model) : model_(std::move(model)) {
-  HANDEY_THROW_UNLESS(model_ != nullptr, "", "model", "no part model given");
+  HANDEY_REQUIRE(model_ != nullptr, "no part model given");
   HANDEY_THROW_UNLESS(!model_->triangles().empty(), model_->source(), "model",
                       "the part model has no triangles");
   symmetries_ = symmetryTransforms(*model_);

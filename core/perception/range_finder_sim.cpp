@@ -12,6 +12,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/common/contract.hpp"
 #include "core/common/error.hpp"
 
 namespace handey {
@@ -313,7 +314,7 @@ CameraModel cropToSolids(const CameraModel& camera, const std::vector<SimMesh>& 
   double u_min = std::numeric_limits<double>::infinity(), v_min = u_min;
   double u_max = -u_min, v_max = -u_min;
   for (const SimMesh& solid : solids) {
-    HANDEY_THROW_UNLESS(solid.geometry != nullptr, "", "geometry", "a solid without geometry");
+    HANDEY_REQUIRE(solid.geometry != nullptr, "a solid without geometry");
     for (const Eigen::Vector3d& p : solid.geometry->vertices()) {
       const Eigen::Vector3d c = world_to_camera * (solid.pose * p);
       if (!(c.z() > 1e-6)) return camera;

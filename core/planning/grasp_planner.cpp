@@ -9,6 +9,7 @@
 #include <memory>
 
 #include "core/collision/mesh_collision.hpp"
+#include "core/common/contract.hpp"
 #include "core/common/error.hpp"
 #include "core/common/format.hpp"
 #include "core/geometry/obb.hpp"
@@ -337,7 +338,7 @@ std::vector<AngleInterval> intervalsOf(const std::vector<char>& free, double ste
 }
 
 void validate(const GraspRequest& request) {
-  HANDEY_THROW_UNLESS(request.part != nullptr, "", "part", "no part given to the grasp planner");
+  HANDEY_REQUIRE(request.part != nullptr, "no part given to the grasp planner");
   request.part->requireClosed("part");
   HANDEY_THROW_UNLESS(!request.part->faces().empty(), request.part->source(), "part",
                       "the part has no faces");

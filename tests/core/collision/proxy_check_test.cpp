@@ -11,6 +11,7 @@
 #include <set>
 
 #include "core/collision/collision_world.hpp"
+#include "core/common/contract.hpp"
 #include "core/common/error.hpp"
 #include "core/world/scene_file.hpp"
 #include "tests/support/arm_configs.hpp"
@@ -371,6 +372,30 @@ TEST_F(ProxyFigure1, BadProxyInputNamesTheField) {
   Eigen::VectorXd short_q(4);
   short_q.setZero();
   test::expectError([&] { world_->checkProxy(short_q, kWristLink, {box}); }, "", "q", "6");
+}
+
+}  // namespace
+}  // namespace handey
+
+namespace handey {
+namespace {
+
+// A proxy belongs to the model that made it: a copy of the world (the same model) takes it, a
+// world built apart refuses it as a broken contract, not as bad input.
+TEST(ProxyContract, AProxyOfAnotherModelIsAContractViolation) {
+  const Scene scene = loadScene(test::modelPath("scenes/figure1.scene.json"));
+  const CollisionWorld world = makeCollisionWorld(scene);
+  const CollisionWorld copy = world;
+  const CollisionWorld apart = makeCollisionWorld(scene);
+  ProxyBox box;
+  box.name = "wrist_box";
+  box.link = kWristLink;
+  box.size = Eigen::Vector3d(0.1, 0.1, 0.1);
+  const ProxyArmPtr proxy = world.makeProxy(kWristLink, {box});
+  const Eigen::VectorXd home = homeOf(scene);
+  EXPECT_EQ(copy.checkProxy(home, *proxy).collision, world.checkProxy(home, *proxy).collision);
+  EXPECT_THROW(apart.checkProxy(home, *proxy), ContractViolation);
+  EXPECT_THROW(apart.checkProxySegment(home, home, *proxy), ContractViolation);
 }
 
 }  // namespace
