@@ -312,7 +312,7 @@ TEST_F(ProxyFigure1, ProxySegmentFindsAThinPlateBetweenFreeEnds) {
   EXPECT_FALSE(
       world.checkProxy(q_a + (first.t - 1.0 / first.steps) * (q_b - q_a), *proxy).collision);
   // A proxy made by another world is refused.
-  EXPECT_THROW(world_->checkProxy(q_a, *proxy), InputError);
+  EXPECT_THROW(world_->checkProxy(q_a, *proxy), ContractViolation);
 }
 
 TEST_F(ProxyFigure1, DistalSelfCheckSeesOnlyThePairsOfTheWrist) {

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "bench/locate_bench.hpp"
+#include "core/common/contract.hpp"
 #include "core/common/error.hpp"
 #include "core/geometry/symmetry.hpp"
 #include "core/perception/depth_io.hpp"
@@ -292,7 +293,7 @@ TEST(Localizer, RejectsEmptyMapsAndModels) {
   DepthMap zero(CameraModel::fromRangeFinder(scene.range_finder));
   EXPECT_THROW(localizer.locate(zero), InputError);
   EXPECT_THROW(localizer.locate(DepthMap()), InputError);
-  EXPECT_THROW(Localizer(nullptr), InputError);
+  EXPECT_THROW(Localizer(nullptr), ContractViolation) << "a caller's bug, not bad input";
 }
 
 TEST(Localizer, PoseErrorIsSymmetryAware) {

@@ -11,6 +11,7 @@
 #include <set>
 
 #include "core/collision/mesh_collision.hpp"
+#include "core/common/contract.hpp"
 #include "core/common/error.hpp"
 #include "core/robot/gripper.hpp"
 #include "tests/support/test_support.hpp"
@@ -516,7 +517,7 @@ TEST(GraspPlanner, IntervalThroughPiContainsBothSides) {
 TEST(GraspPlanner, BadInputThrows) {
   GraspRequest request = requestFor(cube(0.04));
   request.part = nullptr;
-  EXPECT_THROW(planGrasps(request), InputError);
+  EXPECT_THROW(planGrasps(request), ContractViolation) << "a caller's bug, not bad input";
 
   const std::vector<Eigen::Vector3d> vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
   request.part = std::make_shared<const Polyhedron>(
