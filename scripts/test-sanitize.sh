@@ -35,13 +35,13 @@ rendering="SceneRendererTest|ImageRegression|HandeyAppTest\.Screenshot"
 ompl="^OmplPlanner\."
 cd "$root"
 status=0
-xvfb-run -a -s "-screen 0 1280x1024x24" \
+xvfb-run -a -s "-screen 0 1280x1024x24 -noreset" \
   ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 1800 \
   -E "$rendering|$ompl" "$@" || status=$?
 ASAN_OPTIONS="$asan:fast_unwind_on_malloc=0" \
   ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 1800 -R "$ompl" "$@" ||
   status=$?
-ASAN_OPTIONS="$asan:detect_leaks=0" xvfb-run -a -s "-screen 0 1280x1024x24" \
+ASAN_OPTIONS="$asan:detect_leaks=0" xvfb-run -a -s "-screen 0 1280x1024x24 -noreset" \
   ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 1800 -R "$rendering" "$@" ||
   status=$?
 exit "$status"

@@ -13,7 +13,7 @@
 // To regenerate the baselines after an intended change of the pictures, run the test with
 // HANDEY_UPDATE_BASELINES=1 (under xvfb-run, as the suite does), look at the new PNGs and
 // commit them:
-//   HANDEY_UPDATE_BASELINES=1 xvfb-run -a -s "-screen 0 1280x1024x24"
+//   HANDEY_UPDATE_BASELINES=1 xvfb-run -a -s "-screen 0 1280x1024x24 -noreset"
 //   <build>/tests/ui/handey_test_ui_images
 
 #include <gtest/gtest.h>
