@@ -620,7 +620,7 @@ LocateBenchReport runLocateBench(const Scene& base, const std::vector<BenchPart>
       ours.time_ms = ms_since(start);
       ours.found = located.found;
       ours.score = located.found ? located.best.score : located.best_score_seen;
-      ours.reason = located.reason;
+      ours.reason = located.stage.reason;
       ours.truth_score =
           loc.verify(map, located.segments, map.camera().pose.inverse() * result.scene.truth, o)
               .score;

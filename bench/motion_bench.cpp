@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "bench/mbm_import.hpp"
+#include "core/common/contract.hpp"
 #include "core/common/error.hpp"
 #include "core/common/format.hpp"
 #include "core/common/json_internal.hpp"
@@ -22,10 +23,6 @@ using Clock = std::chrono::steady_clock;
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kEndTolerance = 1e-6;  // rad: a path must start and end where it was asked
-
-double elapsedMs(Clock::time_point since) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - since).count();
-}
 
 // Linear interpolation between closest ranks (numpy's default); 0 for no values.
 double percentile(std::vector<double> values, double p) {
@@ -169,13 +166,13 @@ std::vector<MotionTrial> runMotionProblem(const std::string& scenario, int index
     } catch (const std::exception& e) {
       result = MotionResult();
       result.status = MotionStatus::NoPath;
-      result.reason = std::string("the planner threw: ") + e.what();
+      result.stage.reason = std::string("the planner threw: ") + e.what();
     }
-    trial.time_ms = elapsedMs(start);
+    trial.time_ms = msSince(start);
     trial.status = result.status;
-    trial.planner_time_ms = result.time_ms;
+    trial.planner_time_ms = result.stage.timing.total_ms;
     trial.produced_by = result.planner;
-    trial.reason = result.reason;
+    trial.reason = result.stage.reason;
     trial.waypoints = static_cast<int>(result.path.size());
     if (result.solved()) {
       const std::string why =
@@ -282,10 +279,10 @@ MotionBenchReport runMbmBench(const std::string& mbm_dir, const std::vector<Name
       current.reset();
       current.emplace(makeMbmWorld(problem));
       built_for = problem;
-      build_ms.push_back(elapsedMs(build_start));
+      build_ms.push_back(msSince(build_start));
     }
     const CollisionWorld& world = *current;
-    load_ms.push_back(elapsedMs(start));
+    load_ms.push_back(msSince(start));
 
     const std::string name = ref.scenario + "/" + std::to_string(ref.index);
     for (const auto& [label, q] :

@@ -13,16 +13,13 @@
 #include <sstream>
 #include <vector>
 
+#include "core/common/contract.hpp"
 #include "core/common/error.hpp"
 
 namespace handey {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-double msSince(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
 
 // Area-weighted random points on the surface, each with its triangle's outward normal:
 // an N x 6 float matrix (x, y, z, nx, ny, nz) in the model's frame.

@@ -145,17 +145,19 @@ Outcome runGrasps(const Args& args, std::ostream& err) {
         const ApproachReport a = planApproach(rq);
         Json path = Json::array();
         for (const Pose& p : a.path) path.push_back(poseToJson(p));
-        j["approach_path"] = {
-            {"ok", a.ok},           {"reason", a.reason},
-            {"path", path},         {"min_clearance", a.ok ? a.min_clearance : 0.0},
-            {"escapes", a.escapes}, {"trapped", a.trapped},
-            {"time_ms", a.time_ms}};
+        j["approach_path"] = {{"ok", a.ok},
+                              {"reason", a.stage.reason},
+                              {"path", path},
+                              {"min_clearance", a.ok ? a.min_clearance : 0.0},
+                              {"escapes", a.escapes},
+                              {"trapped", a.trapped},
+                              {"time_ms", a.stage.timing.total_ms}};
       }
     }
     grasps.push_back(std::move(j));
   }
   err << "handey-cli grasps: " << report.valid_count << " valid of " << report.grasps.size()
-      << " candidates for " << part << " in " << report.time_ms << " ms\n";
+      << " candidates for " << part << " in " << report.stage.timing.total_ms << " ms\n";
   Json out = {{"status", report.valid_count > 0 ? "ok" : "no_grasp"},
               {"part", part},
               {"candidates", static_cast<int>(report.grasps.size())},
@@ -165,7 +167,7 @@ Outcome runGrasps(const Args& args, std::ostream& err) {
                {{"depth", static_cast<int>(points.size()) - assembly_points},
                 {"assembly", assembly_points}}},
               {"grasps", grasps},
-              {"time_ms", report.time_ms}};
+              {"time_ms", report.stage.timing.total_ms}};
   return {out, report.valid_count > 0 ? 0 : 1};
 }
 

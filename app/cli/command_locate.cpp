@@ -222,17 +222,18 @@ Outcome runLocate(const Args& args, std::ostream& err) {
                               {"note", sensed.note}};
     }
   } else {
-    out["reason"] = report.reason;
+    out["reason"] = report.stage.reason;
   }
   out["best_score_seen"] = report.best_score_seen;
   out["symmetries"] = static_cast<int>(localizer.symmetries().size());
   out["segments"] = static_cast<int>(report.segments.size());
   out["hypotheses"] =
       Json{{"generated", report.hypotheses_generated}, {"verified", report.hypotheses_verified}};
-  out["timing_ms"] = Json{{"edges", report.time_edges_ms},
-                          {"match", report.time_match_ms},
-                          {"verify", report.time_verify_ms},
-                          {"total", report.time_total_ms}};
+  const StageTiming& timing = report.stage.timing;
+  out["timing_ms"] = Json{{"edges", timing.phase("edges")},
+                          {"match", timing.phase("match")},
+                          {"verify", timing.phase("verify")},
+                          {"total", timing.total_ms}};
   if (look.is_object() && look.contains("result")) {
     err << "handey-cli locate: the second map leaves " << open.size() << " of " << candidates.size()
         << " candidate poses" << (open.size() == 1 ? " (settled)" : " (not settled: look again)")
@@ -244,9 +245,10 @@ Outcome runLocate(const Args& args, std::ostream& err) {
   }
   if (report.found) {
     err << "handey-cli locate: found " << part << " (score " << answer.score << ", "
-        << answer.matches.size() << " matched edges) in " << report.time_total_ms << " ms\n";
+        << answer.matches.size() << " matched edges) in " << report.stage.timing.total_ms
+        << " ms\n";
   } else {
-    err << "handey-cli locate: " << part << " not found: " << report.reason << "\n";
+    err << "handey-cli locate: " << part << " not found: " << report.stage.reason << "\n";
   }
   return {out, report.found ? 0 : 1};
 }

@@ -63,8 +63,8 @@ Outcome runMotion(const Args& args, std::ostream& err) {
   for (const MotionResult& a : motion.attempts) {
     attempts.push_back({{"planner", a.planner},
                         {"status", toString(a.status)},
-                        {"reason", a.reason},
-                        {"time_ms", a.time_ms}});
+                        {"reason", a.stage.reason},
+                        {"time_ms", a.stage.timing.total_ms}});
   }
   Json stats = Json::object();
   for (const auto& [key, value] : r.stats) stats[key] = value;
@@ -76,17 +76,17 @@ Outcome runMotion(const Args& args, std::ostream& err) {
   if (r.solved()) {
     err << ", " << r.path.size() << " waypoints, " << motion.duration_s() << " s of motion";
   } else {
-    err << ": " << r.reason;
+    err << ": " << r.stage.reason;
   }
-  err << " (" << r.time_ms << " ms)\n";
+  err << " (" << r.stage.timing.total_ms << " ms)\n";
   return {Json{{"status", toString(r.status)},
                {"planner", r.planner},
                {"path", std::move(path)},
                {"times", r.solved() ? Json(motion.timed.times) : Json::array()},
                {"duration_s", r.solved() ? Json(motion.duration_s()) : Json(nullptr)},
                {"path_length", jointPathLength(r.path)},
-               {"time_ms", r.time_ms},
-               {"reason", r.reason},
+               {"time_ms", r.stage.timing.total_ms},
+               {"reason", r.stage.reason},
                {"colliding_pair", std::move(pair)},
                {"attempts", std::move(attempts)},
                {"stats", std::move(stats)},

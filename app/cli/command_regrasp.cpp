@@ -136,7 +136,7 @@ Outcome runRegrasp(const Args& args, std::ostream& err) {
             {"reachable_grasps", graspListJson(plan.start_grasps, *graph)},
             {"assembly_grasps", graspListJson(plan.final_grasps, *graph)},
             {"joint_motion", plan.joint_motion},
-            {"reason", plan.reason},
+            {"reason", plan.stage.reason},
             {"graph",
              {{"placements", placements},
               {"grasps", static_cast<int>(graph->grasps().size())},
@@ -151,8 +151,8 @@ Outcome runRegrasp(const Args& args, std::ostream& err) {
               {"collision_checks", stats.collision_checks},
               {"build_ms", stats.build_ms},
               {"fingerprint", graph->fingerprint()}}},
-            {"search_ms", plan.search_ms},
-            {"plan_ms", plan.total_ms}};
+            {"search_ms", plan.stage.timing.phase("search")},
+            {"plan_ms", plan.stage.timing.total_ms}};
   if (plan.status != RegraspPlan::Status::Impossible) {
     j["start_grasp"] = choiceJson(plan.start, *graph);
     j["start_in_hand"] = query.in_hand.has_value();
@@ -168,7 +168,7 @@ Outcome runRegrasp(const Args& args, std::ostream& err) {
       err << "handey-cli regrasp: " << plan.steps.size() << " regrasp(s)\n";
       break;
     case RegraspPlan::Status::Impossible:
-      err << "handey-cli regrasp: no regrasp sequence: " << plan.reason << "\n";
+      err << "handey-cli regrasp: no regrasp sequence: " << plan.stage.reason << "\n";
       break;
   }
   return {std::move(j), plan.status == RegraspPlan::Status::Impossible ? 1 : 0};

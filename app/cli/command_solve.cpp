@@ -43,7 +43,7 @@ Json solveReportJson(const SolveReport& report, const TaskStep& step) {
             {"conflicts", std::move(conflicts)},
             {"alternatives", std::move(alternatives)},
             {"warnings", report.warnings},
-            {"time_ms", report.time_ms}};
+            {"time_ms", report.stage.timing.total_ms}};
   if (!report.conflict_reason.empty()) j["conflict_reason"] = report.conflict_reason;
   return j;
 }

@@ -20,6 +20,22 @@ const char* toString(StageStatus status) {
   return "ok";
 }
 
+void StageTiming::add(std::string_view phase, double ms) {
+  for (auto& [name, value] : phases_ms) {
+    if (name == phase) {
+      value += ms;
+      return;
+    }
+  }
+  phases_ms.emplace_back(std::string(phase), ms);
+}
+
+double StageTiming::phase(std::string_view phase) const {
+  for (const auto& [name, value] : phases_ms)
+    if (name == phase) return value;
+  return 0.0;
+}
+
 StopCondition StopCondition::after(double seconds, const std::atomic<bool>* cancel) {
   if (!(seconds > 0.0) || !std::isfinite(seconds))
     return StopCondition(Clock::time_point::max(), cancel);

@@ -9,6 +9,9 @@
 #include <chrono>
 #include <stdexcept>
 #include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
 
 namespace handey {
 
@@ -49,6 +52,46 @@ class StopCondition {
   Clock::time_point deadline_ = Clock::time_point::max();
   const std::atomic<bool>* cancel_ = nullptr;
 };
+
+/// A candidate a stage turned down, and why: the same shape in every stage's report and in a
+/// failed plan.
+struct Rejection {
+  std::string stage;      ///< "grasp", "approach", "motion", "regrasp"...
+  std::string candidate;  ///< e.g. "grasp 7"
+  std::string reason;     ///< e.g. "blocks the assembly (collides with B)"
+};
+
+/// Where a stage's time went, in milliseconds: the whole and its named phases, in the order
+/// they first ran. The one spelling of timing in every report.
+struct StageTiming {
+  double total_ms = 0.0;
+  std::vector<std::pair<std::string, double>> phases_ms;
+  /// Adds `ms` to the phase (a new phase goes last).
+  void add(std::string_view phase, double ms);
+  /// 0 for a phase that did not run.
+  double phase(std::string_view phase) const;
+};
+
+/// What every stage reports beside its own result: the shared status, one line of why when it
+/// is not Ok, the candidates it turned down, and its timing.
+struct StageReport {
+  StageStatus status = StageStatus::NoSolution;
+  std::string reason;
+  std::vector<Rejection> rejections;
+  StageTiming timing;
+  bool ok() const { return status == StageStatus::Ok; }
+  /// Sets the status and the reason together.
+  void finish(StageStatus s, std::string why = {}) {
+    status = s;
+    reason = std::move(why);
+  }
+};
+
+/// Milliseconds since `start`, the unit of StageTiming.
+inline double msSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+      .count();
+}
 
 /// A caller broke a function's contract (a null model, a proxy of another world): a bug to
 /// fix, reported as an internal error, never as bad input.

@@ -598,12 +598,20 @@ void Monitor::checkGoal(Sample& s) {
                        s.in.time - m.last_plan_time > kReplanPeriod;
     if (!found && (!m.path_alarm || retry || !options_.keep_path)) {
       std::string why;
+      bool stopped = false;
       for (const Eigen::VectorXd& goal : g.above) {
         ++stats_.path_plans;
         request.goal = goal;
         request.time_limit_s = options_.path_time_limit_s;
         request.seed = options_.seed;
+        request.stop = options_.stop;
         const PlannedMotion planned = planMotion(m.world, request);
+        const StageStatus ended = planned.result.stage.status;
+        if (ended == StageStatus::Timeout || ended == StageStatus::Cancelled) {
+          ++stats_.path_stopped;
+          stopped = true;  // no verdict: a search cut short proves nothing either way
+          break;
+        }
         if (planned.result.status == MotionStatus::Solved) {
           m.kept_path = planned.result.path;
           found = true;
@@ -613,12 +621,14 @@ void Monitor::checkGoal(Sample& s) {
           found = true;  // the collision alarm says it; no path verdict from inside a body
           break;
         }
-        why = planned.result.reason;
+        why = planned.result.stage.reason;
       }
-      m.last_plan_q = s.in.q;
-      m.last_plan_time = s.in.time;
-      m.path_alarm.reset();
-      if (!found) {
+      if (!stopped) {
+        m.last_plan_q = s.in.q;
+        m.last_plan_time = s.in.time;
+        m.path_alarm.reset();
+      }
+      if (!found && !stopped) {
         m.path_alarm =
             Alarm{AlarmKind::NoPathToGoal, AlarmSeverity::Warning, part,
                   "no collision-free path found from here to above " + part +
@@ -712,16 +722,32 @@ void Monitor::checkVisibility(Sample& s) {
 
 std::vector<Alarm> Monitor::evaluate(const TeleopSample& sample) {
   ++stats_.evaluations;
+  const auto t_start = std::chrono::steady_clock::now();
+  auto t = t_start;
+  // Each check's time goes to its phase; the whole to the total.
+  const auto lap = [&](const char* phase) {
+    const auto now = std::chrono::steady_clock::now();
+    stats_.timing.add(phase, std::chrono::duration<double, std::milli>(now - t).count());
+    t = now;
+  };
   Sample s(sample);
-  if (!moveModel(s)) return s.alarms;
-  checkContacts(s);
-  checkJoints(s);
-  if (s.holding_part) {
-    checkGoal(s);
-  } else if (step_ >= 0 && !s.held) {
-    warnGraspAround(s);
+  const bool moved = moveModel(s);
+  lap("model");
+  if (moved) {
+    checkContacts(s);
+    lap("contacts");
+    checkJoints(s);
+    lap("joints");
+    if (s.holding_part) {
+      checkGoal(s);
+    } else if (step_ >= 0 && !s.held) {
+      warnGraspAround(s);
+    }
+    lap("goal");
+    checkVisibility(s);
+    lap("visibility");
   }
-  checkVisibility(s);
+  stats_.timing.total_ms += msSince(t_start);
   return s.alarms;
 }
 

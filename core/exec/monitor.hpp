@@ -95,14 +95,21 @@ struct MonitorOptions {
   /// The workcell model the monitored scene is a state of (the window's): its arm and
   /// collision worlds are used instead of re-reading the URDF and building them.
   WorkcellPtr model;
+  /// The session's stop (the operator ends the monitoring, a deadline), handed to the path
+  /// searches: a search it stops gives no verdict and raises no "no path" alarm.
+  StopCondition stop;
 };
 
 /// Counts, for benchmarks and tests.
 struct MonitorStats {
   int evaluations = 0;
-  int goal_checks = 0;  ///< IK and assembly checks (once per grasp)
-  int path_plans = 0;   ///< planner calls
-  int path_reuses = 0;  ///< evaluations answered by the kept path
+  int goal_checks = 0;   ///< IK and assembly checks (once per grasp)
+  int path_plans = 0;    ///< planner calls
+  int path_reuses = 0;   ///< evaluations answered by the kept path
+  int path_stopped = 0;  ///< path searches the stop ended (no verdict)
+  /// Over every evaluation: the total and the phases "model", "contacts", "joints", "goal",
+  /// "visibility" (ms).
+  StageTiming timing;
 };
 
 class Monitor {

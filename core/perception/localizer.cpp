@@ -79,10 +79,6 @@ struct Localizer::Prepared {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double msSince(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
-
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kMinPairAngle = 0.26;  // 15 degrees: flatter pairs do not pin the translation
 // Refined poses scoring within this of the best contend with it on the evidence, and one
@@ -1038,6 +1034,11 @@ LocateReport Localizer::locate(const DepthMap& map, const LocateOptions& options
                       "the depth map is empty");
   HANDEY_THROW_UNLESS(map.validCount() > 0, "", "depth", "the depth map has no valid pixel");
   const auto t_start = Clock::now();
+  if (options.stop.stopNow()) {
+    LocateReport report;
+    report.stage.finish(options.stop.status(), "stopped before reading the depth map");
+    return report;
+  }
   // The edge detector keeps its own (1 mm) thresholds: tuned to the sensor's noise, they
   // drop the short edges of small parts at 2 mm, and spurious creases cost less than that.
   const EdgeMap edges = detectEdges(map, options.edges);
@@ -1045,8 +1046,9 @@ LocateReport Localizer::locate(const DepthMap& map, const LocateOptions& options
   const std::vector<float> distance = edgeDistanceField(edges);
   const double edges_ms = msSince(t_start);
   LocateReport report = locateWith(map, std::move(segments), distance, options);
-  report.time_edges_ms = edges_ms;
-  report.time_total_ms += edges_ms;
+  // The edges phase goes first, as it ran.
+  report.stage.timing.phases_ms.insert(report.stage.timing.phases_ms.begin(), {"edges", edges_ms});
+  report.stage.timing.total_ms += edges_ms;
   return report;
 }
 
@@ -1537,16 +1539,16 @@ void reportOutcome(const Search& search, const std::vector<Scored>& scored, int 
   if (scored.empty() || n_admissible == 0 || scored.front().ev.score < options.min_score) {
     report.found = false;
     if (report.segments.size() < 2) {
-      report.reason = "fewer than two straight edges were found in the depth map";
+      report.stage.reason = "fewer than two straight edges were found in the depth map";
     } else if (scored.empty()) {
-      report.reason = "no pair of scene edges is compatible with the model's edges" +
-                      std::string(options.use_region ? " inside the search region" : "");
+      report.stage.reason = "no pair of scene edges is compatible with the model's edges" +
+                            std::string(options.use_region ? " inside the search region" : "");
     } else if (n_admissible == 0) {
-      report.reason = "no hypothesis rests on the support in a stable placement of the part";
+      report.stage.reason = "no hypothesis rests on the support in a stable placement of the part";
     } else {
-      report.reason = "the best hypothesis explains too little of the depth map (score " +
-                      std::to_string(scored.front().ev.score) + " < " +
-                      std::to_string(options.min_score) + ")";
+      report.stage.reason = "the best hypothesis explains too little of the depth map (score " +
+                            std::to_string(scored.front().ev.score) + " < " +
+                            std::to_string(options.min_score) + ")";
     }
     return;
   }
@@ -1583,6 +1585,14 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
                                    const LocateOptions& options) const {
   const auto t_start = Clock::now();
   LocateReport report;
+  // A stopped search reports no pose, with the phase it stopped before.
+  const auto stopped = [&](const char* before) {
+    report.found = false;
+    report.stage.finish(options.stop.status(), std::string("stopped before ") + before);
+    report.stage.timing.total_ms = msSince(t_start);
+    return report;
+  };
+  if (options.stop.stopNow()) return stopped("forming hypotheses");
   report.segments = std::move(segments);
   const Context ctx = makeContext(map, options, *prepared_, report.segments, &edge_distance);
   const Search search{ctx, *model_, symmetries_};
@@ -1598,19 +1608,22 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
   report.hypotheses_generated = hypotheses.generated;
   const std::vector<Candidate> distinct =
       distinctHypotheses(search, std::move(hypotheses.candidates));
-  report.time_match_ms = msSince(t_match);
+  report.stage.timing.add("match", msSince(t_match));
+  if (options.stop.stopNow()) return stopped("verifying the hypotheses");
 
   const auto t_verify = Clock::now();
   Scratch zbuf;
   std::vector<Scored> scored = scoreHypotheses(search, distinct, zbuf, report.hypotheses_verified);
+  if (options.stop.stopNow()) return stopped("refining the best hypotheses");
   int n_refine = refineMostPromising(search, scored, zbuf);
   if (options.refine && n_refine > 0)
     n_refine = addRefinedTwinsOfBest(search, scored, n_refine, zbuf);
   const Decision decision = decideByEvidence(search, scored, n_refine, zbuf);
-  report.time_verify_ms = msSince(t_verify);
+  report.stage.timing.add("verify", msSince(t_verify));
 
   reportOutcome(search, scored, n_refine, decision, report);
-  report.time_total_ms = msSince(t_start);
+  report.stage.status = report.found ? StageStatus::Ok : StageStatus::NoSolution;
+  report.stage.timing.total_ms = msSince(t_start);
   return report;
 }
 

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "core/common/contract.hpp"
 #include "core/common/pose.hpp"
 #include "core/geometry/polyhedron.hpp"
 #include "core/perception/depth_map.hpp"
@@ -57,6 +58,9 @@ struct LocateOptions {
   double ambiguity_margin = 0.05;
   bool refine = true;
   uint64_t seed = 1;  ///< for any sampling; the same seed gives the same answer
+  /// Checked between the phases (edges, hypotheses, verification): a stopped search reports
+  /// Timeout or Cancelled and no pose.
+  StopCondition stop;
 };
 
 /// A scene segment matched to a model edge.
@@ -93,11 +97,9 @@ struct LocateReport {
   std::vector<Segment3> segments;
   int hypotheses_generated = 0;
   int hypotheses_verified = 0;
-  double time_edges_ms = 0.0;
-  double time_match_ms = 0.0;
-  double time_verify_ms = 0.0;
-  double time_total_ms = 0.0;
-  std::string reason;  ///< why nothing was found
+  /// Ok when found; NoSolution with the reason nothing was found; Timeout or Cancelled. The
+  /// timing's phases are "edges", "match" and "verify".
+  StageReport stage;
 };
 
 /// A part model prepared for localization (edges, surface samples, symmetries). Build once

@@ -295,21 +295,27 @@ ApproachReport planApproach(const ApproachRequest& rq) {
     return std::string(parts[k].name);
   };
   auto finish = [&]() {
-    report.time_ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (report.stage.status != StageStatus::Timeout &&
+        report.stage.status != StageStatus::Cancelled)
+      report.stage.status = report.ok ? StageStatus::Ok : StageStatus::NoSolution;
+    report.stage.timing.total_ms = msSince(t0);
     return report;
   };
 
+  if (rq.stop.stopNow()) {
+    report.stage.finish(rq.stop.status(), "stopped before the search");
+    return finish();
+  }
   const PlaneConfig goal{0.0, 0.0, 0.0};
   if (!free(goal)) {
-    report.reason = "the gripper's " + blocking(goal) + " at the grasp is within " +
-                    std::to_string(1000.0 * rq.clearance) + " mm of a depth point";
+    report.stage.reason = "the gripper's " + blocking(goal) + " at the grasp is within " +
+                          std::to_string(1000.0 * rq.clearance) + " mm of a depth point";
     return finish();
   }
   PlaneConfig start{0.0, -retreat, 0.0};
   if (!free(start)) {
-    report.reason = "the start of the approach (" + std::to_string(1000.0 * retreat) +
-                    " mm back from the grasp) is blocked at the gripper's " + blocking(start);
+    report.stage.reason = "the start of the approach (" + std::to_string(1000.0 * retreat) +
+                          " mm back from the grasp) is blocked at the gripper's " + blocking(start);
     return finish();
   }
 
@@ -341,6 +347,10 @@ ApproachReport planApproach(const ApproachRequest& rq) {
   };
   bool reached = false;
   for (int s = 0; s < rq.max_steps; ++s) {
+    if (s % 25 == 0 && rq.stop.stopNow()) {
+      report.stage.finish(rq.stop.status(), "stopped after " + std::to_string(s) + " steps");
+      return finish();
+    }
     ++report.steps;
     const double dist = goalDistance(c, length);
     // Straight in when nothing is in the way (the usual case, and the way into a grasp whose
@@ -417,14 +427,14 @@ ApproachReport planApproach(const ApproachRequest& rq) {
     since_progress = 0;
   }
   if (!reached) {
-    report.reason = report.trapped
-                        ? "trapped in a local minimum at x " +
-                              std::to_string(1000.0 * report.trap.x) + " mm, z " +
-                              std::to_string(1000.0 * report.trap.z) + " mm, theta " +
-                              std::to_string(report.trap.theta * 180.0 / kPi) + " deg after " +
-                              std::to_string(report.escapes) +
-                              " random walks (nearest: the gripper's " + blocking(report.trap) + ")"
-                        : "no path within " + std::to_string(rq.max_steps) + " steps";
+    report.stage.reason =
+        report.trapped
+            ? "trapped in a local minimum at x " + std::to_string(1000.0 * report.trap.x) +
+                  " mm, z " + std::to_string(1000.0 * report.trap.z) + " mm, theta " +
+                  std::to_string(report.trap.theta * 180.0 / kPi) + " deg after " +
+                  std::to_string(report.escapes) + " random walks (nearest: the gripper's " +
+                  blocking(report.trap) + ")"
+            : "no path within " + std::to_string(rq.max_steps) + " steps";
     return finish();
   }
 

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "core/common/contract.hpp"
 #include "core/common/pose.hpp"
 #include "core/geometry/polyhedron.hpp"
 #include "core/perception/depth_map.hpp"
@@ -45,6 +46,8 @@ struct ApproachRequest {
   int max_escapes = 25;       ///< random walks out of local minima before giving up
   double resolution = 0.001;  ///< cell of the distance fields in the plane (m)
   uint64_t seed = 1;
+  /// Checked every 25 steps of the descent: a stopped search reports Timeout or Cancelled.
+  StopCondition stop;
 };
 
 /// A configuration in the grasp plane: the grip point at (x, z) of the plane frame (the grasp's
@@ -55,7 +58,6 @@ struct PlaneConfig {
 
 struct ApproachReport {
   bool ok = false;
-  std::string reason;                   ///< why no path, when !ok
   std::vector<PlaneConfig> plane_path;  ///< start first, the grasp last
   std::vector<Pose> path;               ///< the grip point's frame in the world, per config
   double min_clearance = 0.0;  ///< smallest distance (m) from a gripper part to a slab point
@@ -64,7 +66,9 @@ struct ApproachReport {
   bool trapped = false;     ///< stopped in a local minimum it could not leave
   PlaneConfig trap;         ///< where, when trapped
   int obstacle_points = 0;  ///< points inside the gripper's slabs
-  double time_ms = 0.0;
+  /// Ok with a path; NoSolution with why there is none (a blocked grasp or start, a trap);
+  /// Timeout or Cancelled.
+  StageReport stage;
 };
 
 /// The valid pixels of a depth map as points in the world (every `stride`-th row and column).

@@ -452,7 +452,12 @@ GraspReport planGrasps(const GraspRequest& request) {
 
   std::vector<Grasp> valid;
   std::vector<Grasp> rejected;
+  StageStatus stopped = StageStatus::Ok;
   for (const Edge& edge : part.edges()) {
+    if (request.stop.stopNow()) {
+      stopped = request.stop.status();
+      break;
+    }
     if (!edge.convex || edge.length() <= tolerance) continue;
     const Eigen::Vector3d along = (edge.p1 - edge.p0).normalized();
     for (const int face_index : {edge.face_a, edge.face_b}) {
@@ -764,8 +769,23 @@ GraspReport planGrasps(const GraspRequest& request) {
   report.valid_count = static_cast<int>(valid.size());
   report.grasps = std::move(valid);
   report.grasps.insert(report.grasps.end(), rejected.begin(), rejected.end());
-  report.time_ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  for (const Grasp& g : rejected) {
+    std::string why = toString(g.reason);
+    if (!g.detail.empty()) why += ": " + g.detail;
+    report.stage.rejections.push_back(
+        {"grasp", "edge " + std::to_string(g.edge) + " face " + std::to_string(g.face),
+         std::move(why)});
+  }
+  if (stopped != StageStatus::Ok)
+    report.stage.finish(stopped,
+                        "stopped before every edge of " + request.part_name + " was tried");
+  else if (report.valid_count == 0)
+    report.stage.finish(StageStatus::NoSolution, "no valid grasp of " + request.part_name +
+                                                     " among " + std::to_string(rejected.size()) +
+                                                     " candidates");
+  else
+    report.stage.finish(StageStatus::Ok);
+  report.stage.timing.total_ms = msSince(t0);
   return report;
 }
 

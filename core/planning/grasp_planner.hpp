@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "core/common/contract.hpp"
 #include "core/common/pose.hpp"
 #include "core/geometry/polyhedron.hpp"
 #include "core/world/scene.hpp"
@@ -54,6 +55,9 @@ struct GraspRequest {
   /// Optional inverse-kinematics test of a pose of the gripper frame G in the world; empty:
   /// every pose counts as reachable.
   std::function<bool(const Pose& gripper_in_world)> reachable;
+  /// Checked before each edge of the part: a stopped plan reports Timeout or Cancelled and the
+  /// grasps of the edges done so far.
+  StopCondition stop;
 };
 
 enum class GraspRejection {
@@ -125,7 +129,9 @@ struct GraspReport {
   /// rejected ones in edge order.
   std::vector<Grasp> grasps;
   int valid_count = 0;
-  double time_ms = 0.0;
+  /// Ok with at least one valid grasp, NoSolution without; Timeout or Cancelled. Every rejected
+  /// candidate is in rejections too ("grasp", "edge E face F", its reason and detail).
+  StageReport stage;
 };
 
 /// Plans every candidate grasp of the request. Throws InputError for a part that is missing

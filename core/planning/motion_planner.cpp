@@ -124,6 +124,12 @@ PlannedMotion planMotion(const CollisionWorld& world, const MotionRequest& reque
 
   PlannedMotion out;
   out.result.planner = options.planner;
+  if (request.stop.stopNow()) {
+    out.result.status = MotionStatus::NoPath;
+    out.result.stage.finish(request.stop.status(), "stopped before planning");
+    out.result.stage.timing.total_ms = msSince(t0);
+    return out;
+  }
   CollisionQuery query;
   query.ignore_bodies = request.ignore_bodies;
   const CollisionReport at_start = world.check(request.start, request.opening, request.held, query);
@@ -131,10 +137,11 @@ PlannedMotion planMotion(const CollisionWorld& world, const MotionRequest& reque
   auto inCollision = [&](MotionStatus status, const CollisionReport& r, const char* which) {
     out.result.status = status;
     if (!r.pairs.empty()) out.result.colliding_pair = r.pairs.front();
-    out.result.reason = std::string("the ") + which +
-                        " configuration is in collision: " + out.result.colliding_pair.first +
-                        " / " + out.result.colliding_pair.second;
-    out.result.time_ms = 1e3 * secondsSince(t0);
+    out.result.stage.finish(StageStatus::NoSolution, std::string("the ") + which +
+                                                         " configuration is in collision: " +
+                                                         out.result.colliding_pair.first + " / " +
+                                                         out.result.colliding_pair.second);
+    out.result.stage.timing.total_ms = msSince(t0);
     return out;
   };
   if (at_start.collision) return inCollision(MotionStatus::StartInCollision, at_start, "start");
@@ -149,7 +156,7 @@ PlannedMotion planMotion(const CollisionWorld& world, const MotionRequest& reque
     const std::string planner = order[i];  // a copy: a retry appends to `order`
     MotionRequest attempt = request;
     attempt.time_limit_s = request.time_limit_s - secondsSince(t0);
-    if (attempt.time_limit_s <= 0.0) break;
+    if (attempt.time_limit_s <= 0.0 || request.stop.stopNow()) break;
     // A retry of the fallback samples anew.
     if (i > 1) attempt.seed = request.seed + static_cast<std::uint64_t>(i - 1);
     // The chosen planner as it is; the fallback with its own range.
@@ -168,10 +175,11 @@ PlannedMotion planMotion(const CollisionWorld& world, const MotionRequest& reque
           ends_match ? firstCollidingSegment(world, r.path, request, &bad, resolution) : -2;
       if (k != -1) {
         r.status = MotionStatus::NoPath;
-        r.reason = k == -2 ? "the planner's path does not join the start to the goal"
-                           : "the planner's path failed the final check at segment " +
-                                 std::to_string(k) + " (" + bad.report.pairs.front().first + " / " +
-                                 bad.report.pairs.front().second + ")";
+        r.stage.status = StageStatus::NoSolution;
+        r.stage.reason = k == -2 ? "the planner's path does not join the start to the goal"
+                                 : "the planner's path failed the final check at segment " +
+                                       std::to_string(k) + " (" + bad.report.pairs.front().first +
+                                       " / " + bad.report.pairs.front().second + ")";
         r.path.clear();
         // The final check is finer than the planners' own: the fallback, a sampling planner,
         // tries again with another seed in the time left.
@@ -187,7 +195,10 @@ PlannedMotion planMotion(const CollisionWorld& world, const MotionRequest& reque
   out.result = out.attempts.empty() ? out.result : out.attempts.back();
   if (out.attempts.empty()) {
     out.result.status = MotionStatus::NoPath;
-    out.result.reason = "no time left to plan";
+    const StageStatus stopped = request.stop.status();
+    out.result.stage.finish(
+        stopped != StageStatus::Ok ? stopped : StageStatus::NoSolution,
+        stopped == StageStatus::Cancelled ? "cancelled before planning" : "no time left to plan");
   }
   if (out.result.solved()) {
     out.timed = parameterizeTrapezoidal(out.result.path, velocityLimits(arm),
@@ -196,11 +207,11 @@ PlannedMotion planMotion(const CollisionWorld& world, const MotionRequest& reque
     // Say why each planner failed.
     std::string reason;
     for (const MotionResult& a : out.attempts) {
-      reason += (reason.empty() ? "" : "; ") + a.planner + ": " + a.reason;
+      reason += (reason.empty() ? "" : "; ") + a.planner + ": " + a.stage.reason;
     }
-    out.result.reason = reason;
+    out.result.stage.reason = reason;
   }
-  out.result.time_ms = 1e3 * secondsSince(t0);
+  out.result.stage.timing.total_ms = msSince(t0);
   return out;
 }
 

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "core/collision/collision_world.hpp"
+#include "core/common/contract.hpp"
 
 namespace handey {
 
@@ -25,6 +26,10 @@ struct MotionRequest {
   std::uint64_t seed = 1;                  ///< every random choice derives from it
   /// Cartesian resolution of segment checks (SegmentQuery::resolution), metres.
   double resolution = 0.005;
+  /// The caller's stop (its deadline, the operator's cancel), on top of time_limit_s: a
+  /// search it stops reports NoPath with the stage status Timeout or Cancelled, apart from
+  /// running out of the planner's own budget (NoSolution).
+  StopCondition stop;
 };
 
 enum class MotionStatus {
@@ -32,7 +37,7 @@ enum class MotionStatus {
   StartInCollision,  ///< colliding_pair names the pair
   GoalInCollision,   ///< colliding_pair names the pair
   OutOfLimits,       ///< reason names the joint
-  NoPath,            ///< nothing found within the time limit
+  NoPath,            ///< nothing found within the time limit (or stopped: see stage.status)
   AssumptionFailed,  ///< the 3+3 planner's assumption does not hold here (reason says why)
 };
 const char* toString(MotionStatus status);
@@ -42,11 +47,12 @@ struct MotionResult {
   std::string planner;  ///< "handey" (3+3), "ompl:RRTConnect", ...
   /// Waypoints from start to goal (both included); straight joint-space segments between.
   std::vector<Eigen::VectorXd> path;
-  double time_ms = 0.0;                                ///< planning time, simplification included
-  std::string reason;                                  ///< empty when solved
   std::pair<std::string, std::string> colliding_pair;  ///< start/goal in collision
   /// Planner-specific counts for benchmarks (collision checks, samples, cells...).
   std::vector<std::pair<std::string, double>> stats;
+  /// Ok when solved; NoSolution with the reason (empty when solved); Timeout or Cancelled when
+  /// the request's stop ended the search. timing.total_ms: planning, simplification included.
+  StageReport stage;
 
   bool solved() const { return status == MotionStatus::Solved; }
 };

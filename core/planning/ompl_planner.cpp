@@ -38,6 +38,7 @@
 #include <sstream>
 #include <unordered_set>
 
+#include "core/common/contract.hpp"
 #include "core/common/error.hpp"
 #include "core/common/format.hpp"
 
@@ -47,10 +48,6 @@ namespace {
 namespace ob = ompl::base;
 namespace og = ompl::geometric;
 using Clock = std::chrono::steady_clock;
-
-double msSince(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
 
 // ---- seeds -------------------------------------------------------------------------------
 
@@ -552,11 +549,19 @@ MotionResult planOmpl(const CollisionWorld& world, const MotionRequest& request,
   const ArmModel& arm = world.arm();
   const int dof = arm.dof();
   Context context(world, request);
+  bool cancelled_by_option = false;
   auto finish = [&](MotionStatus status, std::string reason) {
     result.status = status;
-    result.reason = std::move(reason);
+    StageStatus stage = status == MotionStatus::Solved ? StageStatus::Ok : StageStatus::NoSolution;
+    if (status != MotionStatus::Solved) {
+      if (request.stop.status() != StageStatus::Ok)
+        stage = request.stop.status();
+      else if (cancelled_by_option)
+        stage = StageStatus::Cancelled;
+    }
+    result.stage.finish(stage, std::move(reason));
     addStats(result, context);
-    result.time_ms = msSince(t0);
+    result.stage.timing.total_ms = msSince(t0);
     return result;
   };
 
@@ -632,7 +637,8 @@ MotionResult planOmpl(const CollisionWorld& world, const MotionRequest& request,
   // Evaluated by PRM's second thread too.
   std::atomic<bool> cancelled{false};
   const ob::PlannerTerminationCondition ptc([&] {
-    if (options.cancelled && options.cancelled()) cancelled = true;
+    if (options.cancelled && options.cancelled()) cancelled_by_option = cancelled = true;
+    if (request.stop.stopNow()) cancelled = true;
     return cancelled.load() || Clock::now() >= deadline;
   });
 
@@ -642,7 +648,11 @@ MotionResult planOmpl(const CollisionWorld& world, const MotionRequest& request,
   const ob::PlannerStatus status = planner->solve(ptc);
   result.stats.emplace_back("plan_ms", msSince(plan_t0));
   if (status != ob::PlannerStatus::EXACT_SOLUTION || !pdef->hasExactSolution()) {
-    if (cancelled) return finish(MotionStatus::NoPath, "cancelled");
+    if (cancelled) {
+      return finish(MotionStatus::NoPath, request.stop.status() == StageStatus::Timeout
+                                              ? "the caller's deadline passed first"
+                                              : "cancelled");
+    }
     return finish(
         MotionStatus::NoPath,
         "no path found within " + shortNumber(request.time_limit_s) + " s by " + result.planner);

@@ -10,6 +10,7 @@
 #include <set>
 #include <sstream>
 
+#include "core/common/contract.hpp"
 #include "core/common/digest.hpp"
 #include "core/common/error.hpp"
 #include "core/common/format.hpp"
@@ -21,11 +22,6 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kTwoPi = 2.0 * kPi;
-
-double elapsedMs(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since)
-      .count();
-}
 
 // The grasping range holds theta (a sample, compared with a little slack: the range's ends are
 // samples of the grasp planner, computed another way).
@@ -392,7 +388,7 @@ RegraspGraphPtr buildRegraspGraph(const Scene& scene, const std::string& part,
       graph->stats_.valid_cells += m.validCount();
     }
   }
-  graph->stats_.build_ms = elapsedMs(t0);
+  graph->stats_.build_ms = msSince(t0);
   return graph;
 }
 
@@ -539,6 +535,12 @@ RegraspPlan planRegrasp(const RegraspGraph& graph, const CollisionWorld& world, 
   const int nphi = graph.phiCount();
   const int nt = graph.thetaCount();
   RegraspPlan plan;
+  const auto stopped = [&](const char* before) {
+    plan.stage.finish(query.stop.status(), std::string("stopped before ") + before);
+    plan.stage.timing.total_ms = msSince(t0);
+    return plan;
+  };
+  if (query.stop.stopNow()) return stopped("the start and final grasps");
   // A hand state: grasp j held at theta sample t, numbered j * nt + t. Held, theta cannot
   // change: a put-down is at the theta the part was picked up with.
   const auto thetaSample = [&](double theta) {
@@ -600,19 +602,23 @@ RegraspPlan planRegrasp(const RegraspGraph& graph, const CollisionWorld& world, 
     if (s) plan.start_grasps.push_back(j);
     if (f) plan.final_grasps.push_back(j);
   }
+  plan.stage.timing.add("grasps", msSince(t0));
+  if (query.stop.stopNow()) return stopped("the search");
   const auto t_search = std::chrono::steady_clock::now();
   const auto finish = [&]() {
-    plan.search_ms = elapsedMs(t_search);
-    plan.total_ms = elapsedMs(t0);
+    plan.stage.timing.add("search", msSince(t_search));
+    plan.stage.timing.total_ms = msSince(t0);
+    plan.stage.status =
+        plan.status == RegraspPlan::Status::Impossible ? StageStatus::NoSolution : StageStatus::Ok;
     return plan;
   };
   if (plan.start_grasps.empty()) {
-    plan.reason = "no grasp picks the part up where it is (of " + std::to_string(ng) +
-                  " grasps, none has a collision-free arm configuration)";
+    plan.stage.reason = "no grasp picks the part up where it is (of " + std::to_string(ng) +
+                        " grasps, none has a collision-free arm configuration)";
     return finish();
   }
   if (plan.final_grasps.empty()) {
-    plan.reason =
+    plan.stage.reason =
         "no grasp holds the part at its goal with a collision-free arm: the assembly "
         "blocks all " +
         std::to_string(ng) + " grasps";
@@ -706,10 +712,11 @@ RegraspPlan planRegrasp(const RegraspGraph& graph, const CollisionWorld& world, 
   if (regrasps == kFar) {
     int usable = 0;
     for (const PlacementUse& u : graph.placementUse()) usable += u.fits ? 1 : 0;
-    plan.reason = "the grasps that pick the part up (" + graspList(plan.start_grasps, graph) +
-                  ") and those that permit the assembly (" + graspList(plan.final_grasps, graph) +
-                  ") are joined by no sequence of put-downs and pick-ups on the " +
-                  std::to_string(usable) + " placements that fit in the regrasp area";
+    plan.stage.reason = "the grasps that pick the part up (" + graspList(plan.start_grasps, graph) +
+                        ") and those that permit the assembly (" +
+                        graspList(plan.final_grasps, graph) +
+                        ") are joined by no sequence of put-downs and pick-ups on the " +
+                        std::to_string(usable) + " placements that fit in the regrasp area";
     return finish();
   }
 
@@ -793,7 +800,7 @@ RegraspPlan planRegrasp(const RegraspGraph& graph, const CollisionWorld& world, 
   if (best < 0) {
     // The greedy carry-over lost every sequence the distances promise (cannot happen while
     // each bucket passes its cheapest put-down on to all its pick-ups).
-    plan.reason = "internal: no sequence of " + std::to_string(regrasps) + " regrasps";
+    plan.stage.reason = "internal: no sequence of " + std::to_string(regrasps) + " regrasps";
     return finish();
   }
   plan.status = RegraspPlan::Status::Found;

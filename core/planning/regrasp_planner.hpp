@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "core/collision/collision_world.hpp"
+#include "core/common/contract.hpp"
 #include "core/common/pose.hpp"
 #include "core/planning/grasp_planner.hpp"
 #include "core/planning/placements.hpp"
@@ -228,13 +229,16 @@ struct RegraspQuery {
   /// Resting at start_pose, the gripper must stay this far above the part's lowest point (m),
   /// as the grasp planner keeps it.
   double start_clearance = kFingertipClearance;
+  /// Checked before the start and final grasps and before the search: a stopped query
+  /// reports Timeout or Cancelled and no plan.
+  StopCondition stop;
 };
 
 struct RegraspPlan {
   enum class Status {
     Direct,      ///< a grasp that picks the part up also permits the assembly: no regrasp
     Found,       ///< steps holds the regrasps
-    Impossible,  ///< see reason
+    Impossible,  ///< see stage.reason
   };
   Status status = Status::Impossible;
   std::vector<RegraspStep> steps;  ///< one per regrasp
@@ -247,9 +251,9 @@ struct RegraspPlan {
   /// at the goal with a collision-free arm (they permit the assembly).
   std::vector<int> start_grasps;
   std::vector<int> final_grasps;
-  std::string reason;      ///< why no plan exists (Impossible)
-  double search_ms = 0.0;  ///< the graph search alone
-  double total_ms = 0.0;   ///< start and final grasps plus the search
+  /// Ok for Direct and Found; NoSolution for Impossible, with why; Timeout or Cancelled. The
+  /// timing's phases are "grasps" (the start and final grasps) and "search".
+  StageReport stage;
 };
 const char* toString(RegraspPlan::Status status);
 

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "core/common/contract.hpp"
 #include "core/common/error.hpp"
 #include "core/common/format.hpp"
 #include "core/geometry/obb.hpp"
@@ -25,10 +26,6 @@ constexpr int kBase = 3;
 constexpr int kBoxLink = 3;
 
 using Clock = std::chrono::steady_clock;
-
-double msSince(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
 
 std::string pairText(const std::pair<std::string, std::string>& pair) {
   return pair.first + " / " + pair.second;
@@ -129,7 +126,7 @@ class Planner {
   bool grid_used_ = false, timed_out_ = false;
 
   bool overTime() {
-    if (msSince(t0_) > 1000.0 * request_.time_limit_s) timed_out_ = true;
+    if (msSince(t0_) > 1000.0 * request_.time_limit_s || request_.stop.stopNow()) timed_out_ = true;
     return timed_out_;
   }
   MotionResult finish(MotionStatus status, std::string reason = {});
@@ -199,9 +196,13 @@ class Planner {
 
 MotionResult Planner::finish(MotionStatus status, std::string reason) {
   result_.status = status;
-  result_.reason = std::move(reason);
+  const StageStatus stopped = request_.stop.status();
+  result_.stage.finish(status == MotionStatus::Solved ? StageStatus::Ok
+                       : stopped != StageStatus::Ok   ? stopped
+                                                      : StageStatus::NoSolution,
+                       std::move(reason));
   if (status != MotionStatus::Solved) result_.path.clear();
-  result_.time_ms = msSince(t0_);
+  result_.stage.timing.total_ms = msSince(t0_);
   auto stat = [&](const char* name, double value) { result_.stats.emplace_back(name, value); };
   stat("grid_used", grid_used_ ? 1.0 : 0.0);
   stat("cells_evaluated", static_cast<double>(cells_evaluated_));

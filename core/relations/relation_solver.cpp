@@ -314,6 +314,10 @@ SolveReport solveRelations(const SolveRequest& request) {
   const Polyhedron& a = *request.part_a;
   const Polyhedron& b = *request.part_b;
   SolveReport report;
+  if (request.stop.stopNow()) {
+    report.stage.finish(request.stop.status(), "stopped before solving the relations");
+    return report;
+  }
   std::vector<Constraint> constraints;
   for (size_t i = 0; i < request.relations.size(); ++i) {
     const Relation& r = request.relations[i];
@@ -459,8 +463,11 @@ SolveReport solveRelations(const SolveRequest& request) {
       report.warnings.push_back(ss.str());
     }
   }
-  report.time_ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  if (report.status == SolveReport::Status::Inconsistent)
+    report.stage.finish(StageStatus::NoSolution, report.conflict_reason);
+  else
+    report.stage.finish(StageStatus::Ok);
+  report.stage.timing.total_ms = msSince(start);
   return report;
 }
 

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "core/common/contract.hpp"
 #include "core/common/pose.hpp"
 #include "core/geometry/polyhedron.hpp"
 #include "core/relations/relation.hpp"
@@ -27,6 +28,8 @@ struct SolveRequest {
   Pose b_world = Pose::Identity();
   /// Check contact and interpenetration of the solved pose (FCL); off for pure algebra.
   bool check_contact = true;
+  /// Checked before the work starts (the solve itself takes well under a millisecond).
+  StopCondition stop;
 };
 
 struct FreeDof {
@@ -60,7 +63,10 @@ struct SolveReport {
   std::vector<std::string> warnings;
   std::vector<int> face_a;  ///< resolved face index of each relation's A feature
   std::vector<int> face_b;
-  double time_ms = 0.0;
+  /// Ok for a pose (fully placed or with its free degrees of freedom chosen), NoSolution for
+  /// relations that contradict each other (the reason is conflict_reason), Timeout or
+  /// Cancelled when stopped first.
+  StageReport stage;
 };
 
 const char* toString(SolveReport::Status status);

@@ -39,10 +39,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using Path = std::vector<Eigen::VectorXd>;
 
-double msSince(Clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
-}
-
 // How far gross motions keep from the modelled boxes when they can (m).
 
 // Why a candidate failed, to report it and try the next.
@@ -59,6 +55,8 @@ struct Cell : plan_building::Workspace {
   const InterpreterOptions& options;
   std::map<std::string, double>& timing;
   std::uint64_t next_seed;
+  /// The plan's stop (the caller's, within the plan's budget), handed to every sub-stage.
+  StopCondition stop;
 
   Cell(const WorkcellPtr& model, const Scene& scene, const InterpreterOptions& opts,
        std::map<std::string, double>& t)
@@ -131,6 +129,7 @@ std::optional<Path> gross(Cell& c, const Eigen::VectorXd& from, const Eigen::Vec
   request.held = held;
   request.time_limit_s = c.options.motion_time_limit_s;
   request.seed = c.next_seed++;
+  request.stop = c.stop;
   // With the margin first, briefly; without it when the ends are in the margin or no path
   // keeps it.
   MotionRequest padded = request;
@@ -140,7 +139,7 @@ std::optional<Path> gross(Cell& c, const Eigen::VectorXd& from, const Eigen::Vec
   c.timing["motion"] += msSince(t0);
   if (m.result.status != MotionStatus::Solved) {
     *why = std::string(toString(m.result.status)) +
-           (m.result.reason.empty() ? "" : ": " + m.result.reason) +
+           (m.result.stage.reason.empty() ? "" : ": " + m.result.stage.reason) +
            (m.result.colliding_pair.first.empty() ? ""
                                                   : " (" + m.result.colliding_pair.first + " / " +
                                                         m.result.colliding_pair.second + ")");
@@ -227,6 +226,7 @@ std::optional<Pick> pick(Cell& c, int step, const Eigen::VectorXd& q_start, doub
   std::vector<Pose> approach;
   if (points != nullptr) {
     ApproachRequest rq;
+    rq.stop = c.stop;
     rq.gripper = c.world.gripper;
     rq.points = *points;
     rq.grasp = grasp_world * c.gripper.gripPoint();
@@ -238,7 +238,7 @@ std::optional<Pick> pick(Cell& c, int step, const Eigen::VectorXd& q_start, doub
     rq.seed = c.next_seed++;
     const ApproachReport a = planApproach(rq);
     if (!a.ok) {
-      *fail = {"approach", a.reason};
+      *fail = {"approach", a.stage.reason};
       return std::nullopt;
     }
     // Every 10 mm of the planned path, and its ends.
@@ -623,6 +623,7 @@ RegraspOutcome carryOutRegrasp(Cell& cell, int step, const Eigen::VectorXd& q0, 
   };
   const auto t_sets = Clock::now();
   RegraspQuery base;
+  base.stop = cell.stop;
   base.start_pose = located;
   const std::vector<GraspChoice> start_choices = regraspChoicesAt(
       graph, cell.collision, *cell.ik, located, std::optional<double>(base.start_clearance));
@@ -687,7 +688,7 @@ RegraspOutcome carryOutRegrasp(Cell& cell, int step, const Eigen::VectorXd& q0, 
       query.excluded_goal_hands = goal_excluded[gi];
       const RegraspPlan found = planRegrasp(graph, cell.collision, *cell.ik, query);
       if (found.status == RegraspPlan::Status::Impossible) {
-        if (gi == 0 && first_reason.empty()) first_reason = found.reason;
+        if (gi == 0 && first_reason.empty()) first_reason = found.stage.reason;
         continue;
       }
       if (!rp || found.steps.size() < rp->steps.size() ||
@@ -982,22 +983,34 @@ Plan planTask(const WorkcellPtr& hint, const Scene& scene, const Task& task,
     }
     return p;
   };
+  // Checked between stages (and between regrasp attempts), and handed to every stage: the
+  // cancel token first, then the deadline.
+  const StopCondition stop =
+      options.time_limit_s > 0.0 ? options.stop.within(options.time_limit_s) : options.stop;
+  const auto ranOut = [&] {
+    if (options.time_limit_s <= 0.0) return std::string("the plan's deadline passed");
+    char limit[32];
+    std::snprintf(limit, sizeof(limit), "%g", options.time_limit_s);
+    return "the time limit of " + std::string(limit) + " s ran out";
+  };
+  // A stage the stop ended mid-search fails for that, not for want of a solution.
   const auto failAt = [&](const std::string& stage, const std::string& reason) {
     plan.status = Plan::Status::Failed;
     plan.failed_stage = stage;
     plan.failure_reason = reason;
+    if (stage != "cancelled" && stage != "timeout" && stop.stopNow()) {
+      const bool by_token = stop.status() == StageStatus::Cancelled;
+      plan.failed_stage = by_token ? "cancelled" : "timeout";
+      plan.failure_reason = (by_token ? std::string("cancelled") : ranOut()) + " during " + stage +
+                            " (" + reason + ")";
+    }
     plan.ops.clear();
     return finish(plan);
   };
-  // Checked between stages (and between regrasp attempts): the cancel token first, then the
-  // plan's time limit.
-  const StopCondition stop = StopCondition::after(options.time_limit_s, options.cancel);
   const auto cancelled = [&] { return stop.stopNow(); };
   const auto failStopped = [&](const std::string& when) {
     if (stop.status() == StageStatus::Cancelled) return failAt("cancelled", "cancelled " + when);
-    char limit[32];
-    std::snprintf(limit, sizeof(limit), "%g", options.time_limit_s);
-    return failAt("timeout", "the time limit of " + std::string(limit) + " s ran out " + when);
+    return failAt("timeout", ranOut() + " " + when);
   };
   const auto stage = [&](const std::string& name, int step) {
     if (options.progress) options.progress(name, step);
@@ -1086,6 +1099,7 @@ Plan planTask(const WorkcellPtr& hint, const Scene& scene, const Task& task,
     t0 = Clock::now();
     const Body& body = world.body(part);
     LocateOptions locate;
+    locate.stop = stop;
     locate.noise_sigma = std::max(world.range_finder.noise_sigma, 5e-4);
     locate.seed = options.seed;
     locate.use_region = has_v_area;
@@ -1095,7 +1109,7 @@ Plan planTask(const WorkcellPtr& hint, const Scene& scene, const Task& task,
     const LocateReport found = localizer.locate(map, locate);
     timing["locate"] += msSince(t0);
     if (!found.found) {
-      return failAt("locate", part + " not found in the depth map: " + found.reason);
+      return failAt("locate", part + " not found in the depth map: " + found.stage.reason);
     }
     planned.located_pose = found.best.model_in_world;
     planned.located_score = found.best.score;
@@ -1145,6 +1159,7 @@ Plan planTask(const WorkcellPtr& hint, const Scene& scene, const Task& task,
     stage("grasps", k);
     t0 = Clock::now();
     Cell cell(model, world, options, timing);
+    cell.stop = stop;
     double floor_z = std::numeric_limits<double>::infinity();  // what the part rests on
     for (const Eigen::Vector3d& v : body.geometry->vertices()) {
       floor_z = std::min(floor_z, (planned.located_pose * v).z());
@@ -1154,6 +1169,7 @@ Plan planTask(const WorkcellPtr& hint, const Scene& scene, const Task& task,
     const Pose mount_inverse = cell.mount_inverse;
     const auto graspsFor = [&](const Pose& goal) {
       GraspRequest request;
+      request.stop = stop;
       request.part = body.geometry;
       request.part_name = part;
       request.part_pose = planned.located_pose;
@@ -1339,7 +1355,9 @@ Plan planTask(const WorkcellPtr& hint, const Scene& scene, const Task& task,
   // 6. Checked independently before it is returned.
   stage("validate", static_cast<int>(task.steps.size()) - 1);
   const auto t_validate = Clock::now();
-  const ValidationReport checked = validatePlan(model, scene, task, plan);
+  ValidationOptions check;
+  check.stop = stop;
+  const ValidationReport checked = validatePlan(model, scene, task, plan, check);
   timing["validate"] += msSince(t_validate);
   if (!checked.ok) {
     for (const std::string& problem : checked.problems)

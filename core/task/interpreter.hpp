@@ -36,10 +36,11 @@ struct InterpreterOptions {
   /// Called when a stage starts ("relations", "sense", "locate", "occupancy", "grasps", "motion",
   /// "regrasp", "validate") with the task step.
   std::function<void(const std::string& stage, int step)> progress;
-  /// Set to true (from any thread) to stop: the plan fails at the next stage, "cancelled".
-  const std::atomic<bool>* cancel = nullptr;
-  /// The whole plan's budget (s, wall clock; 0: none): past it the plan fails at the next
-  /// stage with failed_stage "timeout", apart from a task without solution.
+  /// The caller's stop: its cancel token (set from any thread) and deadline. Every stage is
+  /// handed it (a search stops inside, not only between stages), and a plan it stops fails
+  /// with failed_stage "cancelled" or "timeout", apart from a task without solution.
+  StopCondition stop;
+  /// The whole plan's budget (s, wall clock, from the call; 0: none), within `stop`.
   double time_limit_s = 0.0;
 };
 

@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "core/collision/collision_world.hpp"
+#include "core/common/contract.hpp"
 #include "core/common/error.hpp"
 #include "core/common/format.hpp"
 #include "core/planning/back_projection.hpp"
@@ -29,10 +30,6 @@ constexpr double kPi = 3.14159265358979323846;
 // Alignment: turns about the axis tried after the nearest one, either way.
 constexpr double kTurnStep = 15.0 * kPi / 180.0;
 constexpr int kTurns = 12;
-
-double msSince(Clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
-}
 
 // A partial request's workspace (the operator's world, a state of the workcell model) and
 // where the arm starts.
@@ -74,7 +71,16 @@ Plan failed(Plan plan, const std::string& stage, const std::string& reason) {
   return plan;
 }
 
-void finish(Plan& plan, Clock::time_point t0) {
+// A failure the caller's stop caused is reported as such (the search was cut short), not as
+// a portion without solution.
+void finish(Plan& plan, Clock::time_point t0, const PartialOptions& options) {
+  if (plan.status == Plan::Status::Failed && options.stop.stopNow() &&
+      plan.failed_stage != "cancelled" && plan.failed_stage != "timeout") {
+    const bool by_token = options.stop.status() == StageStatus::Cancelled;
+    plan.failure_reason = std::string(by_token ? "cancelled" : "the deadline passed") + " during " +
+                          plan.failed_stage + " (" + plan.failure_reason + ")";
+    plan.failed_stage = by_token ? "cancelled" : "timeout";
+  }
   if (plan.status == Plan::Status::Ok) {
     for (const PlanOp& op : plan.ops) {
       if (op.kind != PlanOp::Kind::Move) continue;
@@ -136,10 +142,11 @@ std::optional<Path> gross(Cell& c, const Eigen::VectorXd& from, const Eigen::Vec
   request.held = held;
   request.time_limit_s = c.options.motion_time_limit_s;
   request.seed = c.next_seed++;
+  request.stop = c.options.stop;
   const PlannedMotion m = planMotion(c.collision, request);
   if (m.result.status != MotionStatus::Solved) {
     *why = std::string(toString(m.result.status)) +
-           (m.result.reason.empty() ? "" : ": " + m.result.reason) +
+           (m.result.stage.reason.empty() ? "" : ": " + m.result.stage.reason) +
            (m.result.colliding_pair.first.empty() ? ""
                                                   : " (" + m.result.colliding_pair.first + " / " +
                                                         m.result.colliding_pair.second + ")");
@@ -365,13 +372,13 @@ Plan planAlign(const Scene& scene, const AlignRequest& request, const PartialOpt
         continue;
       }
       plan.ops.push_back(moveOp(c, 0, "align", *path, planner, c.opening, c.held));
-      finish(plan, t0);
+      finish(plan, t0, options);
       return plan;
     }
     plan.rejected.push_back({"align", "turn " + fixed(turn * 180 / kPi, 0) + " deg", last});
   }
   Plan out = failed(plan, "align", last);
-  finish(out, t0);
+  finish(out, t0, options);
   return out;
 }
 
@@ -444,13 +451,13 @@ Plan planApproachToGrasp(const Scene& scene, const std::string& part, int grasp,
     Plan out = failed(plan, "grasp",
                       "grasp " + std::to_string(grasp) + " is not valid: " + toString(g.reason) +
                           (g.detail.empty() ? "" : " (" + g.detail + ")"));
-    finish(out, t0);
+    finish(out, t0, options);
     return out;
   }
   Cell c(scene, options);
   if (c.held) {
     Plan out = failed(plan, "grasp", "the gripper holds '" + c.held->name + "': put it down first");
-    finish(out, t0);
+    finish(out, t0, options);
     return out;
   }
   const double open = std::min(c.gripper.openingMax(), g.width + 0.01);
@@ -485,11 +492,11 @@ Plan planApproachToGrasp(const Scene& scene, const std::string& part, int grasp,
       ps.grasp_theta = g.theta;
       plan.task_steps.push_back(ps);
     }
-    finish(plan, t0);
+    finish(plan, t0, options);
     return plan;
   }
   Plan out = failed(plan, "approach", last);
-  finish(out, t0);
+  finish(out, t0, options);
   return out;
 }
 
@@ -504,7 +511,7 @@ Plan planToGoal(const Scene& scene, const Task& task, int step, bool release,
   if (k < 0) {
     if (!held) {
       Plan out = failed(plan, "goal", "no part is held: take the part first");
-      finish(out, t0);
+      finish(out, t0, options);
       return out;
     }
     k = stepPlacing(task, *held);
@@ -529,7 +536,7 @@ Plan planToGoal(const Scene& scene, const Task& task, int step, bool release,
         failed(plan, "goal",
                "step " + std::to_string(k) + " places '" + ts.place + "' but " +
                    (held ? "the gripper holds '" + *held + "'" : std::string("no part is held")));
-    finish(out, t0);
+    finish(out, t0, options);
     return out;
   }
   Cell c(scene, options);
@@ -541,17 +548,17 @@ Plan planToGoal(const Scene& scene, const Task& task, int step, bool release,
   ps.located_pose = scene.body(ts.place).pose;
   if (auto problem = departIfTouching(c, k, plan.ops)) {
     Plan out = failed(plan, "goal", *problem);
-    finish(out, t0);
+    finish(out, t0, options);
     return out;
   }
   if (auto problem =
           placeHeld(c, k, solved.pose_world, release, "at the goal", "insert", plan.ops)) {
     Plan out = failed(plan, "goal", *problem);
-    finish(out, t0);
+    finish(out, t0, options);
     return out;
   }
   plan.task_steps.push_back(ps);
-  finish(plan, t0);
+  finish(plan, t0, options);
   return plan;
 }
 
@@ -562,7 +569,7 @@ Plan planPutDown(const Scene& scene, int placement, std::optional<double> phi,
   Plan plan = newPlan(scene, options);
   if (!scene.held()) {
     Plan out = failed(plan, "put-down", "no part is held: nothing to put down");
-    finish(out, t0);
+    finish(out, t0, options);
     return out;
   }
   const std::string part = *scene.held();
@@ -580,7 +587,7 @@ Plan planPutDown(const Scene& scene, int placement, std::optional<double> phi,
                       "placement " + std::to_string(placement) + " of '" + part +
                           "' is not stable (its centre of mass is " +
                           fixed(-pl.margin * 1000.0, 1) + " mm outside the face it would rest on)");
-    finish(out, t0);
+    finish(out, t0, options);
     return out;
   }
   const Eigen::Vector3d spot = regraspSpot(scene.regrasp_area);
@@ -605,7 +612,7 @@ Plan planPutDown(const Scene& scene, int placement, std::optional<double> phi,
           failed(plan, "put-down",
                  "at phi " + fixed(*phi * 180 / kPi, 1) + " deg '" + part + "' on placement " +
                      std::to_string(placement) + " does not fit in the regrasp area");
-      finish(out, t0);
+      finish(out, t0, options);
       return out;
     }
     phis.push_back(*phi);
@@ -617,7 +624,7 @@ Plan planPutDown(const Scene& scene, int placement, std::optional<double> phi,
       Plan out = failed(plan, "put-down",
                         "'" + part + "' on placement " + std::to_string(placement) +
                             " fits in the regrasp area at no phi");
-      finish(out, t0);
+      finish(out, t0, options);
       return out;
     }
   }
@@ -634,7 +641,7 @@ Plan planPutDown(const Scene& scene, int placement, std::optional<double> phi,
     std::vector<PlanOp> ops;
     if (auto problem = departIfTouching(c, 0, ops)) {
       Plan out = failed(plan, "put-down", *problem);
-      finish(out, t0);
+      finish(out, t0, options);
       return out;
     }
     const Pose target = placementPose(pl, at_phi, spot);
@@ -646,11 +653,11 @@ Plan planPutDown(const Scene& scene, int placement, std::optional<double> phi,
       continue;
     }
     plan.ops = std::move(ops);
-    finish(plan, t0);
+    finish(plan, t0, options);
     return plan;
   }
   Plan out = failed(plan, "put-down", last);
-  finish(out, t0);
+  finish(out, t0, options);
   return out;
 }
 

@@ -33,6 +33,9 @@ struct PartialOptions {
   /// The workcell model the request's scene is a state of (the window's): its arm and worlds
   /// are used instead of building them; null, or one the scene does not fit: built.
   WorkcellPtr model;
+  /// The caller's stop (the operator's cancel, a deadline), handed to every motion search: a
+  /// request it stops fails with failed_stage "cancelled" or "timeout".
+  StopCondition stop;
 };
 
 /// A line: a point and a direction (made unit by the requests), in some frame.

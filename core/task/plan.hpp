@@ -48,12 +48,6 @@ struct PlanOp {
 const char* toString(PlanOp::Kind kind);
 
 /// A candidate the interpreter rejected, with the reason in words.
-struct Rejection {
-  std::string stage;      ///< "grasp", "approach", "motion", "regrasp"...
-  std::string candidate;  ///< e.g. "grasp 7"
-  std::string reason;     ///< e.g. "blocks the assembly (collides with B)"
-};
-
 /// What was decided for one step of the task.
 struct PlannedStep {
   int index = 0;

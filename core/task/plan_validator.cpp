@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -103,6 +104,7 @@ class Validator {
   Validator& operator=(const Validator&) = delete;
 
   ValidationReport run() {
+    const auto t0 = std::chrono::steady_clock::now();
     if (plan_.status != Plan::Status::Ok) {
       std::string text = "the plan's status is " + std::string(toString(plan_.status));
       if (!plan_.failed_stage.empty()) text += " (stage " + plan_.failed_stage + ")";
@@ -133,6 +135,18 @@ class Validator {
     for (size_t i = 0; i < plan_.ops.size(); ++i) {
       const int index = static_cast<int>(i);
       const PlanOp& op = plan_.ops[i];
+      if (options_.stop.stopNow()) {
+        const StageStatus stopped = options_.stop.status();
+        const std::string text =
+            std::string(stopped == StageStatus::Cancelled ? "cancelled" : "the deadline passed") +
+            " before operation " + std::to_string(i) + " of " + std::to_string(plan_.ops.size()) +
+            ": the check is unfinished";
+        general(text);
+        report_.ok = false;
+        report_.stage.finish(stopped, text);
+        report_.stage.timing.total_ms = msSince(t0);
+        return report_;
+      }
       if (op.task_step != step_) {
         if (op.task_step < step_) {
           problem(index, op,
@@ -176,6 +190,11 @@ class Validator {
     }
     if (held_) general("the plan ends with '" + held_->name + "' still held");
     report_.ok = report_.problems.empty();
+    if (report_.ok)
+      report_.stage.finish(StageStatus::Ok);
+    else
+      report_.stage.finish(StageStatus::NoSolution, report_.problems.front());
+    report_.stage.timing.total_ms = msSince(t0);
     return report_;
   }
 

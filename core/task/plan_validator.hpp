@@ -50,6 +50,9 @@ struct ValidationOptions {
   /// watched_resolution of travel, and whose collisions are listed in watched_hits.
   std::vector<std::string> watched_bodies;
   double watched_resolution = 0.01;
+  /// Checked before each operation: a check it stops is not ok (unfinished, never "valid"),
+  /// with the stage status Timeout or Cancelled.
+  StopCondition stop;
 };
 
 struct ValidationReport {
@@ -72,6 +75,9 @@ struct ValidationReport {
   std::vector<std::string> watched_hits;
   /// With held_from_world: how far from the plan's belief each part was really held.
   std::vector<std::string> notes;
+  /// Ok when valid; NoSolution when a problem was found (the reason: the first problem);
+  /// Timeout or Cancelled when stopped before the last operation.
+  StageReport stage;
 };
 
 /// Validates `plan` against `scene` (the world before the plan) and `task` (the plan's task

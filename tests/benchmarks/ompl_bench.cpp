@@ -100,7 +100,7 @@ void runQueries(benchmark::State& state, const CollisionWorld& world,
     for (const MotionRequest& request : requests) {
       const MotionResult result = planOmpl(world, request, options);
       benchmark::DoNotOptimize(result.path.data());
-      times.push_back(result.time_ms);
+      times.push_back(result.stage.timing.total_ms);
       for (const auto& [key, value] : result.stats) {
         if (key == "setup_ms") setup_times.push_back(value);
         if (key == "simplify_ms") simplify_times.push_back(value);

@@ -88,8 +88,8 @@ void searchGraph(benchmark::State& state, const std::string& block) {
   int regrasps = 0;
   for (auto _ : state) {
     const RegraspPlan plan = planRegrasp(*graph, *c.world, *c.ik, query);
-    search_ms += plan.search_ms;
-    plan_ms += plan.total_ms;
+    search_ms += plan.stage.timing.phase("search");
+    plan_ms += plan.stage.timing.total_ms;
     regrasps = static_cast<int>(plan.steps.size());
   }
   state.counters["search_ms"] = search_ms / static_cast<double>(state.iterations());

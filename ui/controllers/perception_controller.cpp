@@ -114,7 +114,7 @@ std::vector<Pose> PerceptionController::alternatives() const {
 }
 
 QString PerceptionController::notFoundReason() const {
-  return report_ && !report_->found ? QString::fromStdString(report_->reason) : QString();
+  return report_ && !report_->found ? QString::fromStdString(report_->stage.reason) : QString();
 }
 
 bool PerceptionController::acquire(const Scene& scene, std::uint64_t seed) {

@@ -96,7 +96,7 @@ bool PlanController::plan(const Scene& scene, const Task& task) {
   job->model = model_;
   job->task = task;
   job->options = options_;
-  job->options.cancel = &job->cancel;
+  job->options.stop = StopCondition::after(0.0, &job->cancel);
   // Called in the planning thread; the signal is delivered in this object's thread. The job
   // outlives the planning thread, so a raw pointer (not a shared_ptr cycle) is safe here.
   PlanJob* raw = job.get();

@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -121,6 +122,31 @@ TEST_F(MonitorTest, TheFigure1PlanTeleoperatedRaisesNothingCritical) {
   EXPECT_EQ(monitor.currentStep(), -1) << "every step's part is at its final place";
   EXPECT_GT(monitor.stats().path_plans + monitor.stats().path_reuses, 0)
       << "the path check ran while A was held";
+}
+
+// The stage contract: the session's stop reaches the path searches, and a search it ends
+// gives no verdict, so no "no path" alarm; every evaluation's time goes to the stats, phase by
+// phase.
+TEST_F(MonitorTest, AStoppedPathSearchRaisesNoAlarmAndTheTimingIsKept) {
+  const double start_opening =
+      hand_->scene.state.gripper_opening < 0 ? open_ : hand_->scene.state.gripper_opening;
+  const auto samples = teleopFromPlan(hand_->plan, home_, start_opening);
+  std::atomic<bool> stop{true};
+  MonitorOptions options;
+  options.stop = StopCondition::after(0.0, &stop);
+  options.keep_path = false;
+  Monitor monitor(hand_->scene, hand_->task, options);
+  for (const TeleopSample& s : samples) {
+    for (const AlarmEvent& e : monitor.update(s))
+      EXPECT_NE(e.alarm.kind, AlarmKind::NoPathToGoal) << e.alarm.message;
+  }
+  EXPECT_GT(monitor.stats().path_plans, 0) << "A was held: the path check ran";
+  EXPECT_EQ(monitor.stats().path_stopped, monitor.stats().path_plans);
+  const StageTiming& timing = monitor.stats().timing;
+  EXPECT_GT(timing.total_ms, 0.0);
+  for (const char* phase : {"model", "contacts", "joints", "goal", "visibility"})
+    EXPECT_GE(timing.phase(phase), 0.0) << phase;
+  EXPECT_GT(timing.phase("goal"), 0.0);
 }
 
 TEST_F(MonitorTest, AGraspThatBlocksTheAssemblyRaisesAtTheCloseAndClearsAtTheRelease) {

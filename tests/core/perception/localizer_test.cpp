@@ -98,7 +98,7 @@ double occlusionOfA(const Scene& scene) {
 void expectLocated(const Localizer& localizer, const DepthMap& map, const LocateOptions& options,
                    const Pose& truth, const std::string& what) {
   const LocateReport report = localizer.locate(map, options);
-  ASSERT_TRUE(report.found) << what << ": " << report.reason << " (best score "
+  ASSERT_TRUE(report.found) << what << ": " << report.stage.reason << " (best score "
                             << report.best_score_seen << ", " << report.segments.size()
                             << " segments, " << report.hypotheses_verified << " verified)";
   const PoseError err =
@@ -137,7 +137,7 @@ TEST(Localizer, IdealSegmentsGiveTheExactPose) {
   const Pose in_camera = map.camera().pose.inverse() * truth;
   const LocateReport report =
       localizer.locate(map, idealSegments(localizer.model(), in_camera), optionsFor(scene, 0.0));
-  ASSERT_TRUE(report.found) << report.reason << " " << report.hypotheses_generated;
+  ASSERT_TRUE(report.found) << report.stage.reason << " " << report.hypotheses_generated;
   const PoseError err =
       symmetricPoseError(truth, report.best.model_in_world, localizer.symmetries());
   EXPECT_LT(err.translation, 0.001);
@@ -193,7 +193,7 @@ TEST(Localizer, SymmetricPartReportsEquivalentPoses) {
   ASSERT_EQ(localizer.symmetries().size(), 12u);
   const DepthMap map = render(scene, 0.001, 5);
   const LocateReport report = localizer.locate(map, optionsFor(scene, 0.001));
-  ASSERT_TRUE(report.found) << report.reason;
+  ASSERT_TRUE(report.found) << report.stage.reason;
   EXPECT_EQ(report.equivalent.size(), 11u);
   for (const PoseHypothesis& h : report.equivalent) {
     // Every equivalent pose is a different pose of the frame, but the same solid in space.
@@ -232,7 +232,7 @@ TEST(Localizer, WedgeFlushAgainstABoxIsFoundAtItsPose) {
     LocateOptions options = optionsFor(scene, noise);
     options.resting_on_support = true;
     const LocateReport report = localizer.locate(render(scene, noise, 20 + k), options);
-    ASSERT_TRUE(report.found) << noise << ": " << report.reason;
+    ASSERT_TRUE(report.found) << noise << ": " << report.stage.reason;
     const PoseError err =
         symmetricPoseError(wedge.pose, report.best.model_in_world, localizer.symmetries());
     EXPECT_LT(err.translation, 0.005) << noise;
@@ -284,7 +284,7 @@ TEST(Localizer, AbsentPartIsNotFoundWithTheBestScoreSeen) {
   const LocateReport report = localizer.locate(render(scene, 0.001, 9), optionsFor(scene, 0.001));
   EXPECT_FALSE(report.found);
   EXPECT_LT(report.best_score_seen, LocateOptions().min_score);
-  EXPECT_FALSE(report.reason.empty());
+  EXPECT_FALSE(report.stage.reason.empty());
 }
 
 TEST(Localizer, RejectsEmptyMapsAndModels) {

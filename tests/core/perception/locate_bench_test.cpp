@@ -344,7 +344,7 @@ TEST_F(LocateBenchGeneratorTest, APoseWithItsLowPartsUnderClutterDoesNotWin) {
     options.region.max = generator.vArea().max;
     options.noise_sigma = s.noise_sigma;
     const LocateReport report = localizer.locate(map, options);
-    ASSERT_TRUE(report.found) << index << ": " << report.reason;
+    ASSERT_TRUE(report.found) << index << ": " << report.stage.reason;
     const PoseError error =
         symmetricPoseError(s.truth, report.best.model_in_world, localizer.symmetries());
     EXPECT_LT(error.translation, 0.005) << index;
@@ -370,7 +370,7 @@ TEST_F(LocateBenchGeneratorTest, TwinsAndYawsThatTheOutlineDecides) {
     options.region.max = generator.vArea().max;
     options.noise_sigma = s.noise_sigma;
     const LocateReport report = localizer.locate(map, options);
-    ASSERT_TRUE(report.found) << index << ": " << report.reason;
+    ASSERT_TRUE(report.found) << index << ": " << report.stage.reason;
     const PoseError error =
         symmetricPoseError(s.truth, report.best.model_in_world, localizer.symmetries());
     EXPECT_LT(error.translation, 0.005) << index << " " << s.part_name;
@@ -394,7 +394,7 @@ TEST_F(LocateBenchGeneratorTest, IndistinguishableTwinIsReportedAsAnAlternative)
   options.region.max = generator.vArea().max;
   options.noise_sigma = s.noise_sigma;
   const LocateReport report = localizer.locate(generator.render(s), options);
-  ASSERT_TRUE(report.found) << report.reason;
+  ASSERT_TRUE(report.found) << report.stage.reason;
   auto near = [&](const PoseHypothesis& h) {
     const PoseError e = symmetricPoseError(s.truth, h.model_in_world, localizer.symmetries());
     return e.translation < 0.005 && e.rotation < 3.0 * kPi / 180.0;
@@ -425,7 +425,7 @@ TEST_F(LocateBenchGeneratorTest, ATippedPartSeenByOneInclinedEdgeIsFound) {
     options.region.max = generator.vArea().max;
     options.noise_sigma = s.noise_sigma;
     const LocateReport report = localizer.locate(generator.render(s), options);
-    ASSERT_TRUE(report.found) << index << ": " << report.reason;
+    ASSERT_TRUE(report.found) << index << ": " << report.stage.reason;
     const PoseError error =
         symmetricPoseError(s.truth, report.best.model_in_world, localizer.symmetries());
     EXPECT_LT(error.translation, 0.005) << index;

@@ -331,7 +331,8 @@ TEST(RealData, MilkCartonLocalized) {
   const Localizer loc(std::make_shared<const Polyhedron>(Polyhedron::box(box.size)));
   const DepthMap map = readPcd(scene_path);
   const LocateReport report = loc.locate(map, LocateOptions{});
-  ASSERT_TRUE(report.found) << report.reason << " (best score " << report.best_score_seen << ")";
+  ASSERT_TRUE(report.found) << report.stage.reason << " (best score " << report.best_score_seen
+                            << ")";
   const PoseError error = symmetricPoseError(truth, report.best.model_in_world, loc.symmetries());
   std::printf("milk carton located: score %.3f, error %.4f m, %.3f deg\n", report.best.score,
               error.translation, error.rotation * 180.0 / M_PI);

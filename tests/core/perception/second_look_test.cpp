@@ -174,7 +174,7 @@ TEST_F(SecondLook, LooksSettleGeneratedScenesTheFirstMapLeftOpen) {
     const LocateOptions options = generator.locateOptions(s);
     const DepthMap map = generator.render(s);
     const LocateReport report = localizer.locate(map, options);
-    ASSERT_TRUE(report.found) << "scene " << index << ": " << report.reason;
+    ASSERT_TRUE(report.found) << "scene " << index << ": " << report.stage.reason;
     ASSERT_FALSE(report.alternatives.empty()) << "scene " << index;
     const std::vector<Pose> candidates = lookCandidates(report);
 

@@ -73,7 +73,7 @@ ApproachRequest basicRequest() {
 TEST(ApproachPlanner, FreeSpaceGivesTheStraightApproach) {
   const ApproachRequest rq = basicRequest();
   const ApproachReport r = planApproach(rq);
-  ASSERT_TRUE(r.ok) << r.reason;
+  ASSERT_TRUE(r.ok) << r.stage.reason;
   ASSERT_GE(r.path.size(), 2u);
   // From 15 cm above the grasp straight down to it.
   EXPECT_LT((r.path.front().translation() - Eigen::Vector3d(0.5, 0.0, 0.25)).norm(), 1e-9);
@@ -92,7 +92,7 @@ TEST(ApproachPlanner, StartsWhereTheApproachLeavesTheRegion) {
   rq.region.min = {0.3, -0.2, 0.0};
   rq.region.max = {0.7, 0.2, 0.2};
   const ApproachReport r = planApproach(rq);
-  ASSERT_TRUE(r.ok) << r.reason;
+  ASSERT_TRUE(r.ok) << r.stage.reason;
   EXPECT_NEAR(r.path.front().translation().z(), 0.2, 1e-9);  // the region's top
 }
 
@@ -102,7 +102,7 @@ TEST(ApproachPlanner, GoesAroundABarAcrossTheApproach) {
   // (its flange 95 mm above the grip point) and at the start (15 cm higher).
   addBoxPoints(rq.points, {0.49, -0.10, 0.205}, {0.51, 0.10, 0.225});
   const ApproachReport r = planApproach(rq);
-  ASSERT_TRUE(r.ok) << r.reason;
+  ASSERT_TRUE(r.ok) << r.stage.reason;
   EXPECT_GT(r.obstacle_points, 0);
   double widest = 0.0;
   for (const PlaneConfig& c : r.plane_path) widest = std::max(widest, std::abs(c.x));
@@ -119,7 +119,7 @@ TEST(ApproachPlanner, PointsBesideTheSlabsDoNotObstruct) {
   // The same bar, but 10 cm beside the grasp plane: outside every slab of the gripper.
   addBoxPoints(rq.points, {0.49, 0.10, 0.17}, {0.51, 0.20, 0.19});
   const ApproachReport r = planApproach(rq);
-  ASSERT_TRUE(r.ok) << r.reason;
+  ASSERT_TRUE(r.ok) << r.stage.reason;
   EXPECT_EQ(r.obstacle_points, 0);
   for (const PlaneConfig& c : r.plane_path) EXPECT_NEAR(c.x, 0.0, 1e-9);
 }
@@ -138,7 +138,7 @@ TEST(ApproachPlanner, ReportsATrapItCannotLeave) {
   EXPECT_FALSE(r.ok);
   EXPECT_TRUE(r.trapped);
   EXPECT_EQ(r.escapes, rq.max_escapes);
-  EXPECT_NE(r.reason.find("local minimum"), std::string::npos) << r.reason;
+  EXPECT_NE(r.stage.reason.find("local minimum"), std::string::npos) << r.stage.reason;
   EXPECT_TRUE(r.path.empty());
 }
 
@@ -151,8 +151,8 @@ TEST(ApproachPlanner, AGraspInsideAnObstacleIsRefused) {
   rq.points.push_back(finger.translation());
   const ApproachReport r = planApproach(rq);
   EXPECT_FALSE(r.ok);
-  EXPECT_NE(r.reason.find("at the grasp"), std::string::npos) << r.reason;
-  EXPECT_NE(r.reason.find("fingers"), std::string::npos) << r.reason;
+  EXPECT_NE(r.stage.reason.find("at the grasp"), std::string::npos) << r.stage.reason;
+  EXPECT_NE(r.stage.reason.find("fingers"), std::string::npos) << r.stage.reason;
 }
 
 TEST(ApproachPlanner, SameSeedSamePath) {
@@ -183,7 +183,7 @@ TEST(ApproachPlanner, ReachesPartAInTheRenderedFigure1Map) {
   rq.opening = 0.040 + 0.012;        // A is 40 mm across its sides
   rq.region = scene.v_area;
   const ApproachReport r = planApproach(rq);
-  ASSERT_TRUE(r.ok) << r.reason;
+  ASSERT_TRUE(r.ok) << r.stage.reason;
   EXPECT_GT(r.obstacle_points, 100);
   EXPECT_LT((r.path.back().translation() - rq.grasp.translation()).norm(), 1e-9);
   EXPECT_NEAR(r.path.front().translation().z(), scene.v_area.max.z(), 1e-6);

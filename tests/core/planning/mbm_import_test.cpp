@@ -203,7 +203,7 @@ MotionResult straightLine(const CollisionWorld& world, const MotionRequest& requ
   if (world.checkSegment(request.start, request.goal, request.opening, request.held, query)
           .collision) {
     r.status = MotionStatus::NoPath;
-    r.reason = "the straight segment collides";
+    r.stage.reason = "the straight segment collides";
     return r;
   }
   r.status = MotionStatus::Solved;

@@ -35,12 +35,12 @@ TEST_F(MotionFallback, SblFindsTheWayIntoTheCageWhereTheWristBoxDoesNotPass) {
   // reproducible rather than cut short by the clock.
   const MotionRequest request = problem_.request(30.0);
   const PlannedMotion m = planMotion(world, request);
-  ASSERT_TRUE(m.result.solved()) << m.result.reason;
+  ASSERT_TRUE(m.result.solved()) << m.result.stage.reason;
   ASSERT_EQ(m.attempts.size(), 2u);
   EXPECT_EQ(m.attempts[0].planner, "handey");
   EXPECT_FALSE(m.attempts[0].solved());
-  EXPECT_NE(m.attempts[0].reason.find("wrist-box model"), std::string::npos)
-      << m.attempts[0].reason;
+  EXPECT_NE(m.attempts[0].stage.reason.find("wrist-box model"), std::string::npos)
+      << m.attempts[0].stage.reason;
   EXPECT_EQ(m.result.planner, "ompl:SBL");
   test::expectDenselyFree(world, request, m.result.path);
   EXPECT_GT(m.duration_s(), 0.0);

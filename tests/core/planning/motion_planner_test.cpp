@@ -56,7 +56,7 @@ TEST_F(MotionPlannerTest, AFreeStraightLineIsOneSegmentTimedWithinTheLimits) {
   const CollisionWorld w = world();
   const MotionRequest r = request(home(), away());
   const PlannedMotion m = planMotion(w, r);
-  ASSERT_TRUE(m.result.solved()) << m.result.reason;
+  ASSERT_TRUE(m.result.solved()) << m.result.stage.reason;
   EXPECT_EQ(m.result.planner, "handey");
   ASSERT_EQ(m.result.path.size(), 2u);
   test::expectDenselyFree(w, r, m.result.path);
@@ -79,7 +79,7 @@ TEST_F(MotionPlannerTest, AnObstacleOnTheStraightLineIsAvoided) {
     MotionOptions options;
     options.planner = planner;
     const PlannedMotion m = planMotion(w, r, options);
-    ASSERT_TRUE(m.result.solved()) << planner << ": " << m.result.reason;
+    ASSERT_TRUE(m.result.solved()) << planner << ": " << m.result.stage.reason;
     EXPECT_GT(m.result.path.size(), 2u) << planner;
     test::expectDenselyFree(w, r, m.result.path);
     EXPECT_GT(m.duration_s(), 0.0);
@@ -118,13 +118,13 @@ TEST_F(MotionPlannerTest, AFallbackPathFailingTheFinalCheckIsPlannedAgainOnAnoth
   EXPECT_EQ(m.attempts[0].planner, "handey");
   for (size_t k = 0; k < m.attempts.size(); ++k) {
     if (k > 0) EXPECT_EQ(m.attempts[k].planner, "ompl:RRTConnect");
-    EXPECT_NE(m.attempts[k].reason.find("failed the final check"), std::string::npos)
-        << m.attempts[k].reason;
+    EXPECT_NE(m.attempts[k].stage.reason.find("failed the final check"), std::string::npos)
+        << m.attempts[k].stage.reason;
   }
   // With the planners checking at the final check's resolution, the path is found and free.
   r.resolution = 0.005;
   const PlannedMotion fine = planMotion(w, r, options);
-  ASSERT_TRUE(fine.result.solved()) << fine.result.reason;
+  ASSERT_TRUE(fine.result.solved()) << fine.result.stage.reason;
   test::expectDenselyFree(w, r, fine.result.path);
 }
 
@@ -135,11 +135,11 @@ TEST_F(MotionPlannerTest, StartOrGoalInCollisionIsNamedWithThePair) {
   const PlannedMotion from = planMotion(w, request(folded, away()));
   EXPECT_EQ(from.result.status, MotionStatus::StartInCollision);
   EXPECT_FALSE(from.result.colliding_pair.first.empty());
-  EXPECT_NE(from.result.reason.find("start"), std::string::npos);
+  EXPECT_NE(from.result.stage.reason.find("start"), std::string::npos);
   EXPECT_TRUE(from.result.path.empty());
   const PlannedMotion to = planMotion(w, request(home(), folded));
   EXPECT_EQ(to.result.status, MotionStatus::GoalInCollision);
-  EXPECT_NE(to.result.reason.find(to.result.colliding_pair.second), std::string::npos);
+  EXPECT_NE(to.result.stage.reason.find(to.result.colliding_pair.second), std::string::npos);
 }
 
 TEST_F(MotionPlannerTest, AHeldPartCanMakeAPossibleMotionImpossible) {
@@ -165,7 +165,7 @@ TEST_F(MotionPlannerTest, AHeldPartCanMakeAPossibleMotionImpossible) {
   // Carried to a goal short of the post, the part is checked all along the path.
   r.goal = 0.5 * (overTableA() + overTableB());
   const PlannedMotion carried = planMotion(w, r);
-  ASSERT_TRUE(carried.result.solved()) << carried.result.reason;
+  ASSERT_TRUE(carried.result.solved()) << carried.result.stage.reason;
   test::expectDenselyFree(w, r, carried.result.path);
 }
 

@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -161,11 +162,11 @@ TEST_F(OmplPlanner, FreeQueryIsSolved) {
   const MotionRequest request = freeRequest();
   ASSERT_TRUE(segmentFree(*world_, request));
   const MotionResult result = planOmpl(*world_, request);
-  ASSERT_TRUE(result.solved()) << result.reason;
+  ASSERT_TRUE(result.solved()) << result.stage.reason;
   EXPECT_EQ(result.planner, "ompl:RRTConnect");
-  EXPECT_TRUE(result.reason.empty());
+  EXPECT_TRUE(result.stage.reason.empty());
   EXPECT_TRUE(denseFree(*world_, request, result.path));
-  EXPECT_GT(result.time_ms, 0.0);
+  EXPECT_GT(result.stage.timing.total_ms, 0.0);
   EXPECT_GT(stat(result, "collision_checks"), 0.0);
   EXPECT_GT(stat(result, "segment_checks"), 0.0);
   EXPECT_GT(stat(result, "samples"), 0.0);
@@ -179,7 +180,7 @@ TEST_F(OmplPlanner, SimplificationOnlyShortensThePlannersPath) {
   raw_options.simplify = false;
   const MotionResult raw = planOmpl(*boxed_world_, request, raw_options);
   const MotionResult simplified = planOmpl(*boxed_world_, request);
-  ASSERT_TRUE(raw.solved() && simplified.solved()) << raw.reason << simplified.reason;
+  ASSERT_TRUE(raw.solved() && simplified.solved()) << raw.stage.reason << simplified.stage.reason;
   // Same seed, same search: the simplifier starts from the raw path.
   EXPECT_EQ(stat(simplified, "waypoints_raw"), static_cast<double>(raw.path.size()));
   EXPECT_LE(jointPathLength(simplified.path), jointPathLength(raw.path) + 1e-9);
@@ -191,7 +192,7 @@ TEST_F(OmplPlanner, StartEqualToGoalIsSolved) {
   MotionRequest request = freeRequest();
   request.goal = request.start;
   const MotionResult result = planOmpl(*world_, request);
-  ASSERT_TRUE(result.solved()) << result.reason;
+  ASSERT_TRUE(result.solved()) << result.stage.reason;
   ASSERT_GE(result.path.size(), 2u);
   EXPECT_EQ(result.path.front(), request.start);
   EXPECT_EQ(result.path.back(), request.goal);
@@ -203,13 +204,13 @@ TEST_F(OmplPlanner, DirectSegmentIsTriedFirstWhenAsked) {
   OmplOptions options;
   options.try_direct = true;
   const MotionResult result = planOmpl(*world_, request, options);
-  ASSERT_TRUE(result.solved()) << result.reason;
+  ASSERT_TRUE(result.solved()) << result.stage.reason;
   ASSERT_EQ(result.path.size(), 2u);
   EXPECT_EQ(stat(result, "direct"), 1.0);
   EXPECT_TRUE(denseFree(*world_, request, result.path));
   // Not with the block in the way.
   const MotionResult detour = planOmpl(*boxed_world_, detourRequest(), options);
-  ASSERT_TRUE(detour.solved()) << detour.reason;
+  ASSERT_TRUE(detour.solved()) << detour.stage.reason;
   EXPECT_TRUE(std::isnan(stat(detour, "direct")));
   EXPECT_GT(detour.path.size(), 2u);
 }
@@ -221,7 +222,7 @@ TEST_F(OmplPlanner, DetourAroundABlock) {
   ASSERT_TRUE(boxed_world_->check(detourMiddle(), request.opening).collision);
   ASSERT_TRUE(segmentFree(*world_, request));  // only the block is in the way
   const MotionResult result = planOmpl(*boxed_world_, request);
-  ASSERT_TRUE(result.solved()) << result.reason;
+  ASSERT_TRUE(result.solved()) << result.stage.reason;
   EXPECT_GT(result.path.size(), 2u);
   EXPECT_TRUE(denseFree(*boxed_world_, request, result.path));
   EXPECT_GT(jointPathLength(result.path), (request.goal - request.start).norm());
@@ -243,9 +244,9 @@ TEST_F(OmplPlanner, EverySelectablePlannerSolvesADetourReproducibly) {
     const MotionResult a = planOmpl(*boxed_world_, first, options);
     const MotionResult b = planOmpl(*boxed_world_, other, options);
     const MotionResult c = planOmpl(*boxed_world_, first, options);
-    ASSERT_TRUE(a.solved()) << a.reason;
-    ASSERT_TRUE(b.solved()) << b.reason;
-    ASSERT_TRUE(c.solved()) << c.reason;
+    ASSERT_TRUE(a.solved()) << a.stage.reason;
+    ASSERT_TRUE(b.solved()) << b.stage.reason;
+    ASSERT_TRUE(c.solved()) << c.stage.reason;
     EXPECT_EQ(a.planner, "ompl:" + name);
     EXPECT_TRUE(denseFree(*boxed_world_, request, a.path));
     EXPECT_TRUE(denseFree(*boxed_world_, request, b.path));
@@ -265,7 +266,8 @@ TEST_F(OmplPlanner, SameSeedSamePathDifferentSeedDifferentPath) {
   const MotionResult b = planOmpl(*boxed_world_, request);
   request.seed = 7;
   const MotionResult c = planOmpl(*boxed_world_, request);
-  ASSERT_TRUE(a.solved() && b.solved() && c.solved()) << a.reason << b.reason << c.reason;
+  ASSERT_TRUE(a.solved() && b.solved() && c.solved())
+      << a.stage.reason << b.stage.reason << c.stage.reason;
   EXPECT_EQ(pathText(a.path), pathText(c.path));
   EXPECT_NE(pathText(a.path), pathText(b.path));
   EXPECT_EQ(stat(a, "collision_checks"), stat(c, "collision_checks"));
@@ -289,7 +291,7 @@ TEST_F(OmplPlanner, SameSeedSamePathInAFreshProcess) {
   ASSERT_TRUE(planOmpl(*world_, other, kpiece).solved());
   ASSERT_TRUE(planOmpl(*world_, other).solved());
   const MotionResult here = planOmpl(*boxed_world_, request);
-  ASSERT_TRUE(here.solved()) << here.reason;
+  ASSERT_TRUE(here.solved()) << here.stage.reason;
 
   char exe[4096] = {0};
   ASSERT_GT(readlink("/proc/self/exe", exe, sizeof exe - 1), 0);
@@ -381,7 +383,7 @@ TEST_F(OmplPlanner, HeldPartIsHonoured) {
   ASSERT_FALSE(segmentFree(world, request));  // A does not
 
   const MotionResult result = planOmpl(world, request);
-  ASSERT_TRUE(result.solved()) << result.reason;
+  ASSERT_TRUE(result.solved()) << result.stage.reason;
   EXPECT_TRUE(denseFree(world, request, result.path));
   EXPECT_GT(result.path.size(), 2u);
 }
@@ -392,7 +394,7 @@ TEST_F(OmplPlanner, StartOrGoalInCollisionNamesThePair) {
   const MotionResult start = planOmpl(*boxed_world_, request);
   EXPECT_EQ(start.status, MotionStatus::StartInCollision);
   EXPECT_EQ(start.colliding_pair.second, "block");
-  EXPECT_NE(start.reason.find("block"), std::string::npos) << start.reason;
+  EXPECT_NE(start.stage.reason.find("block"), std::string::npos) << start.stage.reason;
   EXPECT_TRUE(start.path.empty());
 
   request = detourRequest();
@@ -403,7 +405,7 @@ TEST_F(OmplPlanner, StartOrGoalInCollisionNamesThePair) {
   // Unless the block is left out.
   request.ignore_bodies = {"block"};
   const MotionResult ignored = planOmpl(*boxed_world_, request);
-  ASSERT_TRUE(ignored.solved()) << ignored.reason;
+  ASSERT_TRUE(ignored.solved()) << ignored.stage.reason;
   EXPECT_TRUE(denseFree(*boxed_world_, request, ignored.path));
 }
 
@@ -412,8 +414,9 @@ TEST_F(OmplPlanner, OutOfLimitsNamesTheJoint) {
   request.goal[1] = 4.5;  // joint2 goes to 3.93
   const MotionResult result = planOmpl(*world_, request);
   EXPECT_EQ(result.status, MotionStatus::OutOfLimits);
-  EXPECT_NE(result.reason.find("goal"), std::string::npos) << result.reason;
-  EXPECT_NE(result.reason.find(world_->arm().joints()[1].name), std::string::npos) << result.reason;
+  EXPECT_NE(result.stage.reason.find("goal"), std::string::npos) << result.stage.reason;
+  EXPECT_NE(result.stage.reason.find(world_->arm().joints()[1].name), std::string::npos)
+      << result.stage.reason;
 }
 
 TEST_F(OmplPlanner, ExhaustedTimeLimitIsNoPath) {
@@ -421,7 +424,7 @@ TEST_F(OmplPlanner, ExhaustedTimeLimitIsNoPath) {
   request.time_limit_s = 1e-6;
   const MotionResult result = planOmpl(*boxed_world_, request);
   EXPECT_EQ(result.status, MotionStatus::NoPath);
-  EXPECT_EQ(result.reason, "no path found within 1e-06 s by ompl:RRTConnect");
+  EXPECT_EQ(result.stage.reason, "no path found within 1e-06 s by ompl:RRTConnect");
   EXPECT_TRUE(result.path.empty());
 }
 
@@ -430,7 +433,47 @@ TEST_F(OmplPlanner, CancelStopsTheSearch) {
   options.cancelled = [] { return true; };
   const MotionResult result = planOmpl(*boxed_world_, detourRequest(), options);
   EXPECT_EQ(result.status, MotionStatus::NoPath);
-  EXPECT_EQ(result.reason, "cancelled");
+  EXPECT_EQ(result.stage.reason, "cancelled");
+  EXPECT_EQ(result.stage.status, StageStatus::Cancelled);
+}
+
+// The request's stop is read inside the search (OMPL's termination condition), not only
+// before it: a token raised at the first evaluation of that condition ends the search there,
+// as Cancelled; a passed deadline is a Timeout; the planner's own budget running out is no
+// solution, kept apart from both.
+TEST_F(OmplPlanner, TheCallersStopEndsTheSearchApartFromItsOwnBudget) {
+  std::atomic<bool> cancel{false};
+  OmplOptions options;
+  int evaluations = 0;
+  options.cancelled = [&] {
+    if (++evaluations == 1) cancel = true;
+    return false;
+  };
+  MotionRequest request = detourRequest();
+  request.time_limit_s = 60.0;
+  request.stop = StopCondition::after(0.0, &cancel);
+  const MotionResult cancelled = planOmpl(*boxed_world_, request, options);
+  EXPECT_EQ(cancelled.status, MotionStatus::NoPath);
+  EXPECT_EQ(cancelled.stage.status, StageStatus::Cancelled);
+  EXPECT_GE(evaluations, 1);
+
+  request.stop = StopCondition(StopCondition::Clock::now());
+  const MotionResult late = planOmpl(*boxed_world_, request);
+  EXPECT_EQ(late.stage.status, StageStatus::Timeout);
+  EXPECT_EQ(late.stage.reason, "the caller's deadline passed first");
+
+  request.stop = StopCondition();
+  request.time_limit_s = 1e-6;
+  const MotionResult own = planOmpl(*boxed_world_, request);
+  EXPECT_EQ(own.status, MotionStatus::NoPath);
+  EXPECT_EQ(own.stage.status, StageStatus::NoSolution);
+
+  request.time_limit_s = 5.0;
+  const MotionResult solved = planOmpl(*boxed_world_, request);
+  ASSERT_TRUE(solved.solved()) << solved.stage.reason;
+  EXPECT_EQ(solved.stage.status, StageStatus::Ok);
+  EXPECT_TRUE(solved.stage.reason.empty());
+  EXPECT_GT(solved.stage.timing.total_ms, 0.0);
 }
 
 TEST_F(OmplPlanner, RangeBoundsEveryStep) {
@@ -439,7 +482,7 @@ TEST_F(OmplPlanner, RangeBoundsEveryStep) {
   options.simplify = false;
   const MotionRequest request = freeRequest();
   const MotionResult result = planOmpl(*world_, request, options);
-  ASSERT_TRUE(result.solved()) << result.reason;
+  ASSERT_TRUE(result.solved()) << result.stage.reason;
   EXPECT_GE(result.path.size(), static_cast<size_t>((request.goal - request.start).norm() / 0.05));
   for (size_t i = 1; i < result.path.size(); ++i) {
     EXPECT_LE((result.path[i] - result.path[i - 1]).norm(), 0.05 + 1e-9) << i;

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -99,10 +100,35 @@ CollisionWorld* RegraspTest::world_ = nullptr;
 IkSolverPtr* RegraspTest::ik_ = nullptr;
 RegraspCache RegraspTest::cache_;
 
+// The stage contract: a plan reports Ok with its two phases timed; a query whose stop has
+// fired (the operator's cancel, a passed deadline) reports that, not "impossible".
+TEST_F(RegraspTest, TheReportFollowsTheStageContract) {
+  const RegraspPlan p = plan("block_1");
+  ASSERT_EQ(p.status, RegraspPlan::Status::Found) << p.stage.reason;
+  EXPECT_EQ(p.stage.status, StageStatus::Ok);
+  EXPECT_GT(p.stage.timing.total_ms, 0.0);
+  ASSERT_EQ(p.stage.timing.phases_ms.size(), 2u);
+  EXPECT_EQ(p.stage.timing.phases_ms[0].first, "grasps");
+  EXPECT_EQ(p.stage.timing.phases_ms[1].first, "search");
+
+  const RegraspGraphPtr graph = cache_.get(*scene_, "block_1", *world_, **ik_);
+  RegraspQuery query;
+  query.start_pose = scene_->body("block_1").pose;
+  query.goal_pose = goalOf("block_1");
+  std::atomic<bool> cancel{true};
+  query.stop = StopCondition::after(0.0, &cancel);
+  const RegraspPlan cancelled = planRegrasp(*graph, *world_, **ik_, query);
+  EXPECT_EQ(cancelled.status, RegraspPlan::Status::Impossible);
+  EXPECT_EQ(cancelled.stage.status, StageStatus::Cancelled);
+  EXPECT_TRUE(cancelled.steps.empty());
+  query.stop = StopCondition(StopCondition::Clock::now());  // a deadline already passed
+  EXPECT_EQ(planRegrasp(*graph, *world_, **ik_, query).stage.status, StageStatus::Timeout);
+}
+
 TEST_F(RegraspTest, OnlyGraspsOnTheFacesUnderThePartPermitTheAssemblySoItIsTurnedOverOnce) {
   RegraspGraphPtr graph;
   const RegraspPlan p = plan("block_1", &graph);
-  ASSERT_EQ(p.status, RegraspPlan::Status::Found) << p.reason;
+  ASSERT_EQ(p.status, RegraspPlan::Status::Found) << p.stage.reason;
   ASSERT_EQ(p.steps.size(), 1u);
   const std::set<int> bottom = bottomFaces("block_1");  // top and bottom at the start
   // The assembly grasps are all on the faces that touched the table; no start grasp is.
@@ -135,7 +161,7 @@ TEST_F(RegraspTest, APartThatCannotBeTurnedOverDirectlyNeedsTwoRegrasps) {
   // start keeps the fingers off them.
   RegraspGraphPtr graph;
   const RegraspPlan p = plan("block_2", &graph);
-  ASSERT_EQ(p.status, RegraspPlan::Status::Found) << p.reason;
+  ASSERT_EQ(p.status, RegraspPlan::Status::Found) << p.stage.reason;
   ASSERT_EQ(p.steps.size(), 2u);
   EXPECT_EQ(p.steps[0].put_down.grasp, p.start.grasp);
   EXPECT_EQ(p.steps[0].pick_up.grasp, p.steps[1].put_down.grasp);
@@ -163,9 +189,9 @@ TEST_F(RegraspTest, AnImpossibleCaseSaysWhichGraspsAreReachableAndWhichPermitThe
   EXPECT_TRUE(p.steps.empty());
   EXPECT_FALSE(p.start_grasps.empty());
   EXPECT_FALSE(p.final_grasps.empty());
-  EXPECT_NE(p.reason.find("pick the part up"), std::string::npos) << p.reason;
-  EXPECT_NE(p.reason.find("permit the assembly"), std::string::npos) << p.reason;
-  EXPECT_NE(p.reason.find("joined by no sequence"), std::string::npos) << p.reason;
+  EXPECT_NE(p.stage.reason.find("pick the part up"), std::string::npos) << p.stage.reason;
+  EXPECT_NE(p.stage.reason.find("permit the assembly"), std::string::npos) << p.stage.reason;
+  EXPECT_NE(p.stage.reason.find("joined by no sequence"), std::string::npos) << p.stage.reason;
 }
 
 TEST_F(RegraspTest, AGoalNoGraspCanHoldIsImpossibleWithThatReason) {
@@ -177,7 +203,8 @@ TEST_F(RegraspTest, AGoalNoGraspCanHoldIsImpossibleWithThatReason) {
   const RegraspPlan p = planRegrasp(*graph, *world_, **ik_, query);
   EXPECT_EQ(p.status, RegraspPlan::Status::Impossible);
   EXPECT_TRUE(p.final_grasps.empty());
-  EXPECT_NE(p.reason.find("no grasp holds the part at its goal"), std::string::npos) << p.reason;
+  EXPECT_NE(p.stage.reason.find("no grasp holds the part at its goal"), std::string::npos)
+      << p.stage.reason;
 }
 
 TEST_F(RegraspTest, AGraspThatPicksUpAndAssemblesNeedsNoRegrasp) {
@@ -187,7 +214,7 @@ TEST_F(RegraspTest, AGraspThatPicksUpAndAssemblesNeedsNoRegrasp) {
   query.start_pose = scene_->body("block_1").pose;
   query.goal_pose = scene_->body("block_1").pose * test::translation(0.0, 0.05, 0.0);
   const RegraspPlan p = planRegrasp(*graph, *world_, **ik_, query);
-  ASSERT_EQ(p.status, RegraspPlan::Status::Direct) << p.reason;
+  ASSERT_EQ(p.status, RegraspPlan::Status::Direct) << p.stage.reason;
   EXPECT_TRUE(p.steps.empty());
   EXPECT_EQ(p.start.grasp, p.goal.grasp);
 }
@@ -200,7 +227,7 @@ TEST_F(RegraspTest, StartingWithThePartInHandFindsTheSameNumberOfRegrasps) {
   query.in_hand = std::make_pair(resting.start.grasp, resting.start.theta);
   query.goal_pose = goalOf("block_2");
   const RegraspPlan p = planRegrasp(*graph, *world_, **ik_, query);
-  ASSERT_EQ(p.status, RegraspPlan::Status::Found) << p.reason;
+  ASSERT_EQ(p.status, RegraspPlan::Status::Found) << p.stage.reason;
   EXPECT_EQ(p.steps.size(), 2u);
   EXPECT_EQ(p.start_grasps, std::vector<int>{resting.start.grasp});
   query.in_hand = std::make_pair(1000, 0.0);

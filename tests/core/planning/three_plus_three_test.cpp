@@ -39,7 +39,7 @@ double stat(const MotionResult& result, const std::string& name) {
 }
 
 std::string describe(const MotionResult& result) {
-  std::string text = std::string(toString(result.status)) + ": " + result.reason + " |";
+  std::string text = std::string(toString(result.status)) + ": " + result.stage.reason + " |";
   for (const auto& [key, value] : result.stats) text += " " + key + "=" + std::to_string(value);
   return text;
 }
@@ -76,8 +76,8 @@ TEST(ThreePlusThree, AFreeStraightSegmentIsTheAnswer) {
   ASSERT_EQ(result.path.size(), 2u);
   EXPECT_EQ(stat(result, "grid_used"), 0.0);
   EXPECT_EQ(stat(result, "cells_evaluated"), 0.0);
-  EXPECT_TRUE(result.reason.empty());
-  EXPECT_GE(result.time_ms, 0.0);
+  EXPECT_TRUE(result.stage.reason.empty());
+  EXPECT_GE(result.stage.timing.total_ms, 0.0);
   test::expectDenselyFree(world, request, result.path);
 }
 
@@ -192,8 +192,8 @@ TEST(ThreePlusThree, AHeldPartThatCannotTurnStraightWithTheWristTakesAWristRound
   straight.wrist_route_cells = 0;
   const MotionResult failed = planThreePlusThree(world, request, straight);
   EXPECT_EQ(failed.status, MotionStatus::AssumptionFailed) << describe(failed);
-  EXPECT_NE(failed.reason.find("wrist motion"), std::string::npos) << failed.reason;
-  EXPECT_NE(failed.reason.find("A / link3"), std::string::npos) << failed.reason;
+  EXPECT_NE(failed.stage.reason.find("wrist motion"), std::string::npos) << failed.stage.reason;
+  EXPECT_NE(failed.stage.reason.find("A / link3"), std::string::npos) << failed.stage.reason;
   EXPECT_TRUE(failed.path.empty());
 
   // A route of the wrist joints round the collision (searched in their own 3-D space).
@@ -253,10 +253,11 @@ TEST(ThreePlusThree, AHandInAPigeonholeIsTakenOutByTheFixedWristSearch) {
   const MotionResult straight = planThreePlusThree(world, request, straight_only);
   ASSERT_EQ(straight.status, MotionStatus::AssumptionFailed) << describe(straight);
   EXPECT_TRUE(straight.path.empty());
-  EXPECT_NE(straight.reason.find("no free cell reachable from the start with the wrist fixed"),
-            std::string::npos)
-      << straight.reason;
-  EXPECT_NE(straight.reason.find("cubby_"), std::string::npos) << straight.reason;
+  EXPECT_NE(
+      straight.stage.reason.find("no free cell reachable from the start with the wrist fixed"),
+      std::string::npos)
+      << straight.stage.reason;
+  EXPECT_NE(straight.stage.reason.find("cubby_"), std::string::npos) << straight.stage.reason;
 
   // The paper plans that connection in the 3-D space of joints 1-3 with the full arm and the
   // wrist fixed: a staircase of small moves gets the hand out.
@@ -290,13 +291,13 @@ TEST(ThreePlusThree, AWristBoxCollidingEverywhereNearTheStartIsReported) {
   const MotionResult result = planThreePlusThree(world, request, options);
   ASSERT_EQ(result.status, MotionStatus::AssumptionFailed) << describe(result);
   EXPECT_TRUE(result.path.empty());
-  EXPECT_NE(result.reason.find("the wrist box ("), std::string::npos) << result.reason;
-  EXPECT_NE(result.reason.find("over the wrist motion) collides at every cell within"),
+  EXPECT_NE(result.stage.reason.find("the wrist box ("), std::string::npos) << result.stage.reason;
+  EXPECT_NE(result.stage.reason.find("over the wrist motion) collides at every cell within"),
             std::string::npos)
-      << result.reason;
-  EXPECT_NE(result.reason.find("of the start"), std::string::npos) << result.reason;
-  EXPECT_NE(result.reason.find("with the full arm and the wrist fixed"), std::string::npos)
-      << result.reason;
+      << result.stage.reason;
+  EXPECT_NE(result.stage.reason.find("of the start"), std::string::npos) << result.stage.reason;
+  EXPECT_NE(result.stage.reason.find("with the full arm and the wrist fixed"), std::string::npos)
+      << result.stage.reason;
   EXPECT_GT(std::max({stat(result, "box_x"), stat(result, "box_y"), stat(result, "box_z")}), 0.7);
   EXPECT_GT(stat(result, "cells_evaluated"), 100.0);
 }
@@ -379,12 +380,12 @@ TEST(ThreePlusThree, StartOrGoalInCollisionOrOutOfLimitsIsNamed) {
   std::swap(request.start, request.goal);
   result = planThreePlusThree(world, request);
   EXPECT_EQ(result.status, MotionStatus::GoalInCollision);
-  EXPECT_NE(result.reason.find(result.colliding_pair.first), std::string::npos);
+  EXPECT_NE(result.stage.reason.find(result.colliding_pair.first), std::string::npos);
   request.goal = kRight;
   request.goal[4] = 2.5;  // joint 5 stops at 1.745
   result = planThreePlusThree(world, request);
   EXPECT_EQ(result.status, MotionStatus::OutOfLimits);
-  EXPECT_NE(result.reason.find("joint5"), std::string::npos) << result.reason;
+  EXPECT_NE(result.stage.reason.find("joint5"), std::string::npos) << result.stage.reason;
   request.goal = vec({0.0, 0.0, 0.0});
   test::expectError([&] { planThreePlusThree(world, request); }, "", "goal", "6 joint values");
   request.goal = kRight;
@@ -400,7 +401,7 @@ TEST(ThreePlusThree, TheTimeLimitEndsTheSearchWithNoPath) {
   request.time_limit_s = 1e-9;
   const MotionResult result = planThreePlusThree(world, request);
   EXPECT_EQ(result.status, MotionStatus::NoPath) << describe(result);
-  EXPECT_NE(result.reason.find("time limit"), std::string::npos) << result.reason;
+  EXPECT_NE(result.stage.reason.find("time limit"), std::string::npos) << result.stage.reason;
   EXPECT_TRUE(result.path.empty());
 }
 

@@ -179,7 +179,7 @@ inline HandPlan makeFigure1HandPlan() {
     to_pick.time_limit_s = 2.0;
     const PlannedMotion gross1 = planMotion(world, to_pick);
     if (!gross1.result.solved()) {
-      out.why += "grasp " + std::to_string(gi) + ": " + gross1.result.reason + "; ";
+      out.why += "grasp " + std::to_string(gi) + ": " + gross1.result.stage.reason + "; ";
       continue;
     }
     MotionRequest to_goal = to_pick;
@@ -189,7 +189,7 @@ inline HandPlan makeFigure1HandPlan() {
     to_goal.held = held;
     const PlannedMotion gross2 = planMotion(world, to_goal);
     if (!gross2.result.solved()) {
-      out.why += "grasp " + std::to_string(gi) + ": held: " + gross2.result.reason + "; ";
+      out.why += "grasp " + std::to_string(gi) + ": held: " + gross2.result.stage.reason + "; ";
       continue;
     }
     // The short moves near the parts, with the bodies they may touch left out.

@@ -281,7 +281,7 @@ TEST(Interpreter, AnImpossibleRegraspSaysWhichGraspsPickAndWhichAssemble) {
 TEST(Interpreter, CancellingStopsAtTheNextStage) {
   std::atomic<bool> cancel{false};
   InterpreterOptions options;
-  options.cancel = &cancel;
+  options.stop = StopCondition::after(0.0, &cancel);
   options.progress = [&](const std::string& stage, int) {
     if (stage == "locate") cancel = true;
   };
@@ -302,8 +302,7 @@ TEST(Interpreter, ATimeLimitThatRunsOutIsATimeoutNotANoSolution) {
   const Plan plan = planTask(figure1(), taskFile("figure1.task.json"), options);
   EXPECT_EQ(plan.status, Plan::Status::Failed);
   EXPECT_EQ(plan.failed_stage, "timeout");
-  EXPECT_NE(plan.failure_reason.find("the time limit of 0.05 s ran out at step 0"),
-            std::string::npos)
+  EXPECT_NE(plan.failure_reason.find("the time limit of 0.05 s ran out"), std::string::npos)
       << plan.failure_reason;
   EXPECT_EQ(plan.outcome(), StageStatus::Timeout);
   // With time enough the same task is planned.
