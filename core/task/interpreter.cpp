@@ -948,130 +948,177 @@ Plan planTask(const WorkcellPtr& model, const Task& task, const InterpreterOptio
   return planTask(model, model->scene(), task, options, scene_path, task_path);
 }
 
-Plan planTask(const WorkcellPtr& hint, const Scene& scene, const Task& task,
-              const InterpreterOptions& options, const std::string& scene_path,
-              const std::string& task_path) {
-  const auto t_total = Clock::now();
-  requireKnownRobotState(scene);
-  // Built here only when the caller has no model the scene is a state of: its time is the
-  // "model" stage, part of the total.
-  const WorkcellPtr model = Workcell::forScene(scene, hint);
-  const double model_ms = msSince(t_total);
-  if (task.steps.empty()) throw InputError(task.source, "steps", "the task has no steps");
-  for (size_t k = 0; k < task.steps.size(); ++k) {
-    const std::string& part = task.steps[k].place;
-    const Body* body = scene.findBody(part);
-    if (body == nullptr || body->role != BodyRole::Part) {
-      throw InputError(task.source, "steps[" + std::to_string(k) + "].place",
-                       body == nullptr ? "no part named '" + part + "' in the scene"
-                                       : "'" + part + "' is not a part (role part)");
+namespace {
+
+// What planTask does, a method per job: where A goes (1), the depth map and where A is in it
+// (2, 3), what else the map shows, the grasps tried directly (4), the regrasp (5), and the
+// independent check (6). A method that fails records the failure in the plan and returns
+// false (or nothing); run() then returns the plan as it stands.
+class TaskPlanner {
+ public:
+  TaskPlanner(WorkcellPtr model, const Scene& scene, const Task& task,
+              const InterpreterOptions& options, Clock::time_point t_total)
+      : model_(std::move(model)),
+        scene_(scene),
+        task_(task),
+        options_(options),
+        t_total_(t_total),
+        stop_(options.time_limit_s > 0.0 ? options.stop.within(options.time_limit_s)
+                                         : options.stop),
+        world_(scene),
+        arm_model_(model_->armPtr()),
+        q_(sceneConfiguration(world_, *arm_model_)),
+        opening_(model_->gripper().clampOpening(world_.state.gripper_opening)) {}
+
+  Plan run(const std::string& scene_path, const std::string& task_path, double model_ms) {
+    plan_.scene = scene_path;
+    plan_.task = task_path;
+    plan_.seed = options_.seed;
+    plan_.scene_fingerprint = sceneFingerprint(scene_);
+    plan_.task_fingerprint = taskFingerprint(task_);
+    timing_["model"] = model_ms;
+    for (int k = 0; k < static_cast<int>(task_.steps.size()); ++k) {
+      if (!planStep(k)) return plan_;
     }
+    plan_.status = Plan::Status::Ok;
+    for (const PlanOp& op : plan_.ops) {
+      if (op.kind != PlanOp::Kind::Move) continue;
+      plan_.metrics.duration_s += op.times.back();
+      for (size_t i = 0; i + 1 < op.path.size(); ++i) {
+        plan_.metrics.joint_travel += (op.path[i + 1] - op.path[i]).norm();
+      }
+    }
+    validate();
+    return plan_;
   }
-  Plan plan;
-  plan.scene = scene_path;
-  plan.task = task_path;
-  plan.seed = options.seed;
-  plan.scene_fingerprint = sceneFingerprint(scene);
-  plan.task_fingerprint = taskFingerprint(task);
-  std::map<std::string, double> timing;
-  timing["model"] = model_ms;
-  const auto finish = [&](Plan& p) -> Plan {
-    timing["total"] = msSince(t_total);
+
+ private:
+  // What one step has found so far, handed from job to job.
+  struct Step {
+    int k = 0;
+    std::string part;
+    PlannedStep planned;
+    SolveReport solved;
+    bool has_v_area = false;
+    std::optional<DepthMap> map;
+    PlanOp sense;
+    std::vector<GoalOption> goals;        // the goal through the part's symmetries, as located
+    std::vector<Eigen::Vector3d> points;  // what the approach keeps its distance from
+    std::vector<Pose> direct_goals;       // the goals the grasps are tried for directly
+    int tried = 0;                        // picks tried directly (the regrasp counts on)
+  };
+
+  void finish() {
+    timing_["total"] = msSince(t_total_);
     for (const char* stage : {"model", "relations", "sense", "locate", "occupancy", "grasps",
                               "motion", "regrasp", "validate", "total"}) {
-      p.timing_ms.emplace_back(stage, timing[stage]);
+      plan_.timing_ms.emplace_back(stage, timing_[stage]);
     }
-    return p;
-  };
+  }
+  std::string ranOut() const {
+    if (options_.time_limit_s <= 0.0) return std::string("the plan's deadline passed");
+    char limit[32];
+    std::snprintf(limit, sizeof(limit), "%g", options_.time_limit_s);
+    return "the time limit of " + std::string(limit) + " s ran out";
+  }
+  // A stage the stop ended mid-search fails for that, not for want of a solution.
+  bool failAt(const std::string& stage, const std::string& reason) {
+    plan_.status = Plan::Status::Failed;
+    plan_.failed_stage = stage;
+    plan_.failure_reason = reason;
+    if (stage != "cancelled" && stage != "timeout" && stop_.stopNow()) {
+      const bool by_token = stop_.status() == StageStatus::Cancelled;
+      plan_.failed_stage = by_token ? "cancelled" : "timeout";
+      plan_.failure_reason = (by_token ? std::string("cancelled") : ranOut()) + " during " + stage +
+                             " (" + reason + ")";
+    }
+    plan_.ops.clear();
+    failed_ = true;
+    finish();
+    return false;
+  }
   // Checked between stages (and between regrasp attempts), and handed to every stage: the
   // cancel token first, then the deadline.
-  const StopCondition stop =
-      options.time_limit_s > 0.0 ? options.stop.within(options.time_limit_s) : options.stop;
-  const auto ranOut = [&] {
-    if (options.time_limit_s <= 0.0) return std::string("the plan's deadline passed");
-    char limit[32];
-    std::snprintf(limit, sizeof(limit), "%g", options.time_limit_s);
-    return "the time limit of " + std::string(limit) + " s ran out";
-  };
-  // A stage the stop ended mid-search fails for that, not for want of a solution.
-  const auto failAt = [&](const std::string& stage, const std::string& reason) {
-    plan.status = Plan::Status::Failed;
-    plan.failed_stage = stage;
-    plan.failure_reason = reason;
-    if (stage != "cancelled" && stage != "timeout" && stop.stopNow()) {
-      const bool by_token = stop.status() == StageStatus::Cancelled;
-      plan.failed_stage = by_token ? "cancelled" : "timeout";
-      plan.failure_reason = (by_token ? std::string("cancelled") : ranOut()) + " during " + stage +
-                            " (" + reason + ")";
-    }
-    plan.ops.clear();
-    return finish(plan);
-  };
-  const auto cancelled = [&] { return stop.stopNow(); };
-  const auto failStopped = [&](const std::string& when) {
-    if (stop.status() == StageStatus::Cancelled) return failAt("cancelled", "cancelled " + when);
+  bool cancelled() const { return stop_.stopNow(); }
+  bool failStopped(const std::string& when) {
+    if (stop_.status() == StageStatus::Cancelled) return failAt("cancelled", "cancelled " + when);
     return failAt("timeout", ranOut() + " " + when);
-  };
-  const auto stage = [&](const std::string& name, int step) {
-    if (options.progress) options.progress(name, step);
-  };
+  }
+  void stage(const std::string& name, int step) const {
+    if (options_.progress) options_.progress(name, step);
+  }
+  static std::string at(int k) { return "at step " + std::to_string(k); }
 
-  Scene world = scene;  // the world as each step leaves it
-  const ArmModelPtr arm_model = model->armPtr();
-  Eigen::VectorXd q = sceneConfiguration(world, *arm_model);
-  double opening = model->gripper().clampOpening(world.state.gripper_opening);
+  bool planStep(int k) {
+    Step s;
+    s.k = k;
+    const TaskStep& ts = task_.steps[static_cast<size_t>(k)];
+    s.part = ts.place;
+    s.planned.index = k;
+    s.planned.part = s.part;
+    s.planned.on = ts.on;
+    if (!whereAGoes(s) || !senseAndLocate(s)) return false;
+    seeClutter(s);
+    if (cancelled()) return failStopped(at(k));
+    stage("grasps", k);
+    const auto t0 = Clock::now();
+    Cell cell(model_, world_, options_, timing_);
+    cell.stop = stop_;
+    std::optional<Candidate> best = directly(s, cell, t0);
+    if (failed_) return false;
+    if (!best) {
+      best = byRegrasp(s, cell);
+      if (!best) return false;
+    }
+    commit(s, *best);
+    return true;
+  }
 
-  for (int k = 0; k < static_cast<int>(task.steps.size()); ++k) {
-    const TaskStep& ts = task.steps[static_cast<size_t>(k)];
-    const std::string& part = ts.place;
-    PlannedStep planned;
-    planned.index = k;
-    planned.part = part;
-    planned.on = ts.on;
-
-    // 1. Where A goes.
+  // 1. Where A goes, and what no map can change, said first: a goal that is taken, a part too
+  // wide to hold, a goal out of reach, a part not in the V-area.
+  bool whereAGoes(Step& s) {
+    const int k = s.k;
+    const std::string& part = s.part;
     if (cancelled()) return failStopped("before step " + std::to_string(k));
     stage("relations", k);
     auto t0 = Clock::now();
-    const SolveReport solved = solveStep(world, task, k);
-    timing["relations"] += msSince(t0);
-    if (solved.status == SolveReport::Status::Inconsistent) {
+    s.solved = solveStep(world_, task_, k);
+    timing_["relations"] += msSince(t0);
+    if (s.solved.status == SolveReport::Status::Inconsistent) {
       // The operator's statement cannot hold: bad input, not a planning failure.
-      throw InputError(task.source, "steps[" + std::to_string(k) + "].relations",
+      throw InputError(task_.source, "steps[" + std::to_string(k) + "].relations",
                        "the relations of step " + std::to_string(k) +
-                           " are inconsistent: " + solved.conflict_reason);
+                           " are inconsistent: " + s.solved.conflict_reason);
     }
-    planned.final_pose = solved.pose_world;
+    s.planned.final_pose = s.solved.pose_world;
     // The goal itself must be free: A there may touch its neighbours, not overlap them.
-    for (const std::string& other : touchingBodies(world, part, planned.final_pose)) {
-      const Body& b = world.body(other);
+    for (const std::string& other : touchingBodies(world_, part, s.planned.final_pose)) {
+      const Body& b = world_.body(other);
       const double depth =
-          penetrationDepth(*world.body(part).geometry, planned.final_pose, *b.geometry, b.pose);
+          penetrationDepth(*world_.body(part).geometry, s.planned.final_pose, *b.geometry, b.pose);
       if (depth > 0.001) {
         return failAt("goal", part + " at its goal overlaps " + other + " by " +
                                   shortMillimetres(depth) + ": the place is taken");
       }
     }
-    // What no map can change, said first: a part too wide to hold, a goal out of reach, a
-    // part not in the V-area.
-    const Pose& believed = world.body(part).pose;
+    const Pose& believed = world_.body(part).pose;
     const std::vector<GoalOption> scene_goals = equivalentGoals(
-        solved.pose_world, believed, symmetryTransforms(*world.body(part).geometry));
+        s.solved.pose_world, believed, symmetryTransforms(*world_.body(part).geometry));
     t0 = Clock::now();
-    const std::optional<Failure> cause = geometricCause(world, part, scene_goals, arm_model);
-    timing["relations"] += msSince(t0);
+    const std::optional<Failure> cause = geometricCause(world_, part, scene_goals, arm_model_);
+    timing_["relations"] += msSince(t0);
     if (cause) return failAt(cause->stage, cause->reason);
     // The range finder looks for A in the V-area only (paper, section 3). A scene without one
     // (an empty box) has the whole map searched for A, not known to rest on the table, and no
     // occupancy model (the plan's sensed.note says so).
-    const Eigen::Vector3d va_size = world.v_area.size();
-    const bool has_v_area =
+    const Eigen::Vector3d va_size = world_.v_area.size();
+    s.has_v_area =
         va_size.allFinite() && va_size.x() > 0.0 && va_size.y() > 0.0 && va_size.z() > 0.0;
-    if (has_v_area) {
+    if (s.has_v_area) {
       Eigen::AlignedBox3d box;
-      for (const Eigen::Vector3d& v : world.body(part).geometry->vertices())
+      for (const Eigen::Vector3d& v : world_.body(part).geometry->vertices())
         box.extend(believed * v);
-      const AxisBox& va = world.v_area;
+      const AxisBox& va = world_.v_area;
       const double dx = std::max({0.0, va.min.x() - box.max().x(), box.min().x() - va.max.x()});
       const double dy = std::max({0.0, va.min.y() - box.max().y(), box.min().y() - va.max.y()});
       if (dx > 0.0 || dy > 0.0) {
@@ -1080,49 +1127,55 @@ Plan planTask(const WorkcellPtr& hint, const Scene& scene, const Task& task,
                                     " from it, and the range finder looks for it only there");
       }
     }
+    return true;
+  }
 
-    // 2. A depth map, 3. where A is.
-    if (cancelled()) return failStopped("at step " + std::to_string(k));
+  // 2. A depth map, 3. where A is in it.
+  bool senseAndLocate(Step& s) {
+    const int k = s.k;
+    const std::string& part = s.part;
+    if (cancelled()) return failStopped(at(k));
     stage("sense", k);
-    t0 = Clock::now();
-    const CameraModel camera = CameraModel::fromRangeFinder(world.range_finder);
-    DepthMap map(camera);
-    if (k == 0 && options.depth) {
-      map = *options.depth;
+    auto t0 = Clock::now();
+    const CameraModel camera = CameraModel::fromRangeFinder(world_.range_finder);
+    s.map.emplace(camera);
+    if (k == 0 && options_.depth) {
+      *s.map = *options_.depth;
     } else {
       RangeSimOptions sim;
-      sim.seed = options.seed + static_cast<std::uint64_t>(k);
-      map = renderDepth(world, camera, sim);
+      sim.seed = options_.seed + static_cast<std::uint64_t>(k);
+      *s.map = renderDepth(world_, camera, sim);
     }
-    timing["sense"] += msSince(t0);
+    const DepthMap& map = *s.map;
+    timing_["sense"] += msSince(t0);
     stage("locate", k);
     t0 = Clock::now();
-    const Body& body = world.body(part);
     LocateOptions locate;
-    locate.stop = stop;
-    locate.noise_sigma = std::max(world.range_finder.noise_sigma, 5e-4);
-    locate.seed = options.seed;
-    locate.use_region = has_v_area;
-    locate.region = {world.v_area.min, world.v_area.max};
-    locate.resting_on_support = has_v_area;
-    const Localizer& localizer = model->localizer(part);
+    locate.stop = stop_;
+    locate.noise_sigma = std::max(world_.range_finder.noise_sigma, 5e-4);
+    locate.seed = options_.seed;
+    locate.use_region = s.has_v_area;
+    locate.region = {world_.v_area.min, world_.v_area.max};
+    locate.resting_on_support = s.has_v_area;
+    const Localizer& localizer = model_->localizer(part);
     const LocateReport found = localizer.locate(map, locate);
-    timing["locate"] += msSince(t0);
+    timing_["locate"] += msSince(t0);
     if (!found.found) {
       return failAt("locate", part + " not found in the depth map: " + found.stage.reason);
     }
+    PlannedStep& planned = s.planned;
     planned.located_pose = found.best.model_in_world;
     planned.located_score = found.best.score;
     // Poses the map cannot tell from the answer: said in the plan, with the turn of a second
     // look that would (the plan itself takes the localizer's best).
-    if (!found.alternatives.empty() && has_v_area) {
+    if (!found.alternatives.empty() && s.has_v_area) {
       const std::vector<Pose> candidates = lookCandidates(found);
       const int distinct = distinctPoses(candidates, localizer.symmetries());
       planned.located_alternatives = distinct - 1;
       if (distinct > 1) {
         const SecondLookPlan look = planSecondLook(
             localizer, candidates, map.camera(),
-            lookOptionsFor(world, localizer, map, locate.region, candidates.front()));
+            lookOptionsFor(world_, localizer, map, locate.region, candidates.front()));
         planned.located_note =
             std::to_string(distinct) + " distinct poses of " + part +
             " explain the depth map as well; the plan takes the localizer's best. " +
@@ -1132,71 +1185,77 @@ Plan planTask(const WorkcellPtr& hint, const Scene& scene, const Task& task,
                               : "No turn the arm can show would tell them apart.");
       }
     }
-    PlanOp sense = simpleOp(PlanOp::Kind::Sense, k, part);
-    sense.purpose = "locate " + part;
-    sense.pose = planned.located_pose;
-    sense.score = found.best.score;
-    world.setPose(part, planned.located_pose);
-    world.state.q.assign(q.data(), q.data() + q.size());
+    s.sense = simpleOp(PlanOp::Kind::Sense, k, part);
+    s.sense.purpose = "locate " + part;
+    s.sense.pose = planned.located_pose;
+    s.sense.score = found.best.score;
+    world_.setPose(part, planned.located_pose);
+    world_.state.q.assign(q_.data(), q_.data() + q_.size());
+    s.goals = equivalentGoals(s.solved.pose_world, planned.located_pose, localizer.symmetries());
+    return true;
+  }
 
-    // What else the map shows: the clutter, an obstacle for every motion of this step.
+  // What else the map shows: the clutter, an obstacle for every motion of this step.
+  void seeClutter(Step& s) {
+    const int k = s.k;
     stage("occupancy", k);
-    t0 = Clock::now();
+    const auto t0 = Clock::now();
     OccupancyOptions occupancy;
-    occupancy.noise_sigma = world.range_finder.noise_sigma;
-    occupancy.located = {part};
-    occupancy.source = k == 0 && options.depth
+    occupancy.noise_sigma = world_.range_finder.noise_sigma;
+    occupancy.located = {s.part};
+    occupancy.source = k == 0 && options_.depth
                            ? std::string("the given depth map")
                            : "the simulated range finder (seed " +
-                                 std::to_string(options.seed + static_cast<std::uint64_t>(k)) + ")";
-    world.sensed = buildOccupancy(map, world, occupancy);
-    planned.sensed = world.sensed;
-    timing["occupancy"] += msSince(t0);
+                                 std::to_string(options_.seed + static_cast<std::uint64_t>(k)) +
+                                 ")";
+    world_.sensed = buildOccupancy(*s.map, world_, occupancy);
+    s.planned.sensed = world_.sensed;
+    timing_["occupancy"] += msSince(t0);
+  }
 
-    // 4. Grasps that permit the assembly, tried in order, for the goal poses (through the
-    // part's symmetries) that turn the part least from how it lies.
-    if (cancelled()) return failStopped("at step " + std::to_string(k));
-    stage("grasps", k);
-    t0 = Clock::now();
-    Cell cell(model, world, options, timing);
-    cell.stop = stop;
+  // 4. Grasps that permit the assembly, tried in order, for the goal poses (through the part's
+  // symmetries) that turn the part least from how it lies. Nothing when none works (or when
+  // stopped: the plan then records it).
+  std::optional<Candidate> directly(Step& s, Cell& cell, Clock::time_point t0) {
+    const int k = s.k;
+    const std::string& part = s.part;
+    const PlannedStep& planned = s.planned;
+    const Body& body = world_.body(part);
     double floor_z = std::numeric_limits<double>::infinity();  // what the part rests on
     for (const Eigen::Vector3d& v : body.geometry->vertices()) {
       floor_z = std::min(floor_z, (planned.located_pose * v).z());
     }
-    const std::vector<GoalOption> goals =
-        equivalentGoals(solved.pose_world, planned.located_pose, localizer.symmetries());
     const Pose mount_inverse = cell.mount_inverse;
     const auto graspsFor = [&](const Pose& goal) {
       GraspRequest request;
-      request.stop = stop;
+      request.stop = stop_;
       request.part = body.geometry;
       request.part_name = part;
       request.part_pose = planned.located_pose;
-      request.gripper = world.gripper;
-      for (const Body& b : world.bodies()) {
+      request.gripper = world_.gripper;
+      for (const Body& b : world_.bodies()) {
         if (b.name == part || b.role == BodyRole::Clutter || !b.geometry) continue;
         request.obstacles.push_back({b.name, b.geometry, b.pose, false});
       }
-      for (GraspObstacle& o : backProject(world, part, goal, cell.gripper.length())) {
+      for (GraspObstacle& o : backProject(world_, part, goal, cell.gripper.length())) {
         request.obstacles.push_back(std::move(o));
       }
       request.reachable = [&](const Pose& g) { return cell.ik->solve(g * mount_inverse).ok(); };
       request.floor_z = floor_z;
       return planGrasps(request);
     };
-    std::vector<Pose> direct_goals;
+    const std::vector<GoalOption>& goals = s.goals;
     for (const GoalOption& g : goals) {
-      if (g.tilt <= goals.front().tilt + 1e-3 && direct_goals.size() < kDirectGoals) {
-        direct_goals.push_back(g.pose);
+      if (g.tilt <= goals.front().tilt + 1e-3 && s.direct_goals.size() < kDirectGoals) {
+        s.direct_goals.push_back(g.pose);
       }
     }
     std::vector<GraspReport> reports;
-    for (const Pose& goal : direct_goals) reports.push_back(graspsFor(goal));
-    timing["grasps"] += msSince(t0);
+    for (const Pose& goal : s.direct_goals) reports.push_back(graspsFor(goal));
+    timing_["grasps"] += msSince(t0);
     for (const Grasp& g : reports.front().grasps) {
       if (!g.valid) {
-        plan.rejected.push_back(
+        plan_.rejected.push_back(
             {"grasp",
              "grasp (edge " + std::to_string(g.edge) + ", face " + std::to_string(g.face) + ")",
              std::string(toString(g.reason)) + (g.detail.empty() ? "" : " (" + g.detail + ")")});
@@ -1205,11 +1264,10 @@ Plan planTask(const WorkcellPtr& hint, const Scene& scene, const Task& task,
     // The approach keeps its distance from what the map shows above the support; the support
     // itself (what the occupancy model takes for it) is the collision world's to check, so
     // that the finger tips may come down to kFingertipClearance above it.
-    std::vector<Eigen::Vector3d> points;
     {
-      const double above = floor_z + occupancyTolerance(world.range_finder.noise_sigma);
-      for (const Eigen::Vector3d& p : depthMapPoints(map, 2)) {
-        if (p.z() >= above) points.push_back(p);
+      const double above = floor_z + occupancyTolerance(world_.range_finder.noise_sigma);
+      for (const Eigen::Vector3d& p : depthMapPoints(*s.map, 2)) {
+        if (p.z() >= above) s.points.push_back(p);
       }
     }
 
@@ -1217,26 +1275,25 @@ Plan planTask(const WorkcellPtr& hint, const Scene& scene, const Task& task,
     // A pick does not depend on the goal: made once per grasp, whichever goal it serves.
     std::map<std::string, std::optional<Pick>> picks;
     std::map<std::string, Failure> pick_failures;
-    int tried = 0;
     stage("motion", k);
     // One grasp (at its theta) tried for one goal: the pick (made once), the placement.
     const auto tryGrasp = [&](size_t gi_goal, size_t index, const Grasp& g,
                               const std::string& name) {
-      const Pose& goal = direct_goals[gi_goal];
+      const Pose& goal = s.direct_goals[gi_goal];
       cell.setPose(part, planned.located_pose);
-      const Pose in_part = g.gripperPose(g.theta, world.gripper);
+      const Pose in_part = g.gripperPose(g.theta, world_.gripper);
       const std::string key = poseKey(in_part);
       if (!picks.count(key)) {
         Failure fail;
-        picks[key] =
-            pick(cell, k, q, opening, part, planned.located_pose, in_part, g.width, &points, &fail);
+        picks[key] = pick(cell, k, q_, opening_, part, planned.located_pose, in_part, g.width,
+                          &s.points, &fail);
         pick_failures[key] = fail;
-        ++tried;
+        ++s.tried;
       }
       const std::optional<Pick>& p = picks[key];
       if (!p) {
         if (gi_goal == 0) {
-          plan.rejected.push_back({pick_failures[key].stage, name, pick_failures[key].reason});
+          plan_.rejected.push_back({pick_failures[key].stage, name, pick_failures[key].reason});
         }
         return;
       }
@@ -1245,7 +1302,7 @@ Plan planTask(const WorkcellPtr& hint, const Scene& scene, const Task& task,
       const std::optional<Place> pl =
           place(cell, k, p->q_end, p->held, p->opening, open, goal, "at the goal", &fail);
       if (!pl) {
-        plan.rejected.push_back({fail.stage, name, fail.reason});
+        plan_.rejected.push_back({fail.stage, name, fail.reason});
         return;
       }
       Candidate cand;
@@ -1270,10 +1327,13 @@ Plan planTask(const WorkcellPtr& hint, const Scene& scene, const Task& task,
              std::to_string(g.face) + ")" +
              (gi_goal > 0 ? " at goal " + std::to_string(gi_goal + 1) + " of its symmetries" : "");
     };
-    for (size_t gi_goal = 0; gi_goal < direct_goals.size(); ++gi_goal) {
-      const std::vector<Grasp> tries = graspsToTry(reports[gi_goal], options.grasp_tries);
+    for (size_t gi_goal = 0; gi_goal < s.direct_goals.size(); ++gi_goal) {
+      const std::vector<Grasp> tries = graspsToTry(reports[gi_goal], options_.grasp_tries);
       for (size_t gi = 0; gi < tries.size(); ++gi) {
-        if (cancelled()) return failStopped("at step " + std::to_string(k));
+        if (cancelled()) {
+          failStopped(at(k));
+          return std::nullopt;
+        }
         tryGrasp(gi_goal, gi, tries[gi], graspName(gi, tries[gi], gi_goal));
       }
     }
@@ -1283,90 +1343,143 @@ Plan planTask(const WorkcellPtr& hint, const Scene& scene, const Task& task,
     if (!best) {
       const auto t_goal = Clock::now();
       const std::vector<GoalAwareGrasp> both =
-          graspsForBothEnds(cell, part, planned.located_pose, direct_goals, reports, picks);
-      timing["grasps"] += msSince(t_goal);
-      for (size_t n = 0; n < both.size() && n < 2 * static_cast<size_t>(options.grasp_tries); ++n) {
-        if (cancelled()) return failStopped("at step " + std::to_string(k));
+          graspsForBothEnds(cell, part, planned.located_pose, s.direct_goals, reports, picks);
+      timing_["grasps"] += msSince(t_goal);
+      for (size_t n = 0; n < both.size() && n < 2 * static_cast<size_t>(options_.grasp_tries);
+           ++n) {
+        if (cancelled()) {
+          failStopped(at(k));
+          return std::nullopt;
+        }
         tryGrasp(both[n].goal, both[n].index, both[n].grasp,
                  graspName(both[n].index, both[n].grasp, both[n].goal) + " at " +
                      degrees(both[n].grasp.theta));
       }
     }
-
-    // 5. No grasp works: regrasp through the regrasp area, sequences carried out in turn.
-    if (!best) {
-      stage("regrasp", k);
-      RegraspCache local;
-      RegraspCache& cache = options.regrasp_cache != nullptr ? *options.regrasp_cache : local;
-      cell.setPose(part, planned.located_pose);
-      const auto t_graph = Clock::now();
-      const RegraspGraphPtr graph = cache.get(cell.world, part, cell.collision, *cell.ik);
-      timing["regrasp"] += msSince(t_graph);
-      RegraspOutcome outcome = carryOutRegrasp(cell, k, q, opening, part, planned.located_pose,
-                                               goals, *graph, points, tried, cancelled);
-      // No sequence, or none carried out: the denser graph, with the grasps moved along their
-      // edges too (a part on its side held higher above the table), before giving up.
-      if (!outcome.candidate && !outcome.cancelled && outcome.stage == "regrasp" &&
-          graph->anyPlacementFits()) {
-        for (const Rejection& r : outcome.rejected) plan.rejected.push_back(r);
-        RegraspOptions denser;
-        denser.along_edge = true;
-        const auto t_dense = Clock::now();
-        const RegraspGraphPtr dense = cache.get(cell.world, part, cell.collision, *cell.ik, denser);
-        timing["regrasp"] += msSince(t_dense);
-        cell.setPose(part, planned.located_pose);
-        outcome = carryOutRegrasp(cell, k, q, opening, part, planned.located_pose, goals, *dense,
-                                  points, tried, cancelled);
-      }
-      for (const Rejection& r : outcome.rejected) plan.rejected.push_back(r);
-      if (outcome.cancelled) return failStopped("at step " + std::to_string(k));
-      if (!outcome.candidate) return failAt(outcome.stage, outcome.reason);
-      best = outcome.candidate;
-    }
-    planned.final_pose = best->goal;
-
-    planned.grasp = best->grasp;
-    planned.grasp_theta = best->theta;
-    planned.regrasps = best->regrasps;
-    planned.cost_duration = best->duration;
-    planned.cost_clearance = best->clearance;
-    plan.ops.push_back(sense);
-    plan.ops.insert(plan.ops.end(), best->ops.begin(), best->ops.end());
-    plan.task_steps.push_back(planned);
-    // The world the next step starts from: A where it was put, the arm where it stopped.
-    world.setPose(part, planned.final_pose);
-    for (const PlanOp& op : best->ops) {
-      if (op.kind == PlanOp::Kind::Unfix) world.setPose(op.part, op.pose);
-    }
-    q = best->q_end;
-    opening = best->opening;
-    world.state.q.assign(q.data(), q.data() + q.size());
-    world.state.gripper_opening = opening;
+    return best;
   }
 
-  plan.status = Plan::Status::Ok;
-  for (const PlanOp& op : plan.ops) {
-    if (op.kind != PlanOp::Kind::Move) continue;
-    plan.metrics.duration_s += op.times.back();
-    for (size_t i = 0; i + 1 < op.path.size(); ++i) {
-      plan.metrics.joint_travel += (op.path[i + 1] - op.path[i]).norm();
+  // 5. No grasp works: regrasp through the regrasp area, sequences carried out in turn.
+  std::optional<Candidate> byRegrasp(Step& s, Cell& cell) {
+    const int k = s.k;
+    const std::string& part = s.part;
+    const Pose& located = s.planned.located_pose;
+    stage("regrasp", k);
+    RegraspCache local;
+    RegraspCache& cache = options_.regrasp_cache != nullptr ? *options_.regrasp_cache : local;
+    cell.setPose(part, located);
+    const auto t_graph = Clock::now();
+    const RegraspGraphPtr graph = cache.get(cell.world, part, cell.collision, *cell.ik);
+    timing_["regrasp"] += msSince(t_graph);
+    const std::function<bool()> stopped = [this] { return cancelled(); };
+    RegraspOutcome outcome = carryOutRegrasp(cell, k, q_, opening_, part, located, s.goals, *graph,
+                                             s.points, s.tried, stopped);
+    // No sequence, or none carried out: the denser graph, with the grasps moved along their
+    // edges too (a part on its side held higher above the table), before giving up.
+    if (!outcome.candidate && !outcome.cancelled && outcome.stage == "regrasp" &&
+        graph->anyPlacementFits()) {
+      for (const Rejection& r : outcome.rejected) plan_.rejected.push_back(r);
+      RegraspOptions denser;
+      denser.along_edge = true;
+      const auto t_dense = Clock::now();
+      const RegraspGraphPtr dense = cache.get(cell.world, part, cell.collision, *cell.ik, denser);
+      timing_["regrasp"] += msSince(t_dense);
+      cell.setPose(part, located);
+      outcome = carryOutRegrasp(cell, k, q_, opening_, part, located, s.goals, *dense, s.points,
+                                s.tried, stopped);
     }
+    for (const Rejection& r : outcome.rejected) plan_.rejected.push_back(r);
+    if (outcome.cancelled) {
+      failStopped(at(k));
+      return std::nullopt;
+    }
+    if (!outcome.candidate) {
+      failAt(outcome.stage, outcome.reason);
+      return std::nullopt;
+    }
+    return outcome.candidate;
   }
+
+  // The step's choice into the plan, and the world the next step starts from: A where it was
+  // put, the arm where it stopped.
+  void commit(Step& s, const Candidate& best) {
+    PlannedStep& planned = s.planned;
+    planned.final_pose = best.goal;
+    planned.grasp = best.grasp;
+    planned.grasp_theta = best.theta;
+    planned.regrasps = best.regrasps;
+    planned.cost_duration = best.duration;
+    planned.cost_clearance = best.clearance;
+    plan_.ops.push_back(s.sense);
+    plan_.ops.insert(plan_.ops.end(), best.ops.begin(), best.ops.end());
+    plan_.task_steps.push_back(planned);
+    world_.setPose(s.part, planned.final_pose);
+    for (const PlanOp& op : best.ops) {
+      if (op.kind == PlanOp::Kind::Unfix) world_.setPose(op.part, op.pose);
+    }
+    q_ = best.q_end;
+    opening_ = best.opening;
+    world_.state.q.assign(q_.data(), q_.data() + q_.size());
+    world_.state.gripper_opening = opening_;
+  }
+
   // 6. Checked independently before it is returned.
-  stage("validate", static_cast<int>(task.steps.size()) - 1);
-  const auto t_validate = Clock::now();
-  ValidationOptions check;
-  check.stop = stop;
-  const ValidationReport checked = validatePlan(model, scene, task, plan, check);
-  timing["validate"] += msSince(t_validate);
-  if (!checked.ok) {
-    for (const std::string& problem : checked.problems)
-      plan.rejected.push_back({"validate", "plan", problem});
-    const std::string first = checked.problems.front();
-    return failAt("validate", "the plan does not pass validation: " + first);
+  void validate() {
+    stage("validate", static_cast<int>(task_.steps.size()) - 1);
+    const auto t_validate = Clock::now();
+    ValidationOptions check;
+    check.stop = stop_;
+    const ValidationReport checked = validatePlan(model_, scene_, task_, plan_, check);
+    timing_["validate"] += msSince(t_validate);
+    if (!checked.ok) {
+      for (const std::string& problem : checked.problems)
+        plan_.rejected.push_back({"validate", "plan", problem});
+      const std::string first = checked.problems.front();
+      failAt("validate", "the plan does not pass validation: " + first);
+      return;
+    }
+    plan_.metrics.min_clearance = checked.min_clearance;
+    finish();
   }
-  plan.metrics.min_clearance = checked.min_clearance;
-  return finish(plan);
+
+  const WorkcellPtr model_;
+  const Scene& scene_;
+  const Task& task_;
+  const InterpreterOptions& options_;
+  const Clock::time_point t_total_;
+  const StopCondition stop_;
+  Plan plan_;
+  std::map<std::string, double> timing_;
+  Scene world_;  // the world as each step leaves it
+  const ArmModelPtr arm_model_;
+  Eigen::VectorXd q_;
+  double opening_;
+  bool failed_ = false;  // failAt has recorded why
+};
+
+}  // namespace
+
+Plan planTask(const WorkcellPtr& hint, const Scene& scene, const Task& task,
+              const InterpreterOptions& options, const std::string& scene_path,
+              const std::string& task_path) {
+  const auto t_total = Clock::now();
+  requireKnownRobotState(scene);
+  // Built here only when the caller has no model the scene is a state of: its time is the
+  // "model" stage, part of the total.
+  const WorkcellPtr model = Workcell::forScene(scene, hint);
+  const double model_ms = msSince(t_total);
+  if (task.steps.empty()) throw InputError(task.source, "steps", "the task has no steps");
+  for (size_t k = 0; k < task.steps.size(); ++k) {
+    const std::string& part = task.steps[k].place;
+    const Body* body = scene.findBody(part);
+    if (body == nullptr || body->role != BodyRole::Part) {
+      throw InputError(task.source, "steps[" + std::to_string(k) + "].place",
+                       body == nullptr ? "no part named '" + part + "' in the scene"
+                                       : "'" + part + "' is not a part (role part)");
+    }
+  }
+  TaskPlanner planner(model, scene, task, options, t_total);
+  return planner.run(scene_path, task_path, model_ms);
 }
 
 }  // namespace handey
