@@ -281,14 +281,14 @@ GripperHold gripperHolding(const Gripper& gripper, const Polyhedron& model, cons
 
 SecondLookOptions lookOptionsFor(const Scene& scene, const Localizer& localizer,
                                  const DepthMap& map, const SearchRegion& region,
-                                 const Pose& answer) {
+                                 const Pose& answer, IkSolverPtr ik) {
   SecondLookOptions options;
   options.show_point = showPointAbove(map, region, 0.12);
   options.symmetries = localizer.symmetries();
   const GripperHold hold = gripperHolding(Gripper(scene.gripper), localizer.model(), answer);
   options.held = hold.solids;
   if (hold.ok && !scene.robot.urdf.empty()) {
-    const IkSolverPtr ik = IkSolver::create(loadSceneArm(scene, false));
+    if (!ik) ik = IkSolver::create(loadSceneArm(scene, false));
     const Pose grip_tool = hold.gripper * scene.gripper.mount_pose.inverse();
     options.feasible = [ik, grip_tool](const Pose& motion) {
       return ik->solve(motion * grip_tool).ok();

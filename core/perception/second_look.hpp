@@ -28,6 +28,7 @@
 #include "core/perception/localizer.hpp"
 #include "core/perception/range_finder_sim.hpp"
 #include "core/robot/gripper.hpp"
+#include "core/robot/ik.hpp"
 
 namespace handey {
 
@@ -83,10 +84,12 @@ Eigen::Vector3d showPointAbove(const DepthMap& map, const SearchRegion& region, 
 /// The options of a look in a workcell: held above what `map` saw in `region` (showPointAbove,
 /// 12 cm), the part's symmetries, the scene's gripper holding it as `answer` (world) has it,
 /// and only the turns the scene's arm reaches (inverse kinematics of the turned gripper; no
-/// check when the scene has no robot). Throws InputError for a robot that does not load.
+/// check when the scene has no robot). `ik`: the scene's arm's solver when the caller has one
+/// (a workcell model's); null: the arm is loaded. Throws InputError for a robot that does not
+/// load.
 SecondLookOptions lookOptionsFor(const Scene& scene, const Localizer& localizer,
                                  const DepthMap& map, const SearchRegion& region,
-                                 const Pose& answer);
+                                 const Pose& answer, IkSolverPtr ik = nullptr);
 
 /// Chooses the turn for candidates (the part's frame in the world where it lay, first the
 /// localizer's answer). Two candidates are told apart by a turn when, with one refined on the

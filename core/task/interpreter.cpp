@@ -1173,9 +1173,10 @@ class TaskPlanner {
       const int distinct = distinctPoses(candidates, localizer.symmetries());
       planned.located_alternatives = distinct - 1;
       if (distinct > 1) {
-        const SecondLookPlan look = planSecondLook(
-            localizer, candidates, map.camera(),
-            lookOptionsFor(world_, localizer, map, locate.region, candidates.front()));
+        const SecondLookPlan look =
+            planSecondLook(localizer, candidates, map.camera(),
+                           lookOptionsFor(world_, localizer, map, locate.region, candidates.front(),
+                                          model_->ik()));
         planned.located_note =
             std::to_string(distinct) + " distinct poses of " + part +
             " explain the depth map as well; the plan takes the localizer's best. " +

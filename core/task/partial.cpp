@@ -382,7 +382,8 @@ Plan planAlign(const Scene& scene, const AlignRequest& request, const PartialOpt
   return out;
 }
 
-GraspReport partialGrasps(const Scene& scene, const std::string& part, const Task* task, int step) {
+GraspReport partialGrasps(const Scene& scene, const std::string& part, const Task* task, int step,
+                          const WorkcellPtr& model) {
   const Body& body = requireBody(scene, part, "part", true);
   GraspRequest request;
   request.part = body.geometry;
@@ -416,8 +417,9 @@ GraspReport partialGrasps(const Scene& scene, const std::string& part, const Tas
     for (GraspObstacle& o : backProject(scene, part, solved.pose_world, gripper.length()))
       request.obstacles.push_back(std::move(o));
   }
-  const ArmModelPtr arm = loadSceneArm(scene, /*load_meshes=*/false);
-  const IkSolverPtr ik = IkSolver::create(arm);
+  const IkSolverPtr ik = model && model->fits(scene)
+                             ? model->ik()
+                             : IkSolver::create(loadSceneArm(scene, /*load_meshes=*/false));
   const Pose mount_inverse = scene.gripper.mount_pose.inverse();
   request.reachable = [&](const Pose& g) { return ik->solve(g * mount_inverse).ok(); };
   return planGrasps(request);
@@ -436,7 +438,7 @@ Plan planApproachToGrasp(const Scene& scene, const std::string& part, int grasp,
                          int step, const PartialOptions& options) {
   const auto t0 = Clock::now();
   const Body& body = requireBody(scene, part, "part", true);
-  const GraspReport grasps = partialGrasps(scene, part, task, step);
+  const GraspReport grasps = partialGrasps(scene, part, task, step, options.model);
   if (grasp < 0 || grasp >= static_cast<int>(grasps.grasps.size())) {
     throw InputError("", "grasp",
                      "grasp " + std::to_string(grasp) + " is out of range: '" + part + "' has " +

@@ -74,9 +74,10 @@ Plan planAlign(const Scene& scene, const AlignRequest& request, const PartialOpt
 
 /// The grasps of `part` at its current pose that planApproachToGrasp indexes: the grasp
 /// planner with every modelled body as an obstacle, the task's goal back-projected when `task`
-/// is given (step: the step placing `part` when -1), reachability by IK.
+/// is given (step: the step placing `part` when -1), reachability by IK (the model's solver when
+/// the scene is a state of `model`, else the scene's arm loaded).
 GraspReport partialGrasps(const Scene& scene, const std::string& part, const Task* task = nullptr,
-                          int step = -1);
+                          int step = -1, const WorkcellPtr& model = nullptr);
 
 /// The tool link pose where the approach to grasp `g` of the part at `part_pose` starts: the
 /// grip point backed off `pre_distance` along the gripper's approach direction.
