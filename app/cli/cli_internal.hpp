@@ -47,6 +47,12 @@ class Args {
   std::set<std::string> flags_;
 };
 
+/// The depth map of --depth (a 16-bit PNG) and --camera (Handey's camera JSON, BOP's
+/// camera.json, or BOP's scene_camera.json with --image-id N), placed in the world by the
+/// camera file or, when it has no extrinsics, where the scene's range finder is.
+DepthMap readDepthArgs(const Args& args, const Scene& scene, const std::string& depth_key = "depth",
+                       const std::string& camera_key = "camera");
+
 /// What a command gives back: the JSON document and the exit code (0 success, 1 no solution).
 struct Outcome {
   Json json;

@@ -85,7 +85,7 @@ Outcome runGrasps(const Args& args, std::ostream& err) {
   }
   if (has_depth) {
     const std::string& source = args.require("depth");
-    const DepthMap map = readDepthPng(source, args.require("camera"));
+    const DepthMap map = readDepthArgs(args, scene);
     std::vector<Eigen::Vector3d> corners;
     for (const Eigen::Vector3d& v : body->geometry->vertices()) corners.push_back(body->pose * v);
     if (!anyInView(corners, map.camera())) {

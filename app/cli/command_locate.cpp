@@ -62,7 +62,7 @@ Outcome runLocate(const Args& args, std::ostream& err) {
   std::string source;
   if (has_depth) {
     source = args.require("depth");
-    map = readDepthPng(source, args.require("camera"));
+    map = readDepthArgs(args, scene);
   } else {
     if (args.has("camera")) throw InputError("", "--camera", "goes with --depth, not --cloud");
     source = args.require("cloud");

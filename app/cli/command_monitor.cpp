@@ -140,7 +140,7 @@ Outcome runMonitor(const Args& args, std::ostream& err) {
   std::vector<std::string> parts;
   for (const TaskStep& s : task.steps) parts.push_back(s.place);
   if (args.has("depth") || args.has("camera")) {
-    const DepthMap map = readDepthPng(args.require("depth"), args.require("camera"));
+    const DepthMap map = readDepthArgs(args, scene);
     scene.sensed = senseOccupancy(scene, options.seed, parts, &map);
   } else {
     scene.sensed = senseOccupancy(scene, options.seed, parts);

@@ -29,8 +29,7 @@ Outcome runPlan(const Args& args, std::ostream& err) {
   if (args.has("depth") != args.has("camera")) {
     throw InputError("", "--depth", "give both --depth D.png and --camera C.json");
   }
-  if (args.has("depth"))
-    options.depth = readDepthPng(args.require("depth"), args.require("camera"));
+  if (args.has("depth")) options.depth = readDepthArgs(args, scene);
   options.progress = [&](const std::string& stage, int step) {
     err << "handey-cli plan: step " << step << ": " << stage << "\n";
   };

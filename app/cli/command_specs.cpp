@@ -68,22 +68,26 @@ const std::vector<CommandSpec>& commandSpecs() {
        {},
        kLight},
       {"locate",
-       "--scene S --part NAME (--depth D.png --camera C.json | --cloud X.pcd) [--no-region]"
+       "--scene S --part NAME (--depth D.png --camera C.json [--image-id N] | --cloud X.pcd)"
+       " [--no-region]"
        " [--resting] [--occupancy] [--second-depth D2.png --second-camera C2.json --second-motion"
        " x,y,z,r,p,y]",
-       "finds the part in a depth map: pose in the camera and the world, score, matched edges; "
+       "finds the part in a depth map: pose in the camera and the world, score, matched edges "
+       "(the camera file Handey's, BOP's camera.json, or BOP's scene_camera.json with "
+       "--image-id; without extrinsics the camera is where the scene's range finder is); "
        "when the map leaves poses open, the turn for a second look, and with its map the answer; "
        "--occupancy: the boxes of what else the map shows (the planner's obstacles)",
-       {"scene", "part", "depth", "camera", "cloud", "seed", "second-depth", "second-camera",
-        "second-motion"},
+       {"scene", "part", "depth", "camera", "image-id", "cloud", "seed", "second-depth",
+        "second-camera", "second-motion"},
        {"no-region", "resting", "occupancy"},
        kFull},
       {"grasps",
-       "--scene S --part NAME [--task T [--step K]] [--depth D.png --camera C.json]"
+       "--scene S --part NAME [--task T [--step K]] [--depth D.png --camera C.json"
+       " [--image-id N]]"
        " [--approaches N]",
        "candidate grasps with validity, reason, grasping range and approach; with a task the "
        "assembly back-projected; with a depth map the approach paths of the first N valid",
-       {"scene", "part", "task", "step", "depth", "camera", "approaches"},
+       {"scene", "part", "task", "step", "depth", "camera", "image-id", "approaches"},
        {},
        kFull},
       {"bench",
@@ -116,9 +120,9 @@ const std::vector<CommandSpec>& commandSpecs() {
        {},
        kFull},
       {"plan",
-       "--scene S --task T [--depth D.png --camera C.json] [--seed N]",
+       "--scene S --task T [--depth D.png --camera C.json [--image-id N]] [--seed N]",
        "the interpreter: a task becomes a plan of sensing, motions and gripper operations",
-       {"scene", "task", "depth", "camera", "seed"},
+       {"scene", "task", "depth", "camera", "image-id", "seed"},
        {},
        kFull},
       {"validate",
@@ -141,15 +145,15 @@ const std::vector<CommandSpec>& commandSpecs() {
       {"monitor",
        "--scene S --task T (--teleop LOG.jsonl | --robot HOST:PORT [--token-file F]"
        " [--allow-remote] [--duration s] [--rate Hz]) [--clearance m] [--seed N] [--depth D.png"
-       " --camera C.json]",
+       " --camera C.json [--image-id N]]",
        "replays a teleoperation log ({time, q, gripper} a line) through the monitor, or with "
        "--robot watches the controller's reported states at --rate (50) for --duration (5 s) "
        "without taking its arm; prints the alarm timeline as JSON lines (raised and cleared, "
        "with reasons; with --robot each with the latency from the state to it, and a summary); "
        "the clutter the range finder sees (simulated with the seed, or the given map) counts as "
        "an obstacle",
-       {"scene", "task", "teleop", "clearance", "seed", "depth", "camera", "robot", "token-file",
-        "duration", "rate"},
+       {"scene", "task", "teleop", "clearance", "seed", "depth", "camera", "image-id", "robot",
+        "token-file", "duration", "rate"},
        {"allow-remote"},
        kFull},
       {"jog",

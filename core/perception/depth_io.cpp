@@ -54,9 +54,10 @@ std::uint32_t bigEndian32(const std::string& bytes, std::size_t at) {
 
 // The PNG signature and the IHDR chunk that must follow it (width, height, bit depth, colour
 // type), checked before anything is decoded: a 16-bit single-channel image of the camera's
-// size and within kMaxDepthPixels.
+// size and within kMaxDepthPixels. A camera file without a size (BOP's per-image entries)
+// takes the image's (adopt_size).
 void checkDepthPngHeader(const std::string& png_path, const std::string& camera_json_path,
-                         const CameraModel& cam) {
+                         CameraModel& cam, bool adopt_size) {
   const std::string head = readFilePrefix(png_path, 26);
   static const char kSignature[] = "\x89PNG\r\n\x1a\n";
   if (head.size() < 8 || head.compare(0, 8, kSignature, 8) != 0) {
@@ -88,6 +89,10 @@ void checkDepthPngHeader(const std::string& png_path, const std::string& camera_
         png_path, "bit depth",
         std::to_string(bit_depth) + "-bit image; a depth map is a single-channel 16-bit image");
   }
+  if (adopt_size) {
+    cam.width = static_cast<int>(width);
+    cam.height = static_cast<int>(height);
+  }
   if (static_cast<int>(width) != cam.width) {
     throw InputError(png_path, "width",
                      "image is " + std::to_string(width) + " pixels wide, " + camera_json_path +
@@ -105,53 +110,88 @@ void checkDepthPngHeader(const std::string& png_path, const std::string& camera_
 struct BopCamera {
   CameraModel camera;
   double depth_scale = 1.0;
+  bool has_size = true;  // width and height given (BOP's per-image entries have none)
+  bool has_pose = true;  // cam_R_w2c and cam_t_w2c given
+  std::string source;    // the file, and the image id when it came from a per-image file
 };
 
-BopCamera readBopCamera(const std::string& path) {
-  const Json doc = readJsonFile(path);
-  const JsonCursor root(doc, path);
-  root.expectKeys({"cam_K", "depth_scale", "cam_R_w2c", "cam_t_w2c", "width", "height", "min_range",
-                   "max_range"});
+// The intrinsics as BOP's per-image entries and Handey's own files have them, or as BOP's
+// dataset-level camera.json has them (fx, fy, cx, cy beside width and height).
+void readIntrinsics(const JsonCursor& root, bool bop_dataset, CameraModel& c) {
+  if (!bop_dataset) {
+    const JsonCursor k_cursor = root.require("cam_K");
+    const std::vector<double> k = k_cursor.numbers(9);
+    if (k[1] != 0.0 || k[3] != 0.0 || k[6] != 0.0 || k[7] != 0.0 || k[8] != 1.0) {
+      k_cursor.fail("must be [fx,0,cx, 0,fy,cy, 0,0,1] (no skew, last row 0 0 1), got " +
+                    k_cursor.describe());
+    }
+    if (!(k[0] > 0.0) || !(k[4] > 0.0)) {
+      k_cursor.fail("fx and fy must be > 0, got " + k_cursor.describe());
+    }
+    c.fx = k[0];
+    c.cx = k[2];
+    c.fy = k[4];
+    c.cy = k[5];
+    return;
+  }
+  c.fx = root.require("fx").positive();
+  c.fy = root.require("fy").positive();
+  c.cx = root.require("cx").number();
+  c.cy = root.require("cy").number();
+}
+
+// One camera object: cam_K (or fx, fy, cx, cy) and depth_scale; the size, the pose in the
+// world and the ranges where given. Keys of both conventions at once are refused.
+BopCamera readCameraObject(const JsonCursor& root) {
+  const bool bop_dataset = root.has("fx") || root.has("fy") || root.has("cx") || root.has("cy");
+  if (bop_dataset) {
+    root.expectKeys({"fx", "fy", "cx", "cy", "depth_scale", "width", "height", "min_range",
+                     "max_range", "cam_R_w2c", "cam_t_w2c"});
+  } else {
+    // BOP's per-image entries also carry the view's elevation and mode, which are not used.
+    root.expectKeys({"cam_K", "depth_scale", "cam_R_w2c", "cam_t_w2c", "width", "height",
+                     "min_range", "max_range", "elev", "mode"});
+  }
   BopCamera out;
   CameraModel& c = out.camera;
-
-  const JsonCursor k_cursor = root.require("cam_K");
-  const std::vector<double> k = k_cursor.numbers(9);
-  if (k[1] != 0.0 || k[3] != 0.0 || k[6] != 0.0 || k[7] != 0.0 || k[8] != 1.0) {
-    k_cursor.fail("must be [fx,0,cx, 0,fy,cy, 0,0,1] (no skew, last row 0 0 1), got " +
-                  k_cursor.describe());
-  }
-  if (!(k[0] > 0.0) || !(k[4] > 0.0)) {
-    k_cursor.fail("fx and fy must be > 0, got " + k_cursor.describe());
-  }
-  c.fx = k[0];
-  c.cx = k[2];
-  c.fy = k[4];
-  c.cy = k[5];
-
+  readIntrinsics(root, bop_dataset, c);
   out.depth_scale = root.require("depth_scale").positive();
 
-  const JsonCursor r_cursor = root.require("cam_R_w2c");
-  const std::vector<double> r = r_cursor.numbers(9);
-  Eigen::Matrix3d rot;
-  rot << r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8];
-  const double ortho_err =
-      (rot * rot.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
-  if (ortho_err > 1e-6 || rot.determinant() < 0.0) {
-    r_cursor.fail("is not a rotation (|R R^T - I| = " + shortNumber(ortho_err, 12) +
-                  ", det = " + shortNumber(rot.determinant(), 12) + "): " + r_cursor.describe());
+  const auto r_given = root.optional("cam_R_w2c");
+  const auto t_given = root.optional("cam_t_w2c");
+  if (r_given.has_value() != t_given.has_value()) {
+    root.require(r_given ? "cam_t_w2c" : "cam_R_w2c");  // fails naming the one missing
   }
-  const Eigen::Vector3d t_mm = root.require("cam_t_w2c").vec3();
-  Pose w2c = Pose::Identity();
-  w2c.linear() = rot;
-  w2c.translation() = t_mm / 1000.0;
-  c.pose = w2c.inverse();
+  out.has_pose = r_given.has_value();
+  if (r_given) {
+    const JsonCursor& r_cursor = *r_given;
+    const std::vector<double> r = r_cursor.numbers(9);
+    Eigen::Matrix3d rot;
+    rot << r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8];
+    const double ortho_err =
+        (rot * rot.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+    if (ortho_err > 1e-6 || rot.determinant() < 0.0) {
+      r_cursor.fail("is not a rotation (|R R^T - I| = " + shortNumber(ortho_err, 12) +
+                    ", det = " + shortNumber(rot.determinant(), 12) + "): " + r_cursor.describe());
+    }
+    const Eigen::Vector3d t_mm = t_given->vec3();
+    Pose w2c = Pose::Identity();
+    w2c.linear() = rot;
+    w2c.translation() = t_mm / 1000.0;
+    c.pose = w2c.inverse();
+  }
 
-  for (const char* key : {"width", "height"}) {
-    const JsonCursor cursor = root.require(key);
-    const int value = cursor.integer();
-    if (value <= 0) cursor.fail("must be a positive integer, got " + cursor.describe());
-    (std::string(key) == "width" ? c.width : c.height) = value;
+  const auto w_given = root.optional("width");
+  const auto h_given = root.optional("height");
+  if (w_given.has_value() != h_given.has_value()) root.require(w_given ? "height" : "width");
+  out.has_size = w_given.has_value();
+  if (out.has_size) {
+    for (const char* key : {"width", "height"}) {
+      const JsonCursor cursor = root.require(key);
+      const int value = cursor.integer();
+      if (value <= 0) cursor.fail("must be a positive integer, got " + cursor.describe());
+      (std::string(key) == "width" ? c.width : c.height) = value;
+    }
   }
   if (auto min_range = root.optional("min_range")) c.min_range = min_range->nonNegative();
   if (auto max_range = root.optional("max_range")) {
@@ -161,6 +201,55 @@ BopCamera readBopCamera(const std::string& path) {
                       max_range->describe());
     }
   }
+  return out;
+}
+
+bool isImageId(const std::string& key) {
+  return !key.empty() && key.size() <= 9 &&
+         std::all_of(key.begin(), key.end(), [](char ch) { return ch >= '0' && ch <= '9'; });
+}
+
+// A camera file in any of the three conventions: Handey's own (one camera with its pose), BOP's
+// camera.json (the dataset's intrinsics) and BOP's scene_camera.json (an entry per image id,
+// the one `options.image_id` names, or the only one).
+BopCamera readBopCamera(const std::string& path, const DepthReadOptions& options = {}) {
+  const Json doc = readJsonFile(path);
+  const JsonCursor root(doc, path);
+  const auto members = root.members();
+  const bool per_image =
+      !members.empty() &&
+      std::all_of(members.begin(), members.end(), [](const auto& m) { return isImageId(m.first); });
+  if (!per_image) {
+    if (options.image_id) {
+      throw InputError(path, "image id",
+                       "--image-id " + std::to_string(*options.image_id) +
+                           " was given, but this camera file has one camera, not an entry per "
+                           "image (BOP's scene_camera.json)");
+    }
+    BopCamera out = readCameraObject(root);
+    out.source = path;
+    return out;
+  }
+  std::string key;
+  if (options.image_id) {
+    key = std::to_string(*options.image_id);
+    if (!root.has(key)) {
+      throw InputError(path, key,
+                       "no entry for image " + key + " (the file has " +
+                           std::to_string(members.size()) + " images, ids " +
+                           members.front().first + " to " + members.back().first + ")");
+    }
+  } else if (members.size() == 1) {
+    key = members.front().first;
+  } else {
+    throw InputError(path, "image id",
+                     "a per-image camera file (BOP's scene_camera.json) of " +
+                         std::to_string(members.size()) +
+                         " images: say which with --image-id (ids " + members.front().first +
+                         " to " + members.back().first + ")");
+  }
+  BopCamera out = readCameraObject(root.require(key));
+  out.source = path + " (image " + key + ")";
   return out;
 }
 
@@ -766,12 +855,18 @@ bool encodePng(const uint16_t* pixels, png_uint_32 width, png_uint_32 height, Pn
 
 }  // namespace
 
-DepthMap readDepthPng(const std::string& png_path, const std::string& camera_json_path) {
-  const BopCamera bop = readBopCamera(camera_json_path);
+DepthMap readDepthPng(const std::string& png_path, const std::string& camera_json_path,
+                      const DepthReadOptions& options) {
+  BopCamera bop = readBopCamera(camera_json_path, options);
+  if (!bop.has_pose) {
+    // BOP's files often carry no extrinsics: the caller's frame (the scene's range finder),
+    // or the camera's own.
+    bop.camera.pose = options.camera_in_world.value_or(Pose::Identity());
+  }
   if (checkedFileSize(png_path, kMaxDepthPngBytes, "a depth PNG") == 0) {
     throw InputError(png_path, "", "empty file, not a PNG image");
   }
-  checkDepthPngHeader(png_path, camera_json_path, bop.camera);
+  checkDepthPngHeader(png_path, camera_json_path, bop.camera, !bop.has_size);
   const std::string bytes = readFile(png_path, kMaxDepthPngBytes);
   if (bytes.empty()) throw InputError(png_path, "", "empty file, not a PNG image");
   PngIo io;

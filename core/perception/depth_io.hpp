@@ -4,6 +4,7 @@
 // naming the file and the field.
 
 #include <Eigen/Core>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -11,16 +12,35 @@
 
 namespace handey {
 
+/// How a depth PNG's camera file is read: which image of a per-image file, and the camera's
+/// pose in the world when the file gives none.
+struct DepthReadOptions {
+  /// The image of a BOP scene_camera.json (an entry per image id); needed when it has more
+  /// than one, refused for a file of one camera.
+  std::optional<int> image_id;
+  /// The optical frame in the world for a camera file without cam_R_w2c / cam_t_w2c (BOP's
+  /// camera.json, most scene_camera.json files): e.g. the scene's range finder; absent: the
+  /// camera's own frame.
+  std::optional<Pose> camera_in_world;
+};
+
 /// Reads a 16-bit single-channel PNG (value x depth_scale = depth in mm along the optical
-/// axis, 0 = no return) and its camera JSON:
+/// axis, 0 = no return) and its camera file, in one of three conventions:
+///   Handey's own (ARCHITECTURE.md):
 ///   {"cam_K": [fx,0,cx, 0,fy,cy, 0,0,1], "depth_scale": s, "cam_R_w2c": [9, row-major],
 ///    "cam_t_w2c": [3, mm], "width": W, "height": H,
 ///    "min_range": m, "max_range": m}          (the last two optional, metres; Handey's own
 ///                                              extension of the BOP camera)
-/// The camera pose in the world is the inverse of (R_w2c, t_w2c / 1000). Unknown keys, a
-/// malformed cam_K, a non-orthonormal R (1e-6), a size other than width x height, an 8-bit
-/// or multi-channel image, and a map without any valid pixel are all InputErrors.
-DepthMap readDepthPng(const std::string& png_path, const std::string& camera_json_path);
+///   BOP's camera.json: {"fx", "fy", "cx", "cy", "depth_scale", "width", "height"};
+///   BOP's scene_camera.json: {"<image id>": {"cam_K", "depth_scale", ["cam_R_w2c",
+///    "cam_t_w2c", "elev", "mode"]}, ...}, the image options.image_id names.
+/// The size, where the file has none, is the image's; the pose, where it has none,
+/// options.camera_in_world. The camera pose in the world is the inverse of (R_w2c,
+/// t_w2c / 1000). Unknown keys (one of another convention among them), a malformed cam_K, a
+/// non-orthonormal R (1e-6), a size other than width x height, an image id the file does not
+/// have, an 8-bit or multi-channel image, and a map without any valid pixel are all InputErrors.
+DepthMap readDepthPng(const std::string& png_path, const std::string& camera_json_path,
+                      const DepthReadOptions& options = {});
 
 /// Writes the map as a 16-bit PNG (depth in mm / depth_scale, rounded) and its camera JSON,
 /// both atomically. Throws InputError when a depth exceeds 65535 * depth_scale mm or

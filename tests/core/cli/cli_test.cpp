@@ -305,6 +305,50 @@ TEST(CliRenderDepth, ACameraThatCannotBeWrittenLeavesNoNewDepthMap) {
   EXPECT_EQ(std::filesystem::last_write_time(dir + "/d.png"), before);
 }
 
+// A map with BOP's own camera files: scene_camera.json, one entry per image, the one
+// --image-id names, without extrinsics (the camera is then where the scene's range finder
+// is) and without a size (the image's). The part is found where Handey's own camera file puts
+// it; a missing image id is bad input naming the file and the id.
+TEST(CliLocate, BopSceneCameraFilesAreReadImageByImage) {
+  const std::string dir = tempDir();
+  const std::string scene = modelPath("scenes/figure1.scene.json");
+  ASSERT_EQ(runCli("render-depth --scene '" + scene + "' --out '" + dir + "/d.png' --camera '" +
+                   dir + "/c.json' --seed 3")
+                .exit_code,
+            0);
+  std::ifstream in(dir + "/c.json");
+  const json own = json::parse(in);
+  json other = own;
+  other["cam_K"][2] = own["cam_K"][2].get<double>() + 40.0;  // another image's camera
+  const json bop = {
+      {"4", {{"cam_K", other["cam_K"]}, {"depth_scale", own["depth_scale"]}}},
+      {"5",
+       {{"cam_K", own["cam_K"]}, {"depth_scale", own["depth_scale"]}, {"elev", 40}, {"mode", 0}}}};
+  std::ofstream(dir + "/scene_camera.json") << bop.dump(1);
+
+  const std::string locate = "locate --scene '" + scene + "' --part A --depth '" + dir + "/d.png'";
+  const CliResult ours = runCli(locate + " --camera '" + dir + "/c.json'");
+  ASSERT_EQ(ours.exit_code, 0) << ours.err;
+  const CliResult theirs =
+      runCli(locate + " --camera '" + dir + "/scene_camera.json' --image-id 5");
+  ASSERT_EQ(theirs.exit_code, 0) << theirs.err;
+  const json a = json::parse(ours.out)["pose_world"];
+  const json b = json::parse(theirs.out)["pose_world"];
+  for (const std::string key : {"xyz", "rpy"}) {
+    for (size_t i = 0; i < 3; ++i)
+      EXPECT_NEAR(a.at(key).at(i).get<double>(), b.at(key).at(i).get<double>(), 1e-4) << key << i;
+  }
+
+  const CliResult missing =
+      runCli(locate + " --camera '" + dir + "/scene_camera.json' --image-id 9");
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.err.find(dir + "/scene_camera.json"), std::string::npos) << missing.err;
+  EXPECT_NE(missing.err.find("no entry for image 9"), std::string::npos) << missing.err;
+  const CliResult unnamed = runCli(locate + " --camera '" + dir + "/scene_camera.json'");
+  EXPECT_EQ(unnamed.exit_code, 2);
+  EXPECT_NE(unnamed.err.find("--image-id"), std::string::npos) << unnamed.err;
+}
+
 TEST(CliRenderDepth, MissingCameraPathIsUsageError) {
   const CliResult r = runCli("render-depth --scene '" + modelPath("scenes/figure1.scene.json") +
                              "' --out '" + tempDir() + "/d.png'");

@@ -225,6 +225,90 @@ TEST(DepthIo, PngRoundTripKeepsDepthAndCamera) {
   EXPECT_LE((b.pose.matrix() - a.pose.matrix()).cwiseAbs().maxCoeff(), 1e-9);
 }
 
+// ---- BOP's own camera files: the dataset's camera.json and the per-image scene_camera.json.
+
+TEST(DepthIoBop, DatasetCameraJsonGivesIntrinsicsAndTheCallersFrame) {
+  const std::string dir = test::tempDir();
+  writeBytes(dir + "/d.png", grayPng(6, 4, 16, [](int u, int) { return uint16_t(9000 + u); }));
+  writeBytes(dir + "/camera.json",
+             "{\"cx\": 2.5, \"cy\": 1.75, \"depth_scale\": 0.1, \"fx\": 520.5, \"fy\": 521.0,"
+             " \"height\": 4, \"width\": 6}\n");
+  DepthReadOptions options;
+  options.camera_in_world = poseFromXyzRpy({0.1, 0.2, 1.5}, {3.1, 0.0, 0.4});
+  const DepthMap map = readDepthPng(dir + "/d.png", dir + "/camera.json", options);
+  const CameraModel& c = map.camera();
+  EXPECT_EQ(c.fx, 520.5);
+  EXPECT_EQ(c.fy, 521.0);
+  EXPECT_EQ(c.cx, 2.5);
+  EXPECT_EQ(c.cy, 1.75);
+  EXPECT_EQ(c.width, 6);
+  EXPECT_NEAR(map.at(3, 2), (9000 + 3) * 0.1 / 1000.0, 1e-6);
+  EXPECT_LE((c.pose.matrix() - options.camera_in_world->matrix()).cwiseAbs().maxCoeff(), 1e-12);
+  // Without a frame from the caller the camera's own is the world.
+  EXPECT_TRUE(
+      readDepthPng(dir + "/d.png", dir + "/camera.json").camera().pose.isApprox(Pose::Identity()));
+}
+
+TEST(DepthIoBop, SceneCameraJsonIsReadImageByImage) {
+  const std::string dir = test::tempDir();
+  writeBytes(dir + "/d.png", grayPng(6, 4, 16, [](int, int) { return uint16_t(900); }));
+  // Two images: the second with its own intrinsics and pose; neither has a size (the image's).
+  writeBytes(dir + "/scene_camera.json",
+             "{\"0\": {\"cam_K\": [500, 0, 3, 0, 500, 2, 0, 0, 1], \"depth_scale\": 1.0},\n"
+             " \"1\": {\"cam_K\": [610, 0, 2.9, 0, 611, 2.1, 0, 0, 1], \"depth_scale\": 0.5,"
+             " \"cam_R_w2c\": [1, 0, 0, 0, -1, 0, 0, 0, -1], \"cam_t_w2c\": [0, 0, 1200],"
+             " \"elev\": 30, \"mode\": 0}}\n");
+  DepthReadOptions options;
+  options.image_id = 1;
+  const DepthMap one = readDepthPng(dir + "/d.png", dir + "/scene_camera.json", options);
+  EXPECT_EQ(one.camera().fx, 610.0);
+  EXPECT_EQ(one.camera().width, 6);
+  EXPECT_EQ(one.camera().height, 4);
+  EXPECT_NEAR(one.at(0, 0), 900 * 0.5 / 1000.0, 1e-6);
+  // The camera in the world: the inverse of (R, t / 1000).
+  EXPECT_NEAR(one.camera().pose.translation().z(), 1.2, 1e-12);
+  options.image_id = 0;
+  EXPECT_EQ(readDepthPng(dir + "/d.png", dir + "/scene_camera.json", options).camera().fx, 500.0);
+
+  // An image the file does not have: the file and the id.
+  options.image_id = 7;
+  expectError([&] { readDepthPng(dir + "/d.png", dir + "/scene_camera.json", options); },
+              dir + "/scene_camera.json", "7", "no entry for image 7");
+  // Two images and no id: which one is asked for.
+  expectError([&] { readDepthPng(dir + "/d.png", dir + "/scene_camera.json"); },
+              dir + "/scene_camera.json", "image id", "--image-id");
+  // An id for a file of one camera.
+  writeBytes(dir + "/c.json", cameraJson(6, 4));
+  options.image_id = 0;
+  expectError([&] { readDepthPng(dir + "/d.png", dir + "/c.json", options); }, dir + "/c.json",
+              "image id", "one camera");
+}
+
+TEST(DepthIoBadInput, CameraFileMixingTheConventions) {
+  const std::string dir = test::tempDir();
+  writeBytes(dir + "/d.png", grayPng(6, 4, 16, [](int, int) { return uint16_t(900); }));
+  // BOP's dataset keys beside Handey's cam_K: named, not guessed.
+  std::string json = cameraJson(6, 4);
+  writeBytes(dir + "/c.json", json.insert(1, "\"cx\": 3, "));
+  try {
+    readDepthPng(dir + "/d.png", dir + "/c.json");
+    ADD_FAILURE() << "no InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), dir + "/c.json");
+    EXPECT_NE(std::string(e.what()).find("cam_K"), std::string::npos) << e.what();
+  }
+  // Half a pose, half a size.
+  writeBytes(dir + "/c.json",
+             "{\"cam_K\": [500, 0, 3, 0, 500, 2, 0, 0, 1], \"depth_scale\": 1.0,"
+             " \"cam_R_w2c\": [1,0,0, 0,1,0, 0,0,1]}\n");
+  expectError([&] { readDepthPng(dir + "/d.png", dir + "/c.json"); }, dir + "/c.json", "cam_t_w2c",
+              "");
+  writeBytes(dir + "/c.json",
+             "{\"cam_K\": [500, 0, 3, 0, 500, 2, 0, 0, 1], \"depth_scale\": 1.0, \"width\": 6}\n");
+  expectError([&] { readDepthPng(dir + "/d.png", dir + "/c.json"); }, dir + "/c.json", "height",
+              "");
+}
+
 TEST(DepthIo, WriteRefusesDepthBeyondTheScale) {
   const std::string dir = test::tempDir();
   DepthMap map = syntheticMap();
