@@ -1,7 +1,8 @@
 # handey_bench: the benchmark harnesses, outside the product libraries. The localization
 # benchmark's generator and runner (locate_bench), the OpenCV PPF baseline it compares with,
-# the gross-motion benchmark (motion_bench) and its MotionBenchMaker importer (mbm_import), and
-# the point-cloud segmentation and box fitting that score the real Kinect captures.
+# the gross-motion benchmark (motion_bench) and its MotionBenchMaker importer (mbm_import). The
+# point-cloud segmentation and box fitting are the product's now (core/perception: the segment
+# command, the world frame of a capture).
 find_package(OpenCV 4 REQUIRED COMPONENTS core flann surface_matching)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)

@@ -134,6 +134,7 @@ Outcome runRenderDepth(const Args& args, std::ostream& err);
 Outcome runCalibrateRange(const Args& args, std::ostream& err);
 Outcome runCalibrateSensor(const Args& args, std::ostream& err);
 Outcome runLocate(const Args& args, std::ostream& err);
+Outcome runSegment(const Args& args, std::ostream& err);
 Outcome runBench(const Args& args, std::ostream& err);
 Outcome runGrasps(const Args& args, std::ostream& err);
 

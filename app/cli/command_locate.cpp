@@ -11,6 +11,7 @@
 
 #include "app/cli/cli_internal.hpp"
 #include "core/common/error.hpp"
+#include "core/perception/capture_frame.hpp"
 #include "core/perception/depth_io.hpp"
 #include "core/perception/localizer.hpp"
 #include "core/perception/occupancy.hpp"
@@ -60,18 +61,51 @@ Outcome runLocate(const Args& args, std::ostream& err) {
   }
   DepthMap map;
   std::string source;
+  bool sensor_sized = false;
   if (has_depth) {
     source = args.require("depth");
     map = readDepthArgs(args, scene);
   } else {
     if (args.has("camera")) throw InputError("", "--camera", "goes with --depth, not --cloud");
     source = args.require("cloud");
-    // The scene's range finder supplies the intrinsics and pose when the cloud has its size.
+    // The scene's range finder supplies the intrinsics and pose when the cloud has its size
+    // and --frame scene asks for its world.
     const CameraModel sensor = CameraModel::fromRangeFinder(scene.range_finder);
     const DepthMap probe = readPcd(source);
-    map = (probe.width() == sensor.width && probe.height() == sensor.height)
-              ? readPcd(source, &sensor)
-              : probe;
+    sensor_sized = probe.width() == sensor.width && probe.height() == sensor.height;
+    map = sensor_sized ? readPcd(source, &sensor) : probe;
+  }
+  // The world the map is placed in: the scene's (the camera file's pose, or the scene's range
+  // finder for a cloud of its size), one built on the support plane the map shows (a capture
+  // of another program, which has no world frame), or the camera's own.
+  const std::string frame_kind = args.get("frame").value_or(has_cloud ? "plane" : "scene");
+  if (frame_kind != "scene" && frame_kind != "plane" && frame_kind != "camera") {
+    throw InputError("", "--frame", "must be scene, plane or camera, got '" + frame_kind + "'");
+  }
+  if (has_cloud && frame_kind == "scene" && !sensor_sized) {
+    throw InputError(source, "WIDTH",
+                     "--frame scene takes the scene's range finder as the cloud's camera, but the "
+                     "cloud is " +
+                         std::to_string(map.width()) + " x " + std::to_string(map.height()) +
+                         " and the range finder " +
+                         std::to_string(CameraModel::fromRangeFinder(scene.range_finder).width) +
+                         " x " +
+                         std::to_string(CameraModel::fromRangeFinder(scene.range_finder).height));
+  }
+  std::optional<CaptureFrame> capture;
+  if (frame_kind == "plane") {
+    capture = frameFromSupport(map);
+    if (!capture->found) {
+      throw InputError(source, "support plane",
+                       capture->reason +
+                           ": no world frame can be built on it (--frame camera searches the "
+                           "whole map in the camera's frame)");
+    }
+    map = inCaptureFrame(map, *capture);
+  } else if (frame_kind == "camera") {
+    CaptureFrame own;
+    own.world_in_map = map.camera().pose;
+    map = inCaptureFrame(map, own);
   }
 
   LocateOptions options;
@@ -85,8 +119,12 @@ Outcome runLocate(const Args& args, std::ostream& err) {
     throw InputError("", "--resting",
                      "needs the V-area (its floor is the table): drop --no-region");
   }
+  if (frame_kind == "camera" && !args.flag("no-region")) {
+    throw InputError("", "--frame",
+                     "camera: the camera's frame has no V-area to search; add --no-region");
+  }
   if (!args.flag("no-region")) {
-    const AxisBox& v = scene.v_area;
+    const AxisBox& v = capture ? capture->v_area : scene.v_area;
     if (!((v.max - v.min).array() > 0).all()) {
       throw InputError(scene_path, "v_area",
                        "the scene has no V-area to search; pass --no-region to search the map");
@@ -131,7 +169,7 @@ Outcome runLocate(const Args& args, std::ostream& err) {
   if (candidates.size() > 1) {
     const int distinct = distinctPoses(candidate_poses, localizer.symmetries());
     look = Json{{"distinct_poses", distinct}};
-    if (distinct > 1 && options.use_region) {
+    if (distinct > 1 && options.use_region && frame_kind == "scene") {
       // Only turns the scene's arm can show, holding the part from above as the answer has it.
       SecondLookOptions plan_options =
           lookOptionsFor(scene, localizer, map, options.region, candidate_poses.front());
@@ -223,6 +261,21 @@ Outcome runLocate(const Args& args, std::ostream& err) {
     }
   } else {
     out["reason"] = report.stage.reason;
+  }
+  if (capture) {
+    const SupportPlane& plane = capture->plane;
+    out["world_frame"] =
+        Json{{"from", "support plane"},
+             {"note",
+              "the capture has no world frame: the table is the dominant plane (z = 0, z up), "
+              "the V-area the region above it where the objects are"},
+             {"plane_rms", plane.rms},
+             {"plane_inliers", static_cast<int>(plane.inliers.size())},
+             {"camera_pose", poseToJson(map.camera().pose)},
+             {"v_area",
+              Json{{"min", toJson(capture->v_area.min)}, {"max", toJson(capture->v_area.max)}}}};
+  } else {
+    out["world_frame"] = Json{{"from", frame_kind == "camera" ? "camera" : "scene"}};
   }
   out["best_score_seen"] = report.best_score_seen;
   out["symmetries"] = static_cast<int>(localizer.symmetries().size());

@@ -69,17 +69,28 @@ const std::vector<CommandSpec>& commandSpecs() {
        kLight},
       {"locate",
        "--scene S --part NAME (--depth D.png --camera C.json [--image-id N] | --cloud X.pcd)"
-       " [--no-region]"
+       " [--frame scene|plane|camera] [--no-region]"
        " [--resting] [--occupancy] [--second-depth D2.png --second-camera C2.json --second-motion"
        " x,y,z,r,p,y]",
        "finds the part in a depth map: pose in the camera and the world, score, matched edges "
        "(the camera file Handey's, BOP's camera.json, or BOP's scene_camera.json with "
        "--image-id; without extrinsics the camera is where the scene's range finder is); "
+       "with a cloud, the world is built on the support plane the map shows, the V-area above "
+       "it (--frame plane, the default), or is the scene's for a cloud its range finder took "
+       "(--frame scene); "
        "when the map leaves poses open, the turn for a second look, and with its map the answer; "
        "--occupancy: the boxes of what else the map shows (the planner's obstacles)",
-       {"scene", "part", "depth", "camera", "image-id", "cloud", "seed", "second-depth",
+       {"scene", "part", "depth", "camera", "image-id", "cloud", "frame", "seed", "second-depth",
         "second-camera", "second-motion"},
        {"no-region", "resting", "occupancy"},
+       kFull},
+      {"segment",
+       "(--cloud X.pcd | --depth D.png --camera C.json [--image-id N] [--scene S])",
+       "a capture without any model: the support plane (the table), the world frame built on it "
+       "(z = 0 on the table), and each object standing on it with its bounding box and whether a "
+       "box explains it",
+       {"cloud", "depth", "camera", "image-id", "scene"},
+       {},
        kFull},
       {"grasps",
        "--scene S --part NAME [--task T [--step K]] [--depth D.png --camera C.json"

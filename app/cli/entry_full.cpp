@@ -17,6 +17,7 @@ const std::map<std::string, RunFunction>& runners() {
       {"calibrate-sensor", runCalibrateSensor},
       {"solve", runSolve},
       {"locate", runLocate},
+      {"segment", runSegment},
       {"grasps", runGrasps},
       {"bench", runBench},
       {"placements", runPlacements},

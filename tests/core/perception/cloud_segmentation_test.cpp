@@ -1,6 +1,6 @@
 // Support plane, model-free object segmentation and box fitting on rendered depth maps with a
 // known layout (stacked and touching boxes, a cylinder), and the PCD per-point field reader.
-#include "bench/cloud_segmentation.hpp"
+#include "core/perception/cloud_segmentation.hpp"
 
 #include <gtest/gtest.h>
 
@@ -11,8 +11,8 @@
 #include <memory>
 #include <random>
 
-#include "bench/box_fit.hpp"
 #include "core/common/error.hpp"
+#include "core/perception/box_fit.hpp"
 #include "core/perception/depth_io.hpp"
 #include "core/perception/range_finder_sim.hpp"
 #include "tests/support/test_support.hpp"

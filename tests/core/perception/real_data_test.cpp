@@ -12,9 +12,9 @@
 #include <set>
 #include <unordered_map>
 
-#include "bench/box_fit.hpp"
-#include "bench/cloud_segmentation.hpp"
 #include "core/common/error.hpp"
+#include "core/perception/box_fit.hpp"
+#include "core/perception/cloud_segmentation.hpp"
 #include "core/perception/depth_io.hpp"
 #include "core/perception/localizer.hpp"
 #include "tests/support/test_support.hpp"

@@ -1,4 +1,4 @@
-#include "bench/box_fit.hpp"
+#include "core/perception/box_fit.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>

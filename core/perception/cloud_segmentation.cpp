@@ -1,4 +1,4 @@
-#include "bench/cloud_segmentation.hpp"
+#include "core/perception/cloud_segmentation.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>

@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "bench/box_fit.hpp"
+#include "core/perception/box_fit.hpp"
 #include "core/perception/depth_map.hpp"
 
 namespace handey {
