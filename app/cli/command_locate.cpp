@@ -55,7 +55,7 @@ Outcome runLocate(const Args& args, std::ostream& err) {
   const Scene scene = loadScene(scene_path);
   const std::string& part = args.require("part");
   const Body* body = &requirePart(scene, scene_path, part);
-  const bool has_depth = args.has("depth"), has_cloud = args.has("cloud");
+  const bool has_depth = args.has("depth") || args.has("bop-scene"), has_cloud = args.has("cloud");
   if (has_depth == has_cloud) {
     throw InputError("", "--depth", "give either --depth D.png --camera C.json or --cloud X.pcd");
   }
@@ -63,7 +63,7 @@ Outcome runLocate(const Args& args, std::ostream& err) {
   std::string source;
   bool sensor_sized = false;
   if (has_depth) {
-    source = args.require("depth");
+    source = args.has("bop-scene") ? args.require("bop-scene") : args.require("depth");
     map = readDepthArgs(args, scene);
   } else {
     if (args.has("camera")) throw InputError("", "--camera", "goes with --depth, not --cloud");

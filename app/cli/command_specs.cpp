@@ -68,7 +68,8 @@ const std::vector<CommandSpec>& commandSpecs() {
        {},
        kLight},
       {"locate",
-       "--scene S --part NAME (--depth D.png --camera C.json [--image-id N] | --cloud X.pcd)"
+       "--scene S --part NAME (--depth D.png --camera C.json [--image-id N] | --bop-scene DIR"
+       " --image-id N | --cloud X.pcd)"
        " [--frame scene|plane|camera] [--no-region]"
        " [--resting] [--occupancy] [--second-depth D2.png --second-camera C2.json --second-motion"
        " x,y,z,r,p,y]",
@@ -80,8 +81,8 @@ const std::vector<CommandSpec>& commandSpecs() {
        "(--frame scene); "
        "when the map leaves poses open, the turn for a second look, and with its map the answer; "
        "--occupancy: the boxes of what else the map shows (the planner's obstacles)",
-       {"scene", "part", "depth", "camera", "image-id", "cloud", "frame", "seed", "second-depth",
-        "second-camera", "second-motion"},
+       {"scene", "part", "depth", "camera", "image-id", "bop-scene", "cloud", "frame", "seed",
+        "second-depth", "second-camera", "second-motion"},
        {"no-region", "resting", "occupancy"},
        kFull},
       {"segment",

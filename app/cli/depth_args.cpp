@@ -3,6 +3,7 @@
 // scene's range finder as the camera's place in the world when the file gives none.
 
 #include <cmath>
+#include <cstdio>
 
 #include "app/cli/cli_internal.hpp"
 #include "core/common/error.hpp"
@@ -21,6 +22,16 @@ DepthMap readDepthArgs(const Args& args, const Scene& scene, const std::string& 
     options.image_id = static_cast<int>(value);
   }
   options.camera_in_world = CameraModel::fromRangeFinder(scene.range_finder).pose;
+  if (auto folder = args.get("bop-scene")) {
+    // A BOP scene folder: depth/NNNNNN.png beside scene_camera.json, image by image.
+    if (args.has(depth_key) || args.has(camera_key)) {
+      throw InputError("", "--bop-scene", "replaces --" + depth_key + " and --" + camera_key);
+    }
+    if (!options.image_id) throw InputError("", "--image-id", "--bop-scene needs the image id");
+    char name[32];
+    std::snprintf(name, sizeof(name), "%06d.png", *options.image_id);
+    return readDepthPng(*folder + "/depth/" + name, *folder + "/scene_camera.json", options);
+  }
   return readDepthPng(args.require(depth_key), args.require(camera_key), options);
 }
 

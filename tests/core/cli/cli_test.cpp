@@ -339,6 +339,20 @@ TEST(CliLocate, BopSceneCameraFilesAreReadImageByImage) {
       EXPECT_NEAR(a.at(key).at(i).get<double>(), b.at(key).at(i).get<double>(), 1e-4) << key << i;
   }
 
+  // A BOP scene folder, located image by image: depth/000005.png beside scene_camera.json.
+  std::filesystem::create_directories(dir + "/bop/depth");
+  std::filesystem::copy_file(dir + "/d.png", dir + "/bop/depth/000005.png");
+  std::filesystem::copy_file(dir + "/scene_camera.json", dir + "/bop/scene_camera.json");
+  const CliResult folder =
+      runCli("locate --scene '" + scene + "' --part A --bop-scene '" + dir + "/bop' --image-id 5");
+  ASSERT_EQ(folder.exit_code, 0) << folder.err;
+  const json c = json::parse(folder.out)["pose_world"];
+  EXPECT_NEAR(c.at("xyz").at(0).get<double>(), a.at("xyz").at(0).get<double>(), 1e-4);
+  const CliResult no_image =
+      runCli("locate --scene '" + scene + "' --part A --bop-scene '" + dir + "/bop' --image-id 4");
+  EXPECT_EQ(no_image.exit_code, 2);
+  EXPECT_NE(no_image.err.find("000004.png"), std::string::npos) << no_image.err;
+
   const CliResult missing =
       runCli(locate + " --camera '" + dir + "/scene_camera.json' --image-id 9");
   EXPECT_EQ(missing.exit_code, 2);
