@@ -14,6 +14,7 @@
 #include "core/perception/capture_frame.hpp"
 #include "core/perception/depth_io.hpp"
 #include "core/perception/localizer.hpp"
+#include "core/perception/map_quality.hpp"
 #include "core/perception/occupancy.hpp"
 #include "core/perception/second_look.hpp"
 #include "core/world/scene_file.hpp"
@@ -109,7 +110,14 @@ Outcome runLocate(const Args& args, std::ostream& err) {
   }
 
   LocateOptions options;
-  options.noise_sigma = std::max(scene.range_finder.noise_sigma, 5e-4);
+  // The map's own noise, measured on its planar patches; the scene's figure is the prior for
+  // a map too broken up to measure.
+  const NoiseEstimate noise = estimateDepthNoise(map);
+  const double prior = scene.range_finder.noise_sigma;
+  options.noise_sigma = std::max(noise.ok ? noise.sigma : prior, 5e-4);
+  // The table the map shows against the scene's (a calibrated camera in the scene's frame).
+  const TableCheck table = frame_kind == "scene" ? checkTable(map, scene) : TableCheck{};
+  if (table.warn) err << "handey-cli locate: calibration: " << table.message << "\n";
   const double seed = args.number("seed", 1.0);
   if (seed < 0 || seed != static_cast<double>(static_cast<uint64_t>(seed))) {
     throw InputError("", "--seed", "must be a whole number >= 0");
@@ -276,6 +284,15 @@ Outcome runLocate(const Args& args, std::ostream& err) {
               Json{{"min", toJson(capture->v_area.min)}, {"max", toJson(capture->v_area.max)}}}};
   } else {
     out["world_frame"] = Json{{"from", frame_kind == "camera" ? "camera" : "scene"}};
+  }
+  out["noise"] =
+      Json{{"estimated", noise.ok}, {"sigma", noise.sigma},        {"at_depth", noise.depth},
+           {"prior", prior},        {"used", options.noise_sigma}, {"note", noise.note}};
+  if (table.seen) {
+    out["calibration"] = Json{{"table_offset", table.offset},
+                              {"table_tilt", table.tilt},
+                              {"warning", table.warn},
+                              {"message", table.message}};
   }
   out["best_score_seen"] = report.best_score_seen;
   out["symmetries"] = static_cast<int>(localizer.symmetries().size());

@@ -17,6 +17,7 @@
 #include "core/common/format.hpp"
 #include "core/geometry/symmetry.hpp"
 #include "core/perception/localizer.hpp"
+#include "core/perception/map_quality.hpp"
 #include "core/perception/occupancy.hpp"
 #include "core/perception/range_finder_sim.hpp"
 #include "core/perception/second_look.hpp"
@@ -1147,6 +1148,17 @@ class TaskPlanner {
       *s.map = renderDepth(world_, camera, sim);
     }
     const DepthMap& map = *s.map;
+    // A map from outside (a file) must show the table where the scene has it: beyond the
+    // limits the camera's calibration and the scene disagree, and nothing planned from the map
+    // would land where it should.
+    std::string calibration;
+    if (k == 0 && options_.depth) {
+      const TableCheck table = checkTable(map, world_);
+      if (table.refuse) {
+        return failAt("sense", "the depth map disagrees with the scene: " + table.message);
+      }
+      if (table.warn) calibration = "calibration: " + table.message + ".";
+    }
     timing_["sense"] += msSince(t0);
     stage("locate", k);
     t0 = Clock::now();
@@ -1164,6 +1176,7 @@ class TaskPlanner {
       return failAt("locate", part + " not found in the depth map: " + found.stage.reason);
     }
     PlannedStep& planned = s.planned;
+    planned.located_note = calibration;
     planned.located_pose = found.best.model_in_world;
     planned.located_score = found.best.score;
     // Poses the map cannot tell from the answer: said in the plan, with the turn of a second
@@ -1177,8 +1190,9 @@ class TaskPlanner {
             planSecondLook(localizer, candidates, map.camera(),
                            lookOptionsFor(world_, localizer, map, locate.region, candidates.front(),
                                           model_->ik()));
-        planned.located_note =
-            std::to_string(distinct) + " distinct poses of " + part +
+        planned.located_note +=
+            (planned.located_note.empty() ? "" : " ") + std::to_string(distinct) +
+            " distinct poses of " + part +
             " explain the depth map as well; the plan takes the localizer's best. " +
             (look.informative ? "A second look (" + look.turn +
                                     " before the range finder, one the arm reaches) would "

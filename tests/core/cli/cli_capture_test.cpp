@@ -111,6 +111,39 @@ TEST_F(CliCapture, PartsAreLocatedInTheTableFrameAsTheySitInTheScene) {
   EXPECT_NE(camera.err.find("--no-region"), std::string::npos) << camera.err;
 }
 
+// The map's own noise is measured and used (the scene's figure is the prior); a map whose
+// table is out of place (a 2 % depth-scale error: 2 cm at 1.1 m) is named by locate and
+// refused by plan (exit 1, stage sense, the discrepancy in millimetres).
+TEST_F(CliCapture, TheMapsNoiseIsMeasuredAndAMiscalibratedMapIsNamedAndRefused) {
+  const std::string locate = "locate --scene '" + *scene_ + "' --part A --depth '" + *dir_ +
+                             "/d.png' --camera '" + *dir_ + "/c.json'";
+  const CliResult ok = runCli(locate);
+  ASSERT_EQ(ok.exit_code, 0) << ok.err;
+  const json j = json::parse(ok.out);
+  EXPECT_TRUE(j["noise"]["estimated"].get<bool>());
+  EXPECT_NEAR(j["noise"]["sigma"].get<double>(), 0.0005, 0.0002);  // the scene's 0.5 mm
+  EXPECT_FALSE(j["calibration"]["warning"].get<bool>());
+
+  ASSERT_EQ(runCli("render-depth --scene '" + *scene_ + "' --out '" + *dir_ +
+                   "/far.png' --camera '" + *dir_ + "/far.json' --scale-error 0.02")
+                .exit_code,
+            0);
+  const CliResult far = runCli("locate --scene '" + *scene_ + "' --part A --depth '" + *dir_ +
+                               "/far.png' --camera '" + *dir_ + "/far.json'");
+  const json jf = json::parse(far.out);
+  EXPECT_TRUE(jf["calibration"]["warning"].get<bool>());
+  EXPECT_NEAR(jf["calibration"]["table_offset"].get<double>(), -0.022, 0.006);
+  EXPECT_NE(far.err.find("calibration"), std::string::npos) << far.err;
+  const CliResult plan =
+      runCli("plan --scene '" + *scene_ + "' --task '" + modelPath("tasks/figure1.task.json") +
+             "' --depth '" + *dir_ + "/far.png' --camera '" + *dir_ + "/far.json'");
+  EXPECT_EQ(plan.exit_code, 1);
+  const json jp = json::parse(plan.out);
+  EXPECT_EQ(jp["failure"]["stage"], "sense");
+  EXPECT_NE(jp["failure"]["reason"].get<std::string>().find("mm below"), std::string::npos)
+      << jp["failure"]["reason"];
+}
+
 TEST_F(CliCapture, ACloudWithoutAPlaneIsBadInputNamingTheFile) {
   const std::string path = *dir_ + "/scattered.pcd";
   {
