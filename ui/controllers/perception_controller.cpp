@@ -7,6 +7,7 @@
 
 #include "core/common/error.hpp"
 #include "core/perception/depth_io.hpp"
+#include "core/perception/map_quality.hpp"
 #include "core/perception/range_finder_sim.hpp"
 #include "core/perception/second_look.hpp"
 
@@ -181,7 +182,12 @@ bool PerceptionController::locate(const Scene& scene, const QString& part) {
   }
   try {
     LocateOptions options;
-    options.noise_sigma = std::max(scene.range_finder.noise_sigma, 5e-4);
+    // The map's own noise; the scene's figure where the map is too broken up to measure.
+    const NoiseEstimate noise = estimateDepthNoise(*map_);
+    options.noise_sigma = std::max(noise.ok ? noise.sigma : scene.range_finder.noise_sigma, 5e-4);
+    noise_used_ = options.noise_sigma;
+    const TableCheck table = checkTable(*map_, scene);
+    calibration_warning_ = table.warn ? QString::fromStdString(table.message) : QString();
     options.use_region = true;
     options.region = {scene.v_area.min, scene.v_area.max};
     options.resting_on_support = true;

@@ -64,6 +64,11 @@ class PerceptionController : public QObject {
   /// When the alternatives hold poses the map cannot tell apart: how a second look would (the
   /// turn of the part before the range finder), or that none would. "" otherwise.
   QString secondLookAdvice() const { return second_look_advice_; }
+  /// The table the last located map shows against the scene's, when out of place (a
+  /// depth-scale error, a moved camera): the discrepancy in words; "" when within the limits.
+  QString calibrationWarning() const { return calibration_warning_; }
+  /// The depth noise the last locate used (m): measured on the map, or the scene's figure.
+  double noiseUsed() const { return noise_used_; }
 
  public slots:
   /// Renders the scene's range finder (clutter included) with the given seed.
@@ -90,6 +95,8 @@ class PerceptionController : public QObject {
   std::vector<ImageLine> segments_;
   std::vector<ImageLine> model_edges_;
   QString second_look_advice_;
+  QString calibration_warning_;
+  double noise_used_ = 0.0;
 };
 
 }  // namespace handey

@@ -317,8 +317,14 @@ void MainWindow::createPerceptionDock() {
   });
   connect(
       perception_, &PerceptionController::locateFinished, this, [this](bool found, double score) {
+        // A table out of place is said first: every pose read off such a map is off too.
+        const QString calibration =
+            perception_->calibrationWarning().isEmpty()
+                ? QString()
+                : tr("Calibration: %1. ").arg(perception_->calibrationWarning());
         if (!found) {
-          perception_status_->setText(tr("Not found: %1").arg(perception_->notFoundReason()));
+          perception_status_->setText(calibration +
+                                      tr("Not found: %1").arg(perception_->notFoundReason()));
           perception_status_->setToolTip(QString());
           return;
         }
@@ -335,6 +341,7 @@ void MainWindow::createPerceptionDock() {
         const Pose best = perception_->locatedPose();
         const std::vector<Pose> others = perception_->alternatives();
         QString text =
+            calibration +
             tr("Found %1 at %2, score %3").arg(located_part_, describe(best)).arg(score, 0, 'f', 2);
         if (others.empty()) {
           text += tr("; no alternative pose");

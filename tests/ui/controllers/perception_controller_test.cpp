@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "core/perception/depth_io.hpp"
+#include "core/perception/range_finder_sim.hpp"
 #include "core/world/scene_file.hpp"
 #include "tests/support/test_support.hpp"
 
@@ -141,6 +142,26 @@ TEST_F(PerceptionControllerTest, AMapFromFilesLoads) {
       c.loadDepth(QString::fromStdString(dir + "/d.png"), QString::fromStdString(dir + "/d.json")));
   EXPECT_NEAR(c.minDepth(), sim.minDepth(), 0.001);
   EXPECT_TRUE(c.locate(scene_, "A"));
+}
+
+// The locate uses the map's own noise, and a map whose table is out of place (a 2 % depth-scale
+// error) comes with the calibration warning the window shows before the answer.
+TEST_F(PerceptionControllerTest, TheMapsNoiseIsUsedAndAMiscalibratedMapIsNamed) {
+  PerceptionController c;
+  ASSERT_TRUE(c.acquire(scene_, 2));
+  c.locate(scene_, "A");
+  EXPECT_NEAR(c.noiseUsed(), 0.0005, 0.0002);
+  EXPECT_TRUE(c.calibrationWarning().isEmpty()) << c.calibrationWarning().toStdString();
+
+  RangeSimOptions sim;
+  sim.scale_error = 0.02;
+  const DepthMap far = renderDepth(scene_, CameraModel::fromRangeFinder(scene_.range_finder), sim);
+  const std::string dir = test::tempDir();
+  writeDepthPng(far, dir + "/far.png", dir + "/far.json");
+  ASSERT_TRUE(c.loadDepth(QString::fromStdString(dir + "/far.png"),
+                          QString::fromStdString(dir + "/far.json")));
+  c.locate(scene_, "A");
+  EXPECT_TRUE(c.calibrationWarning().contains("mm below")) << c.calibrationWarning().toStdString();
 }
 
 }  // namespace
