@@ -8,7 +8,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(assimp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(fcl REQUIRED)
-find_package(ccd REQUIRED)  # called directly for the hull pre-test (collision_world.cpp)
+find_package(ccd REQUIRED)  # called directly for the hull pre-test (collision/convex_pretest.cpp)
 find_package(urdfdom REQUIRED)
 find_package(Qhull REQUIRED)
 find_package(Boost 1.74 REQUIRED)  # Boost.Geometry, header-only (geometry/polygon.cpp,

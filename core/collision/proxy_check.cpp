@@ -1,0 +1,433 @@
+// The approximate arm of the paper's 3+3 planner (ProxyArm): links 0..last_link and boxes
+// attached to them, their pair tables from what each box stands for, their lever arms, and
+// their checks at a configuration and along a segment.
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <utility>
+
+#include "core/collision/collision_world.hpp"
+#include "core/collision/collision_world_internal.hpp"
+#include "core/common/contract.hpp"
+#include "core/common/error.hpp"
+#include "core/common/format.hpp"
+
+namespace handey {
+
+using detail::appendCorners;
+using detail::boxGeom;
+using detail::distanceToAxis;
+using detail::finishObject;
+using detail::forGeomsNear;
+using detail::Geom;
+using detail::geomsCollide;
+using detail::geomsDistance;
+using detail::Object;
+using detail::sampleSegment;
+using detail::segmentSteps;
+using detail::sphereMissesObb;
+using detail::spheresApart;
+using detail::StaticBody;
+
+namespace {
+
+// Slots of a proxy: links 0..last_link (slot == link index), then one per box.
+struct ProxyFrame {
+  std::vector<Pose> link_poses;
+  std::vector<Pose> owners;            // per slot
+  std::vector<std::vector<Obb>> obbs;  // per slot, per geom, world frame
+  std::vector<char> ignored;           // per static body
+};
+
+bool placedCollide(const Object& a, const Pose& pa, const std::vector<Obb>& obbs_a, const Object& b,
+                   const Pose& pb, const std::vector<Obb>& obbs_b) {
+  const Eigen::Vector3d ca = pa * a.sphere_center;
+  if (spheresApart(ca, a.sphere_radius, pb * b.sphere_center, b.sphere_radius)) return false;
+  for (size_t j = 0; j < b.geoms.size(); ++j) {
+    if (sphereMissesObb(ca, a.sphere_radius, obbs_b[j])) continue;
+    for (size_t i = 0; i < a.geoms.size(); ++i) {
+      if (geomsCollide(a.geoms[i], pa, obbs_a[i], b.geoms[j], pb, obbs_b[j])) return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
+struct ProxyArm::Impl {
+  const void* world = nullptr;        // the CollisionWorld::Impl that made it
+  std::shared_ptr<const void> model;  // keeps that model (the slots point into it) alive
+  int last_link = 0;
+  std::vector<ProxyBox> boxes;
+  std::vector<Object> box_objects;
+  std::vector<const Object*> slot_object;
+  std::vector<int> slot_link;    // the link whose frame the slot follows
+  std::vector<Pose> slot_local;  // pose of the slot's owner frame in that link's frame
+  std::vector<std::string> slot_name;
+  std::vector<char> env;         // [slot * statics + s]
+  std::vector<char> static_out;  // per static body: left out (a part a box stands for)
+  std::vector<std::pair<int, int>> self_pairs;  // slots
+  Eigen::VectorXd lever;
+  int slots() const { return static_cast<int>(slot_object.size()); }
+};
+
+ProxyArm::ProxyArm() : impl_(std::make_unique<Impl>()) {}
+ProxyArm::~ProxyArm() = default;
+int ProxyArm::lastLink() const { return impl_->last_link; }
+const std::vector<ProxyBox>& ProxyArm::boxes() const { return impl_->boxes; }
+const Eigen::VectorXd& ProxyArm::leverArms() const { return impl_->lever; }
+std::vector<std::pair<std::string, std::string>> ProxyArm::selfPairs() const {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const auto& [a, b] : impl_->self_pairs) {
+    out.emplace_back(impl_->slot_name[a], impl_->slot_name[b]);
+  }
+  return out;
+}
+
+ProxyArmPtr CollisionWorld::makeProxy(int last_link, const std::vector<ProxyBox>& boxes) const {
+  const Impl& w = *impl_;
+  const int n_objects = static_cast<int>(w.objects.size());
+  const int n_statics = static_cast<int>(w.statics.size());
+  const int dof = w.arm->dof();
+  HANDEY_THROW_UNLESS(last_link >= 0 && last_link < w.link_count, "", "last_link",
+                      "link index out of range [0, " + std::to_string(w.link_count - 1) +
+                          "]: " + std::to_string(last_link));
+  std::shared_ptr<ProxyArm> proxy(new ProxyArm());
+  ProxyArm::Impl& p = *proxy->impl_;
+  p.world = &w;
+  p.model = impl_;
+  p.last_link = last_link;
+  p.boxes = boxes;
+
+  // What each box stands for: object indices (links, gripper boxes) and part indices.
+  struct Stood {
+    std::vector<int> objects, parts;
+    bool all = false;  // stands_for empty
+  };
+  std::vector<Stood> stood(boxes.size());
+  p.static_out.assign(static_cast<size_t>(n_statics), 0);
+  for (size_t b = 0; b < boxes.size(); ++b) {
+    const ProxyBox& box = boxes[b];
+    const std::string field = "boxes[" + std::to_string(b) + "]";
+    HANDEY_THROW_UNLESS(box.link >= 0 && box.link <= last_link, "", field + ".link",
+                        "link index out of range [0, " + std::to_string(last_link) +
+                            "]: " + std::to_string(box.link));
+    HANDEY_THROW_UNLESS(box.size.allFinite() && (box.size.array() > 0.0).all(), "", field + ".size",
+                        "box size must be positive, got " + shortNumber(box.size.x(), 12) + " " +
+                            shortNumber(box.size.y(), 12) + " " + shortNumber(box.size.z(), 12));
+    HANDEY_THROW_UNLESS(isFinite(box.pose), "", field + ".pose", "pose is not finite");
+    stood[b].all = box.stands_for.empty();
+    for (const std::string& name : box.stands_for) {
+      bool found = false;
+      for (int o = 0; o < n_objects && !found; ++o) {
+        if (w.objects[o].name == name) stood[b].objects.push_back(o), found = true;
+      }
+      for (size_t q = 0; q < w.parts.size() && !found; ++q) {
+        if (w.parts[q].object.name == name) {
+          stood[b].parts.push_back(static_cast<int>(q));
+          p.static_out[w.parts[q].static_index] = 1;
+          found = true;
+        }
+      }
+      HANDEY_THROW_UNLESS(found, "", field + ".stands_for", "unknown moving object '" + name + "'");
+    }
+    Object object;
+    object.name = box.name;
+    object.geoms.push_back(boxGeom(box.size, Pose::Identity()));
+    finishObject(object);
+    p.box_objects.push_back(std::move(object));
+  }
+  for (int k = 0; k <= last_link; ++k) {
+    p.slot_object.push_back(&w.objects[k]);
+    p.slot_link.push_back(k);
+    p.slot_local.push_back(Pose::Identity());
+    p.slot_name.push_back(w.objects[k].name);
+  }
+  for (size_t b = 0; b < boxes.size(); ++b) {
+    p.slot_object.push_back(&p.box_objects[b]);
+    p.slot_link.push_back(boxes[b].link);
+    p.slot_local.push_back(boxes[b].pose);
+    p.slot_name.push_back(boxes[b].name);
+  }
+  const int n_slots = p.slots();
+
+  // The full model's self pairs as a table, the held part's partners as a flag per object.
+  std::vector<char> self_table(static_cast<size_t>(n_objects * n_objects), 0);
+  for (const auto& [a, b] : w.self_pairs)
+    self_table[a * n_objects + b] = self_table[b * n_objects + a] = 1;
+  std::vector<char> held_partner(static_cast<size_t>(n_objects), 0);
+  for (int o : w.held_partners) held_partner[o] = 1;
+  auto checkedAgainstObject = [&](const Stood& s, int other) {
+    for (int o : s.objects) {
+      if (self_table[o * n_objects + other]) return true;
+    }
+    for (size_t q = 0; q < s.parts.size(); ++q) {
+      if (held_partner[other]) return true;
+    }
+    return false;
+  };
+
+  p.env.assign(static_cast<size_t>(n_slots) * static_cast<size_t>(n_statics), 0);
+  for (int k = 0; k <= last_link; ++k) {
+    for (int s = 0; s < n_statics; ++s) p.env[k * n_statics + s] = w.env_enabled[k * n_statics + s];
+  }
+  for (size_t b = 0; b < boxes.size(); ++b) {
+    const int slot = last_link + 1 + static_cast<int>(b);
+    for (int s = 0; s < n_statics; ++s) {
+      bool on = stood[b].all || !stood[b].parts.empty();
+      for (int o : stood[b].objects) on = on || w.env_enabled[o * n_statics + s];
+      p.env[slot * n_statics + s] = on;
+    }
+  }
+
+  for (const auto& [a, b] : w.self_pairs) {
+    if (a <= last_link && b <= last_link) p.self_pairs.emplace_back(a, b);
+  }
+  for (size_t b = 0; b < boxes.size(); ++b) {
+    const int slot = last_link + 1 + static_cast<int>(b);
+    const int own = boxes[b].link;
+    for (int k = 0; k <= last_link; ++k) {
+      if (k == own || w.objects[k].empty()) continue;  // rigidly joined to its own link
+      const bool on = stood[b].all ? std::abs(k - own) >= 2 : checkedAgainstObject(stood[b], k);
+      if (on) p.self_pairs.emplace_back(slot, k);
+    }
+    for (size_t c = 0; c < b; ++c) {
+      if (boxes[c].link == own) continue;
+      bool on = false;
+      if (stood[b].all || stood[c].all) {
+        on = std::abs(boxes[c].link - own) >= 2;
+      } else {
+        for (int o : stood[c].objects) on = on || checkedAgainstObject(stood[b], o);
+        for (size_t q = 0; q < stood[c].parts.size(); ++q) {
+          for (int o : stood[b].objects) on = on || held_partner[o];
+        }
+      }
+      if (on) p.self_pairs.emplace_back(slot, last_link + 1 + static_cast<int>(c));
+    }
+  }
+
+  // Lever arms as in Impl::leverArms, over links 1..last_link and the boxes.
+  const auto& joints = w.arm->joints();
+  std::vector<double> own_reach(static_cast<size_t>(last_link) + 2, 0.0);
+  std::vector<double> own_axis(static_cast<size_t>(std::max(dof, 1)), 0.0);
+  for (int k = 1; k <= last_link; ++k) {
+    own_reach[k] = w.own_reach[k];
+    own_axis[k - 1] = w.own_axis[k - 1];
+  }
+  for (const ProxyBox& box : boxes) {
+    if (box.link == 0) continue;  // the root never moves
+    Obb obb;
+    obb.half = 0.5 * box.size;
+    std::vector<Eigen::Vector3d> corners;
+    appendCorners(box.pose, obb, corners);
+    for (const Eigen::Vector3d& c : corners) {
+      own_reach[box.link] = std::max(own_reach[box.link], c.norm());
+      own_axis[box.link - 1] =
+          std::max(own_axis[box.link - 1], distanceToAxis(c, joints[box.link - 1].axis));
+    }
+  }
+  std::vector<double> reach(static_cast<size_t>(last_link) + 2, 0.0);
+  for (int k = last_link; k >= 1; --k) {
+    reach[k] = own_reach[k];
+    if (k < last_link) {
+      reach[k] = std::max(reach[k], joints[k].origin.translation().norm() + reach[k + 1]);
+    }
+  }
+  p.lever = Eigen::VectorXd::Zero(dof);
+  for (int j = 0; j < last_link; ++j) {
+    double value = own_axis[j];
+    if (j + 1 < last_link) {
+      value = std::max(
+          value, distanceToAxis(joints[j + 1].origin.translation(), joints[j].axis) + reach[j + 2]);
+    }
+    p.lever[j] = value;
+  }
+  return proxy;
+}
+
+CollisionReport CollisionWorld::checkProxy(const Eigen::VectorXd& q, const ProxyArm& proxy,
+                                           const CollisionQuery& query) const {
+  const Impl& w = *impl_;
+  const ProxyArm::Impl& p = *proxy.impl_;
+  HANDEY_REQUIRE(p.world == &w, "the proxy was made by another collision world");
+  w.checkQ(q, "q");
+  thread_local ProxyFrame frame;
+  w.resolveIgnored(query.ignore_bodies, frame.ignored);
+  // Poses of the slots: links as they are, boxes on their links.
+  w.arm->linkPoses(q, frame.link_poses);
+  const int n_slots = p.slots();
+  frame.owners.resize(static_cast<size_t>(n_slots));
+  frame.obbs.resize(static_cast<size_t>(n_slots));
+  for (int i = 0; i < n_slots; ++i) {
+    frame.owners[i] =
+        i <= p.last_link ? frame.link_poses[i] : frame.link_poses[p.slot_link[i]] * p.slot_local[i];
+    std::vector<Obb>& obbs = frame.obbs[i];
+    obbs.clear();
+    for (const Geom& g : p.slot_object[i]->geoms)
+      obbs.push_back(transformObb(frame.owners[i], g.obb));
+  }
+  const int n_statics = static_cast<int>(w.statics.size());
+  auto usable = [&](int s) { return !frame.ignored[s] && !p.static_out[s]; };
+  auto collides = [&](int a, int b) {
+    return placedCollide(*p.slot_object[a], frame.owners[a], frame.obbs[a], *p.slot_object[b],
+                         frame.owners[b], frame.obbs[b]);
+  };
+  auto collidesStatic = [&](int a, int s) {
+    const StaticBody& body = w.bodyAt(bodies_.get(), s);
+    if (!body.grid) {
+      return placedCollide(*p.slot_object[a], frame.owners[a], frame.obbs[a], body.object,
+                           body.pose, body.world_obbs);
+    }
+    const Object& oa = *p.slot_object[a];
+    const Eigen::Vector3d ca = frame.owners[a] * oa.sphere_center;
+    return forGeomsNear(body, ca, oa.sphere_radius, [&](size_t j) {
+      if (sphereMissesObb(ca, oa.sphere_radius, body.world_obbs[j])) return false;
+      for (size_t i = 0; i < oa.geoms.size(); ++i) {
+        if (geomsCollide(oa.geoms[i], frame.owners[a], frame.obbs[a][i], body.object.geoms[j],
+                         body.pose, body.world_obbs[j])) {
+          return true;
+        }
+      }
+      return false;
+    });
+  };
+
+  CollisionReport report;
+  auto hit = [&](const std::string& a, const std::string& b) {
+    report.collision = true;
+    report.pairs.emplace_back(a, b);
+    return !query.all_pairs;
+  };
+  bool done = false;
+  if (query.environment) {
+    // The boxes first: they stand for the hand and the held part, where contact usually is.
+    for (int a = n_slots - 1; a >= 0 && !done; --a) {
+      if (p.slot_object[a]->empty()) continue;
+      for (int s = 0; s < n_statics && !done; ++s) {
+        if (!p.env[a * n_statics + s] || !usable(s)) continue;
+        if (collidesStatic(a, s)) done = hit(p.slot_name[a], w.statics[s].object.name);
+      }
+    }
+  }
+  if (query.self) {
+    for (size_t i = 0; i < p.self_pairs.size() && !done; ++i) {
+      const auto [a, b] = p.self_pairs[i];
+      if (collides(a, b)) done = hit(p.slot_name[a], p.slot_name[b]);
+    }
+  }
+  if (!query.want_clearance) return report;
+  if (report.collision) {
+    report.clearance = 0.0;
+    report.closest_pair = report.pairs.front();
+    return report;
+  }
+  // Clearance: pairs by increasing lower bound (bounding spheres, then boxes), exact distances
+  // until the bound exceeds the best distance found.
+  struct Candidate {
+    double bound;
+    int a, other;
+    bool is_static;
+    int gi, gj;
+  };
+  std::vector<Candidate> candidates;
+  const double limit = query.clearance_limit;
+  auto consider = [&](int a, int other, bool is_static) {
+    const Object& oa = *p.slot_object[a];
+    const Object& ob = is_static ? w.bodyAt(bodies_.get(), other).object : *p.slot_object[other];
+    if (oa.empty() || ob.empty()) return;
+    const Pose& pb = is_static ? w.bodyAt(bodies_.get(), other).pose : frame.owners[other];
+    const double sphere_gap = (frame.owners[a] * oa.sphere_center - pb * ob.sphere_center).norm() -
+                              oa.sphere_radius - ob.sphere_radius;
+    if (sphere_gap >= limit) return;
+    const auto pairWith = [&](size_t j) {
+      for (size_t i = 0; i < oa.geoms.size(); ++i) {
+        const Obb& obb_b =
+            is_static ? w.bodyAt(bodies_.get(), other).world_obbs[j] : frame.obbs[other][j];
+        const double bound = std::max({0.0, sphere_gap, obbGap(frame.obbs[a][i], obb_b)});
+        if (bound < limit) {
+          candidates.push_back(
+              {bound, a, other, is_static, static_cast<int>(i), static_cast<int>(j)});
+        }
+      }
+      return false;
+    };
+    if (is_static) {
+      forGeomsNear(w.bodyAt(bodies_.get(), other), frame.owners[a] * oa.sphere_center,
+                   oa.sphere_radius + limit, pairWith);
+    } else {
+      for (size_t j = 0; j < ob.geoms.size(); ++j) pairWith(j);
+    }
+  };
+  if (query.environment) {
+    for (int a = 0; a < n_slots; ++a) {
+      for (int s = 0; s < n_statics; ++s) {
+        if (p.env[a * n_statics + s] && usable(s)) consider(a, s, true);
+      }
+    }
+  }
+  if (query.self) {
+    for (const auto& [a, b] : p.self_pairs) consider(a, b, false);
+  }
+  std::sort(candidates.begin(), candidates.end(),
+            [](const Candidate& x, const Candidate& y) { return x.bound < y.bound; });
+  double best = limit;
+  for (const Candidate& c : candidates) {
+    if (c.bound >= best) break;
+    const Object& oa = *p.slot_object[c.a];
+    const Object& ob =
+        c.is_static ? w.bodyAt(bodies_.get(), c.other).object : *p.slot_object[c.other];
+    const Pose& pb = c.is_static ? w.bodyAt(bodies_.get(), c.other).pose : frame.owners[c.other];
+    const double d = geomsDistance(oa.geoms[c.gi], frame.owners[c.a], ob.geoms[c.gj], pb);
+    if (d < best) {
+      best = d;
+      report.closest_pair = {p.slot_name[c.a],
+                             c.is_static ? w.statics[c.other].object.name : p.slot_name[c.other]};
+    }
+  }
+  report.clearance = best;
+  return report;
+}
+
+CollisionReport CollisionWorld::checkProxy(const Eigen::VectorXd& q, int last_link,
+                                           const std::vector<ProxyBox>& boxes,
+                                           const CollisionQuery& query) const {
+  return checkProxy(q, *makeProxy(last_link, boxes), query);
+}
+
+SegmentReport CollisionWorld::checkProxySegment(const Eigen::VectorXd& q_a,
+                                                const Eigen::VectorXd& q_b, const ProxyArm& proxy,
+                                                const SegmentQuery& query) const {
+  const Impl& w = *impl_;
+  HANDEY_REQUIRE(proxy.impl_->world == &w, "the proxy was made by another collision world");
+  w.checkQ(q_a, "q_a");
+  w.checkQ(q_b, "q_b");
+  HANDEY_THROW_UNLESS(std::isfinite(query.resolution) && query.resolution > 0.0, "", "resolution",
+                      "must be positive, got " + shortNumber(query.resolution, 12));
+  SegmentReport out;
+  const Eigen::VectorXd dq = q_b - q_a;
+  out.displacement_bound = proxy.impl_->lever.dot(dq.cwiseAbs());
+  const int steps = segmentSteps(out.displacement_bound, query.resolution);
+  out.steps = steps;
+  CollisionQuery point;
+  point.self = query.self;
+  point.environment = query.environment;
+  point.ignore_bodies = query.ignore_bodies;
+  thread_local Eigen::VectorXd q;
+  CollisionReport hit_report;
+  const int hit = sampleSegment(steps, query, out, hit_report, [&](int k, CollisionReport& r) {
+    q = q_a + (static_cast<double>(k) / steps) * dq;
+    r = checkProxy(q, proxy, point);
+    return r.collision;
+  });
+  if (hit >= 0) {
+    out.collision = true;
+    out.t = static_cast<double>(hit) / steps;
+    out.q = q_a + out.t * dq;
+    out.report = std::move(hit_report);
+  }
+  return out;
+}
+
+}  // namespace handey
