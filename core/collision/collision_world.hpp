@@ -112,43 +112,8 @@ struct CollisionWorldOptions {
   double part_margin = 0.0;
 };
 
-/// A box rigidly attached to a link: the paper's approximate arm keeps the links up to some
-/// joint and replaces everything beyond by a box that encloses it over a range of motions.
-struct ProxyBox {
-  std::string name;                                ///< reported in collision pairs
-  int link = 0;                                    ///< index in ArmModel::links()
-  Pose pose = Pose::Identity();                    ///< box centre and axes in that link's frame
-  Eigen::Vector3d size = Eigen::Vector3d::Zero();  ///< full size
-  /// The moving objects the box stands for (names as CollisionWorld::distalObjects() gives
-  /// them). The box is then checked against a body or a link exactly where the full model
-  /// checks one of them, and a part among them leaves the environment as when held. Empty:
-  /// every body, and every link except its own and the two adjacent to it.
-  std::vector<std::string> stands_for;
-};
-
-/// The approximate arm (links 0..lastLink() and proxy boxes) prepared once for many checks:
-/// shapes, pair tables and lever arms. Made by CollisionWorld::makeProxy and usable only with
-/// that world; immutable, so threads may share it.
-class ProxyArm {
- public:
-  ~ProxyArm();
-  ProxyArm(const ProxyArm&) = delete;
-  ProxyArm& operator=(const ProxyArm&) = delete;
-  int lastLink() const;
-  const std::vector<ProxyBox>& boxes() const;
-  /// Per joint (size dof): bound on the distance from the joint's axis of any point of the
-  /// approximate arm that the joint moves; 0 for the joints beyond lastLink().
-  const Eigen::VectorXd& leverArms() const;
-  /// Pairs checked, as (moving object, other) names, for display and tests.
-  std::vector<std::pair<std::string, std::string>> selfPairs() const;
-
- private:
-  friend class CollisionWorld;
-  struct Impl;
-  ProxyArm();
-  std::unique_ptr<Impl> impl_;
-};
-using ProxyArmPtr = std::shared_ptr<const ProxyArm>;
+class CollisionPieces;
+class CollisionModelView;
 
 class CollisionWorld {
  public:
@@ -196,27 +161,10 @@ class CollisionWorld {
   double displacementBound(const Eigen::VectorXd& q_a, const Eigen::VectorXd& q_b,
                            const std::optional<HeldPart>& held = std::nullopt) const;
 
-  // ---- The approximate arm of the paper's 3+3 planner ----------------------------------
+  // ---- What an approximate arm is built from ---------------------------------------------
+  // The 3+3 planner's (core/planning/proxy_arm.hpp) replaces the objects beyond a link by a
+  // box enclosing their corners, and checks the self pairs among them apart.
 
-  /// Prepares links 0..last_link plus the boxes. Environment pairs: those of the links, and
-  /// those of each box (see ProxyBox::stands_for). Self pairs: the full model's pairs among
-  /// links 0..last_link; a box against the links (and boxes on other links) as stands_for says,
-  /// never against its own link (they are rigidly joined: check those pairs with
-  /// checkDistalSelfSegment). Throws InputError for a link index out of range, a box size that
-  /// is not positive, a pose that is not finite, an unknown stands_for name.
-  ProxyArmPtr makeProxy(int last_link, const std::vector<ProxyBox>& boxes) const;
-  /// check() for the approximate arm; only the joints up to last_link matter (q still has dof
-  /// entries). Honours every CollisionQuery field.
-  CollisionReport checkProxy(const Eigen::VectorXd& q, const ProxyArm& proxy,
-                             const CollisionQuery& query = {}) const;
-  /// Same, preparing the proxy on each call (convenient, slower).
-  CollisionReport checkProxy(const Eigen::VectorXd& q, int last_link,
-                             const std::vector<ProxyBox>& boxes,
-                             const CollisionQuery& query = {}) const;
-  /// checkSegment() for the approximate arm: the resolution bounds the displacement of any
-  /// point of links 1..last_link and the boxes (ProxyArm::leverArms()) between samples.
-  SegmentReport checkProxySegment(const Eigen::VectorXd& q_a, const Eigen::VectorXd& q_b,
-                                  const ProxyArm& proxy, const SegmentQuery& query = {}) const;
   /// Names of the moving objects beyond links()[link]: the links after it that have geometry,
   /// the gripper boxes (when the world has a gripper), the held part.
   std::vector<std::string> distalObjects(int link,
@@ -267,6 +215,10 @@ class CollisionWorld {
   const std::vector<std::string>& warnings() const;
 
  private:
+  // The collision module's public view of the model and its check of a caller's pieces
+  // (collision_pieces.hpp) read the model and a handle's state.
+  friend class CollisionPieces;
+  friend class CollisionModelView;
   struct Impl;
   struct Bodies;
   std::shared_ptr<const Impl> impl_;      // the model, shared by every copy

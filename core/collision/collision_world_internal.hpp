@@ -5,7 +5,7 @@
 // one file calls. collision_shapes.cpp makes the shapes, convex_pretest.cpp tests two placed
 // shapes, collision_world.cpp builds the world and keeps a handle's state, collision_queries.cpp
 // answers one configuration, segment_check.cpp bounds displacements and samples segments,
-// proxy_check.cpp checks the 3+3 planner's approximate arm.
+// collision_pieces.cpp checks pieces of a caller's making (collision_pieces.hpp).
 
 #include <fcl/geometry/collision_geometry.h>
 
@@ -222,7 +222,7 @@ bool geomsCollide(const Geom& a, const Pose& owner_a, const Obb& obb_a, const Ge
 /// The exact distance between two placed geoms, 0 when they meet.
 double geomsDistance(const Geom& a, const Pose& owner_a, const Geom& b, const Pose& owner_b);
 
-// ---- Segments (segment_check.cpp, proxy_check.cpp) ---------------------------------------
+// ---- Segments (segment_check.cpp, collision_pieces.cpp) ----------------------------------
 
 // Samples k = 0..steps of a segment in checkSegment's order (both ends, then breadth-first
 // bisection), stopping at the first collision; with `earliest` the unchecked samples before

@@ -408,7 +408,7 @@ bool Planner::planWristRoute(std::string& why) {
 bool Planner::segmentFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b, bool check_ends) {
   if (proxy_ && options_.box_shortcuts && onOneRoutePiece(a, b)) {
     box_query_.check_endpoints = check_ends;
-    const SegmentReport report = world_.checkProxySegment(a, b, *proxy_, box_query_);
+    const SegmentReport report = checkProxySegment(world_, a, b, *proxy_, box_query_);
     ++proxy_shortcut_checks_;
     proxy_samples_ += report.checked;
     if (!report.collision) {
@@ -442,7 +442,7 @@ bool Planner::cellFree(GridNode& node) {
   if (node.state == 0) {
     q_cell_.head<3>() = centre(gridCell(node.key));
     ++cells_evaluated_;
-    node.state = world_.checkProxy(q_cell_, *proxy_, cell_query_).collision ? 2 : 1;
+    node.state = checkProxy(world_, q_cell_, *proxy_, cell_query_).collision ? 2 : 1;
   }
   return node.state == 1;
 }
@@ -453,7 +453,8 @@ bool Planner::edgeFree(std::uint64_t a, std::uint64_t b) {
   q_edge_a_.head<3>() = centre(gridCell(a));
   q_edge_b_.head<3>() = centre(gridCell(b));
   ++edges_checked_;
-  const SegmentReport report = world_.checkProxySegment(q_edge_a_, q_edge_b_, *proxy_, edge_query_);
+  const SegmentReport report =
+      checkProxySegment(world_, q_edge_a_, q_edge_b_, *proxy_, edge_query_);
   proxy_samples_ += report.checked;
   return !report.collision;
 }
@@ -905,7 +906,7 @@ MotionResult Planner::run() {
   box_ = boxAlongRoute(world_, start, route_, request_.opening, request_.held, options_);
   box_text_ = fixed(box_.box.size.x(), 2) + " x " + fixed(box_.box.size.y(), 2) + " x " +
               fixed(box_.box.size.z(), 2) + " m";
-  proxy_ = world_.makeProxy(kBoxLink, {box_.box});
+  proxy_ = makeProxy(world_, kBoxLink, {box_.box});
   cell_query_.ignore_bodies = request_.ignore_bodies;
   edge_query_.resolution =
       options_.edge_resolution > 0.0 ? options_.edge_resolution : request_.resolution;

@@ -9,6 +9,7 @@
 
 #include "core/collision/collision_world.hpp"
 #include "core/planning/motion_types.hpp"
+#include "core/planning/proxy_arm.hpp"
 
 namespace handey {
 
@@ -84,10 +85,10 @@ struct ThreePlusThreeOptions {
 ///  6. greedy and a few seeded random shortcuts.
 /// Every segment of the returned path has passed a check at request.resolution that covers
 /// the whole arm with request.opening, .held and .ignore_bodies: world.checkSegment (full
-/// model), or world.checkProxySegment where both ends' wrists lie on the wrist interpolation
-/// (the box then encloses every wrist value on the segment, and step 2 covers the wrist's own
-/// pairs); with options.final_full_check every segment is checked with the full model too.
-/// Statuses: Solved; StartInCollision / GoalInCollision (colliding_pair set); OutOfLimits
+/// model), or checkProxySegment (proxy_arm.hpp) where both ends' wrists lie on the wrist
+/// interpolation (the box then encloses every wrist value on the segment, and step 2 covers the
+/// wrist's own pairs); with options.final_full_check every segment is checked with the full model
+/// too. Statuses: Solved; StartInCollision / GoalInCollision (colliding_pair set); OutOfLimits
 /// (reason names the joint); AssumptionFailed with the reason when the method does not apply
 /// (the wrist motion collides with the arm itself, the wrist box collides all around an end
 /// and no fixed-wrist way out is found, the free regions of the approximate arm around the

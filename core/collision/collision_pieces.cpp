@@ -1,14 +1,15 @@
-// The approximate arm of the paper's 3+3 planner (ProxyArm): links 0..last_link and boxes
-// attached to them, their pair tables from what each box stands for, their lever arms, and
-// their checks at a configuration and along a segment.
+// The collision module's check of pieces of a caller's making (collision_pieces.hpp): the
+// model's tables read through CollisionModelView, links and boxes placed on the links, tested
+// with the world's shapes and bodies under the caller's tables, and their lever arms for the
+// segment check.
+
+#include "core/collision/collision_pieces.hpp"
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <limits>
 #include <utility>
 
-#include "core/collision/collision_world.hpp"
 #include "core/collision/collision_world_internal.hpp"
 #include "core/common/contract.hpp"
 #include "core/common/error.hpp"
@@ -31,16 +32,55 @@ using detail::sphereMissesObb;
 using detail::spheresApart;
 using detail::StaticBody;
 
+// ---- CollisionModelView -------------------------------------------------------------------
+
+CollisionModelView::CollisionModelView(const CollisionWorld& world) : world_(&world) {}
+int CollisionModelView::linkCount() const { return world_->impl_->link_count; }
+int CollisionModelView::objectCount() const {
+  return static_cast<int>(world_->impl_->objects.size());
+}
+const std::string& CollisionModelView::objectName(int object) const {
+  return world_->impl_->objects[static_cast<size_t>(object)].name;
+}
+bool CollisionModelView::objectHasGeometry(int object) const {
+  return !world_->impl_->objects[static_cast<size_t>(object)].empty();
+}
+int CollisionModelView::partCount() const { return static_cast<int>(world_->impl_->parts.size()); }
+const std::string& CollisionModelView::partName(int part) const {
+  return world_->impl_->parts[static_cast<size_t>(part)].object.name;
+}
+int CollisionModelView::partBody(int part) const {
+  return world_->impl_->parts[static_cast<size_t>(part)].static_index;
+}
+int CollisionModelView::bodyCount() const {
+  return static_cast<int>(world_->impl_->statics.size());
+}
+const std::vector<std::pair<int, int>>& CollisionModelView::selfPairs() const {
+  return world_->impl_->self_pairs;
+}
+const std::vector<int>& CollisionModelView::heldPartners() const {
+  return world_->impl_->held_partners;
+}
+bool CollisionModelView::environmentChecked(int object, int body) const {
+  const CollisionWorld::Impl& w = *world_->impl_;
+  return w.env_enabled[static_cast<size_t>(object) * w.statics.size() +
+                       static_cast<size_t>(body)] != 0;
+}
+
+// ---- CollisionPieces ----------------------------------------------------------------------
+
 namespace {
 
-// Slots of a proxy: links 0..last_link (slot == link index), then one per box.
-struct ProxyFrame {
+// Per-query scratch kept per thread, per slot (links 0..last_link, then one per box).
+struct PieceFrame {
   std::vector<Pose> link_poses;
   std::vector<Pose> owners;            // per slot
   std::vector<std::vector<Obb>> obbs;  // per slot, per geom, world frame
   std::vector<char> ignored;           // per static body
 };
 
+// Two placed objects, every pair of their geoms that the bounds do not part (b's world boxes
+// given: a body's are kept, a slot's are placed per query).
 bool placedCollide(const Object& a, const Pose& pa, const std::vector<Obb>& obbs_a, const Object& b,
                    const Pose& pb, const std::vector<Obb>& obbs_b) {
   const Eigen::Vector3d ca = pa * a.sphere_center;
@@ -56,29 +96,30 @@ bool placedCollide(const Object& a, const Pose& pa, const std::vector<Obb>& obbs
 
 }  // namespace
 
-struct ProxyArm::Impl {
-  const void* world = nullptr;        // the CollisionWorld::Impl that made it
-  std::shared_ptr<const void> model;  // keeps that model (the slots point into it) alive
+struct CollisionPieces::Impl {
+  std::shared_ptr<const CollisionWorld::Impl> model;  // the model that made it (the slots point
+                                                      // into it), kept alive
   int last_link = 0;
-  std::vector<ProxyBox> boxes;
   std::vector<Object> box_objects;
   std::vector<const Object*> slot_object;
   std::vector<int> slot_link;    // the link whose frame the slot follows
   std::vector<Pose> slot_local;  // pose of the slot's owner frame in that link's frame
   std::vector<std::string> slot_name;
-  std::vector<char> env;         // [slot * statics + s]
-  std::vector<char> static_out;  // per static body: left out (a part a box stands for)
+  std::vector<char> env;                        // [slot * statics + s]
+  std::vector<char> static_out;                 // per static body: left out
   std::vector<std::pair<int, int>> self_pairs;  // slots
   Eigen::VectorXd lever;
   int slots() const { return static_cast<int>(slot_object.size()); }
 };
 
-ProxyArm::ProxyArm() : impl_(std::make_unique<Impl>()) {}
-ProxyArm::~ProxyArm() = default;
-int ProxyArm::lastLink() const { return impl_->last_link; }
-const std::vector<ProxyBox>& ProxyArm::boxes() const { return impl_->boxes; }
-const Eigen::VectorXd& ProxyArm::leverArms() const { return impl_->lever; }
-std::vector<std::pair<std::string, std::string>> ProxyArm::selfPairs() const {
+CollisionPieces::CollisionPieces() : impl_(std::make_unique<Impl>()) {}
+CollisionPieces::~CollisionPieces() = default;
+
+bool CollisionPieces::madeBy(const CollisionWorld& world) const {
+  return impl_->model.get() == world.impl_.get();
+}
+const Eigen::VectorXd& CollisionPieces::leverArms() const { return impl_->lever; }
+std::vector<std::pair<std::string, std::string>> CollisionPieces::selfPairs() const {
   std::vector<std::pair<std::string, std::string>> out;
   for (const auto& [a, b] : impl_->self_pairs) {
     out.emplace_back(impl_->slot_name[a], impl_->slot_name[b]);
@@ -86,53 +127,31 @@ std::vector<std::pair<std::string, std::string>> ProxyArm::selfPairs() const {
   return out;
 }
 
-ProxyArmPtr CollisionWorld::makeProxy(int last_link, const std::vector<ProxyBox>& boxes) const {
-  const Impl& w = *impl_;
-  const int n_objects = static_cast<int>(w.objects.size());
+CollisionPiecesPtr CollisionPieces::make(const CollisionWorld& world, int last_link,
+                                         const std::vector<AttachedBox>& boxes, Tables tables) {
+  const CollisionWorld::Impl& w = *world.impl_;
   const int n_statics = static_cast<int>(w.statics.size());
   const int dof = w.arm->dof();
-  HANDEY_THROW_UNLESS(last_link >= 0 && last_link < w.link_count, "", "last_link",
-                      "link index out of range [0, " + std::to_string(w.link_count - 1) +
-                          "]: " + std::to_string(last_link));
-  std::shared_ptr<ProxyArm> proxy(new ProxyArm());
-  ProxyArm::Impl& p = *proxy->impl_;
-  p.world = &w;
-  p.model = impl_;
+  HANDEY_REQUIRE(last_link >= 0 && last_link < w.link_count, "last link out of range");
+  for (const AttachedBox& box : boxes) {
+    HANDEY_REQUIRE(box.link >= 0 && box.link <= last_link, "box on a link beyond the last one");
+    HANDEY_REQUIRE(box.size.allFinite() && (box.size.array() > 0.0).all(), "box size not positive");
+    HANDEY_REQUIRE(isFinite(box.pose), "box pose not finite");
+  }
+  const int n_slots = last_link + 1 + static_cast<int>(boxes.size());
+  HANDEY_REQUIRE(
+      tables.environment.size() == static_cast<size_t>(n_slots) * static_cast<size_t>(n_statics),
+      "environment table of the wrong size");
+  HANDEY_REQUIRE(tables.bodies_out.size() == static_cast<size_t>(n_statics),
+                 "bodies_out of the wrong size");
+  for (const auto& [a, b] : tables.self_pairs) {
+    HANDEY_REQUIRE(a >= 0 && a < n_slots && b >= 0 && b < n_slots, "self pair out of range");
+  }
+  std::shared_ptr<CollisionPieces> pieces(new CollisionPieces());
+  Impl& p = *pieces->impl_;
+  p.model = world.impl_;
   p.last_link = last_link;
-  p.boxes = boxes;
-
-  // What each box stands for: object indices (links, gripper boxes) and part indices.
-  struct Stood {
-    std::vector<int> objects, parts;
-    bool all = false;  // stands_for empty
-  };
-  std::vector<Stood> stood(boxes.size());
-  p.static_out.assign(static_cast<size_t>(n_statics), 0);
-  for (size_t b = 0; b < boxes.size(); ++b) {
-    const ProxyBox& box = boxes[b];
-    const std::string field = "boxes[" + std::to_string(b) + "]";
-    HANDEY_THROW_UNLESS(box.link >= 0 && box.link <= last_link, "", field + ".link",
-                        "link index out of range [0, " + std::to_string(last_link) +
-                            "]: " + std::to_string(box.link));
-    HANDEY_THROW_UNLESS(box.size.allFinite() && (box.size.array() > 0.0).all(), "", field + ".size",
-                        "box size must be positive, got " + shortNumber(box.size.x(), 12) + " " +
-                            shortNumber(box.size.y(), 12) + " " + shortNumber(box.size.z(), 12));
-    HANDEY_THROW_UNLESS(isFinite(box.pose), "", field + ".pose", "pose is not finite");
-    stood[b].all = box.stands_for.empty();
-    for (const std::string& name : box.stands_for) {
-      bool found = false;
-      for (int o = 0; o < n_objects && !found; ++o) {
-        if (w.objects[o].name == name) stood[b].objects.push_back(o), found = true;
-      }
-      for (size_t q = 0; q < w.parts.size() && !found; ++q) {
-        if (w.parts[q].object.name == name) {
-          stood[b].parts.push_back(static_cast<int>(q));
-          p.static_out[w.parts[q].static_index] = 1;
-          found = true;
-        }
-      }
-      HANDEY_THROW_UNLESS(found, "", field + ".stands_for", "unknown moving object '" + name + "'");
-    }
+  for (const AttachedBox& box : boxes) {
     Object object;
     object.name = box.name;
     object.geoms.push_back(boxGeom(box.size, Pose::Identity()));
@@ -151,64 +170,11 @@ ProxyArmPtr CollisionWorld::makeProxy(int last_link, const std::vector<ProxyBox>
     p.slot_local.push_back(boxes[b].pose);
     p.slot_name.push_back(boxes[b].name);
   }
-  const int n_slots = p.slots();
+  p.env = std::move(tables.environment);
+  p.static_out = std::move(tables.bodies_out);
+  p.self_pairs = std::move(tables.self_pairs);
 
-  // The full model's self pairs as a table, the held part's partners as a flag per object.
-  std::vector<char> self_table(static_cast<size_t>(n_objects * n_objects), 0);
-  for (const auto& [a, b] : w.self_pairs)
-    self_table[a * n_objects + b] = self_table[b * n_objects + a] = 1;
-  std::vector<char> held_partner(static_cast<size_t>(n_objects), 0);
-  for (int o : w.held_partners) held_partner[o] = 1;
-  auto checkedAgainstObject = [&](const Stood& s, int other) {
-    for (int o : s.objects) {
-      if (self_table[o * n_objects + other]) return true;
-    }
-    for (size_t q = 0; q < s.parts.size(); ++q) {
-      if (held_partner[other]) return true;
-    }
-    return false;
-  };
-
-  p.env.assign(static_cast<size_t>(n_slots) * static_cast<size_t>(n_statics), 0);
-  for (int k = 0; k <= last_link; ++k) {
-    for (int s = 0; s < n_statics; ++s) p.env[k * n_statics + s] = w.env_enabled[k * n_statics + s];
-  }
-  for (size_t b = 0; b < boxes.size(); ++b) {
-    const int slot = last_link + 1 + static_cast<int>(b);
-    for (int s = 0; s < n_statics; ++s) {
-      bool on = stood[b].all || !stood[b].parts.empty();
-      for (int o : stood[b].objects) on = on || w.env_enabled[o * n_statics + s];
-      p.env[slot * n_statics + s] = on;
-    }
-  }
-
-  for (const auto& [a, b] : w.self_pairs) {
-    if (a <= last_link && b <= last_link) p.self_pairs.emplace_back(a, b);
-  }
-  for (size_t b = 0; b < boxes.size(); ++b) {
-    const int slot = last_link + 1 + static_cast<int>(b);
-    const int own = boxes[b].link;
-    for (int k = 0; k <= last_link; ++k) {
-      if (k == own || w.objects[k].empty()) continue;  // rigidly joined to its own link
-      const bool on = stood[b].all ? std::abs(k - own) >= 2 : checkedAgainstObject(stood[b], k);
-      if (on) p.self_pairs.emplace_back(slot, k);
-    }
-    for (size_t c = 0; c < b; ++c) {
-      if (boxes[c].link == own) continue;
-      bool on = false;
-      if (stood[b].all || stood[c].all) {
-        on = std::abs(boxes[c].link - own) >= 2;
-      } else {
-        for (int o : stood[c].objects) on = on || checkedAgainstObject(stood[b], o);
-        for (size_t q = 0; q < stood[c].parts.size(); ++q) {
-          for (int o : stood[b].objects) on = on || held_partner[o];
-        }
-      }
-      if (on) p.self_pairs.emplace_back(slot, last_link + 1 + static_cast<int>(c));
-    }
-  }
-
-  // Lever arms as in Impl::leverArms, over links 1..last_link and the boxes.
+  // Lever arms as in CollisionWorld::Impl::leverArms, over links 1..last_link and the boxes.
   const auto& joints = w.arm->joints();
   std::vector<double> own_reach(static_cast<size_t>(last_link) + 2, 0.0);
   std::vector<double> own_axis(static_cast<size_t>(std::max(dof, 1)), 0.0);
@@ -216,7 +182,7 @@ ProxyArmPtr CollisionWorld::makeProxy(int last_link, const std::vector<ProxyBox>
     own_reach[k] = w.own_reach[k];
     own_axis[k - 1] = w.own_axis[k - 1];
   }
-  for (const ProxyBox& box : boxes) {
+  for (const AttachedBox& box : boxes) {
     if (box.link == 0) continue;  // the root never moves
     Obb obb;
     obb.half = 0.5 * box.size;
@@ -244,16 +210,17 @@ ProxyArmPtr CollisionWorld::makeProxy(int last_link, const std::vector<ProxyBox>
     }
     p.lever[j] = value;
   }
-  return proxy;
+  return pieces;
 }
 
-CollisionReport CollisionWorld::checkProxy(const Eigen::VectorXd& q, const ProxyArm& proxy,
-                                           const CollisionQuery& query) const {
-  const Impl& w = *impl_;
-  const ProxyArm::Impl& p = *proxy.impl_;
-  HANDEY_REQUIRE(p.world == &w, "the proxy was made by another collision world");
+CollisionReport CollisionPieces::check(const CollisionWorld& world, const Eigen::VectorXd& q,
+                                       const CollisionQuery& query) const {
+  const CollisionWorld::Impl& w = *world.impl_;
+  const CollisionWorld::Bodies* bodies = world.bodies_.get();
+  const Impl& p = *impl_;
+  HANDEY_REQUIRE(madeBy(world), "the pieces were made by another collision world");
   w.checkQ(q, "q");
-  thread_local ProxyFrame frame;
+  thread_local PieceFrame frame;
   w.resolveIgnored(query.ignore_bodies, frame.ignored);
   // Poses of the slots: links as they are, boxes on their links.
   w.arm->linkPoses(q, frame.link_poses);
@@ -275,7 +242,7 @@ CollisionReport CollisionWorld::checkProxy(const Eigen::VectorXd& q, const Proxy
                          frame.owners[b], frame.obbs[b]);
   };
   auto collidesStatic = [&](int a, int s) {
-    const StaticBody& body = w.bodyAt(bodies_.get(), s);
+    const StaticBody& body = w.bodyAt(bodies, s);
     if (!body.grid) {
       return placedCollide(*p.slot_object[a], frame.owners[a], frame.obbs[a], body.object,
                            body.pose, body.world_obbs);
@@ -335,16 +302,15 @@ CollisionReport CollisionWorld::checkProxy(const Eigen::VectorXd& q, const Proxy
   const double limit = query.clearance_limit;
   auto consider = [&](int a, int other, bool is_static) {
     const Object& oa = *p.slot_object[a];
-    const Object& ob = is_static ? w.bodyAt(bodies_.get(), other).object : *p.slot_object[other];
+    const Object& ob = is_static ? w.bodyAt(bodies, other).object : *p.slot_object[other];
     if (oa.empty() || ob.empty()) return;
-    const Pose& pb = is_static ? w.bodyAt(bodies_.get(), other).pose : frame.owners[other];
+    const Pose& pb = is_static ? w.bodyAt(bodies, other).pose : frame.owners[other];
     const double sphere_gap = (frame.owners[a] * oa.sphere_center - pb * ob.sphere_center).norm() -
                               oa.sphere_radius - ob.sphere_radius;
     if (sphere_gap >= limit) return;
     const auto pairWith = [&](size_t j) {
       for (size_t i = 0; i < oa.geoms.size(); ++i) {
-        const Obb& obb_b =
-            is_static ? w.bodyAt(bodies_.get(), other).world_obbs[j] : frame.obbs[other][j];
+        const Obb& obb_b = is_static ? w.bodyAt(bodies, other).world_obbs[j] : frame.obbs[other][j];
         const double bound = std::max({0.0, sphere_gap, obbGap(frame.obbs[a][i], obb_b)});
         if (bound < limit) {
           candidates.push_back(
@@ -354,7 +320,7 @@ CollisionReport CollisionWorld::checkProxy(const Eigen::VectorXd& q, const Proxy
       return false;
     };
     if (is_static) {
-      forGeomsNear(w.bodyAt(bodies_.get(), other), frame.owners[a] * oa.sphere_center,
+      forGeomsNear(w.bodyAt(bodies, other), frame.owners[a] * oa.sphere_center,
                    oa.sphere_radius + limit, pairWith);
     } else {
       for (size_t j = 0; j < ob.geoms.size(); ++j) pairWith(j);
@@ -376,9 +342,8 @@ CollisionReport CollisionWorld::checkProxy(const Eigen::VectorXd& q, const Proxy
   for (const Candidate& c : candidates) {
     if (c.bound >= best) break;
     const Object& oa = *p.slot_object[c.a];
-    const Object& ob =
-        c.is_static ? w.bodyAt(bodies_.get(), c.other).object : *p.slot_object[c.other];
-    const Pose& pb = c.is_static ? w.bodyAt(bodies_.get(), c.other).pose : frame.owners[c.other];
+    const Object& ob = c.is_static ? w.bodyAt(bodies, c.other).object : *p.slot_object[c.other];
+    const Pose& pb = c.is_static ? w.bodyAt(bodies, c.other).pose : frame.owners[c.other];
     const double d = geomsDistance(oa.geoms[c.gi], frame.owners[c.a], ob.geoms[c.gj], pb);
     if (d < best) {
       best = d;
@@ -390,24 +355,18 @@ CollisionReport CollisionWorld::checkProxy(const Eigen::VectorXd& q, const Proxy
   return report;
 }
 
-CollisionReport CollisionWorld::checkProxy(const Eigen::VectorXd& q, int last_link,
-                                           const std::vector<ProxyBox>& boxes,
-                                           const CollisionQuery& query) const {
-  return checkProxy(q, *makeProxy(last_link, boxes), query);
-}
-
-SegmentReport CollisionWorld::checkProxySegment(const Eigen::VectorXd& q_a,
-                                                const Eigen::VectorXd& q_b, const ProxyArm& proxy,
-                                                const SegmentQuery& query) const {
-  const Impl& w = *impl_;
-  HANDEY_REQUIRE(proxy.impl_->world == &w, "the proxy was made by another collision world");
+SegmentReport CollisionPieces::checkSegment(const CollisionWorld& world, const Eigen::VectorXd& q_a,
+                                            const Eigen::VectorXd& q_b,
+                                            const SegmentQuery& query) const {
+  const CollisionWorld::Impl& w = *world.impl_;
+  HANDEY_REQUIRE(madeBy(world), "the pieces were made by another collision world");
   w.checkQ(q_a, "q_a");
   w.checkQ(q_b, "q_b");
   HANDEY_THROW_UNLESS(std::isfinite(query.resolution) && query.resolution > 0.0, "", "resolution",
                       "must be positive, got " + shortNumber(query.resolution, 12));
   SegmentReport out;
   const Eigen::VectorXd dq = q_b - q_a;
-  out.displacement_bound = proxy.impl_->lever.dot(dq.cwiseAbs());
+  out.displacement_bound = impl_->lever.dot(dq.cwiseAbs());
   const int steps = segmentSteps(out.displacement_bound, query.resolution);
   out.steps = steps;
   CollisionQuery point;
@@ -418,7 +377,7 @@ SegmentReport CollisionWorld::checkProxySegment(const Eigen::VectorXd& q_a,
   CollisionReport hit_report;
   const int hit = sampleSegment(steps, query, out, hit_report, [&](int k, CollisionReport& r) {
     q = q_a + (static_cast<double>(k) / steps) * dq;
-    r = checkProxy(q, proxy, point);
+    r = check(world, q, point);
     return r.collision;
   });
   if (hit >= 0) {

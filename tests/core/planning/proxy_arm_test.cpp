@@ -1,6 +1,7 @@
-// The approximate arm of the 3+3 planner in the collision world: links 0..3 plus boxes
-// rigidly attached to links, its segment check, the corners that enclose the distal objects
-// and the self check of the pairs that depend only on the wrist.
+// The approximate arm of the 3+3 planner: links 0..3 plus boxes rigidly attached to links, the
+// pair tables that follow what a box stands for, its check and its segment check.
+
+#include "core/planning/proxy_arm.hpp"
 
 #include <gtest/gtest.h>
 
@@ -15,6 +16,7 @@
 #include "core/common/error.hpp"
 #include "core/world/scene_file.hpp"
 #include "tests/support/arm_configs.hpp"
+#include "tests/support/figure1_world.hpp"
 #include "tests/support/name_pairs.hpp"
 #include "tests/support/test_support.hpp"
 
@@ -45,82 +47,21 @@ ProxyBox enclosingBox(const CollisionWorld& world, const Eigen::VectorXd& q, dou
   return out;
 }
 
-class ProxyFigure1 : public ::testing::Test {
+class ProxyFigure1 : public test::Figure1World {
  protected:
-  void SetUp() override {
-    scene_ = loadScene(test::modelPath("scenes/figure1.scene.json"));
-    world_ = std::make_unique<CollisionWorld>(makeCollisionWorld(scene_));
-    held_ = HeldPart{"A", world_->gripper().gripPointInTool() *
-                              Pose(Eigen::Translation3d(-0.03, -0.008, -0.02))};
-  }
   bool isLinkUpTo3(const std::string& name) const {
     for (int k = 0; k <= kWristLink; ++k) {
       if (world_->arm().links()[k].name == name) return true;
     }
     return false;
   }
-  Scene scene_;
-  std::unique_ptr<CollisionWorld> world_;
-  HeldPart held_;
 };
-
-TEST_F(ProxyFigure1, DistalObjectsAreTheLinksBeyondTheGripperAndTheHeldPart) {
-  const std::vector<std::string> names = world_->distalObjects(kWristLink, held_);
-  const auto& links = world_->arm().links();
-  for (size_t k = kWristLink + 1; k < links.size(); ++k) {
-    if (links[k].collision.empty()) continue;
-    EXPECT_NE(std::find(names.begin(), names.end(), links[k].name), names.end()) << links[k].name;
-  }
-  for (const char* box : Gripper::kBoxNames) {
-    EXPECT_NE(std::find(names.begin(), names.end(), box), names.end()) << box;
-  }
-  EXPECT_EQ(names.back(), "A");
-  for (int k = 0; k <= kWristLink; ++k) {
-    EXPECT_EQ(std::find(names.begin(), names.end(), links[k].name), names.end());
-  }
-}
-
-TEST_F(ProxyFigure1, DistalCornersEncloseEveryVertexOfTheWristHandAndPart) {
-  std::mt19937 rng(kSeed);
-  const ArmModel& arm = world_->arm();
-  for (int trial = 0; trial < 30; ++trial) {
-    const Eigen::VectorXd q = randomWithinLimits(arm, rng);
-    const double opening = std::uniform_real_distribution<double>(0.0, 0.08)(rng);
-    std::vector<Eigen::Vector3d> corners;
-    world_->distalCorners(q, kWristLink, opening, held_, corners);
-    Eigen::AlignedBox3d box;
-    for (const Eigen::Vector3d& c : corners) box.extend(c);
-    box.extend(box.min() - Eigen::Vector3d::Constant(1e-9));
-    box.extend(box.max() + Eigen::Vector3d::Constant(1e-9));
-    const std::vector<Pose> poses = arm.linkPoses(q);
-    const Pose to3 = poses[kWristLink].inverse();
-    for (size_t k = kWristLink + 1; k < arm.links().size(); ++k) {
-      for (const LinkGeometry& g : arm.links()[k].collision) {
-        for (const Eigen::Vector3d& v : g.shape->vertices()) {
-          ASSERT_TRUE(box.contains(to3 * poses[k] * g.origin * v)) << arm.links()[k].name;
-        }
-      }
-    }
-    const Pose tool = to3 * arm.toolPose(q);
-    for (const GripperBox& b : world_->gripper().boxes(opening)) {
-      const Eigen::Vector3d h = 0.5 * b.size;
-      for (int c = 0; c < 8; ++c) {
-        const Eigen::Vector3d corner((c & 1) ? h.x() : -h.x(), (c & 2) ? h.y() : -h.y(),
-                                     (c & 4) ? h.z() : -h.z());
-        ASSERT_TRUE(box.contains(tool * world_->gripper().mountPose() * b.pose * corner)) << b.name;
-      }
-    }
-    for (const Eigen::Vector3d& v : scene_.body("A").geometry->vertices()) {
-      ASSERT_TRUE(box.contains(tool * held_.in_tool * v)) << "held part";
-    }
-  }
-}
 
 TEST_F(ProxyFigure1, PairTablesFollowWhatTheBoxStandsFor) {
   const Eigen::VectorXd home = homeOf(scene_);
   const auto& links = world_->arm().links();
   ProxyBox box = enclosingBox(*world_, home, 0.08, held_);
-  const ProxyArmPtr proxy = world_->makeProxy(kWristLink, {box});
+  const ProxyArmPtr proxy = makeProxy(*world_, kWristLink, {box});
   const auto pairs = proxy->selfPairs();
   // Never against its own link (rigidly joined); against the links the wrist links, the hand
   // and the held part are checked against in the full model.
@@ -138,12 +79,12 @@ TEST_F(ProxyFigure1, PairTablesFollowWhatTheBoxStandsFor) {
   }
   // Standing for nothing named: every link but its own and the adjacent ones.
   box.stands_for.clear();
-  const auto plain = world_->makeProxy(kWristLink, {box})->selfPairs();
+  const auto plain = makeProxy(*world_, kWristLink, {box})->selfPairs();
   EXPECT_TRUE(hasPair(plain, "wrist_box", links[1].name));
   EXPECT_FALSE(hasPair(plain, "wrist_box", links[2].name));
   EXPECT_FALSE(hasPair(plain, "wrist_box", links[3].name));
   // Joints beyond link 3 do not move the approximate arm.
-  const ProxyArmPtr plain_proxy = world_->makeProxy(kWristLink, {box});
+  const ProxyArmPtr plain_proxy = makeProxy(*world_, kWristLink, {box});
   const Eigen::VectorXd& lever = plain_proxy->leverArms();
   ASSERT_EQ(lever.size(), 6);
   for (int j = 0; j < 3; ++j) EXPECT_GT(lever[j], 0.1) << j;
@@ -170,7 +111,7 @@ TEST_F(ProxyFigure1, AnEnclosingBoxIsConservativeForEveryPairItStandsFor) {
       if (!(distal.count(a) && distal.count(b))) relevant = true;
     }
     const ProxyBox box = enclosingBox(*world_, q, 0.04, held_);
-    const CollisionReport approx = world_->checkProxy(q, kWristLink, {box});
+    const CollisionReport approx = checkProxy(*world_, q, kWristLink, {box});
     if (relevant) {
       ++colliding;
       EXPECT_TRUE(approx.collision) << "trial " << trial << ": full model has "
@@ -196,23 +137,23 @@ TEST_F(ProxyFigure1, ALongBoxOnTheForearmHitsTheWorldAndTheHeldPartsBodyIsLeftOu
   box.size = Eigen::Vector3d(0.03, 0.03, 0.03);
   CollisionQuery all;
   all.all_pairs = true;
-  const CollisionReport bare = world_->checkProxy(q, kWristLink, {box}, all);
+  const CollisionReport bare = checkProxy(*world_, q, kWristLink, {box}, all);
   ASSERT_TRUE(bare.collision);
   EXPECT_TRUE(hasPair(bare.pairs, "probe", "A"));
   box.stands_for = {"A"};
-  const CollisionReport standing = world_->checkProxy(q, kWristLink, {box}, all);
+  const CollisionReport standing = checkProxy(*world_, q, kWristLink, {box}, all);
   EXPECT_FALSE(hasPair(standing.pairs, "probe", "A"));
   // Ignoring the body has the same effect.
   box.stands_for.clear();
   all.ignore_bodies = {"A"};
-  EXPECT_FALSE(hasPair(world_->checkProxy(q, kWristLink, {box}, all).pairs, "probe", "A"));
+  EXPECT_FALSE(hasPair(checkProxy(*world_, q, kWristLink, {box}, all).pairs, "probe", "A"));
 
   // A 3 m long box along the forearm reaches the table or the ceiling at home.
   ProxyBox pole;
   pole.name = "pole";
   pole.link = kWristLink;
   pole.size = Eigen::Vector3d(3.0, 3.0, 3.0);
-  const CollisionReport hit = world_->checkProxy(homeOf(scene_), kWristLink, {pole}, {});
+  const CollisionReport hit = checkProxy(*world_, homeOf(scene_), kWristLink, {pole}, {});
   ASSERT_TRUE(hit.collision);
   EXPECT_EQ(hit.pairs.front().first, "pole");
   // Clearance of a small box far from everything is positive and names the box or a link.
@@ -221,7 +162,7 @@ TEST_F(ProxyFigure1, ALongBoxOnTheForearmHitsTheWorldAndTheHeldPartsBodyIsLeftOu
   ProxyBox small = pole;
   small.size = Eigen::Vector3d(0.02, 0.02, 0.02);
   small.pose = Pose(Eigen::Translation3d(0.0, 0.0, 0.4));
-  const CollisionReport far = world_->checkProxy(homeOf(scene_), kWristLink, {small}, clearance);
+  const CollisionReport far = checkProxy(*world_, homeOf(scene_), kWristLink, {small}, clearance);
   EXPECT_FALSE(far.collision);
   EXPECT_GT(far.clearance, 0.0);
   EXPECT_LT(far.clearance, std::numeric_limits<double>::infinity());
@@ -230,7 +171,7 @@ TEST_F(ProxyFigure1, ALongBoxOnTheForearmHitsTheWorldAndTheHeldPartsBodyIsLeftOu
 TEST_F(ProxyFigure1, ProxySegmentResolutionBoundsTheDisplacementOfTheBoxAndLinks) {
   const Eigen::VectorXd home = homeOf(scene_);
   const ProxyBox box = enclosingBox(*world_, home, 0.08, held_);
-  const ProxyArmPtr proxy = world_->makeProxy(kWristLink, {box});
+  const ProxyArmPtr proxy = makeProxy(*world_, kWristLink, {box});
   const ArmModel& arm = world_->arm();
   auto points = [&](const Eigen::VectorXd& q) {
     std::vector<Eigen::Vector3d> out;
@@ -266,7 +207,7 @@ TEST_F(ProxyFigure1, ProxySegmentResolutionBoundsTheDisplacementOfTheBoxAndLinks
     }
     SegmentQuery query;
     query.resolution = 0.005;
-    const SegmentReport report = world_->checkProxySegment(q_a, q_b, *proxy, query);
+    const SegmentReport report = checkProxySegment(*world_, q_a, q_b, *proxy, query);
     EXPECT_NEAR(report.displacement_bound, bound, 1e-12);
     EXPECT_EQ(report.steps, std::max(1, static_cast<int>(std::ceil(bound / 0.005))));
   }
@@ -294,61 +235,25 @@ TEST_F(ProxyFigure1, ProxySegmentFindsAThinPlateBetweenFreeEnds) {
   Scene scene = scene_;
   test::addBox(scene, "plate", BodyRole::Obstacle, Eigen::Vector3d(0.002, 0.03, 0.03), plate_pose);
   const CollisionWorld world = makeCollisionWorld(scene);
-  const ProxyArmPtr proxy = world.makeProxy(kWristLink, {box});
-  ASSERT_FALSE(world.checkProxy(q_a, *proxy).collision);
-  ASSERT_FALSE(world.checkProxy(q_b, *proxy).collision);
-  ASSERT_FALSE(world.checkProxy(0.5 * (q_a + q_b), *proxy).collision);
-  ASSERT_TRUE(world.checkProxy(q_plate, *proxy).collision);
-  const SegmentReport report = world.checkProxySegment(q_a, q_b, *proxy);
+  const ProxyArmPtr proxy = makeProxy(world, kWristLink, {box});
+  ASSERT_FALSE(checkProxy(world, q_a, *proxy).collision);
+  ASSERT_FALSE(checkProxy(world, q_b, *proxy).collision);
+  ASSERT_FALSE(checkProxy(world, 0.5 * (q_a + q_b), *proxy).collision);
+  ASSERT_TRUE(checkProxy(world, q_plate, *proxy).collision);
+  const SegmentReport report = checkProxySegment(world, q_a, q_b, *proxy);
   ASSERT_TRUE(report.collision);
   EXPECT_EQ(report.report.pairs.at(0),
             std::make_pair(std::string("wrist_box"), std::string("plate")));
   EXPECT_NEAR(report.t, (0.5 + 1.2) / 2.4, 0.05);
   SegmentQuery earliest;
   earliest.earliest = true;
-  const SegmentReport first = world.checkProxySegment(q_a, q_b, *proxy, earliest);
+  const SegmentReport first = checkProxySegment(world, q_a, q_b, *proxy, earliest);
   ASSERT_TRUE(first.collision);
   EXPECT_LE(first.t, report.t);
   EXPECT_FALSE(
-      world.checkProxy(q_a + (first.t - 1.0 / first.steps) * (q_b - q_a), *proxy).collision);
+      checkProxy(world, q_a + (first.t - 1.0 / first.steps) * (q_b - q_a), *proxy).collision);
   // A proxy made by another world is refused.
-  EXPECT_THROW(world_->checkProxy(q_a, *proxy), ContractViolation);
-}
-
-TEST_F(ProxyFigure1, DistalSelfCheckSeesOnlyThePairsOfTheWrist) {
-  // Random configurations: the distal self check (at a point, a zero-length segment) collides
-  // exactly when the full self check has a pair among link 3 and the distal objects.
-  std::mt19937 rng(kSeed + 3);
-  const ArmModel& arm = world_->arm();
-  std::set<std::string> distal;
-  for (const std::string& n : world_->distalObjects(kWristLink, held_)) distal.insert(n);
-  distal.insert(arm.links()[kWristLink].name);
-  CollisionQuery self;
-  self.environment = false;
-  self.all_pairs = true;
-  int wrist_hits = 0, other_hits = 0;
-  std::uniform_real_distribution<double> offset(-0.15, 0.15);
-  for (int trial = 0; trial < 400; ++trial) {
-    const Eigen::VectorXd q = randomWithinLimits(arm, rng);
-    // The part held at random offsets from the grip point: some reach the wrist or forearm.
-    const HeldPart held{
-        "A", held_.in_tool * Pose(Eigen::Translation3d(offset(rng), offset(rng), offset(rng)))};
-    const CollisionReport full = world_->check(q, 0.04, held, self);
-    bool wrist_pair = false, other_pair = false;
-    for (const auto& [a, b] : full.pairs) {
-      (distal.count(a) && distal.count(b) ? wrist_pair : other_pair) = true;
-    }
-    const SegmentReport distal_check = world_->checkDistalSelfSegment(q, q, kWristLink, 0.04, held);
-    EXPECT_EQ(distal_check.collision, wrist_pair) << "trial " << trial;
-    if (distal_check.collision) {
-      const auto& [a, b] = distal_check.report.pairs.front();
-      EXPECT_TRUE(distal.count(a) && distal.count(b)) << a << "/" << b;
-    }
-    wrist_hits += wrist_pair;
-    other_hits += other_pair && !wrist_pair;
-  }
-  EXPECT_GT(wrist_hits, 0);
-  EXPECT_GT(other_hits, 0);
+  EXPECT_THROW(checkProxy(*world_, q_a, *proxy), ContractViolation);
 }
 
 TEST_F(ProxyFigure1, BadProxyInputNamesTheField) {
@@ -356,22 +261,22 @@ TEST_F(ProxyFigure1, BadProxyInputNamesTheField) {
   box.name = "b";
   box.link = kWristLink;
   box.size = Eigen::Vector3d(0.1, 0.1, 0.1);
-  test::expectError([&] { world_->makeProxy(9, {box}); }, "", "last_link", "out of range");
+  test::expectError([&] { makeProxy(*world_, 9, {box}); }, "", "last_link", "out of range");
   ProxyBox far = box;
   far.link = 4;
-  test::expectError([&] { world_->makeProxy(kWristLink, {far}); }, "", "boxes[0].link",
+  test::expectError([&] { makeProxy(*world_, kWristLink, {far}); }, "", "boxes[0].link",
                     "out of range");
   ProxyBox flat = box;
   flat.size.z() = 0.0;
-  test::expectError([&] { world_->makeProxy(kWristLink, {flat}); }, "", "boxes[0].size",
+  test::expectError([&] { makeProxy(*world_, kWristLink, {flat}); }, "", "boxes[0].size",
                     "positive");
   ProxyBox unknown = box;
   unknown.stands_for = {"nope"};
-  test::expectError([&] { world_->makeProxy(kWristLink, {unknown}); }, "", "boxes[0].stands_for",
+  test::expectError([&] { makeProxy(*world_, kWristLink, {unknown}); }, "", "boxes[0].stands_for",
                     "nope");
   Eigen::VectorXd short_q(4);
   short_q.setZero();
-  test::expectError([&] { world_->checkProxy(short_q, kWristLink, {box}); }, "", "q", "6");
+  test::expectError([&] { checkProxy(*world_, short_q, kWristLink, {box}); }, "", "q", "6");
 }
 
 }  // namespace
@@ -391,11 +296,11 @@ TEST(ProxyContract, AProxyOfAnotherModelIsAContractViolation) {
   box.name = "wrist_box";
   box.link = kWristLink;
   box.size = Eigen::Vector3d(0.1, 0.1, 0.1);
-  const ProxyArmPtr proxy = world.makeProxy(kWristLink, {box});
+  const ProxyArmPtr proxy = makeProxy(world, kWristLink, {box});
   const Eigen::VectorXd home = homeOf(scene);
-  EXPECT_EQ(copy.checkProxy(home, *proxy).collision, world.checkProxy(home, *proxy).collision);
-  EXPECT_THROW(apart.checkProxy(home, *proxy), ContractViolation);
-  EXPECT_THROW(apart.checkProxySegment(home, home, *proxy), ContractViolation);
+  EXPECT_EQ(checkProxy(copy, home, *proxy).collision, checkProxy(world, home, *proxy).collision);
+  EXPECT_THROW(checkProxy(apart, home, *proxy), ContractViolation);
+  EXPECT_THROW(checkProxySegment(apart, home, home, *proxy), ContractViolation);
 }
 
 }  // namespace
