@@ -404,36 +404,96 @@ bool renderModel(const Context& ctx, const Pose& pose, Rendered& out, int margin
   out.normal.resize(nf);
   out.offset.resize(nf);
   const Eigen::Matrix3d r = pose.linear();
+  // planeDepth's column term n.x (u - cx) / fx of the face being drawn, per column of the
+  // window: computed once per column rather than once per pixel.
+  thread_local std::vector<double> column_term;
   for (size_t f = 0; f < nf; ++f) {
     out.normal[f] = r * m.face_normals[f];
     out.offset[f] = out.normal[f].dot(pose * m.face_points[f]);
     // Back faces (the camera behind the plane) are hidden by the front ones of a closed solid.
     if (out.offset[f] >= 0.0) continue;
+    const Eigen::Vector3d& n = out.normal[f];
+    const double c = out.offset[f];
+    column_term.resize(static_cast<size_t>(out.w));
+    for (int u = out.u0; u <= u1; ++u) {
+      column_term[static_cast<size_t>(u - out.u0)] = n.x() * (u - cam.cx) / cam.fx;
+    }
     for (const Eigen::Vector3i& t : m.face_triangles[f]) {
       const Eigen::Vector2d& a = uv[t[0]];
       const Eigen::Vector2d& b = uv[t[1]];
-      const Eigen::Vector2d& c = uv[t[2]];
-      const double area = (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
+      const Eigen::Vector2d& cc = uv[t[2]];
+      const double area = (b - a).x() * (cc - a).y() - (b - a).y() * (cc - a).x();
       if (std::abs(area) < 1e-12) continue;
       const double sign = area > 0 ? 1.0 : -1.0;
       const int tu0 =
-          std::max(out.u0, static_cast<int>(std::ceil(std::min({a.x(), b.x(), c.x()}))));
-      const int tu1 = std::min(u1, static_cast<int>(std::floor(std::max({a.x(), b.x(), c.x()}))));
+          std::max(out.u0, static_cast<int>(std::ceil(std::min({a.x(), b.x(), cc.x()}))));
+      const int tu1 = std::min(u1, static_cast<int>(std::floor(std::max({a.x(), b.x(), cc.x()}))));
       const int tv0 =
-          std::max(out.v0, static_cast<int>(std::ceil(std::min({a.y(), b.y(), c.y()}))));
-      const int tv1 = std::min(v1, static_cast<int>(std::floor(std::max({a.y(), b.y(), c.y()}))));
+          std::max(out.v0, static_cast<int>(std::ceil(std::min({a.y(), b.y(), cc.y()}))));
+      const int tv1 = std::min(v1, static_cast<int>(std::floor(std::max({a.y(), b.y(), cc.y()}))));
+      // The edge functions e = sign ((q1 - q0).x (v - q0.y) - (q1 - q0).y (u - q0.x)) of the
+      // edges a-b, b-c and c-a, rounded as they are when written out per pixel. Each is
+      // monotonic in u (every rounding step is), so the pixels of a row where all three are
+      // >= 0 are one run: its ends are estimated from the lines' crossings with the row and
+      // settled with the exact test, and the run is filled without testing each pixel.
+      struct EdgeFunction {
+        double dx, dy, x0, y0;
+        bool increasing;  // in u
+        double run;       // du / dv along the edge, for the estimate
+      };
+      EdgeFunction ef[3];
+      {
+        const Eigen::Vector2d* from[3] = {&a, &b, &cc};
+        const Eigen::Vector2d* to[3] = {&b, &cc, &a};
+        for (int k = 0; k < 3; ++k) {
+          const Eigen::Vector2d& q0 = *from[k];
+          const Eigen::Vector2d& q1 = *to[k];
+          const double dx = (q1 - q0).x(), dy = (q1 - q0).y();
+          ef[k] = {dx, dy, q0.x(), q0.y(), sign * dy < 0, dy != 0.0 ? dx / dy : 0.0};
+        }
+      }
       for (int v = tv0; v <= tv1; ++v) {
-        for (int u = tu0; u <= tu1; ++u) {
-          const Eigen::Vector2d q(u, v);
-          const double e0 = sign * ((b - a).x() * (q - a).y() - (b - a).y() * (q - a).x());
-          const double e1 = sign * ((c - b).x() * (q - b).y() - (c - b).y() * (q - b).x());
-          const double e2 = sign * ((a - c).x() * (q - c).y() - (a - c).y() * (q - c).x());
-          if (e0 < 0 || e1 < 0 || e2 < 0) continue;
-          const double z = planeDepth(cam, out.normal[f], out.offset[f], u, v);
-          const int k = out.at(u, v);
-          if (z > 1e-3 && z < out.z[k]) {
-            out.z[k] = static_cast<float>(z);
-            out.face[k] = static_cast<int16_t>(f);
+        int lo = tu0, hi = tu1;
+        for (int k = 0; k < 3 && lo <= hi; ++k) {
+          const EdgeFunction& e = ef[k];
+          const double row = e.dx * (v - e.y0);
+          auto inside = [&](int u) { return !(sign * (row - e.dy * (u - e.x0)) < 0); };
+          if (e.dy == 0.0) {
+            if (!inside(lo)) hi = lo - 1;
+            continue;
+          }
+          // The estimate is clamped before its conversion (a steep edge crosses far away, a
+          // nearly level one may give no number).
+          double cross = e.x0 + e.run * (v - e.y0);
+          if (!(cross >= lo - 1.0)) cross = lo - 1.0;
+          if (cross > hi + 1.0) cross = hi + 1.0;
+          if (e.increasing) {
+            if (inside(lo)) continue;  // the whole run is inside this edge
+            int start = std::clamp(static_cast<int>(std::ceil(cross)), lo + 1, hi + 1);
+            while (start > lo + 1 && inside(start - 1)) --start;
+            while (start <= hi && !inside(start)) ++start;
+            lo = start;
+          } else {
+            if (inside(hi)) continue;
+            int end = std::clamp(static_cast<int>(std::floor(cross)), lo - 1, hi - 1);
+            while (end < hi - 1 && inside(end + 1)) ++end;
+            while (end >= lo && !inside(end)) --end;
+            hi = end;
+          }
+        }
+        if (lo > hi) continue;
+        // planeDepth, its row term hoisted and its column term looked up.
+        const double row_term = n.y() * (v - cam.cy) / cam.fy;
+        float* zrow = out.z.data() + out.at(lo, v);
+        int16_t* frow = out.face.data() + out.at(lo, v);
+        const double* crow = column_term.data() + (lo - out.u0);
+        for (int i = 0; i <= hi - lo; ++i) {
+          const double denom = crow[i] + row_term + n.z();
+          const double z =
+              std::abs(denom) < 1e-12 ? std::numeric_limits<double>::infinity() : c / denom;
+          if (z > 1e-3 && z < zrow[i]) {
+            zrow[i] = static_cast<float>(z);
+            frow[i] = static_cast<int16_t>(f);
           }
         }
       }
