@@ -292,6 +292,46 @@ struct Evaluation {
   int edge_considered = 0, edge_supported = 0;
 };
 
+// The ray (x, y, 1) of each pixel of a camera in its optical frame, and its length: computed
+// once rather than at every pixel of every hypothesis (by the same operations: the same values).
+struct PixelRays {
+  int width = 0, height = 0;
+  double fx = 0.0, fy = 0.0, cx = 0.0, cy = 0.0;
+  std::vector<double> x, y, length;
+};
+
+// The rays of the camera, kept per thread for the next map of the same camera (a fresh table
+// of a few megabytes per call costs more in page faults than it saves). Shared: a context
+// holding the rays of one camera keeps them when the thread goes on to another.
+std::shared_ptr<const PixelRays> pixelRays(const CameraModel& cam) {
+  thread_local std::shared_ptr<const PixelRays> cached;
+  if (cached && cached->width == cam.width && cached->height == cam.height &&
+      cached->fx == cam.fx && cached->fy == cam.fy && cached->cx == cam.cx &&
+      cached->cy == cam.cy) {
+    return cached;
+  }
+  auto rays = std::make_shared<PixelRays>();
+  rays->width = cam.width;
+  rays->height = cam.height;
+  rays->fx = cam.fx;
+  rays->fy = cam.fy;
+  rays->cx = cam.cx;
+  rays->cy = cam.cy;
+  rays->x.resize(static_cast<size_t>(cam.width));
+  rays->y.resize(static_cast<size_t>(cam.height));
+  rays->length.resize(static_cast<size_t>(cam.width) * cam.height);
+  for (int u = 0; u < cam.width; ++u) rays->x[u] = (u - cam.cx) / cam.fx;
+  for (int v = 0; v < cam.height; ++v) rays->y[v] = (v - cam.cy) / cam.fy;
+  for (int v = 0; v < cam.height; ++v) {
+    for (int u = 0; u < cam.width; ++u) {
+      rays->length[static_cast<size_t>(v) * cam.width + u] =
+          Eigen::Vector3d(rays->x[u], rays->y[v], 1.0).norm();
+    }
+  }
+  cached = rays;
+  return cached;
+}
+
 struct Context {
   const DepthMap& map;
   const LocateOptions& options;
@@ -311,6 +351,11 @@ struct Context {
   double heightAboveTable(const Eigen::Vector3d& p_camera) const {
     return table_normal.dot(p_camera) + table_offset;
   }
+  std::shared_ptr<const PixelRays> rays;  // of the map's camera
+  Eigen::Vector3d ray(int u, int v) const { return {rays->x[u], rays->y[v], 1.0}; }
+  double rayLength(int u, int v) const {
+    return rays->length[static_cast<size_t>(v) * rays->x.size() + u];
+  }
 };
 
 Context makeContext(const DepthMap& map, const LocateOptions& options,
@@ -329,6 +374,7 @@ Context makeContext(const DepthMap& map, const LocateOptions& options,
     ctx.table_normal = camera.linear().transpose() * Eigen::Vector3d::UnitZ();
     ctx.table_offset = camera.translation().z() - options.region.min.z();
   }
+  ctx.rays = pixelRays(map.camera());
   return ctx;
 }
 
@@ -535,10 +581,10 @@ Evaluation evaluate(const Context& ctx, const Pose& pose, Scratch& scratch,
       const int k = rd.at(u, v);
       const int f = rd.face[k];
       if (f < 0) continue;
-      const Eigen::Vector3d ray((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
+      const Eigen::Vector3d ray = ctx.ray(u, v);
       const Eigen::Vector3d& n = rd.normal[f];
       // Beyond the sensor's 80 degrees from the normal there is no return to expect.
-      const double facing = -n.dot(ray) / ray.norm();
+      const double facing = -n.dot(ray) / ctx.rayLength(u, v);
       if (facing < 0.17) continue;
       const double z = rd.z[k];
       const int pixel = v * cam.width + u;
@@ -581,8 +627,7 @@ Evaluation evaluate(const Context& ctx, const Pose& pose, Scratch& scratch,
       auto seen = [&](int uu, int vv) {
         const int g = rd.face[rd.at(uu, vv)];
         if (g < 0) return false;
-        const Eigen::Vector3d r2((uu - cam.cx) / cam.fx, (vv - cam.cy) / cam.fy, 1.0);
-        return -rd.normal[g].dot(r2) / r2.norm() >= 0.17;
+        return -rd.normal[g].dot(ctx.ray(uu, vv)) / ctx.rayLength(uu, vv) >= 0.17;
       };
       bool on_outline = false;
       for (int j = 0; j < 4; ++j) {
@@ -977,8 +1022,8 @@ double pixelEvidence(const Context& ctx, const Rendered& rd, int u, int v) {
   const int f = rd.face[k];
   if (f < 0) return 0.0;
   const CameraModel& cam = ctx.map.camera();
-  const Eigen::Vector3d ray((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
-  if (-rd.normal[f].dot(ray) / ray.norm() < 0.17) return 0.0;  // no return to expect
+  const Eigen::Vector3d ray = ctx.ray(u, v);
+  if (-rd.normal[f].dot(ray) / ctx.rayLength(u, v) < 0.17) return 0.0;  // no return to expect
   const double z = rd.z[k];
   const double d = ctx.map.data()[static_cast<size_t>(v) * cam.width + u];
   const double fine = 5e-4 + 2.0 * ctx.options.noise_sigma;
