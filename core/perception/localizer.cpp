@@ -351,7 +351,7 @@ struct Context {
   double heightAboveTable(const Eigen::Vector3d& p_camera) const {
     return table_normal.dot(p_camera) + table_offset;
   }
-  std::shared_ptr<const PixelRays> rays;  // of the map's camera
+  std::shared_ptr<const PixelRays> rays = nullptr;  // of the map's camera
   Eigen::Vector3d ray(int u, int v) const { return {rays->x[u], rays->y[v], 1.0}; }
   double rayLength(int u, int v) const {
     return rays->length[static_cast<size_t>(v) * rays->x.size() + u];
