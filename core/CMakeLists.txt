@@ -16,6 +16,7 @@ find_package(Boost 1.74 REQUIRED)  # Boost.Geometry, header-only (geometry/polyg
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc)
 find_package(PNG REQUIRED)  # depth maps (perception/depth_io.cpp)
 find_package(embree 3 REQUIRED)
+find_package(TBB REQUIRED)  # the localizer's independent hypotheses on the task pool Embree uses
 find_package(liblzf REQUIRED)
 find_package(ompl REQUIRED)
 find_package(PkgConfig REQUIRED)
@@ -55,7 +56,7 @@ handey_module(collision DEPS robot PRIVATE fcl ccd)
 handey_module(relations DEPS collision PRIVATE nlohmann_json::nlohmann_json Boost::headers)
 handey_module(perception DEPS collision
               PRIVATE nlohmann_json::nlohmann_json opencv_core opencv_imgproc PNG::PNG embree
-                      liblzf::liblzf)
+                      liblzf::liblzf TBB::tbb)
 handey_module(planning DEPS perception relations
               PRIVATE nlohmann_json::nlohmann_json opencv_core opencv_imgproc ${OMPL_LIBRARIES})
 target_include_directories(handey_planning SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})

@@ -9,6 +9,7 @@ packages=(
   libeigen3-dev libfcl-dev libccd-dev liboctomap-dev libassimp-dev libqhull-dev
   nlohmann-json3-dev liburdfdom-dev liburdfdom-headers-dev libtinyxml-dev libconsole-bridge-dev
   libopencv-dev libopencv-contrib-dev libompl-dev libyaml-cpp-dev libembree-dev liblzf-dev
+  libtbb-dev  # the localizer's task pool (Embree's too)
   libboost-serialization-dev libboost-filesystem-dev libboost-system-dev
   libboost-program-options-dev libboost-dev
   nettle-dev  # SHA-256 of approvals and fingerprints

@@ -1,5 +1,8 @@
 #include "core/perception/localizer.hpp"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
@@ -560,6 +563,17 @@ struct Projected {
 struct Scratch {
   Rendered render;
 };
+
+// Runs body(k, scratch) for k in [0, n) on the threads of the task pool, each call with a
+// scratch of its thread. The calls must be independent: each writes only its own results,
+// so what they compute does not depend on which thread runs which or in what order.
+template <typename Body>
+void forEachIndependent(size_t n, const Body& body) {
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1), [&](const tbb::blocked_range<size_t>& r) {
+    thread_local Scratch scratch;
+    for (size_t k = r.begin(); k != r.end(); ++k) body(k, scratch);
+  });
+}
 
 Evaluation evaluate(const Context& ctx, const Pose& pose, Scratch& scratch,
                     std::vector<Projected>* explained_out = nullptr, int stride = 1) {
@@ -1480,21 +1494,26 @@ void sortByScore(std::vector<Scored>::iterator begin, std::vector<Scored>::itera
 // The distinct hypotheses scored, best first: a quick pass on a quarter of the samples, then
 // the full score for the best of them, and the half-turn twins of the best few.
 std::vector<Scored> scoreHypotheses(const Search& search, const std::vector<Candidate>& distinct,
-                                    Scratch& zbuf, int& verified) {
+                                    int& verified) {
   const Context& ctx = search.ctx;
-  std::vector<Scored> scored;
-  for (const Candidate& c : distinct) {
-    const Evaluation ev = evaluate(ctx, c.pose, zbuf, nullptr, 4);
-    ++verified;
-    scored.push_back({c.pose, ev, c.matches});
-  }
+  std::vector<Scored> scored(distinct.size());
+  forEachIndependent(distinct.size(), [&](size_t k, Scratch& zbuf) {
+    scored[k] = {distinct[k].pose, evaluate(ctx, distinct[k].pose, zbuf, nullptr, 4),
+                 distinct[k].matches};
+  });
+  verified += static_cast<int>(distinct.size());
   sortByScore(scored.begin(), scored.end());
   if (scored.size() > 32) scored.resize(32);
-  for (Scored& sc : scored) sc.ev = evaluate(ctx, sc.pose, zbuf);
+  forEachIndependent(scored.size(), [&](size_t k, Scratch& zbuf) {
+    scored[k].ev = evaluate(ctx, scored[k].pose, zbuf);
+  });
   sortByScore(scored.begin(), scored.end());
   // A part that is nearly symmetric (a groove off-centre, a chamfer on one side) looks almost
   // the same turned half a turn about one of its principal axes: the best hypotheses' twins
-  // are scored too, so that the better explanation of the details wins.
+  // are scored too, so that the better explanation of the details wins. Which twins are new
+  // depends on the poses alone (those taken before included), so they are chosen first and
+  // scored after.
+  const size_t n_scored = scored.size();
   const size_t n_twins = std::min<size_t>(6, scored.size());
   for (size_t k = 0; k < n_twins; ++k) {
     for (const Pose& flip : ctx.model.flips) {
@@ -1506,18 +1525,21 @@ std::vector<Scored> scoreHypotheses(const Search& search, const std::vector<Cand
         if (err.translation < 0.004 && err.rotation < 0.04) dup = true;
       }
       if (dup) continue;
-      Scored t{twin, evaluate(ctx, twin, zbuf), {}};
-      edgeSupport(ctx, twin, &t.matches);
-      scored.push_back(std::move(t));
+      scored.push_back({twin, {}, {}});
     }
   }
+  forEachIndependent(scored.size() - n_scored, [&](size_t k, Scratch& zbuf) {
+    Scored& t = scored[n_scored + k];
+    t.ev = evaluate(ctx, t.pose, zbuf);
+    edgeSupport(ctx, t.pose, &t.matches);
+  });
   sortByScore(scored.begin(), scored.end());
   return scored;
 }
 
 // The most promising refined and scored again; returns how many, now first in `scored`, best
 // first.
-int refineMostPromising(const Search& search, std::vector<Scored>& scored, Scratch& zbuf) {
+int refineMostPromising(const Search& search, std::vector<Scored>& scored) {
   const Context& ctx = search.ctx;
   const LocateOptions& options = ctx.options;
   // A resting part's hypotheses tipped far off every stable placement do not refine into one:
@@ -1528,17 +1550,19 @@ int refineMostPromising(const Search& search, std::vector<Scored>& scored, Scrat
     });
   }
   const int n_refine = std::min<int>(12, static_cast<int>(scored.size()));
-  for (int k = 0; k < n_refine; ++k) {
-    if (!options.refine) break;
-    Evaluation ev;
-    const Pose refined = refineAndPolish(ctx, scored[k].pose, zbuf, &ev);
-    if (ev.score >= scored[k].ev.score - 0.02 && inRegion(ctx, refined) &&
-        aboveSupport(ctx, search.part, refined)) {
-      scored[k].pose = refined;
-      scored[k].ev = ev;
-      scored[k].matches.clear();
-      edgeSupport(ctx, refined, &scored[k].matches);
-    }
+  // Each hypothesis is refined on its own.
+  if (options.refine) {
+    forEachIndependent(static_cast<size_t>(n_refine), [&](size_t k, Scratch& zbuf) {
+      Evaluation ev;
+      const Pose refined = refineAndPolish(ctx, scored[k].pose, zbuf, &ev);
+      if (ev.score >= scored[k].ev.score - 0.02 && inRegion(ctx, refined) &&
+          aboveSupport(ctx, search.part, refined)) {
+        scored[k].pose = refined;
+        scored[k].ev = ev;
+        scored[k].matches.clear();
+        edgeSupport(ctx, refined, &scored[k].matches);
+      }
+    });
   }
   sortByScore(scored.begin(), scored.begin() + n_refine);
   return n_refine;
@@ -1547,15 +1571,26 @@ int refineMostPromising(const Search& search, std::vector<Scored>& scored, Scrat
 // The half-turn twins of the best, refined and polished as it was: a twin scored as it comes
 // (a millimetre off) loses to a polished pose even where it explains the details better.
 // They join the first n_refine, which are sorted again; returns their new count.
-int addRefinedTwinsOfBest(const Search& search, std::vector<Scored>& scored, int n_refine,
-                          Scratch& zbuf) {
+int addRefinedTwinsOfBest(const Search& search, std::vector<Scored>& scored, int n_refine) {
   const Context& ctx = search.ctx;
-  std::vector<Scored> twins;
-  for (const Pose& flip : ctx.model.flips) {
-    const Pose start = scored.front().pose * flip;
-    if (!inRegion(ctx, start) || !aboveSupport(ctx, search.part, start)) continue;
+  // The twins are refined each on its own, then taken in order.
+  struct Refined {
+    bool started = false;
+    Pose pose = Pose::Identity();
     Evaluation ev;
-    const Pose refined = refineAndPolish(ctx, start, zbuf, &ev);
+  };
+  std::vector<Refined> refined_twins(ctx.model.flips.size());
+  forEachIndependent(refined_twins.size(), [&](size_t k, Scratch& zbuf) {
+    const Pose start = scored.front().pose * ctx.model.flips[k];
+    if (!inRegion(ctx, start) || !aboveSupport(ctx, search.part, start)) return;
+    refined_twins[k].started = true;
+    refined_twins[k].pose = refineAndPolish(ctx, start, zbuf, &refined_twins[k].ev);
+  });
+  std::vector<Scored> twins;
+  for (const Refined& r : refined_twins) {
+    if (!r.started) continue;
+    const Pose& refined = r.pose;
+    const Evaluation& ev = r.ev;
     if (!inRegion(ctx, refined) || !aboveSupport(ctx, search.part, refined)) continue;
     bool dup = false;
     for (int k = 0; k < n_refine && !dup; ++k) {
@@ -1707,10 +1742,9 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
 
   const auto t_verify = Clock::now();
   Scratch zbuf;
-  std::vector<Scored> scored = scoreHypotheses(search, distinct, zbuf, report.hypotheses_verified);
-  int n_refine = refineMostPromising(search, scored, zbuf);
-  if (options.refine && n_refine > 0)
-    n_refine = addRefinedTwinsOfBest(search, scored, n_refine, zbuf);
+  std::vector<Scored> scored = scoreHypotheses(search, distinct, report.hypotheses_verified);
+  int n_refine = refineMostPromising(search, scored);
+  if (options.refine && n_refine > 0) n_refine = addRefinedTwinsOfBest(search, scored, n_refine);
   const Decision decision = decideByEvidence(search, scored, n_refine, zbuf);
   report.time_verify_ms = msSince(t_verify);
 
