@@ -1,5 +1,8 @@
 #include "core/perception/edges.hpp"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
@@ -88,6 +91,16 @@ struct Scratch {
 Scratch& threadScratch() {
   thread_local Scratch scratch;
   return scratch;
+}
+
+// Runs body(v0, v1) over bands of the rows [begin, end) on the task pool. For the steps whose
+// rows are independent (each row writes only its own pixels, from inputs no row writes): the
+// result does not depend on the threads.
+template <typename Body>
+void forRowBands(int begin, int end, const Body& body) {
+  if (begin >= end) return;
+  tbb::parallel_for(tbb::blocked_range<int>(begin, end, 16),
+                    [&](const tbb::blocked_range<int>& rows) { body(rows.begin(), rows.end()); });
 }
 
 // A window whose residuals vary more than this many times the map's median fits no plane (it
@@ -213,29 +226,35 @@ void rowWindowSums(const Detection& det, Scratch& scratch) {
   std::vector<double>& ramp_h = scratch.ramp_h;
   std::vector<double>& square_h = scratch.square_h;
   std::vector<float>& bad_h = scratch.bad_h;
-  box_h.assign(n, 0.0);
-  ramp_h.assign(n, 0.0);
-  square_h.assign(n, 0.0);
-  bad_h.assign(n, 0.0f);
-  for (int v = 0; v < height; ++v) {
-    const size_t row = static_cast<size_t>(v) * width;
-    const float* in = scratch.inv.data() + row;
-    const float* bd = scratch.bad.data() + row;
-    double* bh = box_h.data() + row;
-    double* rh = ramp_h.data() + row;
-    double* sh = square_h.data() + row;
-    float* dh = bad_h.data() + row;
-    for (int k = -r; k <= r; ++k) {
-      const double dk = static_cast<double>(k);
-      for (int u = r; u < width - r; ++u) {
-        const double w = in[u + k];
-        bh[u] += w;
-        rh[u] += dk * w;
-        sh[u] += w * w;
-        dh[u] += bd[u + k];
+  box_h.resize(n);
+  ramp_h.resize(n);
+  square_h.resize(n);
+  bad_h.resize(n);
+  forRowBands(0, height, [&](int v_begin, int v_end) {
+    for (int v = v_begin; v < v_end; ++v) {
+      const size_t row = static_cast<size_t>(v) * width;
+      const float* in = scratch.inv.data() + row;
+      const float* bd = scratch.bad.data() + row;
+      double* bh = box_h.data() + row;
+      double* rh = ramp_h.data() + row;
+      double* sh = square_h.data() + row;
+      float* dh = bad_h.data() + row;
+      std::fill(bh, bh + width, 0.0);
+      std::fill(rh, rh + width, 0.0);
+      std::fill(sh, sh + width, 0.0);
+      std::fill(dh, dh + width, 0.0f);
+      for (int k = -r; k <= r; ++k) {
+        const double dk = static_cast<double>(k);
+        for (int u = r; u < width - r; ++u) {
+          const double w = in[u + k];
+          bh[u] += w;
+          rh[u] += dk * w;
+          sh[u] += w * w;
+          dh[u] += bd[u + k];
+        }
       }
     }
-  }
+  });
 }
 
 // The planes, residual variances and normals of the windows that hold no bad pixel, from the
@@ -253,66 +272,68 @@ void fitCleanPlanes(const Detection& det, const WindowSums& sums, Scratch& scrat
   std::vector<float>& pvar = scratch.pvar;  // the window's residuals in depth (m^2; clean
                                             // windows only)
   std::vector<uint8_t>& unclean = scratch.unclean;  // the window holds a bad pixel or leaves
-  pa.assign(n, nan);                                // the image
-  pb.assign(n, nan);
-  pc.assign(n, nan);
-  pvar.assign(n, nan);
-  unclean.assign(n, 1);
-  std::vector<float>& nx = scratch.nx;
+  std::vector<float>& nx = scratch.nx;              // the image
   std::vector<float>& ny = scratch.ny;
   std::vector<float>& nz = scratch.nz;
-  nx.assign(n, nan);
-  ny.assign(n, nan);
-  nz.assign(n, nan);
-  std::vector<double> sum_w(width), sum_u(width), sum_v(width), sum_sq(width);
-  std::vector<float> sum_bad(width);
+  for (std::vector<float>* a : {&pa, &pb, &pc, &pvar, &nx, &ny, &nz}) a->resize(n);
+  unclean.resize(n);
   const float fx = static_cast<float>(cam.fx), fy = static_cast<float>(cam.fy);
   const float cx = static_cast<float>(cam.cx), cy = static_cast<float>(cam.cy);
-  for (int v = r; v < height - r; ++v) {
-    std::fill(sum_w.begin(), sum_w.end(), 0.0);
-    std::fill(sum_u.begin(), sum_u.end(), 0.0);
-    std::fill(sum_v.begin(), sum_v.end(), 0.0);
-    std::fill(sum_sq.begin(), sum_sq.end(), 0.0);
-    std::fill(sum_bad.begin(), sum_bad.end(), 0.0f);
-    for (int k = -r; k <= r; ++k) {
-      const size_t row = static_cast<size_t>(v + k) * width;
-      const double dk = static_cast<double>(k);
-      const double* bh = scratch.box_h.data() + row;
-      const double* rh = scratch.ramp_h.data() + row;
-      const double* sh = scratch.square_h.data() + row;
-      const float* dh = scratch.bad_h.data() + row;
+  forRowBands(0, height, [&](int v_begin, int v_end) {
+    std::vector<double> sum_w(width), sum_u(width), sum_v(width), sum_sq(width);
+    std::vector<float> sum_bad(width);
+    for (int v = v_begin; v < v_end; ++v) {
+      const size_t row = static_cast<size_t>(v) * width;
+      for (std::vector<float>* a : {&pa, &pb, &pc, &pvar, &nx, &ny, &nz}) {
+        std::fill(a->begin() + row, a->begin() + row + width, nan);
+      }
+      std::fill(unclean.begin() + row, unclean.begin() + row + width, 1);
+      if (v < r || v >= height - r) continue;
+      std::fill(sum_w.begin(), sum_w.end(), 0.0);
+      std::fill(sum_u.begin(), sum_u.end(), 0.0);
+      std::fill(sum_v.begin(), sum_v.end(), 0.0);
+      std::fill(sum_sq.begin(), sum_sq.end(), 0.0);
+      std::fill(sum_bad.begin(), sum_bad.end(), 0.0f);
+      for (int k = -r; k <= r; ++k) {
+        const size_t row_k = static_cast<size_t>(v + k) * width;
+        const double dk = static_cast<double>(k);
+        const double* bh = scratch.box_h.data() + row_k;
+        const double* rh = scratch.ramp_h.data() + row_k;
+        const double* sh = scratch.square_h.data() + row_k;
+        const float* dh = scratch.bad_h.data() + row_k;
+        for (int u = r; u < width - r; ++u) {
+          sum_w[u] += bh[u];
+          sum_u[u] += rh[u];
+          sum_v[u] += dk * bh[u];
+          sum_sq[u] += sh[u];
+          sum_bad[u] += dh[u];
+        }
+      }
+      const float dv = static_cast<float>(v) - cy;
       for (int u = r; u < width - r; ++u) {
-        sum_w[u] += bh[u];
-        sum_u[u] += rh[u];
-        sum_v[u] += dk * bh[u];
-        sum_sq[u] += sh[u];
-        sum_bad[u] += dh[u];
+        const bool ok = sum_bad[u] < 0.5f;
+        const float a = static_cast<float>(sum_u[u] * ka), b = static_cast<float>(sum_v[u] * ka),
+                    c = static_cast<float>(sum_w[u] * kc);
+        // Normal towards the sensor: -(a fx, b fy, c - a (u - cx) - b (v - cy)), normalised.
+        const float qx = a * fx, qy = b * fy, qz = c - a * (static_cast<float>(u) - cx) - b * dv;
+        const float s = -1.0f / std::sqrt(qx * qx + qy * qy + qz * qz);
+        if (!ok) continue;
+        pa[row + u] = a;
+        pb[row + u] = b;
+        pc[row + u] = c;
+        // Residual sum of squares of the fit (the basis 1, du, dv is orthogonal over the window).
+        const double residual =
+            sum_sq[u] - sum_w[u] * sum_w[u] * kc - (sum_u[u] * sum_u[u] + sum_v[u] * sum_v[u]) * ka;
+        const double c2 = static_cast<double>(c) * c;  // dz = -dw / w^2
+        pvar[row + u] =
+            static_cast<float>(std::max(residual, 0.0) / ((full_count - 3.0) * c2 * c2));
+        nx[row + u] = qx * s;
+        ny[row + u] = qy * s;
+        nz[row + u] = qz * s;
+        unclean[row + u] = 0;
       }
     }
-    const size_t row = static_cast<size_t>(v) * width;
-    const float dv = static_cast<float>(v) - cy;
-    for (int u = r; u < width - r; ++u) {
-      const bool ok = sum_bad[u] < 0.5f;
-      const float a = static_cast<float>(sum_u[u] * ka), b = static_cast<float>(sum_v[u] * ka),
-                  c = static_cast<float>(sum_w[u] * kc);
-      // Normal towards the sensor: -(a fx, b fy, c - a (u - cx) - b (v - cy)), normalised.
-      const float qx = a * fx, qy = b * fy, qz = c - a * (static_cast<float>(u) - cx) - b * dv;
-      const float s = -1.0f / std::sqrt(qx * qx + qy * qy + qz * qz);
-      if (!ok) continue;
-      pa[row + u] = a;
-      pb[row + u] = b;
-      pc[row + u] = c;
-      // Residual sum of squares of the fit (the basis 1, du, dv is orthogonal over the window).
-      const double residual =
-          sum_sq[u] - sum_w[u] * sum_w[u] * kc - (sum_u[u] * sum_u[u] + sum_v[u] * sum_v[u]) * ka;
-      const double c2 = static_cast<double>(c) * c;  // dz = -dw / w^2
-      pvar[row + u] = static_cast<float>(std::max(residual, 0.0) / ((full_count - 3.0) * c2 * c2));
-      nx[row + u] = qx * s;
-      ny[row + u] = qy * s;
-      nz[row + u] = qz * s;
-      unclean[row + u] = 0;
-    }
-  }
+  });
 }
 
 // Gated fits near jumps, missing returns and the image border: only the pixels of the
@@ -323,52 +344,54 @@ void fitGatedPlanes(const Detection& det, const WindowSums& sums, Scratch& scrat
   const CameraModel& cam = det.map.camera();
   const float jump_abs = det.jump_abs, jump_rel = det.jump_rel;
   const int min_gated = std::max(6, static_cast<int>(0.4 * sums.full_count));
-  for (int v = 0; v < height; ++v) {
-    for (int u = 0; u < width; ++u) {
-      const size_t i = static_cast<size_t>(v) * width + u;
-      if (!scratch.unclean[i]) continue;
-      const float zc = depth[i];
-      if (!(zc > 0.0f)) continue;
-      const float gate = jump_abs + jump_rel * zc;
-      double s_n = 0, s_u = 0, s_v = 0, s_uu = 0, s_uv = 0, s_vv = 0, s_w = 0, s_uw = 0, s_vw = 0;
-      for (int dv = -r; dv <= r; ++dv) {
-        const int vv = v + dv;
-        if (vv < 0 || vv >= height) continue;
-        for (int du = -r; du <= r; ++du) {
-          const int uu = u + du;
-          if (uu < 0 || uu >= width) continue;
-          const size_t j = static_cast<size_t>(vv) * width + uu;
-          const float z = depth[j];
-          if (!(z > 0.0f) || std::abs(z - zc) > gate) continue;
-          const double w = scratch.inv[j];
-          s_n += 1;
-          s_u += du;
-          s_v += dv;
-          s_uu += du * du;
-          s_uv += du * dv;
-          s_vv += dv * dv;
-          s_w += w;
-          s_uw += du * w;
-          s_vw += dv * w;
+  forRowBands(0, height, [&](int v_begin, int v_end) {
+    for (int v = v_begin; v < v_end; ++v) {
+      for (int u = 0; u < width; ++u) {
+        const size_t i = static_cast<size_t>(v) * width + u;
+        if (!scratch.unclean[i]) continue;
+        const float zc = depth[i];
+        if (!(zc > 0.0f)) continue;
+        const float gate = jump_abs + jump_rel * zc;
+        double s_n = 0, s_u = 0, s_v = 0, s_uu = 0, s_uv = 0, s_vv = 0, s_w = 0, s_uw = 0, s_vw = 0;
+        for (int dv = -r; dv <= r; ++dv) {
+          const int vv = v + dv;
+          if (vv < 0 || vv >= height) continue;
+          for (int du = -r; du <= r; ++du) {
+            const int uu = u + du;
+            if (uu < 0 || uu >= width) continue;
+            const size_t j = static_cast<size_t>(vv) * width + uu;
+            const float z = depth[j];
+            if (!(z > 0.0f) || std::abs(z - zc) > gate) continue;
+            const double w = scratch.inv[j];
+            s_n += 1;
+            s_u += du;
+            s_v += dv;
+            s_uu += du * du;
+            s_uv += du * dv;
+            s_vv += dv * dv;
+            s_w += w;
+            s_uw += du * w;
+            s_vw += dv * w;
+          }
         }
+        if (s_n < min_gated) continue;
+        Eigen::Matrix3d m;
+        m << s_uu, s_uv, s_u, s_uv, s_vv, s_v, s_u, s_v, s_n;
+        // The pixels must spread in both image directions (a line of pixels fixes no plane).
+        if (!(m.determinant() > 1e-3 * s_n * s_n * s_n)) continue;
+        const Eigen::Vector3d abc = m.inverse() * Eigen::Vector3d(s_uw, s_vw, s_w);
+        const Eigen::Vector3d q(abc[0] * cam.fx, abc[1] * cam.fy,
+                                abc[2] - abc[0] * (u - cam.cx) - abc[1] * (v - cam.cy));
+        if (!(q.norm() > 0.0)) continue;
+        const Eigen::Vector3d nrm = -q.normalized();
+        scratch.pa[i] = static_cast<float>(abc[0]);
+        scratch.pb[i] = static_cast<float>(abc[1]);
+        scratch.nx[i] = static_cast<float>(nrm.x());
+        scratch.ny[i] = static_cast<float>(nrm.y());
+        scratch.nz[i] = static_cast<float>(nrm.z());
       }
-      if (s_n < min_gated) continue;
-      Eigen::Matrix3d m;
-      m << s_uu, s_uv, s_u, s_uv, s_vv, s_v, s_u, s_v, s_n;
-      // The pixels must spread in both image directions (a line of pixels fixes no plane).
-      if (!(m.determinant() > 1e-3 * s_n * s_n * s_n)) continue;
-      const Eigen::Vector3d abc = m.inverse() * Eigen::Vector3d(s_uw, s_vw, s_w);
-      const Eigen::Vector3d q(abc[0] * cam.fx, abc[1] * cam.fy,
-                              abc[2] - abc[0] * (u - cam.cx) - abc[1] * (v - cam.cy));
-      if (!(q.norm() > 0.0)) continue;
-      const Eigen::Vector3d nrm = -q.normalized();
-      scratch.pa[i] = static_cast<float>(abc[0]);
-      scratch.pb[i] = static_cast<float>(abc[1]);
-      scratch.nx[i] = static_cast<float>(nrm.x());
-      scratch.ny[i] = static_cast<float>(nrm.y());
-      scratch.nz[i] = static_cast<float>(nrm.z());
     }
-  }
+  });
 }
 
 // The four directions of the crease and step tests.
@@ -392,23 +415,25 @@ void markCreases(const Detection& det, EdgeMap& edges, Scratch& scratch) {
   std::vector<uint8_t>& best_dir = scratch.best_dir;
   response.assign(det.n, 0.0f);
   best_dir.assign(det.n, 0);
-  for (int v = s; v < height - s; ++v) {
-    const size_t row = static_cast<size_t>(v) * width;
-    float* best = response.data() + row;
-    for (int d = 0; d < 4; ++d) {
-      const ptrdiff_t off = s * (static_cast<ptrdiff_t>(dirs[d][1]) * width + dirs[d][0]);
-      const float* ax = nx.data() + row - off;
-      const float* ay = ny.data() + row - off;
-      const float* az = nz.data() + row - off;
-      const float* bx = nx.data() + row + off;
-      const float* by = ny.data() + row + off;
-      const float* bz = nz.data() + row + off;
-      for (int u = s; u < width - s; ++u) {
-        const float resp = 1.0f - (ax[u] * bx[u] + ay[u] * by[u] + az[u] * bz[u]);
-        best[u] = resp > best[u] ? resp : best[u];  // NaN (a normal unknown) never wins
+  forRowBands(s, height - s, [&](int v_begin, int v_end) {
+    for (int v = v_begin; v < v_end; ++v) {
+      const size_t row = static_cast<size_t>(v) * width;
+      float* best = response.data() + row;
+      for (int d = 0; d < 4; ++d) {
+        const ptrdiff_t off = s * (static_cast<ptrdiff_t>(dirs[d][1]) * width + dirs[d][0]);
+        const float* ax = nx.data() + row - off;
+        const float* ay = ny.data() + row - off;
+        const float* az = nz.data() + row - off;
+        const float* bx = nx.data() + row + off;
+        const float* by = ny.data() + row + off;
+        const float* bz = nz.data() + row + off;
+        for (int u = s; u < width - s; ++u) {
+          const float resp = 1.0f - (ax[u] * bx[u] + ay[u] * by[u] + az[u] * bz[u]);
+          best[u] = resp > best[u] ? resp : best[u];  // NaN (a normal unknown) never wins
+        }
       }
     }
-  }
+  });
   // Candidates are checked in full: a continuous surface between the two windows (no bad
   // pixel on the way, and no step in depth larger than the planes' slopes explain: a depth
   // step below the jump threshold, where an outline meets the surface behind it, is not a
@@ -432,37 +457,44 @@ void markCreases(const Detection& det, EdgeMap& edges, Scratch& scratch) {
     }
     return true;
   };
-  for (int v = s; v < height - s; ++v) {
-    for (int u = s; u < width - s; ++u) {
-      const size_t i = static_cast<size_t>(v) * width + u;
-      if (!(response[i] > min_resp)) continue;
-      float best = 0.0f;
-      int best_d = 0;
-      if (bad[i] == 0.0f) {
-        for (int d = 0; d < 4; ++d) {
-          const ptrdiff_t off = s * (static_cast<ptrdiff_t>(dirs[d][1]) * width + dirs[d][0]);
-          const size_t ia = i - off, ib = i + off;
-          const float resp = 1.0f - (nx[ia] * nx[ib] + ny[ia] * ny[ib] + nz[ia] * nz[ib]);
-          if (resp > best && continuous(i, d)) {
-            best = resp;
-            best_d = d;
+  // Each pixel's response becomes that of its best continuous direction, from the normals and
+  // depths alone: the rows are independent.
+  forRowBands(s, height - s, [&](int v_begin, int v_end) {
+    for (int v = v_begin; v < v_end; ++v) {
+      for (int u = s; u < width - s; ++u) {
+        const size_t i = static_cast<size_t>(v) * width + u;
+        if (!(response[i] > min_resp)) continue;
+        float best = 0.0f;
+        int best_d = 0;
+        if (bad[i] == 0.0f) {
+          for (int d = 0; d < 4; ++d) {
+            const ptrdiff_t off = s * (static_cast<ptrdiff_t>(dirs[d][1]) * width + dirs[d][0]);
+            const size_t ia = i - off, ib = i + off;
+            const float resp = 1.0f - (nx[ia] * nx[ib] + ny[ia] * ny[ib] + nz[ia] * nz[ib]);
+            if (resp > best && continuous(i, d)) {
+              best = resp;
+              best_d = d;
+            }
           }
         }
+        response[i] = best;
+        best_dir[i] = static_cast<uint8_t>(best_d);
       }
-      response[i] = best;
-      best_dir[i] = static_cast<uint8_t>(best_d);
     }
-  }
-  for (int v = s + 1; v < height - s - 1; ++v) {
-    for (int u = s + 1; u < width - s - 1; ++u) {
-      const size_t i = static_cast<size_t>(v) * width + u;
-      const float resp = response[i];
-      if (!(resp > min_resp)) continue;
-      const int d = best_dir[i];
-      const ptrdiff_t step = static_cast<ptrdiff_t>(dirs[d][1]) * width + dirs[d][0];
-      if (resp >= response[i + step] && resp > response[i - step]) edges.kind[i] = EdgeKind::Crease;
+  });
+  forRowBands(s + 1, height - s - 1, [&](int v_begin, int v_end) {
+    for (int v = v_begin; v < v_end; ++v) {
+      for (int u = s + 1; u < width - s - 1; ++u) {
+        const size_t i = static_cast<size_t>(v) * width + u;
+        const float resp = response[i];
+        if (!(resp > min_resp)) continue;
+        const int d = best_dir[i];
+        const ptrdiff_t step = static_cast<ptrdiff_t>(dirs[d][1]) * width + dirs[d][0];
+        if (resp >= response[i + step] && resp > response[i - step])
+          edges.kind[i] = EdgeKind::Crease;
+      }
     }
-  }
+  });
 }
 
 // The map's noise, as the median variance of the clean fits' residuals (depth, m^2).
@@ -503,44 +535,47 @@ void stepResponse(const Detection& det, const WindowSums& sums, float noise_var,
   std::fill(response.begin(), response.end(), 0.0f);
   std::fill(best_dir.begin(), best_dir.end(), 0);
   const int m = 2 * r + 1;
-  for (int d = 0; d < 4; ++d) {
-    const float du = static_cast<float>(dirs[d][0]), dv = static_cast<float>(dirs[d][1]);
-    const ptrdiff_t step = static_cast<ptrdiff_t>(dirs[d][1]) * width + dirs[d][0];
-    const float inv_threshold2 = 1.0f / threshold2[d];
-    for (int v = m; v < height - m; ++v) {
-      const size_t row = static_cast<size_t>(v) * width;
-      const ptrdiff_t oa = -r * step, ob = (r + 1) * step;
-      float* best = response.data() + row;
-      uint8_t* dir = best_dir.data() + row;
-      const float* pa_a = scratch.pa.data() + row + oa;
-      const float* pb_a = scratch.pb.data() + row + oa;
-      const float* pc_a = scratch.pc.data() + row + oa;
-      const float* var_a = scratch.pvar.data() + row + oa;
-      const float* pa_b = scratch.pa.data() + row + ob;
-      const float* pb_b = scratch.pb.data() + row + ob;
-      const float* pc_b = scratch.pc.data() + row + ob;
-      const float* var_b = scratch.pvar.data() + row + ob;
-      for (int u = m; u < width - m; ++u) {
-        const float slope_a = pa_a[u] * du + pb_a[u] * dv, slope_b = pa_b[u] * du + pb_b[u] * dv;
-        const float wa = pc_a[u] + reach * slope_a;
-        const float wb = pc_b[u] - reach * slope_b;
-        // Two planes meeting anywhere between i and i + step (a crease, not a step) differ
-        // at the middle by up to half their difference of slope.
-        const float excess = std::abs(wa - wb) - 0.5f * std::abs(slope_a - slope_b);
-        const float q = wa * wb;                                         // dz = dw / (wa wb)
-        const bool planar = var_a[u] <= max_var && var_b[u] <= max_var;  // NaN: unclean
-        // A step when excess / q exceeds the threshold; tested without dividing, since
-        // almost every pixel stops here.
-        const float excess2 = excess * excess * inv_threshold2;
-        if (!(planar && excess > 0.0f && excess2 > q * q)) continue;
-        const float resp = excess2 / (q * q);
-        if (resp > std::abs(best[u])) {
-          best[u] = wa > wb ? resp : -resp;
-          dir[u] = static_cast<uint8_t>(d);
+  // Rows in bands, each pixel's directions in order.
+  forRowBands(m, height - m, [&](int v_begin, int v_end) {
+    for (int d = 0; d < 4; ++d) {
+      const float du = static_cast<float>(dirs[d][0]), dv = static_cast<float>(dirs[d][1]);
+      const ptrdiff_t step = static_cast<ptrdiff_t>(dirs[d][1]) * width + dirs[d][0];
+      const float inv_threshold2 = 1.0f / threshold2[d];
+      for (int v = v_begin; v < v_end; ++v) {
+        const size_t row = static_cast<size_t>(v) * width;
+        const ptrdiff_t oa = -r * step, ob = (r + 1) * step;
+        float* best = response.data() + row;
+        uint8_t* dir = best_dir.data() + row;
+        const float* pa_a = scratch.pa.data() + row + oa;
+        const float* pb_a = scratch.pb.data() + row + oa;
+        const float* pc_a = scratch.pc.data() + row + oa;
+        const float* var_a = scratch.pvar.data() + row + oa;
+        const float* pa_b = scratch.pa.data() + row + ob;
+        const float* pb_b = scratch.pb.data() + row + ob;
+        const float* pc_b = scratch.pc.data() + row + ob;
+        const float* var_b = scratch.pvar.data() + row + ob;
+        for (int u = m; u < width - m; ++u) {
+          const float slope_a = pa_a[u] * du + pb_a[u] * dv, slope_b = pa_b[u] * du + pb_b[u] * dv;
+          const float wa = pc_a[u] + reach * slope_a;
+          const float wb = pc_b[u] - reach * slope_b;
+          // Two planes meeting anywhere between i and i + step (a crease, not a step) differ
+          // at the middle by up to half their difference of slope.
+          const float excess = std::abs(wa - wb) - 0.5f * std::abs(slope_a - slope_b);
+          const float q = wa * wb;                                         // dz = dw / (wa wb)
+          const bool planar = var_a[u] <= max_var && var_b[u] <= max_var;  // NaN: unclean
+          // A step when excess / q exceeds the threshold; tested without dividing, since
+          // almost every pixel stops here.
+          const float excess2 = excess * excess * inv_threshold2;
+          if (!(planar && excess > 0.0f && excess2 > q * q)) continue;
+          const float resp = excess2 / (q * q);
+          if (resp > std::abs(best[u])) {
+            best[u] = wa > wb ? resp : -resp;
+            dir[u] = static_cast<uint8_t>(d);
+          }
         }
       }
     }
-  }
+  });
 }
 
 // Non-maximum suppression of the step response along its direction keeps one pair per
