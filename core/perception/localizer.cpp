@@ -1238,6 +1238,20 @@ struct Hypotheses {
   }
 };
 
+// Runs generate(k, part) for k in [0, n) on the task pool, each into a part of its own, then
+// appends the parts to `out` in the order of k: the hypotheses come in the order one thread
+// would have found them.
+template <typename Generate>
+void generateInOrder(size_t n, Hypotheses& out, const Generate& generate) {
+  std::vector<Hypotheses> parts(n, Hypotheses{out.search, {}, 0});
+  forEachIndependent(n, [&](size_t k, Scratch&) { generate(k, parts[k]); });
+  for (Hypotheses& part : parts) {
+    out.generated += part.generated;
+    out.candidates.insert(out.candidates.end(), std::make_move_iterator(part.candidates.begin()),
+                          std::make_move_iterator(part.candidates.end()));
+  }
+}
+
 // Two scene segments on non-parallel lines matched to a model edge pair of the same angle
 // and distance.
 void hypothesesFromPairs(const std::vector<int>& pairable, Hypotheses& out) {
@@ -1247,7 +1261,8 @@ void hypothesesFromPairs(const std::vector<int>& pairable, Hypotheses& out) {
   const auto& segs = ctx.segments;
   const int n_pair = static_cast<int>(pairable.size());
   const double cos_flat = std::cos(kMinPairAngle);
-  for (int ia = 0; ia < n_pair; ++ia) {
+  generateInOrder(static_cast<size_t>(n_pair), out, [&](size_t k, Hypotheses& part) {
+    const int ia = static_cast<int>(k);
     for (int ib = ia + 1; ib < n_pair; ++ib) {
       const int a = pairable[ia], b = pairable[ib];
       const Eigen::Vector3d ua = segs[a].direction(), ub = segs[b].direction();
@@ -1275,12 +1290,12 @@ void hypothesesFromPairs(const std::vector<int>& pairable, Hypotheses& out) {
             Pose pose = Pose::Identity();
             pose.linear() = r;
             pose.translation() = 0.5 * ((cs.c1 - r * it->ci) + (cs.c2 - r * it->cj));
-            out.consider(pose, a, it->i, b, it->j);
+            part.consider(pose, a, it->i, b, it->j);
           }
         }
       }
     }
-  }
+  });
 }
 
 // Parallel pairs: two scene segments on parallel lines matched to two parallel model edges
@@ -1293,7 +1308,8 @@ void hypothesesFromParallelPairs(const std::vector<int>& pairable, Hypotheses& o
   const auto& segs = ctx.segments;
   const int n_pair = static_cast<int>(pairable.size());
   const double cos_parallel = std::cos(options.angle_tolerance);
-  for (int ia = 0; ia < n_pair; ++ia) {
+  generateInOrder(static_cast<size_t>(n_pair), out, [&](size_t k, Hypotheses& part) {
+    const int ia = static_cast<int>(k);
     for (int ib = 0; ib < n_pair; ++ib) {
       if (ia == ib) continue;
       const int a = pairable[ia], b = pairable[ib];
@@ -1341,12 +1357,12 @@ void hypothesesFromParallelPairs(const std::vector<int>& pairable, Hypotheses& o
             pose.linear() = r;
             const double shift = (seg_end - (base + r * model_end)).dot(dir_c);
             pose.translation() = base + shift * dir_c;
-            out.consider(pose, a, it->i, b, it->j);
+            part.consider(pose, a, it->i, b, it->j);
           }
         }
       }
     }
-  }
+  });
 }
 
 // An inclined edge of a placement (a part tipped onto a slanted face), its ends pa and pb
@@ -1439,19 +1455,20 @@ void hypothesesOnLevelEdge(const std::vector<int>& pairable,
 // edges are hidden or too short to be fitted.
 void hypothesesFromRestingSegments(const std::vector<int>& pairable, Hypotheses& out) {
   const Localizer::Prepared& model = out.search.ctx.model;
-  for (const auto& placement : model.placements) {
-    for (size_t e = 0; e < model.edges.size(); ++e) {
-      const auto& me = model.edges[e];
-      const Eigen::Vector3d pa = placement.rotation * me.p0 + Eigen::Vector3d(0, 0, placement.lift);
-      const Eigen::Vector3d pb =
-          placement.rotation * (me.p0 + me.length * me.dir) + Eigen::Vector3d(0, 0, placement.lift);
-      if (std::abs(pa.z() - pb.z()) > 0.004) {
-        hypothesesOnInclinedEdge(pairable, placement, static_cast<int>(e), pa, pb, out);
-      } else {
-        hypothesesOnLevelEdge(pairable, placement, static_cast<int>(e), pa, pb, out);
-      }
+  const size_t n_edges = model.edges.size();
+  generateInOrder(model.placements.size() * n_edges, out, [&](size_t k, Hypotheses& part) {
+    const auto& placement = model.placements[k / n_edges];
+    const size_t e = k % n_edges;
+    const auto& me = model.edges[e];
+    const Eigen::Vector3d pa = placement.rotation * me.p0 + Eigen::Vector3d(0, 0, placement.lift);
+    const Eigen::Vector3d pb =
+        placement.rotation * (me.p0 + me.length * me.dir) + Eigen::Vector3d(0, 0, placement.lift);
+    if (std::abs(pa.z() - pb.z()) > 0.004) {
+      hypothesesOnInclinedEdge(pairable, placement, static_cast<int>(e), pa, pb, part);
+    } else {
+      hypothesesOnLevelEdge(pairable, placement, static_cast<int>(e), pa, pb, part);
     }
-  }
+  });
 }
 
 // One representative per pose (up to the model's symmetries), best supported first, at most
