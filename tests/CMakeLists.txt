@@ -39,6 +39,12 @@ if(HANDEY_BUILD_UI AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/ui/CMakeLists.txt)
   add_subdirectory(ui)
 endif()
 
+# The localizer's test runs it on one thread of the task pool too (tbb::global_control).
+if(TARGET handey_test_perception)
+  find_package(TBB REQUIRED)
+  target_link_libraries(handey_test_perception PRIVATE TBB::tbb)
+endif()
+
 # The placements data test checks them against a convex hull of its own (qhull called directly).
 if(TARGET handey_test_planning_data)
   find_package(Qhull REQUIRED)

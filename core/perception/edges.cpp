@@ -2,6 +2,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
@@ -95,12 +96,15 @@ Scratch& threadScratch() {
 
 // Runs body(v0, v1) over bands of the rows [begin, end) on the task pool. For the steps whose
 // rows are independent (each row writes only its own pixels, from inputs no row writes): the
-// result does not depend on the threads.
+// result does not depend on the threads. Isolated: a thread waiting for the others takes none
+// of a caller's other tasks (another detection on this thread would reuse its scratch).
 template <typename Body>
 void forRowBands(int begin, int end, const Body& body) {
   if (begin >= end) return;
-  tbb::parallel_for(tbb::blocked_range<int>(begin, end, 16),
-                    [&](const tbb::blocked_range<int>& rows) { body(rows.begin(), rows.end()); });
+  tbb::this_task_arena::isolate([&] {
+    tbb::parallel_for(tbb::blocked_range<int>(begin, end, 16),
+                      [&](const tbb::blocked_range<int>& rows) { body(rows.begin(), rows.end()); });
+  });
 }
 
 // A window whose residuals vary more than this many times the map's median fits no plane (it
@@ -676,6 +680,10 @@ EdgeMap detectEdges(const DepthMap& map, const EdgeOptions& options) {
   EdgeMap edges;
   detectInto(map, options, edges, threadScratch());
   return edges;
+}
+
+void detectEdges(const DepthMap& map, const EdgeOptions& options, EdgeMap& edges) {
+  detectInto(map, options, edges, threadScratch());
 }
 
 namespace {

@@ -84,6 +84,9 @@ struct Segment3 {
 /// depth, or options out of range (e.g. normal_window outside [1, 10]). Keeps about 26 MB
 /// of scratch memory per calling thread between calls for a 640 x 480 map (thread-safe).
 EdgeMap detectEdges(const DepthMap& map, const EdgeOptions& options = {});
+/// The same into `edges`, reusing its buffers: a caller detecting edges in many maps of one
+/// size (the localizer) takes no fresh pages for each (4.3 MB at 640 x 480).
+void detectEdges(const DepthMap& map, const EdgeOptions& options, EdgeMap& edges);
 
 /// Links the edge pixels into chains, splits them at corners and fits each straight piece
 /// robustly (outlying pixels rejected) into a 3-D segment. Segments shorter than min_length

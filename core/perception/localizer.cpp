@@ -2,6 +2,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
@@ -381,21 +382,37 @@ Context makeContext(const DepthMap& map, const LocateOptions& options,
   return ctx;
 }
 
-// Distance (pixels) from every pixel to the nearest jump or crease pixel.
-std::vector<float> edgeDistanceField(const EdgeMap& edges) {
-  cv::Mat mask(edges.height, edges.width, CV_8U);
+// One map's edges and the distance field the hypotheses are checked on, kept per thread for
+// the next map: fresh pages for each (some 7 MB at 640 x 480) cost more than filling them.
+// A thread's buffers serve one locate() or verify() at a time: the localizer's parallel
+// steps are isolated, so a thread waiting in one never starts another on the same thread.
+struct MapBuffers {
+  EdgeMap edges;
+  cv::Mat mask, dist;
+  std::vector<float> distance;  // pixels to the nearest edge pixel
+};
+
+MapBuffers& mapBuffers() {
+  thread_local MapBuffers buffers;
+  return buffers;
+}
+
+// The distance (pixels) from every pixel to the nearest jump or crease pixel of
+// buffers.edges, into buffers.distance.
+void edgeDistanceField(MapBuffers& buffers) {
+  const EdgeMap& edges = buffers.edges;
+  buffers.mask.create(edges.height, edges.width, CV_8U);
   for (int v = 0; v < edges.height; ++v) {
-    auto* row = mask.ptr<uint8_t>(v);
+    auto* row = buffers.mask.ptr<uint8_t>(v);
     for (int u = 0; u < edges.width; ++u) row[u] = edges.at(u, v) == EdgeKind::None ? 255 : 0;
   }
-  cv::Mat dist;
-  cv::distanceTransform(mask, dist, cv::DIST_L2, 3);
-  std::vector<float> out(static_cast<size_t>(edges.width) * edges.height);
+  cv::distanceTransform(buffers.mask, buffers.dist, cv::DIST_L2, 3);
+  std::vector<float>& out = buffers.distance;
+  out.resize(static_cast<size_t>(edges.width) * edges.height);
   for (int v = 0; v < edges.height; ++v) {
-    const float* row = dist.ptr<float>(v);
+    const float* row = buffers.dist.ptr<float>(v);
     std::copy(row, row + edges.width, out.begin() + static_cast<size_t>(v) * edges.width);
   }
-  return out;
 }
 
 // The model rendered at a pose: per pixel of a window around its image, the depth of the
@@ -567,11 +584,16 @@ struct Scratch {
 // Runs body(k, scratch) for k in [0, n) on the threads of the task pool, each call with a
 // scratch of its thread. The calls must be independent: each writes only its own results,
 // so what they compute does not depend on which thread runs which or in what order.
+// Isolated: a thread waiting for the others takes none of a caller's other tasks (another
+// locate() on this thread would reuse the buffers this one holds, see mapBuffers).
 template <typename Body>
 void forEachIndependent(size_t n, const Body& body) {
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1), [&](const tbb::blocked_range<size_t>& r) {
-    thread_local Scratch scratch;
-    for (size_t k = r.begin(); k != r.end(); ++k) body(k, scratch);
+  tbb::this_task_arena::isolate([&] {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1),
+                      [&](const tbb::blocked_range<size_t>& r) {
+                        thread_local Scratch scratch;
+                        for (size_t k = r.begin(); k != r.end(); ++k) body(k, scratch);
+                      });
   });
 }
 
@@ -1159,11 +1181,12 @@ LocateReport Localizer::locate(const DepthMap& map, const LocateOptions& options
   const auto t_start = Clock::now();
   // The edge detector keeps its own (1 mm) thresholds: tuned to the sensor's noise, they
   // drop the short edges of small parts at 2 mm, and spurious creases cost less than that.
-  const EdgeMap edges = detectEdges(map, options.edges);
-  std::vector<Segment3> segments = fitSegments(map, edges, options.edges);
-  const std::vector<float> distance = edgeDistanceField(edges);
+  MapBuffers& buffers = mapBuffers();
+  detectEdges(map, options.edges, buffers.edges);
+  std::vector<Segment3> segments = fitSegments(map, buffers.edges, options.edges);
+  edgeDistanceField(buffers);
   const double edges_ms = msSince(t_start);
-  LocateReport report = locateWith(map, std::move(segments), distance, options);
+  LocateReport report = locateWith(map, std::move(segments), buffers.distance, options);
   report.time_edges_ms = edges_ms;
   report.time_total_ms += edges_ms;
   return report;
@@ -1174,8 +1197,10 @@ LocateReport Localizer::locate(const DepthMap& map, std::vector<Segment3> segmen
   HANDEY_THROW_UNLESS(!map.data().empty() && map.width() > 0 && map.height() > 0, "", "depth",
                       "the depth map is empty");
   HANDEY_THROW_UNLESS(map.validCount() > 0, "", "depth", "the depth map has no valid pixel");
-  return locateWith(map, std::move(segments), edgeDistanceField(detectEdges(map, options.edges)),
-                    options);
+  MapBuffers& buffers = mapBuffers();
+  detectEdges(map, options.edges, buffers.edges);
+  edgeDistanceField(buffers);
+  return locateWith(map, std::move(segments), buffers.distance, options);
 }
 
 namespace {
@@ -1772,8 +1797,10 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
 
 PoseHypothesis Localizer::verify(const DepthMap& map, const std::vector<Segment3>& segments,
                                  const Pose& model_in_camera, const LocateOptions& options) const {
-  const std::vector<float> distance = edgeDistanceField(detectEdges(map, options.edges));
-  const Context ctx = makeContext(map, options, *prepared_, segments, &distance);
+  MapBuffers& buffers = mapBuffers();
+  detectEdges(map, options.edges, buffers.edges);
+  edgeDistanceField(buffers);
+  const Context ctx = makeContext(map, options, *prepared_, segments, &buffers.distance);
   Scratch zbuf;
   const Evaluation ev = evaluate(ctx, model_in_camera, zbuf);
   PoseHypothesis h = toHypothesis(map, model_in_camera, ev);

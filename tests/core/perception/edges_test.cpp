@@ -464,6 +464,31 @@ TEST(EdgesDeterminism, TheSameMapGivesTheSameSegments) {
   }
 }
 
+// The edges detected into a reused map are those detected into a fresh one, whatever the
+// size of the map it held before.
+TEST(EdgesDeterminism, AReusedEdgeMapGivesWhatAFreshOneDoes) {
+  const CubeView view = cubeView(0.001, 11);
+  CameraModel small = view.map.camera();
+  small.width = 320;
+  small.height = 200;
+  DepthMap other(small);
+  for (int v = 0; v < small.height; ++v) {
+    for (int u = 0; u < small.width; ++u) other.at(u, v) = view.map.at(u + 160, v + 140);
+  }
+  EdgeMap reused;
+  for (const DepthMap* map : {&view.map, static_cast<const DepthMap*>(&other), &view.map}) {
+    detectEdges(*map, EdgeOptions{}, reused);
+    const EdgeMap fresh = detectEdges(*map);
+    EXPECT_EQ(reused.width, fresh.width);
+    EXPECT_EQ(reused.height, fresh.height);
+    EXPECT_EQ(reused.kind, fresh.kind);
+    ASSERT_EQ(reused.normals.size(), fresh.normals.size());
+    EXPECT_TRUE(
+        std::equal(reused.normals.begin(), reused.normals.end(), fresh.normals.begin(),
+                   [](const Eigen::Vector3f& a, const Eigen::Vector3f& b) { return a == b; }));
+  }
+}
+
 TEST(EdgesInput, MapsWithoutPixelsAndBadValuesAreRejected) {
   CameraModel empty;
   empty.width = 0;

@@ -1,6 +1,7 @@
 #include "core/perception/localizer.hpp"
 
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <Eigen/Geometry>
 #include <cmath>
@@ -151,6 +152,49 @@ TEST(Localizer, FindsPartAInTheFigure1Workcell) {
   const DepthMap map = render(scene, scene.range_finder.noise_sigma, 1);
   expectLocated(localizer, map, optionsFor(scene, scene.range_finder.noise_sigma),
                 scene.body("A").pose, "figure 1");
+}
+
+// The hypotheses are verified and refined on the task pool: one thread gives the same answer,
+// bit for bit, and so do calls that reuse a thread's buffers for maps of other sizes.
+TEST(Localizer, TheAnswerDoesNotDependOnTheThreads) {
+  const Scene scene = figure1();
+  const Localizer localizer(scene.body("A").geometry);
+  const DepthMap map = render(scene, scene.range_finder.noise_sigma, 3);
+  LocateOptions options = optionsFor(scene, scene.range_finder.noise_sigma);
+  options.resting_on_support = true;
+  auto expectSame = [](const LocateReport& a, const LocateReport& b) {
+    ASSERT_EQ(a.found, b.found);
+    EXPECT_EQ(a.hypotheses_generated, b.hypotheses_generated);
+    EXPECT_EQ(a.hypotheses_verified, b.hypotheses_verified);
+    EXPECT_EQ(a.best_score_seen, b.best_score_seen);
+    EXPECT_EQ(a.best.score, b.best.score);
+    EXPECT_EQ(a.best.predicted, b.best.predicted);
+    EXPECT_EQ(a.best.explained, b.best.explained);
+    EXPECT_TRUE(a.best.model_in_camera.matrix() == b.best.model_in_camera.matrix());
+    ASSERT_EQ(a.alternatives.size(), b.alternatives.size());
+    for (size_t k = 0; k < a.alternatives.size(); ++k) {
+      EXPECT_TRUE(a.alternatives[k].model_in_camera.matrix() ==
+                  b.alternatives[k].model_in_camera.matrix());
+    }
+  };
+  const LocateReport pooled = localizer.locate(map, options);
+  ASSERT_TRUE(pooled.found) << pooled.reason;
+  LocateReport single;
+  {
+    const tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
+    single = localizer.locate(map, options);
+  }
+  expectSame(pooled, single);
+  // A smaller map first (another camera): the buffers kept for the next map are resized.
+  CameraModel small = map.camera();
+  small.width = 320;
+  small.height = 240;
+  DepthMap other(small);
+  for (int v = 0; v < small.height; ++v) {
+    for (int u = 0; u < small.width; ++u) other.at(u, v) = map.at(u + 160, v + 120);
+  }
+  localizer.locate(other, options);
+  expectSame(pooled, localizer.locate(map, options));
 }
 
 TEST(Localizer, SeededPosesInTheVAreaWithNoise) {
