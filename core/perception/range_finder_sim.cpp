@@ -1,6 +1,9 @@
 #include "core/perception/range_finder_sim.hpp"
 
 #include <embree3/rtcore.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cmath>
@@ -216,71 +219,80 @@ DepthMap RangeFinderSim::render(const CameraModel& camera, const RangeSimOptions
     d = rotation * d_cam;
   };
 
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
   // Packets of 8 neighbouring pixels are coherent rays: about twice the single-ray speed.
   const bool packets =
       rtcGetDeviceProperty(impl_->device.get(), RTC_DEVICE_PROPERTY_NATIVE_RAY8_SUPPORTED) != 0;
-  if (packets) {
-    context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-    constexpr int kPacket = 8;
-    Eigen::Vector3d d_cam[kPacket], d[kPacket];
-    for (int v = 0; v < camera.height; ++v) {
-      for (int u0 = 0; u0 < camera.width; u0 += kPacket) {
-        alignas(32) int valid[kPacket];
-        alignas(32) RTCRayHit8 rh;
-        for (int i = 0; i < kPacket; ++i) {
-          const int u = u0 + i;
-          valid[i] = u < camera.width ? -1 : 0;
-          directions(std::min(u, camera.width - 1), v, d_cam[i], d[i]);
-          rh.ray.org_x[i] = static_cast<float>(origin.x());
-          rh.ray.org_y[i] = static_cast<float>(origin.y());
-          rh.ray.org_z[i] = static_cast<float>(origin.z());
-          rh.ray.dir_x[i] = static_cast<float>(d[i].x());
-          rh.ray.dir_y[i] = static_cast<float>(d[i].y());
-          rh.ray.dir_z[i] = static_cast<float>(d[i].z());
-          rh.ray.tnear[i] = 0.0f;
-          rh.ray.tfar[i] = t_far;
-          rh.ray.time[i] = 0.0f;
-          rh.ray.mask[i] = 0xFFFFFFFFu;
-          rh.ray.id[i] = 0;
-          rh.ray.flags[i] = 0;
-          rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
-          rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
+  // Each pixel's ray is cast and measured on its own: bands of rows on the task pool give the
+  // same map whatever the threads (isolated: a waiting thread takes none of a caller's tasks).
+  auto castRows = [&](int v_begin, int v_end) {
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    if (packets) {
+      context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+      constexpr int kPacket = 8;
+      Eigen::Vector3d d_cam[kPacket], d[kPacket];
+      for (int v = v_begin; v < v_end; ++v) {
+        for (int u0 = 0; u0 < camera.width; u0 += kPacket) {
+          alignas(32) int valid[kPacket];
+          alignas(32) RTCRayHit8 rh;
+          for (int i = 0; i < kPacket; ++i) {
+            const int u = u0 + i;
+            valid[i] = u < camera.width ? -1 : 0;
+            directions(std::min(u, camera.width - 1), v, d_cam[i], d[i]);
+            rh.ray.org_x[i] = static_cast<float>(origin.x());
+            rh.ray.org_y[i] = static_cast<float>(origin.y());
+            rh.ray.org_z[i] = static_cast<float>(origin.z());
+            rh.ray.dir_x[i] = static_cast<float>(d[i].x());
+            rh.ray.dir_y[i] = static_cast<float>(d[i].y());
+            rh.ray.dir_z[i] = static_cast<float>(d[i].z());
+            rh.ray.tnear[i] = 0.0f;
+            rh.ray.tfar[i] = t_far;
+            rh.ray.time[i] = 0.0f;
+            rh.ray.mask[i] = 0xFFFFFFFFu;
+            rh.ray.id[i] = 0;
+            rh.ray.flags[i] = 0;
+            rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+            rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
+          }
+          rtcIntersect8(valid, scene, &context, &rh);
+          for (int i = 0; i < kPacket && u0 + i < camera.width; ++i) {
+            if (rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) continue;
+            measure(u0 + i, v, d_cam[i], d[i], rh.hit.geomID[i], rh.hit.primID[i], rh.ray.tfar[i]);
+          }
         }
-        rtcIntersect8(valid, scene, &context, &rh);
-        for (int i = 0; i < kPacket && u0 + i < camera.width; ++i) {
-          if (rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) continue;
-          measure(u0 + i, v, d_cam[i], d[i], rh.hit.geomID[i], rh.hit.primID[i], rh.ray.tfar[i]);
+      }
+    } else {
+      for (int v = v_begin; v < v_end; ++v) {
+        for (int u = 0; u < camera.width; ++u) {
+          Eigen::Vector3d d_cam, d;
+          directions(u, v, d_cam, d);
+          RTCRayHit rh;
+          rh.ray.org_x = static_cast<float>(origin.x());
+          rh.ray.org_y = static_cast<float>(origin.y());
+          rh.ray.org_z = static_cast<float>(origin.z());
+          rh.ray.dir_x = static_cast<float>(d.x());
+          rh.ray.dir_y = static_cast<float>(d.y());
+          rh.ray.dir_z = static_cast<float>(d.z());
+          rh.ray.tnear = 0.0f;
+          rh.ray.tfar = t_far;
+          rh.ray.time = 0.0f;
+          rh.ray.mask = 0xFFFFFFFFu;
+          rh.ray.id = 0;
+          rh.ray.flags = 0;
+          rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+          rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+          rtcIntersect1(scene, &context, &rh);
+          if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
+          measure(u, v, d_cam, d, rh.hit.geomID, rh.hit.primID, rh.ray.tfar);
         }
       }
     }
-  } else {
-    for (int v = 0; v < camera.height; ++v) {
-      for (int u = 0; u < camera.width; ++u) {
-        Eigen::Vector3d d_cam, d;
-        directions(u, v, d_cam, d);
-        RTCRayHit rh;
-        rh.ray.org_x = static_cast<float>(origin.x());
-        rh.ray.org_y = static_cast<float>(origin.y());
-        rh.ray.org_z = static_cast<float>(origin.z());
-        rh.ray.dir_x = static_cast<float>(d.x());
-        rh.ray.dir_y = static_cast<float>(d.y());
-        rh.ray.dir_z = static_cast<float>(d.z());
-        rh.ray.tnear = 0.0f;
-        rh.ray.tfar = t_far;
-        rh.ray.time = 0.0f;
-        rh.ray.mask = 0xFFFFFFFFu;
-        rh.ray.id = 0;
-        rh.ray.flags = 0;
-        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-        rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-        rtcIntersect1(scene, &context, &rh);
-        if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
-        measure(u, v, d_cam, d, rh.hit.geomID, rh.hit.primID, rh.ray.tfar);
-      }
-    }
-  }
+  };
+  tbb::this_task_arena::isolate([&] {
+    tbb::parallel_for(
+        tbb::blocked_range<int>(0, camera.height, 8),
+        [&](const tbb::blocked_range<int>& rows) { castRows(rows.begin(), rows.end()); });
+  });
 
   // Random effects in a second pass, pixel by pixel in row-major order, so the stream of
   // draws (hence the map) depends only on the seed and the geometry.
