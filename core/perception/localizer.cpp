@@ -1,5 +1,9 @@
 #include "core/perception/localizer.hpp"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
@@ -288,6 +292,46 @@ struct Evaluation {
   int edge_considered = 0, edge_supported = 0;
 };
 
+// The ray (x, y, 1) of each pixel of a camera in its optical frame, and its length: computed
+// once rather than at every pixel of every hypothesis (by the same operations: the same values).
+struct PixelRays {
+  int width = 0, height = 0;
+  double fx = 0.0, fy = 0.0, cx = 0.0, cy = 0.0;
+  std::vector<double> x, y, length;
+};
+
+// The rays of the camera, kept per thread for the next map of the same camera (a fresh table
+// of a few megabytes per call costs more in page faults than it saves). Shared: a context
+// holding the rays of one camera keeps them when the thread goes on to another.
+std::shared_ptr<const PixelRays> pixelRays(const CameraModel& cam) {
+  thread_local std::shared_ptr<const PixelRays> cached;
+  if (cached && cached->width == cam.width && cached->height == cam.height &&
+      cached->fx == cam.fx && cached->fy == cam.fy && cached->cx == cam.cx &&
+      cached->cy == cam.cy) {
+    return cached;
+  }
+  auto rays = std::make_shared<PixelRays>();
+  rays->width = cam.width;
+  rays->height = cam.height;
+  rays->fx = cam.fx;
+  rays->fy = cam.fy;
+  rays->cx = cam.cx;
+  rays->cy = cam.cy;
+  rays->x.resize(static_cast<size_t>(cam.width));
+  rays->y.resize(static_cast<size_t>(cam.height));
+  rays->length.resize(static_cast<size_t>(cam.width) * cam.height);
+  for (int u = 0; u < cam.width; ++u) rays->x[u] = (u - cam.cx) / cam.fx;
+  for (int v = 0; v < cam.height; ++v) rays->y[v] = (v - cam.cy) / cam.fy;
+  for (int v = 0; v < cam.height; ++v) {
+    for (int u = 0; u < cam.width; ++u) {
+      rays->length[static_cast<size_t>(v) * cam.width + u] =
+          Eigen::Vector3d(rays->x[u], rays->y[v], 1.0).norm();
+    }
+  }
+  cached = rays;
+  return cached;
+}
+
 struct Context {
   const DepthMap& map;
   const LocateOptions& options;
@@ -307,6 +351,11 @@ struct Context {
   double heightAboveTable(const Eigen::Vector3d& p_camera) const {
     return table_normal.dot(p_camera) + table_offset;
   }
+  std::shared_ptr<const PixelRays> rays = nullptr;  // of the map's camera
+  Eigen::Vector3d ray(int u, int v) const { return {rays->x[u], rays->y[v], 1.0}; }
+  double rayLength(int u, int v) const {
+    return rays->length[static_cast<size_t>(v) * rays->x.size() + u];
+  }
 };
 
 Context makeContext(const DepthMap& map, const LocateOptions& options,
@@ -325,24 +374,41 @@ Context makeContext(const DepthMap& map, const LocateOptions& options,
     ctx.table_normal = camera.linear().transpose() * Eigen::Vector3d::UnitZ();
     ctx.table_offset = camera.translation().z() - options.region.min.z();
   }
+  ctx.rays = pixelRays(map.camera());
   return ctx;
 }
 
-// Distance (pixels) from every pixel to the nearest jump or crease pixel.
-std::vector<float> edgeDistanceField(const EdgeMap& edges) {
-  cv::Mat mask(edges.height, edges.width, CV_8U);
+// One map's edges and the distance field the hypotheses are checked on, kept per thread for
+// the next map: fresh pages for each (some 7 MB at 640 x 480) cost more than filling them.
+// A thread's buffers serve one locate() or verify() at a time: the localizer's parallel
+// steps are isolated, so a thread waiting in one never starts another on the same thread.
+struct MapBuffers {
+  EdgeMap edges;
+  cv::Mat mask, dist;
+  std::vector<float> distance;  // pixels to the nearest edge pixel
+};
+
+MapBuffers& mapBuffers() {
+  thread_local MapBuffers buffers;
+  return buffers;
+}
+
+// The distance (pixels) from every pixel to the nearest jump or crease pixel of
+// buffers.edges, into buffers.distance.
+void edgeDistanceField(MapBuffers& buffers) {
+  const EdgeMap& edges = buffers.edges;
+  buffers.mask.create(edges.height, edges.width, CV_8U);
   for (int v = 0; v < edges.height; ++v) {
-    auto* row = mask.ptr<uint8_t>(v);
+    auto* row = buffers.mask.ptr<uint8_t>(v);
     for (int u = 0; u < edges.width; ++u) row[u] = edges.at(u, v) == EdgeKind::None ? 255 : 0;
   }
-  cv::Mat dist;
-  cv::distanceTransform(mask, dist, cv::DIST_L2, 3);
-  std::vector<float> out(static_cast<size_t>(edges.width) * edges.height);
+  cv::distanceTransform(buffers.mask, buffers.dist, cv::DIST_L2, 3);
+  std::vector<float>& out = buffers.distance;
+  out.resize(static_cast<size_t>(edges.width) * edges.height);
   for (int v = 0; v < edges.height; ++v) {
-    const float* row = dist.ptr<float>(v);
+    const float* row = buffers.dist.ptr<float>(v);
     std::copy(row, row + edges.width, out.begin() + static_cast<size_t>(v) * edges.width);
   }
-  return out;
 }
 
 // The model rendered at a pose: per pixel of a window around its image, the depth of the
@@ -400,36 +466,96 @@ bool renderModel(const Context& ctx, const Pose& pose, Rendered& out, int margin
   out.normal.resize(nf);
   out.offset.resize(nf);
   const Eigen::Matrix3d r = pose.linear();
+  // planeDepth's column term n.x (u - cx) / fx of the face being drawn, per column of the
+  // window: computed once per column rather than once per pixel.
+  thread_local std::vector<double> column_term;
   for (size_t f = 0; f < nf; ++f) {
     out.normal[f] = r * m.face_normals[f];
     out.offset[f] = out.normal[f].dot(pose * m.face_points[f]);
     // Back faces (the camera behind the plane) are hidden by the front ones of a closed solid.
     if (out.offset[f] >= 0.0) continue;
+    const Eigen::Vector3d& n = out.normal[f];
+    const double c = out.offset[f];
+    column_term.resize(static_cast<size_t>(out.w));
+    for (int u = out.u0; u <= u1; ++u) {
+      column_term[static_cast<size_t>(u - out.u0)] = n.x() * (u - cam.cx) / cam.fx;
+    }
     for (const Eigen::Vector3i& t : m.face_triangles[f]) {
       const Eigen::Vector2d& a = uv[t[0]];
       const Eigen::Vector2d& b = uv[t[1]];
-      const Eigen::Vector2d& c = uv[t[2]];
-      const double area = (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
+      const Eigen::Vector2d& cc = uv[t[2]];
+      const double area = (b - a).x() * (cc - a).y() - (b - a).y() * (cc - a).x();
       if (std::abs(area) < 1e-12) continue;
       const double sign = area > 0 ? 1.0 : -1.0;
       const int tu0 =
-          std::max(out.u0, static_cast<int>(std::ceil(std::min({a.x(), b.x(), c.x()}))));
-      const int tu1 = std::min(u1, static_cast<int>(std::floor(std::max({a.x(), b.x(), c.x()}))));
+          std::max(out.u0, static_cast<int>(std::ceil(std::min({a.x(), b.x(), cc.x()}))));
+      const int tu1 = std::min(u1, static_cast<int>(std::floor(std::max({a.x(), b.x(), cc.x()}))));
       const int tv0 =
-          std::max(out.v0, static_cast<int>(std::ceil(std::min({a.y(), b.y(), c.y()}))));
-      const int tv1 = std::min(v1, static_cast<int>(std::floor(std::max({a.y(), b.y(), c.y()}))));
+          std::max(out.v0, static_cast<int>(std::ceil(std::min({a.y(), b.y(), cc.y()}))));
+      const int tv1 = std::min(v1, static_cast<int>(std::floor(std::max({a.y(), b.y(), cc.y()}))));
+      // The edge functions e = sign ((q1 - q0).x (v - q0.y) - (q1 - q0).y (u - q0.x)) of the
+      // edges a-b, b-c and c-a, rounded as they are when written out per pixel. Each is
+      // monotonic in u (every rounding step is), so the pixels of a row where all three are
+      // >= 0 are one run: its ends are estimated from the lines' crossings with the row and
+      // settled with the exact test, and the run is filled without testing each pixel.
+      struct EdgeFunction {
+        double dx, dy, x0, y0;
+        bool increasing;  // in u
+        double run;       // du / dv along the edge, for the estimate
+      };
+      EdgeFunction ef[3];
+      {
+        const Eigen::Vector2d* from[3] = {&a, &b, &cc};
+        const Eigen::Vector2d* to[3] = {&b, &cc, &a};
+        for (int k = 0; k < 3; ++k) {
+          const Eigen::Vector2d& q0 = *from[k];
+          const Eigen::Vector2d& q1 = *to[k];
+          const double dx = (q1 - q0).x(), dy = (q1 - q0).y();
+          ef[k] = {dx, dy, q0.x(), q0.y(), sign * dy < 0, dy != 0.0 ? dx / dy : 0.0};
+        }
+      }
       for (int v = tv0; v <= tv1; ++v) {
-        for (int u = tu0; u <= tu1; ++u) {
-          const Eigen::Vector2d q(u, v);
-          const double e0 = sign * ((b - a).x() * (q - a).y() - (b - a).y() * (q - a).x());
-          const double e1 = sign * ((c - b).x() * (q - b).y() - (c - b).y() * (q - b).x());
-          const double e2 = sign * ((a - c).x() * (q - c).y() - (a - c).y() * (q - c).x());
-          if (e0 < 0 || e1 < 0 || e2 < 0) continue;
-          const double z = planeDepth(cam, out.normal[f], out.offset[f], u, v);
-          const int k = out.at(u, v);
-          if (z > 1e-3 && z < out.z[k]) {
-            out.z[k] = static_cast<float>(z);
-            out.face[k] = static_cast<int16_t>(f);
+        int lo = tu0, hi = tu1;
+        for (int k = 0; k < 3 && lo <= hi; ++k) {
+          const EdgeFunction& e = ef[k];
+          const double row = e.dx * (v - e.y0);
+          auto inside = [&](int u) { return !(sign * (row - e.dy * (u - e.x0)) < 0); };
+          if (e.dy == 0.0) {
+            if (!inside(lo)) hi = lo - 1;
+            continue;
+          }
+          // The estimate is clamped before its conversion (a steep edge crosses far away, a
+          // nearly level one may give no number).
+          double cross = e.x0 + e.run * (v - e.y0);
+          if (!(cross >= lo - 1.0)) cross = lo - 1.0;
+          if (cross > hi + 1.0) cross = hi + 1.0;
+          if (e.increasing) {
+            if (inside(lo)) continue;  // the whole run is inside this edge
+            int start = std::clamp(static_cast<int>(std::ceil(cross)), lo + 1, hi + 1);
+            while (start > lo + 1 && inside(start - 1)) --start;
+            while (start <= hi && !inside(start)) ++start;
+            lo = start;
+          } else {
+            if (inside(hi)) continue;
+            int end = std::clamp(static_cast<int>(std::floor(cross)), lo - 1, hi - 1);
+            while (end < hi - 1 && inside(end + 1)) ++end;
+            while (end >= lo && !inside(end)) --end;
+            hi = end;
+          }
+        }
+        if (lo > hi) continue;
+        // planeDepth, its row term hoisted and its column term looked up.
+        const double row_term = n.y() * (v - cam.cy) / cam.fy;
+        float* zrow = out.z.data() + out.at(lo, v);
+        int16_t* frow = out.face.data() + out.at(lo, v);
+        const double* crow = column_term.data() + (lo - out.u0);
+        for (int i = 0; i <= hi - lo; ++i) {
+          const double denom = crow[i] + row_term + n.z();
+          const double z =
+              std::abs(denom) < 1e-12 ? std::numeric_limits<double>::infinity() : c / denom;
+          if (z > 1e-3 && z < zrow[i]) {
+            zrow[i] = static_cast<float>(z);
+            frow[i] = static_cast<int16_t>(f);
           }
         }
       }
@@ -451,6 +577,22 @@ struct Scratch {
   Rendered render;
 };
 
+// Runs body(k, scratch) for k in [0, n) on the threads of the task pool, each call with a
+// scratch of its thread. The calls must be independent: each writes only its own results,
+// so what they compute does not depend on which thread runs which or in what order.
+// Isolated: a thread waiting for the others takes none of a caller's other tasks (another
+// locate() on this thread would reuse the buffers this one holds, see mapBuffers).
+template <typename Body>
+void forEachIndependent(size_t n, const Body& body) {
+  tbb::this_task_arena::isolate([&] {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1),
+                      [&](const tbb::blocked_range<size_t>& r) {
+                        thread_local Scratch scratch;
+                        for (size_t k = r.begin(); k != r.end(); ++k) body(k, scratch);
+                      });
+  });
+}
+
 Evaluation evaluate(const Context& ctx, const Pose& pose, Scratch& scratch,
                     std::vector<Projected>* explained_out = nullptr, int stride = 1) {
   Evaluation ev;
@@ -471,10 +613,10 @@ Evaluation evaluate(const Context& ctx, const Pose& pose, Scratch& scratch,
       const int k = rd.at(u, v);
       const int f = rd.face[k];
       if (f < 0) continue;
-      const Eigen::Vector3d ray((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
+      const Eigen::Vector3d ray = ctx.ray(u, v);
       const Eigen::Vector3d& n = rd.normal[f];
       // Beyond the sensor's 80 degrees from the normal there is no return to expect.
-      const double facing = -n.dot(ray) / ray.norm();
+      const double facing = -n.dot(ray) / ctx.rayLength(u, v);
       if (facing < 0.17) continue;
       const double z = rd.z[k];
       const int pixel = v * cam.width + u;
@@ -517,8 +659,7 @@ Evaluation evaluate(const Context& ctx, const Pose& pose, Scratch& scratch,
       auto seen = [&](int uu, int vv) {
         const int g = rd.face[rd.at(uu, vv)];
         if (g < 0) return false;
-        const Eigen::Vector3d r2((uu - cam.cx) / cam.fx, (vv - cam.cy) / cam.fy, 1.0);
-        return -rd.normal[g].dot(r2) / r2.norm() >= 0.17;
+        return -rd.normal[g].dot(ctx.ray(uu, vv)) / ctx.rayLength(uu, vv) >= 0.17;
       };
       bool on_outline = false;
       for (int j = 0; j < 4; ++j) {
@@ -913,8 +1054,8 @@ double pixelEvidence(const Context& ctx, const Rendered& rd, int u, int v) {
   const int f = rd.face[k];
   if (f < 0) return 0.0;
   const CameraModel& cam = ctx.map.camera();
-  const Eigen::Vector3d ray((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
-  if (-rd.normal[f].dot(ray) / ray.norm() < 0.17) return 0.0;  // no return to expect
+  const Eigen::Vector3d ray = ctx.ray(u, v);
+  if (-rd.normal[f].dot(ray) / ctx.rayLength(u, v) < 0.17) return 0.0;  // no return to expect
   const double z = rd.z[k];
   const double d = ctx.map.data()[static_cast<size_t>(v) * cam.width + u];
   const double fine = 5e-4 + 2.0 * ctx.options.noise_sigma;
@@ -1041,11 +1182,12 @@ LocateReport Localizer::locate(const DepthMap& map, const LocateOptions& options
   }
   // The edge detector keeps its own (1 mm) thresholds: tuned to the sensor's noise, they
   // drop the short edges of small parts at 2 mm, and spurious creases cost less than that.
-  const EdgeMap edges = detectEdges(map, options.edges);
-  std::vector<Segment3> segments = fitSegments(map, edges, options.edges);
-  const std::vector<float> distance = edgeDistanceField(edges);
+  MapBuffers& buffers = mapBuffers();
+  detectEdges(map, options.edges, buffers.edges);
+  std::vector<Segment3> segments = fitSegments(map, buffers.edges, options.edges);
+  edgeDistanceField(buffers);
   const double edges_ms = msSince(t_start);
-  LocateReport report = locateWith(map, std::move(segments), distance, options);
+  LocateReport report = locateWith(map, std::move(segments), buffers.distance, options);
   // The edges phase goes first, as it ran.
   report.stage.timing.phases_ms.insert(report.stage.timing.phases_ms.begin(), {"edges", edges_ms});
   report.stage.timing.total_ms += edges_ms;
@@ -1057,8 +1199,10 @@ LocateReport Localizer::locate(const DepthMap& map, std::vector<Segment3> segmen
   HANDEY_THROW_UNLESS(!map.data().empty() && map.width() > 0 && map.height() > 0, "", "depth",
                       "the depth map is empty");
   HANDEY_THROW_UNLESS(map.validCount() > 0, "", "depth", "the depth map has no valid pixel");
-  return locateWith(map, std::move(segments), edgeDistanceField(detectEdges(map, options.edges)),
-                    options);
+  MapBuffers& buffers = mapBuffers();
+  detectEdges(map, options.edges, buffers.edges);
+  edgeDistanceField(buffers);
+  return locateWith(map, std::move(segments), buffers.distance, options);
 }
 
 namespace {
@@ -1121,6 +1265,20 @@ struct Hypotheses {
   }
 };
 
+// Runs generate(k, part) for k in [0, n) on the task pool, each into a part of its own, then
+// appends the parts to `out` in the order of k: the hypotheses come in the order one thread
+// would have found them.
+template <typename Generate>
+void generateInOrder(size_t n, Hypotheses& out, const Generate& generate) {
+  std::vector<Hypotheses> parts(n, Hypotheses{out.search, {}, 0});
+  forEachIndependent(n, [&](size_t k, Scratch&) { generate(k, parts[k]); });
+  for (Hypotheses& part : parts) {
+    out.generated += part.generated;
+    out.candidates.insert(out.candidates.end(), std::make_move_iterator(part.candidates.begin()),
+                          std::make_move_iterator(part.candidates.end()));
+  }
+}
+
 // Two scene segments on non-parallel lines matched to a model edge pair of the same angle
 // and distance.
 void hypothesesFromPairs(const std::vector<int>& pairable, Hypotheses& out) {
@@ -1130,7 +1288,8 @@ void hypothesesFromPairs(const std::vector<int>& pairable, Hypotheses& out) {
   const auto& segs = ctx.segments;
   const int n_pair = static_cast<int>(pairable.size());
   const double cos_flat = std::cos(kMinPairAngle);
-  for (int ia = 0; ia < n_pair; ++ia) {
+  generateInOrder(static_cast<size_t>(n_pair), out, [&](size_t k, Hypotheses& part) {
+    const int ia = static_cast<int>(k);
     for (int ib = ia + 1; ib < n_pair; ++ib) {
       const int a = pairable[ia], b = pairable[ib];
       const Eigen::Vector3d ua = segs[a].direction(), ub = segs[b].direction();
@@ -1158,12 +1317,12 @@ void hypothesesFromPairs(const std::vector<int>& pairable, Hypotheses& out) {
             Pose pose = Pose::Identity();
             pose.linear() = r;
             pose.translation() = 0.5 * ((cs.c1 - r * it->ci) + (cs.c2 - r * it->cj));
-            out.consider(pose, a, it->i, b, it->j);
+            part.consider(pose, a, it->i, b, it->j);
           }
         }
       }
     }
-  }
+  });
 }
 
 // Parallel pairs: two scene segments on parallel lines matched to two parallel model edges
@@ -1176,7 +1335,8 @@ void hypothesesFromParallelPairs(const std::vector<int>& pairable, Hypotheses& o
   const auto& segs = ctx.segments;
   const int n_pair = static_cast<int>(pairable.size());
   const double cos_parallel = std::cos(options.angle_tolerance);
-  for (int ia = 0; ia < n_pair; ++ia) {
+  generateInOrder(static_cast<size_t>(n_pair), out, [&](size_t k, Hypotheses& part) {
+    const int ia = static_cast<int>(k);
     for (int ib = 0; ib < n_pair; ++ib) {
       if (ia == ib) continue;
       const int a = pairable[ia], b = pairable[ib];
@@ -1224,12 +1384,12 @@ void hypothesesFromParallelPairs(const std::vector<int>& pairable, Hypotheses& o
             pose.linear() = r;
             const double shift = (seg_end - (base + r * model_end)).dot(dir_c);
             pose.translation() = base + shift * dir_c;
-            out.consider(pose, a, it->i, b, it->j);
+            part.consider(pose, a, it->i, b, it->j);
           }
         }
       }
     }
-  }
+  });
 }
 
 // An inclined edge of a placement (a part tipped onto a slanted face), its ends pa and pb
@@ -1322,19 +1482,20 @@ void hypothesesOnLevelEdge(const std::vector<int>& pairable,
 // edges are hidden or too short to be fitted.
 void hypothesesFromRestingSegments(const std::vector<int>& pairable, Hypotheses& out) {
   const Localizer::Prepared& model = out.search.ctx.model;
-  for (const auto& placement : model.placements) {
-    for (size_t e = 0; e < model.edges.size(); ++e) {
-      const auto& me = model.edges[e];
-      const Eigen::Vector3d pa = placement.rotation * me.p0 + Eigen::Vector3d(0, 0, placement.lift);
-      const Eigen::Vector3d pb =
-          placement.rotation * (me.p0 + me.length * me.dir) + Eigen::Vector3d(0, 0, placement.lift);
-      if (std::abs(pa.z() - pb.z()) > 0.004) {
-        hypothesesOnInclinedEdge(pairable, placement, static_cast<int>(e), pa, pb, out);
-      } else {
-        hypothesesOnLevelEdge(pairable, placement, static_cast<int>(e), pa, pb, out);
-      }
+  const size_t n_edges = model.edges.size();
+  generateInOrder(model.placements.size() * n_edges, out, [&](size_t k, Hypotheses& part) {
+    const auto& placement = model.placements[k / n_edges];
+    const size_t e = k % n_edges;
+    const auto& me = model.edges[e];
+    const Eigen::Vector3d pa = placement.rotation * me.p0 + Eigen::Vector3d(0, 0, placement.lift);
+    const Eigen::Vector3d pb =
+        placement.rotation * (me.p0 + me.length * me.dir) + Eigen::Vector3d(0, 0, placement.lift);
+    if (std::abs(pa.z() - pb.z()) > 0.004) {
+      hypothesesOnInclinedEdge(pairable, placement, static_cast<int>(e), pa, pb, part);
+    } else {
+      hypothesesOnLevelEdge(pairable, placement, static_cast<int>(e), pa, pb, part);
     }
-  }
+  });
 }
 
 // One representative per pose (up to the model's symmetries), best supported first, at most
@@ -1377,21 +1538,26 @@ void sortByScore(std::vector<Scored>::iterator begin, std::vector<Scored>::itera
 // The distinct hypotheses scored, best first: a quick pass on a quarter of the samples, then
 // the full score for the best of them, and the half-turn twins of the best few.
 std::vector<Scored> scoreHypotheses(const Search& search, const std::vector<Candidate>& distinct,
-                                    Scratch& zbuf, int& verified) {
+                                    int& verified) {
   const Context& ctx = search.ctx;
-  std::vector<Scored> scored;
-  for (const Candidate& c : distinct) {
-    const Evaluation ev = evaluate(ctx, c.pose, zbuf, nullptr, 4);
-    ++verified;
-    scored.push_back({c.pose, ev, c.matches});
-  }
+  std::vector<Scored> scored(distinct.size());
+  forEachIndependent(distinct.size(), [&](size_t k, Scratch& zbuf) {
+    scored[k] = {distinct[k].pose, evaluate(ctx, distinct[k].pose, zbuf, nullptr, 4),
+                 distinct[k].matches};
+  });
+  verified += static_cast<int>(distinct.size());
   sortByScore(scored.begin(), scored.end());
   if (scored.size() > 32) scored.resize(32);
-  for (Scored& sc : scored) sc.ev = evaluate(ctx, sc.pose, zbuf);
+  forEachIndependent(scored.size(), [&](size_t k, Scratch& zbuf) {
+    scored[k].ev = evaluate(ctx, scored[k].pose, zbuf);
+  });
   sortByScore(scored.begin(), scored.end());
   // A part that is nearly symmetric (a groove off-centre, a chamfer on one side) looks almost
   // the same turned half a turn about one of its principal axes: the best hypotheses' twins
-  // are scored too, so that the better explanation of the details wins.
+  // are scored too, so that the better explanation of the details wins. Which twins are new
+  // depends on the poses alone (those taken before included), so they are chosen first and
+  // scored after.
+  const size_t n_scored = scored.size();
   const size_t n_twins = std::min<size_t>(6, scored.size());
   for (size_t k = 0; k < n_twins; ++k) {
     for (const Pose& flip : ctx.model.flips) {
@@ -1403,18 +1569,21 @@ std::vector<Scored> scoreHypotheses(const Search& search, const std::vector<Cand
         if (err.translation < 0.004 && err.rotation < 0.04) dup = true;
       }
       if (dup) continue;
-      Scored t{twin, evaluate(ctx, twin, zbuf), {}};
-      edgeSupport(ctx, twin, &t.matches);
-      scored.push_back(std::move(t));
+      scored.push_back({twin, {}, {}});
     }
   }
+  forEachIndependent(scored.size() - n_scored, [&](size_t k, Scratch& zbuf) {
+    Scored& t = scored[n_scored + k];
+    t.ev = evaluate(ctx, t.pose, zbuf);
+    edgeSupport(ctx, t.pose, &t.matches);
+  });
   sortByScore(scored.begin(), scored.end());
   return scored;
 }
 
 // The most promising refined and scored again; returns how many, now first in `scored`, best
 // first.
-int refineMostPromising(const Search& search, std::vector<Scored>& scored, Scratch& zbuf) {
+int refineMostPromising(const Search& search, std::vector<Scored>& scored) {
   const Context& ctx = search.ctx;
   const LocateOptions& options = ctx.options;
   // A resting part's hypotheses tipped far off every stable placement do not refine into one:
@@ -1425,17 +1594,19 @@ int refineMostPromising(const Search& search, std::vector<Scored>& scored, Scrat
     });
   }
   const int n_refine = std::min<int>(12, static_cast<int>(scored.size()));
-  for (int k = 0; k < n_refine; ++k) {
-    if (!options.refine) break;
-    Evaluation ev;
-    const Pose refined = refineAndPolish(ctx, scored[k].pose, zbuf, &ev);
-    if (ev.score >= scored[k].ev.score - 0.02 && inRegion(ctx, refined) &&
-        aboveSupport(ctx, search.part, refined)) {
-      scored[k].pose = refined;
-      scored[k].ev = ev;
-      scored[k].matches.clear();
-      edgeSupport(ctx, refined, &scored[k].matches);
-    }
+  // Each hypothesis is refined on its own.
+  if (options.refine) {
+    forEachIndependent(static_cast<size_t>(n_refine), [&](size_t k, Scratch& zbuf) {
+      Evaluation ev;
+      const Pose refined = refineAndPolish(ctx, scored[k].pose, zbuf, &ev);
+      if (ev.score >= scored[k].ev.score - 0.02 && inRegion(ctx, refined) &&
+          aboveSupport(ctx, search.part, refined)) {
+        scored[k].pose = refined;
+        scored[k].ev = ev;
+        scored[k].matches.clear();
+        edgeSupport(ctx, refined, &scored[k].matches);
+      }
+    });
   }
   sortByScore(scored.begin(), scored.begin() + n_refine);
   return n_refine;
@@ -1444,15 +1615,26 @@ int refineMostPromising(const Search& search, std::vector<Scored>& scored, Scrat
 // The half-turn twins of the best, refined and polished as it was: a twin scored as it comes
 // (a millimetre off) loses to a polished pose even where it explains the details better.
 // They join the first n_refine, which are sorted again; returns their new count.
-int addRefinedTwinsOfBest(const Search& search, std::vector<Scored>& scored, int n_refine,
-                          Scratch& zbuf) {
+int addRefinedTwinsOfBest(const Search& search, std::vector<Scored>& scored, int n_refine) {
   const Context& ctx = search.ctx;
-  std::vector<Scored> twins;
-  for (const Pose& flip : ctx.model.flips) {
-    const Pose start = scored.front().pose * flip;
-    if (!inRegion(ctx, start) || !aboveSupport(ctx, search.part, start)) continue;
+  // The twins are refined each on its own, then taken in order.
+  struct Refined {
+    bool started = false;
+    Pose pose = Pose::Identity();
     Evaluation ev;
-    const Pose refined = refineAndPolish(ctx, start, zbuf, &ev);
+  };
+  std::vector<Refined> refined_twins(ctx.model.flips.size());
+  forEachIndependent(refined_twins.size(), [&](size_t k, Scratch& zbuf) {
+    const Pose start = scored.front().pose * ctx.model.flips[k];
+    if (!inRegion(ctx, start) || !aboveSupport(ctx, search.part, start)) return;
+    refined_twins[k].started = true;
+    refined_twins[k].pose = refineAndPolish(ctx, start, zbuf, &refined_twins[k].ev);
+  });
+  std::vector<Scored> twins;
+  for (const Refined& r : refined_twins) {
+    if (!r.started) continue;
+    const Pose& refined = r.pose;
+    const Evaluation& ev = r.ev;
     if (!inRegion(ctx, refined) || !aboveSupport(ctx, search.part, refined)) continue;
     bool dup = false;
     for (int k = 0; k < n_refine && !dup; ++k) {
@@ -1613,11 +1795,10 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
 
   const auto t_verify = Clock::now();
   Scratch zbuf;
-  std::vector<Scored> scored = scoreHypotheses(search, distinct, zbuf, report.hypotheses_verified);
+  std::vector<Scored> scored = scoreHypotheses(search, distinct, report.hypotheses_verified);
   if (options.stop.stopNow()) return stopped("refining the best hypotheses");
-  int n_refine = refineMostPromising(search, scored, zbuf);
-  if (options.refine && n_refine > 0)
-    n_refine = addRefinedTwinsOfBest(search, scored, n_refine, zbuf);
+  int n_refine = refineMostPromising(search, scored);
+  if (options.refine && n_refine > 0) n_refine = addRefinedTwinsOfBest(search, scored, n_refine);
   const Decision decision = decideByEvidence(search, scored, n_refine, zbuf);
   report.stage.timing.add("verify", msSince(t_verify));
 
@@ -1629,8 +1810,10 @@ LocateReport Localizer::locateWith(const DepthMap& map, std::vector<Segment3> se
 
 PoseHypothesis Localizer::verify(const DepthMap& map, const std::vector<Segment3>& segments,
                                  const Pose& model_in_camera, const LocateOptions& options) const {
-  const std::vector<float> distance = edgeDistanceField(detectEdges(map, options.edges));
-  const Context ctx = makeContext(map, options, *prepared_, segments, &distance);
+  MapBuffers& buffers = mapBuffers();
+  detectEdges(map, options.edges, buffers.edges);
+  edgeDistanceField(buffers);
+  const Context ctx = makeContext(map, options, *prepared_, segments, &buffers.distance);
   Scratch zbuf;
   const Evaluation ev = evaluate(ctx, model_in_camera, zbuf);
   PoseHypothesis h = toHypothesis(map, model_in_camera, ev);
