@@ -17,11 +17,11 @@ CaptureFrame frameFromSupport(const DepthMap& map, const CaptureFrameOptions& op
   const SupportPlane& plane = frame.plane;
   const double fraction = static_cast<double>(plane.inliers.size()) / valid;
   if (!plane.found || fraction < options.min_inlier_fraction) {
-    frame.reason = "no support plane: the largest plane holds " +
-                   std::to_string(static_cast<int>(std::lround(100.0 * fraction))) +
-                   "% of the points, fewer than " +
-                   std::to_string(static_cast<int>(std::lround(100.0 * options.min_inlier_fraction))) +
-                   "%";
+    frame.reason =
+        "no support plane: the largest plane holds " +
+        std::to_string(static_cast<int>(std::lround(100.0 * fraction))) +
+        "% of the points, fewer than " +
+        std::to_string(static_cast<int>(std::lround(100.0 * options.min_inlier_fraction))) + "%";
     return frame;
   }
   // The objects: what stands on the plane, on the sensor's side.

@@ -32,8 +32,8 @@ struct CaptureFrame {
   /// The new world (z up from the plane, the origin under the objects' middle, x along the
   /// camera's x as seen from above) in the map's own world frame.
   Pose world_in_map = Pose::Identity();
-  AxisBox v_area;           ///< in the new world frame
-  int object_points = 0;    ///< the points between min_height and max_height above the plane
+  AxisBox v_area;         ///< in the new world frame
+  int object_points = 0;  ///< the points between min_height and max_height above the plane
 };
 
 /// The support plane of the map and the world frame built on it. found = false (with the

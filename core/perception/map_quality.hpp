@@ -14,16 +14,16 @@
 namespace handey {
 
 struct NoiseEstimate {
-  bool ok = false;    ///< enough planar patches were found
-  double sigma = 0;   ///< depth noise (m, standard deviation along the ray) at `depth`
-  double depth = 0;   ///< the median depth of the patches it was measured on (m)
-  int patches = 0;    ///< planar patches used
-  std::string note;   ///< how, or why not
+  bool ok = false;   ///< enough planar patches were found
+  double sigma = 0;  ///< depth noise (m, standard deviation along the ray) at `depth`
+  double depth = 0;  ///< the median depth of the patches it was measured on (m)
+  int patches = 0;   ///< planar patches used
+  std::string note;  ///< how, or why not
 };
 
 struct NoiseOptions {
-  int patch = 7;           ///< side of the square patches (pixels)
-  int stride = 6;          ///< between patch corners (pixels)
+  int patch = 7;   ///< side of the square patches (pixels)
+  int stride = 6;  ///< between patch corners (pixels)
   /// A patch is planar when its residual is below this (m): edges and creases are left out
   /// whatever the noise (they give millimetres and more).
   double max_residual = 0.006;
@@ -35,12 +35,12 @@ struct NoiseOptions {
 NoiseEstimate estimateDepthNoise(const DepthMap& map, const NoiseOptions& options = {});
 
 struct TableCheck {
-  bool seen = false;      ///< the map shows a support plane near the scene's table
-  double offset = 0.0;    ///< the plane's height minus the table's, under the V-area's middle (m)
-  double tilt = 0.0;      ///< angle between the plane's normal and the table's (rad)
-  bool warn = false;      ///< beyond the warning limits
-  bool refuse = false;    ///< beyond the refusal limits: the map and the scene disagree
-  std::string message;    ///< the discrepancy in words (empty when within the warning limits)
+  bool seen = false;    ///< the map shows a support plane near the scene's table
+  double offset = 0.0;  ///< the plane's height minus the table's, under the V-area's middle (m)
+  double tilt = 0.0;    ///< angle between the plane's normal and the table's (rad)
+  bool warn = false;    ///< beyond the warning limits
+  bool refuse = false;  ///< beyond the refusal limits: the map and the scene disagree
+  std::string message;  ///< the discrepancy in words (empty when within the warning limits)
 };
 
 struct TableCheckLimits {
