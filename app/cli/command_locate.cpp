@@ -62,6 +62,7 @@ Outcome runLocate(const Args& args, std::ostream& err) {
   }
   DepthMap map;
   std::string source;
+  const CameraModel sensor = CameraModel::fromRangeFinder(scene.range_finder);
   bool sensor_sized = false;
   if (has_depth) {
     source = args.has("bop-scene") ? args.require("bop-scene") : args.require("depth");
@@ -71,7 +72,6 @@ Outcome runLocate(const Args& args, std::ostream& err) {
     source = args.require("cloud");
     // The scene's range finder supplies the intrinsics and pose when the cloud has its size
     // and --frame scene asks for its world.
-    const CameraModel sensor = CameraModel::fromRangeFinder(scene.range_finder);
     const DepthMap probe = readPcd(source);
     sensor_sized = probe.width() == sensor.width && probe.height() == sensor.height;
     map = sensor_sized ? readPcd(source, &sensor) : probe;
@@ -88,10 +88,8 @@ Outcome runLocate(const Args& args, std::ostream& err) {
                      "--frame scene takes the scene's range finder as the cloud's camera, but the "
                      "cloud is " +
                          std::to_string(map.width()) + " x " + std::to_string(map.height()) +
-                         " and the range finder " +
-                         std::to_string(CameraModel::fromRangeFinder(scene.range_finder).width) +
-                         " x " +
-                         std::to_string(CameraModel::fromRangeFinder(scene.range_finder).height));
+                         " and the range finder " + std::to_string(sensor.width) + " x " +
+                         std::to_string(sensor.height));
   }
   std::optional<CaptureFrame> capture;
   if (frame_kind == "plane") {
@@ -104,9 +102,7 @@ Outcome runLocate(const Args& args, std::ostream& err) {
     }
     map = inCaptureFrame(map, *capture);
   } else if (frame_kind == "camera") {
-    CaptureFrame own;
-    own.world_in_map = map.camera().pose;
-    map = inCaptureFrame(map, own);
+    map.setCameraPose(Pose::Identity());
   }
 
   LocateOptions options;

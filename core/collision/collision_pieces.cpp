@@ -26,8 +26,7 @@ using detail::Geom;
 using detail::geomsCollide;
 using detail::geomsDistance;
 using detail::Object;
-using detail::sampleSegment;
-using detail::segmentSteps;
+using detail::sampleStraight;
 using detail::sphereMissesObb;
 using detail::spheresApart;
 using detail::StaticBody;
@@ -364,29 +363,15 @@ SegmentReport CollisionPieces::checkSegment(const CollisionWorld& world, const E
   w.checkQ(q_b, "q_b");
   HANDEY_THROW_UNLESS(std::isfinite(query.resolution) && query.resolution > 0.0, "", "resolution",
                       "must be positive, got " + shortNumber(query.resolution, 12));
-  SegmentReport out;
-  const Eigen::VectorXd dq = q_b - q_a;
-  out.displacement_bound = impl_->lever.dot(dq.cwiseAbs());
-  const int steps = segmentSteps(out.displacement_bound, query.resolution);
-  out.steps = steps;
   CollisionQuery point;
   point.self = query.self;
   point.environment = query.environment;
   point.ignore_bodies = query.ignore_bodies;
-  thread_local Eigen::VectorXd q;
-  CollisionReport hit_report;
-  const int hit = sampleSegment(steps, query, out, hit_report, [&](int k, CollisionReport& r) {
-    q = q_a + (static_cast<double>(k) / steps) * dq;
+  const double bound = impl_->lever.dot((q_b - q_a).cwiseAbs());
+  return sampleStraight(q_a, q_b, bound, query, [&](const Eigen::VectorXd& q, CollisionReport& r) {
     r = check(world, q, point);
     return r.collision;
   });
-  if (hit >= 0) {
-    out.collision = true;
-    out.t = static_cast<double>(hit) / steps;
-    out.q = q_a + out.t * dq;
-    out.report = std::move(hit_report);
-  }
-  return out;
 }
 
 }  // namespace handey

@@ -270,6 +270,32 @@ inline int segmentSteps(double bound, double resolution) {
   return static_cast<int>(std::clamp(std::ceil(bound / resolution), 1.0, 1e6));
 }
 
+// The straight joint-space segment q_a -> q_b, `bound` being how far any point moves along it:
+// sampled at query.resolution of that motion in sampleSegment's order, test(q, report) true
+// on a collision; the report of the first one, where it is, or none.
+template <class Test>
+SegmentReport sampleStraight(const Eigen::VectorXd& q_a, const Eigen::VectorXd& q_b, double bound,
+                             const SegmentQuery& query, Test&& test) {
+  SegmentReport out;
+  const Eigen::VectorXd dq = q_b - q_a;
+  out.displacement_bound = bound;
+  const int steps = segmentSteps(bound, query.resolution);
+  out.steps = steps;
+  thread_local Eigen::VectorXd q;
+  CollisionReport hit_report;
+  const int hit = sampleSegment(steps, query, out, hit_report, [&](int k, CollisionReport& r) {
+    q = q_a + (static_cast<double>(k) / steps) * dq;
+    return test(static_cast<const Eigen::VectorXd&>(q), r);
+  });
+  if (hit >= 0) {
+    out.collision = true;
+    out.t = static_cast<double>(hit) / steps;
+    out.q = q_a + out.t * dq;
+    out.report = std::move(hit_report);
+  }
+  return out;
+}
+
 }  // namespace handey::detail
 
 namespace handey {

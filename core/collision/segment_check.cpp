@@ -16,8 +16,7 @@ namespace handey {
 
 using detail::distanceToAxis;
 using detail::Object;
-using detail::sampleSegment;
-using detail::segmentSteps;
+using detail::sampleStraight;
 
 void CollisionWorld::Impl::buildLeverArms() {
   const int dof = arm->dof();
@@ -101,24 +100,11 @@ SegmentReport CollisionWorld::checkSegment(const Eigen::VectorXd& q_a, const Eig
   const Pose in_tool = held ? held->in_tool : Pose::Identity();
   gripper().clampOpening(opening);  // throws on NaN before any work
 
-  SegmentReport out;
-  const Eigen::VectorXd dq = q_b - q_a;
-  out.displacement_bound = impl_->leverArms(part_index, in_tool).dot(dq.cwiseAbs());
-  const int steps = segmentSteps(out.displacement_bound, query.resolution);
-  out.steps = steps;
-  CollisionReport hit_report;
-  const int hit = sampleSegment(steps, query, out, hit_report, [&](int k, CollisionReport& r) {
-    const Eigen::VectorXd q = q_a + (static_cast<double>(k) / steps) * dq;
+  const double bound = impl_->leverArms(part_index, in_tool).dot((q_b - q_a).cwiseAbs());
+  return sampleStraight(q_a, q_b, bound, query, [&](const Eigen::VectorXd& q, CollisionReport& r) {
     impl_->place(q, opening, part_index, in_tool, frame);
     return impl_->checkPlaced(frame, query.self, query.environment, false, r);
   });
-  if (hit >= 0) {
-    out.collision = true;
-    out.t = static_cast<double>(hit) / steps;
-    out.q = q_a + out.t * dq;
-    out.report = std::move(hit_report);
-  }
-  return out;
 }
 
 Eigen::VectorXd CollisionWorld::leverArms(const std::optional<HeldPart>& held) const {
@@ -164,16 +150,10 @@ SegmentReport CollisionWorld::checkDistalSelfSegment(const Eigen::VectorXd& q_a,
   }
   if (!query.self) pairs.clear();
 
-  SegmentReport out;
-  const Eigen::VectorXd dq = q_b - q_a;
-  out.displacement_bound = w.leverArms(part_index, in_tool).dot(dq.cwiseAbs());
-  const int steps = segmentSteps(out.displacement_bound, query.resolution);
-  out.steps = steps;
   thread_local Impl::Frame frame;
   frame.bodies = bodies_.get();
-  CollisionReport hit_report;
-  const int hit = sampleSegment(steps, query, out, hit_report, [&](int k, CollisionReport& r) {
-    const Eigen::VectorXd q = q_a + (static_cast<double>(k) / steps) * dq;
+  const double bound = w.leverArms(part_index, in_tool).dot((q_b - q_a).cwiseAbs());
+  return sampleStraight(q_a, q_b, bound, query, [&](const Eigen::VectorXd& q, CollisionReport& r) {
     w.place(q, opening, part_index, in_tool, frame);
     for (const auto& [a, b] : pairs) {
       if (w.objectPairCollides(frame, a, b)) {
@@ -184,13 +164,6 @@ SegmentReport CollisionWorld::checkDistalSelfSegment(const Eigen::VectorXd& q_a,
     }
     return false;
   });
-  if (hit >= 0) {
-    out.collision = true;
-    out.t = static_cast<double>(hit) / steps;
-    out.q = q_a + out.t * dq;
-    out.report = std::move(hit_report);
-  }
-  return out;
 }
 
 }  // namespace handey

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/common/format.hpp"
+
 namespace handey {
 
 CaptureFrame frameFromSupport(const DepthMap& map, const CaptureFrameOptions& options) {
@@ -37,8 +39,8 @@ CaptureFrame frameFromSupport(const DepthMap& map, const CaptureFrameOptions& op
   frame.object_points = static_cast<int>(above.size());
   if (above.empty()) {
     frame.reason = "nothing stands on the support plane (no point between " +
-                   std::to_string(options.min_height * 1000.0) + " mm and " +
-                   std::to_string(options.max_height * 1000.0) + " mm above it)";
+                   shortNumber(options.min_height * 1000.0) + " mm and " +
+                   shortNumber(options.max_height * 1000.0) + " mm above it)";
     return frame;
   }
   // z: the plane's normal (towards the sensor); x: the camera's x axis laid on the plane
@@ -70,11 +72,8 @@ CaptureFrame frameFromSupport(const DepthMap& map, const CaptureFrameOptions& op
 }
 
 DepthMap inCaptureFrame(const DepthMap& map, const CaptureFrame& frame) {
-  CameraModel camera = map.camera();
-  camera.pose = frame.world_in_map.inverse() * camera.pose;
-  DepthMap out(camera);
-  for (int v = 0; v < map.height(); ++v)
-    for (int u = 0; u < map.width(); ++u) out.at(u, v) = map.at(u, v);
+  DepthMap out = map;
+  out.setCameraPose(frame.world_in_map.inverse() * map.camera().pose);
   return out;
 }
 

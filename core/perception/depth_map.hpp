@@ -37,6 +37,9 @@ class DepthMap {
       : camera_(camera), depth_(static_cast<size_t>(camera.width) * camera.height, 0.0f) {}
 
   const CameraModel& camera() const { return camera_; }
+  /// The camera placed elsewhere in the world (a frame built on the table, the camera's own):
+  /// the depths do not change.
+  void setCameraPose(const Pose& pose) { camera_.pose = pose; }
   int width() const { return camera_.width; }
   int height() const { return camera_.height; }
   /// Depth at column u, row v (metres along the optical axis; 0 = no return).

@@ -11,9 +11,12 @@ namespace handey {
 
 namespace {
 
-// Least-squares plane through points: the residual RMS along the normal.
-double planeResidual(const std::vector<Eigen::Vector3d>& points, Eigen::Vector3d* normal) {
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+// Least-squares plane through points (their mean and the normal): the residual RMS along the
+// normal.
+double planeResidual(const std::vector<Eigen::Vector3d>& points, Eigen::Vector3d* normal,
+                     Eigen::Vector3d* centre) {
+  Eigen::Vector3d& mean = *centre;
+  mean.setZero();
   for (const Eigen::Vector3d& p : points) mean += p;
   mean /= static_cast<double>(points.size());
   Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
@@ -44,14 +47,11 @@ NoiseEstimate estimateDepthNoise(const DepthMap& map, const NoiseOptions& option
         for (int u = u0; u < u0 + n; ++u)
           if (map.valid(u, v)) points.push_back(map.pointCamera(u, v));
       if (static_cast<int>(points.size()) < n * n) continue;  // holes: an edge or a dropout
-      Eigen::Vector3d normal;
-      const double residual = planeResidual(points, &normal);
+      Eigen::Vector3d normal, centre;
+      const double residual = planeResidual(points, &normal, &centre);
       if (residual > options.max_residual) continue;
       // Noise along the ray shows along the normal scaled by the angle between them; a plane
       // fitted to m points takes 3 degrees of freedom.
-      Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-      for (const Eigen::Vector3d& p : points) centre += p;
-      centre /= static_cast<double>(points.size());
       const double cos_view = std::abs(normal.dot(centre.normalized()));
       if (cos_view < 0.3) continue;  // grazing: the ray's noise barely shows along the normal
       const double m = static_cast<double>(points.size());

@@ -92,7 +92,7 @@ TEST_F(CliCapture, PartsAreLocatedInTheTableFrameAsTheySitInTheScene) {
   // ... and as far apart as the scene has them.
   std::ifstream in(*scene_);
   const json scene = json::parse(in);
-  Eigen::Vector3d sa, sb;
+  Eigen::Vector3d sa = Eigen::Vector3d::Zero(), sb = Eigen::Vector3d::Zero();
   for (const json& body : scene["bodies"]) {
     if (body["name"] == "A") sa = xyz(body["pose"]);
     if (body["name"] == "B") sb = xyz(body["pose"]);

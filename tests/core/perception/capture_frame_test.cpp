@@ -19,10 +19,9 @@ namespace handey {
 namespace {
 
 // The map as another program would save it: the same depths, the camera at the origin.
-DepthMap forgetPose(const DepthMap& map) {
-  CaptureFrame identity;
-  identity.world_in_map = map.camera().pose;
-  return inCaptureFrame(map, identity);
+DepthMap forgetPose(DepthMap map) {
+  map.setCameraPose(Pose::Identity());
+  return map;
 }
 
 TEST(CaptureFrame, TheTableBecomesZZeroAndThePartsLieInTheVArea) {

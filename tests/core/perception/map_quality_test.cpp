@@ -62,12 +62,10 @@ TEST(MapQuality, ADepthScaleErrorOrAMovedCameraIsNamed) {
   EXPECT_NEAR(large.offset, -0.02 * 1.1, 0.006);
   // The camera believed 15 mm higher than it is: the table seen 15 mm too high.
   Scene moved = scene;
-  const DepthMap map = render(scene, 0.001, 3);
-  CameraModel believed = map.camera();
-  believed.pose.translation().z() += 0.015;
-  DepthMap shifted(believed);
-  for (int v = 0; v < map.height(); ++v)
-    for (int u = 0; u < map.width(); ++u) shifted.at(u, v) = map.at(u, v);
+  DepthMap shifted = render(scene, 0.001, 3);
+  Pose believed = shifted.camera().pose;
+  believed.translation().z() += 0.015;
+  shifted.setCameraPose(believed);
   const TableCheck up = checkTable(shifted, moved);
   ASSERT_TRUE(up.seen);
   EXPECT_NEAR(up.offset, 0.015, 0.001);
